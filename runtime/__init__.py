@@ -1,0 +1,1 @@
+"""Runtime of the tactic language: physics world, skills, tactic execution, planner, radio, scene tests."""

@@ -1,0 +1,87 @@
+"""Plain values shared by the world, the skills, the planner and the radio.
+
+Conventions: SI units (m, s, rad, kg); field frame with the origin at the centre, +x toward the
+opponent goal of the team being planned ("our" team), angles counter-clockwise from +x.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+Team = Literal["blue", "yellow"]
+
+
+@dataclass(frozen=True, slots=True, order=True)
+class RobotId:
+    """A robot on the field: team colour plus shirt number."""
+
+    team: Team
+    id: int
+
+    def __str__(self) -> str:
+        return f"{self.team}{self.id}"
+
+
+@dataclass(slots=True)
+class RobotAction:
+    """One robot's command for one frame: desired velocity plus kicker and dribbler.
+
+    ``frame="robot"``: vx is forward, vy is leftward (robot frame, like the radio).
+    ``frame="field"``: vx, vy are in the field frame. ``w`` is always counter-clockwise rad/s.
+    ``kick_speed`` > 0 fires the kicker this frame (m/s of the ball); ``chip`` makes it a chip kick.
+    """
+
+    vx: float = 0.0
+    vy: float = 0.0
+    w: float = 0.0
+    frame: Literal["robot", "field"] = "robot"
+    kick_speed: float = 0.0
+    chip: bool = False
+    dribbler: bool = False
+
+
+STOP_ACTION = RobotAction()
+
+
+@dataclass(frozen=True, slots=True)
+class RobotState:
+    """Observed state of one robot (field frame)."""
+
+    x: float
+    y: float
+    theta: float
+    vx: float = 0.0
+    vy: float = 0.0
+    w: float = 0.0
+    has_ball: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class BallState:
+    """Observed state of the ball; ``z`` > 0 while a chip is in the air."""
+
+    x: float
+    y: float
+    vx: float = 0.0
+    vy: float = 0.0
+    z: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class WorldState:
+    """A read-only picture of the world at time ``t``: what skills and predicates look at."""
+
+    t: float
+    ball: BallState
+    robots: dict[RobotId, RobotState] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, slots=True)
+class Contact:
+    """One touching pair during a step: body names like ``ball``, ``blue0``, ``yellow3``, ``wall``, ``goal``."""
+
+    a: str
+    b: str
+    impulse: float
+    relative_speed: float

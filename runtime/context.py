@@ -1,0 +1,46 @@
+"""What a skill or a world function sees when it runs: the world, the robot it runs on, time in state."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .world.field import Field, Region
+from .world.types import RobotId, RobotState, WorldState
+
+
+@dataclass(slots=True)
+class Context:
+    world: WorldState
+    field: Field
+    regions: dict[str, Region]
+    me: RobotId
+    entered_at: float = 0.0  # world time when the active state was entered
+    busy: bool = True  # the active skill's busy flag b (``done`` is ``not busy``)
+
+    @property
+    def elapsed(self) -> float:
+        return self.world.t - self.entered_at
+
+    @property
+    def robot(self) -> RobotState:
+        return self.world.robots[self.me]
+
+    def position(self, who: RobotId) -> tuple[float, float]:
+        r = self.world.robots[who]
+        return (r.x, r.y)
+
+    def teammates(self) -> list[RobotId]:
+        return [k for k in self.world.robots if k.team == self.me.team and k != self.me]
+
+    def opponents(self) -> list[RobotId]:
+        return [k for k in self.world.robots if k.team != self.me.team]
+
+    def nearest(self, candidates: list[RobotId], x: float, y: float) -> RobotId | None:
+        best, best_d = None, math.inf
+        for k in candidates:
+            r = self.world.robots[k]
+            d = math.hypot(r.x - x, r.y - y)
+            if d < best_d:
+                best, best_d = k, d
+        return best

@@ -1,0 +1,182 @@
+"""Built-in world functions of the language: entities, regions, predicates and quantities.
+
+Each is registered with its signature in the one registry (tactic_dsl.registry) and called by the
+runtime as ``impl(ctx, **args)``: points are (x, y) tuples in metres, robots are RobotId, regions
+are runtime.world.field regions.
+"""
+
+from __future__ import annotations
+
+import math
+
+from tactic_dsl.registry import Param, function, predicate
+
+from .context import Context
+from .world.field import REGION_NAMES, Region
+from .world.types import RobotId
+
+Point = tuple[float, float]
+
+# ---- entities ------------------------------------------------------------------------------
+
+
+@function("ball", returns="point", doc="The ball's position.")
+def ball(ctx: Context) -> Point:
+    return (ctx.world.ball.x, ctx.world.ball.y)
+
+
+@function("self", returns="robot", doc="The robot this tactic runs on.")
+def self_(ctx: Context) -> RobotId:
+    return ctx.me
+
+
+@function("nearest_teammate", returns="robot",
+          doc="The teammate nearest to this robot (this robot itself when it has no teammate).")
+def nearest_teammate(ctx: Context) -> RobotId:
+    me = ctx.robot
+    return ctx.nearest(ctx.teammates(), me.x, me.y) or ctx.me
+
+
+@function("nearest_opponent", returns="robot",
+          doc="The opponent nearest to this robot (this robot itself when there is no opponent).")
+def nearest_opponent(ctx: Context) -> RobotId:
+    me = ctx.robot
+    return ctx.nearest(ctx.opponents(), me.x, me.y) or ctx.me
+
+
+@function("opponent_nearest_ball", returns="robot", doc="The opponent nearest to the ball.")
+def opponent_nearest_ball(ctx: Context) -> RobotId:
+    b = ctx.world.ball
+    return ctx.nearest(ctx.opponents(), b.x, b.y) or ctx.me
+
+
+@function("robot", returns="robot", params=[Param("id", "number", doc="shirt number of our robot")],
+          doc="Our robot with the given shirt number.")
+def robot(ctx: Context, id: float) -> RobotId:
+    return RobotId(ctx.me.team, int(id))
+
+
+@function("opponent", returns="robot", params=[Param("id", "number", doc="shirt number of the opponent")],
+          doc="The opponent robot with the given shirt number.")
+def opponent(ctx: Context, id: float) -> RobotId:
+    return RobotId("yellow" if ctx.me.team == "blue" else "blue", int(id))
+
+
+def _region_function(name: str) -> None:
+    def impl(ctx: Context) -> Region:
+        return ctx.regions[name]
+
+    impl.__name__ = name
+    doc = name.replace("_", " ")
+    function(name, returns="region", doc=f"The {doc} (as a point: {_ANCHORS.get(name, 'its centre')}).")(impl)
+
+
+_ANCHORS = {
+    "own_goal": "the centre of our goal line", "opponent_goal": "the centre of their goal line",
+    "own_defense_area": "the centre of our goal line", "opponent_defense_area": "the centre of their goal line",
+}
+for _name in REGION_NAMES:
+    _region_function(_name)
+
+# ---- predicates -----------------------------------------------------------------------------
+
+
+@predicate("has_ball", params=[Param("who", "robot", default="self")],
+           doc="The robot holds the ball at its dribbler (break-beam).")
+def has_ball(ctx: Context, who: RobotId) -> bool:
+    r = ctx.world.robots.get(who)
+    return bool(r and r.has_ball)
+
+
+@predicate("ball_in", params=[Param("region", "region")], doc="The ball is inside the region.")
+def ball_in(ctx: Context, region: Region) -> bool:
+    b = ctx.world.ball
+    return region.contains(b.x, b.y)
+
+
+@predicate("inside", params=[Param("what", "point"), Param("region", "region")],
+           doc="A point (or robot) is inside the region.")
+def inside(ctx: Context, what: Point, region: Region) -> bool:
+    return region.contains(what[0], what[1])
+
+
+@predicate("aimed_at", params=[Param("target", "point"), Param("tolerance", "angle", default="5 deg"),
+                               Param("who", "robot", default="self")],
+           doc="The robot's heading points at the target within the tolerance.")
+def aimed_at(ctx: Context, target: Point, tolerance: float, who: RobotId) -> bool:
+    return abs(_heading_error(ctx, who, target)) <= tolerance
+
+
+@predicate("clear_path", params=[Param("start", "point"), Param("end", "point"),
+                                 Param("margin", "length", default="0.12 m")],
+           doc="No robot other than one at the start or end lies within the margin of the segment.")
+def clear_path(ctx: Context, start: Point, end: Point, margin: float) -> bool:
+    (x0, y0), (x1, y1) = start, end
+    dx, dy = x1 - x0, y1 - y0
+    n2 = dx * dx + dy * dy
+    for r in ctx.world.robots.values():
+        if math.hypot(r.x - x0, r.y - y0) < 0.1 or math.hypot(r.x - x1, r.y - y1) < 0.1:
+            continue
+        u = 0.0 if n2 == 0 else max(0.0, min(1.0, ((r.x - x0) * dx + (r.y - y0) * dy) / n2))
+        if math.hypot(r.x - (x0 + u * dx), r.y - (y0 + u * dy)) < margin + 0.09:
+            return False
+    return True
+
+
+# ---- quantities ------------------------------------------------------------------------------
+
+
+@function("distance", returns="length", params=[Param("a", "point"), Param("b", "point")],
+          doc="Distance between two points (robots count as their centre).")
+def distance(ctx: Context, a: Point, b: Point) -> float:
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+@function("ball_speed", returns="speed", doc="The ball's speed.")
+def ball_speed(ctx: Context) -> float:
+    b = ctx.world.ball
+    return math.hypot(b.vx, b.vy)
+
+
+@function("speed", returns="speed", params=[Param("who", "robot", default="self")], doc="A robot's speed.")
+def speed(ctx: Context, who: RobotId) -> float:
+    r = ctx.world.robots[who]
+    return math.hypot(r.vx, r.vy)
+
+
+@function("orientation", returns="angle", params=[Param("who", "robot", default="self")],
+          doc="A robot's heading, counter-clockwise from +x (toward the opponent goal).")
+def orientation(ctx: Context, who: RobotId) -> float:
+    return ctx.world.robots[who].theta
+
+
+@function("heading_error", returns="angle", params=[Param("target", "point"), Param("who", "robot", default="self")],
+          doc="Signed angle from the robot's heading to the direction of the target.")
+def heading_error(ctx: Context, target: Point, who: RobotId) -> float:
+    return _heading_error(ctx, who, target)
+
+
+@function("elapsed", returns="duration", doc="Time spent in the active state.")
+def elapsed(ctx: Context) -> float:
+    return ctx.elapsed
+
+
+@function("time", returns="duration", doc="World time since the start of the run.")
+def time(ctx: Context) -> float:
+    return ctx.world.t
+
+
+@function("x", returns="length", params=[Param("p", "point")], doc="x coordinate (toward the opponent goal).")
+def x(ctx: Context, p: Point) -> float:
+    return p[0]
+
+
+@function("y", returns="length", params=[Param("p", "point")], doc="y coordinate (to the left).")
+def y(ctx: Context, p: Point) -> float:
+    return p[1]
+
+
+def _heading_error(ctx: Context, who: RobotId, target: Point) -> float:
+    r = ctx.world.robots[who]
+    want = math.atan2(target[1] - r.y, target[0] - r.x)
+    return (want - r.theta + math.pi) % (2 * math.pi) - math.pi

@@ -1,0 +1,708 @@
+"""Check passes over the syntax tree, each a plain function; together they produce the compiled model.
+
+Order (see ``compiler.compile_loaded``): collect names -> check and lower skills, tactics, plays,
+scenes -> graph checks on the lowered tactics. Every pass appends to the same Diagnostics and goes on.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from . import model as m
+from . import syntax as ast
+from . import units
+from .diagnostics import Diagnostics, Span, did_you_mean
+from .exprs import Scope, check_expr, default_expr, expect_type, fold, signature_text
+from .loader import Loaded
+from .registry import Registry, SkillSig
+from .types import BOOL, NUMBER, POINT, REGION, TYPE_NAMES, VType
+
+DURATION = VType("scalar", units.TIME)
+ANGLE = VType("scalar", units.ANGLE)
+SPEED = VType("scalar", units.SPEED)
+LENGTH = VType("scalar", units.LENGTH)
+
+
+@dataclass
+class Symbols:
+    """Every declaration of the loaded files, by name, and which file may see which."""
+
+    skills: dict[str, tuple[str, ast.SkillDef]] = field(default_factory=dict)
+    tactics: dict[str, tuple[str, ast.TacticDecl]] = field(default_factory=dict)
+    plays: dict[str, tuple[str, ast.PlayDecl]] = field(default_factory=dict)
+    scenes: dict[str, tuple[str, ast.SceneDecl]] = field(default_factory=dict)
+    visible: dict[str, set[str]] = field(default_factory=dict)  # file -> files whose names it sees
+
+
+def collect_names(loaded: Loaded, diags: Diagnostics) -> Symbols:
+    """Pass 1: gather declarations, report duplicates across the whole set of files."""
+    sym = Symbols()
+    for file, mod in loaded.modules.items():
+        seen: dict[str, Span] = {}
+        for kind, items in (("skill", mod.skills), ("tactic", mod.tactics), ("play", mod.plays),
+                            ("scene", mod.scenes)):
+            table = getattr(sym, kind + "s")
+            for it in items:
+                name, span = it.name, it.name_span
+                if name in table or name in seen:
+                    prev_file = table[name][0] if name in table else file
+                    prev = table[name][1].name_span if name in table else seen[name]
+                    diags.error("E011", f"`{name}` is declared twice (first at {prev_file}:{prev.line}:{prev.column})",
+                                span, "rename one of them")
+                    continue
+                seen[name] = span
+                table[name] = (file, it)
+    for file in loaded.modules:
+        vis, stack = {file}, [file]
+        while stack:
+            for dep in loaded.imports.get(stack.pop(), []):
+                if dep not in vis:
+                    vis.add(dep)
+                    stack.append(dep)
+        sym.visible[file] = vis
+    return sym
+
+
+def _lookup(table: dict[str, tuple[str, object]], name: str, file: str, sym: Symbols) -> object | None:
+    hit = table.get(name)
+    if hit is None or hit[0] not in sym.visible.get(file, {file}):
+        return None
+    return hit[1]
+
+
+def _not_visible_hint(table: dict[str, tuple[str, object]], name: str, file: str, sym: Symbols) -> str | None:
+    hit = table.get(name)
+    if hit is not None and hit[0] not in sym.visible.get(file, {file}):
+        return f'it is declared in {hit[0]}: add `use "{_rel(file, hit[0])}"` at the top of this file'
+    return None
+
+
+def _rel(frm: str, to: str) -> str:
+    import os
+
+    return os.path.relpath(to, os.path.dirname(frm) or ".")
+
+
+# ---- parameters and arguments -------------------------------------------------------------
+
+
+def check_params(params: list[ast.ParamDecl], registry: Registry, diags: Diagnostics) -> tuple[
+        list[m.ParamSpec], dict[str, VType]]:
+    specs: list[m.ParamSpec] = []
+    types: dict[str, VType] = {}
+    for p in params:
+        if p.name in types:
+            diags.error("E011", f"parameter `{p.name}` is declared twice", p.name_span)
+            continue
+        t = TYPE_NAMES.get(p.type_name)
+        if t is None:
+            diags.error("E010", f"unknown type `{p.type_name}`", p.type_span,
+                        did_you_mean(p.type_name, TYPE_NAMES) or f"types: {', '.join(TYPE_NAMES)}")
+            continue
+        default = None
+        if p.default is not None:
+            got = check_expr(p.default, Scope(registry, where="in a parameter default"), diags)
+            if got is not None and expect_type(t, got[0], p.default.span, f"default of `{p.name}`", diags):
+                default = got[1]
+        types[p.name] = t
+        specs.append(m.ParamSpec(name=p.name, type=p.type_name, default=default))
+    return specs, types
+
+
+_DISTS = ("uniform", "normal", "choice")
+
+
+def check_sample(d: ast.Dist, want: VType, scope: Scope, what: str, diags: Diagnostics) -> m.Sample | None:
+    if d.name not in _DISTS:
+        diags.error("E010", f"unknown distribution `{d.name}`", d.name_span,
+                    did_you_mean(d.name, _DISTS) or "use uniform(a, b), uniform(region), normal(mean, sd) or "
+                    "choice(a, b, ...)")
+        return None
+    typed = [check_expr(a, scope, diags) for a in d.args]
+    if any(t is None for t in typed):
+        return None
+    ts = [t for t in typed if t is not None]
+    if d.name == "uniform" and len(ts) == 1:
+        if ts[0][0] != REGION:
+            diags.error("E015", f"uniform with one argument samples a region, this is {ts[0][0].describe()}",
+                        d.args[0].span, "write `uniform(low, high)` for numbers, `uniform(opponent_goal_mouth)` "
+                        "for a place")
+            return None
+        if not want.accepts(POINT):
+            diags.error("E015", f"{what} must be {want.describe()}, but uniform(region) gives a point", d.span)
+            return None
+        return m.Sample(dist="uniform_in", args=[ts[0][1]])
+    if d.name in ("uniform", "normal"):
+        if len(ts) != 2:
+            form = "uniform(low, high) or uniform(region)" if d.name == "uniform" else "normal(mean, sd)"
+            diags.error("E013", f"`{d.name}` takes 2 arguments, got {len(ts)}", d.span, f"write {form}")
+            return None
+        (ta, ea), (tb, eb) = ts
+        if d.name == "uniform":
+            for node, t in ((d.args[0], ta), (d.args[1], tb)):
+                if not expect_type(want, t, node.span, f"bound of `{what}`", diags):
+                    return None
+        else:
+            if not expect_type(want, ta, d.args[0].span, f"mean of {what}", diags):
+                return None
+            sd_want = LENGTH if want.kind == "point" else want
+            if not expect_type(sd_want, tb, d.args[1].span, "standard deviation", diags):
+                return None
+            sd = fold(eb)
+            if isinstance(sd, float) and sd < 0:
+                diags.error("E017", "a standard deviation cannot be negative", d.args[1].span)
+                return None
+        return m.Sample(dist=d.name, args=[ea, eb])  # type: ignore[arg-type]
+    if not ts:
+        diags.error("E013", "`choice` needs at least one option", d.span, "write choice(a, b, ...)")
+        return None
+    for node, (t, _) in zip(d.args, ts, strict=True):
+        if not expect_type(want, t, node.span, f"option of {what}", diags):
+            return None
+    return m.Sample(dist="choice", args=[e for _, e in ts])
+
+
+def check_skill_args(sig: SkillSig, args: list[ast.Arg], scope: Scope, call_span: Span, diags: Diagnostics,
+                     base: dict[str, m.Value | m.Sample] | None = None, require: bool = True,
+                     ) -> dict[str, m.Value | m.Sample] | None:
+    """Check named arguments against a skill signature; returns given arguments (base overridden)."""
+    got: dict[str, m.Value | m.Sample] = dict(base or {})
+    given_here: set[str] = set()
+    ok = True
+    for a in args:
+        p = sig.param(a.name)
+        if p is None:
+            diags.error("E012", f"`{sig.name}` has no parameter `{a.name}`", a.name_span,
+                        did_you_mean(a.name, [q.name for q in sig.params])
+                        or f"signature: {signature_text(sig.name, sig.params)}")
+            ok = False
+            continue
+        if a.name in given_here:
+            diags.error("E014", f"argument `{a.name}` given twice", a.name_span, "keep one of them")
+            ok = False
+            continue
+        given_here.add(a.name)
+        if a.sampled:
+            assert isinstance(a.value, ast.Dist)
+            if not p.sampled:
+                diags.error("E015", f"`{a.name}` of `{sig.name}` cannot be sampled", a.span,
+                            f"give a value: `{a.name} = ...`")
+                ok = False
+                continue
+            s = check_sample(a.value, p.vtype, scope, f"`{a.name}`", diags)
+            if s is None:
+                ok = False
+                continue
+            got[a.name] = s
+        else:
+            assert isinstance(a.value, ast.Expr)
+            t = check_expr(a.value, scope, diags)
+            if t is None or not expect_type(p.vtype, t[0], a.value.span, f"`{a.name}` of `{sig.name}`", diags):
+                ok = False
+                continue
+            got[a.name] = m.Value(expr=t[1])
+    if require:
+        missing = [p.name for p in sig.params if p.required and p.name not in got]
+        if missing and ok:
+            diags.error("E013", f"`{sig.name}` needs {', '.join(f'`{n}`' for n in missing)}", call_span,
+                        f"signature: {signature_text(sig.name, sig.params)}")
+            ok = False
+    return got if ok else None
+
+
+def complete_call(sig: SkillSig, given: dict[str, m.Value | m.Sample], registry: Registry, alias: str | None
+                  ) -> m.SkillCall:
+    """Fill defaults so the runtime needs no registry lookup for them."""
+    args: dict[str, m.Value | m.Sample | None] = {}
+    for p in sig.params:
+        if p.name in given:
+            args[p.name] = given[p.name]
+        elif p.default is not None:
+            args[p.name] = m.Value(expr=default_expr(p, registry))
+        else:
+            args[p.name] = None
+    return m.SkillCall(skill=sig.name, alias=alias, args=args)  # type: ignore[arg-type]
+
+
+# ---- skills (aliases) ---------------------------------------------------------------------
+
+
+@dataclass
+class SkillAlias:
+    sig: SkillSig
+    args: dict[str, m.Value | m.Sample]
+
+
+def check_skill_defs(sym: Symbols, registry: Registry, diags: Diagnostics) -> dict[str, SkillAlias]:
+    out: dict[str, SkillAlias] = {}
+    for name, (_file, sd) in sym.skills.items():
+        if name in registry.skills:
+            diags.error("E011", f"`{name}` is already a primitive skill", sd.name_span, "choose another name")
+            continue
+        sig = registry.skills.get(sd.primitive)
+        if sig is None:
+            diags.error("E010", f"unknown skill `{sd.primitive}`", sd.primitive_span,
+                        did_you_mean(sd.primitive, registry.skills)
+                        or "a configured skill is built from a primitive skill (see docs/skills.md)")
+            continue
+        args = check_skill_args(sig, sd.args, Scope(registry, where="in a skill definition"), sd.span, diags,
+                                require=False)
+        if args is not None:
+            out[name] = SkillAlias(sig, args)
+    return out
+
+
+# ---- tactics ---------------------------------------------------------------------------------
+
+
+def check_tactic(file: str, source: str, t: ast.TacticDecl, sym: Symbols, aliases: dict[str, SkillAlias], registry: Registry,
+                 diags: Diagnostics) -> m.Tactic | None:
+    n_errors = len(diags.errors)
+    params, ptypes = check_params(t.params, registry, diags)
+    names: dict[str, Span] = {}
+    for decl in [*t.states, *t.terminals]:
+        if decl.name in names:
+            prev = names[decl.name]
+            diags.error("E011", f"state `{decl.name}` is declared twice (first at line {prev.line})", decl.name_span,
+                        "rename one of them")
+        else:
+            names[decl.name] = decl.name_span
+    if not t.starts:
+        diags.error("E030", f"tactic `{t.name}` has no start state", t.name_span,
+                    f"add `start {t.states[0].name}`" if t.states else "add a state and `start NAME`")
+    for extra in t.starts[1:]:
+        diags.error("E032", "a tactic has one start state", extra.span, "remove all but one `start` line")
+    start = t.starts[0].name if t.starts else ""
+    if t.starts and start not in names:
+        diags.error("E031", f"start state `{start}` is not a state of `{t.name}`", t.starts[0].span,
+                    did_you_mean(start, names) or "declare it with `state NAME = Skill(...)`")
+    states: list[m.State] = []
+    for st in t.states:
+        states.append(_check_state(file, source, st, names, ptypes, params, sym, aliases, registry, diags))
+    for term in t.terminals:
+        states.append(m.State(name=term.name, kind=term.kind, line=term.span.line))  # type: ignore[arg-type]
+    if len(diags.errors) > n_errors:
+        return None
+    tactic = m.Tactic(name=t.name, params=params, start=start, states=states, file=file, line=t.span.line)
+    graph_checks(tactic, t, diags)
+    return tactic
+
+
+def _check_state(file: str, source: str, st: ast.StateDecl, names: dict[str, Span], ptypes: dict[str, VType],
+                 params: list[m.ParamSpec], sym: Symbols, aliases: dict[str, SkillAlias], registry: Registry,
+                 diags: Diagnostics) -> m.State:
+    scope = Scope(registry, ptypes, allow_done=False, where="in a skill argument")
+    call = None
+    alias = aliases.get(st.skill) if _lookup(sym.skills, st.skill, file, sym) else None  # type: ignore[arg-type]
+    sig = registry.skills.get(st.skill) or (alias.sig if alias else None)
+    if sig is None:
+        if st.skill in registry.functions:
+            hint = f"`{st.skill}` is a predicate or quantity; states run skills"
+        elif st.skill in sym.tactics:
+            hint = "a state runs a skill; tactics are put on robots by plays and scenes"
+        else:
+            hint = (_not_visible_hint(sym.skills, st.skill, file, sym)  # type: ignore[arg-type]
+                    or did_you_mean(st.skill, list(registry.skills) + list(aliases)) or "see docs/skills.md")
+        diags.error("E010", f"unknown skill `{st.skill}`", st.skill_span, hint)
+    else:
+        got = check_skill_args(sig, st.args, scope, st.span, diags, base=alias.args if alias else None)
+        if got is not None:
+            call = complete_call(sig, got, registry, st.skill if alias else None)
+    clauses = []
+    cscope = Scope(registry, ptypes, allow_done=True, where="here")
+    defaults = {p.name: fold(p.default) for p in params if p.default is not None}
+    for c in st.clauses:
+        cl = _check_clause(c, cscope, names, defaults, source, diags)
+        if cl is not None:
+            clauses.append(cl)
+    return m.State(name=st.name, call=call, clauses=clauses, line=st.span.line)
+
+
+def _check_clause(c: ast.ClauseNode, scope: Scope, names: dict[str, Span],
+                  defaults: dict[str, float | bool | tuple[float, float] | None], source: str, diags: Diagnostics
+                  ) -> m.Clause | None:
+    ok = True
+    cond: m.Expr | None
+    if c.kind == "otherwise":
+        cond = m.BoolConst(value=True)
+    elif c.kind == "after":
+        assert c.condition is not None
+        t = check_expr(c.condition, scope, diags)
+        cond = None
+        if t is not None and expect_type(DURATION, t[0], c.condition.span, "`after`", diags):
+            cond = m.Compare(op=">=", left=m.Call(func="elapsed"), right=t[1])
+    else:
+        assert c.condition is not None
+        t = check_expr(c.condition, scope, diags)
+        cond = None
+        if t is not None:
+            if t[0] != BOOL:
+                hint = "for time in the state write `after 2 s -> next`" if t[0] == DURATION else (
+                    "compare it, like `... < 0.5 m`")
+                diags.error("E015", f"a `when` clause needs a condition, this is {t[0].describe()}",
+                            c.condition.span, hint)
+            else:
+                cond = t[1]
+    branches = []
+    probs: list[float | None] = []
+    for b in c.branches:
+        if b.target not in names:
+            diags.error("E010", f"unknown state `{b.target}`", b.target_span,
+                        did_you_mean(b.target, names) or "declare it with `state NAME = Skill(...)`, "
+                        "`success state NAME` or `failure state NAME`")
+            ok = False
+        if b.probability is None:
+            p_expr: m.Expr | None = m.Num(value=1.0)
+            probs.append(1.0)
+        else:
+            pt = check_expr(b.probability, Scope(scope.registry, scope.params, where="in a probability"), diags)
+            p_expr = None
+            if pt is not None:
+                if pt[0] != NUMBER:
+                    diags.error("E015" if pt[0].kind != "scalar" else "E016",
+                                f"a probability is a plain number, this is {pt[0].describe()}", b.probability.span)
+                else:
+                    p_expr = pt[1]
+                    v = fold(pt[1], defaults)  # type: ignore[arg-type]
+                    if isinstance(v, float) and not (0.0 <= v <= 1.0):
+                        via = "" if fold(pt[1]) is not None else " (with the parameters' defaults)"
+                        diags.error("E020", f"probability {v:g}{via} is outside [0, 1]", b.probability.span,
+                                    "write a number between 0 and 1")
+                        p_expr = None
+                    probs.append(v if isinstance(v, float) else None)
+        if p_expr is None:
+            ok = False
+        else:
+            branches.append(m.Branch(probability=p_expr, target=b.target))
+    if ok and len(c.branches) > 1 and all(p is not None for p in probs):
+        total = math.fsum(p for p in probs if p is not None)
+        if abs(total - 1.0) > 1e-9:
+            diags.error("E021", f"the probabilities of this clause sum to {total:g}, not 1", c.span,
+                        "make the branches' probabilities add up to 1")
+            ok = False
+    if not ok or cond is None:
+        return None
+    return m.Clause(condition=cond, branches=branches, text=_clause_text(c, source), line=c.span.line)
+
+
+def _clause_text(c: ast.ClauseNode, source: str) -> str:
+    if c.condition is None:
+        return c.kind
+    text = " ".join(source[c.condition.span.start:c.condition.span.end].split())
+    return f"after {text}" if c.kind == "after" else text
+
+
+def source_text(e: ast.Expr, source: str) -> str:
+    return " ".join(source[e.span.start:e.span.end].split())
+
+
+def graph_checks(tactic: m.Tactic, decl: ast.TacticDecl, diags: Diagnostics) -> None:
+    """Warnings about the automaton's shape: unreachable states, dead ends, clauses that never fire."""
+    spans = {s.name: s.name_span for s in decl.states} | {s.name: s.name_span for s in decl.terminals}
+    reach, stack = {tactic.start}, [tactic.start]
+    by_name = {s.name: s for s in tactic.states}
+    while stack:
+        s = by_name.get(stack.pop())
+        if s is None:
+            continue
+        for c in s.clauses:
+            for b in c.branches:
+                if b.target not in reach:
+                    reach.add(b.target)
+                    stack.append(b.target)
+    for s in tactic.states:
+        if s.name not in reach:
+            diags.warning("W100", f"state `{s.name}` can never be reached from `{tactic.start}`", spans[s.name],
+                          "add a clause leading to it, or remove it")
+    for st in decl.states:
+        if not st.clauses:
+            diags.warning("W101", f"state `{st.name}` has no way out: the tactic stays in it forever",
+                          st.name_span, "add a clause like `when done -> next_state`, or make it a "
+                          "`success state` / `failure state`")
+        for i, c in enumerate(st.clauses[:-1]):
+            if _unconditional(c):
+                nxt = st.clauses[i + 1]
+                diags.warning("W102", "this clause never fires: an earlier clause always holds", nxt.span,
+                              f"the clause at line {c.span.line} is unconditional; move it last")
+                break
+
+
+def _unconditional(c: ast.ClauseNode) -> bool:
+    if c.kind == "otherwise":
+        return True
+    if c.kind == "when" and isinstance(c.condition, ast.BoolLit) and c.condition.value:
+        return True
+    return c.kind == "after" and isinstance(c.condition, ast.Quantity) and c.condition.value <= 0
+
+
+# ---- plays -----------------------------------------------------------------------------------
+
+
+def check_tactic_args(file: str, tactic_name: str, tspan: Span, args: list[ast.Arg], scope: Scope, sym: Symbols,
+                      registry: Registry, diags: Diagnostics, what: str = "tactic") -> dict[str, m.Expr] | None:
+    decl = _lookup(sym.tactics, tactic_name, file, sym)  # type: ignore[arg-type]
+    if decl is None:
+        diags.error("E010", f"unknown tactic `{tactic_name}`", tspan,
+                    _not_visible_hint(sym.tactics, tactic_name, file, sym)  # type: ignore[arg-type]
+                    or did_you_mean(tactic_name, sym.tactics) or "declare it with `tactic NAME { ... }`")
+        return None
+    assert isinstance(decl, ast.TacticDecl)
+    ptypes = {p.name: TYPE_NAMES.get(p.type_name) for p in decl.params}
+    out: dict[str, m.Expr] = {}
+    ok = True
+    for a in args:
+        if a.name not in ptypes:
+            diags.error("E012", f"tactic `{tactic_name}` has no parameter `{a.name}`", a.name_span,
+                        did_you_mean(a.name, ptypes) or (
+                            "parameters: " + ", ".join(ptypes) if ptypes else "it takes no parameters"))
+            ok = False
+            continue
+        if a.name in out:
+            diags.error("E014", f"argument `{a.name}` given twice", a.name_span)
+            ok = False
+            continue
+        if a.sampled:
+            diags.error("E015", "a tactic's arguments are values, not distributions", a.span,
+                        "sample inside the tactic's states instead")
+            ok = False
+            continue
+        assert isinstance(a.value, ast.Expr)
+        t = check_expr(a.value, scope, diags)
+        want = ptypes[a.name]
+        if t is None or want is None or not expect_type(want, t[0], a.value.span, f"`{a.name}`", diags):
+            ok = False
+            continue
+        out[a.name] = t[1]
+    for p in decl.params:
+        if p.default is None and p.name not in out and ok:
+            diags.error("E013", f"tactic `{tactic_name}` needs the argument `{p.name}`", tspan)
+            ok = False
+    return out if ok else None
+
+
+def check_play(file: str, p: ast.PlayDecl, sym: Symbols, registry: Registry, diags: Diagnostics) -> m.Play | None:
+    n = len(diags.errors)
+    params, ptypes = check_params(p.params, registry, diags)
+    scope = Scope(registry, ptypes, where="in a play")
+    roles: list[m.Role] = []
+    names: set[str] = set()
+    pinned: dict[int, str] = {}
+    for r in p.roles:
+        if r.name in names:
+            diags.error("E011", f"role `{r.name}` is declared twice", r.name_span)
+        names.add(r.name)
+        if r.robot is not None:
+            if r.robot in pinned:
+                diags.error("E011", f"robot {r.robot} is already given the role `{pinned[r.robot]}`", r.span)
+            pinned[r.robot] = r.name
+        args = check_tactic_args(file, r.tactic, r.tactic_span, r.args, scope, sym, registry, diags)
+        if args is not None:
+            roles.append(m.Role(name=r.name, tactic=r.tactic, args=args, robot=r.robot))
+    if not p.roles:
+        diags.error("E013", f"play `{p.name}` has no roles", p.name_span,
+                    "add `role NAME = tactic(...) on robot N`")
+    if len(diags.errors) > n:
+        return None
+    return m.Play(name=p.name, params=params, roles=roles, file=file, line=p.span.line)
+
+
+# ---- scenes ----------------------------------------------------------------------------------
+
+
+def _const(e: ast.Expr, want: VType, what: str, registry: Registry, diags: Diagnostics
+           ) -> float | tuple[float, float] | None:
+    t = check_expr(e, Scope(registry, where="in a scene's placement"), diags)
+    if t is None or not expect_type(want, t[0], e.span, what, diags):
+        return None
+    v = fold(t[1])
+    if v is None or isinstance(v, bool):
+        diags.error("E040", f"{what} must be a constant", e.span, "write numbers with units, like `(1 m, 0 m)`")
+        return None
+    if isinstance(v, tuple) and not all(math.isfinite(c) for c in v) or isinstance(v, float) and not math.isfinite(v):
+        diags.error("E017", f"{what} is not a finite number", e.span)
+        return None
+    return v
+
+
+_SPEC_FIELDS = {
+    "max_speed": SPEED, "max_accel": VType("scalar", units.ACCEL), "max_decel": VType("scalar", units.ACCEL),
+    "max_angular_speed": VType("scalar", units.ANGULAR_SPEED),
+    "max_angular_accel": VType("scalar", units.ANGULAR_ACCEL), "max_kick_speed": SPEED, "max_chip_speed": SPEED,
+    "radius": LENGTH, "mass": NUMBER,
+}
+
+
+def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry: Registry, diags: Diagnostics) -> m.Scene | None:
+    n = len(diags.errors)
+    for kind, span in s.repeated:
+        diags.error("E040", f"`{kind}` is given twice in scene `{s.name}`", span, "keep one")
+    fields: dict[str, object] = {"name": s.name, "file": file, "line": s.span.line if s.span else 0}
+    if s.division is not None:
+        div, dspan = s.division
+        if div not in ("A", "B"):
+            diags.error("E040", f"unknown division `{div}`", dspan, "write `division A` or `division B`")
+        else:
+            fields["division"] = div
+    if s.ball is not None:
+        pos, vel, _ = s.ball
+        p = _const(pos, POINT, "the ball's position", registry, diags)
+        if p is not None:
+            fields["ball"] = p
+        if vel is not None:
+            v = _velocity_pair(vel, registry, diags)
+            if v is not None:
+                fields["ball_velocity"] = v
+    placements = []
+    seen: set[tuple[bool, int]] = set()
+    for r in s.robots:
+        key = (r.opponent, r.id)
+        if key in seen:
+            diags.error("E040", f"{'opponent' if r.opponent else 'robot'} {r.id} is placed twice", r.span)
+            continue
+        seen.add(key)
+        pl = _placement(file, r, sym, registry, diags)
+        if pl is not None:
+            placements.append(pl)
+    fields["robots"] = placements
+    if s.play is not None:
+        ourrobots = [r for r in s.robots if not r.opponent]
+        if any(r.behaviour is not None for r in ourrobots):
+            diags.error("E040", "a scene either runs a play or gives our robots tactics, not both", s.play.span)
+        play = _lookup(sym.plays, s.play.tactic, file, sym)  # type: ignore[arg-type]
+        if play is None:
+            diags.error("E010", f"unknown play `{s.play.tactic}`", s.play.tactic_span,
+                        _not_visible_hint(sym.plays, s.play.tactic, file, sym)  # type: ignore[arg-type]
+                        or did_you_mean(s.play.tactic, sym.plays) or "declare it with `play NAME { ... }`")
+        else:
+            assert isinstance(play, ast.PlayDecl)
+            ptypes = {p.name: TYPE_NAMES[p.type_name] for p in play.params if p.type_name in TYPE_NAMES}
+            args: dict[str, m.Expr] = {}
+            for a in s.play.args:
+                if a.name not in ptypes:
+                    diags.error("E012", f"play `{play.name}` has no parameter `{a.name}`", a.name_span,
+                                did_you_mean(a.name, ptypes))
+                    continue
+                if a.sampled or not isinstance(a.value, ast.Expr):
+                    diags.error("E015", "a play's arguments are values, not distributions", a.span)
+                    continue
+                t = check_expr(a.value, Scope(registry, where="in a scene"), diags)
+                if t is not None and expect_type(ptypes[a.name], t[0], a.value.span, f"`{a.name}`", diags):
+                    args[a.name] = t[1]
+            fields["play"] = m.Runs(tactic=play.name, args=args)
+            pins = [r.robot for r in play.roles if r.robot is not None]
+            ours = {r.id for r in ourrobots}
+            for pin in pins:
+                if pin not in ours:
+                    diags.error("E040", f"play `{play.name}` puts a role on robot {pin}, which the scene does not "
+                                "place", s.play.span, f"add `robot {pin} at (x, y)`")
+            if len(play.roles) > len(ours):
+                diags.error("E040", f"play `{play.name}` has {len(play.roles)} roles but the scene places "
+                            f"{len(ours)} of our robots", s.play.span)
+    if s.seed is not None:
+        fields["seed"] = s.seed[0]
+    if s.duration is not None:
+        d = _const(s.duration, DURATION, "the duration", registry, diags)
+        if isinstance(d, float):
+            if d <= 0:
+                diags.error("E017", "the duration must be positive", s.duration.span)
+            fields["duration"] = d
+    cond_scope = Scope(registry, where="in a scene condition")
+    if s.goal is not None:
+        t = check_expr(s.goal, cond_scope, diags)
+        if t is not None and expect_type(BOOL, t[0], s.goal.span, "the goal", diags):
+            fields["goal"] = t[1]
+            fields["goal_text"] = source_text(s.goal, source)
+    spec: dict[str, float] = {}
+    for a in s.spec:
+        want = _SPEC_FIELDS.get(a.name)
+        if want is None:
+            diags.error("E012", f"unknown robot spec field `{a.name}`", a.name_span,
+                        did_you_mean(a.name, _SPEC_FIELDS) or f"fields: {', '.join(_SPEC_FIELDS)}")
+            continue
+        if a.sampled or not isinstance(a.value, ast.Expr):
+            diags.error("E015", "spec values are constants", a.span)
+            continue
+        v = _const(a.value, want, f"`{a.name}`", registry, diags)
+        if isinstance(v, float):
+            if v <= 0:
+                diags.error("E017", f"`{a.name}` must be positive", a.value.span)
+            spec[a.name] = v
+    fields["spec"] = spec
+    expects = []
+    for e in s.expects:
+        ex = _expectation(e, cond_scope, registry, source, diags)
+        if ex is not None:
+            expects.append(ex)
+    fields["expects"] = expects
+    if not any(not r.opponent for r in s.robots):
+        diags.error("E040", f"scene `{s.name}` places none of our robots", s.name_span,
+                    "add `robot 0 at (x, y) runs TACTIC()`")
+    if len(diags.errors) > n:
+        return None
+    return m.Scene.model_validate(fields)
+
+
+def _velocity_pair(e: ast.Expr, registry: Registry, diags: Diagnostics) -> tuple[float, float] | None:
+    if not isinstance(e, ast.PointLit):
+        diags.error("E015", "a velocity is written `(vx, vy)` with speeds, like `(1 m/s, 0 m/s)`", e.span)
+        return None
+    vx = _const(e.x, SPEED, "a velocity component", registry, diags)
+    vy = _const(e.y, SPEED, "a velocity component", registry, diags)
+    if isinstance(vx, float) and isinstance(vy, float):
+        return (vx, vy)
+    return None
+
+
+def _placement(file: str, r: ast.RobotPlace, sym: Symbols, registry: Registry, diags: Diagnostics
+               ) -> m.Placement | None:
+    pos = _const(r.position, POINT, "a robot's position", registry, diags)
+    theta = _const(r.facing, ANGLE, "a heading", registry, diags) if r.facing is not None else 0.0
+    vel = _velocity_pair(r.moving, registry, diags) if r.moving is not None else (0.0, 0.0)
+    beh: m.Runs | m.PathBehaviour | m.Drives | None = None
+    ok = isinstance(pos, tuple) and isinstance(theta, float) and vel is not None
+    if isinstance(r.behaviour, ast.RunsNode):
+        args = check_tactic_args(file, r.behaviour.tactic, r.behaviour.tactic_span, r.behaviour.args,
+                                 Scope(registry, where="in a scene"), sym, registry, diags)
+        if args is None:
+            ok = False
+        else:
+            beh = m.Runs(tactic=r.behaviour.tactic, args=args)
+    elif isinstance(r.behaviour, ast.PathNode):
+        pts = [_const(p, POINT, "a path point", registry, diags) for p in r.behaviour.points]
+        speed = _const(r.behaviour.speed, SPEED, "the path speed", registry, diags) if r.behaviour.speed else 1.0
+        if all(isinstance(p, tuple) for p in pts) and isinstance(speed, float):
+            beh = m.PathBehaviour(points=pts, speed=speed, loop=r.behaviour.loop)  # type: ignore[arg-type]
+        else:
+            ok = False
+    elif isinstance(r.behaviour, ast.DrivesNode):
+        v = _velocity_pair(r.behaviour.velocity, registry, diags)
+        if v is None:
+            ok = False
+        else:
+            beh = m.Drives(vx=v[0], vy=v[1])
+    if not ok:
+        return None
+    assert isinstance(pos, tuple) and isinstance(theta, float) and vel is not None
+    return m.Placement(opponent=r.opponent, id=r.id, x=pos[0], y=pos[1], theta=theta, vx=vel[0], vy=vel[1],
+                       behaviour=beh)
+
+
+def _expectation(e: ast.ExpectNode, scope: Scope, registry: Registry, source: str, diags: Diagnostics) -> m.Expectation | None:
+    t = check_expr(e.condition, scope, diags)
+    if t is None or not expect_type(BOOL, t[0], e.condition.span, "an expectation", diags):
+        return None
+    time = None
+    if e.time is not None:
+        v = _const(e.time, DURATION, "the time", registry, diags)
+        if not isinstance(v, float):
+            return None
+        time = v
+    if e.probability is not None and not (0.0 <= e.probability <= 1.0):
+        diags.error("E020", f"probability {e.probability:g} is outside [0, 1]", e.span)
+        return None
+    if e.seeds is not None and e.seeds < 1:
+        diags.error("E017", "at least one seed is needed", e.span)
+        return None
+    return m.Expectation(kind=e.kind, condition=t[1], text=source_text(e.condition, source), time=time, iterations=e.iterations,  # type: ignore[arg-type]
+                         comparison=e.comparison, probability=e.probability, seeds=e.seeds, line=e.span.line)

@@ -1,0 +1,173 @@
+"""The `tactic` command line: check, compile, render, sim, plan, run."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+from .diagnostics import Diagnostics, render_all
+from .registry import load_plugin
+
+EXIT_OK, EXIT_PROBLEMS, EXIT_USAGE = 0, 1, 2
+
+
+class UsageError(Exception):
+    """Wrong use of the command line (exit code 2)."""
+
+
+class UserFileError(Exception):
+    """A problem in the user's files found outside the compiler (exit code 1)."""
+
+
+def _color(stream: object) -> bool:
+    return bool(getattr(stream, "isatty", lambda: False)()) and "NO_COLOR" not in os.environ
+
+
+def print_diagnostics(diags: Diagnostics, sources: dict[str, str], fmt: str, strict: bool = False) -> int:
+    """Print diagnostics as text (stderr) or JSON (stdout); return the exit code they imply."""
+    items = diags.sorted()
+    errors = [d for d in items if d.severity == "error" or strict]
+    if fmt == "json":
+        out = {"diagnostics": [d.to_dict() | ({"severity": "error"} if strict else {}) for d in items],
+               "errors": len(errors), "warnings": len(items) - len(errors)}
+        print(json.dumps(out, indent=2))
+    elif items:
+        print(render_all(items, sources, color=_color(sys.stderr)), file=sys.stderr)
+        n_w = len(items) - len([d for d in items if d.severity == "error"])
+        n_e = len(items) - n_w
+        print(f"\n{n_e} error(s), {n_w} warning(s)" + (" (--strict: warnings count as errors)" if strict and n_w
+                                                        else ""), file=sys.stderr)
+    return EXIT_PROBLEMS if errors else EXIT_OK
+
+
+def write_atomic(path: Path, data: bytes | str) -> None:
+    """Write a whole file or nothing: a temporary file beside it, then rename."""
+    raw = data.encode("utf-8") if isinstance(data, str) else data
+    path = Path(path)
+    if path.parent and not path.parent.exists():
+        raise UsageError(f"output folder `{path.parent}` does not exist")
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        tmp.write_bytes(raw)
+        os.replace(tmp, path)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        raise UsageError(f"cannot write `{path}`: {e.strerror or e}") from None
+
+
+def _compile(paths: list[str]) -> tuple[object, Diagnostics, dict[str, str]]:
+    from .compiler import compile_paths
+
+    for p in paths:
+        if not Path(p).exists():
+            raise UsageError(f"`{p}` does not exist")
+    res = compile_paths(paths)
+    return res.library, res.diagnostics, res.sources
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    _, diags, sources = _compile(args.paths)
+    if not sources and args.format != "json":
+        print("no .tactic or .scene files found", file=sys.stderr)
+        return EXIT_USAGE
+    code = print_diagnostics(diags, sources, args.format, args.strict)
+    if code == EXIT_OK and args.format != "json" and args.verbose:
+        print(f"checked {len(sources)} file(s): no problems", file=sys.stderr)
+    return code
+
+
+def cmd_compile(args: argparse.Namespace) -> int:
+    library, diags, sources = _compile([args.file])
+    code = print_diagnostics(diags, sources, "text", args.strict)
+    if code != EXIT_OK:
+        return code
+    text = library.model_dump_json(indent=2)  # type: ignore[attr-defined]
+    if args.output in (None, "-"):
+        print(text)
+    else:
+        write_atomic(Path(args.output), text + "\n")
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="tactic", description="Tactic language for RoboCup SSL: check, compile, "
+                                "render, simulate and plan tactics.")
+    p.add_argument("--plugin", action="append", default=[], metavar="MODULE",
+                   help="import a Python module that registers extra skills or predicates (repeatable)")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    c = sub.add_parser("check", help="check tactic files and folders", description="Check .tactic/.scene files "
+                       "(folders are searched recursively). Exit 0 when clean, 1 on errors, 2 on usage errors.")
+    c.add_argument("paths", nargs="+", help="files or folders")
+    c.add_argument("--strict", action="store_true", help="treat warnings as errors")
+    c.add_argument("--format", choices=["text", "json"], default="text", help="diagnostics format")
+    c.add_argument("-v", "--verbose", action="store_true", help="say so when everything is fine")
+    c.set_defaults(func=cmd_check)
+
+    k = sub.add_parser("compile", help="compile a file to JSON automata",
+                       description="Compile a tactic file (and what it uses) to the JSON automaton model.")
+    k.add_argument("file")
+    k.add_argument("-o", "--output", help="output file (default: stdout)")
+    k.add_argument("--strict", action="store_true", help="treat warnings as errors")
+    k.set_defaults(func=cmd_compile)
+
+    for register in _EXTRA_COMMANDS:
+        register(sub)
+    return p
+
+
+# Other modules add their sub-commands here (render, sim, plan, run) without this file importing them eagerly.
+_EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []  # type: ignore[type-arg]
+
+
+def _register_extras() -> None:
+    import importlib
+
+    for mod in ("tactic_dsl.render", "runtime.cli"):
+        try:
+            m = importlib.import_module(mod)
+        except ModuleNotFoundError as e:
+            if e.name != mod:
+                raise
+            continue
+        reg = getattr(m, "register_commands", None)
+        if reg is not None and reg not in _EXTRA_COMMANDS:
+            _EXTRA_COMMANDS.append(reg)
+
+
+def main(argv: list[str] | None = None) -> int:
+    _register_extras()
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return EXIT_USAGE
+    try:
+        for mod in args.plugin:
+            try:
+                load_plugin(mod)
+            except ImportError as e:
+                raise UsageError(f"cannot import plugin `{mod}`: {e}") from None
+            except ValueError as e:
+                raise UsageError(f"plugin `{mod}`: {e}") from None
+        code: int = args.func(args)
+        return code
+    except UsageError as e:
+        print(f"tactic: error: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    except UserFileError as e:
+        print(f"tactic: error: {e}", file=sys.stderr)
+        return EXIT_PROBLEMS
+    except KeyboardInterrupt:
+        print("tactic: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())

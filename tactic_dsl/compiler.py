@@ -1,0 +1,98 @@
+"""The compiler pipeline: load -> parse -> check passes -> compiled ``Library`` (plus diagnostics)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import model as m
+from .checks import check_play, check_scene, check_skill_defs, check_tactic, collect_names
+from .diagnostics import CompileError, Diagnostics
+from .exprs import Scope, check_expr, expect_type
+from .loader import Loaded, collect_files, load
+from .parser import parse_expression
+from .registry import Registry, default_registry
+from .types import BOOL
+
+
+@dataclass
+class Result:
+    library: m.Library
+    diagnostics: Diagnostics
+    sources: dict[str, str]
+
+    @property
+    def ok(self) -> bool:
+        return not self.diagnostics.errors
+
+
+def compile_loaded(loaded: Loaded, diags: Diagnostics, registry: Registry) -> m.Library:
+    sym = collect_names(loaded, diags)
+    aliases = check_skill_defs(sym, registry, diags)
+    tactics, plays, scenes = {}, {}, {}
+    for name, (file, decl) in sym.tactics.items():
+        t = check_tactic(file, loaded.sources[file], decl, sym, aliases, registry, diags)
+        if t is not None:
+            tactics[name] = t
+    for name, (file, pdecl) in sym.plays.items():
+        p = check_play(file, pdecl, sym, registry, diags)
+        if p is not None:
+            plays[name] = p
+    for name, (file, sdecl) in sym.scenes.items():
+        s = check_scene(file, loaded.sources[file], sdecl, sym, registry, diags)
+        if s is not None:
+            scenes[name] = s
+    return m.Library(tactics=tactics, plays=plays, scenes=scenes, files=list(loaded.modules))
+
+
+def compile_paths(paths: list[str | Path], registry: Registry | None = None) -> Result:
+    """Compile files and folders (every .tactic/.scene inside); never raises for bad input."""
+    diags = Diagnostics()
+    files = collect_files([Path(p) for p in paths], diags)
+    loaded = load(files, diags)
+    library = compile_loaded(loaded, diags, registry or default_registry())
+    return Result(library, diags, loaded.sources)
+
+
+def compile_file(path: str | Path, registry: Registry | None = None) -> m.Library:
+    """Compile one file (and what it uses); raise ``CompileError`` carrying every diagnostic on errors."""
+    res = compile_paths([path], registry)
+    if not res.ok:
+        raise CompileError(res.diagnostics, res.sources)
+    return res.library
+
+
+def compile_source(text: str, file: str = "<string>", registry: Registry | None = None) -> m.Library:
+    """Compile text held in memory (no imports relative to a directory other than the current one)."""
+    from .loader import Loaded
+    from .parser import parse
+
+    diags = Diagnostics()
+    loaded = Loaded()
+    loaded.sources[file] = text
+    mod = parse(text, file, diags)
+    if mod is not None:
+        if mod.uses:
+            diags.error("E002", "`use` is not available when compiling a string", mod.uses[0].span,
+                        "compile a file instead")
+        loaded.modules[file] = mod
+        loaded.imports[file] = []
+    lib = compile_loaded(loaded, diags, registry or default_registry())
+    if diags.errors:
+        raise CompileError(diags, loaded.sources)
+    return lib
+
+
+def compile_condition(text: str, registry: Registry | None = None, where: str = "<goal>") -> m.Expr:
+    """Compile a condition given on the command line (``--goal``)."""
+    diags = Diagnostics()
+    reg = registry or default_registry()
+    tree = parse_expression(text, where, diags)
+    out = None
+    if tree is not None:
+        t = check_expr(tree, Scope(reg, where="in a goal"), diags)
+        if t is not None and expect_type(BOOL, t[0], tree.span, "the goal", diags):
+            out = t[1]
+    if out is None or diags.errors:
+        raise CompileError(diags, {where: text})
+    return out

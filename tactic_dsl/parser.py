@@ -1,0 +1,457 @@
+"""Parse stage: source text -> syntax tree with spans, or syntax diagnostics in a user's words."""
+
+from __future__ import annotations
+
+import re
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from lark import Lark, Token, Transformer, Tree, v_args
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+
+from . import syntax as ast
+from .diagnostics import Diagnostics, Span
+from .units import UNITS
+
+MAX_DEPTH = 200  # nesting limit for expressions; deeper input is reported, never a crash
+
+_TERMINAL_WORDS = {
+    "NAME": "a name",
+    "QUANTITY": "a quantity with a unit (like `2 m/s`)",
+    "NUMBER": "a number",
+    "INT": "a whole number",
+    "STRING": 'a quoted path (like `"common.tactic"`)',
+    "COMP_OP": "a comparison (`<`, `<=`, `>`, `>=`, `==`, `!=`)",
+    "ADD_OP": "`+` or `-`",
+    "MUL_OP": "`*` or `/`",
+    "TERMINAL_KIND": "`success` or `failure`",
+    "LOOP": "`loop`",
+    "$END": "the end of the file",
+}
+
+
+@lru_cache(maxsize=1)
+def _lark() -> Lark:
+    text = (Path(__file__).parent / "grammar.lark").read_text(encoding="utf-8")
+    return Lark(text, parser="lalr", lexer="contextual", propagate_positions=True, maybe_placeholders=True)
+
+
+def _describe_terminal(name: str) -> str:
+    if name in _TERMINAL_WORDS:
+        return _TERMINAL_WORDS[name]
+    try:
+        pattern = _lark().get_terminal(name).pattern
+    except KeyError:
+        return name.lower()
+    if pattern.type == "str":
+        return f"`{pattern.value}`"
+    return name.lower()
+
+
+def _expected_words(expected: set[str]) -> str:
+    words = sorted({_describe_terminal(t) for t in expected if not t.startswith("__IGNORE")})
+    if len(words) > 8:
+        words = words[:8] + ["..."]
+    return ", ".join(words) if words else "something else"
+
+
+def parse(text: str, file: str, diags: Diagnostics) -> ast.Module | None:
+    """Parse one file's text; on a syntax error, add a diagnostic and return None."""
+    if "\x00" in text:
+        line = text.count("\n", 0, text.index("\x00")) + 1
+        col = text.index("\x00") - (text.rfind("\n", 0, text.index("\x00")) + 1) + 1
+        diags.error("E001", "the file contains a NUL byte", Span(file, line, col, line, col + 1),
+                    "tactic files are plain UTF-8 text; remove the binary content")
+        return None
+    try:
+        tree = _lark().parse(text)
+    except UnexpectedInput as e:
+        diags.items.append(_syntax_diagnostic(e, text, file))
+        return None
+    except RecursionError:
+        diags.error("E001", "the file is nested too deeply to read", Span.whole_file(file),
+                    f"keep expressions under {MAX_DEPTH} levels of nesting")
+        return None
+    depth, where = _depth(tree)
+    if depth > MAX_DEPTH:
+        span = _span(file, where) if where is not None else Span.whole_file(file)
+        diags.error("E001", f"expression nested too deeply ({depth} levels)", span,
+                    f"keep expressions under {MAX_DEPTH} levels of nesting; name parts as tactic parameters")
+        return None
+    try:
+        module: ast.Module = _Builder(file).transform(tree)
+    except RecursionError:  # pragma: no cover - the depth check above prevents this
+        diags.error("E001", "the file is nested too deeply to read", Span.whole_file(file))
+        return None
+    module.file = file
+    return module
+
+
+def _depth(tree: Tree) -> tuple[int, Any]:
+    """Depth of the parse tree, iteratively (a recursive walk would overflow on hostile input)."""
+    best, where = 0, None
+    stack: list[tuple[Any, int]] = [(tree, 1)]
+    while stack:
+        node, d = stack.pop()
+        if d > best:
+            best, where = d, node
+        if isinstance(node, Tree):
+            stack.extend((c, d + 1) for c in node.children)
+    return best, where if isinstance(where, Tree | Token) else None
+
+
+def _syntax_diagnostic(e: UnexpectedInput, text: str, file: str) -> Any:
+    from .diagnostics import Diagnostic
+
+    line = getattr(e, "line", 1) or 1
+    col = getattr(e, "column", 1) or 1
+    if isinstance(e, UnexpectedCharacters):
+        ch = text[e.pos_in_stream] if 0 <= e.pos_in_stream < len(text) else "?"
+        shown = ch if ch.isprintable() else repr(ch)
+        msg = f"unexpected character `{shown}`"
+        hint = f"expected {_expected_words(set(e.allowed))}" if e.allowed else None
+        if ch == "\t":
+            msg = "unexpected tab character"
+        return Diagnostic("error", "E001", msg, Span(file, line, col, line, col + 1), hint)
+    if isinstance(e, UnexpectedEOF):
+        lines = text.split("\n")
+        line = len(lines)
+        col = len(lines[-1]) + 1
+        return Diagnostic("error", "E001", "the file ends in the middle of a declaration",
+                          Span(file, line, col, line, col + 1),
+                          f"expected {_expected_words(set(e.expected))}; is a `}}` or `)` missing?")
+    if isinstance(e, UnexpectedToken):
+        tok = e.token
+        if tok.type == "$END":
+            lines = text.split("\n")
+            line, col = len(lines), len(lines[-1]) + 1
+            return Diagnostic("error", "E001", "the file ends in the middle of a declaration",
+                              Span(file, line, col, line, col + 1),
+                              f"expected {_expected_words(set(e.expected))}; is a `}}` or `)` missing?")
+        value = str(tok)
+        shown = value if len(value) < 40 else value[:37] + "..."
+        end_col = (tok.end_column or col + len(value)) if tok.end_line == tok.line else col + 1
+        hint = f"expected {_expected_words(set(e.expected))}"
+        extra = _special_hint(tok, text)
+        if extra:
+            hint += f"; {extra}"
+        return Diagnostic("error", "E001", f"unexpected {_token_words(tok)} `{shown}`",
+                          Span(file, line, col, tok.end_line or line, end_col), hint)
+    return Diagnostic("error", "E001", "syntax error", Span(file, line, col, line, col + 1))
+
+
+def _token_words(tok: Token) -> str:
+    if tok.type in ("NAME",):
+        return "name"
+    if tok.type in ("NUMBER", "INT"):
+        return "number"
+    if tok.type == "QUANTITY":
+        return "quantity"
+    return "symbol" if not str(tok).isalnum() else "word"
+
+
+_NUM_THEN_WORD = re.compile(r"^[A-Za-z_/^]+$")
+
+
+def _special_hint(tok: Token, text: str) -> str | None:
+    before = text[: tok.start_pos or 0].rstrip(" \t")
+    if tok.type == "NAME" and _NUM_THEN_WORD.match(str(tok)) and before[-1:].isdigit():
+        return f"if `{tok}` is meant as a unit, the known units are: {', '.join(UNITS)}"
+    return None
+
+
+def _span(file: str, node: Any) -> Span:
+    m = node.meta if isinstance(node, Tree) else node
+    if isinstance(node, Tree) and getattr(m, "empty", False):
+        return Span.whole_file(file)
+    return Span(file, m.line, m.column, m.end_line, m.end_column, m.start_pos, m.end_pos)
+
+
+@v_args(meta=True)
+class _Builder(Transformer):
+    """lark tree -> our syntax dataclasses, keeping spans."""
+
+    def __init__(self, file: str):
+        super().__init__()
+        self.file = file
+
+    def _s(self, meta: Any) -> Span:
+        if getattr(meta, "empty", False):
+            return Span.whole_file(self.file)
+        return Span(self.file, meta.line, meta.column, meta.end_line, meta.end_column, meta.start_pos,
+                    meta.end_pos)
+
+    def _t(self, tok: Token) -> Span:
+        return Span(self.file, tok.line or 1, tok.column or 1, tok.end_line or 1, tok.end_column or 1,
+                    tok.start_pos or 0, tok.end_pos or 0)
+
+    # ---- top level
+    def expr_only(self, meta: Any, c: list[Any]) -> ast.Expr:
+        return c[0]  # type: ignore[no-any-return]
+
+    def start(self, meta: Any, items: list[Any]) -> ast.Module:
+        m = ast.Module(self.file)
+        for it in items:
+            {ast.Use: m.uses, ast.SkillDef: m.skills, ast.TacticDecl: m.tactics, ast.PlayDecl: m.plays,
+             ast.SceneDecl: m.scenes}[type(it)].append(it)
+        return m
+
+    def use(self, meta: Any, c: list[Any]) -> ast.Use:
+        return ast.Use(str(c[0])[1:-1], self._s(meta))
+
+    def skill_def(self, meta: Any, c: list[Any]) -> ast.SkillDef:
+        return ast.SkillDef(str(c[0]), self._t(c[0]), str(c[1]), self._t(c[1]), c[2] or [], self._s(meta))
+
+    # ---- tactics
+    def tactic(self, meta: Any, c: list[Any]) -> ast.TacticDecl:
+        t = ast.TacticDecl(str(c[0]), self._t(c[0]), c[1] or [], [], [], [], self._s(meta))
+        for it in c[2:]:
+            if isinstance(it, ast.StartDecl):
+                t.starts.append(it)
+            elif isinstance(it, ast.StateDecl):
+                t.states.append(it)
+            else:
+                t.terminals.append(it)
+        return t
+
+    def params(self, meta: Any, c: list[Any]) -> list[ast.ParamDecl]:
+        return [p for p in c if p is not None]
+
+    def param(self, meta: Any, c: list[Any]) -> ast.ParamDecl:
+        return ast.ParamDecl(str(c[0]), self._t(c[0]), str(c[1]), self._t(c[1]), c[2], self._s(meta))
+
+    def start_decl(self, meta: Any, c: list[Any]) -> ast.StartDecl:
+        return ast.StartDecl(str(c[0]), self._t(c[0]))
+
+    def state(self, meta: Any, c: list[Any]) -> ast.StateDecl:
+        return ast.StateDecl(str(c[0]), self._t(c[0]), str(c[1]), self._t(c[1]), c[2] or [], c[3] or [],
+                             self._s(meta))
+
+    def clauses(self, meta: Any, c: list[Any]) -> list[ast.ClauseNode]:
+        return list(c)
+
+    def terminal(self, meta: Any, c: list[Any]) -> ast.TerminalDecl:
+        return ast.TerminalDecl(str(c[0]), str(c[1]), self._t(c[1]), self._s(meta))
+
+    def args(self, meta: Any, c: list[Any]) -> list[ast.Arg]:
+        return [a for a in c if a is not None]
+
+    def const_arg(self, meta: Any, c: list[Any]) -> ast.Arg:
+        return ast.Arg(str(c[0]), self._t(c[0]), c[1], False, self._s(meta))
+
+    def sampled_arg(self, meta: Any, c: list[Any]) -> ast.Arg:
+        return ast.Arg(str(c[0]), self._t(c[0]), c[1], True, self._s(meta))
+
+    def dist(self, meta: Any, c: list[Any]) -> ast.Dist:
+        return ast.Dist(str(c[0]), self._t(c[0]), [a for a in c[1:] if a is not None], self._s(meta))
+
+    def when_clause(self, meta: Any, c: list[Any]) -> ast.ClauseNode:
+        return ast.ClauseNode("when", c[0], c[1], self._s(meta))
+
+    def after_clause(self, meta: Any, c: list[Any]) -> ast.ClauseNode:
+        return ast.ClauseNode("after", c[0], c[1], self._s(meta))
+
+    def otherwise_clause(self, meta: Any, c: list[Any]) -> ast.ClauseNode:
+        return ast.ClauseNode("otherwise", None, c[0], self._s(meta))
+
+    def single_target(self, meta: Any, c: list[Any]) -> list[ast.BranchNode]:
+        return [ast.BranchNode(None, str(c[0]), self._t(c[0]), self._t(c[0]))]
+
+    def branches(self, meta: Any, c: list[Any]) -> list[ast.BranchNode]:
+        return list(c)
+
+    def branch(self, meta: Any, c: list[Any]) -> ast.BranchNode:
+        return ast.BranchNode(c[0], str(c[1]), self._t(c[1]), self._s(meta))
+
+    # ---- plays
+    def play(self, meta: Any, c: list[Any]) -> ast.PlayDecl:
+        return ast.PlayDecl(str(c[0]), self._t(c[0]), c[1] or [], list(c[2:]), self._s(meta))
+
+    def role(self, meta: Any, c: list[Any]) -> ast.RoleDecl:
+        return ast.RoleDecl(str(c[0]), self._t(c[0]), str(c[1]), self._t(c[1]), c[2] or [], c[3],
+                            self._s(meta))
+
+    def robot_pin(self, meta: Any, c: list[Any]) -> int:
+        return int(c[0])
+
+    # ---- scenes
+    def scene(self, meta: Any, c: list[Any]) -> ast.SceneDecl:
+        sc = ast.SceneDecl(str(c[0]), self._t(c[0]), span=self._s(meta))
+        for kind, value, span in c[1:]:
+            if kind == "robot":
+                sc.robots.append(value)
+            elif kind == "expect":
+                sc.expects.append(value)
+            elif kind == "spec":
+                sc.spec.extend(value)
+            else:
+                if getattr(sc, kind) is not None:
+                    sc.repeated.append((kind, span))
+                setattr(sc, kind, value)
+        return sc
+
+    def division(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
+        return ("division", (str(c[0]), self._t(c[0])), self._s(meta))
+
+    def ball_place(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
+        return ("ball", (c[0], c[1], self._s(meta)), self._s(meta))
+
+    def our_robot(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
+        return ("robot", ast.RobotPlace(False, int(c[0]), c[1], c[2], c[3], c[4], self._s(meta)), self._s(meta))
+
+    def opponent(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
+        return ("robot", ast.RobotPlace(True, int(c[0]), c[1], c[2], c[3], c[4], self._s(meta)), self._s(meta))
+
+    def facing(self, meta: Any, c: list[Any]) -> ast.Expr:
+        return c[0]
+
+    def moving(self, meta: Any, c: list[Any]) -> ast.Expr:
+        return c[0]
+
+    def runs(self, meta: Any, c: list[Any]) -> ast.RunsNode:
+        return ast.RunsNode(str(c[0]), self._t(c[0]), c[1] or [], self._s(meta))
+
+    def path(self, meta: Any, c: list[Any]) -> ast.PathNode:
+        loop = c[-1] is not None
+        speed = c[-2]
+        return ast.PathNode(list(c[:-2]), speed, loop, self._s(meta))
+
+    def drives(self, meta: Any, c: list[Any]) -> ast.DrivesNode:
+        return ast.DrivesNode(c[0], self._s(meta))
+
+    def scene_play(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
+        return ("play", ast.RunsNode(str(c[0]), self._t(c[0]), c[1] or [], self._s(meta)), self._s(meta))
+
+    def seed(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
+        return ("seed", (int(c[0]), self._s(meta)), self._s(meta))
+
+    def duration(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
+        return ("duration", c[0], self._s(meta))
+
+    def goal(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
+        return ("goal", c[0], self._s(meta))
+
+    def spec(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
+        return ("spec", c[0] or [], self._s(meta))
+
+    def expect(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
+        node: ast.ExpectNode = c[0]
+        node.span = self._s(meta)
+        if c[1] is not None:
+            node.comparison, node.probability, node.seeds = c[1]
+        return ("expect", node, node.span)
+
+    def temporal(self, meta: Any, c: list[Any]) -> ast.ExpectNode:  # pragma: no cover - aliased below
+        raise AssertionError
+
+    def eventually(self, meta: Any, c: list[Any]) -> ast.ExpectNode:
+        return ast.ExpectNode("eventually", c[0], c[1], None, None, None, None, self._s(meta))
+
+    def always(self, meta: Any, c: list[Any]) -> ast.ExpectNode:
+        return ast.ExpectNode("always", c[0], None, None, None, None, None, self._s(meta))
+
+    def never(self, meta: Any, c: list[Any]) -> ast.ExpectNode:
+        return ast.ExpectNode("never", c[0], None, None, None, None, None, self._s(meta))
+
+    def at_time(self, meta: Any, c: list[Any]) -> ast.ExpectNode:
+        return ast.ExpectNode("at", c[0], c[1], None, None, None, None, self._s(meta))
+
+    def plan_reaches(self, meta: Any, c: list[Any]) -> ast.ExpectNode:
+        its = int(c[1]) if c[1] is not None else None
+        return ast.ExpectNode("plan", c[0], None, its, None, None, None, self._s(meta))
+
+    def probability(self, meta: Any, c: list[Any]) -> tuple[str, float, int]:
+        return (str(c[0]), float(c[1]), int(c[2]))
+
+    # ---- expressions
+    def or_expr(self, meta: Any, c: list[Any]) -> ast.Logic:
+        return ast.Logic(self._s(meta), "or", list(c))
+
+    def and_expr(self, meta: Any, c: list[Any]) -> ast.Logic:
+        return ast.Logic(self._s(meta), "and", list(c))
+
+    def not_op(self, meta: Any, c: list[Any]) -> ast.Unary:
+        return ast.Unary(self._s(meta), "not", c[0])
+
+    def comparison(self, meta: Any, c: list[Any]) -> ast.Expr:
+        if c[1] is None:
+            return c[0]  # type: ignore[no-any-return]
+        return ast.Compare(self._s(meta), str(c[1]), c[0], c[2])
+
+    def _chain(self, meta: Any, c: list[Any]) -> ast.Expr:
+        left = c[0]
+        for i in range(1, len(c), 2):
+            right = c[i + 1]
+            span = Span(self.file, left.span.line, left.span.column, right.span.end_line, right.span.end_column,
+                        left.span.start, right.span.end)
+            left = ast.Binary(span, str(c[i]), left, right)
+        return left  # type: ignore[no-any-return]
+
+    sum = _chain
+    product = _chain
+
+    def neg(self, meta: Any, c: list[Any]) -> ast.Unary:
+        return ast.Unary(self._s(meta), "-", c[0])
+
+    def quantity(self, meta: Any, c: list[Any]) -> ast.Quantity:
+        text = str(c[0])
+        m = re.match(r"^([0-9.eE+-]+)[ \t]*(.+)$", text)
+        assert m is not None
+        factor, dim = UNITS[m.group(2)]
+        return ast.Quantity(self._t(c[0]), float(m.group(1)) * factor, dim, text)
+
+    def number(self, meta: Any, c: list[Any]) -> ast.Number:
+        return ast.Number(self._t(c[0]), float(str(c[0])))
+
+    def true(self, meta: Any, c: list[Any]) -> ast.BoolLit:
+        return ast.BoolLit(self._s(meta), True)
+
+    def false(self, meta: Any, c: list[Any]) -> ast.BoolLit:
+        return ast.BoolLit(self._s(meta), False)
+
+    def done(self, meta: Any, c: list[Any]) -> ast.DoneLit:
+        return ast.DoneLit(self._s(meta))
+
+    def name(self, meta: Any, c: list[Any]) -> ast.Name:
+        return ast.Name(self._t(c[0]), str(c[0]))
+
+    def call(self, meta: Any, c: list[Any]) -> ast.Call:
+        return ast.Call(self._s(meta), str(c[0]), self._t(c[0]), c[1] or [])
+
+    def call_args(self, meta: Any, c: list[Any]) -> list[ast.CallArg]:
+        return [a for a in c if a is not None]
+
+    def call_arg(self, meta: Any, c: list[Any]) -> ast.CallArg:
+        return ast.CallArg(None, c[0], self._s(meta))
+
+    def kw_arg(self, meta: Any, c: list[Any]) -> ast.CallArg:
+        return ast.CallArg(str(c[0]), c[1], self._s(meta))
+
+    def point(self, meta: Any, c: list[Any]) -> ast.PointLit:
+        return ast.PointLit(self._s(meta), c[0], c[1])
+
+
+@lru_cache(maxsize=1)
+def _lark_expr() -> Lark:
+    text = (Path(__file__).parent / "grammar.lark").read_text(encoding="utf-8")
+    return Lark(text, parser="lalr", lexer="contextual", propagate_positions=True, maybe_placeholders=True,
+                start="expr_only")
+
+
+def parse_expression(text: str, file: str, diags: Diagnostics) -> ast.Expr | None:
+    """Parse a lone expression (a `--goal` on the command line, a registry default)."""
+    try:
+        tree = _lark_expr().parse(text)
+    except UnexpectedInput as e:
+        diags.items.append(_syntax_diagnostic(e, text, file))
+        return None
+    except RecursionError:
+        diags.error("E001", "the expression is nested too deeply", Span.whole_file(file))
+        return None
+    depth, _ = _depth(tree)
+    if depth > MAX_DEPTH:
+        diags.error("E001", f"expression nested too deeply ({depth} levels)", Span.whole_file(file))
+        return None
+    expr: ast.Expr = _Builder(file).transform(tree)
+    return expr

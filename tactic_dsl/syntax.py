@@ -1,0 +1,281 @@
+"""The syntax tree: what the file says, with a source span on every node (no meaning checked yet)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .diagnostics import Span
+from .units import Dim
+
+# ---- expressions -----------------------------------------------------------------
+
+
+@dataclass
+class Expr:
+    span: Span
+
+
+@dataclass
+class Quantity(Expr):
+    value: float  # SI
+    dim: Dim
+    text: str
+
+
+@dataclass
+class Number(Expr):
+    value: float
+
+
+@dataclass
+class BoolLit(Expr):
+    value: bool
+
+
+@dataclass
+class DoneLit(Expr):
+    pass
+
+
+@dataclass
+class Name(Expr):
+    id: str
+
+
+@dataclass
+class CallArg:
+    name: str | None
+    value: Expr
+    span: Span
+
+
+@dataclass
+class Call(Expr):
+    func: str
+    func_span: Span
+    args: list[CallArg]
+
+
+@dataclass
+class PointLit(Expr):
+    x: Expr
+    y: Expr
+
+
+@dataclass
+class Unary(Expr):
+    op: str  # "-" or "not"
+    operand: Expr
+
+
+@dataclass
+class Binary(Expr):
+    op: str  # + - * /
+    left: Expr
+    right: Expr
+
+
+@dataclass
+class Compare(Expr):
+    op: str
+    left: Expr
+    right: Expr
+
+
+@dataclass
+class Logic(Expr):
+    op: str  # "and" / "or"
+    operands: list[Expr]
+
+
+# ---- declarations ----------------------------------------------------------------
+
+
+@dataclass
+class Dist:
+    name: str
+    name_span: Span
+    args: list[Expr]
+    span: Span
+
+
+@dataclass
+class Arg:
+    name: str
+    name_span: Span
+    value: Expr | Dist
+    sampled: bool
+    span: Span
+
+
+@dataclass
+class Use:
+    path: str
+    span: Span
+
+
+@dataclass
+class SkillDef:
+    name: str
+    name_span: Span
+    primitive: str
+    primitive_span: Span
+    args: list[Arg]
+    span: Span
+
+
+@dataclass
+class ParamDecl:
+    name: str
+    name_span: Span
+    type_name: str
+    type_span: Span
+    default: Expr | None
+    span: Span
+
+
+@dataclass
+class BranchNode:
+    probability: Expr | None  # None: the single target of a clause (probability 1)
+    target: str
+    target_span: Span
+    span: Span
+
+
+@dataclass
+class ClauseNode:
+    kind: str  # when / after / otherwise
+    condition: Expr | None
+    branches: list[BranchNode]
+    span: Span
+
+
+@dataclass
+class StateDecl:
+    name: str
+    name_span: Span
+    skill: str
+    skill_span: Span
+    args: list[Arg]
+    clauses: list[ClauseNode]
+    span: Span
+
+
+@dataclass
+class TerminalDecl:
+    kind: str  # success / failure
+    name: str
+    name_span: Span
+    span: Span
+
+
+@dataclass
+class StartDecl:
+    name: str
+    span: Span
+
+
+@dataclass
+class TacticDecl:
+    name: str
+    name_span: Span
+    params: list[ParamDecl]
+    starts: list[StartDecl]
+    states: list[StateDecl]
+    terminals: list[TerminalDecl]
+    span: Span
+
+
+@dataclass
+class RoleDecl:
+    name: str
+    name_span: Span
+    tactic: str
+    tactic_span: Span
+    args: list[Arg]
+    robot: int | None
+    span: Span
+
+
+@dataclass
+class PlayDecl:
+    name: str
+    name_span: Span
+    params: list[ParamDecl]
+    roles: list[RoleDecl]
+    span: Span
+
+
+# ---- scenes ------------------------------------------------------------------------
+
+
+@dataclass
+class RunsNode:
+    tactic: str
+    tactic_span: Span
+    args: list[Arg]
+    span: Span
+
+
+@dataclass
+class PathNode:
+    points: list[Expr]
+    speed: Expr | None
+    loop: bool
+    span: Span
+
+
+@dataclass
+class DrivesNode:
+    velocity: Expr
+    span: Span
+
+
+@dataclass
+class RobotPlace:
+    opponent: bool
+    id: int
+    position: Expr
+    facing: Expr | None
+    moving: Expr | None
+    behaviour: RunsNode | PathNode | DrivesNode | None
+    span: Span
+
+
+@dataclass
+class ExpectNode:
+    kind: str  # eventually / always / never / at / plan
+    condition: Expr
+    time: Expr | None  # within / at
+    iterations: int | None
+    comparison: str | None
+    probability: float | None
+    seeds: int | None
+    span: Span
+
+
+@dataclass
+class SceneDecl:
+    name: str
+    name_span: Span
+    division: tuple[str, Span] | None = None
+    ball: tuple[Expr, Expr | None, Span] | None = None
+    robots: list[RobotPlace] = field(default_factory=list)
+    play: RunsNode | None = None
+    seed: tuple[int, Span] | None = None
+    duration: Expr | None = None
+    goal: Expr | None = None
+    spec: list[Arg] = field(default_factory=list)
+    expects: list[ExpectNode] = field(default_factory=list)
+    span: Span | None = None
+    repeated: list[tuple[str, Span]] = field(default_factory=list)  # items given twice
+
+
+@dataclass
+class Module:
+    file: str
+    uses: list[Use] = field(default_factory=list)
+    skills: list[SkillDef] = field(default_factory=list)
+    tactics: list[TacticDecl] = field(default_factory=list)
+    plays: list[PlayDecl] = field(default_factory=list)
+    scenes: list[SceneDecl] = field(default_factory=list)

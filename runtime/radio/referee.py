@@ -1,0 +1,231 @@
+"""Game-controller referee input (multicast 224.5.23.1:10003) and the :class:`RefereeGuard`.
+
+The guard post-processes each frame's commands so that the referee's orders are obeyed whatever the
+controller wants: HALT -> every robot stops; STOP (and the opponent's ball placement) -> speed capped
+below 1.5 m/s, no kicks, and no motion toward the ball while closer than 0.5 m (robots inside are
+pushed out).
+"""
+
+from __future__ import annotations
+
+import math
+import socket
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+from google.protobuf.message import DecodeError
+
+from runtime.world.types import RobotId, Team, WorldState
+
+from .commands import RobotCommand, field_to_robot, robot_to_field, stop_command
+from .proto import ssl_gc_referee_message_pb2
+from .udp import UdpAddress, drain, parse_udp_url, receiver_socket
+
+REFEREE_DEFAULT_GROUP = "224.5.23.1"
+REFEREE_DEFAULT_PORT = 10003
+
+_Referee = ssl_gc_referee_message_pb2.Referee
+_ENUMS = _Referee.DESCRIPTOR.enum_types_by_name
+COMMAND_NAMES: dict[int, str] = {v.number: v.name for v in _ENUMS["Command"].values}
+STAGE_NAMES: dict[int, str] = {v.number: v.name for v in _ENUMS["Stage"].values}
+
+
+@dataclass(frozen=True, slots=True)
+class RefereeState:
+    """The part of a referee packet the runtime uses. Positions are metres in SSL-Vision coordinates."""
+
+    command: str  # e.g. "HALT", "STOP", "NORMAL_START"; "UNKNOWN_<n>" for numbers this build does not know
+    command_counter: int = 0
+    stage: str = "NORMAL_FIRST_HALF_PRE"
+    packet_timestamp: int = 0  # microseconds since the UNIX epoch
+    command_timestamp: int = 0
+    next_command: str | None = None
+    designated_position: tuple[float, float] | None = None
+    blue_team_on_positive_half: bool | None = None
+
+
+def decode_referee(data: bytes) -> RefereeState:
+    """Decode a ``Referee`` datagram; raises ValueError if malformed or missing required fields."""
+    msg = _Referee()
+    try:
+        msg.ParseFromString(bytes(data))
+    except DecodeError as e:
+        raise ValueError(f"malformed Referee packet: {e}") from None
+    # the runtime needs command, counter and stage; team infos may be absent in minimal senders
+    for f in ("command", "command_counter", "stage", "packet_timestamp"):
+        if not msg.HasField(f):
+            raise ValueError(f"Referee packet without {f}")
+    sides = msg.blue_team_on_positive_half if msg.HasField("blue_team_on_positive_half") else None
+    dp = None
+    if msg.HasField("designated_position"):
+        dp = (msg.designated_position.x / 1000.0, msg.designated_position.y / 1000.0)
+    return RefereeState(
+        command=COMMAND_NAMES.get(msg.command, f"UNKNOWN_{msg.command}"),
+        command_counter=msg.command_counter,
+        stage=STAGE_NAMES.get(msg.stage, f"UNKNOWN_{msg.stage}"),
+        packet_timestamp=msg.packet_timestamp,
+        command_timestamp=msg.command_timestamp,
+        next_command=COMMAND_NAMES.get(msg.next_command) if msg.HasField("next_command") else None,
+        designated_position=dp,
+        blue_team_on_positive_half=sides,
+    )
+
+
+def encode_referee(command: str, *, command_counter: int = 0, stage: str = "NORMAL_FIRST_HALF",
+                   packet_timestamp: int = 0, command_timestamp: int = 0,
+                   blue_team_on_positive_half: bool | None = None,
+                   designated_position: tuple[float, float] | None = None) -> bytes:
+    """A complete ``Referee`` datagram (all required fields set; team infos empty). For tests and tools."""
+    msg = _Referee()
+    msg.packet_timestamp = packet_timestamp
+    msg.stage = _Referee.Stage.Value(stage)
+    msg.command = _Referee.Command.Value(command)
+    msg.command_counter = command_counter
+    msg.command_timestamp = command_timestamp
+    for info in (msg.yellow, msg.blue):
+        info.name = ""
+        for f in ("score", "red_cards", "yellow_cards", "timeouts", "timeout_time", "goalkeeper"):
+            setattr(info, f, 0)
+    if blue_team_on_positive_half is not None:
+        msg.blue_team_on_positive_half = blue_team_on_positive_half
+    if designated_position is not None:
+        msg.designated_position.x = designated_position[0] * 1000.0
+        msg.designated_position.y = designated_position[1] * 1000.0
+    return msg.SerializeToString()
+
+
+class RefereeReceiver:
+    """Non-blocking receiver of referee datagrams; :meth:`poll` returns the newest decoded state."""
+
+    def __init__(self, address: UdpAddress | str = f"udp://{REFEREE_DEFAULT_GROUP}:{REFEREE_DEFAULT_PORT}",
+                 sock: socket.socket | None = None) -> None:
+        self.address = address if isinstance(address, UdpAddress) else \
+            parse_udp_url(address, REFEREE_DEFAULT_GROUP, REFEREE_DEFAULT_PORT)
+        self._sock: socket.socket | None = sock if sock is not None else receiver_socket(self.address)
+        self.packets = 0
+        self.malformed = 0
+        self.state: RefereeState | None = None
+
+    def feed(self, data: bytes) -> RefereeState | None:
+        self.packets += 1
+        try:
+            self.state = decode_referee(data)
+        except ValueError:
+            self.malformed += 1
+            return None
+        return self.state
+
+    def poll(self) -> RefereeState | None:
+        """Newest state after reading everything queued (the previous one if nothing new arrived)."""
+        if self._sock is not None:
+            for d in drain(self._sock):
+                self.feed(d)
+        return self.state
+
+    def close(self) -> None:
+        if self._sock is not None:
+            self._sock.close()
+        self._sock = None
+
+
+def open_referee(url: str = f"udp://{REFEREE_DEFAULT_GROUP}:{REFEREE_DEFAULT_PORT}") -> RefereeReceiver:
+    """A :class:`RefereeReceiver` on a ``udp://GROUP:PORT`` URL (default 224.5.23.1:10003)."""
+    return RefereeReceiver(parse_udp_url(url, REFEREE_DEFAULT_GROUP, REFEREE_DEFAULT_PORT))
+
+
+@dataclass(slots=True)
+class GuardStats:
+    halt_frames: int = 0
+    stop_frames: int = 0
+    commands_changed: int = 0
+    kicks_blocked: int = 0
+    pushed_out: int = 0
+
+
+class RefereeGuard:
+    """Makes commands obey the current referee command (call :meth:`update`, then :meth:`apply`).
+
+    HALT: every command becomes a stop (zero velocity, no kick, dribbler off).
+    STOP, and BALL_PLACEMENT of the other team: kicks are removed; a robot whose centre is closer than
+    ``stop_distance + robot_radius + margin`` to the ball loses any velocity component toward the ball,
+    and inside ``stop_distance + robot_radius`` it is pushed away at ``push_speed``; the linear speed is
+    capped at ``stop_speed`` (1.4 < 1.5 m/s). The ball position comes from the world state the
+    commands were planned on; a robot missing from it only gets the speed cap. Without any referee
+    state the guard lets everything through.
+    """
+
+    def __init__(self, team: Team, *, stop_speed: float = 1.4, stop_distance: float = 0.5,
+                 robot_radius: float = 0.09, margin: float = 0.05, push_speed: float = 0.5) -> None:
+        self.team: Team = team
+        self.stop_speed = stop_speed
+        self.stop_distance = stop_distance
+        self.robot_radius = robot_radius
+        self.margin = margin
+        self.push_speed = min(push_speed, stop_speed)
+        self.state: RefereeState | None = None
+        self.stats = GuardStats()
+
+    @property
+    def command(self) -> str | None:
+        return self.state.command if self.state is not None else None
+
+    def update(self, state: RefereeState | None) -> None:
+        if state is not None:
+            self.state = state
+
+    @property
+    def mode(self) -> str:
+        """``halt``, ``stop`` or ``free`` for the current referee command."""
+        cmd = self.command
+        if cmd is None:
+            return "free"
+        if cmd == "HALT":
+            return "halt"
+        if cmd == "STOP":
+            return "stop"
+        if cmd.startswith("BALL_PLACEMENT_"):
+            placing = cmd.removeprefix("BALL_PLACEMENT_").lower()
+            return "free" if placing == self.team else "stop"
+        return "free"
+
+    def apply(self, commands: Sequence[RobotCommand], world: WorldState | None) -> list[RobotCommand]:
+        mode = self.mode
+        if mode == "free":
+            return list(commands)
+        if mode == "halt":
+            self.stats.halt_frames += 1
+            out = [stop_command(c.id) for c in commands]
+            self.stats.commands_changed += sum(1 for a, b in zip(commands, out, strict=True) if a != b)
+            return out
+        self.stats.stop_frames += 1
+        return [self._stop_rules(c, world) for c in commands]
+
+    def _stop_rules(self, c: RobotCommand, world: WorldState | None) -> RobotCommand:
+        fwd, left, kick = c.forward, c.left, c.kick_speed
+        if kick > 0:
+            kick = 0.0
+            self.stats.kicks_blocked += 1
+        st = world.robots.get(RobotId(self.team, c.id)) if world is not None else None
+        if st is not None and world is not None:
+            vx, vy = robot_to_field(fwd, left, st.theta)
+            dx, dy = st.x - world.ball.x, st.y - world.ball.y  # ball -> robot
+            d = math.hypot(dx, dy)
+            keep = self.stop_distance + self.robot_radius
+            if d < keep + self.margin:
+                ux, uy = (dx / d, dy / d) if d > 1e-6 else (-1.0, 0.0)
+                radial = vx * ux + vy * uy  # > 0: moving away from the ball
+                if radial < 0:
+                    vx, vy = vx - radial * ux, vy - radial * uy
+                    radial = 0.0
+                if d < keep and radial < self.push_speed:
+                    vx, vy = vx + (self.push_speed - radial) * ux, vy + (self.push_speed - radial) * uy
+                    self.stats.pushed_out += 1
+            fwd, left = field_to_robot(vx, vy, st.theta)
+        sp = math.hypot(fwd, left)
+        if sp > self.stop_speed:
+            k = self.stop_speed / sp
+            fwd, left = fwd * k, left * k
+        out = replace(c, forward=fwd, left=left, kick_speed=kick)
+        if out != c:
+            self.stats.commands_changed += 1
+        return out

@@ -1,0 +1,383 @@
+"""SSL-Vision input: ``SSL_WrapperPacket`` datagrams -> tracked :class:`~runtime.world.types.WorldState`.
+
+:class:`VisionTracker` is pure (bytes in, world out; no sockets, no clock): it merges the cameras,
+converts millimetres to metres, estimates velocities with an alpha-beta filter per object, takes the
+field from geometry packets, and can turn the picture so that +x always points at the opponent goal.
+:class:`VisionReceiver` is the non-blocking multicast socket; :class:`VisionSource` glues the two for
+the control loop. Malformed, truncated or nonsensical packets are dropped and counted, never raised.
+"""
+
+from __future__ import annotations
+
+import math
+import socket
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+from google.protobuf.message import DecodeError
+
+from runtime.world.field import Field
+from runtime.world.types import BallState, RobotId, RobotState, Team, WorldState
+
+from .proto import ssl_vision_detection_pb2, ssl_vision_geometry_pb2, ssl_vision_wrapper_pb2
+from .udp import UdpAddress, drain, parse_udp_url, receiver_socket
+
+VISION_DEFAULT_GROUP = "224.5.23.2"
+VISION_DEFAULT_PORT = 10006  # SSL-Vision
+GRSIM_VISION_PORT = 10020
+
+# possession estimate from vision alone: ball centre within this box in front of the robot centre
+_HOLD_FORWARD_MAX = 0.09 + 0.0215 + 0.03
+_HOLD_FORWARD_MIN = 0.05
+_HOLD_LATERAL = 0.04
+_HOLD_MAX_Z = 0.05
+
+
+def wrap_angle(a: float) -> float:
+    """Angle in [-pi, pi)."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def field_from_geometry(geom: ssl_vision_geometry_pb2.SSL_GeometryFieldSize) -> Field:
+    """A :class:`Field` (metres) from an ``SSL_GeometryFieldSize`` (millimetres); ValueError if unusable."""
+    mm = 1000.0
+    default = Field()
+    kw: dict[str, float] = {
+        "length": geom.field_length / mm,
+        "width": geom.field_width / mm,
+        "goal_width": geom.goal_width / mm,
+        "goal_depth": geom.goal_depth / mm,
+        "margin_touch": geom.boundary_width / mm,
+        "margin_goal": (geom.boundary_width_goal_line if geom.HasField("boundary_width_goal_line")
+                        else geom.boundary_width) / mm,
+    }
+    kw["defense_depth"] = (geom.penalty_area_depth / mm if geom.HasField("penalty_area_depth")
+                           else default.defense_depth)
+    kw["defense_width"] = (geom.penalty_area_width / mm if geom.HasField("penalty_area_width")
+                           else default.defense_width)
+    if geom.HasField("center_circle_radius") and geom.center_circle_radius > 0:
+        kw["center_radius"] = geom.center_circle_radius / mm
+    if kw["margin_touch"] < 0 or kw["margin_goal"] < 0:
+        raise ValueError("negative boundary width")
+    return Field(**kw)
+
+
+@dataclass(slots=True)
+class VisionStats:
+    """Counters of the vision tracker (cumulative)."""
+
+    packets: int = 0  # datagrams fed
+    detections: int = 0  # detection frames used
+    geometry: int = 0  # geometry packets used
+    malformed: int = 0  # datagrams that did not decode, were truncated or missed required fields
+    empty: int = 0  # decoded packets with neither detection nor geometry
+    bad_geometry: int = 0  # geometry packets with unusable dimensions
+    stale: int = 0  # detection frames older than the camera's previous frame
+    rejected: int = 0  # single detections dropped (non-finite, low confidence, no robot id)
+
+
+@dataclass(slots=True)
+class _Track:
+    """Alpha-beta filter on (x, y) and optionally the heading; field frame of SSL-Vision, metres."""
+
+    x: float
+    y: float
+    t: float  # capture time of the last update
+    theta: float = 0.0
+    vx: float = 0.0
+    vy: float = 0.0
+    w: float = 0.0
+    z: float = 0.0
+    updates: int = 1
+
+    def predict(self, t: float) -> tuple[float, float]:
+        dt = max(0.0, t - self.t)
+        return (self.x + self.vx * dt, self.y + self.vy * dt)
+
+    def update(self, t: float, x: float, y: float, theta: float | None, alpha: float, beta: float,
+               reset_after: float) -> bool:
+        dt = t - self.t
+        if dt < -1e-4:
+            return False  # older than what we have (another camera's late frame)
+        if dt > reset_after:
+            self.x, self.y, self.vx, self.vy, self.w, self.t = x, y, 0.0, 0.0, 0.0, t
+            if theta is not None:
+                self.theta = theta
+            self.updates = 1
+            return True
+        if dt <= 1e-4:
+            # same capture instant seen by an overlapping camera: average the positions
+            self.x += 0.5 * (x - self.x)
+            self.y += 0.5 * (y - self.y)
+            if theta is not None:
+                self.theta = wrap_angle(self.theta + 0.5 * wrap_angle(theta - self.theta))
+            return True
+        px, py = self.x + self.vx * dt, self.y + self.vy * dt
+        rx, ry = x - px, y - py
+        self.x, self.y = px + alpha * rx, py + alpha * ry
+        self.vx += beta / dt * rx
+        self.vy += beta / dt * ry
+        if theta is not None:
+            pt = self.theta + self.w * dt
+            rt = wrap_angle(theta - pt)
+            self.theta = wrap_angle(pt + alpha * rt)
+            self.w += beta / dt * rt
+        self.t = t
+        self.updates += 1
+        return True
+
+
+def _finite(*vals: float) -> bool:
+    return all(math.isfinite(v) for v in vals)
+
+
+class VisionTracker:
+    """Turns SSL-Vision wrapper packets into a tracked world state (pure: no sockets, no clock).
+
+    ``team``: our colour. ``attack_positive_x``: True if we attack toward SSL-Vision's +x; if False the
+    picture is turned by 180 degrees (x, y -> -x, -y; heading + pi) so that +x is always toward the
+    opponent goal; None: follow the referee's ``blue_team_on_positive_half`` (see :meth:`set_sides`),
+    assuming +x until it is known. ``alpha``/``beta``: filter gains (position / velocity). Objects not
+    seen for ``lost_after`` seconds of capture time leave the world (the ball stays at its last position,
+    with zero velocity).
+    """
+
+    def __init__(self, team: Team = "blue", *, attack_positive_x: bool | None = True,
+                 field: Field | None = None, alpha: float = 0.6, beta: float = 0.2, lost_after: float = 0.5,
+                 min_confidence: float = 0.1, ball_gate: float = 0.5) -> None:
+        if team not in ("blue", "yellow"):
+            raise ValueError(f"team must be 'blue' or 'yellow', got {team!r}")
+        self.team: Team = team
+        self._attack_setting = attack_positive_x
+        self.attack_positive_x = True if attack_positive_x is None else attack_positive_x
+        self.field = field if field is not None else Field()
+        self.alpha, self.beta = alpha, beta
+        self.lost_after = lost_after
+        self.min_confidence = min_confidence
+        self.ball_gate = ball_gate
+        self.stats = VisionStats()
+        self._robots: dict[tuple[Team, int], _Track] = {}
+        self._ball: _Track | None = None
+        self._cam_t: dict[int, float] = {}
+        self._t0: float | None = None
+        self._t_last: float | None = None
+        self.geometry_received = False
+
+    # ---- input -------------------------------------------------------------------------------------
+
+    def feed(self, data: bytes) -> bool:
+        """Decode and use one datagram; returns False (and counts it) if it was dropped."""
+        self.stats.packets += 1
+        pkt = ssl_vision_wrapper_pb2.SSL_WrapperPacket()
+        try:
+            pkt.ParseFromString(bytes(data))
+        except (DecodeError, TypeError, ValueError):
+            self.stats.malformed += 1
+            return False
+        if not pkt.IsInitialized():
+            self.stats.malformed += 1
+            return False
+        return self.feed_packet(pkt)
+
+    def feed_packet(self, pkt: ssl_vision_wrapper_pb2.SSL_WrapperPacket) -> bool:
+        """Use a decoded wrapper packet; returns False if nothing in it was usable."""
+        used = False
+        if pkt.HasField("geometry"):
+            try:
+                self.field = field_from_geometry(pkt.geometry.field)
+                self.geometry_received = True
+                self.stats.geometry += 1
+                used = True
+            except (ValueError, ZeroDivisionError):
+                self.stats.bad_geometry += 1
+        if pkt.HasField("detection"):
+            used = self._detection(pkt.detection) or used
+        elif not pkt.HasField("geometry"):
+            self.stats.empty += 1
+        return used
+
+    def set_sides(self, blue_team_on_positive_half: bool | None) -> None:
+        """Referee info: which half the blue goal is on (used only if ``attack_positive_x`` is None)."""
+        if self._attack_setting is None and blue_team_on_positive_half is not None:
+            ours_on_positive = blue_team_on_positive_half == (self.team == "blue")
+            self.attack_positive_x = not ours_on_positive
+
+    def _detection(self, det: ssl_vision_detection_pb2.SSL_DetectionFrame) -> bool:
+        t = det.t_capture
+        if not math.isfinite(t):
+            self.stats.malformed += 1
+            return False
+        cam = det.camera_id
+        prev = self._cam_t.get(cam)
+        if prev is not None and t <= prev and prev - t < 1.0:
+            self.stats.stale += 1
+            return False
+        if prev is not None and prev - t >= 1.0 or (self._t_last is not None and self._t_last - t > 1.0):
+            self._reset_time()  # the sender restarted (simulator reset, log replay): start over
+        self._cam_t[cam] = t
+        if self._t0 is None:
+            self._t0 = t
+        self._t_last = t if self._t_last is None else max(self._t_last, t)
+        self.stats.detections += 1
+        sides: tuple[tuple[Team, Iterable[ssl_vision_detection_pb2.SSL_DetectionRobot]], ...] = (
+            ("yellow", det.robots_yellow), ("blue", det.robots_blue))
+        for team, robots in sides:
+            for r in robots:
+                if not r.HasField("robot_id") or r.confidence < self.min_confidence \
+                        or not _finite(r.x, r.y, r.orientation if r.HasField("orientation") else 0.0):
+                    self.stats.rejected += 1
+                    continue
+                key = (team, int(r.robot_id))
+                x, y = r.x / 1000.0, r.y / 1000.0
+                th = wrap_angle(r.orientation) if r.HasField("orientation") else None
+                tr = self._robots.get(key)
+                if tr is None:
+                    self._robots[key] = _Track(x=x, y=y, t=t, theta=th if th is not None else 0.0)
+                else:
+                    tr.update(t, x, y, th, self.alpha, self.beta, self.lost_after)
+        self._ball_detections(t, det.balls)
+        return True
+
+    def _ball_detections(self, t: float, balls: Iterable[ssl_vision_detection_pb2.SSL_DetectionBall]) -> None:
+        cands = []
+        for b in balls:
+            conf, x, y = b.confidence, b.x, b.y
+            z = b.z if b.HasField("z") else 0.0
+            if conf < self.min_confidence or not _finite(x, y, z):
+                self.stats.rejected += 1
+                continue
+            cands.append((conf, x / 1000.0, y / 1000.0, max(0.0, z / 1000.0)))
+        if not cands:
+            return
+        bt = self._ball
+        if bt is not None and t - bt.t <= self.lost_after:
+            px, py = bt.predict(t)
+            gate = self.ball_gate + math.hypot(bt.vx, bt.vy) * max(0.0, t - bt.t)
+            near = [(math.hypot(c[1] - px, c[2] - py), c) for c in cands]
+            near = [nc for nc in near if nc[0] <= gate]
+            if not near:
+                return  # no detection consistent with the tracked ball: likely a false positive
+            _, best = min(near, key=lambda nc: nc[0])
+            bt.update(t, best[1], best[2], None, self.alpha, self.beta, self.lost_after)
+            bt.z = best[3]
+        else:
+            best = max(cands, key=lambda c: c[0])
+            self._ball = _Track(x=best[1], y=best[2], t=t, z=best[3])
+
+    def _reset_time(self) -> None:
+        self._robots.clear()
+        self._ball = None
+        self._cam_t.clear()
+        self._t0 = None
+        self._t_last = None
+
+    # ---- output ------------------------------------------------------------------------------------
+
+    @property
+    def has_world(self) -> bool:
+        return self._t_last is not None
+
+    def world_state(self) -> WorldState | None:
+        """The tracked world at the latest capture time (None before the first detection frame).
+
+        ``t`` is seconds since the first detection frame the tracker used. Robots keep their colours
+        (``RobotId("blue", 3)``); ``has_ball`` is estimated from the ball's position in front of a robot.
+        """
+        if self._t_last is None or self._t0 is None:
+            return None
+        now = self._t_last
+        s = 1.0 if self.attack_positive_x else -1.0
+        turn = 0.0 if self.attack_positive_x else math.pi
+        bt = self._ball
+        if bt is None:
+            ball = BallState(0.0, 0.0)
+        elif now - bt.t > self.lost_after:
+            ball = BallState(s * bt.x, s * bt.y, 0.0, 0.0, 0.0)
+        else:
+            ball = BallState(s * bt.x, s * bt.y, s * bt.vx, s * bt.vy, bt.z)
+        robots: dict[RobotId, RobotState] = {}
+        for (team, rid), tr in sorted(self._robots.items()):
+            if now - tr.t > self.lost_after:
+                continue
+            x, y, th = s * tr.x, s * tr.y, wrap_angle(tr.theta + turn)
+            robots[RobotId(team, rid)] = RobotState(x=x, y=y, theta=th, vx=s * tr.vx, vy=s * tr.vy, w=tr.w,
+                                                    has_ball=bt is not None and self._holds(x, y, th, ball))
+        return WorldState(t=now - self._t0, ball=ball, robots=robots)
+
+    @staticmethod
+    def _holds(x: float, y: float, th: float, ball: BallState) -> bool:
+        dx, dy = ball.x - x, ball.y - y
+        fwd = dx * math.cos(th) + dy * math.sin(th)
+        lat = -dx * math.sin(th) + dy * math.cos(th)
+        return (_HOLD_FORWARD_MIN <= fwd <= _HOLD_FORWARD_MAX and abs(lat) <= _HOLD_LATERAL
+                and ball.z <= _HOLD_MAX_Z)
+
+
+class VisionReceiver:
+    """Non-blocking receiver of vision datagrams (multicast group or unicast address)."""
+
+    def __init__(self, address: UdpAddress | str = f"udp://{VISION_DEFAULT_GROUP}:{VISION_DEFAULT_PORT}",
+                 sock: socket.socket | None = None) -> None:
+        self.address = address if isinstance(address, UdpAddress) else \
+            parse_udp_url(address, VISION_DEFAULT_GROUP, VISION_DEFAULT_PORT)
+        self._sock: socket.socket | None = sock if sock is not None else receiver_socket(self.address)
+
+    @property
+    def local_port(self) -> int:
+        assert self._sock is not None
+        return int(self._sock.getsockname()[1])
+
+    def poll(self) -> list[bytes]:
+        """All datagrams received since the last call (never blocks)."""
+        return drain(self._sock) if self._sock is not None else []
+
+    def close(self) -> None:
+        if self._sock is not None:
+            self._sock.close()
+        self._sock = None
+
+
+@dataclass(slots=True)
+class VisionSource:
+    """World source for the control loop: drains a receiver into a tracker every frame.
+
+    ``poll(now)`` returns the latest tracked world (None before any detection); ``last_update()`` is the
+    clock time at which the last usable detection packet arrived, which the loop's watchdog watches.
+    """
+
+    tracker: VisionTracker
+    receiver: VisionReceiver | None = None
+    _last: float | None = field(default=None, init=False)
+
+    def feed(self, datagrams: Iterable[bytes], now: float) -> None:
+        for d in datagrams:
+            before = self.tracker.stats.detections
+            self.tracker.feed(d)
+            if self.tracker.stats.detections != before:
+                self._last = now
+
+    def poll(self, now: float) -> WorldState | None:
+        if self.receiver is not None:
+            self.feed(self.receiver.poll(), now)
+        return self.tracker.world_state()
+
+    def last_update(self) -> float | None:
+        return self._last
+
+    def on_referee(self, blue_team_on_positive_half: bool | None) -> None:
+        self.tracker.set_sides(blue_team_on_positive_half)
+
+    def close(self) -> None:
+        if self.receiver is not None:
+            self.receiver.close()
+
+
+def open_vision_source(url: str, team: Team, *, attack_positive_x: bool | None = True,
+                       **tracker_options: float) -> VisionSource:
+    """A :class:`VisionSource` listening on a ``udp://GROUP:PORT[?iface=ADDR]`` URL (``--vision``).
+
+    Defaults: group 224.5.23.2, port 10006 (SSL-Vision); grSim publishes on 10020.
+    """
+    receiver = VisionReceiver(parse_udp_url(url, VISION_DEFAULT_GROUP, VISION_DEFAULT_PORT))
+    tracker = VisionTracker(team, attack_positive_x=attack_positive_x, **tracker_options)  # type: ignore[arg-type]
+    return VisionSource(tracker=tracker, receiver=receiver)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from .world.field import Field, Region
 from .world.types import RobotId, RobotState, WorldState
@@ -17,6 +18,7 @@ class Context:
     me: RobotId
     entered_at: float = 0.0  # world time when the active state was entered
     busy: bool = True  # the active skill's busy flag b (``done`` is ``not busy``)
+    spec: Any = None  # the robot's RobotSpec (limits the skills respect)
 
     @property
     def elapsed(self) -> float:

@@ -1,0 +1,196 @@
+"""Expression trees -> Python closures (built from the tree, never eval'd), and distribution sampling.
+
+``bind(expr, params, registry)`` substitutes a tactic's bound parameters and returns ``fn(ctx) -> value``.
+Values: float (SI), bool, (x, y) tuple, RobotId, or a field Region.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from tactic_dsl import model as m
+from tactic_dsl.registry import Registry
+
+from .context import Context
+from .world.field import Region
+from .world.types import RobotId
+
+Fn = Callable[[Context], Any]
+Point = tuple[float, float]
+
+
+class EvaluationError(RuntimeError):
+    """A tactic cannot be evaluated in this world (e.g. it names a robot that is not on the field)."""
+
+
+def to_point(ctx: Context, v: Any) -> Point:
+    """A point from a value that stands for one: a point, a robot (its centre), a region (its anchor)."""
+    if isinstance(v, tuple):
+        return v
+    if isinstance(v, RobotId):
+        r = ctx.world.robots.get(v)
+        if r is None:
+            raise EvaluationError(f"robot {v} is not on the field")
+        return (r.x, r.y)
+    return v.anchor  # type: ignore[no-any-return]
+
+
+_CMP = {"<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge, "==": operator.eq,
+        "!=": operator.ne}
+
+
+def bind(e: m.Expr, params: dict[str, Any], registry: Registry) -> Fn:
+    """Compile an expression tree with parameters bound; constant subtrees are folded."""
+    fn, const = _bind(e, params, registry)
+    if const:
+        value = fn(None)  # type: ignore[arg-type]
+        return lambda ctx: value
+    return fn
+
+
+def _bind(e: m.Expr, params: dict[str, Any], reg: Registry) -> tuple[Fn, bool]:
+    if isinstance(e, m.Num):
+        v = e.value
+        return (lambda ctx: v), True
+    if isinstance(e, m.BoolConst):
+        b = e.value
+        return (lambda ctx: b), True
+    if isinstance(e, m.ParamRef):
+        if e.name not in params:
+            raise EvaluationError(f"parameter `{e.name}` has no value")
+        pv = params[e.name]
+        if callable(pv):  # a parameter bound to a world expression (e.g. `target = ball`)
+            return pv, False
+        return (lambda ctx: pv), True
+    if isinstance(e, m.Done):
+        return (lambda ctx: not ctx.busy), False
+    if isinstance(e, m.PointExpr):
+        (fx, cx), (fy, cy) = _bind(e.x, params, reg), _bind(e.y, params, reg)
+        return (lambda ctx: (fx(ctx), fy(ctx))), cx and cy
+    if isinstance(e, m.Call):
+        return _bind_call(e, params, reg), False
+    if isinstance(e, m.Unary):
+        f, c = _bind(e.operand, params, reg)
+        if e.op == "not":
+            return (lambda ctx: not f(ctx)), c
+
+        def neg(ctx: Context) -> Any:
+            v = f(ctx)
+            if isinstance(v, float | int):
+                return -v
+            p = to_point(ctx, v)
+            return (-p[0], -p[1])
+
+        return neg, c
+    if isinstance(e, m.Binary):
+        return _bind_binary(e, params, reg)
+    if isinstance(e, m.Compare):
+        (fl, cl), (fr, cr) = _bind(e.left, params, reg), _bind(e.right, params, reg)
+        op = _CMP[e.op]
+        return (lambda ctx: op(fl(ctx), fr(ctx))), cl and cr
+    if isinstance(e, m.Logic):
+        parts = [_bind(o, params, reg) for o in e.operands]
+        fs = tuple(f for f, _ in parts)
+        const = all(c for _, c in parts)
+        if e.op == "and":
+            return (lambda ctx: all(f(ctx) for f in fs)), const
+        return (lambda ctx: any(f(ctx) for f in fs)), const
+    raise AssertionError(f"unknown expression kind {e.kind}")
+
+
+def _bind_binary(e: m.Binary, params: dict[str, Any], reg: Registry) -> tuple[Fn, bool]:
+    (fl, cl), (fr, cr) = _bind(e.left, params, reg), _bind(e.right, params, reg)
+    op = e.op
+
+    def calc(ctx: Context) -> Any:
+        a, b = fl(ctx), fr(ctx)
+        sa, sb = isinstance(a, float | int), isinstance(b, float | int)
+        if sa and sb:
+            if op == "+":
+                return a + b
+            if op == "-":
+                return a - b
+            if op == "*":
+                return a * b
+            return a / b if b != 0 else math.copysign(math.inf, a) if a else 0.0
+        if sa:
+            p = to_point(ctx, b)
+            return (a * p[0], a * p[1])
+        pa = to_point(ctx, a)
+        if sb:
+            return (pa[0] * b, pa[1] * b) if op == "*" else (pa[0] / b, pa[1] / b)
+        pb = to_point(ctx, b)
+        return (pa[0] + pb[0], pa[1] + pb[1]) if op == "+" else (pa[0] - pb[0], pa[1] - pb[1])
+
+    return calc, cl and cr
+
+
+def _bind_call(e: m.Call, params: dict[str, Any], reg: Registry) -> Fn:
+    sig = reg.functions.get(e.func)
+    if sig is None or sig.impl is None:
+        raise EvaluationError(f"function `{e.func}` has no implementation in the registry")
+    impl = sig.impl
+    args: list[tuple[str, Fn, bool]] = []
+    for p in sig.params:
+        if p.name in e.args:
+            args.append((p.name, bind(e.args[p.name], params, reg), p.type == "point"))
+    if not args:
+        return impl  # type: ignore[no-any-return]
+    if len(args) == 1:
+        n0, f0, pt0 = args[0]
+        if pt0:
+            return lambda ctx: impl(ctx, **{n0: to_point(ctx, f0(ctx))})
+        return lambda ctx: impl(ctx, **{n0: f0(ctx)})
+
+    def call(ctx: Context) -> Any:
+        kw = {n: (to_point(ctx, f(ctx)) if pt else f(ctx)) for n, f, pt in args}
+        return impl(ctx, **kw)
+
+    return call
+
+
+def bind_sample(s: m.Sample, params: dict[str, Any], registry: Registry) -> Callable[[Context, np.random.Generator], Any]:
+    """A sampler for the distribution D of a skill argument, drawn when its state is entered."""
+    fs = [bind(a, params, registry) for a in s.args]
+    if s.dist == "uniform_in":
+        f = fs[0]
+
+        def in_region(ctx: Context, rng: np.random.Generator) -> Point:
+            region: Region = f(ctx)
+            return region.sample(rng)
+
+        return in_region
+    if s.dist == "uniform":
+        fa, fb = fs
+
+        def uniform(ctx: Context, rng: np.random.Generator) -> Any:
+            a, b = fa(ctx), fb(ctx)
+            u = float(rng.random())
+            if isinstance(a, float | int) and isinstance(b, float | int):
+                return a + u * (b - a)
+            pa, pb = to_point(ctx, a), to_point(ctx, b)
+            return (pa[0] + u * (pb[0] - pa[0]), pa[1] + u * (pb[1] - pa[1]))
+
+        return uniform
+    if s.dist == "normal":
+        fm, fsd = fs
+
+        def normal(ctx: Context, rng: np.random.Generator) -> Any:
+            mean, sd = fm(ctx), max(0.0, float(fsd(ctx)))
+            if isinstance(mean, float | int):
+                return float(mean + sd * rng.standard_normal())
+            p = to_point(ctx, mean)
+            dx, dy = rng.standard_normal(2)
+            return (p[0] + sd * float(dx), p[1] + sd * float(dy))
+
+        return normal
+
+    def choice(ctx: Context, rng: np.random.Generator) -> Any:
+        return fs[int(rng.integers(len(fs)))](ctx)
+
+    return choice

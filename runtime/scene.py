@@ -1,0 +1,99 @@
+"""Scenes: a compiled ``model.Scene`` becomes a world, a controller and the scene's conditions.
+
+Our team is blue and attacks +x; opponents are yellow. In a scene's conditions (goal, expectations)
+`self` is our robot with the lowest shirt number.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from tactic_dsl import model as m
+from tactic_dsl.registry import Registry, default_registry
+
+from .context import Context
+from .evaluate import EvaluationError, Fn, bind
+from .tactics import BoundTactic
+from .team import Agent, Controller, DrivesAgent, PathAgent, TacticAgent, assign_play
+from .world.field import Field
+from .world.physics import SimWorld
+from .world.spec import RobotSpec, SpecError
+from .world.types import BallState, RobotId, RobotState, WorldState
+
+OURS, THEIRS = "blue", "yellow"
+
+
+class SceneError(ValueError):
+    """A scene that compiles but cannot be set up (e.g. a play needing more robots); message says why."""
+
+
+@dataclass
+class SceneRun:
+    """Everything needed to run or plan a scene from its initial state."""
+
+    scene: m.Scene
+    world: SimWorld
+    controller: Controller
+    me: RobotId  # `self` in the scene's conditions
+    registry: Registry
+
+    def condition(self, expr: m.Expr) -> Fn:
+        """A scene condition as ``fn(ctx) -> bool``; build the context with ``context(world_state)``."""
+        return bind(expr, {}, self.registry)
+
+    def context(self, ws: WorldState) -> Context:
+        return Context(ws, self.world.field, self.controller.regions, self.me)
+
+    def initial(self, rng: np.random.Generator) -> tuple[Any, ...]:
+        return self.controller.initial(self.world.state(), rng)
+
+
+def build_scene(scene: m.Scene, library: m.Library, registry: Registry | None = None,
+                field: Field | None = None) -> SceneRun:
+    reg = registry or default_registry()
+    fld = field or Field.division(scene.division)
+    try:
+        spec = RobotSpec.build(**scene.spec) if scene.spec else RobotSpec()
+    except SpecError as e:
+        raise SceneError(f"scene `{scene.name}` ({scene.file}:{scene.line}): robot spec: {e}") from None
+    robots: dict[RobotId, RobotState] = {}
+    for p in scene.robots:
+        rid = RobotId(THEIRS if p.opponent else OURS, p.id)
+        robots[rid] = RobotState(p.x, p.y, p.theta, p.vx, p.vy, 0.0)
+    ours = sorted(r for r in robots if r.team == OURS)
+    if not ours:
+        raise SceneError(f"scene `{scene.name}` places none of our robots")
+    specs = {rid: spec for rid in ours}
+    try:
+        world = SimWorld(fld, robots, BallState(scene.ball[0], scene.ball[1], *scene.ball_velocity),
+                         robot_specs=specs)
+    except (ValueError, SpecError) as e:
+        raise SceneError(f"scene `{scene.name}` ({scene.file}:{scene.line}): {e}") from None
+    ws = world.state()
+    agents: list[Agent] = []
+    try:
+        if scene.play is not None:
+            play = library.plays.get(scene.play.tactic)
+            if play is None:
+                raise SceneError(f"scene `{scene.name}`: unknown play `{scene.play.tactic}`")
+            agents.extend(assign_play(play, scene.play.args, library, ours, ws, reg))
+        for p in scene.robots:
+            rid = RobotId(THEIRS if p.opponent else OURS, p.id)
+            b = p.behaviour
+            if isinstance(b, m.Runs):
+                tactic = library.tactics.get(b.tactic)
+                if tactic is None:
+                    raise SceneError(f"scene `{scene.name}`: unknown tactic `{b.tactic}`")
+                agents.append(TacticAgent(BoundTactic(tactic, rid, b.args, reg), ours=not p.opponent,
+                                          mirrored=p.opponent))
+            elif isinstance(b, m.PathBehaviour):
+                agents.append(PathAgent(rid, list(b.points), b.speed, b.loop, ours=not p.opponent))
+            elif isinstance(b, m.Drives):
+                agents.append(DrivesAgent(rid, b.vx, b.vy, ours=not p.opponent))
+    except EvaluationError as e:
+        raise SceneError(f"scene `{scene.name}` ({scene.file}:{scene.line}): {e}") from None
+    controller = Controller(fld, agents, specs=dict(world.robot_specs))
+    return SceneRun(scene, world, controller, ours[0], reg)

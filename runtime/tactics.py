@@ -1,0 +1,235 @@
+"""Tactic execution: the transition function g and the per-robot tactic state (sigma_i, V_i, b_i).
+
+A compiled ``model.Tactic`` is bound to a robot and its arguments once (``BoundTactic``); each tick
+it evaluates the active state's clauses in order (first that holds fires, its target drawn by the
+probabilities from the run's generator), entering a state re-samples the skill's distributions,
+then the active skill's operator writes the robot's action. The per-robot state is an immutable
+``TacticState`` value, so a planner node keeps it by reference.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, NamedTuple, Protocol
+
+import numpy as np
+
+from tactic_dsl import model as m
+from tactic_dsl.registry import Registry
+
+from .context import Context
+from .evaluate import EvaluationError, Fn, bind, bind_sample, to_point
+from .world.types import STOP_ACTION, RobotAction, RobotId
+
+
+class SkillImpl(Protocol):
+    """The operator f of a skill: ``enter`` makes the variables V, ``tick`` -> (action, V', busy)."""
+
+    def enter(self, ctx: Context, args: dict[str, Any]) -> Any: ...
+
+    def tick(self, ctx: Context, args: dict[str, Any], v: Any) -> tuple[RobotAction, Any, bool]: ...
+
+
+class TacticState(NamedTuple):
+    """Per-robot tactic state: active state index (sigma), entry time, sampled arguments, skill variables
+    (V), busy flag (b)."""
+
+    state: int
+    entered_at: float
+    samples: tuple[Any, ...]
+    vars: Any
+    busy: bool
+
+
+@dataclass(frozen=True, slots=True)
+class Switch:
+    """One state change, for timelines: who, when, from, to, and why (the clause that fired)."""
+
+    t: float
+    robot: RobotId
+    tactic: str
+    source: str
+    target: str
+    why: str
+    probability: float
+
+
+_ArgGetter = tuple[str, str, Any, bool]  # (name, "value"|"sample"|"none", fn, is_point)
+
+
+@dataclass
+class _BoundState:
+    name: str
+    kind: str
+    skill: SkillImpl | None
+    skill_name: str
+    args: list[_ArgGetter]
+    samplers: list[tuple[int, Callable[[Context, np.random.Generator], Any]]]
+    clauses: list[tuple[Fn, list[tuple[Fn, int]], str]]
+
+
+def _skill_instance(registry: Registry, name: str, cache: dict[str, SkillImpl]) -> SkillImpl:
+    if name not in cache:
+        sig = registry.skills.get(name)
+        if sig is None or sig.impl is None:
+            raise EvaluationError(f"skill `{name}` has no implementation in the registry")
+        inst = sig.impl()
+        if not (hasattr(inst, "enter") and hasattr(inst, "tick")):
+            raise EvaluationError(f"skill `{name}` does not implement enter() and tick()")
+        cache[name] = inst
+    return cache[name]
+
+
+_SKILLS: dict[int, dict[str, SkillImpl]] = {}
+
+
+def bind_params(specs: list[m.ParamSpec], given: dict[str, m.Expr], outer: dict[str, Any], registry: Registry,
+                what: str) -> dict[str, Any]:
+    """Values for a tactic's or play's parameters: constants, or closures for world expressions."""
+    out: dict[str, Any] = {}
+    for p in specs:
+        expr = given.get(p.name, p.default)
+        if expr is None:
+            raise EvaluationError(f"{what}: parameter `{p.name}` has no value")
+        fn = bind(expr, outer, registry)
+        out[p.name] = _constant_or_closure(fn, expr)
+    unknown = set(given) - {p.name for p in specs}
+    if unknown:
+        raise EvaluationError(f"{what}: unknown parameter(s) {', '.join(sorted(unknown))}")
+    return out
+
+
+def _constant_or_closure(fn: Fn, expr: m.Expr) -> Any:
+    if _is_const(expr):
+        return fn(None)  # type: ignore[arg-type]
+    return fn
+
+
+def _is_const(e: m.Expr) -> bool:
+    if isinstance(e, m.Num | m.BoolConst):
+        return True
+    if isinstance(e, m.PointExpr):
+        return _is_const(e.x) and _is_const(e.y)
+    if isinstance(e, m.Unary):
+        return _is_const(e.operand)
+    if isinstance(e, m.Binary):
+        return _is_const(e.left) and _is_const(e.right)
+    return False
+
+
+class BoundTactic:
+    """A tactic put on one robot with its arguments: ready to tick."""
+
+    def __init__(self, tactic: m.Tactic, robot: RobotId, args: dict[str, m.Expr], registry: Registry,
+                 outer: dict[str, Any] | None = None):
+        self.tactic = tactic
+        self.robot = robot
+        self.registry = registry
+        params = bind_params(tactic.params, args, outer or {}, registry, f"tactic `{tactic.name}`")
+        self.params = params
+        cache = _SKILLS.setdefault(id(registry), {})
+        index = {s.name: i for i, s in enumerate(tactic.states)}
+        self.states: list[_BoundState] = []
+        for s in tactic.states:
+            self.states.append(self._bind_state(s, index, params, cache))
+        if tactic.start not in index:
+            raise EvaluationError(f"tactic `{tactic.name}`: unknown start state `{tactic.start}`")
+        self.start = index[tactic.start]
+
+    def _bind_state(self, s: m.State, index: dict[str, int], params: dict[str, Any],
+                    cache: dict[str, SkillImpl]) -> _BoundState:
+        reg = self.registry
+        skill = None
+        args: list[_ArgGetter] = []
+        samplers: list[tuple[int, Callable[[Context, np.random.Generator], Any]]] = []
+        if s.call is not None:
+            skill = _skill_instance(reg, s.call.skill, cache)
+            sig = reg.skills[s.call.skill]
+            for p in sig.params:
+                a = s.call.args.get(p.name)
+                is_point = p.type == "point"
+                if a is None:
+                    args.append((p.name, "none", None, is_point))
+                elif isinstance(a, m.Value):
+                    args.append((p.name, "value", bind(a.expr, params, reg), is_point))
+                else:
+                    samplers.append((len(args), bind_sample(a, params, reg)))
+                    args.append((p.name, "sample", len(samplers) - 1, is_point))
+        clauses = []
+        for c in s.clauses:
+            branches = [(bind(b.probability, params, reg), index[b.target]) for b in c.branches]
+            if all(_is_const(b.probability) or isinstance(b.probability, m.ParamRef) for b in c.branches):
+                probs = [f(None) for f, _ in branches]  # type: ignore[arg-type]
+                if any(not (0.0 <= p <= 1.0) for p in probs) or abs(math.fsum(probs) - 1.0) > 1e-9:
+                    raise EvaluationError(f"tactic `{self.tactic.name}`, state `{s.name}`: the probabilities "
+                                          f"{', '.join(f'{p:g}' for p in probs)} of the clause at line {c.line} "
+                                          "must be in [0, 1] and sum to 1 with these arguments")
+            clauses.append((bind(c.condition, params, reg), branches, c.text))
+        return _BoundState(s.name, s.kind, skill, s.call.skill if s.call else "", args, samplers, clauses)
+
+    # ---- the transition function g and the skill operator f
+
+    def initial(self, ctx: Context, rng: np.random.Generator) -> TacticState:
+        return self._enter(self.start, ctx, rng)
+
+    def _enter(self, idx: int, ctx: Context, rng: np.random.Generator) -> TacticState:
+        st = self.states[idx]
+        ctx.entered_at = ctx.world.t
+        samples = tuple(sampler(ctx, rng) for _, sampler in st.samplers)
+        if st.skill is None:
+            return TacticState(idx, ctx.world.t, samples, None, False)
+        v = st.skill.enter(ctx, self._args(st, ctx, samples))
+        return TacticState(idx, ctx.world.t, samples, v, True)
+
+    def _args(self, st: _BoundState, ctx: Context, samples: tuple[Any, ...]) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for name, kind, fn, is_point in st.args:
+            if kind == "none":
+                out[name] = None
+                continue
+            v = fn(ctx) if kind == "value" else samples[fn]
+            out[name] = to_point(ctx, v) if is_point else v
+        return out
+
+    def tick(self, ctx: Context, ts: TacticState, rng: np.random.Generator
+             ) -> tuple[RobotAction, TacticState, Switch | None]:
+        """One frame: clauses of the active state (first that holds fires), then the active skill."""
+        st = self.states[ts.state]
+        ctx.entered_at, ctx.busy = ts.entered_at, ts.busy
+        switch = None
+        for cond, branches, text in st.clauses:
+            if cond(ctx):
+                target, prob = self._draw(branches, ctx, rng)
+                switch = Switch(ctx.world.t, self.robot, self.tactic.name, st.name, self.states[target].name, text,
+                                prob)
+                ts = self._enter(target, ctx, rng)
+                st = self.states[target]
+                break
+        if st.skill is None:
+            return STOP_ACTION, ts, switch
+        ctx.entered_at, ctx.busy = ts.entered_at, ts.busy
+        action, v, busy = st.skill.tick(ctx, self._args(st, ctx, ts.samples), ts.vars)
+        return action, TacticState(ts.state, ts.entered_at, ts.samples, v, busy), switch
+
+    @staticmethod
+    def _draw(branches: list[tuple[Fn, int]], ctx: Context, rng: np.random.Generator) -> tuple[int, float]:
+        if len(branches) == 1:
+            return branches[0][1], 1.0
+        u = float(rng.random())
+        acc = 0.0
+        for f, target in branches:
+            p = float(f(ctx))
+            acc += p
+            if u < acc:
+                return target, p
+        return branches[-1][1], float(branches[-1][0](ctx))
+
+    def state_name(self, ts: TacticState) -> str:
+        return self.states[ts.state].name
+
+    def finished(self, ts: TacticState) -> str | None:
+        """``success``/``failure`` when the tactic is in a terminal state, else None."""
+        kind = self.states[ts.state].kind
+        return None if kind == "skill" else kind

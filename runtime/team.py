@@ -1,0 +1,197 @@
+"""Who drives which robot: tactics (ours or an opponent's), scripted paths, velocity profiles; plays.
+
+A ``Controller`` turns a world picture into every controlled robot's action each frame. Its state
+is a tuple of per-agent values (immutable), so planners store it in a node by reference.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from tactic_dsl import model as m
+from tactic_dsl.registry import Registry
+
+from .context import Context
+from .evaluate import EvaluationError
+from .tactics import BoundTactic, Switch, TacticState, bind_params
+from .world.field import Field
+from .world.types import BallState, RobotAction, RobotId, RobotState, WorldState
+
+
+class Agent(Protocol):
+    robot: RobotId
+    ours: bool  # counted in b_AND and driven by the planner's tactics
+
+    def initial(self, ctx: Context, rng: np.random.Generator) -> Any: ...
+
+    def tick(self, ctx: Context, state: Any, rng: np.random.Generator) -> tuple[RobotAction, Any, bool,
+                                                                                 Switch | None]: ...
+
+
+@dataclass
+class TacticAgent:
+    """A robot running a tactic. ``mirrored``: an opponent's tactic sees the field from its side."""
+
+    tactic: BoundTactic
+    ours: bool = True
+    mirrored: bool = False
+
+    @property
+    def robot(self) -> RobotId:
+        return self.tactic.robot
+
+    def initial(self, ctx: Context, rng: np.random.Generator) -> TacticState:
+        return self.tactic.initial(ctx, rng)
+
+    def tick(self, ctx: Context, state: TacticState, rng: np.random.Generator
+             ) -> tuple[RobotAction, TacticState, bool, Switch | None]:
+        a, s, sw = self.tactic.tick(ctx, state, rng)
+        return a, s, s.busy, sw
+
+
+@dataclass
+class PathAgent:
+    """Follows waypoints at a speed (field-frame velocity commands), optionally looping."""
+
+    robot: RobotId
+    points: list[tuple[float, float]]
+    speed: float
+    loop: bool = False
+    ours: bool = False
+    tolerance: float = 0.05
+
+    def initial(self, ctx: Context, rng: np.random.Generator) -> int:
+        return 0
+
+    def tick(self, ctx: Context, state: int, rng: np.random.Generator) -> tuple[RobotAction, int, bool, None]:
+        r = ctx.world.robots[self.robot]
+        i = state
+        while i < len(self.points):
+            tx, ty = self.points[i]
+            if math.hypot(tx - r.x, ty - r.y) > self.tolerance:
+                break
+            i += 1
+            if i == len(self.points) and self.loop:
+                i = 0
+                break
+        if i >= len(self.points):
+            return RobotAction(frame="field"), i, False, None
+        tx, ty = self.points[i]
+        dx, dy = tx - r.x, ty - r.y
+        d = math.hypot(dx, dy)
+        v = min(self.speed, 2.0 * d)  # slow down near the point
+        return RobotAction(vx=v * dx / d, vy=v * dy / d, frame="field"), i, True, None
+
+
+@dataclass
+class DrivesAgent:
+    """Commands a constant field-frame velocity (a velocity profile)."""
+
+    robot: RobotId
+    vx: float
+    vy: float
+    ours: bool = False
+
+    def initial(self, ctx: Context, rng: np.random.Generator) -> None:
+        return None
+
+    def tick(self, ctx: Context, state: None, rng: np.random.Generator) -> tuple[RobotAction, None, bool, None]:
+        return RobotAction(vx=self.vx, vy=self.vy, frame="field"), None, True, None
+
+
+@dataclass
+class Controller:
+    """All agents of a run. ``act`` is the per-frame step shared by `tactic sim`, the planner and scene tests."""
+
+    field: Field
+    agents: list[Agent]
+    specs: dict[RobotId, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.regions = self.field.regions
+        self._ours = tuple(a.ours for a in self.agents)
+
+        self._mirrored = tuple(bool(getattr(a, "mirrored", False)) for a in self.agents)
+        self._any_mirrored = any(self._mirrored)
+
+    def _ctx(self, world: WorldState, robot: RobotId) -> Context:
+        return Context(world, self.field, self.regions, robot, spec=self.specs.get(robot))
+
+    def initial(self, world: WorldState, rng: np.random.Generator) -> tuple[Any, ...]:
+        mirrored = mirror_world(world) if self._any_mirrored else world
+        return tuple(a.initial(self._ctx(mirrored if mir else world, a.robot), rng)
+                     for a, mir in zip(self.agents, self._mirrored, strict=True))
+
+    def act(self, world: WorldState, states: tuple[Any, ...], rng: np.random.Generator
+            ) -> tuple[dict[RobotId, RobotAction], tuple[Any, ...], bool, list[Switch]]:
+        """Actions of every agent's robot, the next states, b_AND over our robots, and state switches."""
+        actions: dict[RobotId, RobotAction] = {}
+        new: list[Any] = []
+        busy_all = True
+        switches: list[Switch] = []
+        mirrored = mirror_world(world) if self._any_mirrored else world
+        for agent, st, ours, mir in zip(self.agents, states, self._ours, self._mirrored, strict=True):
+            if agent.robot not in world.robots:
+                new.append(st)
+                continue
+            a, s, busy, sw = agent.tick(self._ctx(mirrored if mir else world, agent.robot), st, rng)
+            if mir and a.frame == "field":
+                a = RobotAction(-a.vx, -a.vy, a.w, "field", a.kick_speed, a.chip, a.dribbler)
+            actions[agent.robot] = a
+            new.append(s)
+            if ours and not busy:
+                busy_all = False
+            if sw is not None:
+                switches.append(sw)
+        return actions, tuple(new), busy_all, switches
+
+    def tactic_agents(self) -> list[TacticAgent]:
+        return [a for a in self.agents if isinstance(a, TacticAgent)]
+
+
+def mirror_world(w: WorldState) -> WorldState:
+    """The world seen from the other team's side: rotated by 180 degrees about the centre spot."""
+    b = w.ball
+    robots = {k: RobotState(-r.x, -r.y, _wrap(r.theta + math.pi), -r.vx, -r.vy, r.w, r.has_ball)
+              for k, r in w.robots.items()}
+    return WorldState(w.t, BallState(-b.x, -b.y, -b.vx, -b.vy, b.z), robots)
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def assign_play(play: m.Play, args: dict[str, m.Expr], library: m.Library, robots: list[RobotId],
+                world: WorldState, registry: Registry) -> list[TacticAgent]:
+    """Put a play's tactics on robots: pinned roles by shirt number first, the rest by distance to the ball
+    (nearest robot takes the first unpinned role)."""
+    params = bind_params(play.params, args, {}, registry, f"play `{play.name}`")
+    free = sorted(robots)
+    chosen: dict[str, RobotId] = {}
+    for role in play.roles:
+        if role.robot is not None:
+            rid = next((r for r in free if r.id == role.robot), None)
+            if rid is None:
+                raise EvaluationError(f"play `{play.name}`: role `{role.name}` needs robot {role.robot}, which is "
+                                      "not on the field")
+            chosen[role.name] = rid
+            free.remove(rid)
+    bx, by = world.ball.x, world.ball.y
+    for role in play.roles:
+        if role.robot is None:
+            if not free:
+                raise EvaluationError(f"play `{play.name}`: no robot left for role `{role.name}`")
+            rid = min(free, key=lambda r: (math.hypot(world.robots[r].x - bx, world.robots[r].y - by), r))
+            chosen[role.name] = rid
+            free.remove(rid)
+    agents = []
+    for role in play.roles:
+        tactic = library.tactics.get(role.tactic)
+        if tactic is None:
+            raise EvaluationError(f"play `{play.name}`: unknown tactic `{role.tactic}`")
+        agents.append(TacticAgent(BoundTactic(tactic, chosen[role.name], role.args, registry, outer=params)))
+    return agents

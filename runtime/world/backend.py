@@ -21,7 +21,10 @@ class PhysicsWorld(Protocol):
     def robot_ids(self) -> tuple[RobotId, ...]: ...
 
     def step(self, actions: Mapping[RobotId, RobotAction], dt: float) -> list[Contact]:
-        """Advance by ``dt`` seconds; robots without an action get a stop command. Returns the collision list L."""
+        """Advance by ``dt`` seconds; robots without an action get a stop command.
+
+        Returns the collision list L.
+        """
         ...
 
     def state(self) -> WorldState:
@@ -33,5 +36,8 @@ class PhysicsWorld(Protocol):
         ...
 
     def restore(self, snap: Any) -> None:
-        """Return exactly to a saved state: stepping afterwards is bit-identical to stepping from the original."""
+        """Return exactly to a saved state.
+
+        Stepping afterwards is bit-identical to stepping from the original.
+        """
         ...

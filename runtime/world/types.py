@@ -79,7 +79,10 @@ class WorldState:
 
 @dataclass(frozen=True, slots=True)
 class Contact:
-    """One touching pair during a step: body names like ``ball``, ``blue0``, ``yellow3``, ``wall``, ``goal``."""
+    """One touching pair during a step.
+
+    Body names are like ``ball``, ``blue0``, ``yellow3``, ``wall``, ``goal``.
+    """
 
     a: str
     b: str

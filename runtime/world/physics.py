@@ -1,0 +1,792 @@
+"""The SSL world over pymunk 7.4: the design's transition e(x, a, dt) -> (x', L), with exact snapshots.
+
+Bodies (DESIGN section 3): static walls and goals; the ball (passive, two-phase rolling model); robots of both
+teams (dynamic, driven by :class:`RobotAction` through a force/torque velocity servo under the spec limits,
+never by assigning velocities).
+
+Exactness (DESIGN section 5). Chipmunk keeps state a position/velocity snapshot does not capture: contact
+caches with warm-start impulses, the pending position-correction velocity (``v_bias``) of touching bodies, and
+the broad-phase tree and shape ids, whose order decides the contact solver's order. This world keeps the
+state *between* calls to :meth:`SimWorld.step` a pure function of what :meth:`SimWorld.snapshot` saves:
+
+* at the end of every step the pending correction of the bodies that touched in the last substep is folded
+  into their positions (``v_bias`` is then zero everywhere);
+* at the start of every step the dynamic shapes are removed and re-added with the shape-id counter reset
+  (a *canonical reset*: empty contact caches, broad-phase tree rebuilt from the current bodies, same ids).
+
+So stepping from a restored snapshot is bit-identical to stepping from the original, whatever the world did in
+between. Warm starting and contact persistence still work across the substeps of one step.
+
+Tunnelling: the field walls are thick segments placed outside the field; each step is split into
+``substeps`` (at least), and into more when the ball is fast, so the ball never travels more than
+``max_ball_travel`` per substep (less than the ball radius plus half a goal wall).
+
+Hot path (the planner): restore + step + snapshot. It talks to Chipmunk through pymunk's cffi library
+(``pymunk._chipmunk_cffi``) and its batch iterators with preallocated buffers; pymunk is pinned at 7.4.0.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import pymunk
+import pymunk.batch
+from pymunk._chipmunk_cffi import ffi, lib
+
+from .field import Field
+from .spec import BallSpec, RobotSpec
+from .types import STOP_ACTION, BallState, Contact, RobotAction, RobotId, RobotState, WorldState
+
+__all__ = ["SimWorld", "Snapshot", "CAT_BALL", "CAT_ROBOT", "CAT_WALL", "CAT_GOAL"]
+
+CAT_BALL = 0x1
+CAT_ROBOT = 0x2
+CAT_WALL = 0x4
+CAT_GOAL = 0x8
+_ALL = 0xFFFFFFFF
+
+_F_STATE = lib.ANGLE | lib.POSITION | lib.VELOCITY | lib.ANGULAR_VELOCITY  # 6 floats: a, x, y, vx, vy, w
+_F_FORCE = lib.FORCE | lib.TORQUE  # 3 floats: fx, fy, t
+_F_ARB_INT = lib.BODY_A_ID | lib.BODY_B_ID  # 2 ints
+_F_ARB = _F_ARB_INT | lib.TOTAL_IMPULSE | lib.NORMAL  # + 4 floats: jx, jy, nx, ny
+
+_GET = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
+_SET = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
+_ARB = ffi.addressof(lib, "pmSpaceArbiterIteratorFuncBatched")
+
+Snapshot = tuple[Any, ...]
+"""Opaque saved state: (time, body floats as bytes, ball extras, per-robot dribbler/kicker state)."""
+
+RobotInit = RobotState | tuple[float, float, float] | tuple[float, float, float, float, float, float]
+
+
+def _float_array(n: int) -> Any:
+    # pmFloatArrayPush grows when num reaches max-1: keep headroom so the storage never moves.
+    return ffi.gc(lib.pmFloatArrayNew(n + 8), lib.pmFloatArrayFree)
+
+
+def _int_array(n: int) -> Any:
+    return ffi.gc(lib.pmIntArrayNew(n + 8), lib.pmIntArrayFree)
+
+
+def _wrap_angle(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+class SimWorld:
+    """A Division A/B SSL field with a ball and robots, simulated by pymunk. Implements ``PhysicsWorld``.
+
+    ``robots`` maps each robot to its initial pose ``(x, y, theta)``, ``(x, y, theta, vx, vy, w)`` or a
+    :class:`RobotState`. ``ball`` is a :class:`BallState`, an ``(x, y)`` or ``(x, y, vx, vy)`` tuple, or None
+    (at rest on the centre spot). ``robot_spec`` applies to every robot unless ``robot_specs`` overrides it
+    per robot. Each :meth:`step` is split into at least ``substeps`` physics steps.
+    """
+
+    def __init__(
+        self,
+        field: Field,
+        robots: Mapping[RobotId, RobotInit],
+        ball: BallState | tuple[float, ...] | None = None,
+        *,
+        robot_spec: RobotSpec | None = None,
+        robot_specs: Mapping[RobotId, RobotSpec] | None = None,
+        ball_spec: BallSpec | None = None,
+        substeps: int = 4,
+        max_ball_travel: float = 0.025,
+        wall_thickness: float = 1.0,
+        iterations: int = 10,
+        t: float = 0.0,
+    ) -> None:
+        if not (isinstance(substeps, int) and substeps >= 1):
+            raise ValueError(f"substeps must be an integer >= 1, got {substeps!r}")
+        if not (math.isfinite(max_ball_travel) and max_ball_travel > 0):
+            raise ValueError(f"max_ball_travel must be a positive number of metres, got {max_ball_travel!r}")
+        if not (math.isfinite(wall_thickness) and wall_thickness > 0):
+            raise ValueError(f"wall_thickness must be a positive number of metres, got {wall_thickness!r}")
+        self.field = field
+        self.substeps = substeps
+        self.max_ball_travel = float(max_ball_travel)
+        self.ball_spec = ball_spec or BallSpec()
+        base = robot_spec or RobotSpec()
+        overrides = dict(robot_specs or {})
+        ids = tuple(sorted(robots))
+        unknown = set(overrides) - set(ids)
+        if unknown:
+            names = sorted(map(str, unknown))
+            raise ValueError(f"robot_specs names robots that are not in the world: {names}")
+        self._ids: tuple[RobotId, ...] = ids
+        self._index = {rid: k for k, rid in enumerate(ids)}
+        self.robot_specs: dict[RobotId, RobotSpec] = {rid: overrides.get(rid, base) for rid in ids}
+        self._t = float(t)
+        n = len(ids)
+        self._n = n
+
+        space = pymunk.Space()
+        space.collision_slop = 0.0005
+        space.collision_persistence = 1  # cache = exactly the pairs touching in the last substep
+        space.iterations = iterations
+        space.gravity = (0.0, 0.0)
+        space.damping = 1.0
+        self._space = space
+        self._sp = space._space
+
+        # --- dynamic bodies, in a fixed order: ball, then robots sorted by id -----------------------------
+        bs = self.ball_spec
+        self._ball_body = pymunk.Body(bs.mass, bs.moment)
+        self._ball_shape = pymunk.Circle(self._ball_body, bs.radius)
+        self._ball_shape.elasticity = bs.restitution
+        self._ball_shape.friction = bs.friction
+        self._ground_filter = pymunk.ShapeFilter(categories=CAT_BALL, mask=_ALL)
+        self._air_filter = pymunk.ShapeFilter(categories=CAT_BALL, mask=CAT_WALL | CAT_GOAL)
+        self._ball_shape.filter = self._ground_filter
+        space.add(self._ball_body)
+
+        self._robot_bodies: list[pymunk.Body] = []
+        self._robot_shapes: list[pymunk.Poly] = []
+        robot_filter = pymunk.ShapeFilter(categories=CAT_ROBOT, mask=_ALL)
+        consts = []
+        for rid in ids:
+            sp = self.robot_specs[rid]
+            verts = self.robot_outline(sp)
+            inertia = sp.inertia if sp.inertia is not None else pymunk.moment_for_poly(sp.mass, verts)
+            body = pymunk.Body(sp.mass, inertia)
+            shape = pymunk.Poly(body, verts, radius=0.0)
+            shape.elasticity = sp.restitution
+            shape.friction = sp.friction
+            shape.filter = robot_filter
+            space.add(body)
+            self._robot_bodies.append(body)
+            self._robot_shapes.append(shape)
+            consts.append(_RobotConsts(sp, inertia, bs))
+        self._consts = consts
+
+        # --- static bodies: walls and goals (added after the dynamic ones) --------------------------------
+        self._wall_body = pymunk.Body(body_type=pymunk.Body.STATIC)
+        self._goal_body = pymunk.Body(body_type=pymunk.Body.STATIC)
+        space.add(self._wall_body, self._goal_body)
+        static_shapes = self._build_walls(wall_thickness) + self._build_goals()
+        space.add(*static_shapes)
+        self._static_shapes = static_shapes
+
+        # --- shapes of the dynamic bodies, re-added at every canonical reset ------------------------------
+        self._dyn_shapes = [self._ball_shape, *self._robot_shapes]
+        self._dyn_shape_ptrs = [s._shape for s in self._dyn_shapes]
+        space.add(*self._dyn_shapes)
+        self._id_base = len(static_shapes)  # shape ids: statics 0..k-1, dynamics k.. after every reset
+
+        # body index order == Chipmunk's body iteration order: dynamic (ball, robots), then static.
+        self._bodies: list[pymunk.Body] = [
+            self._ball_body, *self._robot_bodies, self._wall_body, self._goal_body]
+        self._body_ptrs = [b._body for b in self._bodies]
+        self._dyn_body_ptrs = self._body_ptrs[: n + 1]
+        self._nbodies = len(self._bodies)
+        self._names = ["ball", *(str(r) for r in ids), "wall", "goal"]
+        self._index_of_body_id = {b.id: k for k, b in enumerate(self._bodies)}
+        self._check_iteration_order()
+
+        # --- preallocated batch buffers ---------------------------------------------------------------------
+        nb = self._nbodies
+        self._nstate = 6 * nb
+        self._nstate_bytes = 8 * self._nstate
+        self._get_arr = _float_array(self._nstate)
+        self._get_int = _int_array(4)
+        self._get_data = ffi.new("pmBatchedData *")
+        self._get_data.fields = _F_STATE
+        self._get_data.floatArray = self._get_arr
+        self._get_data.intArray = self._get_int
+        self._set_arr = _float_array(self._nstate)
+        self._set_data = ffi.new("pmBatchedData *")
+        self._set_data.fields = _F_STATE
+        self._set_data.floatArray = self._set_arr
+        self._set_data.intArray = self._get_int
+        self._force_arr = _float_array(3 * nb)
+        self._force_arr.arr[0 : 3 * nb] = [0.0] * (3 * nb)
+        self._force_data = ffi.new("pmBatchedData *")
+        self._force_data.fields = _F_FORCE
+        self._force_data.floatArray = self._force_arr
+        self._force_data.intArray = self._get_int
+        self._forces = [0.0] * (3 * nb)
+        self._arb_f = _float_array(64)
+        self._arb_i = _int_array(32)
+        self._arb_data = ffi.new("pmBatchedData *")
+        self._arb_data.fields = _F_ARB
+        self._arb_data.floatArray = self._arb_f
+        self._arb_data.intArray = self._arb_i
+
+        # --- our own mutable state (saved in snapshots) -----------------------------------------------------
+        self._ball_z = 0.0
+        self._ball_vz = 0.0
+        self._airborne = False
+        self._slide_ref = 0.0  # speed at which the ball last started sliding
+        self._held = [False] * n  # dribbler holds the ball
+        self._cooldown = [0.0] * n  # kicker recharge time left
+        self._last_contacts: list[Contact] = []
+
+        for rid, init in robots.items():
+            self.set_robot(rid, init)
+        self.set_ball(ball if ball is not None else BallState(0.0, 0.0))
+
+    # ------------------------------------------------------------------------------------------------------
+    # geometry
+    @staticmethod
+    def robot_outline(spec: RobotSpec) -> list[tuple[float, float]]:
+        """Polygon of the robot body in its own frame (+x forward): the circle cut by the flat front face."""
+        r, c2d, n = spec.radius, spec.center_to_dribbler, spec.polygon_arc_vertices
+        phi0 = math.acos(c2d / r)
+        span = 2 * math.pi - 2 * phi0
+        return [(r * math.cos(phi0 + span * i / n), r * math.sin(phi0 + span * i / n)) for i in range(n + 1)]
+
+    def _build_walls(self, thick: float) -> list[pymunk.Shape]:
+        """Four thick segments whose inner surfaces are the field walls (centre lines ``thick`` outside)."""
+        wx, wy = self.field.wall_x, self.field.wall_y
+        ex, ey = wx + thick, wy + thick
+        segs = [((-ex, ey), (ex, ey)), ((-ex, -ey), (ex, -ey)),
+                ((ex, -ey), (ex, ey)), ((-ex, -ey), (-ex, ey))]
+        shapes: list[pymunk.Shape] = []
+        for a, b in segs:
+            s = pymunk.Segment(self._wall_body, a, b, thick)
+            s.elasticity = 1.0
+            s.friction = 1.0
+            s.filter = pymunk.ShapeFilter(categories=CAT_WALL, mask=_ALL)
+            shapes.append(s)
+        return shapes
+
+    def goal_boxes(self) -> list[tuple[float, float, float, float]]:
+        """The goal walls as (x0, y0, x1, y1) boxes: for each goal two side walls (their ends are the posts)
+        and the back wall, ``goal_wall`` thick, around a mouth ``goal_width`` wide and ``goal_depth`` deep."""
+        f = self.field
+        hl, gw, gd, t = f.half_length, f.goal_width / 2, f.goal_depth, f.goal_wall
+        boxes = []
+        for sgn in (1.0, -1.0):
+            x_in, x_back, x_out = sgn * hl, sgn * (hl + gd), sgn * (hl + gd + t)
+            lo, hi = min(x_in, x_out), max(x_in, x_out)
+            boxes.append((lo, gw, hi, gw + t))
+            boxes.append((lo, -gw - t, hi, -gw))
+            blo, bhi = min(x_back, x_out), max(x_back, x_out)
+            boxes.append((blo, -gw - t, bhi, gw + t))
+        return boxes
+
+    def _build_goals(self) -> list[pymunk.Shape]:
+        shapes: list[pymunk.Shape] = []
+        for x0, y0, x1, y1 in self.goal_boxes():
+            p = pymunk.Poly(self._goal_body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)], radius=0.0)
+            p.elasticity = 1.0
+            p.friction = 1.0
+            p.filter = pymunk.ShapeFilter(categories=CAT_GOAL, mask=_ALL)
+            shapes.append(p)
+        return shapes
+
+    def _check_iteration_order(self) -> None:
+        data = pymunk.batch.Buffer()
+        pymunk.batch.get_space_bodies(self._space, pymunk.batch.BodyFields.BODY_ID, data)
+        order = list(memoryview(data.int_buf()).cast("P"))
+        if order != [b.id for b in self._bodies]:  # pragma: no cover - guards a pymunk behaviour change
+            raise RuntimeError("pymunk body iteration order changed: SimWorld's batch layout is invalid")
+
+    # ------------------------------------------------------------------------------------------------------
+    # PhysicsWorld
+    @property
+    def time(self) -> float:
+        return self._t
+
+    @property
+    def robot_ids(self) -> tuple[RobotId, ...]:
+        return self._ids
+
+    @property
+    def space(self) -> pymunk.Space:
+        """The underlying pymunk space (read-only use: queries, drawing). Do not add or remove bodies."""
+        return self._space
+
+    @property
+    def last_contacts(self) -> list[Contact]:
+        """The collision list returned by the last :meth:`step`."""
+        return self._last_contacts
+
+    def _read(self) -> list[float]:
+        arr = self._get_arr
+        arr.num = 0
+        lib.cpSpaceEachBody(self._sp, _GET, self._get_data)
+        return ffi.unpack(arr.arr, self._nstate)  # type: ignore[no-any-return]
+
+    def _canonical_reset(self) -> None:
+        sp = self._sp
+        ptrs = self._dyn_shape_ptrs
+        for p in ptrs:
+            lib.cpSpaceRemoveShape(sp, p)
+        lib.cpSpaceSetShapeIDCounter(sp, self._id_base)
+        for p in ptrs:
+            lib.cpSpaceAddShape(sp, p)
+
+    def step(self, actions: Mapping[RobotId, RobotAction], dt: float) -> list[Contact]:
+        """Advance by ``dt`` seconds under ``actions`` (robots without one get a stop command).
+
+        Returns L: one :class:`Contact` per pair of bodies that touched during the step, with the summed
+        impulse magnitude (N s) over the substeps and the largest approach speed (m/s: relative velocity of
+        the two bodies' centres along the contact normal, measured before each substep's contact solve).
+        """
+        if not (dt > 0 and math.isfinite(dt)):
+            raise ValueError(f"dt must be a positive finite number of seconds, got {dt!r}")
+        n = self._n
+        ids = self._ids
+        consts = self._consts
+        bs = self.ball_spec
+        # --- parse actions once per step -------------------------------------------------------------------
+        cmds = []
+        max_kick = 0.0
+        get = actions.get
+        for k in range(n):
+            a = get(ids[k]) or STOP_ACTION
+            c = consts[k]
+            vx, vy, w = a.vx, a.vy, a.w
+            if not (math.isfinite(vx + vy + w + a.kick_speed)):
+                raise ValueError(f"non-finite action for {ids[k]}: {a!r}")
+            sp2 = vx * vx + vy * vy
+            if sp2 > c.vmax2:
+                sc = c.vmax / math.sqrt(sp2)
+                vx *= sc
+                vy *= sc
+            if w > c.wmax:
+                w = c.wmax
+            elif w < -c.wmax:
+                w = -c.wmax
+            kick = 0.0
+            if a.kick_speed > 0 and self._cooldown[k] <= 0.0:
+                kick = min(a.kick_speed, c.max_chip if a.chip else c.max_kick)
+                if kick > max_kick:
+                    max_kick = kick
+            cmds.append((a.frame == "robot", vx, vy, w, kick, a.chip, a.dribbler))
+
+        vals = self._read()
+        ball_speed = math.hypot(vals[3], vals[4])
+        fast = max(ball_speed, max_kick)
+        nsub = self.substeps
+        if fast * dt > nsub * self.max_ball_travel:
+            nsub = math.ceil(fast * dt / self.max_ball_travel)
+        h = dt / nsub
+
+        self._canonical_reset()
+
+        sp = self._sp
+        forces = self._forces
+        farr = self._force_arr
+        fdata = self._force_data
+        nf = 3 * self._nbodies
+        held = self._held
+        cooldown = self._cooldown
+        ball_ptr = self._body_ptrs[0]
+        bm = bs.mass
+        arb_i, arb_f, arb_data = self._arb_i, self._arb_f, self._arb_data
+        id_index = self._index_of_body_id
+        agg: dict[tuple[int, int], list[float]] = {}
+        fired = [False] * n
+        cos, sin, sqrt = math.cos, math.sin, math.sqrt
+        last_touch: list[int] = []
+
+        for sub in range(nsub):
+            if sub:
+                vals = self._read()
+            bx, by, bvx, bvy = vals[1], vals[2], vals[3], vals[4]
+            airborne = self._airborne
+            ball_fx = 0.0
+            ball_fy = 0.0
+            ball_held = False
+            kicked = False
+            for k in range(n):
+                j = 6 + 6 * k
+                ang, px, py = vals[j], vals[j + 1], vals[j + 2]
+                vx, vy, w = vals[j + 3], vals[j + 4], vals[j + 5]
+                rf, cx, cy, cw, kick, chip, drib = cmds[k]
+                c = consts[k]
+                ca = sa = 0.0
+                have_trig = False
+                if rf:
+                    ca = cos(ang)
+                    sa = sin(ang)
+                    have_trig = True
+                    tx = ca * cx - sa * cy
+                    ty = sa * cx + ca * cy
+                else:
+                    tx = cx
+                    ty = cy
+                # velocity servo: force toward the desired velocity, capped by the accel/decel limit
+                dvx = tx - vx
+                dvy = ty - vy
+                dv2 = dvx * dvx + dvy * dvy
+                if dv2 > 0.0:
+                    lim = (c.dmax if dvx * vx + dvy * vy < 0.0 else c.amax) * h
+                    if dv2 > lim * lim:
+                        s = lim / sqrt(dv2)
+                        dvx *= s
+                        dvy *= s
+                    fx = c.mass * dvx / h
+                    fy = c.mass * dvy / h
+                else:
+                    fx = fy = 0.0
+                dw = cw - w
+                alim = c.alpha * h
+                if dw > alim:
+                    dw = alim
+                elif dw < -alim:
+                    dw = -alim
+                tq = c.inertia * dw / h
+                if c.damped:
+                    fx -= c.mass * c.ldamp * vx
+                    fy -= c.mass * c.ldamp * vy
+                    tq -= c.inertia * c.adamp * w
+                i3 = 3 + 3 * k
+                forces[i3] = fx
+                forces[i3 + 1] = fy
+                forces[i3 + 2] = tq
+
+                # dribbler and kicker: only when the ball is near the front
+                dx = bx - px
+                dy = by - py
+                if held[k] or ((drib or kick) and not airborne and dx * dx + dy * dy < c.reach2):
+                    if not have_trig:
+                        ca = cos(ang)
+                        sa = sin(ang)
+                    lx = ca * dx + sa * dy
+                    ly = -sa * dx + ca * dy
+                    inbox = (not airborne) and c.box_x0 <= lx <= c.box_x1 and -c.box_y <= ly <= c.box_y
+                    if kick and not fired[k] and not kicked and inbox:
+                        fired[k] = True
+                        kicked = True
+                        held[k] = False
+                        cooldown[k] = c.recharge
+                        if chip:
+                            hs = kick * c.chip_cos
+                            self._ball_vz = kick * c.chip_sin
+                            self._ball_z = 0.0
+                            self._airborne = airborne = True
+                            self._ball_shape.filter = self._air_filter
+                        else:
+                            hs = kick
+                        bvx = ca * hs
+                        bvy = sa * hs
+                        lib.cpBodySetVelocity(ball_ptr, (bvx, bvy))
+                        self._slide_ref = hs
+                        continue
+                    if held[k]:
+                        inside = c.box_x0 <= lx <= c.rel_x1 and -c.rel_y <= ly <= c.rel_y
+                        if not drib or airborne or not inside:
+                            held[k] = False
+                            self._slide_ref = math.hypot(bvx, bvy)
+                    elif drib and inbox:
+                        held[k] = True
+                    if held[k]:
+                        # servo the ball to the dribbler point, moving with the robot; capped -> it slips
+                        tpx = px + ca * c.hold_x
+                        tpy = py + sa * c.hold_x
+                        tvx = vx - w * (tpy - py)
+                        tvy = vy + w * (tpx - px)
+                        ax = (tvx - bvx) / h + c.hold_kp * (tpx - bx)
+                        ay = (tvy - bvy) / h + c.hold_kp * (tpy - by)
+                        a2 = ax * ax + ay * ay
+                        if a2 > c.hold_amax2:
+                            s = c.hold_amax / sqrt(a2)
+                            ax *= s
+                            ay *= s
+                        ball_fx += bm * ax
+                        ball_fy += bm * ay
+                        ball_held = True
+
+            # ball: held -> dribbler force; airborne -> ballistic; else sliding/rolling deceleration
+            if not ball_held and not airborne and not kicked:
+                s2 = bvx * bvx + bvy * bvy
+                if s2 > 0.0:
+                    spd = sqrt(s2)
+                    if spd > self._slide_ref:
+                        self._slide_ref = spd
+                    dec = bs.sliding_decel if spd > bs.switch_ratio * self._slide_ref else bs.rolling_decel
+                    if spd <= dec * h:
+                        if spd < 1e-9:
+                            lib.cpBodySetVelocity(ball_ptr, (0.0, 0.0))
+                            self._slide_ref = 0.0
+                        else:
+                            ball_fx = -bm * bvx / h
+                            ball_fy = -bm * bvy / h
+                    else:
+                        q = bm * dec / spd
+                        ball_fx = -q * bvx
+                        ball_fy = -q * bvy
+                else:
+                    self._slide_ref = 0.0
+            if bs.damping:
+                ball_fx -= bm * bs.damping * bvx
+                ball_fy -= bm * bs.damping * bvy
+            forces[0] = ball_fx
+            forces[1] = ball_fy
+
+            farr.arr[0:nf] = forces
+            farr.num = 0
+            lib.cpSpaceEachBody(sp, _SET, fdata)
+            lib.cpSpaceStep(sp, h)
+
+            if self._airborne:
+                self._fly(h)
+
+            # contacts of this substep
+            arb_i.num = 0
+            arb_f.num = 0
+            lib.cpSpaceEachCachedArbiter(sp, _ARB, arb_data)
+            na = arb_i.num // 2
+            last_touch = []
+            if na:
+                ints = ffi.unpack(arb_i.arr, 2 * na)
+                flts = ffi.unpack(arb_f.arr, 4 * na)
+                for q in range(na):
+                    ia = id_index[ints[2 * q]]
+                    ib = id_index[ints[2 * q + 1]]
+                    jx, jy, nx, ny = flts[4 * q], flts[4 * q + 1], flts[4 * q + 2], flts[4 * q + 3]
+                    ja, jb = 6 * ia, 6 * ib
+                    approach = (vals[ja + 3] - vals[jb + 3]) * nx + (vals[ja + 4] - vals[jb + 4]) * ny
+                    key = (ia, ib) if ia < ib else (ib, ia)
+                    rec = agg.get(key)
+                    imp = sqrt(jx * jx + jy * jy)
+                    if rec is None:
+                        agg[key] = [imp, approach if approach > 0.0 else 0.0]
+                    else:
+                        rec[0] += imp
+                        if approach > rec[1]:
+                            rec[1] = approach
+                    last_touch.append(ia)
+                    last_touch.append(ib)
+
+        # fold the pending position correction of the bodies that touched in the last substep
+        if last_touch:
+            nd = n + 1
+            done = set()
+            for i in last_touch:
+                if i < nd and i not in done:
+                    done.add(i)
+                    p = self._dyn_body_ptrs[i]
+                    v = lib.cpBodyGetVelocity(p)
+                    w = lib.cpBodyGetAngularVelocity(p)
+                    lib.cpBodySetVelocity(p, (0.0, 0.0))
+                    lib.cpBodySetAngularVelocity(p, 0.0)
+                    lib.cpBodyUpdatePosition(p, h)
+                    lib.cpBodySetVelocity(p, v)
+                    lib.cpBodySetAngularVelocity(p, w)
+
+        for k in range(n):
+            if cooldown[k] > 0.0 and not fired[k]:
+                cooldown[k] = max(0.0, cooldown[k] - dt)
+        self._t += dt
+        names = self._names
+        contacts = [Contact(names[a], names[b], r[0], r[1]) for (a, b), r in sorted(agg.items())]
+        self._last_contacts = contacts
+        return contacts
+
+    def _fly(self, h: float) -> None:
+        bs = self.ball_spec
+        g = bs.gravity
+        z = self._ball_z + self._ball_vz * h - 0.5 * g * h * h
+        vz = self._ball_vz - g * h
+        if z <= 0.0 and vz < 0.0:
+            vz = -vz * bs.bounce_restitution
+            z = 0.0
+            if vz < bs.min_bounce_speed:
+                self._land()
+                return
+        self._ball_z = z
+        self._ball_vz = vz
+
+    def _land(self) -> None:
+        self._ball_z = 0.0
+        self._ball_vz = 0.0
+        self._airborne = False
+        self._ball_shape.filter = self._ground_filter
+        v = self._ball_body.velocity
+        self._slide_ref = math.hypot(v.x, v.y)
+
+    # ------------------------------------------------------------------------------------------------------
+    # snapshots
+    def snapshot(self) -> Snapshot:
+        """Save the whole mutable state (bodies, ball flight and rolling phase, dribbler/kicker, time)."""
+        arr = self._get_arr
+        arr.num = 0
+        lib.cpSpaceEachBody(self._sp, _GET, self._get_data)
+        return (
+            self._t,
+            ffi.buffer(arr.arr, self._nstate_bytes)[:],
+            self._ball_z,
+            self._ball_vz,
+            self._airborne,
+            self._slide_ref,
+            tuple(self._held),
+            tuple(self._cooldown),
+        )
+
+    def restore(self, snap: Snapshot) -> None:
+        """Return exactly to a saved state of this world (or of a world built with the same arguments)."""
+        t, raw, z, vz, airborne, slide, held, cooldown = snap
+        arr = self._set_arr
+        ffi.memmove(arr.arr, raw, self._nstate_bytes)
+        arr.num = 0
+        lib.cpSpaceEachBody(self._sp, _SET, self._set_data)
+        self._t = t
+        self._ball_z = z
+        self._ball_vz = vz
+        if airborne != self._airborne:
+            self._ball_shape.filter = self._air_filter if airborne else self._ground_filter
+        self._airborne = airborne
+        self._slide_ref = slide
+        self._held[:] = held
+        self._cooldown[:] = cooldown
+
+    # ------------------------------------------------------------------------------------------------------
+    # observation
+    def _has_ball(self, k: int, vals: list[float]) -> bool:
+        if self._airborne and self._ball_z > self.ball_spec.radius:
+            return False
+        c = self._consts[k]
+        j = 6 + 6 * k
+        ang, px, py = vals[j], vals[j + 1], vals[j + 2]
+        dx, dy = vals[1] - px, vals[2] - py
+        if dx * dx + dy * dy >= c.reach2:
+            return False
+        ca, sa = math.cos(ang), math.sin(ang)
+        lx = ca * dx + sa * dy
+        ly = -sa * dx + ca * dy
+        return c.box_x0 <= lx <= c.box_x1 and -c.box_y <= ly <= c.box_y
+
+    def has_ball(self, rid: RobotId) -> bool:
+        """Break-beam possession: the ball's centre is in the small box in front of the robot's flat face."""
+        return self._has_ball(self._index[rid], self._read())
+
+    def holds_ball(self, rid: RobotId) -> bool:
+        """Whether the robot's dribbler currently holds the ball (it is on and has captured it)."""
+        return self._held[self._index[rid]]
+
+    def kicker_ready(self, rid: RobotId) -> bool:
+        return self._cooldown[self._index[rid]] <= 0.0
+
+    def state(self) -> WorldState:
+        vals = self._read()
+        z = self._ball_z
+        ball = BallState(vals[1], vals[2], vals[3], vals[4], z)
+        robots = {}
+        for k, rid in enumerate(self._ids):
+            j = 6 + 6 * k
+            robots[rid] = RobotState(
+                vals[j + 1], vals[j + 2], _wrap_angle(vals[j]), vals[j + 3], vals[j + 4], vals[j + 5],
+                self._has_ball(k, vals),
+            )
+        return WorldState(self._t, ball, robots)
+
+    def robot_state(self, rid: RobotId) -> RobotState:
+        k = self._index[rid]
+        vals = self._read()
+        j = 6 + 6 * k
+        return RobotState(vals[j + 1], vals[j + 2], _wrap_angle(vals[j]),
+                          vals[j + 3], vals[j + 4], vals[j + 5], self._has_ball(k, vals))
+
+    def ball_state(self) -> BallState:
+        vals = self._read()
+        return BallState(vals[1], vals[2], vals[3], vals[4], self._ball_z)
+
+    # ------------------------------------------------------------------------------------------------------
+    # setting state (teleports: scenes, tests, resynchronising with vision)
+    def set_robot(self, rid: RobotId, init: RobotInit) -> None:
+        """Teleport a robot to a pose, optionally with velocities; clears its dribbler hold."""
+        k = self._index.get(rid)
+        if k is None:
+            raise KeyError(f"no robot {rid} in this world")
+        vals: tuple[float, ...]
+        if isinstance(init, RobotState):
+            vals = (init.x, init.y, init.theta, init.vx, init.vy, init.w)
+        else:
+            vals = tuple(float(v) for v in init) + (0.0,) * (6 - len(init))
+            if len(init) not in (3, 6):
+                raise ValueError(f"robot {rid}: give (x, y, theta) or (x, y, theta, vx, vy, w), got {init!r}")
+        if not all(math.isfinite(v) for v in vals):
+            raise ValueError(f"robot {rid}: non-finite state {vals!r}")
+        b = self._robot_bodies[k]
+        b.angle = vals[2]
+        b.position = (vals[0], vals[1])
+        b.velocity = (vals[3], vals[4])
+        b.angular_velocity = vals[5]
+        self._held[k] = False
+        self._cooldown[k] = 0.0
+
+    def set_ball(self, ball: BallState | tuple[float, ...], vz: float = 0.0) -> None:
+        """Teleport the ball (``z`` > 0 or ``vz`` > 0 puts it in flight); it starts a fresh sliding phase."""
+        if isinstance(ball, BallState):
+            x, y, vx, vy, z = ball.x, ball.y, ball.vx, ball.vy, ball.z
+        else:
+            if len(ball) not in (2, 4, 5):
+                raise ValueError(f"ball: give (x, y), (x, y, vx, vy) or (x, y, vx, vy, z), got {ball!r}")
+            x, y, vx, vy, z = (tuple(float(v) for v in ball) + (0.0, 0.0, 0.0))[:5]
+        if not all(math.isfinite(v) for v in (x, y, vx, vy, z, vz)) or z < 0:
+            raise ValueError(f"ball: non-finite or negative-height state {(x, y, vx, vy, z, vz)!r}")
+        b = self._ball_body
+        b.position = (x, y)
+        b.velocity = (vx, vy)
+        b.angular_velocity = 0.0
+        self._ball_z = z
+        self._ball_vz = vz
+        airborne = z > 0.0 or vz > 0.0
+        self._airborne = airborne
+        self._ball_shape.filter = self._air_filter if airborne else self._ground_filter
+        self._slide_ref = math.hypot(vx, vy)
+        self._held = [False] * self._n
+
+    def set_state(self, state: WorldState) -> None:
+        """Teleport every body named in ``state`` (robots not named keep their state) and set the time."""
+        for rid, rs in state.robots.items():
+            self.set_robot(rid, rs)
+        self.set_ball(state.ball)
+        self._t = state.t
+
+    @classmethod
+    def from_state(cls, field: Field, state: WorldState, **kwargs: Any) -> SimWorld:
+        """A world holding exactly the robots of ``state``, at its time."""
+        return cls(field, dict(state.robots), state.ball, t=state.t, **kwargs)
+
+    def body_names(self) -> list[str]:
+        """Names used in :class:`Contact`: ``ball``, robots (``blue0``...), ``wall``, ``goal``."""
+        return list(self._names)
+
+
+class _RobotConsts:
+    """Per-robot numbers the step loop needs, precomputed from the spec."""
+
+    __slots__ = (
+        "mass", "inertia", "amax", "dmax", "alpha", "vmax", "vmax2", "wmax", "ldamp", "adamp", "damped",
+        "max_kick", "max_chip", "chip_cos", "chip_sin", "recharge", "box_x0", "box_x1", "box_y", "rel_x1",
+        "rel_y", "reach2", "hold_x", "hold_kp", "hold_amax", "hold_amax2",
+    )
+
+    def __init__(self, sp: RobotSpec, inertia: float, bs: BallSpec) -> None:
+        self.mass = sp.mass
+        self.inertia = inertia
+        self.amax = sp.max_accel
+        self.dmax = sp.max_decel
+        self.alpha = sp.max_angular_accel
+        self.vmax = sp.max_speed
+        self.vmax2 = sp.max_speed**2
+        self.wmax = sp.max_angular_speed
+        self.ldamp = sp.linear_damping
+        self.adamp = sp.angular_damping
+        self.damped = bool(sp.linear_damping or sp.angular_damping)
+        self.max_kick = sp.max_kick_speed
+        self.max_chip = sp.max_chip_speed
+        self.chip_cos = math.cos(sp.chip_angle)
+        self.chip_sin = math.sin(sp.chip_angle)
+        self.recharge = sp.kick_recharge_time
+        touch = sp.center_to_dribbler + bs.radius
+        # possession box (ball centre, robot frame): from the face to just beyond touching it
+        self.box_x0 = sp.center_to_dribbler
+        self.box_x1 = touch + sp.possession_depth
+        self.box_y = sp.dribbler_width / 2
+        self.rel_x1 = self.box_x1 + sp.dribbler_release_margin
+        self.rel_y = self.box_y + sp.dribbler_release_margin
+        reach = math.hypot(self.rel_x1, self.rel_y) + 1e-6
+        self.reach2 = reach * reach
+        self.hold_x = touch - 0.0005
+        self.hold_kp = 1000.0
+        self.hold_amax = sp.dribbler_max_accel
+        self.hold_amax2 = sp.dribbler_max_accel**2

@@ -32,8 +32,12 @@ def test_field_to_robot_conversion():
 
 
 def test_robot_frame_passes_through_without_heading():
-    c = build_command(1, RobotAction(vx=0.4, vy=-0.3, w=1.0, kick_speed=2.0, chip=True, dribbler=True), None, LIM)
-    assert c == RobotCommand(id=1, forward=0.4, left=-0.3, angular=1.0, kick_speed=2.0, chip=True, dribbler=True)
+    c = build_command(
+        1, RobotAction(vx=0.4, vy=-0.3, w=1.0, kick_speed=2.0, chip=True, dribbler=True), None, LIM
+    )
+    assert c == RobotCommand(
+        id=1, forward=0.4, left=-0.3, angular=1.0, kick_speed=2.0, chip=True, dribbler=True
+    )
 
 
 def test_clamps_are_applied_and_counted():
@@ -74,10 +78,16 @@ def test_field_action_without_heading_is_a_counted_stop():
 
 
 def test_build_commands_only_for_our_team_sorted():
-    world = WorldState(t=0.0, ball=BallState(0, 0), robots={RobotId("blue", 1): RobotState(0, 0, 0.0),
-                                                           RobotId("yellow", 1): RobotState(1, 0, 0.0)})
-    acts = {RobotId("blue", 3): RobotAction(vx=1.0), RobotId("blue", 1): RobotAction(vx=1.0, frame="field"),
-            RobotId("yellow", 1): RobotAction(vx=1.0)}
+    world = WorldState(
+        t=0.0,
+        ball=BallState(0, 0),
+        robots={RobotId("blue", 1): RobotState(0, 0, 0.0), RobotId("yellow", 1): RobotState(1, 0, 0.0)},
+    )
+    acts = {
+        RobotId("blue", 3): RobotAction(vx=1.0),
+        RobotId("blue", 1): RobotAction(vx=1.0, frame="field"),
+        RobotId("yellow", 1): RobotAction(vx=1.0),
+    }
     cmds = build_commands(acts, world, "blue", LIM)
     assert [c.id for c in cmds] == [1, 3]
 

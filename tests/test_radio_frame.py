@@ -84,7 +84,7 @@ def test_stream_decoder_resyncs():
     data = b"\x00\x13" + GOLDEN_A + bytes(corrupt) + GOLDEN_B
     frames = []
     for i in range(0, len(data), 5):  # arbitrary chunking
-        frames += dec.feed(data[i:i + 5])
+        frames += dec.feed(data[i : i + 5])
     assert [f.command for f in frames] == [CMD_A, CMD_B]
     assert dec.errors >= 1 and dec.skipped >= 2
     assert decode_stream(GOLDEN_A + GOLDEN_A)[1].seq == 7

@@ -52,10 +52,30 @@ def test_grsim_messages_roundtrip():
     pkt = grSim_Packet_pb2.grSim_Packet()
     pkt.commands.timestamp = 12.5
     pkt.commands.isteamyellow = True
-    pkt.commands.robot_commands.add(id=2, kickspeedx=3.0, kickspeedz=1.5, veltangent=0.5, velnormal=-0.25,
-                                    velangular=1.0, spinner=True, wheelsspeed=False)
-    pkt.commands.robot_commands.add(id=4, kickspeedx=0, kickspeedz=0, veltangent=0, velnormal=0, velangular=0,
-                                    spinner=False, wheelsspeed=True, wheel1=1, wheel2=2, wheel3=3, wheel4=4)
+    pkt.commands.robot_commands.add(
+        id=2,
+        kickspeedx=3.0,
+        kickspeedz=1.5,
+        veltangent=0.5,
+        velnormal=-0.25,
+        velangular=1.0,
+        spinner=True,
+        wheelsspeed=False,
+    )
+    pkt.commands.robot_commands.add(
+        id=4,
+        kickspeedx=0,
+        kickspeedz=0,
+        veltangent=0,
+        velnormal=0,
+        velangular=0,
+        spinner=False,
+        wheelsspeed=True,
+        wheel1=1,
+        wheel2=2,
+        wheel3=3,
+        wheel4=4,
+    )
     pkt.replacement.ball.x = 1.0
     pkt.replacement.ball.vy = -2.0
     pkt.replacement.robots.add(x=1, y=2, dir=90, id=3, yellowteam=False, turnon=True)
@@ -70,8 +90,21 @@ def test_grsim_messages_roundtrip():
 
 def test_grsim_field_numbers_match_the_wire_format():
     f = grSim_Commands_pb2.grSim_Robot_Command.DESCRIPTOR.fields_by_name
-    assert [f[n].number for n in ("id", "kickspeedx", "kickspeedz", "veltangent", "velnormal", "velangular",
-                                  "spinner", "wheelsspeed", "wheel1", "wheel4")] == [1, 2, 3, 4, 5, 6, 7, 8, 9, 12]
+    assert [
+        f[n].number
+        for n in (
+            "id",
+            "kickspeedx",
+            "kickspeedz",
+            "veltangent",
+            "velnormal",
+            "velangular",
+            "spinner",
+            "wheelsspeed",
+            "wheel1",
+            "wheel4",
+        )
+    ] == [1, 2, 3, 4, 5, 6, 7, 8, 9, 12]
 
 
 def test_ssl_simulation_messages_roundtrip():
@@ -93,12 +126,17 @@ def test_ssl_simulation_messages_roundtrip():
     assert back.robot_commands[2].move_command.WhichOneof("command") == "global_velocity"
 
     resp = ssl_simulation_robot_feedback_pb2.RobotControlResponse()
-    resp.errors.add(code="E1", message="boom",
-                    unsupported_capability=ssl_simulation_error_pb2.SIMULATOR_CAPABILITY_MOVE_WHEEL_VELOCITY)
+    resp.errors.add(
+        code="E1",
+        message="boom",
+        unsupported_capability=ssl_simulation_error_pb2.SIMULATOR_CAPABILITY_MOVE_WHEEL_VELOCITY,
+    )
     resp.feedback.add(id=3, dribbler_ball_contact=True)
     roundtrip(resp)
     old = ssl_simulation_robot_feedback_legacy_pb2.LegacyRobotControlResponse()
-    old.feedback.add(dribbler_ball_contact=False).id.CopyFrom(ssl_gc_common_pb2.RobotId(id=1, team=ssl_gc_common_pb2.BLUE))
+    old.feedback.add(dribbler_ball_contact=False).id.CopyFrom(
+        ssl_gc_common_pb2.RobotId(id=1, team=ssl_gc_common_pb2.BLUE)
+    )
     roundtrip(old)
 
     cmd = ssl_simulation_control_pb2.SimulatorCommand()
@@ -117,7 +155,11 @@ def test_ssl_simulation_messages_roundtrip():
     spec.wheel_angles.front_left = 4
     cmd.config.vision_port = 10020
     roundtrip(cmd)
-    roundtrip(ssl_simulation_control_pb2.SimulatorResponse(errors=[ssl_simulation_error_pb2.SimulatorError(code="x")]))
+    roundtrip(
+        ssl_simulation_control_pb2.SimulatorResponse(
+            errors=[ssl_simulation_error_pb2.SimulatorError(code="x")]
+        )
+    )
     roundtrip(ssl_simulation_config_pb2.SimulatorConfig())
     assert ssl_simulation_config_pb2.RobotSpecs().radius == pytest.approx(0.09)
 
@@ -127,7 +169,9 @@ def test_vision_messages_roundtrip():
     d = w.detection
     d.frame_number, d.t_capture, d.t_sent, d.camera_id, d.t_capture_camera = 7, 100.0, 100.01, 2, 3.0
     d.balls.add(confidence=0.9, area=40, x=10, y=-20, z=5, pixel_x=1, pixel_y=2)
-    d.robots_blue.add(confidence=1, robot_id=3, x=1000, y=500, orientation=1.5, pixel_x=0, pixel_y=0, height=150)
+    d.robots_blue.add(
+        confidence=1, robot_id=3, x=1000, y=500, orientation=1.5, pixel_x=0, pixel_y=0, height=150
+    )
     d.robots_yellow.add(confidence=1, robot_id=0, x=-1000, y=0, pixel_x=0, pixel_y=0)
     g = w.geometry
     f = g.field
@@ -138,8 +182,20 @@ def test_vision_messages_roundtrip():
     line.p1.x, line.p1.y, line.p2.x, line.p2.y = -6000, 4500, 6000, 4500
     arc = f.field_arcs.add(name="CenterCircle", radius=500, a1=0, a2=6.28, thickness=10)
     arc.center.x, arc.center.y = 0, 0
-    g.calib.add(camera_id=0, focal_length=500, principal_point_x=300, principal_point_y=200, distortion=0,
-                q0=0, q1=0, q2=0, q3=1, tx=0, ty=0, tz=4000)
+    g.calib.add(
+        camera_id=0,
+        focal_length=500,
+        principal_point_x=300,
+        principal_point_y=200,
+        distortion=0,
+        q0=0,
+        q1=0,
+        q2=0,
+        q3=1,
+        tx=0,
+        ty=0,
+        tz=4000,
+    )
     g.models.straight_two_phase.acc_slide = -3
     g.models.straight_two_phase.acc_roll = -0.5
     g.models.straight_two_phase.k_switch = 0.7
@@ -149,8 +205,15 @@ def test_vision_messages_roundtrip():
 
 
 def test_referee_roundtrip_and_field_numbers():
-    data = encode_referee("STOP", command_counter=42, stage="NORMAL_SECOND_HALF", packet_timestamp=1_700_000_000_000_000,
-                          command_timestamp=5, blue_team_on_positive_half=True, designated_position=(1.0, -0.5))
+    data = encode_referee(
+        "STOP",
+        command_counter=42,
+        stage="NORMAL_SECOND_HALF",
+        packet_timestamp=1_700_000_000_000_000,
+        command_timestamp=5,
+        blue_team_on_positive_half=True,
+        designated_position=(1.0, -0.5),
+    )
     msg = ssl_gc_referee_message_pb2.Referee()
     msg.ParseFromString(data)
     assert msg.IsInitialized()
@@ -161,11 +224,22 @@ def test_referee_roundtrip_and_field_numbers():
     assert st.blue_team_on_positive_half is True
     assert st.designated_position == pytest.approx((1.0, -0.5))
     f = ssl_gc_referee_message_pb2.Referee.DESCRIPTOR.fields_by_name
-    assert (f["packet_timestamp"].number, f["stage"].number, f["command"].number, f["command_counter"].number,
-            f["command_timestamp"].number, f["yellow"].number, f["blue"].number) == (1, 2, 4, 5, 6, 7, 8)
+    assert (
+        f["packet_timestamp"].number,
+        f["stage"].number,
+        f["command"].number,
+        f["command_counter"].number,
+        f["command_timestamp"].number,
+        f["yellow"].number,
+        f["blue"].number,
+    ) == (1, 2, 4, 5, 6, 7, 8)
     cmd = ssl_gc_referee_message_pb2.Referee.Command
-    assert (cmd.Value("HALT"), cmd.Value("STOP"), cmd.Value("FORCE_START"), cmd.Value("BALL_PLACEMENT_BLUE")) \
-        == (0, 1, 3, 17)
+    assert (
+        cmd.Value("HALT"),
+        cmd.Value("STOP"),
+        cmd.Value("FORCE_START"),
+        cmd.Value("BALL_PLACEMENT_BLUE"),
+    ) == (0, 1, 3, 17)
 
 
 def test_referee_decoder_keeps_unknown_game_events():
@@ -176,13 +250,22 @@ def test_referee_decoder_keeps_unknown_game_events():
 
 
 def test_grsim_encoder_roundtrip_and_chip():
-    cmds = [RobotCommand(id=0, forward=1.0, left=-0.5, angular=2.0, kick_speed=5.0, dribbler=True),
-            RobotCommand(id=5, kick_speed=3.0, chip=True)]
+    cmds = [
+        RobotCommand(id=0, forward=1.0, left=-0.5, angular=2.0, kick_speed=5.0, dribbler=True),
+        RobotCommand(id=5, kick_speed=3.0, chip=True),
+    ]
     fr = decode_grsim_packet(encode_grsim_commands(cmds, "yellow", 3.25))
     assert fr.team == "yellow" and fr.timestamp == 3.25
     a, b = fr.commands
-    assert (a.id, a.forward, a.left, a.angular, a.kick_speed, a.chip, a.dribbler) == (0, 1.0, -0.5, 2.0, 5.0, False,
-                                                                                        True)
+    assert (a.id, a.forward, a.left, a.angular, a.kick_speed, a.chip, a.dribbler) == (
+        0,
+        1.0,
+        -0.5,
+        2.0,
+        5.0,
+        False,
+        True,
+    )
     assert b.chip and b.kick_speed == pytest.approx(3.0, rel=1e-6)
     raw = grSim_Packet_pb2.grSim_Packet()
     raw.ParseFromString(encode_grsim_commands(cmds, "blue", 0.0))
@@ -190,17 +273,24 @@ def test_grsim_encoder_roundtrip_and_chip():
     assert not raw.commands.isteamyellow
     assert rc.kickspeedz == pytest.approx(3.0 * math.sin(math.radians(45)), rel=1e-6)
     assert not rc.wheelsspeed
-    st = decode_robots_status(encode_robots_status([RobotFeedback(team=None, id=2, infrared=True, flat_kick=False,
-                                                                  chip_kick=True)]), "blue")
+    st = decode_robots_status(
+        encode_robots_status(
+            [RobotFeedback(team=None, id=2, infrared=True, flat_kick=False, chip_kick=True)]
+        ),
+        "blue",
+    )
     assert st == [RobotFeedback(team="blue", id=2, infrared=True, flat_kick=False, chip_kick=True)]
 
 
 def test_sslsim_encoder_roundtrip():
-    cmds = [RobotCommand(id=1, forward=0.5, left=0.25, angular=-1.0, kick_speed=4.0, chip=True, dribbler=True),
-            RobotCommand(id=2)]
+    cmds = [
+        RobotCommand(id=1, forward=0.5, left=0.25, angular=-1.0, kick_speed=4.0, chip=True, dribbler=True),
+        RobotCommand(id=2),
+    ]
     back = decode_robot_control(encode_robot_control(cmds))
-    assert back[0] == RobotCommand(id=1, forward=0.5, left=0.25, angular=-1.0, kick_speed=4.0, chip=True,
-                                   dribbler=True)
+    assert back[0] == RobotCommand(
+        id=1, forward=0.5, left=0.25, angular=-1.0, kick_speed=4.0, chip=True, dribbler=True
+    )
     assert back[1] == RobotCommand(id=2)
     msg = ssl_simulation_robot_control_pb2.RobotControl()
     msg.ParseFromString(encode_robot_control(cmds, chip_angle_deg=30.0, dribbler_rpm=500.0))
@@ -210,8 +300,9 @@ def test_sslsim_encoder_roundtrip():
 
 
 def test_robot_control_response_current_and_legacy():
-    data = encode_robot_control_response([RobotFeedback(team=None, id=3, ball_contact=True)],
-                                         [SimulatorFault("BAD", "no wheels")])
+    data = encode_robot_control_response(
+        [RobotFeedback(team=None, id=3, ball_contact=True)], [SimulatorFault("BAD", "no wheels")]
+    )
     fb = decode_robot_control_response(data, "blue")
     assert fb.robots == [RobotFeedback(team="blue", id=3, ball_contact=True)]
     assert fb.errors == [SimulatorFault("BAD", "no wheels")]

@@ -18,21 +18,24 @@ from runtime.radio import (
 from runtime.radio.transport import read_jsonl
 
 
-@pytest.mark.parametrize(("url", "kind", "host", "port", "path", "team"), [
-    ("grsim://127.0.0.1:20011", "grsim", "127.0.0.1", 20011, None, None),
-    ("grsim://", "grsim", "127.0.0.1", 20011, None, None),
-    ("grsim://10.0.0.5", "grsim", "10.0.0.5", 20011, None, None),
-    ("sslsim://localhost:10301", "sslsim", "localhost", 10301, None, None),
-    ("sslsim://10.0.0.2", "sslsim", "10.0.0.2", None, None, None),
-    ("sslsim-blue://127.0.0.1", "sslsim", "127.0.0.1", 10301, None, "blue"),
-    ("sslsim-yellow://127.0.0.1", "sslsim", "127.0.0.1", 10302, None, "yellow"),
-    ("serial:///dev/ttyUSB0", "serial", None, None, "/dev/ttyUSB0", None),
-    ("file:///tmp/x.bin", "file", None, None, "/tmp/x.bin", None),
-    ("file://out.bin", "file", None, None, "out.bin", None),
-    ("jsonl://run.jsonl", "jsonl", None, None, "run.jsonl", None),
-    ("jsonl:-", "jsonl", None, None, "-", None),
-    ("jsonl://-", "jsonl", None, None, "-", None),
-])
+@pytest.mark.parametrize(
+    ("url", "kind", "host", "port", "path", "team"),
+    [
+        ("grsim://127.0.0.1:20011", "grsim", "127.0.0.1", 20011, None, None),
+        ("grsim://", "grsim", "127.0.0.1", 20011, None, None),
+        ("grsim://10.0.0.5", "grsim", "10.0.0.5", 20011, None, None),
+        ("sslsim://localhost:10301", "sslsim", "localhost", 10301, None, None),
+        ("sslsim://10.0.0.2", "sslsim", "10.0.0.2", None, None, None),
+        ("sslsim-blue://127.0.0.1", "sslsim", "127.0.0.1", 10301, None, "blue"),
+        ("sslsim-yellow://127.0.0.1", "sslsim", "127.0.0.1", 10302, None, "yellow"),
+        ("serial:///dev/ttyUSB0", "serial", None, None, "/dev/ttyUSB0", None),
+        ("file:///tmp/x.bin", "file", None, None, "/tmp/x.bin", None),
+        ("file://out.bin", "file", None, None, "out.bin", None),
+        ("jsonl://run.jsonl", "jsonl", None, None, "run.jsonl", None),
+        ("jsonl:-", "jsonl", None, None, "-", None),
+        ("jsonl://-", "jsonl", None, None, "-", None),
+    ],
+)
 def test_parse_accepted_forms(url, kind, host, port, path, team):
     u = parse_radio_url(url)
     assert (u.kind, u.host, u.port, u.path, u.team) == (kind, host, port, path, team)
@@ -42,9 +45,20 @@ def test_serial_baud_option():
     assert parse_radio_url("serial:///dev/ttyACM0?baud=115200").options == {"baud": "115200"}
 
 
-@pytest.mark.parametrize("url", ["", "udp://1.2.3.4:5", "grsim://host:notaport", "grsim://h:1/path",
-                                 "serial://", "127.0.0.1:20011", "serial:///dev/x?baud=fast",
-                                 "grsim://h:1?bogus=1", "sslsim://h:99999"])
+@pytest.mark.parametrize(
+    "url",
+    [
+        "",
+        "udp://1.2.3.4:5",
+        "grsim://host:notaport",
+        "grsim://h:1/path",
+        "serial://",
+        "127.0.0.1:20011",
+        "serial:///dev/x?baud=fast",
+        "grsim://h:1?bogus=1",
+        "sslsim://h:99999",
+    ],
+)
 def test_bad_urls_have_clear_errors(url):
     with pytest.raises(RadioUrlError) as ei:
         parse_radio_url(url)

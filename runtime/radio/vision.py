@@ -381,3 +381,34 @@ def open_vision_source(url: str, team: Team, *, attack_positive_x: bool | None =
     receiver = VisionReceiver(parse_udp_url(url, VISION_DEFAULT_GROUP, VISION_DEFAULT_PORT))
     tracker = VisionTracker(team, attack_positive_x=attack_positive_x, **tracker_options)  # type: ignore[arg-type]
     return VisionSource(tracker=tracker, receiver=receiver)
+
+
+def encode_detection(t_capture: float, *, camera_id: int = 0, frame_number: int = 0,
+                     robots: Iterable[tuple[RobotId, float, float, float]] = (),
+                     balls: Iterable[tuple[float, float]] = (), confidence: float = 1.0) -> bytes:
+    """An ``SSL_WrapperPacket`` with one detection frame, from metres/radians (for tests and fake senders).
+
+    ``robots``: (RobotId, x, y, orientation); ``balls``: (x, y). Coordinates are SSL-Vision's (not flipped).
+    """
+    p = ssl_vision_wrapper_pb2.SSL_WrapperPacket()
+    d = p.detection
+    d.frame_number, d.t_capture, d.t_sent, d.camera_id = frame_number, t_capture, t_capture, camera_id
+    for rid, x, y, o in robots:
+        side = d.robots_blue if rid.team == "blue" else d.robots_yellow
+        side.add(confidence=confidence, robot_id=rid.id, x=x * 1000.0, y=y * 1000.0, orientation=o,
+                 pixel_x=0, pixel_y=0)
+    for x, y in balls:
+        d.balls.add(confidence=confidence, x=x * 1000.0, y=y * 1000.0, pixel_x=0, pixel_y=0)
+    return p.SerializeToString()
+
+
+def encode_geometry(f: Field) -> bytes:
+    """An ``SSL_WrapperPacket`` with the geometry of ``f`` (millimetres)."""
+    p = ssl_vision_wrapper_pb2.SSL_WrapperPacket()
+    g = p.geometry.field
+    g.field_length, g.field_width = round(f.length * 1000), round(f.width * 1000)
+    g.goal_width, g.goal_depth = round(f.goal_width * 1000), round(f.goal_depth * 1000)
+    g.boundary_width, g.boundary_width_goal_line = round(f.margin_touch * 1000), round(f.margin_goal * 1000)
+    g.penalty_area_depth, g.penalty_area_width = round(f.defense_depth * 1000), round(f.defense_width * 1000)
+    g.center_circle_radius = round(f.center_radius * 1000)
+    return p.SerializeToString()

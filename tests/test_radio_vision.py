@@ -1,0 +1,239 @@
+"""Vision: wrapper packets -> tracked WorldState; geometry; perspective flip; bad packets survived."""
+
+from __future__ import annotations
+
+import math
+import socket
+import time
+
+import pytest
+
+from runtime.radio import VisionReceiver, VisionSource, VisionTracker, field_from_geometry
+from runtime.radio.proto import ssl_vision_wrapper_pb2
+from runtime.radio.udp import UdpAddress
+from runtime.radio.vision import encode_detection, encode_geometry
+from runtime.world.field import Field
+from runtime.world.types import RobotId
+
+
+def detection(t: float, cam: int = 0, frame: int = 0, blue=(), yellow=(), balls=()) -> bytes:
+    """blue/yellow: (id, x_mm, y_mm, orientation); balls: (x_mm, y_mm[, confidence])."""
+    p = ssl_vision_wrapper_pb2.SSL_WrapperPacket()
+    d = p.detection
+    d.frame_number, d.t_capture, d.t_sent, d.camera_id = frame, t, t, cam
+    for rid, x, y, o in blue:
+        d.robots_blue.add(confidence=1.0, robot_id=rid, x=x, y=y, orientation=o, pixel_x=0, pixel_y=0)
+    for rid, x, y, o in yellow:
+        d.robots_yellow.add(confidence=1.0, robot_id=rid, x=x, y=y, orientation=o, pixel_x=0, pixel_y=0)
+    for b in balls:
+        d.balls.add(confidence=b[2] if len(b) > 2 else 0.9, x=b[0], y=b[1], pixel_x=0, pixel_y=0)
+    return p.SerializeToString()
+
+
+def geometry(length=12000, width=9000, goal=1800, depth=180, boundary=300, pen_d=1800, pen_w=3600) -> bytes:
+    p = ssl_vision_wrapper_pb2.SSL_WrapperPacket()
+    f = p.geometry.field
+    f.field_length, f.field_width, f.goal_width, f.goal_depth, f.boundary_width = (
+        length,
+        width,
+        goal,
+        depth,
+        boundary,
+    )
+    f.penalty_area_depth, f.penalty_area_width, f.center_circle_radius = pen_d, pen_w, 500
+    return p.SerializeToString()
+
+
+def test_mm_to_m_and_both_teams():
+    tr = VisionTracker("blue")
+    assert tr.world_state() is None
+    assert tr.feed(
+        detection(10.0, blue=[(3, 1000, -500, 0.5)], yellow=[(1, -2000, 250, 3.0)], balls=[(100, 200)])
+    )
+    w = tr.world_state()
+    assert w is not None and w.t == 0.0
+    b3 = w.robots[RobotId("blue", 3)]
+    assert (b3.x, b3.y, b3.theta) == pytest.approx((1.0, -0.5, 0.5))
+    assert w.robots[RobotId("yellow", 1)].x == pytest.approx(-2.0)
+    assert (w.ball.x, w.ball.y) == pytest.approx((0.1, 0.2))
+
+
+def test_velocity_estimate_converges():
+    tr = VisionTracker("blue")
+    vx, w = 1.5, 2.0  # m/s, rad/s
+    for k in range(120):
+        t = k / 60
+        tr.feed(
+            detection(
+                100.0 + t,
+                frame=k,
+                blue=[(0, 1000 * vx * t, 0, w * t - math.pi * 0)],
+                balls=[(-1000 + 1000 * 0.8 * t, 500)],
+            )
+        )
+    ws = tr.world_state()
+    r = ws.robots[RobotId("blue", 0)]
+    assert r.vx == pytest.approx(vx, abs=0.05) and r.vy == pytest.approx(0.0, abs=0.05)
+    assert r.w == pytest.approx(w, abs=0.1)
+    assert ws.ball.vx == pytest.approx(0.8, abs=0.05)
+    assert ws.t == pytest.approx(119 / 60)
+
+
+def test_cameras_are_merged():
+    tr = VisionTracker("yellow")
+    tr.feed(detection(5.0, cam=0, blue=[(1, -3000, 0, 0.0)], balls=[(-100, 0)]))
+    tr.feed(detection(5.0, cam=1, yellow=[(2, 3000, 0, 0.0)]))
+    # an overlap: both cameras see yellow 2 at the same instant, slightly apart -> averaged
+    tr.feed(detection(5.016, cam=0, yellow=[(2, 3010, 0, 0.0)]))
+    tr.feed(detection(5.016, cam=1, yellow=[(2, 3030, 0, 0.0)]))
+    w = tr.world_state()
+    assert set(w.robots) == {RobotId("blue", 1), RobotId("yellow", 2)}
+    assert 3.0 < w.robots[RobotId("yellow", 2)].x < 3.03
+
+
+def test_geometry_packets_set_the_field():
+    tr = VisionTracker("blue")
+    assert tr.field == Field()
+    assert tr.feed(geometry())
+    assert tr.field.length == 12.0 and tr.field.goal_width == 1.8 and tr.field.defense_width == 3.6
+    assert tr.geometry_received and tr.stats.geometry == 1
+    assert not tr.feed(geometry(length=0))  # unusable dimensions: counted, field kept
+    assert tr.stats.bad_geometry == 1 and tr.field.length == 12.0
+    p = ssl_vision_wrapper_pb2.SSL_WrapperPacket()
+    p.ParseFromString(geometry(length=9000, width=6000, goal=1000, pen_d=1000, pen_w=2000))
+    assert field_from_geometry(p.geometry.field) == Field.division("B")
+    for f in (Field.division("A"), Field.division("B")):
+        tr.feed(encode_geometry(f))
+        assert tr.field == f
+
+
+def test_encode_detection_helper():
+    tr = VisionTracker("yellow")
+    tr.feed(encode_detection(3.0, robots=[(RobotId("yellow", 2), 1.0, -1.0, 0.5)], balls=[(0.25, 0.5)]))
+    w = tr.world_state()
+    assert (w.robots[RobotId("yellow", 2)].x, w.ball.y) == pytest.approx((1.0, 0.5))
+
+
+def test_flip_when_attacking_negative_x():
+    pkt = detection(1.0, blue=[(0, 1000, 500, 0.25)], balls=[(-300, 100)])
+    plain, flipped = VisionTracker("blue"), VisionTracker("blue", attack_positive_x=False)
+    plain.feed(pkt)
+    flipped.feed(pkt)
+    a, b = plain.world_state(), flipped.world_state()
+    ra, rb = a.robots[RobotId("blue", 0)], b.robots[RobotId("blue", 0)]
+    assert (rb.x, rb.y) == pytest.approx((-ra.x, -ra.y))
+    assert math.cos(rb.theta - ra.theta) == pytest.approx(-1.0)
+    assert (b.ball.x, b.ball.y) == pytest.approx((0.3, -0.1))
+
+
+def test_attack_direction_from_referee():
+    tr = VisionTracker("blue", attack_positive_x=None)
+    tr.feed(detection(1.0, blue=[(0, 1000, 0, 0.0)]))
+    assert tr.world_state().robots[RobotId("blue", 0)].x == pytest.approx(1.0)
+    tr.set_sides(blue_team_on_positive_half=True)  # our goal on +x: we attack -x -> flip
+    assert tr.world_state().robots[RobotId("blue", 0)].x == pytest.approx(-1.0)
+    fixed = VisionTracker("blue", attack_positive_x=True)
+    fixed.set_sides(True)
+    assert fixed.attack_positive_x
+
+
+def test_malformed_and_truncated_packets_are_counted_and_survived():
+    tr = VisionTracker("blue")
+    good = detection(1.0, blue=[(0, 0, 0, 0.0)], balls=[(0, 0)])
+    assert tr.feed(good)
+    bad = [b"\xff\xff\xff", good[:-3], good[:5], b"\x0a\x02\x08", bytes(range(200))]
+    for b in bad:
+        assert not tr.feed(b)
+    assert tr.stats.malformed == len(bad)
+    assert not tr.feed(b"")  # decodes to an empty packet
+    assert tr.stats.empty == 1
+    # NaN positions and low-confidence detections are rejected one by one
+    tr.feed(
+        detection(1.1, blue=[(1, math.nan, 0, 0.0), (2, 100, 100, 0.0)], balls=[(math.inf, 0), (5, 5, 0.01)])
+    )
+    w = tr.world_state()
+    assert RobotId("blue", 1) not in w.robots and RobotId("blue", 2) in w.robots
+    assert all(math.isfinite(v) for v in (w.ball.x, w.ball.y, w.ball.vx, w.ball.vy))
+    assert tr.stats.rejected == 3
+    assert tr.stats.packets == len(bad) + 3
+
+
+def test_stale_frames_and_lost_objects():
+    tr = VisionTracker("blue", lost_after=0.5)
+    tr.feed(detection(2.0, blue=[(0, 0, 0, 0.0), (1, 500, 0, 0.0)], balls=[(0, 0)]))
+    assert not tr.feed(detection(1.99, blue=[(0, 9000, 0, 0.0)]))  # older than that camera's last frame
+    assert tr.stats.stale == 1
+    tr.feed(detection(3.0, blue=[(0, 10, 0, 0.0)]))  # robot 1 and the ball unseen for 1 s
+    w = tr.world_state()
+    assert set(w.robots) == {RobotId("blue", 0)}
+    assert (w.ball.vx, w.ball.vy) == (0.0, 0.0)
+    tr.feed(detection(0.5, blue=[(4, 0, 0, 0.0)]))  # sender restarted: start over
+    assert set(tr.world_state().robots) == {RobotId("blue", 4)}
+
+
+def test_ball_false_positive_rejected_by_gate():
+    tr = VisionTracker("blue")
+    for k in range(10):
+        tr.feed(detection(k / 60, frame=k, balls=[(1000, 0)]))
+    tr.feed(detection(10 / 60, frame=10, balls=[(-4000, 2000, 0.99), (1001, 0, 0.5)]))
+    assert tr.world_state().ball.x == pytest.approx(1.0, abs=0.01)
+
+
+def test_has_ball_estimate():
+    tr = VisionTracker("blue")
+    tr.feed(detection(1.0, blue=[(0, 0, 0, 0.0), (1, 2000, 0, math.pi)], balls=[(110, 0)]))
+    w = tr.world_state()
+    assert w.robots[RobotId("blue", 0)].has_ball and not w.robots[RobotId("blue", 1)].has_ball
+
+
+def test_receiver_and_source_over_loopback():
+    rx = VisionReceiver(UdpAddress("127.0.0.1", 0))
+    src = VisionSource(VisionTracker("blue"), rx)
+    assert src.poll(0.0) is None and src.last_update() is None
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    tx.sendto(b"garbage", ("127.0.0.1", rx.local_port))
+    tx.sendto(detection(7.0, blue=[(5, 1234, 0, 0.0)]), ("127.0.0.1", rx.local_port))
+    tx.close()
+    world = None
+    for _ in range(400):
+        world = src.poll(1.0)
+        if world is not None:
+            break
+        time.sleep(0.005)
+    assert world is not None and world.robots[RobotId("blue", 5)].x == pytest.approx(1.234)
+    assert src.last_update() == 1.0
+    for _ in range(400):
+        if src.tracker.stats.malformed:
+            break
+        src.poll(2.0)
+        time.sleep(0.005)
+    assert src.tracker.stats.malformed == 1
+    src.close()
+    assert rx.poll() == []
+
+
+def test_multicast_receiver_joins_group():
+    try:
+        rx = VisionReceiver("udp://224.5.23.2:0?iface=127.0.0.1")
+    except OSError as e:  # no multicast route in this sandbox
+        pytest.skip(f"multicast unavailable: {e}")
+    port = rx.local_port
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    tx.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_LOOP, 1)
+    try:
+        tx.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_IF, socket.inet_aton("127.0.0.1"))
+        tx.sendto(b"x", ("224.5.23.2", port))
+    except OSError as e:
+        rx.close()
+        pytest.skip(f"multicast send unavailable: {e}")
+    got = []
+    for _ in range(100):
+        got = rx.poll()
+        if got:
+            break
+        time.sleep(0.005)
+    tx.close()
+    rx.close()
+    if not got:
+        pytest.skip("multicast loopback not delivered in this environment")
+    assert got == [b"x"]

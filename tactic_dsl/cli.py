@@ -39,8 +39,8 @@ def print_diagnostics(diags: Diagnostics, sources: dict[str, str], fmt: str, str
         print(render_all(items, sources, color=_color(sys.stderr)), file=sys.stderr)
         n_w = len(items) - len([d for d in items if d.severity == "error"])
         n_e = len(items) - n_w
-        print(f"\n{n_e} error(s), {n_w} warning(s)" + (" (--strict: warnings count as errors)" if strict and n_w
-                                                        else ""), file=sys.stderr)
+        note = " (--strict: warnings count as errors)" if strict and n_w else ""
+        print(f"\n{n_e} error(s), {n_w} warning(s){note}", file=sys.stderr)
     return EXIT_PROBLEMS if errors else EXIT_OK
 
 
@@ -65,14 +65,16 @@ def _compile(paths: list[str]) -> tuple[object, Diagnostics, dict[str, str]]:
     for p in paths:
         if not Path(p).exists():
             raise UsageError(f"`{p}` does not exist")
-    res = compile_paths(paths)
+    res = compile_paths(list(paths))
     return res.library, res.diagnostics, res.sources
 
 
 def cmd_check(args: argparse.Namespace) -> int:
     _, diags, sources = _compile(args.paths)
-    if not sources and args.format != "json":
-        print("no .tactic or .scene files found", file=sys.stderr)
+    if not sources and not diags.items:
+        if args.format == "json":
+            print_diagnostics(diags, sources, "json")
+        print("tactic: error: no .tactic or .scene files found in " + ", ".join(args.paths), file=sys.stderr)
         return EXIT_USAGE
     code = print_diagnostics(diags, sources, args.format, args.strict)
     if code == EXIT_OK and args.format != "json" and args.verbose:
@@ -100,8 +102,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="import a Python module that registers extra skills or predicates (repeatable)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
-    c = sub.add_parser("check", help="check tactic files and folders", description="Check .tactic/.scene files "
-                       "(folders are searched recursively). Exit 0 when clean, 1 on errors, 2 on usage errors.")
+    c = sub.add_parser("check", help="check tactic files and folders",
+                       description="Check .tactic/.scene files (folders are searched recursively). "
+                       "Exit 0 when clean, 1 on errors, 2 on usage errors.")
     c.add_argument("paths", nargs="+", help="files or folders")
     c.add_argument("--strict", action="store_true", help="treat warnings as errors")
     c.add_argument("--format", choices=["text", "json"], default="text", help="diagnostics format")
@@ -127,7 +130,7 @@ _EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []  # type
 def _register_extras() -> None:
     import importlib
 
-    for mod in ("tactic_dsl.render", "runtime.cli"):
+    for mod in ("tactic_dsl.render", "runtime.cli", "runtime.planner.cli"):
         try:
             m = importlib.import_module(mod)
         except ModuleNotFoundError as e:

@@ -1,0 +1,162 @@
+"""`tactic plan`: plan a scene's tactics to its goal with BK-BGT or BK-RRT; write the plan and a picture."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+
+def register_commands(sub: Any) -> None:
+    p = sub.add_parser("plan", help="plan tactics to a goal with BK-BGT / BK-RRT",
+                       description="Search over the executions of a scene's tactics (BK-BGT or BK-RRT in the "
+                       "simulated world) for a way to reach the goal. Exit 0 when solved, 1 when not solved "
+                       "or on errors in the files, 2 on usage errors.")
+    p.add_argument("file", help="a .tactic or .scene file with the scene (and what it uses)")
+    p.add_argument("--scene", help="scene name in FILE, or a path to a .scene file (default: the only scene)")
+    p.add_argument("--goal", help="goal condition, e.g. 'ball_in(opponent_goal)' (default: the scene's goal)")
+    p.add_argument("--planner", choices=["bgt", "rrt"], default="bgt")
+    p.add_argument("--iterations", type=int, default=5000, help="expansion budget (default 5000)")
+    p.add_argument("--time", type=float, default=None, metavar="S", help="wall-time budget in seconds")
+    p.add_argument("--nodes", type=int, default=None, help="tree-size budget")
+    p.add_argument("--seed", type=int, default=None, help="random seed (default: the scene's seed)")
+    p.add_argument("--mu", type=float, default=5.0, help="BK-BGT balance constant: widen when decision depth / branching exceeds it (default 5)")
+    p.add_argument("--no-replay", action="store_true", help="skip the open-loop replay check")
+    p.add_argument("-o", "--output", help="write the plan JSON here")
+    p.add_argument("--picture", help="write an SVG picture of the tree and plan here")
+    p.add_argument("--format", choices=["text", "json"], default="text", help="summary format")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_plan)
+
+
+def load_scene(file: str, scene: str | None) -> Any:
+    """Compile FILE (and the scene file, if --scene is a path); return (SceneRun-ready scene, library)."""
+    from tactic_dsl.cli import UsageError, UserFileError, print_diagnostics
+    from tactic_dsl.compiler import compile_paths
+
+    paths = [file]
+    name = scene
+    if scene is not None and (scene.endswith(".scene") or scene.endswith(".tactic") or "/" in scene):
+        if not Path(scene).exists():
+            raise UsageError(f"scene file `{scene}` does not exist")
+        paths.append(scene)
+        name = None
+    for p in paths:
+        if not Path(p).exists():
+            raise UsageError(f"`{p}` does not exist")
+    res = compile_paths(paths)
+    if res.diagnostics.errors:
+        print_diagnostics(res.diagnostics, res.sources, "text")
+        raise UserFileError("the files have errors (see above)")
+    lib = res.library
+    scenes = lib.scenes
+    if scene is not None and name is None:
+        own = [s for s in scenes.values() if Path(s.file).resolve() == Path(scene).resolve()]
+        if len(own) != 1:
+            raise UsageError(f"`{scene}` must hold exactly one scene, it holds {len(own)}")
+        return own[0], lib
+    if name is None:
+        if len(scenes) != 1:
+            listed = ", ".join(sorted(scenes)) or "none"
+            raise UsageError(f"pick a scene with --scene (scenes found: {listed})")
+        return next(iter(scenes.values())), lib
+    if name not in scenes:
+        from tactic_dsl.diagnostics import did_you_mean
+
+        hint = did_you_mean(name, scenes) or f"scenes found: {', '.join(sorted(scenes)) or 'none'}"
+        raise UsageError(f"no scene `{name}`; {hint}")
+    return scenes[name], lib
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from tactic_dsl.cli import UsageError, UserFileError, write_atomic
+    from tactic_dsl.compiler import compile_condition
+    from tactic_dsl.diagnostics import CompileError, render_all
+
+    from ..evaluate import EvaluationError
+    from ..scene import SceneError, build_scene
+    from . import Budget, Problem, extract, make_planner, replay
+    from .picture import plan_svg
+    from .planners import BGTPlanner
+
+    if args.iterations < 1:
+        raise UsageError("--iterations must be at least 1")
+    if args.time is not None and args.time <= 0:
+        raise UsageError("--time must be positive")
+    for out in (args.output, args.picture):
+        if out and not Path(out).resolve().parent.exists():
+            raise UsageError(f"output folder of `{out}` does not exist")
+    scene, lib = load_scene(args.file, args.scene)
+    goal = goal_text = None
+    if args.goal:
+        try:
+            goal = compile_condition(args.goal, where="--goal")
+        except CompileError as e:
+            print(render_all(e.diagnostics.sorted(), e.sources), file=sys.stderr)
+            raise UsageError("--goal is not a valid condition") from None
+        goal_text = args.goal
+    try:
+        run = build_scene(scene, lib)
+        problem = Problem.from_scene(run, goal, goal_text)
+    except (SceneError, EvaluationError, ValueError) as e:
+        raise UserFileError(str(e)) from None
+    planner = BGTPlanner(args.mu) if args.planner == "bgt" else make_planner(args.planner)
+    seed = scene.seed if args.seed is None else args.seed
+    budget = Budget(iterations=args.iterations, seconds=args.time, nodes=args.nodes)
+    bar = _Progress(args.iterations, enabled=not args.quiet and sys.stderr.isatty())
+    try:
+        result = planner.solve(problem, budget, seed, progress=bar.update)
+    except EvaluationError as e:
+        raise UserFileError(f"scene `{scene.name}`: {e}") from None
+    finally:
+        bar.close()
+    plan = extract(problem, result)
+    replayed = None
+    if result.solved and not args.no_replay:
+        fresh = build_scene(scene, lib)
+        replayed, _ = replay(plan, Problem.from_scene(fresh, goal, goal_text), fresh.world, seed)
+    if args.output:
+        write_atomic(Path(args.output), plan.model_dump_json(indent=1) + "\n")
+    if args.picture:
+        write_atomic(Path(args.picture), plan_svg(plan, problem.world.field, result))
+    s = result.stats
+    summary = {
+        "scene": scene.name, "goal": problem.goal_text, "planner": planner.name, "seed": seed,
+        "solved": result.solved, "time": round(s.elapsed, 4), "iterations": s.iterations, "nodes": s.nodes,
+        "rejected": s.rejected, "expansions_per_second": round(s.expansions_per_second, 1),
+        "plan_seconds": round(plan.duration, 4), "replay_reaches_goal": replayed, "best_score": plan.best_score,
+    }
+    if args.format == "json":
+        print(json.dumps(summary, indent=2))
+    else:
+        state = "solved" if result.solved else "NOT solved (best node kept)"
+        print(f"{scene.name}: {state} by {planner.name} in {s.elapsed:.2f} s - {s.iterations} iterations, "
+              f"{s.nodes} nodes, {s.expansions_per_second:,.0f} expansions/s; plan {plan.duration:.2f} s"
+              + ("" if replayed is None else f"; open-loop replay {'reaches' if replayed else 'MISSES'} the goal"))
+        if not result.solved:
+            print(f"  best node: goal margin {plan.best_score:.3f} (>= 0 means reached)")
+        if s.rejected:
+            print(f"  rejected states: {', '.join(f'{k} {v}' for k, v in result.rejections.items() if v)}")
+    return 0 if result.solved else 1
+
+
+class _Progress:
+    """A one-line progress bar on stderr (only on a terminal)."""
+
+    def __init__(self, total: int, enabled: bool):
+        self.total, self.enabled, self.shown = total, enabled, False
+
+    def update(self, it: int, nodes: int) -> None:
+        if not self.enabled:
+            return
+        frac = min(1.0, it / self.total)
+        bar = "#" * int(30 * frac)
+        sys.stderr.write(f"\rplanning [{bar:<30}] {it}/{self.total} iterations, {nodes} nodes")
+        sys.stderr.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            sys.stderr.write("\n")

@@ -1,0 +1,202 @@
+"""BK-BGT and BK-RRT over tactic executions, behind one interface:
+``planner.solve(problem, budget, seed) -> Result`` (plan or failure, best node, statistics)."""
+
+from __future__ import annotations
+
+import abc
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from tactic_dsl.registry import default_registry
+
+from .heuristic import robustness
+from .problem import Budget, Problem, Termination
+from .tree import Tree
+
+
+@dataclass
+class Stats:
+    iterations: int = 0
+    nodes: int = 0
+    rejected: int = 0
+    elapsed: float = 0.0
+    widen: int = 0
+    deepen: int = 0
+
+    @property
+    def expansions_per_second(self) -> float:
+        return self.iterations / self.elapsed if self.elapsed > 0 else 0.0
+
+
+@dataclass
+class Result:
+    solved: bool
+    goal_node: int | None  # the node in X_obj, when solved
+    best_node: int  # the goal node, or the node nearest the goal by the heuristic
+    best_score: float
+    tree: Tree
+    stats: Stats
+    planner: str
+    seed: int
+    rejections: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def path(self) -> list[int]:
+        return self.tree.path(self.best_node)
+
+
+class Planner(Protocol):
+    name: str
+
+    def solve(self, problem: Problem, budget: Budget, seed: int,
+              progress: Callable[[int, int], None] | None = None) -> Result: ...
+
+
+class _Base(abc.ABC):
+    name = "base"
+
+    @abc.abstractmethod
+    def select(self, tree: Tree) -> int:
+        """The node to extend next."""
+
+    def setup(self, tree: Tree) -> None:
+        pass
+
+    def solve(self, problem: Problem, budget: Budget, seed: int,
+              progress: Callable[[int, int], None] | None = None, tree: Tree | None = None) -> Result:
+        rng = np.random.default_rng(seed)
+        term = Termination(budget)
+        if tree is None:
+            tree = Tree(problem, rng)
+        else:
+            tree.rng = rng
+        self.setup(tree)
+        stats = Stats()
+        score_fn = robustness(problem.goal, problem.registry or default_registry())  # type: ignore[arg-type]
+        best, best_score = 0, score_fn(problem.context(tree.ws[0]))
+        goal_node = 0 if tree.root_goal else None
+        it = 0
+        while goal_node is None and not term.done(it, len(tree)):
+            src = self.select(tree)
+            # extend, then keep extending the node just made while the tactics are busy (forced continuation)
+            while True:
+                ex = tree.expand(src)
+                it += 1
+                if ex.node is None:
+                    break
+                if ex.goal:
+                    goal_node = ex.node
+                    break
+                s = score_fn(problem.context(tree.ws[ex.node]))
+                if s > best_score:
+                    best, best_score = ex.node, s
+                if tree.selectable(ex.node) or term.done(it, len(tree)):
+                    break
+                src = ex.node
+            if progress is not None and (it & 63) == 0:
+                progress(it, len(tree))
+        stats.iterations = it
+        stats.nodes = len(tree)
+        stats.rejected = tree.rejected
+        stats.elapsed = term.elapsed()
+        stats.widen = getattr(self, "widen", 0)
+        stats.deepen = getattr(self, "deepen", 0)
+        if goal_node is not None:
+            best, best_score = goal_node, max(0.0, score_fn(problem.context(tree.ws[goal_node])))
+        return Result(goal_node is not None, goal_node, best, best_score, tree, stats, self.name, seed,
+                      dict(problem.validity.rejections))
+
+
+class BGTPlanner(_Base):
+    """Behavioral Kinodynamic Balanced Growth Trees (Zickler 2010): compare the average leaf depth with
+    the average branching factor over internal nodes; above ``mu`` widen from a random non-busy internal
+    node, else deepen from a random non-busy leaf."""
+
+    name = "bgt"
+
+    def __init__(self, mu: float = 5.0):
+        if not mu > 0:
+            raise ValueError("mu must be positive")
+        self.mu = mu
+        self.widen = 0
+        self.deepen = 0
+
+    def setup(self, tree: Tree) -> None:
+        self.widen = self.deepen = 0
+
+    def select(self, tree: Tree) -> int:
+        b = tree.avg_branching
+        ratio = tree.avg_leaf_depth / b if b > 0 else math.inf
+        if ratio > self.mu and len(tree.free_internal):
+            self.widen += 1
+            return tree.free_internal.choice(tree.rng)
+        if len(tree.free_leaves):
+            self.deepen += 1
+            return tree.free_leaves.choice(tree.rng)
+        if len(tree.free_internal):
+            self.widen += 1
+            return tree.free_internal.choice(tree.rng)
+        return 0
+
+
+class RRTPlanner(_Base):
+    """Behavioral Kinodynamic RRT: extend the selectable node nearest to a random state sample, in a
+    metric over the ball and our robots' positions (ball weighted ``ball_weight``)."""
+
+    name = "rrt"
+
+    def __init__(self, ball_weight: float = 2.0):
+        self.ball_weight = ball_weight
+
+    def setup(self, tree: Tree) -> None:
+        p = tree.problem
+        self._ours = p.ours
+        self._dim = 2 + 2 * len(self._ours)
+        self._cap = 1024
+        self._feat = np.zeros((self._cap, self._dim))
+        self._ok = np.zeros(self._cap, dtype=bool)
+        self._w = np.array([self.ball_weight] * 2 + [1.0] * (self._dim - 2))
+        f = p.world.field
+        self._lo = np.array([-f.half_length, -f.half_width] * (1 + len(self._ours)))
+        self._hi = -self._lo
+        for i in range(len(tree)):
+            self._add(tree, i)
+        tree.listeners.append(lambda j: self._add(tree, j))
+
+    def _add(self, tree: Tree, j: int) -> None:
+        if j >= self._cap:
+            self._cap *= 2
+            feat = np.zeros((self._cap, self._dim))
+            feat[: len(self._feat)] = self._feat
+            ok = np.zeros(self._cap, dtype=bool)
+            ok[: len(self._ok)] = self._ok
+            self._feat, self._ok = feat, ok
+        ws = tree.ws[j]
+        row = [ws.ball.x, ws.ball.y]
+        for rid in self._ours:
+            r = ws.robots.get(rid)
+            row += [r.x, r.y] if r is not None else [0.0, 0.0]
+        self._feat[j] = row
+        self._ok[j] = tree.selectable(j)
+
+    def select(self, tree: Tree) -> int:
+        n = len(tree)
+        sample = tree.rng.uniform(self._lo, self._hi)
+        d = ((self._feat[:n] - sample) ** 2 * self._w).sum(axis=1)
+        d[~self._ok[:n]] = np.inf
+        j = int(np.argmin(d))
+        return j if math.isfinite(d[j]) else 0
+
+
+PLANNERS: dict[str, Callable[[], _Base]] = {"bgt": BGTPlanner, "rrt": RRTPlanner}
+
+
+def make_planner(name: str) -> _Base:
+    try:
+        return PLANNERS[name]()
+    except KeyError:
+        raise ValueError(f"unknown planner {name!r}: use one of {', '.join(PLANNERS)}") from None

@@ -1,0 +1,168 @@
+"""Problem definition for planning over tactics (OMPL style): world, initial state, controllers, goal set
+X_obj, validity function V(x', L), time step, budgets."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from tactic_dsl import model as m
+
+from ..context import Context
+from ..evaluate import bind
+from ..scene import SceneRun
+from ..team import Controller
+from ..world.field import Field
+from ..world.physics import SimWorld
+from ..world.types import Contact, RobotId, WorldState
+
+DT = 1.0 / 60.0
+
+
+@dataclass(frozen=True)
+class Rules:
+    """Switchable validity rules (the SSL rules a plan must keep)."""
+
+    max_collision_speed: float | None = 1.5  # our robot vs opponent, relative speed, m/s; None: off
+    inside_walls: bool = True  # robots and ball stay inside the field walls
+    defense_area: bool = True  # only the goalkeeper in our defense area
+    opponent_defense_area: bool = False  # none of ours in the opponent's defense area
+
+
+@dataclass
+class Validity:
+    """V(x', L): is a new state allowed into the tree?"""
+
+    field: Field
+    rules: Rules
+    ours: tuple[RobotId, ...]
+    goalkeeper: RobotId | None = None
+
+    def __post_init__(self) -> None:
+        self._ours_names = {str(r) for r in self.ours}
+        self._opp_prefix = "yellow" if self.ours and self.ours[0].team == "blue" else "blue"
+        reg = self.field.regions
+        self._own_da = reg["own_defense_area"]
+        self._opp_da = reg["opponent_defense_area"]
+        self._wx, self._wy = self.field.wall_x, self.field.wall_y
+        self._checked = tuple(r for r in self.ours if r != self.goalkeeper)
+        self.rejections: dict[str, int] = {"collision": 0, "walls": 0, "defense_area": 0, "opponent_defense_area": 0}
+
+    def __call__(self, ws: WorldState, contacts: list[Contact]) -> bool:
+        r = self.rules
+        if r.max_collision_speed is not None and contacts:
+            lim = r.max_collision_speed
+            ours, opp = self._ours_names, self._opp_prefix
+            for c in contacts:
+                if c.relative_speed > lim and (
+                        (c.a in ours and c.b.startswith(opp)) or (c.b in ours and c.a.startswith(opp))):
+                    self.rejections["collision"] += 1
+                    return False
+        if r.inside_walls:
+            wx, wy = self._wx, self._wy
+            b = ws.ball
+            if abs(b.x) > wx or abs(b.y) > wy or any(abs(s.x) > wx or abs(s.y) > wy for s in ws.robots.values()):
+                self.rejections["walls"] += 1
+                return False
+        if r.defense_area or r.opponent_defense_area:
+            for rid in self._checked:
+                s = ws.robots.get(rid)
+                if s is None:
+                    continue
+                if r.defense_area and self._own_da.contains(s.x, s.y):
+                    self.rejections["defense_area"] += 1
+                    return False
+                if r.opponent_defense_area and self._opp_da.contains(s.x, s.y):
+                    self.rejections["opponent_defense_area"] += 1
+                    return False
+        return True
+
+
+@dataclass(frozen=True)
+class Budget:
+    """When to stop: expansions (iterations), wall time, tree size; whichever comes first."""
+
+    iterations: int = 5000
+    seconds: float | None = None
+    nodes: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.iterations < 1:
+            raise ValueError("the iteration budget must be at least 1")
+        if self.seconds is not None and not self.seconds > 0:
+            raise ValueError("the time budget must be positive")
+        if self.nodes is not None and self.nodes < 2:
+            raise ValueError("the node budget must be at least 2")
+
+
+class Termination:
+    """The budget applied to one solve (OMPL's termination condition)."""
+
+    def __init__(self, budget: Budget, clock: Callable[[], float] = time.perf_counter):
+        self.budget = budget
+        self.clock = clock
+        self.start = clock()
+        self._deadline = None if budget.seconds is None else self.start + budget.seconds
+
+    def done(self, iterations: int, nodes: int) -> bool:
+        b = self.budget
+        if iterations >= b.iterations:
+            return True
+        if b.nodes is not None and nodes >= b.nodes:
+            return True
+        return self._deadline is not None and (iterations & 15) == 0 and self.clock() >= self._deadline
+
+    def elapsed(self) -> float:
+        return self.clock() - self.start
+
+
+@dataclass
+class Problem:
+    """Everything a planner needs: the world (its current state is the root), our and the opponents'
+    controllers, the goal condition, the validity function and the time step."""
+
+    world: SimWorld
+    controller: Controller
+    goal: m.Expr
+    goal_text: str
+    me: RobotId
+    validity: Validity
+    dt: float = DT
+    max_continuation: int = 60  # frames a busy chain may run before the node may branch anyway
+    registry: object = None
+    name: str = ""
+    extra: dict[str, object] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        from tactic_dsl.registry import default_registry
+
+        reg = self.registry or default_registry()
+        self._goal_fn = bind(self.goal, {}, reg)  # type: ignore[arg-type]
+        self._regions = self.world.field.regions
+
+    def context(self, ws: WorldState) -> Context:
+        return Context(ws, self.world.field, self._regions, self.me)
+
+    def reached(self, ws: WorldState) -> bool:
+        return bool(self._goal_fn(self.context(ws)))
+
+    @property
+    def ours(self) -> tuple[RobotId, ...]:
+        return self.validity.ours
+
+    @staticmethod
+    def from_scene(run: SceneRun, goal: m.Expr | None = None, goal_text: str | None = None,
+                   rules: Rules | None = None, dt: float = DT) -> Problem:
+        g = goal if goal is not None else run.scene.goal
+        if g is None:
+            raise ValueError(f"scene `{run.scene.name}` has no goal: add `goal CONDITION` or pass --goal")
+        text = goal_text or (run.scene.goal_text if goal is None else None) or "goal"
+        ours = tuple(a.robot for a in run.controller.agents if a.ours) or (run.me,)
+        keeper = None
+        for a in run.controller.tactic_agents():
+            if a.ours and "goal" in a.tactic.tactic.name.lower() and "keep" in a.tactic.tactic.name.lower():
+                keeper = a.robot
+        validity = Validity(run.world.field, rules or Rules(), ours, keeper)
+        return Problem(run.world, run.controller, g, text, run.me, validity, dt, registry=run.registry,
+                       name=run.scene.name)

@@ -1,0 +1,159 @@
+"""The planner data (the tree) and the one expansion routine both planners share.
+
+Node = world snapshot + every agent's tactic state + time (+ the world picture, kept for checks and
+pictures); edge = the actions applied and the states our tactics were in. Nodes live in parallel lists
+(structure of arrays) so a node costs a few list slots, not an object.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..world.types import RobotAction, RobotId, WorldState
+from .problem import Problem
+
+
+class IndexedSet:
+    """A set of ints with O(1) add, remove and uniform random choice."""
+
+    __slots__ = ("items", "pos")
+
+    def __init__(self) -> None:
+        self.items: list[int] = []
+        self.pos: dict[int, int] = {}
+
+    def add(self, x: int) -> None:
+        if x not in self.pos:
+            self.pos[x] = len(self.items)
+            self.items.append(x)
+
+    def discard(self, x: int) -> None:
+        i = self.pos.pop(x, None)
+        if i is None:
+            return
+        last = self.items.pop()
+        if last != x:
+            self.items[i] = last
+            self.pos[last] = i
+
+    def choice(self, rng: np.random.Generator) -> int:
+        return self.items[int(rng.random() * len(self.items))]
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+
+@dataclass
+class Expansion:
+    node: int | None  # index of the new node, None when the new state was invalid
+    goal: bool
+    busy: bool
+
+
+class Tree:
+    """The search tree. ``expand(i)`` is the hot path: restore, tactics, step, checks, save."""
+
+    def __init__(self, problem: Problem, rng: np.random.Generator):
+        self.problem = problem
+        self.rng = rng
+        world = problem.world
+        ws = world.state()
+        ctrl = problem.controller.initial(ws, rng)
+        self.parent: list[int] = [-1]
+        self.depth: list[int] = [0]
+        self.snap: list[Any] = [world.snapshot()]
+        self.ws: list[WorldState] = [ws]
+        self.ctrl: list[tuple[Any, ...]] = [ctrl]
+        self.busy: list[bool] = [False]
+        self.chain: list[int] = [0]
+        self.decisions: list[int] = [0]  # branch points (selectable nodes) above a node: its decision depth
+        self.children: list[int] = [0]
+        self.action: list[dict[RobotId, RobotAction] | None] = [None]
+        self.switches: list[tuple[Any, ...]] = [()]
+        self.expansions = 0
+        self.rejected = 0
+        self.root_goal = problem.reached(ws)
+        # BK-BGT bookkeeping, counted in decisions (nodes where the tactics are not busy, so the tree may
+        # branch): decision depth summed over leaves; children summed over internal decision nodes.
+        self.leaf_depth_sum = 0
+        self.n_leaves = 1
+        self.n_internal = 0
+        self.internal_children = 0
+        self.free_leaves = IndexedSet()
+        self.free_internal = IndexedSet()
+        self.free_leaves.add(0)
+        self.listeners: list[Any] = []
+
+    def __len__(self) -> int:
+        return len(self.parent)
+
+    def selectable(self, i: int) -> bool:
+        return not self.busy[i] or self.chain[i] >= self.problem.max_continuation
+
+    def expand(self, i: int) -> Expansion:
+        """Apply the tactics' actions for one time step from node i; add the child if V holds."""
+        p = self.problem
+        world = p.world
+        self.expansions += 1
+        world.restore(self.snap[i])
+        actions, ctrl, busy, switches = p.controller.act(self.ws[i], self.ctrl[i], self.rng)
+        contacts = world.step(actions, p.dt)
+        ws = world.state()
+        if not p.validity(ws, contacts):
+            self.rejected += 1
+            return Expansion(None, False, False)
+        j = len(self.parent)
+        d = self.depth[i] + 1
+        sel_i = self.selectable(i)
+        dd = self.decisions[i] + (1 if sel_i else 0)
+        self.parent.append(i)
+        self.depth.append(d)
+        self.snap.append(world.snapshot())
+        self.ws.append(ws)
+        self.ctrl.append(ctrl)
+        self.busy.append(busy)
+        # a busy chain runs max_continuation frames, then its node may branch, then a new chain starts
+        self.chain.append(self.chain[i] % p.max_continuation + 1 if busy else 0)
+        self.children.append(0)
+        self.action.append(actions)
+        self.switches.append(tuple(switches))
+        self.decisions.append(dd)
+        # bookkeeping
+        if self.children[i] == 0:
+            self.n_leaves -= 1
+            self.leaf_depth_sum -= self.decisions[i]
+            if sel_i:
+                self.n_internal += 1
+                self.free_leaves.discard(i)
+                self.free_internal.add(i)
+        if sel_i:
+            self.internal_children += 1
+        self.children[i] += 1
+        self.n_leaves += 1
+        self.leaf_depth_sum += dd
+        if self.selectable(j):
+            self.free_leaves.add(j)
+        for listener in self.listeners:
+            listener(j)
+        return Expansion(j, p.reached(ws), busy)
+
+    def path(self, j: int) -> list[int]:
+        out = []
+        while j >= 0:
+            out.append(j)
+            j = self.parent[j]
+        return out[::-1]
+
+    @property
+    def avg_leaf_depth(self) -> float:
+        """Average decision depth of the leaves."""
+        return self.leaf_depth_sum / self.n_leaves if self.n_leaves else 0.0
+
+    @property
+    def avg_branching(self) -> float:
+        """Average branching factor over internal decision nodes (a busy chain node has one child by
+        construction and would pull the average to 1)."""
+        return self.internal_children / self.n_internal if self.n_internal else 0.0

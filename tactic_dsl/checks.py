@@ -48,8 +48,9 @@ def collect_names(loaded: Loaded, diags: Diagnostics) -> Symbols:
                 if name in table or name in seen:
                     prev_file = table[name][0] if name in table else file
                     prev = table[name][1].name_span if name in table else seen[name]
-                    diags.error("E011", f"`{name}` is declared twice (first at {prev_file}:{prev.line}:{prev.column})",
-                                span, "rename one of them")
+                    diags.error("E011", f"`{name}` is declared twice "
+                                f"(first at {prev_file}:{prev.line}:{prev.column})", span,
+                                "rename one of them")
                     continue
                 seen[name] = span
                 table[name] = (file, it)
@@ -126,11 +127,12 @@ def check_sample(d: ast.Dist, want: VType, scope: Scope, what: str, diags: Diagn
     if d.name == "uniform" and len(ts) == 1:
         if ts[0][0] != REGION:
             diags.error("E015", f"uniform with one argument samples a region, this is {ts[0][0].describe()}",
-                        d.args[0].span, "write `uniform(low, high)` for numbers, `uniform(opponent_goal_mouth)` "
-                        "for a place")
+                        d.args[0].span, "write `uniform(low, high)` for numbers, "
+                        "`uniform(opponent_goal_mouth)` for a place")
             return None
         if not want.accepts(POINT):
-            diags.error("E015", f"{what} must be {want.describe()}, but uniform(region) gives a point", d.span)
+            diags.error("E015", f"{what} must be {want.describe()}, but uniform(region) gives a point",
+                        d.span)
             return None
         return m.Sample(dist="uniform_in", args=[ts[0][1]])
     if d.name in ("uniform", "normal"):
@@ -140,9 +142,17 @@ def check_sample(d: ast.Dist, want: VType, scope: Scope, what: str, diags: Diagn
             return None
         (ta, ea), (tb, eb) = ts
         if d.name == "uniform":
-            for node, t in ((d.args[0], ta), (d.args[1], tb)):
-                if not expect_type(want, t, node.span, f"bound of `{what}`", diags):
+            for node, t, ex in ((d.args[0], ta, ea), (d.args[1], tb, eb)):
+                if not expect_type(want, t, node.span, f"bound of {what}", diags):
                     return None
+                if not _non_negative(want, ex, node.span, f"bound of {what}", diags):
+                    return None
+            lo, hi = fold(ea), fold(eb)
+            if isinstance(lo, float) and isinstance(hi, float) and lo > hi:
+                lo_s, hi_s = units.format_quantity(lo, want.dim), units.format_quantity(hi, want.dim)
+                diags.error("E017", f"uniform(low, high) needs low <= high, here {lo_s} > {hi_s}", d.span,
+                            "swap the bounds")
+                return None
         else:
             if not expect_type(want, ta, d.args[0].span, f"mean of {what}", diags):
                 return None
@@ -198,7 +208,11 @@ def check_skill_args(sig: SkillSig, args: list[ast.Arg], scope: Scope, call_span
         else:
             assert isinstance(a.value, ast.Expr)
             t = check_expr(a.value, scope, diags)
-            if t is None or not expect_type(p.vtype, t[0], a.value.span, f"`{a.name}` of `{sig.name}`", diags):
+            what = f"`{a.name}` of `{sig.name}`"
+            if t is None or not expect_type(p.vtype, t[0], a.value.span, what, diags):
+                ok = False
+                continue
+            if not _non_negative(p.vtype, t[1], a.value.span, what, diags):
                 ok = False
                 continue
             got[a.name] = m.Value(expr=t[1])
@@ -209,6 +223,22 @@ def check_skill_args(sig: SkillSig, args: list[ast.Arg], scope: Scope, call_span
                         f"signature: {signature_text(sig.name, sig.params)}")
             ok = False
     return got if ok else None
+
+
+# Skill parameters of these dimensions are magnitudes (speeds, durations, distances, tolerances).
+_MAGNITUDES = (units.LENGTH, units.TIME, units.SPEED, units.ACCEL, units.ANGULAR_SPEED, units.ANGULAR_ACCEL)
+
+
+def _non_negative(want: VType, e: m.Expr, span: Span, what: str, diags: Diagnostics) -> bool:
+    """A constant magnitude given to a skill must not be negative (E017)."""
+    if want.kind != "scalar" or want.dim not in _MAGNITUDES:
+        return True
+    v = fold(e)
+    if isinstance(v, float) and not isinstance(v, bool) and v < 0:
+        diags.error("E017", f"{what} cannot be negative ({units.format_quantity(v, want.dim)})", span,
+                    f"{want.describe()} here is a magnitude: write a value >= 0")
+        return False
+    return True
 
 
 def complete_call(sig: SkillSig, given: dict[str, m.Value | m.Sample], registry: Registry, alias: str | None
@@ -256,18 +286,20 @@ def check_skill_defs(sym: Symbols, registry: Registry, diags: Diagnostics) -> di
 # ---- tactics ---------------------------------------------------------------------------------
 
 
-def check_tactic(file: str, source: str, t: ast.TacticDecl, sym: Symbols, aliases: dict[str, SkillAlias], registry: Registry,
-                 diags: Diagnostics) -> m.Tactic | None:
+def check_tactic(file: str, source: str, t: ast.TacticDecl, sym: Symbols, aliases: dict[str, SkillAlias],
+                 registry: Registry, diags: Diagnostics) -> m.Tactic | None:
     n_errors = len(diags.errors)
     params, ptypes = check_params(t.params, registry, diags)
     names: dict[str, Span] = {}
-    for decl in [*t.states, *t.terminals]:
-        if decl.name in names:
-            prev = names[decl.name]
-            diags.error("E011", f"state `{decl.name}` is declared twice (first at line {prev.line})", decl.name_span,
+    declared: list[tuple[str, Span]] = [(s.name, s.name_span) for s in t.states]
+    declared += [(s.name, s.name_span) for s in t.terminals]
+    for name, name_span in declared:
+        if name in names:
+            prev = names[name]
+            diags.error("E011", f"state `{name}` is declared twice (first at line {prev.line})", name_span,
                         "rename one of them")
         else:
-            names[decl.name] = decl.name_span
+            names[name] = name_span
     if not t.starts:
         diags.error("E030", f"tactic `{t.name}` has no start state", t.name_span,
                     f"add `start {t.states[0].name}`" if t.states else "add a state and `start NAME`")
@@ -320,8 +352,8 @@ def _check_state(file: str, source: str, st: ast.StateDecl, names: dict[str, Spa
 
 
 def _check_clause(c: ast.ClauseNode, scope: Scope, names: dict[str, Span],
-                  defaults: dict[str, float | bool | tuple[float, float] | None], source: str, diags: Diagnostics
-                  ) -> m.Clause | None:
+                  defaults: dict[str, float | bool | tuple[float, float] | None], source: str,
+                  diags: Diagnostics) -> m.Clause | None:
     ok = True
     cond: m.Expr | None
     if c.kind == "otherwise":
@@ -356,12 +388,14 @@ def _check_clause(c: ast.ClauseNode, scope: Scope, names: dict[str, Span],
             p_expr: m.Expr | None = m.Num(value=1.0)
             probs.append(1.0)
         else:
-            pt = check_expr(b.probability, Scope(scope.registry, scope.params, where="in a probability"), diags)
+            pscope = Scope(scope.registry, scope.params, where="in a probability")
+            pt = check_expr(b.probability, pscope, diags)
             p_expr = None
             if pt is not None:
                 if pt[0] != NUMBER:
                     diags.error("E015" if pt[0].kind != "scalar" else "E016",
-                                f"a probability is a plain number, this is {pt[0].describe()}", b.probability.span)
+                                f"a probability is a plain number, this is {pt[0].describe()}",
+                                b.probability.span)
                 else:
                     p_expr = pt[1]
                     v = fold(pt[1], defaults)  # type: ignore[arg-type]
@@ -375,11 +409,12 @@ def _check_clause(c: ast.ClauseNode, scope: Scope, names: dict[str, Span],
             ok = False
         else:
             branches.append(m.Branch(probability=p_expr, target=b.target))
-    if ok and len(c.branches) > 1 and all(p is not None for p in probs):
+    if ok and all(p is not None for p in probs):
         total = math.fsum(p for p in probs if p is not None)
         if abs(total - 1.0) > 1e-9:
             diags.error("E021", f"the probabilities of this clause sum to {total:g}, not 1", c.span,
-                        "make the branches' probabilities add up to 1")
+                        "make the branches' probabilities add up to 1" if len(probs) > 1 else
+                        "a clause with one target fires with probability 1: write `when ... -> target`")
             ok = False
     if not ok or cond is None:
         return None
@@ -406,15 +441,19 @@ def graph_checks(tactic: m.Tactic, decl: ast.TacticDecl, diags: Diagnostics) -> 
         s = by_name.get(stack.pop())
         if s is None:
             continue
-        for c in s.clauses:
-            for b in c.branches:
+        for clause in s.clauses:
+            for b in clause.branches:
                 if b.target not in reach:
                     reach.add(b.target)
                     stack.append(b.target)
     for s in tactic.states:
         if s.name not in reach:
-            diags.warning("W100", f"state `{s.name}` can never be reached from `{tactic.start}`", spans[s.name],
-                          "add a clause leading to it, or remove it")
+            diags.warning("W100", f"state `{s.name}` can never be reached from `{tactic.start}`",
+                          spans[s.name], "add a clause leading to it, or remove it")
+    for term in decl.terminals:
+        if term.clauses:
+            diags.warning("W103", f"{term.kind} state `{term.name}` ends the tactic: its clauses are ignored",
+                          term.clauses[0].span, "remove the clauses, or make it a `state NAME = Skill(...)`")
     for st in decl.states:
         if not st.clauses:
             diags.warning("W101", f"state `{st.name}` has no way out: the tactic stays in it forever",
@@ -439,8 +478,9 @@ def _unconditional(c: ast.ClauseNode) -> bool:
 # ---- plays -----------------------------------------------------------------------------------
 
 
-def check_tactic_args(file: str, tactic_name: str, tspan: Span, args: list[ast.Arg], scope: Scope, sym: Symbols,
-                      registry: Registry, diags: Diagnostics, what: str = "tactic") -> dict[str, m.Expr] | None:
+def check_tactic_args(file: str, tactic_name: str, tspan: Span, args: list[ast.Arg], scope: Scope,
+                      sym: Symbols, registry: Registry, diags: Diagnostics,
+                      what: str = "tactic") -> dict[str, m.Expr] | None:
     decl = _lookup(sym.tactics, tactic_name, file, sym)  # type: ignore[arg-type]
     if decl is None:
         diags.error("E010", f"unknown tactic `{tactic_name}`", tspan,
@@ -481,7 +521,8 @@ def check_tactic_args(file: str, tactic_name: str, tspan: Span, args: list[ast.A
     return out if ok else None
 
 
-def check_play(file: str, p: ast.PlayDecl, sym: Symbols, registry: Registry, diags: Diagnostics) -> m.Play | None:
+def check_play(file: str, p: ast.PlayDecl, sym: Symbols, registry: Registry,
+               diags: Diagnostics) -> m.Play | None:
     n = len(diags.errors)
     params, ptypes = check_params(p.params, registry, diags)
     scope = Scope(registry, ptypes, where="in a play")
@@ -517,9 +558,11 @@ def _const(e: ast.Expr, want: VType, what: str, registry: Registry, diags: Diagn
         return None
     v = fold(t[1])
     if v is None or isinstance(v, bool):
-        diags.error("E040", f"{what} must be a constant", e.span, "write numbers with units, like `(1 m, 0 m)`")
+        diags.error("E040", f"{what} must be a constant", e.span,
+                    "write numbers with units, like `(1 m, 0 m)`")
         return None
-    if isinstance(v, tuple) and not all(math.isfinite(c) for c in v) or isinstance(v, float) and not math.isfinite(v):
+    finite = all(math.isfinite(c) for c in v) if isinstance(v, tuple) else math.isfinite(v)
+    if not finite:
         diags.error("E017", f"{what} is not a finite number", e.span)
         return None
     return v
@@ -528,12 +571,14 @@ def _const(e: ast.Expr, want: VType, what: str, registry: Registry, diags: Diagn
 _SPEC_FIELDS = {
     "max_speed": SPEED, "max_accel": VType("scalar", units.ACCEL), "max_decel": VType("scalar", units.ACCEL),
     "max_angular_speed": VType("scalar", units.ANGULAR_SPEED),
-    "max_angular_accel": VType("scalar", units.ANGULAR_ACCEL), "max_kick_speed": SPEED, "max_chip_speed": SPEED,
+    "max_angular_accel": VType("scalar", units.ANGULAR_ACCEL), "max_kick_speed": SPEED,
+    "max_chip_speed": SPEED,
     "radius": LENGTH, "mass": NUMBER,
 }
 
 
-def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry: Registry, diags: Diagnostics) -> m.Scene | None:
+def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry: Registry,
+                diags: Diagnostics) -> m.Scene | None:
     n = len(diags.errors)
     for kind, span in s.repeated:
         diags.error("E040", f"`{kind}` is given twice in scene `{s.name}`", span, "keep one")
@@ -568,7 +613,8 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
     if s.play is not None:
         ourrobots = [r for r in s.robots if not r.opponent]
         if any(r.behaviour is not None for r in ourrobots):
-            diags.error("E040", "a scene either runs a play or gives our robots tactics, not both", s.play.span)
+            diags.error("E040", "a scene either runs a play or gives our robots tactics, not both",
+                        s.play.span)
         play = _lookup(sym.plays, s.play.tactic, file, sym)  # type: ignore[arg-type]
         if play is None:
             diags.error("E010", f"unknown play `{s.play.tactic}`", s.play.tactic_span,
@@ -594,8 +640,8 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
             ours = {r.id for r in ourrobots}
             for pin in pins:
                 if pin not in ours:
-                    diags.error("E040", f"play `{play.name}` puts a role on robot {pin}, which the scene does not "
-                                "place", s.play.span, f"add `robot {pin} at (x, y)`")
+                    diags.error("E040", f"play `{play.name}` puts a role on robot {pin}, which the scene "
+                                "does not place", s.play.span, f"add `robot {pin} at (x, y)`")
             if len(play.roles) > len(ours):
                 diags.error("E040", f"play `{play.name}` has {len(play.roles)} roles but the scene places "
                             f"{len(ours)} of our robots", s.play.span)
@@ -623,11 +669,11 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
         if a.sampled or not isinstance(a.value, ast.Expr):
             diags.error("E015", "spec values are constants", a.span)
             continue
-        v = _const(a.value, want, f"`{a.name}`", registry, diags)
-        if isinstance(v, float):
-            if v <= 0:
+        sv = _const(a.value, want, f"`{a.name}`", registry, diags)
+        if isinstance(sv, float):
+            if sv <= 0:
                 diags.error("E017", f"`{a.name}` must be positive", a.value.span)
-            spec[a.name] = v
+            spec[a.name] = sv
     fields["spec"] = spec
     expects = []
     for e in s.expects:
@@ -670,7 +716,8 @@ def _placement(file: str, r: ast.RobotPlace, sym: Symbols, registry: Registry, d
             beh = m.Runs(tactic=r.behaviour.tactic, args=args)
     elif isinstance(r.behaviour, ast.PathNode):
         pts = [_const(p, POINT, "a path point", registry, diags) for p in r.behaviour.points]
-        speed = _const(r.behaviour.speed, SPEED, "the path speed", registry, diags) if r.behaviour.speed else 1.0
+        speed = (_const(r.behaviour.speed, SPEED, "the path speed", registry, diags)
+                 if r.behaviour.speed else 1.0)
         if all(isinstance(p, tuple) for p in pts) and isinstance(speed, float):
             beh = m.PathBehaviour(points=pts, speed=speed, loop=r.behaviour.loop)  # type: ignore[arg-type]
         else:
@@ -688,7 +735,8 @@ def _placement(file: str, r: ast.RobotPlace, sym: Symbols, registry: Registry, d
                        behaviour=beh)
 
 
-def _expectation(e: ast.ExpectNode, scope: Scope, registry: Registry, source: str, diags: Diagnostics) -> m.Expectation | None:
+def _expectation(e: ast.ExpectNode, scope: Scope, registry: Registry, source: str,
+                 diags: Diagnostics) -> m.Expectation | None:
     t = check_expr(e.condition, scope, diags)
     if t is None or not expect_type(BOOL, t[0], e.condition.span, "an expectation", diags):
         return None
@@ -704,5 +752,6 @@ def _expectation(e: ast.ExpectNode, scope: Scope, registry: Registry, source: st
     if e.seeds is not None and e.seeds < 1:
         diags.error("E017", "at least one seed is needed", e.span)
         return None
-    return m.Expectation(kind=e.kind, condition=t[1], text=source_text(e.condition, source), time=time, iterations=e.iterations,  # type: ignore[arg-type]
-                         comparison=e.comparison, probability=e.probability, seeds=e.seeds, line=e.span.line)
+    return m.Expectation(kind=e.kind, condition=t[1], text=source_text(e.condition, source),  # type: ignore[arg-type]
+                         time=time, iterations=e.iterations, comparison=e.comparison,  # type: ignore[arg-type]
+                         probability=e.probability, seeds=e.seeds, line=e.span.line)

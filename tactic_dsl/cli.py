@@ -65,7 +65,7 @@ def _compile(paths: list[str]) -> tuple[object, Diagnostics, dict[str, str]]:
     for p in paths:
         if not Path(p).exists():
             raise UsageError(f"`{p}` does not exist")
-    res = compile_paths(list(paths))
+    res = compile_paths(paths)
     return res.library, res.diagnostics, res.sources
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -45,7 +46,7 @@ def compile_loaded(loaded: Loaded, diags: Diagnostics, registry: Registry) -> m.
     return m.Library(tactics=tactics, plays=plays, scenes=scenes, files=list(loaded.modules))
 
 
-def compile_paths(paths: list[str | Path], registry: Registry | None = None) -> Result:
+def compile_paths(paths: Sequence[str | Path], registry: Registry | None = None) -> Result:
     """Compile files and folders (every .tactic/.scene inside); never raises for bad input."""
     diags = Diagnostics()
     files = collect_files([Path(p) for p in paths], diags)
@@ -69,6 +70,7 @@ def compile_source(text: str, file: str = "<string>", registry: Registry | None 
 
     diags = Diagnostics()
     loaded = Loaded()
+    text = text.removeprefix("\ufeff")  # as for files: a UTF-8 byte order mark is not part of the text
     loaded.sources[file] = text
     mod = parse(text, file, diags)
     if mod is not None:

@@ -131,10 +131,11 @@ def did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
 def render(d: Diagnostic, source: str | None, color: bool = False) -> str:
     """``file:line:col: error[CODE]: message``, the source line with a caret underline, then help."""
     s = d.span
-    bold, red, yellow, cyan, reset = ("\x1b[1m", "\x1b[31m", "\x1b[33m", "\x1b[36m", "\x1b[0m") if color else (
-        "", "", "", "", "")
+    bold, red, yellow, cyan, reset = (
+        ("\x1b[1m", "\x1b[31m", "\x1b[33m", "\x1b[36m", "\x1b[0m") if color else ("", "", "", "", ""))
     sev_color = red if d.severity == "error" else yellow
-    out = [f"{bold}{s.file}:{s.line}:{s.column}: {sev_color}{d.severity}[{d.code}]{reset}{bold}: {d.message}{reset}"]
+    where = f"{s.file}:{s.line}:{s.column}"
+    out = [f"{bold}{where}: {sev_color}{d.severity}[{d.code}]{reset}{bold}: {d.message}{reset}"]
     if source is not None:
         lines = source.split("\n")
         if 1 <= s.line <= len(lines):

@@ -34,6 +34,9 @@ Typed = tuple[VType, m.Expr]
 
 def check_expr(e: ast.Expr, scope: Scope, diags: Diagnostics) -> Typed | None:
     if isinstance(e, ast.Quantity):
+        if not math.isfinite(e.value):
+            diags.error("E017", "number too large", e.span, "write a finite number")
+            return None
         return VType("scalar", e.dim), m.Num(value=e.value, dim=tuple(e.dim))  # type: ignore[arg-type]
     if isinstance(e, ast.Number):
         if not math.isfinite(e.value):
@@ -132,12 +135,14 @@ def _check_call(e: ast.Call, scope: Scope, diags: Diagnostics) -> Typed | None:
     sig = scope.registry.functions.get(e.func)
     if sig is None:
         if e.func in scope.registry.skills:
-            diags.error("E015", f"`{e.func}` is a skill; it runs in a state, not inside a condition", e.func_span)
+            diags.error("E015", f"`{e.func}` is a skill; it runs in a state, not inside a condition",
+                        e.func_span)
         elif e.func in scope.params:
             diags.error("E015", f"`{e.func}` is a parameter, not a function", e.func_span)
         else:
             diags.error("E010", f"unknown function `{e.func}`", e.func_span,
-                        did_you_mean(e.func, scope.registry.functions) or "see docs/skills.md for the predicates")
+                        did_you_mean(e.func, scope.registry.functions)
+                        or "see docs/skills.md for the predicates")
         for a in e.args:
             check_expr(a.value, scope, diags)
         return None
@@ -151,8 +156,8 @@ def _check_call(e: ast.Call, scope: Scope, diags: Diagnostics) -> Typed | None:
                 ok = False
                 continue
             if i >= len(sig.params):
-                diags.error("E012", f"`{e.func}` takes {len(sig.params)} argument(s), got {len(e.args)}", a.span,
-                            f"signature: {signature_text(sig.name, sig.params)}")
+                diags.error("E012", f"`{e.func}` takes {len(sig.params)} argument(s), got {len(e.args)}",
+                            a.span, f"signature: {signature_text(sig.name, sig.params)}")
                 ok = False
                 continue
             p = sig.params[i]
@@ -209,6 +214,10 @@ def _check_binary(e: ast.Binary, scope: Scope, diags: Diagnostics) -> Typed | No
         return None
     a, b = lt[0], rt[0]
     node = m.Binary(op=e.op, left=lt[1], right=rt[1])  # type: ignore[arg-type]
+    divisor = fold(rt[1]) if e.op == "/" else None
+    if isinstance(divisor, float) and not isinstance(divisor, bool) and divisor == 0.0:
+        diags.error("E017", "division by zero", e.right.span)
+        return None
     if e.op in "+-":
         if a.kind == "scalar" and b.kind == "scalar":
             if a.dim != b.dim:
@@ -331,7 +340,8 @@ def fold(e: m.Expr, params: dict[str, float | bool | tuple[float, float]] | None
     return None
 
 
-def _arith(op: str, a: float | tuple[float, float], b: float | tuple[float, float]) -> float | tuple[float, float]:
+def _arith(op: str, a: float | tuple[float, float], b: float | tuple[float, float]
+           ) -> float | tuple[float, float]:
     if isinstance(a, tuple) and isinstance(b, tuple):
         return (a[0] + b[0], a[1] + b[1]) if op == "+" else (a[0] - b[0], a[1] - b[1])
     if isinstance(a, tuple):

@@ -34,7 +34,8 @@ def read_source(path: Path, shown: str, diags: Diagnostics, at: Span | None = No
     try:
         if path.is_dir():
             diags.error("E002", f"`{shown}` is a directory, not a tactic file", span,
-                        "name a .tactic file, or pass the directory to `tactic check` to check every file in it")
+                        "name a .tactic file, or pass the directory to `tactic check` to check every "
+                        "file in it")
             return None
         size = path.stat().st_size
         if size > MAX_FILE_BYTES:
@@ -42,7 +43,8 @@ def read_source(path: Path, shown: str, diags: Diagnostics, at: Span | None = No
             return None
         data = path.read_bytes()
     except FileNotFoundError:
-        diags.error("E002", f"file `{shown}` does not exist", span, "check the path (relative to the importing file)")
+        diags.error("E002", f"file `{shown}` does not exist", span,
+                    "check the path (relative to the importing file)")
         return None
     except OSError as e:
         diags.error("E002", f"cannot read `{shown}`: {e.strerror or e}", span)

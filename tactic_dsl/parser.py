@@ -88,6 +88,9 @@ def parse(text: str, file: str, diags: Diagnostics) -> ast.Module | None:
     return module
 
 
+_CHAINS = ("sum", "product")
+
+
 def _depth(tree: Tree) -> tuple[int, Any]:
     """Depth of the parse tree, iteratively (a recursive walk would overflow on hostile input)."""
     best, where = 0, None
@@ -97,7 +100,10 @@ def _depth(tree: Tree) -> tuple[int, Any]:
         if d > best:
             best, where = d, node
         if isinstance(node, Tree):
-            stack.extend((c, d + 1) for c in node.children)
+            # `a + b + c ...` is one flat tree node here but a left-deep chain of binary nodes after
+            # building, one level per operator: count it that way.
+            step = len(node.children) // 2 if node.data in _CHAINS else 1
+            stack.extend((c, d + max(1, step)) for c in node.children)
     return best, where if isinstance(where, Tree | Token) else None
 
 
@@ -107,7 +113,8 @@ def _syntax_diagnostic(e: UnexpectedInput, text: str, file: str) -> Any:
     line = getattr(e, "line", 1) or 1
     col = getattr(e, "column", 1) or 1
     if isinstance(e, UnexpectedCharacters):
-        ch = text[e.pos_in_stream] if 0 <= e.pos_in_stream < len(text) else "?"
+        pos = e.pos_in_stream if e.pos_in_stream is not None else -1
+        ch = text[pos] if 0 <= pos < len(text) else "?"
         shown = ch if ch.isprintable() else repr(ch)
         msg = f"unexpected character `{shown}`"
         hint = f"expected {_expected_words(set(e.allowed))}" if e.allowed else None
@@ -128,12 +135,13 @@ def _syntax_diagnostic(e: UnexpectedInput, text: str, file: str) -> Any:
             line, col = len(lines), len(lines[-1]) + 1
             return Diagnostic("error", "E001", "the file ends in the middle of a declaration",
                               Span(file, line, col, line, col + 1),
-                              f"expected {_expected_words(set(e.expected))}; is a `}}` or `)` missing?")
+                              f"expected {_expected_words(_accepted(e))}; is a `}}` or `)` missing?")
         value = str(tok)
         shown = value if len(value) < 40 else value[:37] + "..."
         end_col = (tok.end_column or col + len(value)) if tok.end_line == tok.line else col + 1
-        hint = f"expected {_expected_words(set(e.expected))}"
-        extra = _special_hint(tok, text)
+        accepted = _accepted(e)
+        hint = f"expected {_expected_words(accepted)}"
+        extra = _special_hint(tok, text, accepted)
         if extra:
             hint += f"; {extra}"
         return Diagnostic("error", "E001", f"unexpected {_token_words(tok)} `{shown}`",
@@ -154,7 +162,15 @@ def _token_words(tok: Token) -> str:
 _NUM_THEN_WORD = re.compile(r"^[A-Za-z_/^]+$")
 
 
-def _special_hint(tok: Token, text: str) -> str | None:
+def _accepted(e: UnexpectedToken) -> set[str]:
+    """What the parser would really accept here. LALR's ``expected`` is the lookahead set of a merged
+    state (it lists scene keywords inside a tactic); ``accepts`` follows the reductions first."""
+    return set(getattr(e, "accepts", None) or e.expected)
+
+
+def _special_hint(tok: Token, text: str, accepted: set[str]) -> str | None:
+    if str(tok) == "=" and "COMP_OP" in accepted:
+        return "to compare two values write `==`"
     before = text[: tok.start_pos or 0].rstrip(" \t")
     if tok.type == "NAME" and _NUM_THEN_WORD.match(str(tok)) and before[-1:].isdigit():
         return f"if `{tok}` is meant as a unit, the known units are: {', '.join(UNITS)}"
@@ -192,9 +208,10 @@ class _Builder(Transformer):
 
     def start(self, meta: Any, items: list[Any]) -> ast.Module:
         m = ast.Module(self.file)
+        tables: dict[type, list[Any]] = {ast.Use: m.uses, ast.SkillDef: m.skills, ast.TacticDecl: m.tactics,
+                                         ast.PlayDecl: m.plays, ast.SceneDecl: m.scenes}
         for it in items:
-            {ast.Use: m.uses, ast.SkillDef: m.skills, ast.TacticDecl: m.tactics, ast.PlayDecl: m.plays,
-             ast.SceneDecl: m.scenes}[type(it)].append(it)
+            tables[type(it)].append(it)
         return m
 
     def use(self, meta: Any, c: list[Any]) -> ast.Use:
@@ -232,7 +249,7 @@ class _Builder(Transformer):
         return list(c)
 
     def terminal(self, meta: Any, c: list[Any]) -> ast.TerminalDecl:
-        return ast.TerminalDecl(str(c[0]), str(c[1]), self._t(c[1]), self._s(meta))
+        return ast.TerminalDecl(str(c[0]), str(c[1]), self._t(c[1]), self._s(meta), c[2] or [])
 
     def args(self, meta: Any, c: list[Any]) -> list[ast.Arg]:
         return [a for a in c if a is not None]
@@ -298,10 +315,12 @@ class _Builder(Transformer):
         return ("ball", (c[0], c[1], self._s(meta)), self._s(meta))
 
     def our_robot(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
-        return ("robot", ast.RobotPlace(False, int(c[0]), c[1], c[2], c[3], c[4], self._s(meta)), self._s(meta))
+        place = ast.RobotPlace(False, int(c[0]), c[1], c[2], c[3], c[4], self._s(meta))
+        return ("robot", place, self._s(meta))
 
     def opponent(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
-        return ("robot", ast.RobotPlace(True, int(c[0]), c[1], c[2], c[3], c[4], self._s(meta)), self._s(meta))
+        place = ast.RobotPlace(True, int(c[0]), c[1], c[2], c[3], c[4], self._s(meta))
+        return ("robot", place, self._s(meta))
 
     def facing(self, meta: Any, c: list[Any]) -> ast.Expr:
         return c[0]
@@ -383,8 +402,8 @@ class _Builder(Transformer):
         left = c[0]
         for i in range(1, len(c), 2):
             right = c[i + 1]
-            span = Span(self.file, left.span.line, left.span.column, right.span.end_line, right.span.end_column,
-                        left.span.start, right.span.end)
+            span = Span(self.file, left.span.line, left.span.column, right.span.end_line,
+                        right.span.end_column, left.span.start, right.span.end)
             left = ast.Binary(span, str(c[i]), left, right)
         return left  # type: ignore[no-any-return]
 

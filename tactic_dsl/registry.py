@@ -40,7 +40,8 @@ class Param:
 
     def __post_init__(self) -> None:
         if self.type not in TYPE_NAMES:
-            raise ValueError(f"parameter {self.name!r}: unknown type {self.type!r}; known: {', '.join(TYPE_NAMES)}")
+            raise ValueError(f"parameter {self.name!r}: unknown type {self.type!r}; "
+                             f"known: {', '.join(TYPE_NAMES)}")
 
     @property
     def vtype(self) -> VType:
@@ -89,11 +90,12 @@ class Registry:
     skills: dict[str, SkillSig] = field(default_factory=dict)
     functions: dict[str, FunctionSig] = field(default_factory=dict)
 
-    def skill(self, name: str | None = None, *, params: Iterable[Param] = (), doc: str = "") -> Callable[[T], T]:
+    def skill(self, name: str | None = None, *, params: Iterable[Param] = (),
+              doc: str = "") -> Callable[[T], T]:
         """Class decorator: register a primitive skill with its signature."""
 
         def deco(impl: T) -> T:
-            n = name or getattr(impl, "__name__", "")
+            n = name if name else str(getattr(impl, "__name__", ""))
             _check_name(n, self.skills, "skill")
             self.skills[n] = SkillSig(n, tuple(params), doc or _first_line(impl), impl)
             return impl
@@ -107,14 +109,16 @@ class Registry:
             raise ValueError(f"unknown return type {returns!r}; known: {', '.join(TYPE_NAMES)}")
 
         def deco(impl: T) -> T:
-            n = name or getattr(impl, "__name__", "")
+            n = name if name else str(getattr(impl, "__name__", ""))
             _check_name(n, self.functions, "function")
-            self.functions[n] = FunctionSig(n, tuple(params), returns, doc or _first_line(impl), impl)  # type: ignore[arg-type]
+            self.functions[n] = FunctionSig(n, tuple(params), returns, doc or _first_line(impl),
+                                            impl)  # type: ignore[arg-type]
             return impl
 
         return deco
 
-    def predicate(self, name: str | None = None, *, params: Iterable[Param] = (), doc: str = "") -> Callable[[T], T]:
+    def predicate(self, name: str | None = None, *, params: Iterable[Param] = (),
+                  doc: str = "") -> Callable[[T], T]:
         return self.function(name, returns="bool", params=params, doc=doc)
 
     def copy(self) -> Registry:

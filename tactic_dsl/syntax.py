@@ -167,6 +167,7 @@ class TerminalDecl:
     name: str
     name_span: Span
     span: Span
+    clauses: list[ClauseNode] = field(default_factory=list)  # an error of the user's: warned (W103)
 
 
 @dataclass

@@ -19,8 +19,8 @@ class VType:
     def describe(self) -> str:
         if self.kind == "scalar":
             return self.dim.describe()
-        return {"bool": "a condition (true/false)", "point": "a point (x, y)", "region": "a region of the field",
-                "robot": "a robot"}[self.kind]
+        return {"bool": "a condition (true/false)", "point": "a point (x, y)",
+                "region": "a region of the field", "robot": "a robot"}[self.kind]
 
     def accepts(self, other: VType) -> bool:
         """Can a value of type ``other`` be passed where ``self`` is expected?"""

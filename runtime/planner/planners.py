@@ -67,9 +67,11 @@ class _Base(abc.ABC):
         pass
 
     def solve(self, problem: Problem, budget: Budget, seed: int,
-              progress: Callable[[int, int], None] | None = None, tree: Tree | None = None) -> Result:
+              progress: Callable[[int, int], None] | None = None, tree: Tree | None = None,
+              clock: Callable[[], float] | None = None) -> Result:
+        """Grow a tree from the world's current state until a node is in X_obj or the budget ends."""
         rng = np.random.default_rng(seed)
-        term = Termination(budget)
+        term = Termination(budget, clock) if clock is not None else Termination(budget)
         if tree is None:
             tree = Tree(problem, rng)
         else:

@@ -1,0 +1,88 @@
+"""BK-BGT and BK-RRT on small problems. The tactic uses a test skill registered in a private copy of the
+registry, so these tests exercise the planner, not the built-in skills."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+from runtime.planner import BGTPlanner, Budget, Problem, RRTPlanner, extract, load_plan, replay
+from runtime.scene import build_scene
+from tactic_dsl.compiler import compile_paths
+
+DATA = Path(__file__).parent / "planner_data"
+sys.path.insert(0, str(DATA))
+from drive_skill import REG  # noqa: E402
+
+LIB = compile_paths([DATA / "drive.tactic"], registry=REG)
+assert LIB.ok, LIB.diagnostics.items
+
+
+def problem(scene: str) -> Problem:
+    run = build_scene(LIB.library.scenes[scene], LIB.library, REG)
+    return Problem.from_scene(run)
+
+
+@pytest.mark.parametrize("planner", [BGTPlanner(), RRTPlanner()], ids=["bgt", "rrt"])
+def test_small_problem_solved_and_replays(planner):
+    p = problem("reach")
+    res = planner.solve(p, Budget(iterations=8000), seed=3)
+    assert res.solved
+    assert p.reached(res.tree.ws[res.goal_node])
+    plan = extract(p, res)
+    assert plan.solved and plan.steps and plan.duration > 0
+    assert all("blue0" in s.commands for s in plan.steps)
+    assert load_plan(plan.model_dump_json()) == plan
+    fresh = problem("reach")
+    reached, states = replay(plan, fresh, fresh.world)
+    assert reached
+    assert len(states) <= len(plan.steps) + 1
+
+
+def test_same_seed_same_plan_and_other_seed_differs():
+    plans = [extract(p, BGTPlanner().solve(p, Budget(iterations=3000), seed=s)).model_dump_json(
+        exclude={"stats": {"elapsed", "expansions_per_second"}})
+        for s, p in ((7, problem("reach")), (7, problem("reach")), (8, problem("reach")))]
+    assert plans[0] == plans[1]
+    assert plans[0] != plans[2]
+
+
+def test_invalid_states_never_enter_the_tree():
+    p = problem("near_defense")
+    res = RRTPlanner().solve(p, Budget(iterations=4000), seed=1)
+    area = p.world.field.regions["own_defense_area"]
+    me = p.me
+    assert res.rejections["defense_area"] > 0
+    assert not any(area.contains(ws.robots[me].x, ws.robots[me].y) for ws in res.tree.ws)
+
+
+def test_iteration_and_node_budgets_respected():
+    p = problem("impossible")
+    res = BGTPlanner().solve(p, Budget(iterations=500), seed=0)
+    assert res.stats.iterations == 500 and len(res.tree) <= 501
+    p = problem("impossible")
+    res = BGTPlanner().solve(p, Budget(iterations=10_000, nodes=300), seed=0)
+    assert len(res.tree) == 300
+
+
+def test_time_budget_respected_with_injected_clock():
+    ticks = iter(range(10**9))
+    p = problem("impossible")
+    res = RRTPlanner().solve(p, Budget(iterations=10**6, seconds=100.0), seed=0,
+                             clock=lambda: float(next(ticks)))
+    assert not res.solved
+    assert res.stats.iterations < 10**6
+
+
+def test_unreachable_goal_is_a_clean_failure_with_best_node():
+    p = problem("impossible")
+    res = BGTPlanner().solve(p, Budget(iterations=1500), seed=2)
+    assert not res.solved and res.goal_node is None
+    assert 0 <= res.best_node < len(res.tree)
+    best = res.tree.ws[res.best_node].robots[p.me]
+    root = res.tree.ws[0].robots[p.me]
+    assert best.x > root.x  # the best node got closer to the unreachable point at +x
+    plan = extract(p, res)
+    assert not plan.solved and plan.best_score < 0

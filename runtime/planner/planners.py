@@ -63,8 +63,8 @@ class _Base(abc.ABC):
     def select(self, tree: Tree) -> int:
         """The node to extend next."""
 
-    def setup(self, tree: Tree) -> None:
-        pass
+    def setup(self, tree: Tree) -> None:  # noqa: B027 - optional hook
+        """Prepare per-solve data (e.g. a nearest-neighbour index)."""
 
     def solve(self, problem: Problem, budget: Budget, seed: int,
               progress: Callable[[int, int], None] | None = None, tree: Tree | None = None,

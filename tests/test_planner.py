@@ -86,3 +86,15 @@ def test_unreachable_goal_is_a_clean_failure_with_best_node():
     assert best.x > root.x  # the best node got closer to the unreachable point at +x
     plan = extract(p, res)
     assert not plan.solved and plan.best_score < 0
+
+
+def test_closed_loop_reaches_goal_in_the_built_in_world():
+    from runtime.planner import BGTPlanner
+    from runtime.planner.closed_loop import Replanner, run_closed_loop
+
+    plan_side, exec_side = problem("reach"), problem("reach")
+    rp = Replanner(plan_side, BGTPlanner(), Budget(iterations=600), execute_frames=3, seed=5)
+    out = run_closed_loop(exec_side, rp, seconds=20.0, seed=5)
+    assert out.reached
+    assert out.replans >= 2  # it replanned while executing
+    assert exec_side.reached(out.states[-1])

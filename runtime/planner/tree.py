@@ -56,12 +56,12 @@ class Expansion:
 class Tree:
     """The search tree. ``expand(i)`` is the hot path: restore, tactics, step, checks, save."""
 
-    def __init__(self, problem: Problem, rng: np.random.Generator):
+    def __init__(self, problem: Problem, rng: np.random.Generator, root_ctrl: tuple[Any, ...] | None = None):
         self.problem = problem
         self.rng = rng
         world = problem.world
         ws = world.state()
-        ctrl = problem.controller.initial(ws, rng)
+        ctrl = root_ctrl if root_ctrl is not None else problem.controller.initial(ws, rng)
         self.parent: list[int] = [-1]
         self.depth: list[int] = [0]
         self.snap: list[Any] = [world.snapshot()]
@@ -105,23 +105,37 @@ class Tree:
         if not p.validity(ws, contacts):
             self.rejected += 1
             return Expansion(None, False, False)
+        j = self._add(i, ws, world.snapshot(), ctrl, busy, actions, tuple(switches))
+        return Expansion(j, p.reached(ws), busy)
+
+    def graft(self, i: int, actions: dict[RobotId, RobotAction], ctrl: tuple[Any, ...], busy: bool) -> int | None:
+        """Add a child of node i reached by given actions (a warm start from a previous plan), if V holds."""
+        p = self.problem
+        world = p.world
+        world.restore(self.snap[i])
+        contacts = world.step(actions, p.dt)
+        ws = world.state()
+        if not p.validity(ws, contacts):
+            return None
+        return self._add(i, ws, world.snapshot(), ctrl, busy, actions, ())
+
+    def _add(self, i: int, ws: WorldState, snap: Any, ctrl: tuple[Any, ...], busy: bool,
+             actions: dict[RobotId, RobotAction], switches: tuple[Any, ...]) -> int:
         j = len(self.parent)
-        d = self.depth[i] + 1
         sel_i = self.selectable(i)
-        dd = self.decisions[i] + (1 if sel_i else 0)
         self.parent.append(i)
-        self.depth.append(d)
-        self.snap.append(world.snapshot())
+        self.depth.append(self.depth[i] + 1)
+        self.snap.append(snap)
         self.ws.append(ws)
         self.ctrl.append(ctrl)
         self.busy.append(busy)
         # a busy chain runs max_continuation frames, then its node may branch, then a new chain starts
-        self.chain.append(self.chain[i] % p.max_continuation + 1 if busy else 0)
+        self.chain.append(self.chain[i] % self.problem.max_continuation + 1 if busy else 0)
         self.children.append(0)
         self.action.append(actions)
-        self.switches.append(tuple(switches))
+        self.switches.append(switches)
+        dd = self.decisions[i] + (1 if sel_i else 0)
         self.decisions.append(dd)
-        # bookkeeping
         if self.children[i] == 0:
             self.n_leaves -= 1
             self.leaf_depth_sum -= self.decisions[i]
@@ -138,7 +152,7 @@ class Tree:
             self.free_leaves.add(j)
         for listener in self.listeners:
             listener(j)
-        return Expansion(j, p.reached(ws), busy)
+        return j
 
     def path(self, j: int) -> list[int]:
         out = []

@@ -2,13 +2,261 @@
 
 Signatures (parameters, types, units, defaults, docs) live in the decorators: the compiler checks
 tactic files against them and docs/skills.md is generated from them.
+
+Each skill class is instantiated once per registry and keeps no per-robot state: ``enter(ctx, args)``
+returns the skill's variables V (an immutable NamedTuple), ``tick(ctx, args, V)`` returns
+``(action, V', busy)``. Constants C are the call's arguments plus the robot's spec (``ctx.spec``:
+speed, acceleration and turning limits); samples from D are drawn by the tactic runtime when the
+state is entered and arrive in ``args`` like any other argument. Motion commands are field-frame
+velocities (the world's servo turns them into force and torque, as the robot firmware does).
+
+The controllers (DESIGN section 3, the source document's Algorithm 2):
+
+* position: a speed profile that can still stop at the target, ``v = min(vmax, sqrt(2 a d), kp d)``
+  with ``a`` half the robot's braking limit, along the error direction, plus an integral term near
+  the target (PI); the integral is clamped (anti-windup) and kept in V.
+* orientation: the same shape on the wrapped heading error (``sqrt(2 alpha |e|)``, ``k |e|``) plus an
+  integral term.
+* with the ball: the robot pivots about its dribbler point (the ball) instead of its centre, and its
+  linear and angular accelerations are ramped gently, so the dribbler can hold the ball.
 """
 
 from __future__ import annotations
 
+import math
+from typing import Any, NamedTuple
+
 from tactic_dsl.registry import Param, skill
 
+from .context import Context
+from .world.spec import RobotSpec
+from .world.types import RobotAction, RobotId
+
+Point = tuple[float, float]
+
 _SPEED = Param("speed", "speed", default="2 m/s", doc="top speed while driving")
+_DEFAULT_SPEC = RobotSpec()
+BALL_RADIUS = 0.0215  # SSL ball; the skills aim the dribbler point at the ball's centre
+DT = 1.0 / 60.0  # control period assumed on the first tick of a state (later: measured from world time)
+
+# controller gains (SI). Position: P gain 1/s, braking fraction, integral gain 1/s^2 and its clamp m/s.
+KP_POS = 5.0
+BRAKE_FRACTION = 0.5
+KI_POS = 2.0
+I_POS_MAX = 0.05
+I_POS_ZONE = 0.15  # the integral runs only this close to the target, m
+# orientation: P gain 1/s, fraction of the angular acceleration limit, integral gain, clamp rad/s
+KP_ANG = 8.0
+ANG_BRAKE_FRACTION = 0.5
+KI_ANG = 2.0
+I_ANG_MAX = 0.2
+I_ANG_ZONE = 0.3  # rad
+TURN_RATE = 8.0  # top turning speed without the ball, rad/s
+# "nearly stopped": a pose counts as reached only below these speeds
+STOPPED_SPEED = 0.1
+STOPPED_W = 0.5
+# with the ball
+BALL_ACCEL = 1.5  # linear acceleration while holding the ball, m/s^2
+BALL_ANG_ACCEL = 10.0  # angular acceleration while holding the ball, rad/s^2
+KP_BALL_ANG = 5.0
+AIM_TURN_RATE = 3.0  # how fast Kick, Chip and Pass turn with the ball, rad/s
+FINAL_APPROACH = 0.5  # GetBall's last few centimetres, m/s
+DRIBBLER_RANGE = 0.5  # dribbler on when the ball is this close, m
+
+
+# ---- small geometry helpers ---------------------------------------------------------------
+
+
+def wrap(a: float) -> float:
+    """An angle wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _spec(ctx: Context) -> RobotSpec:
+    sp = ctx.spec
+    return sp if isinstance(sp, RobotSpec) else _DEFAULT_SPEC
+
+
+def hold_distance(sp: RobotSpec) -> float:
+    """Robot centre to the ball's centre when the ball sits at the dribbler."""
+    return sp.center_to_dribbler + BALL_RADIUS
+
+
+def _dt(t: float, last: float) -> float:
+    d = t - last
+    return d if 0.0 < d <= 0.25 else DT
+
+
+def _ramp(value: float, current: float, step: float) -> float:
+    """``value`` but at most ``step`` away from ``current``."""
+    if value > current + step:
+        return current + step
+    if value < current - step:
+        return current - step
+    return value
+
+
+def _ramp2(vx: float, vy: float, cx: float, cy: float, step: float) -> tuple[float, float]:
+    dx, dy = vx - cx, vy - cy
+    n = math.hypot(dx, dy)
+    if n > step:
+        s = step / n
+        return cx + dx * s, cy + dy * s
+    return vx, vy
+
+
+def _clamp_norm(x: float, y: float, cap: float) -> tuple[float, float]:
+    n = math.hypot(x, y)
+    if n > cap > 0.0:
+        return x * cap / n, y * cap / n
+    return x, y
+
+
+def _heading_to(x: float, y: float, tx: float, ty: float, fallback: float) -> float:
+    dx, dy = tx - x, ty - y
+    if dx * dx + dy * dy < 1e-8:
+        return fallback
+    return math.atan2(dy, dx)
+
+
+class PI(NamedTuple):
+    """Integrator state of the pose controller, kept in the skill's variables V."""
+
+    t: float = -1.0  # world time of the last tick (-1: none yet)
+    ix: float = 0.0  # integrated position error, m s
+    iy: float = 0.0
+    ia: float = 0.0  # integrated heading error, rad s
+
+
+PI0 = PI()
+
+
+def position_control(ctx: Context, tx: float, ty: float, vmax: float, pi: PI, dt: float
+                     ) -> tuple[float, float, float, float]:
+    """ControlePosicao: field-frame velocity toward (tx, ty) that brakes to stop there; -> (vx, vy, ix, iy)."""
+    sp = _spec(ctx)
+    r = ctx.robot
+    ex, ey = tx - r.x, ty - r.y
+    d = math.hypot(ex, ey)
+    top = min(vmax, sp.max_speed)
+    v = min(top, math.sqrt(2.0 * BRAKE_FRACTION * sp.max_decel * d), KP_POS * d)
+    if d > 1e-9:
+        vx, vy = v * ex / d, v * ey / d
+    else:
+        vx = vy = 0.0
+    ix, iy = pi.ix, pi.iy
+    if d < I_POS_ZONE:
+        ix, iy = _clamp_norm(ix + ex * dt, iy + ey * dt, I_POS_MAX / KI_POS)
+    else:
+        ix = iy = 0.0
+    vx, vy = _clamp_norm(vx + KI_POS * ix, vy + KI_POS * iy, top)
+    return vx, vy, ix, iy
+
+
+def orientation_control(ctx: Context, heading: float, wmax: float, pi: PI, dt: float) -> tuple[float, float]:
+    """ControleOrientacao: turning speed toward ``heading`` that brakes to stop there; -> (w, ia)."""
+    sp = _spec(ctx)
+    e = wrap(heading - ctx.robot.theta)
+    a = abs(e)
+    top = min(wmax, sp.max_angular_speed)
+    w = math.copysign(min(top, math.sqrt(2.0 * ANG_BRAKE_FRACTION * sp.max_angular_accel * a), KP_ANG * a), e)
+    ia = pi.ia
+    if a < I_ANG_ZONE:
+        ia = max(-I_ANG_MAX / KI_ANG, min(I_ANG_MAX / KI_ANG, ia + e * dt))
+    else:
+        ia = 0.0
+    w = max(-top, min(top, w + KI_ANG * ia))
+    return w, ia
+
+
+def pose_control(ctx: Context, tx: float, ty: float, heading: float, vmax: float, wmax: float, pi: PI
+                 ) -> tuple[float, float, float, PI]:
+    """Both PI controllers of Algorithm 2 at once; -> (vx, vy, w, PI')."""
+    t = ctx.world.t
+    dt = _dt(t, pi.t)
+    vx, vy, ix, iy = position_control(ctx, tx, ty, vmax, pi, dt)
+    w, ia = orientation_control(ctx, heading, wmax, pi, dt)
+    return vx, vy, w, PI(t, ix, iy, ia)
+
+
+def positioned(ctx: Context, tx: float, ty: float, heading: float, tol: float, atol: float) -> bool:
+    """EstaPosicionado and EstaOrientado, and nearly stopped."""
+    r = ctx.robot
+    return (math.hypot(tx - r.x, ty - r.y) <= tol and abs(wrap(heading - r.theta)) <= atol
+            and math.hypot(r.vx, r.vy) <= STOPPED_SPEED and abs(r.w) <= STOPPED_W)
+
+
+def brake(ctx: Context, accel: float, dribbler: bool) -> RobotAction:
+    """Slow down toward a standstill at ``accel`` (gently when holding the ball)."""
+    r = ctx.robot
+    dt = DT
+    vx, vy = _ramp2(0.0, 0.0, r.vx, r.vy, accel * dt)
+    w = _ramp(0.0, r.w, BALL_ANG_ACCEL * dt)
+    return RobotAction(vx, vy, w, "field", dribbler=dribbler)
+
+
+def is_stopped(ctx: Context) -> bool:
+    r = ctx.robot
+    return math.hypot(r.vx, r.vy) <= 0.05 and abs(r.w) <= 0.2
+
+
+def dribbler_point(ctx: Context) -> Point:
+    r = ctx.robot
+    h = hold_distance(_spec(ctx))
+    return (r.x + h * math.cos(r.theta), r.y + h * math.sin(r.theta))
+
+
+def with_ball_command(ctx: Context, pvx: float, pvy: float, w_des: float, accel: float, ang_accel: float
+                      ) -> RobotAction:
+    """Move the dribbler point (the ball) at (pvx, pvy) while turning at ``w_des``, keeping the ball.
+
+    The robot's angular speed is ramped by ``ang_accel`` and its centre velocity is that of a body
+    turning about the dribbler point, ramped by ``accel``: the held ball sees small accelerations.
+    """
+    r = ctx.robot
+    w = _ramp(w_des, r.w, ang_accel * DT)
+    h = hold_distance(_spec(ctx))
+    s, c = math.sin(r.theta), math.cos(r.theta)
+    # the dribbler point's velocity now; ramp its change by ``accel`` (the turning part follows w)
+    cur_px, cur_py = r.vx - r.w * h * s, r.vy + r.w * h * c
+    pvx, pvy = _ramp2(pvx, pvy, cur_px, cur_py, accel * DT)
+    # centre velocity of a rigid body whose dribbler point moves at pv while it turns at w
+    cvx, cvy = pvx + w * h * s, pvy - w * h * c
+    return RobotAction(cvx, cvy, w, "field", dribbler=True)
+
+
+def turn_rate_with_ball(err: float, top: float) -> float:
+    """Turning speed toward a heading error with the ball: braking profile and a proportional tail."""
+    a = abs(err)
+    return math.copysign(min(top, math.sqrt(2.0 * BALL_ANG_ACCEL * a), KP_BALL_ANG * a), err)
+
+
+def _segment_distance(px: float, py: float, x0: float, y0: float, x1: float, y1: float) -> float:
+    """Distance from a point to a segment."""
+    dx, dy = x1 - x0, y1 - y0
+    n2 = dx * dx + dy * dy
+    u = 0.0 if n2 == 0.0 else max(0.0, min(1.0, ((px - x0) * dx + (py - y0) * dy) / n2))
+    return math.hypot(px - (x0 + u * dx), py - (y0 + u * dy))
+
+
+def predict_ball(ctx: Context, horizon: float) -> Point:
+    """Where the ball will be after ``horizon`` seconds, rolling straight and slowing down."""
+    b = ctx.world.ball
+    s = math.hypot(b.vx, b.vy)
+    if s < 1e-6 or horizon <= 0.0:
+        return (b.x, b.y)
+    dec = 0.5
+    t = min(horizon, s / dec)
+    travel = s * t - 0.5 * dec * t * t
+    return (b.x + b.vx / s * travel, b.y + b.vy / s * travel)
+
+
+# ---- GoTo ------------------------------------------------------------------------------------
+
+
+class GoToVars(NamedTuple):
+    heading: float | None  # final heading resolved on entry (None: from `face` each tick)
+    pi: PI
 
 
 @skill("GoTo", params=[
@@ -20,7 +268,104 @@ _SPEED = Param("speed", "speed", default="2 m/s", doc="top speed while driving")
     Param("face", "point", optional=True, doc="instead of an orientation, end facing this point"),
 ])
 class GoTo:
-    """Drive to a pose with PI position and orientation control; done when positioned and oriented."""
+    """Drive to a pose with PI position and orientation control; done when positioned and oriented.
+
+    The final heading is ``orientation`` when given, else facing ``face`` (evaluated every tick), else the
+    direction from where the state was entered to the target (the current heading when already there).
+    Done when within ``tolerance`` and ``angle_tolerance`` and nearly stopped (below 0.1 m/s and
+    0.5 rad/s); the robot keeps holding the pose afterwards.
+    """
+
+    def enter(self, ctx: Context, args: dict[str, Any]) -> GoToVars:
+        if args.get("orientation") is not None:
+            return GoToVars(float(args["orientation"]), PI0)
+        if args.get("face") is not None:
+            return GoToVars(None, PI0)
+        r = ctx.robot
+        tx, ty = args["target"]
+        if math.hypot(tx - r.x, ty - r.y) < 0.05:
+            return GoToVars(r.theta, PI0)
+        return GoToVars(math.atan2(ty - r.y, tx - r.x), PI0)
+
+    def tick(self, ctx: Context, args: dict[str, Any], v: GoToVars) -> tuple[RobotAction, GoToVars, bool]:
+        tx, ty = args["target"]
+        r = ctx.robot
+        heading = v.heading
+        if heading is None:
+            fx, fy = args["face"]
+            heading = _heading_to(tx, ty, fx, fy, r.theta)
+        vx, vy, w, pi = pose_control(ctx, tx, ty, heading, float(args["speed"]), TURN_RATE, v.pi)
+        done = positioned(ctx, tx, ty, heading, float(args["tolerance"]), float(args["angle_tolerance"]))
+        return RobotAction(vx, vy, w, "field"), GoToVars(v.heading, pi), not done
+
+
+# ---- GetBall ---------------------------------------------------------------------------------
+
+_AROUND, _BEHIND, _FINAL = 0, 1, 2
+
+
+class GetBallVars(NamedTuple):
+    stage: int  # 0: going around the ball, 1: to the point behind it, 2: final approach
+    pi: PI
+
+
+def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi: PI
+                  ) -> tuple[RobotAction, int, PI]:
+    """Drive to the ball so as to end with the dribbler on it facing ``face`` (None: as the robot comes).
+
+    Stages: go around the ball when on the wrong side, then to a point 12 cm behind it on the line from
+    ``face`` through the ball, then a slow final approach with the dribbler on (following a moving ball).
+    """
+    sp = _spec(ctx)
+    r = ctx.robot
+    b = ctx.world.ball
+    hold = hold_distance(sp)
+    d_ball = math.hypot(b.x - r.x, b.y - r.y)
+    bx, by = predict_ball(ctx, min(1.0, d_ball / max(speed, 0.5)))
+    if face is None:
+        ux, uy = bx - r.x, by - r.y
+    else:
+        ux, uy = face[0] - bx, face[1] - by
+    n = math.hypot(ux, uy)
+    if n < 1e-6:
+        ux, uy, n = math.cos(r.theta), math.sin(r.theta), 1.0
+    ux, uy = ux / n, uy / n
+    heading = math.atan2(uy, ux)
+    relx, rely = r.x - bx, r.y - by
+    along = relx * ux + rely * uy  # < 0: behind the ball
+    lat = -relx * uy + rely * ux
+    herr = abs(wrap(heading - r.theta))
+    back = hold + 0.12
+    sx, sy = bx - ux * back, by - uy * back  # the point behind the ball
+    clear = _segment_distance(bx, by, r.x, r.y, sx, sy) - (sp.radius + BALL_RADIUS)
+    # stage changes, with hysteresis
+    if stage == _FINAL:
+        if abs(lat) > 0.06 or herr > math.radians(25) or along > -hold + 0.04 or along < -(hold + 0.35):
+            stage = _BEHIND
+    if stage != _FINAL:
+        if stage == _AROUND:
+            stage = _BEHIND if clear > 0.06 else _AROUND
+        elif clear < 0.03 and along > -(hold + 0.03):
+            stage = _AROUND
+        else:
+            stage = _BEHIND
+        if stage == _BEHIND and abs(lat) < 0.025 and herr < math.radians(10) and along > -(hold + 0.25):
+            stage = _FINAL
+    dribbler = d_ball < DRIBBLER_RANGE
+    if stage == _AROUND:
+        side = 1.0 if lat >= 0.0 else -1.0
+        c = hold + 0.2
+        tx, ty = bx - ux * back - uy * side * c, by - uy * back + ux * side * c
+    else:
+        tx, ty = sx, sy
+    if stage != _FINAL:
+        vx, vy, w, pi = pose_control(ctx, tx, ty, heading, speed, TURN_RATE, pi)
+        return RobotAction(vx, vy, w, "field", dribbler=dribbler), stage, pi
+    # final approach: aim the dribbler a few millimetres into the ball, slowly, moving with the ball
+    tx, ty = b.x - ux * (hold - 0.01), b.y - uy * (hold - 0.01)
+    vx, vy, w, pi = pose_control(ctx, tx, ty, heading, min(speed, FINAL_APPROACH), TURN_RATE, pi)
+    vx, vy = _clamp_norm(vx + b.vx, vy + b.vy, sp.max_speed)
+    return RobotAction(vx, vy, w, "field", dribbler=True), stage, pi
 
 
 @skill("GetBall", params=[
@@ -28,7 +373,27 @@ class GoTo:
     Param("face", "point", default="opponent_goal", doc="approach the ball from the side opposite this point"),
 ])
 class GetBall:
-    """Approach the ball and capture it with the dribbler; done when the robot has the ball."""
+    """Approach the ball and capture it with the dribbler; done when the robot has the ball.
+
+    The robot comes from behind the ball (the side opposite ``face``), going around it if needed, and
+    makes the last centimetres slowly with the dribbler on. With the ball it stays put, dribbler on.
+    """
+
+    def enter(self, ctx: Context, args: dict[str, Any]) -> GetBallVars:
+        return GetBallVars(_BEHIND, PI0)
+
+    def tick(self, ctx: Context, args: dict[str, Any], v: GetBallVars) -> tuple[RobotAction, GetBallVars, bool]:
+        if ctx.robot.has_ball:
+            return brake(ctx, BALL_ACCEL, True), GetBallVars(_FINAL, PI0), False
+        a, stage, pi = approach_ball(ctx, args["face"], float(args["speed"]), v.stage, v.pi)
+        return a, GetBallVars(stage, pi), True
+
+
+# ---- Dribble and TurnWithBall ----------------------------------------------------------------
+
+
+class NoVars(NamedTuple):
+    t: float = -1.0
 
 
 @skill("Dribble", params=[
@@ -37,7 +402,38 @@ class GetBall:
     Param("tolerance", "length", default="5 cm", doc="target reached within this distance"),
 ])
 class Dribble:
-    """Move with the ball held by the dribbler to a point; done at the point (busy while the ball is held)."""
+    """Move with the ball held by the dribbler to a point; done at the point (busy while the ball is held).
+
+    The ball (the dribbler point) is taken to the target: the robot turns toward the target about the
+    ball, drives forward only when roughly facing it, and accelerates and brakes gently (1.5 m/s^2,
+    10 rad/s^2) so the dribbler keeps the ball. Done when the ball is within ``tolerance`` of the
+    target and the robot nearly stopped. Without the ball it brakes and waits (the tactic decides).
+    """
+
+    TURN = 2.0  # rad/s
+
+    def enter(self, ctx: Context, args: dict[str, Any]) -> NoVars:
+        return NoVars()
+
+    def tick(self, ctx: Context, args: dict[str, Any], v: NoVars) -> tuple[RobotAction, NoVars, bool]:
+        r = ctx.robot
+        if not r.has_ball:
+            return brake(ctx, BALL_ACCEL, True), v, True
+        tx, ty = args["target"]
+        px, py = dribbler_point(ctx)
+        ex, ey = tx - px, ty - py
+        d = math.hypot(ex, ey)
+        tol = float(args["tolerance"])
+        if d <= tol and math.hypot(r.vx, r.vy) <= STOPPED_SPEED:
+            return with_ball_command(ctx, 0.0, 0.0, 0.0, BALL_ACCEL, BALL_ANG_ACCEL), v, False
+        # face the target from the robot centre (the line through the ball)
+        err = wrap(_heading_to(r.x, r.y, tx, ty, r.theta) - r.theta) if d > 0.1 else 0.0
+        w = turn_rate_with_ball(err, self.TURN)
+        top = min(float(args["speed"]), _spec(ctx).max_speed)
+        vmag = min(top, math.sqrt(2.0 * 0.8 * BALL_ACCEL * d), KP_POS * 0.5 * d)
+        vmag *= max(0.0, math.cos(err)) ** 4 if abs(err) < math.pi / 2 else 0.0
+        a = with_ball_command(ctx, vmag * ex / d, vmag * ey / d, w, BALL_ACCEL, BALL_ANG_ACCEL)
+        return a, v, True
 
 
 @skill("TurnWithBall", params=[
@@ -46,7 +442,67 @@ class Dribble:
     Param("angular_speed", "angular_speed", default="3 rad/s", doc="turning speed (fast turns lose the ball)"),
 ])
 class TurnWithBall:
-    """Turn around the ball keeping it at the dribbler until facing the target; done when aimed."""
+    """Turn around the ball keeping it at the dribbler until facing the target; done when aimed.
+
+    The robot pivots about its dribbler point (the ball stays where it is) with gently ramped angular
+    speed. Done when the heading is within ``tolerance`` of the target's direction and the turn has
+    nearly stopped (below 1 rad/s). A target on top of the robot counts as aimed.
+    """
+
+    def enter(self, ctx: Context, args: dict[str, Any]) -> NoVars:
+        return NoVars()
+
+    def tick(self, ctx: Context, args: dict[str, Any], v: NoVars) -> tuple[RobotAction, NoVars, bool]:
+        a, aimed = aim_with_ball(ctx, args["target"], float(args["tolerance"]), float(args["angular_speed"]))
+        return a, v, not aimed
+
+
+def aim_with_ball(ctx: Context, target: Point, tol: float, rate: float) -> tuple[RobotAction, bool]:
+    """Pivot about the ball toward ``target``; -> (action, aimed and nearly still)."""
+    r = ctx.robot
+    tx, ty = target
+    if math.hypot(tx - r.x, ty - r.y) < 0.1:
+        err = 0.0
+    else:
+        err = wrap(math.atan2(ty - r.y, tx - r.x) - r.theta)
+    w = turn_rate_with_ball(err, rate)
+    a = with_ball_command(ctx, 0.0, 0.0, w, BALL_ACCEL, BALL_ANG_ACCEL)
+    return a, abs(err) <= tol and abs(r.w) < 1.0
+
+
+# ---- Kick, Chip, Pass ------------------------------------------------------------------------
+
+
+class KickVars(NamedTuple):
+    fired: bool  # the kick was commanded with the ball at the kicker
+    stage: int
+    pi: PI
+
+
+def kick_tick(ctx: Context, target: Point, speed: float, tol: float, chip: bool, v: KickVars
+              ) -> tuple[RobotAction, KickVars, bool]:
+    """Get the ball if needed (facing the target), turn with it until aimed, then kick.
+
+    Busy until the kick is fired with the ball at the kicker: the world releases the ball during that
+    frame, so on the next tick the ball has left and ``done`` holds.
+    """
+    r = ctx.robot
+    sp = _spec(ctx)
+    if r.has_ball:
+        err = wrap(_heading_to(r.x, r.y, target[0], target[1], r.theta) - r.theta)
+        # aimed; while still turning toward the aim, wait for half the tolerance (a straighter kick)
+        settling = err * r.w > 0.0 and abs(r.w) > 0.02 and abs(err) > 0.5 * tol
+        if abs(err) <= tol and abs(r.w) < 1.5 and not settling:
+            ks = min(speed, sp.max_chip_speed if chip else sp.max_kick_speed)
+            a = with_ball_command(ctx, 0.0, 0.0, 0.0, BALL_ACCEL, BALL_ANG_ACCEL)
+            a.kick_speed, a.chip, a.dribbler = ks, chip, False
+            return a, KickVars(True, _FINAL, PI0), False
+        a, _ = aim_with_ball(ctx, target, tol, AIM_TURN_RATE)
+        return a, KickVars(v.fired, _FINAL, PI0), True
+    if v.fired:  # the ball has left: done; slow down
+        return brake(ctx, sp.max_decel, False), v, False
+    a, stage, pi = approach_ball(ctx, target, 1.5, v.stage, v.pi)
+    return a, KickVars(False, stage, pi), True
 
 
 @skill("Kick", params=[
@@ -55,7 +511,17 @@ class TurnWithBall:
     Param("tolerance", "angle", default="3 deg", doc="kick only when aimed within this angle"),
 ])
 class Kick:
-    """Aim at the target, then kick the ball along the heading; done when the ball has left."""
+    """Aim at the target, then kick the ball along the heading; done when the ball has left.
+
+    Holding the ball, the robot turns with it until aimed; without it, it first gets the ball from
+    behind (facing the target). The kick speed is clamped to the robot's ``max_kick_speed``.
+    """
+
+    def enter(self, ctx: Context, args: dict[str, Any]) -> KickVars:
+        return KickVars(False, _BEHIND, PI0)
+
+    def tick(self, ctx: Context, args: dict[str, Any], v: KickVars) -> tuple[RobotAction, KickVars, bool]:
+        return kick_tick(ctx, args["target"], float(args["speed"]), float(args["tolerance"]), False, v)
 
 
 @skill("Chip", params=[
@@ -64,7 +530,26 @@ class Kick:
     Param("tolerance", "angle", default="3 deg", doc="chip only when aimed within this angle"),
 ])
 class Chip:
-    """Aim at the target, then chip the ball over robots; done when the ball has left."""
+    """Aim at the target, then chip the ball over robots; done when the ball has left.
+
+    Like Kick, with the chip kicker: ``speed`` is the launch speed (clamped to ``max_chip_speed``),
+    at the robot's chip angle.
+    """
+
+    def enter(self, ctx: Context, args: dict[str, Any]) -> KickVars:
+        return KickVars(False, _BEHIND, PI0)
+
+    def tick(self, ctx: Context, args: dict[str, Any], v: KickVars) -> tuple[RobotAction, KickVars, bool]:
+        return kick_tick(ctx, args["target"], float(args["speed"]), float(args["tolerance"]), True, v)
+
+
+def _receiver_point(ctx: Context, who: Any) -> Point:
+    if isinstance(who, RobotId) and who != ctx.me and who in ctx.world.robots:
+        q = ctx.world.robots[who]
+        return (q.x, q.y)
+    if isinstance(who, tuple):
+        return who
+    return ctx.regions["opponent_goal"].anchor
 
 
 @skill("Pass", params=[
@@ -73,7 +558,26 @@ class Chip:
     Param("tolerance", "angle", default="3 deg", doc="pass only when aimed within this angle"),
 ])
 class Pass:
-    """Aim at a teammate and kick the ball to it; done when the ball has left."""
+    """Aim at a teammate and kick the ball to it; done when the ball has left.
+
+    A Kick toward the receiver's current position. With no teammate (``nearest_teammate`` is the robot
+    itself) the ball is passed toward the opponent goal.
+    """
+
+    def enter(self, ctx: Context, args: dict[str, Any]) -> KickVars:
+        return KickVars(False, _BEHIND, PI0)
+
+    def tick(self, ctx: Context, args: dict[str, Any], v: KickVars) -> tuple[RobotAction, KickVars, bool]:
+        target = _receiver_point(ctx, args["receiver"])
+        return kick_tick(ctx, target, float(args["speed"]), float(args["tolerance"]), False, v)
+
+
+# ---- Receive ---------------------------------------------------------------------------------
+
+
+class ReceiveVars(NamedTuple):
+    home: Point  # where to wait
+    pi: PI
 
 
 @skill("Receive", params=[
@@ -81,12 +585,86 @@ class Pass:
     Param("speed", "speed", default="2 m/s", doc="top speed when moving to intercept"),
 ])
 class Receive:
-    """Wait at a point facing the ball, move onto the ball's path and catch it; done when it has the ball."""
+    """Wait at a point facing the ball, move onto the ball's path and catch it; done when it has the ball.
+
+    When the ball rolls toward the robot (faster than 0.3 m/s, passing within 1 m of the waiting point)
+    the robot puts its dribbler on the ball's path facing the ball, and gives way along the path as
+    the ball arrives to soften the catch. The dribbler is on throughout.
+    """
+
+    def enter(self, ctx: Context, args: dict[str, Any]) -> ReceiveVars:
+        pos = args.get("position")
+        if pos is None:
+            r = ctx.robot
+            pos = (r.x, r.y)
+        return ReceiveVars((float(pos[0]), float(pos[1])), PI0)
+
+    def tick(self, ctx: Context, args: dict[str, Any], v: ReceiveVars) -> tuple[RobotAction, ReceiveVars, bool]:
+        r = ctx.robot
+        if r.has_ball:
+            return brake(ctx, BALL_ACCEL, True), ReceiveVars(v.home, PI0), False
+        sp = _spec(ctx)
+        b = ctx.world.ball
+        speed = float(args["speed"])
+        home = args.get("position") or v.home
+        hx, hy = home
+        bs = math.hypot(b.vx, b.vy)
+        hold = hold_distance(sp)
+        if bs > 0.3:
+            ux, uy = b.vx / bs, b.vy / bs
+            # the point of the ball's path nearest to the waiting point (and to the robot's dribbler)
+            px, py = dribbler_point(ctx)
+            s_home = (hx - b.x) * ux + (hy - b.y) * uy
+            s_me = (px - b.x) * ux + (py - b.y) * uy
+            s = max(s_home, s_me)
+            qx, qy = b.x + ux * s, b.y + uy * s
+            off = math.hypot(qx - hx, qy - hy)
+            if s > 0.0 and off < 1.0:
+                heading = math.atan2(-uy, -ux)
+                tx, ty = qx + ux * hold, qy + uy * hold
+                vx, vy, w, pi = pose_control(ctx, tx, ty, heading, speed, TURN_RATE, v.pi)
+                # give way as the ball comes: move with it at a fraction of its speed in the last 0.3 s
+                gap = (r.x - b.x) * ux + (r.y - b.y) * uy - hold
+                if gap < 0.3 * bs + 0.05:
+                    give = 0.5 * bs
+                    vx, vy = _clamp_norm(vx + ux * give, vy + uy * give, sp.max_speed)
+                return RobotAction(vx, vy, w, "field", dribbler=True), ReceiveVars(v.home, pi), True
+        heading = _heading_to(r.x, r.y, b.x, b.y, r.theta)
+        if bs <= 0.3 and math.hypot(b.x - r.x, b.y - r.y) < hold + 0.06:
+            # a slow ball at our feet: take it
+            a, _, pi = approach_ball(ctx, None, FINAL_APPROACH, _FINAL, v.pi)
+            return a, ReceiveVars(v.home, pi), True
+        vx, vy, w, pi = pose_control(ctx, hx, hy, heading, speed, TURN_RATE, v.pi)
+        return RobotAction(vx, vy, w, "field", dribbler=True), ReceiveVars(v.home, pi), True
+
+
+# ---- Wait, Block, Stop -----------------------------------------------------------------------
+
+
+class HoldVars(NamedTuple):
+    home: Point
+    pi: PI
 
 
 @skill("Wait", params=[Param("duration", "duration", default="1 s", doc="how long")])
 class Wait:
-    """Stand still (facing the ball) for a duration; done afterwards."""
+    """Stand still (facing the ball) for a duration; done afterwards.
+
+    The robot holds the spot where the state was entered (PI position control) and turns to face the ball.
+    """
+
+    def enter(self, ctx: Context, args: dict[str, Any]) -> HoldVars:
+        r = ctx.robot
+        return HoldVars((r.x, r.y), PI0)
+
+    def tick(self, ctx: Context, args: dict[str, Any], v: HoldVars) -> tuple[RobotAction, HoldVars, bool]:
+        r = ctx.robot
+        b = ctx.world.ball
+        heading = _heading_to(r.x, r.y, b.x, b.y, r.theta)
+        if r.has_ball:  # keep it: no turning on the spot with the ball
+            return brake(ctx, BALL_ACCEL, True), v, ctx.elapsed < float(args["duration"])
+        vx, vy, w, pi = pose_control(ctx, v.home[0], v.home[1], heading, 1.0, TURN_RATE, v.pi)
+        return RobotAction(vx, vy, w, "field"), HoldVars(v.home, pi), ctx.elapsed < float(args["duration"])
 
 
 @skill("Block", params=[
@@ -96,9 +674,40 @@ class Wait:
     Param("speed", "speed", default="3 m/s", doc="top speed"),
 ])
 class Block:
-    """Stay on the line between the threat and the guarded point; never done."""
+    """Stay on the line between the threat and the guarded point; never done.
+
+    The robot drives to the point ``distance`` from ``guard`` toward ``threat`` (closer when the threat
+    itself is nearer than that, keeping a body's width from it) and faces the threat.
+    """
+
+    def enter(self, ctx: Context, args: dict[str, Any]) -> PI:
+        return PI0
+
+    def tick(self, ctx: Context, args: dict[str, Any], v: PI) -> tuple[RobotAction, PI, bool]:
+        tx, ty = block_point(args["threat"], args["guard"], float(args["distance"]), _spec(ctx).radius)
+        r = ctx.robot
+        heading = _heading_to(r.x, r.y, args["threat"][0], args["threat"][1], r.theta)
+        vx, vy, w, pi = pose_control(ctx, tx, ty, heading, float(args["speed"]), TURN_RATE, v)
+        return RobotAction(vx, vy, w, "field"), pi, True
+
+
+def block_point(threat: Point, guard: Point, distance: float, radius: float) -> Point:
+    """The point on the segment guard -> threat at ``distance`` from guard (at most up to the threat)."""
+    gx, gy = guard
+    dx, dy = threat[0] - gx, threat[1] - gy
+    n = math.hypot(dx, dy)
+    if n < 1e-6:
+        return (gx, gy)
+    dist = min(distance, max(0.0, n - (radius + 0.05)))
+    return (gx + dx / n * dist, gy + dy / n * dist)
 
 
 @skill("Stop", params=[])
 class Stop:
     """Brake to a standstill, dribbler off; done when stopped."""
+
+    def enter(self, ctx: Context, args: dict[str, Any]) -> NoVars:
+        return NoVars()
+
+    def tick(self, ctx: Context, args: dict[str, Any], v: NoVars) -> tuple[RobotAction, NoVars, bool]:
+        return RobotAction(0.0, 0.0, 0.0, "field"), v, not is_stopped(ctx)

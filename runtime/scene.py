@@ -21,9 +21,10 @@ from .team import Agent, Controller, DrivesAgent, PathAgent, TacticAgent, assign
 from .world.field import Field
 from .world.physics import SimWorld
 from .world.spec import RobotSpec, SpecError
-from .world.types import BallState, RobotId, RobotState, WorldState
+from .world.types import BallState, RobotId, RobotState, Team, WorldState
 
-OURS, THEIRS = "blue", "yellow"
+OURS: Team = "blue"
+THEIRS: Team = "yellow"
 
 
 class SceneError(ValueError):

@@ -7,7 +7,8 @@ is a tuple of per-agent values (immutable), so planners store it in a node by re
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from dataclasses import field as dc_field
 from typing import Any, Protocol
 
 import numpy as np
@@ -23,8 +24,12 @@ from .world.types import BallState, RobotAction, RobotId, RobotState, WorldState
 
 
 class Agent(Protocol):
-    robot: RobotId
-    ours: bool  # counted in b_AND and driven by the planner's tactics
+    @property
+    def robot(self) -> RobotId: ...
+
+    @property
+    def ours(self) -> bool:  # counted in b_AND and driven by the planner's tactics
+        ...
 
     def initial(self, ctx: Context, rng: np.random.Generator) -> Any: ...
 
@@ -109,7 +114,7 @@ class Controller:
 
     field: Field
     agents: list[Agent]
-    specs: dict[RobotId, Any] = field(default_factory=dict)
+    specs: dict[RobotId, Any] = dc_field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.regions = self.field.regions

@@ -10,11 +10,11 @@ from pydantic import BaseModel, ConfigDict
 
 from ..team import TacticAgent
 from ..world.physics import SimWorld
-from ..world.types import RobotAction, RobotId, WorldState
+from ..world.types import RobotAction, RobotId, Team, WorldState
 from .planners import Result
 from .problem import Problem
 
-PLAN_VERSION = 1
+PLAN_VERSION: Literal[1] = 1
 
 
 class _M(BaseModel):
@@ -123,7 +123,7 @@ def load_plan(text: str) -> Plan:
 
 
 def _robot_id(name: str) -> RobotId:
-    team = "blue" if name.startswith("blue") else "yellow"
+    team: Team = "blue" if name.startswith("blue") else "yellow"
     return RobotId(team, int(name[len(team):]))
 
 

@@ -130,7 +130,7 @@ _EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []  # type
 def _register_extras() -> None:
     import importlib
 
-    for mod in ("tactic_dsl.render", "runtime.cli", "runtime.planner.cli"):
+    for mod in ("tactic_dsl.render", "tactic_dsl.docs", "runtime.cli", "runtime.planner.cli", "runtime.radio.cli"):
         try:
             m = importlib.import_module(mod)
         except ModuleNotFoundError as e:

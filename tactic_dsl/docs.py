@@ -1,0 +1,199 @@
+"""Generate docs/skills.md from the registry: the primitive skills, world functions, types and units.
+
+    python -m tactic_dsl.docs                 # (re)write docs/skills.md
+    python -m tactic_dsl.docs --check         # exit 1 when docs/skills.md is out of date
+    tactic docs -o my_skills.md --all         # also document skills added by plugins (--plugin MODULE)
+
+By default only the built-in entries (registered by ``runtime.*`` modules) are documented, so the
+committed file does not depend on which plugins happen to be installed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Iterable
+from pathlib import Path
+
+from . import units
+from .registry import FunctionSig, Param, Registry, SkillSig, default_registry
+from .types import TYPE_NAMES
+
+DEFAULT_OUTPUT = Path("docs/skills.md")
+GENERATED_NOTE = ("<!-- Generated from the registry by `python -m tactic_dsl.docs`; do not edit by hand. "
+                  "tests/test_docs.py fails when this file is out of date. -->")
+
+
+def _builtin(impl: object) -> bool:
+    return str(getattr(impl, "__module__", "")).split(".")[0] == "runtime"
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def _units_of(dim: units.Dim) -> str:
+    names = [u for u, (_, d) in units.UNITS.items() if d == dim]
+    return ", ".join(f"`{u}`" for u in names) if names else "no unit"
+
+
+def _param_rows(params: Iterable[Param]) -> list[str]:
+    rows = ["| parameter | type | default | sampled | description |", "| --- | --- | --- | --- | --- |"]
+    for p in params:
+        if p.default is not None:
+            default = f"`{p.default}`"
+        elif p.optional:
+            default = "optional (left out)"
+        else:
+            default = "**required**"
+        sampled = "yes" if p.sampled else "no"
+        rows.append(f"| `{p.name}` | {p.type} | {default} | {sampled} | {_cell(p.doc)} |")
+    return rows
+
+
+def _signature(name: str, params: Iterable[Param], returns: str | None = None) -> str:
+    parts = []
+    for p in params:
+        s = f"{p.name}: {p.type}"
+        if p.default is not None:
+            s += f" = {p.default}"
+        elif p.optional:
+            s += " (optional)"
+        parts.append(s)
+    text = f"{name}({', '.join(parts)})"
+    return f"{text} -> {returns}" if returns else text
+
+
+def _skill_section(s: SkillSig) -> list[str]:
+    out = [f"### {s.name}", "", _cell(s.doc) or "(no description)", "", "```", _signature(s.name, s.params), "```",
+           ""]
+    if s.params:
+        out += _param_rows(s.params)
+    else:
+        out.append("No parameters.")
+    out.append("")
+    return out
+
+
+def _function_table(fs: list[FunctionSig], with_params: bool) -> list[str]:
+    if with_params:
+        rows = ["| call | returns | description |", "| --- | --- | --- |"]
+        for f in fs:
+            rows.append(f"| `{_signature(f.name, f.params)}` | {f.returns} | {_cell(f.doc)} |")
+    else:
+        rows = ["| name | type | description |", "| --- | --- | --- |"]
+        for f in fs:
+            rows.append(f"| `{f.name}` | {f.returns} | {_cell(f.doc)} |")
+    return rows
+
+
+def generate(registry: Registry | None = None, include_plugins: bool = False) -> str:
+    """The text of docs/skills.md."""
+    reg = registry if registry is not None else default_registry()
+    keep = (lambda impl: True) if include_plugins else _builtin
+    skills = [s for s in reg.skills.values() if keep(s.impl)]
+    funcs = [f for f in reg.functions.values() if keep(f.impl)]
+    entities = [f for f in funcs if f.returns in ("point", "robot") and not any(p.required for p in f.params)]
+    robots = [f for f in funcs if f.returns == "robot" and any(p.required for p in f.params)]
+    regions = [f for f in funcs if f.returns == "region"]
+    predicates = [f for f in funcs if f.returns == "bool"]
+    quantities = [f for f in funcs if f not in entities and f not in robots and f not in regions
+                  and f not in predicates]
+
+    out = [GENERATED_NOTE, "", "# Skills, predicates and quantities", "",
+           "Every name a tactic file can use besides its own declarations. The compiler checks calls against "
+           "these signatures, the runtime binds the same entries to their Python implementations, and this "
+           "page is generated from them. See [language.md](language.md) for the syntax and "
+           "[diagnostics.md](diagnostics.md) for the error codes.", "",
+           "A parameter without a default must be given. A default is written in the language and compiled "
+           "like an argument. \"Sampled: yes\" means the argument may be a distribution "
+           "(`target ~ uniform(opponent_goal_mouth)`), drawn once when the state is entered.", "",
+           "## Contents", "",
+           "- [Types and units](#types-and-units)",
+           "- [Primitive skills](#primitive-skills): " + ", ".join(f"[{s.name}](#{s.name.lower()})" for s in skills),
+           "- [Entities](#entities), [robots](#robots), [regions](#regions), [predicates](#predicates), "
+           "[quantities](#quantities)", "",
+           "## Types and units", "",
+           "| type | what | written as |", "| --- | --- | --- |"]
+    for name, t in TYPE_NAMES.items():
+        if t.kind == "scalar":
+            written = _units_of(t.dim) if t.dim != units.NONE else "a plain number: `0.8`, `3`"
+        else:
+            written = {"bool": "a condition: `has_ball and ball_speed < 1 m/s`",
+                       "point": "`(1 m, -0.5 m)`, `ball`, `ball + (0.2 m, 0 m)`; a region or a robot stands "
+                                "for its anchor point",
+                       "region": "a region name: `opponent_goal_mouth`",
+                       "robot": "`self`, `nearest_teammate`, `robot(1)`"}[t.kind]
+        out.append(f"| `{name}` | {t.describe()} | {written} |")
+    out += ["", "Quantities are converted to SI (metres, seconds, radians) when compiled; angles are shown "
+            "in degrees.", "", "## Primitive skills", "",
+            "A state runs one skill: `state NAME = Skill(param = value, other ~ distribution(...))`. A skill "
+            "reports `done` when its objective is reached.", ""]
+    for s in skills:
+        out += _skill_section(s)
+    out += ["## Entities", "", "Points and robots of the world, used by name: `distance(ball, self)`.", ""]
+    out += _function_table(entities, with_params=False)
+    out += ["", "## Robots", "", "Robots picked by shirt number.", ""]
+    out += _function_table(robots, with_params=True)
+    out += ["", "## Regions", "", "Named places of the field (origin at the centre spot, +x toward the opponent "
+            "goal). Sample a point in one with `~ uniform(REGION)`; where a point is expected, a region stands "
+            "for its anchor point.", ""]
+    out += _function_table(regions, with_params=False)
+    out += ["", "## Predicates", "", "Conditions for `when` clauses: join them with `and`, `or`, `not`. "
+            "Arguments with defaults may be left out: `has_ball` is `has_ball(self)`.", ""]
+    out += _function_table(predicates, with_params=True)
+    out += ["", "## Quantities", "", "Numbers with a unit, to compare: `distance(ball, self) < 0.5 m`, "
+            "`elapsed > 2 s`.", ""]
+    out += _function_table(quantities, with_params=True)
+    out.append("")
+    return "\n".join(out)
+
+
+def cmd_docs(args: argparse.Namespace) -> int:
+    from .cli import EXIT_OK, EXIT_PROBLEMS, write_atomic
+
+    text = generate(include_plugins=args.all)
+    out = Path(args.output)
+    if args.check:
+        current = out.read_text(encoding="utf-8") if out.is_file() else None
+        if current != text:
+            print(f"{out} is out of date: regenerate it with `python -m tactic_dsl.docs -o {out}`",
+                  file=sys.stderr)
+            return EXIT_PROBLEMS
+        return EXIT_OK
+    write_atomic(out, text)
+    print(f"wrote {out}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("-o", "--output", default=str(DEFAULT_OUTPUT), help=f"where to write (default {DEFAULT_OUTPUT})")
+    p.add_argument("--check", action="store_true", help="do not write: exit 1 when the file is out of date")
+    p.add_argument("--all", action="store_true", help="also document skills and predicates added by plugins")
+    p.set_defaults(func=cmd_docs)
+
+
+def register_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    d = sub.add_parser("docs", help="generate docs/skills.md from the registry",
+                       description="Write the reference of skills, predicates, quantities, types and units "
+                       "(from the registry) as Markdown.")
+    _add_arguments(d)
+
+
+def main(argv: list[str] | None = None) -> int:
+    from .cli import UsageError
+
+    p = argparse.ArgumentParser(prog="python -m tactic_dsl.docs",
+                                description="Generate docs/skills.md from the registry.")
+    _add_arguments(p)
+    args = p.parse_args(argv)
+    try:
+        code: int = args.func(args)
+    except UsageError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,104 @@
+"""`tactic run`: --sim against the built-in world, commands to loopback grSim / SSL-simulation listeners."""
+
+from __future__ import annotations
+
+import socket
+import threading
+from pathlib import Path
+
+import pytest
+
+from tactic_dsl.cli import main
+
+pytest.importorskip("runtime.world.physics")
+
+SCENE = str(Path(__file__).resolve().parent.parent / "examples" / "goalkeeper.scene")
+GOAL = ["--goal", "distance(self, (-4 m, 0 m)) < 0.2 m"]
+
+
+class Listener:
+    """A loopback UDP socket on an ephemeral port collecting datagrams in a thread."""
+
+    def __init__(self) -> None:
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.settimeout(0.1)
+        self.port = self.sock.getsockname()[1]
+        self.packets: list[bytes] = []
+        self._stop = threading.Event()
+        self._t = threading.Thread(target=self._run, daemon=True)
+        self._t.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                data, _ = self.sock.recvfrom(65536)
+            except TimeoutError:
+                continue
+            except OSError:
+                return
+            self.packets.append(data)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._t.join(2)
+        self.sock.close()
+
+
+def test_run_sim_drives_the_built_in_world(capsys):
+    assert main(["run", SCENE, "--sim", "--seconds", "0.5", *GOAL]) == 0
+    out = capsys.readouterr()
+    assert "frames" in out.out and "replans" in out.out
+    assert "goal" in out.out
+    assert "Traceback" not in out.err
+
+
+def test_run_sim_without_goal_uses_scene_defaults(capsys):
+    assert main(["run", SCENE, "--seconds", "0.3", "--team", "yellow"]) == 0
+    assert "frames" in capsys.readouterr().out
+
+
+def test_run_grsim_radio_sends_decodable_packets(capsys):
+    from runtime.radio.proto import grSim_Packet_pb2
+
+    lis = Listener()
+    try:
+        assert main(["run", SCENE, "--sim", "--seconds", "0.4", "--radio", f"grsim://127.0.0.1:{lis.port}",
+                     *GOAL]) == 0
+    finally:
+        lis.close()
+    assert len(lis.packets) > 5
+    pkt = grSim_Packet_pb2.grSim_Packet()
+    pkt.ParseFromString(lis.packets[-1])
+    assert pkt.HasField("commands") and not pkt.commands.isteamyellow
+    assert [rc.id for rc in pkt.commands.robot_commands] == [0]
+
+
+def test_run_sslsim_radio_sends_decodable_packets(capsys):
+    from runtime.radio.proto import ssl_simulation_robot_control_pb2
+
+    lis = Listener()
+    try:
+        assert main(["run", SCENE, "--seconds", "0.4", "--team", "yellow",
+                     "--radio", f"sslsim://127.0.0.1:{lis.port}", *GOAL]) == 0
+    finally:
+        lis.close()
+    assert len(lis.packets) > 5
+    for data in lis.packets:
+        msg = ssl_simulation_robot_control_pb2.RobotControl()
+        msg.ParseFromString(data)
+        assert [c.id for c in msg.robot_commands] == [0]
+        assert msg.robot_commands[0].move_command.WhichOneof("command") == "local_velocity"
+
+
+@pytest.mark.parametrize("url", ["bogus://x", "grsim://127.0.0.1:notaport", "sslsim-yellow://127.0.0.1:1"])
+def test_run_bad_radio_url_exits_2(url, capsys):
+    assert main(["run", SCENE, "--seconds", "0.2", "--radio", url]) == 2
+    err = capsys.readouterr().err
+    assert "error" in err and "Traceback" not in err
+
+
+def test_run_errors_in_files_exit_1(tmp_path, capsys):
+    bad = tmp_path / "bad.tactic"
+    bad.write_text("tactic t() { start nowhere }\nscene s { robot 0 at (0 m, 0 m) runs t() }\n")
+    assert main(["run", str(bad), "--seconds", "0.2"]) == 1

@@ -20,7 +20,7 @@ def rollout_svg(fld: Field, frames: Sequence[WorldState], mark: float | None = N
     """The picture as SVG text. ``mark``: world time to draw the bodies at (default: the last frame)."""
     wx, wy = fld.wall_x, fld.wall_y
     w, h = 2 * wx * _SCALE, 2 * wy * _SCALE
-    text_h = 18 * (1 + len(notes)) + 8
+    text_h = 18 * (2 + len(notes)) + 8
     out: list[str] = [
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0f}" height="{h + text_h:.0f}" '
         f'viewBox="0 0 {w:.0f} {h + text_h:.0f}" font-family="monospace" font-size="13">',
@@ -60,11 +60,20 @@ def rollout_svg(fld: Field, frames: Sequence[WorldState], mark: float | None = N
         if mark is not None:
             at = min(frames, key=lambda f: abs(f.t - mark))
         ids = sorted({k for f in frames for k in f.robots})
+        cut = frames.index(at) + 1
+        before, after = frames[:cut], frames[cut - 1:]  # solid up to the marked time, dashed afterwards
         for rid in ids:
-            pts = [px(f.robots[rid].x, f.robots[rid].y) for f in frames if rid in f.robots]
             colour = _TEAM_COLOURS.get(rid.team, "#888888")
-            out.append(_polyline(pts, colour, 2, 0.75))
-        out.append(_polyline([px(f.ball.x, f.ball.y) for f in frames], "#ff7f00", 2, 0.9))
+            for part, dash in ((before, None), (after, "6,5")):
+                pts = [px(f.robots[rid].x, f.robots[rid].y) for f in part if rid in f.robots]
+                out.append(_polyline(pts, colour, 2, 0.75 if dash is None else 0.45, dash))
+            first = next((f.robots[rid] for f in frames if rid in f.robots), None)
+            if first is not None:
+                sx, sy = px(first.x, first.y)
+                out.append(f'<circle cx="{sx:.1f}" cy="{sy:.1f}" r="{robot_radius * _SCALE:.1f}" fill="none" '
+                           f'stroke="{colour}" stroke-dasharray="3,3"/>')
+        out.append(_polyline([px(f.ball.x, f.ball.y) for f in before], "#ff7f00", 2, 0.9))
+        out.append(_polyline([px(f.ball.x, f.ball.y) for f in after], "#ff7f00", 2, 0.5, "6,5"))
         for rid, r in sorted(at.robots.items()):
             colour = _TEAM_COLOURS.get(rid.team, "#888888")
             x, y = px(r.x, r.y)
@@ -79,24 +88,29 @@ def rollout_svg(fld: Field, frames: Sequence[WorldState], mark: float | None = N
                    'fill="#ff7f00" stroke="black" stroke-width="1"/>')
         s0 = px(frames[0].ball.x, frames[0].ball.y)
         out.append(f'<circle cx="{s0[0]:.1f}" cy="{s0[1]:.1f}" r="3" fill="none" stroke="#ff7f00"/>')
-        head = f"{title}  (bodies at t = {at.t:.2f} s; lines: paths over 0..{frames[-1].t:.2f} s)"
+        head = (f"bodies at t = {at.t:.2f} s; paths over {frames[0].t:.2f}..{frames[-1].t:.2f} s, dashed after "
+                f"{at.t:.2f} s; dotted circles: start")
     else:
-        head = f"{title}  (no frames)"
+        head = "(no frames)"
     y = h + 18
-    for t in (head, *notes):
+    for t in (title, head, *notes):
         out.append(f'<text x="6" y="{y:.0f}" fill="black">{html.escape(t)}</text>')
         y += 18
     out.append("</svg>")
     return "\n".join(out) + "\n"
 
 
-def _polyline(pts: list[tuple[float, float]], colour: str, width: float, opacity: float) -> str:
+def _polyline(pts: list[tuple[float, float]], colour: str, width: float, opacity: float,
+              dash: str | None = None) -> str:
+    if len(pts) < 2:
+        return ""
     if len(pts) > 600:  # keep files small: thin long paths
         step = math.ceil(len(pts) / 600)
         pts = pts[::step] + [pts[-1]]
     coords = " ".join(f"{x:.1f},{y:.1f}" for x, y in pts)
+    extra = f' stroke-dasharray="{dash}"' if dash else ""
     return (f'<polyline points="{coords}" fill="none" stroke="{colour}" stroke-width="{width}" '
-            f'stroke-opacity="{opacity}"/>')
+            f'stroke-opacity="{opacity}"{extra}/>')
 
 
 def write_rollout_svg(path: str | Path, fld: Field, frames: Sequence[WorldState], mark: float | None = None,

@@ -29,7 +29,7 @@ from . import stats
 from .executor import Executor, SerialExecutor, local_cores, make_executor
 from .judge import ROLLOUT_KINDS, SeedOutcome, TimelineEntry, describe
 from .picture import write_rollout_svg
-from .worker import JobResult, SeedJob, load_scene, run_job, simulate
+from .worker import JobResult, SeedJob, load_scene, plan_run, run_job, simulate
 
 DEFAULT_REPORT_DIR = ".tactic-test-reports"
 TIMELINE_LIMIT = 40
@@ -108,8 +108,11 @@ class ExpectationResult:
             return f"{'PASS' if self.passed else 'FAIL'} on seed {o.seed}: {o.reason}"
         return self.reading.describe()
 
-    def report(self) -> str:
-        lines = [self.title, "  " + self.summary()]
+    def report(self, verdict_first: bool = False) -> str:
+        """The full report; ``verdict_first`` puts the verdict line first (pytest's short summary shows it)."""
+        lines = ["  " + self.summary(), self.title] if verdict_first else [self.title, "  " + self.summary()]
+        if verdict_first:
+            lines[0] = lines[0].strip()
         if self.errors:
             for err in self.errors:
                 lines.extend("  " + x for x in err.splitlines())
@@ -131,10 +134,10 @@ class ExpectationResult:
             if f.timeline:
                 lines.append(f"  skill timeline of seed {o.seed}:")
                 lines.extend("    " + t for t in _clip_timeline(f.timeline, o.time))
-            else:
+            elif self.expectation.kind != "plan":
                 lines.append(f"  skill timeline of seed {o.seed}: (no tactics run in this scene)")
             if f.picture is not None:
-                lines.append(f"  picture: {f.picture}")
+                lines.append(f"  picture: {_display(f.picture)}")
             if f.note:
                 lines.append(f"  note: {f.note}")
         return "\n".join(lines)
@@ -145,26 +148,32 @@ class ExpectationResult:
 
 
 def _clip_timeline(entries: list[TimelineEntry], t: float | None) -> list[str]:
-    if len(entries) <= TIMELINE_LIMIT:
-        return [e.render() for e in entries]
-    # keep the start and the entries around the failing time
-    if t is None:
-        keep = entries[: TIMELINE_LIMIT // 2] + entries[-TIMELINE_LIMIT // 2:]
-    else:
-        before = [i for i, e in enumerate(entries) if e.t <= t]
-        centre = before[-1] if before else 0
-        lo = max(0, centre - TIMELINE_LIMIT + 8)
-        keep = entries[:4] + entries[max(4, lo): centre + 8]
-    out = []
+    """Rendered entries with a marker at the failing time; long timelines keep the start and the switches
+    around the failing time."""
+    idx = list(range(len(entries)))
+    if len(entries) > TIMELINE_LIMIT:
+        if t is None:
+            idx = idx[: TIMELINE_LIMIT // 2] + idx[-TIMELINE_LIMIT // 2:]
+        else:
+            before = [i for i, e in enumerate(entries) if e.t <= t]
+            centre = before[-1] if before else 0
+            lo = max(4, centre - TIMELINE_LIMIT + 12)
+            idx = sorted(set(idx[:4]) | set(range(lo, min(len(entries), centre + 9))))
+    out: list[str] = []
     last = -1
-    for e in keep:
-        i = entries.index(e)
+    marked = t is None
+    for i in idx:
         if i > last + 1:
             out.append(f"... ({i - last - 1} switches left out)")
-        out.append(e.render())
+        if not marked and t is not None and entries[i].t > t:
+            out.append(f"{t:7.2f} s  ---- the expectation failed here ----")
+            marked = True
+        out.append(entries[i].render())
         last = i
     if last < len(entries) - 1:
         out.append(f"... ({len(entries) - 1 - last} later switches left out)")
+    if not marked and t is not None:
+        out.append(f"{t:7.2f} s  ---- the expectation failed here ----")
     return out
 
 
@@ -219,8 +228,9 @@ class SceneRunner:
 
     def __init__(self, workers: int | None = None, report_dir: str | Path = DEFAULT_REPORT_DIR,
                  executor: Executor | None = None, progress: Progress | None = None,
-                 pictures: bool = True):
+                 pictures: bool = True, base_dir: str | Path | None = None):
         self.workers = workers
+        self.base_dir = Path(base_dir) if base_dir is not None else Path.cwd()
         self.report_dir = Path(report_dir)
         self.pictures = pictures
         self._executor = executor
@@ -284,16 +294,57 @@ class SceneRunner:
         return self._done[job.key]
 
     # -- expectations
+    @staticmethod
+    def jobs_needed(path: str | Path, scene: m.Scene, e: m.Expectation) -> list[SeedJob]:
+        """The jobs that decide ``e``. For an expectation of the scene, a seed's rollout judges every rollout
+        expectation of the scene that uses the seed (one rollout serves them all)."""
+        if e.kind in ROLLOUT_KINDS and any(x is e for x in scene.expects):
+            wanted = set(seeds_of(scene, e))
+            return [j for j in jobs_for(str(path), scene, scene.expects)
+                    if j.seed in wanted and any(x is e for x in j.expectations)]
+        return jobs_for(str(path), scene, [e])
+
+    def resolve(self, path: str | Path) -> Path:
+        p = Path(path)
+        return p if p.is_absolute() else (self.base_dir / p)
+
+    def run(self, path: str | Path, scene: str, which: int | m.Expectation | None = None, *,
+            line: int | None = None) -> ExpectationResult:
+        """One expectation of a scene: the ``which``-th (default: the first), the one written at ``line``,
+        or an ``m.Expectation`` built with ``expectation(...)``."""
+        full = self.resolve(path)
+        _lib, sc = load_scene(str(full.resolve()), scene)
+        if isinstance(which, m.Expectation):
+            e = which
+        elif line is not None:
+            found = [x for x in sc.expects if x.line == line]
+            if not found:
+                raise ValueError(f"scene `{scene}` has no expectation at line {line} "
+                                 f"(lines: {', '.join(str(x.line) for x in sc.expects) or 'none'})")
+            e = found[0]
+        else:
+            if not sc.expects:
+                raise ValueError(f"scene `{scene}` has no expectations")
+            e = sc.expects[which or 0]
+        return self.result(full, sc, e)
+
+    def run_scene(self, path: str | Path, scene: str | None = None) -> list[ExpectationResult]:
+        """Every expectation of one scene (or, with ``scene=None``, of every scene the file defines)."""
+        from .worker import load_library
+
+        full = self.resolve(path).resolve()
+        lib = load_library(str(full))
+        names = [scene] if scene is not None else [s.name for s in lib.scenes.values()
+                                                   if Path(s.file).resolve() == full]
+        scenes = [load_scene(str(full), n)[1] for n in names]
+        for sc in scenes:
+            self.prefetch(j for e in sc.expects for j in self.jobs_needed(full, sc, e))
+        return [self.result(full, sc, e) for sc in scenes for e in sc.expects]
+
     def result(self, path: str | Path, scene: m.Scene, e: m.Expectation, shown: str | None = None
                ) -> ExpectationResult:
         """Run (or collect the prefetched seeds of) one expectation and read it."""
-        if e.kind in ROLLOUT_KINDS and any(x is e for x in scene.expects):
-            # one rollout per seed judges every rollout expectation of the scene (what a suite prefetches)
-            wanted = set(seeds_of(scene, e))
-            jobs = [j for j in jobs_for(str(path), scene, scene.expects)
-                    if j.seed in wanted and any(x is e for x in j.expectations)]
-        else:
-            jobs = jobs_for(str(path), scene, [e])
+        jobs = self.jobs_needed(path, scene, e)
         outcomes: list[SeedOutcome] = []
         errors: list[str] = []
         seconds = 0.0
@@ -321,19 +372,26 @@ class SceneRunner:
                 tl: list[TimelineEntry]) -> Failure:
         """Re-run the failing seed in this process for the world at the failing time and the picture."""
         f = Failure(o, tl)
-        if e.kind not in ROLLOUT_KINDS:
-            return f
         job = SeedJob(str(Path(path).resolve()), scene.name, o.seed, (e,))
         try:
-            run, ro, again = simulate(job)
+            if e.kind in ROLLOUT_KINDS:
+                run, ro, outs = simulate(job)
+                again, frames, fld = outs[0], ro.frames, run.world.field
+                what = "rollout"
+            else:
+                again, prun, frames = plan_run(job, e)
+                if prun is None:
+                    return f
+                fld = prun.world.field
+                what = "planning run"
         except Exception as err:  # the worker ran it; say why the re-run could not
             f.note = f"could not re-run seed {o.seed} for the picture: {type(err).__name__}: {err}"
             return f
-        if again[0].held != o.held or again[0].time != o.time:
-            f.note = (f"re-running seed {o.seed} in this process gave a different outcome ({again[0].reason}): "
-                      "the rollout is not reproducible")
-        if o.time is not None and ro.frames:
-            at = min(ro.frames, key=lambda w: abs(w.t - (o.time or 0.0)))
+        if again.held != o.held or again.time != o.time:
+            f.note = (f"re-running seed {o.seed} in this process gave a different outcome ({again.reason}): "
+                      f"the {what} is not reproducible")
+        if o.time is not None and frames:
+            at = min(frames, key=lambda w: abs(w.t - (o.time or 0.0)))
             b = at.ball
             f.world.append(f"ball at ({b.x:.3f} m, {b.y:.3f} m) moving ({b.vx:.2f}, {b.vy:.2f}) m/s")
             for rid, r in sorted(at.robots.items()):
@@ -344,8 +402,9 @@ class SceneRunner:
             name = f"{_safe(Path(path).stem)}-{_safe(scene.name)}-line{e.line}-seed{o.seed}.svg"
             try:
                 f.picture = write_rollout_svg(
-                    self.report_dir / name, run.world.field, ro.frames, o.time,
-                    title=f"{scene.name} seed {o.seed}: {describe(e)}", notes=[o.reason])
+                    self.report_dir / name, fld, frames, o.time,
+                    title=f"{scene.name} seed {o.seed}: {describe(e)}",
+                    notes=[o.reason] + (["paths: the best branch of the search tree"] if what != "rollout" else []))
             except OSError as err:
                 f.note = f"could not write the picture: {err}"
         return f
@@ -388,49 +447,15 @@ def expectation(kind: str, condition: str, time: float | None = None, probabilit
 
 
 def run_expectation(path: str | Path, scene: str, which: int | m.Expectation | None = None, *,
-                    line: int | None = None, runner: SceneRunner | None = None,
-                    workers: int | None = None, report_dir: str | Path = DEFAULT_REPORT_DIR
-                    ) -> ExpectationResult:
-    """Run one expectation of a scene: the scene's ``which``-th (default: the first), the one written at
-    ``line``, or an ``m.Expectation`` built with ``expectation(...)``."""
-    _lib, sc = load_scene(str(Path(path).resolve()), scene)
-    if isinstance(which, m.Expectation):
-        e = which
-    elif line is not None:
-        found = [x for x in sc.expects if x.line == line]
-        if not found:
-            raise ValueError(f"scene `{scene}` has no expectation at line {line} "
-                             f"(lines: {', '.join(str(x.line) for x in sc.expects)})")
-        e = found[0]
-    else:
-        if not sc.expects:
-            raise ValueError(f"scene `{scene}` has no expectations")
-        e = sc.expects[which or 0]
-    own = runner is None
-    r = runner or SceneRunner(workers=workers, report_dir=report_dir)
-    try:
-        return r.result(path, sc, e)
-    finally:
-        if own:
-            r.close()
+                    line: int | None = None, workers: int | None = None,
+                    report_dir: str | Path = DEFAULT_REPORT_DIR) -> ExpectationResult:
+    """``SceneRunner.run`` with a runner of its own (closed afterwards)."""
+    with SceneRunner(workers=workers, report_dir=report_dir) as r:
+        return r.run(path, scene, which, line=line)
 
 
-def run_scene(path: str | Path, scene: str | None = None, *, runner: SceneRunner | None = None,
-              workers: int | None = None, report_dir: str | Path = DEFAULT_REPORT_DIR) -> list[ExpectationResult]:
-    """Every expectation of one scene (or, with ``scene=None``, of every scene the file defines)."""
-    from .worker import load_library
-
-    full = str(Path(path).resolve())
-    lib = load_library(full)
-    names = [scene] if scene is not None else [s.name for s in lib.scenes.values()
-                                               if Path(s.file).resolve() == Path(full)]
-    scenes = [load_scene(full, n)[1] for n in names]
-    own = runner is None
-    r = runner or SceneRunner(workers=workers, report_dir=report_dir)
-    try:
-        for sc in scenes:
-            r.prefetch(jobs_for(full, sc, sc.expects))
-        return [r.result(path, sc, e) for sc in scenes for e in sc.expects]
-    finally:
-        if own:
-            r.close()
+def run_scene(path: str | Path, scene: str | None = None, *, workers: int | None = None,
+              report_dir: str | Path = DEFAULT_REPORT_DIR) -> list[ExpectationResult]:
+    """``SceneRunner.run_scene`` with a runner of its own (closed afterwards)."""
+    with SceneRunner(workers=workers, report_dir=report_dir) as r:
+        return r.run_scene(path, scene)

@@ -23,6 +23,7 @@ from tactic_dsl.diagnostics import render_all
 from ..evaluate import EvaluationError
 from ..rollout import DT, Rollout, rollout
 from ..scene import SceneError, SceneRun, build_scene
+from ..world.types import WorldState
 from .explain import explain
 from .judge import ROLLOUT_KINDS, SeedOutcome, TimelineEntry, judge, rollout_seconds, timeline
 
@@ -123,21 +124,28 @@ def run_job(job: SeedJob) -> JobResult:
 def plan_outcome(job: SeedJob, e: m.Expectation) -> SeedOutcome:
     """``plan reaches C [within N iterations]``: one BK-BGT planning run with ``job.seed``; held when the
     planner finds a node satisfying C within the iteration budget (default ``PLAN_ITERATIONS``)."""
+    return plan_run(job, e)[0]
+
+
+def plan_run(job: SeedJob, e: m.Expectation) -> tuple[SeedOutcome, SceneRun | None, list[WorldState]]:
+    """The planning run behind ``plan_outcome``, with the world states along the best path found."""
     lib, sc = load_scene(job.path, job.scene)
     try:
         from ..planner import BGTPlanner, Budget, Problem
     except ImportError as err:
         return SeedOutcome(job.seed, False, None, "planner not available",
-                           error=f"planner not available ({err}): `plan reaches` expectations cannot be judged")
+                           error=f"planner not available ({err}): `plan reaches` expectations cannot be "
+                                 "judged"), None, []
     run = build_scene(sc, lib)
     problem = Problem.from_scene(run, goal=e.condition, goal_text=e.text)
     iterations = e.iterations or PLAN_ITERATIONS
     result = BGTPlanner().solve(problem, Budget(iterations=iterations), seed=job.seed)
     st = result.stats
+    frames = [result.tree.ws[i] for i in result.path]
     if result.solved and result.goal_node is not None:
         t = result.tree.ws[result.goal_node].t
         return SeedOutcome(job.seed, True, t, f"the planner reached `{e.text}` after {st.iterations} iterations "
-                                              f"({st.nodes} nodes); the plan is {t:.2f} s long")
+                                              f"({st.nodes} nodes); the plan is {t:.2f} s long"), run, frames
     best = result.tree.ws[result.best_node]
     values = [f"best node (score {result.best_score:.3g}) at {best.t:.2f} s of plan:"]
     values.extend("  " + line for line in explain(e.condition, run.context(best), run.registry))
@@ -145,8 +153,8 @@ def plan_outcome(job: SeedJob, e: m.Expectation) -> SeedOutcome:
         rej = ", ".join(f"{k} {v}" for k, v in sorted(result.rejections.items()) if v)
         if rej:
             values.append(f"states rejected by the validity rules: {rej}")
-    return SeedOutcome(job.seed, False, None, f"no plan reaching `{e.text}` within {iterations} iterations "
-                                              f"({st.nodes} nodes, {st.elapsed:.1f} s)", tuple(values))
+    return SeedOutcome(job.seed, False, best.t, f"no plan reaching `{e.text}` within {iterations} iterations "
+                                                f"({st.nodes} nodes, {st.elapsed:.1f} s)", tuple(values)), run, frames
 
 
 def rollout_expectations(sc: m.Scene) -> list[m.Expectation]:

@@ -172,5 +172,7 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_OK
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+if __name__ == "__main__":  # `python -m tactic_dsl.cli`: use the package's module, not this __main__ copy
+    from tactic_dsl.cli import main as _main
+
+    sys.exit(_main())

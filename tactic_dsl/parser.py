@@ -319,7 +319,8 @@ class _Builder(Transformer):
         return ("robot", place, self._s(meta))
 
     def opponent(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
-        place = ast.RobotPlace(True, int(c[0]), c[1], c[2], c[3], c[4], self._s(meta))
+        behaviour = c[4] if len(c) > 4 else None  # `[_behaviour]` is inlined: no placeholder when absent
+        place = ast.RobotPlace(True, int(c[0]), c[1], c[2], c[3], behaviour, self._s(meta))
         return ("robot", place, self._s(meta))
 
     def facing(self, meta: Any, c: list[Any]) -> ast.Expr:

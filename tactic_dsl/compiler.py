@@ -56,11 +56,14 @@ def compile_paths(paths: Sequence[str | Path], registry: Registry | None = None)
 
 
 def compile_file(path: str | Path, registry: Registry | None = None) -> m.Library:
-    """Compile one file (and what it uses); raise ``CompileError`` carrying every diagnostic on errors."""
-    res = compile_paths([path], registry)
-    if not res.ok:
-        raise CompileError(res.diagnostics, res.sources)
-    return res.library
+    """Compile one file (and what it uses); raise ``CompileError`` carrying every diagnostic on errors.
+    A directory is an error here (E002): ``compile_paths`` is the one that searches folders."""
+    diags = Diagnostics()
+    loaded = load([Path(path)], diags)
+    library = compile_loaded(loaded, diags, registry or default_registry())
+    if diags.errors:
+        raise CompileError(diags, loaded.sources)
+    return library
 
 
 def compile_source(text: str, file: str = "<string>", registry: Registry | None = None) -> m.Library:

@@ -28,7 +28,7 @@ Hot path (the planner): restore + step + snapshot. It talks to Chipmunk through 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import pymunk
@@ -52,6 +52,7 @@ _F_FORCE = lib.FORCE | lib.TORQUE  # 3 floats: fx, fy, t
 _F_ARB_INT = lib.BODY_A_ID | lib.BODY_B_ID  # 2 ints
 _F_ARB = _F_ARB_INT | lib.TOTAL_IMPULSE | lib.NORMAL  # + 4 floats: jx, jy, nx, ny
 
+_ZERO = (0.0, 0.0)
 _GET = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
 _SET = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
 _ARB = ffi.addressof(lib, "pmSpaceArbiterIteratorFuncBatched")
@@ -94,9 +95,10 @@ class SimWorld:
         robot_specs: Mapping[RobotId, RobotSpec] | None = None,
         ball_spec: BallSpec | None = None,
         substeps: int = 4,
-        max_ball_travel: float = 0.025,
+        max_ball_travel: float = 0.02,
         wall_thickness: float = 1.0,
         iterations: int = 10,
+        servo_every_substep: bool = False,
         t: float = 0.0,
     ) -> None:
         if not (isinstance(substeps, int) and substeps >= 1):
@@ -107,6 +109,7 @@ class SimWorld:
             raise ValueError(f"wall_thickness must be a positive number of metres, got {wall_thickness!r}")
         self.field = field
         self.substeps = substeps
+        self.servo_every_substep = bool(servo_every_substep)
         self.max_ball_travel = float(max_ball_travel)
         self.ball_spec = ball_spec or BallSpec()
         base = robot_spec or RobotSpec()
@@ -223,6 +226,8 @@ class SimWorld:
         self._held = [False] * n  # dribbler holds the ball
         self._cooldown = [0.0] * n  # kicker recharge time left
         self._last_contacts: list[Contact] = []
+        self._cmds: list[tuple[bool, float, float, float, float, bool, bool]] = [
+            (False, 0.0, 0.0, 0.0, 0.0, False, False)] * n
 
         for rid, init in robots.items():
             self.set_robot(rid, init)
@@ -320,190 +325,229 @@ class SimWorld:
         for p in ptrs:
             lib.cpSpaceAddShape(sp, p)
 
-    def step(self, actions: Mapping[RobotId, RobotAction], dt: float) -> list[Contact]:
+    def step(
+        self, actions: Mapping[RobotId, RobotAction] | Sequence[RobotAction | None], dt: float
+    ) -> list[Contact]:
         """Advance by ``dt`` seconds under ``actions`` (robots without one get a stop command).
 
-        Returns L: one :class:`Contact` per pair of bodies that touched during the step, with the summed
-        impulse magnitude (N s) over the substeps and the largest approach speed (m/s: relative velocity of
-        the two bodies' centres along the contact normal, measured before each substep's contact solve).
+        ``actions`` maps robot ids to actions, or is a sequence in :attr:`robot_ids` order (faster).
+        Returns L: one :class:`Contact` per pair of bodies that touched during the step, sorted by body, with
+        the summed impulse magnitude (N s) over the substeps and the approach speed (m/s: the relative
+        velocity of the two bodies' centres along the contact normal at the start of the step, 0 if they
+        were separating).
         """
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"dt must be a positive finite number of seconds, got {dt!r}")
         n = self._n
-        ids = self._ids
         consts = self._consts
         bs = self.ball_spec
+        cooldown = self._cooldown
+        held = self._held
         # --- parse actions once per step -------------------------------------------------------------------
-        cmds = []
+        if isinstance(actions, Mapping):
+            get = actions.get
+            acts = [get(rid) for rid in self._ids]
+        else:
+            acts = list(actions)
+            if len(acts) != n:
+                raise ValueError(f"expected {n} actions in robot_ids order, got {len(acts)}")
+        cmds = self._cmds
         max_kick = 0.0
-        get = actions.get
+        per_sub = self.servo_every_substep
+        vals0 = vals = self._read()
+        forces = self._forces
+        active = []
+        cos, sin, sqrt = math.cos, math.sin, math.sqrt
         for k in range(n):
-            a = get(ids[k]) or STOP_ACTION
+            a = acts[k] or STOP_ACTION
             c = consts[k]
-            vx, vy, w = a.vx, a.vy, a.w
-            if not (math.isfinite(vx + vy + w + a.kick_speed)):
-                raise ValueError(f"non-finite action for {ids[k]}: {a!r}")
-            sp2 = vx * vx + vy * vy
+            tx, ty, cw = a.vx, a.vy, a.w
+            if not math.isfinite(tx + ty + cw + a.kick_speed):
+                raise ValueError(f"non-finite action for {self._ids[k]}: {a!r}")
+            sp2 = tx * tx + ty * ty
             if sp2 > c.vmax2:
-                sc = c.vmax / math.sqrt(sp2)
-                vx *= sc
-                vy *= sc
-            if w > c.wmax:
-                w = c.wmax
-            elif w < -c.wmax:
-                w = -c.wmax
+                sc = c.vmax / sqrt(sp2)
+                tx *= sc
+                ty *= sc
+            if cw > c.wmax:
+                cw = c.wmax
+            elif cw < -c.wmax:
+                cw = -c.wmax
             kick = 0.0
-            if a.kick_speed > 0 and self._cooldown[k] <= 0.0:
-                kick = min(a.kick_speed, c.max_chip if a.chip else c.max_kick)
+            if a.kick_speed > 0.0 and cooldown[k] <= 0.0:
+                kick = c.max_chip if a.chip else c.max_kick
+                if a.kick_speed < kick:
+                    kick = a.kick_speed
                 if kick > max_kick:
                     max_kick = kick
-            cmds.append((a.frame == "robot", vx, vy, w, kick, a.chip, a.dribbler))
+            rf = a.frame == "robot"
+            drib = a.dribbler
+            cmds[k] = (rf, tx, ty, cw, kick, a.chip, drib)
+            if drib or kick or held[k]:
+                active.append(k)
+            if per_sub:
+                continue
+            # firmware velocity servo (see _servo), over the whole step
+            j = 6 + 6 * k
+            vx, vy, w = vals[j + 3], vals[j + 4], vals[j + 5]
+            if rf and (tx or ty):
+                ang = vals[j]
+                ca = cos(ang)
+                sa = sin(ang)
+                tx, ty = ca * tx - sa * ty, sa * tx + ca * ty
+            dvx = tx - vx
+            dvy = ty - vy
+            i3 = 3 + 3 * k
+            if dvx or dvy:
+                lim = (c.dmax if dvx * vx + dvy * vy < 0.0 else c.amax) * dt
+                dv2 = dvx * dvx + dvy * dvy
+                if dv2 > lim * lim:
+                    s = lim / sqrt(dv2)
+                    dvx *= s
+                    dvy *= s
+                q = c.mass / dt
+                fx = q * dvx
+                fy = q * dvy
+            else:
+                fx = fy = 0.0
+            dw = cw - w
+            if dw:
+                alim = c.alpha * dt
+                if dw > alim:
+                    dw = alim
+                elif dw < -alim:
+                    dw = -alim
+                tq = c.inertia * dw / dt
+            else:
+                tq = 0.0
+            if c.damped:
+                fx -= c.mass * c.ldamp * vx
+                fy -= c.mass * c.ldamp * vy
+                tq -= c.inertia * c.adamp * w
+            forces[i3] = fx
+            forces[i3 + 1] = fy
+            forces[i3 + 2] = tq
 
-        vals = self._read()
-        ball_speed = math.hypot(vals[3], vals[4])
-        fast = max(ball_speed, max_kick)
+        bx, by, bvx, bvy = vals[1], vals[2], vals[3], vals[4]
+        fast = max(sqrt(bvx * bvx + bvy * bvy), max_kick)
         nsub = self.substeps
         if fast * dt > nsub * self.max_ball_travel:
             nsub = math.ceil(fast * dt / self.max_ball_travel)
         h = dt / nsub
+        # robots whose dribbler or kicker may act on the ball during this step
+        cand = []
+        if active:
+            bspd = abs(bvx) + abs(bvy) + max_kick
+            for k in active:
+                j = 6 + 6 * k
+                dx = bx - vals[j + 1]
+                dy = by - vals[j + 2]
+                reach = consts[k].reach + (abs(vals[j + 3]) + abs(vals[j + 4]) + bspd) * dt + 0.01
+                if held[k] or dx * dx + dy * dy < reach * reach:
+                    cand.append(k)
 
         self._canonical_reset()
 
         sp = self._sp
-        forces = self._forces
         farr = self._force_arr
+        farr_buf = farr.arr
         fdata = self._force_data
         nf = 3 * self._nbodies
-        held = self._held
-        cooldown = self._cooldown
         ball_ptr = self._body_ptrs[0]
         bm = bs.mass
         arb_i, arb_f, arb_data = self._arb_i, self._arb_f, self._arb_data
         id_index = self._index_of_body_id
         agg: dict[tuple[int, int], list[float]] = {}
-        fired = [False] * n
-        cos, sin, sqrt = math.cos, math.sin, math.sqrt
-        last_touch: list[int] = []
+        fired = False
+        touched: list[int] = []
 
         for sub in range(nsub):
             if sub:
-                vals = self._read()
-            bx, by, bvx, bvy = vals[1], vals[2], vals[3], vals[4]
+                if per_sub or cand:
+                    vals = self._read()
+                    bx, by, bvx, bvy = vals[1], vals[2], vals[3], vals[4]
+                elif bvx or bvy or self._airborne:
+                    v = lib.cpBodyGetVelocity(ball_ptr)
+                    bvx = v.x
+                    bvy = v.y
+            if per_sub:
+                self._servo(vals, h)
             airborne = self._airborne
             ball_fx = 0.0
             ball_fy = 0.0
             ball_held = False
             kicked = False
-            for k in range(n):
-                j = 6 + 6 * k
-                ang, px, py = vals[j], vals[j + 1], vals[j + 2]
-                vx, vy, w = vals[j + 3], vals[j + 4], vals[j + 5]
+            for k in cand:
                 rf, cx, cy, cw, kick, chip, drib = cmds[k]
                 c = consts[k]
-                ca = sa = 0.0
-                have_trig = False
-                if rf:
-                    ca = cos(ang)
-                    sa = sin(ang)
-                    have_trig = True
-                    tx = ca * cx - sa * cy
-                    ty = sa * cx + ca * cy
-                else:
-                    tx = cx
-                    ty = cy
-                # velocity servo: force toward the desired velocity, capped by the accel/decel limit
-                dvx = tx - vx
-                dvy = ty - vy
-                dv2 = dvx * dvx + dvy * dvy
-                if dv2 > 0.0:
-                    lim = (c.dmax if dvx * vx + dvy * vy < 0.0 else c.amax) * h
-                    if dv2 > lim * lim:
-                        s = lim / sqrt(dv2)
-                        dvx *= s
-                        dvy *= s
-                    fx = c.mass * dvx / h
-                    fy = c.mass * dvy / h
-                else:
-                    fx = fy = 0.0
-                dw = cw - w
-                alim = c.alpha * h
-                if dw > alim:
-                    dw = alim
-                elif dw < -alim:
-                    dw = -alim
-                tq = c.inertia * dw / h
-                if c.damped:
-                    fx -= c.mass * c.ldamp * vx
-                    fy -= c.mass * c.ldamp * vy
-                    tq -= c.inertia * c.adamp * w
-                i3 = 3 + 3 * k
-                forces[i3] = fx
-                forces[i3 + 1] = fy
-                forces[i3 + 2] = tq
-
-                # dribbler and kicker: only when the ball is near the front
+                j = 6 + 6 * k
+                px, py = vals[j + 1], vals[j + 2]
                 dx = bx - px
                 dy = by - py
-                if held[k] or ((drib or kick) and not airborne and dx * dx + dy * dy < c.reach2):
-                    if not have_trig:
-                        ca = cos(ang)
-                        sa = sin(ang)
-                    lx = ca * dx + sa * dy
-                    ly = -sa * dx + ca * dy
-                    inbox = (not airborne) and c.box_x0 <= lx <= c.box_x1 and -c.box_y <= ly <= c.box_y
-                    if kick and not fired[k] and not kicked and inbox:
-                        fired[k] = True
-                        kicked = True
+                if dx * dx + dy * dy >= c.reach2:
+                    if held[k]:
                         held[k] = False
-                        cooldown[k] = c.recharge
-                        if chip:
-                            hs = kick * c.chip_cos
-                            self._ball_vz = kick * c.chip_sin
-                            self._ball_z = 0.0
-                            self._airborne = airborne = True
-                            self._ball_shape.filter = self._air_filter
-                        else:
-                            hs = kick
-                        bvx = ca * hs
-                        bvy = sa * hs
-                        lib.cpBodySetVelocity(ball_ptr, (bvx, bvy))
-                        self._slide_ref = hs
-                        continue
-                    if held[k]:
-                        inside = c.box_x0 <= lx <= c.rel_x1 and -c.rel_y <= ly <= c.rel_y
-                        if not drib or airborne or not inside:
-                            held[k] = False
-                            self._slide_ref = math.hypot(bvx, bvy)
-                    elif drib and inbox:
-                        held[k] = True
-                    if held[k]:
-                        # servo the ball to the dribbler point, moving with the robot; capped -> it slips
-                        tpx = px + ca * c.hold_x
-                        tpy = py + sa * c.hold_x
-                        tvx = vx - w * (tpy - py)
-                        tvy = vy + w * (tpx - px)
-                        ax = (tvx - bvx) / h + c.hold_kp * (tpx - bx)
-                        ay = (tvy - bvy) / h + c.hold_kp * (tpy - by)
-                        a2 = ax * ax + ay * ay
-                        if a2 > c.hold_amax2:
-                            s = c.hold_amax / sqrt(a2)
-                            ax *= s
-                            ay *= s
-                        ball_fx += bm * ax
-                        ball_fy += bm * ay
-                        ball_held = True
+                        self._slide_ref = math.hypot(bvx, bvy)
+                    continue
+                ang = vals[j]
+                ca = math.cos(ang)
+                sa = math.sin(ang)
+                lx = ca * dx + sa * dy
+                ly = -sa * dx + ca * dy
+                inbox = (not airborne) and c.box_x0 <= lx <= c.box_x1 and -c.box_y <= ly <= c.box_y
+                if kick and not fired and inbox:
+                    # the kicker fires: the ball leaves along the heading (a chip also goes up)
+                    fired = kicked = True
+                    cmds[k] = (rf, cx, cy, cw, 0.0, chip, drib)
+                    held[k] = False
+                    cooldown[k] = c.recharge + h * (nsub - sub)
+                    if chip:
+                        hs = kick * c.chip_cos
+                        self._ball_vz = kick * c.chip_sin
+                        self._ball_z = 0.0
+                        self._airborne = airborne = True
+                        self._ball_shape.filter = self._air_filter
+                    else:
+                        hs = kick
+                    bvx = ca * hs
+                    bvy = sa * hs
+                    lib.cpBodySetVelocity(ball_ptr, (bvx, bvy))
+                    self._slide_ref = hs
+                    continue
+                if held[k]:
+                    inside = c.box_x0 <= lx <= c.rel_x1 and -c.rel_y <= ly <= c.rel_y
+                    if not drib or airborne or not inside:
+                        held[k] = False
+                        self._slide_ref = math.hypot(bvx, bvy)
+                elif drib and inbox:
+                    held[k] = True
+                if held[k]:
+                    # servo the ball to the dribbler point, moving with the robot; capped -> it slips away
+                    vx, vy, w = vals[j + 3], vals[j + 4], vals[j + 5]
+                    ox = ca * c.hold_x
+                    oy = sa * c.hold_x
+                    ax = (vx - w * oy - bvx) / h + c.hold_kp * (px + ox - bx)
+                    ay = (vy + w * ox - bvy) / h + c.hold_kp * (py + oy - by)
+                    a2 = ax * ax + ay * ay
+                    if a2 > c.hold_amax2:
+                        s = c.hold_amax / sqrt(a2)
+                        ax *= s
+                        ay *= s
+                    ball_fx += bm * ax
+                    ball_fy += bm * ay
+                    ball_held = True
 
             # ball: held -> dribbler force; airborne -> ballistic; else sliding/rolling deceleration
-            if not ball_held and not airborne and not kicked:
-                s2 = bvx * bvx + bvy * bvy
-                if s2 > 0.0:
-                    spd = sqrt(s2)
+            if not (ball_held or airborne or kicked):
+                if bvx or bvy:
+                    spd = sqrt(bvx * bvx + bvy * bvy)
                     if spd > self._slide_ref:
                         self._slide_ref = spd
                     dec = bs.sliding_decel if spd > bs.switch_ratio * self._slide_ref else bs.rolling_decel
                     if spd <= dec * h:
                         if spd < 1e-9:
                             lib.cpBodySetVelocity(ball_ptr, (0.0, 0.0))
+                            bvx = bvy = 0.0
                             self._slide_ref = 0.0
                         else:
                             ball_fx = -bm * bvx / h
@@ -520,7 +564,7 @@ class SimWorld:
             forces[0] = ball_fx
             forces[1] = ball_fy
 
-            farr.arr[0:nf] = forces
+            farr_buf[0:nf] = forces
             farr.num = 0
             lib.cpSpaceEachBody(sp, _SET, fdata)
             lib.cpSpaceStep(sp, h)
@@ -528,57 +572,114 @@ class SimWorld:
             if self._airborne:
                 self._fly(h)
 
-            # contacts of this substep
+            # contacts of this substep (the cache holds exactly the pairs touching in it)
             arb_i.num = 0
             arb_f.num = 0
             lib.cpSpaceEachCachedArbiter(sp, _ARB, arb_data)
-            na = arb_i.num // 2
-            last_touch = []
+            na = arb_i.num >> 1
             if na:
                 ints = ffi.unpack(arb_i.arr, 2 * na)
                 flts = ffi.unpack(arb_f.arr, 4 * na)
+                touched = []
                 for q in range(na):
                     ia = id_index[ints[2 * q]]
                     ib = id_index[ints[2 * q + 1]]
-                    jx, jy, nx, ny = flts[4 * q], flts[4 * q + 1], flts[4 * q + 2], flts[4 * q + 3]
-                    ja, jb = 6 * ia, 6 * ib
-                    approach = (vals[ja + 3] - vals[jb + 3]) * nx + (vals[ja + 4] - vals[jb + 4]) * ny
+                    f4 = 4 * q
+                    jx, jy = flts[f4], flts[f4 + 1]
+                    imp = sqrt(jx * jx + jy * jy)
                     key = (ia, ib) if ia < ib else (ib, ia)
                     rec = agg.get(key)
-                    imp = sqrt(jx * jx + jy * jy)
                     if rec is None:
+                        ja, jb = 6 * ia, 6 * ib
+                        approach = ((vals0[ja + 3] - vals0[jb + 3]) * flts[f4 + 2]
+                                    + (vals0[ja + 4] - vals0[jb + 4]) * flts[f4 + 3])
                         agg[key] = [imp, approach if approach > 0.0 else 0.0]
                     else:
                         rec[0] += imp
-                        if approach > rec[1]:
-                            rec[1] = approach
-                    last_touch.append(ia)
-                    last_touch.append(ib)
+                    touched.append(ia)
+                    touched.append(ib)
+            elif touched:
+                touched = []
 
-        # fold the pending position correction of the bodies that touched in the last substep
-        if last_touch:
+        # fold the pending position correction of the bodies that touched in the last substep into their
+        # positions, so that nothing but positions and velocities carries over to the next step
+        if touched:
             nd = n + 1
-            done = set()
-            for i in last_touch:
-                if i < nd and i not in done:
-                    done.add(i)
-                    p = self._dyn_body_ptrs[i]
+            done = 0
+            ptrs = self._dyn_body_ptrs
+            for i in touched:
+                if i < nd and not (done >> i) & 1:
+                    done |= 1 << i
+                    p = ptrs[i]
                     v = lib.cpBodyGetVelocity(p)
                     w = lib.cpBodyGetAngularVelocity(p)
-                    lib.cpBodySetVelocity(p, (0.0, 0.0))
+                    lib.cpBodySetVelocity(p, _ZERO)
                     lib.cpBodySetAngularVelocity(p, 0.0)
                     lib.cpBodyUpdatePosition(p, h)
                     lib.cpBodySetVelocity(p, v)
                     lib.cpBodySetAngularVelocity(p, w)
 
         for k in range(n):
-            if cooldown[k] > 0.0 and not fired[k]:
+            if cooldown[k] > 0.0:
                 cooldown[k] = max(0.0, cooldown[k] - dt)
         self._t += dt
-        names = self._names
-        contacts = [Contact(names[a], names[b], r[0], r[1]) for (a, b), r in sorted(agg.items())]
+        if agg:
+            names = self._names
+            contacts = [Contact(names[a], names[b], r[0], r[1]) for (a, b), r in sorted(agg.items())]
+        else:
+            contacts = []
         self._last_contacts = contacts
         return contacts
+
+    def _servo(self, vals: list[float], horizon: float) -> None:
+        """Robot firmware: per robot, force and torque that reach the desired velocity in ``horizon`` seconds,
+        capped by the acceleration / deceleration limits. Writes into the force buffer."""
+        forces = self._forces
+        cmds = self._cmds
+        consts = self._consts
+        cos, sin, sqrt = math.cos, math.sin, math.sqrt
+        for k in range(self._n):
+            j = 6 + 6 * k
+            rf, tx, ty, cw, _, _, _ = cmds[k]
+            vx, vy, w = vals[j + 3], vals[j + 4], vals[j + 5]
+            c = consts[k]
+            if rf and (tx or ty):
+                ang = vals[j]
+                ca = cos(ang)
+                sa = sin(ang)
+                tx, ty = ca * tx - sa * ty, sa * tx + ca * ty
+            dvx = tx - vx
+            dvy = ty - vy
+            i3 = 3 + 3 * k
+            if dvx or dvy:
+                lim = (c.dmax if dvx * vx + dvy * vy < 0.0 else c.amax) * horizon
+                dv2 = dvx * dvx + dvy * dvy
+                if dv2 > lim * lim:
+                    s = lim / sqrt(dv2)
+                    dvx *= s
+                    dvy *= s
+                q = c.mass / horizon
+                fx = q * dvx
+                fy = q * dvy
+            else:
+                fx = fy = 0.0
+            dw = cw - w
+            if dw:
+                alim = c.alpha * horizon
+                if dw > alim:
+                    dw = alim
+                elif dw < -alim:
+                    dw = -alim
+                tq = c.inertia * dw / horizon
+            else:
+                tq = 0.0
+            if c.damped:
+                fx -= c.mass * c.ldamp * vx
+                fy -= c.mass * c.ldamp * vy
+                tq -= c.inertia * c.adamp * w
+            forces[i3] = fx
+            forces[i3 + 1] = fy
+            forces[i3 + 2] = tq
 
     def _fly(self, h: float) -> None:
         bs = self.ball_spec
@@ -757,7 +858,7 @@ class _RobotConsts:
     __slots__ = (
         "mass", "inertia", "amax", "dmax", "alpha", "vmax", "vmax2", "wmax", "ldamp", "adamp", "damped",
         "max_kick", "max_chip", "chip_cos", "chip_sin", "recharge", "box_x0", "box_x1", "box_y", "rel_x1",
-        "rel_y", "reach2", "hold_x", "hold_kp", "hold_amax", "hold_amax2",
+        "rel_y", "reach", "reach2", "hold_x", "hold_kp", "hold_amax", "hold_amax2",
     )
 
     def __init__(self, sp: RobotSpec, inertia: float, bs: BallSpec) -> None:
@@ -785,6 +886,7 @@ class _RobotConsts:
         self.rel_x1 = self.box_x1 + sp.dribbler_release_margin
         self.rel_y = self.box_y + sp.dribbler_release_margin
         reach = math.hypot(self.rel_x1, self.rel_y) + 1e-6
+        self.reach = reach
         self.reach2 = reach * reach
         self.hold_x = touch - 0.0005
         self.hold_kp = 1000.0

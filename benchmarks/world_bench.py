@@ -1,0 +1,150 @@
+"""Benchmark of the physics world on a Division B 6 vs 6 scene (a script, not a test).
+
+Prints, all measured in this process:
+  * frames/s      - SimWorld.step(actions, 1/60) in sequence (a simulation run);
+  * expansions/s  - one planner expansion: restore(node) + act + step + snapshot + contacts;
+  * the ceiling   - bare ``space.step`` on the same bodies (the same substeps, no Python around it),
+and the ratios to the ceiling, plus the cost of the pieces (restore, snapshot, state, canonical reset).
+
+Usage: python benchmarks/world_bench.py [--substeps N] [--seconds S]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import platform
+import random
+import time
+from collections.abc import Callable
+
+import pymunk
+
+from runtime.world import BallState, Field, RobotAction, RobotId, SimWorld
+
+
+def scene(substeps: int) -> SimWorld:
+    """6 blue robots attacking toward +x, 6 yellow defending; a few bodies touch (a scrum near the ball)."""
+    field = Field.division("B")
+    robots: dict[RobotId, tuple[float, float, float]] = {}
+    blue = [(-3.5, 0.0, 0.0), (-1.5, 1.2, 0.0), (-1.5, -1.2, 0.0), (0.3, 0.0, 0.0), (0.8, 1.5, -0.5), (0.8, -1.5, 0.5)]
+    yellow = [(4.3, 0.0, math.pi), (2.0, 0.8, math.pi), (2.0, -0.8, math.pi), (0.6, 0.185, math.pi),
+              (3.0, 2.0, math.pi), (3.0, -2.0, math.pi)]
+    for i, p in enumerate(blue):
+        robots[RobotId("blue", i)] = p
+    for i, p in enumerate(yellow):
+        robots[RobotId("yellow", i)] = p
+    return SimWorld(field, robots, BallState(0.3945, 0.0), substeps=substeps)
+
+
+def actions_for(world: SimWorld, rng: random.Random) -> dict[RobotId, RobotAction]:
+    acts = {}
+    for rid in world.robot_ids:
+        if rid == RobotId("blue", 3):
+            acts[rid] = RobotAction(vx=0.8, w=0.5, dribbler=True)  # dribbles into the yellow robot
+        elif rid == RobotId("yellow", 3):
+            acts[rid] = RobotAction(vx=0.6, vy=0.2)  # pushes back
+        else:
+            acts[rid] = RobotAction(vx=rng.uniform(-2, 2), vy=rng.uniform(-2, 2), w=rng.uniform(-4, 4))
+    return acts
+
+
+def rate(fn: Callable[[], object], seconds: float) -> float:
+    """Calls per second of ``fn`` (best of three runs of about seconds/3 each)."""
+    n = 1
+    while True:  # calibrate
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn()
+        el = time.perf_counter() - t0
+        if el > 0.05:
+            break
+        n *= 2
+    per_run = max(1, int(n * (seconds / 3) / el))
+    best = 0.0
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for _ in range(per_run):
+            fn()
+        best = max(best, per_run / (time.perf_counter() - t0))
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--substeps", type=int, default=4)
+    ap.add_argument("--seconds", type=float, default=3.0, help="time budget per measurement")
+    args = ap.parse_args()
+    dt = 1 / 60
+    rng = random.Random(7)
+
+    world = scene(args.substeps)
+    acts = [actions_for(world, rng) for _ in range(64)]
+    for a in acts[:30]:  # settle into contact
+        world.step(a, dt)
+    contacts_now = len(world.step(acts[0], dt))
+    root = world.snapshot()
+
+    # tree-like node pool: expansions restore a random saved node and save the child
+    nodes = [root]
+    for i in range(32):
+        world.restore(nodes[rng.randrange(len(nodes))])
+        world.step(acts[i % 64], dt)
+        nodes.append(world.snapshot())
+    order = [rng.randrange(len(nodes)) for _ in range(4096)]
+    counter = [0]
+    ncontacts = [0, 0]
+
+    def expansion() -> None:
+        i = counter[0] = (counter[0] + 1) & 4095
+        world.restore(nodes[order[i]])
+        contacts = world.step(acts[i & 63], dt)
+        world.snapshot()
+        ncontacts[0] += len(contacts)
+        ncontacts[1] += 1
+
+    world.restore(root)
+    fi = [0]
+
+    def frame() -> None:
+        fi[0] = (fi[0] + 1) & 63
+        world.step(acts[fi[0]], dt)
+
+    frames = rate(frame, args.seconds)
+    expansions = rate(expansion, args.seconds)
+
+    # ceiling: bare space.step over the same bodies (same substeps), no servo, no resets, no Python
+    world.restore(root)
+    space: pymunk.Space = world.space
+    h = dt / args.substeps
+    sub = args.substeps
+
+    def bare() -> None:
+        for _ in range(sub):
+            space.step(h)
+
+    world.restore(root)
+    ceiling = rate(bare, args.seconds)
+
+    world.restore(root)
+    snap = world.snapshot()
+    t_restore = 1e6 / rate(lambda: world.restore(snap), args.seconds / 2)
+    t_snapshot = 1e6 / rate(world.snapshot, args.seconds / 2)
+    t_state = 1e6 / rate(world.state, args.seconds / 2)
+    t_reset = 1e6 / rate(world._canonical_reset, args.seconds / 2)
+
+    print(f"world benchmark: Division B, 6 vs 6, dt = 1/60 s, {args.substeps} substeps "
+          f"(python {platform.python_version()}, pymunk {pymunk.version})")
+    print(f"  touching pairs in the scene: {contacts_now} at the root, "
+          f"{ncontacts[0] / max(1, ncontacts[1]):.1f} per expansion on average")
+    print(f"  ceiling, bare space.step x{sub}:   {ceiling:10.0f} frames/s  ({1e6 / ceiling:6.1f} us)")
+    print(f"  SimWorld.step (simulation):      {frames:10.0f} frames/s  ({1e6 / frames:6.1f} us)"
+          f"  ratio to ceiling {frames / ceiling:.2f}")
+    print(f"  expansion (restore+act+step+save+contacts): {expansions:8.0f} /s  ({1e6 / expansions:6.1f} us)"
+          f"  ratio to ceiling {expansions / ceiling:.2f}")
+    print(f"  pieces: restore {t_restore:.1f} us, snapshot {t_snapshot:.1f} us, "
+          f"canonical reset {t_reset:.1f} us, state() {t_state:.1f} us")
+
+
+if __name__ == "__main__":
+    main()

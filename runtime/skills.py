@@ -62,6 +62,7 @@ KP_BALL_ANG = 5.0
 AIM_TURN_RATE = 3.0  # how fast Kick, Chip and Pass turn with the ball, rad/s
 FINAL_APPROACH = 0.5  # GetBall's last few centimetres, m/s
 DRIBBLER_RANGE = 0.5  # dribbler on when the ball is this close, m
+RECEIVE_REACH = 0.6  # Receive fetches a slow ball this close to its waiting point, m
 
 
 # ---- small geometry helpers ---------------------------------------------------------------
@@ -589,7 +590,8 @@ class Receive:
 
     When the ball rolls toward the robot (faster than 0.3 m/s, passing within 1 m of the waiting point)
     the robot puts its dribbler on the ball's path facing the ball, and gives way along the path as
-    the ball arrives to soften the catch. The dribbler is on throughout.
+    the ball arrives to soften the catch. A slow ball that stops within 0.6 m of the waiting point is
+    fetched. The dribbler is on throughout.
     """
 
     def enter(self, ctx: Context, args: dict[str, Any]) -> ReceiveVars:
@@ -613,10 +615,7 @@ class Receive:
         if bs > 0.3:
             ux, uy = b.vx / bs, b.vy / bs
             # the point of the ball's path nearest to the waiting point (and to the robot's dribbler)
-            px, py = dribbler_point(ctx)
-            s_home = (hx - b.x) * ux + (hy - b.y) * uy
-            s_me = (px - b.x) * ux + (py - b.y) * uy
-            s = max(s_home, s_me)
+            s = (hx - b.x) * ux + (hy - b.y) * uy
             qx, qy = b.x + ux * s, b.y + uy * s
             off = math.hypot(qx - hx, qy - hy)
             if s > 0.0 and off < 1.0:
@@ -630,9 +629,9 @@ class Receive:
                     vx, vy = _clamp_norm(vx + ux * give, vy + uy * give, sp.max_speed)
                 return RobotAction(vx, vy, w, "field", dribbler=True), ReceiveVars(v.home, pi), True
         heading = _heading_to(r.x, r.y, b.x, b.y, r.theta)
-        if bs <= 0.3 and math.hypot(b.x - r.x, b.y - r.y) < hold + 0.06:
-            # a slow ball at our feet: take it
-            a, _, pi = approach_ball(ctx, None, FINAL_APPROACH, _FINAL, v.pi)
+        if bs <= 0.5 and math.hypot(b.x - hx, b.y - hy) < RECEIVE_REACH:
+            # a slow ball near the waiting point (a pass that came up short): take it
+            a, _, pi = approach_ball(ctx, None, FINAL_APPROACH, _BEHIND, v.pi)
             return a, ReceiveVars(v.home, pi), True
         vx, vy, w, pi = pose_control(ctx, hx, hy, heading, speed, TURN_RATE, v.pi)
         return RobotAction(vx, vy, w, "field", dribbler=True), ReceiveVars(v.home, pi), True
@@ -662,9 +661,9 @@ class Wait:
         b = ctx.world.ball
         heading = _heading_to(r.x, r.y, b.x, b.y, r.theta)
         if r.has_ball:  # keep it: no turning on the spot with the ball
-            return brake(ctx, BALL_ACCEL, True), v, ctx.elapsed < float(args["duration"])
+            return brake(ctx, BALL_ACCEL, True), v, ctx.elapsed < float(args["duration"]) - 1e-9
         vx, vy, w, pi = pose_control(ctx, v.home[0], v.home[1], heading, 1.0, TURN_RATE, v.pi)
-        return RobotAction(vx, vy, w, "field"), HoldVars(v.home, pi), ctx.elapsed < float(args["duration"])
+        return RobotAction(vx, vy, w, "field"), HoldVars(v.home, pi), ctx.elapsed < float(args["duration"]) - 1e-9
 
 
 @skill("Block", params=[

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import threading
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
 from multiprocessing.context import BaseContext
@@ -44,14 +45,21 @@ class SerialExecutor:
 
 
 class ProcessExecutor:
-    """A pool of worker processes on the local cores (``forkserver`` where available: workers start from
-    a clean interpreter that has imported the scene-test worker once)."""
+    """A pool of worker processes on the local cores.
+
+    Workers are forked where the platform can (Linux) and this process runs no other thread: they start
+    at once, inherit the registry as it is (skills and predicates a test suite registered in a conftest
+    included), and a script without an ``if __name__ == "__main__":`` guard works. Otherwise they come
+    from a ``forkserver`` (or ``spawn``), which imports the scene-test worker and the registry plugins
+    declared through entry points, not what was registered at run time."""
 
     def __init__(self, workers: int | None = None, preload: tuple[str, ...] = ("runtime.scenetest.worker",)):
         self.workers = max(1, workers or local_cores())
         methods = multiprocessing.get_all_start_methods()
         ctx: BaseContext
-        if "forkserver" in methods:
+        if "fork" in methods and threading.active_count() == 1:
+            ctx = multiprocessing.get_context("fork")
+        elif "forkserver" in methods:
             fs = multiprocessing.get_context("forkserver")
             fs.set_forkserver_preload(list(preload))
             ctx = fs

@@ -97,7 +97,8 @@ class ExpectationResult:
 
     @property
     def title(self) -> str:
-        return f"{self.file}:{self.expectation.line}: scene `{self.scene}`: expect {describe(self.expectation)}"
+        where = f"{self.file}:{self.expectation.line}" if self.expectation.line else f"{self.file} (given in Python)"
+        return f"{where}: scene `{self.scene}`: expect {describe(self.expectation)}"
 
     def summary(self) -> str:
         """One line: the verdict with the statistical reading."""
@@ -119,7 +120,9 @@ class ExpectationResult:
             return "\n".join(lines)
         failed = [o for o in self.outcomes if not o.held or o.error]
         if failed and self.probabilistic:
-            shown = ", ".join(f"{o.seed}" + (f" ({o.time:.2f} s)" if o.time is not None else "") for o in failed[:20])
+            timed = self.expectation.kind != "plan"
+            shown = ", ".join(f"{o.seed}" + (f" ({o.time:.2f} s)" if o.time is not None and timed else "")
+                              for o in failed[:20])
             more = f" and {len(failed) - 20} more" if len(failed) > 20 else ""
             lines.append(f"  seeds that failed: {shown}{more}")
         if self.failure is not None and not self.passed:
@@ -345,6 +348,7 @@ class SceneRunner:
                ) -> ExpectationResult:
         """Run (or collect the prefetched seeds of) one expectation and read it."""
         jobs = self.jobs_needed(path, scene, e)
+        self.prefetch(jobs)
         outcomes: list[SeedOutcome] = []
         errors: list[str] = []
         seconds = 0.0
@@ -399,7 +403,8 @@ class SceneRunner:
                                f"speed {(r.vx * r.vx + r.vy * r.vy) ** 0.5:.2f} m/s"
                                + (", has the ball" if r.has_ball else ""))
         if self.pictures:
-            name = f"{_safe(Path(path).stem)}-{_safe(scene.name)}-line{e.line}-seed{o.seed}.svg"
+            where = f"line{e.line}" if e.line else "python"
+            name = f"{_safe(Path(path).stem)}-{_safe(scene.name)}-{where}-seed{o.seed}.svg"
             try:
                 f.picture = write_rollout_svg(
                     self.report_dir / name, fld, frames, o.time,

@@ -14,6 +14,11 @@ from . import syntax as ast
 from .diagnostics import Diagnostics, Span
 from .units import UNITS
 
+# Words of the structure of the language that cannot be declared as names. (Scene words such as `ball`,
+# `speed`, `robot` or `duration` stay usable: they are also world functions and skill parameters.)
+RESERVED = frozenset({"use", "skill", "tactic", "start", "state", "success", "failure", "when", "after",
+                      "otherwise", "play", "role", "scene", "expect", "not", "and", "or", "true", "false", "done"})
+
 MAX_DEPTH = 200  # nesting limit for expressions; deeper input is reported, never a crash
 
 _TERMINAL_WORDS = {
@@ -80,7 +85,7 @@ def parse(text: str, file: str, diags: Diagnostics) -> ast.Module | None:
                     f"keep expressions under {MAX_DEPTH} levels of nesting; name parts as tactic parameters")
         return None
     try:
-        module: ast.Module = _Builder(file).transform(tree)
+        module: ast.Module = _Builder(file, diags).transform(tree)
     except RecursionError:  # pragma: no cover - the depth check above prevents this
         diags.error("E001", "the file is nested too deeply to read", Span.whole_file(file))
         return None
@@ -188,9 +193,26 @@ def _span(file: str, node: Any) -> Span:
 class _Builder(Transformer):
     """lark tree -> our syntax dataclasses, keeping spans."""
 
-    def __init__(self, file: str):
+    def __init__(self, file: str, diags: Diagnostics | None = None):
         super().__init__()
         self.file = file
+        self.diags = diags if diags is not None else Diagnostics()
+
+    def _decl(self, tok: Token, what: str) -> Token:
+        """A declared name: the contextual lexer lets a keyword through where only a name fits
+        (``state when = ...``); that reads too confusingly to allow."""
+        if str(tok) in RESERVED:
+            self.diags.error("E001", f"`{tok}` is a keyword of the language; it cannot name a {what}",
+                             self._t(tok), "choose another name")
+        return tok
+
+    def _int(self, tok: Token) -> int:
+        """A whole number from the text; absurdly long ones are reported (E017), not converted."""
+        text = str(tok)
+        if len(text) > 18:
+            self.diags.error("E017", "number too large", self._t(tok), "write a whole number below 10^18")
+            return 0
+        return int(text)
 
     def _s(self, meta: Any) -> Span:
         if getattr(meta, "empty", False):
@@ -218,11 +240,12 @@ class _Builder(Transformer):
         return ast.Use(str(c[0])[1:-1], self._s(meta))
 
     def skill_def(self, meta: Any, c: list[Any]) -> ast.SkillDef:
-        return ast.SkillDef(str(c[0]), self._t(c[0]), str(c[1]), self._t(c[1]), c[2] or [], self._s(meta))
+        return ast.SkillDef(str(self._decl(c[0], "skill")), self._t(c[0]), str(c[1]), self._t(c[1]), c[2] or [],
+                            self._s(meta))
 
     # ---- tactics
     def tactic(self, meta: Any, c: list[Any]) -> ast.TacticDecl:
-        t = ast.TacticDecl(str(c[0]), self._t(c[0]), c[1] or [], [], [], [], self._s(meta))
+        t = ast.TacticDecl(str(self._decl(c[0], "tactic")), self._t(c[0]), c[1] or [], [], [], [], self._s(meta))
         for it in c[2:]:
             if isinstance(it, ast.StartDecl):
                 t.starts.append(it)
@@ -236,20 +259,21 @@ class _Builder(Transformer):
         return [p for p in c if p is not None]
 
     def param(self, meta: Any, c: list[Any]) -> ast.ParamDecl:
-        return ast.ParamDecl(str(c[0]), self._t(c[0]), str(c[1]), self._t(c[1]), c[2], self._s(meta))
+        return ast.ParamDecl(str(self._decl(c[0], "parameter")), self._t(c[0]), str(c[1]), self._t(c[1]), c[2],
+                             self._s(meta))
 
     def start_decl(self, meta: Any, c: list[Any]) -> ast.StartDecl:
         return ast.StartDecl(str(c[0]), self._t(c[0]))
 
     def state(self, meta: Any, c: list[Any]) -> ast.StateDecl:
-        return ast.StateDecl(str(c[0]), self._t(c[0]), str(c[1]), self._t(c[1]), c[2] or [], c[3] or [],
-                             self._s(meta))
+        return ast.StateDecl(str(self._decl(c[0], "state")), self._t(c[0]), str(c[1]), self._t(c[1]), c[2] or [],
+                             c[3] or [], self._s(meta))
 
     def clauses(self, meta: Any, c: list[Any]) -> list[ast.ClauseNode]:
         return list(c)
 
     def terminal(self, meta: Any, c: list[Any]) -> ast.TerminalDecl:
-        return ast.TerminalDecl(str(c[0]), str(c[1]), self._t(c[1]), self._s(meta), c[2] or [])
+        return ast.TerminalDecl(str(c[0]), str(self._decl(c[1], "state")), self._t(c[1]), self._s(meta), c[2] or [])
 
     def args(self, meta: Any, c: list[Any]) -> list[ast.Arg]:
         return [a for a in c if a is not None]
@@ -283,18 +307,18 @@ class _Builder(Transformer):
 
     # ---- plays
     def play(self, meta: Any, c: list[Any]) -> ast.PlayDecl:
-        return ast.PlayDecl(str(c[0]), self._t(c[0]), c[1] or [], list(c[2:]), self._s(meta))
+        return ast.PlayDecl(str(self._decl(c[0], "play")), self._t(c[0]), c[1] or [], list(c[2:]), self._s(meta))
 
     def role(self, meta: Any, c: list[Any]) -> ast.RoleDecl:
-        return ast.RoleDecl(str(c[0]), self._t(c[0]), str(c[1]), self._t(c[1]), c[2] or [], c[3],
+        return ast.RoleDecl(str(self._decl(c[0], "role")), self._t(c[0]), str(c[1]), self._t(c[1]), c[2] or [], c[3],
                             self._s(meta))
 
     def robot_pin(self, meta: Any, c: list[Any]) -> int:
-        return int(c[0])
+        return self._int(c[0])
 
     # ---- scenes
     def scene(self, meta: Any, c: list[Any]) -> ast.SceneDecl:
-        sc = ast.SceneDecl(str(c[0]), self._t(c[0]), span=self._s(meta))
+        sc = ast.SceneDecl(str(self._decl(c[0], "scene")), self._t(c[0]), span=self._s(meta))
         for kind, value, span in c[1:]:
             if kind == "robot":
                 sc.robots.append(value)
@@ -315,12 +339,12 @@ class _Builder(Transformer):
         return ("ball", (c[0], c[1], self._s(meta)), self._s(meta))
 
     def our_robot(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
-        place = ast.RobotPlace(False, int(c[0]), c[1], c[2], c[3], c[4], self._s(meta))
+        place = ast.RobotPlace(False, self._int(c[0]), c[1], c[2], c[3], c[4], self._s(meta))
         return ("robot", place, self._s(meta))
 
     def opponent(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
         behaviour = c[4] if len(c) > 4 else None  # `[_behaviour]` is inlined: no placeholder when absent
-        place = ast.RobotPlace(True, int(c[0]), c[1], c[2], c[3], behaviour, self._s(meta))
+        place = ast.RobotPlace(True, self._int(c[0]), c[1], c[2], c[3], behaviour, self._s(meta))
         return ("robot", place, self._s(meta))
 
     def facing(self, meta: Any, c: list[Any]) -> ast.Expr:
@@ -344,7 +368,7 @@ class _Builder(Transformer):
         return ("play", ast.RunsNode(str(c[0]), self._t(c[0]), c[1] or [], self._s(meta)), self._s(meta))
 
     def seed(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
-        return ("seed", (int(c[0]), self._s(meta)), self._s(meta))
+        return ("seed", (self._int(c[0]), self._s(meta)), self._s(meta))
 
     def duration(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
         return ("duration", c[0], self._s(meta))
@@ -378,11 +402,11 @@ class _Builder(Transformer):
         return ast.ExpectNode("at", c[0], c[1], None, None, None, None, self._s(meta))
 
     def plan_reaches(self, meta: Any, c: list[Any]) -> ast.ExpectNode:
-        its = int(c[1]) if c[1] is not None else None
+        its = self._int(c[1]) if c[1] is not None else None
         return ast.ExpectNode("plan", c[0], None, its, None, None, None, self._s(meta))
 
     def probability(self, meta: Any, c: list[Any]) -> tuple[str, float, int]:
-        return (str(c[0]), float(c[1]), int(c[2]))
+        return (str(c[0]), float(c[1]), self._int(c[2]))
 
     # ---- expressions
     def or_expr(self, meta: Any, c: list[Any]) -> ast.Logic:
@@ -473,5 +497,5 @@ def parse_expression(text: str, file: str, diags: Diagnostics) -> ast.Expr | Non
     if depth > MAX_DEPTH:
         diags.error("E001", f"expression nested too deeply ({depth} levels)", Span.whole_file(file))
         return None
-    expr: ast.Expr = _Builder(file).transform(tree)
+    expr: ast.Expr = _Builder(file, diags).transform(tree)
     return expr

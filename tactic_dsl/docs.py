@@ -2,6 +2,7 @@
 
     python -m tactic_dsl.docs                 # (re)write docs/skills.md
     python -m tactic_dsl.docs --check         # exit 1 when docs/skills.md is out of date
+    python -m tactic_dsl.docs --graphs        # also draw docs/graphs/NAME.svg for every tactic and play
     tactic docs -o my_skills.md --all         # also document skills added by plugins (--plugin MODULE)
 
 By default only the built-in entries (registered by ``runtime.*`` modules) are documented, so the
@@ -20,6 +21,8 @@ from .registry import FunctionSig, Param, Registry, SkillSig, default_registry
 from .types import TYPE_NAMES
 
 DEFAULT_OUTPUT = Path("docs/skills.md")
+DEFAULT_LIBRARY = Path("tactics")
+DEFAULT_GRAPHS = Path("docs/graphs")
 GENERATED_NOTE = ("<!-- Generated from the registry by `python -m tactic_dsl.docs`; do not edit by hand. "
                   "tests/test_docs.py fails when this file is out of date. -->")
 
@@ -149,6 +152,28 @@ def generate(registry: Registry | None = None, include_plugins: bool = False) ->
     return "\n".join(out)
 
 
+def write_graphs(library: Path = DEFAULT_LIBRARY, out_dir: Path = DEFAULT_GRAPHS) -> list[Path]:
+    """Draw every tactic and play of the library folder as ``out_dir/NAME.svg`` (needs Graphviz's `dot`).
+    Plays are drawn with the tactics they use in full."""
+    from .cli import UserFileError, write_atomic
+    from .compiler import compile_paths
+    from .render import play_graph, render_bytes, tactic_graph
+
+    res = compile_paths([library])
+    if not res.ok:
+        raise UserFileError(f"{library} has errors: run `tactic check {library}`")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    lib = res.library
+    graphs = [(n, tactic_graph(t)) for n, t in lib.tactics.items()]
+    graphs += [(n, play_graph(p, lib, expand=True)) for n, p in lib.plays.items()]
+    for name, g in graphs:
+        path = out_dir / f"{name}.svg"
+        write_atomic(path, render_bytes(g, "svg"))
+        written.append(path)
+    return written
+
+
 def cmd_docs(args: argparse.Namespace) -> int:
     from .cli import EXIT_OK, EXIT_PROBLEMS, write_atomic
 
@@ -163,6 +188,15 @@ def cmd_docs(args: argparse.Namespace) -> int:
         return EXIT_OK
     write_atomic(out, text)
     print(f"wrote {out}", file=sys.stderr)
+    if args.graphs:
+        from .render import INSTALL_HINT, DotMissing
+
+        try:
+            paths = write_graphs(Path(args.library), Path(args.graphs_dir))
+        except DotMissing:
+            print("error: " + INSTALL_HINT.format(fmt="SVG", stem="graph"), file=sys.stderr)
+            return EXIT_PROBLEMS
+        print(f"wrote {len(paths)} graphs in {args.graphs_dir}", file=sys.stderr)
     return EXIT_OK
 
 
@@ -170,6 +204,10 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", default=str(DEFAULT_OUTPUT), help=f"where to write (default {DEFAULT_OUTPUT})")
     p.add_argument("--check", action="store_true", help="do not write: exit 1 when the file is out of date")
     p.add_argument("--all", action="store_true", help="also document skills and predicates added by plugins")
+    p.add_argument("--graphs", action="store_true", help="also draw an SVG graph of every tactic and play of the "
+                   "library (needs Graphviz's dot)")
+    p.add_argument("--library", default=str(DEFAULT_LIBRARY), help=f"library folder (default {DEFAULT_LIBRARY})")
+    p.add_argument("--graphs-dir", default=str(DEFAULT_GRAPHS), help=f"where graphs go (default {DEFAULT_GRAPHS})")
     p.set_defaults(func=cmd_docs)
 
 
@@ -187,11 +225,16 @@ def main(argv: list[str] | None = None) -> int:
                                 description="Generate docs/skills.md from the registry.")
     _add_arguments(p)
     args = p.parse_args(argv)
+    from .cli import UserFileError
+
     try:
         code: int = args.func(args)
     except UsageError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except UserFileError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
     return code
 
 

@@ -222,7 +222,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
         written.append(args.animation)
     agents = describe_agents(run)
     if args.format == "json":
-        summary = {k: doc[k] for k in ("scene", "seed", "dt", "seconds", "duration", "switches", "goal", "finished")}
+        summary = {k: doc[k] for k in ("scene", "seed", "dt", "seconds", "duration", "switches", "goal", "finished",
+                                       "expectations")}
         summary["robots"] = [{"name": r["name"], "behaviour": r["behaviour"]} for r in doc["robots"]]
         summary["start"] = {str(k): v for k, v in sim.states[0].items()} if sim.states else {}
         last = sim.rollout.frames[-1]
@@ -278,5 +279,10 @@ def _print_text(sim: Any, doc: dict[str, Any], agents: dict[Any, str], written: 
     if g:
         at = g["reached_at"]
         print(f"goal `{g['text']}`: " + (f"reached at {at:.2f} s" if at is not None else "not reached"), file=out)
+    if sim.expectations:
+        print("expectations on this run (scene tests judge them over seeds):", file=out)
+        for e in sim.expectations:
+            print(f"  {'held  ' if e['held'] else 'FAILED'} line {e['line']}: {e['expectation']}: {e['reason']}",
+                  file=out)
     for w in written:
         print(f"wrote {w}", file=out)

@@ -78,6 +78,23 @@ class SimResult:
     states: list[dict[RobotId, str]] = field(default_factory=list)  # active tactic state per frame
     goal_at: float | None = None  # first frame time the scene's goal held
     finished: dict[RobotId, tuple[str, str, float]] = field(default_factory=dict)  # terminal (state, kind, t)
+    expectations: list[dict[str, Any]] = field(default_factory=list)  # the scene's expectations on this run
+
+
+def judge_expectations(run: SceneRun, ro: Rollout) -> list[dict[str, Any]]:
+    """The scene's rollout expectations (eventually/always/never/at) judged on this one run.
+
+    Scene tests judge them over many seeds (runtime.scenetest); this is the verdict for the run's seed.
+    """
+    from .scenetest.judge import ROLLOUT_KINDS, describe, judge
+
+    exps = [e for e in run.scene.expects if e.kind in ROLLOUT_KINDS]
+    if not exps or not ro.frames:
+        return []
+    out = []
+    for e, o in zip(exps, judge(run, ro, exps), strict=True):
+        out.append({"expectation": describe(e), "line": e.line, "held": o.held, "time": o.time, "reason": o.reason})
+    return out
 
 
 def simulate(run: SceneRun, seed: int, seconds: float, *, dt: float = DT, stop_at_goal: bool = False,
@@ -124,7 +141,8 @@ def simulate(run: SceneRun, seed: int, seconds: float, *, dt: float = DT, stop_a
         states.append(states[-1])
     else:
         states.append({a.robot: a.tactic.tactic.start for _, a in tactic_idx})
-    return SimResult(run, ro, seconds, states, goal_at[0] if goal_at else None, finished)
+    return SimResult(run, ro, seconds, states, goal_at[0] if goal_at else None, finished,
+                     judge_expectations(run, ro))
 
 
 def _num(v: float) -> float | None:
@@ -178,6 +196,7 @@ def trajectory(res: SimResult, *, include_contacts: bool = True) -> dict[str, An
                       "why": s.why, "probability": s.probability} for s in ro.switches],
         "goal": None if sc.goal is None else {"text": sc.goal_text, "reached_at": res.goal_at},
         "finished": {str(k): {"state": v[0], "kind": v[1], "t": v[2]} for k, v in sorted(res.finished.items())},
+        "expectations": res.expectations,
     }
     if include_contacts:
         doc["contacts"] = [{"t": t, "a": c.a, "b": c.b, "impulse": _num(c.impulse),

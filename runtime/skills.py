@@ -316,6 +316,7 @@ def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi
 
     Stages: go around the ball when on the wrong side, then to a point 12 cm behind it on the line from
     ``face`` through the ball, then a slow final approach with the dribbler on (following a moving ball).
+    When that point is beyond a wall (the ball lies against it) the robot comes straight at the wall.
     """
     sp = _spec(ctx)
     r = ctx.robot
@@ -331,12 +332,21 @@ def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi
     if n < 1e-6:
         ux, uy, n = math.cos(r.theta), math.sin(r.theta), 1.0
     ux, uy = ux / n, uy / n
+    back = hold + 0.12
+    # the point behind the ball must be reachable: near a wall, come straight at the wall instead
+    lim_x = ctx.field.wall_x - sp.radius - 0.015
+    lim_y = ctx.field.wall_y - sp.radius - 0.015
+    out_x, out_y = abs(bx - ux * back) > lim_x, abs(by - uy * back) > lim_y
+    if out_x or out_y:
+        ux = math.copysign(1.0, bx) if out_x else 0.0
+        uy = math.copysign(1.0, by) if out_y else 0.0
+        n = math.hypot(ux, uy)
+        ux, uy = ux / n, uy / n
     heading = math.atan2(uy, ux)
     relx, rely = r.x - bx, r.y - by
     along = relx * ux + rely * uy  # < 0: behind the ball
     lat = -relx * uy + rely * ux
     herr = abs(wrap(heading - r.theta))
-    back = hold + 0.12
     sx, sy = bx - ux * back, by - uy * back  # the point behind the ball
     clear = _segment_distance(bx, by, r.x, r.y, sx, sy) - (sp.radius + BALL_RADIUS)
     # stage changes, with hysteresis

@@ -118,6 +118,13 @@ def test_getball_gains_possession(robot: tuple[float, float, float], ball_veloci
     assert angle_diff(r.theta, math.atan2(-f.ball.y, 4.5 - f.ball.x)) < math.radians(15)
 
 
+@pytest.mark.parametrize("ball", [(4.4, 3.25), (-4.75, 2.0), (-4.75, -3.25)])
+def test_getball_takes_a_ball_lying_against_the_wall(ball: tuple[float, float]) -> None:
+    s = f"scene s {{ ball at ({ball[0]} m, {ball[1]} m) robot 0 at (0 m, 0 m) runs t() }}"
+    ro = run(GETBALL, s, 8.0)
+    assert frame_at(ro, first_switch(ro, "get", "fin").t).robots[ME].has_ball
+
+
 # ---- Dribble and TurnWithBall -------------------------------------------------------------------
 
 

@@ -338,7 +338,7 @@ def _check_state(file: str, source: str, st: ast.StateDecl, names: dict[str, Spa
                     or did_you_mean(st.skill, list(registry.skills) + list(aliases)) or "see docs/skills.md")
         diags.error("E010", f"unknown skill `{st.skill}`", st.skill_span, hint)
     else:
-        got = check_skill_args(sig, st.args, scope, st.span, diags, base=alias.args if alias else None)
+        got = check_skill_args(sig, st.args, scope, st.skill_span, diags, base=alias.args if alias else None)
         if got is not None:
             call = complete_call(sig, got, registry, st.skill if alias else None)
     clauses = []

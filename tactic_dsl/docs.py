@@ -1,7 +1,9 @@
-"""Generate docs/skills.md from the registry: the primitive skills, world functions, types and units.
+"""Generate the reference docs: docs/skills.md from the registry (the primitive skills, world functions, types
+and units) and docs/diagnostics.md from the diagnostic codes and their examples (compiled here, so the messages
+shown are the compiler's own).
 
-    python -m tactic_dsl.docs                 # (re)write docs/skills.md
-    python -m tactic_dsl.docs --check         # exit 1 when docs/skills.md is out of date
+    python -m tactic_dsl.docs                 # (re)write docs/skills.md and docs/diagnostics.md
+    python -m tactic_dsl.docs --check         # exit 1 when one of them is out of date
     python -m tactic_dsl.docs --graphs        # also draw docs/graphs/NAME.svg for every tactic and play
     tactic docs -o my_skills.md --all         # also document skills added by plugins (--plugin MODULE)
 
@@ -21,6 +23,7 @@ from .registry import FunctionSig, Param, Registry, SkillSig, default_registry
 from .types import TYPE_NAMES
 
 DEFAULT_OUTPUT = Path("docs/skills.md")
+DEFAULT_DIAGNOSTICS = Path("docs/diagnostics.md")
 DEFAULT_LIBRARY = Path("tactics")
 DEFAULT_GRAPHS = Path("docs/graphs")
 GENERATED_NOTE = ("<!-- Generated from the registry by `python -m tactic_dsl.docs`; do not edit by hand. "
@@ -174,20 +177,69 @@ def write_graphs(library: Path = DEFAULT_LIBRARY, out_dir: Path = DEFAULT_GRAPHS
     return written
 
 
+def _slug(heading: str) -> str:
+    """The anchor GitHub gives a Markdown heading."""
+    import re
+
+    return re.sub(r"[^\w\- ]", "", heading.lower()).replace(" ", "-")
+
+
+def generate_diagnostics() -> str:
+    """The text of docs/diagnostics.md: every code, what it means, an example and the diagnostic it gives."""
+    import os
+    import tempfile
+
+    from .compiler import compile_paths
+    from .diagnostic_examples import INTRO, examples
+    from .diagnostics import CODES, render
+
+    ex = examples()
+    missing = set(CODES) - set(ex)
+    if missing:
+        raise ValueError(f"diagnostic_examples has no example for {sorted(missing)}")
+    table = ["| code | meaning |", "| --- | --- |"]
+    sections: list[str] = []
+    here = os.getcwd()
+    for code, title in CODES.items():
+        text, files = ex[code]
+        heading = f"{code} {title}"
+        table.append(f"| [{code}](#{_slug(heading)}) | {title} |")
+        with tempfile.TemporaryDirectory() as tmp:
+            for name, body in files.items():
+                Path(tmp, name).write_text(body, encoding="utf-8")
+            os.chdir(tmp)
+            try:
+                res = compile_paths([next(iter(files))])
+            finally:
+                os.chdir(here)
+        hits = [d for d in res.diagnostics.sorted() if d.code == code]
+        if not hits:
+            raise ValueError(f"the example of {code} gives {[d.code for d in res.diagnostics]}")
+        sec = [f"## {heading}", "", text, ""]
+        for i, (name, body) in enumerate(files.items()):
+            if len(files) > 1:
+                sec += [f"`{name}`:", ""]
+            sec += ["```tactic" if i == 0 else f"```tactic {name}", body.rstrip("\n"), "```", ""]
+        sec += ["gives", "", "```text", render(hits[0], res.sources.get(hits[0].span.file)), "```", ""]
+        sections.append("\n".join(sec))
+    return "\n".join([GENERATED_NOTE.replace("the registry", "the diagnostic codes and their examples"), "", INTRO, "",
+                      *table, "", *sections]).rstrip("\n") + "\n"
+
+
 def cmd_docs(args: argparse.Namespace) -> int:
     from .cli import EXIT_OK, EXIT_PROBLEMS, write_atomic
 
-    text = generate(include_plugins=args.all)
-    out = Path(args.output)
+    pages = [(Path(args.output), generate(include_plugins=args.all))]
+    if args.diagnostics:
+        pages.append((Path(args.diagnostics), generate_diagnostics()))
     if args.check:
-        current = out.read_text(encoding="utf-8") if out.is_file() else None
-        if current != text:
-            print(f"{out} is out of date: regenerate it with `python -m tactic_dsl.docs -o {out}`",
-                  file=sys.stderr)
-            return EXIT_PROBLEMS
-        return EXIT_OK
-    write_atomic(out, text)
-    print(f"wrote {out}", file=sys.stderr)
+        stale = [p for p, text in pages if (p.read_text(encoding="utf-8") if p.is_file() else None) != text]
+        for p in stale:
+            print(f"{p} is out of date: regenerate it with `python -m tactic_dsl.docs`", file=sys.stderr)
+        return EXIT_PROBLEMS if stale else EXIT_OK
+    for p, text in pages:
+        write_atomic(p, text)
+        print(f"wrote {p}", file=sys.stderr)
     if args.graphs:
         from .render import INSTALL_HINT, DotMissing
 
@@ -202,7 +254,9 @@ def cmd_docs(args: argparse.Namespace) -> int:
 
 def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", default=str(DEFAULT_OUTPUT), help=f"where to write (default {DEFAULT_OUTPUT})")
-    p.add_argument("--check", action="store_true", help="do not write: exit 1 when the file is out of date")
+    p.add_argument("--diagnostics", default=str(DEFAULT_DIAGNOSTICS), metavar="FILE",
+                   help=f"where the diagnostics page goes (default {DEFAULT_DIAGNOSTICS}; '' to skip it)")
+    p.add_argument("--check", action="store_true", help="do not write: exit 1 when a page is out of date")
     p.add_argument("--all", action="store_true", help="also document skills and predicates added by plugins")
     p.add_argument("--graphs", action="store_true", help="also draw an SVG graph of every tactic and play of the "
                    "library (needs Graphviz's dot)")
@@ -212,9 +266,9 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def register_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    d = sub.add_parser("docs", help="generate docs/skills.md from the registry",
+    d = sub.add_parser("docs", help="generate docs/skills.md and docs/diagnostics.md",
                        description="Write the reference of skills, predicates, quantities, types and units "
-                       "(from the registry) as Markdown.")
+                       "(from the registry) and of the diagnostic codes (with compiled examples) as Markdown.")
     _add_arguments(d)
 
 
@@ -222,7 +276,7 @@ def main(argv: list[str] | None = None) -> int:
     from .cli import UsageError
 
     p = argparse.ArgumentParser(prog="python -m tactic_dsl.docs",
-                                description="Generate docs/skills.md from the registry.")
+                                description="Generate docs/skills.md and docs/diagnostics.md.")
     _add_arguments(p)
     args = p.parse_args(argv)
     from .cli import UserFileError

@@ -1,0 +1,215 @@
+"""The explanation and an example of every diagnostic code, for docs/diagnostics.md.
+
+``tactic_dsl.docs`` compiles each example, renders the diagnostic it produces and writes the page, so the
+messages shown are the compiler's own; tests/test_docs.py fails when the page is out of date or an example
+stops producing its code.
+"""
+
+from __future__ import annotations
+
+INTRO = """# Diagnostics
+
+`tactic check` (and `tactic compile`, `tactic render`, the runtime's commands) reports every problem it finds
+in a run, not only the first. Each diagnostic has a severity, a stable code, the file, line and column, the
+span in the source, a message and usually a hint:
+
+```text
+FILE:LINE:COL: error[CODE]: message
+LINE | the source line
+       ^^^^ under the span
+  help: how to fix it (with "did you mean X?" when a near name exists)
+```
+
+Errors make `tactic check` exit with 1; warnings do not, unless `--strict` is given. `--format json` prints
+`{"diagnostics": [{"severity", "code", "message", "help", "file", "line", "column", "end_line",
+"end_column"}...], "errors": N, "warnings": N}` on stdout for editors and CI (with `--strict`, warnings are
+given severity `error`). Exit code 2 means the command itself was used wrongly (a path that does not exist,
+an unknown option). The syntax of the language is in [language.md](language.md).
+
+Each example below is checked by the tests (`tests/test_docs.py`): it produces the code shown, with the
+message shown."""
+
+# code -> (explanation, {file name: text}); the first file is the one checked.
+SECTIONS: dict[str, str | tuple[str, dict[str, str]]] = {
+"E001": ("The text does not follow the grammar. The message names what was found and the hint what the parser "
+         "expected at that point, in words (`a name`, `a quantity with a unit (like 2 m/s)`, `}`). Also reported: "
+         "NUL bytes, expressions nested deeper than 200 levels, whole numbers of more than 18 digits written "
+         "where the grammar wants one, and a keyword used to name a declaration.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = Stop() { when done a }
+}
+"""}),
+"E002": ("A file named on the command line or in a `use` cannot be read: it does not exist, is a directory, "
+         "cannot be opened, is larger than 8 MB, or is not UTF-8 text. A `use` is resolved relative to the "
+         "importing file, and `use` is not available in `compile_source` (there is no folder to resolve it in).",
+         {"example.tactic": """use "commons.tactic"   # no such file next to this one
+"""}),
+"E003": ("Files that `use` each other in a circle. Move what both need into a third file that each uses.",
+         {"example.tactic": """use "other.tactic"
+""", "other.tactic": """use "example.tactic"
+"""}),
+"E010": ("A name that is not declared and not in the registry: a skill, predicate, quantity, region, state, "
+         "tactic, play, parameter, type or distribution; also `done` outside a clause. When a similar name "
+         "exists the hint suggests it; when the name is declared in a loaded file that is not `use`d, the hint "
+         "says which `use` line to add. The names of the registry are in [skills.md](skills.md).",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GetBall() { when has_bal -> a }
+}
+"""}),
+"E011": ("Two declarations with one name: states of a tactic, parameters, roles of a play, robots pinned "
+         "twice, tactics/plays/scenes/skills across all files of the run, or a configured skill named like a "
+         "primitive.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball -> a }
+  state a = Stop() { when done -> a }
+}
+"""}),
+"E012": ("An argument the callee does not have: a skill's, a world function's, a tactic's (in a role or a "
+         "scene), a play's, or a robot spec field; also too many positional arguments, or a positional "
+         "argument after a named one.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GoTo(targt = ball) { when done -> a }
+}
+"""}),
+"E013": ("A required argument is missing (a skill parameter, a world function's argument, a tactic "
+         "parameter without default), a distribution has the wrong number of arguments, or a play has no "
+         "roles.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GoTo(speed = 1 m/s) { when done -> a }
+}
+"""}),
+"E014": "An argument given twice.",
+"E015": ("A value of the wrong kind: a number where a point is expected, a skill or a parameter used as a "
+         "function, a `when` on something that is not a condition, `not`/`and`/`or` on numbers, arithmetic "
+         "that does not exist (point * point), a distribution where values are required (tactic and play "
+         "arguments, robot specs), `uniform(x)` on something other than a region.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GoTo(target = 2 m/s) { when done -> a }
+}
+"""}),
+"E016": ("A quantity of the wrong dimension: a length where a speed is expected, a number without a unit "
+         "where a unit is needed, a length compared with a duration, `+` of a length and a time, a probability "
+         "with a unit, point coordinates that are not lengths.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GoTo(target = ball, speed = 2 m) { when done -> a }
+}
+"""}),
+"E017": ("A value that cannot be right: a number too large to represent (or a whole number of more than 18 "
+         "digits), a division by a constant zero, a "
+         "negative constant magnitude (speed, length, duration, acceleration) given to a skill, "
+         "`uniform(low, high)` with low > high, a negative standard deviation, a non-positive scene duration "
+         "or robot spec value, zero seeds.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GetBall(speed = -1 m/s) { when has_ball -> a }
+}
+"""}),
+"E020": ("A probability (of a branch, or of a scene expectation) outside [0, 1]. When the probability is an "
+         "expression of parameters, it is checked with the parameters' defaults.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball: 1.2 -> a, -0.2 -> b }
+  success state b
+}
+"""}),
+"E021": ("The branch probabilities of a clause do not add up to 1 (checked when they are constants or "
+         "parameters with defaults). A clause with one target needs no probability.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball: 0.5 -> a, 0.3 -> b }
+  success state b
+}
+"""}),
+"E030": "A tactic without a `start` line.",
+"E031": "The `start` line names a state the tactic does not declare.",
+"E032": "A tactic with more than one `start` line.",
+"E040": ("A scene that cannot be set up: an unknown division, an item given twice, a robot placed twice, no "
+         "robot of ours, a play together with per-robot tactics, a play whose pinned robots are not placed or "
+         "that has more roles than robots, a placement that is not a constant.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball -> a }
+}
+
+scene s {
+  division C
+  robot 0 at (0 m, 0 m) runs t()
+}
+"""}),
+"W100": "No sequence of clauses leads from the start state to this state: it is dead code.",
+"W101": ("A state that is not terminal and has no clause: once entered, the tactic stays in it forever. "
+         "Add a clause, or make it a `success state`/`failure state`."),
+"W102": ("A clause after an unconditional one (`otherwise`, `when true`, `after 0 s`) can never fire: the "
+         "earlier clause always wins. Move the unconditional clause last."),
+"W103": "A terminal state ends the tactic; clauses written on it are ignored.",
+}
+EXTRA: dict[str, str] = {
+"E014": """tactic t() {
+  start a
+  state a = GetBall(speed = 1 m/s, speed = 2 m/s) { when has_ball -> a }
+}
+""",
+"E030": """tactic t() {
+  state a = GetBall() { when has_ball -> a }
+}
+""",
+"E031": """tactic t() {
+  start get_bal
+  state get_ball = GetBall() { when has_ball -> get_ball }
+}
+""",
+"E032": """tactic t() {
+  start a
+  start b
+  state a = GetBall() { when has_ball -> b }
+  state b = Stop() { when done -> a }
+}
+""",
+"W100": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball -> a }
+  state lost = Stop() { when done -> a }
+}
+""",
+"W101": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball -> b }
+  state b = Stop()
+}
+""",
+"W102": """tactic t() {
+  start a
+  state a = GetBall() {
+    otherwise -> a
+    when has_ball -> b
+  }
+  success state b
+}
+""",
+"W103": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball -> b }
+  success state b {
+    when done -> a
+  }
+}
+""",
+}
+
+
+def examples() -> dict[str, tuple[str, dict[str, str]]]:
+    """code -> (explanation, files of the example; the first is the one to check)."""
+    out: dict[str, tuple[str, dict[str, str]]] = {}
+    for code, entry in SECTIONS.items():
+        if isinstance(entry, str):
+            out[code] = (entry, {"example.tactic": EXTRA[code]})
+        else:
+            out[code] = entry
+    return out

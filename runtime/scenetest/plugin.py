@@ -57,8 +57,11 @@ def _runner(config: pytest.Config) -> SceneRunner:
         report = config.getoption("scene_report_dir", None)
         report_dir = Path(report) if report else Path(config.rootpath) / DEFAULT_REPORT_DIR
         verbose = config.getoption("verbose", 0) > 0
+        capman = config.pluginmanager.getplugin("capturemanager")
+        guard = capman.global_and_fixture_disabled if capman is not None else None
         config.stash[_RUNNER] = SceneRunner(workers=workers, report_dir=report_dir,
-                                            progress=Progress(verbose=verbose), base_dir=config.invocation_params.dir)
+                                            progress=Progress(verbose=verbose, guard=guard),
+                                            base_dir=config.invocation_params.dir)
     return config.stash[_RUNNER]
 
 

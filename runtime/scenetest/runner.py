@@ -17,7 +17,8 @@ from __future__ import annotations
 import os
 import sys
 import time
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TextIO
@@ -184,42 +185,58 @@ def _clip_timeline(entries: list[TimelineEntry], t: float | None) -> list[str]:
 
 
 class Progress:
-    """Seeds done out of seeds asked for, on stderr. A tty gets an in-place status after the cursor; a
-    non-tty (with ``verbose``) gets a line every ~10%."""
+    """Seeds done out of seeds asked for, on stderr. A terminal gets an in-place status after the cursor; a
+    non-terminal (only with ``verbose``) a line every ~10%.
 
-    def __init__(self, enabled: bool | None = None, stream: TextIO | None = None, verbose: bool = False):
-        self.stream = stream or sys.__stderr__ or sys.stderr
-        tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.tty = tty
-        self.enabled = (tty or verbose) if enabled is None else enabled
+    ``guard``: a context manager factory wrapped around every write (pytest's capture manager
+    ``global_and_fixture_disabled``, so the status reaches the terminal while a test runs)."""
+
+    def __init__(self, enabled: bool | None = None, stream: TextIO | None = None, verbose: bool = False,
+                 guard: Callable[[], AbstractContextManager[object]] | None = None):
+        self._stream = stream
+        self._enabled = enabled
+        self.verbose = verbose
+        self.guard = guard or nullcontext
+        self.tty: bool | None = None  # decided at the first write (inside the guard)
         self.total = 0
         self.done = 0
         self._last_step = -1
         self._t0 = time.perf_counter()
         self._shown = False
 
+    @property
+    def stream(self) -> TextIO:
+        return self._stream or sys.__stderr__ or sys.stderr
+
     def add(self, n: int) -> None:
         self.total += n
 
     def advance(self) -> None:
         self.done += 1
-        if not self.enabled or self.total < 2:
+        if self._enabled is False or self.total < 2:
             return
-        msg = f"[scene seeds {self.done}/{self.total}, {time.perf_counter() - self._t0:.0f} s]"
-        if self.tty:
-            self.stream.write("\x1b7 " + msg + "\x1b8")  # save cursor, write, restore: pytest's line is kept
-            self._shown = True
-        else:
-            step = self.done * 10 // self.total
-            if step != self._last_step:
+        with self.guard():
+            if self.tty is None:
+                self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+            if not (self._enabled or self.tty or self.verbose):
+                return
+            msg = f"[scene seeds {self.done}/{self.total}, {time.perf_counter() - self._t0:.0f} s]"
+            if self.tty:
+                self.stream.write("\x1b7 " + msg + "\x1b8")  # save cursor, write, restore: pytest's line stays
+                self._shown = True
+            else:
+                step = self.done * 10 // self.total
+                if step == self._last_step:
+                    return
                 self._last_step = step
                 self.stream.write(msg + "\n")
-        self.stream.flush()
+            self.stream.flush()
 
     def clear(self) -> None:
         if self._shown:
-            self.stream.write("\x1b[K")
-            self.stream.flush()
+            with self.guard():
+                self.stream.write("\x1b[K")
+                self.stream.flush()
             self._shown = False
 
 

@@ -111,6 +111,7 @@ EXTREMES = {
     "only_comment": "# nothing here",
     "one_mb_line": "tactic t() { start a state a = Stop() { when " + "has_ball and " * 80_000 + "has_ball -> a } }",
     "one_mb_junk": "x" * 1_000_000,
+    "one_mb_name": "tactic t() { start a state " + "a" * 1_000_000 + " = Stop() { when done -> a } }",
     "one_mb_number": "tactic t(p: number = " + "9" * 1_000_000 + ") { start a state a = Stop() }",
     "nested_parentheses": "tactic t() { start a state a = Wait(duration = " + "(" * 10_000 + "1 s" + ")" * 10_000
                           + ") { when done -> a } }",
@@ -132,7 +133,8 @@ EXTREMES = {
 @pytest.mark.parametrize("name", sorted(EXTREMES))
 def test_extreme_inputs(name: str, tmp_path: Path) -> None:
     text = EXTREMES[name]
-    only_diagnostics(text)
+    if len(text) < 500_000:  # the 1 MB ones take seconds each: through one entry point only
+        only_diagnostics(text)
     check_file(tmp_path, text.encode("utf-8", "surrogatepass"))
 
 

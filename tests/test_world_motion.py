@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from runtime.world import BallState, Field, RobotAction, RobotId, RobotSpec, SimWorld
+from runtime.world import BallState, Field, RobotAction, RobotId, RobotSpec, RobotState, SimWorld
 
 DT = 1 / 60
 B0 = RobotId("blue", 0)
@@ -163,6 +163,8 @@ def test_rejects_bad_steps_and_states() -> None:
         w.set_robot(RobotId("yellow", 9), (0.0, 0.0, 0.0))
     with pytest.raises(ValueError, match="robot_ids order"):
         w.step([RobotAction(), RobotAction()], DT)
+    with pytest.raises(ValueError, match="frame"):
+        w.step({B0: RobotAction(vx=1.0, frame="world")}, DT)  # type: ignore[arg-type]
 
 
 def test_actions_as_a_sequence_equal_actions_as_a_mapping() -> None:
@@ -174,3 +176,19 @@ def test_actions_as_a_sequence_equal_actions_as_a_mapping() -> None:
         w1.step(acts, DT)
         w2.step([acts[r] for r in w2.robot_ids], DT)
     assert w1.state() == w2.state()
+
+
+def test_initial_state_and_teleports_with_velocities() -> None:
+    y0 = RobotId("yellow", 0)
+    init: list[tuple[RobotId, RobotState | tuple[float, float, float]]] = [
+        (B0, RobotState(0.0, 0.0, 0.5, 1.0, -0.5, 2.0)), (y0, (1.0, 1.0, 0.0))]
+    w = SimWorld(FIELD, init, (0.5, 0.5, 1.0, 0.0))
+    s = w.state()
+    assert s.robots[B0] == RobotState(0.0, 0.0, 0.5, 1.0, -0.5, 2.0, False)
+    assert s.ball == BallState(0.5, 0.5, 1.0, 0.0)
+    w.set_robot(y0, (2.0, 2.0, 1.0, 0.0, 0.0, -1.0))
+    assert w.state().robots[y0] == RobotState(2.0, 2.0, 1.0, 0.0, 0.0, -1.0, False)  # cache invalidated
+    w.set_ball(BallState(-1.0, 0.0, 0.0, 2.0))
+    assert w.state().ball == BallState(-1.0, 0.0, 0.0, 2.0)
+    w2 = SimWorld.from_state(FIELD, w.state())
+    assert w2.state() == w.state()

@@ -6,14 +6,16 @@ from __future__ import annotations
 import math
 import random
 
-from runtime.world import BallState, Contact, Field, RobotAction, RobotId, SimWorld, Snapshot, WorldState
+import pytest
+
+from runtime.world import BallState, Contact, Field, PhysicsWorld, RobotAction, RobotId, SimWorld, Snapshot, WorldState
 
 DT = 1 / 60
 FIELD = Field.division("B")
 IDS = [RobotId("blue", i) for i in range(6)] + [RobotId("yellow", i) for i in range(6)]
 
 
-def scrum() -> SimWorld:
+def scrum(**kw: object) -> SimWorld:
     """6 vs 6 with bodies in contact: a row of robots pressed against the top wall and each other, two robots
     pushing head-on, one dribbling the ball into an opponent."""
     init: dict[RobotId, tuple[float, float, float]] = {}
@@ -25,7 +27,7 @@ def scrum() -> SimWorld:
     init[IDS[8]] = (-1.7, -1.0, math.pi)
     for k in range(9, 12):
         init[IDS[k]] = (3.0, -2.0 + 0.5 * (k - 9), math.pi)
-    return SimWorld(FIELD, init, BallState(-1.0 + 0.0945 + 0.2, -2.4))
+    return SimWorld(FIELD, init, BallState(-1.0 + 0.0945 + 0.2, -2.4), **kw)  # type: ignore[arg-type]
 
 
 def actions(rng: random.Random, frame: int) -> dict[RobotId, RobotAction]:
@@ -74,15 +76,16 @@ def test_restore_is_bit_identical_after_unrelated_steps_with_bodies_in_contact()
             assert x[2] == y[2]
 
 
-def test_restore_into_a_second_world_built_the_same_way_is_bit_identical() -> None:
+@pytest.mark.parametrize("options", [{}, {"substeps": 1}, {"servo_every_substep": True}])
+def test_restore_into_a_second_world_built_the_same_way_is_bit_identical(options: dict[str, object]) -> None:
     rng = random.Random(5)
     plan = [actions(rng, i) for i in range(120)]
-    a = scrum()
+    a = scrum(**options)
     for p in plan[:30]:
         a.step(p, DT)
     snap = a.snapshot()
     reference = trace(a, plan[30:])
-    b = scrum()
+    b = scrum(**options)
     b.step(actions(random.Random(9), 0), DT)
     b.restore(snap)
     assert trace(b, plan[30:]) == reference
@@ -107,6 +110,16 @@ def test_snapshot_holds_time_dribbler_kicker_and_flight_state() -> None:
     w.restore(flying)
     assert w.ball_state().z > 0 and not w.kicker_ready(b0)
     assert trace(w, [{}] * 60) == after_flight
+
+
+def test_world_satisfies_the_backend_protocol() -> None:
+    w: PhysicsWorld = scrum()  # checked by mypy
+    assert w.field is FIELD and w.robot_ids == tuple(sorted(IDS)) and w.time == 0.0
+    s = w.snapshot()
+    w.step({}, DT)
+    assert w.time == DT and w.state().t == DT
+    w.restore(s)
+    assert w.time == 0.0 and w.state().t == 0.0
 
 
 def test_snapshots_are_cheap_immutable_values() -> None:

@@ -28,7 +28,7 @@ Hot path (the planner): restore + step + snapshot. It talks to Chipmunk through 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import pymunk
@@ -88,7 +88,7 @@ class SimWorld:
     def __init__(
         self,
         field: Field,
-        robots: Mapping[RobotId, RobotInit],
+        robots: Mapping[RobotId, RobotInit] | Iterable[tuple[RobotId, RobotInit]],
         ball: BallState | tuple[float, ...] | None = None,
         *,
         robot_spec: RobotSpec | None = None,
@@ -112,9 +112,10 @@ class SimWorld:
         self.servo_every_substep = bool(servo_every_substep)
         self.max_ball_travel = float(max_ball_travel)
         self.ball_spec = ball_spec or BallSpec()
+        robot_map: dict[RobotId, RobotInit] = dict(robots.items() if isinstance(robots, Mapping) else robots)
         base = robot_spec or RobotSpec()
         overrides = dict(robot_specs or {})
-        ids = tuple(sorted(robots))
+        ids = tuple(sorted(robot_map))
         unknown = set(overrides) - set(ids)
         if unknown:
             names = sorted(map(str, unknown))
@@ -226,10 +227,11 @@ class SimWorld:
         self._held = [False] * n  # dribbler holds the ball
         self._cooldown = [0.0] * n  # kicker recharge time left
         self._last_contacts: list[Contact] = []
+        self._state_cache: WorldState | None = None
         self._cmds: list[tuple[bool, float, float, float, float, bool, bool]] = [
             (False, 0.0, 0.0, 0.0, 0.0, False, False)] * n
 
-        for rid, init in robots.items():
+        for rid, init in robot_map.items():
             self.set_robot(rid, init)
         self.set_ball(ball if ball is not None else BallState(0.0, 0.0))
 
@@ -381,6 +383,8 @@ class SimWorld:
                 if kick > max_kick:
                     max_kick = kick
             rf = a.frame == "robot"
+            if not rf and a.frame != "field":
+                raise ValueError(f"action frame must be 'robot' or 'field', got {a.frame!r} for {self._ids[k]}")
             drib = a.dribbler
             cmds[k] = (rf, tx, ty, cw, kick, a.chip, drib)
             if drib or kick or held[k]:
@@ -629,6 +633,7 @@ class SimWorld:
         else:
             contacts = []
         self._last_contacts = contacts
+        self._state_cache = None
         return contacts
 
     def _servo(self, vals: list[float], horizon: float) -> None:
@@ -737,6 +742,7 @@ class SimWorld:
         self._slide_ref = slide
         self._held[:] = held
         self._cooldown[:] = cooldown
+        self._state_cache = None
 
     # ------------------------------------------------------------------------------------------------------
     # observation
@@ -766,6 +772,13 @@ class SimWorld:
         return self._cooldown[self._index[rid]] <= 0.0
 
     def state(self) -> WorldState:
+        """The current state (angles wrapped to [-pi, pi], ``has_ball`` from the break-beam box).
+
+        The value is cached until the world changes: treat it as read-only.
+        """
+        cached = self._state_cache
+        if cached is not None:
+            return cached
         vals = self._read()
         z = self._ball_z
         ball = BallState(vals[1], vals[2], vals[3], vals[4], z)
@@ -776,7 +789,8 @@ class SimWorld:
                 vals[j + 1], vals[j + 2], _wrap_angle(vals[j]), vals[j + 3], vals[j + 4], vals[j + 5],
                 self._has_ball(k, vals),
             )
-        return WorldState(self._t, ball, robots)
+        st = self._state_cache = WorldState(self._t, ball, robots)
+        return st
 
     def robot_state(self, rid: RobotId) -> RobotState:
         k = self._index[rid]
@@ -812,6 +826,7 @@ class SimWorld:
         b.angular_velocity = vals[5]
         self._held[k] = False
         self._cooldown[k] = 0.0
+        self._state_cache = None
 
     def set_ball(self, ball: BallState | tuple[float, ...], vz: float = 0.0) -> None:
         """Teleport the ball (``z`` > 0 or ``vz`` > 0 puts it in flight); it starts a fresh sliding phase."""
@@ -833,7 +848,8 @@ class SimWorld:
         self._airborne = airborne
         self._ball_shape.filter = self._air_filter if airborne else self._ground_filter
         self._slide_ref = math.hypot(vx, vy)
-        self._held = [False] * self._n
+        self._held[:] = [False] * self._n
+        self._state_cache = None
 
     def set_state(self, state: WorldState) -> None:
         """Teleport every body named in ``state`` (robots not named keep their state) and set the time."""
@@ -841,6 +857,7 @@ class SimWorld:
             self.set_robot(rid, rs)
         self.set_ball(state.ball)
         self._t = state.t
+        self._state_cache = None
 
     @classmethod
     def from_state(cls, field: Field, state: WorldState, **kwargs: Any) -> SimWorld:

@@ -30,9 +30,10 @@ class EvaluationError(RuntimeError):
 
 def to_point(ctx: Context, v: Any) -> Point:
     """A point from a value that stands for one: a point, a robot (its centre), a region (its anchor)."""
-    if isinstance(v, tuple):
-        return v
-    if isinstance(v, RobotId):
+    cls = type(v)
+    if cls is tuple:
+        return v  # type: ignore[no-any-return]
+    if cls is RobotId:
         r = ctx.world.robots.get(v)
         if r is None:
             raise EvaluationError(f"robot {v} is not on the field")

@@ -558,7 +558,7 @@ def _receiver_point(ctx: Context, who: Any) -> Point:
     if isinstance(who, RobotId) and who != ctx.me and who in ctx.world.robots:
         q = ctx.world.robots[who]
         return (q.x, q.y)
-    if isinstance(who, tuple):
+    if isinstance(who, tuple) and not isinstance(who, RobotId):
         return who
     return ctx.regions["opponent_goal"].anchor
 

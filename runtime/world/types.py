@@ -7,20 +7,22 @@ opponent goal of the team being planned ("our" team), angles counter-clockwise f
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, NamedTuple
 
 Team = Literal["blue", "yellow"]
 
 
-@dataclass(frozen=True, slots=True, order=True)
-class RobotId:
-    """A robot on the field: team colour plus shirt number."""
+class RobotId(NamedTuple):
+    """A robot on the field: team colour plus shirt number. A named tuple: hashing it is on every hot path."""
 
     team: Team
     id: int
 
     def __str__(self) -> str:
         return f"{self.team}{self.id}"
+
+    def __repr__(self) -> str:
+        return f"RobotId(team={self.team!r}, id={self.id})"
 
 
 @dataclass(slots=True)

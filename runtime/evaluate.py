@@ -155,7 +155,10 @@ def _bind_call(e: m.Call, params: dict[str, Any], reg: Registry) -> Fn:
     return call
 
 
-def bind_sample(s: m.Sample, params: dict[str, Any], registry: Registry) -> Callable[[Context, np.random.Generator], Any]:
+Sampler = Callable[[Context, np.random.Generator], Any]
+
+
+def bind_sample(s: m.Sample, params: dict[str, Any], registry: Registry) -> Sampler:
     """A sampler for the distribution D of a skill argument, drawn when its state is entered."""
     fs = [bind(a, params, registry) for a in s.args]
     if s.dist == "uniform_in":

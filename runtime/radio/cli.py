@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from ..world.types import RobotAction, RobotId, WorldState
+from ..world.types import RobotAction, RobotId, Team, WorldState
 
-_OTHER = {"blue": "yellow", "yellow": "blue"}
+_OTHER: dict[str, Team] = {"blue": "yellow", "yellow": "blue"}
 
 
 def register_commands(sub: Any) -> None:
@@ -83,7 +83,7 @@ class _SceneSimSource:
         return self._last
 
     def actuate(self, commands: Sequence[Any], team: str) -> None:
-        internal = self.ours_internal if team == self.team else _OTHER[self.ours_internal]
+        internal: Team = _OTHER[_OTHER[self.ours_internal]] if team == self.team else _OTHER[self.ours_internal]
         for c in commands:
             self._pending[RobotId(internal, c.id)] = c.to_action()
 

@@ -362,7 +362,8 @@ def _check_clause(c: ast.ClauseNode, scope: Scope, names: dict[str, Span],
         assert c.condition is not None
         t = check_expr(c.condition, scope, diags)
         cond = None
-        if t is not None and expect_type(DURATION, t[0], c.condition.span, "`after`", diags):
+        if (t is not None and expect_type(DURATION, t[0], c.condition.span, "`after`", diags)
+                and _non_negative(DURATION, t[1], c.condition.span, "the time of `after`", diags)):
             cond = m.Compare(op=">=", left=m.Call(func="elapsed"), right=t[1])
     else:
         assert c.condition is not None

@@ -24,12 +24,16 @@ from runtime.world import BallState, Field, RobotAction, RobotId, SimWorld
 
 
 def scene(substeps: int) -> SimWorld:
-    """6 blue robots attacking toward +x, 6 yellow defending; a few bodies touch (a scrum near the ball)."""
+    """6 blue robots attacking toward +x, 6 yellow defending. Some bodies touch all the time: blue3 dribbles the
+    ball into yellow3, which pushes back (ball squeezed between them); blue4 and yellow4 press into the top
+    wall; the others drive around."""
     field = Field.division("B")
+    wy = field.wall_y
     robots: dict[RobotId, tuple[float, float, float]] = {}
-    blue = [(-3.5, 0.0, 0.0), (-1.5, 1.2, 0.0), (-1.5, -1.2, 0.0), (0.3, 0.0, 0.0), (0.8, 1.5, -0.5), (0.8, -1.5, 0.5)]
-    yellow = [(4.3, 0.0, math.pi), (2.0, 0.8, math.pi), (2.0, -0.8, math.pi), (0.6, 0.185, math.pi),
-              (3.0, 2.0, math.pi), (3.0, -2.0, math.pi)]
+    blue = [(-3.5, 0.0, 0.0), (-1.5, 1.2, 0.0), (-1.5, -1.2, 0.0), (0.3, 0.0, 0.0), (0.8, wy - 0.1, 0.0),
+            (0.8, -1.5, 0.5)]
+    yellow = [(4.3, 0.0, math.pi), (2.0, 0.8, math.pi), (2.0, -0.8, math.pi), (0.3 + 2 * 0.0945, 0.0, math.pi),
+              (1.2, wy - 0.1, math.pi), (3.0, -2.0, math.pi)]
     for i, p in enumerate(blue):
         robots[RobotId("blue", i)] = p
     for i, p in enumerate(yellow):
@@ -37,15 +41,18 @@ def scene(substeps: int) -> SimWorld:
     return SimWorld(field, robots, BallState(0.3945, 0.0), substeps=substeps)
 
 
-def actions_for(world: SimWorld, rng: random.Random) -> dict[RobotId, RobotAction]:
-    acts = {}
+def actions_for(world: SimWorld, rng: random.Random) -> list[RobotAction]:
+    """One frame of actions, in robot_ids order (the fast form of step's argument)."""
+    acts = []
     for rid in world.robot_ids:
         if rid == RobotId("blue", 3):
-            acts[rid] = RobotAction(vx=0.8, w=0.5, dribbler=True)  # dribbles into the yellow robot
+            acts.append(RobotAction(vx=0.8, w=rng.uniform(-0.3, 0.3), dribbler=True))
         elif rid == RobotId("yellow", 3):
-            acts[rid] = RobotAction(vx=0.6, vy=0.2)  # pushes back
+            acts.append(RobotAction(vx=0.6, vy=rng.uniform(-0.2, 0.2)))
+        elif rid.id == 4:
+            acts.append(RobotAction(vx=rng.uniform(-0.3, 0.3), vy=1.0, frame="field"))
         else:
-            acts[rid] = RobotAction(vx=rng.uniform(-2, 2), vy=rng.uniform(-2, 2), w=rng.uniform(-4, 4))
+            acts.append(RobotAction(vx=rng.uniform(-1, 1), vy=rng.uniform(-1, 1), w=rng.uniform(-2, 2)))
     return acts
 
 
@@ -130,7 +137,7 @@ def main() -> None:
     snap = world.snapshot()
     t_restore = 1e6 / rate(lambda: world.restore(snap), args.seconds / 2)
     t_snapshot = 1e6 / rate(world.snapshot, args.seconds / 2)
-    t_state = 1e6 / rate(world.state, args.seconds / 2)
+    t_state = 1e6 / rate(lambda: (world.restore(snap), world.state()), args.seconds / 2) - t_restore
     t_reset = 1e6 / rate(world._canonical_reset, args.seconds / 2)
 
     print(f"world benchmark: Division B, 6 vs 6, dt = 1/60 s, {args.substeps} substeps "
@@ -143,7 +150,7 @@ def main() -> None:
     print(f"  expansion (restore+act+step+save+contacts): {expansions:8.0f} /s  ({1e6 / expansions:6.1f} us)"
           f"  ratio to ceiling {expansions / ceiling:.2f}")
     print(f"  pieces: restore {t_restore:.1f} us, snapshot {t_snapshot:.1f} us, "
-          f"canonical reset {t_reset:.1f} us, state() {t_state:.1f} us")
+          f"canonical reset {t_reset:.1f} us, state() {t_state:.1f} us (uncached)")
 
 
 if __name__ == "__main__":

@@ -211,7 +211,7 @@ class SimWorld:
         self._force_data.fields = _F_FORCE
         self._force_data.floatArray = self._force_arr
         self._force_data.intArray = self._get_int
-        self._forces = [0.0] * (3 * nb)
+        self._forces = self._force_arr.arr  # written in place: fx, fy, torque per body (statics stay 0)
         self._arb_f = _float_array(64)
         self._arb_i = _int_array(32)
         self._arb_data = ffi.new("pmBatchedData *")
@@ -454,9 +454,8 @@ class SimWorld:
 
         sp = self._sp
         farr = self._force_arr
-        farr_buf = farr.arr
+        forces = self._forces
         fdata = self._force_data
-        nf = 3 * self._nbodies
         ball_ptr = self._body_ptrs[0]
         bm = bs.mass
         arb_i, arb_f, arb_data = self._arb_i, self._arb_f, self._arb_data
@@ -464,6 +463,7 @@ class SimWorld:
         agg: dict[tuple[int, int], list[float]] = {}
         fired = False
         touched: list[int] = []
+        hypot = math.hypot
 
         for sub in range(nsub):
             if sub:
@@ -567,8 +567,6 @@ class SimWorld:
                 ball_fy -= bm * bs.damping * bvy
             forces[0] = ball_fx
             forces[1] = ball_fy
-
-            farr_buf[0:nf] = forces
             farr.num = 0
             lib.cpSpaceEachBody(sp, _SET, fdata)
             lib.cpSpaceStep(sp, h)
@@ -582,26 +580,18 @@ class SimWorld:
             lib.cpSpaceEachCachedArbiter(sp, _ARB, arb_data)
             na = arb_i.num >> 1
             if na:
-                ints = ffi.unpack(arb_i.arr, 2 * na)
+                touched = ffi.unpack(arb_i.arr, 2 * na)
                 flts = ffi.unpack(arb_f.arr, 4 * na)
-                touched = []
-                for q in range(na):
-                    ia = id_index[ints[2 * q]]
-                    ib = id_index[ints[2 * q + 1]]
-                    f4 = 4 * q
-                    jx, jy = flts[f4], flts[f4 + 1]
-                    imp = sqrt(jx * jx + jy * jy)
-                    key = (ia, ib) if ia < ib else (ib, ia)
+                # keyed by raw body ids, smaller first (the normal then points from the first to the second)
+                for ida, idb, jx, jy, nx, ny in zip(
+                    touched[0::2], touched[1::2], flts[0::4], flts[1::4], flts[2::4], flts[3::4], strict=True
+                ):
+                    key = (ida, idb) if ida < idb else (idb, ida)
                     rec = agg.get(key)
                     if rec is None:
-                        ja, jb = 6 * ia, 6 * ib
-                        approach = ((vals0[ja + 3] - vals0[jb + 3]) * flts[f4 + 2]
-                                    + (vals0[ja + 4] - vals0[jb + 4]) * flts[f4 + 3])
-                        agg[key] = [imp, approach if approach > 0.0 else 0.0]
+                        agg[key] = [hypot(jx, jy), nx, ny] if ida < idb else [hypot(jx, jy), -nx, -ny]
                     else:
-                        rec[0] += imp
-                    touched.append(ia)
-                    touched.append(ib)
+                        rec[0] += hypot(jx, jy)
             elif touched:
                 touched = []
 
@@ -611,7 +601,8 @@ class SimWorld:
             nd = n + 1
             done = 0
             ptrs = self._dyn_body_ptrs
-            for i in touched:
+            for bid in touched:
+                i = id_index[bid]
                 if i < nd and not (done >> i) & 1:
                     done |= 1 << i
                     p = ptrs[i]
@@ -629,7 +620,16 @@ class SimWorld:
         self._t += dt
         if agg:
             names = self._names
-            contacts = [Contact(names[a], names[b], r[0], r[1]) for (a, b), r in sorted(agg.items())]
+            found = []
+            for (ida, idb), (imp, nx, ny) in agg.items():
+                ia = id_index[ida]
+                ib = id_index[idb]
+                ja, jb = 6 * ia, 6 * ib
+                # approach speed: relative velocity of the centres along the normal (a -> b), before the step
+                approach = (vals0[ja + 3] - vals0[jb + 3]) * nx + (vals0[ja + 4] - vals0[jb + 4]) * ny
+                found.append((ia, ib, imp, approach) if ia < ib else (ib, ia, imp, approach))
+            found.sort()
+            contacts = [Contact(names[a], names[b], imp, ap if ap > 0.0 else 0.0) for a, b, imp, ap in found]
         else:
             contacts = []
         self._last_contacts = contacts

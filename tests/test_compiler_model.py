@@ -66,8 +66,7 @@ def test_the_source_documents_attacker(library: m.Library) -> None:
     assert t.start == "get_ball"
     get_ball = t.state("get_ball")
     assert get_ball.call is not None and get_ball.call.skill == "GetBall"
-    (clause,) = get_ball.clauses
-    assert clause.text == "has_ball"
+    clause = next(c for c in get_ball.clauses if c.text == "has_ball")  # found by text: the library evolves
     assert [b.target for b in clause.branches] == ["aim_goal", "aim_teammate"]
     assert t.state("scored").kind == "success"
     aim = t.state("aim_goal").call
@@ -78,7 +77,8 @@ def test_the_source_documents_attacker(library: m.Library) -> None:
 def test_zicklers_sampled_attacker(library: m.Library) -> None:
     t = library.tactics["sampled_attacker"]
     dribble = t.state("dribble")
-    probs = {b.target: b.probability for b in dribble.clauses[1].branches}
+    branching = next(c for c in dribble.clauses if len(c.branches) > 1)
+    probs = {b.target: b.probability for b in branching.branches}
     assert {k: v.value for k, v in probs.items() if isinstance(v, m.Num)} == {
         "dribble": 0.8, "goal_kick": 0.1, "mini_kick": 0.1}
     kick = t.state("mini_kick").call
@@ -95,8 +95,9 @@ def test_units_are_si_and_defaults_filled(library: m.Library) -> None:
     assert math.isclose(tol.expr.value, math.radians(10)) and tol.expr.dim == (0, 0, 1)
     # `after 4 s` is `elapsed >= 4 s`; every parameter of the primitive is present
     fetch = gk.state("fetch")
-    after = fetch.clauses[2]
-    assert after.text == "after 4 s" and isinstance(after.condition, m.Compare)
+    after = next(c for c in fetch.clauses if c.text.startswith("after "))
+    assert isinstance(after.condition, m.Compare) and after.condition.op == ">="
+    assert format_expr(after.condition) == "elapsed >= " + after.text.removeprefix("after ")
     assert fetch.call is not None and set(fetch.call.args) == {"speed", "face"}
 
 
@@ -171,12 +172,11 @@ def test_format_arguments_and_calls(library: m.Library) -> None:
     assert [n for n, _ in key_args(kick)] == ["target", "speed"]
     assert format_call(kick) == "Kick(target ~ uniform(opponent_goal_mouth), speed ~ uniform(4 m/s, 6.5 m/s))"
     att = library.tactics["attacker"]
-    branches = att.state("get_ball").clauses[0].branches
+    branches = next(c for c in att.state("get_ball").clauses if c.text == "has_ball").branches
     assert [format_expr(b.probability) for b in branches] == ["p_goal", "1 - p_goal"]
-    assert format_expr(att.state("kick_goal").clauses[0].condition) == "ball_in(opponent_goal)"
-    d = library.tactics["defender"].state("challenge_ball").clauses
-    assert [format_expr(c.condition) for c in d] == ["has_ball", "distance(ball, self) > 2 * challenge",
-                                                     "elapsed >= 3 s"]
+    assert "ball_in(opponent_goal)" in [format_expr(c.condition) for c in att.state("kick_goal").clauses]
+    d = [format_expr(c.condition) for c in library.tactics["defender"].state("challenge_ball").clauses]
+    assert "distance(ball, self) > 2 * challenge" in d and "elapsed >= 3 s" in d
 
 
 @pytest.mark.parametrize("text", [

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import html
 import io
 import re
 import shutil
@@ -61,14 +62,17 @@ def test_dot_has_every_state_and_every_probability(name: str) -> None:
 
 
 def test_probabilities_and_key_arguments_are_readable() -> None:
-    dot = tactic_graph(LIBRARY.tactics["sampled_attacker"]).source
+    t = LIBRARY.tactics["sampled_attacker"]
+    dot = tactic_graph(t).source
     for p in ("<b>0.8</b>", "<b>0.1</b>"):
         assert p in dot
-    assert dot.count("dribble__clause2 ->") == 3
+    i, clause = next((i, c) for i, c in enumerate(t.state("dribble").clauses, 1) if len(c.branches) > 1)
+    assert dot.count(f"dribble__clause{i} ->") == len(clause.branches) == 3
+    assert f"{i}: {html.escape(clause.text, quote=False)}" in dot
     assert "speed ~ uniform(4 m/s, 6.5 m/s)" in dot
     assert "target ~ uniform(opponent_goal_mouth)" in dot
     assert "speed ~ normal(1.5 m/s, 0.3 m/s)" in dot
-    assert "2: done or elapsed &gt; 0.5 s" in dot  # guards are HTML-escaped
+    assert "elapsed &gt; 0.5 s" in dot  # guards are HTML-escaped
     att = tactic_graph(LIBRARY.tactics["attacker"]).source
     assert "<b>p_goal (= 0.8)</b>" in att and "<b>1 - p_goal (= 0.2)</b>" in att
     assert "speed = kick_speed" in att

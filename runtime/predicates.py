@@ -12,7 +12,7 @@ import math
 from tactic_dsl.registry import Param, function, predicate
 
 from .context import Context
-from .world.field import REGION_NAMES, Region
+from .world.field import REGION_NAMES, Rect, Region, Segment
 from .world.types import RobotId
 
 Point = tuple[float, float]
@@ -119,6 +119,60 @@ def clear_path(ctx: Context, start: Point, end: Point, margin: float) -> bool:
             continue
         u = 0.0 if n2 == 0 else max(0.0, min(1.0, ((r.x - x0) * dx + (r.y - y0) * dy) / n2))
         if math.hypot(r.x - (x0 + u * dx), r.y - (y0 + u * dy)) < margin + 0.09:
+            return False
+    return True
+
+
+@predicate("ball_toward", params=[Param("region", "region"), Param("margin", "length", default="0.1 m"),
+                                  Param("min_speed", "speed", default="0.3 m/s")],
+           doc="The ball moves (faster than min_speed) on a straight line that enters the region grown by margin.")
+def ball_toward(ctx: Context, region: Region, margin: float, min_speed: float) -> bool:
+    b = ctx.world.ball
+    speed = math.hypot(b.vx, b.vy)
+    if speed < min_speed:
+        return False
+    if isinstance(region, Rect | Segment):
+        x0, x1 = sorted((region.x0, region.x1))
+        y0, y1 = sorted((region.y0, region.y1))
+        return _ray_hits_box(b.x, b.y, b.vx, b.vy, x0 - margin, y0 - margin, x1 + margin, y1 + margin)
+    ax, ay = region.anchor
+    t = ((ax - b.x) * b.vx + (ay - b.y) * b.vy) / (speed * speed)
+    return t > 0 and math.hypot(b.x + t * b.vx - ax, b.y + t * b.vy - ay) <= margin + getattr(region, "r", 0.0)
+
+
+@function("ball_crossing", returns="point", params=[Param("line", "region", doc="a segment, e.g. own_goal_mouth")],
+          doc="Where the ball's straight path crosses the line of a segment (clamped to the segment); the "
+              "segment's centre when the ball is still or moving away.")
+def ball_crossing(ctx: Context, line: Region) -> Point:
+    b = ctx.world.ball
+    if not isinstance(line, Segment | Rect):
+        return line.anchor
+    ex, ey = line.x1 - line.x0, line.y1 - line.y0
+    den = b.vx * ey - b.vy * ex
+    if abs(den) < 1e-9:
+        return line.anchor
+    # ball + t v = p0 + u e
+    t = ((line.x0 - b.x) * ey - (line.y0 - b.y) * ex) / den
+    u = ((line.x0 - b.x) * b.vy - (line.y0 - b.y) * b.vx) / den
+    if t <= 0:
+        return line.anchor
+    u = max(0.0, min(1.0, u))
+    return (line.x0 + u * ex, line.y0 + u * ey)
+
+
+def _ray_hits_box(px: float, py: float, dx: float, dy: float, x0: float, y0: float, x1: float, y1: float) -> bool:
+    """Slab test: does the ray p + t d (t >= 0) meet the box?"""
+    lo, hi = 0.0, math.inf
+    for p, d, a, b in ((px, dx, x0, x1), (py, dy, y0, y1)):
+        if abs(d) < 1e-12:
+            if p < a or p > b:
+                return False
+            continue
+        t0, t1 = (a - p) / d, (b - p) / d
+        if t0 > t1:
+            t0, t1 = t1, t0
+        lo, hi = max(lo, t0), min(hi, t1)
+        if lo > hi:
             return False
     return True
 

@@ -57,23 +57,25 @@ def actions_for(world: SimWorld, rng: random.Random) -> list[RobotAction]:
 
 
 def rate(fn: Callable[[], object], seconds: float) -> float:
-    """Calls per second of ``fn`` (best of three runs of about seconds/3 each)."""
+    """Calls per second of ``fn``: best of five runs of about seconds/5 each, in CPU time of this process
+    (steadier than wall time when other processes share the cores)."""
+    clock = time.process_time
     n = 1
     while True:  # calibrate
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(n):
             fn()
-        el = time.perf_counter() - t0
+        el = clock() - t0
         if el > 0.05:
             break
         n *= 2
-    per_run = max(1, int(n * (seconds / 3) / el))
+    per_run = max(1, int(n * (seconds / 5) / el))
     best = 0.0
-    for _ in range(3):
-        t0 = time.perf_counter()
+    for _ in range(5):
+        t0 = clock()
         for _ in range(per_run):
             fn()
-        best = max(best, per_run / (time.perf_counter() - t0))
+        best = max(best, per_run / max(clock() - t0, 1e-9))
     return best
 
 

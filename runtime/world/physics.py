@@ -76,6 +76,36 @@ def _wrap_angle(a: float) -> float:
     return math.atan2(math.sin(a), math.cos(a))
 
 
+def _fast_robot_state_maker() -> Any:
+    """RobotState(...) without the frozen dataclass __init__ (7 object.__setattr__ calls): the slots are set
+    through their descriptors. Falls back to the constructor if RobotState is not a slots class."""
+    names = ("x", "y", "theta", "vx", "vy", "w", "has_ball")
+    descs = [RobotState.__dict__.get(n) for n in names]
+    if not all(hasattr(d, "__set__") and type(d).__name__ == "member_descriptor" for d in descs):
+        return RobotState
+    sx, sy, st, svx, svy, sw, sh = (d.__set__ for d in descs)  # type: ignore[union-attr]
+    new = object.__new__
+
+    def make(x: float, y: float, theta: float, vx: float, vy: float, w: float, has_ball: bool) -> RobotState:
+        o = new(RobotState)
+        sx(o, x)
+        sy(o, y)
+        st(o, theta)
+        svx(o, vx)
+        svy(o, vy)
+        sw(o, w)
+        sh(o, has_ball)
+        return o  # type: ignore[no-any-return]
+
+    probe = make(1.0, 2.0, 0.5, 0.1, 0.2, 0.3, True)
+    if probe != RobotState(1.0, 2.0, 0.5, 0.1, 0.2, 0.3, True):  # pragma: no cover - guards a types change
+        return RobotState
+    return make
+
+
+_make_robot_state = _fast_robot_state_maker()
+
+
 class SimWorld:
     """A Division A/B SSL field with a ball and robots, simulated by pymunk. Implements ``PhysicsWorld``.
 
@@ -781,14 +811,30 @@ class SimWorld:
             return cached
         vals = self._read()
         z = self._ball_z
-        ball = BallState(vals[1], vals[2], vals[3], vals[4], z)
+        bx, by = vals[1], vals[2]
+        ball = BallState(bx, by, vals[3], vals[4], z)
+        grounded = not (self._airborne and z > self.ball_spec.radius)
         robots = {}
+        make = _make_robot_state
+        cos, sin, pi = math.cos, math.sin, math.pi
+        consts = self._consts
+        j = 6
         for k, rid in enumerate(self._ids):
-            j = 6 + 6 * k
-            robots[rid] = RobotState(
-                vals[j + 1], vals[j + 2], _wrap_angle(vals[j]), vals[j + 3], vals[j + 4], vals[j + 5],
-                self._has_ball(k, vals),
-            )
+            a, x, y = vals[j], vals[j + 1], vals[j + 2]
+            dx = bx - x
+            dy = by - y
+            has = False
+            if grounded:
+                c = consts[k]
+                if dx * dx + dy * dy < c.reach2:
+                    ca, sa = cos(a), sin(a)
+                    lx = ca * dx + sa * dy
+                    ly = ca * dy - sa * dx
+                    has = c.box_x0 <= lx <= c.box_x1 and -c.box_y <= ly <= c.box_y
+            if not -pi <= a <= pi:
+                a = _wrap_angle(a)
+            robots[rid] = make(x, y, a, vals[j + 3], vals[j + 4], vals[j + 5], has)
+            j += 6
         st = self._state_cache = WorldState(self._t, ball, robots)
         return st
 

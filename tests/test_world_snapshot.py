@@ -131,6 +131,9 @@ def test_snapshots_are_cheap_immutable_values() -> None:
     hash(s1)  # hashable, immutable: safe to keep thousands in a tree
     w.restore(s1)
     assert w.snapshot() == s1
+    other = SimWorld(FIELD, {IDS[0]: (0.0, 0.0, 0.0)})
+    with pytest.raises(ValueError, match="different world"):
+        other.restore(s1)
 
 
 def test_restore_is_exact_when_the_snapshot_is_taken_mid_impact() -> None:

@@ -759,6 +759,8 @@ class SimWorld:
     def restore(self, snap: Snapshot) -> None:
         """Return exactly to a saved state of this world (or of a world built with the same arguments)."""
         t, raw, z, vz, airborne, slide, held, cooldown = snap
+        if len(raw) != self._nstate_bytes or len(held) != self._n:
+            raise ValueError("snapshot of a different world (other bodies): restore it into a world built alike")
         arr = self._set_arr
         ffi.memmove(arr.arr, raw, self._nstate_bytes)
         arr.num = 0

@@ -4,6 +4,25 @@ Bodies (DESIGN section 3): static walls and goals; the ball (passive, two-phase 
 teams (dynamic, driven by :class:`RobotAction` through a force/torque velocity servo under the spec limits,
 never by assigning velocities).
 
+Models, in short (numbers in :mod:`runtime.world.spec`):
+
+* Servo ("firmware"): per robot, the force and torque that would reach the desired velocity by the end of the
+  step, capped at ``mass * max_accel`` (``max_decel`` when braking) and ``inertia * max_angular_accel``,
+  held over the substeps (``servo_every_substep=True`` recomputes it at every substep, turning robot-frame
+  commands with the robot inside the step). The desired speeds are clamped to ``max_speed`` and
+  ``max_angular_speed``. A robot pushed by another one resists with the same capped force.
+* Ball: sliding deceleration, then rolling deceleration once its speed is ``switch_ratio`` of the speed it
+  started sliding at (a kick, a landing, a release, or any push that speeds it up), applied as a force that
+  never reverses it. A chip flies ballistically (``z`` in :class:`BallState`), passes over robots, bounces.
+* Possession (``has_ball``): the ball's centre is in a box in front of the flat face (a break-beam), whatever
+  the dribbler does.
+* Dribbler: on, with the ball in that box, it captures the ball and servoes it to the dribbler point moving
+  with the robot, with at most ``dribbler_max_accel``; a turn or acceleration needing more lets it slip, and
+  it is lost once outside the box plus ``dribbler_release_margin``. The reaction on the robot is neglected.
+* Kicker: fires once when ``kick_speed > 0`` and the ball is in the box (at any substep of the step, like a
+  break-beam trigger), if recharged; the ball leaves along the heading at the clamped speed (ground frame,
+  the robot's own velocity not added); a chip at ``chip_angle`` with the 3D speed ``kick_speed``.
+
 Exactness (DESIGN section 5). Chipmunk keeps state a position/velocity snapshot does not capture: contact
 caches with warm-start impulses, the pending position-correction velocity (``v_bias``) of touching bodies, and
 the broad-phase tree and shape ids, whose order decides the contact solver's order. This world keeps the
@@ -109,10 +128,16 @@ _make_robot_state = _fast_robot_state_maker()
 class SimWorld:
     """A Division A/B SSL field with a ball and robots, simulated by pymunk. Implements ``PhysicsWorld``.
 
-    ``robots`` maps each robot to its initial pose ``(x, y, theta)``, ``(x, y, theta, vx, vy, w)`` or a
-    :class:`RobotState`. ``ball`` is a :class:`BallState`, an ``(x, y)`` or ``(x, y, vx, vy)`` tuple, or None
-    (at rest on the centre spot). ``robot_spec`` applies to every robot unless ``robot_specs`` overrides it
-    per robot. Each :meth:`step` is split into at least ``substeps`` physics steps.
+    ``robots`` maps each robot (or is a list of ``(robot, init)`` pairs) to its initial pose ``(x, y, theta)``,
+    ``(x, y, theta, vx, vy, w)`` or a :class:`RobotState`. ``ball`` is a :class:`BallState`, an ``(x, y)``,
+    ``(x, y, vx, vy)`` or ``(x, y, vx, vy, z)`` tuple, or None (at rest on the centre spot). ``robot_spec``
+    applies to every robot unless ``robot_specs`` overrides it per robot. Each :meth:`step` is split into at
+    least ``substeps`` physics steps (more when the ball is fast: ``max_ball_travel`` per substep).
+
+    Both teams are the same kind of body; which robots the planner controls is the caller's business.
+    Main methods: :meth:`step`, :meth:`state`, :meth:`snapshot`, :meth:`restore` (the ``PhysicsWorld``
+    protocol); :meth:`set_robot`, :meth:`set_ball`, :meth:`set_state` (teleports with velocities);
+    :meth:`has_ball`, :meth:`holds_ball`, :meth:`kicker_ready`, :meth:`robot_state`, :meth:`ball_state`.
     """
 
     def __init__(

@@ -53,6 +53,19 @@ def test_run_sim_drives_the_built_in_world(capsys):
     assert "Traceback" not in out.err
 
 
+def test_run_lockstep_sim_replans_the_attacker_to_a_goal(capsys):
+    """In lockstep the built-in world waits for the planner: closed-loop BK-BGT scores against the keeper."""
+    attacker = str(Path(__file__).parent.parent / "examples" / "attacker.scene")
+    assert main(["run", attacker, "--sim", "--lockstep", "--iterations", "1000", "--seconds", "8"]) == 0
+    out = capsys.readouterr().out
+    assert "goal reached at" in out
+    assert "solved" in out
+
+
+def test_lockstep_needs_the_built_in_world(capsys):
+    assert main(["run", SCENE, "--vision", "udp://224.5.23.2:10020", "--lockstep"]) == 2
+
+
 def test_run_sim_without_goal_uses_scene_defaults(capsys):
     assert main(["run", SCENE, "--seconds", "0.3", "--team", "yellow"]) == 0
     assert "frames" in capsys.readouterr().out

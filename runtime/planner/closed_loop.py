@@ -3,6 +3,7 @@ state, warm-started with the rest of the previous plan (Zickler executed 3 frame
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -20,6 +21,17 @@ class _Step:
     actions: dict[RobotId, RobotAction]
     ctrl: tuple[Any, ...]
     busy: bool
+    expect: WorldState  # the state the step is planned to be applied from
+
+
+def _deviation(a: WorldState, b: WorldState, robots: tuple[RobotId, ...]) -> float:
+    """Largest position difference (m) of the ball and our robots between two states."""
+    d = math.hypot(a.ball.x - b.ball.x, a.ball.y - b.ball.y)
+    for rid in robots:
+        ra, rb = a.robots.get(rid), b.robots.get(rid)
+        if ra is not None and rb is not None:
+            d = max(d, math.hypot(ra.x - rb.x, ra.y - rb.y))
+    return d
 
 
 @dataclass
@@ -34,6 +46,9 @@ class Replanner:
     budget: Budget
     execute_frames: int = 3
     seed: int = 0
+    warm_start_frames: int = 60  # how much of an unsolved previous plan is re-simulated into the new tree
+    tolerance: float = 0.03  # a solved plan is kept while the world stays within this of its prediction (m)
+    kept: int = 0
     replans: int = 0
     solved_replans: int = 0
     planning_time: float = 0.0
@@ -41,13 +56,19 @@ class Replanner:
     _queue: list[_Step] = field(default_factory=list)
     _ctrl: tuple[Any, ...] | None = None
     _since: int = 0
+    _score: Any = None
 
     def reset(self) -> None:
         self._queue, self._ctrl, self._since = [], None, 0
 
     def __call__(self, ws: WorldState) -> dict[RobotId, RobotAction]:
         if not self._queue or self._since >= self.execute_frames:
-            self._replan(ws)
+            if (self.last_solved and self._queue
+                    and _deviation(ws, self._queue[0].expect, self.problem.ours) <= self.tolerance):
+                self.kept += 1  # the world follows the solved plan: keep executing it
+                self._since = 0
+            else:
+                self._replan(ws)
         self._since += 1
         if not self._queue:
             return {rid: RobotAction() for rid in self.problem.ours}
@@ -57,7 +78,8 @@ class Replanner:
         return {rid: a for rid, a in step.actions.items() if rid in ours}
 
     def status(self) -> str:
-        return (f"replans {self.replans} ({self.solved_replans} solved), plan {len(self._queue)} frames, "
+        return (f"replans {self.replans} ({self.solved_replans} solved, {self.kept} kept), "
+                f"plan {len(self._queue)} frames, "
                 f"planning {self.planning_time:.2f} s")
 
     def _replan(self, ws: WorldState) -> None:
@@ -69,7 +91,7 @@ class Replanner:
         tree = Tree(p, rng, root_ctrl=self._ctrl)
         # warm start: the rest of the previous plan, re-simulated from the observed state
         node, goal = 0, None
-        for st in self._queue:
+        for st in (self._queue if self.last_solved else self._queue[: self.warm_start_frames]):
             j = tree.graft(node, st.actions, st.ctrl, st.busy)
             if j is None:
                 break
@@ -82,13 +104,29 @@ class Replanner:
             self.last_solved = True
         else:
             res = self.planner.solve(p, self.budget, self.seed + self.replans, tree=tree)
-            path = res.path
+            path = res.path if res.solved else self._best_executable(tree)
             self.last_solved = res.solved
         if self.last_solved:
             self.solved_replans += 1
-        self._queue = [_Step(tree.action[j] or {}, tree.ctrl[j], tree.busy[j]) for j in path[1:]]
+        self._queue = [_Step(tree.action[j] or {}, tree.ctrl[j], tree.busy[j], tree.ws[tree.parent[j]])
+                       for j in path[1:]]
         self._since = 0
         self.planning_time += time.perf_counter() - t0
+
+
+    def _best_executable(self, tree: Tree) -> list[int]:
+        """No goal yet: the path to the node nearest the goal among those at least ``execute_frames`` deep
+        (a shallower best node would leave the robots nothing to do until the next replan)."""
+        if self._score is None:
+            from tactic_dsl.registry import default_registry
+
+            from .heuristic import robustness
+
+            self._score = robustness(self.problem.goal, self.problem.registry or default_registry())  # type: ignore
+        deep = [j for j in range(len(tree)) if tree.depth[j] >= self.execute_frames] or list(range(len(tree)))
+        p = self.problem
+        best = max(deep, key=lambda j: (self._score(p.context(tree.ws[j])), -j))
+        return tree.path(best)
 
 
 @dataclass

@@ -36,6 +36,9 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--iterations", type=int, default=200, help="BK-BGT expansions per replan (default 200)")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: the scene's seed)")
     p.add_argument("--goal", help="goal condition (default: the scene's goal)")
+    p.add_argument("--lockstep", action="store_true",
+                   help="with --sim: the simulated world waits for the planner (simulated time, no real-time "
+                   "frame budget; each replan uses its whole --iterations budget)")
     p.add_argument("--status", action="store_true", help="always print the status line (default: on a terminal)")
     p.set_defaults(func=cmd_run)
 
@@ -189,8 +192,10 @@ def cmd_run(args: argparse.Namespace) -> int:
             exec_problem = Problem.from_scene(build_scene(scene, lib), goal, goal_text) if sim else None
         except (SceneError, EvaluationError, ValueError) as e:
             raise UserFileError(str(e)) from None
-        replanner = Replanner(plan_problem, BGTPlanner(), Budget(iterations=args.iterations, seconds=0.6 / 60),
-                              seed=seed)
+        if args.lockstep and not sim:
+            raise UsageError("--lockstep needs the built-in world (--sim)")
+        per_replan = Budget(iterations=args.iterations, seconds=None if args.lockstep else 0.6 / 60)
+        replanner = Replanner(plan_problem, BGTPlanner(), per_replan, seed=seed)
         controller = _TeamView(replanner, team, OURS)
         if sim:
             source = _SceneSimSource(exec_problem, team, OURS, seed, dt=plan_problem.dt)
@@ -198,10 +203,18 @@ def cmd_run(args: argparse.Namespace) -> int:
                 transport = _NullTransport()
         seconds = args.seconds if args.seconds is not None else (scene.duration if sim else None)
         robot_ids = [r.id for r in plan_problem.ours]
+        timing: dict[str, Any] = {}
+        if args.lockstep:  # a virtual clock: sleeping advances it, planning takes no simulated time
+            virtual = [0.0]
+
+            def _sleep(d: float) -> None:
+                virtual[0] += max(0.0, d)
+
+            timing = {"clock": lambda: virtual[0], "sleep": _sleep, "threaded": False}
         try:
-            report = run_loop(source, controller, transport, team=team, referee=referee, threaded=True,
-                              duration=seconds, robot_ids=robot_ids, status=True if args.status else None,
-                              install_signal_handlers=True)
+            report = run_loop(source, controller, transport, team=team, referee=referee,
+                              threaded=timing.pop("threaded", True), duration=seconds, robot_ids=robot_ids,
+                              status=True if args.status else None, install_signal_handlers=True, **timing)
         except EvaluationError as e:
             raise UserFileError(f"scene `{scene.name}`: {e}") from None
     finally:

@@ -79,7 +79,6 @@ class _Base(abc.ABC):
         self.setup(tree)
         stats = Stats()
         score_fn = robustness(problem.goal, problem.registry or default_registry())  # type: ignore[arg-type]
-        best, best_score = 0, score_fn(problem.context(tree.ws[0]))
         goal_node = 0 if tree.root_goal else None
         it = 0
         while goal_node is None and not term.done(it, len(tree)):
@@ -93,22 +92,25 @@ class _Base(abc.ABC):
                 if ex.goal:
                     goal_node = ex.node
                     break
-                s = score_fn(problem.context(tree.ws[ex.node]))
-                if s > best_score:
-                    best, best_score = ex.node, s
                 if tree.selectable(ex.node) or term.done(it, len(tree)):
                     break
                 src = ex.node
             if progress is not None and (it & 63) == 0:
                 progress(it, len(tree))
+        if goal_node is not None:
+            best, best_score = goal_node, max(0.0, score_fn(problem.context(tree.ws[goal_node])))
+        else:  # the node nearest the goal by the heuristic (scored once, after the search)
+            best, best_score = 0, -math.inf
+            for j, ws in enumerate(tree.ws):
+                s = score_fn(problem.context(ws))
+                if s > best_score:
+                    best, best_score = j, s
         stats.iterations = it
         stats.nodes = len(tree)
         stats.rejected = tree.rejected
         stats.elapsed = term.elapsed()
         stats.widen = getattr(self, "widen", 0)
         stats.deepen = getattr(self, "deepen", 0)
-        if goal_node is not None:
-            best, best_score = goal_node, max(0.0, score_fn(problem.context(tree.ws[goal_node])))
         return Result(goal_node is not None, goal_node, best, best_score, tree, stats, self.name, seed,
                       dict(problem.validity.rejections))
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -64,32 +63,6 @@ def _inside(file: str, root: str) -> bool:
     r = Path(root).resolve()
     f = Path(file).resolve()
     return f == r or (r.is_dir() and r in f.parents)
-
-
-class _Progress:
-    """A one-line progress indication on stderr (only on a terminal, only for runs over half a second)."""
-
-    def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled and bool(getattr(sys.stderr, "isatty", lambda: False)())
-        self.start = time.monotonic()
-        self.last = 0.0
-        self.shown = False
-
-    def __call__(self, done: float, total: float) -> None:
-        if not self.enabled:
-            return
-        now = time.monotonic()
-        if now - self.last < 0.1 or now - self.start < 0.5:
-            return
-        self.last = now
-        frac = 0.0 if total <= 0 else min(1.0, done / total)
-        bar = "#" * int(frac * 30)
-        print(f"\r  simulating [{bar:<30}] {done:6.2f} / {total:.2f} s", end="", file=sys.stderr, flush=True)
-        self.shown = True
-
-    def close(self) -> None:
-        if self.shown:
-            print("\r" + " " * 70 + "\r", end="", file=sys.stderr, flush=True)
 
 
 def _pick_scene(lib: Any, scene_arg: str | None, scene_file: str | None, what_file: str | None) -> Any:
@@ -144,7 +117,7 @@ def _pick_override(lib: Any, scene: Any, what: str, what_file: str | None) -> st
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
-    from tactic_dsl.cli import EXIT_OK, EXIT_PROBLEMS, UsageError, print_diagnostics, write_atomic
+    from tactic_dsl.cli import EXIT_OK, EXIT_PROBLEMS, ProgressBar, UsageError, print_diagnostics, write_atomic
     from tactic_dsl.compiler import compile_paths
 
     from .evaluate import EvaluationError
@@ -201,7 +174,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
         return EXIT_PROBLEMS
     seconds = scene.duration if args.seconds is None else args.seconds
     seed = scene.seed if args.seed is None else args.seed
-    progress = _Progress(not args.quiet)
+    progress = ProgressBar("simulating", not args.quiet, unit=" s")
     try:
         sim = simulate(run, seed, seconds, stop_at_goal=args.stop_at_goal, progress=progress)
     except EvaluationError as e:

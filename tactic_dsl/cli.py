@@ -6,6 +6,7 @@ import argparse
 import json
 import os
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -57,6 +58,34 @@ def write_atomic(path: Path, data: bytes | str) -> None:
     except OSError as e:
         tmp.unlink(missing_ok=True)
         raise UsageError(f"cannot write `{path}`: {e.strerror or e}") from None
+
+
+class ProgressBar:
+    """A one-line progress bar on stderr: only on a terminal, only for work longer than half a second."""
+
+    def __init__(self, label: str, enabled: bool = True, unit: str = "") -> None:
+        self.label, self.unit = label, unit
+        self.enabled = enabled and bool(getattr(sys.stderr, "isatty", lambda: False)())
+        self.start = time.monotonic()
+        self.last = 0.0
+        self.shown = False
+
+    def __call__(self, done: float, total: float, extra: str = "") -> None:
+        if not self.enabled:
+            return
+        now = time.monotonic()
+        if now - self.last < 0.1 or now - self.start < 0.5:
+            return
+        self.last = now
+        frac = 0.0 if total <= 0 else min(1.0, done / total)
+        bar = "#" * int(frac * 30)
+        print(f"\r  {self.label} [{bar:<30}] {done:g} / {total:g}{self.unit}{extra}", end="", file=sys.stderr,
+              flush=True)
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            print("\r" + " " * 79 + "\r", end="", file=sys.stderr, flush=True)
 
 
 def _compile(paths: list[str]) -> tuple[object, Diagnostics, dict[str, str]]:

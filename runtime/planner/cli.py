@@ -71,10 +71,23 @@ def load_scene(file: str, scene: str | None) -> Any:
     return scenes[name], lib
 
 
-def cmd_plan(args: argparse.Namespace) -> int:
-    from tactic_dsl.cli import UsageError, UserFileError, write_atomic
+def goal_option(text: str | None) -> tuple[Any, str | None]:
+    """Compile a `--goal` condition: (expression tree, text), or (None, None) when not given."""
+    from tactic_dsl.cli import UsageError
     from tactic_dsl.compiler import compile_condition
     from tactic_dsl.diagnostics import CompileError, render_all
+
+    if not text:
+        return None, None
+    try:
+        return compile_condition(text, where="--goal"), text
+    except CompileError as e:
+        print(render_all(e.diagnostics.sorted(), e.sources), file=sys.stderr)
+        raise UsageError("--goal is not a valid condition") from None
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from tactic_dsl.cli import ProgressBar, UsageError, UserFileError, write_atomic
 
     from ..evaluate import EvaluationError
     from ..scene import SceneError, build_scene
@@ -90,14 +103,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         if out and not Path(out).resolve().parent.exists():
             raise UsageError(f"output folder of `{out}` does not exist")
     scene, lib = load_scene(args.file, args.scene)
-    goal = goal_text = None
-    if args.goal:
-        try:
-            goal = compile_condition(args.goal, where="--goal")
-        except CompileError as e:
-            print(render_all(e.diagnostics.sorted(), e.sources), file=sys.stderr)
-            raise UsageError("--goal is not a valid condition") from None
-        goal_text = args.goal
+    goal, goal_text = goal_option(args.goal)
     try:
         run = build_scene(scene, lib)
         problem = Problem.from_scene(run, goal, goal_text)
@@ -106,9 +112,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
     planner = BGTPlanner(args.mu) if args.planner == "bgt" else make_planner(args.planner)
     seed = scene.seed if args.seed is None else args.seed
     budget = Budget(iterations=args.iterations, seconds=args.time, nodes=args.nodes)
-    bar = _Progress(args.iterations, enabled=not args.quiet and sys.stderr.isatty())
+    bar = ProgressBar("planning", not args.quiet, unit=" iterations")
     try:
-        result = planner.solve(problem, budget, seed, progress=bar.update)
+        result = planner.solve(problem, budget, seed, progress=lambda it, nodes: bar(it, args.iterations,
+                                                                                 f", {nodes} nodes"))
     except EvaluationError as e:
         raise UserFileError(f"scene `{scene.name}`: {e}") from None
     finally:
@@ -141,23 +148,3 @@ def cmd_plan(args: argparse.Namespace) -> int:
         if s.rejected:
             print(f"  rejected states: {', '.join(f'{k} {v}' for k, v in result.rejections.items() if v)}")
     return 0 if result.solved else 1
-
-
-class _Progress:
-    """A one-line progress bar on stderr (only on a terminal)."""
-
-    def __init__(self, total: int, enabled: bool):
-        self.total, self.enabled, self.shown = total, enabled, False
-
-    def update(self, it: int, nodes: int) -> None:
-        if not self.enabled:
-            return
-        frac = min(1.0, it / self.total)
-        bar = "#" * int(30 * frac)
-        sys.stderr.write(f"\rplanning [{bar:<30}] {it}/{self.total} iterations, {nodes} nodes")
-        sys.stderr.flush()
-        self.shown = True
-
-    def close(self) -> None:
-        if self.shown:
-            sys.stderr.write("\n")

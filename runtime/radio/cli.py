@@ -136,11 +136,10 @@ class _NullTransport:
 def cmd_run(args: argparse.Namespace) -> int:
     from tactic_dsl.cli import UsageError, UserFileError
     from tactic_dsl.compiler import compile_condition
-    from tactic_dsl.diagnostics import CompileError, render_all
 
     from ..evaluate import EvaluationError
     from ..planner import Budget, Problem
-    from ..planner.cli import load_scene
+    from ..planner.cli import goal_option, load_scene
     from ..planner.closed_loop import Replanner
     from ..planner.planners import BGTPlanner
     from ..scene import OURS, SceneError, build_scene
@@ -175,14 +174,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise UsageError(f"cannot open: {e}") from None
     try:
         scene, lib = load_scene(args.file, args.scene)
-        goal = goal_text = None
-        if args.goal:
-            try:
-                goal = compile_condition(args.goal, where="--goal")
-            except CompileError as e:
-                print(render_all(e.diagnostics.sorted(), e.sources), file=sys.stderr)
-                raise UsageError("--goal is not a valid condition") from None
-            goal_text = args.goal
+        goal, goal_text = goal_option(args.goal)
         has_goal = goal is not None or scene.goal is not None
         if not has_goal:  # nothing to reach: plan to keep executing the tactics
             goal, goal_text = compile_condition("false", where="--goal"), "none"

@@ -95,34 +95,52 @@ def _wrap_angle(a: float) -> float:
     return math.atan2(math.sin(a), math.cos(a))
 
 
-def _fast_robot_state_maker() -> Any:
-    """RobotState(...) without the frozen dataclass __init__ (7 object.__setattr__ calls): the slots are set
-    through their descriptors. Falls back to the constructor if RobotState is not a slots class."""
-    names = ("x", "y", "theta", "vx", "vy", "w", "has_ball")
-    descs = [RobotState.__dict__.get(n) for n in names]
-    if not all(hasattr(d, "__set__") and type(d).__name__ == "member_descriptor" for d in descs):
-        return RobotState
-    sx, sy, st, svx, svy, sw, sh = (d.__set__ for d in descs)  # type: ignore[union-attr]
+def _slots_maker(cls: Any, names: tuple[str, ...], probe: tuple[Any, ...]) -> Any:
+    """A fast constructor for a frozen slots dataclass: ``cls(*values)`` without the dataclass ``__init__``
+    (one ``object.__setattr__`` call per field); the slots are set through their descriptors. Falls back to
+    ``cls`` itself if the class is not built that way."""
+    descs = [cls.__dict__.get(n) for n in names]
+    if not all(type(d).__name__ == "member_descriptor" for d in descs):  # pragma: no cover
+        return cls
+    setters = [d.__set__ for d in descs]  # type: ignore[union-attr]
     new = object.__new__
+    if len(names) == 7:
+        s0, s1, s2, s3, s4, s5, s6 = setters
 
-    def make(x: float, y: float, theta: float, vx: float, vy: float, w: float, has_ball: bool) -> RobotState:
-        o = new(RobotState)
-        sx(o, x)
-        sy(o, y)
-        st(o, theta)
-        svx(o, vx)
-        svy(o, vy)
-        sw(o, w)
-        sh(o, has_ball)
-        return o  # type: ignore[no-any-return]
+        def make7(a: Any, b: Any, c: Any, d: Any, e: Any, f: Any, g: Any) -> Any:
+            o = new(cls)
+            s0(o, a)
+            s1(o, b)
+            s2(o, c)
+            s3(o, d)
+            s4(o, e)
+            s5(o, f)
+            s6(o, g)
+            return o
 
-    probe = make(1.0, 2.0, 0.5, 0.1, 0.2, 0.3, True)
-    if probe != RobotState(1.0, 2.0, 0.5, 0.1, 0.2, 0.3, True):  # pragma: no cover - guards a types change
-        return RobotState
+        make: Any = make7
+    elif len(names) == 4:
+        s0, s1, s2, s3 = setters
+
+        def make4(a: Any, b: Any, c: Any, d: Any) -> Any:
+            o = new(cls)
+            s0(o, a)
+            s1(o, b)
+            s2(o, c)
+            s3(o, d)
+            return o
+
+        make = make4
+    else:  # pragma: no cover
+        return cls
+    if make(*probe) != cls(*probe):  # pragma: no cover - guards a change of the types
+        return cls
     return make
 
 
-_make_robot_state = _fast_robot_state_maker()
+_make_robot_state = _slots_maker(RobotState, ("x", "y", "theta", "vx", "vy", "w", "has_ball"),
+                                 (1.0, 2.0, 0.5, 0.1, 0.2, 0.3, True))
+_make_contact = _slots_maker(Contact, ("a", "b", "impulse", "relative_speed"), ("ball", "wall", 0.5, 1.0))
 
 
 class SimWorld:
@@ -273,6 +291,17 @@ class SimWorld:
         self._arb_data.fields = _F_ARB
         self._arb_data.floatArray = self._arb_f
         self._arb_data.intArray = self._arb_i
+        self._vel_arr = _float_array(3 * nb)  # velocities saved while folding position corrections
+        self._vel_get = ffi.new("pmBatchedData *")
+        self._vel_get.fields = lib.VELOCITY | lib.ANGULAR_VELOCITY
+        self._vel_get.floatArray = self._vel_arr
+        self._vel_get.intArray = self._get_int
+        self._zero_arr = _float_array(3 * nb)
+        self._zero_arr.arr[0 : 3 * nb] = [0.0] * (3 * nb)
+        self._vel_zero = ffi.new("pmBatchedData *")
+        self._vel_zero.fields = lib.VELOCITY | lib.ANGULAR_VELOCITY
+        self._vel_zero.floatArray = self._zero_arr
+        self._vel_zero.intArray = self._get_int
 
         # --- our own mutable state (saved in snapshots) -----------------------------------------------------
         self._ball_z = 0.0
@@ -517,7 +546,9 @@ class SimWorld:
         id_index = self._index_of_body_id
         agg: dict[tuple[int, int], list[float]] = {}
         fired = False
-        touched: list[int] = []
+        touched: list[int] = []  # body ids (a, b, a, b...) of the pairs touching in the last substep
+        run_imp: list[float] = []  # their impulses summed over the run of substeps with the same pairs
+        run_flts: list[float] = []  # arbiter data of the run's first substep (for the normals)
         hypot = math.hypot
 
         for sub in range(nsub):
@@ -635,39 +666,54 @@ class SimWorld:
             lib.cpSpaceEachCachedArbiter(sp, _ARB, arb_data)
             na = arb_i.num >> 1
             if na:
-                touched = ffi.unpack(arb_i.arr, 2 * na)
+                ints = ffi.unpack(arb_i.arr, 2 * na)
                 flts = ffi.unpack(arb_f.arr, 4 * na)
-                # keyed by raw body ids, smaller first (the normal then points from the first to the second)
-                for ida, idb, jx, jy, nx, ny in zip(
-                    touched[0::2], touched[1::2], flts[0::4], flts[1::4], flts[2::4], flts[3::4], strict=True
-                ):
-                    key = (ida, idb) if ida < idb else (idb, ida)
-                    rec = agg.get(key)
-                    if rec is None:
-                        agg[key] = [hypot(jx, jy), nx, ny] if ida < idb else [hypot(jx, jy), -nx, -ny]
-                    else:
-                        rec[0] += hypot(jx, jy)
+                if ints == touched:  # the same pairs as in the last substep: add impulses in place
+                    run_imp = [i + hypot(x, y) for i, x, y in zip(run_imp, flts[0::4], flts[1::4], strict=True)]
+                else:
+                    if touched:
+                        _merge_contacts(agg, touched, run_imp, run_flts)
+                    touched = ints
+                    run_flts = flts
+                    run_imp = [hypot(x, y) for x, y in zip(flts[0::4], flts[1::4], strict=True)]
             elif touched:
+                _merge_contacts(agg, touched, run_imp, run_flts)
                 touched = []
 
+        if touched:
+            _merge_contacts(agg, touched, run_imp, run_flts)
         # fold the pending position correction of the bodies that touched in the last substep into their
         # positions, so that nothing but positions and velocities carries over to the next step
         if touched:
+            # with zero velocity, Chipmunk's position update moves a body by exactly its pending correction
             nd = n + 1
             done = 0
-            ptrs = self._dyn_body_ptrs
+            fold = []
             for bid in touched:
                 i = id_index[bid]
                 if i < nd and not (done >> i) & 1:
                     done |= 1 << i
-                    p = ptrs[i]
-                    v = lib.cpBodyGetVelocity(p)
-                    w = lib.cpBodyGetAngularVelocity(p)
-                    lib.cpBodySetVelocity(p, _ZERO)
-                    lib.cpBodySetAngularVelocity(p, 0.0)
+                    fold.append(self._dyn_body_ptrs[i])
+            if len(fold) == 1:
+                p = fold[0]
+                v = lib.cpBodyGetVelocity(p)
+                w = lib.cpBodyGetAngularVelocity(p)
+                lib.cpBodySetVelocity(p, _ZERO)
+                lib.cpBodySetAngularVelocity(p, 0.0)
+                lib.cpBodyUpdatePosition(p, h)
+                lib.cpBodySetVelocity(p, v)
+                lib.cpBodySetAngularVelocity(p, w)
+            elif fold:  # batched: save all velocities, zero them, update the folded bodies, put them back
+                va = self._vel_arr
+                va.num = 0
+                lib.cpSpaceEachBody(sp, _GET, self._vel_get)
+                za = self._zero_arr
+                za.num = 0
+                lib.cpSpaceEachBody(sp, _SET, self._vel_zero)
+                for p in fold:
                     lib.cpBodyUpdatePosition(p, h)
-                    lib.cpBodySetVelocity(p, v)
-                    lib.cpBodySetAngularVelocity(p, w)
+                va.num = 0
+                lib.cpSpaceEachBody(sp, _SET, self._vel_get)
 
         for k in range(n):
             if cooldown[k] > 0.0:
@@ -684,7 +730,8 @@ class SimWorld:
                 approach = (vals0[ja + 3] - vals0[jb + 3]) * nx + (vals0[ja + 4] - vals0[jb + 4]) * ny
                 found.append((ia, ib, imp, approach) if ia < ib else (ib, ia, imp, approach))
             found.sort()
-            contacts = [Contact(names[a], names[b], imp, ap if ap > 0.0 else 0.0) for a, b, imp, ap in found]
+            mk = _make_contact
+            contacts = [mk(names[a], names[b], imp, ap if ap > 0.0 else 0.0) for a, b, imp, ap in found]
         else:
             contacts = []
         self._last_contacts = contacts
@@ -940,6 +987,19 @@ class SimWorld:
     def body_names(self) -> list[str]:
         """Names used in :class:`Contact`: ``ball``, robots (``blue0``...), ``wall``, ``goal``."""
         return list(self._names)
+
+
+def _merge_contacts(agg: dict[tuple[int, int], list[float]], ints: list[int], imps: list[float],
+                    flts: list[float]) -> None:
+    """Add a run of substeps' contacts to ``agg``: (body id, body id), smaller first -> [impulse, normal]
+    with the normal of the first substep the pair touched, pointing from the first body to the second."""
+    for ida, idb, imp, nx, ny in zip(ints[0::2], ints[1::2], imps, flts[2::4], flts[3::4], strict=True):
+        key = (ida, idb) if ida < idb else (idb, ida)
+        rec = agg.get(key)
+        if rec is None:
+            agg[key] = [imp, nx, ny] if ida < idb else [imp, -nx, -ny]
+        else:
+            rec[0] += imp
 
 
 class _RobotConsts:

@@ -16,18 +16,24 @@ import json
 import math
 from typing import Any
 
+from .world.field import Field
+
 SCALE = 100.0
 TEAM_COLOURS = {"blue": "#1f5fd6", "yellow": "#e0b000"}
 BALL_COLOUR = "#ff7f00"
 MAX_PATH_POINTS = 1500
 
 
-def _esc(s: object) -> str:
+def esc(s: object) -> str:
     return html.escape(str(s), quote=True)
 
 
-class _Canvas:
-    def __init__(self, fld: dict[str, Any]) -> None:
+class Canvas:
+    """An SVG drawing of the field in metres (field frame, +y up); shared by sim and plan pictures."""
+
+    def __init__(self, fld: dict[str, Any] | Field) -> None:
+        if isinstance(fld, Field):
+            fld = field_doc(fld)
         self.f = fld
         self.wx = fld["length"] / 2 + fld["margin_goal"]
         self.wy = fld["width"] / 2 + fld["margin_touch"]
@@ -85,21 +91,28 @@ class _Canvas:
         return "\n".join([head, *self.out, *(body or []), "</svg>"]) + "\n"
 
 
-def _thin(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
+def field_doc(f: Field, ball_radius: float = 0.0215) -> dict[str, Any]:
+    """The field dimensions as the trajectory JSON writes them (and the canvas reads them)."""
+    return {"length": f.length, "width": f.width, "goal_width": f.goal_width, "goal_depth": f.goal_depth,
+            "defense_depth": f.defense_depth, "defense_width": f.defense_width, "center_radius": f.center_radius,
+            "margin_touch": f.margin_touch, "margin_goal": f.margin_goal, "ball_radius": ball_radius}
+
+
+def thin(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
     if len(points) > MAX_PATH_POINTS:
         step = math.ceil(len(points) / MAX_PATH_POINTS)
         points = points[::step] + [points[-1]]
     return points
 
 
-def _polyline(pts: list[tuple[float, float]], colour: str, width: float, opacity: float, dash: str = "") -> str:
-    coords = " ".join(f"{x:.1f},{y:.1f}" for x, y in _thin(pts))
+def polyline(pts: list[tuple[float, float]], colour: str, width: float, opacity: float, dash: str = "") -> str:
+    coords = " ".join(f"{x:.1f},{y:.1f}" for x, y in thin(pts))
     d = f' stroke-dasharray="{dash}"' if dash else ""
     return (f'<polyline points="{coords}" fill="none" stroke="{colour}" stroke-width="{width:g}" '
             f'stroke-opacity="{opacity:g}" stroke-linejoin="round"{d}/>')
 
 
-def _robot_body(c: _Canvas, x: float, y: float, theta: float, radius: float, colour: str, label: str,
+def robot_body(c: Canvas, x: float, y: float, theta: float, radius: float, colour: str, label: str,
                 has_ball: bool = False, hollow: bool = False) -> str:
     X, Y = c.px(x, y)
     hx, hy = c.px(x + radius * math.cos(theta), y + radius * math.sin(theta))
@@ -109,12 +122,12 @@ def _robot_body(c: _Canvas, x: float, y: float, theta: float, radius: float, col
                 f'stroke-width="2" stroke-dasharray="4 3"/>'
                 f'<line x1="{X:.1f}" y1="{Y:.1f}" x2="{hx:.1f}" y2="{hy:.1f}" stroke="{colour}" stroke-width="2"/>'
                 f'<text x="{X:.1f}" y="{Y - r - 3:.1f}" fill="{colour}" text-anchor="middle" '
-                f'font-size="11">{_esc(label)}</text></g>')
+                f'font-size="11">{esc(label)}</text></g>')
     return (f'<g><circle cx="{X:.1f}" cy="{Y:.1f}" r="{r:.1f}" fill="{colour}" '
             f'stroke="{"#ff3030" if has_ball else "black"}" stroke-width="2"/>'
             f'<line x1="{X:.1f}" y1="{Y:.1f}" x2="{hx:.1f}" y2="{hy:.1f}" stroke="white" stroke-width="3"/>'
             f'<text x="{X:.1f}" y="{Y + 4:.1f}" fill="black" text-anchor="middle" font-size="11">'
-            f'{_esc(label)}</text></g>')
+            f'{esc(label)}</text></g>')
 
 
 def _title_lines(doc: dict[str, Any]) -> list[str]:
@@ -133,7 +146,7 @@ def _title_lines(doc: dict[str, Any]) -> list[str]:
 
 def trajectory_svg(doc: dict[str, Any]) -> str:
     """The field with the paths of the robots and the ball, as SVG text."""
-    c = _Canvas(doc["field"])
+    c = Canvas(doc["field"])
     c.field()
     frames = doc["frames"]
     robots = doc["robots"]
@@ -143,13 +156,13 @@ def trajectory_svg(doc: dict[str, Any]) -> str:
     if frames:
         for name in names:
             pts = [c.px(fr["robots"][name][0], fr["robots"][name][1]) for fr in frames if name in fr["robots"]]
-            c.add(_polyline(pts, TEAM_COLOURS.get(team[name], "#888888"), 2.5, 0.85))
-        c.add(_polyline([c.px(fr["ball"][0], fr["ball"][1]) for fr in frames], BALL_COLOUR, 2, 0.95))
+            c.add(polyline(pts, TEAM_COLOURS.get(team[name], "#888888"), 2.5, 0.85))
+        c.add(polyline([c.px(fr["ball"][0], fr["ball"][1]) for fr in frames], BALL_COLOUR, 2, 0.95))
         first, last = frames[0], frames[-1]
         for name in names:
             if name in first["robots"]:
                 x, y, th = first["robots"][name][:3]
-                c.add(_robot_body(c, x, y, th, radius[name], TEAM_COLOURS.get(team[name], "#888"), name, hollow=True))
+                c.add(robot_body(c, x, y, th, radius[name], TEAM_COLOURS.get(team[name], "#888"), name, hollow=True))
         # switch markers at the robot's position at that time
         times = [fr["t"] for fr in frames]
         for s in doc["switches"]:
@@ -161,12 +174,12 @@ def trajectory_svg(doc: dict[str, Any]) -> str:
             tip = (f"t={s['t']:.2f} s {s['robot']} {s['tactic']}: {s['from']} -> {s['to']} "
                    f"(when {s['why']}, p={s['probability']:.2f})")
             c.add(f'<circle cx="{X:.1f}" cy="{Y:.1f}" r="4" fill="white" stroke="black" stroke-width="1">'
-                  f'<title>{_esc(tip)}</title></circle>')
+                  f'<title>{esc(tip)}</title></circle>')
         for name in names:
             if name in last["robots"]:
                 x, y, th, *_rest = last["robots"][name]
                 short = name.replace("blue", "b").replace("yellow", "y")
-                c.add(_robot_body(c, x, y, th, radius[name], TEAM_COLOURS.get(team[name], "#888"), short,
+                c.add(robot_body(c, x, y, th, radius[name], TEAM_COLOURS.get(team[name], "#888"), short,
                                   has_ball=bool(last["robots"][name][6])))
         bx0, by0 = c.px(first["ball"][0], first["ball"][1])
         c.add(f'<circle cx="{bx0:.1f}" cy="{by0:.1f}" r="5" fill="none" stroke="{BALL_COLOUR}" stroke-width="2"/>')
@@ -177,7 +190,7 @@ def trajectory_svg(doc: dict[str, Any]) -> str:
     body = []
     y = c.h + 18
     for t in lines:
-        body.append(f'<text x="6" y="{y:.0f}" fill="black">{_esc(t)}</text>')
+        body.append(f'<text x="6" y="{y:.0f}" fill="black">{esc(t)}</text>')
         y += 17
     return c.svg(17 * len(lines) + 10, body, ' style="background:white"')
 
@@ -195,7 +208,7 @@ def _frame_at(times: list[float], t: float) -> int:
 
 def trajectory_html(doc: dict[str, Any]) -> str:
     """A self-contained HTML page animating the run over the field picture."""
-    c = _Canvas(doc["field"])
+    c = Canvas(doc["field"])
     c.field()
     frames = doc["frames"]
     robots = doc["robots"]
@@ -214,14 +227,14 @@ def trajectory_html(doc: dict[str, Any]) -> str:
     for r in robots:
         name = r["name"]
         pts = [c.px(fr["robots"][name][0], fr["robots"][name][1]) for fr in frames if name in fr["robots"]]
-        c.add(_polyline(pts, TEAM_COLOURS.get(r["team"], "#888888"), 2, 0.35))
+        c.add(polyline(pts, TEAM_COLOURS.get(r["team"], "#888888"), 2, 0.35))
     if frames:
-        c.add(_polyline([c.px(fr["ball"][0], fr["ball"][1]) for fr in frames], BALL_COLOUR, 1.5, 0.4, "4 3"))
+        c.add(polyline([c.px(fr["ball"][0], fr["ball"][1]) for fr in frames], BALL_COLOUR, 1.5, 0.4, "4 3"))
     c.add('<g id="bodies"></g>')
     svg = c.svg(0, None, ' id="field"')
     title = " - ".join(_title_lines(doc)[:1])
-    return _HTML.replace("%TITLE%", _esc(title)).replace("%SVG%", svg).replace(
-        "%INFO%", "<br>".join(_esc(t) for t in _title_lines(doc))).replace(
+    return _HTML.replace("%TITLE%", esc(title)).replace("%SVG%", svg).replace(
+        "%INFO%", "<br>".join(esc(t) for t in _title_lines(doc))).replace(
         "%DATA%", json.dumps(data, separators=(",", ":")).replace("</", "<\\/"))
 
 

@@ -23,6 +23,7 @@ from tactic_dsl import model as m
 
 from .rollout import DT, Rollout, rollout
 from .scene import OURS, THEIRS, SceneError, SceneRun
+from .sim_picture import field_doc
 from .team import DrivesAgent, PathAgent, TacticAgent
 from .world.types import RobotId, WorldState
 
@@ -184,10 +185,7 @@ def trajectory(res: SimResult, *, include_contacts: bool = True) -> dict[str, An
         "seconds": res.seconds,
         "duration": ro.duration,
         "stopped_at_goal": ro.stopped_at,
-        "field": {"length": f.length, "width": f.width, "goal_width": f.goal_width, "goal_depth": f.goal_depth,
-                  "defense_depth": f.defense_depth, "defense_width": f.defense_width,
-                  "center_radius": f.center_radius, "margin_touch": f.margin_touch, "margin_goal": f.margin_goal,
-                  "ball_radius": run.world.ball_spec.radius},
+        "field": field_doc(f, run.world.ball_spec.radius),
         "teams": {"ours": OURS, "theirs": THEIRS},
         "columns": {"ball": list(BALL_COLUMNS), "robot": list(ROBOT_COLUMNS), "action": list(ACTION_COLUMNS)},
         "robots": robots,

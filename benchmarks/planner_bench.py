@@ -20,6 +20,7 @@ Usage: python benchmarks/planner_bench.py [--seeds N] [--iterations N] [--quick]
 from __future__ import annotations
 
 import argparse
+import os
 import gc
 import platform
 import statistics
@@ -178,6 +179,29 @@ def memory(lib, name: str, nodes: int) -> tuple[float, int, float]:
     return used / n, n, time.perf_counter() - t0
 
 
+def _rss() -> int:
+    """Resident set size of this process in bytes (Linux /proc), 0 elsewhere."""
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError):
+        return 0
+
+
+def memory_rss(lib, name: str, nodes: int) -> tuple[float, int, float]:
+    """(bytes, nodes, seconds): resident memory a real tree of ``nodes`` nodes adds (no tracing)."""
+    _, problem = fresh(lib, name)
+    gc.collect()
+    before = _rss()
+    t0 = time.perf_counter()
+    res = BGTPlanner().solve(problem, Budget(iterations=10 * nodes, nodes=nodes), seed=0)
+    gc.collect()
+    used = _rss() - before
+    n = len(res.tree)
+    del res
+    return used, n, time.perf_counter() - t0
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20, help="seeds per scene and method (default 20)")
@@ -233,7 +257,11 @@ def main() -> None:
         per_node, got, el = memory(lib, "pass_vs_defenders", n)
         print(f"memory (tracemalloc, BK-BGT tree on pass_vs_defenders): {per_node / 1024:.2f} KiB per node "
               f"over {got} nodes ({el:.1f} s with tracing)")
-        print(f"  50,000-node tree: {per_node * 50000 / 2**20:.0f} MiB (EXTRAPOLATED linearly from {got} nodes)")
+        print(f"  50,000-node tree: {per_node * 50000 / 2**20:.0f} MiB (extrapolated linearly from {got} nodes)")
+        if not args.quick:
+            used, got, el = memory_rss(lib, "pass_vs_defenders", 50000)
+            print(f"  50,000-node tree measured: {used / 2**20:.0f} MiB of resident memory for {got} nodes "
+                  f"({used / max(got, 1) / 1024:.2f} KiB per node; built in {el:.1f} s)")
     except Exception as e:
         print(f"memory measurement failed: {type(e).__name__}: {e}")
 

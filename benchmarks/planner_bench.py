@@ -20,8 +20,8 @@ Usage: python benchmarks/planner_bench.py [--seeds N] [--iterations N] [--quick]
 from __future__ import annotations
 
 import argparse
-import os
 import gc
+import os
 import platform
 import statistics
 import sys

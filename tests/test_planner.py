@@ -98,3 +98,23 @@ def test_closed_loop_reaches_goal_in_the_built_in_world():
     assert out.reached
     assert out.replans >= 2  # it replanned while executing
     assert exec_side.reached(out.states[-1])
+
+
+@pytest.mark.parametrize("planner", [BGTPlanner(), RRTPlanner()], ids=["bgt", "rrt"])
+def test_a_deterministic_future_is_expanded_once_up_to_the_horizon(planner):
+    p = problem("deterministic")
+    res = planner.solve(p, Budget(iterations=5000), seed=0)
+    frames = round(3.0 / p.dt)
+    assert not res.solved
+    assert len(res.tree) == frames + 1  # one chain, root to horizon: no duplicated child anywhere
+    assert res.stats.iterations == frames  # and the search stopped by itself, well inside its budget
+    assert max(ws.t for ws in res.tree.ws) == pytest.approx(3.0)
+
+
+def test_nodes_that_drew_random_numbers_are_the_branch_points():
+    p = problem("reach")
+    res = BGTPlanner().solve(p, Budget(iterations=3000), seed=4)
+    tree = res.tree
+    branching = [i for i in range(len(tree)) if tree.children[i] > 1]
+    assert branching and all(tree.stochastic[i] for i in branching)
+    assert not any(tree.exhausted[i] and tree.children[i] > 1 for i in range(len(tree)))

@@ -61,7 +61,7 @@ class _Base(abc.ABC):
 
     @abc.abstractmethod
     def select(self, tree: Tree) -> int:
-        """The node to extend next."""
+        """The node to extend next, or -1 when no node is selectable."""
 
     def setup(self, tree: Tree) -> None:  # noqa: B027 - optional hook
         """Prepare per-solve data (e.g. a nearest-neighbour index)."""
@@ -83,6 +83,8 @@ class _Base(abc.ABC):
         it = 0
         while goal_node is None and not term.done(it, len(tree)):
             src = self.select(tree)
+            if src < 0:  # no node can give a new child: the tactics' whole tree of outcomes is explored
+                break
             # extend, then keep extending the node just made while the tactics are busy (forced continuation)
             while True:
                 ex = tree.expand(src)
@@ -92,7 +94,7 @@ class _Base(abc.ABC):
                 if ex.goal:
                     goal_node = ex.node
                     break
-                if tree.selectable(ex.node) or term.done(it, len(tree)):
+                if not tree.continues(ex.node) or term.done(it, len(tree)):
                     break
                 src = ex.node
             if progress is not None and (it & 63) == 0:
@@ -144,7 +146,7 @@ class BGTPlanner(_Base):
         if len(tree.free_internal):
             self.widen += 1
             return tree.free_internal.choice(tree.rng)
-        return 0
+        return -1
 
 
 class RRTPlanner(_Base):
@@ -162,7 +164,6 @@ class RRTPlanner(_Base):
         self._dim = 2 + 2 * len(self._ours)
         self._cap = 1024
         self._feat = np.zeros((self._cap, self._dim))
-        self._ok = np.zeros(self._cap, dtype=bool)
         self._w = np.array([self.ball_weight] * 2 + [1.0] * (self._dim - 2))
         f = p.world.field
         self._lo = np.array([-f.half_length, -f.half_width] * (1 + len(self._ours)))
@@ -176,24 +177,22 @@ class RRTPlanner(_Base):
             self._cap *= 2
             feat = np.zeros((self._cap, self._dim))
             feat[: len(self._feat)] = self._feat
-            ok = np.zeros(self._cap, dtype=bool)
-            ok[: len(self._ok)] = self._ok
-            self._feat, self._ok = feat, ok
+            self._feat = feat
         ws = tree.ws[j]
         row = [ws.ball.x, ws.ball.y]
         for rid in self._ours:
             r = ws.robots.get(rid)
             row += [r.x, r.y] if r is not None else [0.0, 0.0]
         self._feat[j] = row
-        self._ok[j] = tree.selectable(j)
 
     def select(self, tree: Tree) -> int:
-        n = len(tree)
+        free = tree.free_leaves.items + tree.free_internal.items
+        if not free:
+            return -1
+        idx = np.array(free)
         sample = tree.rng.uniform(self._lo, self._hi)
-        d = ((self._feat[:n] - sample) ** 2 * self._w).sum(axis=1)
-        d[~self._ok[:n]] = np.inf
-        j = int(np.argmin(d))
-        return j if math.isfinite(d[j]) else 0
+        d = ((self._feat[idx] - sample) ** 2 * self._w).sum(axis=1)
+        return int(idx[int(np.argmin(d))])
 
 
 PLANNERS: dict[str, Callable[[], _Base]] = {"bgt": BGTPlanner, "rrt": RRTPlanner}

@@ -130,6 +130,7 @@ class Problem:
     validity: Validity
     dt: float = DT
     max_continuation: int = 60  # frames a busy chain may run before the node may branch anyway
+    horizon: float | None = None  # longest plan considered, s of simulated time (None: no limit)
     registry: object = None
     name: str = ""
     extra: dict[str, object] = field(default_factory=dict)
@@ -153,7 +154,8 @@ class Problem:
 
     @staticmethod
     def from_scene(run: SceneRun, goal: m.Expr | None = None, goal_text: str | None = None,
-                   rules: Rules | None = None, dt: float = DT) -> Problem:
+                   rules: Rules | None = None, dt: float = DT, horizon: float | None = -1.0) -> Problem:
+        """The scene's planning problem; ``horizon`` defaults to the scene's duration (None: unlimited)."""
         g = goal if goal is not None else run.scene.goal
         if g is None:
             raise ValueError(f"scene `{run.scene.name}` has no goal: add `goal CONDITION` or pass --goal")
@@ -164,5 +166,7 @@ class Problem:
             if a.ours and "goal" in a.tactic.tactic.name.lower() and "keep" in a.tactic.tactic.name.lower():
                 keeper = a.robot
         validity = Validity(run.world.field, rules or Rules(), ours, keeper)
+        if horizon is not None and horizon < 0:
+            horizon = run.scene.duration
         return Problem(run.world, run.controller, g, text, run.me, validity, dt, registry=run.registry,
-                       name=run.scene.name)
+                       name=run.scene.name, horizon=horizon)

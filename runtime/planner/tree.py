@@ -16,6 +16,20 @@ from ..world.types import RobotAction, RobotId, WorldState
 from .problem import Problem
 
 
+class DrawWatch:
+    """The run's generator, noting whether anything drew from it (any attribute use counts as a draw)."""
+
+    __slots__ = ("rng", "used")
+
+    def __init__(self, rng: np.random.Generator):
+        self.rng = rng
+        self.used = False
+
+    def __getattr__(self, name: str) -> Any:
+        self.used = True
+        return getattr(self.rng, name)
+
+
 class IndexedSet:
     """A set of ints with O(1) add, remove and uniform random choice."""
 
@@ -54,7 +68,15 @@ class Expansion:
 
 
 class Tree:
-    """The search tree. ``expand(i)`` is the hot path: restore, tactics, step, checks, save."""
+    """The search tree. ``expand(i)`` is the hot path: restore, tactics, step, checks, save.
+
+    Where the tree may branch: the tactics are the only source of randomness (sampled skill arguments,
+    probabilistic clauses), so expanding a node again only gives a different child if the expansion drew
+    random numbers. A node whose first expansion drew is *stochastic* and stays selectable (widening
+    re-samples it); one that drew nothing is *exhausted* after its first child. Leaves are selectable where
+    a forced continuation stopped (the tactics are not busy, or the chain reached ``max_continuation``)
+    and before the horizon.
+    """
 
     def __init__(self, problem: Problem, rng: np.random.Generator, root_ctrl: tuple[Any, ...] | None = None):
         self.problem = problem
@@ -69,15 +91,18 @@ class Tree:
         self.ctrl: list[tuple[Any, ...]] = [ctrl]
         self.busy: list[bool] = [False]
         self.chain: list[int] = [0]
-        self.decisions: list[int] = [0]  # branch points (selectable nodes) above a node: its decision depth
+        self.decisions: list[int] = [0]  # stochastic nodes above a node: its decision depth
         self.children: list[int] = [0]
+        self.stochastic: list[bool] = [False]
+        self.exhausted: list[bool] = [False]
         self.action: list[dict[RobotId, RobotAction] | None] = [None]
         self.switches: list[tuple[Any, ...]] = [()]
         self.expansions = 0
         self.rejected = 0
         self.root_goal = problem.reached(ws)
-        # BK-BGT bookkeeping, counted in decisions (nodes where the tactics are not busy, so the tree may
-        # branch): decision depth summed over leaves; children summed over internal decision nodes.
+        # BK-BGT bookkeeping, counted in decisions: decision depth summed over leaves; children summed over
+        # internal stochastic nodes (a deterministic node has one child by construction and would pull the
+        # average branching factor to 1).
         self.leaf_depth_sum = 0
         self.n_leaves = 1
         self.n_internal = 0
@@ -86,12 +111,29 @@ class Tree:
         self.free_internal = IndexedSet()
         self.free_leaves.add(0)
         self.listeners: list[Any] = []
+        self._watch = DrawWatch(rng)
+        h = problem.horizon
+        self._t_end = ws.t + h - 0.5 * problem.dt if h is not None else float("inf")
 
     def __len__(self) -> int:
         return len(self.parent)
 
     def selectable(self, i: int) -> bool:
-        return not self.busy[i] or self.chain[i] >= self.problem.max_continuation
+        return i in self.free_leaves.pos or i in self.free_internal.pos
+
+    def continues(self, j: int) -> bool:
+        """Forced continuation: keep extending node j (its tactics are busy, its chain not at its cap)."""
+        return self.busy[j] and self.chain[j] < self.problem.max_continuation and not self.exhausted[j]
+
+    def _first_expansion(self, i: int, drew: bool) -> None:
+        """What expanding node i for the first time says about it: stochastic (may branch) or exhausted."""
+        if drew:
+            self.stochastic[i] = True
+            self.free_leaves.discard(i)
+            self.free_internal.add(i)
+        else:
+            self.exhausted[i] = True
+            self.free_leaves.discard(i)
 
     def expand(self, i: int) -> Expansion:
         """Apply the tactics' actions for one time step from node i; add the child if V holds."""
@@ -99,13 +141,18 @@ class Tree:
         world = p.world
         self.expansions += 1
         world.restore(self.snap[i])
-        actions, ctrl, busy, switches = p.controller.act(self.ws[i], self.ctrl[i], self.rng)
+        watch = self._watch
+        watch.rng, watch.used = self.rng, False
+        actions, ctrl, busy, switches = p.controller.act(self.ws[i], self.ctrl[i], watch)  # type: ignore[arg-type]
+        first = self.children[i] == 0 and not self.stochastic[i]
         contacts = world.step(actions, p.dt)
         ws = world.state()
         if not p.validity(ws, contacts):
             self.rejected += 1
+            if first:
+                self._first_expansion(i, watch.used)
             return Expansion(None, False, False)
-        j = self._add(i, ws, world.snapshot(), ctrl, busy, actions, tuple(switches))
+        j = self._add(i, ws, world.snapshot(), ctrl, busy, actions, tuple(switches), watch.used)
         return Expansion(j, p.reached(ws), busy)
 
     def graft(self, i: int, actions: dict[RobotId, RobotAction], ctrl: tuple[Any, ...], busy: bool) -> int | None:
@@ -117,38 +164,41 @@ class Tree:
         ws = world.state()
         if not p.validity(ws, contacts):
             return None
-        return self._add(i, ws, world.snapshot(), ctrl, busy, actions, ())
+        return self._add(i, ws, world.snapshot(), ctrl, busy, actions, (), True)
 
     def _add(self, i: int, ws: WorldState, snap: Any, ctrl: tuple[Any, ...], busy: bool,
-             actions: dict[RobotId, RobotAction], switches: tuple[Any, ...]) -> int:
+             actions: dict[RobotId, RobotAction], switches: tuple[Any, ...], drew: bool) -> int:
         j = len(self.parent)
-        sel_i = self.selectable(i)
+        if self.children[i] == 0:
+            self.n_leaves -= 1
+            self.leaf_depth_sum -= self.decisions[i]
+            if not self.stochastic[i]:
+                self._first_expansion(i, drew)
+            if self.stochastic[i]:
+                self.n_internal += 1
+        if self.stochastic[i]:
+            self.internal_children += 1
+        self.children[i] += 1
+        p = self.problem
+        chain = self.chain[i] % p.max_continuation + 1 if busy else 0
+        dd = self.decisions[i] + (1 if self.stochastic[i] else 0)
         self.parent.append(i)
         self.depth.append(self.depth[i] + 1)
         self.snap.append(snap)
         self.ws.append(ws)
         self.ctrl.append(ctrl)
         self.busy.append(busy)
-        # a busy chain runs max_continuation frames, then its node may branch, then a new chain starts
-        self.chain.append(self.chain[i] % self.problem.max_continuation + 1 if busy else 0)
+        self.chain.append(chain)
+        self.decisions.append(dd)
         self.children.append(0)
+        self.stochastic.append(False)
+        past_horizon = ws.t >= self._t_end
+        self.exhausted.append(past_horizon)  # past the horizon: a leaf for good
         self.action.append(actions)
         self.switches.append(switches)
-        dd = self.decisions[i] + (1 if sel_i else 0)
-        self.decisions.append(dd)
-        if self.children[i] == 0:
-            self.n_leaves -= 1
-            self.leaf_depth_sum -= self.decisions[i]
-            if sel_i:
-                self.n_internal += 1
-                self.free_leaves.discard(i)
-                self.free_internal.add(i)
-        if sel_i:
-            self.internal_children += 1
-        self.children[i] += 1
         self.n_leaves += 1
         self.leaf_depth_sum += dd
-        if self.selectable(j):
+        if not past_horizon and (not busy or chain >= p.max_continuation):
             self.free_leaves.add(j)
         for listener in self.listeners:
             listener(j)
@@ -168,6 +218,5 @@ class Tree:
 
     @property
     def avg_branching(self) -> float:
-        """Average branching factor over internal decision nodes (a busy chain node has one child by
-        construction and would pull the average to 1)."""
+        """Average branching factor over internal stochastic (decision) nodes."""
         return self.internal_children / self.n_internal if self.n_internal else 0.0

@@ -22,6 +22,8 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--time", type=float, default=None, metavar="S", help="wall-time budget in seconds")
     p.add_argument("--nodes", type=int, default=None, help="tree-size budget")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: the scene's seed)")
+    p.add_argument("--horizon", type=float, default=None, metavar="S",
+                   help="longest plan considered, simulated seconds (default: the scene's duration)")
     p.add_argument("--mu", type=float, default=5.0,
                    help="BK-BGT balance constant: widen when decision depth / branching exceeds it (default 5)")
     p.add_argument("--no-replay", action="store_true", help="skip the open-loop replay check")
@@ -99,6 +101,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         raise UsageError("--iterations must be at least 1")
     if args.time is not None and args.time <= 0:
         raise UsageError("--time must be positive")
+    if args.horizon is not None and args.horizon <= 0:
+        raise UsageError("--horizon must be positive")
     for out in (args.output, args.picture):
         if out and not Path(out).resolve().parent.exists():
             raise UsageError(f"output folder of `{out}` does not exist")
@@ -106,7 +110,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     goal, goal_text = goal_option(args.goal)
     try:
         run = build_scene(scene, lib)
-        problem = Problem.from_scene(run, goal, goal_text)
+        problem = Problem.from_scene(run, goal, goal_text,
+                                     horizon=args.horizon if args.horizon is not None else -1.0)
     except (SceneError, EvaluationError, ValueError) as e:
         raise UserFileError(str(e)) from None
     planner = BGTPlanner(args.mu) if args.planner == "bgt" else make_planner(args.planner)

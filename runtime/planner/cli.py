@@ -18,7 +18,7 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--scene", help="scene name in FILE, or a path to a .scene file (default: the only scene)")
     p.add_argument("--goal", help="goal condition, e.g. 'ball_in(opponent_goal)' (default: the scene's goal)")
     p.add_argument("--planner", choices=["bgt", "rrt"], default="bgt")
-    p.add_argument("--iterations", type=int, default=5000, help="expansion budget (default 5000)")
+    p.add_argument("--iterations", type=int, default=20000, help="expansion budget (default 20000)")
     p.add_argument("--time", type=float, default=None, metavar="S", help="wall-time budget in seconds")
     p.add_argument("--nodes", type=int, default=None, help="tree-size budget")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: the scene's seed)")

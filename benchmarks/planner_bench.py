@@ -42,7 +42,7 @@ from runtime.planner.tree import Tree  # noqa: E402
 from runtime.rollout import rollout  # noqa: E402
 from runtime.scene import SceneRun, build_scene  # noqa: E402
 from runtime.world.types import RobotAction  # noqa: E402
-from tactic_dsl import compile_paths  # noqa: E402
+from tactic_dsl import compile_condition, compile_paths  # noqa: E402
 
 SCENES = ("navigate", "score_vs_keeper", "pass_vs_defenders")
 METHODS = ("BK-BGT", "BK-RRT", "reactive")
@@ -163,7 +163,8 @@ def ceiling(lib, name: str, seconds: float, grow: int = 600) -> tuple[float, flo
 
 def memory(lib, name: str, nodes: int) -> tuple[float, int, float]:
     """(bytes per node, nodes, seconds): tracemalloc over a tree grown by BK-BGT to ``nodes`` nodes."""
-    _, problem = fresh(lib, name)
+    run = build_scene(lib.scenes[name], lib)
+    problem = Problem.from_scene(run, compile_condition("false"), "false", horizon=None)
     planner = BGTPlanner()
     gc.collect()
     tracemalloc.start()
@@ -189,8 +190,10 @@ def _rss() -> int:
 
 
 def memory_rss(lib, name: str, nodes: int) -> tuple[float, int, float]:
-    """(bytes, nodes, seconds): resident memory a real tree of ``nodes`` nodes adds (no tracing)."""
-    _, problem = fresh(lib, name)
+    """(bytes, nodes, seconds): resident memory a real tree of ``nodes`` nodes adds (no tracing); the goal
+    is unreachable and there is no horizon, so the tree really grows to ``nodes``."""
+    run = build_scene(lib.scenes[name], lib)
+    problem = Problem.from_scene(run, compile_condition("false"), "false", horizon=None)
     gc.collect()
     before = _rss()
     t0 = time.perf_counter()

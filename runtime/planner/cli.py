@@ -24,8 +24,9 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--seed", type=int, default=None, help="random seed (default: the scene's seed)")
     p.add_argument("--horizon", type=float, default=None, metavar="S",
                    help="longest plan considered, simulated seconds (default: the scene's duration)")
-    p.add_argument("--mu", type=float, default=5.0,
-                   help="BK-BGT balance constant: widen when decision depth / branching exceeds it (default 5)")
+    p.add_argument("--mu", type=float, default=100.0,
+                   help="BK-BGT balance constant: widen when decision depth / branching exceeds it (default 100, "
+                   "Zickler's value)")
     p.add_argument("--no-replay", action="store_true", help="skip the open-loop replay check")
     p.add_argument("-o", "--output", help="write the plan JSON here")
     p.add_argument("--picture", help="write an SVG picture of the tree and plan here")

@@ -124,7 +124,7 @@ class BGTPlanner(_Base):
 
     name = "bgt"
 
-    def __init__(self, mu: float = 5.0):
+    def __init__(self, mu: float = 100.0):
         if not mu > 0:
             raise ValueError("mu must be positive")
         self.mu = mu

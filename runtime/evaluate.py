@@ -54,6 +54,11 @@ def bind(e: m.Expr, params: dict[str, Any], registry: Registry) -> Fn:
     return fn
 
 
+def is_constant(e: m.Expr, params: dict[str, Any], registry: Registry) -> bool:
+    """Whether an expression has one value once the parameters are bound (no world quantity in it)."""
+    return _bind(e, params, registry)[1]
+
+
 def _bind(e: m.Expr, params: dict[str, Any], reg: Registry) -> tuple[Fn, bool]:
     if isinstance(e, m.Num):
         v = e.value

@@ -20,7 +20,7 @@ from tactic_dsl import model as m
 from tactic_dsl.registry import Registry
 
 from .context import Context
-from .evaluate import EvaluationError, Fn, bind, bind_sample, to_point
+from .evaluate import EvaluationError, Fn, bind, bind_sample, is_constant, to_point
 from .world.types import STOP_ACTION, RobotAction, RobotId
 
 
@@ -160,8 +160,8 @@ class BoundTactic:
         clauses = []
         for c in s.clauses:
             branches = [(bind(b.probability, params, reg), index[b.target]) for b in c.branches]
-            if all(_is_const(b.probability) or isinstance(b.probability, m.ParamRef) for b in c.branches):
-                probs = [f(None) for f, _ in branches]  # type: ignore[arg-type]
+            if all(is_constant(b.probability, params, reg) for b in c.branches):
+                probs = [float(f(None)) for f, _ in branches]  # type: ignore[arg-type]
                 if any(not (0.0 <= p <= 1.0) for p in probs) or abs(math.fsum(probs) - 1.0) > 1e-9:
                     raise EvaluationError(f"tactic `{self.tactic.name}`, state `{s.name}`: the probabilities "
                                           f"{', '.join(f'{p:g}' for p in probs)} of the clause at line {c.line} "

@@ -600,6 +600,7 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
             if v is not None:
                 fields["ball_velocity"] = v
     placements = []
+    spans: dict[tuple[bool, int], Span] = {}
     seen: set[tuple[bool, int]] = set()
     for r in s.robots:
         key = (r.opponent, r.id)
@@ -610,7 +611,9 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
         pl = _placement(file, r, sym, registry, diags)
         if pl is not None:
             placements.append(pl)
+            spans[(pl.opponent, pl.id)] = r.span
     fields["robots"] = placements
+    _check_room(fields, placements, spans, s, diags)
     if s.play is not None:
         ourrobots = [r for r in s.robots if not r.opponent]
         if any(r.behaviour is not None for r in ourrobots):
@@ -688,6 +691,41 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
     if len(diags.errors) > n:
         return None
     return m.Scene.model_validate(fields)
+
+
+ROBOT_RADIUS, BALL_RADIUS = 0.09, 0.0215
+
+
+def _check_room(fields: dict[str, object], placements: list[m.Placement], spans: dict[tuple[bool, int], Span],
+                s: ast.SceneDecl, diags: Diagnostics) -> None:
+    """The start must be physically possible: everything inside the field walls, no two bodies overlapping."""
+    from runtime.world.field import Field  # plain geometry, no simulator
+
+    fld = Field.division(fields.get("division", "B"))  # type: ignore[arg-type]
+    wx, wy = fld.wall_x, fld.wall_y
+    name = {False: "robot", True: "opponent"}
+    for p in placements:
+        if abs(p.x) > wx - ROBOT_RADIUS or abs(p.y) > wy - ROBOT_RADIUS:
+            diags.error("E040", f"{name[p.opponent]} {p.id} at ({p.x:g} m, {p.y:g} m) is outside the field walls",
+                        spans[(p.opponent, p.id)],
+                        f"the walls are at x = +-{wx:g} m and y = +-{wy:g} m (division {fields.get('division', 'B')})")
+    for k, a in enumerate(placements):
+        for b in placements[k + 1:]:
+            if math.hypot(a.x - b.x, a.y - b.y) < 2 * ROBOT_RADIUS:
+                diags.error("E040", f"{name[b.opponent]} {b.id} overlaps {name[a.opponent]} {a.id} at the start",
+                            spans[(b.opponent, b.id)], f"robots are {2 * ROBOT_RADIUS:g} m wide: place their "
+                            "centres at least that far apart")
+    ball = fields.get("ball", (0.0, 0.0))
+    assert isinstance(ball, tuple)
+    bx, by = ball
+    if abs(bx) > wx - BALL_RADIUS or abs(by) > wy - BALL_RADIUS:
+        diags.error("E040", f"the ball at ({bx:g} m, {by:g} m) is outside the field walls",
+                    s.ball[2] if s.ball else s.name_span, f"the walls are at x = +-{wx:g} m and y = +-{wy:g} m")
+    for p in placements if s.ball is not None else ():  # without `ball at` the ball is pushed aside
+        if math.hypot(p.x - bx, p.y - by) < ROBOT_RADIUS + BALL_RADIUS:
+            diags.error("E040", f"{name[p.opponent]} {p.id} overlaps the ball at the start",
+                        spans[(p.opponent, p.id)], f"put the robot at least {ROBOT_RADIUS + BALL_RADIUS:g} m from "
+                        "the ball's centre")
 
 
 def _velocity_pair(e: ast.Expr, registry: Registry, diags: Diagnostics) -> tuple[float, float] | None:

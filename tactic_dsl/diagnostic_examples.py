@@ -132,7 +132,8 @@ SECTIONS: dict[str, str | tuple[str, dict[str, str]]] = {
 "E032": "A tactic with more than one `start` line.",
 "E040": ("A scene that cannot be set up: an unknown division, an item given twice, a robot placed twice, no "
          "robot of ours, a play together with per-robot tactics, a play whose pinned robots are not placed or "
-         "that has more roles than robots, a placement that is not a constant.",
+         "that has more roles than robots, a placement that is not a constant, a robot or the ball outside the "
+         "field walls, two robots (or a robot and a placed ball) overlapping at the start.",
          {"example.tactic": """tactic t() {
   start a
   state a = GetBall() { when has_ball -> a }

@@ -6,6 +6,7 @@ Values: float (SI), bool, (x, y) tuple, RobotId, or a field Region.
 
 from __future__ import annotations
 
+import inspect
 import math
 import operator
 from collections.abc import Callable
@@ -103,6 +104,11 @@ def _bind(e: m.Expr, params: dict[str, Any], reg: Registry) -> tuple[Fn, bool]:
         parts = [_bind(o, params, reg) for o in e.operands]
         fs = tuple(f for f, _ in parts)
         const = all(c for _, c in parts)
+        if len(fs) == 2:
+            f0, f1 = fs
+            if e.op == "and":
+                return (lambda ctx: bool(f0(ctx) and f1(ctx))), const
+            return (lambda ctx: bool(f0(ctx) or f1(ctx))), const
         if e.op == "and":
             return (lambda ctx: all(f(ctx) for f in fs)), const
         return (lambda ctx: any(f(ctx) for f in fs)), const
@@ -136,28 +142,50 @@ def _bind_binary(e: m.Binary, params: dict[str, Any], reg: Registry) -> tuple[Fn
     return calc, cl and cr
 
 
+def _arg_getter(e: m.Expr, is_point: bool, params: dict[str, Any], reg: Registry) -> Fn:
+    f, const = _bind(e, params, reg)
+    if const:
+        v = f(None)  # type: ignore[arg-type]
+        if not is_point or type(v) is tuple:
+            return lambda ctx: v
+    if is_point:
+        return lambda ctx: to_point(ctx, f(ctx))
+    return f
+
+
+def _positional(impl: Callable[..., Any], names: list[str]) -> bool:
+    """Whether the implementation takes (ctx, *parameters in signature order), so it can be called positionally."""
+    try:
+        ps = list(inspect.signature(impl).parameters.values())[1:]
+    except (TypeError, ValueError):
+        return False
+    return [p.name for p in ps] == names and all(
+        p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) for p in ps)
+
+
 def _bind_call(e: m.Call, params: dict[str, Any], reg: Registry) -> Fn:
     sig = reg.functions.get(e.func)
     if sig is None or sig.impl is None:
         raise EvaluationError(f"function `{e.func}` has no implementation in the registry")
     impl = sig.impl
-    args: list[tuple[str, Fn, bool]] = []
-    for p in sig.params:
-        if p.name in e.args:
-            args.append((p.name, bind(e.args[p.name], params, reg), p.type == "point"))
-    if not args:
+    names = [p.name for p in sig.params if p.name in e.args]
+    getters = [_arg_getter(e.args[p.name], p.type == "point", params, reg) for p in sig.params if p.name in e.args]
+    if not getters:
         return impl  # type: ignore[no-any-return]
-    if len(args) == 1:
-        n0, f0, pt0 = args[0]
-        if pt0:
-            return lambda ctx: impl(ctx, **{n0: to_point(ctx, f0(ctx))})
-        return lambda ctx: impl(ctx, **{n0: f0(ctx)})
-
-    def call(ctx: Context) -> Any:
-        kw = {n: (to_point(ctx, f(ctx)) if pt else f(ctx)) for n, f, pt in args}
-        return impl(ctx, **kw)
-
-    return call
+    if _positional(impl, names):
+        if len(getters) == 1:
+            (g0,) = getters
+            return lambda ctx: impl(ctx, g0(ctx))
+        if len(getters) == 2:
+            g0, g1 = getters
+            return lambda ctx: impl(ctx, g0(ctx), g1(ctx))
+        if len(getters) == 3:
+            g0, g1, g2 = getters
+            return lambda ctx: impl(ctx, g0(ctx), g1(ctx), g2(ctx))
+        gs = tuple(getters)
+        return lambda ctx: impl(ctx, *[g(ctx) for g in gs])
+    pairs = tuple(zip(names, getters, strict=True))
+    return lambda ctx: impl(ctx, **{n: g(ctx) for n, g in pairs})
 
 
 Sampler = Callable[[Context, np.random.Generator], Any]

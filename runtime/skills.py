@@ -172,11 +172,43 @@ def orientation_control(ctx: Context, heading: float, wmax: float, pi: PI, dt: f
 
 def pose_control(ctx: Context, tx: float, ty: float, heading: float, vmax: float, wmax: float, pi: PI
                  ) -> tuple[float, float, float, PI]:
-    """Both PI controllers of Algorithm 2 at once; -> (vx, vy, w, PI')."""
+    """Both PI controllers of Algorithm 2 at once; -> (vx, vy, w, PI').
+
+    The same laws as ``position_control`` and ``orientation_control``, inlined: this runs for every robot
+    in every frame the planner simulates.
+    """
     t = ctx.world.t
-    dt = _dt(t, pi.t)
-    vx, vy, ix, iy = position_control(ctx, tx, ty, vmax, pi, dt)
-    w, ia = orientation_control(ctx, heading, wmax, pi, dt)
+    d_t = t - pi.t
+    dt = d_t if 0.0 < d_t <= 0.25 else DT
+    sp = ctx.spec if isinstance(ctx.spec, RobotSpec) else _DEFAULT_SPEC
+    r = ctx.world.robots[ctx.me]
+    # position
+    ex, ey = tx - r.x, ty - r.y
+    d = math.hypot(ex, ey)
+    top = vmax if vmax < sp.max_speed else sp.max_speed
+    v = min(top, math.sqrt(2.0 * BRAKE_FRACTION * sp.max_decel * d), KP_POS * d)
+    if d > 1e-9:
+        vx, vy = v * ex / d, v * ey / d
+    else:
+        vx = vy = 0.0
+    if d < I_POS_ZONE:
+        ix, iy = _clamp_norm(pi.ix + ex * dt, pi.iy + ey * dt, I_POS_MAX / KI_POS)
+    else:
+        ix = iy = 0.0
+    vx, vy = _clamp_norm(vx + KI_POS * ix, vy + KI_POS * iy, top)
+    # orientation
+    e = (heading - r.theta + math.pi) % (2.0 * math.pi) - math.pi
+    a = abs(e)
+    wtop = wmax if wmax < sp.max_angular_speed else sp.max_angular_speed
+    w = math.copysign(min(wtop, math.sqrt(2.0 * ANG_BRAKE_FRACTION * sp.max_angular_accel * a), KP_ANG * a), e)
+    if a < I_ANG_ZONE:
+        lim = I_ANG_MAX / KI_ANG
+        ia = pi.ia + e * dt
+        ia = -lim if ia < -lim else lim if ia > lim else ia
+    else:
+        ia = 0.0
+    w += KI_ANG * ia
+    w = -wtop if w < -wtop else wtop if w > wtop else w
     return vx, vy, w, PI(t, ix, iy, ia)
 
 

@@ -56,17 +56,16 @@ class Switch:
     probability: float
 
 
-_ArgGetter = tuple[str, str, Any, bool]  # (name, "value"|"sample"|"none", fn, is_point)
-
-
 @dataclass
 class _BoundState:
     name: str
     kind: str
     skill: SkillImpl | None
     skill_name: str
-    args: list[_ArgGetter]
-    samplers: list[tuple[int, Callable[[Context, np.random.Generator], Any]]]
+    fixed: dict[str, Any]  # arguments with one value for the whole run (constants, left-out optionals)
+    live: tuple[tuple[str, Fn, bool], ...]  # arguments over the world: (name, fn, is point), every tick
+    sampled: tuple[tuple[str, int, bool], ...]  # arguments drawn on entry: (name, sample index, is point)
+    samplers: list[Callable[[Context, np.random.Generator], Any]]
     clauses: list[tuple[Fn, list[tuple[Fn, int]], str]]
 
 
@@ -142,8 +141,10 @@ class BoundTactic:
                     cache: dict[str, SkillImpl]) -> _BoundState:
         reg = self.registry
         skill = None
-        args: list[_ArgGetter] = []
-        samplers: list[tuple[int, Callable[[Context, np.random.Generator], Any]]] = []
+        fixed: dict[str, Any] = {}
+        live: list[tuple[str, Fn, bool]] = []
+        sampled: list[tuple[str, int, bool]] = []
+        samplers: list[Callable[[Context, np.random.Generator], Any]] = []
         if s.call is not None:
             skill = _skill_instance(reg, s.call.skill, cache)
             sig = reg.skills[s.call.skill]
@@ -151,12 +152,16 @@ class BoundTactic:
                 a = s.call.args.get(p.name)
                 is_point = p.type == "point"
                 if a is None:
-                    args.append((p.name, "none", None, is_point))
+                    fixed[p.name] = None
                 elif isinstance(a, m.Value):
-                    args.append((p.name, "value", bind(a.expr, params, reg), is_point))
+                    fn = bind(a.expr, params, reg)
+                    if is_constant(a.expr, params, reg) and not (is_point and type(fn(None)) is not tuple):  # type: ignore[arg-type]
+                        fixed[p.name] = fn(None)  # type: ignore[arg-type]
+                    else:
+                        live.append((p.name, fn, is_point))
                 else:
-                    samplers.append((len(args), bind_sample(a, params, reg)))
-                    args.append((p.name, "sample", len(samplers) - 1, is_point))
+                    sampled.append((p.name, len(samplers), is_point))
+                    samplers.append(bind_sample(a, params, reg))
         clauses = []
         for c in s.clauses:
             branches = [(bind(b.probability, params, reg), index[b.target]) for b in c.branches]
@@ -167,7 +172,8 @@ class BoundTactic:
                                           f"{', '.join(f'{p:g}' for p in probs)} of the clause at line {c.line} "
                                           "must be in [0, 1] and sum to 1 with these arguments")
             clauses.append((bind(c.condition, params, reg), branches, c.text))
-        return _BoundState(s.name, s.kind, skill, s.call.skill if s.call else "", args, samplers, clauses)
+        return _BoundState(s.name, s.kind, skill, s.call.skill if s.call else "", fixed, tuple(live), tuple(sampled),
+                           samplers, clauses)
 
     # ---- the transition function g and the skill operator f
 
@@ -177,19 +183,20 @@ class BoundTactic:
     def _enter(self, idx: int, ctx: Context, rng: np.random.Generator) -> TacticState:
         st = self.states[idx]
         ctx.entered_at = ctx.world.t
-        samples = tuple(sampler(ctx, rng) for _, sampler in st.samplers)
+        samples = tuple(sampler(ctx, rng) for sampler in st.samplers)
         if st.skill is None:
             return TacticState(idx, ctx.world.t, samples, None, False)
         v = st.skill.enter(ctx, self._args(st, ctx, samples))
         return TacticState(idx, ctx.world.t, samples, v, True)
 
-    def _args(self, st: _BoundState, ctx: Context, samples: tuple[Any, ...]) -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for name, kind, fn, is_point in st.args:
-            if kind == "none":
-                out[name] = None
-                continue
-            v = fn(ctx) if kind == "value" else samples[fn]
+    @staticmethod
+    def _args(st: _BoundState, ctx: Context, samples: tuple[Any, ...]) -> dict[str, Any]:
+        out = st.fixed.copy()
+        for name, fn, is_point in st.live:
+            v = fn(ctx)
+            out[name] = to_point(ctx, v) if is_point else v
+        for name, k, is_point in st.sampled:
+            v = samples[k]
             out[name] = to_point(ctx, v) if is_point else v
         return out
 

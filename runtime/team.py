@@ -119,9 +119,11 @@ class Controller:
     def __post_init__(self) -> None:
         self.regions = self.field.regions
         self._ours = tuple(a.ours for a in self.agents)
-
         self._mirrored = tuple(bool(getattr(a, "mirrored", False)) for a in self.agents)
         self._any_mirrored = any(self._mirrored)
+        # one context per agent, reused every frame (skills keep nothing of it between ticks)
+        self._slots = tuple((a, a.robot, a.ours, mir, self._ctx(None, a.robot))  # type: ignore[arg-type]
+                            for a, mir in zip(self.agents, self._mirrored, strict=True))
 
     def _ctx(self, world: WorldState, robot: RobotId) -> Context:
         return Context(world, self.field, self.regions, robot, spec=self.specs.get(robot))
@@ -139,14 +141,16 @@ class Controller:
         busy_all = True
         switches: list[Switch] = []
         mirrored = mirror_world(world) if self._any_mirrored else world
-        for agent, st, ours, mir in zip(self.agents, states, self._ours, self._mirrored, strict=True):
-            if agent.robot not in world.robots:
+        robots = world.robots
+        for (agent, rid, ours, mir, ctx), st in zip(self._slots, states, strict=True):
+            if rid not in robots:
                 new.append(st)
                 continue
-            a, s, busy, sw = agent.tick(self._ctx(mirrored if mir else world, agent.robot), st, rng)
+            ctx.world = mirrored if mir else world
+            a, s, busy, sw = agent.tick(ctx, st, rng)
             if mir and a.frame == "field":
                 a = RobotAction(-a.vx, -a.vy, a.w, "field", a.kick_speed, a.chip, a.dribbler)
-            actions[agent.robot] = a
+            actions[rid] = a
             new.append(s)
             if ours and not busy:
                 busy_all = False

@@ -89,7 +89,8 @@ def main() -> None:
         for k, v in parts.items():
             print(f"  {k:8s} {v:6.1f} us")
         print(f"  loop     {loop:6.1f} us   (search loop: selection, forced continuation, budget checks)")
-        print(f"  outside physics (everything but restore, step, state(), snapshot): {100 * (1 - physics / total):.0f}%")
+        share = 100 * (1 - physics / total)
+        print(f"  outside physics (everything but restore, step, state(), snapshot): {share:.0f}%")
 
 
 if __name__ == "__main__":

@@ -443,7 +443,7 @@ class SimWorld:
         vals0 = vals = self._read()
         forces = self._forces
         active = []
-        cos, sin, sqrt = math.cos, math.sin, math.sqrt
+        sqrt = math.sqrt
         for k in range(n):
             a = acts[k] or STOP_ACTION
             c = consts[k]
@@ -473,48 +473,8 @@ class SimWorld:
             cmds[k] = (rf, tx, ty, cw, kick, a.chip, drib)
             if drib or kick or held[k]:
                 active.append(k)
-            if per_sub:
-                continue
-            # firmware velocity servo (see _servo), over the whole step
-            j = 6 + 6 * k
-            vx, vy, w = vals[j + 3], vals[j + 4], vals[j + 5]
-            if rf and (tx or ty):
-                ang = vals[j]
-                ca = cos(ang)
-                sa = sin(ang)
-                tx, ty = ca * tx - sa * ty, sa * tx + ca * ty
-            dvx = tx - vx
-            dvy = ty - vy
-            i3 = 3 + 3 * k
-            if dvx or dvy:
-                lim = (c.dmax if dvx * vx + dvy * vy < 0.0 else c.amax) * dt
-                dv2 = dvx * dvx + dvy * dvy
-                if dv2 > lim * lim:
-                    s = lim / sqrt(dv2)
-                    dvx *= s
-                    dvy *= s
-                q = c.mass / dt
-                fx = q * dvx
-                fy = q * dvy
-            else:
-                fx = fy = 0.0
-            dw = cw - w
-            if dw:
-                alim = c.alpha * dt
-                if dw > alim:
-                    dw = alim
-                elif dw < -alim:
-                    dw = -alim
-                tq = c.inertia * dw / dt
-            else:
-                tq = 0.0
-            if c.damped:
-                fx -= c.mass * c.ldamp * vx
-                fy -= c.mass * c.ldamp * vy
-                tq -= c.inertia * c.adamp * w
-            forces[i3] = fx
-            forces[i3 + 1] = fy
-            forces[i3 + 2] = tq
+        if not per_sub:
+            self._servo(vals, dt)  # firmware velocity servo, over the whole step
 
         bx, by, bvx, bvy = vals[1], vals[2], vals[3], vals[4]
         fast = max(sqrt(bvx * bvx + bvy * bvy), max_kick)

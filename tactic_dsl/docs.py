@@ -19,6 +19,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from . import units
+from .exprs import signature_text
 from .registry import FunctionSig, Param, Registry, SkillSig, default_registry
 from .types import TYPE_NAMES
 
@@ -58,16 +59,7 @@ def _param_rows(params: Iterable[Param]) -> list[str]:
 
 
 def _signature(name: str, params: Iterable[Param], returns: str | None = None) -> str:
-    parts = []
-    for p in params:
-        s = f"{p.name}: {p.type}"
-        if p.default is not None:
-            s += f" = {p.default}"
-        elif p.optional:
-            s += " (optional)"
-        parts.append(s)
-    text = f"{name}({', '.join(parts)})"
-    return f"{text} -> {returns}" if returns else text
+    return signature_text(name, params, returns)
 
 
 def _skill_section(s: SkillSig) -> list[str]:

@@ -7,6 +7,7 @@ One function per job: ``check_expr`` resolves names, checks types and dimensions
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 from . import model as m
@@ -269,7 +270,8 @@ def _is_zero(e: ast.Expr) -> bool:
     return isinstance(e, ast.Number) and e.value == 0.0
 
 
-def signature_text(name: str, params: tuple[Param, ...]) -> str:
+def signature_text(name: str, params: Iterable[Param], returns: str | None = None) -> str:
+    """``Kick(target: point = opponent_goal, ...)``, as hints and docs/skills.md show signatures."""
     parts = []
     for p in params:
         s = f"{p.name}: {p.type}"
@@ -278,7 +280,8 @@ def signature_text(name: str, params: tuple[Param, ...]) -> str:
         elif p.optional:
             s += " (optional)"
         parts.append(s)
-    return f"{name}({', '.join(parts)})"
+    text = f"{name}({', '.join(parts)})"
+    return f"{text} -> {returns}" if returns else text
 
 
 def default_expr(p: Param, registry: Registry) -> m.Expr:

@@ -115,3 +115,57 @@ def test_run_errors_in_files_exit_1(tmp_path, capsys):
     bad = tmp_path / "bad.tactic"
     bad.write_text("tactic t() { start nowhere }\nscene s { robot 0 at (0 m, 0 m) runs t() }\n")
     assert main(["run", str(bad), "--seconds", "0.2"]) == 1
+
+
+def test_run_closes_the_loop_over_vision_packets(capsys):
+    """Vision (SSL-Vision wrapper packets on a loopback port) -> world -> BK-BGT replanning -> grSim commands:
+    the attacker, seeing the ball ahead, is driven toward it."""
+    import time
+
+    from runtime.radio.proto import grSim_Packet_pb2
+    from runtime.radio.vision import encode_detection, encode_geometry
+    from runtime.world.field import Field
+    from runtime.world.types import RobotId
+
+    attacker = str(Path(__file__).resolve().parent.parent / "examples" / "attacker.scene")
+    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    probe.bind(("127.0.0.1", 0))
+    vision_port = probe.getsockname()[1]
+    probe.close()
+    radio = Listener()
+    stop = threading.Event()
+
+    def camera() -> None:  # a fake SSL-Vision: the scene's start, still, at 60 Hz
+        out = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        robots = [(RobotId("blue", 0), -0.5, -0.5, 0.0), (RobotId("blue", 1), 2.5, -1.5, 1.57),
+                  (RobotId("yellow", 0), 4.3, 0.0, 3.14), (RobotId("yellow", 1), 2.5, 2.0, 0.0)]
+        frame = 0
+        while not stop.is_set():
+            if frame % 30 == 0:
+                out.sendto(encode_geometry(Field.division("B")), ("127.0.0.1", vision_port))
+            out.sendto(encode_detection(time.time(), frame_number=frame, robots=robots, balls=[(1.0, 0.5)]),
+                       ("127.0.0.1", vision_port))
+            frame += 1
+            time.sleep(1 / 60)
+        out.close()
+
+    cam = threading.Thread(target=camera, daemon=True)
+    cam.start()
+    try:
+        code = main(["run", attacker, "--vision", f"udp://127.0.0.1:{vision_port}",
+                     "--radio", f"grsim://127.0.0.1:{radio.port}", "--seconds", "1.0"])
+    finally:
+        stop.set()
+        cam.join(2)
+        radio.close()
+    assert code == 0
+    moving = []
+    for data in radio.packets:
+        pkt = grSim_Packet_pb2.grSim_Packet()
+        pkt.ParseFromString(data)
+        for c in pkt.commands.robot_commands:
+            if c.id == 0 and not pkt.commands.isteamyellow:
+                moving.append(abs(c.veltangent) + abs(c.velnormal))
+    assert len(moving) > 20  # commands flowed at the loop's rate
+    assert max(moving) > 0.3  # and the planner drove the attacker (not only watchdog stops)
+    assert "Traceback" not in capsys.readouterr().err

@@ -708,7 +708,7 @@ class Wait:
         return RobotAction(vx, vy, w, "field"), HoldVars(v.home, pi), ctx.elapsed < float(args["duration"]) - 1e-9
 
 
-@skill("Block", params=[
+@skill("Block", finishes=False, params=[
     Param("threat", "point", default="ball", doc="what to block"),
     Param("guard", "point", default="own_goal", doc="what to protect"),
     Param("distance", "length", default="0.5 m", doc="distance from the guarded point along the line"),

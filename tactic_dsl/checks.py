@@ -344,11 +344,34 @@ def _check_state(file: str, source: str, st: ast.StateDecl, names: dict[str, Spa
     clauses = []
     cscope = Scope(registry, ptypes, allow_done=True, where="here")
     defaults = {p.name: fold(p.default) for p in params if p.default is not None}
+    never_done = sig is not None and not sig.finishes
     for c in st.clauses:
+        if never_done and c.condition is not None:
+            for d in _done_nodes(c.condition):
+                diags.warning("W104", f"`done` never holds here: `{sig.name}` never finishes"  # type: ignore[union-attr]
+                              , d.span, "use a condition on the world (like `has_ball`) or `after 2 s`")
         cl = _check_clause(c, cscope, names, defaults, source, diags)
         if cl is not None:
             clauses.append(cl)
     return m.State(name=st.name, call=call, clauses=clauses, line=st.span.line)
+
+
+def _done_nodes(e: ast.Expr) -> list[ast.DoneLit]:
+    """The `done` literals in a condition (iteratively: conditions can be deep)."""
+    out, stack = [], [e]
+    while stack:
+        n = stack.pop()
+        if isinstance(n, ast.DoneLit):
+            out.append(n)
+        elif isinstance(n, ast.Logic):
+            stack.extend(n.operands)
+        elif isinstance(n, ast.Unary | ast.Binary | ast.Compare):
+            stack.extend([n.operand] if isinstance(n, ast.Unary) else [n.left, n.right])
+        elif isinstance(n, ast.Call):
+            stack.extend(a.value for a in n.args)
+        elif isinstance(n, ast.PointLit):
+            stack.extend([n.x, n.y])
+    return out
 
 
 def _check_clause(c: ast.ClauseNode, scope: Scope, names: dict[str, Span],

@@ -150,6 +150,9 @@ scene s {
 "W102": ("A clause after an unconditional one (`otherwise`, `when true`, `after 0 s`) can never fire: the "
          "earlier clause always wins. Move the unconditional clause last."),
 "W103": "A terminal state ends the tactic; clauses written on it are ignored.",
+"W104": ("`done` holds when the state's skill reports its objective reached; some skills never do (`Block` "
+         "keeps blocking), so `done` in their state never holds and the clause never fires. Use a condition "
+         "on the world, or `after` a duration."),
 }
 EXTRA: dict[str, str] = {
 "E014": """tactic t() {
@@ -200,6 +203,12 @@ EXTRA: dict[str, str] = {
   success state b {
     when done -> a
   }
+}
+""",
+"W104": """tactic t() {
+  start guard
+  state guard = Block() { when done -> fetch }
+  state fetch = GetBall() { when has_ball -> guard }
 }
 """,
 }

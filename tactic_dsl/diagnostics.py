@@ -36,6 +36,7 @@ CODES: dict[str, str] = {
     "W101": "state with no way out",
     "W102": "clause after an unconditional clause never fires",
     "W103": "terminal state has outgoing clauses",
+    "W104": "`done` in the state of a skill that never finishes",
 }
 
 

@@ -65,6 +65,8 @@ def _signature(name: str, params: Iterable[Param], returns: str | None = None) -
 def _skill_section(s: SkillSig) -> list[str]:
     out = [f"### {s.name}", "", _cell(s.doc) or "(no description)", "", "```", _signature(s.name, s.params), "```",
            ""]
+    if not s.finishes:
+        out += ["Never finishes: `done` never holds in its states (the checker warns, W104).", ""]
     if s.params:
         out += _param_rows(s.params)
     else:

@@ -58,6 +58,7 @@ class SkillSig:
     params: tuple[Param, ...]
     doc: str
     impl: Any = None
+    finishes: bool = True  # False: the skill never reports its objective reached (`done` never holds)
 
     def param(self, name: str) -> Param | None:
         return next((p for p in self.params if p.name == name), None)
@@ -91,13 +92,14 @@ class Registry:
     functions: dict[str, FunctionSig] = field(default_factory=dict)
 
     def skill(self, name: str | None = None, *, params: Iterable[Param] = (),
-              doc: str = "") -> Callable[[T], T]:
-        """Class decorator: register a primitive skill with its signature."""
+              doc: str = "", finishes: bool = True) -> Callable[[T], T]:
+        """Class decorator: register a primitive skill with its signature. ``finishes=False``: the skill never
+        reports its objective reached, so the checker warns about `done` in its states."""
 
         def deco(impl: T) -> T:
             n = name if name else str(getattr(impl, "__name__", ""))
             _check_name(n, self.skills, "skill")
-            self.skills[n] = SkillSig(n, tuple(params), doc or _first_line(impl), impl)
+            self.skills[n] = SkillSig(n, tuple(params), doc or _first_line(impl), impl, finishes)
             return impl
 
         return deco

@@ -50,13 +50,14 @@ def opponent_nearest_ball(ctx: Context) -> RobotId:
     return ctx.nearest(ctx.opponents(), b.x, b.y) or ctx.me
 
 
-@function("robot", returns="robot", params=[Param("id", "number", doc="shirt number of our robot")],
+@function("robot", returns="robot", params=[Param("id", "number", doc="shirt number of our robot", whole=True)],
           doc="Our robot with the given shirt number.")
 def robot(ctx: Context, id: float) -> RobotId:
     return RobotId(ctx.me.team, int(id))
 
 
-@function("opponent", returns="robot", params=[Param("id", "number", doc="shirt number of the opponent")],
+@function("opponent", returns="robot", params=[Param("id", "number", doc="shirt number of the opponent",
+                                                     whole=True)],
           doc="The opponent robot with the given shirt number.")
 def opponent(ctx: Context, id: float) -> RobotId:
     return RobotId("yellow" if ctx.me.team == "blue" else "blue", int(id))

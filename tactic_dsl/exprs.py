@@ -183,6 +183,13 @@ def _check_call(e: ast.Call, scope: Scope, diags: Diagnostics) -> Typed | None:
         if not expect_type(p.vtype, t[0], a.value.span, f"argument `{p.name}` of `{e.func}`", diags):
             ok = False
             continue
+        if p.whole:
+            v = fold(t[1])
+            if isinstance(v, float) and v != int(v):
+                diags.error("E017", f"argument `{p.name}` of `{e.func}` must be a whole number, got {v:g}",
+                            a.value.span, f"write `{e.func}({int(v)})`")
+                ok = False
+                continue
         given[p.name] = t[1]
     for p in sig.params:
         if p.required and p.name not in given and ok:

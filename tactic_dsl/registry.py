@@ -37,6 +37,7 @@ class Param:
     doc: str = ""
     optional: bool = False
     sampled: bool = True  # may be given as `name ~ distribution(...)`
+    whole: bool = False  # a whole number (a shirt number): a constant with a fraction is an error
 
     def __post_init__(self) -> None:
         if self.type not in TYPE_NAMES:

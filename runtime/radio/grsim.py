@@ -14,8 +14,8 @@ from runtime.world.types import Team
 
 from .commands import RobotCommand
 from .proto import grSim_Packet_pb2, grSim_Robotstatus_pb2
-from .transport import Feedback, RobotFeedback, TransportStats
-from .udp import UdpAddress, drain, receiver_socket, sender_socket
+from .transport import Feedback, RobotFeedback
+from .udp import UdpAddress, UdpCommandSender, drain, receiver_socket
 
 GRSIM_DEFAULT_HOST = "127.0.0.1"
 GRSIM_DEFAULT_PORT = 20011
@@ -104,7 +104,7 @@ def decode_robots_status(data: bytes, team: Team | None) -> list[RobotFeedback]:
             for r in msg.robots_status]
 
 
-class GrSimTransport:
+class GrSimTransport(UdpCommandSender):
     """Sends ``grSim_Packet`` datagrams to grSim; optionally listens for its ``Robots_Status``.
 
     ``status_port``: grSim sends robot status to 30011 (blue) / 30012 (yellow) on the host it runs on;
@@ -112,51 +112,33 @@ class GrSimTransport:
     """
 
     name = "grsim"
+    what = "grSim"
 
     def __init__(self, host: str = GRSIM_DEFAULT_HOST, port: int = GRSIM_DEFAULT_PORT, *,
                  status_port: int | None = None, chip_angle_deg: float = DEFAULT_CHIP_ANGLE_DEG,
                  clock: Callable[[], float] = time.time, sock: socket.socket | None = None) -> None:
+        super().__init__(sock)
         self.host, self.port = host, port
-        self.stats = TransportStats()
         self.chip_angle_deg = chip_angle_deg
         self._clock = clock
-        self._sock: socket.socket | None = sock if sock is not None else sender_socket()
         self._status: socket.socket | None = None
         self._status_team: Team | None = None
         if status_port is not None:
             self._status = receiver_socket(UdpAddress("0.0.0.0", status_port))
-        self._icmp: list[str] = []
-
-    @property
-    def local_address(self) -> tuple[str, int]:
-        assert self._sock is not None
-        addr = self._sock.getsockname()
-        return (str(addr[0]), int(addr[1]))
 
     def send(self, commands: Sequence[RobotCommand], team: Team) -> None:
         if self._sock is None:
             return
         self._status_team = team
         data = encode_grsim_commands(commands, team, self._clock(), self.chip_angle_deg)
-        try:
-            self._sock.sendto(data, (self.host, self.port))
-        except OSError as e:
-            self.stats.send_errors += 1
-            self.stats.note_error(f"grSim send to {self.host}:{self.port} failed: {e}")
-            return
-        self.stats.frames += 1
-        self.stats.commands += len(commands)
-        self.stats.bytes += len(data)
+        self._send_datagram(data, self.host, self.port, len(commands))
 
     def poll_feedback(self) -> Feedback:
         fb = Feedback()
         if self._sock is not None:
             # grSim does not answer on the command socket; only ICMP errors show up here
             drain(self._sock, errors=self._icmp)
-        if self._icmp:
-            self.stats.send_errors += len(self._icmp)
-            self.stats.note_error(f"grSim at {self.host}:{self.port}: {self._icmp[-1]}")
-            self._icmp.clear()
+        self._note_icmp(f"{self.host}:{self.port}")
         if self._status is not None:
             for data in drain(self._status):
                 try:

@@ -19,8 +19,8 @@ from .proto import (
     ssl_simulation_robot_feedback_legacy_pb2,
     ssl_simulation_robot_feedback_pb2,
 )
-from .transport import Feedback, RobotFeedback, SimulatorFault, TransportStats
-from .udp import drain, sender_socket
+from .transport import Feedback, RobotFeedback, SimulatorFault
+from .udp import UdpCommandSender, drain
 
 SSLSIM_DEFAULT_HOST = "127.0.0.1"
 SSLSIM_CONTROL_PORT = 10300
@@ -121,7 +121,7 @@ def decode_robot_control_response(data: bytes, team: Team | None) -> Feedback:
     return fb
 
 
-class SslSimTransport:
+class SslSimTransport(UdpCommandSender):
     """Sends ``RobotControl`` to an SSL-protocol simulator and reads its ``RobotControlResponse``s.
 
     ``port=None`` picks the team's control port (blue 10301, yellow 10302) at the first send.
@@ -130,23 +130,16 @@ class SslSimTransport:
     """
 
     name = "sslsim"
+    what = "SSL simulator"
 
     def __init__(self, host: str = SSLSIM_DEFAULT_HOST, port: int | None = None, *,
                  chip_angle_deg: float = DEFAULT_CHIP_ANGLE_DEG, dribbler_rpm: float = DEFAULT_DRIBBLER_RPM,
                  sock: socket.socket | None = None) -> None:
+        super().__init__(sock)
         self.host, self.port = host, port
-        self.stats = TransportStats()
         self.chip_angle_deg = chip_angle_deg
         self.dribbler_rpm = dribbler_rpm
-        self._sock: socket.socket | None = sock if sock is not None else sender_socket()
         self._team: Team | None = None
-        self._icmp: list[str] = []
-
-    @property
-    def local_address(self) -> tuple[str, int]:
-        assert self._sock is not None
-        addr = self._sock.getsockname()
-        return (str(addr[0]), int(addr[1]))
 
     def send(self, commands: Sequence[RobotCommand], team: Team) -> None:
         if self._sock is None:
@@ -154,15 +147,7 @@ class SslSimTransport:
         self._team = team
         port = self.port if self.port is not None else SSLSIM_TEAM_PORTS[team]
         data = encode_robot_control(commands, self.chip_angle_deg, self.dribbler_rpm)
-        try:
-            self._sock.sendto(data, (self.host, port))
-        except OSError as e:
-            self.stats.send_errors += 1
-            self.stats.note_error(f"SSL simulator send to {self.host}:{port} failed: {e}")
-            return
-        self.stats.frames += 1
-        self.stats.commands += len(commands)
-        self.stats.bytes += len(data)
+        self._send_datagram(data, self.host, port, len(commands))
 
     def poll_feedback(self) -> Feedback:
         fb = Feedback()
@@ -177,10 +162,7 @@ class SslSimTransport:
             self.stats.feedback_packets += 1
             fb.robots.extend(got.robots)
             fb.errors.extend(got.errors)
-        if self._icmp:
-            self.stats.send_errors += len(self._icmp)
-            self.stats.note_error(f"SSL simulator at {self.host}: {self._icmp[-1]}")
-            self._icmp.clear()
+        self._note_icmp(self.host)
         if fb.errors:
             self.stats.sim_errors += len(fb.errors)
             e = fb.errors[-1]

@@ -116,3 +116,41 @@ def drain(sock: socket.socket, limit: int = 1000, errors: list[str] | None = Non
             continue
         out.append(data)
     return out
+
+
+class UdpCommandSender:
+    """What the grSim and SSL-simulation transports share: a bound non-blocking socket, sending one datagram
+    per frame with send errors counted (never raised), and the socket's ICMP errors collected."""
+
+    what = "UDP peer"
+
+    def __init__(self, sock: socket.socket | None) -> None:
+        from .transport import TransportStats
+
+        self.stats = TransportStats()
+        self._sock: socket.socket | None = sock if sock is not None else sender_socket()
+        self._icmp: list[str] = []
+
+    @property
+    def local_address(self) -> tuple[str, int]:
+        assert self._sock is not None
+        addr = self._sock.getsockname()
+        return (str(addr[0]), int(addr[1]))
+
+    def _send_datagram(self, data: bytes, host: str, port: int, n_commands: int) -> None:
+        assert self._sock is not None
+        try:
+            self._sock.sendto(data, (host, port))
+        except OSError as e:
+            self.stats.send_errors += 1
+            self.stats.note_error(f"{self.what} send to {host}:{port} failed: {e}")
+            return
+        self.stats.frames += 1
+        self.stats.commands += n_commands
+        self.stats.bytes += len(data)
+
+    def _note_icmp(self, where: str) -> None:
+        if self._icmp:
+            self.stats.send_errors += len(self._icmp)
+            self.stats.note_error(f"{self.what} at {where}: {self._icmp[-1]}")
+            self._icmp.clear()

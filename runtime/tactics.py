@@ -93,29 +93,11 @@ def bind_params(specs: list[m.ParamSpec], given: dict[str, m.Expr], outer: dict[
         if expr is None:
             raise EvaluationError(f"{what}: parameter `{p.name}` has no value")
         fn = bind(expr, outer, registry)
-        out[p.name] = _constant_or_closure(fn, expr)
+        out[p.name] = fn(None) if is_constant(expr, outer, registry) else fn  # type: ignore[arg-type]
     unknown = set(given) - {p.name for p in specs}
     if unknown:
         raise EvaluationError(f"{what}: unknown parameter(s) {', '.join(sorted(unknown))}")
     return out
-
-
-def _constant_or_closure(fn: Fn, expr: m.Expr) -> Any:
-    if _is_const(expr):
-        return fn(None)  # type: ignore[arg-type]
-    return fn
-
-
-def _is_const(e: m.Expr) -> bool:
-    if isinstance(e, m.Num | m.BoolConst):
-        return True
-    if isinstance(e, m.PointExpr):
-        return _is_const(e.x) and _is_const(e.y)
-    if isinstance(e, m.Unary):
-        return _is_const(e.operand)
-    if isinstance(e, m.Binary):
-        return _is_const(e.left) and _is_const(e.right)
-    return False
 
 
 class BoundTactic:

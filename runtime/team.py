@@ -118,7 +118,6 @@ class Controller:
 
     def __post_init__(self) -> None:
         self.regions = self.field.regions
-        self._ours = tuple(a.ours for a in self.agents)
         self._mirrored = tuple(bool(getattr(a, "mirrored", False)) for a in self.agents)
         self._any_mirrored = any(self._mirrored)
         # one context per agent, reused every frame (skills keep nothing of it between ticks)

@@ -118,3 +118,14 @@ def test_nodes_that_drew_random_numbers_are_the_branch_points():
     branching = [i for i in range(len(tree)) if tree.children[i] > 1]
     assert branching and all(tree.stochastic[i] for i in branching)
     assert not any(tree.exhausted[i] and tree.children[i] > 1 for i in range(len(tree)))
+
+
+def test_anytime_closed_loop_keeps_one_tree_and_reaches_the_goal():
+    from runtime.planner.closed_loop import AnytimeReplanner, run_closed_loop
+
+    plan_side, exec_side = problem("reach"), problem("reach")
+    rp = AnytimeReplanner(plan_side, BGTPlanner(), Budget(iterations=100), seed=5)
+    out = run_closed_loop(exec_side, rp, seconds=20.0, seed=5)
+    assert out.reached
+    assert rp.replans == 1  # the world followed the prediction: one tree, searched a little every frame
+    assert rp.frames == out.frames

@@ -130,6 +130,89 @@ class Replanner:
 
 
 @dataclass
+class AnytimeReplanner:
+    """A controller ``(WorldState) -> our robots' actions`` that keeps one tree across frames (Zickler's
+    cadence: execute while planning goes on): each frame it searches below the node it is executing for
+    ``budget`` (e.g. most of a frame), then takes one step along the path to the goal node or, before one is
+    found, to the node nearest the goal. When the world leaves the prediction by more than ``tolerance``
+    (an opponent chose otherwise, vision noise) or the tree reaches ``max_nodes``, it starts a new tree from
+    the observed state.
+    """
+
+    problem: Problem
+    planner: _Base
+    budget: Budget
+    seed: int = 0
+    tolerance: float = 0.03
+    max_nodes: int = 40000
+    replans: int = 0  # trees started
+    solved_replans: int = 0  # trees in which a goal node was found
+    frames: int = 0
+    planning_time: float = 0.0
+    _tree: Tree | None = None
+    _next: int | None = None
+    _ctrl: tuple[Any, ...] | None = None
+    _best: int = 0
+    _best_score: float = -math.inf
+    _solved: bool = False
+    _score: Any = None
+
+    def status(self) -> str:
+        n = len(self._tree) if self._tree is not None else 0
+        return f"trees {self.replans} ({self.solved_replans} reached the goal), tree {n} nodes, " \
+               f"planning {self.planning_time:.2f} s"
+
+    def _score_of(self, tree: Tree, j: int) -> float:
+        if self._score is None:
+            from tactic_dsl.registry import default_registry
+
+            from .heuristic import robustness
+
+            self._score = robustness(self.problem.goal, self.problem.registry or default_registry())  # type: ignore
+        return float(self._score(self.problem.context(tree.ws[j])))
+
+    def __call__(self, ws: WorldState) -> dict[RobotId, RobotAction]:
+        t0 = time.perf_counter()
+        p = self.problem
+        tree = self._tree
+        self.frames += 1
+        if (tree is None or self._next is None or len(tree) >= self.max_nodes
+                or _deviation(ws, tree.ws[self._next], p.ours) > self.tolerance):
+            p.world.set_state(ws)
+            tree = self._tree = Tree(p, np.random.default_rng(self.seed + self.replans), root_ctrl=self._ctrl)
+            self.replans += 1
+            cur = 0
+            self._best, self._best_score = 0, self._score_of(tree, 0)
+            self._solved = tree.root_goal
+        else:
+            cur = self._next
+            if not tree.descends(self._best, cur):
+                self._best, self._best_score = cur, self._score_of(tree, cur)
+        if not self._solved:
+            res = self.planner.solve(p, self.budget, self.seed + self.frames, tree=tree, root=cur,
+                                     score_from=len(tree))
+            if res.solved:
+                self._best, self._solved = res.best_node, True
+                self.solved_replans += 1
+            elif res.best_score > self._best_score:
+                self._best, self._best_score = res.best_node, res.best_score
+        path = tree.path(self._best)
+        path = path[path.index(cur):] if cur in path else [cur]
+        if len(path) < 2:  # nothing better than where we are yet: step along the tactics anyway
+            ex = tree.expand(cur)
+            if ex.node is None:
+                self._next = None
+                self.planning_time += time.perf_counter() - t0
+                return {rid: RobotAction() for rid in p.ours}
+            path = [cur, ex.node]
+        j = path[1]
+        self._next, self._ctrl = j, tree.ctrl[j]
+        self.planning_time += time.perf_counter() - t0
+        ours = set(p.ours)
+        return {rid: a for rid, a in (tree.action[j] or {}).items() if rid in ours}
+
+
+@dataclass
 class LoopOutcome:
     reached: bool
     t: float

@@ -68,8 +68,13 @@ class _Base(abc.ABC):
 
     def solve(self, problem: Problem, budget: Budget, seed: int,
               progress: Callable[[int, int], None] | None = None, tree: Tree | None = None,
-              clock: Callable[[], float] | None = None) -> Result:
-        """Grow a tree from the world's current state until a node is in X_obj or the budget ends."""
+              clock: Callable[[], float] | None = None, root: int = 0, score_from: int = 0) -> Result:
+        """Grow a tree from the world's current state until a node is in X_obj or the budget ends.
+
+        With an existing ``tree``, ``root`` restricts the search to the subtree below that node (the
+        branch being executed; nodes elsewhere are dropped as they come up) and the best node is looked
+        for among the nodes from index ``score_from`` on (and ``root``).
+        """
         rng = np.random.default_rng(seed)
         term = Termination(budget, clock) if clock is not None else Termination(budget)
         if tree is None:
@@ -79,10 +84,14 @@ class _Base(abc.ABC):
         self.setup(tree)
         stats = Stats()
         score_fn = robustness(problem.goal, problem.registry or default_registry())  # type: ignore[arg-type]
-        goal_node = 0 if tree.root_goal else None
+        root_goal = tree.root_goal if root == 0 else problem.reached(tree.ws[root])
+        goal_node = root if root_goal else None
         it = 0
         while goal_node is None and not term.done(it, len(tree)):
             src = self.select(tree)
+            while root and src >= 0 and not tree.descends(src, root):
+                tree.drop(src)
+                src = self.select(tree)
             if src < 0:  # no node can give a new child: the tactics' whole tree of outcomes is explored
                 break
             # extend, then keep extending the node just made while the tactics are busy (forced continuation)
@@ -102,10 +111,10 @@ class _Base(abc.ABC):
         if goal_node is not None:
             best, best_score = goal_node, max(0.0, score_fn(problem.context(tree.ws[goal_node])))
         else:  # the node nearest the goal by the heuristic (scored once, after the search)
-            best, best_score = 0, -math.inf
-            for j, ws in enumerate(tree.ws):
-                s = score_fn(problem.context(ws))
-                if s > best_score:
+            best, best_score = root, score_fn(problem.context(tree.ws[root]))
+            for j in range(max(score_from, root + 1), len(tree)):
+                s = score_fn(problem.context(tree.ws[j]))
+                if s > best_score and (root == 0 or tree.descends(j, root)):
                     best, best_score = j, s
         stats.iterations = it
         stats.nodes = len(tree)
@@ -159,6 +168,9 @@ class RRTPlanner(_Base):
         self.ball_weight = ball_weight
 
     def setup(self, tree: Tree) -> None:
+        if getattr(self, "_tree", None) is tree:  # solving again on the same tree: the index is up to date
+            return
+        self._tree = tree
         p = tree.problem
         self._ours = p.ours
         self._dim = 2 + 2 * len(self._ours)

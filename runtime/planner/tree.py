@@ -121,6 +121,19 @@ class Tree:
     def selectable(self, i: int) -> bool:
         return i in self.free_leaves.pos or i in self.free_internal.pos
 
+    def descends(self, n: int, root: int) -> bool:
+        """Whether node n is root or lies below it."""
+        depth, parent = self.depth, self.parent
+        d = depth[root]
+        while depth[n] > d:
+            n = parent[n]
+        return n == root
+
+    def drop(self, i: int) -> None:
+        """Never select node i again (it is off the branch being executed)."""
+        self.free_leaves.discard(i)
+        self.free_internal.discard(i)
+
     def continues(self, j: int) -> bool:
         """Forced continuation: keep extending node j (its tactics are busy, its chain not at its cap)."""
         return self.busy[j] and self.chain[j] < self.problem.max_continuation and not self.exhausted[j]

@@ -7,6 +7,7 @@ scene, with the opponents driven by the scene's own behaviours.
 from __future__ import annotations
 
 import argparse
+import gc
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -33,7 +34,8 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--referee", metavar="URL", help="game-controller referee, e.g. udp://224.5.23.1:10003")
     p.add_argument("--seconds", type=float, default=None,
                    help="run length (default: the scene's duration with --sim, until Ctrl-C with --vision)")
-    p.add_argument("--iterations", type=int, default=200, help="BK-BGT expansions per replan (default 200)")
+    p.add_argument("--iterations", type=int, default=200,
+                   help="BK-BGT expansions per frame, at most 60 %% of a frame in real time (default 200)")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: the scene's seed)")
     p.add_argument("--goal", help="goal condition (default: the scene's goal)")
     p.add_argument("--lockstep", action="store_true",
@@ -140,7 +142,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ..evaluate import EvaluationError
     from ..planner import Budget, Problem
     from ..planner.cli import goal_option, load_scene
-    from ..planner.closed_loop import Replanner
+    from ..planner.closed_loop import AnytimeReplanner
     from ..planner.planners import BGTPlanner
     from ..scene import OURS, SceneError, build_scene
     from . import open_referee, open_transport, open_vision_source, run_loop
@@ -186,8 +188,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             raise UserFileError(str(e)) from None
         if args.lockstep and not sim:
             raise UsageError("--lockstep needs the built-in world (--sim)")
-        per_replan = Budget(iterations=args.iterations, seconds=None if args.lockstep else 0.6 / 60)
-        replanner = Replanner(plan_problem, BGTPlanner(), per_replan, seed=seed)
+        per_frame = Budget(iterations=args.iterations, seconds=None if args.lockstep else 0.6 / 60)
+        replanner = AnytimeReplanner(plan_problem, BGTPlanner(), per_frame, seed=seed)
         controller = _TeamView(replanner, team, OURS)
         if sim:
             source = _SceneSimSource(exec_problem, team, OURS, seed, dt=plan_problem.dt)
@@ -203,12 +205,20 @@ def cmd_run(args: argparse.Namespace) -> int:
                 virtual[0] += max(0.0, d)
 
             timing = {"clock": lambda: virtual[0], "sleep": _sleep, "threaded": False}
+        # The search tree holds tens of thousands of small objects; full cyclic-GC passes over them would
+        # stall frames. It has no reference cycles worth collecting mid-run: collect young objects only.
+        gc_thresholds = gc.get_threshold()
+        gc.freeze()
+        gc.set_threshold(gc_thresholds[0], 1000, 1000)
         try:
             report = run_loop(source, controller, transport, team=team, referee=referee,
                               threaded=timing.pop("threaded", True), duration=seconds, robot_ids=robot_ids,
                               status=True if args.status else None, install_signal_handlers=True, **timing)
         except EvaluationError as e:
             raise UserFileError(f"scene `{scene.name}`: {e}") from None
+        finally:
+            gc.set_threshold(*gc_thresholds)
+            gc.unfreeze()
     finally:
         _close(transport, source, referee)
     print(f"{scene.name}: {report.summary()}", file=sys.stderr)

@@ -6,6 +6,7 @@ is a tuple of per-agent values (immutable), so planners store it in a node by re
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from dataclasses import field as dc_field
@@ -173,10 +174,25 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
+def _role_anchor(role: m.Role, play_params: dict[str, Any], world: WorldState, registry: Registry
+                 ) -> tuple[float, float]:
+    """Where a role's robot should come from: the first constant point among the role's arguments (a
+    receiver's spot), else the ball."""
+    from .evaluate import bind, is_constant
+
+    for expr in role.args.values():
+        if is_constant(expr, play_params, registry):
+            v = bind(expr, play_params, registry)(None)  # type: ignore[arg-type]
+            if type(v) is tuple:
+                return v  # type: ignore[no-any-return]
+    return (world.ball.x, world.ball.y)
+
+
 def assign_play(play: m.Play, args: dict[str, m.Expr], library: m.Library, robots: list[RobotId],
                 world: WorldState, registry: Registry) -> list[TacticAgent]:
-    """Put a play's tactics on robots: pinned roles by shirt number first, the rest by distance to the ball
-    (nearest robot takes the first unpinned role)."""
+    """Put a play's tactics on robots: pinned roles by shirt number first; the other roles by cost, the
+    assignment with the least total distance from the robots to their roles' anchors (a role's first
+    constant point argument, else the ball); on a tie the earlier roles get the nearer robots."""
     params = bind_params(play.params, args, {}, registry, f"play `{play.name}`")
     free = sorted(robots)
     chosen: dict[str, RobotId] = {}
@@ -188,14 +204,21 @@ def assign_play(play: m.Play, args: dict[str, m.Expr], library: m.Library, robot
                                       "not on the field")
             chosen[role.name] = rid
             free.remove(rid)
-    bx, by = world.ball.x, world.ball.y
-    for role in play.roles:
-        if role.robot is None:
-            if not free:
-                raise EvaluationError(f"play `{play.name}`: no robot left for role `{role.name}`")
-            rid = min(free, key=lambda r: (math.hypot(world.robots[r].x - bx, world.robots[r].y - by), r))
+    open_roles = [r for r in play.roles if r.robot is None]
+    if len(open_roles) > len(free):
+        raise EvaluationError(f"play `{play.name}`: no robot left for role `{open_roles[len(free)].name}`")
+    if open_roles:
+        anchors = [_role_anchor(r, params, world, registry) for r in open_roles]
+        best: tuple[tuple[float, tuple[float, ...]], tuple[RobotId, ...]] | None = None
+        for perm in itertools.permutations(free, len(open_roles)):  # plays have a handful of roles
+            dists = tuple(math.hypot(world.robots[rid].x - ax, world.robots[rid].y - ay)
+                          for rid, (ax, ay) in zip(perm, anchors, strict=True))
+            key = (round(sum(dists), 9), dists)  # least total; on a tie, earlier roles get nearer robots
+            if best is None or key < best[0]:
+                best = (key, perm)
+        assert best is not None
+        for role, rid in zip(open_roles, best[1], strict=True):
             chosen[role.name] = rid
-            free.remove(rid)
     agents = []
     for role in play.roles:
         tactic = library.tactics.get(role.tactic)

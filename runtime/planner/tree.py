@@ -112,6 +112,7 @@ class Tree:
         self.free_leaves.add(0)
         self.listeners: list[Any] = []
         self._watch = DrawWatch(rng)
+        self._ours = frozenset(problem.ours)
         h = problem.horizon
         self._t_end = ws.t + h - 0.5 * problem.dt if h is not None else float("inf")
 
@@ -165,7 +166,9 @@ class Tree:
             if first:
                 self._first_expansion(i, watch.used)
             return Expansion(None, False, False)
-        j = self._add(i, ws, world.snapshot(), ctrl, busy, actions, tuple(switches), watch.used)
+        ours = self._ours  # the edge keeps our robots' actions only: the plan is ours, opponents replay themselves
+        mine = {rid: a for rid, a in actions.items() if rid in ours} if len(actions) > len(ours) else actions
+        j = self._add(i, ws, world.snapshot(), ctrl, busy, mine, tuple(switches), watch.used)
         return Expansion(j, p.reached(ws), busy)
 
     def graft(self, i: int, actions: dict[RobotId, RobotAction], ctrl: tuple[Any, ...], busy: bool) -> int | None:

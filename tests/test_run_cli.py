@@ -169,3 +169,41 @@ def test_run_closes_the_loop_over_vision_packets(capsys):
     assert len(moving) > 20  # commands flowed at the loop's rate
     assert max(moving) > 0.3  # and the planner drove the attacker (not only watchdog stops)
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_run_obeys_a_referee_halt(capsys):
+    """A game-controller HALT on the referee port: every command `tactic run` sends is a full stop."""
+    import json
+    import time
+
+    from runtime.radio.referee import encode_referee
+
+    attacker = str(Path(__file__).resolve().parent.parent / "examples" / "attacker.scene")
+    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    probe.bind(("127.0.0.1", 0))
+    ref_port = probe.getsockname()[1]
+    probe.close()
+    stop = threading.Event()
+
+    def game_controller() -> None:
+        out = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        while not stop.is_set():
+            out.sendto(encode_referee("HALT"), ("127.0.0.1", ref_port))
+            time.sleep(0.02)
+        out.close()
+
+    gc_thread = threading.Thread(target=game_controller, daemon=True)
+    gc_thread.start()
+    time.sleep(0.1)
+    try:
+        code = main(["run", attacker, "--sim", "--seconds", "1.0", "--referee", f"udp://127.0.0.1:{ref_port}",
+                     "--radio", "jsonl:-"])
+    finally:
+        stop.set()
+        gc_thread.join(2)
+    assert code == 0
+    lines = [json.loads(line) for line in capsys.readouterr().out.splitlines() if line.startswith("{")]
+    assert len(lines) > 20
+    later = [c for frame in lines[5:] for c in frame["commands"]]  # after the first HALT packet arrived
+    assert later and all(c["forward"] == 0 and c["left"] == 0 and c["angular"] == 0 and c["kick_speed"] == 0
+                         and not c["dribbler"] for c in later)

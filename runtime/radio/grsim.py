@@ -8,13 +8,11 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from google.protobuf.message import DecodeError
-
 from runtime.world.types import Team
 
 from .commands import RobotCommand
 from .proto import grSim_Packet_pb2, grSim_Robotstatus_pb2
-from .transport import Feedback, RobotFeedback
+from .transport import Feedback, RobotFeedback, parse_complete
 from .udp import UdpAddress, UdpCommandSender, drain, receiver_socket
 
 GRSIM_DEFAULT_HOST = "127.0.0.1"
@@ -64,13 +62,9 @@ class GrSimFrame:
 
 def decode_grsim_packet(data: bytes) -> GrSimFrame:
     """Decode a ``grSim_Packet`` (raises ValueError if it is malformed or carries no commands)."""
-    pkt = grSim_Packet_pb2.grSim_Packet()
-    try:
-        pkt.ParseFromString(data)
-    except DecodeError as e:
-        raise ValueError(f"malformed grSim_Packet: {e}") from None
-    if not pkt.HasField("commands") or not pkt.IsInitialized():
-        raise ValueError("grSim_Packet without (complete) commands")
+    pkt = parse_complete(grSim_Packet_pb2.grSim_Packet(), data)
+    if not pkt.HasField("commands"):
+        raise ValueError("grSim_Packet without commands")
     out = []
     for rc in pkt.commands.robot_commands:
         chip = rc.kickspeedz > 0
@@ -92,13 +86,7 @@ def encode_robots_status(status: Sequence[RobotFeedback]) -> bytes:
 
 def decode_robots_status(data: bytes, team: Team | None) -> list[RobotFeedback]:
     """Decode grSim's ``Robots_Status`` (raises ValueError if malformed)."""
-    msg = grSim_Robotstatus_pb2.Robots_Status()
-    try:
-        msg.ParseFromString(data)
-    except DecodeError as e:
-        raise ValueError(f"malformed Robots_Status: {e}") from None
-    if not msg.IsInitialized():
-        raise ValueError("Robots_Status with missing required fields")
+    msg = parse_complete(grSim_Robotstatus_pb2.Robots_Status(), data)
     return [RobotFeedback(team=team, id=r.robot_id, infrared=r.infrared, flat_kick=r.flat_kick,
                           chip_kick=r.chip_kick)
             for r in msg.robots_status]

@@ -19,7 +19,7 @@ from .proto import (
     ssl_simulation_robot_feedback_legacy_pb2,
     ssl_simulation_robot_feedback_pb2,
 )
-from .transport import Feedback, RobotFeedback, SimulatorFault
+from .transport import Feedback, RobotFeedback, SimulatorFault, parse_complete
 from .udp import UdpCommandSender, drain
 
 SSLSIM_DEFAULT_HOST = "127.0.0.1"
@@ -55,13 +55,7 @@ def decode_robot_control(data: bytes) -> list[RobotCommand]:
 
     Only local-velocity moves are mapped back; robots with another move kind decode with zero velocity.
     """
-    msg = ssl_simulation_robot_control_pb2.RobotControl()
-    try:
-        msg.ParseFromString(data)
-    except DecodeError as e:
-        raise ValueError(f"malformed RobotControl: {e}") from None
-    if not msg.IsInitialized():
-        raise ValueError("RobotControl with missing required fields")
+    msg = parse_complete(ssl_simulation_robot_control_pb2.RobotControl(), data)
     out = []
     for rc in msg.robot_commands:
         fwd = left = ang = 0.0

@@ -13,11 +13,27 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import IO, Protocol, runtime_checkable
+from typing import IO, Protocol, TypeVar, runtime_checkable
+
+from google.protobuf.message import DecodeError, Message
 
 from runtime.world.types import Team
 
 from .commands import RobotCommand
+
+M = TypeVar("M", bound=Message)
+
+
+def parse_complete(msg: M, data: bytes) -> M:
+    """Parse a datagram into ``msg``; ValueError if it is malformed or misses required fields."""
+    name = msg.DESCRIPTOR.name
+    try:
+        msg.ParseFromString(data)
+    except DecodeError as e:
+        raise ValueError(f"malformed {name}: {e}") from None
+    if not msg.IsInitialized():
+        raise ValueError(f"{name} with missing required fields")
+    return msg
 
 
 @dataclass(frozen=True, slots=True)

@@ -129,6 +129,7 @@ def build_parser() -> argparse.ArgumentParser:
                                 "render, simulate and plan tactics.")
     p.add_argument("--plugin", action="append", default=[], metavar="MODULE",
                    help="import a Python module that registers extra skills or predicates (repeatable)")
+    p.add_argument("--root", metavar="DIR", help=ROOT_HELP)
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     c = sub.add_parser("check", help="check tactic files and folders",
@@ -149,7 +150,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     for register in _EXTRA_COMMANDS:
         register(sub)
+    for name, cmd in sub.choices.items():  # every command reads tactic files: each takes --root too
+        if name not in _NO_ROOT:
+            cmd.add_argument("--root", default=argparse.SUPPRESS, metavar="DIR", help=ROOT_HELP)
     return p
+
+
+ROOT_HELP = ("the project root: `use` reads only .tactic/.scene files inside it (default: the nearest folder above "
+             "the files named that holds pyproject.toml or .git, else the current folder)")
+_NO_ROOT = {"docs"}
 
 
 # Other modules add their sub-commands here (render, sim, plan, run) without this file importing them eagerly.
@@ -178,6 +187,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
+    root = getattr(args, "root", None)
+    if root is not None and not Path(root).is_dir():
+        print(f"tactic: error: --root `{root}` is not a folder", file=sys.stderr)
+        return EXIT_USAGE
+    from .loader import ROOT_OVERRIDE
+
+    token = ROOT_OVERRIDE.set(Path(root) if root is not None else None)
     try:
         for mod in args.plugin:
             try:
@@ -199,6 +215,8 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return EXIT_OK
+    finally:
+        ROOT_OVERRIDE.reset(token)
 
 
 if __name__ == "__main__":  # `python -m tactic_dsl.cli`: use the package's module, not this __main__ copy

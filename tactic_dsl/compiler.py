@@ -46,20 +46,24 @@ def compile_loaded(loaded: Loaded, diags: Diagnostics, registry: Registry) -> m.
     return m.Library(tactics=tactics, plays=plays, scenes=scenes, files=list(loaded.modules))
 
 
-def compile_paths(paths: Sequence[str | Path], registry: Registry | None = None) -> Result:
-    """Compile files and folders (every .tactic/.scene inside); never raises for bad input."""
+def compile_paths(paths: Sequence[str | Path], registry: Registry | None = None, root: str | Path | None = None
+                  ) -> Result:
+    """Compile files and folders (every .tactic/.scene inside); never raises for bad input. ``root``: the
+    folder `use` may read from (default: the nearest folder above each file holding pyproject.toml or .git)."""
     diags = Diagnostics()
-    files = collect_files([Path(p) for p in paths], diags)
-    loaded = load(files, diags)
+    root_path = Path(root) if root is not None else None
+    files = collect_files([Path(p) for p in paths], diags, root_path)
+    loaded = load(files, diags, root_path)
     library = compile_loaded(loaded, diags, registry or default_registry())
     return Result(library, diags, loaded.sources)
 
 
-def compile_file(path: str | Path, registry: Registry | None = None) -> m.Library:
+def compile_file(path: str | Path, registry: Registry | None = None, root: str | Path | None = None
+                 ) -> m.Library:
     """Compile one file (and what it uses); raise ``CompileError`` carrying every diagnostic on errors.
-    A directory is an error here (E002): ``compile_paths`` is the one that searches folders."""
+    A directory is an error here (E005): ``compile_paths`` is the one that searches folders."""
     diags = Diagnostics()
-    loaded = load([Path(path)], diags)
+    loaded = load([Path(path)], diags, Path(root) if root is not None else None)
     library = compile_loaded(loaded, diags, registry or default_registry())
     if diags.errors:
         raise CompileError(diags, loaded.sources)

@@ -40,10 +40,23 @@ SECTIONS: dict[str, str | tuple[str, dict[str, str]]] = {
   state a = Stop() { when done a }
 }
 """}),
-"E002": ("A file named on the command line or in a `use` cannot be read: it does not exist, is a directory, "
-         "cannot be opened, is larger than 8 MB, or is not UTF-8 text. A `use` is resolved relative to the "
-         "importing file, and `use` is not available in `compile_source` (there is no folder to resolve it in).",
+"E002": ("A file named on the command line or in a `use` cannot be read: it does not exist, cannot be opened, "
+         "is larger than 8 MiB (8,388,608 bytes; no more than that is ever read), or is not UTF-8 text. A `use` "
+         "is resolved relative to the importing file, and `use` is not available in `compile_source` (there is "
+         "no folder to resolve it in).",
          {"example.tactic": """use "commons.tactic"   # no such file next to this one
+"""}),
+"E004": ("A `use` that points outside the project root: an absolute path elsewhere, a `../` that climbs out, "
+         "or a symbolic link whose target is outside. The project root is the nearest folder at or above the "
+         "file named on the command line that holds `pyproject.toml` or `.git`, else the current folder; "
+         "`tactic --root DIR` (or `compile_paths(..., root=DIR)`) names it. The file is not opened, so nothing "
+         "of it is shown. A symbolic link found in a folder given to `tactic check` is held to the same rule.",
+         {"example.tactic": """use "../../elsewhere/common.tactic"
+"""}),
+"E005": ("A `use` (or a file named on the command line) that is not a tactic file: a directory, a device, a pipe "
+         "or socket, or a `use` of a name that does not end in `.tactic` or `.scene` (checked on the name and, "
+         "for a symbolic link, on its target). Nothing of it is read.",
+         {"example.tactic": """use "notes.txt"
 """}),
 "E003": ("Files that `use` each other in a circle. Move what both need into a third file that each uses.",
          {"example.tactic": """use "other.tactic"

@@ -16,8 +16,10 @@ Severity = Literal["error", "warning"]
 # Codes are stable identifiers for editors, CI filters and docs/diagnostics.md.
 CODES: dict[str, str] = {
     "E001": "syntax error",
-    "E002": "file cannot be read (missing, a directory, not UTF-8)",
+    "E002": "file cannot be read (missing, unreadable, too large, not UTF-8)",
     "E003": "import cycle",
+    "E004": "`use` outside the project root",
+    "E005": "not a tactic file (a directory, device, pipe or wrong extension)",
     "E010": "unknown name (skill, predicate, quantity, state, tactic, parameter)",
     "E011": "duplicate name",
     "E012": "unknown argument",

@@ -1,8 +1,17 @@
-"""Load stage: read files and follow `use` imports (relative paths only), reporting cycles and bad files."""
+"""Load stage: read files and follow `use` imports, reporting cycles and bad files.
+
+`use` is confined (docs/language.md, "Imports: use"): it reads only regular ``.tactic`` / ``.scene`` files
+inside the project root - the nearest folder at or above a file named on the command line that holds a
+project marker (``pyproject.toml``, ``.git``), else the current folder, or ``--root DIR``. Symbolic links are
+resolved and the target is held to the same rule; at most ``MAX_FILE_BYTES`` are ever read from any file, and
+a refused file is never opened, so no diagnostic can show its contents.
+"""
 
 from __future__ import annotations
 
 import os
+import stat
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -11,6 +20,11 @@ from .diagnostics import Diagnostics, Span
 from .parser import parse
 
 MAX_FILE_BYTES = 8 * 1024 * 1024
+EXTENSIONS = (".tactic", ".scene")
+PROJECT_MARKERS = ("pyproject.toml", ".git")
+
+# `tactic --root DIR ...` sets this for the whole command (the runtime's commands call compile_paths too).
+ROOT_OVERRIDE: ContextVar[Path | None] = ContextVar("tactic_root_override", default=None)
 
 
 @dataclass
@@ -29,26 +43,67 @@ def display(path: Path) -> str:
     return str(path) if rel.startswith("..") else rel
 
 
+def project_root(path: Path, override: Path | None = None) -> Path:
+    """The folder `use` may read from for files reached from ``path`` (resolved)."""
+    if override is None:
+        override = ROOT_OVERRIDE.get()
+    if override is not None:
+        return Path(os.path.realpath(override))
+    start = Path(os.path.realpath(path))
+    for folder in ([start] if start.is_dir() else []) + list(start.parents):
+        if any((folder / marker).exists() for marker in PROJECT_MARKERS):
+            return folder
+    return Path(os.path.realpath(os.getcwd()))
+
+
+def _inside(path: Path, root: Path) -> bool:
+    return path == root or root in path.parents
+
+
 def read_source(path: Path, shown: str, diags: Diagnostics, at: Span | None = None) -> str | None:
+    """The text of a regular file of at most MAX_FILE_BYTES, or None with an E002/E005 diagnostic.
+    Opens without blocking (a FIFO) and reads at most MAX_FILE_BYTES + 1 bytes (``/dev/zero``)."""
     span = at or Span.whole_file(shown)
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_BINARY", 0)
     try:
-        if path.is_dir():
-            diags.error("E002", f"`{shown}` is a directory, not a tactic file", span,
-                        "name a .tactic file, or pass the directory to `tactic check` to check every "
-                        "file in it")
-            return None
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            diags.error("E002", f"`{shown}` is too large ({size} bytes) to be a tactic file", span)
-            return None
-        data = path.read_bytes()
+        fd = os.open(path, flags)
     except FileNotFoundError:
         diags.error("E002", f"file `{shown}` does not exist", span,
-                    "check the path (relative to the importing file)")
+                    "check the path (relative to the importing file)" if at is not None else None)
+        return None
+    except IsADirectoryError:
+        _not_a_file(shown, "a directory", span, diags)
         return None
     except OSError as e:
         diags.error("E002", f"cannot read `{shown}`: {e.strerror or e}", span)
         return None
+    try:
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            _not_a_file(shown, "a directory", span, diags)
+            return None
+        if not stat.S_ISREG(st.st_mode):
+            _not_a_file(shown, "not a regular file (a device, pipe or socket)", span, diags)
+            return None
+        if st.st_size > MAX_FILE_BYTES:
+            _too_large(shown, span, diags)
+            return None
+        chunks, got = [], 0
+        while got <= MAX_FILE_BYTES:
+            chunk = os.read(fd, min(1 << 20, MAX_FILE_BYTES + 1 - got))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            got += len(chunk)
+        if got > MAX_FILE_BYTES:  # grew while being read, or a size the file system does not report
+            _too_large(shown, span, diags)
+            return None
+        data = b"".join(chunks)
+    except OSError as e:
+        diags.error("E002", f"cannot read `{shown}`: {e.strerror or e}", span)
+        return None
+    finally:
+        os.close(fd)
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
@@ -61,17 +116,51 @@ def read_source(path: Path, shown: str, diags: Diagnostics, at: Span | None = No
     return text.removeprefix("\ufeff")
 
 
-def load(paths: list[Path], diags: Diagnostics) -> Loaded:
-    """Parse the given files and, transitively, the files they `use`."""
+def _not_a_file(shown: str, what: str, span: Span, diags: Diagnostics) -> None:
+    diags.error("E005", f"`{shown}` is {what}, not a tactic file", span,
+                "name a .tactic or .scene file; to check every file of a folder, pass the folder to `tactic check`")
+
+
+def _too_large(shown: str, span: Span, diags: Diagnostics) -> None:
+    diags.error("E002", f"`{shown}` is larger than {MAX_FILE_BYTES} bytes, too large to be a tactic file", span,
+                "split it into files that `use` each other")
+
+
+def load(paths: list[Path], diags: Diagnostics, root: Path | None = None) -> Loaded:
+    """Parse the given files and, transitively, the files they `use` (confined to each file's project root)."""
     out = Loaded()
     for p in paths:
         shown = display(p)
         out.roots.append(shown)
-        _load(p.resolve(), shown, out, diags, stack=[], at=None)
+        _load(Path(os.path.realpath(p)), shown, out, diags, stack=[], at=None, root=project_root(p, root))
     return out
 
 
-def _load(real: Path, shown: str, out: Loaded, diags: Diagnostics, stack: list[str], at: Span | None) -> None:
+def resolve_use(importer: Path, written: str, root: Path) -> tuple[Path | None, str, str, str]:
+    """Where `use "written"` in the file ``importer`` points: (resolved path, "", "", "") when it may be read,
+    else (None, code, message, help), decided from the path alone: a refused file is never opened."""
+    given = Path(written)
+    if not written or written.strip() != written:
+        return None, "E005", f'`use "{written}"` does not name a file', "write the path of a .tactic or .scene file"
+    target = importer.parent / given
+    real = Path(os.path.realpath(target))
+    link = os.path.normpath(target) != str(real)
+    if not _inside(real, root):
+        via = " (through a symbolic link)" if link and _inside(Path(os.path.normpath(target)), root) else ""
+        return None, "E004", f'`use "{written}"` points outside the project root `{display(root)}`{via}', (
+            "`use` reads only files inside the project root (the nearest folder above the checked files that "
+            "holds pyproject.toml or .git): copy the file in, or pass `--root DIR`")
+    if given.suffix not in EXTENSIONS or real.suffix not in EXTENSIONS:
+        what = f"a `{real.suffix}` file" if real.suffix else "a file without an extension"
+        if given.suffix in EXTENSIONS and link:
+            what += " (through a symbolic link)"
+        return None, "E005", f'`use "{written}"` names {what}; `use` reads only .tactic and .scene files', (
+            "rename the file to end in .tactic or .scene")
+    return real, "", "", ""
+
+
+def _load(real: Path, shown: str, out: Loaded, diags: Diagnostics, stack: list[str], at: Span | None,
+          root: Path) -> None:
     if shown in out.sources or shown in out.modules:
         return
     text = read_source(real, shown, diags, at)
@@ -85,7 +174,10 @@ def _load(real: Path, shown: str, out: Loaded, diags: Diagnostics, stack: list[s
     out.imports[shown] = []
     stack = stack + [shown]
     for use in module.uses:
-        target = (real.parent / use.path).resolve()
+        target, code, problem, hint = resolve_use(real, use.path, root)
+        if target is None:
+            diags.error(code, problem, use.span, hint)
+            continue
         tshown = display(target)
         if tshown in stack:
             cycle = " -> ".join(stack[stack.index(tshown):] + [tshown])
@@ -93,16 +185,25 @@ def _load(real: Path, shown: str, out: Loaded, diags: Diagnostics, stack: list[s
                         "move the shared declarations into a third file that both use")
             continue
         out.imports[shown].append(tshown)
-        _load(target, tshown, out, diags, stack, use.span)
+        _load(target, tshown, out, diags, stack, use.span, root)
 
 
-def collect_files(paths: list[Path], diags: Diagnostics) -> list[Path]:
-    """Expand directories into their .tactic and .scene files (sorted), keep files as they are."""
+def collect_files(paths: list[Path], diags: Diagnostics, root: Path | None = None) -> list[Path]:
+    """Expand directories into their .tactic and .scene files (sorted), keep files as they are. A file found in
+    a folder that is a symbolic link to somewhere outside both the folder and the project root is refused
+    (E004), like a `use` of it."""
     files: list[Path] = []
     for p in paths:
         if p.is_dir():
-            found = sorted(q for q in p.rglob("*") if q.suffix in (".tactic", ".scene") and q.is_file())
-            files.extend(found)
+            allowed = (Path(os.path.realpath(p)), project_root(p, root))
+            for q in sorted(q for q in p.rglob("*") if q.suffix in EXTENSIONS):
+                real = Path(os.path.realpath(q))
+                if not any(_inside(real, a) for a in allowed) or real.suffix not in EXTENSIONS:
+                    diags.error("E004", f"`{display(q)}` is a symbolic link to a file outside the folder and the "
+                                "project root; it is not read", Span.whole_file(display(q)),
+                                "copy the file into the project, or pass `--root DIR`")
+                elif q.is_file():
+                    files.append(q)
         else:
             files.append(p)
     return files

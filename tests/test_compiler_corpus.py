@@ -145,14 +145,14 @@ def test_unreadable_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Non
     locked = tmp_path / "locked.tactic"
     locked.write_text("tactic t() { start a state a = Stop() { when done -> a } }\n")
     (tmp_path / "main.tactic").write_text('use "locked.tactic"\n')
-    real = Path.read_bytes
+    real = os.open
 
-    def read_bytes(self: Path) -> bytes:
-        if self.name == "locked.tactic":
+    def os_open(path: str | os.PathLike[str], flags: int, *args: int) -> int:
+        if Path(path).name == "locked.tactic":
             raise PermissionError(13, "Permission denied")
-        return real(self)
+        return real(path, flags, *args)
 
-    monkeypatch.setattr(Path, "read_bytes", read_bytes)
+    monkeypatch.setattr(os, "open", os_open)
     monkeypatch.chdir(tmp_path)
     res = compile_paths(["main.tactic"])
     assert [(d.code, d.span.file, d.span.line, d.span.column) for d in res.diagnostics] == [
@@ -179,7 +179,7 @@ def test_a_directory_given_as_a_file(tmp_path: Path) -> None:
     (tmp_path / "d.tactic").mkdir()
     with pytest.raises(CompileError) as e:
         compile_file(tmp_path / "d.tactic" / ".." / "d.tactic")
-    assert [d.code for d in e.value.diagnostics] == ["E002"]
+    assert [d.code for d in e.value.diagnostics] == ["E005"]
 
 
 def test_nesting_too_deep_is_a_diagnostic() -> None:

@@ -138,7 +138,8 @@ def test_extreme_inputs(name: str, tmp_path: Path) -> None:
     check_file(tmp_path, text.encode("utf-8", "surrogatepass"))
 
 
-def test_a_directory_and_a_missing_path(tmp_path: Path) -> None:
+def test_a_directory_and_a_missing_path(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)  # the project root (no pyproject.toml or .git above tmp_path)
     (tmp_path / "dir.tactic").mkdir()
     res = compile_paths([tmp_path / "dir.tactic"])
     assert res.ok  # a folder is searched: this one holds no files
@@ -146,4 +147,4 @@ def test_a_directory_and_a_missing_path(tmp_path: Path) -> None:
     assert [d.code for d in res.diagnostics] == ["E002"]
     (tmp_path / "u.tactic").write_text('use "dir.tactic"\nuse "http://example.com/x.tactic"\n')
     res = compile_paths([tmp_path / "u.tactic"])  # a URL is only ever a (missing) relative path
-    assert [(d.code, d.span.line) for d in res.diagnostics.sorted()] == [("E002", 1), ("E002", 2)]
+    assert [(d.code, d.span.line) for d in res.diagnostics.sorted()] == [("E005", 1), ("E002", 2)]

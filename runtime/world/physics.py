@@ -411,6 +411,18 @@ class SimWorld:
         for p in ptrs:
             lib.cpSpaceAddShape(sp, p)
 
+    def bare_step(self, dt: float) -> None:
+        """The floor of a step, for benchmarks: the canonical reset, the force buffer as it stands and
+        ``substeps`` Chipmunk steps; no servo, ball model, dribbler, kicker, contacts or time."""
+        self._canonical_reset()
+        sp, farr, fdata = self._sp, self._force_arr, self._force_data
+        h = dt / self.substeps
+        for _ in range(self.substeps):
+            farr.num = 0
+            lib.cpSpaceEachBody(sp, _SET, fdata)
+            lib.cpSpaceStep(sp, h)
+        self._state_cache = None
+
     def step(
         self, actions: Mapping[RobotId, RobotAction] | Sequence[RobotAction | None], dt: float
     ) -> list[Contact]:

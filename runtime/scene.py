@@ -18,9 +18,10 @@ from .context import Context
 from .evaluate import EvaluationError, Fn, bind
 from .tactics import BoundTactic
 from .team import Agent, Controller, DrivesAgent, PathAgent, TacticAgent, assign_play
+from .world.delay import make_world
 from .world.field import Field
 from .world.physics import SimWorld
-from .world.spec import RobotSpec, SpecError
+from .world.spec import RobotSpec, SpecError, SpecFileError, WorldSpec, load_spec_file
 from .world.types import BallState, RobotId, RobotState, Team, WorldState
 
 OURS: Team = "blue"
@@ -40,6 +41,7 @@ class SceneRun:
     controller: Controller
     me: RobotId  # `self` in the scene's conditions
     registry: Registry
+    world_spec: WorldSpec | None = None  # the spec file in force (scene's `spec "FILE"` or --spec), if any
 
     def condition(self, expr: m.Expr) -> Fn:
         """A scene condition as ``fn(ctx) -> bool``; build the context with ``context(world_state)``."""
@@ -53,11 +55,23 @@ class SceneRun:
 
 
 def build_scene(scene: m.Scene, library: m.Library, registry: Registry | None = None,
-                field: Field | None = None) -> SceneRun:
+                field: Field | None = None, world_spec: WorldSpec | None = None,
+                command_delay: bool = True) -> SceneRun:
+    """The scene's world and controller. ``world_spec`` (e.g. ``--spec FILE``) replaces the scene's own
+    ``spec "FILE"``; the file's robot values apply to every robot, the scene's ``spec name = value`` lines on
+    top to ours. ``command_delay=False`` drops the robots' command delay (a planner that predicts it away)."""
     reg = registry or default_registry()
     fld = field or Field.division(scene.division)
+    if world_spec is None and scene.spec_file:
+        try:
+            world_spec = load_spec_file(scene.spec_file)
+        except SpecFileError as e:
+            raise SceneError(f"scene `{scene.name}` ({scene.file}:{scene.line}): {e}") from None
+    base = world_spec.robot if world_spec is not None else RobotSpec()
+    if not command_delay and base.command_delay:
+        base = base.model_copy(update={"command_delay": 0.0})
     try:
-        spec = RobotSpec.build(**scene.spec) if scene.spec else RobotSpec()
+        spec = RobotSpec.build(**(base.model_dump() | scene.spec)) if scene.spec else base
     except SpecError as e:
         raise SceneError(f"scene `{scene.name}` ({scene.file}:{scene.line}): robot spec: {e}") from None
     robots: dict[RobotId, RobotState] = {}
@@ -69,8 +83,9 @@ def build_scene(scene: m.Scene, library: m.Library, registry: Registry | None = 
         raise SceneError(f"scene `{scene.name}` places none of our robots")
     specs = {rid: spec for rid in ours}
     try:
-        world = SimWorld(fld, robots, BallState(scene.ball[0], scene.ball[1], *scene.ball_velocity),
-                         robot_specs=specs)
+        world = make_world(fld, robots, BallState(scene.ball[0], scene.ball[1], *scene.ball_velocity),
+                           robot_spec=base, robot_specs=specs,
+                           ball_spec=world_spec.ball if world_spec is not None else None)
     except (ValueError, SpecError) as e:
         raise SceneError(f"scene `{scene.name}` ({scene.file}:{scene.line}): {e}") from None
     ws = world.state()
@@ -97,4 +112,4 @@ def build_scene(scene: m.Scene, library: m.Library, registry: Registry | None = 
     except EvaluationError as e:
         raise SceneError(f"scene `{scene.name}` ({scene.file}:{scene.line}): {e}") from None
     controller = Controller(fld, agents, specs=dict(world.robot_specs))
-    return SceneRun(scene, world, controller, ours[0], reg)
+    return SceneRun(scene, world, controller, ours[0], reg, world_spec)

@@ -702,6 +702,8 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
                 diags.error("E017", f"`{a.name}` must be positive", a.value.span)
             spec[a.name] = sv
     fields["spec"] = spec
+    if s.spec_file is not None:
+        fields["spec_file"] = _spec_file(file, *s.spec_file, diags)
     expects = []
     for e in s.expects:
         ex = _expectation(e, cond_scope, registry, source, diags)
@@ -714,6 +716,24 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
     if len(diags.errors) > n:
         return None
     return m.Scene.model_validate(fields)
+
+
+def _spec_file(file: str, name: str, span: Span, diags: Diagnostics) -> str | None:
+    """`spec "FILE"`: the path (from the scene file's folder), checked by loading it (E040 if unusable)."""
+    import os
+
+    from runtime.world.spec import SpecFileError, load_spec_file
+
+    path = os.path.normpath(os.path.join(os.path.dirname(file), name))
+    try:
+        load_spec_file(path)
+    except SpecFileError as e:
+        first = e.problems[0]
+        more = f" (and {len(e.problems) - 1} more)" if len(e.problems) > 1 else ""
+        diags.error("E040", f"spec file `{name}` cannot be used: {e.path}:{first[0]}:{first[1]}: {first[2]}{more}",
+                    span, first[3] or "spec files are described in docs/calibration.md")
+        return None
+    return path
 
 
 ROBOT_RADIUS, BALL_RADIUS = 0.09, 0.0215

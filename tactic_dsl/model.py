@@ -233,6 +233,7 @@ class Scene(_M):
     goal: Expr | None = None
     goal_text: str | None = None
     spec: dict[str, float] = {}
+    spec_file: str | None = None  # path of a spec file (docs/calibration.md), resolved from the scene's folder
     expects: list[Expectation] = []
     file: str = ""
     line: int = 0

@@ -379,6 +379,9 @@ class _Builder(Transformer):
     def spec(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
         return ("spec", c[0] or [], self._s(meta))
 
+    def spec_file(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
+        return ("spec_file", (str(c[0])[1:-1], self._t(c[0])), self._s(meta))
+
     def expect(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
         node: ast.ExpectNode = c[0]
         node.span = self._s(meta)

@@ -267,6 +267,7 @@ class SceneDecl:
     duration: Expr | None = None
     goal: Expr | None = None
     spec: list[Arg] = field(default_factory=list)
+    spec_file: tuple[str, Span] | None = None  # `spec "field.spec"`
     expects: list[ExpectNode] = field(default_factory=list)
     span: Span | None = None
     repeated: list[tuple[str, Span]] = field(default_factory=list)  # items given twice

@@ -476,6 +476,7 @@ class SimWorld:
                 kick = c.max_chip if a.chip else c.max_kick
                 if a.kick_speed < kick:
                     kick = a.kick_speed
+                kick *= c.kick_gain  # calibrated: the ball speed the kicker really gives
                 if kick > max_kick:
                     max_kick = kick
             rf = a.frame == "robot"
@@ -980,7 +981,7 @@ class _RobotConsts:
     __slots__ = (
         "mass", "inertia", "amax", "dmax", "alpha", "vmax", "vmax2", "wmax", "ldamp", "adamp", "damped",
         "max_kick", "max_chip", "chip_cos", "chip_sin", "recharge", "box_x0", "box_x1", "box_y", "rel_x1",
-        "rel_y", "reach", "reach2", "hold_x", "hold_kp", "hold_amax", "hold_amax2",
+        "rel_y", "reach", "reach2", "hold_x", "hold_kp", "hold_amax", "hold_amax2", "kick_gain",
     )
 
     def __init__(self, sp: RobotSpec, inertia: float, bs: BallSpec) -> None:
@@ -1010,7 +1011,11 @@ class _RobotConsts:
         reach = math.hypot(self.rel_x1, self.rel_y) + 1e-6
         self.reach = reach
         self.reach2 = reach * reach
-        self.hold_x = touch - 0.0005
+        self.hold_x = touch - 0.0005 if sp.dribbler_hold_distance is None else sp.dribbler_hold_distance
+        if not self.box_x0 < self.hold_x <= self.box_x1:
+            raise ValueError(f"dribbler_hold_distance {self.hold_x} is outside the possession box "
+                             f"({self.box_x0} to {self.box_x1:.4f} m from the centre): raise possession_depth")
+        self.kick_gain = sp.kick_gain
         self.hold_kp = 1000.0
         self.hold_amax = sp.dribbler_max_accel
         self.hold_amax2 = sp.dribbler_max_accel**2

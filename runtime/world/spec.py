@@ -236,8 +236,8 @@ _NUMBER = r"[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?"
 
 
 def _field_names(section: str) -> dict[str, Any]:
-    model: type[_Spec] = {"robot": RobotSpec, "ball": BallSpec, "loop": LoopSpec}[section]
-    return dict(model.model_fields)
+    models: dict[str, type[_Spec]] = {"robot": RobotSpec, "ball": BallSpec, "loop": LoopSpec}
+    return dict(models[section].model_fields)
 
 
 def parse_spec_text(text: str, path: str = "<spec>") -> WorldSpec:

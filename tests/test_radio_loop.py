@@ -80,6 +80,7 @@ def all_stopped(cmds, ids=OURS) -> bool:
 
 
 def run(controller, *, source=None, frames=20, **kw):
+    kw.setdefault("robot_ids", OURS)
     clk = FakeClock()
     tx = MockTransport()
     records = []
@@ -166,6 +167,7 @@ def test_overrun_stops_every_robot():
         sleep=clk.sleep,
         max_frames=8,
         on_frame=records.append,
+        robot_ids=OURS,
     )
     assert records[3].watchdog == OVERRUN and all_stopped(tx.frames[3][1])
     assert records[3].plan_time == pytest.approx(0.05)
@@ -235,7 +237,7 @@ def test_interrupt_during_sleep_stops_every_robot():
             raise KeyboardInterrupt
 
     tx = MockTransport()
-    rep = run_loop(StaticSource(), drive, tx, team="blue", clock=clk, sleep=sleep, max_frames=100)
+    rep = run_loop(StaticSource(), drive, tx, team="blue", clock=clk, sleep=sleep, max_frames=100, robot_ids=OURS)
     assert rep.reason == "interrupted" and all_stopped(tx.frames[-1][1])
 
 
@@ -278,7 +280,7 @@ def test_unexpected_source_error_still_stops_robots():
     tx = MockTransport()
     clk = FakeClock()
     with pytest.raises(OSError):
-        run_loop(Broken(), drive, tx, team="blue", clock=clk, sleep=clk.sleep, max_frames=20)
+        run_loop(Broken(), drive, tx, team="blue", clock=clk, sleep=clk.sleep, max_frames=20, robot_ids=OURS)
     assert moving(tx.frames[0][1]) and all_stopped(tx.frames[-1][1])
 
 
@@ -313,6 +315,7 @@ def test_threaded_controller_that_hangs_cannot_hold_the_loop():
         max_frames=40,
         threaded=True,
         on_frame=on_frame,
+        robot_ids=OURS,
     )
     release.set()
     assert records[0].watchdog is None
@@ -420,7 +423,7 @@ def test_dry_run_to_jsonl(tmp_path):
     path = tmp_path / "dry.jsonl"
     tx = JsonlTransport(str(path), clock=lambda: 0.0)
     clk = FakeClock()
-    run_loop(StaticSource(), drive, tx, team="blue", clock=clk, sleep=clk.sleep, max_frames=5)
+    run_loop(StaticSource(), drive, tx, team="blue", clock=clk, sleep=clk.sleep, max_frames=5, robot_ids=OURS)
     tx.close()
     frames = read_jsonl(str(path))
     assert len(frames) == 5 + 3

@@ -11,7 +11,7 @@ import pytest
 from runtime.radio import VisionReceiver, VisionSource, VisionTracker, field_from_geometry
 from runtime.radio.proto import ssl_vision_wrapper_pb2
 from runtime.radio.udp import UdpAddress
-from runtime.radio.vision import encode_detection, encode_geometry
+from runtime.radio.vision import encode_detection, encode_geometry, hold_reach
 from runtime.world.field import Field
 from runtime.world.types import RobotId
 
@@ -181,9 +181,32 @@ def test_ball_false_positive_rejected_by_gate():
 
 def test_has_ball_estimate():
     tr = VisionTracker("blue")
-    tr.feed(detection(1.0, blue=[(0, 0, 0, 0.0), (1, 2000, 0, math.pi)], balls=[(110, 0)]))
+    tr.feed(detection(1.0, blue=[(0, 0, 0, 0.0), (1, 2000, 0, math.pi)], balls=[(100, 0)]))
     w = tr.world_state()
     assert w.robots[RobotId("blue", 0)].has_ball and not w.robots[RobotId("blue", 1)].has_ball
+    # no farther than a real kicker reaches (grSim fires at about 0.109 m): the issue saw 0.1415 m accepted
+    tr.feed(detection(1.1, blue=[(0, 0, 0, 0.0)], balls=[(115, 0)]))
+    assert not tr.world_state().robots[RobotId("blue", 0)].has_ball
+    assert hold_reach() <= 0.109
+
+
+def test_future_dated_frame_is_an_outlier_not_the_new_clock():
+    """One frame 0.9 s ahead used to make the next 0.9 s of real frames stale (400 ms of stops)."""
+    tr = VisionTracker("blue")
+    used = []
+    for k in range(60):
+        t = 100.0 + k / 60
+        cap = t + 0.9 if k == 20 else t
+        used.append(tr.feed(detection(cap, frame=k, blue=[(0, 10 * k, 0, 0.0)]), arrival=t))
+    assert used.count(False) == 1 and not used[20]
+    assert tr.stats.clock_outliers == 1 and tr.stats.stale == 0
+    assert tr.world_state().robots[RobotId("blue", 0)].x == pytest.approx(0.59, abs=0.01)
+    # a real jump (the sender's clock changed) is learned after a few frames that agree
+    for k in range(60, 70):
+        t = 100.0 + k / 60
+        tr.feed(detection(t + 50.0, frame=k, blue=[(0, 10 * k, 0, 0.0)]), arrival=t)
+    assert tr.stats.clock_resyncs == 1
+    assert tr.world_state().robots[RobotId("blue", 0)].x == pytest.approx(0.69, abs=0.01)
 
 
 def test_receiver_and_source_over_loopback():

@@ -46,10 +46,10 @@ class Listener:
 
 
 def test_run_sim_drives_the_built_in_world(capsys):
-    assert main(["run", SCENE, "--sim", "--seconds", "0.5", *GOAL]) == 0
+    assert main(["run", SCENE, "--sim", "--seconds", "0.5", *GOAL]) == 1  # 0.5 s is too short to get there
     out = capsys.readouterr()
-    assert "frames" in out.out and "replans" in out.out
-    assert "goal" in out.out
+    assert "frames" in out.err and "trees" in out.err
+    assert out.out.splitlines()[-1].endswith("ran 0.5 s without reaching the goal (exit 1)")
     assert "Traceback" not in out.err
 
 
@@ -57,9 +57,9 @@ def test_run_lockstep_sim_replans_the_attacker_to_a_goal(capsys):
     """In lockstep the built-in world waits for the planner: closed-loop BK-BGT scores against the keeper."""
     attacker = str(Path(__file__).parent.parent / "examples" / "attacker.scene")
     assert main(["run", attacker, "--sim", "--lockstep", "--iterations", "1000", "--seconds", "8"]) == 0
-    out = capsys.readouterr().out
-    assert "goal reached at" in out
-    assert "solved" in out
+    out = capsys.readouterr()
+    assert "goal reached at" in out.out.splitlines()[-1] and out.out.endswith("(exit 0)\n")
+    assert "reached the goal" in out.err
 
 
 def test_lockstep_needs_the_built_in_world(capsys):
@@ -67,8 +67,8 @@ def test_lockstep_needs_the_built_in_world(capsys):
 
 
 def test_run_sim_without_goal_uses_scene_defaults(capsys):
-    assert main(["run", SCENE, "--seconds", "0.3", "--team", "yellow"]) == 0
-    assert "frames" in capsys.readouterr().out
+    assert main(["run", SCENE, "--seconds", "0.3", "--team", "yellow"]) == 1
+    assert "without reaching the goal (exit 1)" in capsys.readouterr().out
 
 
 def test_run_grsim_radio_sends_decodable_packets(capsys):
@@ -77,7 +77,7 @@ def test_run_grsim_radio_sends_decodable_packets(capsys):
     lis = Listener()
     try:
         assert main(["run", SCENE, "--sim", "--seconds", "0.4", "--radio", f"grsim://127.0.0.1:{lis.port}",
-                     *GOAL]) == 0
+                     *GOAL]) == 1
     finally:
         lis.close()
     assert len(lis.packets) > 5
@@ -93,7 +93,7 @@ def test_run_sslsim_radio_sends_decodable_packets(capsys):
     lis = Listener()
     try:
         assert main(["run", SCENE, "--seconds", "0.4", "--team", "yellow",
-                     "--radio", f"sslsim://127.0.0.1:{lis.port}", *GOAL]) == 0
+                     "--radio", f"sslsim://127.0.0.1:{lis.port}", *GOAL]) == 1
     finally:
         lis.close()
     assert len(lis.packets) > 5
@@ -158,7 +158,7 @@ def test_run_closes_the_loop_over_vision_packets(capsys):
         stop.set()
         cam.join(2)
         radio.close()
-    assert code == 0
+    assert code == 1  # 1 s: not at the goal yet
     moving = []
     for data in radio.packets:
         pkt = grSim_Packet_pb2.grSim_Packet()
@@ -201,7 +201,7 @@ def test_run_obeys_a_referee_halt(capsys):
     finally:
         stop.set()
         gc_thread.join(2)
-    assert code == 0
+    assert code == 1
     lines = [json.loads(line) for line in capsys.readouterr().out.splitlines() if line.startswith("{")]
     assert len(lines) > 20
     later = [c for frame in lines[5:] for c in frame["commands"]]  # after the first HALT packet arrived

@@ -4,13 +4,17 @@ state, warm-started with the rest of the previous plan (Zickler executed 3 frame
 from __future__ import annotations
 
 import math
+import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from ..world.types import RobotAction, RobotId, WorldState
+from ..team import mirror_world
+from ..world.field import Field
+from ..world.types import RobotAction, RobotId, Team, WorldState
 from .planners import _Base
 from .problem import Budget, Problem
 from .tree import Tree
@@ -246,3 +250,489 @@ def run_closed_loop(exec_problem: Problem, replanner: Replanner, seconds: float,
         reached = exec_problem.reached(ws)
     return LoopOutcome(reached, ws.t, frames, replanner.replans, replanner.solved_replans, replanner.planning_time,
                        states)
+
+
+# ------------------------------------------------------------------------------------------------------
+# Planning beside a real-time loop (issue 10): `tactic run` against vision or the built-in world.
+
+_COLOUR_SWAP: dict[str, Team] = {"blue": "yellow", "yellow": "blue"}
+
+
+def swap_colours(ws: WorldState) -> WorldState:
+    """The same world with the team colours exchanged (our robots are blue inside the planner)."""
+    return WorldState(ws.t, ws.ball, {RobotId(_COLOUR_SWAP[r.team], r.id): s for r, s in ws.robots.items()})
+
+
+@dataclass
+class ObstacleAgent:
+    """A robot the scene does not drive (an opponent, or one of ours without a tactic): in the planner it keeps
+    its observed velocity for ``frames`` frames (a short constant-velocity prediction), then brakes."""
+
+    robot: RobotId
+    frames: int = 18
+    ours: bool = False
+
+    def initial(self, ctx: Any, rng: np.random.Generator) -> int:
+        return self.frames
+
+    def tick(self, ctx: Any, state: int, rng: np.random.Generator) -> tuple[RobotAction, int, bool, None]:
+        if state <= 0:
+            return RobotAction(frame="field"), 0, False, None
+        r = ctx.world.robots[self.robot]
+        return RobotAction(vx=r.vx, vy=r.vy, w=r.w, frame="field"), state - 1, False, None
+
+
+ProblemFactory = Callable[[Field, WorldState, tuple[RobotId, ...]], "LiveProblem | None"]
+
+
+@dataclass
+class LiveProblem:
+    """The planner's problem for one observed field and set of robots, plus a second controller for the
+    loop's reactive fallback (controllers reuse per-agent contexts, so the two threads must not share one)."""
+
+    problem: Problem
+    reactive: Any  # runtime.team.Controller over the same agents
+    scene_agents: int  # the first agents are the scene's; the rest are obstacles
+    key: tuple[Any, ...]
+
+    def initial_ctrl(self, ws: WorldState, rng: np.random.Generator,
+                     old: tuple[Any, ...] | None = None) -> tuple[Any, ...]:
+        """Tactic states for ``ws``: the scene agents' from ``old`` where known, fresh ones for the rest
+        (an agent whose robot is absent keeps None until it appears)."""
+        ctl = self.reactive
+        out = []
+        for k, agent in enumerate(ctl.agents):
+            prev = old[k] if old is not None and k < self.scene_agents and k < len(old) else None
+            if prev is not None:
+                out.append(prev)
+            elif agent.robot in ws.robots:
+                ctx = ctl._ctx(mirror_world(ws) if getattr(agent, "mirrored", False) else ws, agent.robot)
+                out.append(agent.initial(ctx, rng))
+            else:
+                out.append(None)
+        return tuple(out)
+
+
+def scene_problem_factory(scene: Any, library: Any, goal: Any, goal_text: str, *,
+                          predict_frames: int = 18) -> ProblemFactory:
+    """Builds the planner's problem on a given field, holding the scene's robots that ``ws`` shows plus the
+    ``extras`` (robots the scene lacks) as :class:`ObstacleAgent` s; None when none of our robots is present."""
+    from ..scene import SceneRun, build_scene
+    from ..team import Controller
+    from ..world.physics import SimWorld
+
+    def make(field: Field, ws: WorldState, extras: tuple[RobotId, ...]) -> LiveProblem | None:
+        run = build_scene(scene, library, field=field)
+        scene_ids = run.world.robot_ids
+        present = tuple(r for r in scene_ids if r in ws.robots)
+        ours = [a.robot for a in run.controller.agents if a.ours]
+        if not any(r in ws.robots for r in ours):
+            return None
+        robots = {rid: ws.robots[rid] for rid in (*present, *extras)}
+        specs = {rid: s for rid, s in run.world.robot_specs.items() if rid in robots and rid.team == "blue"}
+        world = SimWorld(field, robots, ws.ball, robot_specs=specs, t=ws.t)
+        agents = list(run.controller.agents)
+        n_scene = len(agents)
+        agents += [ObstacleAgent(rid, predict_frames) for rid in extras]
+        ctl = Controller(field, agents, specs=dict(world.robot_specs))
+        reactive = Controller(field, list(agents), specs=dict(world.robot_specs))
+        live_run = SceneRun(run.scene, world, ctl, run.me, run.registry)
+        problem = Problem.from_scene(live_run, goal, goal_text)
+        return LiveProblem(problem, reactive, n_scene, (field, tuple(sorted(robots))))
+
+    return make
+
+
+@dataclass(frozen=True, slots=True)
+class PlanStep:
+    action: dict[RobotId, RobotAction]
+    ctrl: tuple[Any, ...]  # tactic states after the step
+    expect: WorldState  # the state the step is planned to be applied from
+    node: int
+
+
+@dataclass(frozen=True, slots=True)
+class Plan:
+    """A path of the tree from the node matching the observation of loop frame ``frame0``: step i is
+    planned for frame ``frame0 + i``."""
+
+    tree: int  # serial number of the tree the nodes belong to
+    frame0: int
+    steps: tuple[PlanStep, ...]
+    solved: bool
+    root: int = 0  # the node the path starts from (its state matched frame ``frame0``)
+
+    def node_at(self, frame: int) -> int | None:
+        """The node the plan expects the world to be in at loop frame ``frame`` (None: outside the plan)."""
+        i = frame - self.frame0
+        if i == 0:
+            return self.root
+        return self.steps[i - 1].node if 0 < i <= len(self.steps) else None
+
+
+@dataclass(slots=True)
+class _Obs:
+    ws: WorldState  # the observed world, restricted to the robots of ``key``
+    frame: int
+    tree: int | None  # the tree and node of the step committed in the previous frame (None: off plan)
+    node: int | None
+    ctrl: tuple[Any, ...] | None
+    key: tuple[Any, ...]  # (field, robot ids) the planner's world should have
+    extras: tuple[RobotId, ...]
+    live: LiveProblem  # the loop's current problem (the worker may use its planning half)
+
+
+class LivePlanner:
+    """A loop controller ``(WorldState) -> our robots' actions`` that never waits for the search.
+
+    The search (one BK-BGT tree kept while the world follows its prediction, as :class:`AnytimeReplanner`)
+    runs beside the loop in a worker thread (``threaded=True``) or inline before each frame's choice
+    (``threaded=False``: lockstep, tests). Each search cycle publishes a :class:`Plan`; each frame the loop
+    follows the step of the newest plan whose predicted state matches the observed world (within
+    ``follow_tolerance``), else the previous plan's, else the reactive tactic (the scene's controller
+    applied to the observed world): robots are never stopped for a late search. The loop tells the planner
+    what went out (:meth:`commit`): only a step actually sent advances the tactic states the next search
+    starts from.
+
+    The planner's world is rebuilt (``make_problem``) whenever the field (from vision geometry) or the set
+    of robots the planner keeps changes: the scene's robots that vision shows plus up to
+    ``max_obstacles`` other robots inside the walls (nearest first), as short constant-velocity obstacles.
+    ``team``: our colour in the loop's world (the planner's robots are blue).
+    """
+
+    def __init__(self, make_problem: ProblemFactory, planner: _Base, budget: Budget, *, seed: int = 0,
+                 team: Team = "blue", field: Field, field_source: Callable[[], Field | None] | None = None,
+                 tolerance: float = 0.03, follow_tolerance: float = 0.1, max_nodes: int = 40000,
+                 max_obstacles: int = 22, threaded: bool = True, scene_ids: tuple[RobotId, ...] = (),
+                 notify: Callable[[str], None] | None = None, free_chunk: int = 1000, min_plan: int = 30) -> None:
+        self.make_problem = make_problem
+        self.planner = planner
+        self.budget = budget
+        self.seed = seed
+        self.swap = team != "blue"
+        self.scene_field = field
+        self.field_source = field_source
+        self.tolerance = tolerance
+        self.follow_tolerance = follow_tolerance
+        self.max_nodes = max_nodes
+        self.max_obstacles = max_obstacles
+        self.scene_ids = frozenset(scene_ids)
+        self.notify = notify
+        self.free_chunk = free_chunk
+        self.min_plan = min_plan
+        self.threaded = threaded
+        # counters (status line, summary)
+        self.frames = 0
+        self.replans = 0  # trees started
+        self.solved_replans = 0  # trees in which a goal node was found
+        self.cycles = 0  # search cycles
+        self.planning_time = 0.0
+        self.rebuilds = 0  # planner worlds built (field or robot set changed)
+        self.followed = 0  # frames that followed a plan step
+        self.reactive_frames = 0  # frames that ran the tactics on the observed world
+        self.idle_frames = 0  # frames with nothing to command (no problem yet)
+        self.committed = 0
+        self.discarded = 0
+        self.freed_chunks = 0
+        self.misses: dict[str, int] = {}  # why a frame could not follow a plan step
+        self._rng = np.random.default_rng(seed)
+        self._frame = 0
+        self._live: LiveProblem | None = None
+        self._ctrl: tuple[Any, ...] | None = None  # tactic states after the last committed step
+        self._pending: tuple[int | None, int | None, tuple[Any, ...] | None] | None = None
+        self._last_commit: tuple[int | None, int | None] = (None, None)
+        self._plan: Plan | None = None  # newest published
+        self._following: Plan | None = None  # the plan the last step came from
+        self._field_said = False
+        self._failed_key: tuple[Any, ...] | None = None
+        # worker-side state
+        self._tree: Tree | None = None
+        self._tree_serial = 0
+        self._wlive: LiveProblem | None = None
+        self._best = 0
+        self._best_score = -math.inf
+        self._solved = False
+        self._score: Any = None
+        self._score_goal: Any = None
+        self._error: BaseException | None = None
+        self._lock = threading.Lock()
+        self._wake = threading.Condition(self._lock)
+        self._obs: _Obs | None = None
+        self._closed = False
+        self._thread: threading.Thread | None = None
+
+    # ---- loop side ---------------------------------------------------------------------------------
+
+    def _key_robots(self, ws: WorldState, field: Field) -> tuple[RobotId, ...]:
+        """Robots the planner keeps: the scene's present ones and the nearest others, inside the walls."""
+        wx, wy = field.wall_x - 0.05, field.wall_y - 0.05
+        inside = {rid: s for rid, s in ws.robots.items() if abs(s.x) < wx and abs(s.y) < wy}
+        keep = [rid for rid in inside if rid in self.scene_ids]
+        others = [rid for rid in inside if rid not in self.scene_ids]
+        if len(others) > self.max_obstacles:
+            anchors = [(inside[r].x, inside[r].y) for r in keep] or [(ws.ball.x, ws.ball.y)]
+
+            def dist(rid: RobotId) -> float:
+                s = inside[rid]
+                return min(math.hypot(s.x - ax, s.y - ay) for ax, ay in anchors)
+
+            others = sorted(others, key=lambda r: (dist(r), r))[: self.max_obstacles]
+        return tuple(sorted(others))
+
+    def _field(self) -> Field:
+        f = self.field_source() if self.field_source is not None else None
+        if f is None:
+            return self.scene_field
+        if f != self.scene_field and not self._field_said and self.notify is not None:
+            self._field_said = True
+            self.notify(f"vision reports a {f.length:g} x {f.width:g} m field (goal {f.goal_width:g} m wide); "
+                        f"the scene is planned for {self.scene_field.length:g} x {self.scene_field.width:g} m: "
+                        "planning on the field vision reports")
+        return f
+
+    def __call__(self, ws: WorldState) -> dict[RobotId, RobotAction]:
+        if self._error is not None:
+            err, self._error = self._error, None
+            raise err
+        if self.swap:
+            ws = swap_colours(ws)
+        self.frames += 1
+        self._frame += 1
+        f = self._frame
+        field = self._field()
+        extras = self._key_robots(ws, field)
+        ids = tuple(sorted({r for r in ws.robots if r in self.scene_ids} | set(extras)))
+        key = (field, ids)
+        live = self._live
+        if live is None or live.key != key:
+            new: LiveProblem | None = None
+            if live is None or not self.threaded:
+                if key != self._failed_key:
+                    new = self._build(field, ws, extras)
+                    self._failed_key = None if new is not None else key
+            else:  # the worker builds the new world; meanwhile the current one keeps driving our robots
+                with self._lock:
+                    wl = self._wlive
+                if wl is not None and wl.key == key:
+                    new = wl
+            if new is not None:
+                self._ctrl = new.initial_ctrl(ws, self._rng, self._ctrl)
+                self._live = live = new
+        if live is None:
+            self.idle_frames += 1
+            self._pending = None
+            return {}
+        if self._ctrl is None or len(self._ctrl) != len(live.reactive.agents):
+            self._ctrl = live.initial_ctrl(ws, self._rng, self._ctrl)
+        tree_id, node = self._last_commit
+        wkey = WorldState(ws.t, ws.ball, {r: s for r, s in ws.robots.items() if r in ids})
+        obs = _Obs(wkey, f, tree_id, node, self._ctrl, key, extras, live)
+        if self.threaded:
+            self._ensure_thread()
+            with self._wake:
+                self._obs = obs
+                self._wake.notify()
+        else:
+            self._cycle(obs)
+        mine = live.key[1]
+        wsp = wkey if mine == ids else WorldState(ws.t, ws.ball, {r: s for r, s in ws.robots.items() if r in mine})
+        actions = self._choose(wsp, f, live)
+        ours = set(live.problem.ours)
+        return {self._out(rid): a for rid, a in actions.items() if rid in ours}
+
+    def _out(self, rid: RobotId) -> RobotId:
+        return RobotId(_COLOUR_SWAP[rid.team], rid.id) if self.swap else rid
+
+    def _choose(self, ws: WorldState, f: int, live: LiveProblem) -> dict[RobotId, RobotAction]:
+        ours = live.problem.ours
+        with self._lock:
+            newest = self._plan
+        why = "no-plan"
+        for plan in (newest, self._following):
+            if plan is None:
+                continue
+            i = f - plan.frame0
+            if not 0 <= i < len(plan.steps):
+                why = "ahead" if i < 0 else "exhausted"
+                continue
+            st = plan.steps[i]
+            if len(st.ctrl) != len(self._ctrl or ()):
+                why = "other-world"
+                continue
+            if _deviation(ws, st.expect, ours) > self.follow_tolerance:
+                why = "deviation"
+                continue
+            self._following = plan
+            self._pending = (plan.tree, st.node, st.ctrl)
+            self.followed += 1
+            return st.action
+        self.misses[why] = self.misses.get(why, 0) + 1
+        # no plan step for this frame: the tactics themselves, on the observed world
+        acts, ctrl, _, _ = live.reactive.act(ws, self._ctrl, self._rng)
+        self._pending = (None, None, ctrl)
+        self.reactive_frames += 1
+        return acts
+
+    def commit(self, sent: bool) -> None:
+        """The loop sent this frame's actions unchanged (``sent``) or replaced them (stops, referee)."""
+        pend, self._pending = self._pending, None
+        if pend is None:
+            return
+        if sent:
+            self.committed += 1
+            tree_id, node, ctrl = pend
+            self._last_commit = (tree_id, node)
+            if ctrl is not None:
+                self._ctrl = ctrl
+        else:
+            self.discarded += 1
+            self._last_commit = (None, None)
+
+    def reached(self, ws: WorldState) -> bool:
+        """Whether the goal holds in the observed world (or our tactics all ended in a success state)."""
+        live = self._live
+        if live is None:
+            return False
+        wsp = swap_colours(ws) if self.swap else ws
+        if live.problem.reached(wsp):
+            return True
+        ctrl = self._ctrl
+        if ctrl is None:
+            return False
+        ends = [a.tactic.finished(s) for a, s in zip(live.reactive.agents, ctrl, strict=False)
+                if a.ours and s is not None and hasattr(a, "tactic")]
+        return bool(ends) and all(e == "success" for e in ends)
+
+    def status(self) -> str:
+        n = len(self._tree) if self._tree is not None else 0
+        return (f"trees {self.replans} ({self.solved_replans} reached the goal), tree {n} nodes, "
+                f"followed {self.followed} reactive {self.reactive_frames}, planning {self.planning_time:.2f} s")
+
+    def close(self) -> None:
+        with self._wake:
+            self._closed = True
+            self._wake.notify()
+        if self._thread is not None:
+            self._thread.join(5.0)
+
+    # ---- search side -------------------------------------------------------------------------------
+
+    def _build(self, field: Field, ws: WorldState, extras: tuple[RobotId, ...]) -> LiveProblem | None:
+        live = self.make_problem(field, ws, extras)
+        self.rebuilds += 1
+        return live
+
+    def _ensure_thread(self) -> None:
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run, name="planner", daemon=True)
+            self._thread.start()
+
+    def _run(self) -> None:
+        seen = 0
+        while True:
+            with self._wake:
+                # a new frame, or more search for the newest one while no goal node is known
+                while not self._closed and (self._obs is None or (self._obs.frame == seen and self._solved)):
+                    self._wake.wait(0.5)
+                if self._closed:
+                    return
+                obs = self._obs
+            assert obs is not None
+            seen = obs.frame
+            try:
+                self._cycle(obs)
+            except BaseException as e:  # handed to the loop, which counts it and stops the robots
+                self._error = e
+                self._tree = None
+
+    def _cycle(self, obs: _Obs) -> None:
+        t0 = time.perf_counter()
+        self.cycles += 1
+        live = self._wlive if self._wlive is not None else obs.live
+        if live.key != obs.key:
+            field, _ = obs.key
+            new = obs.live if obs.live.key == obs.key else self.make_problem(field, obs.ws, obs.extras)
+            if new is None:
+                return
+            self.rebuilds += new is not obs.live
+            live = new
+        if live is not self._wlive:
+            self._release(self._tree)
+            self._tree = None
+            with self._lock:
+                self._wlive = live
+        p = live.problem
+        ws = obs.ws
+        tree = self._tree
+        # where the world is in the current tree: the node of the step the loop sent last, or (while the
+        # loop still follows an older tree's plan) the node this tree's newest plan expects for this frame
+        node = obs.node if obs.tree == self._tree_serial else None
+        if node is None and tree is not None:
+            last = self._plan
+            if last is not None and last.tree == self._tree_serial:
+                node = last.node_at(obs.frame)
+        cont = (tree is not None and node is not None and node < len(tree) and len(tree) < self.max_nodes
+                and _deviation(ws, tree.ws[node], p.ours) <= self.tolerance)
+        if cont:
+            assert tree is not None and node is not None
+            cur = node
+            if not tree.descends(self._best, cur):
+                self._best, self._best_score = cur, self._score_of(p, tree, cur)
+        else:
+            self._release(tree)
+            p.world.set_state(ws)
+            ctrl = obs.ctrl
+            if ctrl is None or len(ctrl) != len(p.controller.agents) or any(
+                    s is None and a.robot in ws.robots for a, s in zip(p.controller.agents, ctrl, strict=True)):
+                ctrl = live.initial_ctrl(ws, np.random.default_rng(self.seed + self.replans), ctrl)
+            tree = self._tree = Tree(p, np.random.default_rng(self.seed + self.replans), root_ctrl=ctrl)
+            self._tree_serial += 1
+            self.replans += 1
+            cur = 0
+            self._best, self._best_score = 0, self._score_of(p, tree, 0)
+            self._solved = tree.root_goal
+        if not self._solved:
+            res = self.planner.solve(p, self.budget, self.seed + self.cycles, tree=tree, root=cur,
+                                     score_from=len(tree))
+            if res.solved:
+                self._best, self._solved = res.best_node, True
+                self.solved_replans += 1
+            elif res.best_score > self._best_score:
+                self._best, self._best_score = res.best_node, res.best_score
+        path = tree.path(self._best)
+        path = path[path.index(cur):] if cur in path else [cur]
+        # a plan shorter than ``min_plan`` frames is continued along the tactics (forced expansions, kept in
+        # the tree), so the loop has the plan's own prediction to follow while the next search runs
+        while len(path) <= self.min_plan and not (self._solved and path[-1] == self._best):
+            ex = tree.expand(path[-1])
+            if ex.node is None:
+                break
+            path.append(ex.node)
+        steps = tuple(PlanStep(tree.action[j] or {}, tree.ctrl[j], tree.ws[path[k]], j)
+                      for k, j in enumerate(path[1:]))
+        plan = Plan(self._tree_serial, obs.frame, steps, self._solved, cur)
+        with self._lock:
+            self._plan = plan
+        self.planning_time += time.perf_counter() - t0
+
+    def _score_of(self, p: Problem, tree: Tree, j: int) -> float:
+        if self._score is None or self._score_goal is not p.goal:
+            from tactic_dsl.registry import default_registry
+
+            from .heuristic import robustness
+
+            self._score = robustness(p.goal, p.registry or default_registry())  # type: ignore[arg-type]
+            self._score_goal = p.goal
+        return float(self._score(p.context(tree.ws[j])))
+
+    def _release(self, tree: Tree | None) -> None:
+        """Free a dropped tree in bounded chunks: one big deallocation holds the GIL (40,000 nodes took
+        131 ms), which would hold the loop thread for several frames."""
+        if tree is None:
+            return
+        lists = [v for v in vars(tree).values() if isinstance(v, list) and len(v) > self.free_chunk]
+        for lst in lists:
+            while lst:
+                del lst[-self.free_chunk:]
+                self.freed_chunks += 1
+                time.sleep(0)  # let the loop thread take the GIL between chunks

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import gc
 import sys
+import time
 from collections.abc import Sequence
 from typing import Any
 
@@ -19,28 +20,56 @@ from ..world.types import RobotAction, RobotId, Team, WorldState
 _OTHER: dict[str, Team] = {"blue": "yellow", "yellow": "blue"}
 
 
+EXIT_CODES_HELP = """exit codes:
+  0    the goal (or every tactic's success state) was reached; the run ends there unless --keep-running
+       (also: --seconds ran out for a scene without a goal, or --keep-running ran to its end)
+  1    --seconds ran out without reaching the goal; or errors in the files
+  2    usage errors
+  3    no vision packet within --wait-vision seconds
+  4    the controller (planner) kept failing
+  5    --place: vision did not confirm the placement in time
+  130  interrupted (Ctrl-C, SIGINT)
+  143  terminated (SIGTERM)
+Every ending says why in its last line."""
+
+
 def register_commands(sub: Any) -> None:
     p = sub.add_parser("run", help="run a scene's tactics on robots (vision -> BK-BGT replanning -> radio)",
                        description="Closed-loop control: read the world (SSL-Vision/grSim, or the built-in "
-                       "world with --sim), replan with BK-BGT every 3 frames, send commands at 60 Hz. "
-                       "Exit 0 when done, 1 on errors in the files, 2 on usage errors.")
+                       "world with --sim), search BK-BGT beside the loop, send commands at 60 Hz. "
+                       "Robots the scene lacks are obstacles; the field comes from vision geometry.",
+                       epilog=EXIT_CODES_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("file", help="a .tactic or .scene file with the scene (and what it uses)")
     p.add_argument("--scene", help="scene name in FILE, or a path to a .scene file (default: the only scene)")
     p.add_argument("--team", choices=["blue", "yellow"], default="blue", help="our team colour (default blue)")
+    p.add_argument("--side", choices=["auto", "positive", "negative"], default="auto",
+                   help="which way we attack in SSL-Vision coordinates: positive = toward +x; auto (default) "
+                   "follows the referee's blue_team_on_positive_half, else positive (as the scene is written)")
     p.add_argument("--vision", metavar="URL", help="vision source, e.g. udp://224.5.23.2:10020 (grSim)")
     p.add_argument("--radio", metavar="URL", help="where commands go: grsim://HOST:PORT, sslsim://HOST:PORT, "
                    "jsonl:-, file://PATH, serial://DEV (default: jsonl:- with --vision, none with --sim)")
     p.add_argument("--sim", action="store_true", help="run against the built-in world (default without --vision)")
+    p.add_argument("--place", action="store_true",
+                   help="with --vision and a grsim:// or sslsim:// radio: put the scene's start into the "
+                   "simulator first (other robots off the field) and wait until vision shows it")
     p.add_argument("--referee", metavar="URL", help="game-controller referee, e.g. udp://224.5.23.1:10003")
     p.add_argument("--seconds", type=float, default=None,
-                   help="run length (default: the scene's duration with --sim, until Ctrl-C with --vision)")
+                   help="run length (default: the scene's duration with --sim, until the goal or Ctrl-C "
+                   "with --vision)")
+    p.add_argument("--keep-running", action="store_true",
+                   help="do not end the run when the goal is reached (run to --seconds or Ctrl-C)")
+    p.add_argument("--wait-vision", type=float, default=5.0, metavar="S",
+                   help="exit 3 when no vision frame arrived within S seconds (default 5)")
+    p.add_argument("--vision-timeout", type=float, default=0.08, metavar="S",
+                   help="stop every robot when vision is silent for S seconds (default 0.08: stopped "
+                   "within 100 ms)")
     p.add_argument("--iterations", type=int, default=200,
-                   help="BK-BGT expansions per frame, at most 60 %% of a frame in real time (default 200)")
+                   help="BK-BGT expansions per search cycle (one cycle per frame at most; default 200)")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: the scene's seed)")
     p.add_argument("--goal", help="goal condition (default: the scene's goal)")
     p.add_argument("--lockstep", action="store_true",
                    help="with --sim: the simulated world waits for the planner (simulated time, no real-time "
-                   "frame budget; each replan uses its whole --iterations budget)")
+                   "frame budget; each search cycle uses its whole --iterations budget)")
     p.add_argument("--status", action="store_true", help="always print the status line (default: on a terminal)")
     p.set_defaults(func=cmd_run)
 
@@ -97,22 +126,6 @@ def _swap(ws: WorldState) -> WorldState:
     return WorldState(ws.t, ws.ball, {RobotId(_OTHER[r.team], r.id): s for r, s in ws.robots.items()})
 
 
-class _TeamView:
-    """The replanner (whose world has our robots in ``internal``'s colour) seen from ``team``."""
-
-    def __init__(self, replanner: Any, team: str, internal: str) -> None:
-        self.replanner, self.swap = replanner, team != internal
-
-    def __call__(self, ws: WorldState) -> dict[RobotId, RobotAction]:
-        if not self.swap:
-            return self.replanner(ws)  # type: ignore[no-any-return]
-        acts = self.replanner(_swap(ws))
-        return {RobotId(_OTHER[r.team], r.id): a for r, a in acts.items()}
-
-    def status(self) -> str:
-        return self.replanner.status()  # type: ignore[no-any-return]
-
-
 class _NullTransport:
     """--sim without --radio: the commands go to the built-in world only."""
 
@@ -135,6 +148,10 @@ class _NullTransport:
         pass
 
 
+_EXIT = {"goal": 0, "duration": 1, "max-frames": 1, "stopped": 1, "no-vision": 3, "controller-error": 4,
+         "interrupted": 130, "terminated": 143}
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from tactic_dsl.cli import UsageError, UserFileError
     from tactic_dsl.compiler import compile_condition
@@ -142,21 +159,31 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ..evaluate import EvaluationError
     from ..planner import Budget, Problem
     from ..planner.cli import goal_option, load_scene
-    from ..planner.closed_loop import AnytimeReplanner
+    from ..planner.closed_loop import LivePlanner, scene_problem_factory
     from ..planner.planners import BGTPlanner
     from ..scene import OURS, SceneError, build_scene
+    from ..world.field import Field
+    from ..world.spec import RobotSpec
     from . import open_referee, open_transport, open_vision_source, run_loop
     from .udp import UdpUrlError
-    from .url import RadioUrlError
+    from .url import RadioUrlError, parse_radio_url
+    from .vision import hold_reach
 
     if args.iterations < 1:
         raise UsageError("--iterations must be at least 1")
     if args.seconds is not None and args.seconds <= 0:
         raise UsageError("--seconds must be positive")
+    if args.wait_vision <= 0 or args.vision_timeout <= 0:
+        raise UsageError("--wait-vision and --vision-timeout must be positive")
     if args.sim and args.vision:
         raise UsageError("--sim and --vision exclude each other")
     sim = args.vision is None
+    if args.lockstep and not sim:
+        raise UsageError("--lockstep needs the built-in world (--sim)")
+    if args.place and (sim or args.radio is None or parse_radio_url(args.radio).kind not in ("grsim", "sslsim")):
+        raise UsageError("--place needs --vision and a simulator radio (--radio grsim://... or sslsim://...)")
     team = args.team
+    attack: bool | None = {"auto": None, "positive": True, "negative": False}[args.side]
     # URLs first: a bad URL is a usage error before any compiling
     transport: Any = None
     source: Any = None
@@ -165,7 +192,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         if args.radio is not None or not sim:
             transport = open_transport(args.radio or "jsonl:-", team)
         if args.vision:
-            source = open_vision_source(args.vision, team)
+            source = open_vision_source(args.vision, team, attack_positive_x=attack)
         if args.referee:
             referee = open_referee(args.referee)
     except (RadioUrlError, UdpUrlError, ValueError) as e:
@@ -174,6 +201,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     except OSError as e:
         _close(transport, source, referee)
         raise UsageError(f"cannot open: {e}") from None
+    planner: Any = None
     try:
         scene, lib = load_scene(args.file, args.scene)
         goal, goal_text = goal_option(args.goal)
@@ -182,21 +210,33 @@ def cmd_run(args: argparse.Namespace) -> int:
             goal, goal_text = compile_condition("false", where="--goal"), "none"
         seed = scene.seed if args.seed is None else args.seed
         try:
-            plan_problem = Problem.from_scene(build_scene(scene, lib), goal, goal_text)
+            start = build_scene(scene, lib)
+            plan_problem = Problem.from_scene(start, goal, goal_text)
             exec_problem = Problem.from_scene(build_scene(scene, lib), goal, goal_text) if sim else None
+            spec = RobotSpec.build(**scene.spec) if scene.spec else RobotSpec()
         except (SceneError, EvaluationError, ValueError) as e:
             raise UserFileError(str(e)) from None
-        if args.lockstep and not sim:
-            raise UsageError("--lockstep needs the built-in world (--sim)")
-        per_frame = Budget(iterations=args.iterations, seconds=None if args.lockstep else 0.6 / 60)
-        replanner = AnytimeReplanner(plan_problem, BGTPlanner(), per_frame, seed=seed)
-        controller = _TeamView(replanner, team, OURS)
+        if source is not None:
+            source.tracker.hold_forward = hold_reach(spec)
+        field_source = None
+        if source is not None:
+            tracker = source.tracker
+            field_source = lambda: tracker.field if tracker.geometry_received else None  # noqa: E731
+        budget = Budget(iterations=args.iterations, seconds=None if args.lockstep else 1 / 60)
+        planner = LivePlanner(scene_problem_factory(scene, lib, goal, goal_text or "goal"), BGTPlanner(), budget,
+                              seed=seed, team=team, field=Field.division(scene.division),
+                              field_source=field_source, threaded=not args.lockstep,
+                              scene_ids=start.world.robot_ids, notify=lambda m: print(f"note: {m}", file=sys.stderr))
         if sim:
             source = _SceneSimSource(exec_problem, team, OURS, seed, dt=plan_problem.dt)
             if transport is None:
                 transport = _NullTransport()
         seconds = args.seconds if args.seconds is not None else (scene.duration if sim else None)
         robot_ids = [r.id for r in plan_problem.ours]
+        if args.place:
+            code = _place(args, source, transport, start.world.state(), team, attack)
+            if code:
+                return code
         timing: dict[str, Any] = {}
         if args.lockstep:  # a virtual clock: sleeping advances it, planning takes no simulated time
             virtual = [0.0]
@@ -204,33 +244,116 @@ def cmd_run(args: argparse.Namespace) -> int:
             def _sleep(d: float) -> None:
                 virtual[0] += max(0.0, d)
 
-            timing = {"clock": lambda: virtual[0], "sleep": _sleep, "threaded": False}
+            timing = {"clock": lambda: virtual[0], "sleep": _sleep, "timer": time.perf_counter}
+        until = None
+        if has_goal and not args.keep_running:
+            until = (lambda ws: source.reached) if sim else planner.reached
         # The search tree holds tens of thousands of small objects; full cyclic-GC passes over them would
         # stall frames. It has no reference cycles worth collecting mid-run: collect young objects only.
         gc_thresholds = gc.get_threshold()
+        switch = sys.getswitchinterval()
         gc.freeze()
         gc.set_threshold(gc_thresholds[0], 1000, 1000)
+        sys.setswitchinterval(0.001)  # the loop thread gets the interpreter back quickly from the planner
         try:
-            report = run_loop(source, controller, transport, team=team, referee=referee,
-                              threaded=timing.pop("threaded", True), duration=seconds, robot_ids=robot_ids,
-                              status=True if args.status else None, install_signal_handlers=True, **timing)
+            report = run_loop(source, planner, transport, team=team, referee=referee, duration=seconds,
+                              robot_ids=robot_ids, status=True if args.status else None,
+                              install_signal_handlers=True, until=until, vision_timeout=args.vision_timeout,
+                              first_world_timeout=None if sim else args.wait_vision,
+                              max_consecutive_errors=30, budget=0.25, **timing)
         except EvaluationError as e:
             raise UserFileError(f"scene `{scene.name}`: {e}") from None
         finally:
+            sys.setswitchinterval(switch)
             gc.set_threshold(*gc_thresholds)
             gc.unfreeze()
     finally:
+        if planner is not None:
+            planner.close()
         _close(transport, source, referee)
     print(f"{scene.name}: {report.summary()}", file=sys.stderr)
-    line = (f"{scene.name}: {report.frames} frames, {replanner.replans} replans ({replanner.solved_replans} "
-            f"solved), planning {replanner.planning_time:.2f} s, watchdog stop frames {report.stop_frames}")
-    if sim and has_goal:
-        src = source
-        line += (f"; goal reached at {src.reached_at:.2f} s" if src.reached else "; goal NOT reached")
-    print(line)
-    if report.last_error:
-        print(f"  last controller error: {report.last_error}", file=sys.stderr)
-    return 0
+    print(f"{scene.name}: {report.frames} frames, {planner.replans} trees ({planner.solved_replans} reached the "
+          f"goal), {planner.rebuilds} planner worlds, planning {planner.planning_time:.2f} s, followed plan "
+          f"{planner.followed} frames, reactive {planner.reactive_frames} {planner.misses}, idle {planner.idle_frames}, "
+          f"watchdog stop frames {report.stop_frames}", file=sys.stderr)
+    reached = report.reason == "goal" or (sim and has_goal and source.reached)
+    code = _EXIT.get(report.reason, 1)
+    if report.reason in ("duration", "max-frames", "stopped"):
+        code = 0 if (reached or not has_goal) else 1
+    t_goal = (source.reached_at if sim else report.goal_at)
+    if report.reason == "goal":
+        why = f"goal reached at {t_goal:.2f} s"
+    elif report.reason == "no-vision":
+        why = _no_vision_text(args.vision, source)
+    elif report.reason == "controller-error":
+        why = f"the planner kept failing: {report.last_error}"
+    elif report.reason == "interrupted":
+        why = "interrupted (SIGINT), robots stopped"
+    elif report.reason == "terminated":
+        why = "terminated (SIGTERM), robots stopped"
+    elif not has_goal:
+        why = f"ran {report.frames / 60:.1f} s (no goal to reach)"
+    elif reached:
+        why = "ran to the end; goal reached" + (f" at {t_goal:.2f} s" if t_goal is not None else "")
+    else:
+        why = f"ran {args.seconds or scene.duration or 0:g} s without reaching the goal"
+    if report.last_error and code not in (0,):
+        print(f"  last error: {report.last_error}", file=sys.stderr)
+    print(f"{scene.name}: {why} (exit {code})")
+    return code
+
+
+def _no_vision_text(url: str, source: Any) -> str:
+    stats = source.tracker.stats
+    if stats.packets == 0:
+        return f"no vision packets on {url}: is the simulator running and publishing there?"
+    return (f"no usable vision frame on {url} ({stats.text()}): is it SSL-Vision wrapper packets with detection "
+            "frames?")
+
+
+def _place(args: argparse.Namespace, source: Any, transport: Any, start: WorldState, team: Team,
+           attack: bool | None, timeout: float = 4.0, clock: Any = None) -> int:
+    """--place: send the placement until vision confirms it; 0, or the exit code after a message."""
+    from .place import placement_error, placement_from_scene, placement_sender, unflip
+    from .url import parse_radio_url
+
+    clock = clock or time.monotonic
+    u = parse_radio_url(args.radio)
+    assert u.host is not None
+    send = placement_sender(u.kind, u.host, u.port if u.kind == "grsim" else None)
+    tracker = source.tracker
+    try:
+        t0 = clock()
+        ws = None
+        while ws is None:
+            ws = source.poll(clock())
+            if ws is None:
+                if clock() - t0 > args.wait_vision:
+                    print(f"{_no_vision_text(args.vision, source)} (exit 3)")
+                    return 3
+                time.sleep(0.01)
+        attack_now = tracker.attack_positive_x
+        seen = set(unflip(ws, attack_now).robots)
+        placement = placement_from_scene(start, team=team, attack_positive_x=attack_now, seen=seen)
+        t0 = clock()
+        err: str | None = "nothing yet"
+        last_send = -1.0
+        while err is not None:
+            now = clock()
+            if now - last_send >= 0.1:
+                send(placement)
+                transport.send([], team)
+                last_send = now
+            time.sleep(0.01)
+            ws = source.poll(clock())
+            err = placement_error(placement, unflip(ws, attack_now) if ws is not None else None)
+            if err is not None and clock() - t0 > timeout:
+                print(f"--place: vision did not confirm the placement within {timeout:g} s: {err} (exit 5)")
+                return 5
+        print(f"placed the scene's start in {clock() - t0:.2f} s", file=sys.stderr)
+        return 0
+    finally:
+        send.close()  # type: ignore[attr-defined]
 
 
 def _close(*things: Any) -> None:

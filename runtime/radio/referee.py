@@ -42,19 +42,20 @@ class RefereeState:
     next_command: str | None = None
     designated_position: tuple[float, float] | None = None
     blue_team_on_positive_half: bool | None = None
+    source: str | None = None  # source_identifier, when the game controller sends one
 
 
 def decode_referee(data: bytes) -> RefereeState:
-    """Decode a ``Referee`` datagram; raises ValueError if malformed or missing required fields."""
+    """Decode a ``Referee`` datagram strictly; ValueError if it is malformed, truncated or misses any field
+    the protocol requires (a prefix of a valid packet can still parse: the required fields catch it)."""
     msg = _Referee()
     try:
         msg.ParseFromString(bytes(data))
     except DecodeError as e:
         raise ValueError(f"malformed Referee packet: {e}") from None
-    # the runtime needs command, counter and stage; team infos may be absent in minimal senders
-    for f in ("command", "command_counter", "stage", "packet_timestamp"):
-        if not msg.HasField(f):
-            raise ValueError(f"Referee packet without {f}")
+    if not msg.IsInitialized():
+        missing = ", ".join(msg.FindInitializationErrors()[:4])
+        raise ValueError(f"incomplete Referee packet (missing {missing})")
     sides = msg.blue_team_on_positive_half if msg.HasField("blue_team_on_positive_half") else None
     dp = None
     if msg.HasField("designated_position"):
@@ -68,13 +69,14 @@ def decode_referee(data: bytes) -> RefereeState:
         next_command=COMMAND_NAMES.get(msg.next_command) if msg.HasField("next_command") else None,
         designated_position=dp,
         blue_team_on_positive_half=sides,
+        source=msg.source_identifier if msg.HasField("source_identifier") else None,
     )
 
 
 def encode_referee(command: str, *, command_counter: int = 0, stage: str = "NORMAL_FIRST_HALF",
                    packet_timestamp: int = 0, command_timestamp: int = 0,
                    blue_team_on_positive_half: bool | None = None,
-                   designated_position: tuple[float, float] | None = None) -> bytes:
+                   designated_position: tuple[float, float] | None = None, source: str | None = None) -> bytes:
     """A complete ``Referee`` datagram (all required fields set; team infos empty). For tests and tools."""
     msg = _Referee()
     msg.packet_timestamp = packet_timestamp
@@ -88,6 +90,8 @@ def encode_referee(command: str, *, command_counter: int = 0, stage: str = "NORM
             setattr(info, f, 0)
     if blue_team_on_positive_half is not None:
         msg.blue_team_on_positive_half = blue_team_on_positive_half
+    if source is not None:
+        msg.source_identifier = source
     if designated_position is not None:
         msg.designated_position.x = designated_position[0] * 1000.0
         msg.designated_position.y = designated_position[1] * 1000.0
@@ -103,17 +107,29 @@ class RefereeReceiver:
             parse_udp_url(address, REFEREE_DEFAULT_GROUP, REFEREE_DEFAULT_PORT)
         self._sock: socket.socket | None = sock if sock is not None else receiver_socket(self.address)
         self.packets = 0
-        self.malformed = 0
+        self.malformed = 0  # did not decode or were incomplete
+        self.out_of_order = 0  # older command counter than the state in force
+        self.other_source = 0  # from another game controller than the first one heard
         self.state: RefereeState | None = None
 
     def feed(self, data: bytes) -> RefereeState | None:
+        """Use one datagram; a bad, older or foreign packet never changes the state (returns None)."""
         self.packets += 1
         try:
-            self.state = decode_referee(data)
+            st = decode_referee(data)
         except ValueError:
             self.malformed += 1
             return None
-        return self.state
+        cur = self.state
+        if cur is not None:
+            if cur.source is not None and st.source != cur.source:
+                self.other_source += 1
+                return None
+            if st.command_counter < cur.command_counter:
+                self.out_of_order += 1
+                return None
+        self.state = st
+        return st
 
     def poll(self) -> RefereeState | None:
         """Newest state after reading everything queued (the previous one if nothing new arrived)."""

@@ -13,6 +13,7 @@ import math
 import socket
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import Any
 
 from google.protobuf.message import DecodeError
 
@@ -20,17 +21,29 @@ from runtime.world.field import Field
 from runtime.world.types import BallState, RobotId, RobotState, Team, WorldState
 
 from .proto import ssl_vision_detection_pb2, ssl_vision_geometry_pb2, ssl_vision_wrapper_pb2
+from .transport import Feedback
 from .udp import UdpAddress, drain, parse_udp_url, receiver_socket
 
 VISION_DEFAULT_GROUP = "224.5.23.2"
 VISION_DEFAULT_PORT = 10006  # SSL-Vision
 GRSIM_VISION_PORT = 10020
 
-# possession estimate from vision alone: ball centre within this box in front of the robot centre
-_HOLD_FORWARD_MAX = 0.09 + 0.0215 + 0.03
+# possession estimate from vision alone: ball centre within this box in front of the robot centre. The far
+# edge is where a real kicker still touches the ball: the dribbler face (RobotSpec.center_to_dribbler) plus
+# the ball radius plus RobotSpec.possession_depth (0.073 + 0.0215 + 0.012 m; grSim's kicker reaches about
+# 0.109 m). `hold_reach(spec)` computes it for another robot.
+_HOLD_FORWARD_MAX = 0.073 + 0.0215 + 0.012
 _HOLD_FORWARD_MIN = 0.05
 _HOLD_LATERAL = 0.04
 _HOLD_MAX_Z = 0.05
+
+
+def hold_reach(spec: Any = None, ball_radius: float = 0.0215) -> float:
+    """Farthest ball-centre distance ahead of the robot centre that still counts as ``has_ball``:
+    dribbler face + ball radius + possession depth of a :class:`runtime.world.spec.RobotSpec`."""
+    if spec is None:
+        return _HOLD_FORWARD_MAX
+    return float(spec.center_to_dribbler) + ball_radius + float(spec.possession_depth)
 
 
 def wrap_angle(a: float) -> float:
@@ -74,6 +87,12 @@ class VisionStats:
     bad_geometry: int = 0  # geometry packets with unusable dimensions
     stale: int = 0  # detection frames older than the camera's previous frame
     rejected: int = 0  # single detections dropped (non-finite, low confidence, no robot id)
+    clock_outliers: int = 0  # detection frames whose capture time jumped away from the camera's clock
+    clock_resyncs: int = 0  # camera clocks re-learned after a confirmed jump (sender restart)
+
+    def text(self) -> str:
+        return (f"vision {self.packets} pkts: {self.detections} det, {self.geometry} geo, {self.malformed} malformed, "
+                f"{self.stale} stale, {self.clock_outliers} clock outliers, {self.rejected} rejected")
 
 
 @dataclass(slots=True)
@@ -144,7 +163,8 @@ class VisionTracker:
 
     def __init__(self, team: Team = "blue", *, attack_positive_x: bool | None = True,
                  field: Field | None = None, alpha: float = 0.6, beta: float = 0.2, lost_after: float = 0.5,
-                 min_confidence: float = 0.1, ball_gate: float = 0.5) -> None:
+                 min_confidence: float = 0.1, ball_gate: float = 0.5, hold_forward: float = _HOLD_FORWARD_MAX,
+                 clock_tolerance: float = 0.25, resync_after: int = 3) -> None:
         if team not in ("blue", "yellow"):
             raise ValueError(f"team must be 'blue' or 'yellow', got {team!r}")
         self.team: Team = team
@@ -162,12 +182,24 @@ class VisionTracker:
         self._t0: float | None = None
         self._t_last: float | None = None
         self.geometry_received = False
+        self.hold_forward = hold_forward
+        self.clock_tolerance = clock_tolerance
+        self.resync_after = resync_after
+        self._cam_off: dict[int, float] = {}  # camera -> capture time minus arrival time (learned)
+        self._cam_odd: dict[int, list[float]] = {}  # camera -> offsets of consecutive outliers
+        self._arrival: float | None = None
 
     # ---- input -------------------------------------------------------------------------------------
 
-    def feed(self, data: bytes) -> bool:
-        """Decode and use one datagram; returns False (and counts it) if it was dropped."""
+    def feed(self, data: bytes, arrival: float | None = None) -> bool:
+        """Decode and use one datagram; returns False (and counts it) if it was dropped.
+
+        ``arrival``: the receiver's clock when it arrived. With it, each camera's offset between capture
+        and arrival time is learned; a frame whose offset jumps by more than ``clock_tolerance`` is an
+        outlier and dropped (the stream after it is not), unless ``resync_after`` frames in a row agree
+        on the new offset (the sender restarted or its clock was set)."""
         self.stats.packets += 1
+        self._arrival = arrival
         pkt = ssl_vision_wrapper_pb2.SSL_WrapperPacket()
         try:
             pkt.ParseFromString(bytes(data))
@@ -208,6 +240,8 @@ class VisionTracker:
             self.stats.malformed += 1
             return False
         cam = det.camera_id
+        if not self._clock_ok(cam, t):
+            return False
         prev = self._cam_t.get(cam)
         if prev is not None and t <= prev and prev - t < 1.0:
             self.stats.stale += 1
@@ -237,6 +271,33 @@ class VisionTracker:
                     tr.update(t, x, y, th, self.alpha, self.beta, self.lost_after)
         self._ball_detections(t, det.balls)
         return True
+
+    def _clock_ok(self, cam: int, t: float) -> bool:
+        """Per-camera clock check (see :meth:`feed`); False: drop this frame as a clock outlier."""
+        arrival = self._arrival
+        if arrival is None:  # no receiver clock (pure decoding): nothing to compare with
+            return True
+        off = t - arrival
+        ref = self._cam_off.get(cam)
+        if ref is None:
+            self._cam_off[cam] = off
+            return True
+        if abs(off - ref) <= self.clock_tolerance:
+            self._cam_off[cam] = ref + 0.05 * (off - ref)
+            self._cam_odd.pop(cam, None)
+            return True
+        odd = self._cam_odd.setdefault(cam, [])
+        if odd and abs(off - odd[-1]) > self.clock_tolerance:
+            odd.clear()
+        odd.append(off)
+        if len(odd) >= self.resync_after:  # a real jump: learn the new clock
+            self._cam_odd.pop(cam, None)
+            self.stats.clock_resyncs += 1
+            self._cam_off[cam] = off
+            self._cam_t.pop(cam, None)
+            return True
+        self.stats.clock_outliers += 1
+        return False
 
     def _ball_detections(self, t: float, balls: Iterable[ssl_vision_detection_pb2.SSL_DetectionBall]) -> None:
         cands = []
@@ -304,12 +365,11 @@ class VisionTracker:
                                                     has_ball=bt is not None and self._holds(x, y, th, ball))
         return WorldState(t=now - self._t0, ball=ball, robots=robots)
 
-    @staticmethod
-    def _holds(x: float, y: float, th: float, ball: BallState) -> bool:
+    def _holds(self, x: float, y: float, th: float, ball: BallState) -> bool:
         dx, dy = ball.x - x, ball.y - y
         fwd = dx * math.cos(th) + dy * math.sin(th)
         lat = -dx * math.sin(th) + dy * math.cos(th)
-        return (_HOLD_FORWARD_MIN <= fwd <= _HOLD_FORWARD_MAX and abs(lat) <= _HOLD_LATERAL
+        return (_HOLD_FORWARD_MIN <= fwd <= self.hold_forward and abs(lat) <= _HOLD_LATERAL
                 and ball.z <= _HOLD_MAX_Z)
 
 
@@ -347,19 +407,50 @@ class VisionSource:
 
     tracker: VisionTracker
     receiver: VisionReceiver | None = None
+    contact_fresh: float = 0.25  # s a per-frame ball-contact report (SSL simulation) stays valid
     _last: float | None = field(default=None, init=False)
+    _contact: dict[int, tuple[bool, float, bool]] = field(default_factory=dict, init=False)  # id -> (v, t, state)
+    feedback_used: int = field(default=0, init=False)
 
     def feed(self, datagrams: Iterable[bytes], now: float) -> None:
         for d in datagrams:
             before = self.tracker.stats.detections
-            self.tracker.feed(d)
+            self.tracker.feed(d, arrival=now)
             if self.tracker.stats.detections != before:
                 self._last = now
+
+    def on_feedback(self, fb: Feedback, now: float) -> None:
+        """Robot feedback feeds ``has_ball``: SSL-simulation ``dribbler_ball_contact`` (sent with every
+        answer, valid ``contact_fresh`` s) and grSim's ``infrared`` (sent on change, valid until the next)."""
+        for r in fb.robots:
+            if r.team is not None and r.team != self.tracker.team:
+                continue
+            if r.ball_contact is not None:
+                self._contact[r.id] = (r.ball_contact, now, False)
+            elif r.infrared is not None:
+                self._contact[r.id] = (r.infrared, now, True)
 
     def poll(self, now: float) -> WorldState | None:
         if self.receiver is not None:
             self.feed(self.receiver.poll(), now)
-        return self.tracker.world_state()
+        ws = self.tracker.world_state()
+        if ws is None or not self._contact:
+            return ws
+        team = self.tracker.team
+        robots = dict(ws.robots)
+        changed = False
+        for rid, (v, t, is_state) in self._contact.items():
+            key = RobotId(team, rid)
+            st = robots.get(key)
+            if st is None or (not is_state and now - t > self.contact_fresh) or st.has_ball == v:
+                continue
+            robots[key] = RobotState(st.x, st.y, st.theta, st.vx, st.vy, st.w, v)
+            self.feedback_used += 1
+            changed = True
+        return WorldState(ws.t, ws.ball, robots) if changed else ws
+
+    def status(self) -> str:
+        return self.tracker.stats.text()
 
     def last_update(self) -> float | None:
         return self._last

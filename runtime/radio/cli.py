@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -260,7 +261,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                               robot_ids=robot_ids, status=True if args.status else None,
                               install_signal_handlers=True, until=until, vision_timeout=args.vision_timeout,
                               first_world_timeout=None if sim else args.wait_vision,
-                              max_consecutive_errors=30, budget=0.25, **timing)
+                              max_consecutive_errors=30, budget=math.inf if args.lockstep else 0.25, **timing)
         except EvaluationError as e:
             raise UserFileError(f"scene `{scene.name}`: {e}") from None
         finally:
@@ -274,7 +275,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"{scene.name}: {report.summary()}", file=sys.stderr)
     print(f"{scene.name}: {report.frames} frames, {planner.replans} trees ({planner.solved_replans} reached the "
           f"goal), {planner.rebuilds} planner worlds, planning {planner.planning_time:.2f} s, followed plan "
-          f"{planner.followed} frames, reactive {planner.reactive_frames} {planner.misses}, idle {planner.idle_frames}, "
+          f"{planner.followed} frames, reactive {planner.reactive_frames} {planner.misses}, "
+          f"idle {planner.idle_frames}, "
           f"watchdog stop frames {report.stop_frames}", file=sys.stderr)
     reached = report.reason == "goal" or (sim and has_goal and source.reached)
     code = _EXIT.get(report.reason, 1)

@@ -42,6 +42,7 @@ class SceneRun:
     me: RobotId  # `self` in the scene's conditions
     registry: Registry
     world_spec: WorldSpec | None = None  # the spec file in force (scene's `spec "FILE"` or --spec), if any
+    goalkeeper: RobotId | None = None  # ours allowed in our defense area (see `keeper_of`)
 
     def condition(self, expr: m.Expr) -> Fn:
         """A scene condition as ``fn(ctx) -> bool``; build the context with ``context(world_state)``."""
@@ -112,4 +113,21 @@ def build_scene(scene: m.Scene, library: m.Library, registry: Registry | None = 
     except EvaluationError as e:
         raise SceneError(f"scene `{scene.name}` ({scene.file}:{scene.line}): {e}") from None
     controller = Controller(fld, agents, specs=dict(world.robot_specs))
-    return SceneRun(scene, world, controller, ours[0], reg, world_spec)
+    return SceneRun(scene, world, controller, ours[0], reg, world_spec, keeper_of(scene, library, agents))
+
+
+KEEPER_TACTIC = "goalkeeper"  # the library's goalkeeper (tactics/goalkeeper.tactic)
+KEEPER_ROLES = ("goalkeeper", "keeper")
+
+
+def keeper_of(scene: m.Scene, library: m.Library, agents: list[Agent]) -> RobotId | None:
+    """Our goalkeeper, the one robot of ours the defense-area rule exempts (in a game: the shirt number the
+    team announces to the game controller): the robot a play's role named `goalkeeper` or `keeper` is on,
+    else the one of ours running the tactic named `goalkeeper`; None when there is none or several."""
+    play = library.plays.get(scene.play.tactic) if scene.play is not None else None
+    if play is not None:  # the play's agents come first, in the order of its roles
+        by_role = [a.robot for role, a in zip(play.roles, agents, strict=False) if role.name in KEEPER_ROLES]
+        if by_role:
+            return by_role[0] if len(by_role) == 1 else None
+    found = [a.robot for a in agents if isinstance(a, TacticAgent) and a.ours and a.tactic.tactic.name == KEEPER_TACTIC]
+    return found[0] if len(found) == 1 else None

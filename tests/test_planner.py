@@ -129,3 +129,89 @@ def test_anytime_closed_loop_keeps_one_tree_and_reaches_the_goal():
     assert out.reached
     assert rp.replans == 1  # the world followed the prediction: one tree, searched a little every frame
     assert rp.frames == out.frames
+
+
+def _plan_json(p, res) -> str:
+    return extract(p, res).model_dump_json(exclude={"stats": {"elapsed", "expansions_per_second"}})
+
+
+def test_a_second_solve_starts_from_the_start_state():
+    """The world is the planner's simulator, not the root: solving twice gives the same plan and counts."""
+    p = problem("reach")
+    first = BGTPlanner().solve(p, Budget(iterations=1500), seed=1)
+    second = BGTPlanner().solve(p, Budget(iterations=1500), seed=1)
+    assert second.tree.ws[0] == first.tree.ws[0] and second.tree.ws[0].t == 0.0
+    assert _plan_json(p, second) == _plan_json(p, first)
+    assert second.rejections == first.rejections
+    assert first.stop == "goal reached" if first.solved else first.stop.startswith("iteration budget")
+
+
+def test_a_start_state_that_breaks_a_rule_may_leave_the_violation():
+    p = problem("starts_in_defense_area")
+    area = p.world.field.regions["own_defense_area"]
+    res = BGTPlanner().solve(p, Budget(iterations=400), seed=0)
+    tree = res.tree
+    assert tree.root_violations == {("defense_area", "blue0")}
+    assert len(tree) > 100  # not frozen at the start
+    inside = [area.contains(ws.robots[p.me].x, ws.robots[p.me].y) for ws in tree.ws]
+    assert inside[0] and not inside[-1]
+    for j in range(1, len(tree)):  # once out, never back in
+        assert not inside[j] or inside[tree.parent[j]]
+
+
+def test_the_search_says_why_it_stopped_early():
+    p = problem("runs_into_defense_area")
+    res = BGTPlanner().solve(p, Budget(iterations=1000), seed=0)
+    assert not res.solved and len(res.tree) == 1 and res.stats.iterations == 1
+    assert res.stop == ("no node can be extended: every expansion of the start state was refused: "
+                        "1 children refused by the defense_area rule for blue0")
+    p = problem("deterministic")
+    res = BGTPlanner().solve(p, Budget(iterations=5000), seed=0)
+    assert res.stop.startswith("no node can be extended: the tactics' outcomes are explored")
+    res = BGTPlanner().solve(p, Budget(iterations=20), seed=0)
+    assert res.stop == "iteration budget (20) spent"
+
+
+def test_the_goalkeeper_is_marked_by_the_scene_and_can_be_overridden():
+    from runtime.world.types import RobotId
+
+    run = build_scene(LIB.library.scenes["keeper_in_its_area"], LIB.library, REG)
+    assert run.goalkeeper == RobotId("blue", 1)
+    keeper = Problem.from_scene(run)
+    assert keeper.goalkeeper == RobotId("blue", 1)
+    res = BGTPlanner().solve(keeper, Budget(iterations=300), seed=0)
+    assert res.rejections["defense_area"] == 0  # the keeper roams its area
+    none = Problem.from_scene(build_scene(LIB.library.scenes["keeper_in_its_area"], LIB.library, REG),
+                              goalkeeper=None)
+    res = BGTPlanner().solve(none, Budget(iterations=300), seed=0)
+    assert res.rejections["defense_area"] > 0
+    assert build_scene(LIB.library.scenes["reach"], LIB.library, REG).goalkeeper is None
+
+
+def test_planners_by_name_from_the_registry():
+    from runtime.planner import PLANNERS, PlannerBase, make_planner, register_planner
+    from runtime.planner.cli import register_commands
+
+    assert make_planner("bgt", mu=5.0).mu == 5.0  # type: ignore[attr-defined]
+    with pytest.raises(ValueError, match="unknown planner 'nope'"):
+        make_planner("nope")
+
+    class Oldest(PlannerBase):
+        name = "oldest"
+
+        def select(self, tree):  # the lowest selectable index
+            free = tree.free_leaves.items + tree.free_internal.items
+            return min(free) if free else -1
+
+    register_planner("oldest", Oldest)
+    try:
+        import argparse
+
+        ap = argparse.ArgumentParser()
+        register_commands(ap.add_subparsers())
+        args = ap.parse_args(["plan", "x.tactic", "--planner", "oldest"])
+        assert args.planner == "oldest"
+        res = make_planner("oldest").solve(problem("reach"), Budget(iterations=300), seed=0)
+        assert res.planner == "oldest" and res.stats.iterations == 300
+    finally:
+        del PLANNERS["oldest"]

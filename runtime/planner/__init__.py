@@ -7,9 +7,20 @@
 """
 
 from .plan import Plan, extract, load_plan, replay
-from .planners import PLANNERS, BGTPlanner, Planner, Result, RRTPlanner, Stats, make_planner
+from .planners import (
+           PLANNERS,
+           BGTPlanner,
+           Planner,
+           PlannerBase,
+           Result,
+           RRTPlanner,
+           Stats,
+           make_planner,
+           register_planner,
+)
 from .problem import DT, Budget, Problem, Rules, Termination, Validity
 from .tree import Tree
 
 __all__ = ["Problem", "Budget", "Rules", "Validity", "Termination", "DT", "Tree", "Planner", "BGTPlanner",
-           "RRTPlanner", "PLANNERS", "make_planner", "Result", "Stats", "Plan", "extract", "load_plan", "replay"]
+           "RRTPlanner", "PlannerBase", "PLANNERS", "make_planner",
+           "register_planner", "Result", "Stats", "Plan", "extract", "load_plan", "replay"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import sys
 from pathlib import Path
@@ -17,7 +18,9 @@ def register_commands(sub: Any) -> None:
     p.add_argument("file", help="a .tactic or .scene file with the scene (and what it uses)")
     p.add_argument("--scene", help="scene name in FILE, or a path to a .scene file (default: the only scene)")
     p.add_argument("--goal", help="goal condition, e.g. 'ball_in(opponent_goal)' (default: the scene's goal)")
-    p.add_argument("--planner", choices=["bgt", "rrt"], default="bgt")
+    from .planners import PLANNERS
+
+    p.add_argument("--planner", choices=sorted(PLANNERS), default="bgt", help="search algorithm (default bgt)")
     p.add_argument("--iterations", type=int, default=20000, help="expansion budget (default 20000)")
     p.add_argument("--time", type=float, default=None, metavar="S", help="wall-time budget in seconds")
     p.add_argument("--nodes", type=int, default=None, help="tree-size budget")
@@ -27,6 +30,9 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--mu", type=float, default=100.0,
                    help="BK-BGT balance constant: widen when decision depth / branching exceeds it (default 100, "
                    "Zickler's value)")
+    p.add_argument("--goalkeeper", type=int, default=None, metavar="ID",
+                   help="shirt number of our goalkeeper, exempt from the defense-area rule (default: the scene's, "
+                   "the robot running the `goalkeeper` tactic or a play's `goalkeeper` role); -1: none")
     p.add_argument("--no-replay", action="store_true", help="skip the open-loop replay check")
     p.add_argument("-o", "--output", help="write the plan JSON here")
     p.add_argument("--picture", help="write an SVG picture of the tree and plan here")
@@ -94,9 +100,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
     from ..evaluate import EvaluationError
     from ..scene import SceneError, build_scene
+    from ..world.types import RobotId
     from . import Budget, Problem, extract, make_planner, replay
     from .picture import plan_svg
-    from .planners import BGTPlanner
+    from .planners import PLANNERS
 
     if args.iterations < 1:
         raise UsageError("--iterations must be at least 1")
@@ -111,11 +118,18 @@ def cmd_plan(args: argparse.Namespace) -> int:
     goal, goal_text = goal_option(args.goal)
     try:
         run = build_scene(scene, lib)
+        keeper: Any = "scene"
+        if args.goalkeeper is not None:
+            keeper = None if args.goalkeeper < 0 else RobotId("blue", args.goalkeeper)
+            if keeper is not None and keeper not in run.world.robot_ids:
+                raise UsageError(f"--goalkeeper {args.goalkeeper}: scene `{scene.name}` has no robot {keeper}")
         problem = Problem.from_scene(run, goal, goal_text,
-                                     horizon=args.horizon if args.horizon is not None else -1.0)
+                                     horizon=args.horizon if args.horizon is not None else -1.0,
+                                     goalkeeper=keeper)
     except (SceneError, EvaluationError, ValueError) as e:
         raise UserFileError(str(e)) from None
-    planner = BGTPlanner(args.mu) if args.planner == "bgt" else make_planner(args.planner)
+    options = {"mu": args.mu} if "mu" in inspect.signature(PLANNERS[args.planner]).parameters else {}
+    planner = make_planner(args.planner, **options)
     seed = scene.seed if args.seed is None else args.seed
     budget = Budget(iterations=args.iterations, seconds=args.time, nodes=args.nodes)
     bar = ProgressBar("planning", not args.quiet, unit=" iterations")
@@ -130,7 +144,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     replayed = None
     if result.solved and not args.no_replay:
         fresh = build_scene(scene, lib)
-        replayed, _ = replay(plan, Problem.from_scene(fresh, goal, goal_text), fresh.world, seed)
+        replayed, _ = replay(plan, Problem.from_scene(fresh, goal, goal_text, goalkeeper=keeper), fresh.world, seed)
     if args.output:
         write_atomic(Path(args.output), plan.model_dump_json(indent=1) + "\n")
     if args.picture:
@@ -141,6 +155,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         "solved": result.solved, "time": round(s.elapsed, 4), "iterations": s.iterations, "nodes": s.nodes,
         "rejected": s.rejected, "expansions_per_second": round(s.expansions_per_second, 1),
         "plan_seconds": round(plan.duration, 4), "replay_reaches_goal": replayed, "best_score": plan.best_score,
+        "stop": result.stop, "rejections": result.rejections,
     }
     if args.format == "json":
         print(json.dumps(summary, indent=2))
@@ -150,6 +165,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
               f"{s.nodes} nodes, {s.expansions_per_second:,.0f} expansions/s; plan {plan.duration:.2f} s"
               + ("" if replayed is None else f"; open-loop replay {'reaches' if replayed else 'MISSES'} the goal"))
         if not result.solved:
+            print(f"  stopped: {result.stop}")
             print(f"  best node: goal margin {plan.best_score:.3f} (>= 0 means reached)")
         if s.rejected:
             print(f"  rejected states: {', '.join(f'{k} {v}' for k, v in result.rejections.items() if v)}")

@@ -89,7 +89,7 @@ class Replanner:
     def _replan(self, ws: WorldState) -> None:
         t0 = time.perf_counter()
         p = self.problem
-        p.world.set_state(ws)
+        p.set_start(ws)
         rng = np.random.default_rng(self.seed + self.replans)
         self.replans += 1
         tree = Tree(p, rng, root_ctrl=self._ctrl)
@@ -182,7 +182,7 @@ class AnytimeReplanner:
         self.frames += 1
         if (tree is None or self._next is None or len(tree) >= self.max_nodes
                 or _deviation(ws, tree.ws[self._next], p.ours) > self.tolerance):
-            p.world.set_state(ws)
+            p.set_start(ws)
             tree = self._tree = Tree(p, np.random.default_rng(self.seed + self.replans), root_ctrl=self._ctrl)
             self.replans += 1
             cur = 0
@@ -680,7 +680,7 @@ class LivePlanner:
                 self._best, self._best_score = cur, self._score_of(p, tree, cur)
         else:
             self._release(tree)
-            p.world.set_state(ws)
+            p.set_start(ws)
             ctrl = obs.ctrl
             if ctrl is None or len(ctrl) != len(p.controller.agents) or any(
                     s is None and a.robot in ws.robots for a, s in zip(p.controller.agents, ctrl, strict=True)):

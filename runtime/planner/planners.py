@@ -7,7 +7,7 @@ import abc
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -43,6 +43,7 @@ class Result:
     planner: str
     seed: int
     rejections: dict[str, int] = field(default_factory=dict)
+    stop: str = ""  # why the search ended (goal, budget, or why no node can be extended)
 
     @property
     def path(self) -> list[int]:
@@ -50,13 +51,24 @@ class Result:
 
 
 class Planner(Protocol):
+    """What a planner offers (the closed loop and `tactic plan` use nothing else): a name and ``solve``.
+
+    ``solve`` grows ``tree`` (a new one rooted at the problem's start state when None) until a node is in
+    X_obj or the budget ends; ``root`` restricts the search to the subtree below that node (the branch
+    being executed), ``score_from`` the nodes scored for the best node (``root`` and indices from there
+    on), ``clock`` measures the time budget (default ``time.perf_counter``; e.g. ``time.process_time``).
+    """
+
     name: str
 
     def solve(self, problem: Problem, budget: Budget, seed: int,
-              progress: Callable[[int, int], None] | None = None) -> Result: ...
+              progress: Callable[[int, int], None] | None = None, tree: Tree | None = None,
+              clock: Callable[[], float] | None = None, root: int = 0, score_from: int = 0) -> Result: ...
 
 
-class _Base(abc.ABC):
+class PlannerBase(abc.ABC):
+    """The search loop shared by the planners: a subclass chooses the node to extend (``select``)."""
+
     name = "base"
 
     @abc.abstractmethod
@@ -69,11 +81,11 @@ class _Base(abc.ABC):
     def solve(self, problem: Problem, budget: Budget, seed: int,
               progress: Callable[[int, int], None] | None = None, tree: Tree | None = None,
               clock: Callable[[], float] | None = None, root: int = 0, score_from: int = 0) -> Result:
-        """Grow a tree from the world's current state until a node is in X_obj or the budget ends.
+        """Grow a tree from the problem's start state until a node is in X_obj or the budget ends.
 
         With an existing ``tree``, ``root`` restricts the search to the subtree below that node (the
         branch being executed; nodes elsewhere are dropped as they come up) and the best node is looked
-        for among the nodes from index ``score_from`` on (and ``root``).
+        for among the nodes from index ``score_from`` on (and ``root``). ``Result.stop`` says why it ended.
         """
         rng = np.random.default_rng(seed)
         term = Termination(budget, clock) if clock is not None else Termination(budget)
@@ -86,13 +98,16 @@ class _Base(abc.ABC):
         score_fn = robustness(problem.goal, problem.registry or default_registry())  # type: ignore[arg-type]
         root_goal = tree.root_goal if root == 0 else problem.reached(tree.ws[root])
         goal_node = root if root_goal else None
+        refused0 = dict(tree.refused)
         it = 0
+        stuck = False
         while goal_node is None and not term.done(it, len(tree)):
             src = self.select(tree)
             while root and src >= 0 and not tree.descends(src, root):
                 tree.drop(src)
                 src = self.select(tree)
             if src < 0:  # no node can give a new child: the tactics' whole tree of outcomes is explored
+                stuck = True
                 break
             # extend, then keep extending the node just made while the tactics are busy (forced continuation)
             while True:
@@ -122,11 +137,41 @@ class _Base(abc.ABC):
         stats.elapsed = term.elapsed()
         stats.widen = getattr(self, "widen", 0)
         stats.deepen = getattr(self, "deepen", 0)
+        stop = stop_reason(tree, goal_node, stuck, term, it, refused0, root)
         return Result(goal_node is not None, goal_node, best, best_score, tree, stats, self.name, seed,
-                      dict(problem.validity.rejections))
+                      dict(tree.rejections), stop)
 
 
-class BGTPlanner(_Base):
+_Base = PlannerBase  # the former private name
+
+
+def stop_reason(tree: Tree, goal_node: int | None, stuck: bool, term: Termination, it: int,
+                refused0: dict[tuple[str, str], int], root: int = 0) -> str:
+    """Why a search ended, in words: the goal, the budget, or why no node can be extended."""
+    if goal_node is not None:
+        return "goal reached" if it else "the start state is in the goal set"
+    if not stuck:
+        b = term.budget
+        if it >= b.iterations:
+            return f"iteration budget ({b.iterations}) spent"
+        if b.nodes is not None and len(tree) >= b.nodes:
+            return f"node budget ({b.nodes}) reached"
+        return f"time budget ({b.seconds:g} s) spent"
+    refused = {k: v - refused0.get(k, 0) for k, v in tree.refused.items() if v > refused0.get(k, 0)}
+    top = sorted(refused.items(), key=lambda kv: (-kv[1], kv[0]))
+    why = "; ".join(f"{n} children refused by the {rule} rule for {body}" for (rule, body), n in top[:3])
+    start = ", ".join(f"the {rule} rule for {body}" for rule, body in sorted(tree.root_violations))
+    if root == 0 and len(tree) == 1:
+        msg = "no node can be extended: every expansion of the start state was refused"
+        if start:
+            msg += f" (the start state breaks {start})"
+        return msg + (f": {why}" if why else "")
+    msg = ("no node can be extended: the tactics' outcomes are explored (every node is exhausted, past the "
+           "horizon or refused)")
+    return msg + (f"; {why}" if why else "")
+
+
+class BGTPlanner(PlannerBase):
     """Behavioral Kinodynamic Balanced Growth Trees (Zickler 2010): compare the average leaf depth with
     the average branching factor over internal nodes; above ``mu`` widen from a random non-busy internal
     node, else deepen from a random non-busy leaf."""
@@ -158,7 +203,7 @@ class BGTPlanner(_Base):
         return -1
 
 
-class RRTPlanner(_Base):
+class RRTPlanner(PlannerBase):
     """Behavioral Kinodynamic RRT: extend the selectable node nearest to a random state sample, in a
     metric over the ball and our robots' positions (ball weighted ``ball_weight``)."""
 
@@ -207,11 +252,25 @@ class RRTPlanner(_Base):
         return int(idx[int(np.argmin(d))])
 
 
-PLANNERS: dict[str, Callable[[], _Base]] = {"bgt": BGTPlanner, "rrt": RRTPlanner}
+PLANNERS: dict[str, Callable[..., PlannerBase]] = {}
+"""The planners by name (`tactic plan --planner NAME`); add one with :func:`register_planner`."""
 
 
-def make_planner(name: str) -> _Base:
+def register_planner(name: str, factory: Callable[..., PlannerBase]) -> None:
+    """Make a planner known by name; ``factory(**options)`` builds one (e.g. the class)."""
+    if not name.isidentifier():
+        raise ValueError(f"planner name {name!r} must be an identifier")
+    PLANNERS[name] = factory
+
+
+register_planner("bgt", BGTPlanner)
+register_planner("rrt", RRTPlanner)
+
+
+def make_planner(name: str, **options: Any) -> PlannerBase:
+    """A planner by its registered name; ``options`` its constructor's (e.g. ``mu`` for bgt)."""
     try:
-        return PLANNERS[name]()
+        factory = PLANNERS[name]
     except KeyError:
         raise ValueError(f"unknown planner {name!r}: use one of {', '.join(PLANNERS)}") from None
+    return factory(**options)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Literal
 
 from tactic_dsl import model as m
 
@@ -14,7 +15,7 @@ from ..evaluate import bind
 from ..scene import SceneRun
 from ..team import Controller
 from ..world.field import Field
-from ..world.physics import SimWorld
+from ..world.physics import SimWorld, Snapshot
 from ..world.types import Contact, RobotId, WorldState
 
 DT = 1.0 / 60.0
@@ -30,9 +31,18 @@ class Rules:
     opponent_defense_area: bool = False  # none of ours in the opponent's defense area
 
 
+RULES = ("collision", "walls", "defense_area", "opponent_defense_area")
+
+
 @dataclass
 class Validity:
-    """V(x', L): is a new state allowed into the tree?"""
+    """V(x', L): is a new state allowed into the tree? A pure function of the state and the contacts.
+
+    :meth:`check` names the first rule a state breaks and for which body; :meth:`violations` lists every
+    state rule broken (not collisions, which are events of a step). A state rule broken by a body in the
+    parent state may stay broken in the child (the start state already broke it: the robot may still
+    leave, it is not frozen), see :meth:`allows`.
+    """
 
     field: Field
     rules: Rules
@@ -47,36 +57,84 @@ class Validity:
         self._opp_da = reg["opponent_defense_area"]
         self._wx, self._wy = self.field.wall_x, self.field.wall_y
         self._checked = tuple(r for r in self.ours if r != self.goalkeeper)
-        self.rejections: dict[str, int] = {"collision": 0, "walls": 0, "defense_area": 0, "opponent_defense_area": 0}
+        self.rejections: dict[str, int] = dict.fromkeys(RULES, 0)
 
     def __call__(self, ws: WorldState, contacts: list[Contact]) -> bool:
+        """Whether the state is valid (counts refusals in ``rejections``)."""
+        bad = self.check(ws, contacts)
+        if bad is not None:
+            self.rejections[bad[0]] += 1
+        return bad is None
+
+    def check(self, ws: WorldState, contacts: list[Contact]) -> tuple[str, str] | None:
+        """The first rule broken, as (rule, body name), or None when the state is valid."""
         r = self.rules
-        if r.max_collision_speed is not None and contacts:
-            lim = r.max_collision_speed
-            ours, opp = self._ours_names, self._opp_prefix
-            for c in contacts:
-                if c.relative_speed > lim and (
-                        (c.a in ours and c.b.startswith(opp)) or (c.b in ours and c.a.startswith(opp))):
-                    self.rejections["collision"] += 1
-                    return False
+        if contacts:
+            hit = self._collides(contacts)
+            if hit is not None:
+                return hit
         if r.inside_walls:
             wx, wy = self._wx, self._wy
             b = ws.ball
-            if abs(b.x) > wx or abs(b.y) > wy or any(abs(s.x) > wx or abs(s.y) > wy for s in ws.robots.values()):
-                self.rejections["walls"] += 1
-                return False
+            if abs(b.x) > wx or abs(b.y) > wy:
+                return "walls", "ball"
+            for rid, rs in ws.robots.items():
+                if abs(rs.x) > wx or abs(rs.y) > wy:
+                    return "walls", str(rid)
         if r.defense_area or r.opponent_defense_area:
             for rid in self._checked:
                 s = ws.robots.get(rid)
                 if s is None:
                     continue
                 if r.defense_area and self._own_da.contains(s.x, s.y):
-                    self.rejections["defense_area"] += 1
-                    return False
+                    return "defense_area", str(rid)
                 if r.opponent_defense_area and self._opp_da.contains(s.x, s.y):
-                    self.rejections["opponent_defense_area"] += 1
-                    return False
-        return True
+                    return "opponent_defense_area", str(rid)
+        return None
+
+    def violations(self, ws: WorldState) -> set[tuple[str, str]]:
+        """Every state rule the state breaks, as (rule, body name) pairs."""
+        out: set[tuple[str, str]] = set()
+        r = self.rules
+        if r.inside_walls:
+            wx, wy = self._wx, self._wy
+            if abs(ws.ball.x) > wx or abs(ws.ball.y) > wy:
+                out.add(("walls", "ball"))
+            out.update(("walls", str(rid)) for rid, s in ws.robots.items() if abs(s.x) > wx or abs(s.y) > wy)
+        for rid in self._checked:
+            s = ws.robots.get(rid)
+            if s is None:
+                continue
+            if r.defense_area and self._own_da.contains(s.x, s.y):
+                out.add(("defense_area", str(rid)))
+            if r.opponent_defense_area and self._opp_da.contains(s.x, s.y):
+                out.add(("opponent_defense_area", str(rid)))
+        return out
+
+    def allows(self, parent: WorldState, ws: WorldState, contacts: list[Contact]) -> tuple[str, str] | None:
+        """None when the child state ``ws`` may enter the tree below ``parent``, else the (rule, body) that
+        refuses it. A state rule the parent already broke for a body may stay broken for it."""
+        bad = self.check(ws, contacts)
+        if bad is None or bad[0] == "collision":
+            return bad
+        inherited = self.violations(parent)
+        if not inherited:
+            return bad
+        for v in sorted(self.violations(ws)):
+            if v not in inherited:
+                return v
+        return None  # collisions are checked first: `bad` was a state rule, and every one is inherited
+
+    def _collides(self, contacts: list[Contact]) -> tuple[str, str] | None:
+        r = self.rules
+        if r.max_collision_speed is None:
+            return None
+        lim, ours, opp = r.max_collision_speed, self._ours_names, self._opp_prefix
+        for c in contacts:
+            if c.relative_speed > lim and (
+                    (c.a in ours and c.b.startswith(opp)) or (c.b in ours and c.a.startswith(opp))):
+                return "collision", c.a if c.a in ours else c.b
+        return None
 
 
 @dataclass(frozen=True)
@@ -119,8 +177,12 @@ class Termination:
 
 @dataclass
 class Problem:
-    """Everything a planner needs: the world (its current state is the root), our and the opponents'
-    controllers, the goal condition, the validity function and the time step."""
+    """Everything a planner needs (OMPL's ProblemDefinition): the world (the planner's simulator), the start
+    state x_init (a snapshot of the world when the problem was made, or set by :meth:`set_start`), our and
+    the opponents' controllers, the goal condition, the validity function and the time step.
+
+    Every tree starts from ``start`` whatever the world holds: a second solve gives the same plan.
+    """
 
     world: SimWorld
     controller: Controller
@@ -141,6 +203,13 @@ class Problem:
         reg = self.registry or default_registry()
         self._goal_fn = bind(self.goal, {}, reg)  # type: ignore[arg-type]
         self._regions = self.world.field.regions
+        self.start: Snapshot = self.world.snapshot()
+
+    def set_start(self, ws: WorldState | None = None) -> None:
+        """Make ``ws`` (teleported into the world) the start state; None: what the world holds now."""
+        if ws is not None:
+            self.world.set_state(ws)
+        self.start = self.world.snapshot()
 
     def context(self, ws: WorldState) -> Context:
         return Context(ws, self.world.field, self._regions, self.me)
@@ -152,20 +221,23 @@ class Problem:
     def ours(self) -> tuple[RobotId, ...]:
         return self.validity.ours
 
+    @property
+    def goalkeeper(self) -> RobotId | None:
+        return self.validity.goalkeeper
+
     @staticmethod
     def from_scene(run: SceneRun, goal: m.Expr | None = None, goal_text: str | None = None,
-                   rules: Rules | None = None, dt: float = DT, horizon: float | None = -1.0) -> Problem:
-        """The scene's planning problem; ``horizon`` defaults to the scene's duration (None: unlimited)."""
+                   rules: Rules | None = None, dt: float = DT, horizon: float | None = -1.0,
+                   goalkeeper: RobotId | None | Literal["scene"] = "scene") -> Problem:
+        """The scene's planning problem; ``horizon`` defaults to the scene's duration (None: unlimited);
+        ``goalkeeper`` (exempt from the defense-area rule) defaults to the scene's (``SceneRun.goalkeeper``)."""
         g = goal if goal is not None else run.scene.goal
         if g is None:
             raise ValueError(f"scene `{run.scene.name}` has no goal: add `goal CONDITION` or pass --goal")
         text = goal_text or (run.scene.goal_text if goal is None else None) or "goal"
         ours = tuple(a.robot for a in run.controller.agents if a.ours) or (run.me,)
-        keeper = None
-        for a in run.controller.tactic_agents():
-            if a.ours and "goal" in a.tactic.tactic.name.lower() and "keep" in a.tactic.tactic.name.lower():
-                keeper = a.robot
-        validity = Validity(run.world.field, rules or Rules(), ours, keeper)
+        keeper = run.goalkeeper if goalkeeper == "scene" else goalkeeper
+        validity = Validity(run.world.field, rules or Rules(), ours, keeper)  # type: ignore[arg-type]
         if horizon is not None and horizon < 0:
             horizon = run.scene.duration
         return Problem(run.world, run.controller, g, text, run.me, validity, dt, registry=run.registry,

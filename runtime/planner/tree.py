@@ -12,8 +12,9 @@ from typing import Any
 
 import numpy as np
 
+from ..world.physics import Snapshot
 from ..world.types import RobotAction, RobotId, WorldState
-from .problem import Problem
+from .problem import RULES, Problem
 
 
 class DrawWatch:
@@ -78,10 +79,13 @@ class Tree:
     and before the horizon.
     """
 
-    def __init__(self, problem: Problem, rng: np.random.Generator, root_ctrl: tuple[Any, ...] | None = None):
+    def __init__(self, problem: Problem, rng: np.random.Generator, root_ctrl: tuple[Any, ...] | None = None,
+                 start: Snapshot | None = None):
+        """A tree rooted at ``start`` (default: the problem's start state, whatever the world holds)."""
         self.problem = problem
         self.rng = rng
         world = problem.world
+        world.restore(problem.start if start is None else start)
         ws = world.state()
         ctrl = root_ctrl if root_ctrl is not None else problem.controller.initial(ws, rng)
         self.parent: list[int] = [-1]
@@ -99,6 +103,9 @@ class Tree:
         self.switches: list[tuple[Any, ...]] = [()]
         self.expansions = 0
         self.rejected = 0
+        self.rejections: dict[str, int] = dict.fromkeys(RULES, 0)  # refused children by rule
+        self.refused: dict[tuple[str, str], int] = {}  # ... by (rule, body)
+        self.root_violations = problem.validity.violations(ws)  # state rules the start already breaks
         self.root_goal = problem.reached(ws)
         # BK-BGT bookkeeping, counted in decisions: decision depth summed over leaves; children summed over
         # internal stochastic nodes (a deterministic node has one child by construction and would pull the
@@ -161,8 +168,9 @@ class Tree:
         first = self.children[i] == 0 and not self.stochastic[i]
         contacts = world.step(actions, p.dt)
         ws = world.state()
-        if not p.validity(ws, contacts):
-            self.rejected += 1
+        bad = p.validity.allows(self.ws[i], ws, contacts)
+        if bad is not None:
+            self._refuse(bad)
             if first:
                 self._first_expansion(i, watch.used)
             return Expansion(None, False, False)
@@ -178,9 +186,16 @@ class Tree:
         world.restore(self.snap[i])
         contacts = world.step(actions, p.dt)
         ws = world.state()
-        if not p.validity(ws, contacts):
+        bad = p.validity.allows(self.ws[i], ws, contacts)
+        if bad is not None:
+            self._refuse(bad)
             return None
         return self._add(i, ws, world.snapshot(), ctrl, busy, actions, (), True)
+
+    def _refuse(self, bad: tuple[str, str]) -> None:
+        self.rejected += 1
+        self.rejections[bad[0]] += 1
+        self.refused[bad] = self.refused.get(bad, 0) + 1
 
     def _add(self, i: int, ws: WorldState, snap: Any, ctrl: tuple[Any, ...], busy: bool,
              actions: dict[RobotId, RobotAction], switches: tuple[Any, ...], drew: bool) -> int:

@@ -8,7 +8,8 @@ defenders, attackers; the opponents' tactics mirrored). ``act``: the scene is ro
 (seed 0) and every recorded (world, tactic states) pair is acted on again --repeat times; CPU time
 (``time.process_time``) per act call and per robot with a tactic. ``expansion``: a BK-BGT search with an
 unreachable goal and no horizon for --iterations expansions (seed 1), CPU time per expansion, best of --repeat
-searches. The slope over the scenes is the cost of one more robot running a tactic.
+searches; the tactics are compiled (their first tick) before the clock starts. The slope over the scenes is
+the cost of one more robot running a tactic.
 """
 
 from __future__ import annotations
@@ -65,7 +66,11 @@ def expansion_cost(lib: Any, name: str, mode: str, iterations: int, repeat: int)
     """CPU seconds per BK-BGT expansion (best of ``repeat`` searches, each on a freshly built scene)."""
     best = float("inf")
     for _ in range(repeat):
-        p = Problem.from_scene(scene_run(lib, name, mode), compile_condition("false"), "false", horizon=None)
+        run = scene_run(lib, name, mode)
+        ws = run.world.state()
+        warm = np.random.default_rng(0)
+        run.controller.act(ws, run.controller.initial(ws, warm), warm)  # the tactics compile on their first tick
+        p = Problem.from_scene(run, compile_condition("false"), "false", horizon=None)
         gc.collect()
         t0 = time.process_time()
         res = BGTPlanner().solve(p, Budget(iterations=iterations), seed=1)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from dataclasses import field as dc_field
 from typing import Any
 
 from .world.field import Field, Region
@@ -19,6 +20,15 @@ class Context:
     entered_at: float = 0.0  # world time when the active state was entered
     busy: bool = True  # the active skill's busy flag b (``done`` is ``not busy``)
     spec: Any = None  # the robot's RobotSpec (limits the skills respect)
+    # world queries shared by the robots that see the same world picture (runtime.codegen): valid for memo_world
+    memo: dict[int, Any] = dc_field(default_factory=dict)
+    memo_world: Any = None
+
+    def new_memo(self, world: WorldState) -> dict[int, Any]:
+        """A fresh memo of shared world queries for ``world`` (this context's own)."""
+        self.memo_world = world
+        self.memo = {}
+        return self.memo
 
     @property
     def elapsed(self) -> float:

@@ -86,14 +86,7 @@ def _bind(e: m.Expr, params: dict[str, Any], reg: Registry) -> tuple[Fn, bool]:
         if e.op == "not":
             return (lambda ctx: not f(ctx)), c
 
-        def neg(ctx: Context) -> Any:
-            v = f(ctx)
-            if isinstance(v, float | int):
-                return -v
-            p = to_point(ctx, v)
-            return (-p[0], -p[1])
-
-        return neg, c
+        return (lambda ctx: negate(ctx, f(ctx))), c
     if isinstance(e, m.Binary):
         return _bind_binary(e, params, reg)
     if isinstance(e, m.Compare):
@@ -118,28 +111,42 @@ def _bind(e: m.Expr, params: dict[str, Any], reg: Registry) -> tuple[Fn, bool]:
 def _bind_binary(e: m.Binary, params: dict[str, Any], reg: Registry) -> tuple[Fn, bool]:
     (fl, cl), (fr, cr) = _bind(e.left, params, reg), _bind(e.right, params, reg)
     op = e.op
+    return (lambda ctx: binary(ctx, op, fl(ctx), fr(ctx))), cl and cr
 
-    def calc(ctx: Context) -> Any:
-        a, b = fl(ctx), fr(ctx)
-        sa, sb = isinstance(a, float | int), isinstance(b, float | int)
-        if sa and sb:
-            if op == "+":
-                return a + b
-            if op == "-":
-                return a - b
-            if op == "*":
-                return a * b
-            return a / b if b != 0 else math.copysign(math.inf, a) if a else 0.0
-        if sa:
-            p = to_point(ctx, b)
-            return (a * p[0], a * p[1])
-        pa = to_point(ctx, a)
-        if sb:
-            return (pa[0] * b, pa[1] * b) if op == "*" else (pa[0] / b, pa[1] / b)
-        pb = to_point(ctx, b)
-        return (pa[0] + pb[0], pa[1] + pb[1]) if op == "+" else (pa[0] - pb[0], pa[1] - pb[1])
 
-    return calc, cl and cr
+def negate(ctx: Context, v: Any) -> Any:
+    """``-v`` of a number or a point (a robot or region stands for its point)."""
+    if isinstance(v, float | int):
+        return -v
+    p = to_point(ctx, v)
+    return (-p[0], -p[1])
+
+
+def divide(a: float, b: float) -> float:
+    """``a / b`` of numbers; by zero: +-inf (0 / 0 is 0)."""
+    return a / b if b != 0 else math.copysign(math.inf, a) if a else 0.0
+
+
+def binary(ctx: Context, op: str, a: Any, b: Any) -> Any:
+    """``a op b`` of numbers and points: sums and differences of points, a point scaled by a number (divided by
+    zero like a number: +-inf, which a skill argument then refuses)."""
+    sa, sb = isinstance(a, float | int), isinstance(b, float | int)
+    if sa and sb:
+        if op == "+":
+            return a + b
+        if op == "-":
+            return a - b
+        if op == "*":
+            return a * b
+        return a / b if b != 0 else math.copysign(math.inf, a) if a else 0.0
+    if sa:
+        p = to_point(ctx, b)
+        return (a * p[0], a * p[1])
+    pa = to_point(ctx, a)
+    if sb:
+        return (pa[0] * b, pa[1] * b) if op == "*" else (divide(pa[0], b), divide(pa[1], b))
+    pb = to_point(ctx, b)
+    return (pa[0] + pb[0], pa[1] + pb[1]) if op == "+" else (pa[0] - pb[0], pa[1] - pb[1])
 
 
 def _arg_getter(e: m.Expr, is_point: bool, params: dict[str, Any], reg: Registry) -> Fn:

@@ -3,35 +3,61 @@
 Each is registered with its signature in the one registry (tactic_dsl.registry) and called by the
 runtime as ``impl(ctx, **args)``: points are (x, y) tuples in metres, robots are RobotId, regions
 are runtime.world.field regions.
+
+``depends(...)`` tells the tactic compiler (runtime.codegen) what a built-in reads besides its arguments:
+``pure`` nothing, ``me`` the robot it runs on, ``field`` the field and its regions (these three are folded to
+constants when their arguments are), ``world`` the world picture only (computed once per frame for all robots
+when its arguments are constant), ``live`` the world and the robot (called every time). A tag also lets the
+compiler trust the declared return type; untagged functions (plugins) are called every time, their results
+converted as the reference evaluator does.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 from tactic_dsl.registry import Param, function, predicate
 
+from .codegen import DEPENDS_ATTR
 from .context import Context
+from .evaluate import EvaluationError
 from .world.field import REGION_NAMES, Rect, Region, Segment
 from .world.types import RobotId
 
 Point = tuple[float, float]
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def depends(kind: str) -> Callable[[F], F]:
+    """Tag a built-in with what it reads besides its arguments: pure, me, field, world or live (see above)."""
+    assert kind in ("pure", "me", "field", "world", "live")
+
+    def deco(f: F) -> F:
+        setattr(f, DEPENDS_ATTR, kind)
+        return f
+
+    return deco
 
 # ---- entities ------------------------------------------------------------------------------
 
 
 @function("ball", returns="point", doc="The ball's position.")
+@depends("live")
 def ball(ctx: Context) -> Point:
     return (ctx.world.ball.x, ctx.world.ball.y)
 
 
 @function("self", returns="robot", doc="The robot this tactic runs on.")
+@depends("me")
 def self_(ctx: Context) -> RobotId:
     return ctx.me
 
 
 @function("nearest_teammate", returns="robot",
           doc="The teammate nearest to this robot (this robot itself when it has no teammate).")
+@depends("live")
 def nearest_teammate(ctx: Context) -> RobotId:
     me = ctx.robot
     return ctx.nearest(ctx.teammates(), me.x, me.y) or ctx.me
@@ -39,12 +65,14 @@ def nearest_teammate(ctx: Context) -> RobotId:
 
 @function("nearest_opponent", returns="robot",
           doc="The opponent nearest to this robot (this robot itself when there is no opponent).")
+@depends("live")
 def nearest_opponent(ctx: Context) -> RobotId:
     me = ctx.robot
     return ctx.nearest(ctx.opponents(), me.x, me.y) or ctx.me
 
 
 @function("opponent_nearest_ball", returns="robot", doc="The opponent nearest to the ball.")
+@depends("live")
 def opponent_nearest_ball(ctx: Context) -> RobotId:
     b = ctx.world.ball
     return ctx.nearest(ctx.opponents(), b.x, b.y) or ctx.me
@@ -52,6 +80,7 @@ def opponent_nearest_ball(ctx: Context) -> RobotId:
 
 @function("robot", returns="robot", params=[Param("id", "number", doc="shirt number of our robot", whole=True)],
           doc="Our robot with the given shirt number.")
+@depends("me")
 def robot(ctx: Context, id: float) -> RobotId:
     return RobotId(ctx.me.team, int(id))
 
@@ -59,11 +88,13 @@ def robot(ctx: Context, id: float) -> RobotId:
 @function("opponent", returns="robot", params=[Param("id", "number", doc="shirt number of the opponent",
                                                      whole=True)],
           doc="The opponent robot with the given shirt number.")
+@depends("me")
 def opponent(ctx: Context, id: float) -> RobotId:
     return RobotId("yellow" if ctx.me.team == "blue" else "blue", int(id))
 
 
 def _region_function(name: str) -> None:
+    @depends("field")
     def impl(ctx: Context) -> Region:
         return ctx.regions[name]
 
@@ -84,12 +115,14 @@ for _name in REGION_NAMES:
 
 @predicate("has_ball", params=[Param("who", "robot", default="self")],
            doc="The robot holds the ball at its dribbler (break-beam).")
+@depends("live")
 def has_ball(ctx: Context, who: RobotId) -> bool:
     r = ctx.world.robots.get(who)
     return bool(r and r.has_ball)
 
 
 @predicate("ball_in", params=[Param("region", "region")], doc="The ball is inside the region.")
+@depends("world")
 def ball_in(ctx: Context, region: Region) -> bool:
     b = ctx.world.ball
     return region.contains(b.x, b.y)
@@ -97,6 +130,7 @@ def ball_in(ctx: Context, region: Region) -> bool:
 
 @predicate("inside", params=[Param("what", "point"), Param("region", "region")],
            doc="A point (or robot) is inside the region.")
+@depends("pure")
 def inside(ctx: Context, what: Point, region: Region) -> bool:
     return region.contains(what[0], what[1])
 
@@ -104,6 +138,7 @@ def inside(ctx: Context, what: Point, region: Region) -> bool:
 @predicate("aimed_at", params=[Param("target", "point"), Param("tolerance", "angle", default="5 deg"),
                                Param("who", "robot", default="self")],
            doc="The robot's heading points at the target within the tolerance.")
+@depends("live")
 def aimed_at(ctx: Context, target: Point, tolerance: float, who: RobotId) -> bool:
     return abs(_heading_error(ctx, who, target)) <= tolerance
 
@@ -111,6 +146,7 @@ def aimed_at(ctx: Context, target: Point, tolerance: float, who: RobotId) -> boo
 @predicate("clear_path", params=[Param("start", "point"), Param("end", "point"),
                                  Param("margin", "length", default="0.12 m")],
            doc="No robot other than one at the start or end lies within the margin of the segment.")
+@depends("live")
 def clear_path(ctx: Context, start: Point, end: Point, margin: float) -> bool:
     (x0, y0), (x1, y1) = start, end
     dx, dy = x1 - x0, y1 - y0
@@ -127,6 +163,7 @@ def clear_path(ctx: Context, start: Point, end: Point, margin: float) -> bool:
 @predicate("ball_toward", params=[Param("region", "region"), Param("margin", "length", default="0.1 m"),
                                   Param("min_speed", "speed", default="0.3 m/s")],
            doc="The ball moves (faster than min_speed) on a straight line that enters the region grown by margin.")
+@depends("world")
 def ball_toward(ctx: Context, region: Region, margin: float, min_speed: float) -> bool:
     b = ctx.world.ball
     speed = math.hypot(b.vx, b.vy)
@@ -144,6 +181,7 @@ def ball_toward(ctx: Context, region: Region, margin: float, min_speed: float) -
 @function("ball_crossing", returns="point", params=[Param("line", "region", doc="a segment, e.g. own_goal_mouth")],
           doc="Where the ball's straight path crosses the line of a segment (clamped to the segment); the "
               "segment's centre when the ball is still or moving away.")
+@depends("world")
 def ball_crossing(ctx: Context, line: Region) -> Point:
     b = ctx.world.ball
     if not isinstance(line, Segment | Rect):
@@ -183,55 +221,71 @@ def _ray_hits_box(px: float, py: float, dx: float, dy: float, x0: float, y0: flo
 
 @function("distance", returns="length", params=[Param("a", "point"), Param("b", "point")],
           doc="Distance between two points (robots count as their centre).")
+@depends("pure")
 def distance(ctx: Context, a: Point, b: Point) -> float:
     return math.hypot(a[0] - b[0], a[1] - b[1])
 
 
 @function("ball_speed", returns="speed", doc="The ball's speed.")
+@depends("live")
 def ball_speed(ctx: Context) -> float:
     b = ctx.world.ball
     return math.hypot(b.vx, b.vy)
 
 
 @function("speed", returns="speed", params=[Param("who", "robot", default="self")], doc="A robot's speed.")
+@depends("live")
 def speed(ctx: Context, who: RobotId) -> float:
-    r = ctx.world.robots[who]
+    r = _robot(ctx, who)
     return math.hypot(r.vx, r.vy)
 
 
 @function("orientation", returns="angle", params=[Param("who", "robot", default="self")],
           doc="A robot's heading, counter-clockwise from +x (toward the opponent goal).")
+@depends("live")
 def orientation(ctx: Context, who: RobotId) -> float:
-    return ctx.world.robots[who].theta
+    return _robot(ctx, who).theta
 
 
 @function("heading_error", returns="angle", params=[Param("target", "point"), Param("who", "robot", default="self")],
           doc="Signed angle from the robot's heading to the direction of the target.")
+@depends("live")
 def heading_error(ctx: Context, target: Point, who: RobotId) -> float:
     return _heading_error(ctx, who, target)
 
 
 @function("elapsed", returns="duration", doc="Time spent in the active state.")
+@depends("live")
 def elapsed(ctx: Context) -> float:
     return ctx.elapsed
 
 
 @function("time", returns="duration", doc="World time since the start of the run.")
+@depends("live")
 def time(ctx: Context) -> float:
     return ctx.world.t
 
 
 @function("x", returns="length", params=[Param("p", "point")], doc="x coordinate (toward the opponent goal).")
+@depends("pure")
 def x(ctx: Context, p: Point) -> float:
     return p[0]
 
 
 @function("y", returns="length", params=[Param("p", "point")], doc="y coordinate (to the left).")
+@depends("pure")
 def y(ctx: Context, p: Point) -> float:
     return p[1]
 
 
+def _robot(ctx: Context, who: RobotId) -> Any:
+    r = ctx.world.robots.get(who)
+    if r is None:
+        raise EvaluationError(f"robot {who} is not on the field")
+    return r
+
+
 def _heading_error(ctx: Context, who: RobotId, target: Point) -> float:
-    r = ctx.world.robots[who]
+    r = _robot(ctx, who)
     want = math.atan2(target[1] - r.y, target[0] - r.x)
     return (want - r.theta + math.pi) % (2 * math.pi) - math.pi

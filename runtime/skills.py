@@ -3,10 +3,12 @@
 Signatures (parameters, types, units, defaults, docs) live in the decorators: the compiler checks
 tactic files against them and docs/skills.md is generated from them.
 
-Each skill class is instantiated once per registry and keeps no per-robot state: ``enter(ctx, args)``
+Each skill class is instantiated once per bound tactic and keeps no per-robot state: ``enter(ctx, args)``
 returns the skill's variables V (an immutable NamedTuple), ``tick(ctx, args, V)`` returns
-``(action, V', busy)``. Constants C are the call's arguments plus the robot's spec (``ctx.spec``:
-speed, acceleration and turning limits); samples from D are drawn by the tactic runtime when the
+``(action, V', busy)``. The built-ins also have ``run(ctx, V, *arguments)`` with the arguments in signature
+order, which the compiled tactics call without building an argument dict (runtime.codegen); ``tick`` is
+``run`` with the arguments taken from the dict. Constants C are the call's arguments plus the robot's spec
+(``ctx.spec``: speed, acceleration and turning limits); samples from D are drawn by the tactic runtime when the
 state is entered and arrive in ``args`` like any other argument. Motion commands are field-frame
 velocities (the world's servo turns them into force and torque, as the robot firmware does).
 
@@ -33,6 +35,8 @@ from .world.spec import RobotSpec
 from .world.types import RobotAction, RobotId
 
 Point = tuple[float, float]
+_new = tuple.__new__  # NamedTuple values (actions, skill variables) without the keyword-parsing constructor
+_hypot, _sqrt, _atan2, _copysign = math.hypot, math.sqrt, math.atan2, math.copysign
 
 _SPEED = Param("speed", "speed", default="2 m/s", doc="top speed while driving")
 _DEFAULT_SPEC = RobotSpec()
@@ -63,6 +67,7 @@ AIM_TURN_RATE = 3.0  # how fast Kick, Chip and Pass turn with the ball, rad/s
 FINAL_APPROACH = 0.5  # GetBall's last few centimetres, m/s
 DRIBBLER_RANGE = 0.5  # dribbler on when the ball is this close, m
 RECEIVE_REACH = 0.6  # Receive fetches a slow ball this close to its waiting point, m
+_DEG25, _DEG10 = math.radians(25), math.radians(10)  # GetBall's heading hysteresis
 
 
 # ---- small geometry helpers ---------------------------------------------------------------
@@ -174,42 +179,82 @@ def pose_control(ctx: Context, tx: float, ty: float, heading: float, vmax: float
                  ) -> tuple[float, float, float, PI]:
     """Both PI controllers of Algorithm 2 at once; -> (vx, vy, w, PI').
 
-    The same laws as ``position_control`` and ``orientation_control``, inlined: this runs for every robot
-    in every frame the planner simulates.
+    The same laws as ``position_control`` and ``orientation_control``, inlined (``pose_core``): this runs
+    for every robot in every frame the planner simulates.
     """
-    t = ctx.world.t
-    d_t = t - pi.t
-    dt = d_t if 0.0 < d_t <= 0.25 else DT
     sp = ctx.spec if isinstance(ctx.spec, RobotSpec) else _DEFAULT_SPEC
-    r = ctx.world.robots[ctx.me]
+    w = ctx.world
+    return pose_core(w.t, w.robots[ctx.me], sp, tx, ty, heading, vmax, wmax, pi)
+
+
+def pose_core(t: float, r: Any, sp: RobotSpec, tx: float, ty: float, heading: float, vmax: float, wmax: float,
+              pi: PI) -> tuple[float, float, float, PI]:
+    """``pose_control`` for robot state ``r`` at world time ``t``: the float operations of
+    ``position_control`` and ``orientation_control`` in their order (``min`` and the clamps written out)."""
+    d_t = t - pi[0]
+    dt = d_t if 0.0 < d_t <= 0.25 else DT
     # position
-    ex, ey = tx - r.x, ty - r.y
-    d = math.hypot(ex, ey)
-    top = vmax if vmax < sp.max_speed else sp.max_speed
-    v = min(top, math.sqrt(2.0 * BRAKE_FRACTION * sp.max_decel * d), KP_POS * d)
+    ex = tx - r.x
+    ey = ty - r.y
+    d = _hypot(ex, ey)
+    top = sp.max_speed
+    if vmax < top:
+        top = vmax
+    v = top
+    q = _sqrt(2.0 * BRAKE_FRACTION * sp.max_decel * d)
+    if q < v:
+        v = q
+    q = KP_POS * d
+    if q < v:
+        v = q
     if d > 1e-9:
-        vx, vy = v * ex / d, v * ey / d
+        vx = v * ex / d
+        vy = v * ey / d
     else:
         vx = vy = 0.0
     if d < I_POS_ZONE:
-        ix, iy = _clamp_norm(pi.ix + ex * dt, pi.iy + ey * dt, I_POS_MAX / KI_POS)
+        x = pi[1] + ex * dt
+        y = pi[2] + ey * dt
+        cap = I_POS_MAX / KI_POS
+        n = _hypot(x, y)
+        if n > cap > 0.0:
+            ix = x * cap / n
+            iy = y * cap / n
+        else:
+            ix, iy = x, y
     else:
         ix = iy = 0.0
-    vx, vy = _clamp_norm(vx + KI_POS * ix, vy + KI_POS * iy, top)
+    x = vx + KI_POS * ix
+    y = vy + KI_POS * iy
+    n = _hypot(x, y)
+    if n > top > 0.0:
+        vx = x * top / n
+        vy = y * top / n
+    else:
+        vx, vy = x, y
     # orientation
     e = (heading - r.theta + math.pi) % (2.0 * math.pi) - math.pi
     a = abs(e)
-    wtop = wmax if wmax < sp.max_angular_speed else sp.max_angular_speed
-    w = math.copysign(min(wtop, math.sqrt(2.0 * ANG_BRAKE_FRACTION * sp.max_angular_accel * a), KP_ANG * a), e)
+    wtop = sp.max_angular_speed
+    if wmax < wtop:
+        wtop = wmax
+    m = wtop
+    q = _sqrt(2.0 * ANG_BRAKE_FRACTION * sp.max_angular_accel * a)
+    if q < m:
+        m = q
+    q = KP_ANG * a
+    if q < m:
+        m = q
+    w = _copysign(m, e)
     if a < I_ANG_ZONE:
         lim = I_ANG_MAX / KI_ANG
-        ia = pi.ia + e * dt
+        ia = pi[3] + e * dt
         ia = -lim if ia < -lim else lim if ia > lim else ia
     else:
         ia = 0.0
     w += KI_ANG * ia
     w = -wtop if w < -wtop else wtop if w > wtop else w
-    return vx, vy, w, PI(t, ix, iy, ia)
+    return vx, vy, w, _new(PI, (t, ix, iy, ia))
 
 
 def positioned(ctx: Context, tx: float, ty: float, heading: float, tol: float, atol: float) -> bool:
@@ -221,11 +266,11 @@ def positioned(ctx: Context, tx: float, ty: float, heading: float, tol: float, a
 
 def brake(ctx: Context, accel: float, dribbler: bool) -> RobotAction:
     """Slow down toward a standstill at ``accel`` (gently when holding the ball)."""
-    r = ctx.robot
+    r = ctx.world.robots[ctx.me]
     dt = DT
     vx, vy = _ramp2(0.0, 0.0, r.vx, r.vy, accel * dt)
     w = _ramp(0.0, r.w, BALL_ANG_ACCEL * dt)
-    return RobotAction(vx, vy, w, "field", dribbler=dribbler)
+    return _new(RobotAction, (vx, vy, w, "field", 0.0, False, dribbler))
 
 
 def is_stopped(ctx: Context) -> bool:
@@ -246,16 +291,16 @@ def with_ball_command(ctx: Context, pvx: float, pvy: float, w_des: float, accel:
     The robot's angular speed is ramped by ``ang_accel`` and its centre velocity is that of a body
     turning about the dribbler point, ramped by ``accel``: the held ball sees small accelerations.
     """
-    r = ctx.robot
+    r = ctx.world.robots[ctx.me]
     w = _ramp(w_des, r.w, ang_accel * DT)
-    h = hold_distance(_spec(ctx))
+    h = hold_distance(ctx.spec if isinstance(ctx.spec, RobotSpec) else _DEFAULT_SPEC)
     s, c = math.sin(r.theta), math.cos(r.theta)
     # the dribbler point's velocity now; ramp its change by ``accel`` (the turning part follows w)
     cur_px, cur_py = r.vx - r.w * h * s, r.vy + r.w * h * c
     pvx, pvy = _ramp2(pvx, pvy, cur_px, cur_py, accel * DT)
     # centre velocity of a rigid body whose dribbler point moves at pv while it turns at w
     cvx, cvy = pvx + w * h * s, pvy - w * h * c
-    return RobotAction(cvx, cvy, w, "field", dribbler=True)
+    return _new(RobotAction, (cvx, cvy, w, "field", 0.0, False, True))
 
 
 def turn_rate_with_ball(err: float, top: float) -> float:
@@ -321,15 +366,25 @@ class GoTo:
         return GoToVars(math.atan2(ty - r.y, tx - r.x), PI0)
 
     def tick(self, ctx: Context, args: dict[str, Any], v: GoToVars) -> tuple[RobotAction, GoToVars, bool]:
-        tx, ty = args["target"]
-        r = ctx.robot
+        return self.run(ctx, v, args["target"], args.get("orientation"), args["speed"], args["tolerance"],
+                        args["angle_tolerance"], args.get("face"))
+
+    def run(self, ctx: Context, v: GoToVars, target: Point, orientation: Any, speed: float, tolerance: float,
+            angle_tolerance: float, face: Point | None) -> tuple[RobotAction, GoToVars, bool]:
+        tx, ty = target
+        w = ctx.world
+        r = w.robots[ctx.me]
         heading = v.heading
         if heading is None:
-            fx, fy = args["face"]
+            fx, fy = face  # type: ignore[misc]
             heading = _heading_to(tx, ty, fx, fy, r.theta)
-        vx, vy, w, pi = pose_control(ctx, tx, ty, heading, float(args["speed"]), TURN_RATE, v.pi)
-        done = positioned(ctx, tx, ty, heading, float(args["tolerance"]), float(args["angle_tolerance"]))
-        return RobotAction(vx, vy, w, "field"), GoToVars(v.heading, pi), not done
+        sp = ctx.spec if isinstance(ctx.spec, RobotSpec) else _DEFAULT_SPEC
+        vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, float(speed), TURN_RATE, v.pi)
+        # positioned(): within the tolerances and nearly stopped
+        done = (_hypot(tx - r.x, ty - r.y) <= float(tolerance)
+                and abs(wrap(heading - r.theta)) <= float(angle_tolerance)
+                and _hypot(r.vx, r.vy) <= STOPPED_SPEED and abs(r.w) <= STOPPED_W)
+        return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, False)), _new(GoToVars, (v.heading, pi)), not done
 
 
 # ---- GetBall ---------------------------------------------------------------------------------
@@ -342,6 +397,9 @@ class GetBallVars(NamedTuple):
     pi: PI
 
 
+_GETBALL_HELD = GetBallVars(_FINAL, PI0)
+
+
 def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi: PI
                   ) -> tuple[RobotAction, int, PI]:
     """Drive to the ball so as to end with the dribbler on it facing ``face`` (None: as the robot comes).
@@ -350,9 +408,10 @@ def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi
     ``face`` through the ball, then a slow final approach with the dribbler on (following a moving ball).
     When that point is beyond a wall (the ball lies against it) the robot comes straight at the wall.
     """
-    sp = _spec(ctx)
-    r = ctx.robot
-    b = ctx.world.ball
+    sp = ctx.spec if isinstance(ctx.spec, RobotSpec) else _DEFAULT_SPEC
+    w = ctx.world
+    r = w.robots[ctx.me]
+    b = w.ball
     hold = hold_distance(sp)
     d_ball = math.hypot(b.x - r.x, b.y - r.y)
     bx, by = predict_ball(ctx, min(1.0, d_ball / max(speed, 0.5)))
@@ -383,7 +442,7 @@ def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi
     clear = _segment_distance(bx, by, r.x, r.y, sx, sy) - (sp.radius + BALL_RADIUS)
     # stage changes, with hysteresis
     if stage == _FINAL:
-        if abs(lat) > 0.06 or herr > math.radians(25) or along > -hold + 0.04 or along < -(hold + 0.35):
+        if abs(lat) > 0.06 or herr > _DEG25 or along > -hold + 0.04 or along < -(hold + 0.35):
             stage = _BEHIND
     if stage != _FINAL:
         if stage == _AROUND:
@@ -392,7 +451,7 @@ def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi
             stage = _AROUND
         else:
             stage = _BEHIND
-        if stage == _BEHIND and abs(lat) < 0.025 and herr < math.radians(10) and along > -(hold + 0.25):
+        if stage == _BEHIND and abs(lat) < 0.025 and herr < _DEG10 and along > -(hold + 0.25):
             stage = _FINAL
     dribbler = d_ball < DRIBBLER_RANGE
     if stage == _AROUND:
@@ -402,13 +461,13 @@ def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi
     else:
         tx, ty = sx, sy
     if stage != _FINAL:
-        vx, vy, w, pi = pose_control(ctx, tx, ty, heading, speed, TURN_RATE, pi)
-        return RobotAction(vx, vy, w, "field", dribbler=dribbler), stage, pi
+        vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, speed, TURN_RATE, pi)
+        return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, dribbler)), stage, pi
     # final approach: aim the dribbler a few millimetres into the ball, slowly, moving with the ball
     tx, ty = b.x - ux * (hold - 0.01), b.y - uy * (hold - 0.01)
-    vx, vy, w, pi = pose_control(ctx, tx, ty, heading, min(speed, FINAL_APPROACH), TURN_RATE, pi)
+    vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, min(speed, FINAL_APPROACH), TURN_RATE, pi)
     vx, vy = _clamp_norm(vx + b.vx, vy + b.vy, sp.max_speed)
-    return RobotAction(vx, vy, w, "field", dribbler=True), stage, pi
+    return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, True)), stage, pi
 
 
 @skill("GetBall", params=[
@@ -426,10 +485,13 @@ class GetBall:
         return GetBallVars(_BEHIND, PI0)
 
     def tick(self, ctx: Context, args: dict[str, Any], v: GetBallVars) -> tuple[RobotAction, GetBallVars, bool]:
-        if ctx.robot.has_ball:
-            return brake(ctx, BALL_ACCEL, True), GetBallVars(_FINAL, PI0), False
-        a, stage, pi = approach_ball(ctx, args["face"], float(args["speed"]), v.stage, v.pi)
-        return a, GetBallVars(stage, pi), True
+        return self.run(ctx, v, args["speed"], args["face"])
+
+    def run(self, ctx: Context, v: GetBallVars, speed: float, face: Point) -> tuple[RobotAction, GetBallVars, bool]:
+        if ctx.world.robots[ctx.me].has_ball:
+            return brake(ctx, BALL_ACCEL, True), _GETBALL_HELD, False
+        a, stage, pi = approach_ball(ctx, face, float(speed), v.stage, v.pi)
+        return a, _new(GetBallVars, (stage, pi)), True
 
 
 # ---- Dribble and TurnWithBall ----------------------------------------------------------------
@@ -459,20 +521,24 @@ class Dribble:
         return NoVars()
 
     def tick(self, ctx: Context, args: dict[str, Any], v: NoVars) -> tuple[RobotAction, NoVars, bool]:
-        r = ctx.robot
+        return self.run(ctx, v, args["target"], args["speed"], args["tolerance"])
+
+    def run(self, ctx: Context, v: NoVars, target: Point, speed: float, tolerance: float
+            ) -> tuple[RobotAction, NoVars, bool]:
+        r = ctx.world.robots[ctx.me]
         if not r.has_ball:
             return brake(ctx, BALL_ACCEL, True), v, True
-        tx, ty = args["target"]
+        tx, ty = target
         px, py = dribbler_point(ctx)
         ex, ey = tx - px, ty - py
         d = math.hypot(ex, ey)
-        tol = float(args["tolerance"])
+        tol = float(tolerance)
         if d <= tol and math.hypot(r.vx, r.vy) <= STOPPED_SPEED:
             return with_ball_command(ctx, 0.0, 0.0, 0.0, BALL_ACCEL, BALL_ANG_ACCEL), v, False
         # face the target from the robot centre (the line through the ball)
         err = wrap(_heading_to(r.x, r.y, tx, ty, r.theta) - r.theta) if d > 0.1 else 0.0
         w = turn_rate_with_ball(err, self.TURN)
-        top = min(float(args["speed"]), _spec(ctx).max_speed)
+        top = min(float(speed), _spec(ctx).max_speed)
         vmag = min(top, math.sqrt(2.0 * 0.8 * BALL_ACCEL * d), KP_POS * 0.5 * d)
         vmag *= max(0.0, math.cos(err)) ** 4 if abs(err) < math.pi / 2 else 0.0
         a = with_ball_command(ctx, vmag * ex / d, vmag * ey / d, w, BALL_ACCEL, BALL_ANG_ACCEL)
@@ -496,13 +562,17 @@ class TurnWithBall:
         return NoVars()
 
     def tick(self, ctx: Context, args: dict[str, Any], v: NoVars) -> tuple[RobotAction, NoVars, bool]:
-        a, aimed = aim_with_ball(ctx, args["target"], float(args["tolerance"]), float(args["angular_speed"]))
+        return self.run(ctx, v, args["target"], args["tolerance"], args["angular_speed"])
+
+    def run(self, ctx: Context, v: NoVars, target: Point, tolerance: float, angular_speed: float
+            ) -> tuple[RobotAction, NoVars, bool]:
+        a, aimed = aim_with_ball(ctx, target, float(tolerance), float(angular_speed))
         return a, v, not aimed
 
 
 def aim_with_ball(ctx: Context, target: Point, tol: float, rate: float) -> tuple[RobotAction, bool]:
     """Pivot about the ball toward ``target``; -> (action, aimed and nearly still)."""
-    r = ctx.robot
+    r = ctx.world.robots[ctx.me]
     tx, ty = target
     if math.hypot(tx - r.x, ty - r.y) < 0.1:
         err = 0.0
@@ -529,8 +599,8 @@ def kick_tick(ctx: Context, target: Point, speed: float, tol: float, chip: bool,
     Busy until the kick is fired with the ball at the kicker: the world releases the ball during that
     frame, so on the next tick the ball has left and ``done`` holds.
     """
-    r = ctx.robot
-    sp = _spec(ctx)
+    r = ctx.world.robots[ctx.me]
+    sp = ctx.spec if isinstance(ctx.spec, RobotSpec) else _DEFAULT_SPEC
     if r.has_ball:
         err = wrap(_heading_to(r.x, r.y, target[0], target[1], r.theta) - r.theta)
         # aimed; while still turning toward the aim, wait for half the tolerance (a straighter kick)
@@ -538,7 +608,7 @@ def kick_tick(ctx: Context, target: Point, speed: float, tol: float, chip: bool,
         if abs(err) <= tol and abs(r.w) < 1.5 and not settling:
             ks = min(speed, sp.max_chip_speed if chip else sp.max_kick_speed)
             a = with_ball_command(ctx, 0.0, 0.0, 0.0, BALL_ACCEL, BALL_ANG_ACCEL)
-            a.kick_speed, a.chip, a.dribbler = ks, chip, False
+            a = a._replace(kick_speed=ks, chip=chip, dribbler=False)
             return a, KickVars(True, _FINAL, PI0), False
         a, _ = aim_with_ball(ctx, target, tol, AIM_TURN_RATE)
         return a, KickVars(v.fired, _FINAL, PI0), True
@@ -564,7 +634,11 @@ class Kick:
         return KickVars(False, _BEHIND, PI0)
 
     def tick(self, ctx: Context, args: dict[str, Any], v: KickVars) -> tuple[RobotAction, KickVars, bool]:
-        return kick_tick(ctx, args["target"], float(args["speed"]), float(args["tolerance"]), False, v)
+        return self.run(ctx, v, args["target"], args["speed"], args["tolerance"])
+
+    def run(self, ctx: Context, v: KickVars, target: Point, speed: float, tolerance: float
+            ) -> tuple[RobotAction, KickVars, bool]:
+        return kick_tick(ctx, target, float(speed), float(tolerance), False, v)
 
 
 @skill("Chip", params=[
@@ -583,7 +657,11 @@ class Chip:
         return KickVars(False, _BEHIND, PI0)
 
     def tick(self, ctx: Context, args: dict[str, Any], v: KickVars) -> tuple[RobotAction, KickVars, bool]:
-        return kick_tick(ctx, args["target"], float(args["speed"]), float(args["tolerance"]), True, v)
+        return self.run(ctx, v, args["target"], args["speed"], args["tolerance"])
+
+    def run(self, ctx: Context, v: KickVars, target: Point, speed: float, tolerance: float
+            ) -> tuple[RobotAction, KickVars, bool]:
+        return kick_tick(ctx, target, float(speed), float(tolerance), True, v)
 
 
 def _receiver_point(ctx: Context, who: Any) -> Point:
@@ -611,8 +689,11 @@ class Pass:
         return KickVars(False, _BEHIND, PI0)
 
     def tick(self, ctx: Context, args: dict[str, Any], v: KickVars) -> tuple[RobotAction, KickVars, bool]:
-        target = _receiver_point(ctx, args["receiver"])
-        return kick_tick(ctx, target, float(args["speed"]), float(args["tolerance"]), False, v)
+        return self.run(ctx, v, args["receiver"], args["speed"], args["tolerance"])
+
+    def run(self, ctx: Context, v: KickVars, receiver: Any, speed: float, tolerance: float
+            ) -> tuple[RobotAction, KickVars, bool]:
+        return kick_tick(ctx, _receiver_point(ctx, receiver), float(speed), float(tolerance), False, v)
 
 
 # ---- Receive ---------------------------------------------------------------------------------
@@ -644,13 +725,17 @@ class Receive:
         return ReceiveVars((float(pos[0]), float(pos[1])), PI0)
 
     def tick(self, ctx: Context, args: dict[str, Any], v: ReceiveVars) -> tuple[RobotAction, ReceiveVars, bool]:
-        r = ctx.robot
+        return self.run(ctx, v, args.get("position"), args["speed"])
+
+    def run(self, ctx: Context, v: ReceiveVars, position: Point | None, speed: float
+            ) -> tuple[RobotAction, ReceiveVars, bool]:
+        r = ctx.world.robots[ctx.me]
         if r.has_ball:
             return brake(ctx, BALL_ACCEL, True), ReceiveVars(v.home, PI0), False
         sp = _spec(ctx)
         b = ctx.world.ball
-        speed = float(args["speed"])
-        home = args.get("position") or v.home
+        speed = float(speed)
+        home = position or v.home
         hx, hy = home
         bs = math.hypot(b.vx, b.vy)
         hold = hold_distance(sp)
@@ -669,14 +754,14 @@ class Receive:
                 if gap < 0.3 * bs + 0.05:
                     give = 0.5 * bs
                     vx, vy = _clamp_norm(vx + ux * give, vy + uy * give, sp.max_speed)
-                return RobotAction(vx, vy, w, "field", dribbler=True), ReceiveVars(v.home, pi), True
+                return _new(RobotAction, (vx, vy, w, "field", 0.0, False, True)), _new(ReceiveVars, (v.home, pi)), True
         heading = _heading_to(r.x, r.y, b.x, b.y, r.theta)
         if bs <= 0.5 and math.hypot(b.x - hx, b.y - hy) < RECEIVE_REACH:
             # a slow ball near the waiting point (a pass that came up short): take it
             a, _, pi = approach_ball(ctx, None, FINAL_APPROACH, _BEHIND, v.pi)
             return a, ReceiveVars(v.home, pi), True
         vx, vy, w, pi = pose_control(ctx, hx, hy, heading, speed, TURN_RATE, v.pi)
-        return RobotAction(vx, vy, w, "field", dribbler=True), ReceiveVars(v.home, pi), True
+        return _new(RobotAction, (vx, vy, w, "field", 0.0, False, True)), _new(ReceiveVars, (v.home, pi)), True
 
 
 # ---- Wait, Block, Stop -----------------------------------------------------------------------
@@ -699,13 +784,17 @@ class Wait:
         return HoldVars((r.x, r.y), PI0)
 
     def tick(self, ctx: Context, args: dict[str, Any], v: HoldVars) -> tuple[RobotAction, HoldVars, bool]:
-        r = ctx.robot
+        return self.run(ctx, v, args["duration"])
+
+    def run(self, ctx: Context, v: HoldVars, duration: float) -> tuple[RobotAction, HoldVars, bool]:
+        r = ctx.world.robots[ctx.me]
         b = ctx.world.ball
         heading = _heading_to(r.x, r.y, b.x, b.y, r.theta)
         if r.has_ball:  # keep it: no turning on the spot with the ball
-            return brake(ctx, BALL_ACCEL, True), v, ctx.elapsed < float(args["duration"]) - 1e-9
+            return brake(ctx, BALL_ACCEL, True), v, ctx.elapsed < float(duration) - 1e-9
         vx, vy, w, pi = pose_control(ctx, v.home[0], v.home[1], heading, 1.0, TURN_RATE, v.pi)
-        return RobotAction(vx, vy, w, "field"), HoldVars(v.home, pi), ctx.elapsed < float(args["duration"]) - 1e-9
+        return (_new(RobotAction, (vx, vy, w, "field", 0.0, False, False)), _new(HoldVars, (v.home, pi)),
+                ctx.elapsed < float(duration) - 1e-9)
 
 
 @skill("Block", finishes=False, params=[
@@ -725,11 +814,32 @@ class Block:
         return PI0
 
     def tick(self, ctx: Context, args: dict[str, Any], v: PI) -> tuple[RobotAction, PI, bool]:
-        tx, ty = block_point(args["threat"], args["guard"], float(args["distance"]), _spec(ctx).radius)
-        r = ctx.robot
-        heading = _heading_to(r.x, r.y, args["threat"][0], args["threat"][1], r.theta)
-        vx, vy, w, pi = pose_control(ctx, tx, ty, heading, float(args["speed"]), TURN_RATE, v)
-        return RobotAction(vx, vy, w, "field"), pi, True
+        return self.run(ctx, v, args["threat"], args["guard"], args["distance"], args["speed"])
+
+    def run(self, ctx: Context, v: PI, threat: Point, guard: Point, distance: float, speed: float
+            ) -> tuple[RobotAction, PI, bool]:
+        w = ctx.world
+        r = w.robots[ctx.me]
+        sp = ctx.spec if isinstance(ctx.spec, RobotSpec) else _DEFAULT_SPEC
+        # block_point(threat, guard, distance, radius), written out
+        gx, gy = guard
+        qx, qy = threat[0], threat[1]
+        dx, dy = qx - gx, qy - gy
+        n = _hypot(dx, dy)
+        if n < 1e-6:
+            tx, ty = gx, gy
+        else:
+            reach = n - (sp.radius + 0.05)
+            if not reach > 0.0:
+                reach = 0.0
+            dist = float(distance)
+            if reach < dist:
+                dist = reach
+            tx, ty = gx + dx / n * dist, gy + dy / n * dist
+        hx, hy = qx - r.x, qy - r.y
+        heading = r.theta if hx * hx + hy * hy < 1e-8 else _atan2(hy, hx)
+        vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, float(speed), TURN_RATE, v)
+        return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, False)), pi, True
 
 
 def block_point(threat: Point, guard: Point, distance: float, radius: float) -> Point:
@@ -751,4 +861,10 @@ class Stop:
         return NoVars()
 
     def tick(self, ctx: Context, args: dict[str, Any], v: NoVars) -> tuple[RobotAction, NoVars, bool]:
-        return RobotAction(0.0, 0.0, 0.0, "field"), v, not is_stopped(ctx)
+        return self.run(ctx, v)
+
+    def run(self, ctx: Context, v: NoVars) -> tuple[RobotAction, NoVars, bool]:
+        return _STOP_FIELD, v, not is_stopped(ctx)
+
+
+_STOP_FIELD = RobotAction(0.0, 0.0, 0.0, "field")

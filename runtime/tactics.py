@@ -5,6 +5,10 @@ it evaluates the active state's clauses in order (first that holds fires, its ta
 probabilities from the run's generator), entering a state re-samples the skill's distributions,
 then the active skill's operator writes the robot's action. The per-robot state is an immutable
 ``TacticState`` value, so a planner node keeps it by reference.
+
+Each state runs as one Python function compiled from its expression trees (runtime.codegen) on the first
+tick; the tree-walking closures of runtime.evaluate stay as the reference (``reference_tactics``), which the
+tests hold the compiled functions to, value for value.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import numpy as np
 from tactic_dsl import model as m
 from tactic_dsl.registry import Registry
 
+from . import codegen
 from .context import Context
 from .evaluate import EvaluationError, Fn, bind, bind_sample, is_constant, to_point
 from .world.types import STOP_ACTION, RobotAction, RobotId
@@ -81,19 +86,31 @@ def _skill_instance(registry: Registry, name: str, cache: dict[str, SkillImpl]) 
     return cache[name]
 
 
-_SKILLS: dict[int, dict[str, SkillImpl]] = {}
+class WorldParam:
+    """A parameter bound to a world expression (e.g. ``target = ball``): callable like its closure, and
+    keeping its tree and the parameters it was written with, so that the compiler can inline it."""
+
+    __slots__ = ("expr", "env", "fn")
+
+    def __init__(self, expr: m.Expr, env: dict[str, Any], registry: Registry):
+        self.expr, self.env, self.fn = expr, env, bind(expr, env, registry)
+
+    def __call__(self, ctx: Context) -> Any:
+        return self.fn(ctx)
 
 
 def bind_params(specs: list[m.ParamSpec], given: dict[str, m.Expr], outer: dict[str, Any], registry: Registry,
                 what: str) -> dict[str, Any]:
-    """Values for a tactic's or play's parameters: constants, or closures for world expressions."""
+    """Values for a tactic's or play's parameters: constants, or ``WorldParam`` for world expressions."""
     out: dict[str, Any] = {}
     for p in specs:
         expr = given.get(p.name, p.default)
         if expr is None:
             raise EvaluationError(f"{what}: parameter `{p.name}` has no value")
-        fn = bind(expr, outer, registry)
-        out[p.name] = fn(None) if is_constant(expr, outer, registry) else fn  # type: ignore[arg-type]
+        if is_constant(expr, outer, registry):
+            out[p.name] = bind(expr, outer, registry)(None)  # type: ignore[arg-type]
+        else:
+            out[p.name] = WorldParam(expr, outer, registry)
     unknown = set(given) - {p.name for p in specs}
     if unknown:
         raise EvaluationError(f"{what}: unknown parameter(s) {', '.join(sorted(unknown))}")
@@ -103,6 +120,9 @@ def bind_params(specs: list[m.ParamSpec], given: dict[str, m.Expr], outer: dict[
 class BoundTactic:
     """A tactic put on one robot with its arguments: ready to tick."""
 
+    state_type = TacticState
+    stop_action = STOP_ACTION
+
     def __init__(self, tactic: m.Tactic, robot: RobotId, args: dict[str, m.Expr], registry: Registry,
                  outer: dict[str, Any] | None = None):
         self.tactic = tactic
@@ -110,7 +130,10 @@ class BoundTactic:
         self.registry = registry
         params = bind_params(tactic.params, args, outer or {}, registry, f"tactic `{tactic.name}`")
         self.params = params
-        cache = _SKILLS.setdefault(id(registry), {})
+        self.reference = False  # True: tick with the reference closures instead of the compiled functions
+        self._compiled_for: tuple[Any, ...] = ()
+        self._run: list[Any] = []
+        cache: dict[str, SkillImpl] = {}  # one instance of each skill per bound tactic
         index = {s.name: i for i, s in enumerate(tactic.states)}
         self.states: list[_BoundState] = []
         for s in tactic.states:
@@ -166,6 +189,10 @@ class BoundTactic:
         st = self.states[idx]
         ctx.entered_at = ctx.world.t
         samples = tuple(sampler(ctx, rng) for sampler in st.samplers)
+        if not self.reference:
+            for name, k, _ in st.sampled:
+                if not codegen.finite(samples[k]):
+                    self.bad_argument(idx, name, samples[k])
         if st.skill is None:
             return TacticState(idx, ctx.world.t, samples, None, False)
         v = st.skill.enter(ctx, self._args(st, ctx, samples))
@@ -185,6 +212,59 @@ class BoundTactic:
     def tick(self, ctx: Context, ts: TacticState, rng: np.random.Generator
              ) -> tuple[RobotAction, TacticState, Switch | None]:
         """One frame: clauses of the active state (first that holds fires), then the active skill."""
+        key = self._compiled_for
+        if not key or ctx.me is not key[0] or ctx.regions is not key[1] or ctx.field is not key[2]:
+            if self.reference:
+                return self.tick_reference(ctx, ts, rng)
+            self._compile(ctx)
+        return self._run[ts.state](ctx, ts, rng)  # type: ignore[no-any-return]
+
+    def _compile(self, ctx: Context) -> None:
+        if self._compiled_for and ctx.me == self._compiled_for[0] and ctx.regions is self._compiled_for[1] \
+                and ctx.field is self._compiled_for[2]:
+            self._compiled_for = (ctx.me, ctx.regions, ctx.field)  # an equal robot id: same code
+            return
+        self._run = codegen.compile_tactic(self, ctx)
+        self._compiled_for = (ctx.me, ctx.regions, ctx.field)
+
+    def set_reference(self, on: bool = True) -> None:
+        """Tick with the reference closures (``True``) or the compiled functions."""
+        self.reference = on
+        self._compiled_for = ()
+        self._run = []
+
+    def switch(self, ctx: Context, ts: TacticState, rng: np.random.Generator, k: int, ci: int
+               ) -> tuple[RobotAction, TacticState, Switch | None]:
+        """Clause ``ci`` of state ``k`` fired: draw its branch, enter the target and run the target's skill."""
+        st = self.states[k]
+        branches, text = st.clauses[ci][1], st.clauses[ci][2]
+        target, prob = self._draw(branches, ctx, rng)
+        switch = Switch(ctx.world.t, self.robot, self.tactic.name, st.name, self.states[target].name, text, prob)
+        ts = self._enter(target, ctx, rng)
+        if self.states[target].skill is None:
+            return STOP_ACTION, ts, switch
+        action, ts, _ = self._run[target](ctx, ts, rng, False)
+        return action, ts, switch
+
+    def check_finite(self, k: int, name: str, value: Any) -> None:
+        if not codegen.finite(value):
+            self.bad_argument(k, name, value)
+
+    def bad_argument(self, k: int, name: str, value: Any) -> None:
+        st = self.states[k]
+        raise EvaluationError(f"tactic `{self.tactic.name}` on {self.robot}, state `{st.name}`: the argument "
+                              f"`{name}` of {st.skill_name} is not finite ({value!r}); is something divided by "
+                              "zero?")
+
+    def bad_action(self, k: int, a: RobotAction) -> None:
+        st = self.states[k]
+        raise EvaluationError(f"tactic `{self.tactic.name}` on {self.robot}, state `{st.name}`: {st.skill_name} "
+                              f"gave a non-finite command (vx {a.vx!r}, vy {a.vy!r}, w {a.w!r}, kick "
+                              f"{a.kick_speed!r})")
+
+    def tick_reference(self, ctx: Context, ts: TacticState, rng: np.random.Generator
+                       ) -> tuple[RobotAction, TacticState, Switch | None]:
+        """The reference tick: the closures of runtime.evaluate, the skill's argument dict."""
         st = self.states[ts.state]
         ctx.entered_at, ctx.busy = ts.entered_at, ts.busy
         switch = None
@@ -222,3 +302,11 @@ class BoundTactic:
         """``success``/``failure`` when the tactic is in a terminal state, else None."""
         kind = self.states[ts.state].kind
         return None if kind == "skill" else kind
+
+
+def reference_tactics(controller: Any, on: bool = True) -> None:
+    """Make every tactic of a controller tick with the reference closures (benchmarks and tests)."""
+    for agent in controller.agents:
+        bt = getattr(agent, "tactic", None)
+        if isinstance(bt, BoundTactic):
+            bt.set_reference(on)

@@ -10,7 +10,7 @@ import itertools
 import math
 from dataclasses import dataclass
 from dataclasses import field as dc_field
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -21,7 +21,7 @@ from .context import Context
 from .evaluate import EvaluationError
 from .tactics import BoundTactic, Switch, TacticState, bind_params
 from .world.field import Field
-from .world.types import BallState, RobotAction, RobotId, RobotState, WorldState
+from .world.types import RobotAction, RobotId, WorldState
 
 
 class Agent(Protocol):
@@ -59,6 +59,9 @@ class TacticAgent:
         return a, s, s.busy, sw
 
 
+_FIELD_STOP = RobotAction(frame="field")
+
+
 @dataclass
 class PathAgent:
     """Follows waypoints at a speed (field-frame velocity commands), optionally looping."""
@@ -85,12 +88,12 @@ class PathAgent:
                 i = 0
                 break
         if i >= len(self.points):
-            return RobotAction(frame="field"), i, False, None
+            return _FIELD_STOP, i, False, None
         tx, ty = self.points[i]
         dx, dy = tx - r.x, ty - r.y
         d = math.hypot(dx, dy)
         v = min(self.speed, 2.0 * d)  # slow down near the point
-        return RobotAction(vx=v * dx / d, vy=v * dy / d, frame="field"), i, True, None
+        return _new(RobotAction, (v * dx / d, v * dy / d, 0.0, "field", 0.0, False, False)), i, True, None
 
 
 @dataclass
@@ -106,7 +109,7 @@ class DrivesAgent:
         return None
 
     def tick(self, ctx: Context, state: None, rng: np.random.Generator) -> tuple[RobotAction, None, bool, None]:
-        return RobotAction(vx=self.vx, vy=self.vy, frame="field"), None, True, None
+        return _new(RobotAction, (self.vx, self.vy, 0.0, "field", 0.0, False, False)), None, True, None
 
 
 @dataclass
@@ -121,9 +124,12 @@ class Controller:
         self.regions = self.field.regions
         self._mirrored = tuple(bool(getattr(a, "mirrored", False)) for a in self.agents)
         self._any_mirrored = any(self._mirrored)
-        # one context per agent, reused every frame (skills keep nothing of it between ticks)
-        self._slots = tuple((a, a.robot, a.ours, mir, self._ctx(None, a.robot))  # type: ignore[arg-type]
+        # one context per agent, reused every frame (skills keep nothing of it between ticks); a tactic agent's
+        # tactic is ticked directly
+        self._slots = tuple((a.tactic.tick if isinstance(a, TacticAgent) else a.tick, isinstance(a, TacticAgent),
+                             a.robot, a.ours, mir, self._ctx(None, a.robot))  # type: ignore[arg-type]
                             for a, mir in zip(self.agents, self._mirrored, strict=True))
+        self._last_mirror: tuple[WorldState | None, WorldState | None] = (None, None)
 
     def _ctx(self, world: WorldState, robot: RobotId) -> Context:
         return Context(world, self.field, self.regions, robot, spec=self.specs.get(robot))
@@ -140,16 +146,35 @@ class Controller:
         new: list[Any] = []
         busy_all = True
         switches: list[Switch] = []
-        mirrored = mirror_world(world) if self._any_mirrored else world
+        mirrored = world
+        if self._any_mirrored:
+            last = self._last_mirror
+            if last[0] is world:
+                mirrored = last[1]  # type: ignore[assignment]
+            else:
+                mirrored = mirror_world(world)
+                self._last_mirror = (world, mirrored)
         robots = world.robots
-        for (agent, rid, ours, mir, ctx), st in zip(self._slots, states, strict=True):
+        memo: dict[int, Any] = {}  # world queries shared by the robots that see this picture
+        memo_m: dict[int, Any] = {}
+        for (tick, tactic, rid, ours, mir, ctx), st in zip(self._slots, states, strict=True):
             if rid not in robots:
                 new.append(st)
                 continue
-            ctx.world = mirrored if mir else world
-            a, s, busy, sw = agent.tick(ctx, st, rng)
-            if mir and a.frame == "field":
-                a = RobotAction(-a.vx, -a.vy, a.w, "field", a.kick_speed, a.chip, a.dribbler)
+            if mir:
+                ctx.world = ctx.memo_world = mirrored
+                ctx.memo = memo_m
+            else:
+                ctx.world = ctx.memo_world = world
+                ctx.memo = memo
+            if tactic:
+                a, s, sw = tick(ctx, st, rng)  # type: ignore[misc]
+                busy = s[4]
+            else:
+                a, s, busy, sw = tick(ctx, st, rng)  # type: ignore[misc]
+            if mir and a[3] == "field":
+                vx, vy, w, fr, kick, chip, drib = a
+                a = _new(RobotAction, (-vx, -vy, w, fr, kick, chip, drib))
             actions[rid] = a
             new.append(s)
             if ours and not busy:
@@ -162,16 +187,53 @@ class Controller:
         return [a for a in self.agents if isinstance(a, TacticAgent)]
 
 
+class _SeenRobot(NamedTuple):
+    """A robot of a mirrored picture: the fields of RobotState, as a named tuple (built per frame, cheaply)."""
+
+    x: float
+    y: float
+    theta: float
+    vx: float
+    vy: float
+    w: float
+    has_ball: bool
+
+
+class _SeenBall(NamedTuple):
+    x: float
+    y: float
+    vx: float
+    vy: float
+    z: float
+
+
+class _SeenWorld(NamedTuple):
+    t: float
+    ball: _SeenBall
+    robots: dict[RobotId, _SeenRobot]
+
+
 def mirror_world(w: WorldState) -> WorldState:
-    """The world seen from the other team's side: rotated by 180 degrees about the centre spot."""
+    """The world seen from the other team's side: rotated by 180 degrees about the centre spot.
+
+    Read-only like the world it mirrors; its robots, ball and the picture itself are named tuples with the
+    fields of RobotState, BallState and WorldState (a frozen dataclass costs about 1 us per robot to build,
+    and this runs every frame a mirrored tactic is ticked)."""
     b = w.ball
-    robots = {k: RobotState(-r.x, -r.y, _wrap(r.theta + math.pi), -r.vx, -r.vy, r.w, r.has_ball)
+    new = _new
+    seen = _SeenRobot
+    pi, tau = math.pi, 2 * math.pi
+    robots = {k: new(seen, (-r.x, -r.y, (r.theta + pi + pi) % tau - pi, -r.vx, -r.vy, r.w, r.has_ball))
               for k, r in w.robots.items()}
-    return WorldState(w.t, BallState(-b.x, -b.y, -b.vx, -b.vy, b.z), robots)
+    seen_world: Any = new(_SeenWorld, (w.t, new(_SeenBall, (-b.x, -b.y, -b.vx, -b.vy, b.z)), robots))
+    return seen_world  # type: ignore[no-any-return]
 
 
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+_new = tuple.__new__
 
 
 def _role_anchor(role: m.Role, play_params: dict[str, Any], world: WorldState, registry: Registry

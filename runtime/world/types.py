@@ -25,13 +25,13 @@ class RobotId(NamedTuple):
         return f"RobotId(team={self.team!r}, id={self.id})"
 
 
-@dataclass(slots=True)
-class RobotAction:
+class RobotAction(NamedTuple):
     """One robot's command for one frame: desired velocity plus kicker and dribbler.
 
     ``frame="robot"``: vx is forward, vy is leftward (robot frame, like the radio).
     ``frame="field"``: vx, vy are in the field frame. ``w`` is always counter-clockwise rad/s.
     ``kick_speed`` > 0 fires the kicker this frame (m/s of the ball); ``chip`` makes it a chip kick.
+    An immutable value (a named tuple): tactics share actions and planner nodes keep them by reference.
     """
 
     vx: float = 0.0

@@ -1,0 +1,465 @@
+"""Tactic states compiled to Python functions: the transition function g and the skill's arguments of one state
+in one function, built from the checked expression trees (DESIGN section 4, issue 11).
+
+For each state of a ``BoundTactic`` the compiler builds a Python ``ast`` made only of registry calls, constants
+and locals (never the file's text) and compiles it once with ``compile()``:
+
+* ``run(ctx, ts, rng)``: the state's clauses in order (the first that holds hands over to the tactic's switch,
+  which draws the branch and enters the target), else the skill's operator with its arguments evaluated;
+* ``skill(ctx, ts)``: the skill part alone, for the frame a state is entered.
+
+What it saves against the closures of ``evaluate.bind`` (the reference, kept for conditions outside tactics
+and as the specification in tests): one call per registry function instead of a closure per tree node, types
+known at compile time (no dispatch on numbers, points, robots and regions), constants folded - including calls
+of built-ins that only depend on the field (regions), on the robot (``self``, ``robot(1)``) or on constant
+arguments - and world queries with constant arguments (``ball_in(own_half)``, ``ball_toward(own_goal)``) computed
+once per world picture and shared by every robot that sees it (``Context.memo``). Skill arguments go to the
+skill positionally (``run(ctx, V, *arguments)``) when it has that entry; a plugin skill gets its argument dict.
+
+Values are bit-identical to the reference: constants are folded by the reference evaluator itself, and every
+operation is the same Python float operation in the same order. A non-finite argument or action (e.g. a
+division by zero over the world) raises an ``EvaluationError`` naming the tactic, state and argument.
+
+Dependency tags on built-in functions (``depends(kind)`` in runtime.predicates): ``pure`` (arguments only),
+``me`` (the robot the tactic runs on), ``field`` (the field and its regions), ``world`` (the world picture and
+the arguments, shared per frame); untagged functions (plugins) are called every time with generic conversions.
+"""
+
+from __future__ import annotations
+
+import ast
+import inspect
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+from tactic_dsl import model as m
+from tactic_dsl.registry import Registry
+
+from .context import Context
+from .evaluate import EvaluationError, _bind, binary, divide, negate, to_point
+from .world.types import RobotId
+
+if TYPE_CHECKING:
+    from .tactics import BoundTactic
+
+DEPENDS_ATTR = "__tactic_depends__"
+INF = math.inf
+
+# one slot number per shared world query (function, constant arguments), across all tactics
+_SLOTS: dict[tuple[Any, ...], int] = {}
+
+
+def depends_of(impl: Any) -> str | None:
+    return getattr(impl, DEPENDS_ATTR, None)
+
+
+def _kind_of_value(v: Any) -> str:
+    t = type(v)
+    if t is bool:
+        return "bool"
+    if t is float or t is int:
+        return "num"
+    if t is tuple:
+        return "point"
+    if t is RobotId:
+        return "robot"
+    if hasattr(v, "contains") and hasattr(v, "anchor"):
+        return "region"
+    return "any"
+
+
+_RETURN_KIND = {"scalar": "num", "bool": "bool", "point": "point", "region": "region", "robot": "robot"}
+
+
+def robot_point(robots: dict[RobotId, Any], who: RobotId) -> tuple[float, float]:
+    r = robots.get(who)
+    if r is None:
+        raise EvaluationError(f"robot {who} is not on the field")
+    return (r.x, r.y)
+
+
+_SIGNATURES: dict[Any, tuple[list[str], bool] | None] = {}
+
+
+def _positional(impl: Callable[..., Any], names: list[str]) -> bool:
+    """Whether ``impl`` takes (ctx, *these parameters in this order), so it can be called positionally."""
+    if impl not in _SIGNATURES:
+        try:
+            ps = list(inspect.signature(impl).parameters.values())[1:]
+            _SIGNATURES[impl] = ([p.name for p in ps], all(
+                p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) for p in ps))
+        except (TypeError, ValueError):
+            _SIGNATURES[impl] = None
+    got = _SIGNATURES[impl]
+    return got is not None and got[1] and got[0] == names
+
+
+class _E:
+    """A compiled expression: an ast node (or a constant value) and its kind."""
+
+    __slots__ = ("node", "value", "const", "kind")
+
+    def __init__(self, node: ast.expr | None, kind: str, value: Any = None, const: bool = False):
+        self.node, self.kind, self.value, self.const = node, kind, value, const
+
+
+def _name(n: str) -> ast.Name:
+    return ast.Name(n, ast.Load())
+
+
+def _call(f: str, *args: ast.expr, keywords: list[ast.keyword] | None = None) -> ast.Call:
+    return ast.Call(_name(f), list(args), keywords or [])
+
+
+_CMP_OPS: dict[str, type[ast.cmpop]] = {"<": ast.Lt, "<=": ast.LtE, ">": ast.Gt, ">=": ast.GtE, "==": ast.Eq,
+                                        "!=": ast.NotEq}
+_BIN_OPS: dict[str, type[ast.operator]] = {"+": ast.Add, "-": ast.Sub, "*": ast.Mult, "/": ast.Div}
+
+
+class Generator:
+    """Builds the functions of one bound tactic for one context (robot, field, regions)."""
+
+    def __init__(self, tactic: BoundTactic, ctx: Context):
+        self.bt = tactic
+        self.reg: Registry = tactic.registry
+        self.ctx = ctx
+        self.ns: dict[str, Any] = {"__builtins__": {"bool": bool, "type": type, "tuple": tuple},
+                                   "_rp": robot_point, "_tp": to_point, "_bin": binary, "_div": divide,
+                                   "_neg": negate, "_U": _UNSET, "_INF": INF, "_finite": finite}
+        self._consts: dict[int, str] = {}
+        self.uses: set[str] = set()
+
+    # ---- constants and names
+
+    def const(self, v: Any) -> ast.expr:
+        if type(v) in (float, int, bool, str) or v is None:
+            return ast.Constant(v)
+        key = id(v)
+        name = self._consts.get(key)
+        if name is None:
+            name = self._consts[key] = f"_k{len(self._consts)}"
+            self.ns[name] = v
+        return _name(name)
+
+    def bind_name(self, prefix: str, v: Any) -> str:
+        name = f"_{prefix}{len(self.ns)}"
+        self.ns[name] = v
+        return name
+
+    def local(self, n: str) -> ast.Name:
+        self.uses.add(n)
+        return _name(n)
+
+    def node(self, e: _E) -> ast.expr:
+        if e.const:
+            return self.const(e.value)
+        assert e.node is not None
+        return e.node
+
+    # ---- expressions
+
+    def expr(self, e: m.Expr, params: dict[str, Any]) -> _E:
+        if _constant(e, params):  # folded by the reference evaluator itself: the same value
+            v = _bind(e, params, self.reg)[0](None)  # type: ignore[arg-type]
+            return _E(None, _kind_of_value(v), v, True)
+        if isinstance(e, m.ParamRef):
+            pv = params[e.name]
+            inner = getattr(pv, "expr", None)
+            if inner is not None:  # a parameter bound to a world expression: inline its tree
+                return self.expr(inner, pv.env)
+            return _E(_call(self.bind_name("p", pv), self.local("ctx")), "any")
+        if isinstance(e, m.Done):
+            return _E(ast.UnaryOp(ast.Not(), ast.Attribute(self.local("ctx"), "busy", ast.Load())), "bool")
+        if isinstance(e, m.PointExpr):
+            x, y = self.expr(e.x, params), self.expr(e.y, params)
+            return _E(ast.Tuple([self.node(x), self.node(y)], ast.Load()), "point")
+        if isinstance(e, m.Call):
+            return self.call(e, params)
+        if isinstance(e, m.Unary):
+            o = self.expr(e.operand, params)
+            if e.op == "not":
+                return _E(ast.UnaryOp(ast.Not(), self.node(o)), "bool")
+            if o.kind == "num":
+                return _E(ast.UnaryOp(ast.USub(), self.node(o)), "num")
+            return _E(_call("_neg", self.local("ctx"), self.node(o)), "point")
+        if isinstance(e, m.Binary):
+            a, b = self.expr(e.left, params), self.expr(e.right, params)
+            if a.kind == "num" and b.kind == "num":
+                if e.op != "/":
+                    return _E(ast.BinOp(self.node(a), _BIN_OPS[e.op](), self.node(b)), "num")
+                if b.const and b.value != 0:
+                    return _E(ast.BinOp(self.node(a), ast.Div(), self.node(b)), "num")
+                return _E(_call("_div", self.node(a), self.node(b)), "num")
+            return _E(_call("_bin", self.local("ctx"), ast.Constant(e.op), self.node(a), self.node(b)), "any")
+        if isinstance(e, m.Compare):
+            a, b = self.expr(e.left, params), self.expr(e.right, params)
+            return _E(ast.Compare(self.node(a), [_CMP_OPS[e.op]()], [self.node(b)]), "bool")
+        if isinstance(e, m.Logic):
+            parts = [self.expr(o, params) for o in e.operands]
+            op = ast.And() if e.op == "and" else ast.Or()
+            return _E(_call("bool", ast.BoolOp(op, [self.node(p) for p in parts])), "bool")
+        raise AssertionError(f"unknown expression kind {e.kind}")
+
+    def point(self, a: _E) -> _E:
+        """The value as a point (a robot stands for its centre, a region for its anchor), as ``to_point``."""
+        if a.const:
+            if type(a.value) is tuple:
+                return a
+            if a.kind == "region":
+                return _E(None, "point", a.value.anchor, True)
+            if a.kind == "robot":
+                return _E(_call("_rp", self.local("R"), self.const(a.value)), "point")
+        elif a.kind == "point":
+            return a
+        elif a.kind == "robot":
+            return _E(_call("_rp", self.local("R"), self.node(a)), "point")
+        elif a.kind == "region":
+            return _E(ast.Attribute(self.node(a), "anchor", ast.Load()), "point")
+        return _E(_call("_tp", self.local("ctx"), self.node(a)), "point")
+
+    def call(self, e: m.Call, params: dict[str, Any]) -> _E:
+        sig = self.reg.functions.get(e.func)
+        if sig is None or sig.impl is None:
+            raise EvaluationError(f"function `{e.func}` has no implementation in the registry")
+        impl = sig.impl
+        dep = depends_of(impl)
+        ps = [p for p in sig.params if p.name in e.args]
+        args = []
+        for p in ps:
+            a = self.expr(e.args[p.name], params)
+            if p.type == "point":
+                a = self.point(a)
+            args.append(a)
+        kind = _RETURN_KIND.get(sig.rtype.kind, "any") if dep is not None else "any"
+        if dep in ("pure", "me", "field") and all(a.const for a in args):
+            v = impl(self.ctx, **{p.name: a.value for p, a in zip(ps, args, strict=True)})
+            return _E(None, _kind_of_value(v) if kind == "any" else kind, v, True)
+        f = self.bind_name("f", impl)
+        names = [p.name for p in ps]
+        if not args or _positional(impl, names):
+            node: ast.expr = _call(f, self.local("ctx"), *[self.node(a) for a in args])
+        else:
+            node = _call(f, self.local("ctx"), keywords=[ast.keyword(n, self.node(a))
+                                                        for n, a in zip(names, args, strict=True)])
+        if dep == "world" and all(a.const for a in args):
+            key = (impl, *(a.value for a in args))
+            try:
+                slot = _SLOTS.setdefault(key, len(_SLOTS))
+            except TypeError:  # an unhashable constant: no sharing
+                return _E(node, kind)
+            # (_t if (_t := F.get(slot, _U)) is not _U else F.setdefault(slot, call))
+            t = ast.Name("_t", ast.Store())
+            got = ast.NamedExpr(t, ast.Call(ast.Attribute(self.local("F"), "get", ast.Load()),
+                                            [ast.Constant(slot), _name("_U")], []))
+            miss = ast.Call(ast.Attribute(self.local("F"), "setdefault", ast.Load()), [ast.Constant(slot), node], [])
+            node = ast.IfExp(ast.Compare(got, [ast.IsNot()], [_name("_U")]), _name("_t"), miss)
+        return _E(node, kind)
+
+
+def _constant(e: m.Expr, params: dict[str, Any]) -> bool:
+    """The reference evaluator's rule for a constant tree (``evaluate._bind``): no call, no ``done``, no
+    parameter bound to a world expression."""
+    if isinstance(e, m.Num | m.BoolConst):
+        return True
+    if isinstance(e, m.ParamRef):
+        return e.name in params and not callable(params[e.name])
+    if isinstance(e, m.Call | m.Done):
+        return False
+    if isinstance(e, m.PointExpr):
+        return _constant(e.x, params) and _constant(e.y, params)
+    if isinstance(e, m.Unary):
+        return _constant(e.operand, params)
+    if isinstance(e, m.Binary | m.Compare):
+        return _constant(e.left, params) and _constant(e.right, params)
+    if isinstance(e, m.Logic):
+        return all(_constant(o, params) for o in e.operands)
+    return False
+
+
+class _Unset:
+    __slots__ = ()
+
+    def __repr__(self) -> str:
+        return "<unset>"
+
+
+_UNSET = _Unset()
+
+
+def _prologue(uses: set[str]) -> list[ast.stmt]:
+    """Locals the body reads: the world, its robots, the per-frame memo."""
+    out: list[ast.stmt] = []
+
+    def assign(name: str, value: ast.expr) -> None:
+        out.append(ast.Assign([ast.Name(name, ast.Store())], value))
+
+    if "R" in uses or "F" in uses or "w" in uses:
+        assign("w", ast.Attribute(_name("ctx"), "world", ast.Load()))
+    if "R" in uses:
+        assign("R", ast.Attribute(_name("w"), "robots", ast.Load()))
+    if "F" in uses:
+        # F = ctx.memo if ctx.memo_world is w else ctx.new_memo(w)
+        assign("F", ast.IfExp(ast.Compare(ast.Attribute(_name("ctx"), "memo_world", ast.Load()), [ast.Is()],
+                                          [_name("w")]),
+                              ast.Attribute(_name("ctx"), "memo", ast.Load()),
+                              ast.Call(ast.Attribute(_name("ctx"), "new_memo", ast.Load()), [_name("w")], [])))
+    return out
+
+
+def _args(names: list[str]) -> ast.arguments:
+    return ast.arguments(posonlyargs=[], args=[ast.arg(n) for n in names], vararg=None, kwonlyargs=[],
+                         kw_defaults=[], kwarg=None, defaults=[])
+
+
+def compile_tactic(bt: BoundTactic, ctx: Context) -> list[Any]:
+    """The function of every state of ``bt`` for robots seen through ``ctx``:
+    ``run(ctx, ts, rng, clauses=True) -> (action, ts', None)``, or the clause's switch; ``clauses=False`` runs
+    the skill alone (the frame the state is entered)."""
+    gen = Generator(bt, ctx)
+    ns = gen.ns
+    ns["_switch"] = bt.switch
+    ns["_TS"] = bt.state_type
+    ns["_new"] = tuple.__new__
+    ns["_STOP"] = bt.stop_action
+    ns["_bad_arg"] = bt.bad_argument
+    ns["_bad_action"] = bt.bad_action
+    module: list[ast.stmt] = []
+    for k, (st, ms) in enumerate(zip(bt.states, bt.tactic.states, strict=True)):
+        params = bt.params
+        # the clauses, in order: the first that holds switches
+        gen.uses = set()
+        tests: list[ast.stmt] = []
+        for ci, c in enumerate(ms.clauses):
+            cond = gen.expr(c.condition, params)
+            test = gen.node(cond) if not cond.const else ast.Constant(bool(cond.value))
+            if isinstance(test, ast.Call) and isinstance(test.func, ast.Name) and test.func.id == "bool":
+                test = test.args[0]  # truth is all an `if` needs
+            tests.append(ast.If(test, [ast.Return(_call("_switch", _name("ctx"), _name("ts"), _name("rng"),
+                                                        ast.Constant(k), ast.Constant(ci)))], []))
+            if cond.const and cond.value:
+                break  # later clauses can never fire
+        skill = _skill_body(gen, bt, k, st, ms)
+        head: list[ast.stmt] = [
+            ast.Assign([ast.Attribute(_name("ctx"), "entered_at", ast.Store())],
+                       ast.Subscript(_name("ts"), ast.Constant(1), ast.Load())),
+            ast.Assign([ast.Attribute(_name("ctx"), "busy", ast.Store())],
+                       ast.Subscript(_name("ts"), ast.Constant(4), ast.Load()))]
+        body = head + _prologue(gen.uses) + ([ast.If(_name("clauses"), tests, [])] if tests else []) + skill
+        args = _args(["ctx", "ts", "rng", "clauses"])
+        args.defaults = [ast.Constant(True)]
+        module.append(ast.FunctionDef(f"run_{k}", args, body, [], None, None))
+    tree = ast.Module(module, [])
+    _locate(tree)
+    code = compile(tree, f"<tactic {bt.tactic.name} on {bt.robot}>", "exec")
+    exec(code, ns)  # runs the definitions of the ast built above; no text of any file is executed
+    return [ns[f"run_{k}"] for k in range(len(bt.states))]
+
+
+def _locate(tree: ast.AST) -> None:
+    """``ast.fix_missing_locations`` for a tree made here (every node on line 1), without its generic walk."""
+    stack = [tree]
+    while stack:
+        n = stack.pop()
+        if "lineno" in n._attributes:
+            n.lineno = n.end_lineno = 1  # type: ignore[attr-defined]
+            n.col_offset = n.end_col_offset = 0  # type: ignore[attr-defined]
+        for f in n._fields:
+            v = getattr(n, f, None)
+            if isinstance(v, list):
+                stack.extend(x for x in v if isinstance(x, ast.AST))
+            elif isinstance(v, ast.AST):
+                stack.append(v)
+
+
+def _skill_body(gen: Generator, bt: BoundTactic, k: int, st: Any, ms: m.State) -> list[ast.stmt]:
+    """Statements that evaluate the skill's arguments, check them, run the skill and return."""
+    if st.skill is None:
+        return [ast.Return(ast.Tuple([_name("_STOP"), _name("ts"), ast.Constant(None)], ast.Load()))]
+    sig = gen.reg.skills[ms.call.skill]  # type: ignore[union-attr]
+    stmts: list[ast.stmt] = []
+    values: list[ast.expr] = []
+    for i, p in enumerate(sig.params):
+        a = ms.call.args.get(p.name)  # type: ignore[union-attr]
+        is_point = p.type == "point"
+        if a is None:
+            values.append(ast.Constant(None))
+            continue
+        if isinstance(a, m.Value):
+            e = gen.expr(a.expr, bt.params)
+            if is_point:
+                e = gen.point(e)
+            if e.const:
+                bt.check_finite(k, p.name, e.value)
+                values.append(gen.const(e.value))
+                continue
+            node = gen.node(e)
+            kind = e.kind
+        else:  # drawn on entry: ts.samples[j]
+            j = next(j for n, j, _ in st.sampled if n == p.name)
+            node = ast.Subscript(ast.Subscript(_name("ts"), ast.Constant(2), ast.Load()), ast.Constant(j), ast.Load())
+            if is_point:
+                # (_t if type(_t := sample) is tuple else _tp(ctx, _t))
+                got = ast.NamedExpr(ast.Name("_t", ast.Store()), node)
+                node = ast.IfExp(ast.Compare(_call("type", got), [ast.Is()], [_name("tuple")]), _name("_t"),
+                                 _call("_tp", _name("ctx"), _name("_t")))
+            kind = "sample"  # checked when drawn
+        var = f"a{i}"
+        stmts.append(ast.Assign([ast.Name(var, ast.Store())], node))
+        values.append(_name(var))
+        check = _finite_test(var, kind)
+        if check is not None:
+            stmts.append(ast.If(ast.UnaryOp(ast.Not(), check),
+                                [ast.Expr(_call("_bad_arg", ast.Constant(k), ast.Constant(p.name), _name(var)))], []))
+    skill = st.skill
+    fast = getattr(skill, "run", None)
+    ts_vars = ast.Subscript(_name("ts"), ast.Constant(3), ast.Load())
+    if fast is not None:
+        f = gen.bind_name("s", fast)
+        call = _call(f, _name("ctx"), ts_vars, *values)
+    else:  # a plugin skill: the argument dict of the SkillImpl protocol
+        f = gen.bind_name("s", skill.tick)
+        d = ast.Dict([ast.Constant(p.name) for p in sig.params], values)
+        call = _call(f, _name("ctx"), d, ts_vars)
+    unpack = ast.Tuple([ast.Name("a", ast.Store()), ast.Name("v", ast.Store()), ast.Name("b", ast.Store())],
+                       ast.Store())
+    stmts.append(ast.Assign([unpack], call))
+    # a non-finite action: (vx - vx) + ... is nan unless all are finite
+    parts = [ast.BinOp(ast.Attribute(_name("a"), f, ast.Load()), ast.Sub(), ast.Attribute(_name("a"), f, ast.Load()))
+             for f in ("vx", "vy", "w", "kick_speed")]
+    total: ast.expr = parts[0]
+    for q in parts[1:]:
+        total = ast.BinOp(total, ast.Add(), q)
+    stmts.append(ast.If(ast.Compare(total, [ast.NotEq()], [ast.Constant(0.0)]),
+                        [ast.Expr(_call("_bad_action", ast.Constant(k), _name("a")))], []))
+    new_ts = _call("_new", _name("_TS"), ast.Tuple([
+        ast.Subscript(_name("ts"), ast.Constant(i), ast.Load()) for i in range(3)] + [_name("v"), _name("b")],
+        ast.Load()))
+    return [*stmts, ast.Return(ast.Tuple([_name("a"), new_ts, ast.Constant(None)], ast.Load()))]
+
+
+def _finite_test(var: str, kind: str) -> ast.expr | None:
+    """An expression that holds when the argument in ``var`` is finite (None: nothing to check)."""
+    def between(x: ast.expr) -> ast.expr:
+        return ast.Compare(ast.UnaryOp(ast.USub(), _name("_INF")), [ast.Lt(), ast.Lt()], [x, _name("_INF")])
+
+    if kind == "num":
+        return between(_name(var))
+    if kind == "point":
+        return ast.BoolOp(ast.And(), [between(ast.Subscript(_name(var), ast.Constant(i), ast.Load()))
+                                      for i in (0, 1)])
+    if kind in ("bool", "robot", "region", "sample"):
+        return None
+    return _call("_finite", _name(var))
+
+
+def finite(v: Any) -> bool:
+    """Whether a value has no infinite or NaN number in it (numbers and points; anything else is finite)."""
+    if isinstance(v, bool):
+        return True
+    if isinstance(v, float | int):
+        return -INF < v < INF
+    if type(v) is tuple:
+        return all(finite(x) for x in v)
+    return True
+

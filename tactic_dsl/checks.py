@@ -565,7 +565,7 @@ def check_play(file: str, p: ast.PlayDecl, sym: Symbols, registry: Registry,
         if args is not None:
             roles.append(m.Role(name=r.name, tactic=r.tactic, args=args, robot=r.robot))
     if not p.roles:
-        diags.error("E013", f"play `{p.name}` has no roles", p.name_span,
+        diags.error("E048", f"play `{p.name}` has no roles", p.name_span,
                     "add `role NAME = tactic(...) on robot N`")
     if len(diags.errors) > n:
         return None
@@ -582,7 +582,7 @@ def _const(e: ast.Expr, want: VType, what: str, registry: Registry, diags: Diagn
         return None
     v = fold(t[1])
     if v is None or isinstance(v, bool):
-        diags.error("E040", f"{what} must be a constant", e.span,
+        diags.error("E042", f"{what} must be a constant", e.span,
                     "write numbers with units, like `(1 m, 0 m)`")
         return None
     finite = all(math.isfinite(c) for c in v) if isinstance(v, tuple) else math.isfinite(v)
@@ -610,7 +610,7 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
     if s.division is not None:
         div, dspan = s.division
         if div not in ("A", "B"):
-            diags.error("E040", f"unknown division `{div}`", dspan, "write `division A` or `division B`")
+            diags.error("E041", f"unknown division `{div}`", dspan, "write `division A` or `division B`")
         else:
             fields["division"] = div
     if s.ball is not None:
@@ -628,19 +628,20 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
     for r in s.robots:
         key = (r.opponent, r.id)
         if key in seen:
-            diags.error("E040", f"{'opponent' if r.opponent else 'robot'} {r.id} is placed twice", r.span)
+            diags.error("E040", f"{'opponent' if r.opponent else 'robot'} {r.id} is placed twice", r.span,
+                        "keep one placement; give the other robot another number")
             continue
         seen.add(key)
         pl = _placement(file, r, sym, registry, diags)
         if pl is not None:
             placements.append(pl)
-            spans[(pl.opponent, pl.id)] = r.span
+            spans[(pl.opponent, pl.id)] = r.position.span
     fields["robots"] = placements
     _check_room(fields, placements, spans, s, diags)
     if s.play is not None:
         ourrobots = [r for r in s.robots if not r.opponent]
         if any(r.behaviour is not None for r in ourrobots):
-            diags.error("E040", "a scene either runs a play or gives our robots tactics, not both",
+            diags.error("E045", "a scene either runs a play or gives our robots tactics, not both",
                         s.play.span)
         play = _lookup(sym.plays, s.play.tactic, file, sym)  # type: ignore[arg-type]
         if play is None:
@@ -665,12 +666,12 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
             fields["play"] = m.Runs(tactic=play.name, args=args)
             pins = [r.robot for r in play.roles if r.robot is not None]
             ours = {r.id for r in ourrobots}
-            for pin in pins:
-                if pin not in ours:
-                    diags.error("E040", f"play `{play.name}` puts a role on robot {pin}, which the scene "
-                                "does not place", s.play.span, f"add `robot {pin} at (x, y)`")
-            if len(play.roles) > len(ours):
-                diags.error("E040", f"play `{play.name}` has {len(play.roles)} roles but the scene places "
+            unplaced = [pin for pin in pins if pin not in ours]
+            for pin in unplaced:
+                diags.error("E046", f"play `{play.name}` puts a role on robot {pin}, which the scene "
+                            "does not place", s.play.span, f"add `robot {pin} at (x, y)`")
+            if len(play.roles) > len(ours) and not unplaced:
+                diags.error("E046", f"play `{play.name}` has {len(play.roles)} roles but the scene places "
                             f"{len(ours)} of our robots", s.play.span)
     if s.seed is not None:
         fields["seed"] = s.seed[0]
@@ -706,12 +707,14 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
         fields["spec_file"] = _spec_file(file, *s.spec_file, diags)
     expects = []
     for e in s.expects:
-        ex = _expectation(e, cond_scope, registry, source, diags)
+        scene_length = fields.get("duration", m.Scene.model_fields["duration"].default)
+        ex = _expectation(e, cond_scope, registry, source, diags,
+                          scene_length if isinstance(scene_length, float) else None)
         if ex is not None:
             expects.append(ex)
     fields["expects"] = expects
     if not any(not r.opponent for r in s.robots):
-        diags.error("E040", f"scene `{s.name}` places none of our robots", s.name_span,
+        diags.error("E047", f"scene `{s.name}` places none of our robots", s.name_span,
                     "add `robot 0 at (x, y) runs TACTIC()`")
     if len(diags.errors) > n:
         return None
@@ -749,26 +752,32 @@ def _check_room(fields: dict[str, object], placements: list[m.Placement], spans:
     name = {False: "robot", True: "opponent"}
     for p in placements:
         if abs(p.x) > wx - ROBOT_RADIUS or abs(p.y) > wy - ROBOT_RADIUS:
-            diags.error("E040", f"{name[p.opponent]} {p.id} at ({p.x:g} m, {p.y:g} m) is outside the field walls",
+            diags.error("E043", f"{name[p.opponent]} {p.id} at ({p.x:g} m, {p.y:g} m) is outside the field walls",
                         spans[(p.opponent, p.id)],
                         f"the walls are at x = +-{wx:g} m and y = +-{wy:g} m (division {fields.get('division', 'B')})")
     for k, a in enumerate(placements):
         for b in placements[k + 1:]:
             if math.hypot(a.x - b.x, a.y - b.y) < 2 * ROBOT_RADIUS:
-                diags.error("E040", f"{name[b.opponent]} {b.id} overlaps {name[a.opponent]} {a.id} at the start",
+                diags.error("E044", f"{name[b.opponent]} {b.id} overlaps {name[a.opponent]} {a.id} at the start",
                             spans[(b.opponent, b.id)], f"robots are {2 * ROBOT_RADIUS:g} m wide: place their "
                             "centres at least that far apart")
     ball = fields.get("ball", (0.0, 0.0))
     assert isinstance(ball, tuple)
     bx, by = ball
     if abs(bx) > wx - BALL_RADIUS or abs(by) > wy - BALL_RADIUS:
-        diags.error("E040", f"the ball at ({bx:g} m, {by:g} m) is outside the field walls",
-                    s.ball[2] if s.ball else s.name_span, f"the walls are at x = +-{wx:g} m and y = +-{wy:g} m")
-    for p in placements if s.ball is not None else ():  # without `ball at` the ball is pushed aside
+        diags.error("E043", f"the ball at ({bx:g} m, {by:g} m) is outside the field walls",
+                    s.ball[0].span if s.ball else s.name_span, f"the walls are at x = +-{wx:g} m and y = +-{wy:g} m")
+    for p in placements:
         if math.hypot(p.x - bx, p.y - by) < ROBOT_RADIUS + BALL_RADIUS:
-            diags.error("E040", f"{name[p.opponent]} {p.id} overlaps the ball at the start",
-                        spans[(p.opponent, p.id)], f"put the robot at least {ROBOT_RADIUS + BALL_RADIUS:g} m from "
-                        "the ball's centre")
+            if s.ball is not None:
+                diags.error("E044", f"{name[p.opponent]} {p.id} overlaps the ball at the start",
+                            spans[(p.opponent, p.id)], f"put the robot at least {ROBOT_RADIUS + BALL_RADIUS:g} m "
+                            "from the ball's centre")
+            else:  # the same geometry for the default place; a warning: scenes may mean "robot on the ball"
+                diags.warning("W105", f"{name[p.opponent]} {p.id} overlaps the ball, which starts at its default "
+                              f"place ({bx:g} m, {by:g} m): scene `{s.name}` has no `ball at`",
+                              spans[(p.opponent, p.id)], "place the ball with `ball at (x, y)`, or the robot at "
+                              f"least {ROBOT_RADIUS + BALL_RADIUS:g} m from the centre spot")
 
 
 def _velocity_pair(e: ast.Expr, registry: Registry, diags: Diagnostics) -> tuple[float, float] | None:
@@ -818,7 +827,7 @@ def _placement(file: str, r: ast.RobotPlace, sym: Symbols, registry: Registry, d
 
 
 def _expectation(e: ast.ExpectNode, scope: Scope, registry: Registry, source: str,
-                 diags: Diagnostics) -> m.Expectation | None:
+                 diags: Diagnostics, duration: float | None) -> m.Expectation | None:
     t = check_expr(e.condition, scope, diags)
     if t is None or not expect_type(BOOL, t[0], e.condition.span, "an expectation", diags):
         return None
@@ -829,10 +838,17 @@ def _expectation(e: ast.ExpectNode, scope: Scope, registry: Registry, source: st
             return None
         time = v
     if e.probability is not None and not (0.0 <= e.probability <= 1.0):
-        diags.error("E020", f"probability {e.probability:g} is outside [0, 1]", e.span)
+        diags.error("E020", f"probability {e.probability:g} is outside [0, 1]", e.probability_span or e.span,
+                    "write a number between 0 and 1")
         return None
     if e.seeds is not None and e.seeds < 1:
-        diags.error("E017", "at least one seed is needed", e.span)
+        diags.error("E017", "at least one seed is needed", e.seeds_span or e.span)
+        return None
+    if time is not None and duration is not None and time > duration + 1e-9:
+        word = "window" if e.kind == "eventually" else "time"
+        diags.error("E049", f"the expectation's {word} ({time:g} s) is longer than the scene ({duration:g} s)",
+                    e.time.span if e.time is not None else e.span,
+                    f"make it at most {duration:g} s, or lengthen the scene with `duration {time:g} s`")
         return None
     return m.Expectation(kind=e.kind, condition=t[1], text=source_text(e.condition, source),  # type: ignore[arg-type]
                          time=time, iterations=e.iterations, comparison=e.comparison,  # type: ignore[arg-type]

@@ -73,11 +73,11 @@ def compile_file(path: str | Path, registry: Registry | None = None, root: str |
 def compile_source(text: str, file: str = "<string>", registry: Registry | None = None) -> m.Library:
     """Compile text held in memory (no imports relative to a directory other than the current one)."""
     from .loader import Loaded
-    from .parser import parse
+    from .parser import normalize_newlines, parse
 
     diags = Diagnostics()
     loaded = Loaded()
-    text = text.removeprefix("\ufeff")  # as for files: a UTF-8 byte order mark is not part of the text
+    text = normalize_newlines(text.removeprefix("\ufeff"))  # as for files: a BOM is not part of the text
     loaded.sources[file] = text
     mod = parse(text, file, diags)
     if mod is not None:

@@ -33,7 +33,8 @@ message shown."""
 SECTIONS: dict[str, str | tuple[str, dict[str, str]]] = {
 "E001": ("The text does not follow the grammar. The message names what was found and the hint what the parser "
          "expected at that point, in words (`a name`, `a quantity with a unit (like 2 m/s)`, `}`). Also reported: "
-         "NUL bytes, expressions nested deeper than 200 levels, whole numbers of more than 18 digits written "
+         "NUL bytes, expressions nested deeper than 100 levels (see language.md), whole numbers of more than "
+         "18 digits written "
          "where the grammar wants one, and a keyword used to name a declaration.",
          {"example.tactic": """tactic t() {
   start a
@@ -143,10 +144,19 @@ SECTIONS: dict[str, str | tuple[str, dict[str, str]]] = {
 "E030": "A tactic without a `start` line.",
 "E031": "The `start` line names a state the tactic does not declare.",
 "E032": "A tactic with more than one `start` line.",
-"E040": ("A scene that cannot be set up: an unknown division, an item given twice, a robot placed twice, no "
-         "robot of ours, a play together with per-robot tactics, a play whose pinned robots are not placed or "
-         "that has more roles than robots, a placement that is not a constant, a robot or the ball outside the "
-         "field walls, two robots (or a robot and a placed ball) overlapping at the start.",
+"E040": ('A scene item given twice (`division`, `ball at`, `seed`, `duration`, `goal`, `play`), or a robot or '
+         'opponent number placed twice. Keep one.',
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball -> a }
+}
+
+scene s {
+  robot 0 at (0 m, 0 m) runs t()
+  robot 0 at (1 m, 0 m) runs t()
+}
+"""}),
+"E041": ('A division other than `A` or `B`.',
          {"example.tactic": """tactic t() {
   start a
   state a = GetBall() { when has_ball -> a }
@@ -155,6 +165,104 @@ SECTIONS: dict[str, str | tuple[str, dict[str, str]]] = {
 scene s {
   division C
   robot 0 at (0 m, 0 m) runs t()
+}
+"""}),
+"E042": ("A scene's placement, heading, velocity, path point, duration or spec value that is not a constant (a"
+         " world function such as `ball` has no value before the scene starts).",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball -> a }
+}
+
+scene s {
+  robot 0 at ball runs t()
+}
+"""}),
+"E043": ("A robot or the ball (placed or at its default place) outside the field walls of the scene's "
+         "division. The error points at the position.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball -> a }
+}
+
+scene s {
+  robot 0 at (7 m, 0 m) runs t()
+}
+"""}),
+"E044": ('Two robots, or a robot and a placed ball, overlapping at the start (robots are 0.18 m wide, the ball '
+         '0.043 m). A robot on the ball\'s default place, when there is no `ball at`, is W105.',
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball -> a }
+}
+
+scene s {
+  ball at (1 m, 0 m)
+  robot 0 at (1.05 m, 0 m) runs t()
+}
+"""}),
+"E045": ('A scene that runs a play and also gives our robots tactics: the play assigns our robots their tactics.',
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball -> a }
+}
+
+play p() {
+  role a = t() on robot 0
+}
+
+scene s {
+  play p()
+  robot 0 at (1 m, 0 m) runs t()
+}
+"""}),
+"E046": ('A play that does not fit the scene: a role pinned to a robot the scene does not place, or more roles'
+         ' than our robots.',
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball -> a }
+}
+
+play p() {
+  role a = t() on robot 0
+  role b = t() on robot 1
+}
+
+scene s {
+  play p()
+  robot 0 at (1 m, 0 m)
+}
+"""}),
+"E047": ('A scene that places none of our robots: nothing would run a tactic.',
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball -> a }
+}
+
+scene s {
+  opponent 0 at (1 m, 0 m)
+}
+"""}),
+"E048": ('A play without roles.',
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball -> a }
+}
+
+play p() {
+}
+"""}),
+"E049": ("An expectation whose window (`eventually ... within T`) or time (`... at T`) is longer than the "
+         "scene's duration (5 s unless `duration` says otherwise): the scene would have to run longer than it "
+         "says.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball -> a }
+}
+
+scene s {
+  robot 0 at (1 m, 0 m) runs t()
+  expect eventually has_ball within 1e9 s
 }
 """}),
 "W100": "No sequence of clauses leads from the start state to this state: it is dead code.",
@@ -166,8 +274,21 @@ scene s {
 "W104": ("`done` holds when the state's skill reports its objective reached; some skills never do (`Block` "
          "keeps blocking), so `done` in their state never holds and the clause never fires. Use a condition "
          "on the world, or `after` a duration."),
+"W105": ("A robot on the ball's default place: without `ball at` the ball starts at rest at (0 m, 0 m), the "
+         "centre spot, and a robot placed there overlaps it (the same geometry as E044 for a placed ball). A "
+         "warning, not an error, because a scene may mean the robot to start on the ball; write `ball at` to "
+         "say where it is."),
 }
 EXTRA: dict[str, str] = {
+"W105": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball -> a }
+}
+
+scene s {
+  robot 0 at (0 m, 0 m) runs t()
+}
+""",
 "E014": """tactic t() {
   start a
   state a = GetBall(speed = 1 m/s, speed = 2 m/s) { when has_ball -> a }

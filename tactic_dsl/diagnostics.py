@@ -33,12 +33,22 @@ CODES: dict[str, str] = {
     "E030": "no start state",
     "E031": "unknown start state",
     "E032": "more than one start state",
-    "E040": "bad scene",
+    "E040": "given twice in a scene",
+    "E041": "unknown division",
+    "E042": "a scene value is not a constant",
+    "E043": "outside the field walls",
+    "E044": "bodies overlap at the start",
+    "E045": "a play and per-robot tactics in one scene",
+    "E046": "a play that does not fit the scene's robots",
+    "E047": "a scene without our robots",
+    "E048": "a play without roles",
+    "E049": "an expectation longer than the scene",
     "W100": "unreachable state",
     "W101": "state with no way out",
     "W102": "clause after an unconditional clause never fires",
     "W103": "terminal state has outgoing clauses",
     "W104": "`done` in the state of a skill that never finishes",
+    "W105": "a robot on the ball's default place",
 }
 
 
@@ -83,9 +93,13 @@ class Diagnostics:
     items: list[Diagnostic] = field(default_factory=list)
 
     def error(self, code: str, message: str, span: Span, help: str | None = None) -> None:
+        if code not in CODES or not code.startswith("E"):
+            raise ValueError(f"{code!r} is not an error code of the language (see diagnostics.CODES)")
         self.items.append(Diagnostic("error", code, message, span, help))
 
     def warning(self, code: str, message: str, span: Span, help: str | None = None) -> None:
+        if code not in CODES or not code.startswith("W"):
+            raise ValueError(f"{code!r} is not a warning code of the language (see diagnostics.CODES)")
         self.items.append(Diagnostic("warning", code, message, span, help))
 
     def extend(self, other: Iterable[Diagnostic]) -> None:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from . import syntax as ast
 from .diagnostics import Diagnostics, Span
-from .parser import parse
+from .parser import normalize_newlines, parse
 
 MAX_FILE_BYTES = 8 * 1024 * 1024
 EXTENSIONS = (".tactic", ".scene")
@@ -113,7 +113,7 @@ def read_source(path: Path, shown: str, diags: Diagnostics, at: Span | None = No
         diags.error("E002", f"`{shown}` is not UTF-8 text (byte 0x{data[e.start]:02x} at offset {e.start})",
                     where, "save the file as UTF-8")
         return None
-    return text.removeprefix("\ufeff")
+    return normalize_newlines(text.removeprefix("\ufeff"))
 
 
 def _not_a_file(shown: str, what: str, span: Span, diags: Diagnostics) -> None:

@@ -19,7 +19,8 @@ from .units import UNITS
 RESERVED = frozenset({"use", "skill", "tactic", "start", "state", "success", "failure", "when", "after",
                       "otherwise", "play", "role", "scene", "expect", "not", "and", "or", "true", "false", "done"})
 
-MAX_DEPTH = 200  # nesting limit for expressions; deeper input is reported, never a crash
+MAX_DEPTH = 100  # nesting limit for expressions (docs/language.md); deeper input is reported, never a crash
+BALANCE_ABOVE = 16  # a sum or product of more terms than this, all `+` (or all `*`), is grouped in halves
 
 _TERMINAL_WORDS = {
     "NAME": "a name",
@@ -38,8 +39,44 @@ _TERMINAL_WORDS = {
 
 @lru_cache(maxsize=1)
 def _lark() -> Lark:
+    """One LALR parser for both entry points (a file, a lone expression). Its tables are cached in the user's
+    cache folder (keyed by a hash of the grammar, lark's version and Python's); no cache when that folder is
+    not ours or cannot be written."""
     text = (Path(__file__).parent / "grammar.lark").read_text(encoding="utf-8")
-    return Lark(text, parser="lalr", lexer="contextual", propagate_positions=True, maybe_placeholders=True)
+    options: dict[str, Any] = dict(parser="lalr", lexer="contextual", propagate_positions=True,
+                                   maybe_placeholders=True, start=["start", "expr_only"])
+    folder = _cache_folder()
+    if folder is not None:
+        import hashlib
+
+        import lark
+
+        key = hashlib.sha256((text + repr(sorted(options.items())) + lark.__version__).encode()).hexdigest()[:16]
+        options["cache"] = str(folder / f"grammar-{key}.lark-cache")
+    return Lark(text, **options)
+
+
+def _cache_folder() -> Path | None:
+    """``$XDG_CACHE_HOME/tactic-dsl`` (or ``~/.cache/tactic-dsl``), made private to this user; None when it
+    cannot be used safely (another owner, writable by others) or made (a read-only home)."""
+    import os
+    import stat
+
+    if os.environ.get("TACTIC_DSL_NO_CACHE"):
+        return None
+    try:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+        folder = base / "tactic-dsl"
+        folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+        st = folder.stat()
+        getuid = getattr(os, "getuid", None)
+        if getuid is not None and (st.st_uid != getuid() or st.st_mode & (stat.S_IWGRP | stat.S_IWOTH)):
+            return None  # a pickle from a folder others can write is not loaded
+        if not os.access(folder, os.W_OK | os.X_OK):
+            return None
+        return folder
+    except (OSError, RuntimeError):  # RuntimeError: no home folder
+        return None
 
 
 def _describe_terminal(name: str) -> str:
@@ -61,28 +98,78 @@ def _expected_words(expected: set[str]) -> str:
     return ", ".join(words) if words else "something else"
 
 
+def normalize_newlines(text: str) -> str:
+    """CR LF and a lone CR are line breaks, like LF: lines and columns then count as an editor shows them."""
+    return text.replace("\r\n", "\n").replace("\r", "\n") if "\r" in text else text
+
+
+_BLANK = re.compile(r'#[^\n]*|//[^\n]*|"[^"\n]*"')
+_NOT_PAREN = re.compile(r"[^()]+")
+_PREFIX_RUN = re.compile(r"(?:(?:\bnot\b|(?<![0-9.][eE])-(?!>))[ \t\n\f]*){" + str(MAX_DEPTH + 1) + ",}")
+
+
+def too_deep(text: str) -> tuple[int, str] | None:
+    """A cheap look at the text before parsing: (offset, what) of the first place nested deeper than
+    MAX_DEPTH by parentheses or by a run of prefix operators (`not`, `-`), else None. Linear, in C loops."""
+    if text.count("(") <= MAX_DEPTH and text.count("not") + text.count("-") <= MAX_DEPTH:
+        return None
+    blanked = _BLANK.sub(lambda m: " " * len(m.group()), text) if ("#" in text or "/" in text or '"' in text) \
+        else text
+    parens = _NOT_PAREN.sub("", blanked)
+    if len(parens) > MAX_DEPTH:
+        import itertools
+        from array import array
+
+        depths = array("b", parens.encode("ascii").translate(_PAREN_STEPS))
+        running = list(itertools.accumulate(depths))
+        if max(running) > MAX_DEPTH:
+            nth = running.index(MAX_DEPTH + 1)
+            where = next(itertools.islice(re.finditer(r"[()]", blanked), nth, None))
+            return where.start(), "parentheses"
+    m = _PREFIX_RUN.search(blanked)
+    if m is not None:
+        return m.start(), "`not` / `-` in a row"
+    return None
+
+
+_PAREN_STEPS = bytes.maketrans(b"()", b"\x01\xff")
+
+
+def _deep_diagnostic(file: str, text: str, offset: int, what: str, diags: Diagnostics) -> None:
+    line = text.count("\n", 0, offset) + 1
+    col = offset - (text.rfind("\n", 0, offset) + 1) + 1
+    diags.error("E001", f"expression nested too deeply (more than {MAX_DEPTH} levels of {what})",
+                Span(file, line, col, line, col + 1, offset, offset + 1),
+                f"keep expressions within {MAX_DEPTH} levels of nesting; name parts as tactic parameters")
+
+
 def parse(text: str, file: str, diags: Diagnostics) -> ast.Module | None:
-    """Parse one file's text; on a syntax error, add a diagnostic and return None."""
+    """Parse one file's text (line breaks normalised by the caller); on a syntax error, add a diagnostic and
+    return None."""
     if "\x00" in text:
         line = text.count("\n", 0, text.index("\x00")) + 1
         col = text.index("\x00") - (text.rfind("\n", 0, text.index("\x00")) + 1) + 1
         diags.error("E001", "the file contains a NUL byte", Span(file, line, col, line, col + 1),
                     "tactic files are plain UTF-8 text; remove the binary content")
         return None
+    deep = too_deep(text)
+    if deep is not None:
+        _deep_diagnostic(file, text, deep[0], deep[1], diags)
+        return None
     try:
-        tree = _lark().parse(text)
+        tree = _lark().parse(text, start="start")
     except UnexpectedInput as e:
         diags.items.append(_syntax_diagnostic(e, text, file))
         return None
-    except RecursionError:
+    except RecursionError:  # pragma: no cover - too_deep and the depth check below prevent this
         diags.error("E001", "the file is nested too deeply to read", Span.whole_file(file),
-                    f"keep expressions under {MAX_DEPTH} levels of nesting")
+                    f"keep expressions within {MAX_DEPTH} levels of nesting")
         return None
     depth, where = _depth(tree)
     if depth > MAX_DEPTH:
         span = _span(file, where) if where is not None else Span.whole_file(file)
         diags.error("E001", f"expression nested too deeply ({depth} levels)", span,
-                    f"keep expressions under {MAX_DEPTH} levels of nesting; name parts as tactic parameters")
+                    f"keep expressions within {MAX_DEPTH} levels of nesting; name parts as tactic parameters")
         return None
     try:
         module: ast.Module = _Builder(file, diags).transform(tree)
@@ -94,21 +181,35 @@ def parse(text: str, file: str, diags: Diagnostics) -> ast.Module | None:
 
 
 _CHAINS = ("sum", "product")
+# Nodes of the parse tree that become a level of the expression tree (a call is two levels in the JSON model:
+# the call and its arguments). Declarations, argument lists and leaves add no level.
+_LEVELS = {"or_expr": 1, "and_expr": 1, "not_op": 1, "comparison": 1, "neg": 1, "point": 1, "call": 2}
+
+
+def chain_levels(ops: list[str]) -> int:
+    """Levels of the tree built for a chain `a op b op c ...` with these operators (see ``_Builder._chain``)."""
+    n = len(ops) + 1
+    if n > BALANCE_ABOVE and len(set(ops)) == 1 and ops[0] in ("+", "*"):
+        return (n - 1).bit_length()  # grouped in halves: ceil(log2(n))
+    return n - 1
 
 
 def _depth(tree: Tree) -> tuple[int, Any]:
-    """Depth of the parse tree, iteratively (a recursive walk would overflow on hostile input)."""
+    """Depth of the expression trees the parse tree will be built into, iteratively (a recursive walk would
+    overflow on hostile input). Returns the deepest level and the node there."""
     best, where = 0, None
-    stack: list[tuple[Any, int]] = [(tree, 1)]
+    stack: list[tuple[Any, int]] = [(tree, 0)]
     while stack:
         node, d = stack.pop()
-        if d > best:
-            best, where = d, node
         if isinstance(node, Tree):
-            # `a + b + c ...` is one flat tree node here but a left-deep chain of binary nodes after
-            # building, one level per operator: count it that way.
-            step = len(node.children) // 2 if node.data in _CHAINS else 1
-            stack.extend((c, d + max(1, step)) for c in node.children)
+            if node.data in _CHAINS:
+                step = chain_levels([str(c) for c in node.children[1::2]])
+            else:
+                step = _LEVELS.get(str(node.data), 0)
+            d += step
+            if d > best:
+                best, where = d, node
+            stack.extend((c, d) for c in node.children)
     return best, where if isinstance(where, Tree | Token) else None
 
 
@@ -164,6 +265,7 @@ def _token_words(tok: Token) -> str:
     return "symbol" if not str(tok).isalnum() else "word"
 
 
+_QUANTITY_PARTS = re.compile(r"^([0-9.eE+-]+)[ \t]*(.+)$", re.ASCII)
 _NUM_THEN_WORD = re.compile(r"^[A-Za-z_/^]+$")
 
 
@@ -386,7 +488,7 @@ class _Builder(Transformer):
         node: ast.ExpectNode = c[0]
         node.span = self._s(meta)
         if c[1] is not None:
-            node.comparison, node.probability, node.seeds = c[1]
+            node.comparison, node.probability, node.seeds, node.probability_span, node.seeds_span = c[1]
         return ("expect", node, node.span)
 
     def temporal(self, meta: Any, c: list[Any]) -> ast.ExpectNode:  # pragma: no cover - aliased below
@@ -408,8 +510,8 @@ class _Builder(Transformer):
         its = self._int(c[1]) if c[1] is not None else None
         return ast.ExpectNode("plan", c[0], None, its, None, None, None, self._s(meta))
 
-    def probability(self, meta: Any, c: list[Any]) -> tuple[str, float, int]:
-        return (str(c[0]), float(c[1]), self._int(c[2]))
+    def probability(self, meta: Any, c: list[Any]) -> tuple[str, float, int, Span, Span]:
+        return (str(c[0]), float(c[1]), self._int(c[2]), self._t(c[1]), self._t(c[2]))
 
     # ---- expressions
     def or_expr(self, meta: Any, c: list[Any]) -> ast.Logic:
@@ -427,13 +529,26 @@ class _Builder(Transformer):
         return ast.Compare(self._s(meta), str(c[1]), c[0], c[2])
 
     def _chain(self, meta: Any, c: list[Any]) -> ast.Expr:
+        """`a - b + c` left to right; a long chain of one associative operator (`+` or `*` only, more than
+        BALANCE_ABOVE terms) is grouped in halves so that its tree stays shallow."""
+        ops = [str(o) for o in c[1::2]]
+        if len(c) // 2 + 1 > BALANCE_ABOVE and len(set(ops)) == 1 and ops[0] in ("+", "*"):
+            return self._halves(c[0::2], ops[0])
         left = c[0]
         for i in range(1, len(c), 2):
-            right = c[i + 1]
-            span = Span(self.file, left.span.line, left.span.column, right.span.end_line,
-                        right.span.end_column, left.span.start, right.span.end)
-            left = ast.Binary(span, str(c[i]), left, right)
+            left = self._binary(str(c[i]), left, c[i + 1])
         return left  # type: ignore[no-any-return]
+
+    def _binary(self, op: str, left: ast.Expr, right: ast.Expr) -> ast.Binary:
+        span = Span(self.file, left.span.line, left.span.column, right.span.end_line, right.span.end_column,
+                    left.span.start, right.span.end)
+        return ast.Binary(span, op, left, right)
+
+    def _halves(self, terms: list[ast.Expr], op: str) -> ast.Expr:
+        if len(terms) == 1:
+            return terms[0]
+        mid = 1 << ((len(terms) - 1).bit_length() - 1)  # a power of two: depth ceil(log2(n)) exactly
+        return self._binary(op, self._halves(terms[:mid], op), self._halves(terms[mid:], op))
 
     sum = _chain
     product = _chain
@@ -443,8 +558,10 @@ class _Builder(Transformer):
 
     def quantity(self, meta: Any, c: list[Any]) -> ast.Quantity:
         text = str(c[0])
-        m = re.match(r"^([0-9.eE+-]+)[ \t]*(.+)$", text)
-        assert m is not None
+        m = _QUANTITY_PARTS.match(text)
+        if m is None or m.group(2) not in UNITS:  # pragma: no cover - the grammar's QUANTITY guarantees both
+            self.diags.error("E001", f"cannot read the quantity `{text}`", self._t(c[0]))
+            return ast.Quantity(self._t(c[0]), 0.0, UNITS["m"][1], text)
         factor, dim = UNITS[m.group(2)]
         return ast.Quantity(self._t(c[0]), float(m.group(1)) * factor, dim, text)
 
@@ -479,21 +596,19 @@ class _Builder(Transformer):
         return ast.PointLit(self._s(meta), c[0], c[1])
 
 
-@lru_cache(maxsize=1)
-def _lark_expr() -> Lark:
-    text = (Path(__file__).parent / "grammar.lark").read_text(encoding="utf-8")
-    return Lark(text, parser="lalr", lexer="contextual", propagate_positions=True, maybe_placeholders=True,
-                start="expr_only")
-
-
 def parse_expression(text: str, file: str, diags: Diagnostics) -> ast.Expr | None:
     """Parse a lone expression (a `--goal` on the command line, a registry default)."""
+    text = normalize_newlines(text)
+    deep = too_deep(text)
+    if deep is not None:
+        _deep_diagnostic(file, text, deep[0], deep[1], diags)
+        return None
     try:
-        tree = _lark_expr().parse(text)
+        tree = _lark().parse(text, start="expr_only")
     except UnexpectedInput as e:
         diags.items.append(_syntax_diagnostic(e, text, file))
         return None
-    except RecursionError:
+    except RecursionError:  # pragma: no cover - see parse()
         diags.error("E001", "the expression is nested too deeply", Span.whole_file(file))
         return None
     depth, _ = _depth(tree)

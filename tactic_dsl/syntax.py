@@ -253,6 +253,8 @@ class ExpectNode:
     probability: float | None
     seeds: int | None
     span: Span
+    probability_span: Span | None = None
+    seeds_span: Span | None = None
 
 
 @dataclass

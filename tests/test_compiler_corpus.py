@@ -52,7 +52,7 @@ def test_corpus_has_a_file_for_every_check() -> None:
     announced = {code for p in FILES for code, *_ in expected(p)}
     missing = set(CODES) - announced
     assert not missing, f"no corpus file exercises {sorted(missing)}"
-    assert all(HEADER.match(p.read_bytes().decode("latin-1").split("\n")[0]) for p in FILES if p.stat().st_size)
+    assert all(HEADER.match(p.read_bytes().decode("latin-1").splitlines()[0]) for p in FILES if p.stat().st_size)
 
 
 @pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
@@ -184,7 +184,7 @@ def test_a_directory_given_as_a_file(tmp_path: Path) -> None:
 
 def test_nesting_too_deep_is_a_diagnostic() -> None:
     for text in ("tactic t() { start a state a = Stop() { when " + "not " * 10_000 + "has_ball -> a } }",
-                 "tactic t() { start a state a = Wait(duration = " + "1 s + " * 20_000 + "1 s) }",
+                 "tactic t() { start a state a = Wait(duration = " + "1 s - 1 s + " * 10_000 + "1 s) }",
                  "tactic t() { start a state a = Wait(duration = " + "-" * 10_000 + "1 s) }"):
         with pytest.raises(CompileError) as e:
             compile_source(text)

@@ -158,7 +158,7 @@ def test_errors_in_user_files_exit_1_with_diagnostics(tmp_path: Path, capsys: py
     # compiles, but cannot be set up: a play needing a robot the scene does not have on our side
     lib = ROOT / "tactics" / "attacker.tactic"
     one = tmp_path / "one.scene"
-    one.write_text(f'use "{lib}"\nscene one {{ robot 3 at (0 m, 0 m) runs attacker() }}\n')
+    one.write_text(f'use "{lib}"\nscene one {{ robot 3 at (1 m, 0 m) runs attacker() }}\n')
     code, _, err = sim(capsys, "attacker", "--scene", str(one), "--robot", "1")
     assert code == 1 and "no robot 1" in err
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from . import model as m
 from . import syntax as ast
@@ -602,7 +603,7 @@ _SPEC_FIELDS = {
 
 
 def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry: Registry,
-                diags: Diagnostics) -> m.Scene | None:
+                diags: Diagnostics, root: Path | None = None) -> m.Scene | None:
     n = len(diags.errors)
     for kind, span in s.repeated:
         diags.error("E040", f"`{kind}` is given twice in scene `{s.name}`", span, "keep one")
@@ -704,7 +705,7 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
             spec[a.name] = sv
     fields["spec"] = spec
     if s.spec_file is not None:
-        fields["spec_file"] = _spec_file(file, *s.spec_file, diags)
+        fields["spec_file"] = _spec_file(file, *s.spec_file, diags, root)
     expects = []
     for e in s.expects:
         scene_length = fields.get("duration", m.Scene.model_fields["duration"].default)
@@ -721,19 +722,30 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
     return m.Scene.model_validate(fields)
 
 
-def _spec_file(file: str, name: str, span: Span, diags: Diagnostics) -> str | None:
-    """`spec "FILE"`: the path (from the scene file's folder), checked by loading it (E040 if unusable)."""
+def _spec_file(file: str, name: str, span: Span, diags: Diagnostics, root: Path | None) -> str | None:
+    """`spec "FILE"`: the path (from the scene file's folder), held to the rule of `use` (a regular .spec file
+    inside the project root, E004/E005, at most MAX_FILE_BYTES read) and checked by parsing it (E050)."""
     import os
 
-    from runtime.world.spec import SpecFileError, load_spec_file
+    from runtime.world.spec import SpecFileError, parse_spec_text
 
-    path = os.path.normpath(os.path.join(os.path.dirname(file), name))
+    from .loader import display, project_root, read_source, resolve_use
+
+    importer = Path(os.path.realpath(file))
+    real, code, problem, hint = resolve_use(importer, name, root or project_root(importer), (".spec",), "spec")
+    if real is None:
+        diags.error(code, problem, span, hint)
+        return None
+    path = display(real)
+    text = read_source(real, path, diags, span)
+    if text is None:
+        return None
     try:
-        load_spec_file(path)
+        parse_spec_text(text, path)
     except SpecFileError as e:
         first = e.problems[0]
         more = f" (and {len(e.problems) - 1} more)" if len(e.problems) > 1 else ""
-        diags.error("E040", f"spec file `{name}` cannot be used: {e.path}:{first[0]}:{first[1]}: {first[2]}{more}",
+        diags.error("E050", f"spec file `{name}` cannot be used: {e.path}:{first[0]}:{first[1]}: {first[2]}{more}",
                     span, first[3] or "spec files are described in docs/calibration.md")
         return None
     return path

@@ -40,7 +40,7 @@ def compile_loaded(loaded: Loaded, diags: Diagnostics, registry: Registry) -> m.
         if p is not None:
             plays[name] = p
     for name, (file, sdecl) in sym.scenes.items():
-        s = check_scene(file, loaded.sources[file], sdecl, sym, registry, diags)
+        s = check_scene(file, loaded.sources[file], sdecl, sym, registry, diags, loaded.root_of.get(file))
         if s is not None:
             scenes[name] = s
     return m.Library(tactics=tactics, plays=plays, scenes=scenes, files=list(loaded.modules))

@@ -265,6 +265,23 @@ scene s {
   expect eventually has_ball within 1e9 s
 }
 """}),
+"E050": ("A scene's `spec \"FILE\"` that cannot be used: the file's own problem (an unknown name, a value that is not "
+         "a number or out of range; the message gives the spec file's line and column). A spec file is held to "
+         "the rule of `use` (a regular `.spec` file inside the project root, E004/E005). See "
+         "[calibration.md](calibration.md).",
+         {"example.scene": """use "t.tactic"
+
+scene s {
+  robot 0 at (1 m, 0 m) runs t()
+  spec "field.spec"
+}
+""", "t.tactic": """tactic t() {
+  start a
+  state a = GetBall() { when has_ball -> a }
+}
+""", "field.spec": """[ball]
+sliding_decel = fast
+"""}),
 "W100": "No sequence of clauses leads from the start state to this state: it is dead code.",
 "W101": ("A state that is not terminal and has no clause: once entered, the tactic stays in it forever. "
          "Add a clause, or make it a `success state`/`failure state`."),

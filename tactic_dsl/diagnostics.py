@@ -43,6 +43,7 @@ CODES: dict[str, str] = {
     "E047": "a scene without our robots",
     "E048": "a play without roles",
     "E049": "an expectation longer than the scene",
+    "E050": "a spec file that cannot be used",
     "W100": "unreachable state",
     "W101": "state with no way out",
     "W102": "clause after an unconditional clause never fires",

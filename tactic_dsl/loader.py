@@ -33,6 +33,7 @@ class Loaded:
     sources: dict[str, str] = field(default_factory=dict)
     roots: list[str] = field(default_factory=list)  # files named on the command line
     imports: dict[str, list[str]] = field(default_factory=dict)  # file -> files it uses
+    root_of: dict[str, Path] = field(default_factory=dict)  # file -> the project root its reads are held to
 
 
 def display(path: Path) -> str:
@@ -136,26 +137,29 @@ def load(paths: list[Path], diags: Diagnostics, root: Path | None = None) -> Loa
     return out
 
 
-def resolve_use(importer: Path, written: str, root: Path) -> tuple[Path | None, str, str, str]:
-    """Where `use "written"` in the file ``importer`` points: (resolved path, "", "", "") when it may be read,
-    else (None, code, message, help), decided from the path alone: a refused file is never opened."""
+def resolve_use(importer: Path, written: str, root: Path, extensions: tuple[str, ...] = EXTENSIONS,
+                keyword: str = "use") -> tuple[Path | None, str, str, str]:
+    """Where `use "written"` (or `spec "written"`) in the file ``importer`` points: (resolved path, "", "", "")
+    when it may be read, else (None, code, message, help), decided from the path alone: a refused file is never
+    opened."""
     given = Path(written)
+    kinds = " or ".join(extensions)
     if not written or written.strip() != written:
-        return None, "E005", f'`use "{written}"` does not name a file', "write the path of a .tactic or .scene file"
+        return None, "E005", f'`{keyword} "{written}"` does not name a file', f"write the path of a {kinds} file"
     target = importer.parent / given
     real = Path(os.path.realpath(target))
     link = os.path.normpath(target) != str(real)
     if not _inside(real, root):
         via = " (through a symbolic link)" if link and _inside(Path(os.path.normpath(target)), root) else ""
-        return None, "E004", f'`use "{written}"` points outside the project root `{display(root)}`{via}', (
-            "`use` reads only files inside the project root (the nearest folder above the checked files that "
+        return None, "E004", f'`{keyword} "{written}"` points outside the project root `{display(root)}`{via}', (
+            f"`{keyword}` reads only files inside the project root (the nearest folder above the checked files that "
             "holds pyproject.toml or .git): copy the file in, or pass `--root DIR`")
-    if given.suffix not in EXTENSIONS or real.suffix not in EXTENSIONS:
+    if given.suffix not in extensions or real.suffix not in extensions:
         what = f"a `{real.suffix}` file" if real.suffix else "a file without an extension"
-        if given.suffix in EXTENSIONS and link:
+        if given.suffix in extensions and link:
             what += " (through a symbolic link)"
-        return None, "E005", f'`use "{written}"` names {what}; `use` reads only .tactic and .scene files', (
-            "rename the file to end in .tactic or .scene")
+        return None, "E005", f'`{keyword} "{written}"` names {what}; `{keyword}` reads only {kinds} files', (
+            f"rename the file to end in {kinds}")
     return real, "", "", ""
 
 
@@ -167,6 +171,7 @@ def _load(real: Path, shown: str, out: Loaded, diags: Diagnostics, stack: list[s
     if text is None:
         return
     out.sources[shown] = text
+    out.root_of[shown] = root
     module = parse(text, shown, diags)
     if module is None:
         return

@@ -4,6 +4,7 @@ using every calibrated value (command delay, kick gain, held-ball distance)."""
 from __future__ import annotations
 
 import math
+import shutil
 from pathlib import Path
 
 import pytest
@@ -70,10 +71,11 @@ def test_missing_file(tmp_path: Path) -> None:
 
 def _scene(tmp_path: Path, spec_text: str) -> Path:
     (tmp_path / "field.spec").write_text(spec_text)
-    att = Path(__file__).resolve().parents[1] / "tactics" / "attacker.tactic"
+    (tmp_path / "pyproject.toml").write_text("")  # tmp_path is the project root: `spec` and `use` read inside it
+    shutil.copy(Path(__file__).resolve().parents[1] / "tactics" / "attacker.tactic", tmp_path)
     p = tmp_path / "t.scene"
-    p.write_text(f'use "{att}"\nscene s {{\n  ball at (1 m, 0.5 m)\n  robot 0 at (-1 m, 0 m) runs attacker()\n'
-                 f'  opponent 1 at (2 m, 1 m)\n  spec "field.spec"\n  spec max_speed = 2 m/s\n}}\n')
+    p.write_text('use "attacker.tactic"\nscene s {\n  ball at (1 m, 0.5 m)\n  robot 0 at (-1 m, 0 m) runs attacker()\n'
+                 '  opponent 1 at (2 m, 1 m)\n  spec "field.spec"\n  spec max_speed = 2 m/s\n}\n')
     return p
 
 
@@ -101,7 +103,7 @@ def test_scene_with_a_bad_spec_file_is_a_diagnostic(tmp_path: Path) -> None:
 
     p = _scene(tmp_path, "[ball]\nsliding_decel = fast\n")
     errs = compile_paths([str(p)]).diagnostics.errors
-    assert len(errs) == 1 and errs[0].code == "E040" and errs[0].span.line == 6
+    assert len(errs) == 1 and errs[0].code == "E050" and errs[0].span.line == 6
     assert "field.spec:2:17" in errs[0].message
 
 

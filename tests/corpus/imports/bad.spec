@@ -1,0 +1,2 @@
+[ball]
+sliding_decel = fast

@@ -168,7 +168,8 @@ _EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []  # type
 def _register_extras() -> None:
     import importlib
 
-    for mod in ("tactic_dsl.render", "tactic_dsl.docs", "runtime.cli", "runtime.planner.cli", "runtime.radio.cli"):
+    for mod in ("tactic_dsl.render", "tactic_dsl.docs", "runtime.cli", "runtime.planner.cli", "runtime.radio.cli",
+                "runtime.calibrate.cli"):
         try:
             m = importlib.import_module(mod)
         except ModuleNotFoundError as e:

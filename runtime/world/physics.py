@@ -606,7 +606,13 @@ class SimWorld:
                     spd = sqrt(bvx * bvx + bvy * bvy)
                     if spd > self._slide_ref:
                         self._slide_ref = spd
-                    dec = bs.sliding_decel if spd > bs.switch_ratio * self._slide_ref else bs.rolling_decel
+                    thr = bs.switch_ratio * self._slide_ref
+                    if spd > thr:
+                        dec = bs.sliding_decel
+                        if dec * h > spd - thr:  # reaches the rolling speed inside this substep: slide, then roll
+                            dec = (spd - thr + bs.rolling_decel * (h - (spd - thr) / dec)) / h
+                    else:
+                        dec = bs.rolling_decel
                     if spd <= dec * h:
                         if spd < 1e-9:
                             lib.cpBodySetVelocity(ball_ptr, (0.0, 0.0))

@@ -1,0 +1,457 @@
+"""The scripted test motions of `tactic calibrate` and how their fits become a spec (issue 16).
+
+Order: robot steps forward and sideways (delay, acceleration, top speed, braking), a turn (angular
+acceleration and top speed), ball shots placed with a velocity (sliding and rolling decelerations, switch ratio),
+kicks at several commanded speeds (kick gain), a held ball (dribbler distance, has_ball reach) and turns with the
+ball at rising rates (the rate at which it is lost -> ``dribbler_max_accel``).
+
+Safety: the robot under test must stay inside the safe box (field coordinates, m); runs brake early enough to stop
+inside it, and a robot seen outside it, a simulator error or vision silent for ``vision_timeout`` stops the robot
+(stop commands, like `tactic run`'s watchdog) and ends the calibration with :class:`RigFault`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from runtime.radio.commands import RobotCommand
+from runtime.world.spec import BallSpec, LoopSpec, RobotSpec, WorldSpec
+
+from .fits import BallFit, Fit, StepFit, ball_positions, fit_ball, fit_gain, fit_kick_speed, fit_step, step_positions
+from .rig import Detection, Rig, RigFault
+
+__all__ = ["SafeBox", "Calibration", "CalibrationResult", "Trace"]
+
+
+@dataclass(frozen=True)
+class SafeBox:
+    """Axis-aligned box the robot under test must stay in (its centre, m)."""
+
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+
+    def __post_init__(self) -> None:
+        if not (self.x1 - self.x0 >= 2.0 and self.y1 - self.y0 >= 1.0):
+            raise ValueError(f"safe box {self} is too small: it needs at least 2 m along x and 1 m along y")
+
+    def contains(self, x: float, y: float, margin: float = 0.0) -> bool:
+        return self.x0 - margin <= x <= self.x1 + margin and self.y0 - margin <= y <= self.y1 + margin
+
+    @property
+    def cx(self) -> float:
+        return 0.5 * (self.x0 + self.x1)
+
+    @property
+    def cy(self) -> float:
+        return 0.5 * (self.y0 + self.y1)
+
+    @staticmethod
+    def parse(text: str) -> SafeBox:
+        """``X0,Y0,X1,Y1`` in metres."""
+        try:
+            x0, y0, x1, y1 = (float(v) for v in text.split(","))
+        except ValueError:
+            raise ValueError(f"safe box must be X0,Y0,X1,Y1 in metres, got {text!r}") from None
+        return SafeBox(min(x0, x1), min(y0, y1), max(x0, x1), max(y0, y1))
+
+
+@dataclass
+class Trace:
+    """Commands sent (local send time, command) and detections received during one motion."""
+
+    sent: list[tuple[float, RobotCommand]] = field(default_factory=list)
+    seen: list[Detection] = field(default_factory=list)
+
+    def robot(self) -> tuple[np.ndarray, np.ndarray]:
+        """Times and (x, y, heading) rows of the detections that saw the robot."""
+        rows = [(d.t, *d.robot) for d in self.seen if d.robot is not None]
+        a = np.array(rows, float).reshape(-1, 4)
+        return a[:, 0], a[:, 1:]
+
+    def ball(self) -> tuple[np.ndarray, np.ndarray]:
+        rows = [(d.t, *d.ball) for d in self.seen if d.ball is not None]
+        a = np.array(rows, float).reshape(-1, 3)
+        return a[:, 0], a[:, 1:]
+
+
+@dataclass
+class CalibrationResult:
+    spec: WorldSpec
+    fits: list[Fit]
+    skipped: list[str]
+
+    def notes(self) -> dict[str, str]:
+        return {f.key: f"{f.name}: residual {f.residual:.3g} {f.residual_unit}, {f.samples} samples"
+                for f in self.fits if f.key}
+
+
+class Calibration:
+    """Runs the motions on ``rig`` and fits them. ``base``: the spec the values not measured come from."""
+
+    def __init__(self, rig: Rig, box: SafeBox, base: WorldSpec | None = None, *, v_brake: float = 2.0,
+                 v_top: float = 4.0, w_test: float = 8.0, w_top: float = 30.0,
+                 shots: tuple[float, ...] = (2.0, 3.0, 4.0, 5.0, 6.0, 6.5), kicks: tuple[float, ...] = (3.0, 5.0, 6.5),
+                 vision_timeout: float = 0.5, log: Callable[[str], None] = lambda s: None,
+                 only: set[str] | None = None) -> None:
+        self.rig, self.box = rig, box
+        self.base = base or WorldSpec()
+        self.v_brake, self.v_top, self.w_test, self.w_top = v_brake, v_top, w_test, w_top
+        self.shots, self.kicks = shots, kicks
+        self.vision_timeout = vision_timeout
+        self.log = log
+        self.only = only
+        self.fits: list[Fit] = []
+        self.skipped: list[str] = []
+        self._pose: tuple[float, float, float] | None = None
+        self._last_seen = rig.now()
+        self._ball_fit: BallFit | None = None
+
+    # ---- frames with the watchdog --------------------------------------------------------------------------
+    def _frame(self, cmd: RobotCommand, trace: Trace | None, check_box: bool = True) -> list[Detection]:
+        rig = self.rig
+        t = rig.now()
+        dets = rig.frame(cmd)
+        if trace is not None:
+            trace.sent.append((t, cmd))
+            trace.seen.extend(dets)
+        for d in dets:
+            if d.robot is not None:
+                self._pose = d.robot
+                self._last_seen = rig.now()
+        faults = rig.faults()
+        if faults:
+            self._abort(f"the simulator reported: {'; '.join(faults)}")
+        if rig.now() - self._last_seen > self.vision_timeout:
+            self._abort(f"vision has not seen robot {rig.robot} for {rig.now() - self._last_seen:.2f} s")
+        if check_box and self._pose is not None and not self.box.contains(self._pose[0], self._pose[1], 0.05):
+            self._abort(f"robot {rig.robot} left the safe box at ({self._pose[0]:.2f}, {self._pose[1]:.2f}) m")
+        return dets
+
+    def _abort(self, why: str) -> None:
+        for _ in range(5):
+            try:
+                self.rig.frame(RobotCommand(self.rig.robot.id))
+            except Exception:  # the stop frames are best effort; the fault below is what matters
+                break
+        raise RigFault(why + ": robot stopped, calibration ended")
+
+    def _stop(self, seconds: float, trace: Trace | None = None, dribbler: bool = False) -> None:
+        for _ in range(max(1, round(seconds / self.rig.period))):
+            self._frame(RobotCommand(self.rig.robot.id, dribbler=dribbler), trace)
+
+    def _place(self, robot: tuple[float, float, float] | None, ball: tuple[float, float, float, float] | None,
+               settle: float = 0.4) -> None:
+        if not self.rig.place(robot, ball):
+            raise RigFault("this rig cannot place the robot or the ball (use a grsim:// radio URL, or place them "
+                           "by hand)")
+        self._stop(settle)
+
+    # ---- the calibration --------------------------------------------------------------------------------
+    def run(self) -> CalibrationResult:
+        parts: list[tuple[str, Callable[[], None]]] = [
+            ("robot", self._robot_steps), ("turn", self._turn), ("ball", self._ball), ("kick", self._kick),
+            ("dribbler", self._dribbler)]
+        for name, fn in parts:
+            if self.only is not None and name not in self.only:
+                continue
+            self.log(f"-- {name}")
+            try:
+                fn()
+            except ValueError as e:  # a fit without enough data: report it, go on
+                self.skipped.append(f"{name}: {e}")
+                self.log(f"   skipped: {e}")
+        self._stop(0.2)
+        return CalibrationResult(self._spec(), self.fits, self.skipped)
+
+    def _add(self, fit: Fit) -> Fit:
+        self.fits.append(fit)
+        self.log("   " + fit.line())
+        return fit
+
+    def _get(self, key: str) -> float | None:
+        for f in reversed(self.fits):
+            if f.key == key:
+                return f.value
+        return None
+
+    def _spec(self) -> WorldSpec:
+        r: dict[str, float] = {}
+        b: dict[str, float] = {}
+        for f in self.fits:
+            if not f.key:
+                continue
+            sec, name = f.key.split(".", 1)
+            (r if sec == "robot" else b)[name] = f.value
+        robot = RobotSpec(**(self.base.robot.model_dump() | r))
+        ball = BallSpec(**(self.base.ball.model_dump() | b))
+        return WorldSpec(robot=robot, ball=ball, loop=LoopSpec(**self.base.loop.model_dump()))
+
+    # ---- robot steps ------------------------------------------------------------------------------------
+    def _step_run(self, sideways: bool, v_cmd: float) -> StepFit:
+        """Start at the box's low-x end, move toward +x (forward: facing +x; sideways: facing -y, moving left),
+        brake so as to stop inside the box; fit positions along x."""
+        box, rid = self.box, self.rig.robot.id
+        heading = -math.pi / 2 if sideways else 0.0
+        self._place((box.x0 + 0.3, box.cy, heading), (box.x0 + 0.1, box.y0 + 0.1, 0.0, 0.0))
+        tr = Trace()
+        self._stop(0.3, tr)
+        go = RobotCommand(rid, left=v_cmd) if sideways else RobotCommand(rid, forward=v_cmd)
+        d_guess = self.base.robot.max_decel * 0.8
+        t_go = self.rig.now()
+        last: list[tuple[float, float]] = []
+        for _ in range(round(6.0 / self.rig.period)):
+            dets = self._frame(go, tr)
+            for d in dets:
+                if d.robot is not None:
+                    last = (last + [(d.t, d.robot[0])])[-4:]
+            if len(last) >= 2:
+                v = (last[-1][1] - last[0][1]) / max(last[-1][0] - last[0][0], 1e-3)
+                stop_at = last[-1][1] + v * 0.15 + v * v / (2 * d_guess) + 0.25
+                if stop_at >= box.x1:
+                    break
+        t_stop = self.rig.now()
+        self._stop(1.2, tr)
+        t, pose = tr.robot()
+        fit = fit_step(t, pose[:, 0], t_go, t_stop, v_cmd)
+        fit.t_go, fit.t_stop = t_go, t_stop
+        return fit
+
+    def _robot_steps(self) -> None:
+        fwd = self._step_run(False, self.v_brake)
+        top = self._step_run(False, self.v_top)
+        side = self._step_run(True, self.v_brake)
+        delays = [fwd.delay, top.delay, side.delay]
+        runs = [fwd, top, side]
+        n = sum(f.samples for f in runs)
+        rms = float(np.sqrt(np.mean([f.residual**2 for f in runs])))
+        plot = _step_plot(runs, ["forward 2 m/s", f"forward {self.v_top:g} m/s", "sideways 2 m/s"])
+        self._add(Fit("command to first motion", "robot.command_delay", float(np.mean(delays)), "s", rms, "m", n,
+                      note="runs: " + ", ".join(f"{1000 * d:.0f} ms" for d in delays), plot=plot))
+        acc = [fwd.accel, side.accel] + ([top.accel] if top.plateau > 0.5 else [])
+        self._add(Fit("acceleration", "robot.max_accel", float(np.mean(acc)), "m/s^2", rms, "m", n,
+                      note="runs: " + ", ".join(f"{a:.2f}" for a in acc), plot=plot))
+        dec = [fwd.decel, side.decel, top.decel]
+        self._add(Fit("braking", "robot.max_decel", float(np.mean(dec)), "m/s^2", rms, "m", n,
+                      note="runs: " + ", ".join(f"{a:.2f}" for a in dec), plot=plot))
+        saturated = top.plateau < 0.97 * self.v_top
+        self._add(Fit("top speed", "robot.max_speed" if saturated else "", top.plateau, "m/s", top.residual, "m",
+                      top.samples, note="limited below the command" if saturated else
+                      f"not limited up to the {self.v_top:g} m/s commanded: not written", plot=plot))
+        self._add(Fit("top speed sideways at 2 m/s", "", side.plateau, "m/s", side.residual, "m", side.samples,
+                      plot=plot))
+        # the stopping distance from v_brake, measured (for the report) and as the fitted model gives it
+        v2 = min(fwd.plateau, fwd.accel * (fwd.t_stop - fwd.t_go))
+        self._add(Fit(f"stopping distance from {v2:.2f} m/s (model, after the delay)", "", v2 * v2 / (2 * fwd.decel),
+                      "m", fwd.residual, "m", fwd.samples, plot=plot))
+
+    def _turn(self) -> None:
+        box, rid = self.box, self.rig.robot.id
+        self._place((box.cx, box.cy, 0.0), (box.x0 + 0.1, box.y0 + 0.1, 0.0, 0.0))
+        fits = []
+        for w in (self.w_test, self.w_top):
+            tr = Trace()
+            self._stop(0.3, tr)
+            t_go = self.rig.now()
+            for _ in range(round(1.0 / self.rig.period)):
+                self._frame(RobotCommand(rid, angular=w), tr)
+            t_stop = self.rig.now()
+            self._stop(1.0, tr)
+            t, pose = tr.robot()
+            fits.append(fit_step(t, np.unwrap(pose[:, 2]), t_go, t_stop, w, guess=(0.05, 40.0, 40.0)))
+        slow, fast = fits
+        plot = _step_plot(fits, [f"{self.w_test:g} rad/s", f"{self.w_top:g} rad/s"], unit="rad")
+        n = slow.samples + fast.samples
+        rms = float(np.sqrt((slow.residual**2 + fast.residual**2) / 2))
+        self._add(Fit("angular acceleration", "robot.max_angular_accel", float(np.mean([slow.accel, fast.accel])),
+                      "rad/s^2", rms, "rad", n, note=f"runs: {slow.accel:.1f}, {fast.accel:.1f}", plot=plot))
+        saturated = fast.plateau < 0.97 * self.w_top
+        self._add(Fit("top angular speed", "robot.max_angular_speed" if saturated else "", fast.plateau, "rad/s",
+                      fast.residual, "rad", fast.samples,
+                      note="" if saturated else f"not limited up to {self.w_top:g} rad/s: not written", plot=plot))
+
+    # ---- ball ------------------------------------------------------------------------------------------
+    def _ball_run(self, v0: float, start: tuple[float, float], limit: float = 8.0) -> tuple[np.ndarray, np.ndarray]:
+        """Place the ball moving +x at ``v0``; distance along x until it stops or leaves the box."""
+        box = self.box
+        tr = Trace()
+        self.rig.place(None, (start[0], start[1], v0, 0.0))
+        still = 0
+        prev: float | None = None
+        for _ in range(round(limit / self.rig.period)):
+            dets = self._frame(RobotCommand(self.rig.robot.id), tr)
+            xs = [d.ball[0] for d in dets if d.ball is not None]
+            if xs:
+                if xs[-1] > box.x1 - 0.15:
+                    break
+                still = still + 1 if prev is not None and abs(xs[-1] - prev) < 1e-3 else 0
+                prev = xs[-1]
+                if still > round(0.3 / self.rig.period) and xs[-1] - start[0] > 0.2:
+                    break
+        t, b = tr.ball()
+        keep = np.ones(len(t), bool)
+        # detections from before the placement took effect show the ball elsewhere: from the first one near
+        # the start on
+        near = np.nonzero(np.hypot(b[:, 0] - start[0], b[:, 1] - start[1]) < 0.1 + 0.05 * v0)[0]
+        if len(near) == 0:
+            raise ValueError(f"the ball placed at {start} moving at {v0} m/s was not seen")
+        keep[: near[0]] = False
+        keep &= b[:, 0] < box.x1 - 0.15
+        return t[keep], b[keep, 0]
+
+    def _ball(self) -> None:
+        box = self.box
+        self._place((box.cx, box.y1 - 0.15, math.pi / 2), None)
+        shots = []
+        for v0 in self.shots:
+            start = (box.x0 + 0.2, box.cy - 0.3)
+            t, s = self._ball_run(v0, start)
+            shots.append((v0, start[0], t, s))
+        bf = self._ball_fit = fit_ball(shots)
+        plot = {"kind": "ball", "shots": [(v0, t, s, ball_positions(t, v0, t0, s0, bf.sliding_decel,
+                                                                     bf.switch_ratio, bf.rolling_decel))
+                                          for v0, t, s, t0, s0 in bf.shots]}
+        args = ("m", bf.samples)
+        self._add(Fit("ball sliding deceleration", "ball.sliding_decel", bf.sliding_decel, "m/s^2", bf.residual, *args,
+                      plot=plot))
+        self._add(Fit("sliding-to-rolling speed ratio", "ball.switch_ratio", bf.switch_ratio, "", bf.residual, *args,
+                      plot=plot))
+        self._add(Fit("ball rolling deceleration", "ball.rolling_decel", bf.rolling_decel, "m/s^2", bf.residual,
+                      *args, plot=plot))
+        v1 = bf.switch_ratio * 2.0
+        dist = (4.0 - v1 * v1) / (2 * bf.sliding_decel) + v1 * v1 / (2 * bf.rolling_decel)
+        self._add(Fit("distance of a free ball from 2 m/s (model)", "", dist, "m", bf.residual, *args))
+
+    # ---- kicker ----------------------------------------------------------------------------------------
+    def _touch(self) -> float:
+        r = self.base.robot
+        return r.center_to_dribbler + self.base.ball.radius
+
+    def _kick(self) -> None:
+        bf = self._ball_fit
+        if bf is None:
+            bf = BallFit(self.base.ball.sliding_decel, self.base.ball.switch_ratio, self.base.ball.rolling_decel,
+                         0.0, 0, [])
+        box, rid = self.box, self.rig.robot.id
+        measured, commanded, rows = [], [], []
+        for v in self.kicks:
+            x0, y0 = box.x0 + 0.3, box.cy
+            self._place((x0, y0, 0.0), (x0 + self._touch() + 0.002, y0, 0.0, 0.0))
+            tr = Trace()
+            self._stop(0.1, tr)
+            fired = False
+            for k in range(round(1.5 / self.rig.period)):
+                creep = 0.0 if k < round(0.3 / self.rig.period) else 0.1
+                dets = self._frame(RobotCommand(rid, forward=creep, kick_speed=v), tr)
+                if any(d.ball is not None and d.ball[0] > x0 + self._touch() + 0.05 for d in dets):
+                    fired = True
+                    break
+            if not fired:
+                raise ValueError(f"the kicker did not fire at {v} m/s within 1.5 s")
+            for _ in range(round(2.0 / self.rig.period)):
+                dets = self._frame(RobotCommand(rid), tr)
+                if any(d.ball is not None and d.ball[0] > box.x1 - 0.15 for d in dets):
+                    break
+            t, b = tr.ball()
+            keep = b[:, 0] < box.x1 - 0.15
+            t, s = t[keep], b[keep, 0]
+            v0, t0, s0, rms = fit_kick_speed(t, s, bf)
+            measured.append(v0)
+            commanded.append(v)
+            rows.append((v, t, s, ball_positions(t, v0, t0, s0, bf.sliding_decel, bf.switch_ratio,
+                                                 bf.rolling_decel)))
+        g, rms = fit_gain(commanded, measured)
+        self._add(Fit("kick speed gain", "robot.kick_gain", g, "", rms, "m/s", len(commanded),
+                      note="measured " + ", ".join(f"{m:.2f} for {c:g}" for c, m in zip(commanded, measured,
+                                                                                      strict=True)),
+                      plot={"kind": "ball", "shots": rows, "gain": (commanded, measured, g)}))
+
+    # ---- dribbler --------------------------------------------------------------------------------------
+    def _capture(self) -> tuple[float, float]:
+        """Place the ball in front, drive onto it with the dribbler on, hold still: (x, y) of the robot."""
+        box, rid = self.box, self.rig.robot.id
+        x0, y0 = box.cx - 0.5, box.cy
+        self._place((x0, y0, 0.0), (x0 + self._touch() + 0.02, y0, 0.0, 0.0), settle=0.2)
+        for _ in range(round(0.3 / self.rig.period)):
+            self._frame(RobotCommand(rid, forward=0.2, dribbler=True), None)
+        self._stop(0.4, dribbler=True)
+        return x0, y0
+
+    @staticmethod
+    def _ball_in_robot_frame(tr: Trace) -> np.ndarray:
+        """Rows (t, forward, left) of the ball seen from the robot, for detections that saw both."""
+        rows = []
+        for d in tr.seen:
+            if d.robot is not None and d.ball is not None:
+                x, y, th = d.robot
+                dx, dy = d.ball[0] - x, d.ball[1] - y
+                rows.append((d.t, math.cos(th) * dx + math.sin(th) * dy, -math.sin(th) * dx + math.cos(th) * dy))
+        return np.array(rows, float).reshape(-1, 3)
+
+    def _dribbler(self) -> None:
+        self._capture()
+        tr = Trace()
+        self._stop(1.0, tr, dribbler=True)
+        rel = self._ball_in_robot_frame(tr)
+        if len(rel) < 10 or np.median(np.hypot(rel[:, 1], rel[:, 2])) > 0.2:
+            raise ValueError("the dribbler did not capture the ball")
+        dist = np.hypot(rel[:, 1], rel[:, 2])
+        hold = float(np.median(dist))
+        r = self.base.robot
+        touch = self._touch()
+        reach = float(np.max(dist))
+        depth = max(reach - touch + 0.003, hold - touch + 0.005, 0.005)
+        self._add(Fit("held ball, distance from robot centre", "robot.dribbler_hold_distance", hold, "m",
+                      float(np.std(dist)), "m", len(dist),
+                      plot={"kind": "hold", "t": rel[:, 0], "d": dist, "hold": hold}))
+        self._add(Fit("has_ball reach beyond the touching ball", "robot.possession_depth", depth, "m",
+                      float(np.std(dist)), "m", len(dist), note=f"farthest held ball {reach:.4f} m"))
+        # turn with the ball: the highest rate at which it stays held
+        alpha = self._get("robot.max_angular_accel") or r.max_angular_accel
+        w_max = self._get("robot.max_angular_speed") or min(self.w_top, r.max_angular_speed * 1.5)
+        trials: list[tuple[float, bool]] = []
+
+        def kept(w: float) -> bool:
+            self._capture()
+            tr = Trace()
+            ramp = w / alpha
+            for _ in range(round((ramp + 0.5) / self.rig.period)):
+                self._frame(RobotCommand(self.rig.robot.id, angular=w, dribbler=True), tr)
+            self._stop(0.3, tr, dribbler=True)
+            rel = self._ball_in_robot_frame(tr)
+            ok = bool(len(rel) and np.max(np.hypot(rel[:, 1], rel[:, 2])) < hold + 0.05)
+            trials.append((w, ok))
+            self.log(f"   turning with the ball at {w:.2f} rad/s: {'kept' if ok else 'lost'}")
+            return ok
+
+        if kept(w_max):
+            w_th = w_max
+            note = f"kept up to {w_max:.1f} rad/s (the fastest tried): a lower bound"
+        else:
+            lo, hi = 1.0, w_max
+            if not kept(lo):
+                raise ValueError(f"the ball is lost even turning at {lo} rad/s")
+            for _ in range(6):
+                mid = 0.5 * (lo + hi)
+                if kept(mid):
+                    lo = mid
+                else:
+                    hi = mid
+            w_th = 0.5 * (lo + hi)
+            note = f"lost above {w_th:.2f} rad/s (kept {lo:.2f}, lost {hi:.2f})"
+        amax = math.hypot(alpha * hold, w_th * w_th * hold)
+        self._add(Fit("dribbler: strongest acceleration on the held ball", "robot.dribbler_max_accel", amax, "m/s^2",
+                      0.0, "", len(trials), note=note, plot={"kind": "turn", "trials": trials, "w": w_th}))
+
+
+def _step_plot(runs: list[StepFit], labels: list[str], unit: str = "m") -> dict[str, object]:
+    rows = []
+    for f, lab in zip(runs, labels, strict=True):
+        model = step_positions(f.t, f.t_go, f.t_stop, f.delay, f.accel, f.plateau, f.decel, f.s0)
+        rows.append((lab, f.t - f.t_go, f.s - f.s0, model - f.s0))
+    return {"kind": "step", "runs": rows, "unit": unit}

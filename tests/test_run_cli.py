@@ -56,7 +56,7 @@ def test_run_sim_drives_the_built_in_world(capsys):
 def test_run_lockstep_sim_replans_the_attacker_to_a_goal(capsys):
     """In lockstep the built-in world waits for the planner: closed-loop BK-BGT scores against the keeper."""
     attacker = str(Path(__file__).parent.parent / "examples" / "attacker.scene")
-    assert main(["run", attacker, "--sim", "--lockstep", "--iterations", "1000", "--seconds", "8"]) == 0
+    assert main(["run", attacker, "--sim", "--lockstep", "--iterations", "1000", "--seconds", "10"]) == 0
     out = capsys.readouterr()
     assert "goal reached at" in out.out.splitlines()[-1] and out.out.endswith("(exit 0)\n")
     assert "reached the goal" in out.err

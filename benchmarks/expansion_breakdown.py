@@ -3,7 +3,8 @@ snapshot, node insertion, goal check and the search loop, in microseconds per ex
 
     python benchmarks/expansion_breakdown.py [--scene navigate] [--iterations 3000]
 
-Times the pieces of ``Tree.expand`` (the same calls in the same order) on a BK-BGT search with an
+Times the pieces of ``Tree.expand`` (the same calls in the same order; "add" includes the node's heuristic
+score) on a BK-BGT search with an
 unreachable goal and no horizon, on the scenes of benchmarks/scenes.tactic. A script, not a test.
 """
 
@@ -35,28 +36,38 @@ def breakdown(scene: str, iterations: int) -> tuple[float, dict[str, float], int
 
     def expand(self: tree_module.Tree, i: int) -> tree_module.Expansion:
         t0 = pc()
-        w.restore(self.snap[i])
+        rec = self._recent.get(i)
+        if rec is not None:
+            ws_i, ctrl_i = rec[0], rec[1]
+            if not w.holds(ws_i):
+                w.restore(self.snap[i])
+        else:
+            w.restore(self.snap[i])
+            ws_i = w.state()
+            ctrl_i = self.tactic_states(i)
         t1 = pc()
         watch = self._watch
         watch.rng, watch.used = self.rng, False
         first = self.children[i] == 0 and not self.stochastic[i]
-        actions, ctrl, busy, sw = p.controller.act(self.ws[i], self.ctrl[i], watch)  # type: ignore[arg-type]
+        actions, ctrl, busy, sw = p.controller.act(ws_i, ctrl_i, watch)  # type: ignore[arg-type]
         t2 = pc()
         contacts = w.step(actions, p.dt)
         t3 = pc()
         ws = w.state()
         t4 = pc()
-        ok = p.validity(ws, contacts)
+        bad = p.validity.allows(ws_i, ws, contacts)
         t5 = pc()
         self.expansions += 1
-        if not ok:
-            self.rejected += 1
+        if bad is not None:
+            self._refuse(bad)
             if first:
                 self._first_expansion(i, watch.used)
             return tree_module.Expansion(None, False, False)
         snap = w.snapshot()
         t6 = pc()
-        j = self._add(i, ws, snap, ctrl, busy, actions, tuple(sw), watch.used)
+        ours = self._ours
+        mine = {rid: a for rid, a in actions.items() if rid in ours} if len(actions) > len(ours) else actions
+        j = self._add(i, ws, snap, ctrl, busy, mine, tuple(sw), watch.used)
         t7 = pc()
         goal = p.reached(ws)
         t8 = pc()
@@ -78,10 +89,10 @@ def breakdown(scene: str, iterations: int) -> tuple[float, dict[str, float], int
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scene", action="append", help="scene(s) of benchmarks/scenes.tactic (default: all three)")
+    ap.add_argument("--scene", action="append", help="scene(s) of benchmarks/scenes.tactic (default: four)")
     ap.add_argument("--iterations", type=int, default=3000)
     args = ap.parse_args()
-    for scene in args.scene or ["navigate", "score_vs_keeper", "pass_vs_defenders"]:
+    for scene in args.scene or ["navigate", "score_vs_keeper", "pass_vs_defenders", "full_6v6"]:
         total, parts, n = breakdown(scene, args.iterations)
         physics = parts["restore"] + parts["step"] + parts["state"] + parts["snap"]
         loop = total - sum(parts.values())

@@ -173,19 +173,19 @@ def _deep(obj: Any, seen: set[int]) -> int:
 
 
 def node_parts(tree: Any) -> dict[str, float]:
-    """Bytes per node by part of the tree (each object counted once, in the order of the parts)."""
+    """Bytes per node by attribute of the tree (each object counted once, in the order of the attributes;
+    the problem, the generator and the per-node views are not the nodes' memory)."""
     n = len(tree)
-    seen: set[int] = set()
-    # objects the tree only references (the problem, the scene's own tactics) are not the nodes' memory
-    seen.add(id(tree.problem))
+    seen: set[int] = {id(tree.problem), id(tree.rng)}
+    skip = ("problem", "rng", "listeners", "_watch")
     parts: dict[str, float] = {}
-    names = [k for k in ("snap", "ws", "ctrl", "action", "switches") if hasattr(tree, k)]
-    names += [k for k, v in vars(tree).items() if k not in names and isinstance(v, (list, np.ndarray))]
-    for k in names:
-        v = getattr(tree, k)
+    for k, v in vars(tree).items():
+        if k in skip or type(v).__name__ == "_Column":
+            continue
         size = v.nbytes if isinstance(v, np.ndarray) else _deep(v, seen)
-        parts[k] = size / n
-    return parts
+        if size >= n:
+            parts[k.lstrip("_")] = size / n
+    return dict(sorted(parts.items(), key=lambda kv: -kv[1]))
 
 
 def memory(lib: Any, nodes: int) -> tuple[float, int, dict[str, float]]:

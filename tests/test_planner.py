@@ -10,7 +10,7 @@ import pytest
 
 from runtime.planner import BGTPlanner, Budget, Problem, RRTPlanner, extract, load_plan, replay
 from runtime.scene import build_scene
-from tactic_dsl.compiler import compile_paths
+from tactic_dsl.compiler import compile_condition, compile_paths
 
 DATA = Path(__file__).parent / "planner_data"
 sys.path.insert(0, str(DATA))
@@ -215,3 +215,29 @@ def test_planners_by_name_from_the_registry():
         assert res.planner == "oldest" and res.stats.iterations == 300
     finally:
         del PLANNERS["oldest"]
+
+
+def test_replayed_tactic_states_and_actions_equal_the_kept_ones():
+    """Nodes keep tactic states and actions only where they cannot be recomputed; replaying the others from
+    the nearest kept ancestor gives exactly what the expansions computed (a tree that keeps everything)."""
+    import numpy as np
+
+    from runtime.planner import Tree
+
+    bench = compile_paths([Path(__file__).parent.parent / "benchmarks" / "scenes.tactic"]).library
+    for scene in ("pass_vs_defenders", "score_vs_keeper"):
+        trees = []
+        for keep in (False, True):
+            p = Problem.from_scene(build_scene(bench.scenes[scene], bench), compile_condition("false"), "false",
+                                   horizon=8.0)
+            tree = Tree(p, np.random.default_rng(2), keep_all=keep)
+            BGTPlanner().solve(p, Budget(iterations=2500), seed=2, tree=tree)
+            trees.append(tree)
+        lean, full = trees
+        assert len(lean) == len(full) > 2000
+        assert len(lean._ctrl) < len(lean) / 4  # most nodes keep no tactic states
+        for j in range(len(full)):
+            assert lean.ws[j] == full.ws[j]
+            assert lean.ctrl[j] == full.ctrl[j], j
+            assert lean.action[j] == full.action[j], j
+        assert lean.replayed > 1000 and full.replayed == 0

@@ -11,9 +11,6 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from tactic_dsl.registry import default_registry
-
-from .heuristic import robustness
 from .problem import Budget, Problem, Termination
 from .tree import Tree
 
@@ -95,7 +92,6 @@ class PlannerBase(abc.ABC):
             tree.rng = rng
         self.setup(tree)
         stats = Stats()
-        score_fn = robustness(problem.goal, problem.registry or default_registry())  # type: ignore[arg-type]
         root_goal = tree.root_goal if root == 0 else problem.reached(tree.ws[root])
         goal_node = root if root_goal else None
         refused0 = dict(tree.refused)
@@ -123,12 +119,13 @@ class PlannerBase(abc.ABC):
                 src = ex.node
             if progress is not None and (it & 63) == 0:
                 progress(it, len(tree))
+        score = tree.score  # every node's heuristic score, computed when it was added
         if goal_node is not None:
-            best, best_score = goal_node, max(0.0, score_fn(problem.context(tree.ws[goal_node])))
-        else:  # the node nearest the goal by the heuristic (scored once, after the search)
-            best, best_score = root, score_fn(problem.context(tree.ws[root]))
+            best, best_score = goal_node, max(0.0, score[goal_node])
+        else:  # the node nearest the goal by the heuristic
+            best, best_score = root, score[root]
             for j in range(max(score_from, root + 1), len(tree)):
-                s = score_fn(problem.context(tree.ws[j]))
+                s = score[j]
                 if s > best_score and (root == 0 or tree.descends(j, root)):
                     best, best_score = j, s
         stats.iterations = it

@@ -203,6 +203,7 @@ class Problem:
         reg = self.registry or default_registry()
         self._goal_fn = bind(self.goal, {}, reg)  # type: ignore[arg-type]
         self._regions = self.world.field.regions
+        self._score_fn: Callable[[Context], float] | None = None
         self.start: Snapshot = self.world.snapshot()
 
     def set_start(self, ws: WorldState | None = None) -> None:
@@ -216,6 +217,17 @@ class Problem:
 
     def reached(self, ws: WorldState) -> bool:
         return bool(self._goal_fn(self.context(ws)))
+
+    def score(self, ws: WorldState) -> float:
+        """How near ``ws`` is to the goal: the goal's robustness margin (>= 0 in X_obj; ``heuristic.py``)."""
+        fn = self._score_fn
+        if fn is None:
+            from tactic_dsl.registry import default_registry
+
+            from .heuristic import robustness
+
+            fn = self._score_fn = robustness(self.goal, self.registry or default_registry())  # type: ignore[arg-type]
+        return fn(self.context(ws))
 
     @property
     def ours(self) -> tuple[RobotId, ...]:

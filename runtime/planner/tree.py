@@ -1,12 +1,20 @@
 """The planner data (the tree) and the one expansion routine both planners share.
 
-Node = world snapshot + every agent's tactic state + time (+ the world picture, kept for checks and
-pictures); edge = the actions applied and the states our tactics were in. Nodes live in parallel lists
-(structure of arrays) so a node costs a few list slots, not an object.
+Node = world snapshot + every agent's tactic state + time; edge = the actions of our robots and the
+states our tactics were in. Nodes are stored as flat columns (structure of arrays): per node one
+``bytes`` snapshot of the world (the only copy of its state: ``tree.ws[j]`` is read back from it), the
+numbers of the search in ``array`` columns, and the heuristic score. Tactic states and actions are kept
+where they cannot be recomputed - at the root, where the tactics drew random numbers, at the nodes a
+planner may select again - and for the latest nodes; elsewhere they are a deterministic function of the
+parent (``controller.act`` from the parent's state without a draw) and ``tree.ctrl[j]``/``tree.action[j]``
+replay them from the nearest kept ancestor (a chain is at most ``max_continuation`` frames), bit-identical
+to what the expansion computed (tested). About 1 KB per node on a 6 v 6 scene instead of 10.
 """
 
 from __future__ import annotations
 
+from array import array
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -15,6 +23,9 @@ import numpy as np
 from ..world.physics import Snapshot
 from ..world.types import RobotAction, RobotId, WorldState
 from .problem import RULES, Problem
+
+CHECKPOINT = 32  # tactic states are kept at every depth divisible by this: a replay is at most this long
+RECENT = 1024  # nodes whose world state, tactic states and actions are kept at hand (newest first out)
 
 
 class DrawWatch:
@@ -29,6 +40,16 @@ class DrawWatch:
     def __getattr__(self, name: str) -> Any:
         self.used = True
         return getattr(self.rng, name)
+
+
+class _NoDraw:
+    """The generator of a replay: the expansion being replayed drew nothing, so neither may the replay."""
+
+    def __getattr__(self, name: str) -> Any:
+        raise RuntimeError("a replayed expansion drew random numbers: the tactics are not deterministic")
+
+
+NO_DRAW: Any = _NoDraw()
 
 
 class IndexedSet:
@@ -61,6 +82,31 @@ class IndexedSet:
         return len(self.items)
 
 
+class _Column:
+    """A read-only per-node view (``tree.ws``, ``tree.ctrl``, ``tree.action``): ``view[j]``, ``len``, iteration."""
+
+    __slots__ = ("_get", "_tree")
+
+    def __init__(self, tree: Tree, get: Any):
+        self._tree = tree
+        self._get = get
+
+    def __len__(self) -> int:
+        return len(self._tree)
+
+    def __getitem__(self, j: int) -> Any:
+        n = len(self._tree)
+        if j < 0:
+            j += n
+        if not 0 <= j < n:
+            raise IndexError(f"node {j} not in a tree of {n} nodes")
+        return self._get(j)
+
+    def __iter__(self) -> Iterator[Any]:
+        get = self._get
+        return (get(j) for j in range(len(self._tree)))
+
+
 @dataclass
 class Expansion:
     node: int | None  # index of the new node, None when the new state was invalid
@@ -80,29 +126,40 @@ class Tree:
     """
 
     def __init__(self, problem: Problem, rng: np.random.Generator, root_ctrl: tuple[Any, ...] | None = None,
-                 start: Snapshot | None = None):
-        """A tree rooted at ``start`` (default: the problem's start state, whatever the world holds)."""
+                 start: Snapshot | None = None, keep_all: bool = False):
+        """A tree rooted at ``start`` (default: the problem's start state, whatever the world holds).
+        ``keep_all`` keeps every node's tactic states and actions (no replays; for checks)."""
         self.problem = problem
         self.rng = rng
         world = problem.world
         world.restore(problem.start if start is None else start)
         ws = world.state()
         ctrl = root_ctrl if root_ctrl is not None else problem.controller.initial(ws, rng)
-        self.parent: list[int] = [-1]
-        self.depth: list[int] = [0]
-        self.snap: list[Any] = [world.snapshot()]
-        self.ws: list[WorldState] = [ws]
-        self.ctrl: list[tuple[Any, ...]] = [ctrl]
-        self.busy: list[bool] = [False]
-        self.chain: list[int] = [0]
-        self.decisions: list[int] = [0]  # stochastic nodes above a node: its decision depth
-        self.children: list[int] = [0]
-        self.stochastic: list[bool] = [False]
-        self.exhausted: list[bool] = [False]
-        self.action: list[dict[RobotId, RobotAction] | None] = [None]
-        self.switches: list[tuple[Any, ...]] = [()]
+        self.parent = array("i", [-1])
+        self.depth = array("i", [0])
+        self.snap: list[Snapshot] = [world.snapshot()]
+        self._busy = bytearray(1)
+        self.chain = array("i", [0])
+        self.decisions = array("i", [0])  # stochastic nodes above a node: its decision depth
+        self.children = array("i", [0])
+        self.stochastic = bytearray(1)
+        self.exhausted = bytearray(1)
+        self.score = array("d", [problem.score(ws)])  # the goal's robustness margin (heuristic.py)
+        self.keep_all = keep_all
+        self._ctrl: dict[int, tuple[Any, ...]] = {0: ctrl}  # kept tactic states
+        self._act: dict[int, dict[RobotId, RobotAction]] = {}  # kept actions (edges that drew)
+        self._switch: dict[int, tuple[Any, ...]] = {}  # state switches on the edge, where there were any
+        self._recent: dict[int, tuple[WorldState, tuple[Any, ...], dict[RobotId, RobotAction] | None]] = {
+            0: (ws, ctrl, None)}
+        self._tip = 0  # the newest node
+        self.ws = _Column(self, self.state)
+        self.ctrl = _Column(self, self.tactic_states)
+        self.action = _Column(self, self.actions)
+        self.switches = _Column(self, lambda j: self._switch.get(j, ()))
+        self.busy = _Column(self, lambda j: bool(self._busy[j]))  # b_AND of our tactics at node j
         self.expansions = 0
         self.rejected = 0
+        self.replayed = 0  # expansions replayed to recompute tactic states or actions
         self.rejections: dict[str, int] = dict.fromkeys(RULES, 0)  # refused children by rule
         self.refused: dict[tuple[str, str], int] = {}  # ... by (rule, body)
         self.root_violations = problem.validity.violations(ws)  # state rules the start already breaks
@@ -126,6 +183,71 @@ class Tree:
     def __len__(self) -> int:
         return len(self.parent)
 
+    # -- node contents ---------------------------------------------------------------------------------------
+    def state(self, j: int) -> WorldState:
+        """Node j's world state (read back from its snapshot; treat it as read-only)."""
+        rec = self._recent.get(j)
+        if rec is not None:
+            return rec[0]
+        return self.problem.world.state_of(self.snap[j])  # type: ignore[no-any-return]
+
+    def tactic_states(self, j: int) -> tuple[Any, ...]:
+        """Every agent's tactic state at node j."""
+        rec = self._recent.get(j)
+        if rec is not None:
+            return rec[1]
+        ctrl = self._ctrl.get(j)
+        if ctrl is None:
+            ctrl = self._replay(j)[1]
+        return ctrl
+
+    def actions(self, j: int) -> dict[RobotId, RobotAction] | None:
+        """Our robots' actions on the edge into node j (None at the root)."""
+        if j == 0:
+            return None
+        rec = self._recent.get(j)
+        if rec is not None and rec[2] is not None:
+            return rec[2]
+        acts = self._act.get(j)
+        if acts is None:
+            acts = self._replay(j)[2]
+        return acts
+
+    def _replay(self, j: int) -> tuple[WorldState, tuple[Any, ...], dict[RobotId, RobotAction]]:
+        """Recompute node j's tactic states and the actions into it: ``controller.act`` from the nearest
+        ancestor whose tactic states are known, down to j (no expansion on the way drew: they are kept)."""
+        down = [j]
+        k = self.parent[j]
+        while k not in self._ctrl and k not in self._recent:
+            down.append(k)
+            k = self.parent[k]
+        ctrl = self.tactic_states(k)
+        ws = self.state(k)
+        act = self.problem.controller.act
+        ours = self._ours
+        out: Any = None
+        for c in reversed(down):
+            actions, ctrl, _, _ = act(ws, ctrl, NO_DRAW)
+            self.replayed += 1
+            mine = {rid: a for rid, a in actions.items() if rid in ours} if len(actions) > len(ours) else actions
+            kept = self._ctrl.get(c)
+            if kept is not None:
+                ctrl = kept  # the same values; keep the stored objects
+            ws = self.state(c)
+            out = (ws, ctrl, self._act.get(c, mine))
+            self._remember(c, out)
+        return out  # type: ignore[no-any-return]
+
+    def _remember(self, j: int, rec: tuple[WorldState, tuple[Any, ...], dict[RobotId, RobotAction] | None]) -> None:
+        recent = self._recent
+        recent[j] = rec
+        if len(recent) > RECENT:
+            del recent[next(iter(recent))]
+
+    def snapshot(self, j: int) -> Snapshot:
+        return self.snap[j]
+
+    # -- selection -------------------------------------------------------------------------------------------
     def selectable(self, i: int) -> bool:
         return i in self.free_leaves.pos or i in self.free_internal.pos
 
@@ -144,7 +266,7 @@ class Tree:
 
     def continues(self, j: int) -> bool:
         """Forced continuation: keep extending node j (its tactics are busy, its chain not at its cap)."""
-        return self.busy[j] and self.chain[j] < self.problem.max_continuation and not self.exhausted[j]
+        return bool(self._busy[j]) and self.chain[j] < self.problem.max_continuation and not self.exhausted[j]
 
     def _first_expansion(self, i: int, drew: bool) -> None:
         """What expanding node i for the first time says about it: stochastic (may branch) or exhausted."""
@@ -155,20 +277,31 @@ class Tree:
         else:
             self.exhausted[i] = True
             self.free_leaves.discard(i)
+            if i and i not in self._act and self.depth[i] % CHECKPOINT and not self.keep_all:
+                self._ctrl.pop(i, None)  # never expanded again: replayable from its parent
 
+    # -- expansion -------------------------------------------------------------------------------------------
     def expand(self, i: int) -> Expansion:
         """Apply the tactics' actions for one time step from node i; add the child if V holds."""
         p = self.problem
         world = p.world
         self.expansions += 1
-        world.restore(self.snap[i])
+        rec = self._recent.get(i)
+        if rec is not None:
+            ws_i, ctrl_i = rec[0], rec[1]
+            if not world.holds(ws_i):  # the newest node is still in the world after its own step
+                world.restore(self.snap[i])
+        else:
+            world.restore(self.snap[i])
+            ws_i = world.state()
+            ctrl_i = self.tactic_states(i)
         watch = self._watch
         watch.rng, watch.used = self.rng, False
-        actions, ctrl, busy, switches = p.controller.act(self.ws[i], self.ctrl[i], watch)  # type: ignore[arg-type]
+        actions, ctrl, busy, switches = p.controller.act(ws_i, ctrl_i, watch)  # type: ignore[arg-type]
         first = self.children[i] == 0 and not self.stochastic[i]
         contacts = world.step(actions, p.dt)
         ws = world.state()
-        bad = p.validity.allows(self.ws[i], ws, contacts)
+        bad = p.validity.allows(ws_i, ws, contacts)
         if bad is not None:
             self._refuse(bad)
             if first:
@@ -184,9 +317,10 @@ class Tree:
         p = self.problem
         world = p.world
         world.restore(self.snap[i])
+        parent = self.state(i)
         contacts = world.step(actions, p.dt)
         ws = world.state()
-        bad = p.validity.allows(self.ws[i], ws, contacts)
+        bad = p.validity.allows(parent, ws, contacts)
         if bad is not None:
             self._refuse(bad)
             return None
@@ -197,7 +331,7 @@ class Tree:
         self.rejections[bad[0]] += 1
         self.refused[bad] = self.refused.get(bad, 0) + 1
 
-    def _add(self, i: int, ws: WorldState, snap: Any, ctrl: tuple[Any, ...], busy: bool,
+    def _add(self, i: int, ws: WorldState, snap: Snapshot, ctrl: tuple[Any, ...], busy: bool,
              actions: dict[RobotId, RobotAction], switches: tuple[Any, ...], drew: bool) -> int:
         j = len(self.parent)
         if self.children[i] == 0:
@@ -207,29 +341,38 @@ class Tree:
                 self._first_expansion(i, drew)
             if self.stochastic[i]:
                 self.n_internal += 1
-        if self.stochastic[i]:
+        stoch = self.stochastic[i]
+        if stoch:
             self.internal_children += 1
         self.children[i] += 1
         p = self.problem
-        chain = self.chain[i] % p.max_continuation + 1 if busy else 0
-        dd = self.decisions[i] + (1 if self.stochastic[i] else 0)
+        cap = p.max_continuation
+        chain = self.chain[i] % cap + 1 if busy else 0
+        dd = self.decisions[i] + (1 if stoch else 0)
         self.parent.append(i)
         self.depth.append(self.depth[i] + 1)
         self.snap.append(snap)
-        self.ws.append(ws)
-        self.ctrl.append(ctrl)
-        self.busy.append(busy)
+        self._busy.append(1 if busy else 0)
         self.chain.append(chain)
         self.decisions.append(dd)
         self.children.append(0)
-        self.stochastic.append(False)
+        self.stochastic.append(0)
         past_horizon = ws.t >= self._t_end
-        self.exhausted.append(past_horizon)  # past the horizon: a leaf for good
-        self.action.append(actions)
-        self.switches.append(switches)
+        self.exhausted.append(1 if past_horizon else 0)  # past the horizon: a leaf for good
+        self.score.append(p.score(ws))
+        free = not past_horizon and (not busy or chain >= cap)
+        if drew or free or self.keep_all or not self.depth[j] % CHECKPOINT:  # may be expanded again, cannot
+            # be replayed, or a checkpoint that bounds replays: keep
+            self._ctrl[j] = ctrl
+        if drew or self.keep_all:
+            self._act[j] = actions
+        if switches:
+            self._switch[j] = switches
+        self._remember(j, (ws, ctrl, actions))
+        self._tip = j
         self.n_leaves += 1
         self.leaf_depth_sum += dd
-        if not past_horizon and (not busy or chain >= p.max_continuation):
+        if free:
             self.free_leaves.add(j)
         for listener in self.listeners:
             listener(j)

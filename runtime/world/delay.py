@@ -16,7 +16,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from .physics import SimWorld, Snapshot
-from .types import STOP_ACTION, Contact, RobotAction, RobotId
+from .types import STOP_ACTION, Contact, RobotAction, RobotId, WorldState
 
 __all__ = ["DelayedWorld", "make_world"]
 
@@ -117,6 +117,9 @@ class DelayedWorld(SimWorld):
         inner, queue = snap
         super().restore(inner)
         self._queue = list(queue)
+
+    def state_of(self, snap: Snapshot) -> WorldState:
+        return super().state_of(snap[0])
 
 
 def make_world(*args: Any, **kwargs: Any) -> SimWorld:

@@ -47,6 +47,7 @@ Hot path (the planner): restore + step + snapshot. It talks to Chipmunk through 
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
@@ -76,8 +77,8 @@ _GET = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
 _SET = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
 _ARB = ffi.addressof(lib, "pmSpaceArbiterIteratorFuncBatched")
 
-Snapshot = tuple[Any, ...]
-"""Opaque saved state: (time, body floats as bytes, ball extras, per-robot dribbler/kicker state)."""
+Snapshot = Any
+"""Opaque saved state (``SimWorld``: one ``bytes``, see :meth:`SimWorld.snapshot`)."""
 
 RobotInit = RobotState | tuple[float, float, float] | tuple[float, float, float, float, float, float]
 
@@ -298,6 +299,9 @@ class SimWorld:
         self._vel_get.intArray = self._get_int
         self._zero_arr = _float_array(3 * nb)
         self._zero_arr.arr[0 : 3 * nb] = [0.0] * (3 * nb)
+        self._floats = struct.Struct(f"={self._nstate}d")
+        self._extras = struct.Struct(f"={4 + n}d{1 + n}?")  # t, z, vz, slide, cooldowns; airborne, holds
+        self._snap_bytes = self._nstate_bytes + self._extras.size
         self._vel_zero = ffi.new("pmBatchedData *")
         self._vel_zero.fields = lib.VELOCITY | lib.ANGULAR_VELOCITY
         self._vel_zero.floatArray = self._zero_arr
@@ -792,40 +796,48 @@ class SimWorld:
     # ------------------------------------------------------------------------------------------------------
     # snapshots
     def snapshot(self) -> Snapshot:
-        """Save the whole mutable state (bodies, ball flight and rolling phase, dribbler/kicker, time)."""
+        """Save the whole mutable state (bodies, ball flight and rolling phase, dribbler/kicker, time) as one
+        immutable ``bytes``: the bodies' floats as Chipmunk holds them, then the time, the ball's flight and
+        rolling phase, the kickers' recharge times, the flight flag and the dribblers' holds."""
         arr = self._get_arr
         arr.num = 0
         lib.cpSpaceEachBody(self._sp, _GET, self._get_data)
-        return (
-            self._t,
-            ffi.buffer(arr.arr, self._nstate_bytes)[:],
-            self._ball_z,
-            self._ball_vz,
-            self._airborne,
-            self._slide_ref,
-            tuple(self._held),
-            tuple(self._cooldown),
-        )
+        return ffi.buffer(arr.arr, self._nstate_bytes)[:] + self._extras.pack(
+            self._t, self._ball_z, self._ball_vz, self._slide_ref, *self._cooldown, self._airborne, *self._held)
 
     def restore(self, snap: Snapshot) -> None:
         """Return exactly to a saved state of this world (or of a world built with the same arguments)."""
-        t, raw, z, vz, airborne, slide, held, cooldown = snap
-        if len(raw) != self._nstate_bytes or len(held) != self._n:
+        if type(snap) is not bytes or len(snap) != self._snap_bytes:
             raise ValueError("snapshot of a different world (other bodies): restore it into a world built alike")
         arr = self._set_arr
-        ffi.memmove(arr.arr, raw, self._nstate_bytes)
+        nb = self._nstate_bytes
+        ffi.memmove(arr.arr, snap, nb)
         arr.num = 0
         lib.cpSpaceEachBody(self._sp, _SET, self._set_data)
-        self._t = t
-        self._ball_z = z
-        self._ball_vz = vz
+        x = self._extras.unpack_from(snap, nb)
+        n = self._n
+        self._t, self._ball_z, self._ball_vz, self._slide_ref = x[0], x[1], x[2], x[3]
+        airborne = x[4 + n]
         if airborne != self._airborne:
             self._ball_shape.filter = self._air_filter if airborne else self._ground_filter
         self._airborne = airborne
-        self._slide_ref = slide
-        self._held[:] = held
-        self._cooldown[:] = cooldown
+        self._cooldown[:] = x[4: 4 + n]
+        self._held[:] = x[5 + n:]
         self._state_cache = None
+
+    def state_of(self, snap: Snapshot) -> WorldState:
+        """The state a snapshot holds (what :meth:`state` gives after ``restore(snap)``), without touching the
+        world."""
+        if type(snap) is not bytes or len(snap) != self._snap_bytes:
+            raise ValueError("snapshot of a different world (other bodies)")
+        nb = self._nstate_bytes
+        vals = self._floats.unpack_from(snap, 0)
+        x = self._extras.unpack_from(snap, nb)
+        return self._make_state(vals, x[0], x[1], x[4 + self._n])
+
+    def holds(self, ws: WorldState) -> bool:
+        """Whether the world is still in the state ``ws`` was read from (no step, restore or teleport since)."""
+        return self._state_cache is ws
 
     # ------------------------------------------------------------------------------------------------------
     # observation
@@ -862,11 +874,13 @@ class SimWorld:
         cached = self._state_cache
         if cached is not None:
             return cached
-        vals = self._read()
-        z = self._ball_z
+        st = self._state_cache = self._make_state(self._read(), self._t, self._ball_z, self._airborne)
+        return st
+
+    def _make_state(self, vals: Sequence[float], t: float, z: float, airborne: bool) -> WorldState:
         bx, by = vals[1], vals[2]
         ball = BallState(bx, by, vals[3], vals[4], z)
-        grounded = not (self._airborne and z > self.ball_spec.radius)
+        grounded = not (airborne and z > self.ball_spec.radius)
         robots = {}
         make = _make_robot_state
         cos, sin, pi = math.cos, math.sin, math.pi
@@ -888,8 +902,7 @@ class SimWorld:
                 a = _wrap_angle(a)
             robots[rid] = make(x, y, a, vals[j + 3], vals[j + 4], vals[j + 5], has)
             j += 6
-        st = self._state_cache = WorldState(self._t, ball, robots)
-        return st
+        return WorldState(t, ball, robots)
 
     def robot_state(self, rid: RobotId) -> RobotState:
         k = self._index[rid]

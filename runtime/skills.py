@@ -407,39 +407,63 @@ def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi
     Stages: go around the ball when on the wrong side, then to a point 12 cm behind it on the line from
     ``face`` through the ball, then a slow final approach with the dribbler on (following a moving ball).
     When that point is beyond a wall (the ball lies against it) the robot comes straight at the wall.
+    (``predict_ball``, ``wrap`` and ``_segment_distance`` are written out here, operation for operation.)
     """
     sp = ctx.spec if isinstance(ctx.spec, RobotSpec) else _DEFAULT_SPEC
     w = ctx.world
     r = w.robots[ctx.me]
     b = w.ball
-    hold = hold_distance(sp)
-    d_ball = math.hypot(b.x - r.x, b.y - r.y)
-    bx, by = predict_ball(ctx, min(1.0, d_ball / max(speed, 0.5)))
+    rx, ry = r.x, r.y
+    hold = sp.center_to_dribbler + BALL_RADIUS
+    d_ball = _hypot(b.x - rx, b.y - ry)
+    # predict_ball(ctx, min(1.0, d_ball / max(speed, 0.5)))
+    q = 0.5 if 0.5 > speed else speed
+    q = d_ball / q
+    horizon = q if q < 1.0 else 1.0
+    bs = _hypot(b.vx, b.vy)
+    if bs < 1e-6 or horizon <= 0.0:
+        bx, by = b.x, b.y
+    else:
+        t = bs / 0.5
+        if not t < horizon:
+            t = horizon
+        travel = bs * t - 0.5 * 0.5 * t * t
+        bx, by = b.x + b.vx / bs * travel, b.y + b.vy / bs * travel
     if face is None:
-        ux, uy = bx - r.x, by - r.y
+        ux, uy = bx - rx, by - ry
     else:
         ux, uy = face[0] - bx, face[1] - by
-    n = math.hypot(ux, uy)
+    n = _hypot(ux, uy)
     if n < 1e-6:
         ux, uy, n = math.cos(r.theta), math.sin(r.theta), 1.0
     ux, uy = ux / n, uy / n
     back = hold + 0.12
     # the point behind the ball must be reachable: near a wall, come straight at the wall instead
-    lim_x = ctx.field.wall_x - sp.radius - 0.015
-    lim_y = ctx.field.wall_y - sp.radius - 0.015
+    lim_x, lim_y = _wall_limits(ctx.field, sp)
     out_x, out_y = abs(bx - ux * back) > lim_x, abs(by - uy * back) > lim_y
     if out_x or out_y:
-        ux = math.copysign(1.0, bx) if out_x else 0.0
-        uy = math.copysign(1.0, by) if out_y else 0.0
-        n = math.hypot(ux, uy)
+        ux = _copysign(1.0, bx) if out_x else 0.0
+        uy = _copysign(1.0, by) if out_y else 0.0
+        n = _hypot(ux, uy)
         ux, uy = ux / n, uy / n
-    heading = math.atan2(uy, ux)
-    relx, rely = r.x - bx, r.y - by
+    heading = _atan2(uy, ux)
+    relx, rely = rx - bx, ry - by
     along = relx * ux + rely * uy  # < 0: behind the ball
     lat = -relx * uy + rely * ux
-    herr = abs(wrap(heading - r.theta))
+    herr = abs((heading - r.theta + math.pi) % (2.0 * math.pi) - math.pi)
     sx, sy = bx - ux * back, by - uy * back  # the point behind the ball
-    clear = _segment_distance(bx, by, r.x, r.y, sx, sy) - (sp.radius + BALL_RADIUS)
+    # clear = _segment_distance(bx, by, rx, ry, sx, sy) - (radius + ball radius)
+    dx, dy = sx - rx, sy - ry
+    n2 = dx * dx + dy * dy
+    if n2 == 0.0:
+        u = 0.0
+    else:
+        u = ((bx - rx) * dx + (by - ry) * dy) / n2
+        if not u < 1.0:
+            u = 1.0
+        if not u > 0.0:
+            u = 0.0
+    clear = _hypot(bx - (rx + u * dx), by - (ry + u * dy)) - (sp.radius + BALL_RADIUS)
     # stage changes, with hysteresis
     if stage == _FINAL:
         if abs(lat) > 0.06 or herr > _DEG25 or along > -hold + 0.04 or along < -(hold + 0.35):
@@ -468,6 +492,16 @@ def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi
     vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, min(speed, FINAL_APPROACH), TURN_RATE, pi)
     vx, vy = _clamp_norm(vx + b.vx, vy + b.vy, sp.max_speed)
     return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, True)), stage, pi
+
+
+_LIMITS: list[Any] = [None, None, (0.0, 0.0)]  # the last (field, spec) and its wall limits
+
+
+def _wall_limits(fld: Any, sp: RobotSpec) -> tuple[float, float]:
+    """How far from the centre a robot's centre can be before touching the walls (less 1.5 cm)."""
+    if fld is not _LIMITS[0] or sp is not _LIMITS[1]:
+        _LIMITS[:] = [fld, sp, (fld.wall_x - sp.radius - 0.015, fld.wall_y - sp.radius - 0.015)]
+    return _LIMITS[2]  # type: ignore[no-any-return]
 
 
 @skill("GetBall", params=[

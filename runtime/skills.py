@@ -654,7 +654,7 @@ def kick_tick(ctx: Context, target: Point, speed: float, tol: float, chip: bool,
 
 @skill("Kick", params=[
     Param("target", "point", default="opponent_goal", doc="where to kick"),
-    Param("speed", "speed", default="5 m/s", doc="ball speed (at most 6.5 m/s)"),
+    Param("speed", "speed", default="5 m/s", doc="ball speed (at most 6.5 m/s)", max="6.5 m/s"),
     Param("tolerance", "angle", default="3 deg", doc="kick only when aimed within this angle"),
 ])
 class Kick:
@@ -677,7 +677,7 @@ class Kick:
 
 @skill("Chip", params=[
     Param("target", "point", doc="where the ball should land"),
-    Param("speed", "speed", default="3 m/s", doc="chip speed"),
+    Param("speed", "speed", default="3 m/s", doc="chip speed (at most 4 m/s)", max="4 m/s"),
     Param("tolerance", "angle", default="3 deg", doc="chip only when aimed within this angle"),
 ])
 class Chip:
@@ -709,7 +709,7 @@ def _receiver_point(ctx: Context, who: Any) -> Point:
 
 @skill("Pass", params=[
     Param("receiver", "robot", default="nearest_teammate", doc="who receives"),
-    Param("speed", "speed", default="3 m/s", doc="pass speed"),
+    Param("speed", "speed", default="3 m/s", doc="pass speed (at most 6.5 m/s)", max="6.5 m/s"),
     Param("tolerance", "angle", default="3 deg", doc="pass only when aimed within this angle"),
 ])
 class Pass:

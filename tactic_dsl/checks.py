@@ -7,7 +7,7 @@ scenes -> graph checks on the lowered tactics. Every pass appends to the same Di
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from . import model as m
@@ -16,7 +16,7 @@ from . import units
 from .diagnostics import Diagnostics, Span, did_you_mean
 from .exprs import Scope, check_expr, default_expr, expect_type, fold, signature_text
 from .loader import Loaded
-from .registry import Registry, SkillSig
+from .registry import Param, Registry, SkillSig
 from .types import BOOL, NUMBER, POINT, REGION, TYPE_NAMES, VType
 
 DURATION = VType("scalar", units.TIME)
@@ -107,6 +107,10 @@ def check_params(params: list[ast.ParamDecl], registry: Registry, diags: Diagnos
             got = check_expr(p.default, Scope(registry, where="in a parameter default"), diags)
             if got is not None and expect_type(t, got[0], p.default.span, f"default of `{p.name}`", diags):
                 default = got[1]
+        f = registry.functions.get(p.name)
+        if f is not None and f.returns == "bool":  # a condition that silently stops looking at the world
+            diags.warning("W106", f"parameter `{p.name}` hides the predicate `{p.name}`: inside this declaration "
+                          f"`{p.name}` is the parameter", p.name_span, f"rename the parameter, e.g. `{p.name}_value`")
         types[p.name] = t
         specs.append(m.ParamSpec(name=p.name, type=p.type_name, default=default))
     return specs, types
@@ -202,7 +206,8 @@ def check_skill_args(sig: SkillSig, args: list[ast.Arg], scope: Scope, call_span
                 ok = False
                 continue
             s = check_sample(a.value, p.vtype, scope, f"`{a.name}`", diags)
-            if s is None:
+            if s is None or not all(in_range(p, x, sp, f"a value of `{a.name}`", scope.registry, diags)
+                                    for x, sp in _sample_values(s, a.value)):
                 ok = False
                 continue
             got[a.name] = s
@@ -214,6 +219,9 @@ def check_skill_args(sig: SkillSig, args: list[ast.Arg], scope: Scope, call_span
                 ok = False
                 continue
             if not _non_negative(p.vtype, t[1], a.value.span, what, diags):
+                ok = False
+                continue
+            if not in_range(p, t[1], a.value.span, what, scope.registry, diags):
                 ok = False
                 continue
             got[a.name] = m.Value(expr=t[1])
@@ -228,6 +236,40 @@ def check_skill_args(sig: SkillSig, args: list[ast.Arg], scope: Scope, call_span
 
 # Skill parameters of these dimensions are magnitudes (speeds, durations, distances, tolerances).
 _MAGNITUDES = (units.LENGTH, units.TIME, units.SPEED, units.ACCEL, units.ANGULAR_SPEED, units.ANGULAR_ACCEL)
+
+
+def _sample_values(s: m.Sample, d: ast.Dist) -> list[tuple[m.Expr, Span]]:
+    """The constants a sample can reach at its extremes: uniform's bounds, choice's options."""
+    if s.dist in ("uniform", "choice"):
+        return list(zip(s.args, [a.span for a in d.args], strict=False))
+    return []
+
+
+def in_range(p: Param, e: m.Expr, span: Span, what: str, registry: Registry, diags: Diagnostics) -> bool:
+    """A constant argument inside the parameter's registry range (``Param.min`` / ``Param.max``), else E017."""
+    if p.min is None and p.max is None:
+        return True
+    v = fold(e)
+    if not isinstance(v, float) or isinstance(v, bool):
+        return True
+    dim = p.vtype.dim
+    for bound, bad, word in ((p.min, lambda b: v < b - 1e-12, "at least"), (p.max, lambda b: v > b + 1e-12,
+                                                                          "at most")):
+        if bound is None:
+            continue
+        b = fold(default_expr(replace(p, default=bound), registry))
+        if isinstance(b, float) and bad(b):
+            diags.error("E017", f"{what} is {units.format_quantity(v, dim)}, but it is {word} "
+                        f"{units.format_quantity(b, dim)}", span,
+                        f"`{p.name}` ranges {_range_text(p)} (docs/skills.md)")
+            return False
+    return True
+
+
+def _range_text(p: Param) -> str:
+    if p.min is not None and p.max is not None:
+        return f"from {p.min} to {p.max}"
+    return f"up to {p.max}" if p.max is not None else f"from {p.min}"
 
 
 def _non_negative(want: VType, e: m.Expr, span: Span, what: str, diags: Diagnostics) -> bool:
@@ -865,3 +907,123 @@ def _expectation(e: ast.ExpectNode, scope: Scope, registry: Registry, source: st
     return m.Expectation(kind=e.kind, condition=t[1], text=source_text(e.condition, source),  # type: ignore[arg-type]
                          time=time, iterations=e.iterations, comparison=e.comparison,  # type: ignore[arg-type]
                          probability=e.probability, seeds=e.seeds, line=e.span.line)
+
+
+# ---- whole-scene checks: robots named by tactics and expectations ----------------------------
+
+
+_TEAM_FUNCS = {"robot": False, "opponent": True}  # function -> names the other team (from our side)
+
+
+def _model_children(e: m.Expr) -> list[m.Expr]:
+    if isinstance(e, m.PointExpr):
+        return [e.x, e.y]
+    if isinstance(e, m.Call):
+        return list(e.args.values())
+    if isinstance(e, m.Unary):
+        return [e.operand]
+    if isinstance(e, m.Binary | m.Compare):
+        return [e.left, e.right]
+    if isinstance(e, m.Logic):
+        return list(e.operands)
+    return []
+
+
+def _named_robots(exprs: list[m.Expr], params: dict[str, float | bool | tuple[float, float]]
+                  ) -> list[tuple[bool, int]]:
+    """(other team?, shirt number) of every `robot(N)` / `opponent(N)` whose N is a constant (given the
+    parameters' values), iteratively."""
+    out, stack = [], list(exprs)
+    while stack:
+        e = stack.pop()
+        if isinstance(e, m.Call) and e.func in _TEAM_FUNCS and "id" in e.args:
+            v = fold(e.args["id"], params)
+            if isinstance(v, float) and not isinstance(v, bool) and v.is_integer():
+                out.append((_TEAM_FUNCS[e.func], int(v)))
+        stack.extend(_model_children(e))
+    return out
+
+
+def _tactic_exprs(t: m.Tactic) -> list[tuple[str, int, m.Expr]]:
+    """(state, line, expression) of every argument, condition and probability of a tactic."""
+    out: list[tuple[str, int, m.Expr]] = []
+    for st in t.states:
+        if st.call is not None:
+            for a in st.call.args.values():
+                if isinstance(a, m.Value):
+                    out.append((st.name, st.line, a.expr))
+                elif isinstance(a, m.Sample):
+                    out.extend((st.name, st.line, x) for x in a.args)
+        for c in st.clauses:
+            out.append((st.name, c.line, c.condition))
+            out.extend((st.name, c.line, b.probability) for b in c.branches)
+    return out
+
+
+def _bound(params: list[m.ParamSpec], args: dict[str, m.Expr],
+           outer: dict[str, float | bool | tuple[float, float]] | None = None
+           ) -> dict[str, float | bool | tuple[float, float]]:
+    vals: dict[str, float | bool | tuple[float, float]] = {}
+    for p in params:
+        e: m.Expr | None = args.get(p.name, p.default)
+        v = fold(e, outer) if e is not None else None
+        if v is not None:
+            vals[p.name] = v
+    return vals
+
+
+def check_scene_robots(scene: m.Scene, decl: ast.SceneDecl, tactics: dict[str, m.Tactic],
+                       plays: dict[str, m.Play], diags: Diagnostics) -> None:
+    """E051: a tactic run in the scene, or an expectation or goal of it, names a robot or opponent by shirt
+    number that the scene does not place (it would silently fall back at run time)."""
+    placed = {(p.opponent, p.id) for p in scene.robots}
+    word = {False: "robot", True: "opponent"}
+    runs: list[tuple[bool, str, dict[str, m.Expr], dict[str, float | bool | tuple[float, float]] | None, Span]] = []
+    spans = {(r.opponent, r.id): r.behaviour.span for r in decl.robots if isinstance(r.behaviour, ast.RunsNode)}
+    for p in scene.robots:
+        if isinstance(p.behaviour, m.Runs) and (p.opponent, p.id) in spans:
+            runs.append((p.opponent, p.behaviour.tactic, p.behaviour.args, None, spans[(p.opponent, p.id)]))
+    if scene.play is not None and decl.play is not None and scene.play.tactic in plays:
+        play = plays[scene.play.tactic]
+        play_values = _bound(play.params, scene.play.args)
+        runs.extend((False, r.tactic, r.args, play_values, decl.play.span) for r in play.roles)
+    reported: set[tuple[str, bool, int]] = set()
+    for side, name, args, outer, span in runs:
+        t = tactics.get(name)
+        if t is None:
+            continue
+        values = _bound(t.params, args, outer)
+        for state, line, e in _tactic_exprs(t):
+            for other, n in _named_robots([e], values):
+                team = side != other  # True: the opponents of the scene (from our side)
+                if (team, n) in placed or (name, team, n) in reported:
+                    continue
+                reported.add((name, team, n))
+                diags.error("E051", f"tactic `{name}` names {word[other]}({n}) (state `{state}`, {t.file}:{line}), "
+                            f"which scene `{scene.name}` does not place as {word[team]} {n}", span,
+                            f"place it with `{word[team]} {n} at (x, y)`, or give the tactic another robot")
+    conds: list[ast.Expr] = [e.condition for e in decl.expects] + ([decl.goal] if decl.goal is not None else [])
+    stack = list(conds)
+    while stack:
+        node = stack.pop()
+        if isinstance(node, ast.Call) and node.func in _TEAM_FUNCS and len(node.args) == 1 and \
+                isinstance(node.args[0].value, ast.Number) and float(node.args[0].value.value).is_integer():
+            team, n = _TEAM_FUNCS[node.func], int(node.args[0].value.value)
+            if (team, n) not in placed:
+                diags.error("E051", f"`{node.func}({n})`: scene `{scene.name}` does not place {word[team]} {n}",
+                            node.span, f"place it with `{word[team]} {n} at (x, y)`")
+        stack.extend(_ast_children(node))
+
+
+def _ast_children(e: ast.Expr) -> list[ast.Expr]:
+    if isinstance(e, ast.Logic):
+        return list(e.operands)
+    if isinstance(e, ast.Unary):
+        return [e.operand]
+    if isinstance(e, ast.Binary | ast.Compare):
+        return [e.left, e.right]
+    if isinstance(e, ast.Call):
+        return [a.value for a in e.args]
+    if isinstance(e, ast.PointLit):
+        return [e.x, e.y]
+    return []

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import model as m
-from .checks import check_play, check_scene, check_skill_defs, check_tactic, collect_names
+from .checks import check_play, check_scene, check_scene_robots, check_skill_defs, check_tactic, collect_names
 from .diagnostics import CompileError, Diagnostics
 from .exprs import Scope, check_expr, expect_type
 from .loader import Loaded, collect_files, load
@@ -43,6 +43,7 @@ def compile_loaded(loaded: Loaded, diags: Diagnostics, registry: Registry) -> m.
         s = check_scene(file, loaded.sources[file], sdecl, sym, registry, diags, loaded.root_of.get(file))
         if s is not None:
             scenes[name] = s
+            check_scene_robots(s, sdecl, tactics, plays, diags)
     return m.Library(tactics=tactics, plays=plays, scenes=scenes, files=list(loaded.modules))
 
 

@@ -282,6 +282,21 @@ scene s {
 """, "field.spec": """[ball]
 sliding_decel = fast
 """}),
+"E051": ("A tactic run in the scene, an expectation or the goal names a robot (`robot(N)`) or opponent "
+         "(`opponent(N)`) by a shirt number the scene does not place: at run time the name would stand for no "
+         "robot. Checked with the tactic's arguments as the scene (or play) gives them; an opponent's tactic sees "
+         "the teams swapped.",
+         {"example.tactic": """tactic passer() {
+  start get
+  state get = GetBall() { when has_ball -> give }
+  state give = Pass(receiver = robot(7)) { when done -> get }
+}
+
+scene s {
+  robot 0 at (1 m, 0 m) runs passer()
+  expect never has_ball(opponent(3))
+}
+"""}),
 "W100": "No sequence of clauses leads from the start state to this state: it is dead code.",
 "W101": ("A state that is not terminal and has no clause: once entered, the tactic stays in it forever. "
          "Add a clause, or make it a `success state`/`failure state`."),
@@ -291,6 +306,15 @@ sliding_decel = fast
 "W104": ("`done` holds when the state's skill reports its objective reached; some skills never do (`Block` "
          "keeps blocking), so `done` in their state never holds and the clause never fires. Use a condition "
          "on the world, or `after` a duration."),
+"W106": ("A tactic or play parameter with the name of a predicate (`has_ball`): inside the declaration the "
+         "name means the parameter, so a condition written with it no longer looks at the world. Usually a "
+         "mistake; rename the parameter. (Other world functions, such as `distance`, may be shadowed on purpose "
+         "and are not warned about.)",
+         {"example.tactic": """tactic t(has_ball: bool = false) {
+  start a
+  state a = GetBall() { when has_ball -> a }
+}
+"""}),
 "W105": ("A robot on the ball's default place: without `ball at` the ball starts at rest at (0 m, 0 m), the "
          "centre spot, and a robot placed there overlaps it (the same geometry as E044 for a placed ball). A "
          "warning, not an error, because a scene may mean the robot to start on the ball; write `ball at` to "

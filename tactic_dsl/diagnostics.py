@@ -44,12 +44,14 @@ CODES: dict[str, str] = {
     "E048": "a play without roles",
     "E049": "an expectation longer than the scene",
     "E050": "a spec file that cannot be used",
+    "E051": "a robot or opponent the scene does not place",
     "W100": "unreachable state",
     "W101": "state with no way out",
     "W102": "clause after an unconditional clause never fires",
     "W103": "terminal state has outgoing clauses",
     "W104": "`done` in the state of a skill that never finishes",
     "W105": "a robot on the ball's default place",
+    "W106": "a parameter hides a predicate",
 }
 
 

@@ -45,7 +45,7 @@ def _units_of(dim: units.Dim) -> str:
 
 
 def _param_rows(params: Iterable[Param]) -> list[str]:
-    rows = ["| parameter | type | default | sampled | description |", "| --- | --- | --- | --- | --- |"]
+    rows = ["| parameter | type | default | range | sampled | description |", "| --- | --- | --- | --- | --- | --- |"]
     for p in params:
         if p.default is not None:
             default = f"`{p.default}`"
@@ -54,7 +54,9 @@ def _param_rows(params: Iterable[Param]) -> list[str]:
         else:
             default = "**required**"
         sampled = "yes" if p.sampled else "no"
-        rows.append(f"| `{p.name}` | {p.type} | {default} | {sampled} | {_cell(p.doc)} |")
+        lo, hi = (f"`{p.min}`" if p.min else ""), (f"`{p.max}`" if p.max else "")
+        rng = f"{lo} to {hi}" if lo and hi else (f"at most {hi}" if hi else (f"at least {lo}" if lo else ""))
+        rows.append(f"| `{p.name}` | {p.type} | {default} | {rng} | {sampled} | {_cell(p.doc)} |")
     return rows
 
 

@@ -29,6 +29,8 @@ class Param:
     language (``"2 m/s"``, ``"opponent_goal"``), and a line of documentation.
 
     ``optional=True`` without a default means the argument may be left out (the implementation gets None).
+    ``min`` / ``max``: the range of a constant argument, written in the language like a default (``"6.5 m/s"``);
+    the checker refuses a constant outside it (E017) and docs/skills.md lists it.
     """
 
     name: str
@@ -38,6 +40,8 @@ class Param:
     optional: bool = False
     sampled: bool = True  # may be given as `name ~ distribution(...)`
     whole: bool = False  # a whole number (a shirt number): a constant with a fraction is an error
+    min: str | None = None
+    max: str | None = None
 
     def __post_init__(self) -> None:
         if self.type not in TYPE_NAMES:

@@ -176,9 +176,9 @@ scene nobody_to_follow {
 }
 """)
     res = scenes.runpytest("--scene-workers", "0")
-    assert res.ret == 1
+    assert res.ret == 2  # a check error of the file: a collection error, as for any other diagnostic
     out = res.stdout.str()
-    assert "ERROR: robot blue5 is not on the field" in out
+    assert "E051" in out and "does not place as robot 5" in out  # found when checked, before running (issue 12)
     assert "Traceback" not in out
 
 

@@ -30,6 +30,8 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--only", metavar="PARTS", help="comma list of robot,turn,ball,kick,dribbler (default: all)")
     p.add_argument("--plots", metavar="DIR", help="folder for the plots (default: FILE's name + '-plots')")
     p.add_argument("--no-plots", action="store_true", help="write no plots")
+    p.add_argument("--keep-others", action="store_true", help="leave the other robots where they are (default "
+                   "with grsim://: move them far outside the field, switched off)")
     p.add_argument("--format", choices=["text", "json"], default="text", help="report format on stdout")
     p.set_defaults(func=cmd_calibrate)
 
@@ -139,4 +141,6 @@ def _open_rig(args: argparse.Namespace, robot: Any, truth: Any) -> tuple[Any, li
         raise UsageError(f"cannot open: {e}") from None
     replacement = (u.host, u.port) if u.kind == "grsim" and u.host and u.port else None
     rig = UdpRig(transport, receiver, robot, replacement=replacement)
+    if not args.keep_others:
+        rig.park_others()
     return rig, [rig.close, receiver.close, transport.close]

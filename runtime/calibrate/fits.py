@@ -107,8 +107,8 @@ def fit_step(t: ArrayLike, s: ArrayLike, t_go: float, t_stop: float, v_cmd: floa
     assert best is not None
     p = best.x
     rms = float(np.sqrt(np.mean(best.fun**2)))
-    return StepFit(float(p[0]), float(p[1]), float(p[2]), float(p[3]), float(p[4]), rms, len(ta), ta, sa, t_go,
-                   t_stop)
+    return StepFit(float(p[0]), float(p[1]), float(p[2]), float(p[3]), float(p[4]), rms,
+                   len(ta), ta, sa, t_go, t_stop)
 
 
 # ------------------------------------------------------------------------------------------------------------

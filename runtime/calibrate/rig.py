@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import socket
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -94,13 +95,17 @@ class Rig(Protocol):
 
 @dataclass
 class _Clock:
-    offset: float | None = None  # smallest t_recv - t_capture seen
+    """Capture clock -> local clock: plus the smallest ``t_recv - t_capture`` of the last ``window`` detections
+    (a sliding minimum: a simulator running a little slower than real time, or stalling, must not pile up)."""
+
+    window: int = 120
+    recent: deque[float] = field(default_factory=deque)
 
     def map(self, t_capture: float, t_recv: float) -> float:
-        off = t_recv - t_capture
-        if self.offset is None or off < self.offset:
-            self.offset = off
-        return t_capture + self.offset
+        self.recent.append(t_recv - t_capture)
+        if len(self.recent) > self.window:
+            self.recent.popleft()
+        return t_capture + min(self.recent)
 
 
 class UdpRig:
@@ -163,6 +168,25 @@ class UdpRig:
         if ball is not None:
             b = pkt.replacement.ball
             b.x, b.y, b.vx, b.vy = ball
+        try:
+            self._sock.sendto(pkt.SerializeToString(), self._replacement)
+        except OSError as e:
+            raise RigFault(f"cannot send a grSim replacement packet to {self._replacement}: {e}") from None
+        return True
+
+    def park_others(self, count: int = 16) -> bool:
+        """Move every other robot (ids below ``count``, both teams) far outside the field and switch it off (a
+        switched-off grSim robot stays a body where it is: it must be out of the way, not just invisible)."""
+        if self._sock is None or self._replacement is None:
+            return False
+        pkt = grSim_Packet_pb2.grSim_Packet()
+        for k, team in enumerate(("blue", "yellow")):
+            for i in range(count):
+                if (team, i) == (self.robot.team, self.robot.id):
+                    continue
+                r = pkt.replacement.robots.add()
+                r.id, r.yellowteam, r.dir, r.turnon = i, team == "yellow", 0.0, False
+                r.x, r.y = 20.0 + i, 20.0 + 5.0 * k
         try:
             self._sock.sendto(pkt.SerializeToString(), self._replacement)
         except OSError as e:

@@ -12,9 +12,11 @@ inside it, and a robot seen outside it, a simulator error or vision silent for `
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -25,6 +27,10 @@ from .fits import BallFit, Fit, StepFit, ball_positions, fit_ball, fit_gain, fit
 from .rig import Detection, Rig, RigFault
 
 __all__ = ["SafeBox", "Calibration", "CalibrationResult", "Trace"]
+
+
+class _Stalled(Exception):
+    """A motion whose timing a stall spoiled (retried)."""
 
 
 @dataclass(frozen=True)
@@ -74,6 +80,15 @@ class Trace:
         a = np.array(rows, float).reshape(-1, 4)
         return a[:, 0], a[:, 1:]
 
+    def stalls(self, limit: float = 0.1) -> float:
+        """The longest gap between consecutive detections or between commands sent, s (a stall of the simulator
+        or of this process spoils a run's timing)."""
+        gaps = [0.0]
+        for seq in ([d.t_capture for d in self.seen], [d.t_recv for d in self.seen], [t for t, _ in self.sent]):
+            if len(seq) > 1:
+                gaps.append(float(np.max(np.diff(np.sort(np.array(seq))))))
+        return max(gaps)
+
     def ball(self) -> tuple[np.ndarray, np.ndarray]:
         rows = [(d.t, *d.ball) for d in self.seen if d.ball is not None]
         a = np.array(rows, float).reshape(-1, 3)
@@ -98,7 +113,7 @@ class Calibration:
                  v_top: float = 4.0, w_test: float = 8.0, w_top: float = 30.0,
                  shots: tuple[float, ...] = (2.0, 3.0, 4.0, 5.0, 6.0, 6.5), kicks: tuple[float, ...] = (3.0, 5.0, 6.5),
                  vision_timeout: float = 0.5, log: Callable[[str], None] = lambda s: None,
-                 only: set[str] | None = None) -> None:
+                 only: set[str] | None = None, max_gap: float = 0.1) -> None:
         self.rig, self.box = rig, box
         self.base = base or WorldSpec()
         self.v_brake, self.v_top, self.w_test, self.w_top = v_brake, v_top, w_test, w_top
@@ -106,29 +121,38 @@ class Calibration:
         self.vision_timeout = vision_timeout
         self.log = log
         self.only = only
+        self.max_gap = max_gap
         self.fits: list[Fit] = []
         self.skipped: list[str] = []
         self._pose: tuple[float, float, float] | None = None
-        self._last_seen = rig.now()
+        self._last_seen = self._last_frame = rig.now()
+        self._unseen = 0  # frames in a row without the robot
         self._ball_fit: BallFit | None = None
 
     # ---- frames with the watchdog --------------------------------------------------------------------------
     def _frame(self, cmd: RobotCommand, trace: Trace | None, check_box: bool = True) -> list[Detection]:
         rig = self.rig
         t = rig.now()
+        if t - self._last_frame > self.vision_timeout:
+            self._last_seen = t  # we were not listening (fitting between runs): silence counts from now
         dets = rig.frame(cmd)
+        self._last_frame = rig.now()
         if trace is not None:
             trace.sent.append((t, cmd))
             trace.seen.extend(dets)
+        self._unseen += 1
         for d in dets:
             if d.robot is not None:
                 self._pose = d.robot
                 self._last_seen = rig.now()
+                self._unseen = 0
         faults = rig.faults()
         if faults:
             self._abort(f"the simulator reported: {'; '.join(faults)}")
-        if rig.now() - self._last_seen > self.vision_timeout:
-            self._abort(f"vision has not seen robot {rig.robot} for {rig.now() - self._last_seen:.2f} s")
+        # silent: no robot in the frames of the last vision_timeout (a stall of this process alone is not silence)
+        if rig.now() - self._last_seen > self.vision_timeout and self._unseen * rig.period > self.vision_timeout:
+            self._abort(f"vision has not seen robot {rig.robot} for {rig.now() - self._last_seen:.2f} s "
+                        f"({self._unseen} frames, {len(dets)} detections in the last)")
         if check_box and self._pose is not None and not self.box.contains(self._pose[0], self._pose[1], 0.05):
             self._abort(f"robot {rig.robot} left the safe box at ({self._pose[0]:.2f}, {self._pose[1]:.2f}) m")
         return dets
@@ -162,7 +186,7 @@ class Calibration:
                 continue
             self.log(f"-- {name}")
             try:
-                fn()
+                self._retry(name, fn)
             except ValueError as e:  # a fit without enough data: report it, go on
                 self.skipped.append(f"{name}: {e}")
                 self.log(f"   skipped: {e}")
@@ -193,7 +217,25 @@ class Calibration:
         return WorldSpec(robot=robot, ball=ball, loop=LoopSpec(**self.base.loop.model_dump()))
 
     # ---- robot steps ------------------------------------------------------------------------------------
+    def _retry(self, what: str, fn: Callable[[], Any], tries: int = 6) -> Any:
+        """Run a motion again when its timing was spoiled by a stall (simulator or this process)."""
+        for k in range(tries):
+            try:
+                return fn()
+            except _Stalled as e:
+                self.log(f"   {what}: {e}; again ({k + 1}/{tries})")
+        raise ValueError(f"{what}: every try stalled (the machine is too loaded for real-time calibration)")
+
+    def _check(self, tr: Trace) -> None:
+        gap = tr.stalls()
+        if gap > self.max_gap:
+            raise _Stalled(f"a {gap * 1000:.0f} ms gap in the frames")
+
     def _step_run(self, sideways: bool, v_cmd: float) -> StepFit:
+        return self._retry(f"{'sideways' if sideways else 'forward'} {v_cmd:g} m/s",  # type: ignore[no-any-return]
+                           lambda: self._step_run1(sideways, v_cmd))
+
+    def _step_run1(self, sideways: bool, v_cmd: float) -> StepFit:
         """Start at the box's low-x end, move toward +x (forward: facing +x; sideways: facing -y, moving left),
         brake so as to stop inside the box; fit positions along x."""
         box, rid = self.box, self.rig.robot.id
@@ -217,6 +259,7 @@ class Calibration:
                     break
         t_stop = self.rig.now()
         self._stop(1.2, tr)
+        self._check(tr)
         t, pose = tr.robot()
         fit = fit_step(t, pose[:, 0], t_go, t_stop, v_cmd)
         fit.t_go, fit.t_stop = t_go, t_stop
@@ -262,6 +305,7 @@ class Calibration:
                 self._frame(RobotCommand(rid, angular=w), tr)
             t_stop = self.rig.now()
             self._stop(1.0, tr)
+            self._check(tr)
             t, pose = tr.robot()
             fits.append(fit_step(t, np.unwrap(pose[:, 2]), t_go, t_stop, w, guess=(0.05, 40.0, 40.0)))
         slow, fast = fits
@@ -293,6 +337,7 @@ class Calibration:
                 prev = xs[-1]
                 if still > round(0.3 / self.rig.period) and xs[-1] - start[0] > 0.2:
                     break
+        self._check(tr)
         t, b = tr.ball()
         keep = np.ones(len(t), bool)
         # detections from before the placement took effect show the ball elsewhere: from the first one near
@@ -301,7 +346,7 @@ class Calibration:
         if len(near) == 0:
             raise ValueError(f"the ball placed at {start} moving at {v0} m/s was not seen")
         keep[: near[0]] = False
-        keep &= b[:, 0] < box.x1 - 0.15
+        keep &= np.cumsum(b[:, 0] >= box.x1 - 0.15) == 0
         return t[keep], b[keep, 0]
 
     def _ball(self) -> None:
@@ -310,7 +355,7 @@ class Calibration:
         shots = []
         for v0 in self.shots:
             start = (box.x0 + 0.2, box.cy - 0.3)
-            t, s = self._ball_run(v0, start)
+            t, s = self._retry(f"shot at {v0:g} m/s", functools.partial(self._ball_run, v0, start))
             shots.append((v0, start[0], t, s))
         bf = self._ball_fit = fit_ball(shots)
         plot = {"kind": "ball", "shots": [(v0, t, s, ball_positions(t, v0, t0, s0, bf.sliding_decel,
@@ -341,7 +386,7 @@ class Calibration:
         measured, commanded, rows = [], [], []
         for v in self.kicks:
             x0, y0 = box.x0 + 0.3, box.cy
-            self._place((x0, y0, 0.0), (x0 + self._touch() + 0.002, y0, 0.0, 0.0))
+            self._place((x0, y0, 0.0), (x0 + self._touch() + 0.011, y0, 0.0, 0.0))
             tr = Trace()
             self._stop(0.1, tr)
             fired = False
@@ -357,8 +402,9 @@ class Calibration:
                 dets = self._frame(RobotCommand(rid), tr)
                 if any(d.ball is not None and d.ball[0] > box.x1 - 0.15 for d in dets):
                     break
+            self._check(tr)
             t, b = tr.ball()
-            keep = b[:, 0] < box.x1 - 0.15
+            keep = np.cumsum(b[:, 0] >= box.x1 - 0.15) == 0
             t, s = t[keep], b[keep, 0]
             v0, t0, s0, rms = fit_kick_speed(t, s, bf)
             measured.append(v0)

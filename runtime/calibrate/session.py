@@ -344,7 +344,7 @@ class Calibration:
         # the start on
         near = np.nonzero(np.hypot(b[:, 0] - start[0], b[:, 1] - start[1]) < 0.1 + 0.05 * v0)[0]
         if len(near) == 0:
-            raise ValueError(f"the ball placed at {start} moving at {v0} m/s was not seen")
+            raise _Stalled(f"the ball placed at {start} moving at {v0} m/s was not seen near its start")
         keep[: near[0]] = False
         keep &= np.cumsum(b[:, 0] >= box.x1 - 0.15) == 0
         return t[keep], b[keep, 0]

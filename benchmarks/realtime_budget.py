@@ -42,7 +42,7 @@ if str(ROOT) not in sys.path:
 import numpy as np  # noqa: E402
 import pymunk  # noqa: E402
 
-from runtime.planner import BGTPlanner, Budget, Problem  # noqa: E402
+from runtime.planner import BGTPlanner, Budget, Problem, RRTPlanner  # noqa: E402
 from runtime.scene import build_scene  # noqa: E402
 from tactic_dsl import compile_condition, compile_paths  # noqa: E402
 
@@ -125,7 +125,8 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
 
 
 def one_frame(lib: Any, seeds: int, **solve_options: Any) -> tuple[int, int, float]:
-    """(solved, seeds, median expansions) for BK-BGT on score_vs_keeper with one frame of CPU each."""
+    """(solved, seeds, median expansions) for BK-BGT (``solve_options``: its options, or ``rrt=True`` for
+    BK-RRT) on score_vs_keeper with one frame of CPU each."""
     warm = problem(lib, "score_vs_keeper", grow=False)
     BGTPlanner().solve(warm, Budget(iterations=200), seed=10_000, clock=CPU)  # warm caches
     solved = 0
@@ -133,7 +134,9 @@ def one_frame(lib: Any, seeds: int, **solve_options: Any) -> tuple[int, int, flo
     for seed in range(seeds):
         p = problem(lib, "score_vs_keeper", grow=False)
         gc.collect()
-        res = BGTPlanner(**solve_options).solve(p, Budget(iterations=10**9, seconds=FRAME), seed=seed, clock=CPU)
+        opts = dict(solve_options)
+        planner = RRTPlanner() if opts.pop("rrt", False) else BGTPlanner(**opts)
+        res = planner.solve(p, Budget(iterations=10**9, seconds=FRAME), seed=seed, clock=CPU)
         solved += res.solved
         its.append(res.stats.iterations)
     return solved, seeds, statistics.median(its)
@@ -241,6 +244,12 @@ def main() -> None:
     slope = sum((x - mx) * (y - my) for x, y in zip(xs, ys, strict=True)) / sum((x - mx) ** 2 for x in xs)
     solved, n, med_its = one_frame(lib, seeds)
     lo, hi = wilson(solved, n)
+    modes = {}  # the other modes, for comparison (docs/planner.md)
+    for label, opts in (("BK-BGT mu=0.2, continuation=decision", {"mu": 0.2, "continuation": "decision"}),
+                        ("BK-RRT", {"rrt": True})):
+        k, m_, med = one_frame(lib, seeds, **opts)
+        modes[label] = {"solved": k, "seeds": m_, "rate": k / m_, "wilson95": list(wilson(k, m_)),
+                        "median_expansions": med}
     nodes = 10_000 if quick else 50_000
     used, got, parts = memory(lib, nodes)
     check = child_cpu(["check", "tactics", "examples"], 3)
@@ -253,6 +262,7 @@ def main() -> None:
         "us_per_extra_robot": slope,
         "one_frame": {"solved": solved, "seeds": n, "rate": solved / n, "wilson95": [lo, hi],
                       "median_expansions": med_its},
+        "one_frame_other_modes": modes,
         "tree": {"nodes": got, "resident_bytes": used, "bytes_per_node": used / max(got, 1),
                  "bytes_per_node_by_part": parts},
         "check_cpu_s": check, "help_cpu_s": helps,
@@ -280,7 +290,11 @@ def main() -> None:
           + ", ".join(f"{bare / u:.3f}" for _, u in cost.values()) + ")")
     row("BK-BGT success within one frame, score_vs_keeper", ">= 50 %",
         f"{100 * solved / n:.0f} % [{100 * lo:.0f}, {100 * hi:.0f}] of {n}", solved / n >= 0.5)
-    print(f"  median {med_its:.0f} expansions fit in 1/60 s of CPU")
+    print(f"  median {med_its:.0f} expansions fit in 1/60 s of CPU (Zickler's mu = 100, continuation while busy)")
+    for label, r in modes.items():
+        lo_, hi_ = r["wilson95"]
+        print(f"  {label}: {100 * r['rate']:.0f} % [{100 * lo_:.0f}, {100 * hi_:.0f}] of {r['seeds']}, "
+              f"median {r['median_expansions']:.0f} expansions")
     row(f"resident memory of a {got:,}-node tree, 6v6", "<= 150 MB" if got >= 50_000 else "-",
         f"{used / 2**20:.0f} MiB ({used / max(got, 1):,.0f} B/node)", used * 50_000 / max(got, 1) <= 150e6)
     print("  bytes per node by part: " + ", ".join(f"{k} {v:,.0f}" for k, v in parts.items() if v >= 1))

@@ -67,6 +67,7 @@ class PlannerBase(abc.ABC):
     """The search loop shared by the planners: a subclass chooses the node to extend (``select``)."""
 
     name = "base"
+    continuation = "busy"  # forced continuation: "busy" (Zickler: while b_AND) or "decision" (see BGTPlanner)
 
     @abc.abstractmethod
     def select(self, tree: Tree) -> int:
@@ -90,6 +91,7 @@ class PlannerBase(abc.ABC):
             tree = Tree(problem, rng)
         else:
             tree.rng = rng
+        tree.through = self.continuation == "decision"
         self.setup(tree)
         stats = Stats()
         root_goal = tree.root_goal if root == 0 else problem.reached(tree.ws[root])
@@ -171,14 +173,23 @@ def stop_reason(tree: Tree, goal_node: int | None, stuck: bool, term: Terminatio
 class BGTPlanner(PlannerBase):
     """Behavioral Kinodynamic Balanced Growth Trees (Zickler 2010): compare the average leaf depth with
     the average branching factor over internal nodes; above ``mu`` widen from a random non-busy internal
-    node, else deepen from a random non-busy leaf."""
+    node, else deepen from a random non-busy leaf.
+
+    ``continuation="busy"`` (default, Zickler's): a chain of forced expansions runs while the tactics are
+    busy. ``"decision"``: it runs on through the frames where they are not busy (those are deterministic:
+    a node whose expansion draws nothing has one child whenever it is expanded) up to ``max_continuation``
+    frames, so that a sampled decision is followed to its outcome before the planner chooses again; with a
+    small ``mu`` (e.g. 0.2) that re-samples decisions early (docs/planner.md, measured effect)."""
 
     name = "bgt"
 
-    def __init__(self, mu: float = 100.0):
+    def __init__(self, mu: float = 100.0, continuation: str = "busy"):
         if not mu > 0:
             raise ValueError("mu must be positive")
+        if continuation not in ("busy", "decision"):
+            raise ValueError(f"continuation must be 'busy' or 'decision', got {continuation!r}")
         self.mu = mu
+        self.continuation = continuation
         self.widen = 0
         self.deepen = 0
 

@@ -146,6 +146,7 @@ class Tree:
         self.exhausted = bytearray(1)
         self.score = array("d", [problem.score(ws)])  # the goal's robustness margin (heuristic.py)
         self.keep_all = keep_all
+        self.through = False  # continuation mode "decision": chains run on whether or not the tactics are busy
         self._ctrl: dict[int, tuple[Any, ...]] = {0: ctrl}  # kept tactic states
         self._act: dict[int, dict[RobotId, RobotAction]] = {}  # kept actions (edges that drew)
         self._switch: dict[int, tuple[Any, ...]] = {}  # state switches on the edge, where there were any
@@ -266,7 +267,8 @@ class Tree:
 
     def continues(self, j: int) -> bool:
         """Forced continuation: keep extending node j (its tactics are busy, its chain not at its cap)."""
-        return bool(self._busy[j]) and self.chain[j] < self.problem.max_continuation and not self.exhausted[j]
+        return ((self.through or bool(self._busy[j])) and self.chain[j] < self.problem.max_continuation
+                and not self.exhausted[j])
 
     def _first_expansion(self, i: int, drew: bool) -> None:
         """What expanding node i for the first time says about it: stochastic (may branch) or exhausted."""
@@ -347,7 +349,8 @@ class Tree:
         self.children[i] += 1
         p = self.problem
         cap = p.max_continuation
-        chain = self.chain[i] % cap + 1 if busy else 0
+        through = self.through
+        chain = self.chain[i] % cap + 1 if busy or through else 0
         dd = self.decisions[i] + (1 if stoch else 0)
         self.parent.append(i)
         self.depth.append(self.depth[i] + 1)
@@ -360,7 +363,7 @@ class Tree:
         past_horizon = ws.t >= self._t_end
         self.exhausted.append(1 if past_horizon else 0)  # past the horizon: a leaf for good
         self.score.append(p.score(ws))
-        free = not past_horizon and (not busy or chain >= cap)
+        free = not past_horizon and (chain >= cap or not (busy or through))
         if drew or free or self.keep_all or not self.depth[j] % CHECKPOINT:  # may be expanded again, cannot
             # be replayed, or a checkpoint that bounds replays: keep
             self._ctrl[j] = ctrl

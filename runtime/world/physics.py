@@ -49,6 +49,7 @@ from __future__ import annotations
 import math
 import struct
 from collections.abc import Iterable, Mapping, Sequence
+from types import MappingProxyType
 from typing import Any
 
 import pymunk
@@ -105,22 +106,7 @@ def _slots_maker(cls: Any, names: tuple[str, ...], probe: tuple[Any, ...]) -> An
         return cls
     setters = [d.__set__ for d in descs]  # type: ignore[union-attr]
     new = object.__new__
-    if len(names) == 7:
-        s0, s1, s2, s3, s4, s5, s6 = setters
-
-        def make7(a: Any, b: Any, c: Any, d: Any, e: Any, f: Any, g: Any) -> Any:
-            o = new(cls)
-            s0(o, a)
-            s1(o, b)
-            s2(o, c)
-            s3(o, d)
-            s4(o, e)
-            s5(o, f)
-            s6(o, g)
-            return o
-
-        make: Any = make7
-    elif len(names) == 4:
+    if len(names) == 4:
         s0, s1, s2, s3 = setters
 
         def make4(a: Any, b: Any, c: Any, d: Any) -> Any:
@@ -139,8 +125,6 @@ def _slots_maker(cls: Any, names: tuple[str, ...], probe: tuple[Any, ...]) -> An
     return make
 
 
-_make_robot_state = _slots_maker(RobotState, ("x", "y", "theta", "vx", "vy", "w", "has_ball"),
-                                 (1.0, 2.0, 0.5, 0.1, 0.2, 0.3, True))
 _make_contact = _slots_maker(Contact, ("a", "b", "impulse", "relative_speed"), ("ball", "wall", 0.5, 1.0))
 
 
@@ -460,11 +444,17 @@ class SimWorld:
         forces = self._forces
         active = []
         sqrt = math.sqrt
+        # one pass per robot: parse and clamp the command, and (servo once per step) the firmware servo's
+        # force and torque over the whole step - the same arithmetic as ``_servo``
+        servo = not per_sub
+        isfinite, cos, sin = math.isfinite, math.cos, math.sin
+        j = 6
+        i3 = 3
         for k in range(n):
             a = acts[k] or STOP_ACTION
             c = consts[k]
-            tx, ty, cw = a.vx, a.vy, a.w
-            if not math.isfinite(tx + ty + cw + a.kick_speed):
+            tx, ty, cw, frame, ks, chip, drib = a
+            if not isfinite(tx + ty + cw + ks):
                 raise ValueError(f"non-finite action for {self._ids[k]}: {a!r}")
             sp2 = tx * tx + ty * ty
             if sp2 > c.vmax2:
@@ -476,22 +466,59 @@ class SimWorld:
             elif cw < -c.wmax:
                 cw = -c.wmax
             kick = 0.0
-            if a.kick_speed > 0.0 and cooldown[k] <= 0.0:
-                kick = c.max_chip if a.chip else c.max_kick
-                if a.kick_speed < kick:
-                    kick = a.kick_speed
+            if ks > 0.0 and cooldown[k] <= 0.0:
+                kick = c.max_chip if chip else c.max_kick
+                if ks < kick:
+                    kick = ks
                 kick *= c.kick_gain  # calibrated: the ball speed the kicker really gives
                 if kick > max_kick:
                     max_kick = kick
-            rf = a.frame == "robot"
-            if not rf and a.frame != "field":
-                raise ValueError(f"action frame must be 'robot' or 'field', got {a.frame!r} for {self._ids[k]}")
-            drib = a.dribbler
-            cmds[k] = (rf, tx, ty, cw, kick, a.chip, drib)
+            rf = frame == "robot"
+            if not rf and frame != "field":
+                raise ValueError(f"action frame must be 'robot' or 'field', got {frame!r} for {self._ids[k]}")
+            cmds[k] = (rf, tx, ty, cw, kick, chip, drib)
             if drib or kick or held[k]:
                 active.append(k)
-        if not per_sub:
-            self._servo(vals, dt)  # firmware velocity servo, over the whole step
+            if servo:
+                vx, vy, w = vals[j + 3], vals[j + 4], vals[j + 5]
+                if rf and (tx or ty):
+                    ang = vals[j]
+                    ca = cos(ang)
+                    sa = sin(ang)
+                    tx, ty = ca * tx - sa * ty, sa * tx + ca * ty
+                dvx = tx - vx
+                dvy = ty - vy
+                if dvx or dvy:
+                    lim = (c.dmax if dvx * vx + dvy * vy < 0.0 else c.amax) * dt
+                    dv2 = dvx * dvx + dvy * dvy
+                    if dv2 > lim * lim:
+                        s = lim / sqrt(dv2)
+                        dvx *= s
+                        dvy *= s
+                    q = c.mass / dt
+                    fx = q * dvx
+                    fy = q * dvy
+                else:
+                    fx = fy = 0.0
+                dw = cw - w
+                if dw:
+                    alim = c.alpha * dt
+                    if dw > alim:
+                        dw = alim
+                    elif dw < -alim:
+                        dw = -alim
+                    tq = c.inertia * dw / dt
+                else:
+                    tq = 0.0
+                if c.damped:
+                    fx -= c.mass * c.ldamp * vx
+                    fy -= c.mass * c.ldamp * vy
+                    tq -= c.inertia * c.adamp * w
+                forces[i3] = fx
+                forces[i3 + 1] = fy
+                forces[i3 + 2] = tq
+            j += 6
+            i3 += 3
 
         bx, by, bvx, bvy = vals[1], vals[2], vals[3], vals[4]
         fast = max(sqrt(bvx * bvx + bvy * bvy), max_kick)
@@ -879,10 +906,10 @@ class SimWorld:
 
     def _make_state(self, vals: Sequence[float], t: float, z: float, airborne: bool) -> WorldState:
         bx, by = vals[1], vals[2]
-        ball = BallState(bx, by, vals[3], vals[4], z)
+        new = tuple.__new__
+        ball = new(BallState, (bx, by, vals[3], vals[4], z))
         grounded = not (airborne and z > self.ball_spec.radius)
         robots = {}
-        make = _make_robot_state
         cos, sin, pi = math.cos, math.sin, math.pi
         consts = self._consts
         j = 6
@@ -900,9 +927,9 @@ class SimWorld:
                     has = c.box_x0 <= lx <= c.box_x1 and -c.box_y <= ly <= c.box_y
             if not -pi <= a <= pi:
                 a = _wrap_angle(a)
-            robots[rid] = make(x, y, a, vals[j + 3], vals[j + 4], vals[j + 5], has)
+            robots[rid] = new(RobotState, (x, y, a, vals[j + 3], vals[j + 4], vals[j + 5], has))
             j += 6
-        return WorldState(t, ball, robots)
+        return WorldState(t, ball, MappingProxyType(robots))
 
     def robot_state(self, rid: RobotId) -> RobotState:
         k = self._index[rid]

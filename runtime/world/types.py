@@ -6,7 +6,10 @@ opponent goal of the team being planned ("our" team), angles counter-clockwise f
 
 from __future__ import annotations
 
+import copyreg
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Literal, NamedTuple
 
 Team = Literal["blue", "yellow"]
@@ -46,9 +49,9 @@ class RobotAction(NamedTuple):
 STOP_ACTION = RobotAction()
 
 
-@dataclass(frozen=True, slots=True)
-class RobotState:
-    """Observed state of one robot (field frame)."""
+class RobotState(NamedTuple):
+    """Observed state of one robot (field frame). An immutable value (a named tuple: built and read on every
+    frame of the hot path)."""
 
     x: float
     y: float
@@ -59,9 +62,8 @@ class RobotState:
     has_ball: bool = False
 
 
-@dataclass(frozen=True, slots=True)
-class BallState:
-    """Observed state of the ball; ``z`` > 0 while a chip is in the air."""
+class BallState(NamedTuple):
+    """Observed state of the ball; ``z`` > 0 while a chip is in the air. An immutable value (a named tuple)."""
 
     x: float
     y: float
@@ -72,11 +74,21 @@ class BallState:
 
 @dataclass(frozen=True, slots=True)
 class WorldState:
-    """A read-only picture of the world at time ``t``: what skills and predicates look at."""
+    """A read-only picture of the world at time ``t``: what skills and predicates look at.
+
+    ``robots`` is read-only where the world makes the state (``SimWorld.state``: a ``MappingProxyType``, as
+    the world's cache and the planner's nodes share it); built by hand it may be any mapping.
+    """
 
     t: float
     ball: BallState
-    robots: dict[RobotId, RobotState] = field(default_factory=dict)
+    robots: Mapping[RobotId, RobotState] = field(default_factory=dict)
+
+    def __repr__(self) -> str:  # the same text whatever mapping holds the robots
+        return f"WorldState(t={self.t!r}, ball={self.ball!r}, robots={dict(self.robots)!r})"
+
+
+copyreg.pickle(MappingProxyType, lambda mp: (MappingProxyType, (dict(mp),)))  # states pickle (worker processes)
 
 
 @dataclass(frozen=True, slots=True)

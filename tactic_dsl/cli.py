@@ -6,9 +6,9 @@ import argparse
 import json
 import os
 import sys
-import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from .diagnostics import Diagnostics, render_all
 from .registry import load_plugin
@@ -61,31 +61,35 @@ def write_atomic(path: Path, data: bytes | str) -> None:
 
 
 class ProgressBar:
-    """A one-line progress bar on stderr: only on a terminal, only for work longer than half a second."""
+    """A progress bar on stderr (tqdm: rate and time left): only on a terminal, only for work longer than half
+    a second; ``bar(done, total, extra)`` as the work goes, ``close()`` at the end (the line is cleared)."""
 
     def __init__(self, label: str, enabled: bool = True, unit: str = "") -> None:
-        self.label, self.unit = label, unit
+        self.label, self.unit = label, unit.strip() or "it"
         self.enabled = enabled and bool(getattr(sys.stderr, "isatty", lambda: False)())
-        self.start = time.monotonic()
-        self.last = 0.0
-        self.shown = False
+        self._bar: Any = None
 
     def __call__(self, done: float, total: float, extra: str = "") -> None:
         if not self.enabled:
             return
-        now = time.monotonic()
-        if now - self.last < 0.1 or now - self.start < 0.5:
-            return
-        self.last = now
-        frac = 0.0 if total <= 0 else min(1.0, done / total)
-        bar = "#" * int(frac * 30)
-        print(f"\r  {self.label} [{bar:<30}] {done:g} / {total:g}{self.unit}{extra}", end="", file=sys.stderr,
-              flush=True)
-        self.shown = True
+        if self._bar is None:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=total, desc=f"  {self.label}", unit=self.unit, file=sys.stderr, delay=0.5,
+                             leave=False, dynamic_ncols=True, bar_format="{desc} {bar} {n:.4g}/{total:.4g} "
+                             "{unit} [{elapsed}<{remaining}, {rate_fmt}{postfix}]")
+        bar = self._bar
+        if total != bar.total:
+            bar.total = total
+        bar.n = min(done, total) if total > 0 else done
+        if extra:
+            bar.set_postfix_str(extra.strip(" ,;"), refresh=False)
+        bar.update(0)  # redraws when tqdm's minimum interval has passed
 
     def close(self) -> None:
-        if self.shown:
-            print("\r" + " " * 79 + "\r", end="", file=sys.stderr, flush=True)
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
 
 
 def _compile(paths: list[str]) -> tuple[object, Diagnostics, dict[str, str]]:
@@ -169,7 +173,7 @@ def _register_extras() -> None:
     import importlib
 
     for mod in ("tactic_dsl.render", "tactic_dsl.docs", "runtime.cli", "runtime.planner.cli", "runtime.radio.cli",
-                "runtime.calibrate.cli"):
+                "runtime.calibrate.cli", "runtime.scenetest.evaluation"):
         try:
             m = importlib.import_module(mod)
         except ModuleNotFoundError as e:

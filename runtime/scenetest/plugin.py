@@ -8,8 +8,10 @@ collection error showing the compiler's diagnostics (file:line:col, caret, help)
 The first scene test to run hands the seeds of every selected scene test to the executor (a process
 pool on the local cores by default), so the pool works ahead while results are read in order.
 
-Options: ``--scene-workers N`` (0: run seeds in the pytest process), ``--scene-report-dir DIR`` (where
-pictures of failing rollouts go; default ``.tactic-test-reports`` under the rootdir).
+Options: ``--scene-workers N`` (0: run seeds in the pytest process), ``--scene-executor local|ray|ray://HOST:PORT``
+(where seeds run: the local process pool, a local Ray instance or a Ray cluster), ``--scene-report-dir DIR``
+(where pictures of failing rollouts go; default ``.tactic-test-reports`` under the rootdir). Ctrl-C stops
+the workers at once and pytest exits with code 2 (interrupted).
 
 For tests written in Python, the ``scene_runner`` fixture gives the session's ``SceneRunner``::
 
@@ -19,6 +21,7 @@ For tests written in Python, the ``scene_runner`` fixture gives the session's ``
 
 from __future__ import annotations
 
+import importlib.util
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -29,6 +32,7 @@ from tactic_dsl import compile_paths
 from tactic_dsl import model as m
 from tactic_dsl.diagnostics import render_all
 
+from .executor import SCALE_HINT, ExecutorUnavailable, check_executor_name
 from .judge import describe
 from .runner import DEFAULT_REPORT_DIR, ExpectationResult, Progress, SceneRunner
 
@@ -41,6 +45,9 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     group = parser.getgroup("tactic-scenes", "scene tests of tactics (test_*.scene)")
     group.addoption("--scene-workers", type=int, default=None, metavar="N",
                     help="processes running scene seeds (default: one per local core; 0: in the pytest process)")
+    group.addoption("--scene-executor", default="local", metavar="local|ray|ray://HOST:PORT",
+                    help="where scene seeds run: local processes (default), a local Ray instance (`ray`, needs the "
+                         "`scale` extra) or a running Ray cluster (`ray://HOST:PORT`)")
     group.addoption("--scene-report-dir", default=None, metavar="DIR",
                     help=f"where pictures of failing rollouts are written (default: {DEFAULT_REPORT_DIR} under the "
                          "rootdir)")
@@ -49,6 +56,25 @@ def pytest_addoption(parser: pytest.Parser) -> None:
 def pytest_configure(config: pytest.Config) -> None:
     config.stash[_RESULTS] = []
     config.stash[_PREFETCHED] = False
+    kind = config.getoption("scene_executor", "local")
+    try:
+        check_executor_name(kind)
+    except ValueError as e:
+        raise pytest.UsageError(f"--scene-executor: {e}") from None
+    if kind != "local" and importlib.util.find_spec("ray") is None:
+        raise pytest.UsageError(f"--scene-executor {kind}: Ray is not installed; {SCALE_HINT}")
+    _CONFIGS.append(config)
+
+
+_CONFIGS: list[pytest.Config] = []  # the configured sessions (one, except under pytester in-process runs)
+
+
+def pytest_keyboard_interrupt(excinfo: pytest.ExceptionInfo[BaseException]) -> None:
+    """Ctrl-C: stop the scene workers now (pytest then reports the interruption and exits with code 2)."""
+    for config in _CONFIGS:
+        runner = config.stash.get(_RUNNER, None)
+        if runner is not None:
+            runner.abort()
 
 
 def _runner(config: pytest.Config) -> SceneRunner:
@@ -61,11 +87,14 @@ def _runner(config: pytest.Config) -> SceneRunner:
         guard = capman.global_and_fixture_disabled if capman is not None else None
         config.stash[_RUNNER] = SceneRunner(workers=workers, report_dir=report_dir,
                                             progress=Progress(verbose=verbose, guard=guard),
-                                            base_dir=config.invocation_params.dir)
+                                            base_dir=config.invocation_params.dir,
+                                            executor_kind=config.getoption("scene_executor", "local"))
     return config.stash[_RUNNER]
 
 
 def pytest_unconfigure(config: pytest.Config) -> None:
+    if config in _CONFIGS:
+        _CONFIGS.remove(config)
     runner = config.stash.get(_RUNNER, None)
     if runner is not None:
         runner.close()
@@ -144,13 +173,27 @@ class SceneItem(pytest.Item):
         for item in self.session.items:
             if isinstance(item, SceneItem):
                 jobs.extend(runner.jobs_needed(item.path, item.scene, item.expectation))
-        runner.prefetch(jobs)
+        try:
+            runner.prefetch(jobs)
+        except ExecutorUnavailable as e:
+            pytest.exit(f"--scene-executor: {e}", returncode=2)
 
     def runtest(self) -> None:
         self._prefetch_session()
         runner = _runner(self.config)
         shown = self.nodeid.split("::", 1)[0]
-        result = runner.result(self.path, self.scene, self.expectation, shown=shown)
+        try:
+            result = runner.result(self.path, self.scene, self.expectation, shown=shown)
+        except ExecutorUnavailable as e:
+            pytest.exit(f"--scene-executor: {e}", returncode=2)
+        except KeyboardInterrupt:
+            # a fresh exception without the runner's frames: pytest renders the traceback of an interrupt
+            # with every frame's arguments, and the runner's hold the whole suite's seed jobs (seconds)
+            interrupted = True
+        else:
+            interrupted = False
+        if interrupted:
+            raise KeyboardInterrupt
         self.result = result
         self.config.stash[_RESULTS].append((self.nodeid, result))
         self.user_properties.append(("scene_reading", result.summary()))

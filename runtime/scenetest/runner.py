@@ -27,7 +27,7 @@ from tactic_dsl import compile_condition
 from tactic_dsl import model as m
 
 from . import stats
-from .executor import Executor, SerialExecutor, local_cores, make_executor
+from .executor import Executor, SerialExecutor, local_cores, make_executor, terminate
 from .judge import ROLLOUT_KINDS, SeedOutcome, TimelineEntry, describe
 from .picture import write_rollout_svg
 from .worker import JobResult, SeedJob, load_scene, plan_run, run_job, simulate
@@ -47,9 +47,10 @@ def jobs_for(path: str, scene: m.Scene, expectations: Sequence[m.Expectation]) -
     path = str(Path(path).resolve())
     rolls = [e for e in expectations if e.kind in ROLLOUT_KINDS]
     out: list[SeedJob] = []
-    seeds = sorted({s for e in rolls for s in seeds_of(scene, e)})
+    ranges = [range(scene.seed, scene.seed + (e.seeds or 1)) for e in rolls]  # O(1) membership
+    seeds = sorted({s for r in ranges for s in r})
     for s in seeds:
-        out.append(SeedJob(path, scene.name, s, tuple(e for e in rolls if s in seeds_of(scene, e))))
+        out.append(SeedJob(path, scene.name, s, tuple(e for e, r in zip(rolls, ranges, strict=True) if s in r)))
     for e in expectations:
         if e.kind == "plan":
             out.extend(SeedJob(path, scene.name, s, (e,)) for s in seeds_of(scene, e))
@@ -244,12 +245,15 @@ class Progress:
 
 
 class SceneRunner:
-    """Runs seed jobs through an executor (``workers``: None = local cores, 0/1 = serial) and reads results."""
+    """Runs seed jobs through an executor (``workers``: None = local cores, 0/1 = serial; ``executor_kind``:
+    ``local``, ``ray`` or ``ray://HOST:PORT``) and reads results. Ctrl-C while waiting stops the executor
+    at once (``abort``) and propagates."""
 
     def __init__(self, workers: int | None = None, report_dir: str | Path = DEFAULT_REPORT_DIR,
                  executor: Executor | None = None, progress: Progress | None = None,
-                 pictures: bool = True, base_dir: str | Path | None = None):
+                 pictures: bool = True, base_dir: str | Path | None = None, executor_kind: str = "local"):
         self.workers = workers
+        self.executor_kind = executor_kind
         self.base_dir = Path(base_dir) if base_dir is not None else Path.cwd()
         self.report_dir = Path(report_dir)
         self.pictures = pictures
@@ -265,7 +269,7 @@ class SceneRunner:
         ex = self._executor
         cores = local_cores() if self.workers is None else self.workers
         if ex is None or (self._own_executor and isinstance(ex, SerialExecutor) and jobs > 1 and cores > 1):
-            self._executor = make_executor(self.workers, jobs)
+            self._executor = make_executor(self.workers, jobs, self.executor_kind)
         assert self._executor is not None
         return self._executor
 
@@ -273,6 +277,17 @@ class SceneRunner:
         if self._executor is not None and self._own_executor:
             self._executor.close()
             self._executor = None
+        self.progress.clear()
+
+    def abort(self) -> None:
+        """Stop the executor now (Ctrl-C): unfinished seeds are dropped; a later job starts a new one."""
+        ex, self._executor = self._executor, None
+        if ex is not None and self._own_executor:
+            terminate(ex)
+        elif ex is not None:
+            self._executor = ex
+        self._streams = [iter(()) for _ in self._streams]
+        self._pending.clear()
         self.progress.clear()
 
     def __enter__(self) -> SceneRunner:
@@ -305,11 +320,15 @@ class SceneRunner:
             self.prefetch([job])
         idx = self._pending[job.key]
         stream = self._streams[idx]
-        while job.key not in self._done:
-            r = next(stream)
-            self._done[r.job.key] = r
-            self._pending.pop(r.job.key, None)
-            self.progress.advance()
+        try:
+            while job.key not in self._done:
+                r = next(stream)
+                self._done[r.job.key] = r
+                self._pending.pop(r.job.key, None)
+                self.progress.advance()
+        except KeyboardInterrupt:
+            self.abort()
+            raise
         self.progress.clear()
         return self._done[job.key]
 
@@ -319,7 +338,7 @@ class SceneRunner:
         """The jobs that decide ``e``. For an expectation of the scene, a seed's rollout judges every rollout
         expectation of the scene that uses the seed (one rollout serves them all)."""
         if e.kind in ROLLOUT_KINDS and any(x is e for x in scene.expects):
-            wanted = set(seeds_of(scene, e))
+            wanted = range(scene.seed, scene.seed + (e.seeds or 1))
             return [j for j in jobs_for(str(path), scene, scene.expects)
                     if j.seed in wanted and any(x is e for x in j.expectations)]
         return jobs_for(str(path), scene, [e])

@@ -1,8 +1,9 @@
 """The unit of work of scene tests: one scene, one seed -> outcomes of its expectations.
 
-A ``SeedJob`` is plain data (a file path, a scene name, a seed, the expectations), so it pickles to any
-executor: the worker recompiles the file (cached per process, keyed by the file's path and mtime),
-builds the scene fresh, rolls it out and judges the expectations. ``run_job`` never raises: a scene
+A ``SeedJob`` is plain data (a file path, a scene name, a seed, the expectations, and for ``tactic eval``
+the parameter values that replace the scene's tactic or play arguments), so it pickles to any executor:
+the worker recompiles the file (cached per process, keyed by the file's path and mtime), builds the scene
+fresh, rolls it out and judges the expectations. ``run_job`` never raises: a scene
 that cannot be compiled, built or run comes back as a ``JobResult`` with ``error`` set.
 """
 
@@ -29,20 +30,41 @@ from .judge import ROLLOUT_KINDS, SeedOutcome, TimelineEntry, judge, rollout_sec
 
 
 @dataclass(frozen=True)
+class ParamValue:
+    """One argument of the scene replaced: parameter ``param`` of tactic or play ``owner`` (every robot or
+    role running that tactic gets it) is ``value`` (compiled, SI), written ``text`` on the command line."""
+
+    kind: str  # "tactic" or "play"
+    owner: str
+    param: str
+    value: m.Expr
+    text: str
+
+    @property
+    def name(self) -> str:
+        return f"{self.owner}.{self.param}"
+
+
+@dataclass(frozen=True)
 class SeedJob:
     """Run scene ``scene`` of ``path`` with ``seed`` and judge ``expectations`` (all of one kind family:
-    rollout expectations, or one ``plan`` expectation)."""
+    rollout expectations, or one ``plan`` expectation, planned with ``planner``), the scene's arguments
+    replaced by ``params``."""
 
     path: str
     scene: str
     seed: int
     expectations: tuple[m.Expectation, ...]
+    params: tuple[ParamValue, ...] = ()
+    planner: str = "bgt"
 
     @cached_property
     def key(self) -> tuple[str, str, int, str]:
         """Identifies the work (the expectations by content, so ad-hoc ones without a line differ)."""
-        digest = hashlib.sha1("\n".join(e.model_dump_json() for e in self.expectations).encode()).hexdigest()
-        return (self.path, self.scene, self.seed, digest)
+        text = "\n".join([e.model_dump_json() for e in self.expectations]
+                         + [f"{p.kind} {p.name} {p.value.model_dump_json()}" for p in self.params]
+                         + ([self.planner] if self.planner != "bgt" else []))
+        return (self.path, self.scene, self.seed, hashlib.sha1(text.encode()).hexdigest())
 
 
 @dataclass
@@ -93,9 +115,54 @@ def load_scene(path: str, scene: str) -> tuple[m.Library, m.Scene]:
     return lib, sc
 
 
+def apply_params(lib: m.Library, sc: m.Scene, params: tuple[ParamValue, ...]) -> tuple[m.Library, m.Scene]:
+    """The library and scene with ``params`` in place of the scene's arguments: a tactic's parameter on
+    every robot of the scene and every role of its play running that tactic; a play's on the scene's play."""
+    if not params:
+        return lib, sc
+    robots = list(sc.robots)
+    play = sc.play
+    plays = dict(lib.plays)
+    for pv in params:
+        if pv.kind == "play":
+            if play is not None and play.tactic == pv.owner:
+                play = play.model_copy(update={"args": {**play.args, pv.param: pv.value}})
+            continue
+        for i, r in enumerate(robots):
+            b = r.behaviour
+            if isinstance(b, m.Runs) and b.tactic == pv.owner:
+                robots[i] = r.model_copy(update={"behaviour": b.model_copy(
+                    update={"args": {**b.args, pv.param: pv.value}})})
+        if play is not None and play.tactic in plays:
+            pl = plays[play.tactic]
+            roles = [ro.model_copy(update={"args": {**ro.args, pv.param: pv.value}}) if ro.tactic == pv.owner
+                     else ro for ro in pl.roles]
+            plays[play.tactic] = pl.model_copy(update={"roles": roles})
+    sc = sc.model_copy(update={"robots": robots, "play": play})
+    lib = lib.model_copy(update={"plays": plays, "scenes": {**lib.scenes, sc.name: sc}})
+    return lib, sc
+
+
+_POINTS: dict[tuple[str, str, str], tuple[m.Library, tuple[m.Library, m.Scene]]] = {}
+
+
+def load_job_scene(job: SeedJob) -> tuple[m.Library, m.Scene]:
+    """``load_scene`` with the job's parameter values applied (cached per process and parameter point)."""
+    lib, sc = load_scene(job.path, job.scene)
+    if not job.params:
+        return lib, sc
+    key = (job.path, job.scene, job.key[3])
+    got = _POINTS.get(key)
+    if got is None or got[0] is not lib:  # new point, or the file was recompiled
+        if len(_POINTS) > 256:
+            _POINTS.clear()
+        got = _POINTS[key] = (lib, apply_params(lib, sc, job.params))
+    return got[1]
+
+
 def simulate(job: SeedJob) -> tuple[SceneRun, Rollout, list[SeedOutcome]]:
     """Build the scene, roll it out for as long as its expectations need, judge them. Raises on errors."""
-    lib, sc = load_scene(job.path, job.scene)
+    lib, sc = load_job_scene(job)
     run = build_scene(sc, lib)
     seconds = rollout_seconds(sc, job.expectations)
     ro = rollout(run, job.seed, seconds, DT)
@@ -129,9 +196,9 @@ def plan_outcome(job: SeedJob, e: m.Expectation) -> SeedOutcome:
 
 def plan_run(job: SeedJob, e: m.Expectation) -> tuple[SeedOutcome, SceneRun | None, list[WorldState]]:
     """The planning run behind ``plan_outcome``, with the world states along the best path found."""
-    lib, sc = load_scene(job.path, job.scene)
+    lib, sc = load_job_scene(job)
     try:
-        from ..planner import BGTPlanner, Budget, Problem
+        from ..planner import Budget, Problem, make_planner
     except ImportError as err:
         return SeedOutcome(job.seed, False, None, "planner not available",
                            error=f"planner not available ({err}): `plan reaches` expectations cannot be "
@@ -139,7 +206,7 @@ def plan_run(job: SeedJob, e: m.Expectation) -> tuple[SeedOutcome, SceneRun | No
     run = build_scene(sc, lib)
     problem = Problem.from_scene(run, goal=e.condition, goal_text=e.text)
     iterations = e.iterations or PLAN_ITERATIONS
-    result = BGTPlanner().solve(problem, Budget(iterations=iterations), seed=job.seed)
+    result = make_planner(job.planner).solve(problem, Budget(iterations=iterations), seed=job.seed)
     st = result.stats
     frames = [result.tree.ws[i] for i in result.path]
     if result.solved and result.goal_node is not None:

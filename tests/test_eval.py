@@ -158,6 +158,14 @@ def test_other_usage_errors(project: Path, capsys: pytest.CaptureFixture[str]) -
     assert code == 2 and "--planner needs a goal" in err
 
 
+def test_skill_ranges_of_the_registry_apply(capsys: pytest.CaptureFixture[str]) -> None:
+    scene = str(Path(__file__).parents[1] / "tactics" / "test_attacker.scene")
+    code = main(["eval", scene, "--scene", "attacker_with_teammate", "--seeds", "3", "--param", "kick_speed=5m/s,8m/s"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "kick_speed=8m/s: `speed` of `Kick` in state `kick_goal` of `attacker` is 8 m/s, but it is at most" in err
+
+
 def test_split_values_keeps_points_together() -> None:
     assert _split_values("(1 m, 2 m),(0 m, 0 m)") == ["(1 m, 2 m)", "(0 m, 0 m)"]
     assert _split_values("4m/s, 5 m/s") == ["4m/s", "5 m/s"]

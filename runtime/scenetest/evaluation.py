@@ -31,8 +31,8 @@ from pathlib import Path
 from typing import Any
 
 from tactic_dsl import model as m
-from tactic_dsl.checks import _MAGNITUDES
-from tactic_dsl.diagnostics import Diagnostics, did_you_mean, render_all
+from tactic_dsl.checks import _MAGNITUDES, in_range
+from tactic_dsl.diagnostics import Diagnostics, Span, did_you_mean, render_all
 from tactic_dsl.exprs import Scope, check_expr, expect_type, fold
 from tactic_dsl.parser import parse_expression
 from tactic_dsl.registry import Registry, default_registry
@@ -199,8 +199,9 @@ def grid(sweeps: Sequence[Sweep]) -> list[tuple[ParamValue, ...]]:
 
 
 def check_point(lib: m.Library, sc: m.Scene, point: tuple[ParamValue, ...], registry: Registry) -> None:
-    """The range checks of the language with the point's values: a magnitude given to a skill is not
-    negative (E017 for constants), and the scene builds (branch probabilities in [0, 1] summing to 1)."""
+    """The range checks of the language with the point's values: a skill argument the value reaches is not
+    a negative magnitude and is inside the skill parameter's range (E017 for constants), and the scene
+    builds (branch probabilities in [0, 1] summing to 1)."""
     from ..evaluate import EvaluationError
     from ..scene import SceneError, build_scene
 
@@ -222,15 +223,21 @@ def check_point(lib: m.Library, sc: m.Scene, point: tuple[ParamValue, ...], regi
                 sp = sig.param(arg)
                 if sp is None:
                     continue
-                ptype = TYPE_NAMES.get(sp.type)
-                if ptype is None or ptype.kind != "scalar" or ptype.dim not in _MAGNITUDES:
-                    continue
                 got = fold(a.expr, {pv.param: v})
-                if isinstance(got, float) and got < 0 and fold(a.expr) is None:
+                if not isinstance(got, float) or isinstance(got, bool) or fold(a.expr) is not None:
+                    continue
+                what = f"`{arg}` of `{st.call.skill}` in state `{st.name}` of `{t.name}`"
+                ptype = TYPE_NAMES.get(sp.type)
+                if ptype is not None and ptype.kind == "scalar" and ptype.dim in _MAGNITUDES and got < 0:
                     raise EvalUsageError(
-                        f"--param {pv.name}={pv.text}: `{arg}` of `{st.call.skill}` in state `{st.name}` of "
-                        f"`{t.name}` would be {format_quantity(got, ptype.dim)}; {ptype.describe()} there is a "
-                        "magnitude: use values that keep it >= 0")
+                        f"--param {pv.name}={pv.text}: {what} would be {format_quantity(got, ptype.dim)}; "
+                        f"{ptype.describe()} there is a magnitude: use values that keep it >= 0")
+                diags = Diagnostics()
+                span = Span(f"--param {pv.name}", 1, 1, 1, len(pv.text) + 1, 0, len(pv.text))
+                if not in_range(sp, m.Num(value=got, dim=tuple(sp.vtype.dim)), span,  # type: ignore[arg-type]
+                                what, registry, diags):
+                    raise EvalUsageError(f"--param {pv.name}={pv.text}: {diags.items[0].message}"
+                                         + (f" ({diags.items[0].help})" if diags.items[0].help else ""))
     try:
         lib2, sc2 = apply_params(lib, sc, point)
         build_scene(sc2, lib2, registry)

@@ -126,9 +126,15 @@ class Generator:
         self.ctx = ctx
         self.ns: dict[str, Any] = {"__builtins__": {"bool": bool, "type": type, "tuple": tuple},
                                    "_rp": robot_point, "_tp": to_point, "_bin": binary, "_div": divide,
-                                   "_neg": negate, "_U": _UNSET, "_INF": INF, "_finite": finite}
+                                   "_neg": negate, "_U": _UNSET, "_INF": INF, "_finite": finite,
+                                   "_hypot": math.hypot}
         self._consts: dict[int, str] = {}
         self.uses: set[str] = set()
+        self._temps = 0
+
+    def temp(self) -> int:
+        self._temps += 1
+        return self._temps
 
     # ---- constants and names
 
@@ -209,7 +215,13 @@ class Generator:
             if a.kind == "region":
                 return _E(None, "point", a.value.anchor, True)
             if a.kind == "robot":
-                return _E(_call("_rp", self.local("R"), self.const(a.value)), "point")
+                # ((_r.x, _r.y) if (_r := R.get(who)) is not None else _rp(R, who)): robot_point written out
+                who = self.const(a.value)
+                r = ast.NamedExpr(ast.Name("_r", ast.Store()),
+                                  ast.Call(ast.Attribute(self.local("R"), "get", ast.Load()), [who], []))
+                xy = ast.Tuple([_attr(_name("_r"), "x"), _attr(_name("_r"), "y")], ast.Load())
+                return _E(ast.IfExp(ast.Compare(r, [ast.IsNot()], [ast.Constant(None)]), xy,
+                                    _call("_rp", self.local("R"), who)), "point")
         elif a.kind == "point":
             return a
         elif a.kind == "robot":
@@ -235,6 +247,9 @@ class Generator:
         if dep in ("pure", "me", "field") and all(a.const for a in args):
             v = impl(self.ctx, **{p.name: a.value for p, a in zip(ps, args, strict=True)})
             return _E(None, _kind_of_value(v) if kind == "any" else kind, v, True)
+        inline = _inlines().get(impl)
+        if inline is not None:  # a few one-line built-ins, written out: the same operations
+            return _E(inline(self, args), kind)
         f = self.bind_name("f", impl)
         names = [p.name for p in ps]
         if not args or _positional(impl, names):
@@ -277,6 +292,64 @@ def _constant(e: m.Expr, params: dict[str, Any]) -> bool:
     return False
 
 
+def _attr(base: ast.expr, name: str) -> ast.Attribute:
+    return ast.Attribute(base, name, ast.Load())
+
+
+def _pure(n: ast.expr) -> bool:
+    """A node that reads a local, a constant or an attribute of one: evaluating it twice or in another order
+    is the same."""
+    while isinstance(n, ast.Attribute):
+        n = n.value
+    return isinstance(n, ast.Name | ast.Constant)
+
+
+def _coords(gen: Generator, e: _E) -> tuple[ast.expr, ast.expr]:
+    """x and y of a point-valued compiled expression, evaluating it once."""
+    if e.const:
+        return gen.const(e.value[0]), gen.const(e.value[1])
+    n = gen.node(e)
+    if isinstance(n, ast.Tuple) and len(n.elts) == 2 and all(_pure(x) for x in n.elts):
+        return n.elts[0], n.elts[1]
+    tmp = f"_d{gen.temp()}"
+    first = ast.Subscript(ast.NamedExpr(ast.Name(tmp, ast.Store()), n), ast.Constant(0), ast.Load())
+    return first, ast.Subscript(_name(tmp), ast.Constant(1), ast.Load())
+
+
+def _inline_ball(gen: Generator, args: list[_E]) -> ast.expr:
+    b = gen.local("B")
+    return ast.Tuple([_attr(b, "x"), _attr(b, "y")], ast.Load())  # ball(): (ctx.world.ball.x, ...ball.y)
+
+
+def _inline_ball_speed(gen: Generator, args: list[_E]) -> ast.expr:
+    b = gen.local("B")
+    return _call("_hypot", _attr(b, "vx"), _attr(b, "vy"))  # ball_speed(): math.hypot(b.vx, b.vy)
+
+
+def _inline_elapsed(gen: Generator, args: list[_E]) -> ast.expr:
+    # elapsed(): ctx.elapsed = ctx.world.t - ctx.entered_at
+    return ast.BinOp(_attr(gen.local("w"), "t"), ast.Sub(), _attr(gen.local("ctx"), "entered_at"))
+
+
+def _inline_distance(gen: Generator, args: list[_E]) -> ast.expr:
+    (ax, ay), (bx, by) = _coords(gen, args[0]), _coords(gen, args[1])
+    # distance(a, b): math.hypot(a[0] - b[0], a[1] - b[1]); a is evaluated before b
+    return _call("_hypot", ast.BinOp(ax, ast.Sub(), bx), ast.BinOp(ay, ast.Sub(), by))
+
+
+_INLINES: dict[Any, Callable[[Generator, list[_E]], ast.expr]] = {}
+
+
+def _inlines() -> dict[Any, Callable[[Generator, list[_E]], ast.expr]]:
+    """Built-in implementations (by object: a registry with its own ``ball`` is called) written out."""
+    if not _INLINES:
+        from . import predicates as p
+
+        _INLINES.update({p.ball: _inline_ball, p.ball_speed: _inline_ball_speed, p.elapsed: _inline_elapsed,
+                         p.distance: _inline_distance})
+    return _INLINES
+
+
 class _Unset:
     __slots__ = ()
 
@@ -294,10 +367,12 @@ def _prologue(uses: set[str]) -> list[ast.stmt]:
     def assign(name: str, value: ast.expr) -> None:
         out.append(ast.Assign([ast.Name(name, ast.Store())], value))
 
-    if "R" in uses or "F" in uses or "w" in uses:
+    if "R" in uses or "F" in uses or "w" in uses or "B" in uses:
         assign("w", ast.Attribute(_name("ctx"), "world", ast.Load()))
     if "R" in uses:
         assign("R", ast.Attribute(_name("w"), "robots", ast.Load()))
+    if "B" in uses:
+        assign("B", ast.Attribute(_name("w"), "ball", ast.Load()))
     if "F" in uses:
         # F = ctx.memo if ctx.memo_world is w else ctx.new_memo(w)
         assign("F", ast.IfExp(ast.Compare(ast.Attribute(_name("ctx"), "memo_world", ast.Load()), [ast.Is()],

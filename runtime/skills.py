@@ -190,7 +190,8 @@ def pose_control(ctx: Context, tx: float, ty: float, heading: float, vmax: float
 def pose_core(t: float, r: Any, sp: RobotSpec, tx: float, ty: float, heading: float, vmax: float, wmax: float,
               pi: PI) -> tuple[float, float, float, PI]:
     """``pose_control`` for robot state ``r`` at world time ``t``: the float operations of
-    ``position_control`` and ``orientation_control`` in their order (``min`` and the clamps written out)."""
+    ``position_control`` and ``orientation_control`` in their order (``min`` and the clamps written out,
+    constant quotients computed once)."""
     d_t = t - pi[0]
     dt = d_t if 0.0 < d_t <= 0.25 else DT
     # position
@@ -215,11 +216,10 @@ def pose_core(t: float, r: Any, sp: RobotSpec, tx: float, ty: float, heading: fl
     if d < I_POS_ZONE:
         x = pi[1] + ex * dt
         y = pi[2] + ey * dt
-        cap = I_POS_MAX / KI_POS
         n = _hypot(x, y)
-        if n > cap > 0.0:
-            ix = x * cap / n
-            iy = y * cap / n
+        if n > _I_POS_CAP > 0.0:
+            ix = x * _I_POS_CAP / n
+            iy = y * _I_POS_CAP / n
         else:
             ix, iy = x, y
     else:
@@ -233,7 +233,7 @@ def pose_core(t: float, r: Any, sp: RobotSpec, tx: float, ty: float, heading: fl
     else:
         vx, vy = x, y
     # orientation
-    e = (heading - r.theta + math.pi) % (2.0 * math.pi) - math.pi
+    e = (heading - r.theta + _PI) % _TAU - _PI
     a = abs(e)
     wtop = sp.max_angular_speed
     if wmax < wtop:
@@ -247,14 +247,18 @@ def pose_core(t: float, r: Any, sp: RobotSpec, tx: float, ty: float, heading: fl
         m = q
     w = _copysign(m, e)
     if a < I_ANG_ZONE:
-        lim = I_ANG_MAX / KI_ANG
         ia = pi[3] + e * dt
-        ia = -lim if ia < -lim else lim if ia > lim else ia
+        ia = -_I_ANG_LIM if ia < -_I_ANG_LIM else _I_ANG_LIM if ia > _I_ANG_LIM else ia
     else:
         ia = 0.0
     w += KI_ANG * ia
     w = -wtop if w < -wtop else wtop if w > wtop else w
     return vx, vy, w, _new(PI, (t, ix, iy, ia))
+
+
+_PI, _TAU = math.pi, 2.0 * math.pi
+_I_POS_CAP = I_POS_MAX / KI_POS  # the integral clamps of pose_core, as position_control computes them
+_I_ANG_LIM = I_ANG_MAX / KI_ANG
 
 
 def positioned(ctx: Context, tx: float, ty: float, heading: float, tol: float, atol: float) -> bool:

@@ -53,6 +53,8 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--place", action="store_true",
                    help="with --vision and a grsim:// or sslsim:// radio: put the scene's start into the "
                    "simulator first (other robots off the field) and wait until vision shows it")
+    p.add_argument("--place-timeout", type=float, default=4.0, metavar="S",
+                   help="--place: exit 5 when vision has not shown the placement after S seconds (default 4)")
     p.add_argument("--referee", metavar="URL", help="game-controller referee, e.g. udp://224.5.23.1:10003")
     p.add_argument("--seconds", type=float, default=None,
                    help="run length (default: the scene's duration with --sim, until the goal or Ctrl-C "
@@ -165,7 +167,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ..scene import OURS, SceneError, build_scene
     from ..world.field import Field
     from ..world.spec import RobotSpec
-    from . import open_referee, open_transport, open_vision_source, run_loop
+    from . import open_referee, open_vision_source, run_loop
     from .udp import UdpUrlError
     from .url import RadioUrlError, parse_radio_url
     from .vision import hold_reach
@@ -191,7 +193,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     referee: Any = None
     try:
         if args.radio is not None or not sim:
-            transport = open_transport(args.radio or "jsonl:-", team)
+            transport = _open_radio(args.radio or "jsonl:-", team)
         if args.vision:
             source = open_vision_source(args.vision, team, attack_positive_x=attack)
         if args.referee:
@@ -247,7 +249,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
             timing = {"clock": lambda: virtual[0], "sleep": _sleep, "timer": time.perf_counter}
         until = None
-        if has_goal and not args.keep_running:
+        if has_goal:
             until = (lambda ws: source.reached) if sim else planner.reached
         # The search tree holds tens of thousands of small objects; full cyclic-GC passes over them would
         # stall frames. It has no reference cycles worth collecting mid-run: collect young objects only.
@@ -261,7 +263,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                               robot_ids=robot_ids, status=True if args.status else None,
                               install_signal_handlers=True, until=until, vision_timeout=args.vision_timeout,
                               first_world_timeout=None if sim else args.wait_vision,
-                              max_consecutive_errors=30, budget=math.inf if args.lockstep else 0.25, **timing)
+                              max_consecutive_errors=30, budget=math.inf if args.lockstep else 0.25,
+                              stop_at_goal=not args.keep_running, **timing)
         except EvaluationError as e:
             raise UserFileError(f"scene `{scene.name}`: {e}") from None
         finally:
@@ -278,11 +281,11 @@ def cmd_run(args: argparse.Namespace) -> int:
           f"{planner.followed} frames, reactive {planner.reactive_frames} {planner.misses}, "
           f"idle {planner.idle_frames}, "
           f"watchdog stop frames {report.stop_frames}", file=sys.stderr)
-    reached = report.reason == "goal" or (sim and has_goal and source.reached)
+    reached = report.goal_at is not None or (sim and has_goal and source.reached)
     code = _EXIT.get(report.reason, 1)
     if report.reason in ("duration", "max-frames", "stopped"):
         code = 0 if (reached or not has_goal) else 1
-    t_goal = (source.reached_at if sim else report.goal_at)
+    t_goal = source.reached_at if sim else report.goal_at
     if report.reason == "goal":
         why = f"goal reached at {t_goal:.2f} s"
     elif report.reason == "no-vision":
@@ -305,6 +308,21 @@ def cmd_run(args: argparse.Namespace) -> int:
     return code
 
 
+def _open_radio(url: str, team: Team) -> Any:
+    """The --radio transport; a grsim:// URL without ``status`` also reads grSim's robot status (its
+    infrared break-beam feeds has_ball) when the team's status port (30011 / 30012) can be bound."""
+    from . import open_transport
+    from .url import parse_radio_url
+
+    u = parse_radio_url(url)
+    if u.kind == "grsim" and "status" not in u.options:
+        try:
+            return open_transport(url + ("&" if "?" in url else "?") + "status=auto", team)
+        except OSError:
+            pass
+    return open_transport(url, team)
+
+
 def _no_vision_text(url: str, source: Any) -> str:
     stats = source.tracker.stats
     if stats.packets == 0:
@@ -314,15 +332,17 @@ def _no_vision_text(url: str, source: Any) -> str:
 
 
 def _place(args: argparse.Namespace, source: Any, transport: Any, start: WorldState, team: Team,
-           attack: bool | None, timeout: float = 4.0, clock: Any = None) -> int:
+           attack: bool | None, clock: Any = None) -> int:
     """--place: send the placement until vision confirms it; 0, or the exit code after a message."""
     from .place import placement_error, placement_from_scene, placement_sender, unflip
     from .url import parse_radio_url
 
     clock = clock or time.monotonic
+    timeout = args.place_timeout
     u = parse_radio_url(args.radio)
     assert u.host is not None
-    send = placement_sender(u.kind, u.host, u.port if u.kind == "grsim" else None)
+    control = int(u.options["control"]) if "control" in u.options else None
+    send = placement_sender(u.kind, u.host, u.port if u.kind == "grsim" else control)
     tracker = source.tracker
     try:
         t0 = clock()

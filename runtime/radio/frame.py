@@ -185,6 +185,8 @@ class BinaryRadioTransport:
             f = open(path, "r+b" if is_dev else "wb", buffering=0)  # noqa: SIM115 - owned, closed in close()
             try:
                 _configure_tty(f.fileno(), baud)
+                if is_dev:  # a stalled dongle must not block the 60 Hz loop (no watchdog could fire then)
+                    os.set_blocking(f.fileno(), False)
             except BaseException:
                 f.close()
                 raise
@@ -207,15 +209,22 @@ class BinaryRadioTransport:
                 self.stats.note_error(str(e))
         self._seq = (self._seq + 1) & 0xFF
         try:
-            self._out.write(bytes(data))
+            n = self._out.write(bytes(data))
             self._out.flush()
-        except OSError as e:
+        except OSError as e:  # BlockingIOError: the device's buffer is full - the frame is dropped
             self.stats.send_errors += 1
             self.stats.note_error(f"radio write to {self.path} failed: {e}")
             return
+        if n is None:  # non-blocking raw file, nothing could be written
+            n = 0
+        if n < len(data):  # a short write: the robots whose frames were cut off got nothing
+            self.stats.send_errors += 1
+            self.stats.short_writes += 1
+            self.stats.note_error(f"radio write to {self.path}: only {n} of {len(data)} bytes written "
+                                  f"({(len(data) - n + FRAME_SIZE - 1) // FRAME_SIZE} robots' frames lost)")
         self.stats.frames += 1
-        self.stats.commands += len(data) // FRAME_SIZE
-        self.stats.bytes += len(data)
+        self.stats.commands += n // FRAME_SIZE
+        self.stats.bytes += n
 
     def poll_feedback(self) -> Feedback:
         return Feedback()

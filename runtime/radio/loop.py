@@ -283,6 +283,11 @@ class StatusLine:
                 pass
 
 
+def _note_goal(report: LoopReport, t: float) -> bool:
+    report.goal_at = t
+    return True
+
+
 def run_loop(source: WorldSource, controller: Controller, transport: Transport, *, team: Team = "blue",
              referee: Any = None, guard: RefereeGuard | None = None, limits: CommandLimits | None = None,
              rate: float = 60.0, budget: float | None = None, vision_timeout: float = 0.08,
@@ -294,7 +299,8 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
              status_stream: IO[str] | None = None, status_every: float = 0.5, final_stop_repeats: int = 3,
              on_frame: Callable[[FrameRecord], None] | None = None,
              until: Callable[[WorldState], bool] | None = None, first_world_timeout: float | None = None,
-             kick_latch: KickLatch | None = None, timer: Callable[[], float] | None = None) -> LoopReport:
+             kick_latch: KickLatch | None = None, timer: Callable[[], float] | None = None,
+             stop_at_goal: bool = True) -> LoopReport:
     """Run the control loop until ``max_frames``/``duration``/``stop_event``/``until``/interrupt; return a report.
 
     Each frame (``rate`` Hz): read the referee (``referee.poll()`` -> RefereeState or None) and the world
@@ -315,7 +321,8 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
     KeyboardInterrupt and SIGTERM (``final_stop_repeats`` stop frames; further SIGTERMs are ignored while
     they go out).
 
-    Endings (``LoopReport.reason``): ``goal`` (``until(world)`` held), ``max-frames``, ``duration``,
+    Endings (``LoopReport.reason``): ``goal`` (``until(world)`` held; with ``stop_at_goal=False`` the time
+    is only noted in ``goal_at`` and the run goes on), ``max-frames``, ``duration``,
     ``stopped``, ``no-vision`` (no world within ``first_world_timeout`` s), ``controller-error``
     (``max_consecutive_errors`` in a row), ``interrupted`` (SIGINT), ``terminated`` (SIGTERM).
 
@@ -484,9 +491,9 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
                     break
             elif now - last > vision_timeout:
                 reason, state = VISION_SILENT, f"STOPPED: vision silent for {now - last:.2f} s"
-            elif until is not None and until(world):
+            elif until is not None and report.goal_at is None and until(world) and _note_goal(report, now - start) \
+                    and stop_at_goal:
                 report.reason = "goal"
-                report.goal_at = now - start
                 break
             elif executor is None:
                 t0 = timer()

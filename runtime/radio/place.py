@@ -48,6 +48,12 @@ def placement_from_scene(start: WorldState, *, team: Team, attack_positive_x: bo
     return Placement(robots, (s * start.ball.x, s * start.ball.y), off)
 
 
+def off_field_spot(rid: RobotId) -> tuple[float, float]:
+    """Where a robot taken off the field is parked (grSim: ``turnon: false`` leaves an invisible obstacle at
+    the replacement's x, y, which at (0, 0) stopped a rolling ball): one spot per robot, 20 m out."""
+    return (20.0 + rid.id, 20.0 if rid.team == "blue" else 25.0)
+
+
 def encode_grsim_replacement(p: Placement) -> bytes:
     """A ``grSim_Packet`` with a replacement: the robots at their poses (turned on), the others turned off,
     the ball at rest."""
@@ -56,8 +62,9 @@ def encode_grsim_replacement(p: Placement) -> bytes:
     for rid, (x, y, th) in sorted(p.robots.items()):
         rep.robots.add(x=x, y=y, dir=math.degrees(th), id=rid.id, yellowteam=rid.team == "yellow", turnon=True)
     for rid in p.off:
-        # off the field: grSim keeps the robot out of play and out of vision
-        rep.robots.add(x=0.0, y=0.0, dir=0.0, id=rid.id, yellowteam=rid.team == "yellow", turnon=False)
+        # grSim keeps a turned-off robot as an invisible body where it is placed: far outside the walls
+        x, y = off_field_spot(rid)
+        rep.robots.add(x=x, y=y, dir=0.0, id=rid.id, yellowteam=rid.team == "yellow", turnon=False)
     rep.ball.x, rep.ball.y, rep.ball.vx, rep.ball.vy = p.ball[0], p.ball[1], 0.0, 0.0
     return pkt.SerializeToString()
 
@@ -71,7 +78,8 @@ def encode_simulator_teleport(p: Placement) -> bytes:
         t = ctl.teleport_robot.add(x=x, y=y, orientation=th, v_x=0.0, v_y=0.0, v_angular=0.0, present=True)
         t.id.id, t.id.team = rid.id, yellow if rid.team == "yellow" else blue
     for rid in p.off:
-        t = ctl.teleport_robot.add(present=False)
+        x, y = off_field_spot(rid)
+        t = ctl.teleport_robot.add(x=x, y=y, orientation=0.0, present=False)
         t.id.id, t.id.team = rid.id, yellow if rid.team == "yellow" else blue
     b = ctl.teleport_ball
     b.x, b.y, b.z, b.vx, b.vy, b.vz = p.ball[0], p.ball[1], 0.0, 0.0, 0.0, 0.0
@@ -79,14 +87,14 @@ def encode_simulator_teleport(p: Placement) -> bytes:
 
 
 def placement_sender(radio_kind: str, host: str, port: int | None) -> Callable[[Placement], None]:
-    """How to place for a ``--radio`` kind: grSim replacement to its command port, or the SSL simulation
-    control port (10300) for ``sslsim``."""
+    """How to place for a ``--radio`` kind: grSim replacement to its command port ``port`` (20011), or
+    for ``sslsim`` the simulator control port ``port`` (10300)."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.setblocking(False)
     if radio_kind == "grsim":
         addr, encode = (host, port or 20011), encode_grsim_replacement
     elif radio_kind == "sslsim":
-        addr, encode = (host, SSLSIM_CONTROL_PORT), encode_simulator_teleport
+        addr, encode = (host, port or SSLSIM_CONTROL_PORT), encode_simulator_teleport
     else:
         sock.close()
         raise ValueError(f"--place needs a simulator radio (grsim:// or sslsim://), not {radio_kind}")

@@ -75,6 +75,7 @@ class TransportStats:
     commands: int = 0  # robot commands sent
     bytes: int = 0  # bytes written/sent
     send_errors: int = 0  # I/O errors while sending (the frame was lost)
+    short_writes: int = 0  # writes that took only part of a frame batch (serial radio)
     feedback_packets: int = 0  # feedback datagrams decoded
     feedback_malformed: int = 0  # feedback datagrams that did not decode
     sim_errors: int = 0  # SimulatorError entries received

@@ -14,7 +14,8 @@ from .transport import JsonlTransport, MockTransport, Transport
 
 ACCEPTED_FORMS = (
     "grsim://HOST:PORT (default grsim://127.0.0.1:20011; ?status=auto|PORT reads grSim robot status), "
-    "sslsim://HOST[:PORT] (SSL simulation protocol; port defaults to 10301 blue / 10302 yellow), "
+    "sslsim://HOST[:PORT][?control=PORT] (SSL simulation protocol; port defaults to 10301 blue / 10302 yellow, "
+    "the simulator control port used by --place to 10300), "
     "sslsim-blue://HOST[:PORT], sslsim-yellow://HOST[:PORT], "
     "serial:///dev/ttyUSB0[?baud=115200] (binary radio frames), "
     "file://PATH (binary radio frames to a file), "
@@ -80,9 +81,11 @@ def parse_radio_url(url: str) -> RadioUrl:
         return RadioUrl(kind="grsim", host=parts.hostname or GRSIM_DEFAULT_HOST,
                         port=port if port is not None else GRSIM_DEFAULT_PORT, options=opts)
     if scheme in ("sslsim", "sslsim-blue", "sslsim-yellow"):
-        opts = _opts(url, parts.query, ())
+        opts = _opts(url, parts.query, ("control",))
         if parts.path not in ("", "/"):
             raise RadioUrlError(url, f"{scheme}:// takes HOST[:PORT] only")
+        if "control" in opts and not opts["control"].isdigit():
+            raise RadioUrlError(url, f"control must be a port number, got {opts['control']!r}")
         team: Team | None = None
         if scheme == "sslsim-blue":
             team = "blue"

@@ -84,6 +84,11 @@ Snapshot = Any
 RobotInit = RobotState | tuple[float, float, float] | tuple[float, float, float, float, float, float]
 
 
+# Viscous damping (1/s) of a ball inside a goal: from 6.5 m/s it stops within the 0.18 m deep goal, and a
+# ball that reaches the back wall comes back too slowly to leave (the issue saw one roll 6 m back out).
+_NET_DAMPING = 30.0
+
+
 def _float_array(n: int) -> Any:
     # pmFloatArrayPush grows when num reaches max-1: keep headroom so the storage never moves.
     return ffi.gc(lib.pmFloatArrayNew(n + 8), lib.pmFloatArrayFree)
@@ -166,6 +171,7 @@ class SimWorld:
         if not (math.isfinite(wall_thickness) and wall_thickness > 0):
             raise ValueError(f"wall_thickness must be a positive number of metres, got {wall_thickness!r}")
         self.field = field
+        self._net = (field.half_length, field.goal_width / 2)  # goal mouths: the damped net behind them
         self.substeps = substeps
         self.servo_every_substep = bool(servo_every_substep)
         self.max_ball_travel = float(max_ball_travel)
@@ -521,6 +527,7 @@ class SimWorld:
             i3 += 3
 
         bx, by, bvx, bvy = vals[1], vals[2], vals[3], vals[4]
+        net_x, net_y = self._net
         fast = max(sqrt(bvx * bvx + bvy * bvy), max_kick)
         nsub = self.substeps
         if fast * dt > nsub * self.max_ball_travel:
@@ -661,6 +668,10 @@ class SimWorld:
             if bs.damping:
                 ball_fx -= bm * bs.damping * bvx
                 ball_fy -= bm * bs.damping * bvy
+            if (bvx or bvy) and (bx > net_x or bx < -net_x) and -net_y < by < net_y:
+                # inside a goal: the net takes the ball's speed (it stays in, no bounce back into play)
+                ball_fx -= bm * _NET_DAMPING * bvx
+                ball_fy -= bm * _NET_DAMPING * bvy
             forces[0] = ball_fx
             forces[1] = ball_fy
             farr.num = 0

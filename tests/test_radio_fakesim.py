@@ -216,12 +216,57 @@ def free_port() -> int:
     return port
 
 
+class FakeProcess:
+    """The fake simulator in its own process (as a real simulator is: it must not share our interpreter);
+    ``result()`` stops it and returns its final counters and world."""
+
+    def __init__(self, vision_port: int, *extra: str) -> None:
+        import json
+        import subprocess
+        import sys
+
+        root = str(Path(__file__).resolve().parent.parent)
+        self.vision_port = vision_port
+        self.proc = subprocess.Popen([sys.executable, __file__, str(vision_port), *extra], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True, cwd=root,
+                                     env={**__import__("os").environ, "PYTHONPATH": root})
+        assert self.proc.stdout is not None
+        self.ports = json.loads(self.proc.stdout.readline())
+
+    def port(self, which: str) -> int:
+        return int(self.ports[which])
+
+    def result(self) -> dict:
+        import json
+
+        out, _ = self.proc.communicate("quit\n", timeout=10)
+        return json.loads(out.splitlines()[-1])
+
+
+def serve(vision_port: int, listen: bool = True) -> None:
+    """Run a FakeSim until a line arrives on stdin; print its ports first and its counters at the end."""
+    import json
+    import sys
+
+    sim = FakeSim(vision_port)
+    if not listen:
+        sim._threads = sim._threads[:1]
+    sim.start()
+    print(json.dumps({k: sim.port(k) for k in ("cmd", "team", "ctl")}), flush=True)
+    sys.stdin.readline()
+    sim.close()
+    st = sim.world.state()
+    print(json.dumps({"kicks": sim.kicks, "replacements": sim.replacements, "on": sum(sim.on.values()),
+                      "ball": [st.ball.x, st.ball.y], "half_length": sim.field.half_length}), flush=True)
+
+
 @pytest.fixture
 def fake():
-    vport = free_port()
-    sim = FakeSim(vport).start()
+    sim = FakeProcess(free_port())
     yield sim
-    sim.close()
+    if sim.proc.poll() is None:
+        sim.proc.kill()
+        sim.proc.wait()
 
 
 def run_cli(args: list[str]) -> int:
@@ -243,10 +288,10 @@ def test_fake_grsim_default_setup_attacker_places_and_scores(fake, capsys):
     assert "goal reached at" in last and last.endswith("(exit 0)")
     assert "vision reports a 12 x 9 m field" in out.err  # said once: the scene is division B
     assert out.err.count("vision reports a") == 1
-    assert fake.replacements >= 1 and fake.kicks >= 1
-    st = fake.world.state()
-    assert st.ball.x > fake.field.half_length  # in the real (Division A) goal, not at x = 4.5 m
-    assert sum(fake.on.values()) == 4  # only the scene's robots are left on the field
+    res = fake.result()
+    assert res["replacements"] >= 1 and res["kicks"] >= 1
+    assert res["ball"][0] > res["half_length"]  # in the real (Division A) goal, not at x = 4.5 m
+    assert res["on"] == 4  # only the scene's robots are left on the field
 
 
 def test_fake_sslsim_protocol_attacker_places_and_scores(fake, capsys):
@@ -258,7 +303,7 @@ def test_fake_sslsim_protocol_attacker_places_and_scores(fake, capsys):
     out = capsys.readouterr()
     assert code == 0, out.out + out.err
     assert "goal reached at" in out.out.splitlines()[-1]
-    assert fake.kicks >= 1
+    assert fake.result()["kicks"] >= 1
 
 
 def test_without_place_every_robot_of_the_simulator_is_an_obstacle(fake, capsys):
@@ -291,14 +336,12 @@ def test_no_vision_exits_3_with_the_reason(capsys):
 def test_place_timeout_exits_5_with_what_is_wrong(capsys):
     """A vision source that ignores replacement packets: --place says what vision still shows."""
     vport = free_port()
-    sim = FakeSim(vport)
-    sim._threads = sim._threads[:1]  # physics and vision only: nobody listens to commands
-    sim.start()
+    sim = FakeProcess(vport, "--deaf")  # physics and vision only: nobody listens to commands
     try:
         code = run_cli(["run", ATTACKER, "--vision", f"udp://127.0.0.1:{vport}",
                         "--radio", f"grsim://127.0.0.1:{sim.port('cmd')}", "--place", "--place-timeout", "0.5"])
     finally:
-        sim.close()
+        sim.result()
     last = capsys.readouterr().out.splitlines()[-1]
     assert code == 5 and "did not confirm the placement" in last and "(exit 5)" in last
 
@@ -318,3 +361,9 @@ def test_robot_status_feeds_has_ball():
     assert src.poll(5.0).robots[RobotId("blue", 0)].has_ball  # a state: valid until the next change
     src.on_feedback(Feedback(robots=[RobotFeedback("blue", 0, ball_contact=False)]), 5.0)
     assert not src.poll(5.1).robots[RobotId("blue", 0)].has_ball
+
+
+if __name__ == "__main__":
+    import sys
+
+    serve(int(sys.argv[1]), listen="--deaf" not in sys.argv[2:])

@@ -81,7 +81,8 @@ CASES: dict[str, tuple[tuple[float, float], tuple[float, float], Check, Check, i
     "side wall": ((0.0, 2.4), (0.0, 1.0), _inside_walls, lambda b: b.vy < 0, 20),
     "end wall": ((3.5, 2.5), (1.0, 0.0), _inside_walls, lambda b: b.vx < 0, 20),
     "corner": ((3.0, 2.0), (math.sqrt(0.5), math.sqrt(0.5)), _inside_walls, lambda b: b.vx < 0 and b.vy < 0, 30),
-    "goal back wall": ((HL - 0.5, 0.0), (1.0, 0.0), lambda b: b.x < HL + GD + 0.01, lambda b: b.vx < 0, 20),
+    # the damped net takes the rebound: the ball stopped by the back wall stays in the goal
+    "goal back wall": ((HL - 0.5, 0.0), (1.0, 0.0), lambda b: b.x < HL + GD + 0.01, lambda b: b.vx <= 0 < b.x - HL, 20),
     "goal side wall, inside": ((HL + 0.09, -0.3), (0.0, 1.0), lambda b: b.y < GW + 0.01, lambda b: b.vy < 0, 8),
     "goal side wall, outside": ((HL + 0.1, GW + 0.3), (0.0, -1.0), lambda b: b.y > GW + 0.01,
                                 lambda b: b.vy > 0, 8),

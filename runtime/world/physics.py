@@ -84,9 +84,9 @@ Snapshot = Any
 RobotInit = RobotState | tuple[float, float, float] | tuple[float, float, float, float, float, float]
 
 
-# Viscous damping (1/s) of a ball inside a goal: from 6.5 m/s it stops within the 0.18 m deep goal, and a
-# ball that reaches the back wall comes back too slowly to leave (the issue saw one roll 6 m back out).
-_NET_DAMPING = 30.0
+# Viscous damping (1/s) of a ball inside a goal moving back toward the field: the rebound off the back wall
+# dies within the 0.18 m deep goal (up to about 7 m/s), so the ball stays in (the issue saw one roll 6 m back out).
+_NET_DAMPING = 40.0
 
 
 def _float_array(n: int) -> Any:
@@ -668,8 +668,8 @@ class SimWorld:
             if bs.damping:
                 ball_fx -= bm * bs.damping * bvx
                 ball_fy -= bm * bs.damping * bvy
-            if (bvx or bvy) and (bx > net_x or bx < -net_x) and -net_y < by < net_y:
-                # inside a goal: the net takes the ball's speed (it stays in, no bounce back into play)
+            if (bx > net_x and bvx < 0 or bx < -net_x and bvx > 0) and -net_y < by < net_y:
+                # inside a goal and coming back out: the net takes the rebound (no bounce back into play)
                 ball_fx -= bm * _NET_DAMPING * bvx
                 ball_fy -= bm * _NET_DAMPING * bvy
             forces[0] = ball_fx

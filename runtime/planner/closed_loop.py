@@ -330,7 +330,10 @@ def scene_problem_factory(scene: Any, library: Any, goal: Any, goal_text: str, *
             return None
         robots = {rid: ws.robots[rid] for rid in (*present, *extras)}
         specs = {rid: s for rid, s in run.world.robot_specs.items() if rid in robots and rid.team == "blue"}
-        world = SimWorld(field, robots, ws.ball, robot_specs=specs, t=ws.t)
+        calibrated = run.world_spec  # issue 16: the spec file's ball and robots (its delay is predicted away)
+        world = SimWorld(field, robots, ws.ball, robot_specs=specs, t=ws.t,
+                         robot_spec=calibrated.robot if calibrated is not None else None,
+                         ball_spec=calibrated.ball if calibrated is not None else None)
         agents = list(run.controller.agents)
         n_scene = len(agents)
         agents += [ObstacleAgent(rid, predict_frames) for rid in extras]

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import gc
 import math
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -74,6 +75,10 @@ def register_commands(sub: Any) -> None:
                    help="with --sim: the simulated world waits for the planner (simulated time, no real-time "
                    "frame budget; each search cycle uses its whole --iterations budget)")
     p.add_argument("--status", action="store_true", help="always print the status line (default: on a terminal)")
+    p.add_argument("--spec", metavar="FILE", help="spec file (docs/calibration.md, e.g. from `tactic calibrate`) for "
+                   "the planner's world and --sim's world, instead of the scene's own `spec \"FILE\"`")
+    p.add_argument("--no-predict", action="store_true", help="plan from the observed world, not from it predicted "
+                   "forward by the spec's vision + command delay")
     p.set_defaults(func=cmd_run)
 
 
@@ -207,6 +212,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     planner: Any = None
     try:
         scene, lib = load_scene(args.file, args.scene)
+        if args.spec:  # issue 16: a calibrated spec replaces the scene's own
+            from ..world.spec import SpecFileError, load_spec_file
+
+            try:
+                load_spec_file(args.spec)
+            except SpecFileError as e:
+                raise UserFileError(str(e)) from None
+            scene = scene.model_copy(update={"spec_file": os.path.abspath(args.spec)})
         goal, goal_text = goal_option(args.goal)
         has_goal = goal is not None or scene.goal is not None
         if not has_goal:  # nothing to reach: plan to keep executing the tactics
@@ -230,6 +243,12 @@ def cmd_run(args: argparse.Namespace) -> int:
                               seed=seed, team=team, field=Field.division(scene.division),
                               field_source=field_source, threaded=not args.lockstep,
                               scene_ids=start.world.robot_ids, notify=lambda m: print(f"note: {m}", file=sys.stderr))
+        controller: Any = planner
+        ws_spec = start.world_spec
+        if ws_spec is not None and ws_spec.total_delay > 0 and not args.no_predict:  # issue 16: latency
+            from ..calibrate.latency import LatencyCompensator
+
+            controller = LatencyCompensator(planner, ws_spec, Field.division(scene.division), dt=plan_problem.dt)
         if sim:
             source = _SceneSimSource(exec_problem, team, OURS, seed, dt=plan_problem.dt)
             if transport is None:
@@ -259,7 +278,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         gc.set_threshold(gc_thresholds[0], 1000, 1000)
         sys.setswitchinterval(0.001)  # the loop thread gets the interpreter back quickly from the planner
         try:
-            report = run_loop(source, planner, transport, team=team, referee=referee, duration=seconds,
+            report = run_loop(source, controller, transport, team=team, referee=referee, duration=seconds,
                               robot_ids=robot_ids, status=True if args.status else None,
                               install_signal_handlers=True, until=until, vision_timeout=args.vision_timeout,
                               first_world_timeout=None if sim else args.wait_vision,

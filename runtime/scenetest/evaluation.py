@@ -34,6 +34,7 @@ from tactic_dsl import model as m
 from tactic_dsl.checks import _MAGNITUDES, in_range
 from tactic_dsl.diagnostics import Diagnostics, Span, did_you_mean, render_all
 from tactic_dsl.exprs import Scope, check_expr, expect_type, fold
+from tactic_dsl.loader import project_root
 from tactic_dsl.parser import parse_expression
 from tactic_dsl.registry import Registry, default_registry
 from tactic_dsl.types import TYPE_NAMES, VType
@@ -367,20 +368,23 @@ def targets_of(sc: m.Scene, planner: str | None) -> list[Target]:
     return out
 
 
-def plan_jobs(ev: Evaluation, path: str) -> None:
-    """The seed jobs: per point, one job per seed for the rollout targets, one per seed and plan target."""
+def plan_jobs(ev: Evaluation, path: str, root: str | None = None) -> None:
+    """The seed jobs: per point, one job per seed for the rollout targets, one per seed and plan target;
+    ``root``: the project root `use` reads from (default: found from ``path`` here)."""
+    if root is None:
+        root = str(project_root(Path(path)))
     rolls = [i for i, t in enumerate(ev.targets) if t.expectation.kind in ROLLOUT_KINDS]
     plans = [i for i, t in enumerate(ev.targets) if t.expectation.kind == "plan"]
     for pi, point in enumerate(ev.points):
         if rolls:
             exps = tuple(ev.targets[i].expectation for i in rolls)
             for s in ev.seeds:
-                ev.jobs.append(SeedJob(path, ev.scene.name, s, exps, point))
+                ev.jobs.append(SeedJob(path, ev.scene.name, s, exps, point, root=root))
                 ev.slots.append((pi, rolls))
         for ti in plans:
             tg = ev.targets[ti]
             for s in ev.seeds:
-                ev.jobs.append(SeedJob(path, ev.scene.name, s, (tg.expectation,), point, tg.planner))
+                ev.jobs.append(SeedJob(path, ev.scene.name, s, (tg.expectation,), point, tg.planner, root))
                 ev.slots.append((pi, [ti]))
 
 
@@ -649,15 +653,17 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         check_point(lib, sc, point, registry)
     targets = targets_of(sc, args.planner)
     job_path = str(path.resolve())
-    if kind.startswith("ray://"):
+    root = str(project_root(path))
+    if kind.startswith("ray://"):  # the current folder is shipped as the job's working_dir: relative paths
         rel = os.path.relpath(path.resolve())
         if rel.startswith(".."):
             raise EvalUsageError(f"with a Ray cluster the scene file must be inside the current folder (it is "
                                  f"shipped to the cluster as the job's working_dir): `{args.file}` is not")
         job_path = rel
+        root = os.path.relpath(root) if not os.path.relpath(root).startswith("..") else "."
     ev = Evaluation(_display(path), sc, sweeps, points, targets,
                     list(range(sc.seed, sc.seed + args.seeds)), executor=kind)
-    plan_jobs(ev, job_path)
+    plan_jobs(ev, job_path, root)
     executor = _executor(kind, args.workers, len(ev.jobs))
     ev.workers = int(getattr(executor, "workers", 1))
     show = args.progress or (not args.quiet and bool(getattr(sys.stderr, "isatty", lambda: False)()))

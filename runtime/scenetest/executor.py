@@ -162,9 +162,18 @@ class ProcessExecutor:
         for p in procs:
             if p.is_alive():
                 p.kill()
+        manager = getattr(self._pool, "_executor_manager_thread", None)
         self._pool.shutdown(wait=False, cancel_futures=True)
         for p in procs:
             p.join(timeout=1.0)
+        if manager is not None:
+            # the pool's manager thread sees the dead workers and cleans up; once it has, keep the interpreter's
+            # exit hook from waking it through its closed pipe (Python 3.11 prints "Bad file descriptor")
+            manager.join(timeout=1.0)
+            if not manager.is_alive():
+                from concurrent.futures import process
+
+                process._threads_wakeups.pop(manager, None)
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)

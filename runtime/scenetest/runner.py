@@ -25,6 +25,7 @@ from typing import TextIO
 
 from tactic_dsl import compile_condition
 from tactic_dsl import model as m
+from tactic_dsl.loader import project_root
 
 from . import stats
 from .executor import Executor, SerialExecutor, local_cores, make_executor, terminate
@@ -44,16 +45,18 @@ def seeds_of(scene: m.Scene, e: m.Expectation) -> list[int]:
 def jobs_for(path: str, scene: m.Scene, expectations: Sequence[m.Expectation]) -> list[SeedJob]:
     """The seed jobs that decide ``expectations``: rollout expectations of a seed share one rollout; each
     ``plan`` expectation gets its own planning runs."""
+    root = str(project_root(Path(path)))
     path = str(Path(path).resolve())
     rolls = [e for e in expectations if e.kind in ROLLOUT_KINDS]
     out: list[SeedJob] = []
     ranges = [range(scene.seed, scene.seed + (e.seeds or 1)) for e in rolls]  # O(1) membership
     seeds = sorted({s for r in ranges for s in r})
     for s in seeds:
-        out.append(SeedJob(path, scene.name, s, tuple(e for e, r in zip(rolls, ranges, strict=True) if s in r)))
+        out.append(SeedJob(path, scene.name, s, tuple(e for e, r in zip(rolls, ranges, strict=True) if s in r),
+                           root=root))
     for e in expectations:
         if e.kind == "plan":
-            out.extend(SeedJob(path, scene.name, s, (e,)) for s in seeds_of(scene, e))
+            out.extend(SeedJob(path, scene.name, s, (e,), root=root) for s in seeds_of(scene, e))
     return out
 
 
@@ -412,7 +415,7 @@ class SceneRunner:
                 tl: list[TimelineEntry]) -> Failure:
         """Re-run the failing seed in this process for the world at the failing time and the picture."""
         f = Failure(o, tl)
-        job = SeedJob(str(Path(path).resolve()), scene.name, o.seed, (e,))
+        job = SeedJob(str(Path(path).resolve()), scene.name, o.seed, (e,), root=str(project_root(Path(path))))
         try:
             if e.kind in ROLLOUT_KINDS:
                 run, ro, outs = simulate(job)

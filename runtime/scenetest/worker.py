@@ -57,6 +57,8 @@ class SeedJob:
     expectations: tuple[m.Expectation, ...]
     params: tuple[ParamValue, ...] = ()
     planner: str = "bgt"
+    root: str | None = None  # the project root `use` reads from, decided by the caller (a Ray worker's
+    # current folder is not the caller's, so the worker must not guess it)
 
     @cached_property
     def key(self) -> tuple[str, str, int, str]:
@@ -83,20 +85,21 @@ class SceneLoadError(Exception):
 
 PLAN_ITERATIONS = 5000  # budget of `plan reaches C` without `within N iterations`
 
-_LIBRARIES: dict[tuple[str, int], m.Library] = {}
+_LIBRARIES: dict[tuple[str, int, str | None], m.Library] = {}
 
 
-def load_library(path: str) -> m.Library:
-    """Compile ``path`` once per process (recompiled when the file changes)."""
+def load_library(path: str, root: str | None = None) -> m.Library:
+    """Compile ``path`` once per process (recompiled when the file changes); ``root``: the project root
+    (default: found from the file, see ``tactic_dsl.loader.project_root``)."""
     p = Path(path)
     try:
         mtime = p.stat().st_mtime_ns
     except OSError as e:
         raise SceneLoadError(f"cannot read {path}: {e.strerror or e}") from None
-    key = (str(p.resolve()), mtime)
+    key = (str(p.resolve()), mtime, root)
     lib = _LIBRARIES.get(key)
     if lib is None:
-        res = compile_paths([p])
+        res = compile_paths([p], root=root)
         if not res.ok:
             raise SceneLoadError(render_all(res.diagnostics.sorted(), res.sources))
         lib = res.library
@@ -106,8 +109,8 @@ def load_library(path: str) -> m.Library:
     return lib
 
 
-def load_scene(path: str, scene: str) -> tuple[m.Library, m.Scene]:
-    lib = load_library(path)
+def load_scene(path: str, scene: str, root: str | None = None) -> tuple[m.Library, m.Scene]:
+    lib = load_library(path, root)
     sc = lib.scenes.get(scene)
     if sc is None:
         known = ", ".join(sorted(lib.scenes)) or "none"
@@ -148,7 +151,7 @@ _POINTS: dict[tuple[str, str, str], tuple[m.Library, tuple[m.Library, m.Scene]]]
 
 def load_job_scene(job: SeedJob) -> tuple[m.Library, m.Scene]:
     """``load_scene`` with the job's parameter values applied (cached per process and parameter point)."""
-    lib, sc = load_scene(job.path, job.scene)
+    lib, sc = load_scene(job.path, job.scene, job.root)
     if not job.params:
         return lib, sc
     key = (job.path, job.scene, job.key[3])

@@ -10,7 +10,7 @@ import itertools
 import math
 from dataclasses import dataclass
 from dataclasses import field as dc_field
-from typing import Any, NamedTuple, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -21,7 +21,7 @@ from .context import Context
 from .evaluate import EvaluationError
 from .tactics import BoundTactic, Switch, TacticState, bind_params
 from .world.field import Field
-from .world.types import RobotAction, RobotId, WorldState
+from .world.types import BallState, RobotAction, RobotId, RobotState, WorldState
 
 
 class Agent(Protocol):
@@ -187,46 +187,18 @@ class Controller:
         return [a for a in self.agents if isinstance(a, TacticAgent)]
 
 
-class _SeenRobot(NamedTuple):
-    """A robot of a mirrored picture: the fields of RobotState, as a named tuple (built per frame, cheaply)."""
-
-    x: float
-    y: float
-    theta: float
-    vx: float
-    vy: float
-    w: float
-    has_ball: bool
-
-
-class _SeenBall(NamedTuple):
-    x: float
-    y: float
-    vx: float
-    vy: float
-    z: float
-
-
-class _SeenWorld(NamedTuple):
-    t: float
-    ball: _SeenBall
-    robots: dict[RobotId, _SeenRobot]
-
-
 def mirror_world(w: WorldState) -> WorldState:
     """The world seen from the other team's side: rotated by 180 degrees about the centre spot.
 
-    Read-only like the world it mirrors; its robots, ball and the picture itself are named tuples with the
-    fields of RobotState, BallState and WorldState (a frozen dataclass costs about 1 us per robot to build,
-    and this runs every frame a mirrored tactic is ticked)."""
+    Robots and ball are built as the named tuples they are with ``tuple.__new__`` (no keyword parsing): this
+    runs every frame a mirrored tactic is ticked."""
     b = w.ball
     new = _new
-    seen = _SeenRobot
+    state = RobotState
     pi, tau = math.pi, 2 * math.pi
-    robots = {k: new(seen, (-r.x, -r.y, (r.theta + pi + pi) % tau - pi, -r.vx, -r.vy, r.w, r.has_ball))
+    robots = {k: new(state, (-r.x, -r.y, (r.theta + pi + pi) % tau - pi, -r.vx, -r.vy, r.w, r.has_ball))
               for k, r in w.robots.items()}
-    seen_world: Any = new(_SeenWorld, (w.t, new(_SeenBall, (-b.x, -b.y, -b.vx, -b.vy, b.z)), robots))
-    return seen_world  # type: ignore[no-any-return]
+    return WorldState(w.t, new(BallState, (-b.x, -b.y, -b.vx, -b.vy, b.z)), robots)
 
 
 def _wrap(a: float) -> float:

@@ -6,11 +6,31 @@ Public API::
     library = compile_file("tactics/attacker.tactic")   # -> model.Library (pydantic)
 
 Users extend the language with the registry decorators ``skill``, ``predicate`` and ``function``.
+The names are imported on first use (PEP 562), so that `tactic --help` does not load the compiler.
 """
 
-from .compiler import Result, compile_condition, compile_file, compile_paths, compile_source
-from .diagnostics import CompileError, Diagnostic, Span
-from .registry import Param, Registry, default_registry, function, predicate, skill
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .compiler import Result, compile_condition, compile_file, compile_paths, compile_source
+    from .diagnostics import CompileError, Diagnostic, Span
+    from .registry import Param, Registry, default_registry, function, predicate, skill
+
+_WHERE = {"compile_file": "compiler", "compile_source": "compiler", "compile_paths": "compiler",
+          "compile_condition": "compiler", "Result": "compiler", "CompileError": "diagnostics",
+          "Diagnostic": "diagnostics", "Span": "diagnostics", "Param": "registry", "Registry": "registry",
+          "default_registry": "registry", "skill": "registry", "predicate": "registry", "function": "registry"}
 
 __all__ = ["compile_file", "compile_source", "compile_paths", "compile_condition", "Result", "CompileError",
            "Diagnostic", "Span", "Param", "Registry", "default_registry", "skill", "predicate", "function"]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _WHERE:
+        value = getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

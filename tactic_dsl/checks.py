@@ -645,7 +645,7 @@ _SPEC_FIELDS = {
 
 
 def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry: Registry,
-                diags: Diagnostics, root: Path | None = None) -> m.Scene | None:
+                diags: Diagnostics, root: Path | None = None, geometry: Geometry | None = None) -> m.Scene | None:
     n = len(diags.errors)
     for kind, span in s.repeated:
         diags.error("E040", f"`{kind}` is given twice in scene `{s.name}`", span, "keep one")
@@ -680,7 +680,6 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
             placements.append(pl)
             spans[(pl.opponent, pl.id)] = r.position.span
     fields["robots"] = placements
-    _check_room(fields, placements, spans, s, diags)
     if s.play is not None:
         ourrobots = [r for r in s.robots if not r.opponent]
         if any(r.behaviour is not None for r in ourrobots):
@@ -746,6 +745,7 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
                 diags.error("E017", f"`{a.name}` must be positive", a.value.span)
             spec[a.name] = sv
     fields["spec"] = spec
+    _check_room(fields, placements, spans, s, diags, geometry)
     if s.spec_file is not None:
         fields["spec_file"] = _spec_file(file, *s.spec_file, diags, root)
     expects = []
@@ -793,22 +793,40 @@ def _spec_file(file: str, name: str, span: Span, diags: Diagnostics, root: Path 
     return path
 
 
-ROBOT_RADIUS, BALL_RADIUS = 0.09, 0.0215
+@dataclass(frozen=True)
+class Geometry:
+    """What the scene checks need of the world: the wall positions (x, y) of each division and the default
+    body radii. Handed in by the runtime (``compile_paths(..., geometry=...)``); the default is the runtime's
+    own, recorded in ``builtins_table.GEOMETRY`` (a test keeps it current), so checking imports no runtime."""
+
+    walls: dict[str, tuple[float, float]]
+    robot_radius: float
+    ball_radius: float
+
+    @staticmethod
+    def default() -> Geometry:
+        from .builtins_table import GEOMETRY
+
+        return Geometry(dict(GEOMETRY["walls"]), GEOMETRY["robot_radius"], GEOMETRY["ball_radius"])
 
 
 def _check_room(fields: dict[str, object], placements: list[m.Placement], spans: dict[tuple[bool, int], Span],
-                s: ast.SceneDecl, diags: Diagnostics) -> None:
-    """The start must be physically possible: everything inside the field walls, no two bodies overlapping."""
-    from runtime.world.field import Field  # plain geometry, no simulator
-
-    fld = Field.division(fields.get("division", "B"))  # type: ignore[arg-type]
-    wx, wy = fld.wall_x, fld.wall_y
+                s: ast.SceneDecl, diags: Diagnostics, geometry: Geometry | None = None) -> None:
+    """The start must be physically possible: everything inside the field walls, no two bodies overlapping.
+    Robots have the scene's `spec radius` if it gives one, else the default radius."""
+    geo = geometry or Geometry.default()
+    division = str(fields.get("division", "B"))
+    wx, wy = geo.walls[division]
+    spec = fields.get("spec")
+    given = spec.get("radius") if isinstance(spec, dict) else None
+    ROBOT_RADIUS = float(given) if isinstance(given, float) else geo.robot_radius  # noqa: N806
+    BALL_RADIUS = geo.ball_radius  # noqa: N806
     name = {False: "robot", True: "opponent"}
     for p in placements:
         if abs(p.x) > wx - ROBOT_RADIUS or abs(p.y) > wy - ROBOT_RADIUS:
             diags.error("E043", f"{name[p.opponent]} {p.id} at ({p.x:g} m, {p.y:g} m) is outside the field walls",
                         spans[(p.opponent, p.id)],
-                        f"the walls are at x = +-{wx:g} m and y = +-{wy:g} m (division {fields.get('division', 'B')})")
+                        f"the walls are at x = +-{wx:g} m and y = +-{wy:g} m (division {division})")
     for k, a in enumerate(placements):
         for b in placements[k + 1:]:
             if math.hypot(a.x - b.x, a.y - b.y) < 2 * ROBOT_RADIUS:

@@ -11,7 +11,6 @@ from pathlib import Path
 from typing import Any
 
 from .diagnostics import Diagnostics, render_all
-from .registry import load_plugin
 
 EXIT_OK, EXIT_PROBLEMS, EXIT_USAGE = 0, 1, 2
 
@@ -128,7 +127,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(stubs: bool = False) -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="tactic", description="Tactic language for RoboCup SSL: check, compile, "
                                 "render, simulate and plan tactics.")
     p.add_argument("--plugin", action="append", default=[], metavar="MODULE",
@@ -152,8 +151,13 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("--strict", action="store_true", help="treat warnings as errors")
     k.set_defaults(func=cmd_compile)
 
+    registered = set(sub.choices)
     for register in _EXTRA_COMMANDS:
         register(sub)
+    if stubs:  # listed for `tactic --help`; running one imports its module (see main)
+        for name, (_mod, help_text) in LAZY_COMMANDS.items():
+            if name not in sub.choices and name not in registered:
+                sub.add_parser(name, help=help_text, add_help=False)
     for name, cmd in sub.choices.items():  # every command reads tactic files: each takes --root too
         if name not in _NO_ROOT:
             cmd.add_argument("--root", default=argparse.SUPPRESS, metavar="DIR", help=ROOT_HELP)
@@ -168,12 +172,25 @@ _NO_ROOT = {"docs"}
 # Other modules add their sub-commands here (render, sim, plan, run) without this file importing them eagerly.
 _EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []  # type: ignore[type-arg]
 
+# The commands other modules register, with their one-line help: `tactic --help` lists them from this table,
+# and only the module of the command being run is imported (numpy, pymunk, protobuf, graphviz stay unloaded
+# for `tactic check`). tests/test_compiler_cli.py checks the table against what the modules register.
+LAZY_COMMANDS: dict[str, tuple[str, str]] = {
+    "render": ("tactic_dsl.render", "draw tactics and plays as graphs (dot, svg, png)"),
+    "docs": ("tactic_dsl.docs", "generate docs/skills.md and docs/diagnostics.md"),
+    "sim": ("runtime.cli", "run a scene forward (no planning): timeline, trajectory, picture"),
+    "plan": ("runtime.planner.cli", "plan tactics to a goal with BK-BGT / BK-RRT"),
+    "run": ("runtime.radio.cli", "run a scene's tactics on robots (vision -> BK-BGT replanning -> radio)"),
+}
 
-def _register_extras() -> None:
+
+def _register_extras(only: str | None = None) -> None:
+    """Import the modules of the lazily registered commands (only the one of ``only`` when it is one)."""
     import importlib
 
-    for mod in ("tactic_dsl.render", "tactic_dsl.docs", "runtime.cli", "runtime.planner.cli", "runtime.radio.cli",
-                "runtime.calibrate.cli", "runtime.scenetest.evaluation"):
+    names = [only] if only in LAZY_COMMANDS else ([] if only is not None else list(LAZY_COMMANDS))
+    for name in names:
+        mod = LAZY_COMMANDS[name][0]
         try:
             m = importlib.import_module(mod)
         except ModuleNotFoundError as e:
@@ -185,9 +202,27 @@ def _register_extras() -> None:
             _EXTRA_COMMANDS.append(reg)
 
 
+def _command_of(argv: list[str]) -> str | None:
+    """The sub-command named in ``argv`` (skipping the top-level options and their values), or None."""
+    takes_value = {"--plugin", "--root"}
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in takes_value:
+            i += 2
+            continue
+        if a.startswith("-"):
+            i += 1
+            continue
+        return a
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
-    _register_extras()
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    command = _command_of(argv)
+    _register_extras(command if command is not None else "")
+    parser = build_parser(stubs=command not in LAZY_COMMANDS)
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help(sys.stderr)
@@ -196,11 +231,13 @@ def main(argv: list[str] | None = None) -> int:
     if root is not None and not Path(root).is_dir():
         print(f"tactic: error: --root `{root}` is not a folder", file=sys.stderr)
         return EXIT_USAGE
-    from .loader import ROOT_OVERRIDE
+    from .settings import ROOT_OVERRIDE
 
     token = ROOT_OVERRIDE.set(Path(root) if root is not None else None)
     try:
         for mod in args.plugin:
+            from .registry import load_plugin
+
             try:
                 load_plugin(mod)
             except ImportError as e:

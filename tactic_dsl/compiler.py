@@ -7,12 +7,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import model as m
-from .checks import check_play, check_scene, check_scene_robots, check_skill_defs, check_tactic, collect_names
+from .checks import Geometry, check_play, check_scene, check_scene_robots, check_skill_defs, check_tactic, collect_names
 from .diagnostics import CompileError, Diagnostics
 from .exprs import Scope, check_expr, expect_type
 from .loader import Loaded, collect_files, load
 from .parser import parse_expression
-from .registry import Registry, default_registry
+from .registry import Registry, compiler_registry
 from .types import BOOL
 
 
@@ -27,7 +27,8 @@ class Result:
         return not self.diagnostics.errors
 
 
-def compile_loaded(loaded: Loaded, diags: Diagnostics, registry: Registry) -> m.Library:
+def compile_loaded(loaded: Loaded, diags: Diagnostics, registry: Registry, geometry: Geometry | None = None
+                   ) -> m.Library:
     sym = collect_names(loaded, diags)
     aliases = check_skill_defs(sym, registry, diags)
     tactics, plays, scenes = {}, {}, {}
@@ -40,22 +41,24 @@ def compile_loaded(loaded: Loaded, diags: Diagnostics, registry: Registry) -> m.
         if p is not None:
             plays[name] = p
     for name, (file, sdecl) in sym.scenes.items():
-        s = check_scene(file, loaded.sources[file], sdecl, sym, registry, diags, loaded.root_of.get(file))
+        s = check_scene(file, loaded.sources[file], sdecl, sym, registry, diags, loaded.root_of.get(file), geometry)
         if s is not None:
             scenes[name] = s
             check_scene_robots(s, sdecl, tactics, plays, diags)
     return m.Library(tactics=tactics, plays=plays, scenes=scenes, files=list(loaded.modules))
 
 
-def compile_paths(paths: Sequence[str | Path], registry: Registry | None = None, root: str | Path | None = None
-                  ) -> Result:
+def compile_paths(paths: Sequence[str | Path], registry: Registry | None = None, root: str | Path | None = None,
+                  geometry: Geometry | None = None) -> Result:
     """Compile files and folders (every .tactic/.scene inside); never raises for bad input. ``root``: the
-    folder `use` may read from (default: the nearest folder above each file holding pyproject.toml or .git)."""
+    folder `use` may read from (default: the nearest folder above each file holding pyproject.toml or .git).
+    ``registry`` / ``geometry``: what to check against (default: the built-ins' signatures and the built-in
+    world's geometry, without importing the runtime)."""
     diags = Diagnostics()
     root_path = Path(root) if root is not None else None
     files = collect_files([Path(p) for p in paths], diags, root_path)
     loaded = load(files, diags, root_path)
-    library = compile_loaded(loaded, diags, registry or default_registry())
+    library = compile_loaded(loaded, diags, registry or compiler_registry(), geometry)
     return Result(library, diags, loaded.sources)
 
 
@@ -65,7 +68,7 @@ def compile_file(path: str | Path, registry: Registry | None = None, root: str |
     A directory is an error here (E005): ``compile_paths`` is the one that searches folders."""
     diags = Diagnostics()
     loaded = load([Path(path)], diags, Path(root) if root is not None else None)
-    library = compile_loaded(loaded, diags, registry or default_registry())
+    library = compile_loaded(loaded, diags, registry or compiler_registry())
     if diags.errors:
         raise CompileError(diags, loaded.sources)
     return library
@@ -87,7 +90,7 @@ def compile_source(text: str, file: str = "<string>", registry: Registry | None 
                         "compile a file instead")
         loaded.modules[file] = mod
         loaded.imports[file] = []
-    lib = compile_loaded(loaded, diags, registry or default_registry())
+    lib = compile_loaded(loaded, diags, registry or compiler_registry())
     if diags.errors:
         raise CompileError(diags, loaded.sources)
     return lib
@@ -96,7 +99,7 @@ def compile_source(text: str, file: str = "<string>", registry: Registry | None 
 def compile_condition(text: str, registry: Registry | None = None, where: str = "<goal>") -> m.Expr:
     """Compile a condition given on the command line (``--goal``)."""
     diags = Diagnostics()
-    reg = registry or default_registry()
+    reg = registry or compiler_registry()
     tree = parse_expression(text, where, diags)
     out = None
     if tree is not None:

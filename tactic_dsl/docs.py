@@ -25,6 +25,7 @@ from .types import TYPE_NAMES
 
 DEFAULT_OUTPUT = Path("docs/skills.md")
 DEFAULT_DIAGNOSTICS = Path("docs/diagnostics.md")
+BUILTINS_TABLE = Path(__file__).parent / "builtins_table.py"
 DEFAULT_LIBRARY = Path("tactics")
 DEFAULT_GRAPHS = Path("docs/graphs")
 GENERATED_NOTE = ("<!-- Generated from the registry by `python -m tactic_dsl.docs`; do not edit by hand. "
@@ -87,6 +88,20 @@ def _function_table(fs: list[FunctionSig], with_params: bool) -> list[str]:
         for f in fs:
             rows.append(f"| `{f.name}` | {f.returns} | {_cell(f.doc)} |")
     return rows
+
+
+def generate_builtins_table() -> str:
+    """The text of tactic_dsl/builtins_table.py: the built-in signatures and the built-in world's geometry,
+    read from the runtime here so that checking a file never imports it."""
+    from runtime.world.field import Field
+    from runtime.world.spec import BallSpec, RobotSpec
+
+    from .registry import signature_table
+
+    walls = {d: (Field.division(d).wall_x, Field.division(d).wall_y) for d in ("A", "B")}  # type: ignore[arg-type]
+    geometry = {"walls": walls, "robot_radius": RobotSpec().radius, "ball_radius": BallSpec().radius}
+    return (signature_table(default_registry()) + "\n# The built-in world's field walls (x, y) per division and "
+            "default body radii, m.\n" + f"GEOMETRY: dict[str, Any] = {geometry!r}\n")
 
 
 def generate(registry: Registry | None = None, include_plugins: bool = False) -> str:
@@ -228,6 +243,8 @@ def cmd_docs(args: argparse.Namespace) -> int:
     pages = [(Path(args.output), generate(include_plugins=args.all))]
     if args.diagnostics:
         pages.append((Path(args.diagnostics), generate_diagnostics()))
+    if not args.all:  # the built-ins' signature table the compiler reads (tactic_dsl/builtins_table.py)
+        pages.append((BUILTINS_TABLE, generate_builtins_table()))
     if args.check:
         stale = [p for p, text in pages if (p.read_text(encoding="utf-8") if p.is_file() else None) != text]
         for p in stale:

@@ -11,20 +11,18 @@ from __future__ import annotations
 
 import os
 import stat
-from contextvars import ContextVar
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import syntax as ast
 from .diagnostics import Diagnostics, Span
 from .parser import normalize_newlines, parse
+from .settings import ROOT_OVERRIDE
 
 MAX_FILE_BYTES = 8 * 1024 * 1024
 EXTENSIONS = (".tactic", ".scene")
 PROJECT_MARKERS = ("pyproject.toml", ".git")
 
-# `tactic --root DIR ...` sets this for the whole command (the runtime's commands call compile_paths too).
-ROOT_OVERRIDE: ContextVar[Path | None] = ContextVar("tactic_root_override", default=None)
 
 
 @dataclass

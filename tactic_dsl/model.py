@@ -11,7 +11,9 @@ from pydantic import BaseModel, ConfigDict, Field
 
 
 class _M(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    # defer_build: a model's validator is built on its first use, not at import (the import took ~0.19 s CPU,
+    # most of `tactic check`'s budget, for models a command may never validate).
+    model_config = ConfigDict(frozen=True, extra="forbid", defer_build=True)
 
 
 # ---- expression trees ---------------------------------------------------------------
@@ -247,8 +249,3 @@ class Library(_M):
     plays: dict[str, Play] = {}
     scenes: dict[str, Scene] = {}
     files: list[str] = []
-
-
-for _cls in (PointExpr, Call, Unary, Binary, Compare, Logic, Branch, Clause, State, ParamSpec, Tactic, Role,
-             Play, Runs, Scene, Expectation, Value, Sample, SkillCall, Library):
-    _cls.model_rebuild()

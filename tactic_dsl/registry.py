@@ -15,7 +15,6 @@ from __future__ import annotations
 import importlib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from importlib.metadata import entry_points
 from typing import Any, TypeVar
 
 from .types import TYPE_NAMES, VType
@@ -150,21 +149,104 @@ predicate = REGISTRY.predicate
 
 _loaded = False
 PLUGIN_GROUP = "tactic_dsl.plugins"
+# The runtime modules whose decorators register the built-in skills and world functions into REGISTRY.
+BUILTIN_MODULES = ("runtime.predicates", "runtime.skills")
+
+
+def _plugin_entry_points() -> list[object]:
+    from importlib.metadata import entry_points  # ~30 ms of imports (email, zipfile): only when needed
+
+    return list(entry_points(group=PLUGIN_GROUP))
 
 
 def default_registry() -> Registry:
-    """The registry with the built-in skills and predicates and every installed plugin loaded."""
+    """The registry with the built-in skills and predicates (their implementations: imports the runtime) and
+    every installed plugin loaded. Marked loaded only when everything loaded: a plugin that fails to import
+    leaves REGISTRY as it was before it (its partial registrations removed) and raises again next time."""
     global _loaded
     if not _loaded:
+        for mod in BUILTIN_MODULES:
+            importlib.import_module(mod)
+        for ep in _plugin_entry_points():
+            _transaction(ep.load)  # type: ignore[attr-defined]
         _loaded = True
-        importlib.import_module("runtime.predicates")
-        importlib.import_module("runtime.skills")
-        for ep in entry_points(group=PLUGIN_GROUP):
-            ep.load()
     return REGISTRY
+
+
+def compiler_registry() -> Registry:
+    """The signatures the compiler checks against, without importing the runtime: the built-ins from
+    ``builtins_table`` (generated from the runtime's registry by ``python -m tactic_dsl.docs``; a test keeps
+    it current) overlaid with everything registered in REGISTRY (plugins; the built-ins themselves once the
+    runtime is imported). The runtime hands its own registry (``default_registry()``) where it needs the
+    implementations."""
+    from .builtins_table import FUNCTIONS, SKILLS
+
+    global _plugins_loaded
+    if not _plugins_loaded:
+        for ep in _plugin_entry_points():
+            _transaction(ep.load)  # type: ignore[attr-defined]
+        _plugins_loaded = True
+    reg = Registry()
+    for name, (params, doc, finishes) in SKILLS.items():
+        reg.skills[name] = SkillSig(name, tuple(Param(**p) for p in params), doc, None, finishes)
+    for name, (params, returns, doc) in FUNCTIONS.items():
+        reg.functions[name] = FunctionSig(name, tuple(Param(**p) for p in params), returns, doc, None)
+    reg.skills.update(REGISTRY.skills)
+    reg.functions.update(REGISTRY.functions)
+    return reg
+
+
+_plugins_loaded = False
+
+
+def _transaction(load: Callable[[], object]) -> None:
+    """Run a plugin's import; on failure restore REGISTRY to what it held before, then re-raise."""
+    skills, functions = dict(REGISTRY.skills), dict(REGISTRY.functions)
+    try:
+        load()
+    except BaseException:
+        REGISTRY.skills.clear()
+        REGISTRY.skills.update(skills)
+        REGISTRY.functions.clear()
+        REGISTRY.functions.update(functions)
+        raise
 
 
 def load_plugin(module: str) -> None:
     """Import a user's module that registers more skills or predicates (``tactic check --plugin mod``)."""
-    default_registry()
-    importlib.import_module(module)
+    _transaction(lambda: importlib.import_module(module))
+
+
+def signature_table(registry: Registry) -> str:
+    """The text of ``builtins_table.py``: the built-in signatures of ``registry`` as Python literals."""
+    def params(ps: tuple[Param, ...]) -> list[dict[str, object]]:
+        out = []
+        for p in ps:
+            d: dict[str, object] = {"name": p.name, "type": p.type}
+            for k in ("default", "doc", "min", "max"):
+                if getattr(p, k):
+                    d[k] = getattr(p, k)
+            for k, dflt in (("optional", False), ("sampled", True), ("whole", False)):
+                if getattr(p, k) != dflt:
+                    d[k] = getattr(p, k)
+            out.append(d)
+        return out
+
+    def builtin(impl: object) -> bool:
+        return str(getattr(impl, "__module__", "")).split(".")[0] == "runtime"
+
+    lines = ['"""The built-in skills and world functions\' signatures (generated from the runtime\'s registry by',
+             '`python -m tactic_dsl.docs`; do not edit by hand; tests/test_docs.py fails when it is out of date).',
+             "",
+             "The compiler checks against these without importing the runtime (registry.compiler_registry).",
+             '"""', "", "# ruff: noqa: E501", "", "from typing import Any", "",
+             "SKILLS: dict[str, tuple[list[dict[str, Any]], str, bool]] = {"]
+    for s in registry.skills.values():
+        if builtin(s.impl):
+            lines.append(f"    {s.name!r}: ({params(s.params)!r}, {s.doc!r}, {s.finishes!r}),")
+    lines += ["}", "", "FUNCTIONS: dict[str, tuple[list[dict[str, Any]], str, str]] = {"]
+    for f in registry.functions.values():
+        if builtin(f.impl):
+            lines.append(f"    {f.name!r}: ({params(f.params)!r}, {f.returns!r}, {f.doc!r}),")
+    lines += ["}", ""]
+    return "\n".join(lines)

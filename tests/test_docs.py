@@ -9,7 +9,7 @@ import pytest
 
 from tactic_dsl import compile_paths
 from tactic_dsl.diagnostics import CODES
-from tactic_dsl.docs import _slug, generate, generate_diagnostics
+from tactic_dsl.docs import BUILTINS_TABLE, _slug, generate, generate_builtins_table, generate_diagnostics
 
 ROOT = Path(__file__).parent.parent
 DOCS = ROOT / "docs"
@@ -23,6 +23,23 @@ def test_skills_md_is_up_to_date() -> None:
 def test_diagnostics_md_is_up_to_date() -> None:
     assert (DOCS / "diagnostics.md").read_text(encoding="utf-8") == generate_diagnostics(), (
         f"docs/diagnostics.md is stale: {REGENERATE}")
+
+
+def test_builtins_table_is_up_to_date() -> None:
+    """The signatures the compiler checks against without the runtime are the runtime's own."""
+    assert BUILTINS_TABLE.read_text(encoding="utf-8") == generate_builtins_table(), (
+        f"tactic_dsl/builtins_table.py is stale: {REGENERATE}")
+
+
+def test_the_compiler_registry_agrees_with_the_runtime() -> None:
+    from tactic_dsl.registry import compiler_registry, default_registry
+
+    full, sigs = default_registry(), compiler_registry()
+    assert set(full.skills) == set(sigs.skills) and set(full.functions) == set(sigs.functions)
+    for name, s in full.skills.items():
+        assert (s.params, s.finishes) == (sigs.skills[name].params, sigs.skills[name].finishes), name
+    for name, f in full.functions.items():
+        assert (f.params, f.returns) == (sigs.functions[name].params, sigs.functions[name].returns), name
 
 
 def test_skills_md_lists_every_builtin() -> None:

@@ -1,0 +1,81 @@
+"""Start-up of the `tactic` command: only the invoked command's modules are imported; the registry is whole."""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from tactic_dsl import registry as registry_module
+from tactic_dsl.cli import LAZY_COMMANDS, _command_of, build_parser
+
+ROOT = Path(__file__).resolve().parent.parent
+HEAVY = ("numpy", "pymunk", "google.protobuf", "graphviz", "runtime")
+
+
+def modules_after(code: str) -> set[str]:
+    """The top-level modules loaded by running ``code`` in a fresh interpreter."""
+    prog = code + "\nimport sys\nprint(' '.join(sorted(sys.modules)))"
+    out = subprocess.run([sys.executable, "-c", prog], capture_output=True, text=True, cwd=ROOT,
+                         env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin", "HOME": str(ROOT)}, check=False)
+    return set(out.stdout.split())
+
+
+def test_help_and_check_import_no_heavy_module() -> None:
+    for code in ("from tactic_dsl.cli import main\ntry:\n    main(['--help'])\nexcept SystemExit:\n    pass",
+                 "from tactic_dsl.cli import main\nmain(['check', 'tactics', 'examples'])"):
+        loaded = modules_after(code)
+        assert "tactic_dsl.cli" in loaded
+        heavy = sorted(m for m in loaded if any(m == h or m.startswith(h + ".") for h in HEAVY))
+        assert not heavy, heavy
+    assert "pydantic" not in modules_after("import tactic_dsl.cli")
+
+
+def test_the_lazy_command_table_matches_what_the_modules_register() -> None:
+    import importlib
+
+    sub = argparse.ArgumentParser().add_subparsers()
+    for name, (mod, _help) in LAZY_COMMANDS.items():
+        importlib.import_module(mod).register_commands(sub)
+        assert name in sub.choices
+    helps = {a.dest: a.help for a in sub._choices_actions}
+    for name, (_mod, help_text) in LAZY_COMMANDS.items():
+        assert helps[name] == help_text, name
+    stub = build_parser(stubs=True)
+    text = stub.format_help()
+    for name in LAZY_COMMANDS:
+        assert name in text
+
+
+def test_the_command_is_found_behind_top_level_options() -> None:
+    assert _command_of(["--plugin", "m", "--root", "d", "sim", "x"]) == "sim"
+    assert _command_of(["--help"]) is None and _command_of([]) is None
+    assert _command_of(["check", "sim"]) == "check"
+
+
+def test_a_failing_plugin_leaves_the_registry_as_it_was(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    (tmp_path / "half_plugin.py").write_text(textwrap.dedent("""
+        from tactic_dsl import Param, skill
+
+        @skill("HalfSpin", params=[Param("speed", "angular_speed", default="1 rad/s")])
+        class HalfSpin:
+            pass
+
+        raise RuntimeError("the plugin breaks after registering one skill")
+    """))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    before = set(registry_module.REGISTRY.skills)
+    with pytest.raises(RuntimeError):
+        registry_module.load_plugin("half_plugin")
+    assert set(registry_module.REGISTRY.skills) == before
+    assert "HalfSpin" not in registry_module.compiler_registry().skills
+
+
+def test_the_compiler_registry_does_not_import_the_runtime() -> None:
+    loaded = modules_after("from tactic_dsl.registry import compiler_registry\ncompiler_registry()")
+    assert not any(m == "runtime" or m.startswith("runtime.") for m in loaded)
+    assert "tactic_dsl.registry" in loaded

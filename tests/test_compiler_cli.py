@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import subprocess
 import sys
+import tempfile
 import textwrap
 from pathlib import Path
 
@@ -18,10 +19,12 @@ HEAVY = ("numpy", "pymunk", "google.protobuf", "graphviz", "runtime")
 
 
 def modules_after(code: str) -> set[str]:
-    """The top-level modules loaded by running ``code`` in a fresh interpreter."""
+    """The top-level modules loaded by running ``code`` in a fresh interpreter (its own HOME, so the parser's
+    table cache goes to a temporary folder, never into the repository)."""
     prog = code + "\nimport sys\nprint(' '.join(sorted(sys.modules)))"
-    out = subprocess.run([sys.executable, "-c", prog], capture_output=True, text=True, cwd=ROOT,
-                         env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin", "HOME": str(ROOT)}, check=False)
+    with tempfile.TemporaryDirectory() as home:
+        out = subprocess.run([sys.executable, "-c", prog], capture_output=True, text=True, cwd=ROOT,
+                             env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin", "HOME": home}, check=False)
     return set(out.stdout.split())
 
 

@@ -82,3 +82,9 @@ def test_the_compiler_registry_does_not_import_the_runtime() -> None:
     loaded = modules_after("from tactic_dsl.registry import compiler_registry\ncompiler_registry()")
     assert not any(m == "runtime" or m.startswith("runtime.") for m in loaded)
     assert "tactic_dsl.registry" in loaded
+
+
+def test_the_readme_table_lists_every_command() -> None:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    for name in ["check", "compile", *LAZY_COMMANDS]:
+        assert f"| `tactic {name}" in text, name

@@ -269,18 +269,19 @@ class Calibration:
         fwd = self._step_run(False, self.v_brake)
         top = self._step_run(False, self.v_top)
         side = self._step_run(True, self.v_brake)
-        delays = [fwd.delay, top.delay, side.delay]
+        delays = [fwd.delay, top.delay, side.delay]  # medians over the runs: one run spoiled by a late frame
+        # (a simulator braking when a command comes late) must not move the value
         runs = [fwd, top, side]
         n = sum(f.samples for f in runs)
         rms = float(np.sqrt(np.mean([f.residual**2 for f in runs])))
         plot = _step_plot(runs, ["forward 2 m/s", f"forward {self.v_top:g} m/s", "sideways 2 m/s"])
-        self._add(Fit("command to first motion", "robot.command_delay", float(np.mean(delays)), "s", rms, "m", n,
+        self._add(Fit("command to first motion", "robot.command_delay", float(np.median(delays)), "s", rms, "m", n,
                       note="runs: " + ", ".join(f"{1000 * d:.0f} ms" for d in delays), plot=plot))
         acc = [fwd.accel, side.accel] + ([top.accel] if top.plateau > 0.5 else [])
-        self._add(Fit("acceleration", "robot.max_accel", float(np.mean(acc)), "m/s^2", rms, "m", n,
+        self._add(Fit("acceleration", "robot.max_accel", float(np.median(acc)), "m/s^2", rms, "m", n,
                       note="runs: " + ", ".join(f"{a:.2f}" for a in acc), plot=plot))
         dec = [fwd.decel, side.decel, top.decel]
-        self._add(Fit("braking", "robot.max_decel", float(np.mean(dec)), "m/s^2", rms, "m", n,
+        self._add(Fit("braking", "robot.max_decel", float(np.median(dec)), "m/s^2", rms, "m", n,
                       note="runs: " + ", ".join(f"{a:.2f}" for a in dec), plot=plot))
         saturated = top.plateau < 0.97 * self.v_top
         self._add(Fit("top speed", "robot.max_speed" if saturated else "", top.plateau, "m/s", top.residual, "m",

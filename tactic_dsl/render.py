@@ -307,8 +307,15 @@ def cmd_render(args: argparse.Namespace) -> int:
         else:
             g = play_graph(lib.plays[args.play], lib, reg, expand=args.expand, rankdir=rankdir)
     else:
+        if not own_tactics and not own_plays:  # a scene file: draw what its scenes run (through its `use`s)
+            for sc in (sc for sc in lib.scenes.values() if sc.file == here):
+                for pl in sc.robots:
+                    if isinstance(pl.behaviour, m.Runs) and pl.behaviour.tactic not in own_tactics:
+                        own_tactics.append(pl.behaviour.tactic)
+                if sc.play is not None and sc.play.tactic not in own_plays:
+                    own_plays.append(sc.play.tactic)
         if not own_tactics and not own_plays:
-            raise UserFileError(f"{args.file} declares no tactic or play to draw")
+            raise UserFileError(f"{args.file} declares no tactic or play to draw, and runs none in a scene")
         if len(own_tactics) == 1 and not own_plays:
             g = tactic_graph(lib.tactics[own_tactics[0]], reg, rankdir=rankdir)
         elif len(own_plays) == 1 and not own_tactics:

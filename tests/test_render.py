@@ -154,6 +154,8 @@ def test_cli_errors(tmp_path: Path) -> None:
     nothing.write_text("# only a comment\n")
     code, _, err = run("render", str(nothing))
     assert code == 1 and "declares no tactic or play" in err
+    code, out, _ = run("render", str(TACTICS.parent / "examples" / "attacker.scene"))
+    assert code == 0 and "digraph attacker {" in out  # a scene file: what its scenes run, through its `use`
     warn = tmp_path / "warn.tactic"
     warn.write_text("tactic t() {\n  start a\n  state a = Stop()\n}\n")
     code, out, err = run("render", str(warn))

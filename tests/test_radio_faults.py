@@ -199,9 +199,9 @@ def test_overrun_never_sends_zero_commands_mid_motion():
     assert rep.stop_frames == 0
     speeds = [abs(c.forward) + abs(c.left) + abs(c.angular) for _, cmds in tx.frames[:-3] for c in cmds]
     first = next(i for i, v in enumerate(speeds) if v > 0)
-    assert first <= 3  # moving from the first frames (the issue saw a run standing still for 1.5 s)
+    assert first <= 30  # moving after the planner's world is built (the issue saw a run stand still for 1.5 s)
     assert all(v > 0 for v in speeds[first:])
-    assert planner.cycles < 45 and planner.followed + planner.reactive_frames == 45
+    assert planner.cycles < 45 and planner.followed + planner.reactive_frames + planner.idle_frames == 45
 
 
 def test_dropped_trees_are_freed_in_bounded_chunks():

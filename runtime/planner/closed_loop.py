@@ -382,7 +382,7 @@ class _Obs:
     ctrl: tuple[Any, ...] | None
     key: tuple[Any, ...]  # (field, robot ids) the planner's world should have
     extras: tuple[RobotId, ...]
-    live: LiveProblem  # the loop's current problem (the worker may use its planning half)
+    live: LiveProblem | None  # the loop's current problem (the worker may use its planning half)
 
 
 class LivePlanner:
@@ -509,7 +509,7 @@ class LivePlanner:
         live = self._live
         if live is None or live.key != key:
             new: LiveProblem | None = None
-            if live is None or not self.threaded:
+            if not self.threaded:
                 if key != self._failed_key:
                     new = self._build(field, ws, extras)
                     self._failed_key = None if new is not None else key
@@ -521,9 +521,15 @@ class LivePlanner:
             if new is not None:
                 self._ctrl = new.initial_ctrl(ws, self._rng, self._ctrl)
                 self._live = live = new
-        if live is None:
+        if live is None:  # nothing to drive yet (the first world is being built, or none of ours is seen)
             self.idle_frames += 1
             self._pending = None
+            if self.threaded:
+                wkey = WorldState(ws.t, ws.ball, {r: s for r, s in ws.robots.items() if r in ids})
+                self._ensure_thread()
+                with self._wake:
+                    self._obs = _Obs(wkey, f, None, None, self._ctrl, key, extras, None)
+                    self._wake.notify()
             return {}
         if self._ctrl is None or len(self._ctrl) != len(live.reactive.agents):
             self._ctrl = live.initial_ctrl(ws, self._rng, self._ctrl)
@@ -632,10 +638,12 @@ class LivePlanner:
 
     def _run(self) -> None:
         seen = 0
+        searching = False
         while True:
             with self._wake:
                 # a new frame, or more search for the newest one while no goal node is known
-                while not self._closed and (self._obs is None or (self._obs.frame == seen and self._solved)):
+                while not self._closed and (self._obs is None or (self._obs.frame == seen and
+                                                                  (self._solved or not searching))):
                     self._wake.wait(0.5)
                 if self._closed:
                     return
@@ -643,20 +651,23 @@ class LivePlanner:
             assert obs is not None
             seen = obs.frame
             try:
-                self._cycle(obs)
+                searching = self._cycle(obs)
             except BaseException as e:  # handed to the loop, which counts it and stops the robots
                 self._error = e
                 self._tree = None
+                searching = False
 
-    def _cycle(self, obs: _Obs) -> None:
+    def _cycle(self, obs: _Obs) -> bool:
+        """One search cycle on the newest observation; False when there is nothing to search."""
         t0 = time.perf_counter()
         self.cycles += 1
         live = self._wlive if self._wlive is not None else obs.live
-        if live.key != obs.key:
+        if live is None or live.key != obs.key:
             field, _ = obs.key
-            new = obs.live if obs.live.key == obs.key else self.make_problem(field, obs.ws, obs.extras)
+            new = obs.live if obs.live is not None and obs.live.key == obs.key else \
+                self.make_problem(field, obs.ws, obs.extras)
             if new is None:
-                return
+                return False
             self.rebuilds += new is not obs.live
             live = new
         if live is not self._wlive:
@@ -717,6 +728,7 @@ class LivePlanner:
         with self._lock:
             self._plan = plan
         self.planning_time += time.perf_counter() - t0
+        return True
 
     def _score_of(self, p: Problem, tree: Tree, j: int) -> float:
         if self._score is None or self._score_goal is not p.goal:

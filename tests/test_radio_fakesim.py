@@ -278,9 +278,10 @@ def run_cli(args: list[str]) -> int:
 def test_fake_grsim_default_setup_attacker_places_and_scores(fake, capsys):
     """Division A, 22 robots, kicker reach 0.109 m: `--place` puts the scene's start into the simulator
     (the other 18 robots off the field), the planner plans on the 12 x 9 m field vision reports, and the
-    attacker scores: exit 0 at the goal."""
+    attacker scores: exit 0 at the goal. (60 s of run time: real grSim scored in 3.7-11.5 s in 6 of 7 runs and
+    once in 46 s, so the test asks that it scores, not how fast.)"""
     code = run_cli(["run", ATTACKER, "--vision", f"udp://127.0.0.1:{fake.vision_port}",
-                    "--radio", f"grsim://127.0.0.1:{fake.port('cmd')}", "--place", "--seconds", "25"])
+                    "--radio", f"grsim://127.0.0.1:{fake.port('cmd')}", "--place", "--seconds", "60"])
     out = capsys.readouterr()
     assert "Traceback" not in out.err
     assert code == 0, out.out + out.err
@@ -299,7 +300,7 @@ def test_fake_sslsim_protocol_attacker_places_and_scores(fake, capsys):
     dribbler_ball_contact, which feeds has_ball), SimulatorCommand teleports on the control port."""
     code = run_cli(["run", ATTACKER, "--vision", f"udp://127.0.0.1:{fake.vision_port}",
                     "--radio", f"sslsim://127.0.0.1:{fake.port('team')}?control={fake.port('ctl')}",
-                    "--place", "--seconds", "25"])
+                    "--place", "--seconds", "60"])
     out = capsys.readouterr()
     assert code == 0, out.out + out.err
     assert "goal reached at" in out.out.splitlines()[-1]

@@ -166,7 +166,7 @@ def build_parser(stubs: bool = False) -> argparse.ArgumentParser:
 
 ROOT_HELP = ("the project root: `use` reads only .tactic/.scene files inside it (default: the nearest folder above "
              "the files named that holds pyproject.toml or .git, else the current folder)")
-_NO_ROOT = {"docs", "fmt"}
+_NO_ROOT = {"docs", "fmt", "lsp"}
 
 
 # Other modules add their sub-commands here (render, sim, plan, run) without this file importing them eagerly.
@@ -179,6 +179,7 @@ LAZY_COMMANDS: dict[str, tuple[str, str]] = {
     "render": ("tactic_dsl.render", "draw tactics and plays as graphs (dot, svg, png)"),
     "docs": ("tactic_dsl.docs", "generate docs/skills.md and docs/diagnostics.md"),
     "fmt": ("tactic_dsl.fmt", "format tactic files in the one canonical layout"),
+    "lsp": ("tactic_dsl.lsp", "language server for editors (LSP over stdio)"),
     "sim": ("runtime.cli", "run a scene forward (no planning): timeline, trajectory, picture"),
     "plan": ("runtime.planner.cli", "plan tactics to a goal with BK-BGT / BK-RRT"),
     "run": ("runtime.radio.cli", "run a scene's tactics on robots (vision -> BK-BGT replanning -> radio)"),

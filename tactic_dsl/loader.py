@@ -17,7 +17,7 @@ from pathlib import Path
 from . import syntax as ast
 from .diagnostics import Diagnostics, Span
 from .parser import normalize_newlines, parse
-from .settings import ROOT_OVERRIDE
+from .settings import ROOT_OVERRIDE, SOURCE_OVERLAY
 
 MAX_FILE_BYTES = 8 * 1024 * 1024
 EXTENSIONS = (".tactic", ".scene")
@@ -63,6 +63,11 @@ def read_source(path: Path, shown: str, diags: Diagnostics, at: Span | None = No
     """The text of a regular file of at most MAX_FILE_BYTES, or None with an E002/E005 diagnostic.
     Opens without blocking (a FIFO) and reads at most MAX_FILE_BYTES + 1 bytes (``/dev/zero``)."""
     span = at or Span.whole_file(shown)
+    overlay = SOURCE_OVERLAY.get()
+    if overlay is not None:
+        held = overlay.get(os.path.realpath(path))
+        if held is not None:  # open in an editor (tactic lsp): its unsaved text
+            return normalize_newlines(held.removeprefix("\ufeff"))
     flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_BINARY", 0)
     try:
         fd = os.open(path, flags)

@@ -8,3 +8,7 @@ from pathlib import Path
 # `tactic --root DIR ...`: the project root `use` and `spec` may read from (loader.project_root); the runtime's
 # commands call compile_paths too, so the command line sets it for the whole run.
 ROOT_OVERRIDE: ContextVar[Path | None] = ContextVar("tactic_root_override", default=None)
+
+# `tactic lsp`: the text of the files open in an editor, by real path; the loader reads these instead of the
+# files on disk, so a document `use`s what its neighbour holds now, saved or not.
+SOURCE_OVERLAY: ContextVar[dict[str, str] | None] = ContextVar("tactic_source_overlay", default=None)

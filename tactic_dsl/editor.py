@@ -312,8 +312,10 @@ def param_line(p: Param) -> str:
         parts.append("optional")
     else:
         parts.append("required")
-    if p.min is not None or p.max is not None:
-        parts.append(f"range {p.min or '-inf'} .. {p.max or 'inf'}")
+    if p.min is not None and p.max is not None:
+        parts.append(f"from {p.min} to {p.max}")
+    elif p.min is not None or p.max is not None:
+        parts.append(f"at least {p.min}" if p.min is not None else f"at most {p.max}")
     if p.sampled:
         parts.append("may be sampled (`~`)")
     return "- " + ", ".join(parts) + (f" - {p.doc}" if p.doc else "")

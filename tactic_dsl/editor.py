@@ -530,6 +530,30 @@ def document_symbols(module: ast.Module | None, text: str) -> list[Symbol]:
     return out
 
 
+def folding_ranges(module: ast.Module | None, text: str) -> list[tuple[int, int]]:
+    """Lines to fold: every declaration and state over several lines, and runs of comment lines."""
+    out: list[tuple[int, int]] = []
+
+    def walk(symbols: list[Symbol]) -> None:
+        for s in symbols:
+            if s.range[1][0] > s.range[0][0]:
+                out.append((s.range[0][0], s.range[1][0]))
+            walk(s.children)
+
+    walk(document_symbols(module, text))
+    start = None
+    lines = text.split("\n")
+    for i, line in enumerate([*lines, ""]):
+        comment = line.lstrip().startswith(("#", "//"))
+        if comment and start is None:
+            start = i
+        elif not comment and start is not None:
+            if i - 1 > start:
+                out.append((start, i - 1))
+            start = None
+    return sorted(set(out))
+
+
 def workspace_files(folders: list[Path], limit: int = 2000) -> list[Path]:
     """The .tactic/.scene files under the workspace folders (hidden folders and node_modules skipped)."""
     out: list[Path] = []

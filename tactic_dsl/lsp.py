@@ -285,6 +285,13 @@ def build_server() -> LanguageServer:
             module = state.analyses[path].module  # the last text that parsed
         return [_doc_symbol(state, path, s) for s in ed.document_symbols(module, text)]
 
+    @server.feature(t.TEXT_DOCUMENT_FOLDING_RANGE)
+    def folding_range(params: t.FoldingRangeParams) -> list[t.FoldingRange]:
+        path = _path_of(params.text_document.uri)
+        text = state.text_of(path)
+        module = ed.parse_only(text, str(path)) or (state.analyses[path].module if path in state.analyses else None)
+        return [t.FoldingRange(start_line=a, end_line=b) for a, b in ed.folding_ranges(module, text)]
+
     @server.feature(t.WORKSPACE_SYMBOL)
     def workspace_symbol(params: t.WorkspaceSymbolParams) -> list[t.WorkspaceSymbol]:
         folders = [Path(_path_of(f.uri)) for f in (state.ls.workspace.folders or {}).values()]

@@ -160,6 +160,9 @@ def test_symbols_rename_and_formatting(client: LspClient, project: Path) -> None
     assert [s["name"] for s in syms] == ["attacker"]
     kids = {c["name"] for c in syms[0]["children"]}
     assert {"get_ball", "aim_goal", "kick_goal", "pass", "scored", "kick_speed", "p_goal"} <= kids
+    folds = client.result("textDocument/foldingRange", {"textDocument": {"uri": uri}})
+    assert {"startLine": 0, "endLine": 1} in folds  # the header comment
+    assert {"startLine": LINE, "endLine": LINE + 3} in folds  # state get_ball { ... }
     ws = client.result("workspace/symbol", {"query": "attack"})
     assert {"attacker"} <= {s["name"] for s in ws}
 

@@ -165,7 +165,7 @@ def test_commit_and_discard_decide_the_tactic_state():
     planner(ws)
     pending = planner._pending
     planner.commit(True)
-    assert planner._ctrl is pending[2] and planner.committed == 1
+    assert planner._ctrl is pending[3] and planner.committed == 1
 
 
 def test_overrun_never_sends_zero_commands_mid_motion():

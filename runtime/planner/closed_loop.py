@@ -38,6 +38,21 @@ def _deviation(a: WorldState, b: WorldState, robots: tuple[RobotId, ...]) -> flo
     return d
 
 
+def _state_error(a: WorldState, b: WorldState, robots: tuple[RobotId, ...]) -> tuple[float, float, float]:
+    """Largest difference of the ball and our robots between two states: position (m), velocity (m/s),
+    heading (rad)."""
+    dp = math.hypot(a.ball.x - b.ball.x, a.ball.y - b.ball.y)
+    dv = math.hypot(a.ball.vx - b.ball.vx, a.ball.vy - b.ball.vy)
+    dh = 0.0
+    for rid in robots:
+        ra, rb = a.robots.get(rid), b.robots.get(rid)
+        if ra is not None and rb is not None:
+            dp = max(dp, math.hypot(ra.x - rb.x, ra.y - rb.y))
+            dv = max(dv, math.hypot(ra.vx - rb.vx, ra.vy - rb.vy))
+            dh = max(dh, abs(math.remainder(ra.theta - rb.theta, math.tau)))
+    return dp, dv, dh
+
+
 @dataclass
 class Replanner:
     """A controller ``(WorldState) -> actions of our robots`` that replans every ``execute_frames`` frames.
@@ -375,14 +390,19 @@ class Plan:
 
 @dataclass(slots=True)
 class _Obs:
+    """One loop frame as the search sees it: what was observed and what was sent from it."""
+
     ws: WorldState  # the observed world, restricted to the robots of ``key``
     frame: int
-    tree: int | None  # the tree and node of the step committed in the previous frame (None: off plan)
-    node: int | None
-    ctrl: tuple[Any, ...] | None
+    ctrl: tuple[Any, ...] | None  # tactic states the frame's step was chosen from
     key: tuple[Any, ...]  # (field, robot ids) the planner's world should have
     extras: tuple[RobotId, ...]
     live: LiveProblem | None  # the loop's current problem (the worker may use its planning half)
+    sent: dict[RobotId, RobotAction] | None = None  # our actions that went out (None: unknown or replaced)
+    after: tuple[Any, ...] | None = None  # tactic states after the sent step
+    tree: int | None = None  # the tree, start node and child node of the sent step (None: not a plan step)
+    start: int | None = None
+    node: int | None = None
 
 
 class LivePlanner:
@@ -395,7 +415,11 @@ class LivePlanner:
     ``follow_tolerance``), else the previous plan's, else the reactive tactic (the scene's controller
     applied to the observed world): robots are never stopped for a late search. The loop tells the planner
     what went out (:meth:`commit`): only a step actually sent advances the tactic states the next search
-    starts from.
+    starts from, and each search starts where that step leads (next frame's node; a new tree grafts the
+    sent step onto the observed state) and searches below the node the robots will be in when its plan
+    arrives (``lead`` frames along the plan they follow, measured from the search cycles). A plan step is
+    followed only from the node the robots are in (same tree), so in a noiseless world the prediction is
+    exact (``prediction_error``).
 
     The planner's world is rebuilt (``make_problem``) whenever the field (from vision geometry) or the set
     of robots the planner keeps changes: the scene's robots that vision shows plus up to
@@ -438,11 +462,18 @@ class LivePlanner:
         self.discarded = 0
         self.freed_chunks = 0
         self.misses: dict[str, int] = {}  # why a frame could not follow a plan step
+        # the largest difference between the observed world and the followed step's prediction (m, m/s, rad)
+        self.prediction_error = (0.0, 0.0, 0.0)
         self._rng = np.random.default_rng(seed)
         self._frame = 0
         self._live: LiveProblem | None = None
         self._ctrl: tuple[Any, ...] | None = None  # tactic states after the last committed step
-        self._pending: tuple[int | None, int | None, tuple[Any, ...] | None] | None = None
+        # this frame's step: (tree, start node, child node, tactic states after, our actions); None: nothing
+        self._pending: tuple[int | None, int | None, int | None, tuple[Any, ...], dict[RobotId, RobotAction]] \
+            | None = None
+        self._unposted: _Obs | None = None  # this frame, handed to the search when the loop commits it
+        self.lead = 0 if not threaded else 1  # frames between an observation and the plan made from it
+        self._cycle_avg = 0.0
         self._last_commit: tuple[int | None, int | None] = (None, None)
         self._plan: Plan | None = None  # newest published
         self._following: Plan | None = None  # the plan the last step came from
@@ -497,6 +528,9 @@ class LivePlanner:
         if self._error is not None:
             err, self._error = self._error, None
             raise err
+        if self._unposted is not None:  # the previous frame was never committed: what went out is unknown
+            self._post(self._unposted)
+            self._unposted = None
         if self.swap:
             ws = swap_colours(ws)
         self.frames += 1
@@ -521,21 +555,23 @@ class LivePlanner:
             if new is not None:
                 self._ctrl = new.initial_ctrl(ws, self._rng, self._ctrl)
                 self._live = live = new
+        wkey = WorldState(ws.t, ws.ball, {r: s for r, s in ws.robots.items() if r in ids})
         if live is None:  # nothing to drive yet (the first world is being built, or none of ours is seen)
             self.idle_frames += 1
             self._pending = None
-            if self.threaded:
-                wkey = WorldState(ws.t, ws.ball, {r: s for r, s in ws.robots.items() if r in ids})
-                self._ensure_thread()
-                with self._wake:
-                    self._obs = _Obs(wkey, f, None, None, self._ctrl, key, extras, None)
-                    self._wake.notify()
+            self._post(_Obs(wkey, f, self._ctrl, key, extras, None))
             return {}
         if self._ctrl is None or len(self._ctrl) != len(live.reactive.agents):
             self._ctrl = live.initial_ctrl(ws, self._rng, self._ctrl)
-        tree_id, node = self._last_commit
-        wkey = WorldState(ws.t, ws.ball, {r: s for r, s in ws.robots.items() if r in ids})
-        obs = _Obs(wkey, f, tree_id, node, self._ctrl, key, extras, live)
+        self._unposted = _Obs(wkey, f, self._ctrl, key, extras, live)
+        mine = live.key[1]
+        wsp = wkey if mine == ids else WorldState(ws.t, ws.ball, {r: s for r, s in ws.robots.items() if r in mine})
+        actions = self._choose(wsp, f, live)
+        ours = set(live.problem.ours)
+        return {self._out(rid): a for rid, a in actions.items() if rid in ours}
+
+    def _post(self, obs: _Obs) -> None:
+        """Hand a frame to the search: the worker's newest observation, or one inline cycle (lockstep)."""
         if self.threaded:
             self._ensure_thread()
             with self._wake:
@@ -543,11 +579,6 @@ class LivePlanner:
                 self._wake.notify()
         else:
             self._cycle(obs)
-        mine = live.key[1]
-        wsp = wkey if mine == ids else WorldState(ws.t, ws.ball, {r: s for r, s in ws.robots.items() if r in mine})
-        actions = self._choose(wsp, f, live)
-        ours = set(live.problem.ours)
-        return {self._out(rid): a for rid, a in actions.items() if rid in ours}
 
     def _out(self, rid: RobotId) -> RobotId:
         return RobotId(_COLOUR_SWAP[rid.team], rid.id) if self.swap else rid
@@ -556,6 +587,7 @@ class LivePlanner:
         ours = live.problem.ours
         with self._lock:
             newest = self._plan
+        tree_c, node_c = self._last_commit  # the node the world should be in now, when last frame was a plan step
         why = "no-plan"
         for plan in (newest, self._following):
             if plan is None:
@@ -568,34 +600,47 @@ class LivePlanner:
             if len(st.ctrl) != len(self._ctrl or ()):
                 why = "other-world"
                 continue
+            if plan.tree == tree_c and node_c is not None and plan.node_at(f) != node_c:
+                why = "other-branch"  # the plan leaves the path the robots are on before this frame
+                continue
             if _deviation(ws, st.expect, ours) > self.follow_tolerance:
                 why = "deviation"
                 continue
             self._following = plan
-            self._pending = (plan.tree, st.node, st.ctrl)
+            err = _state_error(ws, st.expect, ours)
+            self.prediction_error = tuple(max(x, y) for x, y in zip(self.prediction_error, err,  # type: ignore
+                                                                  strict=True))
+            start = plan.node_at(f)
+            self._pending = (plan.tree, start, st.node, st.ctrl, st.action)
             self.followed += 1
             return st.action
         self.misses[why] = self.misses.get(why, 0) + 1
         # no plan step for this frame: the tactics themselves, on the observed world
         acts, ctrl, _, _ = live.reactive.act(ws, self._ctrl, self._rng)
-        self._pending = (None, None, ctrl)
+        self._pending = (None, None, None, ctrl, {rid: a for rid, a in acts.items() if rid in ours})
         self.reactive_frames += 1
         return acts
 
     def commit(self, sent: bool) -> None:
         """The loop sent this frame's actions unchanged (``sent``) or replaced them (stops, referee)."""
         pend, self._pending = self._pending, None
+        obs, self._unposted = self._unposted, None
         if pend is None:
+            if obs is not None:
+                self._post(obs)
             return
+        tree_id, start, node, ctrl, acts = pend
         if sent:
             self.committed += 1
-            tree_id, node, ctrl = pend
             self._last_commit = (tree_id, node)
-            if ctrl is not None:
-                self._ctrl = ctrl
+            self._ctrl = ctrl
+            if obs is not None:
+                obs.sent, obs.after, obs.tree, obs.start, obs.node = acts, ctrl, tree_id, start, node
         else:
             self.discarded += 1
             self._last_commit = (None, None)
+        if obs is not None:
+            self._post(obs)
 
     def reached(self, ws: WorldState) -> bool:
         """Whether the goal holds in the observed world (or our tactics all ended in a success state)."""
@@ -678,20 +723,34 @@ class LivePlanner:
         p = live.problem
         ws = obs.ws
         tree = self._tree
-        # where the world is in the current tree: the node of the step the loop sent last, or (while the
-        # loop still follows an older tree's plan) the node this tree's newest plan expects for this frame
-        node = obs.node if obs.tree == self._tree_serial else None
-        if node is None and tree is not None:
-            last = self._plan
-            if last is not None and last.tree == self._tree_serial:
-                node = last.node_at(obs.frame)
-        cont = (tree is not None and node is not None and node < len(tree) and len(tree) < self.max_nodes
-                and _deviation(ws, tree.ws[node], p.ours) <= self.tolerance)
-        if cont:
-            assert tree is not None and node is not None
-            cur = node
-            if not tree.descends(self._best, cur):
+        # The search plans from the node the robots will be in when its plan arrives: the frame's sent step
+        # leads to ``obs.node`` (next frame), and the loop goes on along the plan it follows meanwhile.
+        anchor: int | None = None  # the node for the next frame
+        if tree is not None and len(tree) < self.max_nodes:
+            if obs.tree == self._tree_serial and obs.node is not None and obs.start is not None:
+                if _deviation(ws, tree.ws[obs.start], p.ours) <= self.tolerance:
+                    anchor = obs.node
+            else:  # the step came from elsewhere (an older tree's plan, the tactics) while this tree's plan
+                # was on its way: go on if the world is where that plan expects it
+                last = self._plan
+                if last is not None and last.tree == self._tree_serial:
+                    n0, n1 = last.node_at(obs.frame), last.node_at(obs.frame + 1)
+                    if n0 is not None and n1 is not None and _deviation(ws, tree.ws[n0], p.ours) <= self.tolerance:
+                        anchor = n1
+        frame0 = obs.frame
+        if anchor is not None:
+            assert tree is not None
+            cur, frame0 = anchor, obs.frame + 1
+            if self.lead:  # search below where the robots will be when the plan arrives; the plan starts at anchor
+                for plan in (self._plan, self._following):  # the newest, or the one the loop is on
+                    if plan is not None and plan.tree == self._tree_serial and plan.node_at(frame0) == anchor:
+                        ahead = plan.node_at(frame0 + self.lead)
+                        if ahead is not None:
+                            cur = ahead
+                        break
+            if not tree.descends(self._best, cur):  # the robots left the branch of the best node
                 self._best, self._best_score = cur, self._score_of(p, tree, cur)
+                self._solved = p.reached(tree.ws[cur])
         else:
             self._release(tree)
             p.set_start(ws)
@@ -703,8 +762,16 @@ class LivePlanner:
             self._tree_serial += 1
             self.replans += 1
             cur = 0
-            self._best, self._best_score = 0, self._score_of(p, tree, 0)
             self._solved = tree.root_goal
+            sent, after = obs.sent, obs.after
+            if obs.live is None:  # an idle frame: nothing went out for our robots, their tactics did not tick
+                sent, after = {}, ctrl
+            if sent is not None and after is not None and len(after) == len(ctrl) and not self._solved:
+                g = tree.graft_sent(0, sent, after)  # the step that went out from the observed state
+                if g is not None:
+                    cur, anchor, frame0 = g, g, obs.frame + 1
+                    self._solved = p.reached(tree.ws[g])
+            self._best, self._best_score = cur, self._score_of(p, tree, cur)
         if not self._solved:
             res = self.planner.solve(p, self.budget, self.seed + self.cycles, tree=tree, root=cur,
                                      score_from=len(tree))
@@ -713,8 +780,11 @@ class LivePlanner:
                 self.solved_replans += 1
             elif res.best_score > self._best_score:
                 self._best, self._best_score = res.best_node, res.best_score
+        root = cur if anchor is None else anchor
         path = tree.path(self._best)
-        path = path[path.index(cur):] if cur in path else [cur]
+        if root not in path:  # no better node below the search root yet: the plan runs through it
+            path = tree.path(cur)
+        path = path[path.index(root):]
         # a plan shorter than ``min_plan`` frames is continued along the tactics (forced expansions, kept in
         # the tree), so the loop has the plan's own prediction to follow while the next search runs
         while len(path) <= self.min_plan and not (self._solved and path[-1] == self._best):
@@ -722,12 +792,18 @@ class LivePlanner:
             if ex.node is None:
                 break
             path.append(ex.node)
+        if len(path) > 1 and not self._solved:
+            tree.resume(path[-1])  # the search below the plan goes on from its end
         steps = tuple(PlanStep(tree.action[j] or {}, tree.ctrl[j], tree.ws[path[k]], j)
                       for k, j in enumerate(path[1:]))
-        plan = Plan(self._tree_serial, obs.frame, steps, self._solved, cur)
+        plan = Plan(self._tree_serial, frame0, steps, self._solved, root)
         with self._lock:
             self._plan = plan
-        self.planning_time += time.perf_counter() - t0
+        took = time.perf_counter() - t0
+        self.planning_time += took
+        if self.threaded:  # how many frames ahead the next search should start: what a cycle takes
+            self._cycle_avg = took if self._cycle_avg == 0.0 else 0.8 * self._cycle_avg + 0.2 * took
+            self.lead = max(1, min(5, math.ceil(self._cycle_avg / p.dt)))
         return True
 
     def _score_of(self, p: Problem, tree: Tree, j: int) -> float:

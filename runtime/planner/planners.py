@@ -116,7 +116,10 @@ class PlannerBase(abc.ABC):
                 if ex.goal:
                     goal_node = ex.node
                     break
-                if not tree.continues(ex.node) or term.done(it, len(tree)):
+                if not tree.continues(ex.node):
+                    break
+                if term.done(it, len(tree)):
+                    tree.resume(ex.node)  # the next solve on this tree goes on with the chain
                     break
                 src = ex.node
             if progress is not None and (it & 63) == 0:

@@ -265,6 +265,13 @@ class Tree:
         self.free_leaves.discard(i)
         self.free_internal.discard(i)
 
+    def resume(self, j: int) -> None:
+        """Make leaf j selectable although its forced continuation is not finished (a search cut short by its
+        budget, or a chain the closed loop extended): the next search goes on from it instead of losing the
+        whole branch below it (its tactics being busy, no other node there would be selectable)."""
+        if self.children[j] == 0 and not self.exhausted[j]:
+            self.free_leaves.add(j)
+
     def continues(self, j: int) -> bool:
         """Forced continuation: keep extending node j (its tactics are busy, its chain not at its cap)."""
         return ((self.through or bool(self._busy[j])) and self.chain[j] < self.problem.max_continuation
@@ -327,6 +334,31 @@ class Tree:
             self._refuse(bad)
             return None
         return self._add(i, ws, world.snapshot(), ctrl, busy, actions, (), True)
+
+    def graft_sent(self, i: int, ours: dict[RobotId, RobotAction], ctrl: tuple[Any, ...]) -> int | None:
+        """Add the child of node i that a step already sent leads to (the closed loop's frame): our robots'
+        actions and tactic states as sent, the other robots' as the controller gives them at node i. The
+        child is selectable, so a search below it starts where the robots will be. None if V fails."""
+        p = self.problem
+        world = p.world
+        world.restore(self.snap[i])
+        ws_i = world.state()
+        watch = self._watch
+        watch.rng, watch.used = self.rng, False
+        acts, produced, _, _ = p.controller.act(ws_i, self.tactic_states(i), watch)  # type: ignore[arg-type]
+        step = {rid: a for rid, a in acts.items() if rid not in self._ours}
+        step.update(ours)
+        agents = p.controller.agents
+        mixed = tuple(c if a.ours else o for a, c, o in zip(agents, ctrl, produced, strict=True))
+        contacts = world.step(step, p.dt)
+        ws = world.state()
+        bad = p.validity.allows(ws_i, ws, contacts)
+        if bad is not None:
+            self._refuse(bad)
+            return None
+        j = self._add(i, ws, world.snapshot(), mixed, True, dict(ours), (), True)
+        self.resume(j)
+        return j
 
     def _refuse(self, bad: tuple[str, str]) -> None:
         self.rejected += 1

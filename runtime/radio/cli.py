@@ -295,9 +295,11 @@ def cmd_run(args: argparse.Namespace) -> int:
             planner.close()
         _close(transport, source, referee)
     print(f"{scene.name}: {report.summary()}", file=sys.stderr)
+    ep, ev, eh = planner.prediction_error
     print(f"{scene.name}: {report.frames} frames, {planner.replans} trees ({planner.solved_replans} reached the "
           f"goal), {planner.rebuilds} planner worlds, planning {planner.planning_time:.2f} s, followed plan "
-          f"{planner.followed} frames, reactive {planner.reactive_frames} {planner.misses}, "
+          f"{planner.followed} frames (prediction off by at most {ep * 100:.1f} cm, {ev:.2f} m/s, "
+          f"{math.degrees(eh):.1f} deg), reactive {planner.reactive_frames} {planner.misses}, "
           f"idle {planner.idle_frames}, "
           f"watchdog stop frames {report.stop_frames}", file=sys.stderr)
     reached = report.goal_at is not None or (sim and has_goal and source.reached)

@@ -1,0 +1,87 @@
+"""The closed loop's search beside the 60 Hz sender (issue 10): plans start where the robots will be, and a
+search cut short by its frame budget goes on in the next frame instead of losing its branch."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from runtime.planner import Budget, Problem
+from runtime.planner.cli import load_scene
+from runtime.planner.closed_loop import LivePlanner, scene_problem_factory
+from runtime.planner.planners import BGTPlanner
+from runtime.planner.tree import Tree
+from runtime.radio import MockTransport, run_loop
+from runtime.radio.cli import _SceneSimSource
+from runtime.scene import build_scene
+from runtime.world.field import Field
+
+ATTACKER = str(Path(__file__).resolve().parent.parent / "examples" / "attacker.scene")
+
+
+def _attacker() -> tuple[object, object, object]:
+    scene, lib = load_scene(ATTACKER, None)
+    return scene, lib, build_scene(scene, lib)
+
+
+def test_a_search_cut_by_its_budget_goes_on_next_time():
+    """A forced continuation (the attacker's GetBall is busy for ~2 s) stopped by the budget left a busy leaf
+    that was never selectable again: every later search on the branch below found nothing to extend
+    (0 expansions per frame in `tactic run --sim`)."""
+    scene, lib, start = _attacker()
+    problem = Problem.from_scene(start, scene.goal, "goal")
+    tree = Tree(problem, np.random.default_rng(1))
+    planner = BGTPlanner()
+    first = planner.solve(problem, Budget(iterations=10), 1, tree=tree)
+    assert first.stats.iterations == 10
+    tip = len(tree) - 1  # the end of the chain the budget cut
+    assert tree.children[tip] == 0 and tree.busy[tip]
+    again = planner.solve(problem, Budget(iterations=10), 2, tree=tree, root=tip)
+    assert again.stats.iterations == 10 and "no node can be extended" not in again.stop
+    assert tree.descends(len(tree) - 1, tip)
+
+
+def test_a_sent_step_is_grafted_with_the_others_moving_on():
+    """A new tree starts from the observed frame plus the step that already went out, so its plan begins
+    where the robots will be next frame (the old plans assumed one more frame of their own action)."""
+    scene, lib, start = _attacker()
+    problem = Problem.from_scene(start, scene.goal, "goal")
+    tree = Tree(problem, np.random.default_rng(1))
+    ctrl = tree.tactic_states(0)
+    ours = {rid: a for rid, a in problem.controller.act(tree.ws[0], ctrl, np.random.default_rng(2))[0].items()
+            if rid in problem.ours}
+    g = tree.graft_sent(0, ours, ctrl)
+    assert g is not None and tree.parent[g] == 0 and tree.selectable(g)
+    expanded = tree.expand(0).node
+    assert expanded is not None
+    # same actions from the same state: the grafted child is the tactics' own child, opponents included
+    assert tree.ws[g].robots == tree.ws[expanded].robots and tree.ws[g].ball == tree.ws[expanded].ball
+
+
+@pytest.mark.parametrize("threaded", [False, True])
+def test_followed_steps_start_where_their_plan_predicted(threaded):
+    """In the built-in world (no noise, no delay) each followed plan step starts from exactly the state its
+    plan predicted - position, velocity and heading - until the first contact with the ball (Chipmunk's
+    contact cache is not part of a snapshot). The old loop drifted to 2.5 cm off in the first second (one
+    frame of acceleration too many), and missed the ball by it at the kick."""
+    scene, lib, start = _attacker()
+    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
+                          Budget(iterations=40, seconds=None if not threaded else 1 / 60), seed=7,
+                          field=Field.division("B"), threaded=threaded, scene_ids=start.world.robot_ids)
+    exec_problem = Problem.from_scene(build_scene(scene, lib), scene.goal, "goal")
+    src = _SceneSimSource(exec_problem, "blue", "blue", 7)
+    timing = {}
+    if not threaded:
+        virtual = [0.0]
+        timing = {"clock": lambda: virtual[0], "sleep": lambda d: virtual.__setitem__(0, virtual[0] + max(d, 0.0)),
+                  "timer": lambda: 0.0}
+    try:
+        rep = run_loop(src, planner, MockTransport(), max_frames=100, robot_ids=[0], budget=0.25, **timing)
+    finally:
+        planner.close()
+    assert rep.stop_frames == 0 and rep.controller_errors == 0
+    assert planner.followed >= 50
+    dp, dv, dh = planner.prediction_error
+    assert dp < 1e-6 and dv < 1e-6 and dh < 1e-6

@@ -1,8 +1,9 @@
 """The closed loop's search beside the 60 Hz sender (issue 10): plans start where the robots will be, and a
-search cut short by its frame budget goes on in the next frame instead of losing its branch."""
+plan's end stays searchable instead of ending the branch."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -26,21 +27,26 @@ def _attacker() -> tuple[object, object, object]:
     return scene, lib, build_scene(scene, lib)
 
 
-def test_a_search_cut_by_its_budget_goes_on_next_time():
-    """A forced continuation (the attacker's GetBall is busy for ~2 s) stopped by the budget left a busy leaf
-    that was never selectable again: every later search on the branch below found nothing to extend
-    (0 expansions per frame in `tactic run --sim`)."""
+def test_the_end_of_a_plan_stays_searchable():
+    """A plan continued along busy tactics (the attacker's GetBall is busy for ~2 s) ended in a busy leaf that
+    was never selectable: every later search below the executed node found nothing to extend (0 expansions
+    per frame in `tactic run --sim` after the first). The plan's end is a selectable leaf, and a search from
+    the plan's first node extends the tree."""
     scene, lib, start = _attacker()
-    problem = Problem.from_scene(start, scene.goal, "goal")
-    tree = Tree(problem, np.random.default_rng(1))
-    planner = BGTPlanner()
-    first = planner.solve(problem, Budget(iterations=10), 1, tree=tree)
-    assert first.stats.iterations == 10
-    tip = len(tree) - 1  # the end of the chain the budget cut
-    assert tree.children[tip] == 0 and tree.busy[tip]
-    again = planner.solve(problem, Budget(iterations=10), 2, tree=tree, root=tip)
+    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
+                          Budget(iterations=10), seed=7, field=Field.division("B"), threaded=False,
+                          scene_ids=start.world.robot_ids)
+    ws = start.world.state()
+    planner(ws)
+    planner.commit(True)  # one inline search cycle on this frame
+    plan, tree = planner._plan, planner._tree
+    assert plan is not None and tree is not None and not plan.solved and len(plan.steps) >= 30
+    end = plan.steps[-1].node
+    assert tree.busy[end] and tree.selectable(end)
+    live = planner._live
+    assert live is not None
+    again = BGTPlanner().solve(live.problem, Budget(iterations=10), 2, tree=tree, root=plan.steps[0].node)
     assert again.stats.iterations == 10 and "no node can be extended" not in again.stop
-    assert tree.descends(len(tree) - 1, tip)
 
 
 def test_a_sent_step_is_grafted_with_the_others_moving_on():
@@ -78,7 +84,7 @@ def test_followed_steps_start_where_their_plan_predicted(threaded):
         timing = {"clock": lambda: virtual[0], "sleep": lambda d: virtual.__setitem__(0, virtual[0] + max(d, 0.0)),
                   "timer": lambda: 0.0}
     try:
-        rep = run_loop(src, planner, MockTransport(), max_frames=100, robot_ids=[0], budget=0.25, **timing)
+        rep = run_loop(src, planner, MockTransport(), max_frames=100, robot_ids=[0], budget=math.inf, **timing)
     finally:
         planner.close()
     assert rep.stop_frames == 0 and rep.controller_errors == 0

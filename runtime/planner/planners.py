@@ -116,10 +116,7 @@ class PlannerBase(abc.ABC):
                 if ex.goal:
                     goal_node = ex.node
                     break
-                if not tree.continues(ex.node):
-                    break
-                if term.done(it, len(tree)):
-                    tree.resume(ex.node)  # the next solve on this tree goes on with the chain
+                if not tree.continues(ex.node) or term.done(it, len(tree)):
                     break
                 src = ex.node
             if progress is not None and (it & 63) == 0:

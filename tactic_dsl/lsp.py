@@ -326,10 +326,18 @@ def build_server() -> LanguageServer:
         path, a = state.analysis(params.text_document.uri)
         if a is None:
             return None
+        pos = state.from_pos(path, params.position)
         try:
-            edits = ed.rename(a, path, state.from_pos(path, params.position), params.new_name)
+            edits = ed.rename(a, path, pos, params.new_name)
         except ed.RenameError as e:
             raise JsonRpcInvalidParams(str(e)) from None
+        o = a.at(path, pos)
+        for other_path, other in state.analyses.items():  # open documents that use it (a scene's arguments)
+            if other_path != path and o is not None:
+                for r in other.references(o.key):
+                    got = edits.setdefault(other.real_of(r.file), [])
+                    if (r.range, params.new_name) not in got:
+                        got.append((r.range, params.new_name))
         return t.WorkspaceEdit(changes={
             state.uris.get(p) or _uri_of(p): [t.TextEdit(range=state.to_range(p, r), new_text=new) for r, new in es]
             for p, es in edits.items()})

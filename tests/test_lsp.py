@@ -168,6 +168,14 @@ def test_symbols_rename_and_formatting(client: LspClient, project: Path) -> None
 
     edit = client.result("textDocument/rename", {**doc(uri, LINE, 10), "newName": "fetch"})
     assert len(edit["changes"][uri]) == ATTACKER.count("get_ball")
+    scene_uri = client.open(project / "s.scene", SCENE)
+    client.next_diagnostics(scene_uri)
+    header = next(i for i, x in enumerate(ATTACKER.split("\n")) if x.startswith("tactic attacker"))
+    col = ATTACKER.split("\n")[header].index("kick_speed")
+    edit = client.result("textDocument/rename", {**doc(uri, header, col), "newName": "power"})
+    assert len(edit["changes"][uri]) == 2  # the declaration and `speed = kick_speed`
+    assert edit["changes"][scene_uri] == [{"range": {"start": {"line": 4, "character": 39},
+                                                     "end": {"line": 4, "character": 49}}, "newText": "power"}]
     bad = client.request("textDocument/rename", {**doc(uri, LINE, 10), "newName": "when"})
     assert "error" in bad and "not a name" in bad["error"]["message"]
     assert "error" in client.request("textDocument/rename", {**doc(uri, LINE, 20), "newName": "x"})

@@ -183,7 +183,9 @@ class _Indexer:
             self.add(file, s.span, ("state", file, t.name, s.name), owner=t)
         for st in t.states:
             self.add(file, st.name_span, ("state", file, t.name, st.name), True, st, t)
-            skill_key: Key = ("alias", st.skill) if st.skill in self.aliases else ("skill", st.skill)
+            skill_key: Key = ("alias", st.skill) if st.skill in self.aliases else (
+                ("tactic", st.skill) if st.skill not in self.a.registry.skills and st.skill in self.tactic_files
+                else ("skill", st.skill))  # a state may run a sub-tactic
             self.add(file, st.skill_span, skill_key, owner=t)
             for a in st.args:
                 self.add(file, a.name_span, ("arg", st.skill, a.name), owner=t)

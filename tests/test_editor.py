@@ -1,0 +1,67 @@
+"""The editor features behind `tactic lsp` (tactic_dsl.editor) never fail on what is typed: broken library text
+and grammar-generated programs, asked at every kind of position."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from tactic_strategies import files, mutated
+
+from tactic_dsl import editor as ed
+
+ROOT = Path(__file__).resolve().parent.parent
+LIBRARY = "\n\n".join(p.read_text(encoding="utf-8") for p in sorted((ROOT / "tactics").glob("*.tactic"))[:3])
+FAST = settings(deadline=None, max_examples=60, suppress_health_check=[HealthCheck.too_slow,
+                                                                       HealthCheck.data_too_large])
+
+
+def ask_everything(tmp: Path, text: str, data: st.DataObject) -> None:
+    path = (tmp / "doc.tactic").resolve()
+    a = ed.analyze(path, {str(path): text})
+    assert all(d.code for d in a.diagnostics)
+    lines = text.split("\n")
+    for _ in range(5):
+        line = data.draw(st.integers(0, len(lines)))
+        col = data.draw(st.integers(0, len(lines[line]) + 1 if line < len(lines) else 3))
+        ed.hover(a, path, (line, col))
+        ed.definition(a, path, (line, col))
+        ed.references(a, path, (line, col))
+        ed.completions(text, (line, col), a.registry, a, ed.used_declarations(text, path, {}))
+        ed.prepare_rename(a, path, (line, col))
+        try:
+            ed.rename(a, path, (line, col), "renamed")
+        except ed.RenameError:
+            pass
+    ed.fixes(a, path)
+    ed.document_symbols(a.module, text)
+    ed.folding_ranges(a.module, text)
+
+
+@FAST
+@given(mutated(LIBRARY), st.data())
+def test_broken_library_text(tmp_path_factory, text: str, data: st.DataObject) -> None:  # type: ignore[no-untyped-def]
+    ask_everything(tmp_path_factory.getbasetemp(), text, data)
+
+
+@FAST
+@given(files, st.data())
+def test_generated_programs(tmp_path_factory, text: str, data: st.DataObject) -> None:  # type: ignore[no-untyped-def]
+    ask_everything(tmp_path_factory.getbasetemp(), text, data)
+
+
+def test_fixes_apply_to_the_text(tmp_path: Path) -> None:
+    text = "tactic t() {\n  start a\n  state a = GetBal() {\n    when has_bal -> a\n  }\n}\n"
+    path = (tmp_path / "t.tactic").resolve()
+    a = ed.analyze(path, {str(path): text})
+    titles = sorted(f.title for f in ed.fixes(a, path))
+    assert titles == ["replace `GetBal` with `GetBall`", "replace `has_bal` with `has_ball`"]
+    lines = text.split("\n")
+    for f in ed.fixes(a, path):
+        ((sl, sc), (el, ec)), new = f.edits[0]
+        assert sl == el
+        lines[sl] = lines[sl][:sc] + new + lines[sl][ec:]
+    fixed = "\n".join(lines)
+    b = ed.analyze(path, {str(path): fixed})
+    assert b.diagnostics == []

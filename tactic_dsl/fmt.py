@@ -399,6 +399,20 @@ def cmd_fmt(args: argparse.Namespace) -> int:
     from .cli import EXIT_OK, EXIT_PROBLEMS, EXIT_USAGE, UsageError
     from .diagnostics import render_all
 
+    if args.paths == ["-"]:  # a filter for editors: stdin -> stdout
+        text = sys.stdin.read()
+        try:
+            new = format_text(text, "<stdin>")
+        except FormatError as e:
+            if e.diagnostics:
+                print(render_all(e.diagnostics, {"<stdin>": normalize_newlines(text)}), file=sys.stderr)
+            else:
+                print(f"tactic: error: {e}", file=sys.stderr)
+            return EXIT_PROBLEMS
+        if args.check:
+            return EXIT_PROBLEMS if new != text else EXIT_OK
+        sys.stdout.write(new)
+        return EXIT_OK
     paths = [Path(p) for p in args.paths]
     for p in paths:
         if not p.exists():
@@ -437,7 +451,7 @@ def register_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[
         "declarations. The meaning never changes (the tokens are checked). With --check nothing is written: "
         "the files that would change are listed. Exit 0 when done (or, with --check, when every file is "
         "formatted), 1 when a file would change (--check) or does not parse, 2 on usage errors.")
-    f.add_argument("paths", nargs="+", help="files or folders")
+    f.add_argument("paths", nargs="+", help="files or folders; `-` formats stdin to stdout")
     f.add_argument("--check", action="store_true", help="write nothing; exit 1 and list the files that would change")
     f.add_argument("--format", choices=["text", "json"], default="text", help="report format")
     f.add_argument("-v", "--verbose", action="store_true", help="say how many files were looked at")

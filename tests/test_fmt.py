@@ -237,3 +237,12 @@ def test_fmt_usage_errors() -> None:
     with pytest.raises(SystemExit) as e:
         run_cli("fmt")
     assert e.value.code == 2
+
+
+def test_fmt_filters_stdin_to_stdout(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr("sys.stdin", io.StringIO("tactic t(){start a\nstate a=GetBall()}"))
+    code, out, _ = run_cli("fmt", "-")
+    assert code == 0 and out == "tactic t() {\n  start a\n  state a = GetBall()\n}\n"
+    monkeypatch.setattr("sys.stdin", io.StringIO("tactic t() {"))
+    code, out, err = run_cli("fmt", "-")
+    assert code == 1 and out == "" and "<stdin>:1:13: error[E001]" in err

@@ -13,6 +13,7 @@ import os
 import sys
 import time
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -47,7 +48,14 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--side", choices=["auto", "positive", "negative"], default="auto",
                    help="which way we attack in SSL-Vision coordinates: positive = toward +x; auto (default) "
                    "follows the referee's blue_team_on_positive_half, else positive (as the scene is written)")
-    p.add_argument("--vision", metavar="URL", help="vision source, e.g. udp://224.5.23.2:10020 (grSim)")
+    p.add_argument("--vision", metavar="URL", help="vision source, e.g. udp://224.5.23.2:10020 (grSim), or "
+                   "log://FILE to replay an SSL log's vision and referee (docs/recording.md)")
+    p.add_argument("--speed", metavar="X", help="with --vision log://: replay at X times real time (default 1) or "
+                   "`max` (a virtual clock: as fast as the loop runs, each search cycle with its whole --iterations)")
+    p.add_argument("--record", metavar="FILE", action="append", default=[],
+                   help="record what the run received and sent: FILE.log[.gz] an SSL log, FILE.mcap an MCAP file "
+                   "with the plan, tactic states and commands too (repeatable; docs/recording.md)")
+    p.add_argument("--animation", metavar="FILE", help="write an animation of the run (.html)")
     p.add_argument("--radio", metavar="URL", help="where commands go: grsim://HOST:PORT, sslsim://HOST:PORT, "
                    "jsonl:-, file://PATH, serial://DEV (default: jsonl:- with --vision, none with --sim)")
     p.add_argument("--sim", action="store_true", help="run against the built-in world (default without --vision)")
@@ -188,6 +196,22 @@ def cmd_run(args: argparse.Namespace) -> int:
     sim = args.vision is None
     if args.lockstep and not sim:
         raise UsageError("--lockstep needs the built-in world (--sim)")
+    from .recording import check_record_paths, log_path, open_log_replay, parse_speed
+    from .ssllog import SslLogError
+
+    try:
+        replay = log_path(args.vision) if args.vision else None
+        speed = parse_speed(args.speed)
+        check_record_paths(args.record)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    if args.speed is not None and replay is None:
+        raise UsageError("--speed goes with --vision log://FILE")
+    if replay is not None and args.referee:
+        raise UsageError("--vision log:// replays the log's referee messages too: leave out --referee")
+    if args.animation and not args.animation.lower().endswith((".html", ".htm")):
+        raise UsageError(f"--animation writes .html files, not `{args.animation}`")
+    lockstep = args.lockstep or (replay is not None and speed is None)
     if args.place and (sim or args.radio is None or parse_radio_url(args.radio).kind not in ("grsim", "sslsim")):
         raise UsageError("--place needs --vision and a simulator radio (--radio grsim://... or sslsim://...)")
     team = args.team
@@ -196,13 +220,20 @@ def cmd_run(args: argparse.Namespace) -> int:
     transport: Any = None
     source: Any = None
     referee: Any = None
+    player: Any = None
     try:
         if args.radio is not None or not sim:
             transport = _open_radio(args.radio or "jsonl:-", team)
-        if args.vision:
+        if replay is not None:
+            player = open_log_replay(args.vision, team, speed, attack)
+            source, referee = player.source(), player.referee()
+        elif args.vision:
             source = open_vision_source(args.vision, team, attack_positive_x=attack)
         if args.referee:
             referee = open_referee(args.referee)
+    except SslLogError as e:
+        _close(transport, source, referee)
+        raise UserFileError(str(e)) from None
     except (RadioUrlError, UdpUrlError, ValueError) as e:
         _close(transport, source, referee)
         raise UsageError(str(e)) from None
@@ -210,6 +241,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         _close(transport, source, referee)
         raise UsageError(f"cannot open: {e}") from None
     planner: Any = None
+    recorder: Any = None
+    capture: Any = None
     try:
         scene, lib = load_scene(args.file, args.scene)
         if args.spec:  # issue 16: a calibrated spec replaces the scene's own
@@ -238,10 +271,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         if source is not None:
             tracker = source.tracker
             field_source = lambda: tracker.field if tracker.geometry_received else None  # noqa: E731
-        budget = Budget(iterations=args.iterations, seconds=None if args.lockstep else 1 / 60)
+        budget = Budget(iterations=args.iterations, seconds=None if lockstep else 1 / 60)
         planner = LivePlanner(scene_problem_factory(scene, lib, goal, goal_text or "goal"), BGTPlanner(), budget,
                               seed=seed, team=team, field=Field.division(scene.division),
-                              field_source=field_source, threaded=not args.lockstep,
+                              field_source=field_source, threaded=not lockstep,
                               scene_ids=start.world.robot_ids, notify=lambda m: print(f"note: {m}", file=sys.stderr))
         controller: Any = planner
         ws_spec = start.world_spec
@@ -260,7 +293,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             if code:
                 return code
         timing: dict[str, Any] = {}
-        if args.lockstep:  # a virtual clock: sleeping advances it, planning takes no simulated time
+        if player is not None and lockstep:  # --speed max: the log's virtual clock
+            timing = {"clock": player.clock, "sleep": player.sleep, "timer": time.perf_counter}
+        elif args.lockstep:  # a virtual clock: sleeping advances it, planning takes no simulated time
             virtual = [0.0]
 
             def _sleep(d: float) -> None:
@@ -270,6 +305,15 @@ def cmd_run(args: argparse.Namespace) -> int:
         until = None
         if has_goal:
             until = (lambda ws: source.reached) if sim else planner.reached
+        recorder, capture = _recording(args, scene, start, source, referee, transport, sim, planner)
+        if recorder is not None:
+            from .recording import wrap
+
+            source, referee, transport = wrap(recorder, source, referee, transport, sim=sim,
+                                              field=start.world.field)
+            if "clock" in timing and player is None:  # lockstep: records carry the simulated time
+                base, virtual_clock = time.time_ns(), timing["clock"]
+                recorder.clock = lambda: base + int(virtual_clock() * 1e9)
         # The search tree holds tens of thousands of small objects; full cyclic-GC passes over them would
         # stall frames. It has no reference cycles worth collecting mid-run: collect young objects only.
         gc_thresholds = gc.get_threshold()
@@ -282,8 +326,9 @@ def cmd_run(args: argparse.Namespace) -> int:
                               robot_ids=robot_ids, status=True if args.status else None,
                               install_signal_handlers=True, until=until, vision_timeout=args.vision_timeout,
                               first_world_timeout=None if sim else args.wait_vision,
-                              max_consecutive_errors=30, budget=math.inf if args.lockstep else 0.25,
-                              stop_at_goal=not args.keep_running, **timing)
+                              max_consecutive_errors=30, budget=math.inf if lockstep else 0.25,
+                              stop_at_goal=not args.keep_running, on_frame=capture,
+                              stop_event=player.finished if player is not None else None, **timing)
         except EvaluationError as e:
             raise UserFileError(f"scene `{scene.name}`: {e}") from None
         finally:
@@ -294,6 +339,14 @@ def cmd_run(args: argparse.Namespace) -> int:
         if planner is not None:
             planner.close()
         _close(transport, source, referee)
+        if recorder is not None:
+            recorder.close()
+    if capture is not None and args.animation:
+        from tactic_dsl.cli import write_atomic
+
+        from ..animation import animation_html
+
+        write_atomic(Path(args.animation), animation_html(capture.doc(report)))
     print(f"{scene.name}: {report.summary()}", file=sys.stderr)
     ep, ev, eh = planner.prediction_error
     print(f"{scene.name}: {report.frames} frames, {planner.replans} trees ({planner.solved_replans} reached the "
@@ -317,6 +370,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         why = "interrupted (SIGINT), robots stopped"
     elif report.reason == "terminated":
         why = "terminated (SIGTERM), robots stopped"
+    elif report.reason == "stopped" and player is not None:
+        why = f"the log ended after {report.frames / 60:.1f} s of loop time" + (
+            "; goal reached" if reached else "; goal not reached" if has_goal else "")
     elif not has_goal:
         why = f"ran {report.frames / 60:.1f} s (no goal to reach)"
     elif reached:
@@ -327,6 +383,30 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"  last error: {report.last_error}", file=sys.stderr)
     print(f"{scene.name}: {why} (exit {code})")
     return code
+
+
+def _recording(args: argparse.Namespace, scene: Any, start: Any, source: Any, referee: Any, transport: Any,
+               sim: bool, planner: Any) -> tuple[Any, Any]:
+    """The --record recorder (None without --record) and the frame hook (recorder and --animation capture)."""
+    from .capture import RunCapture
+    from .recording import open_recorder
+
+    recorder = None
+    if args.record:
+        meta = {"scene": scene.name, "file": scene.file, "team": args.team, "vision": args.vision or "sim"}
+        try:
+            recorder = open_recorder(args.record, meta)
+        except (OSError, ImportError) as e:
+            from tactic_dsl.cli import UsageError
+
+            extra = " (MCAP needs the `record` extra: pip install -e '.[record]')" if isinstance(e, ImportError) else ""
+            raise UsageError(f"--record: cannot write: {e}{extra}") from None
+    if recorder is None and not args.animation:
+        return None, None
+    tracker = getattr(source, "tracker", None)
+    geometry = (lambda: tracker.field if tracker.geometry_received else None) if tracker is not None else None
+    capture = RunCapture(scene, start, planner, recorder=recorder, keep=bool(args.animation), field_source=geometry)
+    return recorder, capture
 
 
 def _open_radio(url: str, team: Team) -> Any:

@@ -1,0 +1,223 @@
+"""SSL log files (runtime.radio.ssllog): the league's byte layout, round trips, truncated and foreign files,
+recording a loopback run and replaying it into the loop, and `tactic run --record` / `--vision log://`."""
+
+from __future__ import annotations
+
+import gzip
+import math
+import struct
+from pathlib import Path
+
+import pytest
+
+from runtime.radio import GrSimTransport, MockTransport, VisionSource, run_loop
+from runtime.radio.commands import RobotCommand
+from runtime.radio.referee import encode_referee
+from runtime.radio.ssllog import (
+    MESSAGE_SSL_INDEX_2021,
+    MESSAGE_SSL_REFBOX_2013,
+    MESSAGE_SSL_VISION_2014,
+    LogPlayer,
+    LogRecord,
+    Recorder,
+    RecordingReceiver,
+    RecordingTransport,
+    SslLogError,
+    SslLogWriter,
+    read_log,
+    sent_record,
+    write_log,
+)
+from runtime.radio.vision import VisionReceiver, VisionTracker, encode_detection, encode_geometry
+from runtime.world.field import Field
+from runtime.world.types import RobotAction, RobotId, WorldState
+
+ROOT = Path(__file__).resolve().parent.parent
+ATTACKER = str(ROOT / "examples" / "attacker.scene")
+
+
+def _records() -> list[LogRecord]:
+    out = [LogRecord(1_000_000_000, MESSAGE_SSL_VISION_2014, encode_geometry(Field()))]
+    for k in range(30):
+        t = 1_000_000_000 + (k + 1) * 16_666_667
+        out.append(LogRecord(t, MESSAGE_SSL_VISION_2014, encode_detection(
+            100.0 + k / 60, frame_number=k, robots=[(RobotId("blue", 0), -1.0 + k * 0.01, 0.5, 0.1)],
+            balls=[(0.2, -0.1 * k)])))
+        if k % 10 == 0:
+            out.append(LogRecord(t + 1000, MESSAGE_SSL_REFBOX_2013, encode_referee("STOP", command_counter=k)))
+        out.append(sent_record(t + 2000, [RobotCommand(0, forward=0.25 * k, angular=-1.5)], "blue"))
+    return out
+
+
+@pytest.mark.parametrize("name", ["run.log", "run.log.gz"])
+def test_round_trip_same_messages_and_timestamps(tmp_path, name):
+    recs = _records()
+    p = write_log(tmp_path / name, recs)
+    assert list(read_log(p)) == recs
+    raw = p.read_bytes()
+    if name.endswith(".gz"):
+        assert raw[:2] == b"\x1f\x8b"
+        raw = gzip.decompress(raw)
+    # the league's layout: 'SSL_LOG_FILE', int32 version 1, then int64 ns / int32 type / int32 size, big-endian
+    assert raw[:16] == b"SSL_LOG_FILE\x00\x00\x00\x01"
+    ts, typ, size = struct.unpack(">qii", raw[16:32])
+    assert (ts, typ, size) == (recs[0].timestamp_ns, MESSAGE_SSL_VISION_2014, len(recs[0].data))
+    assert raw[32:32 + size] == recs[0].data
+    sent = [r.sent for r in recs if r.sent is not None]
+    assert sent[3] == ("blue", [RobotCommand(0, forward=0.75, angular=-1.5)])
+
+
+@pytest.mark.parametrize("name", ["cut.log", "cut.log.gz"])
+def test_a_truncated_log_ends_with_a_clear_message(tmp_path, name):
+    full = write_log(tmp_path / ("full" + name[3:]), _records())
+    data = full.read_bytes()
+    for cut in (len(data) - 1, len(data) - 7, len(data) // 2, 20):
+        p = tmp_path / name
+        p.write_bytes(data[:cut])
+        with pytest.raises(SslLogError) as e:
+            list(read_log(p))
+        text = str(e.value)
+        assert str(p) in text and ("truncated" in text) and "byte" in text
+
+
+def test_not_a_log_other_version_and_an_index_record(tmp_path):
+    p = tmp_path / "x.log"
+    p.write_bytes(b"hello world, not a log at all")
+    with pytest.raises(SslLogError, match="not an SSL log file"):
+        list(read_log(p))
+    p.write_bytes(b"SSL_LOG_FILE" + struct.pack(">i", 2))
+    with pytest.raises(SslLogError, match="version 2"):
+        list(read_log(p))
+    recs = _records()[:5]
+    body = b"".join(struct.pack(">qii", r.timestamp_ns, r.type, len(r.data)) + r.data for r in recs)
+    index = struct.pack(">qii", 0, MESSAGE_SSL_INDEX_2021, 8) + struct.pack(">q", 16)  # ssl-go-tools appends one
+    p.write_bytes(b"SSL_LOG_FILE" + struct.pack(">i", 1) + body + index + b"\x00\x00\x00")
+    assert list(read_log(p)) == recs
+    with pytest.raises(SslLogError, match="cannot open"):
+        list(read_log(tmp_path / "missing.log"))
+
+
+def test_writer_is_atomic_and_abort_leaves_nothing(tmp_path):
+    w = SslLogWriter(tmp_path / "a.log.gz")
+    w.write(_records()[0])
+    assert not (tmp_path / "a.log.gz").exists()
+    w.close()
+    assert len(list(read_log(tmp_path / "a.log.gz"))) == 1
+    w = SslLogWriter(tmp_path / "b.log")
+    w.abort()
+    assert list(tmp_path.iterdir()) == [tmp_path / "a.log.gz"]
+
+
+def test_player_feeds_vision_and_referee_by_time(tmp_path):
+    p = write_log(tmp_path / "m.log", [r for r in _records() if r.sent is None])  # a match log: nothing sent
+    player = LogPlayer(p, "blue", speed=None)
+    assert not player.framed
+    src, ref = player.source(), player.referee()
+    seen = []
+    while not player.finished.is_set():
+        now = player.clock()
+        st = ref.poll()
+        ws = src.poll(now)
+        seen.append((ws, st))
+        player.sleep(1 / 60)
+    assert player.vision_fed == 31 and player.referee_fed == 3
+    assert seen[-1][1] is not None and seen[-1][1].command == "STOP" and seen[-1][1].command_counter == 20
+    ws = seen[-1][0]
+    assert ws is not None and math.isclose(ws.robots[RobotId("blue", 0)].x, -1.0 + 0.29, abs_tol=0.02)
+
+
+# ---- a loopback run recorded, then replayed ------------------------------------------------------
+
+def _to_ball(ws: WorldState) -> dict[RobotId, RobotAction]:
+    """A deterministic controller: blue 0 drives toward the ball and turns to face it."""
+    r = ws.robots.get(RobotId("blue", 0))
+    if r is None:
+        return {}
+    dx, dy = ws.ball.x - r.x, ws.ball.y - r.y
+    d = math.hypot(dx, dy) or 1.0
+    s = min(1.0, d)
+    w = math.remainder(math.atan2(dy, dx) - r.theta, 2 * math.pi) * 2.0
+    return {RobotId("blue", 0): RobotAction(s * dx / d, s * dy / d, w, "field")}
+
+
+def test_recorded_loopback_run_replayed_drives_the_same_commands(tmp_path):
+    """A run against the loopback fake simulator (real UDP, 60 Hz, 4 cameras) is recorded through the
+    recording receiver and transport `tactic run --record` uses; replayed at max speed, the loop sees the
+    same world in the same frames and sends the very same commands."""
+    from test_radio_fakesim import FakeProcess, free_port
+
+    port = free_port()
+    fake = FakeProcess(port)
+    log = tmp_path / "loop.log.gz"
+    rec = Recorder([SslLogWriter(log)])
+    try:
+        source = VisionSource(tracker=VisionTracker("blue"),
+                              receiver=RecordingReceiver(VisionReceiver(f"udp://127.0.0.1:{port}"), rec))
+        transport = RecordingTransport(GrSimTransport("127.0.0.1", fake.port("cmd")), rec)
+        live = run_loop(source, _to_ball, transport, team="blue", duration=1.5, robot_ids=[0],
+                        install_signal_handlers=False)
+        source.close()
+        transport.close()
+    finally:
+        rec.close()
+        fake.result()
+    sent = [r.sent for r in read_log(log) if r.sent is not None]
+    assert live.frames > 40 and len(sent) == live.frames + live.final_stops_sent
+    moving = [c for _, cmds in sent[:live.frames] for c in cmds if not c.is_stop]
+    assert len(moving) > 30  # the robot really drove
+
+    player = LogPlayer(log, "blue", speed=None)
+    assert player.framed
+    mock = MockTransport()
+    run_loop(player.source(), _to_ball, mock, team="blue", referee=player.referee(), robot_ids=[0],
+             clock=player.clock, sleep=player.sleep, stop_event=player.finished, install_signal_handlers=False)
+    replayed = [cmds for _, cmds in mock.frames]
+    assert replayed[:live.frames] == [cmds for _, cmds in sent[:live.frames]]
+
+
+# ---- the CLI ----------------------------------------------------------------------------------------
+
+def _cli(args: list[str]) -> int:
+    from tactic_dsl.cli import main
+
+    return main(args)
+
+
+def test_cli_records_a_sim_run_and_replays_it(tmp_path, capsys):
+    """`tactic run --sim --lockstep --record x.log.gz` writes the built-in world as vision plus what was sent;
+    `--vision log://x.log.gz --speed max` replays it (twice: the same commands, a virtual clock); a truncated
+    copy ends with a clear message and exit 1."""
+    log = tmp_path / "run.log.gz"
+    code = _cli(["run", ATTACKER, "--lockstep", "--seconds", "2", "--record", str(log)])
+    capsys.readouterr()
+    assert code in (0, 1)
+    recs = list(read_log(log))
+    kinds = {r.type for r in recs}
+    assert MESSAGE_SSL_VISION_2014 in kinds and any(r.sent for r in recs)
+    outs = []
+    for k in range(2):
+        again = tmp_path / f"replay{k}.log"
+        code = _cli(["run", ATTACKER, "--vision", f"log://{log}", "--speed", "max", "--iterations", "50",
+                     "--record", str(again)])
+        out = capsys.readouterr()
+        assert "Traceback" not in out.err and "log ended" in out.out.splitlines()[-1] or "goal" in out.out
+        outs.append([r.sent for r in read_log(again) if r.sent is not None])
+    assert len(outs[0]) > 100 and outs[0] == outs[1]
+    assert any(not c.is_stop for _, cmds in outs[0] for c in cmds)
+    cut = tmp_path / "cut.log.gz"
+    cut.write_bytes(log.read_bytes()[: log.stat().st_size // 2])
+    code = _cli(["run", ATTACKER, "--vision", f"log://{cut}"])
+    out = capsys.readouterr()
+    assert code == 1 and "Traceback" not in out.err
+    assert "truncated" in out.err and str(cut) in out.err
+
+
+def test_cli_usage_errors(tmp_path, capsys):
+    assert _cli(["run", ATTACKER, "--speed", "max"]) == 2
+    assert "--speed goes with --vision log://" in capsys.readouterr().err
+    assert _cli(["run", ATTACKER, "--vision", "log://x.log", "--speed", "fast"]) == 2
+    assert "--speed takes a positive number" in capsys.readouterr().err
+    assert _cli(["run", ATTACKER, "--record", str(tmp_path / "no" / "x.log")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert _cli(["run", ATTACKER, "--vision", f"log://{tmp_path / 'none.log'}"]) == 1
+    assert "cannot open the log" in capsys.readouterr().err

@@ -1,16 +1,259 @@
 """One animation page for `tactic sim`, `tactic plan` and `tactic run` (``--animation out.html``).
 
-Every command hands in a trajectory document (runtime.simulate.trajectory's shape: field, robots, frames with
-the ball, robot poses and tactic states, state switches); the page is runtime.sim_picture's.
+Every command hands in a trajectory document (runtime.simulate.trajectory's shape; runtime.picture_events.plan_doc
+for a plan, runtime.radio.capture for a run). The page is one self-contained file (no network, no libraries):
+the field with the paths (arrows, 1 s ticks) and the numbered events, the robots and the ball moving over it
+(name and tactic state on a badge kept inside the field; the ball with a white halo; a banner at a goal), the
+per-robot timeline strip with a cursor under the field, and beside it a legend of exactly what is drawn, the
+controls and the numbered event list (click to jump). Keys: Space play/pause, Left/Right one frame,
+Shift+Left/Right one second, Home/End; ``page.html#t=4.2`` opens at 4.2 s. Fits a 1400 px wide window.
 """
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
-from .sim_picture import trajectory_html
+from .picture_events import find_events
+from .sim_picture import (
+    BALL_COLOUR,
+    EVENT_COLOURS,
+    PANEL,
+    TEAM_COLOURS,
+    Canvas,
+    _title_lines,
+    draw_paths,
+    esc,
+    event_markers,
+    ink_on,
+    legend_lines,
+    timeline_svg,
+)
 
 
 def animation_html(doc: dict[str, Any]) -> str:
     """The self-contained animation page of a run, plan or simulation document."""
-    return trajectory_html(doc)
+    c = Canvas(doc["field"])
+    c.field()
+    frames = doc["frames"]
+    events = find_events(doc)
+    if frames:
+        draw_paths(c, doc, width=2.0, opacity=0.45)
+        event_markers(c, events)
+    c.add('<g id="bodies"></g>')
+    c.add(f'<g id="banner" visibility="hidden"><rect x="{c.w / 2 - 170:.0f}" y="{c.h / 2 - 34:.0f}" width="340" '
+          f'height="52" rx="8" fill="#111111" fill-opacity="0.85" stroke="#ffd600" stroke-width="3"/>'
+          f'<text id="banner-text" x="{c.w / 2:.0f}" y="{c.h / 2 + 2:.0f}" fill="#ffd600" font-size="28" '
+          'font-weight="bold" text-anchor="middle">GOAL</text></g>')
+    svg = c.svg(0, None, ' id="field"')
+    strip, strip_h = timeline_svg(doc, events, c.w)
+    dur = max(doc.get("duration") or 0.0, 0.1)
+    strip_svg = (f'<svg xmlns="http://www.w3.org/2000/svg" id="strip" width="{c.w:.0f}" height="{strip_h:.0f}" '
+                 f'viewBox="0 0 {c.w:.0f} {strip_h:.0f}" font-family="monospace" font-size="12">'
+                 + "".join(strip)
+                 + f'<line id="cursor" x1="90" y1="20" x2="90" y2="{strip_h - 20:.0f}" stroke="#d50000" '
+                 'stroke-width="2"/></svg>')
+    data = {
+        "wx": c.wx, "wy": c.wy, "scale": 100.0, "ballR": doc["field"]["ball_radius"], "w": c.w, "h": c.h,
+        "robots": [{"name": r["name"], "team": r["team"], "radius": r["radius"],
+                    "colour": TEAM_COLOURS.get(r["team"], "#888888"),
+                    "ink": ink_on(TEAM_COLOURS.get(r["team"], "#888888"))} for r in doc["robots"]],
+        "t": [round(fr["t"], 4) for fr in frames],
+        "ball": [[round(fr["ball"][0], 4), round(fr["ball"][1], 4), round(fr["ball"][4] if len(fr["ball"]) > 4
+                                                                          else 0.0, 4)] for fr in frames],
+        "pose": [{k: [round(v[0], 4), round(v[1], 4), round(v[2], 4), int(bool(len(v) > 6 and v[6]))]
+                  for k, v in fr["robots"].items()} for fr in frames],
+        "states": [fr.get("states", {}) for fr in frames],
+        "events": [{k: e[k] for k in ("n", "t", "kind", "text", "robot")} for e in events],
+        "colours": EVENT_COLOURS, "dur": dur, "stripLeft": 90.0, "stripRight": c.w - 10,
+    }
+    legend = "".join(f'<li><span class="sw" style="background:{col}"></span>{esc(text)}</li>'
+                     for col, text in legend_lines(doc, events, animated=True))
+    info = "<br>".join(esc(t) for t in _title_lines(doc))
+    kind = doc.get("kind", "sim")
+    title = f"{kind} {doc['scene']['name']}"
+    page = _HTML
+    for key, val in (("%TITLE%", esc(title)), ("%SVG%", svg), ("%STRIP%", strip_svg), ("%INFO%", info),
+                     ("%LEGEND%", legend), ("%PANEL%", str(PANEL)), ("%BALL%", BALL_COLOUR),
+                     ("%DATA%", json.dumps(data, separators=(",", ":")).replace("</", "<\\/"))):
+        page = page.replace(key, val)
+    return page
+
+
+_HTML = """<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>%TITLE%</title>
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<style>
+body { font-family: monospace; margin: 8px; background: #f4f4f4; color: #000; }
+#wrap { display: flex; gap: 12px; align-items: flex-start; flex-wrap: nowrap; }
+#main { flex: 1 1 auto; min-width: 0; max-width: calc(100vw - %PANEL%px - 40px); }
+#field, #strip { display: block; width: 100%; height: auto; }
+#field { border: 1px solid #999; background: #2e7d32; }
+#side { flex: 0 0 %PANEL%px; width: %PANEL%px; font-size: 12px; }
+#side h4 { margin: 8px 0 4px 0; }
+#legend { list-style: none; padding: 0; margin: 0; }
+#legend li { margin: 2px 0; }
+.sw { display: inline-block; width: 12px; height: 12px; border: 1px solid #000; margin-right: 6px;
+      vertical-align: middle; }
+#events { max-height: 380px; overflow-y: auto; border: 1px solid #ccc; background: #fff; }
+#events div { padding: 1px 4px; cursor: pointer; }
+#events div.past { color: #555; }
+#events div.now { background: #ffe9a8; }
+.num { display: inline-block; min-width: 20px; text-align: center; background: #111; color: #fff;
+       border-radius: 9px; border: 2px solid #fff; margin-right: 4px; }
+#controls { margin: 6px 0; display: flex; gap: 8px; align-items: center; }
+#slider { flex: 1; }
+#clock { min-width: 80px; }
+kbd { border: 1px solid #888; border-radius: 3px; padding: 0 3px; background: #fff; }
+</style></head><body>
+<div id="wrap">
+<div id="main">%SVG%
+<div id="controls"><button id="play" type="button">pause</button>
+<input id="slider" type="range" min="0" value="0" step="1" aria-label="time">
+<span id="clock">0.00 s</span>
+<select id="speed" aria-label="speed"><option value="0.25">0.25x</option><option value="0.5">0.5x</option>
+<option value="1" selected>1x</option><option value="2">2x</option><option value="4">4x</option></select>
+</div>
+%STRIP%
+</div>
+<div id="side"><div>%INFO%</div>
+<h4>legend</h4><ul id="legend">%LEGEND%</ul>
+<h4>keys</h4><div><kbd>Space</kbd> play/pause, <kbd>&larr;</kbd> <kbd>&rarr;</kbd> one frame,
+<kbd>Shift</kbd>+<kbd>&larr;</kbd> <kbd>&rarr;</kbd> one second, <kbd>Home</kbd>/<kbd>End</kbd>;
+open at a time: <code>page.html#t=4.2</code>; click an event or the timeline to jump.</div>
+<h4>events</h4><div id="events"></div></div>
+</div>
+<script>
+"use strict";
+const D = %DATA%;
+const NS = "http://www.w3.org/2000/svg";
+const g = document.getElementById("bodies");
+const px = (x, y) => [(x + D.wx) * D.scale, (D.wy - y) * D.scale];
+const el = (name, attrs) => {
+  const e = document.createElementNS(NS, name);
+  for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
+  return e;
+};
+const bodies = {};
+for (const r of D.robots) {
+  const grp = el("g", {"class": "robot"});
+  const c = el("circle", {r: r.radius * D.scale, fill: r.colour, stroke: "black", "stroke-width": 2});
+  const l = el("line", {stroke: r.ink, "stroke-width": 3});
+  const bg = el("rect", {fill: "#0d1b0e", "fill-opacity": 0.8, rx: 3, height: 15});
+  const t = el("text", {fill: "#ffffff", "font-size": 12});
+  grp.append(c, l, bg, t); g.append(grp); bodies[r.name] = {grp, c, l, bg, t, r};
+}
+const halo = el("circle", {fill: "none", stroke: "#ffffff", "stroke-width": 2.5});
+const ball = el("circle", {fill: "%BALL%", stroke: "black", "stroke-width": 1.5});
+g.append(halo, ball);
+const banner = document.getElementById("banner"), bannerText = document.getElementById("banner-text");
+const cursor = document.getElementById("cursor"), strip = document.getElementById("strip");
+const list = document.getElementById("events");
+const rows = D.events.map((e) => {
+  const d = document.createElement("div");
+  const n = document.createElement("span");
+  n.className = "num"; n.textContent = e.n; n.style.borderColor = D.colours[e.kind];
+  d.append(n, document.createTextNode(`${e.t.toFixed(2)} s  ${e.text}`));
+  d.onclick = () => { pause(); seek(frameAt(e.t)); };
+  list.append(d); return d;
+});
+const slider = document.getElementById("slider"), clock = document.getElementById("clock");
+const play = document.getElementById("play"), speed = document.getElementById("speed");
+slider.max = Math.max(0, D.t.length - 1);
+let k = 0, playing = true, last = null, acc = 0;
+const goals = D.events.filter((e) => e.kind === "goal");
+function frameAt(t) {
+  let lo = 0, hi = D.t.length - 1;
+  while (lo < hi) { const m = (lo + hi) >> 1; if (D.t[m] < t - 1e-9) lo = m + 1; else hi = m; }
+  return Math.max(0, lo);
+}
+function draw() {
+  if (!D.t.length) return;
+  const t = D.t[k];
+  for (const [name, b] of Object.entries(bodies)) {
+    const p = D.pose[k][name];
+    if (!p) { b.grp.setAttribute("visibility", "hidden"); continue; }
+    b.grp.setAttribute("visibility", "visible");
+    const [x, y] = px(p[0], p[1]);
+    const [hx, hy] = px(p[0] + b.r.radius * Math.cos(p[2]), p[1] + b.r.radius * Math.sin(p[2]));
+    b.c.setAttribute("cx", x); b.c.setAttribute("cy", y);
+    b.c.setAttribute("stroke", p[3] ? "#ff3030" : "black"); b.c.setAttribute("stroke-width", p[3] ? 4 : 2);
+    b.l.setAttribute("x1", x); b.l.setAttribute("y1", y); b.l.setAttribute("x2", hx); b.l.setAttribute("y2", hy);
+    const st = (D.states[k] || {})[name];
+    const text = name + (st ? ": " + st : "");
+    if (b.t.textContent !== text) b.t.textContent = text;
+    const w = b.t.getComputedTextLength ? b.t.getComputedTextLength() : text.length * 7.4;
+    const tx = Math.min(Math.max(x - w / 2, 3), D.w - 3 - w);
+    const ty = Math.min(Math.max(y - b.r.radius * D.scale - 6, 15), D.h - 4);
+    b.t.setAttribute("x", tx); b.t.setAttribute("y", ty);
+    b.bg.setAttribute("x", tx - 2); b.bg.setAttribute("y", ty - 12); b.bg.setAttribute("width", w + 4);
+  }
+  const bp = D.ball[k]; const [bx, by] = px(bp[0], bp[1]);
+  const br = Math.max(5, D.ballR * D.scale) * (1 + 2 * bp[2]);
+  ball.setAttribute("cx", bx); ball.setAttribute("cy", by); ball.setAttribute("r", br);
+  halo.setAttribute("cx", bx); halo.setAttribute("cy", by); halo.setAttribute("r", br + 4);
+  const goal = goals.find((e) => t >= e.t - 1e-9 && t - e.t < 2.0);
+  banner.setAttribute("visibility", goal ? "visible" : "hidden");
+  if (goal) bannerText.textContent = `${goal.n}. GOAL at ${goal.t.toFixed(2)} s`;
+  slider.value = k; clock.textContent = t.toFixed(2) + " s";
+  const cx = D.stripLeft + (D.stripRight - D.stripLeft) * Math.min(1, t / D.dur);
+  cursor.setAttribute("x1", cx); cursor.setAttribute("x2", cx);
+  D.events.forEach((e, i) => {
+    rows[i].className = Math.abs(e.t - t) < 0.05 ? "now" : (e.t < t ? "past" : "");
+  });
+  document.body.dataset.t = t.toFixed(4); document.body.dataset.frame = k;
+  document.body.dataset.playing = playing ? "1" : "0";
+}
+function seek(i) { k = Math.max(0, Math.min(D.t.length - 1, i)); acc = 0; draw(); }
+function pause() {
+  playing = false; play.textContent = "play"; document.body.dataset.playing = "0";
+  if (D.t.length) history.replaceState(null, "", "#t=" + D.t[k].toFixed(2));
+}
+function resume() {
+  if (k >= D.t.length - 1) k = 0;
+  playing = true; play.textContent = "pause"; document.body.dataset.playing = "1"; last = null;
+}
+function toggle() { if (playing) pause(); else resume(); }
+function perSecond() { return D.t.length > 1 ? Math.max(1, Math.round(1 / (D.t[1] - D.t[0]))) : 1; }
+function tick(now) {
+  if (last !== null && playing && D.t.length > 1) {
+    acc += (now - last) / 1000 * parseFloat(speed.value);
+    while (k < D.t.length - 1 && acc >= D.t[k + 1] - D.t[k]) { acc -= D.t[k + 1] - D.t[k]; k += 1; }
+    if (k >= D.t.length - 1) { k = D.t.length - 1; pause(); }
+    draw();
+  }
+  last = now; requestAnimationFrame(tick);
+}
+function fromHash() {
+  const m = /t=([0-9.]+)/.exec(location.hash);
+  if (m) { playing = false; play.textContent = "play"; seek(frameAt(parseFloat(m[1]))); return true; }
+  return false;
+}
+play.onclick = toggle;
+slider.oninput = () => { pause(); seek(parseInt(slider.value, 10)); };
+strip.addEventListener("click", (ev) => {
+  const r = strip.getBoundingClientRect();
+  const x = (ev.clientX - r.left) * (strip.viewBox.baseVal.width / r.width);
+  const t = (x - D.stripLeft) / (D.stripRight - D.stripLeft) * D.dur;
+  if (t >= 0) { pause(); seek(frameAt(t)); }
+});
+document.addEventListener("keydown", (ev) => {
+  if (ev.target && (ev.target.tagName === "SELECT" || ev.target.tagName === "INPUT") && ev.code !== "Space") {
+    if (ev.target.tagName === "SELECT") return;
+  }
+  let step = 0;
+  if (ev.code === "Space" || ev.key === " ") { ev.preventDefault(); toggle(); return; }
+  if (ev.key === "ArrowRight") step = ev.shiftKey ? perSecond() : 1;
+  else if (ev.key === "ArrowLeft") step = -(ev.shiftKey ? perSecond() : 1);
+  else if (ev.key === "Home") step = -D.t.length;
+  else if (ev.key === "End") step = D.t.length;
+  else return;
+  ev.preventDefault(); pause(); seek(k + step);
+});
+window.addEventListener("hashchange", fromHash);
+window.anim = { get t() { return D.t.length ? D.t[k] : 0; }, get frame() { return k; },
+                get playing() { return playing; }, seek: (t) => seek(frameAt(t)), frames: D.t.length };
+fromHash();
+draw(); requestAnimationFrame(tick);
+</script></body></html>
+"""

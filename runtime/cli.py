@@ -122,7 +122,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
 
     from .evaluate import EvaluationError
     from .scene import SceneError, build_scene
-    from .sim_picture import trajectory_html, trajectory_svg
+    from .sim_picture import skills_of, trajectory_html, trajectory_svg
     from .simulate import describe_agents, override, simulate, trajectory
 
     if args.seconds is not None and not (args.seconds >= 0 and args.seconds < 1e6):
@@ -183,15 +183,16 @@ def cmd_sim(args: argparse.Namespace) -> int:
         return EXIT_PROBLEMS
     progress.close()
     doc = trajectory(sim, include_contacts=not args.no_contacts)
+    pic = {**doc, "skills": skills_of(run.controller.tactic_agents())}  # the pictures' timeline names skills
     written = []
     if args.output:
         write_atomic(Path(args.output), json.dumps(doc, indent=None, separators=(",", ":")) + "\n")
         written.append(args.output)
     if args.picture:
-        write_atomic(Path(args.picture), trajectory_svg(doc))
+        write_atomic(Path(args.picture), trajectory_svg(pic))
         written.append(args.picture)
     if args.animation:
-        write_atomic(Path(args.animation), trajectory_html(doc))
+        write_atomic(Path(args.animation), trajectory_html(pic))
         written.append(args.animation)
     agents = describe_agents(run)
     if args.format == "json":

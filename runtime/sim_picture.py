@@ -1,10 +1,14 @@
-"""Pictures of a `tactic sim` run, drawn from its trajectory document (runtime.simulate.trajectory):
+"""Pictures of a run, drawn from its trajectory document (runtime.simulate.trajectory; `tactic plan` and
+`tactic run` make the same shape, runtime.picture_events.plan_doc and runtime.radio.capture):
 
-* ``trajectory_svg``: the field (lines, goals, defense areas, walls), every robot's path in its team colour,
-  the ball's path, start markers (hollow) and end poses (filled, with the heading), and a dot where each
-  tactic switched state (hover it for when, from, to and why);
-* ``trajectory_html``: the same field with the run animated (play/pause, time slider, speed) and the
-  timeline of switches beside it. Self-contained: no network, no libraries.
+* ``trajectory_svg``: the field (lines, goals, defense areas, walls), every robot's path in its team colour and
+  the ball's, with an arrow every second and a tick at each full second (the ball's ticks numbered), start
+  poses (dashed) and end poses (filled, with the heading), the run's events as numbered markers (state
+  switches, kicks, passes, saves, goals, contacts over the foul speed: runtime.picture_events) with the
+  numbered list beside the field, and under it a timeline strip per robot (which state and skill, when).
+  Readable without a mouse: every label is light text on a dark badge (contrast >= 4.5:1), kept inside the
+  picture.
+* ``trajectory_html`` (runtime.animation): the same field animated.
 
 SVG is written by hand as text; 100 pixels per metre, +x to the right, +y up.
 """
@@ -12,7 +16,6 @@ SVG is written by hand as text; 100 pixels per metre, +x to the right, +y up.
 from __future__ import annotations
 
 import html
-import json
 import math
 from typing import Any
 
@@ -21,7 +24,17 @@ from .world.field import Field
 SCALE = 100.0
 TEAM_COLOURS = {"blue": "#1f5fd6", "yellow": "#e0b000"}
 BALL_COLOUR = "#ff7f00"
+FIELD_COLOUR = "#2e7d32"
+LABEL_FG, LABEL_BG = "#ffffff", "#0d1b0e"
 MAX_PATH_POINTS = 1500
+PANEL = 400  # px of the event list beside the field
+EVENT_COLOURS = {"switch": "#ffffff", "kick": "#ff7f00", "pass": "#00e5ff", "save": "#ff4081", "goal": "#ffd600",
+                 "contact": "#ff1744"}
+EVENT_NAMES = {"switch": "state switch", "kick": "kick", "pass": "pass received", "save": "save / interception",
+               "goal": "goal", "contact": "contact over 1.5 m/s"}
+STATE_COLOURS = ("#3949ab", "#00796b", "#6d4c41", "#5e35b1", "#c62828", "#ad1457", "#37474f", "#1565c0",
+                 "#4e342e", "#2e7d32")
+CHAR_W = 0.62  # monospace advance per font-size unit (for keeping labels inside the picture)
 
 
 def esc(s: object) -> str:
@@ -61,7 +74,7 @@ class Canvas:
     def field(self) -> None:
         f = self.f
         hl, hw = f["length"] / 2, f["width"] / 2
-        self.add(f'<rect x="0" y="0" width="{self.w:.0f}" height="{self.h:.0f}" fill="#2e7d32"/>')
+        self.add(f'<rect x="0" y="0" width="{self.w:.0f}" height="{self.h:.0f}" fill="{FIELD_COLOUR}"/>')
         self.rect(-self.wx, -self.wy, self.wx, self.wy, stroke="#555555", width=6)  # walls
         self.rect(-hl, -hw, hl, hw)
         self.line(0, -hw, 0, hw)
@@ -81,13 +94,25 @@ class Canvas:
             self.line(x_in, -gw, x_back, -gw, colour, 4)
             self.line(x_back, -gw, x_back, gw, colour, 4)
         tx, ty = self.px(-hl + 0.05, -hw - 0.1)
-        self.add(f'<text x="{tx:.0f}" y="{ty + 10:.0f}" fill="white" font-size="12">our goal (blue defends, '
-                 'attacks +x)</text>')
+        self.label(tx, ty + 6, "our goal (-x); we attack +x", 11, "start")
 
-    def svg(self, extra_h: float, body: list[str] | None = None, attrs: str = "") -> str:
+    def label(self, x: float, y: float, text: str, size: float = 11, anchor: str = "middle",
+              fg: str = LABEL_FG, bg: str = LABEL_BG, out: list[str] | None = None, cls: str = "label") -> None:
+        """Light text on a dark badge, moved as needed to stay inside the field picture (``y``: baseline)."""
+        w = text_width(text, size)
+        x0 = x - w / 2 if anchor == "middle" else (x - w if anchor == "end" else x)
+        x0 = min(max(x0, 3.0), self.w - 3.0 - w)
+        y = min(max(y, size + 3.0), self.h - 4.0)
+        (out if out is not None else self.out).append(
+            f'<g class="{cls}"><rect x="{x0 - 2:.1f}" y="{y - size:.1f}" width="{w + 4:.1f}" height="{size + 4:.1f}" '
+            f'rx="3" fill="{bg}" fill-opacity="0.8"/><text x="{x0:.1f}" y="{y:.1f}" fill="{fg}" '
+            f'font-size="{size:g}" text-anchor="start">{esc(text)}</text></g>')
+
+    def svg(self, extra_h: float, body: list[str] | None = None, attrs: str = "", extra_w: float = 0.0) -> str:
         h = self.h + extra_h
-        head = (f'<svg xmlns="http://www.w3.org/2000/svg" width="{self.w:.0f}" height="{h:.0f}" '
-                f'viewBox="0 0 {self.w:.0f} {h:.0f}" font-family="monospace" font-size="13"{attrs}>')
+        w = self.w + extra_w
+        head = (f'<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0f}" height="{h:.0f}" '
+                f'viewBox="0 0 {w:.0f} {h:.0f}" font-family="monospace" font-size="13"{attrs}>')
         return "\n".join([head, *self.out, *(body or []), "</svg>"]) + "\n"
 
 
@@ -112,234 +137,347 @@ def polyline(pts: list[tuple[float, float]], colour: str, width: float, opacity:
             f'stroke-opacity="{opacity:g}" stroke-linejoin="round"{d}/>')
 
 
+def text_width(text: str, size: float) -> float:
+    return CHAR_W * size * len(text)
+
+
+def luminance(colour: str) -> float:
+    """WCAG relative luminance of ``#rrggbb``."""
+    c = colour.lstrip("#")
+    if len(c) == 3:
+        c = "".join(ch * 2 for ch in c)
+    out = []
+    for i in (0, 2, 4):
+        v = int(c[i:i + 2], 16) / 255
+        out.append(v / 12.92 if v <= 0.04045 else ((v + 0.055) / 1.055) ** 2.4)
+    return 0.2126 * out[0] + 0.7152 * out[1] + 0.0722 * out[2]
+
+
+def contrast(a: str, b: str) -> float:
+    """WCAG contrast ratio of two colours (1 .. 21)."""
+    la, lb = sorted((luminance(a), luminance(b)), reverse=True)
+    return (la + 0.05) / (lb + 0.05)
+
+
+def ink_on(colour: str) -> str:
+    """Black or white, whichever reads better on ``colour``."""
+    return "#000000" if contrast("#000000", colour) >= contrast("#ffffff", colour) else "#ffffff"
+
+
 def robot_body(c: Canvas, x: float, y: float, theta: float, radius: float, colour: str, label: str,
-                has_ball: bool = False, hollow: bool = False) -> str:
+               has_ball: bool = False, hollow: bool = False) -> str:
+    """A robot: dashed outline with its name on a badge above (start pose), or filled with the heading and a
+    short name inside in black or white, whichever reads on the team colour (end pose; red ring: has the ball)."""
     X, Y = c.px(x, y)
     hx, hy = c.px(x + radius * math.cos(theta), y + radius * math.sin(theta))
     r = radius * SCALE
     if hollow:
-        return (f'<g opacity="0.8"><circle cx="{X:.1f}" cy="{Y:.1f}" r="{r:.1f}" fill="none" stroke="{colour}" '
-                f'stroke-width="2" stroke-dasharray="4 3"/>'
+        out: list[str] = []
+        c.label(X, Y - r - 5, label, 11, out=out)
+        return (f'<g opacity="0.9"><circle cx="{X:.1f}" cy="{Y:.1f}" r="{r:.1f}" fill="none" stroke="{colour}" '
+                f'stroke-width="2.5" stroke-dasharray="4 3"/>'
                 f'<line x1="{X:.1f}" y1="{Y:.1f}" x2="{hx:.1f}" y2="{hy:.1f}" stroke="{colour}" stroke-width="2"/>'
-                f'<text x="{X:.1f}" y="{Y - r - 3:.1f}" fill="{colour}" text-anchor="middle" '
-                f'font-size="11">{esc(label)}</text></g>')
+                + "".join(out) + '</g>')
     return (f'<g><circle cx="{X:.1f}" cy="{Y:.1f}" r="{r:.1f}" fill="{colour}" '
             f'stroke="{"#ff3030" if has_ball else "black"}" stroke-width="2"/>'
-            f'<line x1="{X:.1f}" y1="{Y:.1f}" x2="{hx:.1f}" y2="{hy:.1f}" stroke="white" stroke-width="3"/>'
-            f'<text x="{X:.1f}" y="{Y + 4:.1f}" fill="black" text-anchor="middle" font-size="11">'
+            f'<line x1="{X:.1f}" y1="{Y:.1f}" x2="{hx:.1f}" y2="{hy:.1f}" stroke="{ink_on(colour)}" stroke-width="3"/>'
+            f'<text x="{X:.1f}" y="{Y + 4:.1f}" fill="{ink_on(colour)}" text-anchor="middle" font-size="10">'
             f'{esc(label)}</text></g>')
 
 
-def _title_lines(doc: dict[str, Any]) -> list[str]:
-    sc = doc["scene"]
-    lines = [f"scene {sc['name']} ({sc['file']}:{sc['line']})  seed {doc['seed']}  "
-             f"{doc['duration']:.2f} s of {doc['seconds']:g} s"]
-    for r in doc["robots"]:
-        lines.append(f"{r['name']}: {r['behaviour']}")
-    g = doc.get("goal")
-    if g:
-        at = g.get("reached_at")
-        lines.append(f"goal {g['text']}: " + (f"reached at {at:.2f} s" if at is not None else "not reached"))
-    lines.append("dashed: start poses; filled: end poses; dots: state switches (hover); orange: the ball")
-    return lines
+def path_marks(c: Canvas, samples: list[tuple[float, float, float]], colour: str, number: bool = False) -> None:
+    """Along a path of (t, x, y) samples: a tick across it at each full second (numbered if ``number``) and an
+    arrowhead at each half second where it moves, pointing the way it goes."""
+    if len(samples) < 3:
+        return
+    ts = [s[0] for s in samples]
+    end = ts[-1]
+    k = 0.5
+    while k < end:
+        i = min(max(1, _index(ts, k)), len(samples) - 2)
+        (_, x0, y0), (_, x1, y1) = samples[i - 1], samples[i + 1]
+        dx, dy = x1 - x0, y1 - y0
+        n = math.hypot(dx, dy)
+        X, Y = c.px(samples[i][1], samples[i][2])
+        ux, uy = (dx / n, -dy / n) if n > 1e-9 else (0.0, 0.0)  # screen frame (y down)
+        full = abs(k - round(k)) < 1e-9
+        if full:
+            if n > 1e-9:
+                c.add(f'<line class="tick" x1="{X - 6 * uy:.1f}" y1="{Y + 6 * ux:.1f}" x2="{X + 6 * uy:.1f}" '
+                      f'y2="{Y - 6 * ux:.1f}" stroke="{colour}" stroke-width="2.5"/>')
+            else:
+                c.add(f'<circle class="tick" cx="{X:.1f}" cy="{Y:.1f}" r="2.5" fill="{colour}"/>')
+            if number:
+                c.label(X + 8 * uy + 4, Y - 8 * ux - 2, f"{int(round(k))}s", 9, "start", cls="tick-label")
+        elif n / max(1e-9, ts[i + 1] - ts[i - 1]) > 0.1:  # moving: an arrowhead
+            tip = (X + 7 * ux, Y + 7 * uy)
+            left = (X - 5 * ux + 5 * uy, Y - 5 * uy - 5 * ux)
+            right = (X - 5 * ux - 5 * uy, Y - 5 * uy + 5 * ux)
+            c.add(f'<polygon class="arrow" points="{tip[0]:.1f},{tip[1]:.1f} {left[0]:.1f},{left[1]:.1f} '
+                  f'{right[0]:.1f},{right[1]:.1f}" fill="{colour}" stroke="black" stroke-width="0.8"/>')
+        k += 0.5
 
 
-def trajectory_svg(doc: dict[str, Any]) -> str:
-    """The field with the paths of the robots and the ball, as SVG text."""
-    c = Canvas(doc["field"])
-    c.field()
-    frames = doc["frames"]
-    robots = doc["robots"]
-    radius = {r["name"]: r["radius"] for r in robots}
-    team = {r["name"]: r["team"] for r in robots}
-    names = [r["name"] for r in robots]
-    if frames:
-        for name in names:
-            pts = [c.px(fr["robots"][name][0], fr["robots"][name][1]) for fr in frames if name in fr["robots"]]
-            c.add(polyline(pts, TEAM_COLOURS.get(team[name], "#888888"), 2.5, 0.85))
-        c.add(polyline([c.px(fr["ball"][0], fr["ball"][1]) for fr in frames], BALL_COLOUR, 2, 0.95))
-        first, last = frames[0], frames[-1]
-        for name in names:
-            if name in first["robots"]:
-                x, y, th = first["robots"][name][:3]
-                c.add(robot_body(c, x, y, th, radius[name], TEAM_COLOURS.get(team[name], "#888"), name, hollow=True))
-        # switch markers at the robot's position at that time
-        times = [fr["t"] for fr in frames]
-        for s in doc["switches"]:
-            k = _frame_at(times, s["t"])
-            pos = frames[k]["robots"].get(s["robot"])
-            if pos is None:
-                continue
-            X, Y = c.px(pos[0], pos[1])
-            tip = (f"t={s['t']:.2f} s {s['robot']} {s['tactic']}: {s['from']} -> {s['to']} "
-                   f"(when {s['why']}, p={s['probability']:.2f})")
-            c.add(f'<circle cx="{X:.1f}" cy="{Y:.1f}" r="4" fill="white" stroke="black" stroke-width="1">'
-                  f'<title>{esc(tip)}</title></circle>')
-        for name in names:
-            if name in last["robots"]:
-                x, y, th, *_rest = last["robots"][name]
-                short = name.replace("blue", "b").replace("yellow", "y")
-                c.add(robot_body(c, x, y, th, radius[name], TEAM_COLOURS.get(team[name], "#888"), short,
-                                  has_ball=bool(last["robots"][name][6])))
-        bx0, by0 = c.px(first["ball"][0], first["ball"][1])
-        c.add(f'<circle cx="{bx0:.1f}" cy="{by0:.1f}" r="5" fill="none" stroke="{BALL_COLOUR}" stroke-width="2"/>')
-        bx, by = c.px(last["ball"][0], last["ball"][1])
-        c.add(f'<circle cx="{bx:.1f}" cy="{by:.1f}" r="{max(4.0, doc["field"]["ball_radius"] * SCALE):.1f}" '
-              f'fill="{BALL_COLOUR}" stroke="black" stroke-width="1"/>')
-    lines = _title_lines(doc)
-    body = []
-    y = c.h + 18
-    for t in lines:
-        body.append(f'<text x="6" y="{y:.0f}" fill="black">{esc(t)}</text>')
-        y += 17
-    return c.svg(17 * len(lines) + 10, body, ' style="background:white"')
-
-
-def _frame_at(times: list[float], t: float) -> int:
-    lo, hi = 0, len(times) - 1
+def _index(ts: list[float], t: float) -> int:
+    lo, hi = 0, len(ts) - 1
     while lo < hi:
         mid = (lo + hi) // 2
-        if times[mid] < t - 1e-9:
+        if ts[mid] < t - 1e-9:
             lo = mid + 1
         else:
             hi = mid
     return lo
 
 
-def trajectory_html(doc: dict[str, Any]) -> str:
-    """A self-contained HTML page animating the run over the field picture."""
+def event_markers(c: Canvas, events: list[dict[str, Any]]) -> None:
+    """Numbered markers (dark disc, white number, a ring in the event's colour); a marker that would cover
+    an earlier one moves aside, with a thin line to where the event happened."""
+    placed: list[tuple[float, float]] = []
+    for e in events:
+        X, Y = c.px(e["x"], e["y"])
+        X, Y = min(max(X, 12.0), c.w - 12), min(max(Y, 12.0), c.h - 12)
+        mx, my = X, Y
+        step = 0
+        while any(math.hypot(mx - px, my - py) < 19 for px, py in placed) and step < 60:
+            step += 1
+            ang = step * 2.4
+            rad = 14 + 3.5 * step
+            mx = min(max(X + rad * math.cos(ang), 12.0), c.w - 12)
+            my = min(max(Y + rad * math.sin(ang), 12.0), c.h - 12)
+        placed.append((mx, my))
+        ring = EVENT_COLOURS[e["kind"]]
+        tip = f'{e["n"]}. t={e["t"]:.2f} s {e["text"]}'
+        lead = (f'<line x1="{X:.1f}" y1="{Y:.1f}" x2="{mx:.1f}" y2="{my:.1f}" stroke="{ring}" stroke-width="1.2"/>'
+                f'<circle cx="{X:.1f}" cy="{Y:.1f}" r="2.5" fill="{ring}"/>') if (mx, my) != (X, Y) else ""
+        size = 11 if e["n"] < 100 else 9
+        c.add(f'<g class="event" data-n="{e["n"]}" data-kind="{e["kind"]}" data-t="{e["t"]:.4f}">{lead}'
+              f'<circle cx="{mx:.1f}" cy="{my:.1f}" r="9" fill="#111111" stroke="{ring}" stroke-width="2.5"/>'
+              f'<text x="{mx:.1f}" y="{my + 4:.1f}" fill="#ffffff" font-size="{size}" text-anchor="middle" '
+              f'font-weight="bold">{e["n"]}</text><title>{esc(tip)}</title></g>')
+
+
+def event_lines(events: list[dict[str, Any]], width: float, size: float = 12) -> list[str]:
+    """The numbered list as text lines fitting ``width`` px."""
+    chars = max(10, int(width / (CHAR_W * size)))
+    out = []
+    for e in events:
+        line = f'{e["n"]:>2}. {e["t"]:6.2f} s  {e["text"]}'
+        out.append(line if len(line) <= chars else line[:chars - 3] + "...")
+    return out
+
+
+def timeline_svg(doc: dict[str, Any], events: list[dict[str, Any]], width: float, x0: float = 0.0,
+                 y0: float = 0.0) -> tuple[list[str], float]:
+    """The per-robot timeline strip: one row per robot with tactic states (coloured spans named with the
+    state and its skill), the events' numbers on their robots' rows, and a seconds axis. (elements, height)"""
+    from .picture_events import timelines
+
+    rows = timelines(doc)
+    dur = max([doc.get("duration") or 0.0] + [e["t"] for e in events] + [0.1])
+    name_w, row_h = 90.0, 22.0
+    left, right = x0 + name_w, x0 + width - 10
+    sx = (right - left) / dur
+    out = [f'<g class="timeline"><rect x="{x0:.0f}" y="{y0:.0f}" width="{width:.0f}" '
+           f'height="{row_h * (len(rows) + 1) + 26:.0f}" fill="#ffffff"/>']
+    out.append(f'<text x="{x0 + 4:.0f}" y="{y0 + 15:.0f}" fill="#000000" font-size="12">timeline: tactic state '
+               f'(skill) per robot; numbers: the events</text>')
+    y = y0 + 22
+    palette: dict[str, str] = {}
+    for name in sorted(rows):
+        out.append(f'<text x="{x0 + 4:.0f}" y="{y + 15:.0f}" fill="#000000" font-size="12">{esc(name)}</text>')
+        for t0, t1, st, skill in rows[name]:
+            colour = palette.setdefault(st, STATE_COLOURS[len(palette) % len(STATE_COLOURS)])
+            a, b = left + t0 * sx, left + max(t1, t0) * sx
+            text = f"{st} ({skill})" if skill else st
+            out.append(f'<rect class="span" x="{a:.1f}" y="{y:.1f}" width="{max(1.0, b - a):.1f}" '
+                       f'height="{row_h - 3:.0f}" fill="{colour}"><title>{esc(name)} {t0:.2f}-{t1:.2f} s: '
+                       f'{esc(text)}</title></rect>')
+            room = b - a - 6
+            if room >= text_width(st, 10):
+                shown = text if text_width(text, 10) <= room else st
+                out.append(f'<text x="{a + 3:.1f}" y="{y + 13:.1f}" fill="#ffffff" font-size="10">{esc(shown)}</text>')
+        for e in events:
+            if e["robot"] == name:
+                ex = left + e["t"] * sx
+                out.append(f'<g class="tl-event"><circle cx="{ex:.1f}" cy="{y + row_h - 4:.1f}" r="6" fill="#111111" '
+                           f'stroke="{EVENT_COLOURS[e["kind"]]}" stroke-width="1.5"/><text x="{ex:.1f}" '
+                           f'y="{y + row_h - 1:.1f}" fill="#ffffff" font-size="8" text-anchor="middle">{e["n"]}</text>'
+                           '</g>')
+        y += row_h
+    # axis
+    out.append(f'<line x1="{left:.1f}" y1="{y + 2:.1f}" x2="{right:.1f}" y2="{y + 2:.1f}" stroke="#000000"/>')
+    step = 1.0 if dur <= 20 else 5.0
+    k = 0.0
+    while k <= dur + 1e-9:
+        xx = left + k * sx
+        out.append(f'<line x1="{xx:.1f}" y1="{y + 2:.1f}" x2="{xx:.1f}" y2="{y + 7:.1f}" stroke="#000000"/>'
+                   f'<text x="{xx:.1f}" y="{y + 18:.1f}" fill="#000000" font-size="10" text-anchor="middle">'
+                   f'{k:g}s</text>')
+        k += step
+    out.append("</g>")
+    return out, (y + 24) - y0
+
+
+def _title_lines(doc: dict[str, Any]) -> list[str]:
+    sc = doc["scene"]
+    kind = doc.get("kind", "sim")
+    where = f" ({sc['file']}:{sc['line']})" if sc.get("file") else ""
+    head = {"plan": "plan", "run": "run"}.get(kind, "scene")
+    lines = [f"{head} {sc['name']}{where}  seed {doc['seed']}  {doc['duration']:.2f} s of {doc['seconds']:g} s"]
+    for r in doc["robots"]:
+        if r.get("behaviour"):
+            lines.append(f"{r['name']}: {r['behaviour']}")
+    g = doc.get("goal")
+    if g:
+        at = g.get("reached_at")
+        lines.append(f"goal {g['text']}: " + (f"reached at {at:.2f} s" if at is not None else "not reached"))
+    return lines + list(doc.get("notes", []))
+
+
+def legend_lines(doc: dict[str, Any], events: list[dict[str, Any]], animated: bool = False) -> list[tuple[str, str]]:
+    """(colour, text) for what the picture draws, and only that."""
+    teams = sorted({r["team"] for r in doc["robots"]})
+    out = [(TEAM_COLOURS.get(t, "#888888"), f"{t} robots and their paths") for t in teams]
+    out.append((BALL_COLOUR, "the ball and its path (white halo; ticks numbered in seconds)" if animated
+                else "the ball and its path (ticks numbered in seconds)"))
+    out.append(("#ffffff", "tick across a path: each full second; arrowhead: the way it moves"))
+    if animated:
+        out.append(("#ff3030", "red ring around a robot: it has the ball"))
+        out.append(("#ffffff", "robot label: name and tactic state"))
+        if any(e["kind"] == "goal" for e in events):
+            out.append(("#ffd600", "banner: a goal (for 2 s)"))
+    else:
+        out.append(("#ffffff", "dashed circle: start pose; filled: end pose"))
+        out.append(("#ff3030", "red ring on an end pose: it has the ball"))
+    for kind in EVENT_COLOURS:
+        if any(e["kind"] == kind for e in events):
+            out.append((EVENT_COLOURS[kind], f"numbered ring: {EVENT_NAMES[kind]}"))
+    return out
+
+
+def draw_paths(c: Canvas, doc: dict[str, Any], width: float = 2.5, opacity: float = 0.85) -> None:
+    frames = doc["frames"]
+    for r in doc["robots"]:
+        name = r["name"]
+        colour = TEAM_COLOURS.get(r["team"], "#888888")
+        samples = [(fr["t"], fr["robots"][name][0], fr["robots"][name][1]) for fr in frames if name in fr["robots"]]
+        c.add(polyline([c.px(x, y) for _, x, y in samples], colour, width, opacity))
+        path_marks(c, samples, colour)
+    # the ball last among the paths: on top of the robots' (the opponent's path no longer hides it)
+    samples = [(fr["t"], fr["ball"][0], fr["ball"][1]) for fr in frames]
+    c.add(polyline([c.px(x, y) for _, x, y in samples], "#000000", width + 2.5, 0.5))
+    c.add(polyline([c.px(x, y) for _, x, y in samples], BALL_COLOUR, width, 0.95))
+    path_marks(c, samples, BALL_COLOUR, number=True)
+
+
+def trajectory_svg(doc: dict[str, Any], underlay: list[str] | None = None) -> str:
+    """The field with the paths of the robots and the ball, numbered events with their list beside the field,
+    and the per-robot timeline strip under it, as SVG text. ``underlay``: SVG drawn right over the field
+    (a plan's search tree)."""
+    from .picture_events import find_events
+
     c = Canvas(doc["field"])
     c.field()
+    for u in underlay or []:
+        c.add(u)
     frames = doc["frames"]
     robots = doc["robots"]
-    # compact animation data: per frame t, ball (x, y, z), robots (x, y, theta, has_ball), states
-    data = {
-        "wx": c.wx, "wy": c.wy, "scale": SCALE, "ballR": doc["field"]["ball_radius"],
-        "robots": [{"name": r["name"], "team": r["team"], "radius": r["radius"],
-                    "colour": TEAM_COLOURS.get(r["team"], "#888888")} for r in robots],
-        "t": [round(fr["t"], 4) for fr in frames],
-        "ball": [[round(v, 4) for v in (fr["ball"][0], fr["ball"][1], fr["ball"][4])] for fr in frames],
-        "pose": [{k: [round(v[0], 4), round(v[1], 4), round(v[2], 4), int(bool(v[6]))]
-                  for k, v in fr["robots"].items()} for fr in frames],
-        "states": [fr.get("states", {}) for fr in frames],
-        "switches": doc["switches"],
-    }
-    for r in robots:
-        name = r["name"]
-        pts = [c.px(fr["robots"][name][0], fr["robots"][name][1]) for fr in frames if name in fr["robots"]]
-        c.add(polyline(pts, TEAM_COLOURS.get(r["team"], "#888888"), 2, 0.35))
+    radius = {r["name"]: r["radius"] for r in robots}
+    team = {r["name"]: r["team"] for r in robots}
+    names = [r["name"] for r in robots]
+    events = find_events(doc)
     if frames:
-        c.add(polyline([c.px(fr["ball"][0], fr["ball"][1]) for fr in frames], BALL_COLOUR, 1.5, 0.4, "4 3"))
-    c.add('<g id="bodies"></g>')
-    svg = c.svg(0, None, ' id="field"')
-    title = " - ".join(_title_lines(doc)[:1])
-    return _HTML.replace("%TITLE%", esc(title)).replace("%SVG%", svg).replace(
-        "%INFO%", "<br>".join(esc(t) for t in _title_lines(doc))).replace(
-        "%DATA%", json.dumps(data, separators=(",", ":")).replace("</", "<\\/"))
+        first, last = frames[0], frames[-1]
+        for name in names:
+            if name in first["robots"]:
+                x, y, th = first["robots"][name][:3]
+                c.add(robot_body(c, x, y, th, radius[name], TEAM_COLOURS.get(team[name], "#888"), name, hollow=True))
+        draw_paths(c, doc)
+        for name in names:
+            if name in last["robots"]:
+                x, y, th, *_rest = last["robots"][name]
+                short = name.replace("blue", "b").replace("yellow", "y")
+                c.add(robot_body(c, x, y, th, radius[name], TEAM_COLOURS.get(team[name], "#888"), short,
+                                 has_ball=bool(len(last["robots"][name]) > 6 and last["robots"][name][6])))
+        bx0, by0 = c.px(first["ball"][0], first["ball"][1])
+        c.add(f'<circle cx="{bx0:.1f}" cy="{by0:.1f}" r="6" fill="none" stroke="{BALL_COLOUR}" stroke-width="2.5"/>')
+        bx, by = c.px(last["ball"][0], last["ball"][1])
+        c.add(f'<circle cx="{bx:.1f}" cy="{by:.1f}" r="{max(5.0, doc["field"]["ball_radius"] * SCALE):.1f}" '
+              f'fill="{BALL_COLOUR}" stroke="#ffffff" stroke-width="2"/>')
+        event_markers(c, events)
+    body: list[str] = []
+    # beside the field: the legend, then the numbered events
+    px0 = c.w + 10
+    y = 18.0
+    body.append(f'<text x="{px0:.0f}" y="{y:.0f}" fill="#000000" font-weight="bold">legend</text>')
+    chars = int((PANEL - 30) / (CHAR_W * 11))
+    for colour, text in legend_lines(doc, events):
+        y += 17
+        body.append(f'<rect x="{px0:.0f}" y="{y - 10:.0f}" width="12" height="12" fill="{colour}" stroke="#000000"/>')
+        for i, part in enumerate(wrap(text, chars)):
+            y += 14 if i else 0
+            body.append(f'<text x="{px0 + 18:.0f}" y="{y:.0f}" fill="#000000" font-size="11">{esc(part)}</text>')
+    y += 26
+    body.append(f'<text x="{px0:.0f}" y="{y:.0f}" fill="#000000" font-weight="bold">events ({len(events)})</text>')
+    for e, line in zip(events, event_lines(events, PANEL - 20, 11), strict=True):
+        y += 15
+        body.append(f'<text class="event-row" x="{px0:.0f}" y="{y:.0f}" fill="#000000" font-size="11">'
+                    f'<tspan fill="{_dark(EVENT_COLOURS[e["kind"]])}">&#9679;</tspan> {esc(line)}</text>')
+    list_h = y + 10
+    strip, strip_h = timeline_svg(doc, events, c.w, 0.0, c.h + 6)
+    body += strip
+    ty = c.h + 6 + strip_h + 16
+    chars = int((c.w + PANEL - 12) / (CHAR_W * 13))
+    for t in _title_lines(doc):
+        for part in wrap(t, chars):
+            body.append(f'<text x="6" y="{ty:.0f}" fill="#000000">{esc(part)}</text>')
+            ty += 17
+    total_h = max(ty, list_h)
+    return c.svg(total_h - c.h, body, ' style="background:white"', extra_w=PANEL)
 
 
-_HTML = """<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>%TITLE%</title>
-<style>
-body { font-family: monospace; margin: 12px; background: #f4f4f4; }
-#wrap { display: flex; gap: 16px; align-items: flex-start; flex-wrap: wrap; }
-#field { max-width: 100%; height: auto; border: 1px solid #999; background: #2e7d32; }
-#side { min-width: 360px; max-width: 520px; }
-#timeline { max-height: 420px; overflow-y: auto; font-size: 12px; border: 1px solid #ccc; background: white; }
-#timeline div { padding: 1px 4px; cursor: pointer; }
-#timeline div.past { color: #777; }
-#timeline div.now { background: #ffe9a8; }
-#controls { margin: 8px 0; display: flex; gap: 8px; align-items: center; }
-#slider { flex: 1; }
-</style></head><body>
-<div id="wrap">
-<div>%SVG%
-<div id="controls"><button id="play">pause</button>
-<input id="slider" type="range" min="0" value="0" step="1">
-<span id="clock">0.00 s</span>
-<select id="speed"><option value="0.25">0.25x</option><option value="0.5">0.5x</option>
-<option value="1" selected>1x</option><option value="2">2x</option><option value="4">4x</option></select>
-</div></div>
-<div id="side"><div>%INFO%</div><h4>state switches</h4><div id="timeline"></div></div>
-</div>
-<script>
-const D = %DATA%;
-const NS = "http://www.w3.org/2000/svg";
-const g = document.getElementById("bodies");
-const px = (x, y) => [(x + D.wx) * D.scale, (D.wy - y) * D.scale];
-const bodies = {};
-for (const r of D.robots) {
-  const grp = document.createElementNS(NS, "g");
-  const c = document.createElementNS(NS, "circle");
-  c.setAttribute("r", r.radius * D.scale); c.setAttribute("fill", r.colour);
-  c.setAttribute("stroke", "black"); c.setAttribute("stroke-width", 2);
-  const l = document.createElementNS(NS, "line");
-  l.setAttribute("stroke", "white"); l.setAttribute("stroke-width", 3);
-  const t = document.createElementNS(NS, "text");
-  t.setAttribute("fill", "white"); t.setAttribute("font-size", 12); t.setAttribute("text-anchor", "middle");
-  grp.append(c, l, t); g.append(grp); bodies[r.name] = {grp, c, l, t, r};
-}
-const ball = document.createElementNS(NS, "circle");
-ball.setAttribute("fill", "#ff7f00"); ball.setAttribute("stroke", "black"); g.append(ball);
-const tl = document.getElementById("timeline");
-const rows = D.switches.map((s, i) => {
-  const d = document.createElement("div");
-  const p = s.probability < 1 ? ", p=" + s.probability.toFixed(2) : "";
-  d.textContent = `${s.t.toFixed(2)} ${s.robot} ${s.from} -> ${s.to}  (${s.why}${p})`;
-  d.onclick = () => { seek(frameAt(s.t)); };
-  tl.append(d); return d;
-});
-const slider = document.getElementById("slider"), clock = document.getElementById("clock");
-slider.max = Math.max(0, D.t.length - 1);
-let k = 0, playing = true, last = null, acc = 0;
-function frameAt(t) {
-  let lo = 0, hi = D.t.length - 1;
-  while (lo < hi) { const m = (lo + hi) >> 1; if (D.t[m] < t - 1e-9) lo = m + 1; else hi = m; }
-  return lo;
-}
-function draw() {
-  if (!D.t.length) return;
-  const t = D.t[k];
-  for (const [name, b] of Object.entries(bodies)) {
-    const p = D.pose[k][name];
-    if (!p) { b.grp.setAttribute("visibility", "hidden"); continue; }
-    b.grp.setAttribute("visibility", "visible");
-    const [x, y] = px(p[0], p[1]);
-    const [hx, hy] = px(p[0] + b.r.radius * Math.cos(p[2]), p[1] + b.r.radius * Math.sin(p[2]));
-    b.c.setAttribute("cx", x); b.c.setAttribute("cy", y);
-    b.c.setAttribute("stroke", p[3] ? "#ff3030" : "black");
-    b.l.setAttribute("x1", x); b.l.setAttribute("y1", y); b.l.setAttribute("x2", hx); b.l.setAttribute("y2", hy);
-    const st = (D.states[k] || {})[name];
-    b.t.setAttribute("x", x); b.t.setAttribute("y", y - b.r.radius * D.scale - 4);
-    b.t.textContent = name + (st ? ": " + st : "");
-  }
-  const bp = D.ball[k]; const [bx, by] = px(bp[0], bp[1]);
-  ball.setAttribute("cx", bx); ball.setAttribute("cy", by);
-  ball.setAttribute("r", Math.max(4, D.ballR * D.scale) * (1 + 2 * bp[2]));
-  slider.value = k; clock.textContent = t.toFixed(2) + " s";
-  D.switches.forEach((s, i) => {
-    rows[i].className = s.t < t - 1e-9 ? "past" : (Math.abs(s.t - t) < 0.05 ? "now" : "");
-  });
-}
-function seek(i) { k = Math.max(0, Math.min(D.t.length - 1, i)); draw(); }
-function tick(now) {
-  if (last !== null && playing && D.t.length > 1) {
-    acc += (now - last) / 1000 * parseFloat(document.getElementById("speed").value);
-    const dt = D.t[1] - D.t[0];
-    while (acc >= dt) {
-      acc -= dt; k += 1;
-      if (k >= D.t.length) { k = D.t.length - 1; playing = false; play.textContent = "play"; }
-    }
-    draw();
-  }
-  last = now; requestAnimationFrame(tick);
-}
-const play = document.getElementById("play");
-play.onclick = () => {
-  if (!playing && k >= D.t.length - 1) k = 0;
-  playing = !playing; play.textContent = playing ? "pause" : "play";
-};
-slider.oninput = () => { seek(parseInt(slider.value)); };
-draw(); requestAnimationFrame(tick);
-</script></body></html>
-"""
+def wrap(text: str, chars: int) -> list[str]:
+    """Words of ``text`` in lines of at most ``chars`` characters (a longer word is cut)."""
+    lines: list[str] = []
+    cur = ""
+    for word in text.split():
+        while len(word) > chars:
+            if cur:
+                lines.append(cur)
+                cur = ""
+            lines.append(word[:chars])
+            word = word[chars:]
+        if not cur:
+            cur = word
+        elif len(cur) + 1 + len(word) <= chars:
+            cur += " " + word
+        else:
+            lines.append(cur)
+            cur = word
+    if cur:
+        lines.append(cur)
+    return lines or [""]
+
+
+def skills_of(agents: Any, name_of: Any = str) -> dict[str, dict[str, str]]:
+    """{robot: {state: skill}} of the tactic agents (for the timeline's "state (skill)")."""
+    out: dict[str, dict[str, str]] = {}
+    for a in agents:
+        bound = getattr(a, "tactic", None)
+        for st in getattr(bound, "states", None) or []:
+            skill = getattr(st, "skill_name", None)
+            if skill:
+                out.setdefault(name_of(a.robot), {})[st.name] = skill
+    return out
+
+
+def _dark(colour: str) -> str:
+    """An event colour as a bullet on white (the bright ones darkened until they read on white)."""
+    return {"#ffffff": "#555555", "#ffd600": "#8d6e00", "#00e5ff": "#00838f", "#ff7f00": "#b35900"}.get(colour, colour)
+
+
+def trajectory_html(doc: dict[str, Any]) -> str:
+    """The animation page (runtime.animation.animation_html)."""
+    from .animation import animation_html
+
+    return animation_html(doc)

@@ -39,6 +39,7 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--no-replay", action="store_true", help="skip the open-loop replay check")
     p.add_argument("-o", "--output", help="write the plan JSON here")
     p.add_argument("--picture", help="write an SVG picture of the tree and plan here")
+    p.add_argument("--animation", metavar="FILE", help="write an animation of the plan (.html)")
     p.add_argument("--format", choices=["text", "json"], default="text", help="summary format")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_plan)
@@ -114,7 +115,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
         raise UsageError("--time must be positive")
     if args.horizon is not None and args.horizon <= 0:
         raise UsageError("--horizon must be positive")
-    for out in (args.output, args.picture):
+    if args.animation and not args.animation.lower().endswith((".html", ".htm")):
+        raise UsageError(f"--animation writes .html files, not `{args.animation}`")
+    for out in (args.output, args.picture, args.animation):
         if out and not Path(out).resolve().parent.exists():
             raise UsageError(f"output folder of `{out}` does not exist")
     scene, lib = load_scene(args.file, args.scene)
@@ -153,6 +156,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
         write_atomic(Path(args.output), plan.model_dump_json(indent=1) + "\n")
     if args.picture:
         write_atomic(Path(args.picture), plan_svg(plan, problem.world.field, result))
+    if args.animation:
+        from ..animation import animation_html
+        from .picture import plan_document
+
+        write_atomic(Path(args.animation), animation_html(plan_document(plan, problem.world.field)))
     s = result.stats
     summary = {
         "scene": scene.name, "goal": problem.goal_text, "planner": planner.name, "seed": seed,

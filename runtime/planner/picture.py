@@ -1,18 +1,32 @@
-"""Picture of a plan: the field, the search tree faint, the plan bold (robot and ball paths), as SVG."""
+"""Picture of a plan: the field, the search tree faint, the plan drawn as a run (runtime.sim_picture): robot
+and ball paths with arrows and 1 s ticks, the plan's events numbered in order (kicks, passes, saves, the goal,
+tactic state changes) with their list beside the field, and the per-robot timeline of states and skills."""
 
 from __future__ import annotations
 
-from ..sim_picture import BALL_COLOUR, TEAM_COLOURS, Canvas, esc, polyline, robot_body
+from typing import Any
+
+from ..picture_events import plan_doc
+from ..sim_picture import Canvas, trajectory_svg
 from ..world.field import Field
 from .plan import Plan
 from .planners import Result
 
 
+def plan_document(plan: Plan, field: Field) -> dict[str, Any]:
+    """The plan as a trajectory document with its search summary as notes (the picture's and animation's)."""
+    doc = plan_doc(plan, field)
+    doc["notes"] = [f"goal `{plan.goal}` - {'solved' if plan.solved else 'NOT solved (best node)'} by {plan.planner}; "
+                    f"{plan.stats.nodes} nodes, {plan.stats.iterations} iterations, {plan.stats.elapsed:.2f} s of "
+                    "search; faint white: the search tree (ball and our robots)"]
+    return doc
+
+
 def plan_svg(plan: Plan, field: Field, result: Result | None = None, max_tree_edges: int = 20000) -> str:
-    """SVG text: tree edges (ball and our robots) faint, the plan's paths bold, start and end poses."""
-    c = Canvas(field)
-    c.field()
+    """SVG text: tree edges (ball and our robots) faint under the plan drawn as a run."""
+    tree_svg: list[str] = []
     if result is not None:
+        c = Canvas(field)
         tree = result.tree
         segs = []
         for j in range(1, min(len(tree), max_tree_edges)):
@@ -25,22 +39,6 @@ def plan_svg(plan: Plan, field: Field, result: Result | None = None, max_tree_ed
             for (x0, y0), (x1, y1) in pairs:
                 (p, q), (r, s) = c.px(x0, y0), c.px(x1, y1)
                 segs.append(f"M{p:.1f},{q:.1f}L{r:.1f},{s:.1f}")
-        c.add(f'<path d="{" ".join(segs)}" fill="none" stroke="white" stroke-width="1" stroke-opacity="0.3"/>')
-    for name, start in plan.start_robots.items():
-        team = "blue" if name.startswith("blue") else "yellow"
-        colour = TEAM_COLOURS[team]
-        pts = [(start.x, start.y)] + [(s.robots[name].x, s.robots[name].y) for s in plan.steps if name in s.robots]
-        c.add(polyline([c.px(x, y) for x, y in pts], colour, 3.5, 0.95))
-        c.add(robot_body(c, start.x, start.y, start.theta, 0.09, colour, name, hollow=True))
-        end = plan.steps[-1].robots.get(name, start) if plan.steps else start
-        c.add(robot_body(c, end.x, end.y, end.theta, 0.09, colour, name.replace("blue", "b").replace("yellow", "y")))
-    ball = [plan.start_ball] + [s.ball for s in plan.steps]
-    c.add(polyline([c.px(x, y) for x, y in ball], BALL_COLOUR, 3, 0.95))
-    bx, by = c.px(*ball[-1])
-    c.add(f'<circle cx="{bx:.1f}" cy="{by:.1f}" r="4" fill="{BALL_COLOUR}" stroke="black" stroke-width="1"/>')
-    lines = [f"{plan.scene}: goal `{plan.goal}` - {'solved' if plan.solved else 'NOT solved (best node)'} by "
-             f"{plan.planner}, seed {plan.seed}",
-             f"plan {plan.duration:.2f} s, {plan.stats.nodes} nodes, {plan.stats.iterations} iterations, "
-             f"{plan.stats.elapsed:.2f} s of search; faint: the tree (ball and our robots), bold: the plan"]
-    body = [f'<text x="6" y="{c.h + 18 + 17 * k:.0f}" fill="black">{esc(t)}</text>' for k, t in enumerate(lines)]
-    return c.svg(17 * len(lines) + 10, body, ' style="background:white"')
+        tree_svg.append(f'<path class="tree" d="{" ".join(segs)}" fill="none" stroke="white" stroke-width="1" '
+                        'stroke-opacity="0.25"/>')
+    return trajectory_svg(plan_document(plan, field), underlay=tree_svg)

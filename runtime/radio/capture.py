@@ -100,8 +100,16 @@ class RunCapture:
                 prev[name] = st
         duration = self.frames[-1]["t"] if self.frames else 0.0
         goal_at = getattr(report, "goal_at", None)
+        skills: dict[str, dict[str, str]] = {}
+        live = getattr(self.planner, "_live", None)
+        if live is not None:
+            from ..sim_picture import skills_of
+
+            swap = bool(getattr(self.planner, "swap", False))
+            skills = skills_of([a for a in live.reactive.agents[:live.scene_agents] if getattr(a, "ours", False)],
+                               lambda r: f"{_OTHER[r.team] if swap else r.team}{r.id}")
         return {
-            "kind": "run",
+            "kind": "run", "skills": skills,
             "scene": {"name": sc.name, "file": sc.file, "line": sc.line, "division": sc.division},
             "seed": sc.seed, "seconds": duration, "duration": duration,
             "field": field_doc((self.field_source() if self.field_source else None) or self.field),

@@ -392,8 +392,12 @@ def _recording(args: argparse.Namespace, scene: Any, start: Any, source: Any, re
     from .recording import open_recorder
 
     recorder = None
+    tracker = getattr(source, "tracker", None)
+    geometry = (lambda: tracker.field if tracker.geometry_received else None) if tracker is not None else None
     if args.record:
-        meta = {"scene": scene.name, "file": scene.file, "team": args.team, "vision": args.vision or "sim"}
+        meta = {"scene": scene.name, "file": scene.file, "team": args.team, "vision": args.vision or "sim",
+                "goal": scene.goal_text or "", "planner": planner, "field": start.world.field,
+                "field_source": geometry}
         try:
             recorder = open_recorder(args.record, meta)
         except (OSError, ImportError) as e:
@@ -403,8 +407,6 @@ def _recording(args: argparse.Namespace, scene: Any, start: Any, source: Any, re
             raise UsageError(f"--record: cannot write: {e}{extra}") from None
     if recorder is None and not args.animation:
         return None, None
-    tracker = getattr(source, "tracker", None)
-    geometry = (lambda: tracker.field if tracker.geometry_received else None) if tracker is not None else None
     capture = RunCapture(scene, start, planner, recorder=recorder, keep=bool(args.animation), field_source=geometry)
     return recorder, capture
 

@@ -96,12 +96,18 @@ def find_events(doc: dict[str, Any]) -> list[dict[str, Any]]:
             holder = name
         elif name is not None and d > 2 * RECEIVE_REACH:
             holder = None
-        if not scored and abs(bx) > hl + fld.get("ball_radius", 0.0215) and abs(by) < gw:
+        if not scored and abs(bx) > hl and abs(by) < gw:
             scored = True
             side = "the opponent goal (+x)" if bx > 0 else "our goal (-x)"
             who = f" - {kicker[0]}'s kick" if kicker is not None else ""
             out.append({"t": fr["t"], "kind": "goal", "robot": kicker[0] if kicker else "", "x": bx, "y": by,
                         "text": f"GOAL: ball in {side}{who}"})
+    goal = doc.get("goal") or {}
+    if not scored and goal.get("reached_at") is not None:  # the scene's goal held, the ball is not in a goal
+        t = float(goal["reached_at"])
+        fr = frames[frame_at(times, t)]
+        out.append({"t": t, "kind": "goal", "robot": kicker[0] if kicker else "", "x": fr["ball"][0],
+                    "y": fr["ball"][1], "text": f"goal `{goal.get('text', '')}` reached"})
     robots = {r["name"] for r in doc.get("robots", [])}
     seen: dict[tuple[str, str], float] = {}
     for c in doc.get("contacts") or []:

@@ -323,7 +323,7 @@ def _title_lines(doc: dict[str, Any]) -> list[str]:
     kind = doc.get("kind", "sim")
     where = f" ({sc['file']}:{sc['line']})" if sc.get("file") else ""
     head = {"plan": "plan", "run": "run"}.get(kind, "scene")
-    lines = [f"{head} {sc['name']}{where}  seed {doc['seed']}  {doc['duration']:.2f} s of {doc['seconds']:g} s"]
+    lines = [f"{head} {sc['name']}{where}  seed {doc['seed']}  {doc['duration']:.2f} s of {doc['seconds']:.2f} s"]
     for r in doc["robots"]:
         if r.get("behaviour"):
             lines.append(f"{r['name']}: {r['behaviour']}")

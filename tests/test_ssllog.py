@@ -198,11 +198,14 @@ def test_cli_records_a_sim_run_and_replays_it(tmp_path, capsys):
     for k in range(2):
         again = tmp_path / f"replay{k}.log"
         code = _cli(["run", ATTACKER, "--vision", f"log://{log}", "--speed", "max", "--iterations", "50",
-                     "--record", str(again)])
+                     "--record", str(again), "--animation", str(tmp_path / "replay.html")])
         out = capsys.readouterr()
         assert "Traceback" not in out.err and "log ended" in out.out.splitlines()[-1] or "goal" in out.out
         outs.append([r.sent for r in read_log(again) if r.sent is not None])
     assert len(outs[0]) > 100 and outs[0] == outs[1]
+    page = (tmp_path / "replay.html").read_text()  # the replay's animation: who did what, when
+    assert '"kind":"switch"' in page or '"kind":"kick"' in page
+    assert "get_ball" in page
     assert any(not c.is_stop for _, cmds in outs[0] for c in cmds)
     cut = tmp_path / "cut.log.gz"
     cut.write_bytes(log.read_bytes()[: log.stat().st_size // 2])

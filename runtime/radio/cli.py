@@ -325,7 +325,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             report = run_loop(source, controller, transport, team=team, referee=referee, duration=seconds,
                               robot_ids=robot_ids, status=True if args.status else None,
                               install_signal_handlers=True, until=until, vision_timeout=args.vision_timeout,
-                              first_world_timeout=None if sim else args.wait_vision,
+                              first_world_timeout=None if sim or player is not None else args.wait_vision,
                               max_consecutive_errors=30, budget=math.inf if lockstep else 0.25,
                               stop_at_goal=not args.keep_running, on_frame=capture,
                               stop_event=player.finished if player is not None else None, **timing)

@@ -72,6 +72,8 @@ def _state(page: Any) -> dict[str, Any]:
 @pytest.mark.parametrize("kind", ["sim", "plan", "run"])
 def test_page_loads_plays_pauses_on_space_and_steps(browser, pages, kind):
     page, errors = _open(browser, pages[kind])
+    page.set_viewport_size({"width": 1400, "height": 500})  # the page scrolls now: Space must not scroll it
+    assert page.evaluate("document.documentElement.scrollHeight") > 500
     s0 = _state(page)
     assert s0["playing"] and s0["frames"] > 60
     page.wait_for_function(f"window.anim.t > {s0['t'] + 0.2}", timeout=10000)  # it plays
@@ -91,6 +93,16 @@ def test_page_loads_plays_pauses_on_space_and_steps(browser, pages, kind):
     assert after["t"] - before["t"] == pytest.approx(1.0, abs=0.02)
     page.keyboard.press("Space")
     assert _state(page)["playing"]
+    # every robot's label stays inside the field in every frame (the keeper's was cut off at the right edge)
+    outside = page.evaluate("""(() => { const bad = []; const w = D.w, h = D.h;
+        for (let i = 0; i < window.anim.frames; i += 5) { window.anim.seek(D.t[i]);
+          for (const t of document.querySelectorAll('#bodies g.robot text')) {
+            if (t.closest('g').getAttribute('visibility') === 'hidden') continue;
+            const b = t.getBBox();
+            if (b.x < 0 || b.y < 0 || b.x + b.width > w || b.y + b.height > h) bad.push([D.t[i], t.textContent]);
+          } }
+        return bad; })()""")
+    assert outside == []
     assert errors == []
     page.close()
 

@@ -67,6 +67,10 @@ def test_sim_picture_numbers_the_events_in_time_order_with_the_list_beside(sim_p
     assert kinds.index("kick") < kinds.index("pass") < kinds.index("goal")
     for m in marks:  # each marker shows its number
         assert "".join(m.find(SVG + "text").itertext()) == m.get("data-n")
+    discs = [next(c for c in m.findall(SVG + "circle") if c.get("r") == "9") for m in marks]
+    centres = [(float(c.get("cx")), float(c.get("cy"))) for c in discs]
+    for i, (x, y) in enumerate(centres):  # no marker hides another
+        assert all((x - u) ** 2 + (y - v) ** 2 >= 18 ** 2 for u, v in centres[:i]), f"marker {i + 1} covers another"
     rows = ["".join(t.itertext()) for t in root.iter(SVG + "text") if t.get("class") == "event-row"]
     assert [int(re.search(r"(\d+)\. ", r).group(1)) for r in rows] == nums
     fw, _ = _field_size(root)

@@ -132,6 +132,7 @@ class _Indexer:
         self.tactic_files: dict[str, tuple[str, ast.TacticDecl]] = {}
         self.play_files: dict[str, tuple[str, ast.PlayDecl]] = {}
         self.aliases: set[str] = set()
+        self.locals: dict[str, set[str]] = {}  # tactic -> the names it declares with `let`, `condition`, ...
 
     def add(self, file: str, span: Span, key: Key, definition: bool = False, node: Any = None,
             owner: Any = None) -> None:
@@ -174,6 +175,9 @@ class _Indexer:
 
     def tactic(self, file: str, t: ast.TacticDecl) -> None:
         self.add(file, t.name_span, ("tactic", t.name), True, t)
+        for local in _named_nodes(t):  # what a tactic declares besides states and parameters (memory, conditions)
+            self.add(file, local.name_span, ("local", file, t.name, local.name), True, local, t)
+            self.locals[t.name] = self.locals.get(t.name, set()) | {local.name}
         params = {p.name for p in t.params}
         for p in t.params:
             self.add(file, p.name_span, ("param", file, t.name, p.name), True, p, t)
@@ -250,7 +254,9 @@ class _Indexer:
         while stack:
             n = stack.pop()
             if isinstance(n, ast.Name):
-                if n.id in params and owner_name is not None:
+                if n.id in self.locals.get(owner_name or "", set()) and isinstance(owner, ast.TacticDecl):
+                    self.add(file, n.span, ("local", file, owner_name or "", n.id), owner=owner)
+                elif n.id in params and owner_name is not None:
                     self.add(file, n.span, ("param", file, owner_name, n.id), owner=owner)
                 elif n.id in self.a.registry.functions:
                     self.add(file, n.span, ("function", n.id), owner=owner)
@@ -276,6 +282,25 @@ class _Indexer:
                 elif dataclasses.is_dataclass(child) and not isinstance(child, type) \
                         and not isinstance(child, Span):
                     self.generic(file, child, params, owner_name, owner, skip=set(), runs_done=runs_done)
+
+
+_NOT_LOCAL = (ast.StateDecl, ast.TerminalDecl, ast.ParamDecl, ast.Arg, ast.Dist, ast.TacticDecl)
+
+
+def _named_nodes(node: Any) -> list[Any]:
+    """Declarations inside ``node`` with a ``name`` and a ``name_span`` that are not states, parameters or
+    arguments: memory (`let`) and named conditions, and what the language declares that way later."""
+    out: list[Any] = []
+    stack = [c for f in dataclasses.fields(node) for c in _children(getattr(node, f.name))]
+    while stack:
+        n = stack.pop()
+        if isinstance(n, ast.Expr):
+            continue
+        if isinstance(getattr(n, "name", None), str) and isinstance(getattr(n, "name_span", None), Span) \
+                and not isinstance(n, _NOT_LOCAL):
+            out.append(n)
+        stack.extend(c for f in dataclasses.fields(n) for c in _children(getattr(n, f.name)))
+    return sorted(out, key=lambda n: n.name_span.start)
 
 
 def _children(value: Any) -> list[Any]:
@@ -420,6 +445,10 @@ def _definition_hover(a: Analysis, d: Occurrence) -> str | None:
         return f"```tactic\n{_source(a, d.file, n.span)}\n```\n\nconfigured skill (an alias of `{n.primitive}`)"
     if isinstance(n, ast.RoleDecl):
         return f"```tactic\n{_source(a, d.file, n.span)}\n```"
+    span = getattr(n, "span", None)
+    if isinstance(span, Span):  # memory, a named condition, ...
+        where = f"\n\nin tactic `{d.owner.name}`" if d.owner is not None else ""
+        return f"```tactic\n{_source(a, d.file, span)}\n```{where}"
     return None
 
 
@@ -681,8 +710,12 @@ def completions(text: str, pos: Pos, registry: Registry, analysis: Analysis | No
                 for f in registry.functions.values()]
 
     def params() -> list[Completion]:
-        return [Completion(n, "parameter", t) for n, t in _params_in(text, start)] if kind in ("tactic", "play") \
-            else []
+        if kind not in ("tactic", "play"):
+            return []
+        out = [Completion(n, "parameter", t) for n, t in _params_in(text, start)]
+        body = text[start:offset]
+        names = dict.fromkeys(re.findall(r"\b(?:let|condition)[ \t]+([A-Za-z_]\w*)[ \t]*[=~]", body))
+        return out + [Completion(n, "parameter", "declared in this tactic") for n in names]
 
     if _UNIT_AFTER.search(before) and not re.search(r"\b(?:robot|opponent|seed|over)[ \t]+[0-9]+[ \t]*\w*$", before):
         return [Completion(u, "unit", UNITS[u][1].describe()) for u in _UNIT_NAMES]

@@ -227,6 +227,15 @@ def build_server() -> LanguageServer:
         for p in state.dependents(path):
             state.schedule(p)
 
+    @server.feature(t.WORKSPACE_DID_CHANGE_WATCHED_FILES)
+    def watched_files_changed(params: t.DidChangeWatchedFilesParams) -> None:
+        """A file changed on disk (saved elsewhere, checked out): check the open documents that use it again."""
+        for change in params.changes:
+            path = _path_of(change.uri)
+            state.symbol_cache.pop(path, None)
+            for p in state.dependents(path) | ({path} if path in state.uris else set()):
+                state.schedule(p)
+
     @server.feature(t.TEXT_DOCUMENT_HOVER)
     def hover(params: t.HoverParams) -> t.Hover | None:
         path, a = state.analysis(params.text_document.uri)

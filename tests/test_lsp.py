@@ -154,6 +154,18 @@ def test_a_change_in_a_used_file_rechecks_the_documents_that_use_it(client: LspC
     assert client.next_diagnostics(scene_uri, lambda d: not d) == []
 
 
+def test_a_used_file_changed_on_disk_rechecks_its_users(client: LspClient, project: Path) -> None:
+    helper = project / "helper.tactic"
+    helper.write_text("tactic helper() {\n  start a\n  state a = Stop() { when done -> a }\n}\n")
+    text = 'use "helper.tactic"\n\nscene h {\n  ball at (0 m, 0 m)\n  robot 0 at (-1 m, 0 m) runs helper()\n}\n'
+    uri = client.open(project / "h.scene", text)
+    assert client.next_diagnostics(uri) == []
+    helper.write_text("tactic renamed() {\n  start a\n  state a = Stop() { when done -> a }\n}\n")
+    client.notify("workspace/didChangeWatchedFiles", {"changes": [{"uri": helper.resolve().as_uri(), "type": 2}]})
+    diags = client.next_diagnostics(uri, lambda d: bool(d))
+    assert any("unknown tactic `helper`" in d["message"] for d in diags)
+
+
 def test_symbols_rename_and_formatting(client: LspClient, project: Path) -> None:
     uri = client.open(project / "attacker.tactic")
     syms = client.result("textDocument/documentSymbol", {"textDocument": {"uri": uri}})

@@ -154,3 +154,18 @@ def test_cli_writes_a_spec_and_plots(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert main(["calibrate", "--sim", str(truth), "-o", str(out), "--only", "wheels"]) == 2
     assert main(["calibrate", "-o", str(out)]) == 2
     assert main(["calibrate", "--sim", str(truth), "-o", str(tmp_path / "no" / "x.spec")]) == 2
+
+
+def test_delay_with_a_capture_clock_running_slow() -> None:
+    """grSim stamps 1/60 s of simulation time per 17 ms timer tick (its capture clock runs ~2 % slow): the fit
+    maps capture to local time with a fitted rate, so a 70 ms delay (71.4 ms of local time) is still found within
+    5 %, and the acceleration comes out in local seconds (3.3 / 1.02^2). An offset-only mapping biased it low."""
+    rig = SimRig(_world(TRUTH), noise=0.001, rng=np.random.default_rng(3), tick=0.017)
+    res = Calibration(rig, BOX, only={"robot"}).run()
+    scale = 0.017 * 60
+    delay = [f for f in res.fits if f.key == "robot.command_delay"][-1]
+    accel = [f for f in res.fits if f.key == "robot.max_accel"][-1]
+    assert delay.value == pytest.approx(0.07 * scale, rel=0.05), delay.line()
+    assert accel.value == pytest.approx(3.3 / scale**2, rel=0.05), accel.line()
+    seen = [f for f in res.fits if f.name.startswith("first motion seen")][-1]
+    assert seen.value > delay.value + 0.02  # the stopwatch figure includes the ramp and the poll

@@ -61,6 +61,7 @@ class StepFit:
     s: np.ndarray
     t_go: float
     t_stop: float
+    first_seen: float | None = None  # receive time of the first frame showing motion, after t_go (a stopwatch)
 
 
 def step_positions(t: np.ndarray, t_go: float, t_stop: float, delay: float, accel: float, plateau: float,

@@ -6,7 +6,8 @@ filters bias fits).
   :func:`runtime.radio.open_transport`) and vision receiver (``--vision`` URL); real clock and sleep.
 * :class:`SimRig`: the built-in world standing in for a simulator, on an injected clock: commands go through
   :meth:`RobotCommand.to_action`, vision through real SSL-Vision packets (encoded and decoded again), optionally
-  with seeded noise. Tests fit it and recover the values it was built with.
+  with seeded noise and a capture clock running slower than the local one (grSim's does, by ~2 %). Tests fit it
+  and recover the values it was built with.
 """
 
 from __future__ import annotations
@@ -207,7 +208,8 @@ class UdpRig:
 class SimRig:
     """The built-in world as a simulator: each frame applies the command, steps ``period`` and publishes one
     vision frame (as SSL-Vision bytes, through :func:`decode_detections`), on a virtual clock. ``noise``: the
-    standard deviation of the position noise (m) added to detections, from the seeded ``rng``."""
+    standard deviation of the position noise (m) added to detections, from the seeded ``rng``. ``tick``: the
+    local clock's advance per frame while the world (and its capture clock) steps ``period``."""
 
     world: object  # SimWorld / DelayedWorld
     robot: RobotId = RobotId("blue", 0)
@@ -215,6 +217,7 @@ class SimRig:
     noise: float = 0.0
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
     vision_latency: float = 0.0
+    tick: float | None = None  # local seconds per frame (default ``period``): grSim steps 1/60 s per 17 ms tick
     _t: float = 0.0
     _map: _Clock = field(default_factory=_Clock)
     placements: int = 0
@@ -227,7 +230,7 @@ class SimRig:
 
         w = self.world
         w.step({self.robot: command.to_action()}, self.period)  # type: ignore[attr-defined]
-        self._t += self.period
+        self._t += self.period if self.tick is None else self.tick
         rs = w.robot_state(self.robot)  # type: ignore[attr-defined]
         bs = w.ball_state()  # type: ignore[attr-defined]
         n = self.noise

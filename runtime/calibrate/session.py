@@ -74,11 +74,53 @@ class Trace:
     sent: list[tuple[float, RobotCommand]] = field(default_factory=list)
     seen: list[Detection] = field(default_factory=list)
 
+    def clock(self) -> tuple[float, float]:
+        """(rate, offset): local time = rate * t_capture + offset, the lower envelope of the receive times.
+
+        A simulator's capture clock need not run at the local clock's rate: grSim steps 1/60 s of simulation
+        time per 17 ms timer tick, so its t_capture runs about 2 % slow (20 ms per second). Mapping with an
+        offset alone (``Detection.t``) then dates late frames early and biases the command delay by up to a
+        window's drift; the rate and offset fitted over the motion's own frames do not. Kinematics come out
+        in local (real) seconds, the time the planner runs in.
+        """
+        tc = np.array([d.t_capture for d in self.seen], float)
+        tr = np.array([d.t_recv for d in self.seen], float)
+        if len(tc) < 10 or float(np.ptp(tc)) < 0.5:
+            return 1.0, float(np.min(tr - tc)) if len(tc) else 0.0
+        rate = 1.0
+        keep = np.ones(len(tc), bool)
+        for _ in range(3):  # slope through the frames received soon after capture (the envelope), not the polls
+            rate = float(np.clip(np.polyfit(tc[keep], tr[keep], 1)[0], 0.8, 1.25))
+            lag = tr - rate * tc
+            near = lag - np.min(lag) < 0.004
+            if near.sum() < 5 or float(np.ptp(tc[near])) < 0.3:
+                break
+            keep = near
+        return rate, float(np.min(tr - rate * tc))
+
+    def times(self, dets: list[Detection]) -> np.ndarray:
+        """Local capture times of ``dets`` (from this trace's :meth:`clock`)."""
+        rate, off = self.clock()
+        return np.array([rate * d.t_capture + off for d in dets], float)
+
     def robot(self) -> tuple[np.ndarray, np.ndarray]:
         """Times and (x, y, heading) rows of the detections that saw the robot."""
-        rows = [(d.t, *d.robot) for d in self.seen if d.robot is not None]
-        a = np.array(rows, float).reshape(-1, 4)
-        return a[:, 0], a[:, 1:]
+        dets = [d for d in self.seen if d.robot is not None]
+        return self.times(dets), np.array([d.robot for d in dets], float).reshape(-1, 3)
+
+    def first_motion_seen(self, t_go: float, threshold: float = 0.002, axis: int = 0) -> float | None:
+        """Receive time of the first frame showing ``threshold`` of motion toward +``axis`` (from where the robot
+        was in the 0.2 s before ``t_go``), minus ``t_go``: the figure a stopwatch on vision gives. It includes
+        the ramp up to ``threshold`` and the vision poll; the model's ``command_delay`` is the dead time before
+        the response starts."""
+        before = [d.robot[axis] for d in self.seen if d.robot is not None and t_go - 0.2 <= d.t_recv <= t_go]
+        if not before:
+            return None
+        s0 = float(np.median(before))
+        for d in self.seen:
+            if d.robot is not None and d.t_recv > t_go and d.robot[axis] - s0 > threshold:
+                return d.t_recv - t_go
+        return None
 
     def stalls(self, limit: float = 0.1) -> float:
         """The longest gap between consecutive detections or between commands sent, s (a stall of the simulator
@@ -90,9 +132,8 @@ class Trace:
         return max(gaps)
 
     def ball(self) -> tuple[np.ndarray, np.ndarray]:
-        rows = [(d.t, *d.ball) for d in self.seen if d.ball is not None]
-        a = np.array(rows, float).reshape(-1, 3)
-        return a[:, 0], a[:, 1:]
+        dets = [d for d in self.seen if d.ball is not None]
+        return self.times(dets), np.array([d.ball for d in dets], float).reshape(-1, 2)
 
 
 @dataclass
@@ -263,6 +304,7 @@ class Calibration:
         t, pose = tr.robot()
         fit = fit_step(t, pose[:, 0], t_go, t_stop, v_cmd)
         fit.t_go, fit.t_stop = t_go, t_stop
+        fit.first_seen = tr.first_motion_seen(t_go)
         return fit
 
     def _robot_steps(self) -> None:
@@ -277,6 +319,12 @@ class Calibration:
         plot = _step_plot(runs, ["forward 2 m/s", f"forward {self.v_top:g} m/s", "sideways 2 m/s"])
         self._add(Fit("command to first motion", "robot.command_delay", float(np.median(delays)), "s", rms, "m", n,
                       note="runs: " + ", ".join(f"{1000 * d:.0f} ms" for d in delays), plot=plot))
+        seen = [f.first_seen for f in runs if f.first_seen is not None]
+        if seen:  # the stopwatch figure (issue 16's table: 73 ms in grSim, 33 ms in the built-in world)
+            self._add(Fit("first motion seen (2 mm, vision receive time) after the command", "",
+                          float(np.median(seen)), "s", 0.0, "", len(seen),
+                          note="runs: " + ", ".join(f"{1000 * d:.0f} ms" for d in seen) + "; includes the ramp to "
+                          "2 mm and the vision poll, not a dead time"))
         acc = [fwd.accel, side.accel] + ([top.accel] if top.plateau > 0.5 else [])
         self._add(Fit("acceleration", "robot.max_accel", float(np.median(acc)), "m/s^2", rms, "m", n,
                       note="runs: " + ", ".join(f"{a:.2f}" for a in acc), plot=plot))

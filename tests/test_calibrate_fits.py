@@ -169,3 +169,18 @@ def test_delay_with_a_capture_clock_running_slow() -> None:
     assert accel.value == pytest.approx(3.3 / scale**2, rel=0.05), accel.line()
     seen = [f for f in res.fits if f.name.startswith("first motion seen")][-1]
     assert seen.value > delay.value + 0.02  # the stopwatch figure includes the ramp and the poll
+
+
+def test_a_dribbler_that_outlasts_the_top_turn_rate_gives_a_lower_bound() -> None:
+    """grSim keeps the ball up to its top turn rate (20 rad/s): the fit reports the rate vision saw the robot
+    reach (not the 30 rad/s commanded), and the world built from the fitted value keeps the ball at that rate."""
+    grsim_like = WorldSpec(robot=RobotSpec(max_angular_speed=20.0, max_angular_accel=50.0,
+                                           dribbler_hold_distance=0.111, possession_depth=0.02,
+                                           dribbler_max_accel=60.0))
+    res = Calibration(SimRig(_world(grsim_like)), BOX, only={"dribbler"}).run()
+    fit = [f for f in res.fits if f.key == "robot.dribbler_max_accel"][-1]
+    assert "a lower bound" in fit.note, fit.line()
+    w_seen = float(fit.note.split("kept up to ")[1].split(" ")[0])
+    assert w_seen == pytest.approx(20.0, rel=0.05)
+    assert math.sqrt(fit.value / 0.111) >= 0.95 * 20.0  # the fitted limit lets the world turn that fast with it
+    assert WorldSpec().robot.dribbler_max_accel / 0.111 < 12.0**2  # the default loses it at 12 rad/s (issue 16)

@@ -132,8 +132,12 @@ class Trace:
         return max(gaps)
 
     def ball(self) -> tuple[np.ndarray, np.ndarray]:
+        """Times and (x, y) of the ball, on the capture clock (shifted to the local one): a free ball's physics
+        runs in the simulator's own time, and no command time is compared with it."""
         dets = [d for d in self.seen if d.ball is not None]
-        return self.times(dets), np.array([d.ball for d in dets], float).reshape(-1, 2)
+        off = min((d.t_recv - d.t_capture for d in self.seen), default=0.0)
+        return (np.array([d.t_capture + off for d in dets], float),
+                np.array([d.ball for d in dets], float).reshape(-1, 2))
 
 
 @dataclass
@@ -154,7 +158,7 @@ class Calibration:
                  v_top: float = 4.0, w_test: float = 8.0, w_top: float = 30.0,
                  shots: tuple[float, ...] = (2.0, 3.0, 4.0, 5.0, 6.0, 6.5), kicks: tuple[float, ...] = (3.0, 5.0, 6.5),
                  vision_timeout: float = 0.5, log: Callable[[str], None] = lambda s: None,
-                 only: set[str] | None = None, max_gap: float = 0.1) -> None:
+                 only: set[str] | None = None, max_gap: float = 0.1, max_rate: float = 1.06) -> None:
         self.rig, self.box = rig, box
         self.base = base or WorldSpec()
         self.v_brake, self.v_top, self.w_test, self.w_top = v_brake, v_top, w_test, w_top
@@ -163,6 +167,7 @@ class Calibration:
         self.log = log
         self.only = only
         self.max_gap = max_gap
+        self.max_rate = max_rate  # local seconds per capture second a motion may show (grSim: 1.02 when healthy)
         self.fits: list[Fit] = []
         self.skipped: list[str] = []
         self._pose: tuple[float, float, float] | None = None
@@ -271,6 +276,9 @@ class Calibration:
         gap = tr.stalls()
         if gap > self.max_gap:
             raise _Stalled(f"a {gap * 1000:.0f} ms gap in the frames")
+        rate, _ = tr.clock()
+        if rate > self.max_rate:  # a loaded simulator falling behind real time without a gap
+            raise _Stalled(f"the simulator ran at {100 / rate:.0f} % of real time")
 
     def _step_run(self, sideways: bool, v_cmd: float) -> StepFit:
         return self._retry(f"{'sideways' if sideways else 'forward'} {v_cmd:g} m/s",  # type: ignore[no-any-return]
@@ -433,6 +441,7 @@ class Calibration:
                          0.0, 0, [])
         box, rid = self.box, self.rig.robot.id
         measured, commanded, rows = [], [], []
+        after: dict[float, tuple[float, float, int]] = {}
         for v in self.kicks:
             x0, y0 = box.x0 + 0.3, box.cy
             self._place((x0, y0, 0.0), (x0 + self._touch() + 0.011, y0, 0.0, 0.0))
@@ -456,6 +465,9 @@ class Calibration:
             keep = np.cumsum(b[:, 0] >= box.x1 - 0.15) == 0
             t, s = t[keep], b[keep, 0]
             v0, t0, s0, rms = fit_kick_speed(t, s, bf)
+            late = (t >= t0 + 0.25) & (t <= t0 + 0.35)
+            if late.sum() >= 3:  # the ball's speed 0.3 s after the kick, straight from vision (issue 16's figure)
+                after[v] = (float(np.polyfit(t[late], s[late], 1)[0]), v0, int(late.sum()))
             measured.append(v0)
             commanded.append(v)
             rows.append((v, t, s, ball_positions(t, v0, t0, s0, bf.sliding_decel, bf.switch_ratio,
@@ -465,6 +477,12 @@ class Calibration:
                       note="measured " + ", ".join(f"{m:.2f} for {c:g}" for c, m in zip(commanded, measured,
                                                                                       strict=True)),
                       plot={"kind": "ball", "shots": rows, "gain": (commanded, measured, g)}))
+        if after:
+            v = max(after)
+            seen, v0, n = after[v]
+            model = _ball_speed(g * v, 0.3, bf)
+            self._add(Fit(f"ball speed 0.3 s after a {v:g} m/s kick", "", seen, "m/s", abs(seen - model), "m/s", n,
+                          note=f"the fitted ball model and gain give {model:.2f} m/s"))
 
     # ---- dribbler --------------------------------------------------------------------------------------
     def _capture(self) -> tuple[float, float]:
@@ -508,25 +526,30 @@ class Calibration:
                       float(np.std(dist)), "m", len(dist), note=f"farthest held ball {reach:.4f} m"))
         # turn with the ball: the highest rate at which it stays held
         alpha = self._get("robot.max_angular_accel") or r.max_angular_accel
-        w_max = self._get("robot.max_angular_speed") or min(self.w_top, r.max_angular_speed * 1.5)
-        trials: list[tuple[float, bool]] = []
+        # the first turn is commanded at the top test rate: a simulator or firmware caps it (grSim at 20 rad/s,
+        # reached after ~1 s), and vision tells the rate reached
+        w_max = self.w_top
+        trials: list[tuple[float, bool]] = []  # (turn rate seen by vision, ball kept)
+        seen_rate: dict[float, float] = {}
 
         def kept(w: float) -> bool:
             self._capture()
             tr = Trace()
-            ramp = w / alpha
-            for _ in range(round((ramp + 0.5) / self.rig.period)):
+            ramp = min(w, self._get("robot.max_angular_speed") or w) / alpha
+            for _ in range(round((ramp + 1.0) / self.rig.period)):
                 self._frame(RobotCommand(self.rig.robot.id, angular=w, dribbler=True), tr)
             self._stop(0.3, tr, dribbler=True)
             rel = self._ball_in_robot_frame(tr)
             ok = bool(len(rel) and np.max(np.hypot(rel[:, 1], rel[:, 2])) < hold + 0.05)
-            trials.append((w, ok))
-            self.log(f"   turning with the ball at {w:.2f} rad/s: {'kept' if ok else 'lost'}")
+            seen_rate[w] = _turn_rate(tr, w)
+            trials.append((seen_rate[w], ok))
+            self.log(f"   turning with the ball at {w:.2f} rad/s commanded, {seen_rate[w]:.2f} rad/s seen: "
+                     f"{'kept' if ok else 'lost'}")
             return ok
 
         if kept(w_max):
-            w_th = w_max
-            note = f"kept up to {w_max:.1f} rad/s (the fastest tried): a lower bound"
+            w_th = seen_rate[w_max]  # the rate the robot reached (a simulator caps it: grSim at 20 rad/s)
+            note = f"kept up to {w_th:.2f} rad/s (the fastest reached, {w_max:.1f} commanded): a lower bound"
         else:
             lo, hi = 1.0, w_max
             if not kept(lo):
@@ -537,11 +560,39 @@ class Calibration:
                     lo = mid
                 else:
                     hi = mid
-            w_th = 0.5 * (lo + hi)
-            note = f"lost above {w_th:.2f} rad/s (kept {lo:.2f}, lost {hi:.2f})"
+            w_th = 0.5 * (seen_rate[lo] + seen_rate[hi])
+            note = f"lost above {w_th:.2f} rad/s (kept {seen_rate[lo]:.2f}, lost {seen_rate[hi]:.2f}, as seen)"
         amax = math.hypot(alpha * hold, w_th * w_th * hold)
         self._add(Fit("dribbler: strongest acceleration on the held ball", "robot.dribbler_max_accel", amax, "m/s^2",
                       0.0, "", len(trials), note=note, plot={"kind": "turn", "trials": trials, "w": w_th}))
+
+
+def _ball_speed(v0: float, t: float, bf: BallFit) -> float:
+    """Speed of a ball kicked at ``v0``, ``t`` seconds later, in the two-phase model ``bf``."""
+    v1 = bf.switch_ratio * v0
+    t1 = (v0 - v1) / bf.sliding_decel
+    if t <= t1:
+        return v0 - bf.sliding_decel * t
+    return max(0.0, v1 - bf.rolling_decel * (t - t1))
+
+
+def _turn_rate(tr: Trace, w_cmd: float) -> float:
+    """The robot's turn rate as vision saw it: the median over the frames of the fastest half second (a
+    simulator or firmware may cap the commanded rate)."""
+    t, pose = tr.robot()
+    t, first = np.unique(t, return_index=True)  # one row per frame (a robot near an axis is in several cameras)
+    pose = pose[first]
+    if len(t) < 6:
+        return abs(w_cmd)
+    th = np.unwrap(pose[:, 2])
+    k = max(1, int(np.searchsorted(t, t[0] + 0.05)))  # differences over ~50 ms: vision noise is per frame
+    dt = t[k:] - t[:-k]
+    ok = dt > 1e-3
+    if not ok.any():
+        return abs(w_cmd)
+    rate = np.abs(th[k:][ok] - th[:-k][ok]) / dt[ok]
+    top = np.sort(rate)[-max(1, int(0.5 / max(float(np.median(np.diff(t))), 1e-3))):]
+    return float(np.median(top))
 
 
 def _step_plot(runs: list[StepFit], labels: list[str], unit: str = "m") -> dict[str, object]:

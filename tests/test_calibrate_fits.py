@@ -184,3 +184,31 @@ def test_a_dribbler_that_outlasts_the_top_turn_rate_gives_a_lower_bound() -> Non
     assert w_seen == pytest.approx(20.0, rel=0.05)
     assert math.sqrt(fit.value / 0.111) >= 0.95 * 20.0  # the fitted limit lets the world turn that fast with it
     assert WorldSpec().robot.dribbler_max_accel / 0.111 < 12.0**2  # the default loses it at 12 rad/s (issue 16)
+
+
+def test_real_field_prompts_for_the_ball_and_kicks_the_shots() -> None:
+    """A rig that cannot teleport (a real field): the robot is driven to each start pose by vision, a person is
+    asked to put the ball down (here the callback does it, where the text says), and the ball shots are the
+    robot's own kicks with each speed fitted - the ball model and the kick gain still come out within 5 %."""
+    import re
+
+    from runtime.calibrate.rig import PromptRig
+
+    world = _world(TRUTH)
+    asked: list[str] = []
+
+    def person(text: str) -> None:
+        asked.append(text)
+        m = re.search(r"x = (-?[\d.]+) m, y = (-?[\d.]+) m", text)
+        assert m, text
+        world.set_ball(BallState(float(m.group(1)), float(m.group(2))))  # type: ignore[attr-defined]
+
+    inner = SimRig(world, noise=0.001, rng=np.random.default_rng(5))
+    res = Calibration(PromptRig(inner, person), BOX, only={"ball", "kick"}).run()
+    assert inner.placements == 0  # nothing was teleported
+    assert len(asked) >= 9  # 6 shots and 3 kicks
+    for key, true in (("ball.sliding_decel", 12.0), ("ball.switch_ratio", 0.6), ("ball.rolling_decel", 0.7),
+                      ("robot.kick_gain", 0.9)):
+        fit = [f for f in res.fits if f.key == key][-1]
+        assert fit.value == pytest.approx(true, rel=0.05), fit.line()
+    assert not res.skipped

@@ -31,7 +31,13 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--plots", metavar="DIR", help="folder for the plots (default: FILE's name + '-plots')")
     p.add_argument("--no-plots", action="store_true", help="write no plots")
     p.add_argument("--keep-others", action="store_true", help="leave the other robots where they are (default "
-                   "with grsim://: move them far outside the field, switched off)")
+                   "when the rig can place: move them far outside the field, switched off)")
+    p.add_argument("--place", choices=["auto", "grsim", "sslsim", "prompt"], default="auto",
+                   help="how the robot and the ball are placed: grsim (replacement packets on the grsim:// port), "
+                   "sslsim (SSL simulation SimulatorControl teleports on the control port, 10300 or ?control=PORT; "
+                   "grSim speaks it too), prompt (a real field: the robot drives to its start poses, you are asked "
+                   "to put the ball down, the ball shots are kicks). auto: grsim for grsim://, sslsim for "
+                   "sslsim://, else prompt")
     p.add_argument("--format", choices=["text", "json"], default="text", help="report format on stdout")
     p.set_defaults(func=cmd_calibrate)
 
@@ -116,7 +122,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 def _open_rig(args: argparse.Namespace, robot: Any, truth: Any) -> tuple[Any, list[Any]]:
     from tactic_dsl.cli import UsageError
 
-    from .rig import SimRig, UdpRig
+    from ..radio.sslsim import SSLSIM_CONTROL_PORT
+    from .rig import GrSimPlacer, PromptRig, RigFault, SimRig, SslSimPlacer, UdpRig
 
     if truth is not None:
         from ..world.delay import make_world
@@ -139,8 +146,34 @@ def _open_rig(args: argparse.Namespace, robot: Any, truth: Any) -> tuple[Any, li
         raise UsageError(str(e)) from None
     except OSError as e:
         raise UsageError(f"cannot open: {e}") from None
-    replacement = (u.host, u.port) if u.kind == "grsim" and u.host and u.port else None
-    rig = UdpRig(transport, receiver, robot, replacement=replacement)
-    if not args.keep_others:
+    place = args.place
+    if place == "auto":
+        place = u.kind if u.kind in ("grsim", "sslsim") else "prompt"
+    host = u.host or "127.0.0.1"
+    placer: GrSimPlacer | SslSimPlacer | None = None
+    if place == "grsim":
+        if u.kind != "grsim":
+            transport.close()
+            receiver.close()
+            raise UsageError(f"--place grsim needs a grsim:// radio URL, not {args.radio!r} (try --place sslsim)")
+        placer = GrSimPlacer((host, u.port or 20011))
+    elif place == "sslsim":
+        placer = SslSimPlacer((host, int(u.options.get("control", SSLSIM_CONTROL_PORT))))
+    elif not sys.stdin.isatty():
+        transport.close()
+        receiver.close()
+        raise UsageError("--place prompt asks you to put the ball down: run it in a terminal (or use a simulator "
+                         "with --place grsim / sslsim)")
+    rig: Any = UdpRig(transport, receiver, robot, placer=placer)
+    closers = [rig.close, receiver.close, transport.close]
+    if placer is None:
+        def ask(text: str) -> None:
+            try:
+                input(f"tactic calibrate: {text} ")
+            except EOFError:
+                raise RigFault("no answer to the placement prompt (end of input)") from None
+
+        rig = PromptRig(rig, ask)
+    elif not args.keep_others:
         rig.park_others()
-    return rig, [rig.close, receiver.close, transport.close]
+    return rig, closers

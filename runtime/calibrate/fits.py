@@ -140,20 +140,23 @@ def ball_positions(t: np.ndarray, v0: float, t0: float, s0: float, a_s: float, r
 
 
 def fit_ball(shots: Sequence[tuple[float, float, ArrayLike, ArrayLike]],
-             guess: tuple[float, float, float] = (5.0, 0.7, 0.5)) -> BallFit:
+             guess: tuple[float, float, float] = (5.0, 0.7, 0.5), free_speed: bool = False) -> BallFit:
     """Joint fit of (sliding decel, switch ratio, rolling decel) over shots ``(v0, s0, t, s)``: the ball placed at
     ``s0`` moving at ``v0`` (both known from the placement), ``s`` its distance along the shot at times ``t``; each
-    shot also gets its start time (when the placement took effect)."""
+    shot also gets its start time (when the placement took effect). ``free_speed``: each shot's speed is fitted
+    too (kicked balls on a real field; ``v0`` is the first guess)."""
     data = [(float(v0), float(s0), np.asarray(t, float), np.asarray(s, float)) for v0, s0, t, s in shots]
     data = [d for d in data if len(d[2]) >= 5]
     if not data:
         raise ValueError("no ball shot with enough vision samples")
+    per = 2 if free_speed else 1
 
     def res(p: np.ndarray) -> np.ndarray:
         a_s, ratio, a_r = p[:3]
         out = []
         for k, (v0, s0, t, s) in enumerate(data):
-            out.append(ball_positions(t, v0, p[3 + k], s0, a_s, ratio, a_r) - s)
+            v = p[3 + per * k + 1] if free_speed else v0
+            out.append(ball_positions(t, v, p[3 + per * k], s0, a_s, ratio, a_r) - s)
         return np.concatenate(out)
 
     x0 = [*guess]
@@ -163,6 +166,10 @@ def fit_ball(shots: Sequence[tuple[float, float, ArrayLike, ArrayLike]],
         x0.append(float(t[0] - max(0.0, s[0] - s0) / v0))
         lo.append(t[0] - 0.5)
         hi.append(t[0] + 0.1)
+        if free_speed:
+            x0.append(v0)
+            lo.append(0.2 * v0)
+            hi.append(2.0 * v0 + 1.0)
     best = None
     for a0, r0 in ((guess[0], guess[1]), (12.0, 0.6), (2.0, 0.8)):
         x0[0], x0[1] = a0, r0
@@ -172,7 +179,8 @@ def fit_ball(shots: Sequence[tuple[float, float, ArrayLike, ArrayLike]],
     assert best is not None
     p = best.x
     rms = float(np.sqrt(np.mean(best.fun**2)))
-    kept = [(v0, t, s, float(p[3 + k]), s0) for k, (v0, s0, t, s) in enumerate(data)]
+    kept = [(float(p[3 + per * k + 1]) if free_speed else v0, t, s, float(p[3 + per * k]), s0)
+            for k, (v0, s0, t, s) in enumerate(data)]
     return BallFit(float(p[0]), float(p[1]), float(p[2]), rms, int(sum(len(d[2]) for d in data)), kept)
 
 

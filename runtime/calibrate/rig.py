@@ -3,7 +3,12 @@ and the robot when it can (grSim replacement packets), and returns what vision s
 filters bias fits).
 
 * :class:`UdpRig`: a simulator or real field over the project's own transports (``--radio`` URL, see
-  :func:`runtime.radio.open_transport`) and vision receiver (``--vision`` URL); real clock and sleep.
+  :func:`runtime.radio.open_transport`) and vision receiver (``--vision`` URL); real clock and sleep. It places
+  through a placer: :class:`GrSimPlacer` (grSim replacement packets on its command port) or
+  :class:`SslSimPlacer` (SSL simulation protocol ``SimulatorControl`` teleports on port 10300: the ER-Force
+  simulator, and grSim, which speaks it too).
+* :class:`PromptRig`: a real field. Around any rig, it cannot teleport: it asks a person to put the ball down
+  (the calibration drives the robot to its start poses itself, and kicks the ball for the ball shots).
 * :class:`SimRig`: the built-in world standing in for a simulator, on an injected clock: commands go through
   :meth:`RobotCommand.to_action`, vision through real SSL-Vision packets (encoded and decoded again), optionally
   with seeded noise and a capture clock running slower than the local one (grSim's does, by ~2 %). Tests fit it
@@ -23,10 +28,16 @@ from typing import Protocol
 import numpy as np
 
 from runtime.radio.commands import RobotCommand
-from runtime.radio.proto import grSim_Packet_pb2, ssl_vision_wrapper_pb2
+from runtime.radio.proto import (
+    grSim_Packet_pb2,
+    ssl_gc_common_pb2,
+    ssl_simulation_control_pb2,
+    ssl_vision_wrapper_pb2,
+)
 from runtime.world.types import BallState, RobotId, Team
 
-__all__ = ["Detection", "Rig", "RigFault", "SimRig", "UdpRig", "decode_detections"]
+__all__ = ["Detection", "Rig", "RigFault", "SimRig", "UdpRig", "GrSimPlacer", "SslSimPlacer", "PromptRig",
+           "decode_detections"]
 
 
 class RigFault(RuntimeError):
@@ -73,6 +84,8 @@ class Rig(Protocol):
 
     robot: RobotId
     period: float  # s between frames
+    can_teleport: bool  # place() can put the robot somewhere (else the calibration drives it there)
+    can_throw: bool  # place() can give the ball a velocity (else the ball shots are kicks)
 
     def frame(self, command: RobotCommand) -> list[Detection]:
         """Send ``command`` to the robot under test, wait one period, return the detections received."""
@@ -109,16 +122,132 @@ class _Clock:
         return t_capture + min(self.recent)
 
 
-class UdpRig:
-    """A real simulator or field: commands through a transport, raw detections from a vision receiver.
+Pose = tuple[float, float, float]
+BallPlace = tuple[float, float, float, float]
 
-    Placement uses grSim replacement packets (``grsim://`` radio URLs); other transports cannot place, and the
-    motions that need it ask the user (see :mod:`runtime.calibrate.motions`).
-    """
+
+def _off_spot(rid: RobotId) -> tuple[float, float]:
+    """Where a robot that is not under test is parked: far outside the walls, one spot per robot (a
+    switched-off grSim robot stays a body where it is)."""
+    return (20.0 + rid.id, 20.0 if rid.team == "blue" else 25.0)
+
+
+class GrSimPlacer:
+    """grSim replacement packets (``grSim_Packet.replacement``) on grSim's command port."""
+
+    name = "grSim replacement"
+
+    def __init__(self, addr: tuple[str, int]) -> None:
+        self.addr = addr
+        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+
+    def _send(self, pkt: grSim_Packet_pb2.grSim_Packet) -> None:
+        try:
+            self._sock.sendto(pkt.SerializeToString(), self.addr)
+        except OSError as e:
+            raise RigFault(f"cannot send a grSim replacement packet to {self.addr}: {e}") from None
+
+    def place(self, rid: RobotId, robot: Pose | None, ball: BallPlace | None) -> None:
+        pkt = grSim_Packet_pb2.grSim_Packet()
+        if robot is not None:
+            pkt.replacement.robots.add(x=robot[0], y=robot[1], dir=math.degrees(robot[2]), id=rid.id,
+                                       yellowteam=rid.team == "yellow", turnon=True)
+        if ball is not None:
+            b = pkt.replacement.ball
+            b.x, b.y, b.vx, b.vy = ball
+        self._send(pkt)
+
+    def park(self, others: list[RobotId]) -> None:
+        pkt = grSim_Packet_pb2.grSim_Packet()
+        for r in others:
+            x, y = _off_spot(r)
+            pkt.replacement.robots.add(x=x, y=y, dir=0.0, id=r.id, yellowteam=r.team == "yellow", turnon=False)
+        self._send(pkt)
+
+    def faults(self) -> list[str]:
+        return []
+
+    def close(self) -> None:
+        self._sock.close()
+
+
+class SslSimPlacer:
+    """SSL simulation protocol teleports: ``SimulatorCommand{control{teleport_robot, teleport_ball}}`` to the
+    simulator control port (10300). Full states are sent (some simulators ignore partial teleports); errors in
+    the ``SimulatorResponse`` (grSim answers every command, the ER-Force simulator only on errors) are faults."""
+
+    name = "SSL simulation control"
+
+    def __init__(self, addr: tuple[str, int]) -> None:
+        self.addr = addr
+        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._sock.setblocking(False)
+        self.responses = 0
+
+    @staticmethod
+    def _team(rid: RobotId) -> int:
+        return ssl_gc_common_pb2.Team.Value("YELLOW" if rid.team == "yellow" else "BLUE")
+
+    @staticmethod
+    def encode(rid: RobotId, robot: Pose | None, ball: BallPlace | None,
+               off: tuple[RobotId, ...] = ()) -> bytes:
+        cmd = ssl_simulation_control_pb2.SimulatorCommand()
+        ctl = cmd.control
+        if robot is not None:
+            t = ctl.teleport_robot.add(x=robot[0], y=robot[1], orientation=robot[2], v_x=0.0, v_y=0.0,
+                                       v_angular=0.0, present=True)
+            t.id.id, t.id.team = rid.id, SslSimPlacer._team(rid)
+        for r in off:
+            x, y = _off_spot(r)
+            t = ctl.teleport_robot.add(x=x, y=y, orientation=0.0, present=False)
+            t.id.id, t.id.team = r.id, SslSimPlacer._team(r)
+        if ball is not None:
+            b = ctl.teleport_ball
+            b.x, b.y, b.z, b.vx, b.vy, b.vz = ball[0], ball[1], 0.0, ball[2], ball[3], 0.0
+        return cmd.SerializeToString()
+
+    def _send(self, data: bytes) -> None:
+        try:
+            self._sock.sendto(data, self.addr)
+        except OSError as e:
+            raise RigFault(f"cannot send a SimulatorCommand to {self.addr}: {e}") from None
+
+    def place(self, rid: RobotId, robot: Pose | None, ball: BallPlace | None) -> None:
+        self._send(self.encode(rid, robot, ball))
+
+    def park(self, others: list[RobotId]) -> None:
+        self._send(self.encode(others[0], None, None, tuple(others)) if others else b"")
+
+    def faults(self) -> list[str]:
+        out = []
+        while True:
+            try:
+                data = self._sock.recv(65536)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError as e:  # e.g. ICMP port unreachable: nothing listens on the control port
+                out.append(f"simulator control {self.addr[0]}:{self.addr[1]}: {e}")
+                break
+            self.responses += 1
+            resp = ssl_simulation_control_pb2.SimulatorResponse()
+            try:
+                resp.ParseFromString(data)
+            except Exception:  # a reply we cannot read is no fault of the run
+                continue
+            out += [f"{e.code}: {e.message}" for e in resp.errors]
+        return out
+
+    def close(self) -> None:
+        self._sock.close()
+
+
+class UdpRig:
+    """A real simulator or field: commands through a transport, raw detections from a vision receiver, placement
+    through ``placer`` (None: this rig cannot place; wrap it in :class:`PromptRig` for a real field)."""
 
     def __init__(self, transport: object, receiver: object, robot: RobotId, *, period: float = 1 / 60,
-                 replacement: tuple[str, int] | None = None, clock: Callable[[], float] = time.monotonic,
-                 sleep: Callable[[float], None] = time.sleep) -> None:
+                 replacement: tuple[str, int] | None = None, placer: GrSimPlacer | SslSimPlacer | None = None,
+                 clock: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep) -> None:
         self.transport = transport
         self.receiver = receiver
         self.robot = robot
@@ -127,10 +256,10 @@ class UdpRig:
         self._sleep = sleep
         self._map = _Clock()
         self._next = clock()
-        self._replacement = replacement
-        self._sock: socket.socket | None = None
-        if replacement is not None:
-            self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        if placer is None and replacement is not None:
+            placer = GrSimPlacer(replacement)
+        self.placer = placer
+        self.can_teleport = self.can_throw = placer is not None
 
     def now(self) -> float:
         return self._clock()
@@ -156,52 +285,70 @@ class UdpRig:
             self._next = self._clock()
         return self._drain()
 
-    def place(self, robot: tuple[float, float, float] | None = None,
-              ball: tuple[float, float, float, float] | None = None) -> bool:
-        if self._sock is None or self._replacement is None:
+    def place(self, robot: Pose | None = None, ball: BallPlace | None = None) -> bool:
+        if self.placer is None:
             return False
-        pkt = grSim_Packet_pb2.grSim_Packet()
-        if robot is not None:
-            r = pkt.replacement.robots.add()
-            r.id, r.yellowteam = self.robot.id, self.robot.team == "yellow"
-            r.x, r.y, r.dir = robot[0], robot[1], math.degrees(robot[2])
-            r.turnon = True
-        if ball is not None:
-            b = pkt.replacement.ball
-            b.x, b.y, b.vx, b.vy = ball
-        try:
-            self._sock.sendto(pkt.SerializeToString(), self._replacement)
-        except OSError as e:
-            raise RigFault(f"cannot send a grSim replacement packet to {self._replacement}: {e}") from None
+        self.placer.place(self.robot, robot, ball)
         return True
 
     def park_others(self, count: int = 16) -> bool:
         """Move every other robot (ids below ``count``, both teams) far outside the field and switch it off (a
         switched-off grSim robot stays a body where it is: it must be out of the way, not just invisible)."""
-        if self._sock is None or self._replacement is None:
+        if self.placer is None:
             return False
-        pkt = grSim_Packet_pb2.grSim_Packet()
-        for k, team in enumerate(("blue", "yellow")):
-            for i in range(count):
-                if (team, i) == (self.robot.team, self.robot.id):
-                    continue
-                r = pkt.replacement.robots.add()
-                r.id, r.yellowteam, r.dir, r.turnon = i, team == "yellow", 0.0, False
-                r.x, r.y = 20.0 + i, 20.0 + 5.0 * k
-        try:
-            self._sock.sendto(pkt.SerializeToString(), self._replacement)
-        except OSError as e:
-            raise RigFault(f"cannot send a grSim replacement packet to {self._replacement}: {e}") from None
+        others = [RobotId(team, i) for team in ("blue", "yellow") for i in range(count)  # type: ignore[arg-type]
+                  if (team, i) != (self.robot.team, self.robot.id)]
+        self.placer.park(others)
         return True
 
     def faults(self) -> list[str]:
         fb = self.transport.poll_feedback()  # type: ignore[attr-defined]
-        return [f"{e.code}: {e.message}" for e in fb.errors]
+        out = [f"{e.code}: {e.message}" for e in fb.errors]
+        if self.placer is not None:
+            out += self.placer.faults()
+        return out
 
     def close(self) -> None:
-        if self._sock is not None:
-            self._sock.close()
-            self._sock = None
+        if self.placer is not None:
+            self.placer.close()
+            self.placer = None
+
+
+class PromptRig:
+    """A real field around ``inner`` (any rig): nothing can be teleported. A ball placement asks a person
+    (``ask``: shows the text, returns when they are done; ``input`` on a terminal); the calibration checks the
+    ball with vision and drives the robot to its start poses itself. A moving ball cannot be placed: the ball
+    shots become kicks by the robot."""
+
+    can_teleport = False
+    can_throw = False
+
+    def __init__(self, inner: Rig, ask: Callable[[str], object]) -> None:
+        self.inner = inner
+        self.ask = ask
+        self.robot = inner.robot
+        self.period = inner.period
+        self.prompts = 0
+
+    def frame(self, command: RobotCommand) -> list[Detection]:
+        return self.inner.frame(command)
+
+    def now(self) -> float:
+        return self.inner.now()
+
+    def place(self, robot: Pose | None = None, ball: BallPlace | None = None) -> bool:
+        if robot is not None or ball is None or ball[2] != 0.0 or ball[3] != 0.0:
+            return False
+        self.prompts += 1
+        self.ask(f"put the ball down at x = {ball[0]:.2f} m, y = {ball[1]:.2f} m (SSL-Vision field "
+                 "coordinates), step out of the box, then press Enter")
+        return True
+
+    def faults(self) -> list[str]:
+        return self.inner.faults()
+
+    def close(self) -> None:
+        self.inner.close()
 
 
 @dataclass
@@ -218,6 +365,8 @@ class SimRig:
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
     vision_latency: float = 0.0
     tick: float | None = None  # local seconds per frame (default ``period``): grSim steps 1/60 s per 17 ms tick
+    can_teleport: bool = True
+    can_throw: bool = True
     _t: float = 0.0
     _map: _Clock = field(default_factory=_Clock)
     placements: int = 0

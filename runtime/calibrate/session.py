@@ -171,6 +171,7 @@ class Calibration:
         self.fits: list[Fit] = []
         self.skipped: list[str] = []
         self._pose: tuple[float, float, float] | None = None
+        self._ball_seen: tuple[float, float] | None = None
         self._last_seen = self._last_frame = rig.now()
         self._unseen = 0  # frames in a row without the robot
         self._ball_fit: BallFit | None = None
@@ -192,6 +193,8 @@ class Calibration:
                 self._pose = d.robot
                 self._last_seen = rig.now()
                 self._unseen = 0
+            if d.ball is not None:
+                self._ball_seen = d.ball
         faults = rig.faults()
         if faults:
             self._abort(f"the simulator reported: {'; '.join(faults)}")
@@ -216,11 +219,83 @@ class Calibration:
             self._frame(RobotCommand(self.rig.robot.id, dribbler=dribbler), trace)
 
     def _place(self, robot: tuple[float, float, float] | None, ball: tuple[float, float, float, float] | None,
-               settle: float = 0.4) -> None:
-        if not self.rig.place(robot, ball):
-            raise RigFault("this rig cannot place the robot or the ball (use a grsim:// radio URL, or place them "
-                           "by hand)")
+               settle: float = 0.4, aside: bool = False) -> None:
+        """Put the robot and the ball where a motion starts. A rig that cannot teleport (a real field) drives
+        the robot there and has a person put the ball down (checked by vision); ``aside``: the ball only has
+        to be out of the way (on a real field it stays where it is unless it lies in the motion's path)."""
+        rig = self.rig
+        if robot is not None and not rig.can_teleport:
+            self._drive_to(robot)
+            robot = None
+        if ball is not None and aside and not rig.can_teleport and not self._ball_in_the_way(robot_path=True):
+            ball = None
+        if robot is None and ball is None:
+            self._stop(settle)
+            return
+        if not rig.place(robot, ball):
+            raise RigFault("this rig cannot place the robot or the ball (use a grsim:// or sslsim:// radio URL, "
+                           "or --place prompt on a real field)")
+        if ball is not None and not rig.can_teleport:
+            self._confirm_ball(ball[:2])
         self._stop(settle)
+
+    def _ball_in_the_way(self, robot_path: bool) -> bool:
+        """The ball last seen inside the box, away from its corners (the robot motions run along the middle)."""
+        b = self._ball_seen
+        if b is None:
+            return False
+        box = self.box
+        return box.contains(b[0], b[1], 0.1) and abs(b[1] - box.cy) < 0.5 * (box.y1 - box.y0) - 0.3
+
+    def _confirm_ball(self, at: tuple[float, float], tol: float = 0.05, wait: float = 10.0, asks: int = 3) -> None:
+        """Wait until vision shows the ball at ``at`` for 10 frames in a row; ask again (``asks`` times)."""
+        rid = self.rig.robot.id
+        for k in range(asks):
+            ok = 0
+            for _ in range(round(wait / self.rig.period)):
+                dets = self._frame(RobotCommand(rid), None)
+                for d in dets:
+                    if d.ball is not None:
+                        ok = ok + 1 if math.hypot(d.ball[0] - at[0], d.ball[1] - at[1]) < tol else 0
+                if ok >= 10:
+                    return
+            if k + 1 < asks:
+                seen = "not seen" if self._ball_seen is None else \
+                    f"seen at ({self._ball_seen[0]:.2f}, {self._ball_seen[1]:.2f})"
+                self.log(f"   the ball is {seen}, not within {tol * 100:.0f} cm of ({at[0]:.2f}, {at[1]:.2f}): "
+                         "asking again")
+                self.rig.place(None, (at[0], at[1], 0.0, 0.0))
+        raise RigFault(f"the ball was not put down at ({at[0]:.2f}, {at[1]:.2f}) m")
+
+    def _drive_to(self, pose: tuple[float, float, float], tol: float = 0.02, atol: float = 0.03,
+                  timeout: float = 20.0, v_max: float = 1.0) -> None:
+        """Drive the robot to ``pose`` by vision (a rig that cannot teleport it): proportional control at up to
+        ``v_max``, braking early enough for the measured (or default) deceleration."""
+        rid, dec = self.rig.robot.id, min(self._get("robot.max_decel") or self.base.robot.max_decel, 3.0)
+        still = 0
+        for _ in range(round(timeout / self.rig.period)):
+            if self._pose is None:
+                self._frame(RobotCommand(rid), None, check_box=False)
+                continue
+            x, y, th = self._pose
+            dx, dy = pose[0] - x, pose[1] - y
+            dth = math.atan2(math.sin(pose[2] - th), math.cos(pose[2] - th))
+            d = math.hypot(dx, dy)
+            if d < tol and abs(dth) < atol:
+                still += 1
+                if still >= 10:
+                    self._stop(0.3)
+                    return
+                self._frame(RobotCommand(rid), None, check_box=False)
+                continue
+            still = 0
+            v = min(v_max, 2.0 * d, math.sqrt(dec * d))
+            vx, vy = (dx / d * v, dy / d * v) if d > 1e-9 else (0.0, 0.0)
+            fwd, left = math.cos(th) * vx + math.sin(th) * vy, -math.sin(th) * vx + math.cos(th) * vy
+            w = max(-3.0, min(3.0, 4.0 * dth))
+            self._frame(RobotCommand(rid, forward=fwd, left=left, angular=w), None, check_box=False)
+        raise RigFault(f"could not drive robot {self.rig.robot} to ({pose[0]:.2f}, {pose[1]:.2f}) m in "
+                       f"{timeout:g} s")
 
     # ---- the calibration --------------------------------------------------------------------------------
     def run(self) -> CalibrationResult:
@@ -289,7 +364,7 @@ class Calibration:
         brake so as to stop inside the box; fit positions along x."""
         box, rid = self.box, self.rig.robot.id
         heading = -math.pi / 2 if sideways else 0.0
-        self._place((box.x0 + 0.3, box.cy, heading), (box.x0 + 0.1, box.y0 + 0.1, 0.0, 0.0))
+        self._place((box.x0 + 0.3, box.cy, heading), (box.x0 + 0.1, box.y0 + 0.1, 0.0, 0.0), aside=True)
         tr = Trace()
         self._stop(0.3, tr)
         go = RobotCommand(rid, left=v_cmd) if sideways else RobotCommand(rid, forward=v_cmd)
@@ -352,7 +427,7 @@ class Calibration:
 
     def _turn(self) -> None:
         box, rid = self.box, self.rig.robot.id
-        self._place((box.cx, box.cy, 0.0), (box.x0 + 0.1, box.y0 + 0.1, 0.0, 0.0))
+        self._place((box.cx, box.cy, 0.0), (box.x0 + 0.1, box.y0 + 0.1, 0.0, 0.0), aside=True)
         fits = []
         for w in (self.w_test, self.w_top):
             tr = Trace()
@@ -408,13 +483,24 @@ class Calibration:
 
     def _ball(self) -> None:
         box = self.box
-        self._place((box.cx, box.y1 - 0.15, math.pi / 2), None)
         shots = []
-        for v0 in self.shots:
-            start = (box.x0 + 0.2, box.cy - 0.3)
-            t, s = self._retry(f"shot at {v0:g} m/s", functools.partial(self._ball_run, v0, start))
-            shots.append((v0, start[0], t, s))
-        bf = self._ball_fit = fit_ball(shots)
+        if self.rig.can_throw:
+            self._place((box.cx, box.y1 - 0.15, math.pi / 2), None)
+            for v0 in self.shots:
+                start = (box.x0 + 0.2, box.cy - 0.3)
+                t, s = self._retry(f"shot at {v0:g} m/s", functools.partial(self._ball_run, v0, start))
+                shots.append((v0, start[0], t, s))
+            bf = self._ball_fit = fit_ball(shots)
+        else:  # a real field: the robot kicks the shots; each shot's speed is fitted too
+            for v in self.shots:
+                t, s = self._retry(f"kick at {v:g} m/s", functools.partial(self._kick_run, v, 8.0))
+                moved = np.nonzero(s - s[0] > 0.005)[0]
+                if len(moved) == 0:
+                    raise ValueError(f"the ball did not move after a {v:g} m/s kick")
+                first = max(0, int(moved[0]) - 2)
+                shots.append((v * self.base.robot.kick_gain, float(np.median(s[:first + 1])), t[first:],
+                              s[first:]))
+            bf = self._ball_fit = fit_ball(shots, free_speed=True)
         plot = {"kind": "ball", "shots": [(v0, t, s, ball_positions(t, v0, t0, s0, bf.sliding_decel,
                                                                      bf.switch_ratio, bf.rolling_decel))
                                           for v0, t, s, t0, s0 in bf.shots]}
@@ -430,6 +516,39 @@ class Calibration:
         self._add(Fit("distance of a free ball from 2 m/s (model)", "", dist, "m", bf.residual, *args))
 
     # ---- kicker ----------------------------------------------------------------------------------------
+    def _kick_run(self, v: float, limit: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+        """The robot at the box's low-x end facing +x, the ball at its kicker; kick at ``v``: times and ball x
+        until it stops or nears the box's end (``limit`` s after the kick at most)."""
+        box, rid = self.box, self.rig.robot.id
+        x0, y0 = box.x0 + 0.3, box.cy
+        self._place((x0, y0, 0.0), (x0 + self._touch() + 0.011, y0, 0.0, 0.0))
+        tr = Trace()
+        self._stop(0.1, tr)
+        fired = False
+        for k in range(round(1.5 / self.rig.period)):
+            creep = 0.0 if k < round(0.3 / self.rig.period) else 0.1
+            dets = self._frame(RobotCommand(rid, forward=creep, kick_speed=v), tr)
+            if any(d.ball is not None and d.ball[0] > x0 + self._touch() + 0.05 for d in dets):
+                fired = True
+                break
+        if not fired:
+            raise ValueError(f"the kicker did not fire at {v} m/s within 1.5 s")
+        still, prev = 0, None
+        for _ in range(round(limit / self.rig.period)):
+            dets = self._frame(RobotCommand(rid), tr)
+            xs = [d.ball[0] for d in dets if d.ball is not None]
+            if any(x > box.x1 - 0.15 for x in xs):
+                break
+            if xs:
+                still = still + 1 if prev is not None and abs(xs[-1] - prev) < 1e-3 else 0
+                prev = xs[-1]
+                if still > round(0.3 / self.rig.period):
+                    break
+        self._check(tr)
+        t, b = tr.ball()
+        keep = np.cumsum(b[:, 0] >= box.x1 - 0.15) == 0
+        return t[keep], b[keep, 0]
+
     def _touch(self) -> float:
         r = self.base.robot
         return r.center_to_dribbler + self.base.ball.radius
@@ -439,31 +558,10 @@ class Calibration:
         if bf is None:
             bf = BallFit(self.base.ball.sliding_decel, self.base.ball.switch_ratio, self.base.ball.rolling_decel,
                          0.0, 0, [])
-        box, rid = self.box, self.rig.robot.id
         measured, commanded, rows = [], [], []
         after: dict[float, tuple[float, float, int]] = {}
         for v in self.kicks:
-            x0, y0 = box.x0 + 0.3, box.cy
-            self._place((x0, y0, 0.0), (x0 + self._touch() + 0.011, y0, 0.0, 0.0))
-            tr = Trace()
-            self._stop(0.1, tr)
-            fired = False
-            for k in range(round(1.5 / self.rig.period)):
-                creep = 0.0 if k < round(0.3 / self.rig.period) else 0.1
-                dets = self._frame(RobotCommand(rid, forward=creep, kick_speed=v), tr)
-                if any(d.ball is not None and d.ball[0] > x0 + self._touch() + 0.05 for d in dets):
-                    fired = True
-                    break
-            if not fired:
-                raise ValueError(f"the kicker did not fire at {v} m/s within 1.5 s")
-            for _ in range(round(2.0 / self.rig.period)):
-                dets = self._frame(RobotCommand(rid), tr)
-                if any(d.ball is not None and d.ball[0] > box.x1 - 0.15 for d in dets):
-                    break
-            self._check(tr)
-            t, b = tr.ball()
-            keep = np.cumsum(b[:, 0] >= box.x1 - 0.15) == 0
-            t, s = t[keep], b[keep, 0]
+            t, s = self._kick_run(v)
             v0, t0, s0, rms = fit_kick_speed(t, s, bf)
             late = (t >= t0 + 0.25) & (t <= t0 + 0.35)
             if late.sum() >= 3:  # the ball's speed 0.3 s after the kick, straight from vision (issue 16's figure)

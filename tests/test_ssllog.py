@@ -4,7 +4,9 @@ recording a loopback run and replaying it into the loop, and `tactic run --recor
 from __future__ import annotations
 
 import gzip
+import json
 import math
+import re
 import struct
 from pathlib import Path
 
@@ -224,3 +226,70 @@ def test_cli_usage_errors(tmp_path, capsys):
     assert "does not exist" in capsys.readouterr().err
     assert _cli(["run", ATTACKER, "--vision", f"log://{tmp_path / 'none.log'}"]) == 1
     assert "cannot open the log" in capsys.readouterr().err
+
+
+def _match_log(path: Path, seconds: float = 3.0) -> Path:
+    """A log as a game logger writes it at a match: 4 cameras of a Division A field with 11 robots a team,
+    geometry every 30 frames, referee messages (STOP, then FORCE_START, blue on the positive half), tracker
+    packets (type 5) the replay skips, and the index ssl-go-tools appends. None of our sent-commands records."""
+    from test_radio_fakesim import FakeSim
+
+    sim = FakeSim(0)
+    sent: list[bytes] = []
+
+    class _Out:
+        def sendto(self, data: bytes, addr: object) -> None:
+            sent.append(data)
+
+        def close(self) -> None:
+            pass
+
+    real_out, sim.out = sim.out, _Out()
+    real_out.close()
+    w = SslLogWriter(path)
+    t_ns = 1_700_000_000_000_000_000
+    try:
+        for k in range(int(seconds * 60)):
+            sim.world.step({RobotId("yellow", 3): RobotAction(0.5, 0.0, 0.0, "field")}, 1 / 60)
+            sent.clear()
+            sim._publish()
+            sim.frames += 1
+            for d in sent:
+                w.write(LogRecord(t_ns, MESSAGE_SSL_VISION_2014, d))
+                t_ns += 1_000_000
+            if k % 30 == 0:
+                cmd = "STOP" if k < 60 else "FORCE_START"
+                w.write(LogRecord(t_ns, MESSAGE_SSL_REFBOX_2013, encode_referee(
+                    cmd, command_counter=0 if k < 60 else 1, blue_team_on_positive_half=True)))
+                w.write(LogRecord(t_ns, 5, b"\x0a\x03abc"))  # a TrackerWrapperPacket: not ours to read
+            t_ns += 16_666_667 - 4_000_000
+    finally:
+        w.close()
+        sim._threads = []  # never started: only the sockets to close
+        sim.close()
+    raw = gzip.decompress(path.read_bytes())
+    raw += struct.pack(">qii", 0, MESSAGE_SSL_INDEX_2021, 8) + struct.pack(">q", 16) + struct.pack(">q", len(raw))
+    path.write_bytes(gzip.compress(raw))
+    return path
+
+
+def test_a_match_log_replays_into_the_loop(tmp_path, capsys):
+    """A match log (4 cameras, 22 robots, referee, tracker packets, an index) replays without errors at max speed
+    and at 4x real time; the referee's side (blue on the positive half) turns the field for us; the run ends
+    with the log and its animation shows the robots the log holds."""
+    log = _match_log(tmp_path / "match.log.gz")
+    for speed in ("max", "4"):
+        html = tmp_path / f"m{speed}.html"
+        code = _cli(["run", ATTACKER, "--vision", f"log://{log}", "--speed", speed, "--iterations", "30",
+                     "--animation", str(html)])
+        out = capsys.readouterr()
+        assert "Traceback" not in out.err
+        last = out.out.splitlines()[-1]
+        assert "the log ended after" in last and code in (0, 1), last
+        assert "vision reports a 12 x 9 m field" in out.err
+        data = html.read_text()
+        assert '"name":"yellow10"' in data and '"name":"blue10"' in data
+        assert re.search(r'"wx":6\.[0-9]+,', data)  # the Division A field (12 m) from the log's geometry
+        doc = json.loads(re.search(r"const D = (\{.*?\});\n", data).group(1))
+        # blue defends the positive half (referee): the picture is turned, blue 5 (x = -2.2 m in the log) is at +x
+        assert doc["pose"][-1]["blue5"][0] == pytest.approx(2.2, abs=0.05)

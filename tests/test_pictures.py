@@ -171,3 +171,38 @@ def test_tactic_run_writes_the_same_animation_page(tmp_path, capsys):
     assert {r["name"] for r in data["robots"]} >= {"blue0", "yellow0"}
     assert "get_ball" in page and "GetBall" in page  # the timeline strip names states and skills
     assert main(["run", str(EXAMPLES / "attacker.scene"), "--animation", str(tmp_path / "r.svg")]) == 2
+
+
+def _doc(ball: list[tuple[float, float]], robots: dict[str, list[tuple[float, float]]], **extra):
+    from runtime.sim_picture import field_doc
+    from runtime.world.field import Field
+
+    frames = [{"t": k / 60, "ball": [bx, by, 0.0, 0.0, 0.0],
+               "robots": {n: [p[k][0], p[k][1], 0.0, 0.0, 0.0, 0.0, False] for n, p in robots.items()}}
+              for k, (bx, by) in enumerate(ball)]
+    return {"field": field_doc(Field()), "frames": frames, "switches": [],
+            "robots": [{"name": n, "team": "blue" if n.startswith("blue") else "yellow"} for n in robots], **extra}
+
+
+def test_events_kick_pass_save_goal_and_fast_contacts_only():
+    from runtime.picture_events import find_events
+
+    n = 120
+    # blue0 at (0, 0) kicks at frame 10 toward blue1 at (1.2, 0) (3 m/s), who kicks it at frame 60 into the goal
+    ball = [(0.09, 0.0)] * 10 + [(0.09 + 0.05 * k, 0.0) for k in range(1, 23)]
+    ball += [ball[-1]] * (60 - len(ball))
+    ball += [(ball[-1][0] + 0.06 * k, 0.0) for k in range(1, n - 60 + 1)]
+    robots = {"blue0": [(0.0, 0.0)] * n, "blue1": [(1.2, 0.0)] * n, "yellow0": [(3.0, 2.0)] * n}
+    ev = find_events(_doc(ball, robots, contacts=[
+        {"t": 0.5, "a": "blue0", "b": "yellow0", "speed": 2.0}, {"t": 0.6, "a": "blue1", "b": "yellow0", "speed": 1.0},
+        {"t": 0.7, "a": "blue1", "b": "wall", "speed": 3.0}]))
+    kinds = [(e["kind"], e["robot"]) for e in ev]
+    assert kinds[0] == ("kick", "blue0") and ("pass", "blue1") in kinds and ("kick", "blue1") in kinds
+    assert [k for k, _ in kinds].count("contact") == 1  # over the foul speed, robot against robot only
+    assert kinds[-1][0] == "goal" and "blue1's kick" in ev[-1]["text"]
+    assert [e["n"] for e in ev] == list(range(1, len(ev) + 1)) and [e["t"] for e in ev] == sorted(e["t"] for e in ev)
+    # the opponent stops it instead: a save, and no goal
+    ball2 = ball[:40] + [ball[39]] * (n - 40)
+    robots2 = {**robots, "yellow0": [(ball[39][0] + 0.05, 0.0)] * n, "blue1": [(0.0, 2.0)] * n}
+    kinds2 = [(e["kind"], e["robot"]) for e in find_events(_doc(ball2, robots2))]
+    assert kinds2 == [("kick", "blue0"), ("save", "yellow0")]

@@ -293,3 +293,34 @@ def test_a_match_log_replays_into_the_loop(tmp_path, capsys):
         doc = json.loads(re.search(r"const D = (\{.*?\});\n", data).group(1))
         # blue defends the positive half (referee): the picture is turned, blue 5 (x = -2.2 m in the log) is at +x
         assert doc["pose"][-1]["blue5"][0] == pytest.approx(2.2, abs=0.05)
+
+
+def test_cli_records_a_loopback_run_received_and_sent(tmp_path, capsys):
+    """`tactic run --vision udp://... --radio grsim://... --record` against the loopback fake simulator writes the
+    datagrams received (4 cameras, geometry) and every frame sent; the recording replays at max speed."""
+    from test_radio_fakesim import FakeProcess, free_port
+
+    fake = FakeProcess(free_port())
+    log = tmp_path / "live.log.gz"
+    try:
+        code = _cli(["run", ATTACKER, "--vision", f"udp://127.0.0.1:{fake.vision_port}", "--radio",
+                     f"grsim://127.0.0.1:{fake.port('cmd')}", "--seconds", "1.5", "--record", str(log)])
+    finally:
+        fake.result()
+    out = capsys.readouterr()
+    assert code in (0, 1) and "Traceback" not in out.err
+    recs = list(read_log(log))
+    frames = int(re.search(r"(\d+) frames \(", out.err).group(1))
+    assert sum(1 for r in recs if r.sent is not None) == frames + 3  # each frame, then the three final stops
+    from runtime.radio.proto import ssl_vision_wrapper_pb2
+
+    cams = set()
+    for r in recs:
+        if r.type == MESSAGE_SSL_VISION_2014:
+            p = ssl_vision_wrapper_pb2.SSL_WrapperPacket.FromString(r.data)
+            if p.HasField("detection"):
+                cams.add(p.detection.camera_id)
+    assert cams == {0, 1, 2, 3}
+    code = _cli(["run", ATTACKER, "--vision", f"log://{log}", "--speed", "max", "--iterations", "30"])
+    out = capsys.readouterr()
+    assert "Traceback" not in out.err and "the log ended after" in out.out.splitlines()[-1]

@@ -1,12 +1,24 @@
-"""A small SVG picture of a rollout: the field, the ball's and every robot's path, and the world at a marked
-time (the moment an expectation failed). Written next to scene-test reports."""
+"""A small SVG picture of a rollout: the field, the ball's and every robot's path (arrows and 1 s ticks), the
+run's kicks, passes, saves and goals as numbered markers listed under the field (runtime.picture_events), and
+the world at a marked time (the moment an expectation failed). Written next to scene-test reports."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..sim_picture import BALL_COLOUR, TEAM_COLOURS, Canvas, esc, polyline, robot_body
+from ..picture_events import find_events
+from ..sim_picture import (
+    BALL_COLOUR,
+    TEAM_COLOURS,
+    Canvas,
+    esc,
+    event_markers,
+    field_doc,
+    path_marks,
+    polyline,
+    robot_body,
+)
 from ..world.field import Field
 from ..world.types import WorldState
 
@@ -34,6 +46,17 @@ def rollout_svg(fld: Field, frames: Sequence[WorldState], mark: float | None = N
             pts = [c.px(f.ball.x, f.ball.y) for f in part]
             if len(pts) > 1:
                 c.add(polyline(pts, BALL_COLOUR, 2, 0.9 if not dash else 0.5, dash))
+        for rid in sorted({k for f in frames for k in f.robots}):
+            samples = [(f.t, f.robots[rid].x, f.robots[rid].y) for f in frames if rid in f.robots]
+            path_marks(c, samples, TEAM_COLOURS.get(rid.team, "#888888"))
+        path_marks(c, [(f.t, f.ball.x, f.ball.y) for f in frames], BALL_COLOUR, number=True)
+        doc = {"field": field_doc(fld, ball_radius), "switches": [],
+               "robots": [{"name": str(r), "team": r.team} for r in sorted({k for f in frames for k in f.robots})],
+               "frames": [{"t": f.t - frames[0].t, "ball": [f.ball.x, f.ball.y],
+                           "robots": {str(k): [r.x, r.y, r.theta, 0, 0, 0, r.has_ball] for k, r in f.robots.items()}}
+                          for f in frames]}
+        events = find_events(doc)
+        event_markers(c, events)
         for rid, r in sorted(at.robots.items()):
             c.add(robot_body(c, r.x, r.y, r.theta, robot_radius, TEAM_COLOURS.get(rid.team, "#888888"),
                              str(rid.id), has_ball=r.has_ball))
@@ -41,10 +64,11 @@ def rollout_svg(fld: Field, frames: Sequence[WorldState], mark: float | None = N
         c.add(f'<circle cx="{bx:.1f}" cy="{by:.1f}" r="{max(4.0, ball_radius * 100):.1f}" fill="{BALL_COLOUR}" '
               'stroke="black" stroke-width="1"/>')
         head = (f"bodies at t = {at.t:.2f} s; paths over {frames[0].t:.2f}..{frames[-1].t:.2f} s, dashed after "
-                f"{at.t:.2f} s; dotted circles: start")
+                f"{at.t:.2f} s; dashed circles: start; numbered: the run's events")
     else:
-        head = "(no frames)"
+        head, events = "(no frames)", []
     lines = [t for t in (title, head, *notes)]
+    lines += [f"{e['n']}. {e['t'] + (frames[0].t if frames else 0.0):.2f} s {e['text']}" for e in events]
     body = [f'<text x="6" y="{c.h + 18 + 18 * k:.0f}" fill="black">{esc(t)}</text>' for k, t in enumerate(lines)]
     return c.svg(18 * len(lines) + 8, body, ' style="background:white"')
 

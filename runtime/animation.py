@@ -214,7 +214,6 @@ function resume() {
   playing = true; play.textContent = "pause"; document.body.dataset.playing = "1"; last = null;
 }
 function toggle() { if (playing) pause(); else resume(); }
-function perSecond() { return D.t.length > 1 ? Math.max(1, Math.round(1 / (D.t[1] - D.t[0]))) : 1; }
 function tick(now) {
   if (last !== null && playing && D.t.length > 1) {
     acc += (now - last) / 1000 * parseFloat(speed.value);
@@ -243,8 +242,12 @@ document.addEventListener("keydown", (ev) => {
   }
   let step = 0;
   if (ev.code === "Space" || ev.key === " ") { ev.preventDefault(); toggle(); return; }
-  if (ev.key === "ArrowRight") step = ev.shiftKey ? perSecond() : 1;
-  else if (ev.key === "ArrowLeft") step = -(ev.shiftKey ? perSecond() : 1);
+  if ((ev.key === "ArrowRight" || ev.key === "ArrowLeft") && ev.shiftKey && D.t.length) {  // one second of time
+    ev.preventDefault(); pause();
+    seek(frameAt(D.t[k] + (ev.key === "ArrowRight" ? 1 : -1) - 1e-3)); return;
+  }
+  if (ev.key === "ArrowRight") step = 1;
+  else if (ev.key === "ArrowLeft") step = -1;
   else if (ev.key === "Home") step = -D.t.length;
   else if (ev.key === "End") step = D.t.length;
   else return;

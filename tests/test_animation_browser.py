@@ -90,7 +90,9 @@ def test_page_loads_plays_pauses_on_space_and_steps(browser, pages, kind):
     before = _state(page)
     page.keyboard.press("Shift+ArrowRight")
     after = _state(page)
-    assert after["t"] - before["t"] == pytest.approx(1.0, abs=0.02)
+    assert after["t"] - before["t"] == pytest.approx(1.0, abs=0.002)
+    page.keyboard.press("Shift+ArrowLeft")
+    assert _state(page)["t"] == pytest.approx(before["t"], abs=0.002)
     page.keyboard.press("Space")
     assert _state(page)["playing"]
     # every robot's label stays inside the field in every frame (the keeper's was cut off at the right edge)

@@ -324,3 +324,24 @@ def test_cli_records_a_loopback_run_received_and_sent(tmp_path, capsys):
     code = _cli(["run", ATTACKER, "--vision", f"log://{log}", "--speed", "max", "--iterations", "30"])
     out = capsys.readouterr()
     assert "Traceback" not in out.err and "the log ended after" in out.out.splitlines()[-1]
+
+
+def test_damage_found_during_a_replay_ends_it_with_the_message(tmp_path, capsys):
+    """The log is read as it plays: damage past the first messages ends the replay (robots stopped) with the
+    file and offset, exit 1; the player keeps what it fed before."""
+    full = write_log(tmp_path / "long.log", _records() * 4)
+    cut = tmp_path / "cut.log"
+    cut.write_bytes(full.read_bytes()[:-10])
+    player = LogPlayer(cut, "blue", speed=None, lookahead=20)
+    src, ref = player.source(), player.referee()
+    while not player.finished.is_set():
+        ref.poll()
+        src.poll(player.clock())
+    assert player.error is not None and "truncated at byte" in str(player.error) and player.vision_fed > 100
+    log = _match_log(tmp_path / "match.log.gz", seconds=9)
+    data = log.read_bytes()
+    (tmp_path / "late.log").write_bytes(gzip.decompress(data)[:-4000])
+    code = _cli(["run", ATTACKER, "--vision", f"log://{tmp_path / 'late.log'}", "--speed", "max", "--iterations", "5"])
+    out = capsys.readouterr()
+    assert code == 1 and "Traceback" not in out.err
+    assert "the replay stopped at damage in the log after" in out.out and "truncated at byte" in out.out

@@ -370,6 +370,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         why = "interrupted (SIGINT), robots stopped"
     elif report.reason == "terminated":
         why = "terminated (SIGTERM), robots stopped"
+    elif report.reason == "stopped" and player is not None and player.error is not None:
+        code = 1
+        why = f"the replay stopped at damage in the log after {report.frames / 60:.1f} s: {player.error}"
     elif report.reason == "stopped" and player is not None:
         why = f"the log ended after {report.frames / 60:.1f} s of loop time" + (
             "; goal reached" if reached else "; goal not reached" if has_goal else "")

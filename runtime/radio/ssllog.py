@@ -23,6 +23,7 @@ import json
 import os
 import struct
 import threading
+from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -301,20 +302,28 @@ class LogPlayer:
     """
 
     def __init__(self, path: str | os.PathLike[str], team: Team, *, speed: float | None = 1.0,
-                 attack_positive_x: bool | None = True, tracker: VisionTracker | None = None) -> None:
+                 attack_positive_x: bool | None = True, tracker: VisionTracker | None = None,
+                 lookahead: int = 2000) -> None:
         self.path = Path(path)
-        self.records = [r for r in read_log(self.path)
-                        if r.type in VISION_TYPES or r.type == MESSAGE_SSL_REFBOX_2013 or r.sent is not None]
-        if not any(r.type in VISION_TYPES for r in self.records):
-            raise SslLogError(f"{self.path}: the log has no vision messages (types 2 or 4) to replay")
         if speed is not None and not speed > 0:
             raise ValueError(f"replay speed must be positive, got {speed}")
+        # the log is read as it plays (a match log is hundreds of MB); damage found before the replay starts
+        # raises here, later damage ends the replay with ``error`` set
+        self._it = (r for r in read_log(self.path)
+                    if r.type in VISION_TYPES or r.type == MESSAGE_SSL_REFBOX_2013 or r.sent is not None)
+        self._buf: deque[LogRecord] = deque()
+        self._eof = False
+        self.error: SslLogError | None = None
+        self._fill(lookahead, raise_errors=True)
+        if not any(r.type in VISION_TYPES for r in self._buf):
+            raise SslLogError(f"{self.path}: no vision messages (types 2 or 4) in the first {lookahead} messages "
+                              "of the log: nothing to replay")
         self.speed = speed
-        self.framed = speed is None and any(r.sent is not None for r in self.records)
-        self.ts0 = self.records[0].timestamp_ns
+        self.framed = speed is None and any(r.sent is not None for r in self._buf)
+        self.ts0 = self._buf[0].timestamp_ns
         self.tracker = tracker or VisionTracker(team, attack_positive_x=attack_positive_x)
         self.referee_rx = _referee_state()
-        self.i = 0
+        self.i = 0  # messages fed
         self.vision_fed = 0
         self.referee_fed = 0
         self.finished = threading.Event()  # the whole log has been fed (the loop's stop_event)
@@ -322,16 +331,36 @@ class LogPlayer:
         self._c0: float | None = None
         self._now = 0.0
         self._last: float | None = None
+        self._last_ts = self.ts0
         self._referee_ahead = False  # the referee advanced this frame already (it is polled first)
+
+    def _fill(self, n: int, raise_errors: bool = False) -> None:
+        while len(self._buf) < n and not self._eof:
+            try:
+                self._buf.append(next(self._it))
+            except StopIteration:
+                self._eof = True
+            except SslLogError as e:
+                self._eof = True
+                if raise_errors:
+                    raise
+                self.error = e
+
+    def _next_sent_ts(self) -> int:
+        for r in self._buf:
+            if r.sent is not None:
+                return r.timestamp_ns
+        while not self._eof:
+            self._fill(len(self._buf) + 256)
+            for r in list(self._buf)[-256:]:
+                if r.sent is not None:
+                    return r.timestamp_ns
+        return self._buf[-1].timestamp_ns if self._buf else self._last_ts
 
     def clock(self) -> float:
         """The virtual clock (speed max): framed, the time of the frame about to be replayed."""
         if self.framed:
-            j = self.i
-            while j < len(self.records) and self.records[j].sent is None:
-                j += 1
-            r = self.records[min(j, len(self.records) - 1)]
-            return (r.timestamp_ns - self.ts0) / 1e9
+            return (self._next_sent_ts() - self.ts0) / 1e9
         return self._virtual
 
     def sleep(self, d: float) -> None:
@@ -339,6 +368,8 @@ class LogPlayer:
             self._virtual += max(0.0, d)
 
     def _feed(self, r: LogRecord) -> None:
+        self.i += 1
+        self._last_ts = r.timestamp_ns
         if r.type == MESSAGE_SSL_REFBOX_2013:
             self.referee_rx.feed(r.data)
             self.referee_fed += 1
@@ -349,27 +380,34 @@ class LogPlayer:
             if self.tracker.stats.detections != before:
                 self._last = self._now
 
+    def _pop(self) -> LogRecord | None:
+        if not self._buf:
+            self._fill(256)
+        return self._buf.popleft() if self._buf else None
+
     def advance(self, now: float) -> None:
         """Feed everything up to loop time ``now`` (framed: up to and including the next sent record)."""
         self._now = now
         if self._c0 is None:
             self._c0 = now
-        n = len(self.records)
         if self.framed:
-            while self.i < n:
-                r = self.records[self.i]
-                self.i += 1
+            while (r := self._pop()) is not None:
                 self._feed(r)
                 if r.sent is not None:
                     break
         else:
             scale = self.speed if self.speed is not None else 1.0
             limit = self.ts0 + int((now - self._c0) * scale * 1e9)
-            while self.i < n and self.records[self.i].timestamp_ns <= limit:
-                self._feed(self.records[self.i])
-                self.i += 1
-        if self.i >= n:
-            self.finished.set()
+            while True:
+                if not self._buf:
+                    self._fill(256)
+                if not self._buf or self._buf[0].timestamp_ns > limit:
+                    break
+                self._feed(self._buf.popleft())
+        if not self._buf:
+            self._fill(1)
+            if not self._buf:
+                self.finished.set()
 
     def loop_clock(self) -> Callable[[], float]:
         """What the referee reads as the loop's time (the virtual clock at max speed)."""
@@ -382,7 +420,7 @@ class LogPlayer:
         return LogReferee(self)
 
     def status(self) -> str:
-        return f"log {self.i}/{len(self.records)} messages, {self.tracker.stats.text()}"
+        return f"log {self.i} messages replayed, {self.tracker.stats.text()}"
 
     def close(self) -> None:
         pass

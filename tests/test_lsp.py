@@ -10,10 +10,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-
-pytest.importorskip("pygls")
-
-from lsp_client import ROOT, LspClient, doc  # noqa: E402
+from lsp_client import ROOT, LspClient, doc
 
 ATTACKER = (ROOT / "tactics" / "attacker.tactic").read_text(encoding="utf-8")
 BROKEN = ATTACKER.replace("state get_ball = GetBall()", "state get_ball = GetBal()")

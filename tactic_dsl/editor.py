@@ -279,6 +279,9 @@ class _Indexer:
                     self.expr(file, child, params, owner_name, owner)
                 elif isinstance(child, ast.RunsNode) and runs_done:
                     continue
+                elif isinstance(child, ast.RoleDecl) and owner_name is not None:  # roles nested in play states
+                    self.add(file, child.name_span, ("role", file, owner_name, child.name), True, child, owner)
+                    self.runs(file, child.tactic, child.tactic_span, child.args, params, owner_name, owner, "tactic")
                 elif dataclasses.is_dataclass(child) and not isinstance(child, type) \
                         and not isinstance(child, Span):
                     self.generic(file, child, params, owner_name, owner, skip=set(), runs_done=runs_done)

@@ -756,6 +756,68 @@ def completions(text: str, pos: Pos, registry: Registry, analysis: Analysis | No
                                                                                    "true", "false")]
 
 
+@dataclass
+class SignatureHelp:
+    label: str
+    doc: str
+    params: list[tuple[str, str]]  # (label, doc)
+    active: int
+
+
+def signature_help(text: str, pos: Pos, registry: Registry, analysis: Analysis | None = None
+                   ) -> SignatureHelp | None:
+    """The signature of the skill, world function, tactic or play whose argument list the cursor is in."""
+    lines = text.split("\n")
+    before = lines[pos[0]][:pos[1]] if 0 <= pos[0] < len(lines) else ""
+    name = _open_call(before)
+    if name is None:
+        return None
+    open_at = _open_paren(before)
+    inner = before[open_at + 1:]
+    depth, active = 0, 0
+    for ch in inner:
+        if ch == "(":
+            depth += 1
+        elif ch == ")":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            active += 1
+    sig = registry.skills.get(name)
+    if sig is not None:
+        return SignatureHelp(signature(name, sig.params), sig.doc,
+                             [(_param_label(p), param_line(p)) for p in sig.params], active)
+    fsig = registry.functions.get(name)
+    if fsig is not None:
+        return SignatureHelp(signature(name, fsig.params, fsig.returns), fsig.doc,
+                             [(_param_label(p), param_line(p)) for p in fsig.params], active)
+    for kind in ("tactic", "play"):
+        defs = analysis.definitions((kind, name)) if analysis else []
+        if defs and isinstance(defs[0].node, ast.TacticDecl | ast.PlayDecl):
+            src = analysis.loaded.sources.get(defs[0].file, "") if analysis else ""
+            ps = [" ".join(src[p.span.start:p.span.end].split()) for p in defs[0].node.params]
+            return SignatureHelp(f"{name}({', '.join(ps)})", f"{kind} in `{defs[0].file}`",
+                                 [(x, "") for x in ps], active)
+    return None
+
+
+def _param_label(p: Param) -> str:
+    from .exprs import signature_text
+
+    return signature_text("", [p])[1:-1]
+
+
+def _open_paren(before: str) -> int:
+    depth = 0
+    for i in range(len(before) - 1, -1, -1):
+        if before[i] == ")":
+            depth += 1
+        elif before[i] == "(":
+            if depth == 0:
+                return i
+            depth -= 1
+    return -1
+
+
 def _inside_braces(text: str, start: int, offset: int) -> bool:
     return text.count("{", start, offset) > text.count("}", start, offset)
 

@@ -285,6 +285,21 @@ def build_server() -> LanguageServer:
                              documentation=t.MarkupContent(kind=t.MarkupKind.Markdown, value=c.doc) if c.doc
                              else None, insert_text=c.insert) for c in items])
 
+    @server.feature(t.TEXT_DOCUMENT_SIGNATURE_HELP, t.SignatureHelpOptions(trigger_characters=["(", ","]))
+    def signature_help(params: t.SignatureHelpParams) -> t.SignatureHelp | None:
+        path = _path_of(params.text_document.uri)
+        a = state.analyses.get(path)
+        got = ed.signature_help(state.text_of(path), state.from_pos(path, params.position),
+                                a.registry if a is not None else ed.compiler_registry(), a)
+        if got is None:
+            return None
+        info = t.SignatureInformation(
+            label=got.label, documentation=t.MarkupContent(kind=t.MarkupKind.Markdown, value=got.doc),
+            parameters=[t.ParameterInformation(label=lab, documentation=t.MarkupContent(
+                kind=t.MarkupKind.Markdown, value=d) if d else None) for lab, d in got.params])
+        return t.SignatureHelp(signatures=[info], active_signature=0,
+                               active_parameter=min(got.active, max(0, len(got.params) - 1)))
+
     @server.feature(t.TEXT_DOCUMENT_DOCUMENT_SYMBOL)
     def document_symbol(params: t.DocumentSymbolParams) -> list[t.DocumentSymbol]:
         path = _path_of(params.text_document.uri)

@@ -30,6 +30,7 @@ def ask_everything(tmp: Path, text: str, data: st.DataObject) -> None:
         ed.references(a, path, (line, col))
         ed.completions(text, (line, col), a.registry, a, ed.used_declarations(text, path, {}))
         ed.prepare_rename(a, path, (line, col))
+        ed.signature_help(text, (line, col), a.registry, a)
         try:
             ed.rename(a, path, (line, col), "renamed")
         except ed.RenameError:

@@ -123,6 +123,13 @@ def test_completion_inside_a_state_offers_skills_states_and_units(client: LspCli
     items = client.result("textDocument/completion", doc(uri, line, len("  state extra = Kick(")))
     assert {i["label"] for i in items["items"]} == {"target", "speed", "tolerance"}
 
+    typed = "  state extra = Kick(target = ball_crossing(own_goal), "
+    client.change(uri, text.replace("  state extra = Ge\n", typed + "\n"), version=5)
+    sig = client.result("textDocument/signatureHelp", doc(uri, line, len(typed)))
+    assert sig["signatures"][0]["label"].startswith("Kick(target: point = opponent_goal, speed: speed")
+    assert sig["activeParameter"] == 1
+    assert sig["signatures"][0]["parameters"][1]["label"] == "speed: speed = 5 m/s"
+
 
 def test_runs_completes_tactic_names_and_the_scene_sees_the_tactic(client: LspClient, project: Path) -> None:
     text = SCENE.replace("runs attacker(kick_speed = 4 m/s)", "runs ")

@@ -156,8 +156,9 @@ def test_recorded_loopback_run_replayed_drives_the_same_commands(tmp_path):
         source = VisionSource(tracker=VisionTracker("blue"),
                               receiver=RecordingReceiver(VisionReceiver(f"udp://127.0.0.1:{port}"), rec))
         transport = RecordingTransport(GrSimTransport("127.0.0.1", fake.port("cmd")), rec)
-        live = run_loop(source, _to_ball, transport, team="blue", duration=1.5, robot_ids=[0],
-                        install_signal_handlers=False)
+        # (watchdogs that time the machine itself, overrun and vision silence, off: this is about what the loop saw)
+        live = run_loop(source, _to_ball, transport, team="blue", duration=1.5, robot_ids=[0], budget=math.inf,
+                        vision_timeout=math.inf, install_signal_handlers=False)
         source.close()
         transport.close()
     finally:
@@ -171,8 +172,9 @@ def test_recorded_loopback_run_replayed_drives_the_same_commands(tmp_path):
     player = LogPlayer(log, "blue", speed=None)
     assert player.framed
     mock = MockTransport()
-    run_loop(player.source(), _to_ball, mock, team="blue", referee=player.referee(), robot_ids=[0],
-             clock=player.clock, sleep=player.sleep, stop_event=player.finished, install_signal_handlers=False)
+    run_loop(player.source(), _to_ball, mock, team="blue", referee=player.referee(), robot_ids=[0], budget=math.inf,
+             vision_timeout=math.inf, clock=player.clock, sleep=player.sleep, stop_event=player.finished,
+             install_signal_handlers=False)
     replayed = [cmds for _, cmds in mock.frames]
     assert replayed[:live.frames] == [cmds for _, cmds in sent[:live.frames]]
 

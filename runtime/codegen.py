@@ -177,6 +177,11 @@ class Generator:
             return _E(_call(self.bind_name("p", pv), self.local("ctx")), "any")
         if isinstance(e, m.Done):
             return _E(ast.UnaryOp(ast.Not(), ast.Attribute(self.local("ctx"), "busy", ast.Load())), "bool")
+        if isinstance(e, m.MemRef):  # ctx.memory[slot]: the tactic's memory, set from the tactic state
+            return _E(ast.Subscript(_attr(self.local("ctx"), "memory"), ast.Constant(e.slot), ast.Load()), "any")
+        if isinstance(e, m.Outcome):  # ctx.outcome == "success": the sub-tactic's end, set from the tactic state
+            return _E(ast.Compare(_attr(self.local("ctx"), "outcome"), [ast.Eq()], [ast.Constant(e.outcome)]),
+                      "bool")
         if isinstance(e, m.PointExpr):
             x, y = self.expr(e.x, params), self.expr(e.y, params)
             return _E(ast.Tuple([self.node(x), self.node(y)], ast.Load()), "point")
@@ -405,7 +410,7 @@ def compile_tactic(bt: BoundTactic, ctx: Context) -> list[Any]:
         # the clauses, in order: the first that holds switches
         gen.uses = set()
         tests: list[ast.stmt] = []
-        for ci, c in enumerate(ms.clauses):
+        for ci, c in enumerate(st.model_clauses):
             cond = gen.expr(c.condition, params)
             test = gen.node(cond) if not cond.const else ast.Constant(bool(cond.value))
             if isinstance(test, ast.Call) and isinstance(test.func, ast.Name) and test.func.id == "bool":
@@ -420,6 +425,13 @@ def compile_tactic(bt: BoundTactic, ctx: Context) -> list[Any]:
                        ast.Subscript(_name("ts"), ast.Constant(1), ast.Load())),
             ast.Assign([ast.Attribute(_name("ctx"), "busy", ast.Store())],
                        ast.Subscript(_name("ts"), ast.Constant(4), ast.Load()))]
+        if bt.tactic.memory:  # ctx.memory = ts[5]
+            head.append(ast.Assign([ast.Attribute(_name("ctx"), "memory", ast.Store())],
+                                   ast.Subscript(_name("ts"), ast.Constant(5), ast.Load())))
+        if st.child is not None:  # ctx.outcome = child.finished(ts[3])
+            fin = gen.bind_name("fin", st.child.finished)
+            head.append(ast.Assign([ast.Attribute(_name("ctx"), "outcome", ast.Store())],
+                                   _call(fin, ast.Subscript(_name("ts"), ast.Constant(3), ast.Load()))))
         body = head + _prologue(gen.uses) + ([ast.If(_name("clauses"), tests, [])] if tests else []) + skill
         args = _args(["ctx", "ts", "rng", "clauses"])
         args.defaults = [ast.Constant(True)]
@@ -449,6 +461,18 @@ def _locate(tree: ast.AST) -> None:
 
 def _skill_body(gen: Generator, bt: BoundTactic, k: int, st: Any, ms: m.State) -> list[ast.stmt]:
     """Statements that evaluate the skill's arguments, check them, run the skill and return."""
+    if st.child is not None:
+        # a, c, sw = child.tick(ctx, ts[3], rng, clauses); return a, TS(ts[0..2], c, fin(c) is None, ts[5]), sw
+        tick = gen.bind_name("child", st.child.tick)
+        fin = gen.bind_name("fin", st.child.finished)
+        unpack = ast.Tuple([ast.Name(n, ast.Store()) for n in ("a", "c", "sw")], ast.Store())
+        run = ast.Assign([unpack], _call(tick, _name("ctx"), ast.Subscript(_name("ts"), ast.Constant(3), ast.Load()),
+                                         _name("rng"), _name("clauses")))
+        busy = ast.Compare(_call(fin, _name("c")), [ast.Is()], [ast.Constant(None)])
+        new = _call("_new", _name("_TS"), ast.Tuple(
+            [ast.Subscript(_name("ts"), ast.Constant(i), ast.Load()) for i in range(3)]
+            + [_name("c"), busy, ast.Subscript(_name("ts"), ast.Constant(5), ast.Load())], ast.Load()))
+        return [run, ast.Return(ast.Tuple([_name("a"), new, _name("sw")], ast.Load()))]
     if st.skill is None:
         return [ast.Return(ast.Tuple([_name("_STOP"), _name("ts"), ast.Constant(None)], ast.Load()))]
     sig = gen.reg.skills[ms.call.skill]  # type: ignore[union-attr]
@@ -507,9 +531,9 @@ def _skill_body(gen: Generator, bt: BoundTactic, k: int, st: Any, ms: m.State) -
         total = ast.BinOp(total, ast.Add(), q)
     stmts.append(ast.If(ast.Compare(total, [ast.NotEq()], [ast.Constant(0.0)]),
                         [ast.Expr(_call("_bad_action", ast.Constant(k), _name("a")))], []))
-    new_ts = _call("_new", _name("_TS"), ast.Tuple([
-        ast.Subscript(_name("ts"), ast.Constant(i), ast.Load()) for i in range(3)] + [_name("v"), _name("b")],
-        ast.Load()))
+    fields: list[ast.expr] = [ast.Subscript(_name("ts"), ast.Constant(i), ast.Load()) for i in range(3)]
+    fields += [_name("v"), _name("b"), ast.Subscript(_name("ts"), ast.Constant(5), ast.Load())]
+    new_ts = _call("_new", _name("_TS"), ast.Tuple(fields, ast.Load()))
     return [*stmts, ast.Return(ast.Tuple([_name("a"), new_ts, ast.Constant(None)], ast.Load()))]
 
 

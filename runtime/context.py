@@ -20,6 +20,8 @@ class Context:
     entered_at: float = 0.0  # world time when the active state was entered
     busy: bool = True  # the active skill's busy flag b (``done`` is ``not busy``)
     spec: Any = None  # the robot's RobotSpec (limits the skills respect)
+    memory: tuple[Any, ...] = ()  # the active tactic's memory (values of its `let`s, by slot)
+    outcome: str | None = None  # in a state running a sub-tactic: "success" / "failure" once the child ended
     # world queries shared by the robots that see the same world picture (runtime.codegen): valid for memo_world
     memo: dict[int, Any] = dc_field(default_factory=dict)
     memo_world: Any = None

@@ -76,6 +76,12 @@ def _bind(e: m.Expr, params: dict[str, Any], reg: Registry) -> tuple[Fn, bool]:
         return (lambda ctx: pv), True
     if isinstance(e, m.Done):
         return (lambda ctx: not ctx.busy), False
+    if isinstance(e, m.MemRef):
+        slot = e.slot
+        return (lambda ctx: ctx.memory[slot]), False
+    if isinstance(e, m.Outcome):
+        outcome = e.outcome
+        return (lambda ctx: ctx.outcome == outcome), False
     if isinstance(e, m.PointExpr):
         (fx, cx), (fy, cy) = _bind(e.x, params, reg), _bind(e.y, params, reg)
         return (lambda ctx: (fx(ctx), fy(ctx))), cx and cy

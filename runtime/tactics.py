@@ -39,13 +39,21 @@ class SkillImpl(Protocol):
 
 class TacticState(NamedTuple):
     """Per-robot tactic state: active state index (sigma), entry time, sampled arguments, skill variables
-    (V), busy flag (b)."""
+    (V), busy flag (b), and the tactic's memory (the values of its `let`s, by slot). For a state that runs a
+    sub-tactic, ``vars`` is the child's TacticState (and so on down: the value holds the whole stack) and
+    ``busy`` is true until the child ends."""
 
     state: int
     entered_at: float
     samples: tuple[Any, ...]
     vars: Any
     busy: bool
+    memory: tuple[Any, ...] = ()
+
+    def __repr__(self) -> str:  # without memory, as it was before memory existed (recorded digests use it)
+        head = (f"TacticState(state={self.state!r}, entered_at={self.entered_at!r}, samples={self.samples!r}, "
+                f"vars={self.vars!r}, busy={self.busy!r}")
+        return head + (f", memory={self.memory!r})" if self.memory else ")")
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,6 +69,10 @@ class Switch:
     probability: float
 
 
+# A `let`: (memory slot, name, value function or sampler, whether it is a sampler)
+BoundLet = tuple[int, str, Callable[..., Any], bool]
+
+
 @dataclass
 class _BoundState:
     name: str
@@ -72,6 +84,9 @@ class _BoundState:
     sampled: tuple[tuple[str, int, bool], ...]  # arguments drawn on entry: (name, sample index, is point)
     samplers: list[Callable[[Context, np.random.Generator], Any]]
     clauses: list[tuple[Fn, list[tuple[Fn, int]], str]]
+    lets: tuple[BoundLet, ...] = ()  # memory set on entry, before the arguments
+    child: BoundTactic | None = None  # kind "tactic": the sub-tactic it runs
+    model_clauses: tuple[m.Clause, ...] = ()  # the clauses as compiled (the timeout first, if any)
 
 
 def _skill_instance(registry: Registry, name: str, cache: dict[str, SkillImpl]) -> SkillImpl:
@@ -135,12 +150,28 @@ class BoundTactic:
         self._run: list[Any] = []
         cache: dict[str, SkillImpl] = {}  # one instance of each skill per bound tactic
         index = {s.name: i for i, s in enumerate(tactic.states)}
+        self.lets = tuple(self._bind_let(x, params) for x in tactic.lets)
+        self.empty_memory: tuple[Any, ...] = (None,) * len(tactic.memory)
+        self.timeout: m.Clause | None = None
+        if tactic.timeout is not None:
+            to = tactic.timeout
+            if to.target not in index:
+                raise EvaluationError(f"tactic `{tactic.name}`: unknown timeout state `{to.target}`")
+            since = m.Binary(op="-", left=m.Call(func="time"), right=m.MemRef(name="timeout start", slot=to.slot))
+            self.timeout = m.Clause(condition=m.Compare(op=">=", left=since, right=to.after),
+                                    branches=[m.Branch(probability=m.Num(value=1.0), target=to.target)],
+                                    text=to.text, line=to.line)
         self.states: list[_BoundState] = []
         for s in tactic.states:
             self.states.append(self._bind_state(s, index, params, cache))
         if tactic.start not in index:
             raise EvaluationError(f"tactic `{tactic.name}`: unknown start state `{tactic.start}`")
         self.start = index[tactic.start]
+
+    def _bind_let(self, let: m.Let, params: dict[str, Any]) -> BoundLet:
+        if isinstance(let.value, m.Value):
+            return (let.slot, let.name, bind(let.value.expr, params, self.registry), False)
+        return (let.slot, let.name, bind_sample(let.value, params, self.registry), True)
 
     def _bind_state(self, s: m.State, index: dict[str, int], params: dict[str, Any],
                     cache: dict[str, SkillImpl]) -> _BoundState:
@@ -167,8 +198,18 @@ class BoundTactic:
                 else:
                     sampled.append((p.name, len(samplers), is_point))
                     samplers.append(bind_sample(a, params, reg))
+        child = None
+        if s.sub is not None:
+            kid = self.tactic.children.get(s.sub.tactic)
+            if kid is None:
+                raise EvaluationError(f"tactic `{self.tactic.name}`, state `{s.name}`: the tactic `{s.sub.tactic}` "
+                                      "it runs was not compiled with it")
+            child = BoundTactic(kid, self.robot, s.sub.args, reg, outer=params)
+        model_clauses = list(s.clauses)
+        if self.timeout is not None and not s.terminal:
+            model_clauses.insert(0, self.timeout)
         clauses = []
-        for c in s.clauses:
+        for c in model_clauses:
             branches = [(bind(b.probability, params, reg), index[b.target]) for b in c.branches]
             if all(is_constant(b.probability, params, reg) for b in c.branches):
                 probs = [float(f(None)) for f, _ in branches]  # type: ignore[arg-type]
@@ -177,26 +218,55 @@ class BoundTactic:
                                           f"{', '.join(f'{p:g}' for p in probs)} of the clause at line {c.line} "
                                           "must be in [0, 1] and sum to 1 with these arguments")
             clauses.append((bind(c.condition, params, reg), branches, c.text))
-        return _BoundState(s.name, s.kind, skill, s.call.skill if s.call else "", fixed, tuple(live), tuple(sampled),
-                           samplers, clauses)
+        skill_name = s.call.skill if s.call else (f"tactic {s.sub.tactic}" if s.sub else "")
+        return _BoundState(s.name, s.kind, skill, skill_name, fixed, tuple(live), tuple(sampled),
+                           samplers, clauses, tuple(self._bind_let(x, params) for x in s.lets), child,
+                           tuple(model_clauses))
 
     # ---- the transition function g and the skill operator f
 
     def initial(self, ctx: Context, rng: np.random.Generator) -> TacticState:
-        return self._enter(self.start, ctx, rng)
+        """Start the tactic: its own `let`s in order (memory), then enter the start state."""
+        memory = self.empty_memory
+        if self.lets:
+            memory = self._run_lets(self.lets, memory, ctx, rng, None)
+        return self._enter(self.start, ctx, rng, memory)
 
-    def _enter(self, idx: int, ctx: Context, rng: np.random.Generator) -> TacticState:
+    def _run_lets(self, lets: tuple[BoundLet, ...], memory: tuple[Any, ...], ctx: Context,
+                  rng: np.random.Generator, k: int | None) -> tuple[Any, ...]:
+        """Set memory by the `let`s in order, each seeing the ones before it (a draw uses ``rng``)."""
+        for slot, name, fn, sampled in lets:
+            ctx.memory = memory
+            v = fn(ctx, rng) if sampled else fn(ctx)
+            if not codegen.finite(v):
+                where = f"state `{self.states[k].name}`" if k is not None else "its start"
+                raise EvaluationError(f"tactic `{self.tactic.name}` on {self.robot}, {where}: the memory value "
+                                      f"`{name}` is not finite ({v!r}); is something divided by zero?")
+            memory = (*memory[:slot], v, *memory[slot + 1:])
+        ctx.memory = memory
+        return memory
+
+    def _enter(self, idx: int, ctx: Context, rng: np.random.Generator, memory: tuple[Any, ...] = ()
+               ) -> TacticState:
         st = self.states[idx]
         ctx.entered_at = ctx.world.t
+        if st.lets:
+            memory = self._run_lets(st.lets, memory, ctx, rng, idx)
+        elif memory:
+            ctx.memory = memory
         samples = tuple(sampler(ctx, rng) for sampler in st.samplers)
         if not self.reference:
             for name, k, _ in st.sampled:
                 if not codegen.finite(samples[k]):
                     self.bad_argument(idx, name, samples[k])
+        if st.child is not None:
+            t = ctx.world.t
+            child = st.child.initial(ctx, rng)
+            return TacticState(idx, t, samples, child, st.child.finished(child) is None, memory)
         if st.skill is None:
-            return TacticState(idx, ctx.world.t, samples, None, False)
+            return TacticState(idx, ctx.world.t, samples, None, False, memory)
         v = st.skill.enter(ctx, self._args(st, ctx, samples))
-        return TacticState(idx, ctx.world.t, samples, v, True)
+        return TacticState(idx, ctx.world.t, samples, v, True, memory)
 
     @staticmethod
     def _args(st: _BoundState, ctx: Context, samples: tuple[Any, ...]) -> dict[str, Any]:
@@ -209,15 +279,16 @@ class BoundTactic:
             out[name] = to_point(ctx, v) if is_point else v
         return out
 
-    def tick(self, ctx: Context, ts: TacticState, rng: np.random.Generator
+    def tick(self, ctx: Context, ts: TacticState, rng: np.random.Generator, clauses: bool = True
              ) -> tuple[RobotAction, TacticState, Switch | None]:
-        """One frame: clauses of the active state (first that holds fires), then the active skill."""
+        """One frame: clauses of the active state (first that holds fires), then the active skill (or
+        sub-tactic). ``clauses=False``: the skill alone (the frame the state, or the parent's, was entered)."""
         key = self._compiled_for
         if not key or ctx.me is not key[0] or ctx.regions is not key[1] or ctx.field is not key[2]:
             if self.reference:
-                return self.tick_reference(ctx, ts, rng)
+                return self.tick_reference(ctx, ts, rng, clauses)
             self._compile(ctx)
-        return self._run[ts.state](ctx, ts, rng)  # type: ignore[no-any-return]
+        return self._run[ts.state](ctx, ts, rng, clauses)  # type: ignore[no-any-return]
 
     def _compile(self, ctx: Context) -> None:
         if self._compiled_for and ctx.me == self._compiled_for[0] and ctx.regions is self._compiled_for[1] \
@@ -232,6 +303,9 @@ class BoundTactic:
         self.reference = on
         self._compiled_for = ()
         self._run = []
+        for st in self.states:
+            if st.child is not None:
+                st.child.set_reference(on)
 
     def switch(self, ctx: Context, ts: TacticState, rng: np.random.Generator, k: int, ci: int
                ) -> tuple[RobotAction, TacticState, Switch | None]:
@@ -240,8 +314,8 @@ class BoundTactic:
         branches, text = st.clauses[ci][1], st.clauses[ci][2]
         target, prob = self._draw(branches, ctx, rng)
         switch = Switch(ctx.world.t, self.robot, self.tactic.name, st.name, self.states[target].name, text, prob)
-        ts = self._enter(target, ctx, rng)
-        if self.states[target].skill is None:
+        ts = self._enter(target, ctx, rng, ts.memory)
+        if self.states[target].skill is None and self.states[target].child is None:
             return STOP_ACTION, ts, switch
         action, ts, _ = self._run[target](ctx, ts, rng, False)
         return action, ts, switch
@@ -262,25 +336,32 @@ class BoundTactic:
                               f"gave a non-finite command (vx {a.vx!r}, vy {a.vy!r}, w {a.w!r}, kick "
                               f"{a.kick_speed!r})")
 
-    def tick_reference(self, ctx: Context, ts: TacticState, rng: np.random.Generator
+    def tick_reference(self, ctx: Context, ts: TacticState, rng: np.random.Generator, clauses: bool = True
                        ) -> tuple[RobotAction, TacticState, Switch | None]:
         """The reference tick: the closures of runtime.evaluate, the skill's argument dict."""
         st = self.states[ts.state]
-        ctx.entered_at, ctx.busy = ts.entered_at, ts.busy
+        ctx.entered_at, ctx.busy, ctx.memory = ts.entered_at, ts.busy, ts.memory
+        if st.child is not None:
+            ctx.outcome = st.child.finished(ts.vars)
         switch = None
-        for cond, branches, text in st.clauses:
+        for cond, branches, text in st.clauses if clauses else ():
             if cond(ctx):
                 target, prob = self._draw(branches, ctx, rng)
                 switch = Switch(ctx.world.t, self.robot, self.tactic.name, st.name, self.states[target].name, text,
                                 prob)
-                ts = self._enter(target, ctx, rng)
+                ts = self._enter(target, ctx, rng, ts.memory)
                 st = self.states[target]
+                clauses = False
                 break
+        if st.child is not None:
+            action, child, inner = st.child.tick_reference(ctx, ts.vars, rng, clauses)
+            return action, TacticState(ts.state, ts.entered_at, ts.samples, child, st.child.finished(child) is None,
+                                       ts.memory), switch or inner
         if st.skill is None:
             return STOP_ACTION, ts, switch
-        ctx.entered_at, ctx.busy = ts.entered_at, ts.busy
+        ctx.entered_at, ctx.busy, ctx.memory = ts.entered_at, ts.busy, ts.memory
         action, v, busy = st.skill.tick(ctx, self._args(st, ctx, ts.samples), ts.vars)
-        return action, TacticState(ts.state, ts.entered_at, ts.samples, v, busy), switch
+        return action, TacticState(ts.state, ts.entered_at, ts.samples, v, busy, ts.memory), switch
 
     @staticmethod
     def _draw(branches: list[tuple[Fn, int]], ctx: Context, rng: np.random.Generator) -> tuple[int, float]:
@@ -296,7 +377,11 @@ class BoundTactic:
         return branches[-1][1], float(branches[-1][0](ctx))
 
     def state_name(self, ts: TacticState) -> str:
-        return self.states[ts.state].name
+        """The active state's name; inside a sub-tactic, the path down to its state (``attack/get_ball``)."""
+        st = self.states[ts.state]
+        if st.child is not None and isinstance(ts.vars, TacticState):
+            return f"{st.name}/{st.child.state_name(ts.vars)}"
+        return st.name
 
     def finished(self, ts: TacticState) -> str | None:
         """``success``/``failure`` when the tactic is in a terminal state, else None."""

@@ -14,10 +14,10 @@ from . import model as m
 from . import syntax as ast
 from . import units
 from .diagnostics import Diagnostics, Span, did_you_mean
-from .exprs import Scope, check_expr, default_expr, expect_type, fold, signature_text
+from .exprs import NamedCondition, Scope, check_expr, default_expr, expect_type, fold, signature_text
 from .loader import Loaded
 from .registry import Param, Registry, SkillSig
-from .types import BOOL, NUMBER, POINT, REGION, TYPE_NAMES, VType
+from .types import BOOL, NUMBER, POINT, REGION, TYPE_NAMES, VType, type_name
 
 DURATION = VType("scalar", units.TIME)
 ANGLE = VType("scalar", units.ANGLE)
@@ -119,7 +119,10 @@ def check_params(params: list[ast.ParamDecl], registry: Registry, diags: Diagnos
 _DISTS = ("uniform", "normal", "choice")
 
 
-def check_sample(d: ast.Dist, want: VType, scope: Scope, what: str, diags: Diagnostics) -> m.Sample | None:
+def check_sample(d: ast.Dist, want: VType, scope: Scope, what: str, diags: Diagnostics, magnitudes: bool = True
+                 ) -> m.Sample | None:
+    """A distribution drawing values of type ``want``; ``magnitudes``: constant bounds of magnitude
+    dimensions must not be negative (skill arguments; memory values may be)."""
     if d.name not in _DISTS:
         diags.error("E010", f"unknown distribution `{d.name}`", d.name_span,
                     did_you_mean(d.name, _DISTS) or "use uniform(a, b), uniform(region), normal(mean, sd) or "
@@ -150,7 +153,7 @@ def check_sample(d: ast.Dist, want: VType, scope: Scope, what: str, diags: Diagn
             for node, t, ex in ((d.args[0], ta, ea), (d.args[1], tb, eb)):
                 if not expect_type(want, t, node.span, f"bound of {what}", diags):
                     return None
-                if not _non_negative(want, ex, node.span, f"bound of {what}", diags):
+                if magnitudes and not _non_negative(want, ex, node.span, f"bound of {what}", diags):
                     return None
             lo, hi = fold(ea), fold(eb)
             if isinstance(lo, float) and isinstance(hi, float) and lo > hi:
@@ -329,6 +332,112 @@ def check_skill_defs(sym: Symbols, registry: Registry, diags: Diagnostics) -> di
 # ---- tactics ---------------------------------------------------------------------------------
 
 
+class _Memory:
+    """The memory of a tactic being checked: its slots (name, type) in the order declared."""
+
+    def __init__(self) -> None:
+        self.slots: list[m.MemorySlot] = []
+        self.by_name: dict[str, tuple[VType, int]] = {}
+        self.first: dict[str, Span] = {}
+
+    def declare(self, name: str, vt: VType, span: Span | None) -> int:
+        if name in self.by_name:
+            return self.by_name[name][1]
+        slot = len(self.slots)
+        self.slots.append(m.MemorySlot(name=name, type=type_name(vt)))
+        self.by_name[name] = (vt, slot)
+        if span is not None:
+            self.first[name] = span
+        return slot
+
+
+def _let_type(let: ast.LetDecl, scope: Scope) -> VType | None:
+    """The type a `let` gives its name (checked quietly: the real check reports)."""
+    quiet = Diagnostics()
+    sc = replace(scope, reads=None)
+    if not let.sampled:
+        assert isinstance(let.value, ast.Expr)
+        t = check_expr(let.value, sc, quiet)
+        return t[0] if t is not None else None
+    assert isinstance(let.value, ast.Dist)
+    d = let.value
+    if not d.args:
+        return None
+    t = check_expr(d.args[0], sc, quiet)
+    if t is None:
+        return None
+    if d.name == "uniform" and len(d.args) == 1:
+        return POINT if t[0] == REGION else None
+    if d.name in ("uniform", "normal"):
+        return POINT if t[0].kind in ("point", "robot", "region") else t[0]
+    return t[0]
+
+
+def _check_let(let: ast.LetDecl, scope: Scope, mem: _Memory, diags: Diagnostics) -> m.Let | None:
+    """A `let`: its value checked against the type of its name (declared by the name's first `let`)."""
+    if let.name not in mem.by_name:  # its type needed a memory value declared further down
+        vt0 = _let_type(let, scope)
+        if vt0 is None:  # the value has errors of its own: report them
+            if isinstance(let.value, ast.Expr):
+                check_expr(let.value, scope, diags)
+            else:
+                for a in let.value.args:
+                    check_expr(a, scope, diags)
+            return None
+        mem.declare(let.name, vt0, let.name_span)
+    vt, slot = mem.by_name[let.name]
+    what = f"memory value `{let.name}`"
+    value: m.Value | m.Sample | None = None
+    if let.sampled:
+        assert isinstance(let.value, ast.Dist)
+        value = check_sample(let.value, vt, scope, what, diags, magnitudes=False)
+    else:
+        assert isinstance(let.value, ast.Expr)
+        t = check_expr(let.value, scope, diags)
+        if t is not None:
+            if not vt.accepts(t[0]) or (vt.kind == "point" and t[0].kind != "point"):
+                first = mem.first.get(let.name)
+                where = f" (from its first `let`, line {first.line})" if first is not None else ""
+                diags.error("E015", f"{what} is {vt.describe()}{where}, this is {t[0].describe()}",
+                            let.value.span, "a memory value keeps the type of its first `let`")
+            else:
+                value = m.Value(expr=t[1])
+    if value is None:
+        return None
+    return m.Let(slot=slot, name=let.name, value=value, line=let.span.line)
+
+
+def _subtactic_children(decl: ast.TacticDecl, file: str, sym: Symbols, aliases: dict[str, SkillAlias],
+                        registry: Registry) -> list[tuple[ast.StateDecl, str]]:
+    """(state, tactic) of each state of ``decl`` that runs a tactic (a name that is not a skill)."""
+    out = []
+    for st in decl.states:
+        if st.skill in registry.skills or _lookup(sym.skills, st.skill, file, sym):  # type: ignore[arg-type]
+            continue
+        if _lookup(sym.tactics, st.skill, file, sym) is not None:  # type: ignore[arg-type]
+            out.append((st, st.skill))
+    return out
+
+
+def _recursion(t: ast.TacticDecl, file: str, sym: Symbols, aliases: dict[str, SkillAlias], registry: Registry
+               ) -> tuple[ast.StateDecl, list[str]] | None:
+    """A state of ``t`` whose tactic runs ``t`` again (directly or through others), with the chain of names."""
+    for st, child in _subtactic_children(t, file, sym, aliases, registry):
+        seen: set[str] = set()
+        stack: list[tuple[str, list[str]]] = [(child, [t.name, child])]
+        while stack:
+            name, chain = stack.pop()
+            if name == t.name:
+                return st, chain
+            if name in seen or name not in sym.tactics:
+                continue
+            seen.add(name)
+            cfile, cdecl = sym.tactics[name]
+            for _, grand in _subtactic_children(cdecl, cfile, sym, aliases, registry):
+                stack.append((grand, [*chain, grand]))
+    return None
+
+
 def check_tactic(file: str, source: str, t: ast.TacticDecl, sym: Symbols, aliases: dict[str, SkillAlias],
                  registry: Registry, diags: Diagnostics) -> m.Tactic | None:
     n_errors = len(diags.errors)
@@ -352,51 +461,252 @@ def check_tactic(file: str, source: str, t: ast.TacticDecl, sym: Symbols, aliase
     if t.starts and start not in names:
         diags.error("E031", f"start state `{start}` is not a state of `{t.name}`", t.starts[0].span,
                     did_you_mean(start, names) or "declare it with `state NAME = Skill(...)`")
-    states: list[m.State] = []
+    rec = _recursion(t, file, sym, aliases, registry)
+    if rec is not None:
+        diags.error("E061", f"tactic `{t.name}` runs itself: {' -> '.join(rec[1])}", rec[0].skill_span,
+                    "a state may run another tactic, but no tactic may (through others) run itself")
+    # memory: every name is declared by its first `let` (tactic level first, then the states in order)
+    mem = _Memory()
+    base = Scope(registry, ptypes, where="in a skill argument", memory=mem.by_name)
+    for let in [*t.lets, *(x for st in t.states for x in st.lets)]:
+        if let.name in mem.by_name:
+            continue
+        if let.name in ptypes:
+            diags.error("E011", f"`{let.name}` is a parameter of `{t.name}`; memory needs another name",
+                        let.name_span, "rename the memory value")
+            continue
+        vt = _let_type(let, base)
+        if vt is not None:
+            mem.declare(let.name, vt, let.name_span)
+            f = registry.functions.get(let.name)
+            if f is not None and f.returns == "bool":
+                diags.warning("W106", f"memory value `{let.name}` hides the predicate `{let.name}`: in this "
+                              f"tactic `{let.name}` is the memory value", let.name_span,
+                              f"rename it, e.g. `{let.name}_value`")
+    tries_slots: dict[str, int] = {}
     for st in t.states:
-        states.append(_check_state(file, source, st, names, ptypes, params, sym, aliases, registry, diags))
+        if any(c.kind == "tries" for c in st.clauses):
+            tries_slots[st.name] = mem.declare(f"tries of {st.name}", NUMBER, None)
+    timeout = None
+    timeout_slot = None
+    for extra_t in t.timeouts[1:]:
+        diags.error("E063", "a tactic has one timeout", extra_t.span, "keep one `timeout` line")
+    if t.timeouts:
+        timeout_slot = mem.declare("timeout start", DURATION, None)
+    # named conditions, in the order written (each sees the ones above it)
+    conditions: dict[str, NamedCondition] = {}
+    for cd in t.conditions:
+        if cd.name in conditions or cd.name in ptypes or cd.name in mem.by_name:
+            diags.error("E011", f"`{cd.name}` is already a name in `{t.name}`", cd.name_span,
+                        "rename the condition")
+            continue
+        reads: list[tuple[int, Span]] = []
+        csc = Scope(registry, ptypes, allow_done=True, where="in a condition", memory=mem.by_name,
+                    conditions=dict(conditions), reads=reads)
+        ct = check_expr(cd.expr, csc, diags)
+        if ct is None:
+            continue
+        if ct[0] != BOOL:
+            diags.error("E015", f"a named condition is a condition, this is {ct[0].describe()}", cd.expr.span,
+                        "compare it, like `... < 0.5 m`")
+            continue
+        conditions[cd.name] = NamedCondition(ct[1], bool(_done_nodes(cd.expr)), sorted({r for r, _ in reads}),
+                                             cd.span)
+        f = registry.functions.get(cd.name)
+        if f is not None and f.returns == "bool":
+            diags.warning("W106", f"condition `{cd.name}` hides the predicate `{cd.name}`", cd.name_span,
+                          f"rename it, e.g. `{cd.name}_now`")
+    base = replace(base, conditions=conditions)
+    # tactic-level lets, in order: each reads only what the ones before it set
+    tactic_lets: list[m.Let] = []
+    assigned: set[int] = set()
+    for let in t.lets:
+        reads = []
+        lt = _check_let(let, replace(base, where="in a `let`", reads=reads), mem, diags)
+        for slot, span in reads:
+            if slot not in assigned:
+                _unset(mem, slot, span, "when the tactic starts", diags)
+        if lt is not None:
+            tactic_lets.append(lt)
+            assigned.add(lt.slot)
+    for slot in tries_slots.values():
+        tactic_lets.append(m.Let(slot=slot, name=mem.slots[slot].name, value=m.Value(expr=m.Num(value=0.0))))
+        assigned.add(slot)
+    if t.timeouts:
+        to = t.timeouts[0]
+        assert timeout_slot is not None
+        tactic_lets.append(m.Let(slot=timeout_slot, name="timeout start", value=m.Value(expr=m.Call(func="time")),
+                                 line=to.span.line))
+        assigned.add(timeout_slot)
+        tt = check_expr(to.after, Scope(registry, ptypes, where="in a timeout"), diags)
+        terminals = {x.name for x in t.terminals}
+        if to.target not in names:
+            diags.error("E010", f"unknown state `{to.target}`", to.target_span,
+                        did_you_mean(to.target, names) or "declare it with `failure state NAME`")
+        elif to.target not in terminals:
+            diags.error("E063", f"the timeout leads to `{to.target}`, which is not a success or failure state",
+                        to.target_span, "a timeout ends the tactic: lead it to a `failure state` (or `success "
+                        "state`)")
+        elif tt is not None and expect_type(DURATION, tt[0], to.after.span, "`timeout`", diags) and \
+                _non_negative(DURATION, tt[1], to.after.span, "the time of `timeout`", diags):
+            timeout = m.Timeout(after=tt[1], target=to.target, slot=timeout_slot,
+                                text=f"timeout {source_text(to.after, source)}", line=to.span.line)
+    states: list[m.State] = []
+    flows: dict[str, _Flow] = {}
+    for st in t.states:
+        state, flow = _check_state(file, source, st, names, base, params, sym, aliases, registry, mem,
+                                   tries_slots.get(st.name), diags)
+        states.append(state)
+        flows[st.name] = flow
     for term in t.terminals:
         states.append(m.State(name=term.name, kind=term.kind, line=term.span.line))  # type: ignore[arg-type]
+    _check_memory_flow(start, states, flows, assigned, mem, diags)
     if len(diags.errors) > n_errors:
         return None
-    tactic = m.Tactic(name=t.name, params=params, start=start, states=states, file=file, line=t.span.line)
-    graph_checks(tactic, t, diags)
+    tactic = m.Tactic(name=t.name, params=params, start=start, states=states, memory=mem.slots, lets=tactic_lets,
+                      timeout=timeout, file=file, line=t.span.line)
+    graph_checks(tactic, t, diags, registry)
     return tactic
 
 
-def _check_state(file: str, source: str, st: ast.StateDecl, names: dict[str, Span], ptypes: dict[str, VType],
+def _unset(mem: _Memory, slot: int, span: Span, when: str, diags: Diagnostics) -> None:
+    name = mem.slots[slot].name
+    diags.error("E060", f"memory value `{name}` may be read before it is set ({when})", span,
+                f"give it a first value at the top of the tactic (`let {name} = ...`), or set it in every state "
+                "that leads here")
+
+
+@dataclass
+class _Flow:
+    """What a state does with memory: the reads of each of its `let`s, the slots they set, and the reads of
+    its arguments and clauses."""
+
+    let_reads: list[list[tuple[int, Span]]] = field(default_factory=list)
+    sets: list[int] = field(default_factory=list)
+    reads: list[tuple[int, Span]] = field(default_factory=list)
+
+
+def _check_memory_flow(start: str, states: list[m.State], flows: dict[str, _Flow], initial: set[int],
+                       mem: _Memory, diags: Diagnostics) -> None:
+    """E060: a memory value read in a state must be set on every path to it (by the tactic's `let`s or by
+    the `let`s of the states on the way, the state's own included)."""
+    everything = set(range(len(mem.slots)))
+    preds: dict[str, set[str]] = {s.name: set() for s in states}
+    for s in states:
+        for c in s.clauses:
+            for b in c.branches:
+                if b.target in preds:
+                    preds[b.target].add(s.name)
+    out: dict[str, set[int]] = {s.name: set(everything) for s in states}
+    into: dict[str, set[int]] = {}
+    changed = True
+    while changed:
+        changed = False
+        for s in states:
+            ins = set(initial) if s.name == start else set(everything)
+            for p in preds[s.name]:
+                ins &= out[p]
+            if s.name != start and not preds[s.name]:
+                ins = set(everything)  # unreachable: W100 says so
+            into[s.name] = ins
+            new = ins | set(flows[s.name].sets if s.name in flows else [])
+            if new != out[s.name]:
+                out[s.name], changed = new, True
+    for s in states:
+        flow = flows.get(s.name)
+        if flow is None:
+            continue
+        have = set(into[s.name])
+        reported: set[int] = set()
+        for reads, slot in zip(flow.let_reads, flow.sets, strict=True):
+            for r, span in reads:
+                if r not in have and r not in reported:
+                    reported.add(r)
+                    _unset(mem, r, span, f"on entry to `{s.name}`", diags)
+            have.add(slot)
+        for r, span in flow.reads:
+            if r not in have and r not in reported:
+                reported.add(r)
+                _unset(mem, r, span, f"in state `{s.name}`", diags)
+
+
+def _check_state(file: str, source: str, st: ast.StateDecl, names: dict[str, Span], base: Scope,
                  params: list[m.ParamSpec], sym: Symbols, aliases: dict[str, SkillAlias], registry: Registry,
-                 diags: Diagnostics) -> m.State:
-    scope = Scope(registry, ptypes, allow_done=False, where="in a skill argument")
+                 mem: _Memory, tries_slot: int | None, diags: Diagnostics) -> tuple[m.State, _Flow]:
+    flow = _Flow()
+    lets: list[m.Let] = []
+    if tries_slot is not None:  # `after N tries`: count the entries first
+        lets.append(m.Let(slot=tries_slot, name=mem.slots[tries_slot].name, value=m.Value(expr=m.Binary(
+            op="+", left=m.MemRef(name=mem.slots[tries_slot].name, slot=tries_slot), right=m.Num(value=1.0)))))
+        flow.let_reads.append([])
+        flow.sets.append(tries_slot)
+    for let in st.lets:
+        reads: list[tuple[int, Span]] = []
+        lt = _check_let(let, replace(base, where="in a `let`", reads=reads), mem, diags)
+        if lt is not None:
+            lets.append(lt)
+            flow.let_reads.append(reads)
+            flow.sets.append(lt.slot)
+    scope = replace(base, allow_done=False, where="in a skill argument", reads=flow.reads)
     call = None
+    sub = None
     alias = aliases.get(st.skill) if _lookup(sym.skills, st.skill, file, sym) else None  # type: ignore[arg-type]
     sig = registry.skills.get(st.skill) or (alias.sig if alias else None)
-    if sig is None:
+    child = _lookup(sym.tactics, st.skill, file, sym) if sig is None else None  # type: ignore[arg-type]
+    if isinstance(child, ast.TacticDecl):
+        args = check_tactic_args(file, st.skill, st.skill_span, st.args,
+                                 replace(scope, where="in a sub-tactic's arguments",
+                                         no_memory="in a sub-tactic's arguments (they are bound once)"),
+                                 sym, registry, diags)
+        if args is not None:
+            sub = m.SubTactic(tactic=st.skill, args=args)
+    elif sig is None:
         if st.skill in registry.functions:
-            hint = f"`{st.skill}` is a predicate or quantity; states run skills"
-        elif st.skill in sym.tactics:
-            hint = "a state runs a skill; tactics are put on robots by plays and scenes"
+            hint = f"`{st.skill}` is a predicate or quantity; states run skills (or tactics)"
         else:
             hint = (_not_visible_hint(sym.skills, st.skill, file, sym)  # type: ignore[arg-type]
-                    or did_you_mean(st.skill, list(registry.skills) + list(aliases)) or "see docs/skills.md")
+                    or _not_visible_hint(sym.tactics, st.skill, file, sym)  # type: ignore[arg-type]
+                    or did_you_mean(st.skill, list(registry.skills) + list(aliases) + list(sym.tactics))
+                    or "see docs/skills.md")
         diags.error("E010", f"unknown skill `{st.skill}`", st.skill_span, hint)
     else:
         got = check_skill_args(sig, st.args, scope, st.skill_span, diags, base=alias.args if alias else None)
         if got is not None:
             call = complete_call(sig, got, registry, st.skill if alias else None)
     clauses = []
-    cscope = Scope(registry, ptypes, allow_done=True, where="here")
+    cscope = replace(base, allow_done=True, where="here", reads=flow.reads, outcomes=isinstance(child, ast.TacticDecl))
     defaults = {p.name: fold(p.default) for p in params if p.default is not None}
     never_done = sig is not None and not sig.finishes
+    ends = {x.kind for x in child.terminals} if isinstance(child, ast.TacticDecl) else set()
     for c in st.clauses:
         if never_done and c.condition is not None:
             for d in _done_nodes(c.condition):
                 diags.warning("W104", f"`done` never holds here: `{sig.name}` never finishes"  # type: ignore[union-attr]
-                              , d.span, "use a condition on the world (like `has_ball`) or `after 2 s`")
-        cl = _check_clause(c, cscope, names, defaults, source, diags)
+                              , d.span, "use a condition on the world (like `has_ball`), `after 2 s`, or "
+                              "`stay` if the state should run the skill for good")
+        if isinstance(child, ast.TacticDecl) and c.condition is not None:
+            for word, kind in (("succeeded", "success"), ("failed", "failure")):
+                for n in _name_nodes(c.condition, word):
+                    if kind not in ends and word not in base.params:
+                        diags.warning("W108", f"`{word}` never holds here: tactic `{child.name}` has no {kind} "
+                                      "state", n.span, f"add a `{kind} state` to `{child.name}`, or use another "
+                                      "condition")
+        cl = _check_clause(c, cscope, names, defaults, source, diags, tries_slot, mem)
         if cl is not None:
             clauses.append(cl)
-    return m.State(name=st.name, call=call, clauses=clauses, line=st.span.line)
+    kind = "tactic" if isinstance(child, ast.TacticDecl) else "skill"
+    return m.State(name=st.name, kind=kind, call=call, sub=sub, lets=lets, clauses=clauses,  # type: ignore[arg-type]
+                   stay=st.stay is not None, line=st.span.line), flow
+
+
+def _name_nodes(e: ast.Expr, word: str) -> list[ast.Name]:
+    out, stack = [], [e]
+    while stack:
+        n = stack.pop()
+        if isinstance(n, ast.Name) and n.id == word:
+            out.append(n)
+        stack.extend(_ast_children(n))
+    return out
 
 
 def _done_nodes(e: ast.Expr) -> list[ast.DoneLit]:
@@ -419,11 +729,24 @@ def _done_nodes(e: ast.Expr) -> list[ast.DoneLit]:
 
 def _check_clause(c: ast.ClauseNode, scope: Scope, names: dict[str, Span],
                   defaults: dict[str, float | bool | tuple[float, float] | None], source: str,
-                  diags: Diagnostics) -> m.Clause | None:
+                  diags: Diagnostics, tries_slot: int | None = None, mem: _Memory | None = None
+                  ) -> m.Clause | None:
     ok = True
     cond: m.Expr | None
     if c.kind == "otherwise":
         cond = m.BoolConst(value=True)
+    elif c.kind == "tries":
+        assert c.condition is not None and tries_slot is not None and mem is not None
+        t = check_expr(c.condition, replace(scope, reads=None), diags)
+        cond = None
+        if t is not None and expect_type(NUMBER, t[0], c.condition.span, "the count of `after ... tries`", diags):
+            n = fold(t[1], defaults)  # type: ignore[arg-type]
+            if not isinstance(n, float) or isinstance(n, bool) or n < 1 or not n.is_integer():
+                diags.error("E017", "`after N tries` needs a whole number N >= 1 (a constant)", c.condition.span,
+                            "write `after 3 tries -> gave_up`")
+            else:
+                cond = m.Compare(op=">", left=m.MemRef(name=mem.slots[tries_slot].name, slot=tries_slot),
+                                 right=t[1])
     elif c.kind == "after":
         assert c.condition is not None
         t = check_expr(c.condition, scope, diags)
@@ -455,7 +778,7 @@ def _check_clause(c: ast.ClauseNode, scope: Scope, names: dict[str, Span],
             p_expr: m.Expr | None = m.Num(value=1.0)
             probs.append(1.0)
         else:
-            pscope = Scope(scope.registry, scope.params, where="in a probability")
+            pscope = replace(scope, allow_done=False, outcomes=False, where="in a probability")
             pt = check_expr(b.probability, pscope, diags)
             p_expr = None
             if pt is not None:
@@ -492,6 +815,8 @@ def _clause_text(c: ast.ClauseNode, source: str) -> str:
     if c.condition is None:
         return c.kind
     text = " ".join(source[c.condition.span.start:c.condition.span.end].split())
+    if c.kind == "tries":
+        return f"after {text} tries"
     return f"after {text}" if c.kind == "after" else text
 
 
@@ -499,10 +824,14 @@ def source_text(e: ast.Expr, source: str) -> str:
     return " ".join(source[e.span.start:e.span.end].split())
 
 
-def graph_checks(tactic: m.Tactic, decl: ast.TacticDecl, diags: Diagnostics) -> None:
-    """Warnings about the automaton's shape: unreachable states, dead ends, clauses that never fire."""
+def graph_checks(tactic: m.Tactic, decl: ast.TacticDecl, diags: Diagnostics, registry: Registry | None = None
+                 ) -> None:
+    """Warnings about the automaton's shape: unreachable states, dead ends, clauses that never fire, states
+    re-entered every frame."""
     spans = {s.name: s.name_span for s in decl.states} | {s.name: s.name_span for s in decl.terminals}
     reach, stack = {tactic.start}, [tactic.start]
+    if tactic.timeout is not None:
+        reach.add(tactic.timeout.target)
     by_name = {s.name: s for s in tactic.states}
     while stack:
         s = by_name.get(stack.pop())
@@ -518,19 +847,34 @@ def graph_checks(tactic: m.Tactic, decl: ast.TacticDecl, diags: Diagnostics) -> 
             diags.warning("W100", f"state `{s.name}` can never be reached from `{tactic.start}`",
                           spans[s.name], "add a clause leading to it, or remove it")
     for term in decl.terminals:
-        if term.clauses:
-            diags.warning("W103", f"{term.kind} state `{term.name}` ends the tactic: its clauses are ignored",
-                          term.clauses[0].span, "remove the clauses, or make it a `state NAME = Skill(...)`")
+        if term.clauses or term.extra:
+            first = term.clauses[0].span if term.clauses else term.extra[0]
+            diags.warning("W103", f"{term.kind} state `{term.name}` ends the tactic: what its block says is "
+                          "ignored", first, "remove the block, or make it a `state NAME = Skill(...)`")
     for st in decl.states:
-        if not st.clauses:
+        if not st.clauses and st.stay is None:
+            sig = registry.skills.get(st.skill) if registry is not None else None
+            if sig is not None and not sig.finishes:
+                hint = (f"`{st.skill}` never finishes: write `stay` in the state's block if it should run the "
+                        "skill for good, or add a clause on the world like `when has_ball -> next_state`")
+            else:
+                hint = ("add a clause like `when done -> next_state`, write `{ stay }` if the state should run "
+                        "for good, or make it a `success state` / `failure state`")
             diags.warning("W101", f"state `{st.name}` has no way out: the tactic stays in it forever",
-                          st.name_span, "add a clause like `when done -> next_state`, or make it a "
-                          "`success state` / `failure state`")
+                          st.name_span, hint)
         for i, c in enumerate(st.clauses[:-1]):
             if _unconditional(c):
                 nxt = st.clauses[i + 1]
                 diags.warning("W102", "this clause never fires: an earlier clause always holds", nxt.span,
                               f"the clause at line {c.span.line} is unconditional; move it last")
+                break
+        for c in st.clauses:
+            if _unconditional(c) and len(c.branches) == 1 and c.branches[0].target == st.name:
+                diags.warning("W107", f"this clause re-enters `{st.name}` every frame: `elapsed` restarts, "
+                              "samples are drawn again and the skill starts over", c.span,
+                              "a state stays active until one of its clauses fires: remove this clause (write "
+                              "`stay` if the state has no other clause)")
+            if _unconditional(c):
                 break
 
 
@@ -965,7 +1309,11 @@ def _named_robots(exprs: list[m.Expr], params: dict[str, float | bool | tuple[fl
 def _tactic_exprs(t: m.Tactic) -> list[tuple[str, int, m.Expr]]:
     """(state, line, expression) of every argument, condition and probability of a tactic."""
     out: list[tuple[str, int, m.Expr]] = []
+    for let in t.lets:
+        out.extend((t.start, let.line, x) for x in _let_exprs(let))
     for st in t.states:
+        for let in st.lets:
+            out.extend((st.name, let.line, x) for x in _let_exprs(let))
         if st.call is not None:
             for a in st.call.args.values():
                 if isinstance(a, m.Value):
@@ -976,6 +1324,10 @@ def _tactic_exprs(t: m.Tactic) -> list[tuple[str, int, m.Expr]]:
             out.append((st.name, c.line, c.condition))
             out.extend((st.name, c.line, b.probability) for b in c.branches)
     return out
+
+
+def _let_exprs(let: m.Let) -> list[m.Expr]:
+    return [let.value.expr] if isinstance(let.value, m.Value) else list(let.value.args)
 
 
 def _bound(params: list[m.ParamSpec], args: dict[str, m.Expr],

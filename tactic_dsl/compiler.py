@@ -36,6 +36,7 @@ def compile_loaded(loaded: Loaded, diags: Diagnostics, registry: Registry, geome
         t = check_tactic(file, loaded.sources[file], decl, sym, aliases, registry, diags)
         if t is not None:
             tactics[name] = t
+    tactics = with_children(tactics)
     for name, (file, pdecl) in sym.plays.items():
         p = check_play(file, pdecl, sym, registry, diags)
         if p is not None:
@@ -46,6 +47,37 @@ def compile_loaded(loaded: Loaded, diags: Diagnostics, registry: Registry, geome
             scenes[name] = s
             check_scene_robots(s, sdecl, tactics, plays, diags)
     return m.Library(tactics=tactics, plays=plays, scenes=scenes, files=list(loaded.modules))
+
+
+def with_children(tactics: dict[str, m.Tactic]) -> dict[str, m.Tactic]:
+    """Each tactic with the tactics its states run (``Tactic.children``, recursively), so that a compiled
+    tactic is bound without the library. A tactic whose child did not compile is left out (its error is
+    reported); recursion was refused by the checker (E061)."""
+    done: dict[str, m.Tactic | None] = {}
+
+    def resolve(name: str, depth: int = 0) -> m.Tactic | None:
+        if name in done:
+            return done[name]
+        t = tactics.get(name)
+        if t is None or depth > len(tactics):
+            return None
+        kids: dict[str, m.Tactic] = {}
+        for s in t.states:
+            if s.sub is not None and s.sub.tactic not in kids:
+                k = resolve(s.sub.tactic, depth + 1)
+                if k is None:
+                    done[name] = None
+                    return None
+                kids[s.sub.tactic] = k
+        done[name] = t.model_copy(update={"children": kids}) if kids else t
+        return done[name]
+
+    out = {}
+    for name in tactics:
+        r = resolve(name)
+        if r is not None:
+            out[name] = r
+    return out
 
 
 def compile_paths(paths: Sequence[str | Path], registry: Registry | None = None, root: str | Path | None = None,

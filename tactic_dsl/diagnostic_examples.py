@@ -299,13 +299,96 @@ scene s {
 """}),
 "W100": "No sequence of clauses leads from the start state to this state: it is dead code.",
 "W101": ("A state that is not terminal and has no clause: once entered, the tactic stays in it forever. "
-         "Add a clause, or make it a `success state`/`failure state`."),
+         "Add a clause, or make it a `success state`/`failure state`; if the state should run its skill for "
+         "good (a keeper that only blocks), write `stay` in its block: `state guard = Block() { stay }`. (For a "
+         "skill that never finishes the hint does not suggest `when done`, which would give W104.)"),
 "W102": ("A clause after an unconditional one (`otherwise`, `when true`, `after 0 s`) can never fire: the "
          "earlier clause always wins. Move the unconditional clause last."),
 "W103": "A terminal state ends the tactic; clauses written on it are ignored.",
 "W104": ("`done` holds when the state's skill reports its objective reached; some skills never do (`Block` "
          "keeps blocking), so `done` in their state never holds and the clause never fires. Use a condition "
-         "on the world, or `after` a duration."),
+         "on the world, or `after` a duration; if the state should run the skill for good, write `stay` "
+         "instead of the clause."),
+"W107": ("An unconditional clause (`otherwise`, `when true`, `after 0 s`) that leads back to its own state "
+         "fires every frame: the state is re-entered 60 times a second, restarting `elapsed`, drawing its "
+         "samples again and starting its skill over. A state stays active until one of its clauses fires, so "
+         "remove the clause; write `stay` if the state has no other clause and should run for good.",
+         {"example.tactic": """tactic keeper() {
+  start guard
+  state guard = Block(distance = 0.2 m) { otherwise -> guard }
+}
+"""}),
+"W108": ("`succeeded` (`failed`) in a state that runs a tactic holds when that tactic reaches one of its "
+         "success (failure) states; a tactic without such a state never gets there, so the clause never fires.",
+         {"example.tactic": """tactic fetch() {
+  start get
+  state get = GetBall() { when has_ball -> got }
+  success state got
+}
+tactic t() {
+  start a
+  state a = fetch() {
+    when succeeded -> b
+    when failed -> a
+  }
+  state b = Kick() { when done -> a }
+}
+"""}),
+"E060": ("A memory value (`let`) read where it may not have been set yet: a value read in a state must be set "
+         "at the top of the tactic, or in the state itself (before the read), or in every state that leads "
+         "to it. A `let` at the top of the tactic reads only the ones above it.",
+         {"example.tactic": """tactic t() {
+  start get
+  state get = GetBall() { when has_ball -> shoot }
+  state aim = TurnWithBall(target = spot) {
+    let spot ~ uniform(opponent_goal_mouth)
+    when done -> shoot
+  }
+  state shoot = Kick(target = spot) { when done -> aim }
+}
+"""}),
+"E061": ("A state may run another tactic (a sub-tactic), but a tactic may not run itself, directly or through "
+         "other tactics: the stack of running tactics would have no end.",
+         {"example.tactic": """tactic ping() {
+  start a
+  state a = pong() { when done -> a }
+}
+tactic pong() {
+  start a
+  state a = ping() { when done -> a }
+}
+"""}),
+"E062": ("`succeeded` and `failed` are the outcomes of a sub-tactic: they exist only in the clauses of a state "
+         "that runs a tactic. In a skill's state, use `done` or a condition on the world.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = GetBall() { when succeeded -> b }
+  state b = Kick() { when done -> a }
+}
+"""}),
+"E063": ("A tactic has at most one `timeout`, and it leads to a success or failure state: it ends the tactic "
+         "from whatever state it is in.",
+         {"example.tactic": """tactic t() {
+  timeout 10 s -> get
+  start get
+  state get = GetBall() { when has_ball -> shoot }
+  state shoot = Kick() { when done -> get }
+}
+"""}),
+"E064": ("A sub-tactic's arguments are bound once, when the parent tactic is put on its robot; the parent's "
+         "memory, which changes as it runs, cannot be read there (nor a named condition that reads it). Pass "
+         "a parameter or a world expression.",
+         {"example.tactic": """tactic go(spot: point = (0 m, 0 m)) {
+  start a
+  state a = GoTo(target = spot) { when done -> ok }
+  success state ok
+}
+tactic t() {
+  let p ~ uniform(opponent_half)
+  start a
+  state a = go(spot = p) { when done -> a }
+}
+"""}),
 "W106": ("A tactic or play parameter with the name of a predicate (`has_ball`): inside the declaration the "
          "name means the parameter, so a condition written with it no longer looks at the world. Usually a "
          "mistake; rename the parameter. (Other world functions, such as `distance`, may be shadowed on purpose "
@@ -366,10 +449,11 @@ scene s {
 "W102": """tactic t() {
   start a
   state a = GetBall() {
-    otherwise -> a
+    otherwise -> c
     when has_ball -> b
   }
   success state b
+  failure state c
 }
 """,
 "W103": """tactic t() {

@@ -45,6 +45,11 @@ CODES: dict[str, str] = {
     "E049": "an expectation longer than the scene",
     "E050": "a spec file that cannot be used",
     "E051": "a robot or opponent the scene does not place",
+    "E060": "memory read before it is set",
+    "E061": "a tactic that runs itself",
+    "E062": "`succeeded` or `failed` outside a state that runs a tactic",
+    "E063": "a bad timeout",
+    "E064": "memory where it cannot be read",
     "W100": "unreachable state",
     "W101": "state with no way out",
     "W102": "clause after an unconditional clause never fires",
@@ -52,6 +57,8 @@ CODES: dict[str, str] = {
     "W104": "`done` in the state of a skill that never finishes",
     "W105": "a robot on the ball's default place",
     "W106": "a parameter hides a predicate",
+    "W107": "a state re-entered every frame",
+    "W108": "`succeeded` or `failed` that never holds",
 }
 
 

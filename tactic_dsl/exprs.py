@@ -21,13 +21,30 @@ LENGTH_T = VType("scalar", units.LENGTH)
 
 
 @dataclass
+class NamedCondition:
+    """A tactic's `condition NAME = ...`: its compiled tree (inlined where it is used), whether it uses `done`,
+    and the memory slots it reads."""
+
+    expr: m.Expr
+    uses_done: bool
+    reads: list[int]
+    span: Span
+
+
+@dataclass
 class Scope:
-    """Names visible to an expression: parameters of the tactic or play, and where `done` may appear."""
+    """Names visible to an expression: parameters of the tactic or play, the tactic's memory and named
+    conditions, and where `done` (and `succeeded` / `failed`) may appear."""
 
     registry: Registry
     params: dict[str, VType] = field(default_factory=dict)
     allow_done: bool = False
     where: str = "here"
+    memory: dict[str, tuple[VType, int]] = field(default_factory=dict)  # name -> (type, slot)
+    conditions: dict[str, NamedCondition] = field(default_factory=dict)
+    outcomes: bool = False  # `succeeded` / `failed` name the outcome of a sub-tactic (its state's clauses)
+    no_memory: str | None = None  # why memory cannot be read here (E064), if it cannot
+    reads: list[tuple[int, Span]] | None = None  # memory reads are recorded here (for E060)
 
 
 Typed = tuple[VType, m.Expr]
@@ -100,9 +117,41 @@ def check_expr(e: ast.Expr, scope: Scope, diags: Diagnostics) -> Typed | None:
     raise AssertionError(f"unknown expression {type(e).__name__}")
 
 
+OUTCOMES = {"succeeded": "success", "failed": "failure"}
+
+
 def _check_name(e: ast.Name, scope: Scope, diags: Diagnostics) -> Typed | None:
     if e.id in scope.params:
         return scope.params[e.id], m.ParamRef(name=e.id)
+    if e.id in scope.memory:
+        vt, slot = scope.memory[e.id]
+        if scope.no_memory is not None:
+            diags.error("E064", f"memory value `{e.id}` cannot be read {scope.no_memory}", e.span,
+                        "pass a parameter of the tactic, or a world expression")
+            return None
+        if scope.reads is not None:
+            scope.reads.append((slot, e.span))
+        return vt, m.MemRef(name=e.id, slot=slot)
+    if e.id in scope.conditions:
+        nc = scope.conditions[e.id]
+        if nc.uses_done and not scope.allow_done:
+            diags.error("E010", f"condition `{e.id}` uses `done`, which cannot be used {scope.where}", e.span,
+                        "`done` is a condition of a state's clause: use the condition in a clause")
+            return None
+        if nc.reads and scope.no_memory is not None:
+            diags.error("E064", f"condition `{e.id}` reads the tactic's memory, which cannot be read "
+                        f"{scope.no_memory}", e.span, "pass a parameter of the tactic, or a world expression")
+            return None
+        if scope.reads is not None:
+            scope.reads.extend((slot, e.span) for slot in nc.reads)
+        return BOOL, nc.expr
+    if e.id in OUTCOMES and e.id not in scope.registry.functions:
+        if not scope.outcomes:
+            diags.error("E062", f"`{e.id}` is the outcome of a sub-tactic; it cannot be used {scope.where}",
+                        e.span, f"`{e.id}` holds in the clauses of a state that runs a tactic: "
+                        f"`state s = other_tactic() {{ when {e.id} -> next }}`")
+            return None
+        return BOOL, m.Outcome(outcome=OUTCOMES[e.id])  # type: ignore[arg-type]
     sig = scope.registry.functions.get(e.id)
     if sig is not None:
         if any(p.required for p in sig.params):
@@ -115,7 +164,7 @@ def _check_name(e: ast.Name, scope: Scope, diags: Diagnostics) -> Typed | None:
         diags.error("E015", f"`{e.id}` is a skill, not a value", e.span, "skills run in states: `state s = "
                     f"{e.id}(...)`")
         return None
-    candidates = list(scope.params) + list(scope.registry.functions)
+    candidates = list(scope.params) + list(scope.memory) + list(scope.conditions) + list(scope.registry.functions)
     diags.error("E010", f"unknown name `{e.id}`", e.span,
                 did_you_mean(e.id, candidates) or "see docs/skills.md for the world's names and predicates")
     return None

@@ -83,8 +83,23 @@ class Done(_M):
     kind: Literal["done"] = "done"
 
 
+class MemRef(_M):
+    """A value of the tactic's memory (`let NAME ...`), read from the tactic state (V): slot ``slot``."""
+
+    kind: Literal["mem"] = "mem"
+    name: str
+    slot: int
+
+
+class Outcome(_M):
+    """`succeeded` / `failed`: the sub-tactic the active state runs is in one of its success / failure states."""
+
+    kind: Literal["outcome"] = "outcome"
+    outcome: Literal["success", "failure"]
+
+
 Expr = Annotated[
-    Num | BoolConst | PointExpr | ParamRef | Call | Unary | Binary | Compare | Logic | Done,
+    Num | BoolConst | PointExpr | ParamRef | Call | Unary | Binary | Compare | Logic | Done | MemRef | Outcome,
     Field(discriminator="kind"),
 ]
 
@@ -127,16 +142,56 @@ class Clause(_M):
     line: int
 
 
+class Let(_M):
+    """Set memory slot ``slot`` (named ``name``) to a value computed, or drawn, at that moment: when the tactic
+    starts (``Tactic.lets``) or when a state is entered (``State.lets``, before its skill's arguments)."""
+
+    slot: int
+    name: str
+    value: Argument
+    line: int = 0
+
+
+class MemorySlot(_M):
+    """One value of a tactic's memory: its name and type (compiler-made slots have names with a space: the
+    start time of a `timeout`, the entry count of `after N tries`)."""
+
+    name: str
+    type: str
+
+
+class SubTactic(_M):
+    """A state that runs another tactic (its child) instead of a skill; the child's arguments are bound like a
+    play's role arguments (the parent's parameters in scope)."""
+
+    tactic: str
+    args: dict[str, Expr] = {}
+
+
+class Timeout(_M):
+    """`timeout T -> STATE`: once the tactic has run for T (world time since its start, kept in memory slot
+    ``slot``), it goes to STATE (a terminal state) from whatever state it is in."""
+
+    after: Expr
+    target: str
+    slot: int
+    text: str
+    line: int = 0
+
+
 class State(_M):
     name: str
-    kind: Literal["skill", "success", "failure"] = "skill"
+    kind: Literal["skill", "tactic", "success", "failure"] = "skill"
     call: SkillCall | None = None
+    sub: SubTactic | None = None  # kind "tactic": the tactic it runs
+    lets: list[Let] = []
     clauses: list[Clause] = []
+    stay: bool = False  # `stay`: meant to run for good (no warning W101)
     line: int = 0
 
     @property
     def terminal(self) -> bool:
-        return self.kind != "skill"
+        return self.kind in ("success", "failure")
 
 
 class ParamSpec(_M):
@@ -150,6 +205,10 @@ class Tactic(_M):
     params: list[ParamSpec] = []
     start: str
     states: list[State]
+    memory: list[MemorySlot] = []
+    lets: list[Let] = []  # when the tactic starts, before its start state is entered
+    timeout: Timeout | None = None
+    children: dict[str, Tactic] = {}  # the tactics its states run (sub-tactics), each with its own children
     file: str = ""
     line: int = 0
 

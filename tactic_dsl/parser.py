@@ -17,7 +17,8 @@ from .units import UNITS
 # Words of the structure of the language that cannot be declared as names. (Scene words such as `ball`,
 # `speed`, `robot` or `duration` stay usable: they are also world functions and skill parameters.)
 RESERVED = frozenset({"use", "skill", "tactic", "start", "state", "success", "failure", "when", "after",
-                      "otherwise", "play", "role", "scene", "expect", "not", "and", "or", "true", "false", "done"})
+                      "otherwise", "play", "role", "scene", "expect", "not", "and", "or", "true", "false", "done",
+                      "let", "stay"})
 
 MAX_DEPTH = 100  # nesting limit for expressions (docs/language.md); deeper input is reported, never a crash
 BALANCE_ABOVE = 16  # a sum or product of more terms than this, all `+` (or all `*`), is grouped in halves
@@ -353,9 +354,30 @@ class _Builder(Transformer):
                 t.starts.append(it)
             elif isinstance(it, ast.StateDecl):
                 t.states.append(it)
+            elif isinstance(it, ast.LetDecl):
+                t.lets.append(it)
+            elif isinstance(it, ast.ConditionDecl):
+                t.conditions.append(it)
+            elif isinstance(it, ast.TimeoutDecl):
+                t.timeouts.append(it)
             else:
                 t.terminals.append(it)
         return t
+
+    def let_value(self, meta: Any, c: list[Any]) -> ast.LetDecl:
+        return ast.LetDecl(str(self._decl(c[0], "memory value")), self._t(c[0]), c[1], False, self._s(meta))
+
+    def let_sample(self, meta: Any, c: list[Any]) -> ast.LetDecl:
+        return ast.LetDecl(str(self._decl(c[0], "memory value")), self._t(c[0]), c[1], True, self._s(meta))
+
+    def condition_decl(self, meta: Any, c: list[Any]) -> ast.ConditionDecl:
+        return ast.ConditionDecl(str(self._decl(c[0], "condition")), self._t(c[0]), c[1], self._s(meta))
+
+    def timeout_decl(self, meta: Any, c: list[Any]) -> ast.TimeoutDecl:
+        return ast.TimeoutDecl(c[0], str(c[1]), self._t(c[1]), self._s(meta))
+
+    def stay(self, meta: Any, c: list[Any]) -> tuple[str, Span]:
+        return ("stay", self._s(meta))
 
     def params(self, meta: Any, c: list[Any]) -> list[ast.ParamDecl]:
         return [p for p in c if p is not None]
@@ -368,14 +390,23 @@ class _Builder(Transformer):
         return ast.StartDecl(str(c[0]), self._t(c[0]))
 
     def state(self, meta: Any, c: list[Any]) -> ast.StateDecl:
-        return ast.StateDecl(str(self._decl(c[0], "state")), self._t(c[0]), str(c[1]), self._t(c[1]), c[2] or [],
-                             c[3] or [], self._s(meta))
+        items = c[3] or []
+        st = ast.StateDecl(str(self._decl(c[0], "state")), self._t(c[0]), str(c[1]), self._t(c[1]), c[2] or [],
+                           [i for i in items if isinstance(i, ast.ClauseNode)], self._s(meta),
+                           [i for i in items if isinstance(i, ast.LetDecl)])
+        stays = [i[1] for i in items if isinstance(i, tuple)]
+        if stays:
+            st.stay = stays[0]
+        return st
 
-    def clauses(self, meta: Any, c: list[Any]) -> list[ast.ClauseNode]:
+    def clauses(self, meta: Any, c: list[Any]) -> list[Any]:
         return list(c)
 
     def terminal(self, meta: Any, c: list[Any]) -> ast.TerminalDecl:
-        return ast.TerminalDecl(str(c[0]), str(self._decl(c[1], "state")), self._t(c[1]), self._s(meta), c[2] or [])
+        items = c[2] or []
+        extra = [i.span if isinstance(i, ast.LetDecl) else i[1] for i in items if not isinstance(i, ast.ClauseNode)]
+        return ast.TerminalDecl(str(c[0]), str(self._decl(c[1], "state")), self._t(c[1]), self._s(meta),
+                                [i for i in items if isinstance(i, ast.ClauseNode)], extra)
 
     def args(self, meta: Any, c: list[Any]) -> list[ast.Arg]:
         return [a for a in c if a is not None]
@@ -394,6 +425,9 @@ class _Builder(Transformer):
 
     def after_clause(self, meta: Any, c: list[Any]) -> ast.ClauseNode:
         return ast.ClauseNode("after", c[0], c[1], self._s(meta))
+
+    def tries_clause(self, meta: Any, c: list[Any]) -> ast.ClauseNode:
+        return ast.ClauseNode("tries", c[0], c[1], self._s(meta))
 
     def otherwise_clause(self, meta: Any, c: list[Any]) -> ast.ClauseNode:
         return ast.ClauseNode("otherwise", None, c[0], self._s(meta))

@@ -138,8 +138,10 @@ def _fmt(e: m.Expr, reg: Registry, slot: int) -> str:
         return "true" if e.value else "false"
     if isinstance(e, m.Done):
         return "done"
-    if isinstance(e, m.ParamRef):
+    if isinstance(e, m.ParamRef | m.MemRef):
         return e.name
+    if isinstance(e, m.Outcome):
+        return "succeeded" if e.outcome == "success" else "failed"
     if isinstance(e, m.PointExpr):
         return f"({_fmt(e.x, reg, 0)}, {_fmt(e.y, reg, 0)})"
     if isinstance(e, m.Call):

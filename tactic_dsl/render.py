@@ -1,8 +1,10 @@
 """`tactic render`: draw compiled tactics and plays as Graphviz graphs (DOT, SVG, PNG, PDF).
 
 One node per state, labelled with its name, its skill and its key arguments (``speed = 5 m/s``,
-``target ~ uniform(opponent_goal_mouth)``); an entry arrow from a point marks the start state; success
-states are green double circles, failure states red ones. Each clause is an edge labelled with its
+``target ~ uniform(opponent_goal_mouth)``) and the memory it sets on entry (``let aim ~ ...``); a state that
+runs a sub-tactic is a cluster with the child drawn inside (nested clusters); an entry arrow from a point
+marks the start state (and a dotted one the tactic's timeout); success states are green double circles,
+failure states red ones. Each clause is an edge labelled with its
 order in the state and its guard (``1: has_ball``); the branches of a probabilistic clause leave one
 small junction point, drawn in one colour, each labelled with its probability. A play is drawn as its
 roles, each pointing at the tactic it runs.
@@ -72,6 +74,18 @@ def _defaults(params: list[m.ParamSpec]) -> dict[str, float | bool | tuple[float
     return out
 
 
+def _let_rows(lets: list[m.Let], registry: Registry) -> list[str]:
+    """``let aim ~ uniform(opponent_goal_mouth)`` rows; memory the compiler made (names with a space) is not
+    written by the user and left out."""
+    rows = []
+    for x in lets:
+        if " " in x.name:
+            continue
+        for line in _lines(f"let {format_arg(x.value, x.name, registry)}", 40):
+            rows.append(f'<font point-size="10" color="#6a3d9a">{_h(line)}</font>')
+    return rows
+
+
 def _state_label(s: m.State, registry: Registry) -> str:
     rows = [f"<b>{_h(s.name)}</b>"]
     if s.call is not None:
@@ -80,6 +94,18 @@ def _state_label(s: m.State, registry: Registry) -> str:
         for name, arg in key_args(s.call, registry):
             for line in _lines(format_arg(arg, name, registry), 40):
                 rows.append(f'<font point-size="10">{_h(line)}</font>')
+    rows += _let_rows(s.lets, registry)
+    if s.stay:
+        rows.append('<font point-size="9"><i>stay</i></font>')
+    return _html_label(rows)
+
+
+def _sub_label(s: m.State, registry: Registry) -> str:
+    """The label of a sub-tactic's cluster: the state, the tactic it runs with its arguments, its `let`s."""
+    assert s.sub is not None
+    args = ", ".join(f"{k} = {format_expr(v, registry)}" for k, v in s.sub.args.items())
+    rows = [f"<b>{_h(s.name)}</b>", f'<font point-size="11"><i>runs {_h(s.sub.tactic)}({_h(args)})</i></font>']
+    rows += _let_rows(s.lets, registry)
     return _html_label(rows)
 
 
@@ -103,12 +129,18 @@ def _is_certain(c: m.Clause) -> bool:
 
 def add_tactic(g: graphviz.Digraph, t: m.Tactic, registry: Registry | None = None, prefix: str = "") -> str:
     """Draw ``t`` into ``g`` (a graph or a cluster); node ids start with ``prefix``. Returns the id of the
-    entry point (the dot with the arrow into the start state)."""
+    entry point (the dot with the arrow into the start state). A state that runs a sub-tactic is a cluster
+    holding the child drawn the same way (nested clusters); edges into and out of it end at its border."""
     reg = registry if registry is not None else default_registry()
     defaults = _defaults(t.params)
     nid = {s.name: f"{prefix}{s.name}" for s in t.states}
+    cluster: dict[str, str] = {}  # state running a sub-tactic -> its cluster's name
     entry = f"{prefix}__start__"
     g.node(entry, label="", shape="point", width="0.12", tooltip=f"start of {t.name}")
+    lets = _let_rows(t.lets, reg)
+    if lets:
+        g.node(f"{prefix}__memory__", label=_html_label(['<font point-size="9"><i>on start</i></font>', *lets]),
+               shape="note", style="filled", fillcolor="#f3eefa", color="#6a3d9a", tooltip=f"memory of {t.name}")
     for s in t.states:
         if s.kind == "success":
             g.node(nid[s.name], label=_html_label([f"<b>{_h(s.name)}</b>", '<font point-size="9">success</font>']),
@@ -118,13 +150,37 @@ def add_tactic(g: graphviz.Digraph, t: m.Tactic, registry: Registry | None = Non
             g.node(nid[s.name], label=_html_label([f"<b>{_h(s.name)}</b>", '<font point-size="9">failure</font>']),
                    shape="doublecircle", color=_FAILURE, fontcolor=_FAILURE, penwidth="2",
                    style="filled", fillcolor="#fdecea", tooltip=f"failure state {s.name}")
+        elif s.sub is not None and s.sub.tactic in t.children:
+            name = f"cluster_{prefix}{s.name}"
+            with g.subgraph(name=name) as sub:
+                start = s.name == t.start
+                sub.attr(label=_sub_label(s, reg), style="rounded,filled", fillcolor="#f2f7ee" if start else
+                         "#fafafa", color="#5b8c3a", penwidth="2" if start else "1",
+                         tooltip=f"state {s.name} runs tactic {s.sub.tactic}")
+                nid[s.name] = add_tactic(sub, t.children[s.sub.tactic], reg, prefix=f"{prefix}{s.name}.")
+            cluster[s.name] = name
         else:
             start = s.name == t.start
             g.node(nid[s.name], label=_state_label(s, reg), shape="box", style="rounded,filled",
                    fillcolor="#eef4fb" if start else "#f7f7f7", penwidth="2" if start else "1",
                    tooltip=f"state {s.name}" + (" (start)" if start else ""))
+
+    def ends(a: str, b: str) -> dict[str, str]:
+        out: dict[str, str] = {}
+        if a == b:  # a loop on a cluster: drawn at its entry point
+            return out
+        if a in cluster:
+            out["ltail"] = cluster[a]
+        if b in cluster:
+            out["lhead"] = cluster[b]
+        return out
+
     if t.start in nid:
-        g.edge(entry, nid[t.start], label=_html_label(["<i>start</i>"]), penwidth="1.5")
+        g.edge(entry, nid[t.start], label=_html_label(["<i>start</i>"]), penwidth="1.5",
+               **({"lhead": cluster[t.start]} if t.start in cluster else {}))
+    if t.timeout is not None and t.timeout.target in nid:
+        g.edge(entry, nid[t.timeout.target], label=_html_label([f"<i>{_h(t.timeout.text)}</i>"]), style="dotted",
+               color="#777777", fontcolor="#777777", tooltip=f"{t.timeout.text} -> {t.timeout.target}")
     color_i = 0
     for s in t.states:
         for i, c in enumerate(s.clauses, start=1):
@@ -132,7 +188,7 @@ def add_tactic(g: graphviz.Digraph, t: m.Tactic, registry: Registry | None = Non
             if _is_certain(c):
                 b = c.branches[0]
                 g.edge(nid[s.name], nid[b.target], label=_html_label(_h(x) for x in guard),
-                       tooltip=f"{s.name}, clause {i}: {c.text}")
+                       tooltip=f"{s.name}, clause {i}: {c.text}", **ends(s.name, b.target))
                 continue
             color = _CLAUSE_COLORS[color_i % len(_CLAUSE_COLORS)]
             color_i += 1
@@ -140,11 +196,13 @@ def add_tactic(g: graphviz.Digraph, t: m.Tactic, registry: Registry | None = Non
             g.node(junction, label="", shape="point", width="0.1", color=color,
                    tooltip=f"{s.name}, clause {i}: {c.text}")
             g.edge(nid[s.name], junction, label=_html_label(_h(x) for x in guard), color=color, fontcolor=color,
-                   arrowhead="none", tooltip=f"{s.name}, clause {i}: {c.text}")
+                   arrowhead="none", tooltip=f"{s.name}, clause {i}: {c.text}",
+                   **({"ltail": cluster[s.name]} if s.name in cluster else {}))
             for b in c.branches:
                 p = _probability_text(b.probability, defaults, reg)
                 g.edge(junction, nid[b.target], label=_html_label([f"<b>{_h(p)}</b>"]), color=color,
-                       fontcolor=color, style="dashed", tooltip=f"probability {p} -> {b.target}")
+                       fontcolor=color, style="dashed", tooltip=f"probability {p} -> {b.target}",
+                       **({"lhead": cluster[b.target]} if b.target in cluster else {}))
     return entry
 
 

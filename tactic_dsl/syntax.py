@@ -144,9 +144,41 @@ class BranchNode:
 
 @dataclass
 class ClauseNode:
-    kind: str  # when / after / otherwise
+    kind: str  # when / after / otherwise / tries (`after N tries`)
     condition: Expr | None
     branches: list[BranchNode]
+    span: Span
+
+
+@dataclass
+class LetDecl:
+    """`let NAME = EXPR` / `let NAME ~ DIST`: a value of the tactic's memory, set when the tactic starts (at
+    tactic level) or when a state is entered (in the state's block)."""
+
+    name: str
+    name_span: Span
+    value: Expr | Dist
+    sampled: bool
+    span: Span
+
+
+@dataclass
+class ConditionDecl:
+    """`condition NAME = EXPR`: a named condition of a tactic, usable in its states' clauses and arguments."""
+
+    name: str
+    name_span: Span
+    expr: Expr
+    span: Span
+
+
+@dataclass
+class TimeoutDecl:
+    """`timeout DURATION -> STATE`: the tactic ends in STATE once it has run that long."""
+
+    after: Expr
+    target: str
+    target_span: Span
     span: Span
 
 
@@ -159,6 +191,8 @@ class StateDecl:
     args: list[Arg]
     clauses: list[ClauseNode]
     span: Span
+    lets: list[LetDecl] = field(default_factory=list)  # on entry, in the order written
+    stay: Span | None = None  # `stay`: the state is meant to run for good
 
 
 @dataclass
@@ -168,6 +202,7 @@ class TerminalDecl:
     name_span: Span
     span: Span
     clauses: list[ClauseNode] = field(default_factory=list)  # an error of the user's: warned (W103)
+    extra: list[Span] = field(default_factory=list)  # `let` / `stay` written on it: warned too (W103)
 
 
 @dataclass
@@ -185,6 +220,9 @@ class TacticDecl:
     states: list[StateDecl]
     terminals: list[TerminalDecl]
     span: Span
+    lets: list[LetDecl] = field(default_factory=list)  # when the tactic starts, in the order written
+    conditions: list[ConditionDecl] = field(default_factory=list)
+    timeouts: list[TimeoutDecl] = field(default_factory=list)
 
 
 @dataclass

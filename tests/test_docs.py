@@ -78,7 +78,8 @@ def test_language_md_covers_the_constructs() -> None:
     for word in ("uniform(", "normal(", "choice(", "uniform(opponent_goal_mouth)", "when ", "after ", "otherwise",
                  "done", "success state", "failure state", "start ", "skill ", "use \"", "play ", "role ",
                  "scene ", "expect eventually", "expect always", "expect never", "with probability", "# ", "// ",
-                 " m/s", " deg", " ms", "and", "or", "not "):
+                 " m/s", " deg", " ms", "and", "or", "not ", "let ", " ~ uniform(", "{ stay }", "condition ",
+                 "timeout ", " tries -> ", "when succeeded", "when failed"):
         assert word in text, word
 
 

@@ -50,6 +50,15 @@ def random_world(rng: np.random.Generator, ids: list[RobotId]) -> WorldState:
     return WorldState(u(0, 20), ball, robots)
 
 
+def _value_of(type_name: str, rng: np.random.Generator) -> Any:
+    """A memory value of this type, as a `let` of a state on the way would have set it."""
+    if type_name == "point":
+        return (float(rng.uniform(-4.5, 4.5)), float(rng.uniform(-3, 3)))
+    if type_name == "bool":
+        return bool(rng.random() < 0.5)
+    return float(rng.uniform(0, 5))
+
+
 def compare(tactic: Any, args: dict[str, Any], rng: np.random.Generator, worlds: int, mirrored: bool = False,
             ids: list[RobotId] | None = None) -> int:
     """Tick a compiled and a reference BoundTactic from the same random states; -> cases compared."""
@@ -70,21 +79,25 @@ def compare(tactic: Any, args: dict[str, Any], rng: np.random.Generator, worlds:
         ctx_f = Context(ws, FIELD, FIELD.regions, me, spec=spec)
         ctx_r = Context(ws, FIELD, FIELD.regions, me, spec=spec)
         try:
-            ts_r = ref._enter(k, ctx_r, np.random.default_rng(seed))
+            g = np.random.default_rng(seed)
+            memory = ref.initial(ctx_r, g).memory  # the tactic's memory as its start makes it, and values
+            memory = tuple(_value_of(slot.type, rng) if v is None else v  # that states on the way set
+                           for v, slot in zip(memory, tactic.memory, strict=True))
+            ts_r = ref._enter(k, ctx_r, g, memory)
         except (EvaluationError, ZeroDivisionError):
             continue
         ts = TacticState(ts_r.state, ws.t - float(rng.uniform(0, 5)), ts_r.samples, ts_r.vars,
-                         bool(rng.random() < 0.7))
+                         bool(rng.random() < 0.7), ts_r.memory)
         if rng.random() < 0.5:  # skill variables after some ticks elsewhere
             ws2 = random_world(rng, ids)
             ctx_r.world = ws2  # type: ignore[assignment]
             try:
-                _, ts2, _ = ref.tick_reference(ctx_r, TacticState(k, ws2.t, ts.samples, ts.vars, True),
+                _, ts2, _ = ref.tick_reference(ctx_r, TacticState(k, ws2.t, ts.samples, ts.vars, True, ts.memory),
                                                np.random.default_rng(seed))
             except (EvaluationError, ZeroDivisionError):
                 continue
             if ts2.state == k:
-                ts = TacticState(k, ts.entered_at, ts.samples, ts2.vars, ts2.busy)
+                ts = TacticState(k, ts.entered_at, ts.samples, ts2.vars, ts2.busy, ts.memory)
             ctx_r.world = ws
         g_f, g_r = np.random.default_rng(seed + 1), np.random.default_rng(seed + 1)
         out_r: Any
@@ -109,7 +122,8 @@ def compare(tactic: Any, args: dict[str, Any], rng: np.random.Generator, worlds:
         assert repr(out_f[1]) == repr(out_r[1]), (tactic.name, fast.states[k].name)
         assert out_f[2] == out_r[2]
         assert g_f.bit_generator.state == g_r.bit_generator.state  # the same draws
-        assert (ctx_f.entered_at, ctx_f.busy) == (ctx_r.entered_at, ctx_r.busy)
+        assert (ctx_f.entered_at, ctx_f.busy, repr(ctx_f.memory)) == (ctx_r.entered_at, ctx_r.busy,
+                                                                       repr(ctx_r.memory))
         n += 1
     return n
 
@@ -123,6 +137,55 @@ def test_library_tactics_compiled_match_the_reference(name: str) -> None:
     t = LIBRARY.tactics[name]
     assert compare(t, {}, rng, 400) > 200
     assert compare(t, {}, rng, 150, mirrored=True) > 60  # an opponent's picture (named tuples)
+
+
+STRUCTURED = compile_source("""
+tactic shooter(kick_speed: speed = 5 m/s, spot: point = (1 m, 0 m)) {
+  let aim ~ uniform(opponent_goal_mouth)
+  let turns = 0
+  condition open_shot = has_ball and clear_path(self, aim)
+  timeout 3 s -> gave_up
+  start get
+  state get = GetBall() {
+    after 2 tries -> gave_up
+    when has_ball and turns < 2 -> turn
+    when open_shot -> kick
+  }
+  state turn = TurnWithBall(target = aim) {
+    let turns = turns + 1
+    let aim ~ normal(aim, 0.1 m)
+    when not has_ball -> get
+    when done -> kick
+  }
+  state kick = Kick(target = aim, speed = kick_speed) {
+    when ball_in(opponent_goal) -> scored
+    when done or not has_ball -> get
+  }
+  success state scored
+  failure state gave_up
+}
+tactic boss(spot: point = (2 m, 1 m)) {
+  let n = 0
+  start attack
+  state attack = shooter(kick_speed = 6 m/s, spot = spot) {
+    let n = n + 1
+    when succeeded -> park
+    when failed and n < 3 -> attack
+    when failed: 0.5 -> park, 0.5 -> attack
+  }
+  state park = GoTo(target = spot) { when done -> attack }
+}
+tactic big_boss() {
+  start run
+  state run = boss(spot = ball) { when done -> run }
+}
+""").tactics
+
+
+@pytest.mark.parametrize("name", sorted(STRUCTURED))
+def test_memory_sub_tactics_timeouts_and_tries_compiled_match_the_reference(name: str) -> None:
+    rng = np.random.default_rng(sum(map(ord, name)) + 1)
+    assert compare(STRUCTURED[name], {}, rng, 300) > 150
 
 
 def test_tactics_with_world_parameters_and_other_arguments(tmp_path: Path) -> None:

@@ -87,8 +87,13 @@ def timeline(run: SceneRun, ro: Rollout) -> list[TimelineEntry]:
     t0 = ro.frames[0].t if ro.frames else 0.0
     for agent in run.controller.tactic_agents():
         bt = agent.tactic
-        for st in bt.states:
-            skills[(bt.tactic.name, st.name)] = st.skill_name or st.kind
+        stack = [bt]  # the tactic and the sub-tactics its states run (their switches are in the timeline too)
+        while stack:
+            b = stack.pop()
+            for st in b.states:
+                skills[(b.tactic.name, st.name)] = st.skill_name or st.kind
+                if st.child is not None:
+                    stack.append(st.child)
         start = bt.states[bt.start]
         who = str(agent.robot) + ("" if agent.ours else " (opp)")
         out.append(TimelineEntry(t0, who, bt.tactic.name, None, start.name, start.skill_name or start.kind, "", 1.0))

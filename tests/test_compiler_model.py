@@ -69,9 +69,13 @@ def test_the_source_documents_attacker(library: m.Library) -> None:
     clause = next(c for c in get_ball.clauses if c.text == "has_ball")  # found by text: the library evolves
     assert [b.target for b in clause.branches] == ["aim_goal", "aim_teammate"]
     assert t.state("scored").kind == "success"
-    aim = t.state("aim_goal").call
-    assert aim is not None and isinstance(aim.args["target"], m.Sample)
-    assert aim.args["target"].dist == "uniform_in"
+    aim_goal = t.state("aim_goal")  # the aim is drawn on entry into memory and kept for the kick
+    assert [x.name for x in aim_goal.lets] == ["aim"] and isinstance(aim_goal.lets[0].value, m.Sample)
+    assert aim_goal.lets[0].value.dist == "uniform_in"
+    ref = m.Value(expr=m.MemRef(name="aim", slot=aim_goal.lets[0].slot))
+    assert aim_goal.call is not None and aim_goal.call.args["target"] == ref
+    kick = t.state("kick_goal").call
+    assert kick is not None and kick.args["target"] == ref
 
 
 def test_zicklers_sampled_attacker(library: m.Library) -> None:

@@ -614,8 +614,8 @@ class Completion:
     insert: str | None = None
 
 
-_KEYWORDS_IN_TACTIC = ["state", "start", "success state", "failure state"]
-_KEYWORDS_IN_STATE = ["when", "after", "otherwise"]
+_KEYWORDS_IN_TACTIC = ["state", "start", "success state", "failure state", "let", "condition", "timeout"]
+_KEYWORDS_IN_STATE = ["when", "after", "otherwise", "let", "stay"]
 _TOP = ["tactic", "play", "scene", "use", "skill"]
 _SCENE = ["division", "ball at", "robot", "opponent", "play", "seed", "duration", "goal", "spec", "expect"]
 _UNIT_NAMES = list(UNITS)
@@ -753,7 +753,8 @@ def completions(text: str, pos: Pos, registry: Registry, analysis: Analysis | No
         if kind == "play":
             return [Completion("role", "keyword")]
     return functions() + params() + skills() + [Completion(k, "keyword") for k in ("not", "and", "or", "done",
-                                                                                   "true", "false")]
+                                                                                   "true", "false", "succeeded",
+                                                                                   "failed")]
 
 
 @dataclass

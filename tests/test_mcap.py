@@ -74,3 +74,25 @@ def test_referee_messages_are_recorded_with_their_schema(tmp_path):
         assert len(msgs) == 1 and msgs[0][2].log_time == 5
         ref = _decoder(msgs[0][0]).FromString(msgs[0][2].data)
         assert ref.command_counter == 3 and ref.Command.Name(ref.command) == "HALT"
+
+
+def test_a_replayed_log_recorded_as_mcap_keeps_its_vision_and_times(tmp_path, capsys):
+    """`--vision log://x.log.gz --record x.mcap`: the log's vision with the log's own timestamps, plus what the
+    replay planned and sent (a match log turned into an MCAP file with our tactic's view of it)."""
+    from runtime.radio.ssllog import MESSAGE_SSL_VISION_2014, read_log
+
+    log = tmp_path / "run.log.gz"
+    code = main(["run", ATTACKER, "--lockstep", "--seconds", "1.5", "--iterations", "30", "--record", str(log)])
+    assert code in (0, 1)
+    vision = [r for r in read_log(log) if r.type == MESSAGE_SSL_VISION_2014]
+    path = tmp_path / "replay.mcap"
+    assert main(["run", ATTACKER, "--vision", f"log://{log}", "--speed", "max", "--iterations", "30",
+                 "--record", str(path)]) in (0, 1)
+    assert "Traceback" not in capsys.readouterr().err
+    with open(path, "rb") as f:
+        got = [(m.log_time, m.data) for _s, _c, m in make_reader(f).iter_messages(topics=["/vision"])]
+    assert got == [(r.timestamp_ns, r.data) for r in vision]
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+        counts = {c.topic: summary.statistics.channel_message_counts.get(c.id, 0) for c in summary.channels.values()}
+    assert counts["/commands"] > 50 and counts["/tactic_states"] > 50

@@ -311,7 +311,10 @@ def cmd_run(args: argparse.Namespace) -> int:
 
             source, referee, transport = wrap(recorder, source, referee, transport, sim=sim,
                                               field=start.world.field)
-            if "clock" in timing and player is None:  # lockstep: records carry the simulated time
+            if player is not None:  # a replay recorded again: its messages, stamped with the log's times
+                player.recorder = recorder
+                recorder.clock = lambda: player._last_ts
+            elif "clock" in timing:  # lockstep: records carry the simulated time
                 base, virtual_clock = time.time_ns(), timing["clock"]
                 recorder.clock = lambda: base + int(virtual_clock() * 1e9)
         # The search tree holds tens of thousands of small objects; full cyclic-GC passes over them would

@@ -333,6 +333,7 @@ class LogPlayer:
         self._last: float | None = None
         self._last_ts = self.ts0
         self._referee_ahead = False  # the referee advanced this frame already (it is polled first)
+        self.recorder: Recorder | None = None  # --record during a replay: the replayed messages go there too
 
     def _fill(self, n: int, raise_errors: bool = False) -> None:
         while len(self._buf) < n and not self._eof:
@@ -370,6 +371,8 @@ class LogPlayer:
     def _feed(self, r: LogRecord) -> None:
         self.i += 1
         self._last_ts = r.timestamp_ns
+        if self.recorder is not None and r.sent is None:  # a replay recorded again: what it replays
+            self.recorder.received(r.type, r.data)
         if r.type == MESSAGE_SSL_REFBOX_2013:
             self.referee_rx.feed(r.data)
             self.referee_fed += 1

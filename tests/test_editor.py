@@ -66,3 +66,21 @@ def test_fixes_apply_to_the_text(tmp_path: Path) -> None:
     fixed = "\n".join(lines)
     b = ed.analyze(path, {str(path): fixed})
     assert b.diagnostics == []
+
+
+def test_memory_conditions_and_sub_tactics_are_names_too() -> None:
+    path = (ROOT / "tests" / "corpus" / "clean_structure.tactic").resolve()
+    a = ed.analyze(path, {})
+    assert a.diagnostics == []
+    lines = a.text.split("\n")
+
+    def at(needle: str, word: str) -> tuple[int, int]:
+        i = next(k for k, x in enumerate(lines) if needle in x)
+        return i, lines[i].index(word, lines[i].index(needle)) + 1
+
+    h = ed.hover(a, path, at("TurnWithBall(target = aim)", "aim"))
+    assert h is not None and "let aim ~ uniform(opponent_goal_mouth)" in h[0]
+    (d,) = ed.definition(a, path, at("when lost -> get", "lost"))
+    assert lines[d.range[0][0]].strip() == "condition lost = not has_ball"
+    h = ed.hover(a, path, at("state attack = shoot_once(", "shoot_once"))
+    assert h is not None and h[0].startswith("```tactic\ntactic shoot_once(kick_speed: speed = 5 m/s)")

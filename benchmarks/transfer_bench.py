@@ -121,28 +121,104 @@ def fake(seeds: int) -> None:
             print(_row(label, runs), flush=True)
 
 
+class CommandProxy:
+    """A UDP relay between `tactic run` and grSim's command port that notes when packets pass (monotonic clock,
+    the same in both processes): the first packet (the loop's first frame: stops while it waits for the world)
+    and the first command that moves a robot or kicks. `tactic run` reports the goal in loop time; the time
+    from the first command is that minus (first command - first packet)."""
+
+    def __init__(self, target: tuple[str, int]) -> None:
+        import socket
+        import threading
+
+        self.target = target
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.settimeout(0.2)
+        self.out = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.port = self.sock.getsockname()[1]
+        self.first_packet: float | None = None
+        self.first_command: float | None = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def reset(self) -> None:
+        self.first_packet = self.first_command = None
+
+    def _run(self) -> None:
+        from runtime.radio.proto import grSim_Packet_pb2
+
+        while not self._stop.is_set():
+            try:
+                data, _ = self.sock.recvfrom(65536)
+            except OSError:
+                continue
+            now = time.monotonic()
+            self.out.sendto(data, self.target)
+            pkt = grSim_Packet_pb2.grSim_Packet()
+            try:
+                pkt.ParseFromString(data)
+            except Exception:  # not ours to judge: relayed as it came
+                continue
+            if not pkt.HasField("commands"):
+                continue  # a replacement (--place) is not a command
+            if self.first_packet is None:
+                self.first_packet = now
+            if self.first_command is None and any(
+                    c.veltangent or c.velnormal or c.velangular or c.kickspeedx or c.kickspeedz
+                    for c in pkt.commands.robot_commands):
+                self.first_command = now
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(1.0)
+        self.sock.close()
+        self.out.close()
+
+
 def real(args: argparse.Namespace) -> None:
-    """`tactic run` against the simulator (real time), with and without the spec; times as it prints them."""
+    """`tactic run` against the simulator (real time), with and without the spec. Built-in rows: the scene's own
+    clock (it starts with the first command). Simulator rows: `tactic run`'s goal time (loop time) minus the
+    time from the loop's first packet to its first moving command, through :class:`CommandProxy`."""
+    from runtime.radio.url import parse_radio_url
+
+    u = parse_radio_url(args.radio)
+    if u.kind != "grsim":
+        raise SystemExit("the real-simulator benchmark relays grsim:// commands (give --radio grsim://HOST:PORT)")
+    proxy = CommandProxy((u.host or "127.0.0.1", u.port or 20011))
+    radio = f"grsim://127.0.0.1:{proxy.port}"
     base = [sys.executable, "-m", "tactic_dsl", "run", SCENE, "--scene", NAME, "--goal", GOAL,
             "--seconds", str(args.seconds)]
-    print(f"{NAME}: {args.repeats} runs each, {args.seconds:g} s at most")
-    variants = [("built-in world alone (default spec)", ["--sim", "--lockstep"]),
-                ("built-in world alone (calibrated spec)", ["--sim", "--lockstep", "--spec", args.spec]),
-                ("simulator, planned with defaults (before)", ["--vision", args.vision, "--radio", args.radio,
-                                                                "--place"]),
-                ("simulator, planned with the spec (after)", ["--vision", args.vision, "--radio", args.radio,
-                                                               "--place", "--spec", args.spec])]
-    for label, extra in variants:
-        runs: list[tuple[bool, float | None]] = []
-        for _ in range(args.repeats):
-            out = subprocess.run(base + extra, capture_output=True, text=True, cwd=ROOT,
-                                 env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}).stdout
-            last = out.strip().splitlines()[-1] if out.strip() else ""
-            t = None
-            if "goal reached at " in last:
-                t = float(last.split("goal reached at ")[1].split(" s")[0])
-            runs.append((t is not None, t))
-        print(_row(label, runs), flush=True)
+    print(f"{NAME}: {args.repeats} runs each, {args.seconds:g} s at most; time to the goal from the first command")
+    variants = [("built-in world alone (default spec)", ["--sim", "--lockstep"], False),
+                ("built-in world alone (calibrated spec)", ["--sim", "--lockstep", "--spec", args.spec], False),
+                ("simulator, planned with defaults (before)", ["--vision", args.vision, "--radio", radio,
+                                                                "--place"], True),
+                ("simulator, planned with the spec (after)", ["--vision", args.vision, "--radio", radio,
+                                                               "--place", "--spec", args.spec], True)]
+    try:
+        for label, extra, relayed in variants:
+            runs: list[tuple[bool, float | None]] = []
+            for _ in range(args.repeats):
+                proxy.reset()
+                out = subprocess.run(base + extra, capture_output=True, text=True, cwd=ROOT,
+                                     env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}).stdout
+                last = out.strip().splitlines()[-1] if out.strip() else ""
+                t = None
+                if "goal reached at " in last:
+                    t = float(last.split("goal reached at ")[1].split(" s")[0])
+                    if relayed:
+                        if proxy.first_packet is None or proxy.first_command is None:
+                            t = None  # no command passed the relay: not a run that counts
+                        else:
+                            t -= proxy.first_command - proxy.first_packet
+                if args.verbose:
+                    print(f"    {label}: {last}", flush=True)
+                runs.append((t is not None, t))
+            print(_row(label, runs), flush=True)
+    finally:
+        proxy.close()
 
 
 def checks(args: argparse.Namespace) -> None:
@@ -174,11 +250,15 @@ def checks(args: argparse.Namespace) -> None:
 
     # a 5 m/s ball, 1 s later
     rig.place((0.0, 2.0, 0.0), (-3.0, -0.5, 5.0, 0.0))
-    dets = frames(75, RobotCommand(0))
-    t0 = next(d.t for d in dets if d.ball is not None and abs(d.ball[0] + 3.0) < 0.3)
-    seen = [(d.t - t0, d.ball[0] + 3.0) for d in dets if d.ball is not None and d.t >= t0]
+    dets = frames(90, RobotCommand(0))
+    # on the simulator's own clock (a loaded machine slows grSim below real time), from the instant the
+    # placement took effect: the first frame seen near the start, less the time the ball took to get there
+    rows = sorted({d.t_capture: d.ball[0] + 3.0 for d in dets if d.ball is not None}.items())
+    first = next(k for k, (_, x) in enumerate(rows) if abs(x) < 0.3)
+    t_start = rows[first][0] - rows[first][1] / 5.0
+    seen = [(t - t_start, x) for t, x in rows[first:]]
     sim_x = float(np.interp(1.0, [t for t, _ in seen], [x for _, x in seen]))  # at 1 s, between frames
-    print(f"5 m/s ball 1 s later: simulator {sim_x:.3f} m from its start")
+    print(f"5 m/s ball 1 s later (simulator clock): simulator {sim_x:.3f} m from its start")
     for name, sp in specs.items():
         w = make_world(Field(), {rid: (0.0, 2.0, 0.0)}, BallState(-3.0, -0.5, 5.0, 0.0), robot_spec=sp.robot,
                        ball_spec=sp.ball)
@@ -216,6 +296,7 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=3, help="runs per variant on a real simulator (default 3)")
     ap.add_argument("--seconds", type=float, default=8.0, help="time limit of a run (default 8 s)")
     ap.add_argument("--checks", action="store_true", help="also the 5 m/s ball and stopping-distance figures")
+    ap.add_argument("--verbose", action="store_true", help="print each run's last line")
     args = ap.parse_args()
     if args.vision or args.radio:
         if not (args.vision and args.radio and args.spec):

@@ -129,8 +129,7 @@ def parse_only(text: str, shown: str) -> ast.Module | None:
 class _Indexer:
     def __init__(self, a: Analysis):
         self.a = a
-        self.tactic_files: dict[str, tuple[str, ast.TacticDecl]] = {}
-        self.play_files: dict[str, tuple[str, ast.PlayDecl]] = {}
+        self.decls: dict[str, dict[str, list[tuple[str, Any]]]] = {"tactic": {}, "play": {}}  # kind -> name -> defs
         self.aliases: set[str] = set()
         self.locals: dict[str, set[str]] = {}  # tactic -> the names it declares with `let`, `condition`, ...
 
@@ -142,9 +141,9 @@ class _Indexer:
         mods = self.a.loaded.modules
         for file, m in mods.items():
             for t in m.tactics:
-                self.tactic_files.setdefault(t.name, (file, t))
+                self.decls["tactic"].setdefault(t.name, []).append((file, t))
             for p in m.plays:
-                self.play_files.setdefault(p.name, (file, p))
+                self.decls["play"].setdefault(p.name, []).append((file, p))
             self.aliases.update(s.name for s in m.skills)
         for file, m in mods.items():
             for u in m.uses:
@@ -157,6 +156,19 @@ class _Indexer:
                 self.play(file, p)
             for sc in m.scenes:
                 self.scene(file, sc)
+
+    def resolve(self, kind: str, name: str, file: str) -> tuple[str, Any] | None:
+        """The declaration a tactic or play name written in ``file`` means: `STEM.NAME` is NAME of the file
+        STEM; a plain name is the file's own, else one of a file it uses, else any loaded one."""
+        stem, _, short = name.rpartition(".")
+        found = self.decls[kind].get(short, [])
+        if stem:
+            found = [d for d in found if Path(d[0]).stem == stem]
+        if not found:
+            return None
+        uses = self.a.loaded.imports.get(file, [])
+        return next((d for d in found if d[0] == file), None) or next((d for d in found if d[0] in uses), None) \
+            or found[0]
 
     def use(self, file: str, u: ast.Use) -> None:
         from .loader import resolve_use
@@ -174,7 +186,7 @@ class _Indexer:
             self.value(file, a.value, set(), None, None)
 
     def tactic(self, file: str, t: ast.TacticDecl) -> None:
-        self.add(file, t.name_span, ("tactic", t.name), True, t)
+        self.add(file, t.name_span, ("tactic", file, t.name), True, t)
         for local in _named_nodes(t):  # what a tactic declares besides states and parameters (memory, conditions)
             self.add(file, local.name_span, ("local", file, t.name, local.name), True, local, t)
             self.locals[t.name] = self.locals.get(t.name, set()) | {local.name}
@@ -187,9 +199,9 @@ class _Indexer:
             self.add(file, s.span, ("state", file, t.name, s.name), owner=t)
         for st in t.states:
             self.add(file, st.name_span, ("state", file, t.name, st.name), True, st, t)
+            sub = self.resolve("tactic", st.skill, file) if st.skill not in self.a.registry.skills else None
             skill_key: Key = ("alias", st.skill) if st.skill in self.aliases else (
-                ("tactic", st.skill) if st.skill not in self.a.registry.skills and st.skill in self.tactic_files
-                else ("skill", st.skill))  # a state may run a sub-tactic
+                ("tactic", sub[0], sub[1].name) if sub is not None else ("skill", st.skill))  # or a sub-tactic
             self.add(file, st.skill_span, skill_key, owner=t)
             for a in st.args:
                 self.add(file, a.name_span, ("arg", st.skill, a.name), owner=t)
@@ -211,7 +223,7 @@ class _Indexer:
                 self.add(file, b.target_span, ("state", file, t.name, b.target), owner=t)
 
     def play(self, file: str, p: ast.PlayDecl) -> None:
-        self.add(file, p.name_span, ("play", p.name), True, p)
+        self.add(file, p.name_span, ("play", file, p.name), True, p)
         params = {q.name for q in p.params}
         for q in p.params:
             self.add(file, q.name_span, ("param", file, p.name, q.name), True, q, p)
@@ -224,11 +236,11 @@ class _Indexer:
 
     def runs(self, file: str, name: str, span: Span, args: list[ast.Arg], params: set[str], owner_name: str | None,
              owner: Any, kind: str) -> None:
-        self.add(file, span, (kind, name), owner=owner)
-        target = (self.tactic_files if kind == "tactic" else self.play_files).get(name)
+        target = self.resolve(kind, name, file)
+        self.add(file, span, (kind, target[0], target[1].name) if target else (kind, "", name), owner=owner)
         for a in args:
             if target is not None:
-                self.add(file, a.name_span, ("param", target[0], name, a.name), owner=owner)
+                self.add(file, a.name_span, ("param", target[0], target[1].name, a.name), owner=owner)
             self.value(file, a.value, params, owner_name, owner)
 
     def scene(self, file: str, sc: ast.SceneDecl) -> None:
@@ -696,8 +708,8 @@ def completions(text: str, pos: Pos, registry: Registry, analysis: Analysis | No
     offset = sum(len(x) + 1 for x in lines[:pos[0]]) + len(before)
     kind, owner, start = _enclosing(text, offset)
     used = used or {}
-    known = {kind: {o.key[1] for o in (analysis.occurrences if analysis else []) if o.key[0] == kind}
-             | used.get(kind, set()) for kind in ("tactic", "play", "alias")}
+    known = {kind: {o.key[-1] for o in (analysis.occurrences if analysis else []) if o.key[0] == kind
+                    and o.definition} | used.get(kind, set()) for kind in ("tactic", "play", "alias")}
     tactics = sorted(known["tactic"] | set(re.findall(r"^[ \t]*tactic[ \t]+(\w+)", text, re.M)))
     plays = sorted(known["play"] | set(re.findall(r"^[ \t]*play[ \t]+(\w+)", text, re.M)))
     aliases = sorted(known["alias"] | set(re.findall(r"^[ \t]*skill[ \t]+(\w+)", text, re.M)))
@@ -737,8 +749,7 @@ def completions(text: str, pos: Pos, registry: Registry, analysis: Analysis | No
         if sig is not None:
             return [Completion(p.name, "argument", p.type, param_line(p), f"{p.name} = ") for p in sig.params]
         fsig = registry.functions.get(call)
-        target = (analysis.definitions(("tactic", call)) if analysis else []) or \
-            (analysis.definitions(("play", call)) if analysis else [])
+        target = _declared(analysis, "tactic", call) or _declared(analysis, "play", call)
         if target and isinstance(target[0].node, ast.TacticDecl | ast.PlayDecl):
             return [Completion(p.name, "argument", p.type_name, insert=f"{p.name} = ") for p in target[0].node.params]
         if fsig is not None:
@@ -792,13 +803,22 @@ def signature_help(text: str, pos: Pos, registry: Registry, analysis: Analysis |
         return SignatureHelp(signature(name, fsig.params, fsig.returns), fsig.doc,
                              [(_param_label(p), param_line(p)) for p in fsig.params], active)
     for kind in ("tactic", "play"):
-        defs = analysis.definitions((kind, name)) if analysis else []
+        defs = _declared(analysis, kind, name)
         if defs and isinstance(defs[0].node, ast.TacticDecl | ast.PlayDecl):
             src = analysis.loaded.sources.get(defs[0].file, "") if analysis else ""
             ps = [" ".join(src[p.span.start:p.span.end].split()) for p in defs[0].node.params]
             return SignatureHelp(f"{name}({', '.join(ps)})", f"{kind} in `{defs[0].file}`",
                                  [(x, "") for x in ps], active)
     return None
+
+
+def _declared(analysis: Analysis | None, kind: str, name: str) -> list[Occurrence]:
+    """The declarations of the tactic or play ``name`` (``STEM.NAME`` too) among an analysis's files."""
+    if analysis is None:
+        return []
+    stem, _, short = name.rpartition(".")
+    return [o for o in analysis.occurrences if o.definition and o.key[0] == kind and o.key[-1] == short
+            and (not stem or Path(o.file).stem == stem)]
 
 
 def _param_label(p: Param) -> str:

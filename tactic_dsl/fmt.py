@@ -81,6 +81,20 @@ def _parse_full(text: str) -> tuple[Tree, list[Token]]:
             _comments.clear()
 
 
+@lru_cache(maxsize=1)
+def _keyword_types() -> frozenset[str]:
+    """The terminals that are fixed words or symbols of the grammar (`tactic`, `when`, `(`), not names."""
+    return frozenset(t.name for t in _full_lark().terminals if t.pattern.type == "str")
+
+
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_.]*")
+
+
+def _is_name(tok: Token) -> bool:
+    """A name (`GetBall`, a qualified `passing.passer`): its `(` follows without a space."""
+    return tok.type not in _keyword_types() and _IDENT.fullmatch(str(tok)) is not None
+
+
 def quantity_text(text: str) -> str:
     """``5m/s`` -> ``5 m/s``: the number, one space, the unit."""
     m = _NUMBER.match(text)
@@ -202,7 +216,7 @@ class _Out:
         assert self.cur is not None
         value = str(tok)
         space = not (self.tight or value in _TIGHT_BEFORE
-                     or (value == "(" and self.prev is not None and self.prev.type == "NAME"))
+                     or (value == "(" and self.prev is not None and _is_name(self.prev)))
         if self.cur.strip() and self._may_break_before(tok, value):
             rank = 0 if value in _BREAK_BEFORE else {"COMP_OP": 2, "ADD_OP": 3}.get(tok.type, 1)
             self.ops.append((len(self.cur), 4 * self.depth + rank))

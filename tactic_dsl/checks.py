@@ -380,6 +380,8 @@ def _check_let(let: ast.LetDecl, scope: Scope, mem: _Memory, diags: Diagnostics)
         if vt0 is None:  # the value has errors of its own: report them
             if isinstance(let.value, ast.Expr):
                 check_expr(let.value, scope, diags)
+            elif not let.value.args:  # `uniform()`, `choice()`: the distribution says what it needs
+                check_sample(let.value, NUMBER, scope, f"memory value `{let.name}`", diags, magnitudes=False)
             else:
                 for a in let.value.args:
                     check_expr(a, scope, diags)

@@ -140,6 +140,31 @@ def test_planner_nodes_hold_the_whole_stack() -> None:
     assert any(ts.vars.state == 1 for ts in nested) or any(ts.state == 1 for ts in ctrl)
 
 
+def test_a_memory_draw_is_a_branch_point_for_the_planner() -> None:
+    """The only randomness is a `let ~` on entry to `go`: the node where it is drawn is stochastic (the
+    planner re-expands it to widen), and without the draw no node is."""
+    src = """
+    tactic t() {
+      start wait
+      state wait = Wait(duration = 0.1 s) { when done -> go }
+      state go = GoTo(target = spot) {
+        LET
+        when done -> wait
+      }
+    }
+    scene s { ball at (2 m, 2 m) robot 0 at (0 m, 0 m) runs t() goal x(self) > 4 m }
+    """
+    drawn = src.replace("LET", "let spot ~ uniform((1 m, -1 m), (1 m, 1 m))")
+    fixed = src.replace("LET", "let spot = (1 m, 0.5 m)")
+    stochastic = []
+    for text in (drawn, fixed):
+        lib = compile_source(text)
+        p = Problem.from_scene(build_scene(lib.scenes["s"], lib))
+        res = BGTPlanner().solve(p, Budget(iterations=40), seed=2)
+        stochastic.append(sum(res.tree.stochastic))
+    assert stochastic[0] > 0 and stochastic[1] == 0
+
+
 def test_named_conditions_mean_their_text() -> None:
     lib = compile_source("""
     tactic t() {
@@ -179,3 +204,11 @@ def test_memory_that_is_not_finite_is_an_error_naming_tactic_state_and_name() ->
     sr = build_scene(lib.scenes["s"], lib)
     with pytest.raises(EvaluationError, match=r"tactic `t`.*state `a`.*memory value `r` is not finite"):
         rollout(sr, 0, 0.5)
+
+
+def test_the_compiled_model_with_memory_and_children_loads_back_equal() -> None:
+    lib = compile_paths([ROOT / "tests" / "corpus" / "clean_structure.tactic"]).library
+    striker = lib.tactics["striker"]
+    assert set(striker.children) == {"shoot_once"} and striker.state("attack").kind == "tactic"
+    assert striker.children["shoot_once"].timeout is not None
+    assert m.Library.model_validate_json(lib.model_dump_json()) == lib

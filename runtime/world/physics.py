@@ -102,37 +102,6 @@ def _wrap_angle(a: float) -> float:
     return math.atan2(math.sin(a), math.cos(a))
 
 
-def _slots_maker(cls: Any, names: tuple[str, ...], probe: tuple[Any, ...]) -> Any:
-    """A fast constructor for a frozen slots dataclass: ``cls(*values)`` without the dataclass ``__init__``
-    (one ``object.__setattr__`` call per field); the slots are set through their descriptors. Falls back to
-    ``cls`` itself if the class is not built that way."""
-    descs = [cls.__dict__.get(n) for n in names]
-    if not all(type(d).__name__ == "member_descriptor" for d in descs):  # pragma: no cover
-        return cls
-    setters = [d.__set__ for d in descs]  # type: ignore[union-attr]
-    new = object.__new__
-    if len(names) == 4:
-        s0, s1, s2, s3 = setters
-
-        def make4(a: Any, b: Any, c: Any, d: Any) -> Any:
-            o = new(cls)
-            s0(o, a)
-            s1(o, b)
-            s2(o, c)
-            s3(o, d)
-            return o
-
-        make = make4
-    else:  # pragma: no cover
-        return cls
-    if make(*probe) != cls(*probe):  # pragma: no cover - guards a change of the types
-        return cls
-    return make
-
-
-_make_contact = _slots_maker(Contact, ("a", "b", "impulse", "relative_speed"), ("ball", "wall", 0.5, 1.0))
-
-
 class SimWorld:
     """A Division A/B SSL field with a ball and robots, simulated by pymunk. Implements ``PhysicsWorld``.
 
@@ -229,6 +198,9 @@ class SimWorld:
             self._robot_shapes.append(shape)
             consts.append(_RobotConsts(sp, inertia, bs))
         self._consts = consts
+        # per robot: the command limits of a step (speed, turn rate, kick and chip speed, kick gain)
+        self._limits = tuple((c.vmax, c.vmax2, c.wmax, c.max_kick, c.max_chip, c.kick_gain) for c in consts)
+        self._servo_cache: dict[float, tuple[tuple[float, ...], ...]] = {}
 
         # --- static bodies: walls and goals (added after the dynamic ones) --------------------------------
         self._wall_body = pymunk.Body(body_type=pymunk.Body.STATIC)
@@ -264,6 +236,8 @@ class SimWorld:
         self._get_data.fields = _F_STATE
         self._get_data.floatArray = self._get_arr
         self._get_data.intArray = self._get_int
+        # the read buffer seen as doubles (the storage never moves): a read converts only what is looked at
+        self._get_view: Any = memoryview(ffi.buffer(self._get_arr.arr, 8 * self._nstate)).cast("d")
         self._set_arr = _float_array(self._nstate)
         self._set_data = ffi.new("pmBatchedData *")
         self._set_data.fields = _F_STATE
@@ -391,10 +365,16 @@ class SimWorld:
         return self._last_contacts
 
     def _read(self) -> list[float]:
-        arr = self._get_arr
-        arr.num = 0
+        """Every body's (angle, x, y, vx, vy, w), in body order, as a list (a copy)."""
+        self._get_arr.num = 0
         lib.cpSpaceEachBody(self._sp, _GET, self._get_data)
-        return ffi.unpack(arr.arr, self._nstate)  # type: ignore[no-any-return]
+        return self._get_view.tolist()  # type: ignore[no-any-return]
+
+    def _look(self) -> Sequence[float]:
+        """Read the bodies into the read buffer and return its live view (valid until the next read)."""
+        self._get_arr.num = 0
+        lib.cpSpaceEachBody(self._sp, _GET, self._get_data)
+        return self._get_view  # type: ignore[no-any-return]
 
     def _canonical_reset(self) -> None:
         sp = self._sp
@@ -436,7 +416,7 @@ class SimWorld:
         cooldown = self._cooldown
         held = self._held
         # --- parse actions once per step -------------------------------------------------------------------
-        if isinstance(actions, Mapping):
+        if type(actions) is dict or isinstance(actions, Mapping):
             get = actions.get
             acts = [get(rid) for rid in self._ids]
         else:
@@ -446,37 +426,34 @@ class SimWorld:
         cmds = self._cmds
         max_kick = 0.0
         per_sub = self.servo_every_substep
-        vals0 = vals = self._read()
-        forces = self._forces
+        vals0 = self._read()
+        vals: Sequence[float] = vals0
         active = []
         sqrt = math.sqrt
-        # one pass per robot: parse and clamp the command, and (servo once per step) the firmware servo's
-        # force and torque over the whole step - the same arithmetic as ``_servo``
-        servo = not per_sub
-        isfinite, cos, sin = math.isfinite, math.cos, math.sin
-        j = 6
-        i3 = 3
-        for k in range(n):
-            a = acts[k] or STOP_ACTION
-            c = consts[k]
+        isfinite = math.isfinite
+        # one pass over the robots: parse and clamp the command (the servo then reads the parsed commands)
+        k = 0
+        for a, (vmax, vmax2, wmax, max_kick_k, max_chip_k, kick_gain) in zip(acts, self._limits, strict=True):
+            if a is None:
+                a = STOP_ACTION
             tx, ty, cw, frame, ks, chip, drib = a
             if not isfinite(tx + ty + cw + ks):
                 raise ValueError(f"non-finite action for {self._ids[k]}: {a!r}")
             sp2 = tx * tx + ty * ty
-            if sp2 > c.vmax2:
-                sc = c.vmax / sqrt(sp2)
+            if sp2 > vmax2:
+                sc = vmax / sqrt(sp2)
                 tx *= sc
                 ty *= sc
-            if cw > c.wmax:
-                cw = c.wmax
-            elif cw < -c.wmax:
-                cw = -c.wmax
+            if cw > wmax:
+                cw = wmax
+            elif cw < -wmax:
+                cw = -wmax
             kick = 0.0
             if ks > 0.0 and cooldown[k] <= 0.0:
-                kick = c.max_chip if chip else c.max_kick
+                kick = max_chip_k if chip else max_kick_k
                 if ks < kick:
                     kick = ks
-                kick *= c.kick_gain  # calibrated: the ball speed the kicker really gives
+                kick *= kick_gain  # calibrated: the ball speed the kicker really gives
                 if kick > max_kick:
                     max_kick = kick
             rf = frame == "robot"
@@ -485,46 +462,9 @@ class SimWorld:
             cmds[k] = (rf, tx, ty, cw, kick, chip, drib)
             if drib or kick or held[k]:
                 active.append(k)
-            if servo:
-                vx, vy, w = vals[j + 3], vals[j + 4], vals[j + 5]
-                if rf and (tx or ty):
-                    ang = vals[j]
-                    ca = cos(ang)
-                    sa = sin(ang)
-                    tx, ty = ca * tx - sa * ty, sa * tx + ca * ty
-                dvx = tx - vx
-                dvy = ty - vy
-                if dvx or dvy:
-                    lim = (c.dmax if dvx * vx + dvy * vy < 0.0 else c.amax) * dt
-                    dv2 = dvx * dvx + dvy * dvy
-                    if dv2 > lim * lim:
-                        s = lim / sqrt(dv2)
-                        dvx *= s
-                        dvy *= s
-                    q = c.mass / dt
-                    fx = q * dvx
-                    fy = q * dvy
-                else:
-                    fx = fy = 0.0
-                dw = cw - w
-                if dw:
-                    alim = c.alpha * dt
-                    if dw > alim:
-                        dw = alim
-                    elif dw < -alim:
-                        dw = -alim
-                    tq = c.inertia * dw / dt
-                else:
-                    tq = 0.0
-                if c.damped:
-                    fx -= c.mass * c.ldamp * vx
-                    fy -= c.mass * c.ldamp * vy
-                    tq -= c.inertia * c.adamp * w
-                forces[i3] = fx
-                forces[i3 + 1] = fy
-                forces[i3 + 2] = tq
-            j += 6
-            i3 += 3
+            k += 1
+        if not per_sub:  # the firmware servo once per step, its force and torque held over the substeps
+            self._servo(vals, dt)
 
         bx, by, bvx, bvy = vals[1], vals[2], vals[3], vals[4]
         net_x, net_y = self._net
@@ -565,7 +505,7 @@ class SimWorld:
         for sub in range(nsub):
             if sub:
                 if per_sub or cand:
-                    vals = self._read()
+                    vals = self._look()  # the live buffer (vals0 keeps the start of the step)
                     bx, by, bvx, bvy = vals[1], vals[2], vals[3], vals[4]
                 elif bvx or bvy or self._airborne:
                     v = lib.cpBodyGetVelocity(ball_ptr)
@@ -751,63 +691,76 @@ class SimWorld:
                 approach = (vals0[ja + 3] - vals0[jb + 3]) * nx + (vals0[ja + 4] - vals0[jb + 4]) * ny
                 found.append((ia, ib, imp, approach) if ia < ib else (ib, ia, imp, approach))
             found.sort()
-            mk = _make_contact
-            contacts = [mk(names[a], names[b], imp, ap if ap > 0.0 else 0.0) for a, b, imp, ap in found]
+            new = tuple.__new__
+            contacts = [new(Contact, (names[a], names[b], imp, ap if ap > 0.0 else 0.0)) for a, b, imp, ap in found]
         else:
             contacts = []
         self._last_contacts = contacts
         self._state_cache = None
         return contacts
 
-    def _servo(self, vals: list[float], horizon: float) -> None:
+    def _servo(self, vals: Sequence[float], horizon: float) -> None:
         """Robot firmware: per robot, force and torque that reach the desired velocity in ``horizon`` seconds,
-        capped by the acceleration / deceleration limits. Writes into the force buffer."""
+        capped by the acceleration / deceleration limits. Writes into the force buffer. The one servo of the
+        step (once per step, or at every substep with ``servo_every_substep``)."""
         forces = self._forces
-        cmds = self._cmds
-        consts = self._consts
+        per = self._servo_cache.get(horizon)
+        if per is None:
+            per = self._servo_consts(horizon)
         cos, sin, sqrt = math.cos, math.sin, math.sqrt
-        for k in range(self._n):
-            j = 6 + 6 * k
-            rf, tx, ty, cw, _, _, _ = cmds[k]
-            vx, vy, w = vals[j + 3], vals[j + 4], vals[j + 5]
-            c = consts[k]
+        j = 9
+        i3 = 3
+        for cmd, (amax_h, dmax_h, q, alim, inertia, damped, mld, iad) in zip(self._cmds, per, strict=True):
+            rf, tx, ty, cw = cmd[0], cmd[1], cmd[2], cmd[3]
+            vx = vals[j]
+            vy = vals[j + 1]
+            w = vals[j + 2]
             if rf and (tx or ty):
-                ang = vals[j]
+                ang = vals[j - 3]
                 ca = cos(ang)
                 sa = sin(ang)
                 tx, ty = ca * tx - sa * ty, sa * tx + ca * ty
             dvx = tx - vx
             dvy = ty - vy
-            i3 = 3 + 3 * k
             if dvx or dvy:
-                lim = (c.dmax if dvx * vx + dvy * vy < 0.0 else c.amax) * horizon
+                lim = dmax_h if dvx * vx + dvy * vy < 0.0 else amax_h
                 dv2 = dvx * dvx + dvy * dvy
                 if dv2 > lim * lim:
                     s = lim / sqrt(dv2)
                     dvx *= s
                     dvy *= s
-                q = c.mass / horizon
                 fx = q * dvx
                 fy = q * dvy
             else:
                 fx = fy = 0.0
             dw = cw - w
             if dw:
-                alim = c.alpha * horizon
                 if dw > alim:
                     dw = alim
                 elif dw < -alim:
                     dw = -alim
-                tq = c.inertia * dw / horizon
+                tq = inertia * dw / horizon
             else:
                 tq = 0.0
-            if c.damped:
-                fx -= c.mass * c.ldamp * vx
-                fy -= c.mass * c.ldamp * vy
-                tq -= c.inertia * c.adamp * w
+            if damped:
+                fx -= mld * vx
+                fy -= mld * vy
+                tq -= iad * w
             forces[i3] = fx
             forces[i3 + 1] = fy
             forces[i3 + 2] = tq
+            j += 6
+            i3 += 3
+
+    def _servo_consts(self, horizon: float) -> tuple[tuple[float, ...], ...]:
+        """Per robot, the servo's numbers for a horizon (the same products and quotients ``_servo`` would
+        form: acceleration and deceleration caps ``* horizon``, ``mass / horizon``, ...), kept for reuse."""
+        per = tuple((c.amax * horizon, c.dmax * horizon, c.mass / horizon, c.alpha * horizon, c.inertia, c.damped,
+                     c.mass * c.ldamp, c.inertia * c.adamp) for c in self._consts)
+        if len(self._servo_cache) >= 16:  # a step's horizon is dt / substeps: a handful of values
+            self._servo_cache.clear()
+        self._servo_cache[horizon] = per
+        return per
 
     def _fly(self, h: float) -> None:
         bs = self.ball_spec
@@ -922,15 +875,12 @@ class SimWorld:
         grounded = not (airborne and z > self.ball_spec.radius)
         robots = {}
         cos, sin, pi = math.cos, math.sin, math.pi
-        consts = self._consts
-        j = 6
-        for k, rid in enumerate(self._ids):
-            a, x, y = vals[j], vals[j + 1], vals[j + 2]
-            dx = bx - x
-            dy = by - y
+        for rid, c, a, x, y, vx, vy, w in zip(self._ids, self._consts, vals[6::6], vals[7::6], vals[8::6],
+                                               vals[9::6], vals[10::6], vals[11::6], strict=False):  # statics last
             has = False
             if grounded:
-                c = consts[k]
+                dx = bx - x
+                dy = by - y
                 if dx * dx + dy * dy < c.reach2:
                     ca, sa = cos(a), sin(a)
                     lx = ca * dx + sa * dy
@@ -938,8 +888,7 @@ class SimWorld:
                     has = c.box_x0 <= lx <= c.box_x1 and -c.box_y <= ly <= c.box_y
             if not -pi <= a <= pi:
                 a = _wrap_angle(a)
-            robots[rid] = new(RobotState, (x, y, a, vals[j + 3], vals[j + 4], vals[j + 5], has))
-            j += 6
+            robots[rid] = new(RobotState, (x, y, a, vx, vy, w, has))
         return WorldState(t, ball, MappingProxyType(robots))
 
     def robot_state(self, rid: RobotId) -> RobotState:

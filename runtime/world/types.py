@@ -91,9 +91,8 @@ class WorldState:
 copyreg.pickle(MappingProxyType, lambda mp: (MappingProxyType, (dict(mp),)))  # states pickle (worker processes)
 
 
-@dataclass(frozen=True, slots=True)
-class Contact:
-    """One touching pair during a step.
+class Contact(NamedTuple):
+    """One touching pair during a step (a named tuple: the world builds several per step).
 
     Body names are like ``ball``, ``blue0``, ``yellow3``, ``wall``, ``goal``.
     """

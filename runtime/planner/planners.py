@@ -86,11 +86,12 @@ class PlannerBase(abc.ABC):
         for among the nodes from index ``score_from`` on (and ``root``). ``Result.stop`` says why it ended.
         """
         rng = np.random.default_rng(seed)
-        term = Termination(budget, clock) if clock is not None else Termination(budget)
         if tree is None:
             tree = Tree(problem, rng)
         else:
             tree.rng = rng
+        problem.prepare(tree.ws[0], tree.ctrl[0])  # the tactics compiled before the clock starts
+        term = Termination(budget, clock) if clock is not None else Termination(budget)
         tree.through = self.continuation == "decision"
         self.setup(tree)
         stats = Stats()

@@ -205,6 +205,19 @@ class Problem:
         self._regions = self.world.field.regions
         self._score_fn: Callable[[Context], float] | None = None
         self.start: Snapshot = self.world.snapshot()
+        self._prepared = False
+
+    def prepare(self, ws: WorldState, states: tuple[object, ...]) -> None:
+        """Compile every agent's tactic for its robot (what its first tick would do) by one frame of the
+        controller at ``ws`` whose result is dropped, with a generator of its own: the planners call it
+        before their clock starts, so that a one-time start-up cost (a few ms per tactic) is not taken from
+        the first search's budget. Once per problem; the world is not touched."""
+        if self._prepared:
+            return
+        import numpy as np
+
+        self.controller.act(ws, states, np.random.default_rng(0))
+        self._prepared = True
 
     def set_start(self, ws: WorldState | None = None) -> None:
         """Make ``ws`` (teleported into the world) the start state; None: what the world holds now."""

@@ -95,10 +95,16 @@ test("skill names, states, clauses, numbers and strings get their scopes", async
   assert.ok(scopesOf(tokens, "get_ball").includes("entity.name.function.state.tactic"));
   assert.ok(scopesOf(tokens, "ball_in").every((s) => s === "support.function.tactic"));
   assert.ok(scopesOf(tokens, "not").every((s) => s === "keyword.operator.logical.tactic"));
-  assert.deepEqual(scopesOf(tokens, "m/s"), ["keyword.other.unit.tactic", "keyword.other.unit.tactic"]);
-  assert.ok(scopesOf(tokens, "deg").includes("keyword.other.unit.tactic"));
-  assert.ok(scopesOf(tokens, "15").includes("constant.numeric.tactic"));
+  assert.ok(scopesOf(tokens, "m/s").length >= 2);
+  assert.ok(scopesOf(tokens, "m/s").every((s) => s === "keyword.other.unit.tactic"));
   assert.ok(scopesOf(tokens, "done").every((s) => s === "constant.language.tactic"));
+
+  const kick = await tokenize("  state k = Kick(tolerance = 15 deg, speed = 2.5m/s) {\n    after 500ms -> k\n  }\n");
+  assert.deepEqual(scopesOf(kick, "deg"), ["keyword.other.unit.tactic"]);
+  assert.deepEqual(scopesOf(kick, "15"), ["constant.numeric.tactic"]);
+  assert.deepEqual(scopesOf(kick, "m/s"), ["keyword.other.unit.tactic"]);
+  assert.deepEqual(scopesOf(kick, "ms"), ["keyword.other.unit.tactic"]);
+  assert.deepEqual(scopesOf(kick, "tolerance"), ["variable.parameter.tactic"]);
 
   const plays = await tokenize(fs.readFileSync(path.join(REPO, "tactics", "plays.tactic"), "utf8"));
   assert.ok(scopesOf(plays, '"passing.tactic"').includes("string.quoted.double.tactic"));

@@ -276,7 +276,8 @@ def nvim_screenshot(output: str, chromium: str) -> None:
                 raise SystemExit(f"screenshot: `{text}` never appeared in Neovim:\n{screen()}")
 
             wait_for("unknown skill `GetBal`")
-            for keys in (":24", "/Kick", ":lua vim.lsp.buf.hover()"):
+            kick = next(i for i, x in enumerate(typo_text().split("\n")) if "= Kick(" in x) + 1
+            for keys in (f":{kick}", "/Kick", ":lua vim.lsp.buf.hover()"):
                 subprocess.run(["tmux", "send-keys", "-t", session, keys, "Enter"], check=True)
                 time.sleep(0.3)
             wait_for("Kick(target: point")

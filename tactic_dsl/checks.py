@@ -1360,11 +1360,16 @@ def check_scene_robots(scene: m.Scene, decl: ast.SceneDecl, tactics: dict[str, m
         play_values = _bound(play.params, scene.play.args)
         runs.extend((False, r.tactic, r.args, play_values, decl.play.span) for r in play.roles)
     reported: set[tuple[str, bool, int]] = set()
-    for side, name, args, outer, span in runs:
-        t = tactics.get(name)
+    work = [(side, tactics.get(name), args, outer, span) for side, name, args, outer, span in runs]
+    while work:
+        side, t, args, outer, span = work.pop()
         if t is None:
             continue
+        name = t.name
         values = _bound(t.params, args, outer)
+        for st in t.states:  # the sub-tactics it runs, with the arguments they are given here
+            if st.sub is not None and st.sub.tactic in t.children:
+                work.append((side, t.children[st.sub.tactic], st.sub.args, values, span))
         for state, line, e in _tactic_exprs(t):
             for other, n in _named_robots([e], values):
                 team = side != other  # True: the opponents of the scene (from our side)

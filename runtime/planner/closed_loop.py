@@ -583,6 +583,37 @@ class LivePlanner:
     def _out(self, rid: RobotId) -> RobotId:
         return RobotId(_COLOUR_SWAP[rid.team], rid.id) if self.swap else rid
 
+    # ---- what recorders and pictures read (runtime.radio.capture, mcaprec) ----------------------------
+
+    def our_agents(self) -> list[tuple[Any, RobotId]]:
+        """Our scene agents with their robots in the loop's colours (empty before the first planner world)."""
+        live = self._live
+        if live is None:
+            return []
+        return [(a, self._out(a.robot)) for a in live.reactive.agents[:live.scene_agents]
+                if getattr(a, "ours", False)]
+
+    def tactic_states(self) -> dict[RobotId, str]:
+        """Our tactics' active states after the last step the loop sent, by robot (the loop's colours)."""
+        live, ctrl = self._live, self._ctrl
+        if live is None or ctrl is None:
+            return {}
+        out = {}
+        for k, agent in enumerate(live.reactive.agents[:live.scene_agents]):
+            tactic = getattr(agent, "tactic", None)
+            if tactic is not None and getattr(agent, "ours", False) and k < len(ctrl) and ctrl[k] is not None:
+                out[self._out(agent.robot)] = tactic.state_name(ctrl[k])
+        return out
+
+    def current_plan(self) -> Plan | None:
+        """The plan the loop follows, else the newest one published (its states in the planner's colours:
+        ours blue; :meth:`loop_robot` maps a robot to the loop's)."""
+        return self._following or self._plan
+
+    def loop_robot(self, rid: RobotId) -> RobotId:
+        """A robot of the planner's world as the loop names it (our colour may be yellow)."""
+        return self._out(rid)
+
     def _choose(self, ws: WorldState, f: int, live: LiveProblem) -> dict[RobotId, RobotAction]:
         ours = live.problem.ours
         with self._lock:

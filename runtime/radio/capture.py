@@ -14,25 +14,10 @@ from runtime.world.types import RobotId, WorldState
 
 from ..sim_picture import field_doc
 
-_OTHER = {"blue": "yellow", "yellow": "blue"}
-
 
 def tactic_states(planner: Any) -> dict[str, str]:
     """Our tactics' active states after the last step the loop sent (robot name in the loop's colours)."""
-    live = getattr(planner, "_live", None)
-    ctrl = getattr(planner, "_ctrl", None)
-    if live is None or ctrl is None:
-        return {}
-    swap = bool(getattr(planner, "swap", False))
-    out = {}
-    for k, agent in enumerate(live.reactive.agents[:live.scene_agents]):
-        tactic = getattr(agent, "tactic", None)
-        if tactic is None or k >= len(ctrl) or ctrl[k] is None or not getattr(agent, "ours", False):
-            continue
-        rid = agent.robot
-        name = f"{_OTHER[rid.team] if swap else rid.team}{rid.id}"
-        out[name] = tactic.state_name(ctrl[k])
-    return out
+    return {f"{rid.team}{rid.id}": st for rid, st in planner.tactic_states().items()}
 
 
 class RunCapture:
@@ -101,13 +86,12 @@ class RunCapture:
         duration = self.frames[-1]["t"] if self.frames else 0.0
         goal_at = getattr(report, "goal_at", None)
         skills: dict[str, dict[str, str]] = {}
-        live = getattr(self.planner, "_live", None)
-        if live is not None:
+        agents = self.planner.our_agents()
+        if agents:
             from ..sim_picture import skills_of
 
-            swap = bool(getattr(self.planner, "swap", False))
-            skills = skills_of([a for a in live.reactive.agents[:live.scene_agents] if getattr(a, "ours", False)],
-                               lambda r: f"{_OTHER[r.team] if swap else r.team}{r.id}")
+            planner = self.planner
+            skills = skills_of([a for a, _ in agents], lambda r: f"{planner.loop_robot(r).team}{r.id}")
         return {
             "kind": "run", "skills": skills,
             "scene": {"name": sc.name, "file": sc.file, "line": sc.line, "division": sc.division},

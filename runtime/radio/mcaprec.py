@@ -178,7 +178,7 @@ class McapSink:
                         "has_ball": r.has_ball} for rid, r in sorted(ws.robots.items(),
                                                                      key=lambda kv: (kv[0].team, kv[0].id))]})
         self._json("/tactic_states", ns, {"states": st})
-        plan = getattr(self.planner, "_following", None) or getattr(self.planner, "_plan", None)
+        plan = self.planner.current_plan() if self.planner is not None else None
         if plan is not None and id(plan) != self._plan_id and getattr(plan, "steps", None) \
                 and ns - self._plan_ns >= PLAN_EVERY_NS:
             self._plan_id, self._plan_ns = id(plan), ns
@@ -190,13 +190,13 @@ class McapSink:
     def _plan_json(self, plan: Any) -> dict[str, Any]:
         """The live planner's plan (runtime.planner.closed_loop.Plan: predicted states from the matched node)
         as paths in the loop's colours."""
-        swap = bool(getattr(self.planner, "swap", False))
+        planner = self.planner
+        assert planner is not None
         steps = plan.steps[::max(1, len(plan.steps) // 120)]
         robots: dict[str, list[list[float]]] = {}
         for st in steps:
             for rid, r in st.expect.robots.items():
-                team = {"blue": "yellow", "yellow": "blue"}[rid.team] if swap else rid.team
-                robots.setdefault(f"{team}{rid.id}", []).append([r.x, r.y])
+                robots.setdefault(f"{planner.loop_robot(rid).team}{rid.id}", []).append([r.x, r.y])
         dt = float(getattr(getattr(self.planner, "budget", None), "dt", 0.0) or 1 / 60)
         return {"goal": self.goal, "solved": bool(plan.solved), "duration": len(plan.steps) * dt,
                 "from_frame": int(getattr(plan, "frame0", 0)),

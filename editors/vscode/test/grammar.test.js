@@ -124,6 +124,13 @@ test("probabilities of branches and of expectations", async () => {
   assert.deepEqual(scopesOf(tokens, "s"), ["keyword.other.unit.tactic"]);
 });
 
+test("qualified names of other files", async () => {
+  const tokens = await tokenize("play p() {\n  role a = passing.passer()\n}\nscene s {\n  robot 0 at (0 m, 0 m) runs right.keeper()\n}\n");
+  assert.deepEqual(scopesOf(tokens, "passing"), ["entity.name.namespace.tactic"]);
+  assert.deepEqual(scopesOf(tokens, "passer"), ["entity.name.function.tactic"]);
+  assert.deepEqual(scopesOf(tokens, "right.keeper"), ["entity.name.type.tactic.tactic"]);
+});
+
 test("the extension's manifest and language configuration fit together", () => {
   const pkg = JSON.parse(fs.readFileSync(path.join(HERE, "package.json"), "utf8"));
   const lang = pkg.contributes.languages[0];

@@ -126,7 +126,8 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
 
 def one_frame(lib: Any, seeds: int, **solve_options: Any) -> tuple[int, int, float]:
     """(solved, seeds, median expansions) for BK-BGT (``solve_options``: its options, or ``rrt=True`` for
-    BK-RRT) on score_vs_keeper with one frame of CPU each."""
+    BK-RRT, ``max_continuation=N`` for the problem's cap on a forced chain) on score_vs_keeper with one
+    frame of CPU each."""
     warm = problem(lib, "score_vs_keeper", grow=False)
     BGTPlanner().solve(warm, Budget(iterations=200), seed=10_000, clock=CPU)  # warm caches
     solved = 0
@@ -135,6 +136,8 @@ def one_frame(lib: Any, seeds: int, **solve_options: Any) -> tuple[int, int, flo
         p = problem(lib, "score_vs_keeper", grow=False)
         gc.collect()
         opts = dict(solve_options)
+        if "max_continuation" in opts:
+            p.max_continuation = opts.pop("max_continuation")
         planner = RRTPlanner() if opts.pop("rrt", False) else BGTPlanner(**opts)
         res = planner.solve(p, Budget(iterations=10**9, seconds=FRAME), seed=seed, clock=CPU)
         solved += res.solved
@@ -246,6 +249,8 @@ def main() -> None:
     lo, hi = wilson(solved, n)
     modes = {}  # the other modes, for comparison (docs/planner.md)
     for label, opts in (("BK-BGT mu=0.2, continuation=decision", {"mu": 0.2, "continuation": "decision"}),
+                        ("BK-BGT mu=0.2, continuation=decision, max_continuation=42",
+                         {"mu": 0.2, "continuation": "decision", "max_continuation": 42}),
                         ("BK-RRT", {"rrt": True})):
         k, m_, med = one_frame(lib, seeds, **opts)
         modes[label] = {"solved": k, "seeds": m_, "rate": k / m_, "wilson95": list(wilson(k, m_)),

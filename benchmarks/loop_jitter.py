@@ -27,7 +27,7 @@ if str(ROOT) not in sys.path:
 
 from runtime.planner import BGTPlanner, Budget, Problem  # noqa: E402
 from runtime.planner.cli import load_scene  # noqa: E402
-from runtime.planner.closed_loop import LivePlanner, scene_problem_factory  # noqa: E402
+from runtime.planner.closed_loop import LivePlanner, live_interpreter, scene_problem_factory  # noqa: E402
 from runtime.radio import MockTransport, run_loop  # noqa: E402
 from runtime.radio.cli import _SceneSimSource  # noqa: E402
 from runtime.scene import build_scene  # noqa: E402
@@ -54,13 +54,11 @@ def run(seconds: float, max_nodes: int, free_chunk: int) -> dict[str, Any]:
         trees.append(planner._tree_serial)
 
     gc.collect()
-    switch = sys.getswitchinterval()
-    sys.setswitchinterval(0.001)  # as tactic run sets it
     try:
-        rep = run_loop(src, planner, MockTransport(), duration=seconds, robot_ids=[0], budget=float("inf"),
-                       on_frame=on_frame)
+        with live_interpreter():  # as tactic run
+            rep = run_loop(src, planner, MockTransport(), duration=seconds, robot_ids=[0], budget=float("inf"),
+                           on_frame=on_frame)
     finally:
-        sys.setswitchinterval(switch)
         planner.close()
     gaps = [b - a for a, b in zip(starts, starts[1:], strict=False)]
     rebuild_frames = [i for i in range(1, len(trees)) if trees[i] != trees[i - 1] and trees[i - 1] > 0]

@@ -3,10 +3,13 @@ state, warm-started with the rest of the previous plan (Zickler executed 3 frame
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import math
+import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -403,6 +406,25 @@ class _Obs:
     tree: int | None = None  # the tree, start node and child node of the sent step (None: not a plan step)
     start: int | None = None
     node: int | None = None
+
+
+@contextlib.contextmanager
+def live_interpreter() -> Iterator[None]:
+    """Interpreter settings for a real-time loop beside a search thread (``tactic run``): the search tree holds
+    tens of thousands of small objects with no reference cycles worth collecting mid-run, and full cyclic-GC
+    passes over them stall frames (collect young objects only); the loop thread gets the interpreter back
+    from the search within 1 ms."""
+    thresholds = gc.get_threshold()
+    switch = sys.getswitchinterval()
+    gc.freeze()
+    gc.set_threshold(thresholds[0], 1000, 1000)
+    sys.setswitchinterval(0.001)
+    try:
+        yield
+    finally:
+        sys.setswitchinterval(switch)
+        gc.set_threshold(*thresholds)
+        gc.unfreeze()
 
 
 class LivePlanner:

@@ -7,7 +7,6 @@ scene, with the opponents driven by the scene's own behaviours.
 from __future__ import annotations
 
 import argparse
-import gc
 import math
 import os
 import sys
@@ -175,7 +174,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ..evaluate import EvaluationError
     from ..planner import Budget, Problem
     from ..planner.cli import goal_option, load_scene
-    from ..planner.closed_loop import LivePlanner, scene_problem_factory
+    from ..planner.closed_loop import LivePlanner, live_interpreter, scene_problem_factory
     from ..planner.planners import BGTPlanner
     from ..scene import OURS, SceneError, build_scene
     from ..world.field import Field
@@ -317,27 +316,17 @@ def cmd_run(args: argparse.Namespace) -> int:
             elif "clock" in timing:  # lockstep: records carry the simulated time
                 base, virtual_clock = time.time_ns(), timing["clock"]
                 recorder.clock = lambda: base + int(virtual_clock() * 1e9)
-        # The search tree holds tens of thousands of small objects; full cyclic-GC passes over them would
-        # stall frames. It has no reference cycles worth collecting mid-run: collect young objects only.
-        gc_thresholds = gc.get_threshold()
-        switch = sys.getswitchinterval()
-        gc.freeze()
-        gc.set_threshold(gc_thresholds[0], 1000, 1000)
-        sys.setswitchinterval(0.001)  # the loop thread gets the interpreter back quickly from the planner
         try:
-            report = run_loop(source, controller, transport, team=team, referee=referee, duration=seconds,
-                              robot_ids=robot_ids, status=True if args.status else None,
-                              install_signal_handlers=True, until=until, vision_timeout=args.vision_timeout,
-                              first_world_timeout=None if sim or player is not None else args.wait_vision,
-                              max_consecutive_errors=30, budget=math.inf if lockstep else 0.25,
-                              stop_at_goal=not args.keep_running, on_frame=capture,
-                              stop_event=player.finished if player is not None else None, **timing)
+            with live_interpreter():
+                report = run_loop(source, controller, transport, team=team, referee=referee, duration=seconds,
+                                  robot_ids=robot_ids, status=True if args.status else None,
+                                  install_signal_handlers=True, until=until, vision_timeout=args.vision_timeout,
+                                  first_world_timeout=None if sim or player is not None else args.wait_vision,
+                                  max_consecutive_errors=30, budget=math.inf if lockstep else 0.25,
+                                  stop_at_goal=not args.keep_running, on_frame=capture,
+                                  stop_event=player.finished if player is not None else None, **timing)
         except EvaluationError as e:
             raise UserFileError(f"scene `{scene.name}`: {e}") from None
-        finally:
-            sys.setswitchinterval(switch)
-            gc.set_threshold(*gc_thresholds)
-            gc.unfreeze()
     finally:
         if planner is not None:
             planner.close()

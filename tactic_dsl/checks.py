@@ -1187,15 +1187,12 @@ def _check_room(fields: dict[str, object], placements: list[m.Placement], spans:
                     s.ball[0].span if s.ball else s.name_span, f"the walls are at x = +-{wx:g} m and y = +-{wy:g} m")
     for p in placements:
         if math.hypot(p.x - bx, p.y - by) < ROBOT_RADIUS + BALL_RADIUS:
-            if s.ball is not None:
-                diags.error("E044", f"{name[p.opponent]} {p.id} overlaps the ball at the start",
-                            spans[(p.opponent, p.id)], f"put the robot at least {ROBOT_RADIUS + BALL_RADIUS:g} m "
-                            "from the ball's centre")
-            else:  # the same geometry for the default place; a warning: scenes may mean "robot on the ball"
-                diags.warning("W105", f"{name[p.opponent]} {p.id} overlaps the ball, which starts at its default "
-                              f"place ({bx:g} m, {by:g} m): scene `{s.name}` has no `ball at`",
-                              spans[(p.opponent, p.id)], "place the ball with `ball at (x, y)`, or the robot at "
-                              f"least {ROBOT_RADIUS + BALL_RADIUS:g} m from the centre spot")
+            where = "" if s.ball is not None else (f", which starts at its default place ({bx:g} m, {by:g} m): "
+                                                    f"scene `{s.name}` has no `ball at`")
+            diags.error("E044", f"{name[p.opponent]} {p.id} overlaps the ball at the start{where}",
+                        spans[(p.opponent, p.id)], f"put the robot at least {ROBOT_RADIUS + BALL_RADIUS:g} m "
+                        "from the ball's centre" + ("" if s.ball is not None else
+                                                    ", or place the ball with `ball at (x, y)`"))
 
 
 def _velocity_pair(e: ast.Expr, registry: Registry, diags: Diagnostics) -> tuple[float, float] | None:

@@ -190,7 +190,7 @@ scene s {
 }
 """}),
 "E044": ('Two robots, or a robot and a placed ball, overlapping at the start (robots are 0.18 m wide, the ball '
-         '0.043 m). A robot on the ball\'s default place, when there is no `ball at`, is W105.',
+         '0.043 m). Without `ball at` the ball is at its default place, at rest on the centre spot (0 m, 0 m), and is checked the same way.',
          {"example.tactic": """tactic t() {
   start a
   state a = GetBall() { when has_ball -> a }
@@ -398,21 +398,8 @@ tactic t() {
   state a = GetBall() { when has_ball -> a }
 }
 """}),
-"W105": ("A robot on the ball's default place: without `ball at` the ball starts at rest at (0 m, 0 m), the "
-         "centre spot, and a robot placed there overlaps it (the same geometry as E044 for a placed ball). A "
-         "warning, not an error, because a scene may mean the robot to start on the ball; write `ball at` to "
-         "say where it is."),
 }
 EXTRA: dict[str, str] = {
-"W105": """tactic t() {
-  start a
-  state a = GetBall() { when has_ball -> a }
-}
-
-scene s {
-  robot 0 at (0 m, 0 m) runs t()
-}
-""",
 "E014": """tactic t() {
   start a
   state a = GetBall(speed = 1 m/s, speed = 2 m/s) { when has_ball -> a }

@@ -55,7 +55,6 @@ CODES: dict[str, str] = {
     "W102": "clause after an unconditional clause never fires",
     "W103": "terminal state has outgoing clauses",
     "W104": "`done` in the state of a skill that never finishes",
-    "W105": "a robot on the ball's default place",
     "W106": "a parameter hides a predicate",
     "W107": "a state re-entered every frame",
     "W108": "`succeeded` or `failed` that never holds",

@@ -65,7 +65,8 @@ def test_goto_ends_within_2cm_and_2deg(start: tuple[float, float, float], target
     t = f"""tactic t() {{ start go
       state go = GoTo(target = ({target[0]} m, {target[1]} m), orientation = {orientation} deg) {{ when done -> fin }}
       success state fin }}"""
-    s = f"scene s {{ robot 0 at ({start[0]} m, {start[1]} m) facing {start[2]} deg runs t() }}"
+    # the ball lies in a corner, away from every path (it is not what GoTo is about)
+    s = f"scene s {{ ball at (-3 m, 2.5 m) robot 0 at ({start[0]} m, {start[1]} m) facing {start[2]} deg runs t() }}"
     ro = run(t, s, 6.0)
     sw = first_switch(ro, "go", "fin")
     for f in (frame_at(ro, sw.t), ro.frames[-1]):
@@ -81,7 +82,7 @@ def test_goto_face_and_default_heading() -> None:
       state a = GoTo(target = (1 m, 1 m), face = (1 m, 3 m), speed = 1 m/s) { when done -> b }
       state b = GoTo(target = (2 m, 1 m)) { when done -> fin }
       success state fin }"""
-    ro = run(t, "scene s { robot 0 at (0 m, 0 m) runs t() }", 8.0)
+    ro = run(t, "scene s { ball at (-3 m, 2.5 m) robot 0 at (0 m, 0 m) runs t() }", 8.0)
     r = frame_at(ro, first_switch(ro, "a", "b").t).robots[ME]
     assert angle_diff(r.theta, math.pi / 2) <= math.radians(2)
     assert max(math.hypot(f.robots[ME].vx, f.robots[ME].vy) for f in ro.frames
@@ -253,7 +254,7 @@ def test_wait_is_done_after_its_duration() -> None:
     t = """tactic t() { start w
       state w = Wait(duration = 0.5 s) { when done -> fin }
       success state fin }"""
-    ro = run(t, "scene s { robot 0 at (0 m, 0 m) runs t() }", 2.0)
+    ro = run(t, "scene s { ball at (-3 m, 2.5 m) robot 0 at (0 m, 0 m) runs t() }", 2.0)
     sw = first_switch(ro, "w", "fin")
     assert 0.5 <= sw.t <= 0.5 + 2.5 / 60
 
@@ -262,7 +263,7 @@ def test_stop_brakes_to_a_standstill() -> None:
     t = """tactic t() { start s
       state s = Stop() { when done -> fin }
       success state fin }"""
-    ro = run(t, "scene s { robot 0 at (0 m, 0 m) moving (2 m/s, 0 m/s) runs t() }", 2.0)
+    ro = run(t, "scene s { ball at (-3 m, 2.5 m) robot 0 at (0 m, 0 m) moving (2 m/s, 0 m/s) runs t() }", 2.0)
     sw = first_switch(ro, "s", "fin")
     r = frame_at(ro, sw.t).robots[ME]
     assert math.hypot(r.vx, r.vy) <= 0.05

@@ -47,7 +47,7 @@ def test_branch_frequencies_match_probabilities() -> None:
       state a = Wait(duration = 0.05 s) { when done: 0.8 -> b, 0.2 -> c }
       state b = Wait(duration = 1 s)
       state c = Wait(duration = 1 s) }
-    scene s { robot 0 at (0 m, 0 m) runs t() }""")
+    scene s { ball at (-3 m, 2.5 m) robot 0 at (0 m, 0 m) runs t() }""")
     n = 600
     counts = first_targets(run, "a", range(n), 0.2)
     assert counts["b"] + counts["c"] == n
@@ -60,7 +60,7 @@ def test_three_way_branch_chi_square() -> None:
       state b = Stop()
       state c = Stop()
       state d = Stop() }
-    scene s { robot 0 at (0 m, 0 m) runs t() }""")
+    scene s { ball at (-3 m, 2.5 m) robot 0 at (0 m, 0 m) runs t() }""")
     n = 600
     counts = first_targets(run, "a", range(1000, 1000 + n), 0.1)
     expected = {"b": 0.5 * n, "c": 0.3 * n, "d": 0.2 * n}
@@ -95,7 +95,7 @@ def test_probabilities_given_as_tactic_parameters() -> None:
       state a = Wait(duration = 0.02 s) { when done: p -> b, 1 - p -> c }
       state b = Stop()
       state c = Stop() }
-    scene s { robot 0 at (0 m, 0 m) runs t(p = 0.1) }""")
+    scene s { ball at (-3 m, 2.5 m) robot 0 at (0 m, 0 m) runs t(p = 0.1) }""")
     n = 400
     counts = first_targets(run, "a", range(n), 0.1)
     assert binomial_ok(counts["b"], n, 0.1), counts
@@ -110,7 +110,7 @@ def test_first_clause_that_holds_fires_and_after_clauses_time_the_state() -> Non
       state b = Wait(duration = 5 s) { when elapsed > 0.3 s -> d }
       state c = Stop()
       state d = Stop() }
-    scene s { robot 0 at (0 m, 0 m) runs t() }""")
+    scene s { ball at (-3 m, 2.5 m) robot 0 at (0 m, 0 m) runs t() }""")
     ro = rollout(run, 0, 1.5)
     sw = [(s.source, s.target, round(s.t, 3)) for s in ro.switches]
     assert sw[0][:2] == ("a", "c") and 0.2 <= sw[0][2] <= 0.2 + 1.5 / 60
@@ -122,7 +122,7 @@ def test_elapsed_restarts_on_entering_a_state() -> None:
     run = scene_run("""tactic t() { start a
       state a = Wait(duration = 0.3 s) { when done -> b }
       state b = Wait(duration = 0.3 s) { when done -> a } }
-    scene s { robot 0 at (0 m, 0 m) runs t() }""")
+    scene s { ball at (-3 m, 2.5 m) robot 0 at (0 m, 0 m) runs t() }""")
     ro = rollout(run, 0, 2.0)
     times = [s.t for s in ro.switches]
     assert len(times) >= 5
@@ -136,7 +136,7 @@ def test_samples_are_drawn_on_entry_and_kept() -> None:
       state go = GoTo(target ~ uniform(opponent_half), speed ~ uniform(0.5 m/s, 1 m/s)) {
         after 0.4 s -> go
       } }
-    scene s { robot 0 at (0 m, 0 m) runs t() }""")
+    scene s { ball at (-3 m, 2.5 m) robot 0 at (0 m, 0 m) runs t() }""")
     rng = np.random.default_rng(3)
     world = run.world
     ws = world.state()
@@ -247,7 +247,7 @@ def test_play_assigns_pinned_roles_then_nearest_to_the_ball() -> None:
 def test_opponent_tactic_sees_the_field_from_its_side() -> None:
     run = scene_run("""tactic t() { start go
       state go = GoTo(target = (1 m, 0.5 m), orientation = 0 deg) }
-    scene s { robot 0 at (-3 m, 0 m)
+    scene s { ball at (2 m, 2 m) robot 0 at (-3 m, 0 m)
       opponent 0 at (0 m, 0 m) runs t() }""")
     ro = rollout(run, 0, 3.0)
     r = ro.frames[-1].robots[RobotId("yellow", 0)]
@@ -257,7 +257,7 @@ def test_opponent_tactic_sees_the_field_from_its_side() -> None:
 
 
 def test_scripted_opponents_follow_paths_and_velocity_profiles() -> None:
-    run = scene_run("""scene s { robot 0 at (-3 m, 0 m)
+    run = scene_run("""scene s { ball at (-2 m, 2 m) robot 0 at (-3 m, 0 m)
       opponent 0 at (0 m, 0 m) path (0 m, 0 m) -> (1 m, 0 m) -> (1 m, 1 m) speed 1 m/s
       opponent 1 at (0 m, -2 m) drives (0.5 m/s, 0 m/s)
       opponent 2 at (2 m, 2 m) }""")
@@ -275,7 +275,7 @@ def test_terminal_states_stop_the_robot() -> None:
     run = scene_run("""tactic t() { start go
       state go = GoTo(target = (1 m, 0 m)) { after 0.5 s -> out }
       failure state out }
-    scene s { robot 0 at (0 m, 0 m) runs t() }""")
+    scene s { ball at (-3 m, 2.5 m) robot 0 at (0 m, 0 m) runs t() }""")
     ro = rollout(run, 0, 2.0)
     assert [s.target for s in ro.switches] == ["out"]
     r = ro.frames[-1].robots[ME]

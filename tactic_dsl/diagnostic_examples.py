@@ -190,7 +190,8 @@ scene s {
 }
 """}),
 "E044": ('Two robots, or a robot and a placed ball, overlapping at the start (robots are 0.18 m wide, the ball '
-         '0.043 m). Without `ball at` the ball is at its default place, at rest on the centre spot (0 m, 0 m), and is checked the same way.',
+         '0.043 m). Without `ball at` the ball is at its default place, at rest on the centre spot (0 m, 0 m), '
+         'and is checked the same way.',
          {"example.tactic": """tactic t() {
   start a
   state a = GetBall() { when has_ball -> a }

@@ -194,7 +194,8 @@ def test_tactics_with_world_parameters_and_other_arguments(tmp_path: Path) -> No
     src = {"distance": "0.8 m", "challenge": "distance(ball, own_goal) / 3", "keep_out": "x(ball) + 5 m"}
     f = tmp_path / "s.scene"
     f.write_text(f"""use "{ROOT / 'tactics' / 'defender.tactic'}"
-      scene s {{ ball at (1 m, 1 m) robot 0 at (0 m, 0 m) runs defender({', '.join(f'{k} = {v}' for k, v in src.items())}) }}""")
+      scene s {{ ball at (1 m, 1 m)
+        robot 0 at (0 m, 0 m) runs defender({', '.join(f'{k} = {v}' for k, v in src.items())}) }}""")
     lib = compile_paths([f]).library
     args = lib.scenes["s"].robots[0].behaviour.args  # type: ignore[union-attr]
     assert set(args) == set(src)

@@ -12,10 +12,11 @@ from typing import Any
 import numpy as np
 
 from tactic_dsl import model as m
-from tactic_dsl.registry import Registry, default_registry
+from tactic_dsl.registry import Registry
 
 from .context import Context
 from .evaluate import EvaluationError, Fn, bind
+from .registry import default_registry
 from .tactics import BoundTactic
 from .team import Agent, Controller, DrivesAgent, PathAgent, TacticAgent, assign_play
 from .world.delay import make_world

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from . import units
 from .exprs import signature_text
-from .registry import FunctionSig, Param, Registry, SkillSig, default_registry
+from .registry import FunctionSig, Param, Registry, SkillSig
 from .types import TYPE_NAMES
 
 DEFAULT_OUTPUT = Path("docs/skills.md")
@@ -93,6 +93,7 @@ def _function_table(fs: list[FunctionSig], with_params: bool) -> list[str]:
 def generate_builtins_table() -> str:
     """The text of tactic_dsl/builtins_table.py: the built-in signatures and the built-in world's geometry,
     read from the runtime here so that checking a file never imports it."""
+    from runtime.registry import default_registry
     from runtime.world.field import Field
     from runtime.world.spec import BallSpec, RobotSpec
 
@@ -105,8 +106,12 @@ def generate_builtins_table() -> str:
 
 
 def generate(registry: Registry | None = None, include_plugins: bool = False) -> str:
-    """The text of docs/skills.md."""
-    reg = registry if registry is not None else default_registry()
+    """The text of docs/skills.md (the runtime's registry by default: the generator reads the built-ins there)."""
+    if registry is None:
+        from runtime.registry import default_registry
+
+        registry = default_registry()
+    reg = registry
     keep = (lambda impl: True) if include_plugins else _builtin
     skills = [s for s in reg.skills.values() if keep(s.impl)]
     funcs = [f for f in reg.functions.values() if keep(f.impl)]

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from . import model as m
 from . import units
-from .registry import FunctionSig, Param, Registry, default_registry
+from .registry import FunctionSig, Param, Registry, compiler_registry
 
 # Binding strength, loosest first; a sub-expression weaker than its slot gets parentheses.
 _OR, _AND, _NOT, _CMP, _SUM, _PRODUCT, _UNARY, _ATOM = range(1, 9)
@@ -112,7 +112,7 @@ def format_call(call: m.SkillCall, registry: Registry | None = None, all_args: b
 # ---- internals ---------------------------------------------------------------------------------
 
 def _registry() -> Registry:
-    return default_registry()
+    return compiler_registry()
 
 
 def _is_default(p: Param, e: m.Expr, registry: Registry) -> bool:

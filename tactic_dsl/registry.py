@@ -1,8 +1,9 @@
 """The one registry of primitive skills and world functions (predicates and quantities).
 
 The compiler checks calls against these signatures, docs/skills.md is generated from them, and the
-runtime binds the same entries to their Python implementations. Built-ins register themselves in
-``runtime.skills`` and ``runtime.predicates``; users add their own with the same decorators::
+runtime binds the same entries to their Python implementations. This module does not know the runtime: the
+built-ins register themselves in ``runtime.skills`` and ``runtime.predicates`` with the same decorators users
+add their own with, and the runtime hands its registry over (``runtime.registry.default_registry``)::
 
     from tactic_dsl import Param, skill
 
@@ -147,10 +148,7 @@ skill = REGISTRY.skill
 function = REGISTRY.function
 predicate = REGISTRY.predicate
 
-_loaded = False
 PLUGIN_GROUP = "tactic_dsl.plugins"
-# The runtime modules whose decorators register the built-in skills and world functions into REGISTRY.
-BUILTIN_MODULES = ("runtime.predicates", "runtime.skills")
 
 
 def _plugin_entry_points() -> list[object]:
@@ -159,18 +157,25 @@ def _plugin_entry_points() -> list[object]:
     return list(entry_points(group=PLUGIN_GROUP))
 
 
+_plugins_done: set[str] = set()  # entry points loaded into REGISTRY
+
+
+def load_entry_point_plugins() -> None:
+    """Import every installed plugin (entry points of ``tactic_dsl.plugins``) not yet loaded, each in a
+    transaction: one that fails leaves REGISTRY as it was before it and raises; it is tried again next time."""
+    for ep in _plugin_entry_points():
+        key = f"{getattr(ep, 'name', '')}={getattr(ep, 'value', ep)}"
+        if key in _plugins_done:
+            continue
+        _transaction(ep.load)  # type: ignore[attr-defined]
+        _plugins_done.add(key)
+
+
 def default_registry() -> Registry:
-    """The registry with the built-in skills and predicates (their implementations: imports the runtime) and
-    every installed plugin loaded. Marked loaded only when everything loaded: a plugin that fails to import
-    leaves REGISTRY as it was before it (its partial registrations removed) and raises again next time."""
-    global _loaded
-    if not _loaded:
-        for mod in BUILTIN_MODULES:
-            importlib.import_module(mod)
-        for ep in _plugin_entry_points():
-            _transaction(ep.load)  # type: ignore[attr-defined]
-        _loaded = True
-    return REGISTRY
+    """The runtime's registry (built-ins with their implementations, plugins): kept for callers of the old
+    place; it is ``runtime.registry.default_registry``, which new code imports from the runtime."""
+    module = importlib.import_module("runtime.registry")  # the runtime hands its registry over
+    return module.default_registry()  # type: ignore[no-any-return]
 
 
 def compiler_registry() -> Registry:
@@ -181,11 +186,7 @@ def compiler_registry() -> Registry:
     implementations."""
     from .builtins_table import FUNCTIONS, SKILLS
 
-    global _plugins_loaded
-    if not _plugins_loaded:
-        for ep in _plugin_entry_points():
-            _transaction(ep.load)  # type: ignore[attr-defined]
-        _plugins_loaded = True
+    load_entry_point_plugins()
     reg = Registry()
     for name, (params, doc, finishes) in SKILLS.items():
         reg.skills[name] = SkillSig(name, tuple(Param(**p) for p in params), doc, None, finishes)
@@ -195,8 +196,6 @@ def compiler_registry() -> Registry:
     reg.functions.update(REGISTRY.functions)
     return reg
 
-
-_plugins_loaded = False
 
 
 def _transaction(load: Callable[[], object]) -> None:

@@ -28,7 +28,7 @@ from . import model as m
 from .diagnostics import did_you_mean
 from .exprs import fold
 from .pretty import format_arg, format_expr, format_number, key_args
-from .registry import Registry, default_registry
+from .registry import Registry, compiler_registry
 
 FORMATS = {".dot": None, ".gv": None, ".svg": "svg", ".png": "png", ".pdf": "pdf"}
 INSTALL_HINT = ("Graphviz's `dot` program is needed to write {fmt}: install it with `apt-get install graphviz` "
@@ -131,7 +131,7 @@ def add_tactic(g: graphviz.Digraph, t: m.Tactic, registry: Registry | None = Non
     """Draw ``t`` into ``g`` (a graph or a cluster); node ids start with ``prefix``. Returns the id of the
     entry point (the dot with the arrow into the start state). A state that runs a sub-tactic is a cluster
     holding the child drawn the same way (nested clusters); edges into and out of it end at its border."""
-    reg = registry if registry is not None else default_registry()
+    reg = registry if registry is not None else compiler_registry()
     defaults = _defaults(t.params)
     nid = {s.name: f"{prefix}{s.name}" for s in t.states}
     cluster: dict[str, str] = {}  # state running a sub-tactic -> its cluster's name
@@ -217,7 +217,7 @@ def _new_graph(name: str, rankdir: str) -> graphviz.Digraph:
 
 def tactic_graph(t: m.Tactic, registry: Registry | None = None, rankdir: str = "TB") -> graphviz.Digraph:
     """A whole graph for one tactic."""
-    reg = registry if registry is not None else default_registry()
+    reg = registry if registry is not None else compiler_registry()
     g = _new_graph(t.name, rankdir)
     g.attr(label=_h(_signature("tactic", t.name, t.params, reg)), fontsize="14")
     add_tactic(g, t, reg)
@@ -271,7 +271,7 @@ def add_play(g: graphviz.Digraph, p: m.Play, library: m.Library, registry: Regis
 def play_graph(p: m.Play, library: m.Library, registry: Registry | None = None, expand: bool = False,
                rankdir: str = "TB") -> graphviz.Digraph:
     """A play: its roles -> the tactics they run (``expand``: each tactic drawn in full as a cluster)."""
-    reg = registry if registry is not None else default_registry()
+    reg = registry if registry is not None else compiler_registry()
     g = _new_graph(p.name, rankdir)
     drawn: dict[str, str] = {}
     if expand:
@@ -288,7 +288,7 @@ def library_graph(library: m.Library, tactics: Iterable[str], plays: Iterable[st
                   expand: bool = False) -> graphviz.Digraph:
     """Several tactics (each a cluster) and plays in one graph; a play's roles point into the clusters of
     the tactics drawn (with ``expand``, every tactic a play uses is drawn)."""
-    reg = registry if registry is not None else default_registry()
+    reg = registry if registry is not None else compiler_registry()
     g = _new_graph(name, rankdir)
     plays = list(plays)
     names = list(dict.fromkeys(tactics))
@@ -345,7 +345,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         return print_diagnostics(res.diagnostics, res.sources, "text")
     if res.diagnostics.items:  # warnings: show them, draw anyway
         print_diagnostics(res.diagnostics, res.sources, "text")
-    lib, reg = res.library, default_registry()
+    lib, reg = res.library, compiler_registry()
     here = display(src.resolve())
     own_tactics = [n for n, t in lib.tactics.items() if t.file == here]
     own_plays = [n for n, p in lib.plays.items() if p.file == here]

@@ -88,3 +88,76 @@ def test_the_readme_table_lists_every_command() -> None:
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     for name in ["check", "compile", *LAZY_COMMANDS]:
         assert f"| `tactic {name}" in text, name
+
+
+class _EntryPoint:
+    """An installed plugin's entry point, as importlib.metadata gives it."""
+
+    def __init__(self, name: str, module: str) -> None:
+        self.name, self.value, self.module = name, module, module
+
+    def load(self) -> object:
+        import importlib
+
+        return importlib.import_module(self.module)
+
+
+def test_a_failing_plugin_leaves_default_registry_unloaded_and_whole(tmp_path: Path,
+                                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """default_registry() is marked loaded only once the built-ins and every plugin loaded: a plugin that fails
+    takes its partial registrations with it, the error reaches the caller each time, and once it is fixed the
+    next call loads it."""
+    import runtime.predicates  # noqa: F401 - the built-ins, registered before any plugin
+    import runtime.registry as runtime_registry
+    import runtime.skills  # noqa: F401
+
+    (tmp_path / "broken_ep_plugin.py").write_text(textwrap.dedent("""
+        from tactic_dsl import Param, skill
+
+        @skill("BrokenSpin", params=[Param("speed", "angular_speed", default="1 rad/s")])
+        class BrokenSpin:
+            pass
+
+        raise RuntimeError("broken after registering one skill")
+    """))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(runtime_registry, "_loaded", False)
+    monkeypatch.setattr(registry_module, "_plugins_done", set())
+    monkeypatch.setattr(registry_module, "_plugin_entry_points", lambda: [_EntryPoint("broken", "broken_ep_plugin")])
+    before = dict(registry_module.REGISTRY.skills)
+    for _ in range(2):  # not marked loaded: the second call tries (and fails) again
+        with pytest.raises(RuntimeError, match="broken after registering"):
+            runtime_registry.default_registry()
+        assert registry_module.REGISTRY.skills == before
+        assert runtime_registry._loaded is False
+    assert "GoTo" in registry_module.REGISTRY.skills  # the built-ins stay registered
+    (tmp_path / "fixed_ep_plugin.py").write_text(textwrap.dedent("""
+        from tactic_dsl import Param, skill
+
+        @skill("FixedSpin", params=[Param("speed", "angular_speed", default="1 rad/s")])
+        class FixedSpin:
+            pass
+    """))
+    monkeypatch.setattr(registry_module, "_plugin_entry_points", lambda: [_EntryPoint("fixed", "fixed_ep_plugin")])
+    try:
+        reg = runtime_registry.default_registry()
+        assert "FixedSpin" in reg.skills and runtime_registry._loaded is True
+    finally:
+        registry_module.REGISTRY.skills.pop("FixedSpin", None)
+
+
+def test_the_language_does_not_import_the_runtime() -> None:
+    """The one import circle is gone: no module of tactic_dsl imports runtime at import time, and the runtime's
+    skills and predicates import on their own (they register into the language's registry, not the reverse).
+    Only the generator of docs and tables (tactic_dsl.docs) and the old place of default_registry reach into the
+    runtime, inside functions."""
+    import ast as pyast
+
+    for path in sorted((ROOT / "tactic_dsl").glob("*.py")):
+        tree = pyast.parse(path.read_text(encoding="utf-8"))
+        for node in tree.body:  # module level only
+            names = [a.name for a in node.names] if isinstance(node, pyast.Import) else (
+                [node.module or ""] if isinstance(node, pyast.ImportFrom) else [])
+            assert not any(n == "runtime" or n.startswith("runtime.") for n in names), path.name
+    loaded = modules_after("import runtime.skills\nimport runtime.predicates")
+    assert "runtime.skills" in loaded and "runtime.registry" not in loaded

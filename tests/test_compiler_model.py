@@ -13,7 +13,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from tactic_strategies import exprs, files
 
-from tactic_dsl import compile_condition, compile_file, compile_paths, compile_source, default_registry
+from runtime.registry import default_registry
+from tactic_dsl import compile_condition, compile_file, compile_paths, compile_source
 from tactic_dsl import model as m
 from tactic_dsl.cli import main
 from tactic_dsl.diagnostics import CompileError, Diagnostics

@@ -37,7 +37,7 @@ def angle_diff(a: float, b: float) -> float:
 
 
 def test_every_skill_is_implemented() -> None:
-    from tactic_dsl.registry import default_registry
+    from runtime.registry import default_registry
 
     reg = default_registry()
     for name in ("GoTo", "GetBall", "Dribble", "TurnWithBall", "Kick", "Chip", "Pass", "Receive", "Wait", "Block",

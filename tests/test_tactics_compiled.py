@@ -15,13 +15,14 @@ import pytest
 
 from runtime.context import Context
 from runtime.evaluate import EvaluationError
+from runtime.registry import default_registry
 from runtime.scene import build_scene
 from runtime.tactics import BoundTactic, TacticState
 from runtime.team import mirror_world
 from runtime.world.field import Field
 from runtime.world.spec import RobotSpec
 from runtime.world.types import BallState, RobotId, RobotState, WorldState
-from tactic_dsl import compile_paths, compile_source, default_registry
+from tactic_dsl import compile_paths, compile_source
 from tactic_dsl.diagnostics import CompileError
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -36,10 +36,11 @@ from tactic_dsl.diagnostics import Diagnostics, Span, did_you_mean, render_all
 from tactic_dsl.exprs import Scope, check_expr, expect_type, fold
 from tactic_dsl.loader import project_root
 from tactic_dsl.parser import parse_expression
-from tactic_dsl.registry import Registry, default_registry
+from tactic_dsl.registry import Registry
 from tactic_dsl.types import TYPE_NAMES, VType
 from tactic_dsl.units import NONE, Dim, format_quantity
 
+from ..registry import default_registry
 from . import stats
 from .executor import (
     SCALE_HINT,

@@ -4,6 +4,7 @@ skill switches, write the trajectory (JSON) and a picture or animation of the fi
     tactic sim examples/attacker.scene                      # the scene's own assignment
     tactic sim attacker --scene examples/attacker.scene     # put tactic `attacker` on our robot 0
     tactic sim pass_and_shoot --scene examples/pass_and_shoot.scene -o run.json --picture run.svg
+    tactic sim tactics/attacker.tactic --tactic attacker     # on an empty field with the ball, no scene
 
 WHAT is a file or folder to compile, or the name of a tactic or play. With a name, that tactic or play
 replaces the scene's assignment (see runtime.simulate.override: a tactic goes on our robot ``--robot``,
@@ -36,6 +37,9 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--scene", help="scene name, or a path to a .scene file (default: the only scene found)")
     p.add_argument("--lib", action="append", default=[], metavar="PATH",
                    help="more .tactic files or folders to look names up in (repeatable)")
+    p.add_argument("--tactic", metavar="NAME", dest="tactic_name",
+                   help="run this tactic of the files: on an empty field (our robot 0 at (-1 m, 0 m) facing the "
+                   "ball on the centre spot) unless --scene names a scene to put it on")
     p.add_argument("--robot", type=int, default=None, metavar="N",
                    help="with a tactic name: the shirt number of our robot that runs it (default: the lowest)")
     p.add_argument("--seconds", type=float, default=None, help="how long to run (default: the scene's duration)")
@@ -153,6 +157,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
         if not Path(lp).exists():
             raise UsageError(f"`{lp}` does not exist")
         paths.append(lp)
+    if args.tactic_name is not None and what_file is None:
+        raise UsageError("--tactic NAME goes with the file that declares the tactic: "
+                         f"`tactic sim FILE.tactic --tactic {args.tactic_name}`")
     if not paths:
         raise UsageError("give a scene: a .scene file as WHAT, or --scene FILE")
     res = compile_paths(paths)
@@ -161,9 +168,23 @@ def cmd_sim(args: argparse.Namespace) -> int:
     if res.diagnostics.warnings and args.format == "text":
         print_diagnostics(res.diagnostics, res.sources, "text")
     lib = res.library
-    scene = _pick_scene(lib, None if scene_file else args.scene, scene_file, what_file)
-    name = _pick_override(lib, scene, args.what, what_file)
-    if args.robot is not None and (name is None or name not in lib.tactics):
+    if args.tactic_name is not None:
+        tactic = lib.tactics.get(args.tactic_name)
+        if tactic is None:
+            from tactic_dsl.diagnostics import did_you_mean
+
+            raise UsageError(f"no tactic `{args.tactic_name}` in `{args.what}`; " + (
+                did_you_mean(args.tactic_name, lib.tactics) or f"tactics: {', '.join(sorted(lib.tactics)) or 'none'}"))
+        if args.scene is None:
+            scene = empty_field_scene(tactic, args.robot)
+            name = None
+        else:
+            scene = _pick_scene(lib, None if scene_file else args.scene, scene_file, None)
+            name = tactic.name
+    else:
+        scene = _pick_scene(lib, None if scene_file else args.scene, scene_file, what_file)
+        name = _pick_override(lib, scene, args.what, what_file)
+    if args.robot is not None and (name is None or name not in lib.tactics) and args.tactic_name is None:
         raise UsageError("--robot goes with the name of a tactic to put on that robot")
     try:
         if name is not None:
@@ -210,9 +231,31 @@ def cmd_sim(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+EMPTY_FIELD_ROBOT = (-1.0, 0.0)  # where `--tactic NAME` without a scene puts our robot (the ball: centre spot)
+
+
+def empty_field_scene(tactic: Any, robot: int | None = None) -> Any:
+    """A scene for `tactic sim FILE --tactic NAME`: division B, no opponents, the ball at rest on the centre
+    spot and our robot (shirt number ``robot``, default 0) 1 m behind it facing it, running the tactic with
+    its parameters' defaults; 5 s, seed 0. Refused (a usage error) when a parameter has no default."""
+    from tactic_dsl import model as m
+    from tactic_dsl.cli import UsageError
+
+    missing = [p.name for p in tactic.params if p.default is None]
+    if missing:
+        raise UsageError(f"tactic `{tactic.name}` needs {', '.join(f'`{n}`' for n in missing)} (no default): give "
+                         "it in a scene (`robot 0 at (x, y) runs ...`) and pass --scene FILE")
+    x, y = EMPTY_FIELD_ROBOT
+    rid = 0 if robot is None else robot
+    return m.Scene(name=f"{tactic.name} on an empty field", ball=(0.0, 0.0),
+                   robots=[m.Placement(opponent=False, id=rid, x=x, y=y, theta=0.0,
+                                       behaviour=m.Runs(tactic=tactic.name))],
+                   file=tactic.file, line=tactic.line)
+
+
 def why_text(clause: str) -> str:
     """A clause's text as a reason: ``when has_ball``, ``after 3 s``, ``otherwise``."""
-    if clause == "otherwise" or clause.startswith("after "):
+    if clause == "otherwise" or clause.startswith(("after ", "play state ")):
         return clause
     return f"when {clause}"
 

@@ -97,7 +97,7 @@ def build_scene(scene: m.Scene, library: m.Library, registry: Registry | None = 
             play = library.plays.get(scene.play.tactic)
             if play is None:
                 raise SceneError(f"scene `{scene.name}`: unknown play `{scene.play.tactic}`")
-            agents.extend(assign_play(play, scene.play.args, library, ours, ws, reg))
+            agents.extend(assign_play(play, scene.play.args, library, ours, ws, reg, fld))
         for p in scene.robots:
             rid = RobotId(THEIRS if p.opponent else OURS, p.id)
             b = p.behaviour

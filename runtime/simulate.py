@@ -24,7 +24,7 @@ from tactic_dsl import model as m
 from .rollout import DT, Rollout, rollout
 from .scene import OURS, THEIRS, SceneError, SceneRun
 from .sim_picture import field_doc
-from .team import DrivesAgent, PathAgent, TacticAgent
+from .team import DrivesAgent, PathAgent, RoleAgent, TacticAgent
 from .world.types import RobotId, WorldState
 
 TRAJECTORY_FORMAT = "tactic-sim-trajectory"
@@ -60,7 +60,11 @@ def describe_agents(run: SceneRun) -> dict[RobotId, str]:
     """What drives each robot, in words (robots with no agent stand still)."""
     out: dict[RobotId, str] = {rid: "stands still" for rid in run.world.robot_ids}
     for a in run.controller.agents:
-        if isinstance(a, TacticAgent):
+        if isinstance(a, RoleAgent) and a.director is not None:
+            names = sorted({b.tactic.name for b in a.director.roles[a.role].bound})
+            out[a.robot] = (f"play {a.director.play.name}, role {a.director.play.roles[a.role].name} (tactics "
+                            f"{', '.join(names)})")
+        elif isinstance(a, TacticAgent):
             out[a.robot] = f"tactic {a.tactic.tactic.name}" + (" (its side of the field)" if a.mirrored else "")
         elif isinstance(a, PathAgent):
             out[a.robot] = f"path of {len(a.points)} point(s) at {a.speed:g} m/s" + (", looping" if a.loop else "")

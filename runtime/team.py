@@ -2,6 +2,12 @@
 
 A ``Controller`` turns a world picture into every controlled robot's action each frame. Its state
 is a tuple of per-agent values (immutable), so planners store it in a node by reference.
+
+A play puts tactics on robots by cost (``assign_play``); `role(NAME)` in its arguments is replaced by the robot
+the assignment gave role NAME. A play with states is a state machine over its roles: each role is a
+``RoleAgent`` whose value (``RoleState``) carries the play's active state next to the role's tactic state, so the
+play's state is part of x like any tactic's sigma; the ``PlayDirector`` fires the play's clauses once a frame,
+before the robots act, and restarts the roles the entered state gives a new tactic.
 """
 
 from __future__ import annotations
@@ -10,7 +16,7 @@ import itertools
 import math
 from dataclasses import dataclass
 from dataclasses import field as dc_field
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -130,6 +136,12 @@ class Controller:
                              a.robot, a.ours, mir, self._ctx(None, a.robot))  # type: ignore[arg-type]
                             for a, mir in zip(self.agents, self._mirrored, strict=True))
         self._last_mirror: tuple[WorldState | None, WorldState | None] = (None, None)
+        # the plays with states among the agents, each with the indices of its roles' agents (in role order)
+        directors: dict[int, tuple[PlayDirector, list[int]]] = {}
+        for k, a in enumerate(self.agents):
+            if isinstance(a, RoleAgent) and a.director is not None:
+                directors.setdefault(id(a.director), (a.director, []))[1].append(k)
+        self._directors = tuple((d, tuple(idx)) for d, idx in directors.values())
 
     def _ctx(self, world: WorldState, robot: RobotId) -> Context:
         return Context(world, self.field, self.regions, robot, spec=self.specs.get(robot))
@@ -157,6 +169,9 @@ class Controller:
         robots = world.robots
         memo: dict[int, Any] = {}  # world queries shared by the robots that see this picture
         memo_m: dict[int, Any] = {}
+        if self._directors:
+            for director, idx in self._directors:
+                states = director.step(world, states, idx, rng, switches)
         for (tick, tactic, rid, ours, mir, ctx), st in zip(self._slots, states, strict=True):
             if rid not in robots:
                 new.append(st)
@@ -215,6 +230,8 @@ def _role_anchor(role: m.Role, play_params: dict[str, Any], world: WorldState, r
     from .evaluate import bind, is_constant
 
     for expr in role.args.values():
+        if resolve_roles(expr, {}) is not expr:  # names another role's robot: not a place of its own
+            continue
         if is_constant(expr, play_params, registry):
             v = bind(expr, play_params, registry)(None)  # type: ignore[arg-type]
             if type(v) is tuple:
@@ -223,10 +240,12 @@ def _role_anchor(role: m.Role, play_params: dict[str, Any], world: WorldState, r
 
 
 def assign_play(play: m.Play, args: dict[str, m.Expr], library: m.Library, robots: list[RobotId],
-                world: WorldState, registry: Registry) -> list[TacticAgent]:
+                world: WorldState, registry: Registry, field: Field | None = None) -> list[TacticAgent]:
     """Put a play's tactics on robots: pinned roles by shirt number first; the other roles by cost, the
     assignment with the least total distance from the robots to their roles' anchors (a role's first
-    constant point argument, else the ball); on a tie the earlier roles get the nearer robots."""
+    constant point argument, else the ball); on a tie the earlier roles get the nearer robots. Then every
+    `role(NAME)` is resolved to the robot of role NAME. A play with states gives ``RoleAgent``s sharing one
+    ``PlayDirector`` (``field``: the field its conditions are evaluated on)."""
     params = bind_params(play.params, args, {}, registry, f"play `{play.name}`")
     free = sorted(robots)
     chosen: dict[str, RobotId] = {}
@@ -253,10 +272,169 @@ def assign_play(play: m.Play, args: dict[str, m.Expr], library: m.Library, robot
         assert best is not None
         for role, rid in zip(open_roles, best[1], strict=True):
             chosen[role.name] = rid
-    agents = []
-    for role in play.roles:
-        tactic = library.tactics.get(role.tactic)
+    def bound(role: str, tactic_name: str, role_args: dict[str, m.Expr]) -> BoundTactic:
+        tactic = library.tactics.get(tactic_name)
         if tactic is None:
-            raise EvaluationError(f"play `{play.name}`: unknown tactic `{role.tactic}`")
-        agents.append(TacticAgent(BoundTactic(tactic, chosen[role.name], role.args, registry, outer=params)))
+            raise EvaluationError(f"play `{play.name}`: unknown tactic `{tactic_name}`")
+        resolved = {k: resolve_roles(v, chosen) for k, v in role_args.items()}
+        return BoundTactic(tactic, chosen[role], resolved, registry, outer=params)
+
+    if not play.states:
+        return [TacticAgent(bound(role.name, role.tactic, role.args)) for role in play.roles]
+    director = PlayDirector(play, params, chosen, registry, field or Field.division("B"))
+    agents: list[TacticAgent] = []
+    for i, role in enumerate(play.roles):
+        tactics = [bound(role.name, role.tactic, role.args)]
+        for k, st in enumerate(play.states):
+            for a in st.assigns:
+                if a.role == role.name:
+                    director.assign[k][i] = len(tactics)
+                    tactics.append(bound(role.name, a.tactic, a.args))
+        director.roles.append(RoleTactics(tactics))
+        agents.append(RoleAgent(director.roles[-1], director=director, role=i))  # type: ignore[arg-type]
     return agents
+
+
+def resolve_roles(e: m.Expr, chosen: dict[str, RobotId]) -> m.Expr:
+    """``e`` with every `role(NAME)` replaced by `robot(N)`, N the shirt number of the robot role NAME got."""
+    if isinstance(e, m.RoleRef):
+        if e.name not in chosen:
+            return m.RoleRef(name=e.name)  # a new object: tells the caller a role is named
+        return m.Call(func="robot", args={"id": m.Num(value=float(chosen[e.name].id))})
+    if isinstance(e, m.PointExpr):
+        return m.PointExpr(x=resolve_roles(e.x, chosen), y=resolve_roles(e.y, chosen))
+    if isinstance(e, m.Call):
+        return m.Call(func=e.func, args={k: resolve_roles(v, chosen) for k, v in e.args.items()}) if e.args else e
+    if isinstance(e, m.Unary):
+        return m.Unary(op=e.op, operand=resolve_roles(e.operand, chosen))
+    if isinstance(e, m.Binary):
+        return m.Binary(op=e.op, left=resolve_roles(e.left, chosen), right=resolve_roles(e.right, chosen))
+    if isinstance(e, m.Compare):
+        return m.Compare(op=e.op, left=resolve_roles(e.left, chosen), right=resolve_roles(e.right, chosen))
+    if isinstance(e, m.Logic):
+        return m.Logic(op=e.op, operands=[resolve_roles(o, chosen) for o in e.operands])
+    return e
+
+
+class RoleState(NamedTuple):
+    """A role's value in a play with states: its tactic's state (``state``: an index into all the role's
+    tactics' states, ``entered_at``, ``busy`` at index 4 as in ``TacticState``), the play's active state and
+    when it was entered, and which of the role's tactics runs (``ts`` None: entered on the next tick)."""
+
+    state: int
+    entered_at: float
+    play: int
+    play_entered_at: float
+    busy: bool
+    tactic: int
+    ts: TacticState | None
+
+
+class RoleTactics:
+    """The tactics one role can run in a play (its role line's first, then those states assign it), with the
+    read side of ``BoundTactic`` (names, finished, the states list) over a ``RoleState``."""
+
+    def __init__(self, bound: list[BoundTactic]):
+        self.bound = bound
+        self.tactic = bound[0].tactic
+        self.robot = bound[0].robot
+        self.offsets: list[int] = []
+        self.states: list[Any] = []
+        for b in bound:
+            self.offsets.append(len(self.states))
+            self.states.extend(b.states)
+
+    def initial_state(self, ctx: Context, rng: np.random.Generator, play: int, k: int) -> RoleState:
+        ts = self.bound[k].initial(ctx, rng)
+        return RoleState(self.offsets[k] + ts.state, ts.entered_at, play, ctx.world.t, ts.busy, k, ts)
+
+    def tick(self, ctx: Context, rs: RoleState, rng: np.random.Generator
+             ) -> tuple[RobotAction, RoleState, Switch | None]:
+        b = self.bound[rs.tactic]
+        ts = rs.ts if rs.ts is not None else b.initial(ctx, rng)
+        a, ts, sw = b.tick(ctx, ts, rng)
+        return a, RoleState(self.offsets[rs.tactic] + ts.state, ts.entered_at, rs.play, rs.play_entered_at,
+                            ts.busy, rs.tactic, ts), sw
+
+    def state_name(self, rs: RoleState) -> str:
+        return str(self.states[rs.state].name)
+
+    def finished(self, rs: RoleState) -> str | None:
+        kind = self.states[rs.state].kind
+        return None if kind == "skill" else str(kind)
+
+    def running(self, rs: RoleState) -> BoundTactic:
+        return self.bound[rs.tactic]
+
+    def set_reference(self, on: bool = True) -> None:
+        for b in self.bound:
+            b.set_reference(on)
+
+
+@dataclass
+class RoleAgent(TacticAgent):
+    """One role of a play with states: runs the tactic the play's active state gives it."""
+
+    director: PlayDirector | None = None
+    role: int = 0
+
+    def initial(self, ctx: Context, rng: np.random.Generator) -> RoleState:  # type: ignore[override]
+        d = self.director
+        assert d is not None
+        return self.tactic.initial_state(ctx, rng, d.start, d.assign[d.start].get(self.role, 0))  # type: ignore[attr-defined, no-any-return]
+
+
+class PlayDirector:
+    """The transition function of a play's state machine: once a frame, before the robots act, the active
+    state's clauses (first that holds fires, its target drawn by the probabilities); entering a state restarts
+    the roles it gives a tactic. `self` in a play's conditions is the robot of its first role; `elapsed` is the
+    time in the play's state."""
+
+    def __init__(self, play: m.Play, params: dict[str, Any], chosen: dict[str, RobotId], registry: Registry,
+                 field: Field):
+        from .evaluate import bind
+
+        self.play = play
+        self.names = [s.name for s in play.states]
+        index = {n: i for i, n in enumerate(self.names)}
+        self.start = index[play.start or self.names[0]]
+        self.assign: list[dict[int, int]] = [{} for _ in play.states]  # state -> role index -> tactic index
+        self.clauses = [[(bind(resolve_roles(c.condition, chosen), params, registry),
+                          [(bind(resolve_roles(b.probability, chosen), params, registry), index[b.target])
+                           for b in c.branches], c.text) for c in st.clauses] for st in play.states]
+        self.me = chosen[play.roles[0].name]
+        self.roles: list[RoleTactics] = []  # each role's tactics, in role order (filled by assign_play)
+        self.ctx = Context(None, field, field.regions, self.me)  # type: ignore[arg-type]
+
+    def state_name(self, rs: RoleState) -> str:
+        return self.names[rs.play]
+
+    def step(self, world: WorldState, states: tuple[Any, ...], idx: tuple[int, ...], rng: np.random.Generator,
+             switches: list[Switch]) -> tuple[Any, ...]:
+        first = states[idx[0]]
+        clauses = self.clauses[first.play]
+        if not clauses:
+            return states
+        ctx = self.ctx
+        ctx.world, ctx.entered_at = world, first.play_entered_at
+        ctx.new_memo(world)
+        for cond, branches, text in clauses:
+            if cond(ctx):
+                target, prob = BoundTactic._draw(branches, ctx, rng)
+                switches.append(Switch(world.t, self.me, f"play {self.play.name}", self.names[first.play],
+                                       self.names[target], text, prob))
+                new = list(states)
+                gives = self.assign[target]
+                for role, k in enumerate(idx):
+                    rs: RoleState = states[k]
+                    if role in gives:  # a new tactic for this role: entered on its next tick
+                        rt = self.roles[role]
+                        b = rt.bound[gives[role]]
+                        new[k] = RoleState(rt.offsets[gives[role]] + b.start, world.t, target, world.t, True,
+                                           gives[role], None)
+                        switches.append(Switch(world.t, rt.robot, b.tactic.name, rt.state_name(rs),
+                                               b.tactic.start, f"play state {self.names[target]}", 1.0))
+                    else:
+                        new[k] = rs._replace(play=target, play_entered_at=world.t)
+                return tuple(new)
+        return states

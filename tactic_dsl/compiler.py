@@ -38,7 +38,7 @@ def compile_loaded(loaded: Loaded, diags: Diagnostics, registry: Registry, geome
             tactics[name] = t
     tactics = with_children(tactics)
     for name, (file, pdecl) in sym.plays.items():
-        p = check_play(file, pdecl, sym, registry, diags)
+        p = check_play(file, pdecl, sym, registry, diags, loaded.sources[file])
         if p is not None:
             plays[name] = p
     for name, (file, sdecl) in sym.scenes.items():

@@ -15,7 +15,7 @@ from . import syntax as ast
 from . import units
 from .diagnostics import Diagnostics, Span, did_you_mean
 from .registry import FunctionSig, Param, Registry
-from .types import BOOL, NUMBER, POINT, TYPE_NAMES, VType, type_name
+from .types import BOOL, NUMBER, POINT, ROBOT, TYPE_NAMES, VType, type_name
 
 LENGTH_T = VType("scalar", units.LENGTH)
 
@@ -45,6 +45,7 @@ class Scope:
     outcomes: bool = False  # `succeeded` / `failed` name the outcome of a sub-tactic (its state's clauses)
     no_memory: str | None = None  # why memory cannot be read here (E064), if it cannot
     reads: list[tuple[int, Span]] | None = None  # memory reads are recorded here (for E060)
+    roles: frozenset[str] | None = None  # a play's roles (`role(NAME)`); None outside a play
 
 
 Typed = tuple[VType, m.Expr]
@@ -181,7 +182,29 @@ def _defaults(sig: FunctionSig, given: dict[str, m.Expr], scope: Scope, diags: D
     return out
 
 
+def _check_role_ref(e: ast.Call, scope: Scope, diags: Diagnostics) -> Typed | None:
+    """`role(NAME)`: the robot a play's role is assigned to (plays only)."""
+    if scope.roles is None:
+        diags.error("E015", "`role(NAME)` names the robot of a play's role: it is used only inside a play",
+                    e.func_span, "in a tactic, take the robot as a parameter (`receiver: robot`) and let the play "
+                    "pass `receiver = role(NAME)`")
+        return None
+    if len(e.args) != 1 or e.args[0].name is not None or not isinstance(e.args[0].value, ast.Name):
+        diags.error("E013", "`role` takes the name of one of the play's roles, like `role(shooter)`", e.span,
+                    f"roles: {', '.join(sorted(scope.roles))}" if scope.roles else None)
+        return None
+    name = e.args[0].value.id
+    if name not in scope.roles:
+        diags.error("E010", f"unknown role `{name}`", e.args[0].value.span,
+                    did_you_mean(name, scope.roles) or (f"roles: {', '.join(sorted(scope.roles))}" if scope.roles
+                                                        else "declare it with `role NAME = tactic(...)`"))
+        return None
+    return ROBOT, m.RoleRef(name=name)
+
+
 def _check_call(e: ast.Call, scope: Scope, diags: Diagnostics) -> Typed | None:
+    if e.func == "role" and "role" not in scope.registry.functions:
+        return _check_role_ref(e, scope, diags)
     sig = scope.registry.functions.get(e.func)
     if sig is None:
         if e.func in scope.registry.skills:
@@ -408,7 +431,13 @@ def _arith(op: str, a: float | tuple[float, float], b: float | tuple[float, floa
         return (a[0] * b, a[1] * b) if op == "*" else (a[0] / b, a[1] / b)
     if isinstance(b, tuple):
         return (a * b[0], a * b[1])
-    return {"+": a + b, "-": a - b, "*": a * b, "/": a / b}[op]
+    # only the operator asked for (a table of all four divided by zero whenever b was 0: `1 s + (2 s - 2 s)`
+    # did not fold)
+    if op == "+":
+        return a + b
+    if op == "-":
+        return a - b
+    return a * b if op == "*" else a / b
 
 
 __all__ = ["Scope", "check_expr", "expect_type", "fold", "default_expr", "signature_text", "TYPE_NAMES",

@@ -77,6 +77,14 @@ class Logic(_M):
     operands: list[Expr]
 
 
+class RoleRef(_M):
+    """`role(NAME)` in a play: the robot the play's cost-based assignment gives role NAME (runtime/team.py
+    replaces it by that robot once the roles are assigned; it never reaches a tactic unresolved)."""
+
+    kind: Literal["role"] = "role"
+    name: str
+
+
 class Done(_M):
     """True when the active state's skill reports its objective reached (busy flag false)."""
 
@@ -99,7 +107,7 @@ class Outcome(_M):
 
 
 Expr = Annotated[
-    Num | BoolConst | PointExpr | ParamRef | Call | Unary | Binary | Compare | Logic | Done | MemRef | Outcome,
+    Num | BoolConst | PointExpr | ParamRef | Call | Unary | Binary | Compare | Logic | Done | MemRef | Outcome | RoleRef,
     Field(discriminator="kind"),
 ]
 
@@ -226,10 +234,32 @@ class Role(_M):
     robot: int | None = None
 
 
+class RoleAssign(_M):
+    """In a play's state: role ``role`` switches to ``tactic`` with ``args`` when the state is entered."""
+
+    role: str
+    tactic: str
+    args: dict[str, Expr] = {}
+
+
+class PlayState(_M):
+    """A state of a play's state machine: the roles it gives new tactics, and its clauses (as a tactic's)."""
+
+    name: str
+    assigns: list[RoleAssign] = []
+    clauses: list[Clause] = []
+    line: int = 0
+
+
 class Play(_M):
+    """Roles put on robots by cost (or pinned); with ``states``, a state machine over the roles' tactics
+    starting in ``start`` (a role keeps its tactic until a state it enters assigns it another)."""
+
     name: str
     params: list[ParamSpec] = []
     roles: list[Role]
+    start: str | None = None
+    states: list[PlayState] = []
     file: str = ""
     line: int = 0
 

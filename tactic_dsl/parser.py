@@ -21,7 +21,10 @@ RESERVED = frozenset({"use", "skill", "tactic", "start", "state", "success", "fa
                       "let", "stay"})
 
 MAX_DEPTH = 100  # nesting limit for expressions (docs/language.md); deeper input is reported, never a crash
-BALANCE_ABOVE = 16  # a sum or product of more terms than this, all `+` (or all `*`), is grouped in halves
+BALANCE_ABOVE = 16  # a sum (`+`/`-`) or product (all `*`) of more terms than this is grouped in halves
+# The most words and symbols a file may have (docs/language.md, "Limits"): counted on the text before parsing,
+# so that any file under the limits is checked in well under a second (benchmarks/check_limits.py).
+MAX_PIECES = 40_000
 
 _TERMINAL_WORDS = {
     "NAME": "a name",
@@ -144,6 +147,31 @@ def _deep_diagnostic(file: str, text: str, offset: int, what: str, diags: Diagno
                 f"keep expressions within {MAX_DEPTH} levels of nesting; name parts as tactic parameters")
 
 
+_WORD_BYTES = bytes(range(ord("0"), ord("9") + 1)) + bytes(range(ord("A"), ord("Z") + 1)) + \
+    bytes(range(ord("a"), ord("z") + 1)) + b"_. \t\n\f\r\v"
+
+
+def pieces(text: str) -> int:
+    """Words and symbols of a text, as the file limit counts them: the blank-separated words plus every
+    character that is not a letter, digit, `_`, `.` or blank (operators, brackets, punctuation; a non-ASCII
+    character counts once per UTF-8 byte). Comments count too. Linear, in C loops."""
+    data = text.encode("utf-8", "surrogatepass")
+    return len(data.split()) + len(data.translate(None, _WORD_BYTES))
+
+
+def too_many_pieces(file: str, text: str, diags: Diagnostics) -> bool:
+    """E001 for a file over MAX_PIECES words and symbols (checked before anything is built from it)."""
+    if len(text) <= MAX_PIECES:  # a piece is at least one character
+        return False
+    n = pieces(text)
+    if n <= MAX_PIECES:
+        return False
+    diags.error("E001", f"the file is too large to check: {n} words and symbols, more than {MAX_PIECES}",
+                Span(file, 1, 1, 1, 2, 0, 1), "split it into files that `use` each other (docs/language.md, "
+                "\"Limits\")")
+    return True
+
+
 def parse(text: str, file: str, diags: Diagnostics) -> ast.Module | None:
     """Parse one file's text (line breaks normalised by the caller); on a syntax error, add a diagnostic and
     return None."""
@@ -152,6 +180,8 @@ def parse(text: str, file: str, diags: Diagnostics) -> ast.Module | None:
         col = text.index("\x00") - (text.rfind("\n", 0, text.index("\x00")) + 1) + 1
         diags.error("E001", "the file contains a NUL byte", Span(file, line, col, line, col + 1),
                     "tactic files are plain UTF-8 text; remove the binary content")
+        return None
+    if too_many_pieces(file, text, diags):
         return None
     deep = too_deep(text)
     if deep is not None:
@@ -187,10 +217,16 @@ _CHAINS = ("sum", "product")
 _LEVELS = {"or_expr": 1, "and_expr": 1, "not_op": 1, "comparison": 1, "neg": 1, "point": 1, "call": 2}
 
 
+def _balanced(ops: list[str]) -> bool:
+    """Whether a chain with these operators is grouped in halves: more than BALANCE_ABOVE terms, all `+`/`-`
+    (a sum) or all `*` (a product; `/` does not regroup exactly)."""
+    return len(ops) + 1 > BALANCE_ABOVE and (all(o in "+-" for o in ops) or all(o == "*" for o in ops))
+
+
 def chain_levels(ops: list[str]) -> int:
     """Levels of the tree built for a chain `a op b op c ...` with these operators (see ``_Builder._chain``)."""
     n = len(ops) + 1
-    if n > BALANCE_ABOVE and len(set(ops)) == 1 and ops[0] in ("+", "*"):
+    if _balanced(ops):
         return (n - 1).bit_length()  # grouped in halves: ceil(log2(n))
     return n - 1
 
@@ -443,7 +479,19 @@ class _Builder(Transformer):
 
     # ---- plays
     def play(self, meta: Any, c: list[Any]) -> ast.PlayDecl:
-        return ast.PlayDecl(str(self._decl(c[0], "play")), self._t(c[0]), c[1] or [], list(c[2:]), self._s(meta))
+        items = list(c[2:])
+        return ast.PlayDecl(str(self._decl(c[0], "play")), self._t(c[0]), c[1] or [],
+                            [i for i in items if isinstance(i, ast.RoleDecl)], self._s(meta),
+                            [i for i in items if isinstance(i, ast.StartDecl)],
+                            [i for i in items if isinstance(i, ast.PlayStateDecl)])
+
+    def play_state(self, meta: Any, c: list[Any]) -> ast.PlayStateDecl:
+        return ast.PlayStateDecl(str(self._decl(c[0], "state")), self._t(c[0]),
+                                 [i for i in c[1:] if isinstance(i, ast.RoleAssign)],
+                                 [i for i in c[1:] if isinstance(i, ast.ClauseNode)], self._s(meta))
+
+    def role_assign(self, meta: Any, c: list[Any]) -> ast.RoleAssign:
+        return ast.RoleAssign(str(c[0]), self._t(c[0]), str(c[1]), self._t(c[1]), c[2] or [], self._s(meta))
 
     def role(self, meta: Any, c: list[Any]) -> ast.RoleDecl:
         return ast.RoleDecl(str(self._decl(c[0], "role")), self._t(c[0]), str(c[1]), self._t(c[1]), c[2] or [], c[3],
@@ -563,11 +611,13 @@ class _Builder(Transformer):
         return ast.Compare(self._s(meta), str(c[1]), c[0], c[2])
 
     def _chain(self, meta: Any, c: list[Any]) -> ast.Expr:
-        """`a - b + c` left to right; a long chain of one associative operator (`+` or `*` only, more than
-        BALANCE_ABOVE terms) is grouped in halves so that its tree stays shallow."""
+        """`a - b + c` left to right; a long chain (more than BALANCE_ABOVE terms) of `+` and `-`, or of `*`
+        only, is grouped in halves so that its tree stays shallow (`a - b + c - d` = `(a - b) - (c - d)`...)."""
         ops = [str(o) for o in c[1::2]]
-        if len(c) // 2 + 1 > BALANCE_ABOVE and len(set(ops)) == 1 and ops[0] in ("+", "*"):
-            return self._halves(c[0::2], ops[0])
+        if _balanced(ops):
+            if ops[0] == "*":
+                return self._halves(c[0::2], "*")
+            return self._signed_halves(c[0::2], [True] + [o == "+" for o in ops])
         left = c[0]
         for i in range(1, len(c), 2):
             left = self._binary(str(c[i]), left, c[i + 1])
@@ -583,6 +633,18 @@ class _Builder(Transformer):
             return terms[0]
         mid = 1 << ((len(terms) - 1).bit_length() - 1)  # a power of two: depth ceil(log2(n)) exactly
         return self._binary(op, self._halves(terms[:mid], op), self._halves(terms[mid:], op))
+
+    def _signed_halves(self, terms: list[ast.Expr], plus: list[bool]) -> ast.Expr:
+        """The sum of +-terms (``plus[0]`` is True), as a tree of depth ceil(log2(n)): left half, then the right
+        half added or (its signs flipped) subtracted, so each term keeps its sign exactly."""
+        if len(terms) == 1:
+            return terms[0]
+        mid = 1 << ((len(terms) - 1).bit_length() - 1)
+        left = self._signed_halves(terms[:mid], plus[:mid])
+        right_plus = plus[mid:]
+        if right_plus[0]:
+            return self._binary("+", left, self._signed_halves(terms[mid:], right_plus))
+        return self._binary("-", left, self._signed_halves(terms[mid:], [not q for q in right_plus]))
 
     sum = _chain
     product = _chain
@@ -633,6 +695,8 @@ class _Builder(Transformer):
 def parse_expression(text: str, file: str, diags: Diagnostics) -> ast.Expr | None:
     """Parse a lone expression (a `--goal` on the command line, a registry default)."""
     text = normalize_newlines(text)
+    if too_many_pieces(file, text, diags):
+        return None
     deep = too_deep(text)
     if deep is not None:
         _deep_diagnostic(file, text, deep[0], deep[1], diags)

@@ -142,6 +142,8 @@ def _fmt(e: m.Expr, reg: Registry, slot: int) -> str:
         return e.name
     if isinstance(e, m.Outcome):
         return "succeeded" if e.outcome == "success" else "failed"
+    if isinstance(e, m.RoleRef):
+        return f"role({e.name})"
     if isinstance(e, m.PointExpr):
         return f"({_fmt(e.x, reg, 0)}, {_fmt(e.y, reg, 0)})"
     if isinstance(e, m.Call):

@@ -266,6 +266,33 @@ def add_play(g: graphviz.Digraph, p: m.Play, library: m.Library, registry: Regis
                 rows.append(f'<font point-size="9"><i>{len(t.states)} states, start {_h(t.start)}</i></font>')
             g.node(box, label=_html_label(rows), shape="box3d", style="filled", fillcolor="#eef4fb")
         g.edge(src, box, label=label, color="#c9a400", penwidth="1.5")
+    if p.states:
+        add_play_states(g, p, registry)
+
+
+def add_play_states(g: graphviz.Digraph, p: m.Play, registry: Registry) -> None:
+    """A play's state machine: a node per state listing the tactics it gives roles, edges labelled with the
+    clauses (and their probabilities) as in a tactic's graph; the start state has an entry arrow."""
+    with g.subgraph(name=f"cluster_play_states_{p.name}") as sub:
+        sub.attr(label=_h(f"play {p.name}: states"), style="rounded", color="#c9a400", fontsize="12")
+        start = f"play.{p.name}.state.__start"
+        sub.node(start, label="", shape="point", width="0.12")
+        for st in p.states:
+            rows = [f"<b>{_h(st.name)}</b>"]
+            for a in st.assigns:
+                args = ", ".join(f"{k} = {format_expr(v, registry)}" for k, v in a.args.items())
+                rows.append(f'<font point-size="10">{_h(f"{a.role} = {a.tactic}({args})")}</font>')
+            sub.node(f"play.{p.name}.state.{st.name}", label=_html_label(rows), shape="box", style="rounded,filled",
+                     fillcolor="#fff3b0", color="#c9a400")
+        if p.start:
+            sub.edge(start, f"play.{p.name}.state.{p.start}")
+        for st in p.states:
+            for c in st.clauses:
+                for b in c.branches:
+                    prob = format_expr(b.probability, registry)
+                    label = c.text if prob in ("1", "1.0") else f"{c.text} [{prob}]"
+                    sub.edge(f"play.{p.name}.state.{st.name}", f"play.{p.name}.state.{b.target}", label=_h(label),
+                             fontsize="10")
 
 
 def play_graph(p: m.Play, library: m.Library, registry: Registry | None = None, expand: bool = False,

@@ -237,12 +237,35 @@ class RoleDecl:
 
 
 @dataclass
+class RoleAssign:
+    """`ROLE = tactic(args)` in a play's state: the role switches to that tactic when the state is entered."""
+
+    role: str
+    role_span: Span
+    tactic: str
+    tactic_span: Span
+    args: list[Arg]
+    span: Span
+
+
+@dataclass
+class PlayStateDecl:
+    name: str
+    name_span: Span
+    assigns: list[RoleAssign]
+    clauses: list[ClauseNode]
+    span: Span
+
+
+@dataclass
 class PlayDecl:
     name: str
     name_span: Span
     params: list[ParamDecl]
     roles: list[RoleDecl]
     span: Span
+    starts: list[StartDecl] = field(default_factory=list)
+    states: list[PlayStateDecl] = field(default_factory=list)
 
 
 # ---- scenes ------------------------------------------------------------------------

@@ -184,7 +184,7 @@ def test_a_directory_given_as_a_file(tmp_path: Path) -> None:
 
 def test_nesting_too_deep_is_a_diagnostic() -> None:
     for text in ("tactic t() { start a state a = Stop() { when " + "not " * 10_000 + "has_ball -> a } }",
-                 "tactic t() { start a state a = Wait(duration = " + "1 s - 1 s + " * 10_000 + "1 s) }",
+                 "tactic t() { start a state a = Wait(duration = 1 s" + " / 2 * 2" * 3_000 + ") }",
                  "tactic t() { start a state a = Wait(duration = " + "-" * 10_000 + "1 s) }"):
         with pytest.raises(CompileError) as e:
             compile_source(text)

@@ -38,9 +38,43 @@ def test_short_and_mixed_chains_stay_left_to_right() -> None:
     assert depth(e) == 15 and isinstance(e, Binary) and not isinstance(e.right, Binary)
     e = duration_expr(compile_source(WAIT.format("3 s - 1 s - 1 s")))
     assert fold(e) == pytest.approx(1.0)  # type: ignore[arg-type]
-    with pytest.raises(CompileError) as err:  # mixed operators are not regrouped: 200 levels
-        compile_source(WAIT.format("1 s" + " - 1 s + 1 s" * 100))
+    with pytest.raises(CompileError) as err:  # `/` is not regrouped (not exact): 200 levels
+        compile_source(WAIT.format("1 s" + " / 1 * 1" * 100))
     assert "nested too deeply (200 levels)" in str(err.value)
+
+
+def test_a_long_chain_of_plus_and_minus_is_grouped_and_keeps_every_sign() -> None:
+    import random
+
+    rnd = random.Random(4)
+    terms = [1000] + [rnd.randint(1, 9) for _ in range(400)]
+    ops = [rnd.choice("+-") for _ in terms[1:]]
+    text = f"{terms[0]} s" + "".join(f" {o} {t} s" for o, t in zip(ops, terms[1:], strict=True))
+    e = duration_expr(compile_source(WAIT.format(text)))
+    assert depth(e) == 9  # ceil(log2(401)), not 400
+    want = terms[0] + sum(t if o == "+" else -t for o, t in zip(ops, terms[1:], strict=True))
+    assert fold(e) == want  # type: ignore[arg-type]  (whole numbers: exact in any grouping)
+
+
+def test_a_file_over_the_piece_limit_is_refused_before_parsing(monkeypatch: pytest.MonkeyPatch, tmp_path) -> None:
+    """A 1.2 MB flat chain took ~8 s to parse and check: over MAX_PIECES words and symbols it is refused from
+    the text (E001 at 1:1); one at the limit is checked (benchmarks/check_limits.py times both)."""
+    from tactic_dsl.parser import MAX_PIECES, pieces
+
+    def no_parser() -> None:
+        raise AssertionError("the parser was built for a file refused from its text")
+
+    assert pieces("a + 1 m # x\n(b)") == 11  # 7 words: a + 1 m # x (b); 4 symbols: + # ( )
+    f = tmp_path / "big.tactic"
+    f.write_text(WAIT.format("1 s" + " + 1 s - 1 s" * 200_000))
+    with monkeypatch.context() as mp:
+        mp.setattr(parser_module, "_lark", no_parser)
+        res = compile_paths([f])
+    assert [(d.code, d.span.line, d.span.column) for d in res.diagnostics] == [("E001", 1, 1)]
+    assert f"more than {MAX_PIECES}" in res.diagnostics.items[0].message
+    n = (MAX_PIECES - pieces(WAIT.format("1 s"))) // pieces(" + 1 s")
+    f.write_text(WAIT.format("1 s" + " + 1 s" * n))
+    assert compile_paths([f]).ok
 
 
 @pytest.mark.parametrize("expr", [

@@ -108,7 +108,9 @@ def test_units_are_si_and_defaults_filled(library: m.Library) -> None:
 
 def test_play_and_imports(library: m.Library) -> None:
     play = library.plays["pass_and_shoot"]
-    assert [(r.name, r.tactic, r.robot) for r in play.roles] == [("passer", "passer", 0), ("shooter", "receiver", 1)]
+    assert [(r.name, r.tactic, r.robot) for r in play.roles] == [("passer", "passer", None),
+                                                                 ("shooter", "receiver", None)]
+    assert play.roles[0].args["receiver"] == m.RoleRef(name="shooter")  # resolved once the roles are assigned
     lib = compile_file(TACTICS / "plays.tactic")
     assert set(lib.tactics) == {"passer", "receiver"} and len(lib.files) == 2
 

@@ -83,7 +83,7 @@ def test_play_graph_roles_point_at_tactics() -> None:
     dot = play_graph(p, LIBRARY).source
     assert '"play.pass_and_shoot.passer" -> "tactic.passer"' in dot
     assert '"play.pass_and_shoot.shooter" -> "tactic.receiver"' in dot
-    assert "receiver_id = 1" in dot and "on robot 0" in dot and "on robot 1" in dot
+    assert "receiver = role(shooter)" in dot and "any robot" in dot
     full = play_graph(p, LIBRARY, expand=True).source
     assert "cluster_passer" in full and "cluster_receiver" in full
     assert "lhead=cluster_passer" in full

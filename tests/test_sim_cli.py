@@ -172,3 +172,31 @@ def test_the_installed_command(tmp_path: Path) -> None:
     assert p.returncode == 0, p.stderr
     assert "scene `defence`" in p.stdout
     assert json.loads(out.read_text())["version"] == 1
+
+
+def test_a_tactic_runs_on_an_empty_field_without_a_scene(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`tactic sim FILE.tactic --tactic NAME`: our robot 1 m behind the ball on the centre spot, no opponents;
+    the library attacker scores on the empty field."""
+    traj = tmp_path / "run.json"
+    code, out, err = sim(capsys, str(ROOT / "tactics" / "attacker.tactic"), "--tactic", "attacker", "-o", str(traj))
+    assert code == 0, err
+    assert "attacker on an empty field" in out and "scored" in out
+    doc = json.loads(traj.read_text())
+    assert [r["name"] for r in doc["robots"]] == ["blue0"]
+    first = doc["frames"][0]
+    assert first["ball"][:2] == [0.0, 0.0] and first["robots"]["blue0"][:2] == [-1.0, 0.0]
+    assert doc["finished"]["blue0"]["state"] == "scored"
+    code, out, err = sim(capsys, str(ROOT / "tactics" / "attacker.tactic"), "--tactic", "attacker", "--robot", "3",
+                         "--seconds", "0.5")
+    assert code == 0 and "blue3" in out, err
+
+
+def test_tactic_option_errors_are_usage_errors(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    code, _, err = sim(capsys, str(ROOT / "tactics" / "attacker.tactic"), "--tactic", "atacker")
+    assert code == 2 and "did you mean `attacker`" in err
+    f = tmp_path / "needs.tactic"
+    f.write_text("tactic t(spot: point) {\n  start a\n  state a = GoTo(target = spot) { when done -> a }\n}\n")
+    code, _, err = sim(capsys, str(f), "--tactic", "t")
+    assert code == 2 and "`spot` (no default)" in err
+    code, _, err = sim(capsys, "attacker", "--tactic", "attacker")
+    assert code == 2 and "--tactic NAME goes with the file" in err

@@ -10,6 +10,7 @@ Cases:
   * flat_mixed_sum   - one argument `1 m + 1 m - 1 m + ...` filling the file up to MAX_PIECES (was ~8 s at 1.2 MB)
   * flat_plus_sum    - the same with `+` only
   * many_tactics     - small tactics filling the file up to MAX_PIECES
+  * comment_lines    - MAX_PIECES - 1 comment lines (a comment is one piece)
   * over_the_limit   - 1.2 MB of a flat +/- chain: refused before parsing (E001, too large to check)
   * deep_parens      - 1.2 MB of nested parentheses: refused before parsing (E001, nested too deeply)
 
@@ -54,6 +55,7 @@ def cases() -> dict[str, Callable[[], str]]:
         "flat_mixed_sum": lambda: chain("+-", MAX_PIECES),
         "flat_plus_sum": lambda: chain("+", MAX_PIECES),
         "many_tactics": lambda: many_tactics(MAX_PIECES),
+        "comment_lines": lambda: "# a comment line\n" * (MAX_PIECES - 1),
         "over_the_limit": lambda: "1 m" + "".join(" + 1 m" if i % 2 else " - 1 m" for i in range(200_000)),
         "deep_parens": lambda: HEAD + "(" * 600_000 + "1 m" + ")" * 600_000 + TAIL,
     }

@@ -27,34 +27,83 @@ LENGTH = VType("scalar", units.LENGTH)
 
 @dataclass
 class Symbols:
-    """Every declaration of the loaded files, by name, and which file may see which."""
+    """Every declaration of the loaded files, and which file may see which (docs/language.md, "Namespaces").
+
+    Each file has its own namespace: it sees its own declarations and those of the files it uses
+    (transitively); a name declared in two files that one file both sees is written qualified there,
+    ``STEM.NAME`` (the declaring file's name without its extension). The tables are keyed by the name in the
+    compiled library: the plain name when one file of the run declares it, else ``STEM.NAME`` (``FILE:NAME``
+    when two such files share their stem too)."""
 
     skills: dict[str, tuple[str, ast.SkillDef]] = field(default_factory=dict)
     tactics: dict[str, tuple[str, ast.TacticDecl]] = field(default_factory=dict)
     plays: dict[str, tuple[str, ast.PlayDecl]] = field(default_factory=dict)
     scenes: dict[str, tuple[str, ast.SceneDecl]] = field(default_factory=dict)
     visible: dict[str, set[str]] = field(default_factory=dict)  # file -> files whose names it sees
+    # kind -> declared name -> [(file, key)]
+    index: dict[str, dict[str, list[tuple[str, str]]]] = field(default_factory=dict)
+
+    def kind_of(self, table: object) -> str:
+        return next(k for k in ("skill", "tactic", "play", "scene") if getattr(self, k + "s") is table)
+
+    def candidates(self, kind: str, written: str, file: str) -> list[tuple[str, str]]:
+        """The (file, key) declarations the name ``written`` can mean in ``file``: its own declaration if it
+        has one, else those of the files it sees (one: resolved; several: ambiguous)."""
+        table = self.index.get(kind, {})
+        seen = self.visible.get(file, {file})
+        if "." in written:
+            stem, name = written.split(".", 1)
+            return [(f, k) for f, k in table.get(name, []) if f in seen and _stem(f) == stem]
+        hits = table.get(written, [])
+        own = [(f, k) for f, k in hits if f == file]
+        return own or [(f, k) for f, k in hits if f in seen]
+
+    def resolve(self, kind: str, written: str, file: str) -> str | None:
+        """The library key of the declaration ``written`` means in ``file``, or None (unknown or ambiguous)."""
+        c = self.candidates(kind, written, file)
+        return c[0][1] if len(c) == 1 else None
+
+
+def _stem(file: str) -> str:
+    import os
+
+    return os.path.splitext(os.path.basename(file))[0]
 
 
 def collect_names(loaded: Loaded, diags: Diagnostics) -> Symbols:
-    """Pass 1: gather declarations, report duplicates across the whole set of files."""
+    """Pass 1: gather declarations, each file its own namespace; a name declared twice in one file is E011.
+    Names declared in several files get qualified library keys (``STEM.NAME``)."""
     sym = Symbols()
+    found: dict[str, list[tuple[str, str, object]]] = {}  # kind -> (name, file, decl) in load order
     for file, mod in loaded.modules.items():
-        seen: dict[str, Span] = {}
         for kind, items in (("skill", mod.skills), ("tactic", mod.tactics), ("play", mod.plays),
                             ("scene", mod.scenes)):
-            table = getattr(sym, kind + "s")
+            seen: dict[str, Span] = {}
             for it in items:
                 name, span = it.name, it.name_span
-                if name in table or name in seen:
-                    prev_file = table[name][0] if name in table else file
-                    prev = table[name][1].name_span if name in table else seen[name]
-                    diags.error("E011", f"`{name}` is declared twice "
-                                f"(first at {prev_file}:{prev.line}:{prev.column})", span,
-                                "rename one of them")
+                if name in seen:
+                    prev = seen[name]
+                    diags.error("E011", f"`{name}` is declared twice (first at {file}:{prev.line}:{prev.column})",
+                                span, "rename one of them")
                     continue
                 seen[name] = span
-                table[name] = (file, it)
+                found.setdefault(kind, []).append((name, file, it))
+    for kind, decls in found.items():
+        files_of: dict[str, list[str]] = {}
+        for name, file, _ in decls:
+            files_of.setdefault(name, []).append(file)
+        table = getattr(sym, kind + "s")
+        index = sym.index.setdefault(kind, {})
+        for name, file, decl in decls:
+            files = files_of[name]
+            if len(files) == 1:
+                key = name
+            elif sum(1 for f in files if _stem(f) == _stem(file)) == 1:
+                key = f"{_stem(file)}.{name}"
+            else:
+                key = f"{file}:{name}"
+            table[key] = (file, decl)
+            index.setdefault(name, []).append((file, key))
     for file in loaded.modules:
         vis, stack = {file}, [file]
         while stack:
@@ -67,16 +116,40 @@ def collect_names(loaded: Loaded, diags: Diagnostics) -> Symbols:
 
 
 def _lookup(table: dict[str, tuple[str, object]], name: str, file: str, sym: Symbols) -> object | None:
-    hit = table.get(name)
-    if hit is None or hit[0] not in sym.visible.get(file, {file}):
-        return None
-    return hit[1]
+    key = sym.resolve(sym.kind_of(table), name, file)
+    return None if key is None else table[key][1]
+
+
+def _key(table: dict[str, tuple[str, object]], name: str, file: str, sym: Symbols) -> str:
+    """The library key of a name that ``_lookup`` found."""
+    key = sym.resolve(sym.kind_of(table), name, file)
+    assert key is not None
+    return key
+
+
+def _unknown(what: str, table: dict[str, tuple[str, object]], name: str, span: Span, file: str, sym: Symbols,
+             diags: Diagnostics, fallback: str) -> None:
+    """A name ``_lookup`` did not find: E052 when several files this one sees declare it, else E010."""
+    kind = sym.kind_of(table)
+    cands = sym.candidates(kind, name, file)
+    if len(cands) > 1:
+        plain = name.split(".", 1)[-1]
+        files = sorted(f for f, _ in cands)
+        diags.error("E052", f"`{name}` is declared in {' and '.join(files)}, which this file both uses", span,
+                    "say which one: " + " or ".join(f"`{_stem(f)}.{plain}`" for f in files)
+                    if len({_stem(f) for f in files}) == len(files) else "rename one of them")
+        return
+    shown = sorted({n for n in sym.index.get(kind, {}) if sym.resolve(kind, n, file) is not None})
+    diags.error("E010", f"unknown {what} `{name}`", span, _not_visible_hint(table, name, file, sym)
+                or did_you_mean(name, shown) or fallback)
 
 
 def _not_visible_hint(table: dict[str, tuple[str, object]], name: str, file: str, sym: Symbols) -> str | None:
-    hit = table.get(name)
-    if hit is not None and hit[0] not in sym.visible.get(file, {file}):
-        return f'it is declared in {hit[0]}: add `use "{_rel(file, hit[0])}"` at the top of this file'
+    kind = sym.kind_of(table)
+    hits = sym.index.get(kind, {}).get(name.split(".", 1)[-1], [])
+    seen = sym.visible.get(file, {file})
+    if hits and not any(f in seen for f, _ in hits):
+        return f'it is declared in {hits[0][0]}: add `use "{_rel(file, hits[0][0])}"` at the top of this file'
     return None
 
 
@@ -313,7 +386,7 @@ class SkillAlias:
 def check_skill_defs(sym: Symbols, registry: Registry, diags: Diagnostics) -> dict[str, SkillAlias]:
     out: dict[str, SkillAlias] = {}
     for name, (_file, sd) in sym.skills.items():
-        if name in registry.skills:
+        if sd.name in registry.skills:
             diags.error("E011", f"`{name}` is already a primitive skill", sd.name_span, "choose another name")
             continue
         sig = registry.skills.get(sd.primitive)
@@ -417,19 +490,20 @@ def _subtactic_children(decl: ast.TacticDecl, file: str, sym: Symbols, aliases: 
         if st.skill in registry.skills or _lookup(sym.skills, st.skill, file, sym):  # type: ignore[arg-type]
             continue
         if _lookup(sym.tactics, st.skill, file, sym) is not None:  # type: ignore[arg-type]
-            out.append((st, st.skill))
+            out.append((st, _key(sym.tactics, st.skill, file, sym)))  # type: ignore[arg-type]
     return out
 
 
 def _recursion(t: ast.TacticDecl, file: str, sym: Symbols, aliases: dict[str, SkillAlias], registry: Registry
                ) -> tuple[ast.StateDecl, list[str]] | None:
     """A state of ``t`` whose tactic runs ``t`` again (directly or through others), with the chain of names."""
+    me = sym.resolve("tactic", t.name, file) or t.name  # its library key (checks.Symbols)
     for st, child in _subtactic_children(t, file, sym, aliases, registry):
         seen: set[str] = set()
         stack: list[tuple[str, list[str]]] = [(child, [t.name, child])]
         while stack:
             name, chain = stack.pop()
-            if name == t.name:
+            if name == me:
                 return st, chain
             if name in seen or name not in sym.tactics:
                 continue
@@ -652,7 +726,8 @@ def _check_state(file: str, source: str, st: ast.StateDecl, names: dict[str, Spa
     scope = replace(base, allow_done=False, where="in a skill argument", reads=flow.reads)
     call = None
     sub = None
-    alias = aliases.get(st.skill) if _lookup(sym.skills, st.skill, file, sym) else None  # type: ignore[arg-type]
+    skill_key = sym.resolve("skill", st.skill, file)
+    alias = aliases.get(skill_key) if skill_key is not None else None
     sig = registry.skills.get(st.skill) or (alias.sig if alias else None)
     child = _lookup(sym.tactics, st.skill, file, sym) if sig is None else None  # type: ignore[arg-type]
     if isinstance(child, ast.TacticDecl):
@@ -661,7 +736,7 @@ def _check_state(file: str, source: str, st: ast.StateDecl, names: dict[str, Spa
                                          no_memory="in a sub-tactic's arguments (they are bound once)"),
                                  sym, registry, diags)
         if args is not None:
-            sub = m.SubTactic(tactic=st.skill, args=args)
+            sub = m.SubTactic(tactic=_key(sym.tactics, st.skill, file, sym), args=args)  # type: ignore[arg-type]
     elif sig is None:
         if st.skill in registry.functions:
             hint = f"`{st.skill}` is a predicate or quantity; states run skills (or tactics)"
@@ -896,9 +971,8 @@ def check_tactic_args(file: str, tactic_name: str, tspan: Span, args: list[ast.A
                       what: str = "tactic") -> dict[str, m.Expr] | None:
     decl = _lookup(sym.tactics, tactic_name, file, sym)  # type: ignore[arg-type]
     if decl is None:
-        diags.error("E010", f"unknown tactic `{tactic_name}`", tspan,
-                    _not_visible_hint(sym.tactics, tactic_name, file, sym)  # type: ignore[arg-type]
-                    or did_you_mean(tactic_name, sym.tactics) or "declare it with `tactic NAME { ... }`")
+        _unknown("tactic", sym.tactics, tactic_name, tspan, file, sym, diags,  # type: ignore[arg-type]
+                 "declare it with `tactic NAME { ... }`")
         return None
     assert isinstance(decl, ast.TacticDecl)
     ptypes = {p.name: TYPE_NAMES.get(p.type_name) for p in decl.params}
@@ -953,7 +1027,8 @@ def check_play(file: str, p: ast.PlayDecl, sym: Symbols, registry: Registry,
             pinned[r.robot] = r.name
         args = check_tactic_args(file, r.tactic, r.tactic_span, r.args, scope, sym, registry, diags)
         if args is not None:
-            roles.append(m.Role(name=r.name, tactic=r.tactic, args=args, robot=r.robot))
+            roles.append(m.Role(name=r.name, tactic=_key(sym.tactics, r.tactic, file, sym),  # type: ignore[arg-type]
+                                args=args, robot=r.robot))
     if not p.roles:
         diags.error("E048", f"play `{p.name}` has no roles", p.name_span,
                     "add `role NAME = tactic(...) on robot N`")
@@ -1007,7 +1082,8 @@ def _check_play_states(file: str, source: str, p: ast.PlayDecl, role_names: froz
             given.add(a.role)
             args = check_tactic_args(file, a.tactic, a.tactic_span, a.args, scope, sym, registry, diags)
             if args is not None:
-                assigns.append(m.RoleAssign(role=a.role, tactic=a.tactic, args=args))
+                assigns.append(m.RoleAssign(role=a.role, tactic=_key(sym.tactics, a.tactic, file, sym),  # type: ignore[arg-type]
+                                            args=args))
         clauses = [c for c in (_check_clause(c, cscope, names, defaults, source, diags) for c in st.clauses)
                    if c is not None]
         out.append(m.PlayState(name=st.name, assigns=assigns, clauses=clauses, line=st.span.line))
@@ -1100,9 +1176,8 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
                         s.play.span)
         play = _lookup(sym.plays, s.play.tactic, file, sym)  # type: ignore[arg-type]
         if play is None:
-            diags.error("E010", f"unknown play `{s.play.tactic}`", s.play.tactic_span,
-                        _not_visible_hint(sym.plays, s.play.tactic, file, sym)  # type: ignore[arg-type]
-                        or did_you_mean(s.play.tactic, sym.plays) or "declare it with `play NAME { ... }`")
+            _unknown("play", sym.plays, s.play.tactic, s.play.tactic_span, file, sym, diags,  # type: ignore[arg-type]
+                     "declare it with `play NAME { ... }`")
         else:
             assert isinstance(play, ast.PlayDecl)
             ptypes = {p.name: TYPE_NAMES[p.type_name] for p in play.params if p.type_name in TYPE_NAMES}
@@ -1118,7 +1193,7 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
                 t = check_expr(a.value, Scope(registry, where="in a scene"), diags)
                 if t is not None and expect_type(ptypes[a.name], t[0], a.value.span, f"`{a.name}`", diags):
                     args[a.name] = t[1]
-            fields["play"] = m.Runs(tactic=play.name, args=args)
+            fields["play"] = m.Runs(tactic=_key(sym.plays, s.play.tactic, file, sym), args=args)  # type: ignore[arg-type]
             pins = [r.robot for r in play.roles if r.robot is not None]
             ours = {r.id for r in ourrobots}
             unplaced = [pin for pin in pins if pin not in ours]
@@ -1286,7 +1361,7 @@ def _placement(file: str, r: ast.RobotPlace, sym: Symbols, registry: Registry, d
         if args is None:
             ok = False
         else:
-            beh = m.Runs(tactic=r.behaviour.tactic, args=args)
+            beh = m.Runs(tactic=_key(sym.tactics, r.behaviour.tactic, file, sym), args=args)  # type: ignore[arg-type]
     elif isinstance(r.behaviour, ast.PathNode):
         pts = [_const(p, POINT, "a path point", registry, diags) for p in r.behaviour.points]
         speed = (_const(r.behaviour.speed, SPEED, "the path speed", registry, diags)

@@ -32,18 +32,20 @@ def compile_loaded(loaded: Loaded, diags: Diagnostics, registry: Registry, geome
     sym = collect_names(loaded, diags)
     aliases = check_skill_defs(sym, registry, diags)
     tactics, plays, scenes = {}, {}, {}
+    # each file is its own namespace (checks.Symbols): a name declared in several files is keyed `STEM.NAME`
     for name, (file, decl) in sym.tactics.items():
         t = check_tactic(file, loaded.sources[file], decl, sym, aliases, registry, diags)
         if t is not None:
-            tactics[name] = t
+            tactics[name] = t if t.name == name else t.model_copy(update={"name": name})
     tactics = with_children(tactics)
     for name, (file, pdecl) in sym.plays.items():
         p = check_play(file, pdecl, sym, registry, diags, loaded.sources[file])
         if p is not None:
-            plays[name] = p
+            plays[name] = p if p.name == name else p.model_copy(update={"name": name})
     for name, (file, sdecl) in sym.scenes.items():
         s = check_scene(file, loaded.sources[file], sdecl, sym, registry, diags, loaded.root_of.get(file), geometry)
         if s is not None:
+            s = s if s.name == name else s.model_copy(update={"name": name})
             scenes[name] = s
             check_scene_robots(s, sdecl, tactics, plays, diags)
     return m.Library(tactics=tactics, plays=plays, scenes=scenes, files=list(loaded.modules))

@@ -298,6 +298,24 @@ scene s {
   expect never has_ball(opponent(3))
 }
 """}),
+"E052": ("A name declared in two files that this file both uses (directly or through their `use`s): each "
+         "file has its own names, so unrelated files may declare the same one, but here it is not clear which is "
+         "meant. Write it qualified by the declaring file's name without its extension, `STEM.NAME`.",
+         {"example.tactic": """use "left.tactic"
+use "right.tactic"
+
+scene s {
+  robot 0 at (-1 m, 0 m) runs keeper()
+}
+""", "left.tactic": """tactic keeper() {
+  start a
+  state a = Block() { after 1 s -> a }
+}
+""", "right.tactic": """tactic keeper() {
+  start a
+  state a = Stop() { after 1 s -> a }
+}
+"""}),
 "W100": "No sequence of clauses leads from the start state to this state: it is dead code.",
 "W101": ("A state that is not terminal and has no clause: once entered, the tactic stays in it forever. "
          "Add a clause, or make it a `success state`/`failure state`; if the state should run its skill for "

@@ -45,6 +45,7 @@ CODES: dict[str, str] = {
     "E049": "an expectation longer than the scene",
     "E050": "a spec file that cannot be used",
     "E051": "a robot or opponent the scene does not place",
+    "E052": "a name that two used files declare",
     "E060": "memory read before it is set",
     "E061": "a tactic that runs itself",
     "E062": "`succeeded` or `failed` outside a state that runs a tactic",

@@ -107,7 +107,8 @@ class Outcome(_M):
 
 
 Expr = Annotated[
-    Num | BoolConst | PointExpr | ParamRef | Call | Unary | Binary | Compare | Logic | Done | MemRef | Outcome | RoleRef,
+    Num | BoolConst | PointExpr | ParamRef | Call | Unary | Binary | Compare | Logic | Done | MemRef | Outcome
+    | RoleRef,
     Field(discriminator="kind"),
 ]
 

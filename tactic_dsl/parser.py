@@ -28,6 +28,7 @@ MAX_PIECES = 40_000
 
 _TERMINAL_WORDS = {
     "NAME": "a name",
+    "QNAME": "a qualified name (like `passing.passer`)",
     "QUANTITY": "a quantity with a unit (like `2 m/s`)",
     "NUMBER": "a number",
     "INT": "a whole number",
@@ -154,7 +155,9 @@ _WORD_BYTES = bytes(range(ord("0"), ord("9") + 1)) + bytes(range(ord("A"), ord("
 def pieces(text: str) -> int:
     """Words and symbols of a text, as the file limit counts them: the blank-separated words plus every
     character that is not a letter, digit, `_`, `.` or blank (operators, brackets, punctuation; a non-ASCII
-    character counts once per UTF-8 byte). Comments count too. Linear, in C loops."""
+    character counts once per UTF-8 byte); a comment or a quoted path is one word. Linear, in C loops."""
+    if "#" in text or "/" in text or '"' in text:
+        text = _BLANK.sub(" w ", text)
     data = text.encode("utf-8", "surrogatepass")
     return len(data.split()) + len(data.translate(None, _WORD_BYTES))
 

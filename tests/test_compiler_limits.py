@@ -64,7 +64,7 @@ def test_a_file_over_the_piece_limit_is_refused_before_parsing(monkeypatch: pyte
     def no_parser() -> None:
         raise AssertionError("the parser was built for a file refused from its text")
 
-    assert pieces("a + 1 m # x\n(b)") == 11  # 7 words: a + 1 m # x (b); 4 symbols: + # ( )
+    assert pieces("a + 1 m # x\n(b)") == 9  # 6 words: a + 1 m, the comment, (b); 3 symbols: + ( )
     f = tmp_path / "big.tactic"
     f.write_text(WAIT.format("1 s" + " + 1 s - 1 s" * 200_000))
     with monkeypatch.context() as mp:

@@ -7,6 +7,7 @@ scenes -> graph checks on the lowered tactics. Every pass appends to the same Di
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -1233,9 +1234,10 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
                 diags.error("E017", f"`{a.name}` must be positive", a.value.span)
             spec[a.name] = sv
     fields["spec"] = spec
-    _check_room(fields, placements, spans, s, diags, geometry)
+    radii: tuple[float | None, float | None] = (None, None)
     if s.spec_file is not None:
-        fields["spec_file"] = _spec_file(file, *s.spec_file, diags, root)
+        fields["spec_file"], radii = _spec_file(file, *s.spec_file, diags, root, geometry)
+    _check_room(fields, placements, spans, s, diags, geometry, radii)
     expects = []
     for e in s.expects:
         scene_length = fields.get("duration", m.Scene.model_fields["duration"].default)
@@ -1252,12 +1254,12 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
     return m.Scene.model_validate(fields)
 
 
-def _spec_file(file: str, name: str, span: Span, diags: Diagnostics, root: Path | None) -> str | None:
+def _spec_file(file: str, name: str, span: Span, diags: Diagnostics, root: Path | None,
+               geometry: Geometry | None = None) -> tuple[str | None, tuple[float | None, float | None]]:
     """`spec "FILE"`: the path (from the scene file's folder), held to the rule of `use` (a regular .spec file
-    inside the project root, E004/E005, at most MAX_FILE_BYTES read) and checked by parsing it (E050)."""
+    inside the project root, E004/E005, at most MAX_FILE_BYTES read) and checked by parsing it (E050) with the
+    geometry's spec reader; also the robot and ball radii it gives (None: the default)."""
     import os
-
-    from runtime.world.spec import SpecFileError, parse_spec_text
 
     from .loader import display, project_root, read_source, resolve_use
 
@@ -1265,20 +1267,31 @@ def _spec_file(file: str, name: str, span: Span, diags: Diagnostics, root: Path 
     real, code, problem, hint = resolve_use(importer, name, root or project_root(importer), (".spec",), "spec")
     if real is None:
         diags.error(code, problem, span, hint)
-        return None
+        return None, (None, None)
     path = display(real)
     text = read_source(real, path, diags, span)
     if text is None:
-        return None
+        return None, (None, None)
+    read = (geometry or Geometry.default()).spec_radii
     try:
-        parse_spec_text(text, path)
-    except SpecFileError as e:
-        first = e.problems[0]
-        more = f" (and {len(e.problems) - 1} more)" if len(e.problems) > 1 else ""
-        diags.error("E050", f"spec file `{name}` cannot be used: {e.path}:{first[0]}:{first[1]}: {first[2]}{more}",
-                    span, first[3] or "spec files are described in docs/calibration.md")
-        return None
-    return path
+        radii = read(text, path)
+    except ValueError as e:
+        problems = getattr(e, "problems", None) or [(1, 1, str(e), None)]
+        first = problems[0]
+        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+        diags.error("E050", f"spec file `{name}` cannot be used: {getattr(e, 'path', path)}:{first[0]}:{first[1]}: "
+                    f"{first[2]}{more}", span, first[3] or "spec files are described in docs/calibration.md")
+        return None, (None, None)
+    return path, radii
+
+
+def _runtime_spec_radii(text: str, path: str) -> tuple[float | None, float | None]:
+    """The built-in world's spec reader (runtime.world.spec): the robot and ball radii a spec file gives, or
+    its ``SpecFileError`` (a ValueError listing the problems). Imported only for a scene that names a file."""
+    from runtime.world.spec import parse_spec_text
+
+    spec = parse_spec_text(text, path)
+    return spec.robot.radius, spec.ball.radius
 
 
 @dataclass(frozen=True)
@@ -1290,6 +1303,9 @@ class Geometry:
     walls: dict[str, tuple[float, float]]
     robot_radius: float
     ball_radius: float
+    # reads a spec file's text: (robot radius, ball radius), raising ValueError (with ``problems``) when bad
+    spec_radii: Callable[[str, str], tuple[float | None, float | None]] = field(
+        default=lambda text, path: _runtime_spec_radii(text, path))
 
     @staticmethod
     def default() -> Geometry:
@@ -1299,28 +1315,37 @@ class Geometry:
 
 
 def _check_room(fields: dict[str, object], placements: list[m.Placement], spans: dict[tuple[bool, int], Span],
-                s: ast.SceneDecl, diags: Diagnostics, geometry: Geometry | None = None) -> None:
+                s: ast.SceneDecl, diags: Diagnostics, geometry: Geometry | None = None,
+                file_radii: tuple[float | None, float | None] = (None, None)) -> None:
     """The start must be physically possible: everything inside the field walls, no two bodies overlapping.
-    Robots have the scene's `spec radius` if it gives one, else the default radius."""
+    The bodies have the sizes the run gives them (runtime.scene.build_scene): every robot the spec file's
+    radius (else the world's default), ours the scene's `spec radius` on top; the ball the spec file's."""
     geo = geometry or Geometry.default()
     division = str(fields.get("division", "B"))
     wx, wy = geo.walls[division]
     spec = fields.get("spec")
     given = spec.get("radius") if isinstance(spec, dict) else None
-    ROBOT_RADIUS = float(given) if isinstance(given, float) else geo.robot_radius  # noqa: N806
-    BALL_RADIUS = geo.ball_radius  # noqa: N806
+    base = file_radii[0] if file_radii[0] is not None else geo.robot_radius
+    ours = float(given) if isinstance(given, float) else base
+    BALL_RADIUS = file_radii[1] if file_radii[1] is not None else geo.ball_radius  # noqa: N806
+
+    def radius(p: m.Placement) -> float:
+        return base if p.opponent else ours
+
     name = {False: "robot", True: "opponent"}
     for p in placements:
+        ROBOT_RADIUS = radius(p)  # noqa: N806
         if abs(p.x) > wx - ROBOT_RADIUS or abs(p.y) > wy - ROBOT_RADIUS:
             diags.error("E043", f"{name[p.opponent]} {p.id} at ({p.x:g} m, {p.y:g} m) is outside the field walls",
                         spans[(p.opponent, p.id)],
                         f"the walls are at x = +-{wx:g} m and y = +-{wy:g} m (division {division})")
     for k, a in enumerate(placements):
         for b in placements[k + 1:]:
-            if math.hypot(a.x - b.x, a.y - b.y) < 2 * ROBOT_RADIUS:
+            apart = radius(a) + radius(b)
+            if math.hypot(a.x - b.x, a.y - b.y) < apart:
                 diags.error("E044", f"{name[b.opponent]} {b.id} overlaps {name[a.opponent]} {a.id} at the start",
-                            spans[(b.opponent, b.id)], f"robots are {2 * ROBOT_RADIUS:g} m wide: place their "
-                            "centres at least that far apart")
+                            spans[(b.opponent, b.id)], f"these robots need their centres {apart:g} m apart (their "
+                            "radii added)")
     ball = fields.get("ball", (0.0, 0.0))
     assert isinstance(ball, tuple)
     bx, by = ball
@@ -1328,6 +1353,7 @@ def _check_room(fields: dict[str, object], placements: list[m.Placement], spans:
         diags.error("E043", f"the ball at ({bx:g} m, {by:g} m) is outside the field walls",
                     s.ball[0].span if s.ball else s.name_span, f"the walls are at x = +-{wx:g} m and y = +-{wy:g} m")
     for p in placements:
+        ROBOT_RADIUS = radius(p)  # noqa: N806
         if math.hypot(p.x - bx, p.y - by) < ROBOT_RADIUS + BALL_RADIUS:
             where = "" if s.ball is not None else (f", which starts at its default place ({bx:g} m, {by:g} m): "
                                                     f"scene `{s.name}` has no `ball at`")

@@ -104,6 +104,7 @@ def test_play_states_switch_the_roles_tactics() -> None:
     lib = compile_source(TAKE_TURNS)
     play = lib.plays["take_turns"]
     assert play.start == "first_fetches" and [s.name for s in play.states] == ["first_fetches", "swap"]
+    assert m.Library.model_validate_json(lib.model_dump_json()) == lib  # `tactic compile` JSON loads back equal
     run = build_scene(lib.scenes["s"], lib)
     agents = run.controller.agents
     assert all(isinstance(a, RoleAgent) for a in agents)

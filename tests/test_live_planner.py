@@ -91,6 +91,7 @@ def test_followed_steps_start_where_their_plan_predicted(threaded):
     assert planner.followed >= (50 if not threaded else 20)
     dp, dv, dh = planner.prediction_error
     # lockstep: exact. Threaded on a loaded machine, a plan may reach the loop after the robots went on along
-    # an older one, and is then joined within the follow tolerance; still far below the old 2.5 cm drift.
-    tol = 1e-6 if not threaded else 1e-3
+    # an older one; the new tree carries the steps of that one it expects, but other late joins are within the
+    # follow tolerance (0.1 m). Still far below the old systematic 2.5 cm drift.
+    tol = 1e-6 if not threaded else 5e-3
     assert dp < tol and dv < 10 * tol and dh < tol

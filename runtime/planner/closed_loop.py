@@ -406,6 +406,7 @@ class _Obs:
     tree: int | None = None  # the tree, start node and child node of the sent step (None: not a plan step)
     start: int | None = None
     node: int | None = None
+    plan: Plan | None = None  # the plan the sent step came from
 
 
 @contextlib.contextmanager
@@ -689,6 +690,7 @@ class LivePlanner:
             self._ctrl = ctrl
             if obs is not None:
                 obs.sent, obs.after, obs.tree, obs.start, obs.node = acts, ctrl, tree_id, start, node
+                obs.plan = self._following if tree_id is not None else None
         else:
             self.discarded += 1
             self._last_commit = (None, None)
@@ -823,7 +825,18 @@ class LivePlanner:
                 g = tree.graft_sent(0, sent, after)  # the step that went out from the observed state
                 if g is not None:
                     cur, anchor, frame0 = g, g, obs.frame + 1
-                    self._solved = p.reached(tree.ws[g])
+                    # and the steps the robots will take along the plan they follow until this tree's plan
+                    # arrives, so that the loop can join it where the robots really are
+                    fp = obs.plan
+                    k = frame0 - fp.frame0 if fp is not None else 0
+                    for st in (fp.steps[k:k + self.lead] if fp is not None and k >= 0 else ()):
+                        if len(st.ctrl) != len(ctrl) or p.reached(tree.ws[cur]):
+                            break
+                        h = tree.graft_sent(cur, st.action, st.ctrl)
+                        if h is None:
+                            break
+                        cur = h
+                    self._solved = p.reached(tree.ws[cur])
             self._best, self._best_score = cur, self._score_of(p, tree, cur)
         if not self._solved:
             res = self.planner.solve(p, self.budget, self.seed + self.cycles, tree=tree, root=cur,

@@ -232,7 +232,22 @@ class _Indexer:
         for r in p.roles:
             self.add(file, r.name_span, ("role", file, p.name, r.name), True, r, p)
             self.runs(file, r.tactic, r.tactic_span, r.args, params, p.name, p, "tactic")
-        self.generic(file, p, params, p.name, p, skip={"params", "roles", "name_span", "span"})
+        play_states = getattr(p, "states", [])  # a play as a state machine (docs/language.md, "Plays")
+        for s in getattr(p, "starts", []):
+            self.add(file, s.span, ("state", file, p.name, s.name), owner=p)
+        for ps in play_states:
+            self.add(file, ps.name_span, ("state", file, p.name, ps.name), True, ps, p)
+            for asg in getattr(ps, "assigns", []):
+                self.add(file, asg.role_span, ("role", file, p.name, asg.role), owner=p)
+                self.runs(file, asg.tactic, asg.tactic_span, asg.args, params, p.name, p, "tactic")
+            for c in getattr(ps, "clauses", []):
+                if c.condition is not None:
+                    self.expr(file, c.condition, params, p.name, p)
+                for b in c.branches:
+                    if b.probability is not None:
+                        self.expr(file, b.probability, params, p.name, p)
+                    self.add(file, b.target_span, ("state", file, p.name, b.target), owner=p)
+        self.generic(file, p, params, p.name, p, skip={"params", "roles", "name_span", "span", "starts", "states"})
 
     def runs(self, file: str, name: str, span: Span, args: list[ast.Arg], params: set[str], owner_name: str | None,
              owner: Any, kind: str) -> None:
@@ -436,6 +451,11 @@ def _definition_hover(a: Analysis, d: Occurrence) -> str | None:
         if d.owner is not None:
             lines.append(f"state of tactic `{d.owner.name}`")
         return "\n\n".join(lines)
+    if type(n).__name__ == "PlayStateDecl":
+        assigns = "\n".join(f"- `{_source(a, d.file, x.span)}`" for x in getattr(n, "assigns", []))
+        clauses = "\n".join(f"- `{_source(a, d.file, c.span)}`" for c in getattr(n, "clauses", []))
+        return (f"```tactic\nstate {n.name}\n```\n\nstate of play `{d.owner.name}`"
+                + (f"\n\n{assigns}" if assigns else "") + (f"\n\n{clauses}" if clauses else ""))
     if isinstance(n, ast.TerminalDecl):
         return f"```tactic\n{n.kind} state {n.name}\n```\n\nends tactic `{d.owner.name}` with {n.kind}"
     if isinstance(n, ast.ParamDecl):
@@ -568,6 +588,8 @@ def document_symbols(module: ast.Module | None, text: str) -> list[Symbol]:
                           kids))
     for p in module.plays:
         kids = [Symbol(r.name, "role", src(r.span), span_range(r.span), span_range(r.name_span)) for r in p.roles]
+        kids += [Symbol(ps.name, "state", "play state", span_range(ps.span), span_range(ps.name_span))
+                 for ps in getattr(p, "states", [])]
         out.append(Symbol(p.name, "play", f"{len(p.roles)} role(s)", span_range(p.span), span_range(p.name_span),
                           kids))
     for sc in module.scenes:
@@ -738,7 +760,7 @@ def completions(text: str, pos: Pos, registry: Registry, analysis: Analysis | No
         return [Completion(t, "tactic", "tactic") for t in tactics]
     if re.search(r"^[ \t]*play[ \t]+\w*$", before) and kind == "scene":
         return [Completion(p, "play", "play") for p in plays]
-    if re.search(r"(?:->|\bstart)[ \t]*\w*$", before) and kind == "tactic":
+    if re.search(r"(?:->|\bstart)[ \t]*\w*$", before) and kind in ("tactic", "play"):
         return [Completion(s, "state", "state") for s in _states_in(text, start)]
     if re.search(r"\bstate[ \t]+\w+[ \t]*=[ \t]*\w*$", before) or re.search(r"\bskill[ \t]+\w+[ \t]*=[ \t]*\w*$",
                                                                             before):

@@ -84,3 +84,22 @@ def test_memory_conditions_and_sub_tactics_are_names_too() -> None:
     assert lines[d.range[0][0]].strip() == "condition lost = not has_ball"
     h = ed.hover(a, path, at("state attack = shoot_once(", "shoot_once"))
     assert h is not None and h[0].startswith("```tactic\ntactic shoot_once(kick_speed: speed = 5 m/s)")
+
+
+def test_play_states_are_states_of_their_play() -> None:
+    path = (ROOT / "tests" / "corpus" / "play_state_unreachable.tactic").resolve()
+    a = ed.analyze(path, {})
+    lines = a.text.split("\n")
+    first = next(i for i, x in enumerate(lines) if "after 2 s -> first" in x)
+    (d,) = ed.definition(a, path, (first, lines[first].index("first") + 1))
+    assert lines[d.range[0][0]].strip() == "state first {"
+    assert len(ed.references(a, path, (first, lines[first].index("first") + 1))) == 3  # start, state, target
+    lonely = next(i for i, x in enumerate(lines) if x.strip() == "one = go()")
+    h = ed.hover(a, path, (lonely, lines[lonely].index("go") + 1))
+    assert h is not None and h[0].startswith("```tactic\ntactic go(who: robot = self)")
+    h = ed.hover(a, path, (lonely - 1, lines[lonely - 1].index("lonely") + 1))
+    assert h is not None and "state of play `p`" in h[0] and "`one = go()`" in h[0]
+    fixes = ed.fixes(a, path)
+    assert fixes == []  # the state-removing fix is for tactic states; a play state is left to the author
+    (play,) = [s for s in ed.document_symbols(a.module, a.text) if s.kind == "play"]
+    assert {c.name for c in play.children} == {"one", "first", "lonely"}

@@ -318,7 +318,7 @@ def test_without_place_every_robot_of_the_simulator_is_an_obstacle(fake, capsys)
     assert "Traceback" not in out.err and "KeyError" not in out.err
     assert code == 1  # --keep-running to --seconds, the goal not reached in 1.5 s
     frames = [json.loads(line) for line in out.out.splitlines() if line.startswith("{")]
-    assert len(frames) > 30
+    assert len(frames) >= 10  # about 90 at 60 Hz; a loaded machine gave 29-30 (the count is not the point)
     assert all([c["id"] for c in f["commands"]] == [0] for f in frames)
     assert any(abs(c["forward"]) + abs(c["left"]) > 0.3 for f in frames for c in f["commands"])
     assert "controller errors" not in out.err

@@ -280,7 +280,6 @@ def test_failures_are_counted_and_shown():
     assert "vision 5 pkts" in rep.summary()
 
 
-@pytest.mark.skipif(not hasattr(signal, "SIGTERM"), reason="POSIX only")
 @pytest.mark.parametrize(("sig", "code", "word"), [(signal.SIGINT, 130, "interrupted (SIGINT)"),
                                                    (signal.SIGTERM, 143, "terminated (SIGTERM)")])
 def test_signals_exit_130_and_143(sig, code, word):

@@ -241,7 +241,6 @@ def test_interrupt_during_sleep_stops_every_robot():
     assert rep.reason == "interrupted" and all_stopped(tx.frames[-1][1])
 
 
-@pytest.mark.skipif(not hasattr(signal, "SIGTERM"), reason="POSIX only")
 def test_sigterm_stops_every_robot_and_restores_the_handler():
     before = signal.getsignal(signal.SIGTERM)
 

@@ -33,12 +33,7 @@ class _Step:
 
 def _deviation(a: WorldState, b: WorldState, robots: tuple[RobotId, ...]) -> float:
     """Largest position difference (m) of the ball and our robots between two states."""
-    d = math.hypot(a.ball.x - b.ball.x, a.ball.y - b.ball.y)
-    for rid in robots:
-        ra, rb = a.robots.get(rid), b.robots.get(rid)
-        if ra is not None and rb is not None:
-            d = max(d, math.hypot(ra.x - rb.x, ra.y - rb.y))
-    return d
+    return _state_error(a, b, robots)[0]
 
 
 def _state_error(a: WorldState, b: WorldState, robots: tuple[RobotId, ...]) -> tuple[float, float, float]:
@@ -657,11 +652,11 @@ class LivePlanner:
             if plan.tree == tree_c and node_c is not None and plan.node_at(f) != node_c:
                 why = "other-branch"  # the plan leaves the path the robots are on before this frame
                 continue
-            if _deviation(ws, st.expect, ours) > self.follow_tolerance:
+            err = _state_error(ws, st.expect, ours)
+            if err[0] > self.follow_tolerance:
                 why = "deviation"
                 continue
             self._following = plan
-            err = _state_error(ws, st.expect, ours)
             self.prediction_error = tuple(max(x, y) for x, y in zip(self.prediction_error, err,  # type: ignore
                                                                   strict=True))
             start = plan.node_at(f)

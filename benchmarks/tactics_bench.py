@@ -1,5 +1,5 @@
 """Cost of the tactics on full teams: controller.act per frame and per robot with a tactic, and BK-BGT expansions
-per CPU-second, for the compiled tactics (runtime.codegen) against the reference closures in the same process,
+per CPU-second, for the compiled tactics (runtime.stp.codegen) against the reference closures in the same process,
 and optionally against an earlier checkout of the code (a script, not a test).
 
     python benchmarks/tactics_bench.py [--frames 600] [--repeat 3] [--iterations 3000] [--scene NAME ...]

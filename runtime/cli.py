@@ -124,10 +124,10 @@ def cmd_sim(args: argparse.Namespace) -> int:
     from tactic_dsl.cli import EXIT_OK, EXIT_PROBLEMS, ProgressBar, UsageError, print_diagnostics, write_atomic
     from tactic_dsl.compiler import compile_paths
 
-    from .evaluate import EvaluationError
     from .scene import SceneError, build_scene
     from .sim_picture import skills_of, trajectory_html, trajectory_svg
     from .simulate import describe_agents, override, simulate, trajectory
+    from .stp.evaluate import EvaluationError
 
     if args.seconds is not None and not (args.seconds >= 0 and args.seconds < 1e6):
         raise UsageError("--seconds must be a non-negative number of seconds")

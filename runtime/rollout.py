@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .scene import SceneRun
-from .tactics import Switch
+from .stp.tactics import Switch
 from .world.types import Contact, RobotAction, RobotId, WorldState
 
 DT = 1.0 / 60.0

@@ -14,11 +14,11 @@ import numpy as np
 from tactic_dsl import model as m
 from tactic_dsl.registry import Registry
 
-from .context import Context
-from .evaluate import EvaluationError, Fn, bind
-from .registry import default_registry
-from .tactics import BoundTactic
-from .team import Agent, Controller, DrivesAgent, PathAgent, TacticAgent, assign_play
+from .stp.context import Context
+from .stp.evaluate import EvaluationError, Fn, bind
+from .stp.registry import default_registry
+from .stp.tactics import BoundTactic
+from .stp.team import Agent, Controller, DrivesAgent, PathAgent, TacticAgent, assign_play
 from .world.delay import make_world
 from .world.field import Field
 from .world.physics import SimWorld

@@ -24,7 +24,7 @@ from tactic_dsl import model as m
 from .rollout import DT, Rollout, rollout
 from .scene import OURS, THEIRS, SceneError, SceneRun
 from .sim_picture import field_doc
-from .team import DrivesAgent, PathAgent, RoleAgent, TacticAgent
+from .stp.team import DrivesAgent, PathAgent, RoleAgent, TacticAgent
 from .world.types import RobotId, WorldState
 
 TRAJECTORY_FORMAT = "tactic-sim-trajectory"

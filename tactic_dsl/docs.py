@@ -93,7 +93,7 @@ def _function_table(fs: list[FunctionSig], with_params: bool) -> list[str]:
 def generate_builtins_table() -> str:
     """The text of tactic_dsl/builtins_table.py: the built-in signatures and the built-in world's geometry,
     read from the runtime here so that checking a file never imports it."""
-    from runtime.registry import default_registry
+    from runtime.stp.registry import default_registry
     from runtime.world.field import Field
     from runtime.world.spec import BallSpec, RobotSpec
 
@@ -108,7 +108,7 @@ def generate_builtins_table() -> str:
 def generate(registry: Registry | None = None, include_plugins: bool = False) -> str:
     """The text of docs/skills.md (the runtime's registry by default: the generator reads the built-ins there)."""
     if registry is None:
-        from runtime.registry import default_registry
+        from runtime.stp.registry import default_registry
 
         registry = default_registry()
     reg = registry

@@ -2,8 +2,8 @@
 
 The compiler checks calls against these signatures, docs/skills.md is generated from them, and the
 runtime binds the same entries to their Python implementations. This module does not know the runtime: the
-built-ins register themselves in ``runtime.skills`` and ``runtime.predicates`` with the same decorators users
-add their own with, and the runtime hands its registry over (``runtime.registry.default_registry``)::
+built-ins register themselves in ``runtime.stp.skills`` and ``runtime.stp.predicates`` with the same decorators users
+add their own with, and the runtime hands its registry over (``runtime.stp.registry.default_registry``)::
 
     from tactic_dsl import Param, skill
 
@@ -173,8 +173,8 @@ def load_entry_point_plugins() -> None:
 
 def default_registry() -> Registry:
     """The runtime's registry (built-ins with their implementations, plugins): kept for callers of the old
-    place; it is ``runtime.registry.default_registry``, which new code imports from the runtime."""
-    module = importlib.import_module("runtime.registry")  # the runtime hands its registry over
+    place; it is ``runtime.stp.registry.default_registry``, which new code imports from the runtime."""
+    module = importlib.import_module("runtime.stp.registry")  # the runtime hands its registry over
     return module.default_registry()  # type: ignore[no-any-return]
 
 

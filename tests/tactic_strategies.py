@@ -12,7 +12,7 @@ import re
 
 from hypothesis import strategies as st
 
-from runtime.registry import default_registry
+from runtime.stp.registry import default_registry
 
 REG = default_registry()
 FUNCTIONS = sorted(REG.functions)

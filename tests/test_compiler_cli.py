@@ -107,9 +107,9 @@ def test_a_failing_plugin_leaves_default_registry_unloaded_and_whole(tmp_path: P
     """default_registry() is marked loaded only once the built-ins and every plugin loaded: a plugin that fails
     takes its partial registrations with it, the error reaches the caller each time, and once it is fixed the
     next call loads it."""
-    import runtime.predicates  # noqa: F401 - the built-ins, registered before any plugin
-    import runtime.registry as runtime_registry
-    import runtime.skills  # noqa: F401
+    import runtime.stp.predicates  # noqa: F401 - the built-ins, registered before any plugin
+    import runtime.stp.registry as runtime_registry
+    import runtime.stp.skills  # noqa: F401
 
     (tmp_path / "broken_ep_plugin.py").write_text(textwrap.dedent("""
         from tactic_dsl import Param, skill
@@ -159,5 +159,5 @@ def test_the_language_does_not_import_the_runtime() -> None:
             names = [a.name for a in node.names] if isinstance(node, pyast.Import) else (
                 [node.module or ""] if isinstance(node, pyast.ImportFrom) else [])
             assert not any(n == "runtime" or n.startswith("runtime.") for n in names), path.name
-    loaded = modules_after("import runtime.skills\nimport runtime.predicates")
-    assert "runtime.skills" in loaded and "runtime.registry" not in loaded
+    loaded = modules_after("import runtime.stp.skills\nimport runtime.stp.predicates")
+    assert "runtime.stp.skills" in loaded and "runtime.stp.registry" not in loaded

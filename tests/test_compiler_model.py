@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from tactic_strategies import exprs, files
 
-from runtime.registry import default_registry
+from runtime.stp.registry import default_registry
 from tactic_dsl import compile_condition, compile_file, compile_paths, compile_source
 from tactic_dsl import model as m
 from tactic_dsl.cli import main

@@ -32,7 +32,7 @@ def test_builtins_table_is_up_to_date() -> None:
 
 
 def test_the_compiler_registry_agrees_with_the_runtime() -> None:
-    from runtime.registry import default_registry
+    from runtime.stp.registry import default_registry
     from tactic_dsl.registry import compiler_registry
 
     full, sigs = default_registry(), compiler_registry()
@@ -44,7 +44,7 @@ def test_the_compiler_registry_agrees_with_the_runtime() -> None:
 
 
 def test_skills_md_lists_every_builtin() -> None:
-    from runtime.registry import default_registry
+    from runtime.stp.registry import default_registry
 
     text = (DOCS / "skills.md").read_text(encoding="utf-8")
     reg = default_registry()

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from runtime.context import Context
-from runtime.predicates import ball_crossing, ball_toward
+from runtime.stp.context import Context
+from runtime.stp.predicates import ball_crossing, ball_toward
 from runtime.world.field import Field
 from runtime.world.types import BallState, RobotId, RobotState, WorldState
 

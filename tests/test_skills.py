@@ -1,4 +1,4 @@
-"""Each built-in skill in a small scene of the simulated world (runtime/skills.py)."""
+"""Each built-in skill in a small scene of the simulated world (runtime/stp/skills.py)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import pytest
 
 from runtime.rollout import Rollout, rollout
 from runtime.scene import build_scene
-from runtime.tactics import Switch
+from runtime.stp.tactics import Switch
 from runtime.world.types import RobotId, WorldState
 from tactic_dsl import compile_source
 
@@ -37,7 +37,7 @@ def angle_diff(a: float, b: float) -> float:
 
 
 def test_every_skill_is_implemented() -> None:
-    from runtime.registry import default_registry
+    from runtime.stp.registry import default_registry
 
     reg = default_registry()
     for name in ("GoTo", "GetBall", "Dribble", "TurnWithBall", "Kick", "Chip", "Pass", "Receive", "Wait", "Block",

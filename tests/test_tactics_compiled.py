@@ -1,5 +1,5 @@
-"""Compiled tactics (runtime.codegen) against the reference closures (runtime.evaluate): the same actions, tactic
-states, switches and random draws on many random worlds and tactic states, for the library's tactics and for
+"""Compiled tactics (runtime.stp.codegen) against the reference closures (runtime.stp.evaluate): the same actions,
+tactic states, switches and random draws on many random worlds and tactic states, for the library's tactics and for
 random well-typed tactics; and a non-finite argument is an error naming the tactic, state and argument."""
 
 from __future__ import annotations
@@ -13,12 +13,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from runtime.context import Context
-from runtime.evaluate import EvaluationError
-from runtime.registry import default_registry
 from runtime.scene import build_scene
-from runtime.tactics import BoundTactic, TacticState
-from runtime.team import mirror_world
+from runtime.stp.context import Context
+from runtime.stp.evaluate import EvaluationError
+from runtime.stp.registry import default_registry
+from runtime.stp.tactics import BoundTactic, TacticState
+from runtime.stp.team import mirror_world
 from runtime.world.field import Field
 from runtime.world.spec import RobotSpec
 from runtime.world.types import BallState, RobotId, RobotState, WorldState

@@ -1,5 +1,5 @@
 """Tactics in motion: the transition function g, probabilities over seeds, samples, plays, opponents and
-reproducibility (runtime/tactics.py, runtime/team.py, runtime/rollout.py)."""
+reproducibility (runtime/stp/tactics.py, runtime/stp/team.py, runtime/rollout.py)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import pytest
 from runtime.rollout import rollout
 from runtime.scene import SceneRun, build_scene
 from runtime.simulate import same_run
-from runtime.tactics import TacticState
+from runtime.stp.tactics import TacticState
 from runtime.world.types import RobotId, WorldState
 from tactic_dsl import compile_file, compile_source
 

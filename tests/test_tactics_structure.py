@@ -9,7 +9,7 @@ from typing import Any
 from runtime.planner import BGTPlanner, Budget, Problem
 from runtime.rollout import rollout
 from runtime.scene import build_scene
-from runtime.tactics import TacticState
+from runtime.stp.tactics import TacticState
 from tactic_dsl import compile_paths, compile_source
 from tactic_dsl import model as m
 
@@ -193,7 +193,7 @@ def test_tactic_state_repr_without_memory_is_unchanged() -> None:
 def test_memory_that_is_not_finite_is_an_error_naming_tactic_state_and_name() -> None:
     import pytest
 
-    from runtime.evaluate import EvaluationError
+    from runtime.stp.evaluate import EvaluationError
 
     lib = compile_source("""
     tactic t() {

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from runtime.context import Context
+from runtime.stp.context import Context
 from runtime.world.types import RobotAction
 from tactic_dsl import Param, predicate, skill
 

@@ -333,9 +333,9 @@ class Calibration:
                 continue
             sec, name = f.key.split(".", 1)
             (r if sec == "robot" else b)[name] = f.value
-        robot = RobotSpec(**(self.base.robot.model_dump() | r))
-        ball = BallSpec(**(self.base.ball.model_dump() | b))
-        return WorldSpec(robot=robot, ball=ball, loop=LoopSpec(**self.base.loop.model_dump()))
+        robot = RobotSpec.model_validate(self.base.robot.model_dump() | r)
+        ball = BallSpec.model_validate(self.base.ball.model_dump() | b)
+        return WorldSpec(robot=robot, ball=ball, loop=LoopSpec.model_validate(self.base.loop.model_dump()))
 
     # ---- robot steps ------------------------------------------------------------------------------------
     def _retry(self, what: str, fn: Callable[[], Any], tries: int = 6) -> Any:

@@ -102,8 +102,8 @@ def goal_option(text: str | None) -> tuple[Any, str | None]:
 def cmd_plan(args: argparse.Namespace) -> int:
     from tactic_dsl.cli import ProgressBar, UsageError, UserFileError, write_atomic
 
-    from ..evaluate import EvaluationError
     from ..scene import SceneError, build_scene
+    from ..stp.evaluate import EvaluationError
     from ..world.types import RobotId
     from . import Budget, Problem, extract, make_planner, replay
     from .picture import plan_svg

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..team import mirror_world
+from ..stp.team import mirror_world
 from ..world.field import Field
 from ..world.types import RobotAction, RobotId, Team, WorldState
 from .planners import _Base
@@ -135,8 +135,7 @@ class Replanner:
         """No goal yet: the path to the node nearest the goal among those at least ``execute_frames`` deep
         (a shallower best node would leave the robots nothing to do until the next replan)."""
         if self._score is None:
-            from tactic_dsl.registry import default_registry
-
+            from ..stp.registry import default_registry
             from .heuristic import robustness
 
             self._score = robustness(self.problem.goal, self.problem.registry or default_registry())  # type: ignore
@@ -181,8 +180,7 @@ class AnytimeReplanner:
 
     def _score_of(self, tree: Tree, j: int) -> float:
         if self._score is None:
-            from tactic_dsl.registry import default_registry
-
+            from ..stp.registry import default_registry
             from .heuristic import robustness
 
             self._score = robustness(self.problem.goal, self.problem.registry or default_registry())  # type: ignore
@@ -304,7 +302,7 @@ class LiveProblem:
     loop's reactive fallback (controllers reuse per-agent contexts, so the two threads must not share one)."""
 
     problem: Problem
-    reactive: Any  # runtime.team.Controller over the same agents
+    reactive: Any  # runtime.stp.team.Controller over the same agents
     scene_agents: int  # the first agents are the scene's; the rest are obstacles
     key: tuple[Any, ...]
 
@@ -331,7 +329,7 @@ def scene_problem_factory(scene: Any, library: Any, goal: Any, goal_text: str, *
     """Builds the planner's problem on a given field, holding the scene's robots that ``ws`` shows plus the
     ``extras`` (robots the scene lacks) as :class:`ObstacleAgent` s; None when none of our robots is present."""
     from ..scene import SceneRun, build_scene
-    from ..team import Controller
+    from ..stp.team import Controller
     from ..world.physics import SimWorld
 
     def make(field: Field, ws: WorldState, extras: tuple[RobotId, ...]) -> LiveProblem | None:
@@ -869,8 +867,7 @@ class LivePlanner:
 
     def _score_of(self, p: Problem, tree: Tree, j: int) -> float:
         if self._score is None or self._score_goal is not p.goal:
-            from tactic_dsl.registry import default_registry
-
+            from ..stp.registry import default_registry
             from .heuristic import robustness
 
             self._score = robustness(p.goal, p.registry or default_registry())  # type: ignore[arg-type]

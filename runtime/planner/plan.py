@@ -8,7 +8,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
-from ..team import TacticAgent
+from ..stp.team import TacticAgent
 from ..world.physics import SimWorld
 from ..world.types import RobotAction, RobotId, Team, WorldState
 from .planners import Result

@@ -10,10 +10,10 @@ from typing import Literal
 
 from tactic_dsl import model as m
 
-from ..context import Context
-from ..evaluate import bind
 from ..scene import SceneRun
-from ..team import Controller
+from ..stp.context import Context
+from ..stp.evaluate import bind
+from ..stp.team import Controller
 from ..world.field import Field
 from ..world.physics import SimWorld, Snapshot
 from ..world.types import Contact, RobotId, WorldState
@@ -198,7 +198,7 @@ class Problem:
     extra: dict[str, object] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        from tactic_dsl.registry import default_registry
+        from ..stp.registry import default_registry
 
         reg = self.registry or default_registry()
         self._goal_fn = bind(self.goal, {}, reg)  # type: ignore[arg-type]
@@ -235,8 +235,7 @@ class Problem:
         """How near ``ws`` is to the goal: the goal's robustness margin (>= 0 in X_obj; ``heuristic.py``)."""
         fn = self._score_fn
         if fn is None:
-            from tactic_dsl.registry import default_registry
-
+            from ..stp.registry import default_registry
             from .heuristic import robustness
 
             fn = self._score_fn = robustness(self.goal, self.registry or default_registry())  # type: ignore[arg-type]

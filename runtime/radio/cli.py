@@ -171,12 +171,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     from tactic_dsl.cli import UsageError, UserFileError
     from tactic_dsl.compiler import compile_condition
 
-    from ..evaluate import EvaluationError
     from ..planner import Budget, Problem
     from ..planner.cli import goal_option, load_scene
     from ..planner.closed_loop import LivePlanner, live_interpreter, scene_problem_factory
     from ..planner.planners import BGTPlanner
     from ..scene import OURS, SceneError, build_scene
+    from ..stp.evaluate import EvaluationError
     from ..world.field import Field
     from ..world.spec import RobotSpec
     from . import open_referee, open_vision_source, run_loop

@@ -136,7 +136,7 @@ def unflip(ws: WorldState, attack_positive_x: bool) -> WorldState:
     """A tracker world (turned so that we attack +x) back in SSL-Vision coordinates."""
     if attack_positive_x:
         return ws
-    from runtime.team import mirror_world
+    from runtime.stp.team import mirror_world
 
     return mirror_world(ws)
 

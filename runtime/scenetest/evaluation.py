@@ -40,7 +40,7 @@ from tactic_dsl.registry import Registry
 from tactic_dsl.types import TYPE_NAMES, VType
 from tactic_dsl.units import NONE, Dim, format_quantity
 
-from ..registry import default_registry
+from ..stp.registry import default_registry
 from . import stats
 from .executor import (
     SCALE_HINT,
@@ -204,8 +204,8 @@ def check_point(lib: m.Library, sc: m.Scene, point: tuple[ParamValue, ...], regi
     """The range checks of the language with the point's values: a skill argument the value reaches is not
     a negative magnitude and is inside the skill parameter's range (E017 for constants), and the scene
     builds (branch probabilities in [0, 1] summing to 1)."""
-    from ..evaluate import EvaluationError
     from ..scene import SceneError, build_scene
+    from ..stp.evaluate import EvaluationError
 
     label = ", ".join(f"{p.name}={p.text}" for p in point)
     for pv in point:

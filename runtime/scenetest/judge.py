@@ -21,7 +21,7 @@ from tactic_dsl import model as m
 
 from ..rollout import Rollout
 from ..scene import SceneRun
-from ..team import TacticAgent
+from ..stp.team import TacticAgent
 from .explain import ClosestApproach, explain, pretty
 
 ROLLOUT_KINDS = ("eventually", "always", "never", "at")

@@ -21,9 +21,9 @@ from tactic_dsl import compile_paths
 from tactic_dsl import model as m
 from tactic_dsl.diagnostics import render_all
 
-from ..evaluate import EvaluationError
 from ..rollout import DT, Rollout, rollout
 from ..scene import SceneError, SceneRun, build_scene
+from ..stp.evaluate import EvaluationError
 from ..world.types import WorldState
 from .explain import explain
 from .judge import ROLLOUT_KINDS, SeedOutcome, TimelineEntry, judge, rollout_seconds, timeline

@@ -6,7 +6,7 @@ tactic files against them and docs/skills.md is generated from them.
 Each skill class is instantiated once per bound tactic and keeps no per-robot state: ``enter(ctx, args)``
 returns the skill's variables V (an immutable NamedTuple), ``tick(ctx, args, V)`` returns
 ``(action, V', busy)``. The built-ins also have ``run(ctx, V, *arguments)`` with the arguments in signature
-order, which the compiled tactics call without building an argument dict (runtime.codegen); ``tick`` is
+order, which the compiled tactics call without building an argument dict (runtime.stp.codegen); ``tick`` is
 ``run`` with the arguments taken from the dict. Constants C are the call's arguments plus the robot's spec
 (``ctx.spec``: speed, acceleration and turning limits); samples from D are drawn by the tactic runtime when the
 state is entered and arrive in ``args`` like any other argument. Motion commands are field-frame
@@ -30,9 +30,9 @@ from typing import Any, NamedTuple
 
 from tactic_dsl.registry import Param, skill
 
+from ..world.spec import RobotSpec
+from ..world.types import RobotAction, RobotId
 from .context import Context
-from .world.spec import RobotSpec
-from .world.types import RobotAction, RobotId
 
 Point = tuple[float, float]
 _new = tuple.__new__  # NamedTuple values (actions, skill variables) without the keyword-parsing constructor

@@ -20,7 +20,7 @@ Values are bit-identical to the reference: constants are folded by the reference
 operation is the same Python float operation in the same order. A non-finite argument or action (e.g. a
 division by zero over the world) raises an ``EvaluationError`` naming the tactic, state and argument.
 
-Dependency tags on built-in functions (``depends(kind)`` in runtime.predicates): ``pure`` (arguments only),
+Dependency tags on built-in functions (``depends(kind)`` in runtime.stp.predicates): ``pure`` (arguments only),
 ``me`` (the robot the tactic runs on), ``field`` (the field and its regions), ``world`` (the world picture and
 the arguments, shared per frame); untagged functions (plugins) are called every time with generic conversions.
 """
@@ -36,9 +36,9 @@ from typing import TYPE_CHECKING, Any
 from tactic_dsl import model as m
 from tactic_dsl.registry import Registry
 
+from ..world.types import RobotId
 from .context import Context
 from .evaluate import EvaluationError, _bind, binary, divide, negate, to_point
-from .world.types import RobotId
 
 if TYPE_CHECKING:
     from .tactics import BoundTactic

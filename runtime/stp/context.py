@@ -7,8 +7,8 @@ from dataclasses import dataclass
 from dataclasses import field as dc_field
 from typing import Any
 
-from .world.field import Field, Region
-from .world.types import RobotId, RobotState, WorldState
+from ..world.field import Field, Region
+from ..world.types import RobotId, RobotState, WorldState
 
 
 @dataclass(slots=True)
@@ -22,7 +22,7 @@ class Context:
     spec: Any = None  # the robot's RobotSpec (limits the skills respect)
     memory: tuple[Any, ...] = ()  # the active tactic's memory (values of its `let`s, by slot)
     outcome: str | None = None  # in a state running a sub-tactic: "success" / "failure" once the child ended
-    # world queries shared by the robots that see the same world picture (runtime.codegen): valid for memo_world
+    # world queries shared by the robots that see the same world picture (runtime.stp.codegen): valid for memo_world
     memo: dict[int, Any] = dc_field(default_factory=dict)
     memo_world: Any = None
 

@@ -4,7 +4,7 @@ Each is registered with its signature in the one registry (tactic_dsl.registry) 
 runtime as ``impl(ctx, **args)``: points are (x, y) tuples in metres, robots are RobotId, regions
 are runtime.world.field regions.
 
-``depends(...)`` tells the tactic compiler (runtime.codegen) what a built-in reads besides its arguments:
+``depends(...)`` tells the tactic compiler (runtime.stp.codegen) what a built-in reads besides its arguments:
 ``pure`` nothing, ``me`` the robot it runs on, ``field`` the field and its regions (these three are folded to
 constants when their arguments are), ``world`` the world picture only (computed once per frame for all robots
 when its arguments are constant), ``live`` the world and the robot (called every time). A tag also lets the
@@ -20,11 +20,11 @@ from typing import Any, TypeVar
 
 from tactic_dsl.registry import Param, function, predicate
 
+from ..world.field import REGION_NAMES, Rect, Region, Segment
+from ..world.types import RobotId
 from .codegen import DEPENDS_ATTR
 from .context import Context
 from .evaluate import EvaluationError
-from .world.field import REGION_NAMES, Rect, Region, Segment
-from .world.types import RobotId
 
 Point = tuple[float, float]
 F = TypeVar("F", bound=Callable[..., Any])

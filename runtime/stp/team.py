@@ -23,11 +23,11 @@ import numpy as np
 from tactic_dsl import model as m
 from tactic_dsl.registry import Registry
 
+from ..world.field import Field
+from ..world.types import BallState, RobotAction, RobotId, RobotState, WorldState
 from .context import Context
 from .evaluate import EvaluationError
 from .tactics import BoundTactic, Switch, TacticState, bind_params
-from .world.field import Field
-from .world.types import BallState, RobotAction, RobotId, RobotState, WorldState
 
 
 class Agent(Protocol):

@@ -2,9 +2,10 @@
 
 The language (tactic_dsl) knows only signatures; the runtime owns the implementations and hands this registry
 to the compiler and to everything that runs tactics (``compile_paths(..., registry=default_registry())``).
-Importing ``runtime.predicates`` and ``runtime.skills`` registers the built-ins into ``tactic_dsl.registry.REGISTRY``
-through the same decorators a plugin uses; installed plugins (entry points of ``tactic_dsl.plugins``) load after
-them, each in a transaction (a plugin that fails leaves the registry as it was before it).
+Importing ``runtime.stp.predicates`` and ``runtime.stp.skills`` registers the built-ins into
+``tactic_dsl.registry.REGISTRY`` through the same decorators a plugin uses; installed plugins (entry points of
+``tactic_dsl.plugins``) load after them, each in a transaction (a plugin that fails leaves the registry as it was
+before it).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import importlib
 from tactic_dsl.registry import REGISTRY, Registry, load_entry_point_plugins
 
 # The runtime modules whose decorators register the built-in skills and world functions into REGISTRY.
-BUILTIN_MODULES = ("runtime.predicates", "runtime.skills")
+BUILTIN_MODULES = ("runtime.stp.predicates", "runtime.stp.skills")
 
 _loaded = False
 

@@ -38,10 +38,10 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from runtime import tactics as tactics_module  # noqa: E402
 from runtime.planner import BGTPlanner, Budget, Problem  # noqa: E402
 from runtime.rollout import rollout  # noqa: E402
 from runtime.scene import SceneRun, build_scene  # noqa: E402
+from runtime.stp import tactics as tactics_module  # noqa: E402
 from tactic_dsl import compile_condition, compile_paths  # noqa: E402
 
 SCENES = ("score_vs_keeper", "full_3v3", "full_6v6", "full_11v11")

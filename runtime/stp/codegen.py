@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Any
 from tactic_dsl import model as m
 from tactic_dsl.registry import Registry
 
-from ..world.types import RobotId
+from ..world.types import BallState, RobotAction, RobotId, RobotState
 from .context import Context
 from .evaluate import EvaluationError, _bind, binary, divide, negate, to_point
 
@@ -176,7 +176,7 @@ class Generator:
                 return self.expr(inner, pv.env)
             return _E(_call(self.bind_name("p", pv), self.local("ctx")), "any")
         if isinstance(e, m.Done):
-            return _E(ast.UnaryOp(ast.Not(), ast.Attribute(self.local("ctx"), "busy", ast.Load())), "bool")
+            return _E(ast.UnaryOp(ast.Not(), _ts(4)), "bool")  # not ctx.busy (set from ts[4] at the top)
         if isinstance(e, m.MemRef):  # ctx.memory[slot]: the tactic's memory, set from the tactic state
             return _E(ast.Subscript(_attr(self.local("ctx"), "memory"), ast.Constant(e.slot), ast.Load()), "any")
         if isinstance(e, m.Outcome):  # ctx.outcome == "success": the sub-tactic's end, set from the tactic state
@@ -190,7 +190,7 @@ class Generator:
         if isinstance(e, m.Unary):
             o = self.expr(e.operand, params)
             if e.op == "not":
-                return _E(ast.UnaryOp(ast.Not(), self.node(o)), "bool")
+                return _E(ast.UnaryOp(ast.Not(), _truth(self.node(o))), "bool")
             if o.kind == "num":
                 return _E(ast.UnaryOp(ast.USub(), self.node(o)), "num")
             return _E(_call("_neg", self.local("ctx"), self.node(o)), "point")
@@ -209,7 +209,7 @@ class Generator:
         if isinstance(e, m.Logic):
             parts = [self.expr(o, params) for o in e.operands]
             op = ast.And() if e.op == "and" else ast.Or()
-            return _E(_call("bool", ast.BoolOp(op, [self.node(p) for p in parts])), "bool")
+            return _E(_call("bool", ast.BoolOp(op, [_truth(self.node(p)) for p in parts])), "bool")
         raise AssertionError(f"unknown expression kind {e.kind}")
 
     def point(self, a: _E) -> _E:
@@ -220,13 +220,15 @@ class Generator:
             if a.kind == "region":
                 return _E(None, "point", a.value.anchor, True)
             if a.kind == "robot":
-                # ((_r.x, _r.y) if (_r := R.get(who)) is not None else _rp(R, who)): robot_point written out
+                # ((_r[0], _r[1]) if (_r := R.get(who)) is not None else _rp(R, who)): robot_point written out
                 who = self.const(a.value)
                 r = ast.NamedExpr(ast.Name("_r", ast.Store()),
                                   ast.Call(ast.Attribute(self.local("R"), "get", ast.Load()), [who], []))
-                xy = ast.Tuple([_attr(_name("_r"), "x"), _attr(_name("_r"), "y")], ast.Load())
-                return _E(ast.IfExp(ast.Compare(r, [ast.IsNot()], [ast.Constant(None)]), xy,
-                                    _call("_rp", self.local("R"), who)), "point")
+                xy = ast.Tuple([_item(_name("_r"), RX), _item(_name("_r"), RY)], ast.Load())
+                out = _E(ast.IfExp(ast.Compare(r, [ast.IsNot()], [ast.Constant(None)]), xy,
+                                   _call("_rp", self.local("R"), who)), "point")
+                out.value = a.value  # the robot, for _coords
+                return out
         elif a.kind == "point":
             return a
         elif a.kind == "robot":
@@ -297,14 +299,42 @@ def _constant(e: m.Expr, params: dict[str, Any]) -> bool:
     return False
 
 
+def _truth(n: ast.expr) -> ast.expr:
+    """``n`` where only its truth is used: without a ``bool(...)`` around it."""
+    if isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and n.func.id == "bool" and len(n.args) == 1:
+        return n.args[0]
+    return n
+
+
 def _attr(base: ast.expr, name: str) -> ast.Attribute:
     return ast.Attribute(base, name, ast.Load())
 
 
+def _item(base: ast.expr, i: int) -> ast.Subscript:
+    return ast.Subscript(base, ast.Constant(i), ast.Load())
+
+
+def _ts(i: int) -> ast.Name:
+    """Field ``i`` of the tactic state, unpacked into ``_ts0`` .. ``_ts5`` at the top of a state function."""
+    return _name(f"_ts{i}")
+
+
+# named-tuple fields the generated code reads by index (a tuple subscript is cheaper than a field's descriptor)
+BX, BY, BVX, BVY = 0, 1, 2, 3  # BallState
+RX, RY, RHAS_BALL = 0, 1, 6  # RobotState
+AVX, AVY, AW, AKICK = 0, 1, 2, 4  # RobotAction
+assert BallState._fields[:4] == ("x", "y", "vx", "vy")
+assert (RobotState._fields[RX], RobotState._fields[RY]) == ("x", "y")
+assert RobotState._fields[RHAS_BALL] == "has_ball"
+assert tuple(RobotAction._fields[i] for i in (AVX, AVY, AW, AKICK)) == ("vx", "vy", "w", "kick_speed")
+
+
 def _pure(n: ast.expr) -> bool:
-    """A node that reads a local, a constant or an attribute of one: evaluating it twice or in another order
-    is the same."""
-    while isinstance(n, ast.Attribute):
+    """A node that reads a local, a constant or an attribute or constant index of one: evaluating it twice or in
+    another order is the same."""
+    while isinstance(n, ast.Attribute | ast.Subscript):
+        if isinstance(n, ast.Subscript) and not isinstance(n.slice, ast.Constant):
+            return False
         n = n.value
     return isinstance(n, ast.Name | ast.Constant)
 
@@ -313,6 +343,13 @@ def _coords(gen: Generator, e: _E) -> tuple[ast.expr, ast.expr]:
     """x and y of a point-valued compiled expression, evaluating it once."""
     if e.const:
         return gen.const(e.value[0]), gen.const(e.value[1])
+    if e.kind == "point" and type(e.value) is RobotId:
+        # a robot's centre: (_dN := R.get(who) or _rp(R, who))[0], _dN[1] (_rp raises: the robot is not there)
+        tmp = f"_d{gen.temp()}"
+        who = gen.const(e.value)
+        got = ast.BoolOp(ast.Or(), [ast.Call(ast.Attribute(gen.local("R"), "get", ast.Load()), [who], []),
+                                    _call("_rp", gen.local("R"), who)])
+        return _item(ast.NamedExpr(ast.Name(tmp, ast.Store()), got), RX), _item(_name(tmp), RY)
     n = gen.node(e)
     if isinstance(n, ast.Tuple) and len(n.elts) == 2 and all(_pure(x) for x in n.elts):
         return n.elts[0], n.elts[1]
@@ -323,23 +360,31 @@ def _coords(gen: Generator, e: _E) -> tuple[ast.expr, ast.expr]:
 
 def _inline_ball(gen: Generator, args: list[_E]) -> ast.expr:
     b = gen.local("B")
-    return ast.Tuple([_attr(b, "x"), _attr(b, "y")], ast.Load())  # ball(): (ctx.world.ball.x, ...ball.y)
+    return ast.Tuple([_item(b, BX), _item(b, BY)], ast.Load())  # ball(): (ctx.world.ball.x, ...ball.y)
 
 
 def _inline_ball_speed(gen: Generator, args: list[_E]) -> ast.expr:
     b = gen.local("B")
-    return _call("_hypot", _attr(b, "vx"), _attr(b, "vy"))  # ball_speed(): math.hypot(b.vx, b.vy)
+    return _call("_hypot", _item(b, BVX), _item(b, BVY))  # ball_speed(): math.hypot(b.vx, b.vy)
 
 
 def _inline_elapsed(gen: Generator, args: list[_E]) -> ast.expr:
     # elapsed(): ctx.elapsed = ctx.world.t - ctx.entered_at
-    return ast.BinOp(_attr(gen.local("w"), "t"), ast.Sub(), _attr(gen.local("ctx"), "entered_at"))
+    return ast.BinOp(_attr(gen.local("w"), "t"), ast.Sub(), _ts(1))  # ctx.entered_at is ts[1]
 
 
 def _inline_distance(gen: Generator, args: list[_E]) -> ast.expr:
     (ax, ay), (bx, by) = _coords(gen, args[0]), _coords(gen, args[1])
     # distance(a, b): math.hypot(a[0] - b[0], a[1] - b[1]); a is evaluated before b
     return _call("_hypot", ast.BinOp(ax, ast.Sub(), bx), ast.BinOp(ay, ast.Sub(), by))
+
+
+def _inline_has_ball(gen: Generator, args: list[_E]) -> ast.expr:
+    # has_ball(who): bool(r and r.has_ball) for r = ctx.world.robots.get(who)
+    tmp = f"_h{gen.temp()}"
+    got = ast.NamedExpr(ast.Name(tmp, ast.Store()),
+                        ast.Call(ast.Attribute(gen.local("R"), "get", ast.Load()), [gen.node(args[0])], []))
+    return _call("bool", ast.BoolOp(ast.And(), [got, _item(_name(tmp), RHAS_BALL)]))
 
 
 _INLINES: dict[Any, Callable[[Generator, list[_E]], ast.expr]] = {}
@@ -351,7 +396,7 @@ def _inlines() -> dict[Any, Callable[[Generator, list[_E]], ast.expr]]:
         from . import predicates as p
 
         _INLINES.update({p.ball: _inline_ball, p.ball_speed: _inline_ball_speed, p.elapsed: _inline_elapsed,
-                         p.distance: _inline_distance})
+                         p.distance: _inline_distance, p.has_ball: _inline_has_ball})
     return _INLINES
 
 
@@ -396,6 +441,7 @@ def compile_tactic(bt: BoundTactic, ctx: Context) -> list[Any]:
     """The function of every state of ``bt`` for robots seen through ``ctx``:
     ``run(ctx, ts, rng, clauses=True) -> (action, ts', None)``, or the clause's switch; ``clauses=False`` runs
     the skill alone (the frame the state is entered)."""
+    assert len(bt.state_type._fields) == 6  # unpacked into _ts0 .. _ts5
     gen = Generator(bt, ctx)
     ns = gen.ns
     ns["_switch"] = bt.switch
@@ -413,25 +459,25 @@ def compile_tactic(bt: BoundTactic, ctx: Context) -> list[Any]:
         for ci, c in enumerate(st.model_clauses):
             cond = gen.expr(c.condition, params)
             test = gen.node(cond) if not cond.const else ast.Constant(bool(cond.value))
-            if isinstance(test, ast.Call) and isinstance(test.func, ast.Name) and test.func.id == "bool":
-                test = test.args[0]  # truth is all an `if` needs
+            test = _truth(test)  # truth is all an `if` needs
             tests.append(ast.If(test, [ast.Return(_call("_switch", _name("ctx"), _name("ts"), _name("rng"),
                                                         ast.Constant(k), ast.Constant(ci)))], []))
             if cond.const and cond.value:
                 break  # later clauses can never fire
         skill = _skill_body(gen, bt, k, st, ms)
         head: list[ast.stmt] = [
+            ast.Assign([ast.Tuple([ast.Name(f"_ts{i}", ast.Store()) for i in range(6)], ast.Store())], _name("ts")),
             ast.Assign([ast.Attribute(_name("ctx"), "entered_at", ast.Store())],
-                       ast.Subscript(_name("ts"), ast.Constant(1), ast.Load())),
+                       _ts(1)),
             ast.Assign([ast.Attribute(_name("ctx"), "busy", ast.Store())],
-                       ast.Subscript(_name("ts"), ast.Constant(4), ast.Load()))]
+                       _ts(4))]
         if bt.tactic.memory:  # ctx.memory = ts[5]
             head.append(ast.Assign([ast.Attribute(_name("ctx"), "memory", ast.Store())],
-                                   ast.Subscript(_name("ts"), ast.Constant(5), ast.Load())))
+                                   _ts(5)))
         if st.child is not None:  # ctx.outcome = child.finished(ts[3])
             fin = gen.bind_name("fin", st.child.finished)
             head.append(ast.Assign([ast.Attribute(_name("ctx"), "outcome", ast.Store())],
-                                   _call(fin, ast.Subscript(_name("ts"), ast.Constant(3), ast.Load()))))
+                                   _call(fin, _ts(3))))
         body = head + _prologue(gen.uses) + ([ast.If(_name("clauses"), tests, [])] if tests else []) + skill
         args = _args(["ctx", "ts", "rng", "clauses"])
         args.defaults = [ast.Constant(True)]
@@ -466,23 +512,25 @@ def _skill_body(gen: Generator, bt: BoundTactic, k: int, st: Any, ms: m.State) -
         tick = gen.bind_name("child", st.child.tick)
         fin = gen.bind_name("fin", st.child.finished)
         unpack = ast.Tuple([ast.Name(n, ast.Store()) for n in ("a", "c", "sw")], ast.Store())
-        run = ast.Assign([unpack], _call(tick, _name("ctx"), ast.Subscript(_name("ts"), ast.Constant(3), ast.Load()),
+        run = ast.Assign([unpack], _call(tick, _name("ctx"), _ts(3),
                                          _name("rng"), _name("clauses")))
         busy = ast.Compare(_call(fin, _name("c")), [ast.Is()], [ast.Constant(None)])
         new = _call("_new", _name("_TS"), ast.Tuple(
-            [ast.Subscript(_name("ts"), ast.Constant(i), ast.Load()) for i in range(3)]
-            + [_name("c"), busy, ast.Subscript(_name("ts"), ast.Constant(5), ast.Load())], ast.Load()))
+            [_ts(i) for i in range(3)]
+            + [_name("c"), busy, _ts(5)], ast.Load()))
         return [run, ast.Return(ast.Tuple([_name("a"), new, _name("sw")], ast.Load()))]
     if st.skill is None:
         return [ast.Return(ast.Tuple([_name("_STOP"), _name("ts"), ast.Constant(None)], ast.Load()))]
     sig = gen.reg.skills[ms.call.skill]  # type: ignore[union-attr]
     stmts: list[ast.stmt] = []
     values: list[ast.expr] = []
+    fixed: dict[str, Any] = {}  # the arguments with one value for the run
     for i, p in enumerate(sig.params):
         a = ms.call.args.get(p.name)  # type: ignore[union-attr]
         is_point = p.type == "point"
         if a is None:
             values.append(ast.Constant(None))
+            fixed[p.name] = None
             continue
         if isinstance(a, m.Value):
             e = gen.expr(a.expr, bt.params)
@@ -491,12 +539,13 @@ def _skill_body(gen: Generator, bt: BoundTactic, k: int, st: Any, ms: m.State) -
             if e.const:
                 bt.check_finite(k, p.name, e.value)
                 values.append(gen.const(e.value))
+                fixed[p.name] = e.value
                 continue
             node = gen.node(e)
             kind = e.kind
         else:  # drawn on entry: ts.samples[j]
             j = next(j for n, j, _ in st.sampled if n == p.name)
-            node = ast.Subscript(ast.Subscript(_name("ts"), ast.Constant(2), ast.Load()), ast.Constant(j), ast.Load())
+            node = ast.Subscript(_ts(2), ast.Constant(j), ast.Load())
             if is_point:
                 # (_t if type(_t := sample) is tuple else _tp(ctx, _t))
                 got = ast.NamedExpr(ast.Name("_t", ast.Store()), node)
@@ -506,14 +555,21 @@ def _skill_body(gen: Generator, bt: BoundTactic, k: int, st: Any, ms: m.State) -
         var = f"a{i}"
         stmts.append(ast.Assign([ast.Name(var, ast.Store())], node))
         values.append(_name(var))
-        check = _finite_test(var, kind)
+        check = _nonfinite_test(var, kind)
         if check is not None:
-            stmts.append(ast.If(ast.UnaryOp(ast.Not(), check),
+            stmts.append(ast.If(check,
                                 [ast.Expr(_call("_bad_arg", ast.Constant(k), ast.Constant(p.name), _name(var)))], []))
     skill = st.skill
     fast = getattr(skill, "run", None)
-    ts_vars = ast.Subscript(_name("ts"), ast.Constant(3), ast.Load())
-    if fast is not None:
+    ts_vars = _ts(3)
+    special = getattr(skill, "specialize", None)
+    specialized = special(_robot_spec(gen.ctx), fixed) if special is not None else None
+    if specialized is not None:  # the skill's own function for this robot and these constant arguments
+        fn, names = specialized
+        f = gen.bind_name("s", fn)
+        pos = {p.name: i for i, p in enumerate(sig.params)}
+        call = _call(f, _name("ctx"), ts_vars, *[values[pos[n]] for n in names])
+    elif fast is not None:
         f = gen.bind_name("s", fast)
         call = _call(f, _name("ctx"), ts_vars, *values)
     else:  # a plugin skill: the argument dict of the SkillImpl protocol
@@ -524,32 +580,39 @@ def _skill_body(gen: Generator, bt: BoundTactic, k: int, st: Any, ms: m.State) -
                        ast.Store())
     stmts.append(ast.Assign([unpack], call))
     # a non-finite action: (vx - vx) + ... is nan unless all are finite
-    parts = [ast.BinOp(ast.Attribute(_name("a"), f, ast.Load()), ast.Sub(), ast.Attribute(_name("a"), f, ast.Load()))
-             for f in ("vx", "vy", "w", "kick_speed")]
+    parts = [ast.BinOp(_item(_name("a"), i), ast.Sub(), _item(_name("a"), i)) for i in (AVX, AVY, AW, AKICK)]
     total: ast.expr = parts[0]
     for q in parts[1:]:
         total = ast.BinOp(total, ast.Add(), q)
     stmts.append(ast.If(ast.Compare(total, [ast.NotEq()], [ast.Constant(0.0)]),
                         [ast.Expr(_call("_bad_action", ast.Constant(k), _name("a")))], []))
-    fields: list[ast.expr] = [ast.Subscript(_name("ts"), ast.Constant(i), ast.Load()) for i in range(3)]
-    fields += [_name("v"), _name("b"), ast.Subscript(_name("ts"), ast.Constant(5), ast.Load())]
+    fields: list[ast.expr] = [_ts(i) for i in range(3)]
+    fields += [_name("v"), _name("b"), _ts(5)]
     new_ts = _call("_new", _name("_TS"), ast.Tuple(fields, ast.Load()))
     return [*stmts, ast.Return(ast.Tuple([_name("a"), new_ts, ast.Constant(None)], ast.Load()))]
 
 
-def _finite_test(var: str, kind: str) -> ast.expr | None:
-    """An expression that holds when the argument in ``var`` is finite (None: nothing to check)."""
-    def between(x: ast.expr) -> ast.expr:
-        return ast.Compare(ast.UnaryOp(ast.USub(), _name("_INF")), [ast.Lt(), ast.Lt()], [x, _name("_INF")])
+def _robot_spec(ctx: Context) -> Any:
+    """The spec the built-in skills use for the context's robot (as ``skills._spec``)."""
+    from . import skills
+
+    return skills._spec(ctx)
+
+
+def _nonfinite_test(var: str, kind: str) -> ast.expr | None:
+    """An expression that holds when the argument in ``var`` is not finite (None: nothing to check)."""
+    # x - x is 0 exactly when the number x is finite (inf - inf and nan - nan are nan, which no sum undoes)
+    def zero(x: ast.expr) -> ast.expr:
+        return ast.BinOp(x, ast.Sub(), x)
 
     if kind == "num":
-        return between(_name(var))
+        return ast.Compare(zero(_name(var)), [ast.NotEq()], [ast.Constant(0.0)])
     if kind == "point":
-        return ast.BoolOp(ast.And(), [between(ast.Subscript(_name(var), ast.Constant(i), ast.Load()))
-                                      for i in (0, 1)])
+        return ast.Compare(ast.BinOp(zero(_item(_name(var), 0)), ast.Add(), zero(_item(_name(var), 1))), [ast.NotEq()],
+                           [ast.Constant(0.0)])
     if kind in ("bool", "robot", "region", "sample"):
         return None
-    return _call("_finite", _name(var))
+    return ast.UnaryOp(ast.Not(), _call("_finite", _name(var)))
 
 
 def finite(v: Any) -> bool:

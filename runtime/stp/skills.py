@@ -190,19 +190,39 @@ def pose_control(ctx: Context, tx: float, ty: float, heading: float, vmax: float
 def pose_core(t: float, r: Any, sp: RobotSpec, tx: float, ty: float, heading: float, vmax: float, wmax: float,
               pi: PI) -> tuple[float, float, float, PI]:
     """``pose_control`` for robot state ``r`` at world time ``t``: the float operations of
-    ``position_control`` and ``orientation_control`` in their order (``min`` and the clamps written out,
-    constant quotients computed once)."""
-    d_t = t - pi[0]
-    dt = d_t if 0.0 < d_t <= 0.25 else DT
-    # position
-    ex = tx - r.x
-    ey = ty - r.y
-    d = _hypot(ex, ey)
+    ``position_control`` and ``orientation_control`` in their order (``pose_step`` with ``pose_limits``)."""
+    return pose_step(t, r, pose_limits(sp, vmax, wmax), tx, ty, heading, pi)
+
+
+PoseLimits = tuple[float, float, float, float]
+
+
+def pose_limits(sp: RobotSpec, vmax: float, wmax: float) -> PoseLimits:
+    """What the pose controller takes from the robot's spec and the speed caps, computed once for a skill
+    whose caps are constant: (top speed, ``2 a`` of the braking profile, top turning speed, ``2 alpha``);
+    ``min`` written out, products in the order ``position_control`` and ``orientation_control`` compute them."""
     top = sp.max_speed
     if vmax < top:
         top = vmax
+    wtop = sp.max_angular_speed
+    if wmax < wtop:
+        wtop = wmax
+    return (top, 2.0 * BRAKE_FRACTION * sp.max_decel, wtop, 2.0 * ANG_BRAKE_FRACTION * sp.max_angular_accel)
+
+
+def pose_step(t: float, r: Any, lim: PoseLimits, tx: float, ty: float, heading: float, pi: PI
+              ) -> tuple[float, float, float, PI]:
+    """The pose controller for robot state ``r`` (x, y, theta by index) at world time ``t`` with ``lim`` from
+    ``pose_limits``: ``min`` and the clamps written out, constant quotients computed once."""
+    top, brake, wtop, ang_brake = lim
+    d_t = t - pi[0]
+    dt = d_t if 0.0 < d_t <= 0.25 else DT
+    # position
+    ex = tx - r[0]
+    ey = ty - r[1]
+    d = _hypot(ex, ey)
     v = top
-    q = _sqrt(2.0 * BRAKE_FRACTION * sp.max_decel * d)
+    q = _sqrt(brake * d)
     if q < v:
         v = q
     q = KP_POS * d
@@ -233,13 +253,10 @@ def pose_core(t: float, r: Any, sp: RobotSpec, tx: float, ty: float, heading: fl
     else:
         vx, vy = x, y
     # orientation
-    e = (heading - r.theta + _PI) % _TAU - _PI
+    e = (heading - r[2] + _PI) % _TAU - _PI
     a = abs(e)
-    wtop = sp.max_angular_speed
-    if wmax < wtop:
-        wtop = wmax
     m = wtop
-    q = _sqrt(2.0 * ANG_BRAKE_FRACTION * sp.max_angular_accel * a)
+    q = _sqrt(ang_brake * a)
     if q < m:
         m = q
     q = KP_ANG * a
@@ -878,6 +895,69 @@ class Block:
         heading = r.theta if hx * hx + hy * hy < 1e-8 else _atan2(hy, hx)
         vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, float(speed), TURN_RATE, v)
         return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, False)), pi, True
+
+    def specialize(self, sp: RobotSpec, fixed: dict[str, Any]) -> tuple[Any, tuple[str, ...]] | None:
+        """``run`` for one robot's spec with ``distance``, ``speed`` (and ``guard``) constant: -> (function of
+        (ctx, V, the other arguments), their names). The same operations as ``run`` on the same values."""
+        if "distance" not in fixed or "speed" not in fixed:
+            return None
+        distance = float(fixed["distance"])
+        body = sp.radius + 0.05
+        lim = pose_limits(sp, float(fixed["speed"]), TURN_RATE)
+        step, new, action = pose_step, _new, RobotAction
+        guard = fixed.get("guard")
+
+        def run(ctx: Context, v: PI, threat: Point, guard: Point) -> tuple[RobotAction, PI, bool]:
+            w = ctx.world
+            r = w.robots[ctx.me]
+            gx, gy = guard
+            qx, qy = threat[0], threat[1]
+            dx, dy = qx - gx, qy - gy
+            n = _hypot(dx, dy)
+            if n < 1e-6:
+                tx, ty = gx, gy
+            else:
+                reach = n - body
+                if not reach > 0.0:
+                    reach = 0.0
+                dist = distance
+                if reach < dist:
+                    dist = reach
+                tx, ty = gx + dx / n * dist, gy + dy / n * dist
+            rx, ry, rtheta = r[0], r[1], r[2]
+            hx, hy = qx - rx, qy - ry
+            heading = rtheta if hx * hx + hy * hy < 1e-8 else _atan2(hy, hx)
+            vx, vy, wr, pi = step(w.t, r, lim, tx, ty, heading, v)
+            return new(action, (vx, vy, wr, "field", 0.0, False, False)), pi, True
+
+        if guard is None:
+            return run, ("threat", "guard")
+        gx0, gy0 = guard
+
+        def run_guard(ctx: Context, v: PI, threat: Point) -> tuple[RobotAction, PI, bool]:
+            w = ctx.world
+            r = w.robots[ctx.me]
+            gx, gy = gx0, gy0
+            qx, qy = threat[0], threat[1]
+            dx, dy = qx - gx, qy - gy
+            n = _hypot(dx, dy)
+            if n < 1e-6:
+                tx, ty = gx, gy
+            else:
+                reach = n - body
+                if not reach > 0.0:
+                    reach = 0.0
+                dist = distance
+                if reach < dist:
+                    dist = reach
+                tx, ty = gx + dx / n * dist, gy + dy / n * dist
+            rx, ry, rtheta = r[0], r[1], r[2]
+            hx, hy = qx - rx, qy - ry
+            heading = rtheta if hx * hx + hy * hy < 1e-8 else _atan2(hy, hx)
+            vx, vy, wr, pi = step(w.t, r, lim, tx, ty, heading, v)
+            return new(action, (vx, vy, wr, "field", 0.0, False, False)), pi, True
+
+        return run_guard, ("threat",)
 
 
 def block_point(threat: Point, guard: Point, distance: float, radius: float) -> Point:

@@ -284,19 +284,20 @@ class BoundTactic:
         """One frame: clauses of the active state (first that holds fires), then the active skill (or
         sub-tactic). ``clauses=False``: the skill alone (the frame the state, or the parent's, was entered)."""
         key = self._compiled_for
-        if not key or ctx.me is not key[0] or ctx.regions is not key[1] or ctx.field is not key[2]:
+        if not key or ctx.me is not key[0] or ctx.regions is not key[1] or ctx.field is not key[2] \
+                or ctx.spec is not key[3]:
             if self.reference:
                 return self.tick_reference(ctx, ts, rng, clauses)
             self._compile(ctx)
         return self._run[ts.state](ctx, ts, rng, clauses)  # type: ignore[no-any-return]
 
     def _compile(self, ctx: Context) -> None:
-        if self._compiled_for and ctx.me == self._compiled_for[0] and ctx.regions is self._compiled_for[1] \
-                and ctx.field is self._compiled_for[2]:
-            self._compiled_for = (ctx.me, ctx.regions, ctx.field)  # an equal robot id: same code
+        key = self._compiled_for
+        if key and ctx.me == key[0] and ctx.regions is key[1] and ctx.field is key[2] and ctx.spec is key[3]:
+            self._compiled_for = (ctx.me, ctx.regions, ctx.field, ctx.spec)  # an equal robot id: same code
             return
         self._run = codegen.compile_tactic(self, ctx)
-        self._compiled_for = (ctx.me, ctx.regions, ctx.field)
+        self._compiled_for = (ctx.me, ctx.regions, ctx.field, ctx.spec)
 
     def set_reference(self, on: bool = True) -> None:
         """Tick with the reference closures (``True``) or the compiled functions."""

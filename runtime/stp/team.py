@@ -130,10 +130,12 @@ class Controller:
         self.regions = self.field.regions
         self._mirrored = tuple(bool(getattr(a, "mirrored", False)) for a in self.agents)
         self._any_mirrored = any(self._mirrored)
-        # one context per agent, reused every frame (skills keep nothing of it between ticks); a tactic agent's
-        # tactic is ticked directly
-        self._slots = tuple((a.tactic.tick if isinstance(a, TacticAgent) else a.tick, isinstance(a, TacticAgent),
-                             a.robot, a.ours, mir, self._ctx(None, a.robot))  # type: ignore[arg-type]
+        # one context per agent, reused every frame (skills keep nothing of it between ticks). A bound tactic's
+        # compiled state functions are called directly while its list of them is the one last seen for this
+        # slot's context (a one-element cell per slot; any recompilation or reference switch makes a new list)
+        self._slots = tuple((a.tactic if isinstance(a, TacticAgent) and type(a.tactic) is BoundTactic else None,
+                             _cell(), a.tactic.tick if isinstance(a, TacticAgent) else a.tick,
+                             isinstance(a, TacticAgent), a.robot, a.ours, mir, self._ctx(None, a.robot))  # type: ignore[arg-type]
                             for a, mir in zip(self.agents, self._mirrored, strict=True))
         self._last_mirror: tuple[WorldState | None, WorldState | None] = (None, None)
         # the plays with states among the agents, each with the indices of its roles' agents (in role order)
@@ -172,7 +174,7 @@ class Controller:
         if self._directors:
             for director, idx in self._directors:
                 states = director.step(world, states, idx, rng, switches)
-        for (tick, tactic, rid, ours, mir, ctx), st in zip(self._slots, states, strict=True):
+        for (bt, cell, tick, tactic, rid, ours, mir, ctx), st in zip(self._slots, states, strict=True):
             if rid not in robots:
                 new.append(st)
                 continue
@@ -182,7 +184,16 @@ class Controller:
             else:
                 ctx.world = ctx.memo_world = world
                 ctx.memo = memo
-            if tactic:
+            if bt is not None:
+                runs = bt._run
+                if runs is cell[0]:
+                    a, s, sw = runs[st[0]](ctx, st, rng)
+                else:
+                    a, s, sw = tick(ctx, st, rng)  # type: ignore[misc]
+                    if not bt.reference:  # compiled for this context now
+                        cell[0] = bt._run
+                busy = s[4]
+            elif tactic:
                 a, s, sw = tick(ctx, st, rng)  # type: ignore[misc]
                 busy = s[4]
             else:
@@ -205,15 +216,16 @@ class Controller:
 def mirror_world(w: WorldState) -> WorldState:
     """The world seen from the other team's side: rotated by 180 degrees about the centre spot.
 
-    Robots and ball are built as the named tuples they are with ``tuple.__new__`` (no keyword parsing): this
-    runs every frame a mirrored tactic is ticked."""
-    b = w.ball
+    Robots and ball are built as the named tuples they are with ``tuple.__new__`` (no keyword parsing), their
+    fields unpacked rather than read by name: this runs every frame a mirrored tactic is ticked."""
     new = _new
     state = RobotState
     pi, tau = math.pi, 2 * math.pi
-    robots = {k: new(state, (-r.x, -r.y, (r.theta + pi + pi) % tau - pi, -r.vx, -r.vy, r.w, r.has_ball))
-              for k, r in w.robots.items()}
-    return WorldState(w.t, new(BallState, (-b.x, -b.y, -b.vx, -b.vy, b.z)), robots)
+    robots = {}
+    for k, (x, y, theta, vx, vy, om, has_ball) in w.robots.items():
+        robots[k] = new(state, (-x, -y, (theta + pi + pi) % tau - pi, -vx, -vy, om, has_ball))
+    bx, by, bvx, bvy, bz = w.ball
+    return WorldState(w.t, new(BallState, (-bx, -by, -bvx, -bvy, bz)), robots)
 
 
 def _wrap(a: float) -> float:
@@ -221,6 +233,10 @@ def _wrap(a: float) -> float:
 
 
 _new = tuple.__new__
+
+
+def _cell() -> list[Any]:
+    return [None]
 
 
 def _role_anchor(role: m.Role, play_params: dict[str, Any], world: WorldState, registry: Registry

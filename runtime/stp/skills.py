@@ -190,8 +190,70 @@ def pose_control(ctx: Context, tx: float, ty: float, heading: float, vmax: float
 def pose_core(t: float, r: Any, sp: RobotSpec, tx: float, ty: float, heading: float, vmax: float, wmax: float,
               pi: PI) -> tuple[float, float, float, PI]:
     """``pose_control`` for robot state ``r`` at world time ``t``: the float operations of
-    ``position_control`` and ``orientation_control`` in their order (``pose_step`` with ``pose_limits``)."""
-    return pose_step(t, r, pose_limits(sp, vmax, wmax), tx, ty, heading, pi)
+    ``position_control`` and ``orientation_control`` in their order (``min`` and the clamps written out,
+    constant quotients computed once). ``pose_step`` is the same with the spec's part computed beforehand."""
+    d_t = t - pi[0]
+    dt = d_t if 0.0 < d_t <= 0.25 else DT
+    # position
+    ex = tx - r[0]
+    ey = ty - r[1]
+    d = _hypot(ex, ey)
+    top = sp.max_speed
+    if vmax < top:
+        top = vmax
+    v = top
+    q = _sqrt(2.0 * BRAKE_FRACTION * sp.max_decel * d)
+    if q < v:
+        v = q
+    q = KP_POS * d
+    if q < v:
+        v = q
+    if d > 1e-9:
+        vx = v * ex / d
+        vy = v * ey / d
+    else:
+        vx = vy = 0.0
+    if d < I_POS_ZONE:
+        x = pi[1] + ex * dt
+        y = pi[2] + ey * dt
+        n = _hypot(x, y)
+        if n > _I_POS_CAP > 0.0:
+            ix = x * _I_POS_CAP / n
+            iy = y * _I_POS_CAP / n
+        else:
+            ix, iy = x, y
+    else:
+        ix = iy = 0.0
+    x = vx + KI_POS * ix
+    y = vy + KI_POS * iy
+    n = _hypot(x, y)
+    if n > top > 0.0:
+        vx = x * top / n
+        vy = y * top / n
+    else:
+        vx, vy = x, y
+    # orientation
+    e = (heading - r[2] + _PI) % _TAU - _PI
+    a = abs(e)
+    wtop = sp.max_angular_speed
+    if wmax < wtop:
+        wtop = wmax
+    m = wtop
+    q = _sqrt(2.0 * ANG_BRAKE_FRACTION * sp.max_angular_accel * a)
+    if q < m:
+        m = q
+    q = KP_ANG * a
+    if q < m:
+        m = q
+    w = _copysign(m, e)
+    if a < I_ANG_ZONE:
+        ia = pi[3] + e * dt
+        ia = -_I_ANG_LIM if ia < -_I_ANG_LIM else _I_ANG_LIM if ia > _I_ANG_LIM else ia
+    else:
+        ia = 0.0
+    w += KI_ANG * ia
+    w = -wtop if w < -wtop else wtop if w > wtop else w
+    return vx, vy, w, _new(PI, (t, ix, iy, ia))
 
 
 PoseLimits = tuple[float, float, float, float]

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import field, replace
 from pathlib import Path
 
 from . import model as m
@@ -17,6 +17,7 @@ from . import units
 from .diagnostics import Diagnostics, Span, did_you_mean
 from .exprs import NamedCondition, Scope, check_expr, default_expr, expect_type, fold, signature_text
 from .loader import Loaded
+from .records import record
 from .registry import Param, Registry, SkillSig
 from .types import BOOL, NUMBER, POINT, REGION, TYPE_NAMES, VType, type_name
 
@@ -26,7 +27,7 @@ SPEED = VType("scalar", units.SPEED)
 LENGTH = VType("scalar", units.LENGTH)
 
 
-@dataclass
+@record
 class Symbols:
     """Every declaration of the loaded files, and which file may see which (docs/language.md, "Namespaces").
 
@@ -378,7 +379,7 @@ def complete_call(sig: SkillSig, given: dict[str, m.Value | m.Sample], registry:
 # ---- skills (aliases) ---------------------------------------------------------------------
 
 
-@dataclass
+@record
 class SkillAlias:
     sig: SkillSig
     args: dict[str, m.Value | m.Sample]
@@ -653,7 +654,7 @@ def _unset(mem: _Memory, slot: int, span: Span, when: str, diags: Diagnostics) -
                 "that leads here")
 
 
-@dataclass
+@record
 class _Flow:
     """What a state does with memory: the reads of each of its `let`s, the slots they set, and the reads of
     its arguments and clauses."""
@@ -1251,7 +1252,7 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
                     "add `robot 0 at (x, y) runs TACTIC()`")
     if len(diags.errors) > n:
         return None
-    return m.Scene.model_validate(fields)
+    return m.Scene(**fields)  # type: ignore[arg-type]
 
 
 def _spec_file(file: str, name: str, span: Span, diags: Diagnostics, root: Path | None,
@@ -1294,7 +1295,7 @@ def _runtime_spec_radii(text: str, path: str) -> tuple[float | None, float | Non
     return spec.robot.radius, spec.ball.radius
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Geometry:
     """What the scene checks need of the world: the wall positions (x, y) of each division and the default
     body radii. Handed in by the runtime (``compile_paths(..., geometry=...)``); the default is the runtime's

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 from . import model as m
@@ -12,11 +11,12 @@ from .diagnostics import CompileError, Diagnostics
 from .exprs import Scope, check_expr, expect_type
 from .loader import Loaded, collect_files, load
 from .parser import parse_expression
+from .records import record
 from .registry import Registry, compiler_registry
 from .types import BOOL
 
 
-@dataclass
+@record
 class Result:
     library: m.Library
     diagnostics: Diagnostics

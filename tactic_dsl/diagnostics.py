@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Literal
+
+from .records import record
 
 Severity = Literal["error", "warning"]
 
@@ -62,7 +64,7 @@ CODES: dict[str, str] = {
 }
 
 
-@dataclass(frozen=True, slots=True)
+@record(frozen=True, slots=True)
 class Span:
     """A region of a source file: 1-based line and column of start and end; byte offsets into the text."""
 
@@ -79,7 +81,7 @@ class Span:
         return Span(file, 1, 1, 1, 1, 0, 0)
 
 
-@dataclass(frozen=True, slots=True)
+@record(frozen=True, slots=True)
 class Diagnostic:
     severity: Severity
     code: str
@@ -96,7 +98,7 @@ class Diagnostic:
         }
 
 
-@dataclass
+@record
 class Diagnostics:
     """Collects the problems of one run; passes add to it and keep going."""
 

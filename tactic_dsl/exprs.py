@@ -8,19 +8,20 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import field
 
 from . import model as m
 from . import syntax as ast
 from . import units
 from .diagnostics import Diagnostics, Span, did_you_mean
+from .records import record
 from .registry import FunctionSig, Param, Registry
 from .types import BOOL, NUMBER, POINT, ROBOT, TYPE_NAMES, VType, type_name
 
 LENGTH_T = VType("scalar", units.LENGTH)
 
 
-@dataclass
+@record
 class NamedCondition:
     """A tactic's `condition NAME = ...`: its compiled tree (inlined where it is used), whether it uses `done`,
     and the memory slots it reads."""
@@ -31,7 +32,7 @@ class NamedCondition:
     span: Span
 
 
-@dataclass
+@record
 class Scope:
     """Names visible to an expression: parameters of the tactic or play, the tactic's memory and named
     conditions, and where `done` (and `succeeded` / `failed`) may appear."""

@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import os
 import stat
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 
 from . import syntax as ast
 from .diagnostics import Diagnostics, Span
 from .parser import normalize_newlines, parse
+from .records import record
 from .settings import ROOT_OVERRIDE, SOURCE_OVERLAY
 
 MAX_FILE_BYTES = 8 * 1024 * 1024
@@ -25,7 +26,7 @@ PROJECT_MARKERS = ("pyproject.toml", ".git")
 
 
 
-@dataclass
+@record
 class Loaded:
     modules: dict[str, ast.Module] = field(default_factory=dict)  # by display path, in load order
     sources: dict[str, str] = field(default_factory=dict)

@@ -15,15 +15,16 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any, TypeVar
 
+from .records import record
 from .types import TYPE_NAMES, VType
 
 T = TypeVar("T")
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Param:
     """One parameter: its type name (see ``types.TYPE_NAMES``), an optional default written in the
     language (``"2 m/s"``, ``"opponent_goal"``), and a line of documentation.
@@ -57,7 +58,7 @@ class Param:
         return self.default is None and not self.optional
 
 
-@dataclass
+@record
 class SkillSig:
     name: str
     params: tuple[Param, ...]
@@ -69,7 +70,7 @@ class SkillSig:
         return next((p for p in self.params if p.name == name), None)
 
 
-@dataclass
+@record
 class FunctionSig:
     """A world function: a predicate (returns ``bool``) or a quantity (a number, point, region or robot).
 
@@ -91,7 +92,7 @@ class FunctionSig:
         return next((p for p in self.params if p.name == name), None)
 
 
-@dataclass
+@record
 class Registry:
     skills: dict[str, SkillSig] = field(default_factory=dict)
     functions: dict[str, FunctionSig] = field(default_factory=dict)

@@ -2,87 +2,88 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 from .diagnostics import Span
+from .records import record
 from .units import Dim
 
 # ---- expressions -----------------------------------------------------------------
 
 
-@dataclass
+@record
 class Expr:
     span: Span
 
 
-@dataclass
+@record
 class Quantity(Expr):
     value: float  # SI
     dim: Dim
     text: str
 
 
-@dataclass
+@record
 class Number(Expr):
     value: float
 
 
-@dataclass
+@record
 class BoolLit(Expr):
     value: bool
 
 
-@dataclass
+@record
 class DoneLit(Expr):
     pass
 
 
-@dataclass
+@record
 class Name(Expr):
     id: str
 
 
-@dataclass
+@record
 class CallArg:
     name: str | None
     value: Expr
     span: Span
 
 
-@dataclass
+@record
 class Call(Expr):
     func: str
     func_span: Span
     args: list[CallArg]
 
 
-@dataclass
+@record
 class PointLit(Expr):
     x: Expr
     y: Expr
 
 
-@dataclass
+@record
 class Unary(Expr):
     op: str  # "-" or "not"
     operand: Expr
 
 
-@dataclass
+@record
 class Binary(Expr):
     op: str  # + - * /
     left: Expr
     right: Expr
 
 
-@dataclass
+@record
 class Compare(Expr):
     op: str
     left: Expr
     right: Expr
 
 
-@dataclass
+@record
 class Logic(Expr):
     op: str  # "and" / "or"
     operands: list[Expr]
@@ -91,7 +92,7 @@ class Logic(Expr):
 # ---- declarations ----------------------------------------------------------------
 
 
-@dataclass
+@record
 class Dist:
     name: str
     name_span: Span
@@ -99,7 +100,7 @@ class Dist:
     span: Span
 
 
-@dataclass
+@record
 class Arg:
     name: str
     name_span: Span
@@ -108,13 +109,13 @@ class Arg:
     span: Span
 
 
-@dataclass
+@record
 class Use:
     path: str
     span: Span
 
 
-@dataclass
+@record
 class SkillDef:
     name: str
     name_span: Span
@@ -124,7 +125,7 @@ class SkillDef:
     span: Span
 
 
-@dataclass
+@record
 class ParamDecl:
     name: str
     name_span: Span
@@ -134,7 +135,7 @@ class ParamDecl:
     span: Span
 
 
-@dataclass
+@record
 class BranchNode:
     probability: Expr | None  # None: the single target of a clause (probability 1)
     target: str
@@ -142,7 +143,7 @@ class BranchNode:
     span: Span
 
 
-@dataclass
+@record
 class ClauseNode:
     kind: str  # when / after / otherwise / tries (`after N tries`)
     condition: Expr | None
@@ -150,7 +151,7 @@ class ClauseNode:
     span: Span
 
 
-@dataclass
+@record
 class LetDecl:
     """`let NAME = EXPR` / `let NAME ~ DIST`: a value of the tactic's memory, set when the tactic starts (at
     tactic level) or when a state is entered (in the state's block)."""
@@ -162,7 +163,7 @@ class LetDecl:
     span: Span
 
 
-@dataclass
+@record
 class ConditionDecl:
     """`condition NAME = EXPR`: a named condition of a tactic, usable in its states' clauses and arguments."""
 
@@ -172,7 +173,7 @@ class ConditionDecl:
     span: Span
 
 
-@dataclass
+@record
 class TimeoutDecl:
     """`timeout DURATION -> STATE`: the tactic ends in STATE once it has run that long."""
 
@@ -182,7 +183,7 @@ class TimeoutDecl:
     span: Span
 
 
-@dataclass
+@record
 class StateDecl:
     name: str
     name_span: Span
@@ -195,7 +196,7 @@ class StateDecl:
     stay: Span | None = None  # `stay`: the state is meant to run for good
 
 
-@dataclass
+@record
 class TerminalDecl:
     kind: str  # success / failure
     name: str
@@ -205,13 +206,13 @@ class TerminalDecl:
     extra: list[Span] = field(default_factory=list)  # `let` / `stay` written on it: warned too (W103)
 
 
-@dataclass
+@record
 class StartDecl:
     name: str
     span: Span
 
 
-@dataclass
+@record
 class TacticDecl:
     name: str
     name_span: Span
@@ -225,7 +226,7 @@ class TacticDecl:
     timeouts: list[TimeoutDecl] = field(default_factory=list)
 
 
-@dataclass
+@record
 class RoleDecl:
     name: str
     name_span: Span
@@ -236,7 +237,7 @@ class RoleDecl:
     span: Span
 
 
-@dataclass
+@record
 class RoleAssign:
     """`ROLE = tactic(args)` in a play's state: the role switches to that tactic when the state is entered."""
 
@@ -248,7 +249,7 @@ class RoleAssign:
     span: Span
 
 
-@dataclass
+@record
 class PlayStateDecl:
     name: str
     name_span: Span
@@ -257,7 +258,7 @@ class PlayStateDecl:
     span: Span
 
 
-@dataclass
+@record
 class PlayDecl:
     name: str
     name_span: Span
@@ -271,7 +272,7 @@ class PlayDecl:
 # ---- scenes ------------------------------------------------------------------------
 
 
-@dataclass
+@record
 class RunsNode:
     tactic: str
     tactic_span: Span
@@ -279,7 +280,7 @@ class RunsNode:
     span: Span
 
 
-@dataclass
+@record
 class PathNode:
     points: list[Expr]
     speed: Expr | None
@@ -287,13 +288,13 @@ class PathNode:
     span: Span
 
 
-@dataclass
+@record
 class DrivesNode:
     velocity: Expr
     span: Span
 
 
-@dataclass
+@record
 class RobotPlace:
     opponent: bool
     id: int
@@ -304,7 +305,7 @@ class RobotPlace:
     span: Span
 
 
-@dataclass
+@record
 class ExpectNode:
     kind: str  # eventually / always / never / at / plan
     condition: Expr
@@ -318,7 +319,7 @@ class ExpectNode:
     seeds_span: Span | None = None
 
 
-@dataclass
+@record
 class SceneDecl:
     name: str
     name_span: Span
@@ -336,7 +337,7 @@ class SceneDecl:
     repeated: list[tuple[str, Span]] = field(default_factory=list)  # items given twice
 
 
-@dataclass
+@record
 class Module:
     file: str
     uses: list[Use] = field(default_factory=list)

@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Literal
 
 from . import units
+from .records import record
 from .units import Dim
 
 Kind = Literal["scalar", "bool", "point", "region", "robot"]
 
 
-@dataclass(frozen=True, slots=True)
+@record(frozen=True, slots=True)
 class VType:
     kind: Kind
     dim: Dim = units.NONE

@@ -33,8 +33,8 @@ def test_help_and_check_import_no_heavy_module() -> None:
                  "from tactic_dsl.cli import main\nmain(['check', 'tactics', 'examples'])"):
         loaded = modules_after(code)
         assert "tactic_dsl.cli" in loaded
-        heavy = sorted(m for m in loaded if any(m == h or m.startswith(h + ".") for h in HEAVY))
-        assert not heavy, heavy
+        heavy = sorted(m for m in loaded if any(m == h or m.startswith(h + ".") for h in HEAVY + ("pydantic",)))
+        assert not heavy, heavy  # `tactic check` builds the compiled records without pydantic (model.py)
     assert "pydantic" not in modules_after("import tactic_dsl.cli")
 
 

@@ -52,6 +52,53 @@ def test_json_round_trip_per_file(path: Path) -> None:
     assert m.Library.model_validate_json(lib.model_dump_json()) == lib
 
 
+def _assert_canonical(lib: m.Library) -> None:
+    """The compiler builds its records without validation: what it builds must be what validating its JSON
+    builds, value and type (a float field holding an int would print as `1`, a list for a tuple differs)."""
+    text = lib.model_dump_json(indent=2)
+    again = m.Library.model_validate_json(text)
+    assert again.model_dump_json(indent=2) == text
+    assert repr(again.model_dump()) == repr(lib.model_dump())
+
+
+@pytest.mark.parametrize("path", sorted(p for d in ("tactics", "examples", "benchmarks", "tests/corpus")
+                                        for p in (ROOT / d).rglob("*") if p.suffix in (".tactic", ".scene")),
+                         ids=lambda p: str(p.relative_to(ROOT)))
+def test_the_compiled_records_are_what_their_json_validates_to(path: Path) -> None:
+    _assert_canonical(compile_paths([path]).library)  # files with errors too: what did compile
+
+
+def test_validation_refuses_what_the_model_does_not_hold() -> None:
+    from pydantic import ValidationError
+
+    assert m.Num.model_validate({"kind": "num", "value": 1}) == m.Num(value=1.0)
+    assert isinstance(m.Num.model_validate({"kind": "num", "value": 1}).value, float)
+    assert m.Unary.model_validate({"op": "-", "operand": {"kind": "param", "name": "p"}}).operand == \
+        m.ParamRef(name="p")  # `kind` picks the member of the union
+    for bad in ({"kind": "num", "value": 1.0, "unit": "m"}, {"kind": "num", "value": "fast"}, {"kind": "nom"}):
+        with pytest.raises(ValidationError):
+            m.Num.model_validate(bad)
+    with pytest.raises(ValidationError):
+        m.Unary.model_validate({"op": "-", "operand": {"kind": "nope"}})
+    with pytest.raises(ValidationError):
+        m.Library.model_validate_json('{"version": 2}')
+
+
+def test_records_are_immutable_values(library: m.Library) -> None:
+    import copy
+    import dataclasses
+    import pickle
+
+    t = library.tactics["attacker"]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        t.name = "other"  # type: ignore[misc]
+    renamed = t.model_copy(update={"name": "other"})
+    assert renamed.name == "other" and t.name == "attacker" and renamed.states is t.states
+    assert pickle.loads(pickle.dumps(library)) == library and copy.deepcopy(t) == t
+    assert hash(m.Num(value=2.0)) == hash(m.Num(value=2.0)) and m.Num(value=2.0) != m.Num(value=2.0, dim=(1, 0, 0))
+    assert list(m.Scene.model_fields)[:3] == ["name", "division", "ball"]
+
+
 @settings(max_examples=150, deadline=None, suppress_health_check=list(HealthCheck))
 @given(files)
 def test_json_round_trip_of_generated_programs(text: str) -> None:
@@ -60,6 +107,7 @@ def test_json_round_trip_of_generated_programs(text: str) -> None:
     except CompileError:
         return
     assert m.Library.model_validate_json(lib.model_dump_json()) == lib
+    _assert_canonical(lib)
 
 
 def test_the_source_documents_attacker(library: m.Library) -> None:

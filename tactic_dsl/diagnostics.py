@@ -6,7 +6,6 @@ All errors of the language live here (one module), like lark's ``exceptions``. P
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Iterable, Iterator
 from dataclasses import field
 from typing import Literal
@@ -153,6 +152,8 @@ class CompileError(Exception):
 
 def did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
     """A "did you mean X?" hint when a near name exists."""
+    import difflib  # only when a name is unknown: its import is ~5 ms of a clean `tactic check`
+
     close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
     return f"did you mean `{close[0]}`?" if close else None
 

@@ -3,16 +3,33 @@
 from __future__ import annotations
 
 import re
+import sys
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from lark import Lark, Token, Transformer, Tree, v_args
-from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
-from . import syntax as ast
-from .diagnostics import Diagnostics, Span
-from .units import UNITS
+def _import_lark() -> None:
+    """Import lark with the third-party `regex` package hidden: lark imports it when it is installed (~25 ms,
+    a tenth of a `tactic check`) for its ``regex=True`` option and ``\\p{..}`` classes, which this parser does
+    not use (the standard ``re`` runs it either way)."""
+    if "lark" in sys.modules or "regex" in sys.modules:
+        return
+    sys.modules["regex"] = None  # type: ignore[assignment]  # makes `import regex` raise ImportError
+    try:
+        import lark  # noqa: F401
+    finally:
+        del sys.modules["regex"]
+
+
+_import_lark()
+
+from lark import Lark, Token, Transformer, Tree, v_args  # noqa: E402
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken  # noqa: E402
+
+from . import syntax as ast  # noqa: E402
+from .diagnostics import Diagnostics, Span  # noqa: E402
+from .units import UNITS  # noqa: E402
 
 # Words of the structure of the language that cannot be declared as names. (Scene words such as `ball`,
 # `speed`, `robot` or `duration` stay usable: they are also world functions and skill parameters.)
@@ -58,7 +75,28 @@ def _lark() -> Lark:
 
         key = hashlib.sha256((text + repr(sorted(options.items())) + lark.__version__).encode()).hexdigest()[:16]
         options["cache"] = str(folder / f"grammar-{key}.lark-cache")
-    return Lark(text, **options)
+    parser = Lark(text, **options)
+    _skip_unit_reductions(parser)
+    return parser
+
+
+def _skip_unit_reductions(parser: Lark) -> None:
+    """Make the unit rules of the expression ladder (`?expr: or_expr`, `?or_expr: and_expr`, ... `?unary: atom`)
+    hand their one child up as it is. Lark does that too, through a chain of wrappers whose position pass
+    then writes the child's own positions back onto it: 68 % of the reductions of a file, about a fifth
+    of its parse time, for the same tree and the same positions. Left to lark if its layout is not the one
+    known here (lark 1.x)."""
+    import operator
+
+    callbacks = getattr(getattr(getattr(parser.parser, "parser", None), "parser", None), "callbacks", None)
+    if not isinstance(callbacks, dict):
+        return
+    first = operator.itemgetter(0)
+    for rule in list(callbacks):
+        opts = getattr(rule, "options", None)
+        if (opts is not None and opts.expand1 and not rule.alias and len(rule.expansion) == 1
+                and not rule.expansion[0].is_term and not opts.empty_indices and not opts.keep_all_tokens):
+            callbacks[rule] = first
 
 
 def _cache_folder() -> Path | None:
@@ -339,6 +377,21 @@ class _Builder(Transformer):
         super().__init__()
         self.file = file
         self.diags = diags if diags is not None else Diagnostics()
+
+    def transform(self, tree: Tree) -> Any:
+        """What lark's ``Transformer.transform`` does here, bottom-up, with the methods looked up once per rule
+        name: every method takes (meta, children) (``v_args(meta=True)``), a rule without one stays a Tree, and
+        tokens are kept (no method is named after a terminal). lark's walk took a third more time."""
+        methods: dict[str, Any] = {}
+
+        def walk(t: Tree) -> Any:
+            children = [walk(c) if isinstance(c, Tree) else c for c in t.children]
+            f = methods.get(t.data)
+            if f is None:
+                f = methods[t.data] = getattr(self, t.data, None) or (lambda meta, c, d=t.data: Tree(d, c, meta))
+            return f(t.meta, children)
+
+        return walk(tree)
 
     def _decl(self, tok: Token, what: str) -> Token:
         """A declared name: the contextual lexer lets a keyword through where only a name fits

@@ -153,9 +153,46 @@ PLUGIN_GROUP = "tactic_dsl.plugins"
 
 
 def _plugin_entry_points() -> list[object]:
+    if not _may_declare(PLUGIN_GROUP):
+        return []
     from importlib.metadata import entry_points  # ~30 ms of imports (email, zipfile): only when needed
 
     return list(entry_points(group=PLUGIN_GROUP))
+
+
+def _may_declare(group: str) -> bool:
+    """Whether an installed distribution may declare entry points of ``group``: whether its name occurs in an
+    ``entry_points.txt`` that importlib.metadata would read (the ``*.dist-info`` / ``*.egg-info`` folders of the
+    sys.path folders, an egg's ``EGG-INFO``). importlib.metadata itself costs ~80 ms (it parses every package's
+    entry points), the look ~2 ms; True whenever the look cannot tell (a zip file on sys.path, a finder of
+    distributions other than the standard one)."""
+    import os
+    import sys
+    from importlib.machinery import PathFinder
+
+    if any(hasattr(f, "find_distributions") and f is not PathFinder for f in sys.meta_path):
+        return True
+    needle = group.encode()
+    for entry in sys.path:
+        root = os.fspath(entry) or "."
+        try:
+            with os.scandir(root) as it:
+                names = [d.name for d in it]
+        except NotADirectoryError:
+            return True  # a zip file: importlib.metadata reads inside it
+        except OSError:
+            continue  # a folder that does not exist
+        egg = os.path.basename(root).lower().endswith(".egg")
+        for name in names:
+            low = name.lower()
+            if low.endswith((".dist-info", ".egg-info")) or (egg and low == "egg-info"):
+                try:
+                    with open(os.path.join(root, name, "entry_points.txt"), "rb") as f:
+                        if needle in f.read():
+                            return True
+                except OSError:  # no entry points, or an .egg-info file
+                    continue
+    return False
 
 
 _plugins_done: set[str] = set()  # entry points loaded into REGISTRY

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import tempfile
@@ -33,8 +34,11 @@ def test_help_and_check_import_no_heavy_module() -> None:
                  "from tactic_dsl.cli import main\nmain(['check', 'tactics', 'examples'])"):
         loaded = modules_after(code)
         assert "tactic_dsl.cli" in loaded
-        heavy = sorted(m for m in loaded if any(m == h or m.startswith(h + ".") for h in HEAVY + ("pydantic",)))
-        assert not heavy, heavy  # `tactic check` builds the compiled records without pydantic (model.py)
+        # `tactic check` builds the compiled records without pydantic (model.py), imports lark without the
+        # `regex` package (parser.py) and finds no plugin without importlib.metadata (registry.py)
+        heavy = sorted(m for m in loaded if any(m == h or m.startswith(h + ".")
+                                                for h in (*HEAVY, "pydantic", "regex", "importlib.metadata")))
+        assert not heavy, heavy
     assert "pydantic" not in modules_after("import tactic_dsl.cli")
 
 
@@ -146,6 +150,37 @@ def test_a_failing_plugin_leaves_default_registry_unloaded_and_whole(tmp_path: P
         registry_module.REGISTRY.skills.pop("FixedSpin", None)
 
 
+def test_an_installed_plugin_is_found_without_a_scan_when_none_is(tmp_path: Path) -> None:
+    """Entry-point plugins: a distribution on sys.path whose entry_points.txt declares one is loaded by the
+    compiler's registry; with none declared anywhere, importlib.metadata (~80 ms) is not even imported."""
+    site = tmp_path / "site"
+    dist = site / "spin_plugin-1.0.dist-info"
+    dist.mkdir(parents=True)
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: spin-plugin\nVersion: 1.0\n")
+    (dist / "entry_points.txt").write_text("[console_scripts]\nspin = spin_ep:main\n\n"
+                                           "[tactic_dsl.plugins]\nspin = spin_ep\n")
+    (site / "spin_ep.py").write_text(textwrap.dedent("""
+        from tactic_dsl import Param, skill
+
+        @skill("EntrySpin", params=[Param("speed", "angular_speed", default="1 rad/s")])
+        class EntrySpin:
+            pass
+    """))
+    probe = ("import sys\nfrom tactic_dsl.registry import compiler_registry\n"
+             "print('EntrySpin' in compiler_registry().skills, 'importlib.metadata' in sys.modules)")
+    env = {"PYTHONPATH": f"{ROOT}", "PATH": "/usr/bin:/bin", "HOME": str(tmp_path)}
+
+    def run(*extra: str) -> str:
+        return subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=ROOT, check=True,
+                              env=env | {"PYTHONPATH": os.pathsep.join([*extra, str(ROOT)])}).stdout.split()
+
+    assert run(str(site)) == ["True", "True"]
+    assert run() == ["False", "False"]
+    (dist / "entry_points.txt").write_text("[console_scripts]\nspin = spin_ep:main\n")
+    assert run(str(site)) == ["False", "False"]
+    assert registry_module._may_declare("console_scripts")  # the look finds what is declared
+
+
 def test_the_language_does_not_import_the_runtime() -> None:
     """The one import circle is gone: no module of tactic_dsl imports runtime at import time, and the runtime's
     skills and predicates import on their own (they register into the language's registry, not the reverse).
@@ -161,3 +196,4 @@ def test_the_language_does_not_import_the_runtime() -> None:
             assert not any(n == "runtime" or n.startswith("runtime.") for n in names), path.name
     loaded = modules_after("import runtime.stp.skills\nimport runtime.stp.predicates")
     assert "runtime.stp.skills" in loaded and "runtime.stp.registry" not in loaded
+

@@ -16,6 +16,7 @@ import argparse
 import asyncio
 import logging
 import os
+import signal
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -440,7 +441,22 @@ def cmd_lsp(args: argparse.Namespace) -> int:
     if args.debounce is not None:
         os.environ["TACTIC_LSP_DEBOUNCE"] = str(args.debounce)
     server = build_server()
-    server.start_io()
+    interrupted = False
+
+    def on_sigint(signum: int, frame: object) -> None:
+        nonlocal interrupted
+        interrupted = True
+        raise KeyboardInterrupt
+
+    # pygls ends its loop on KeyboardInterrupt and returns as after `exit`: remember the Ctrl-C, so that the
+    # command exits 130 as every other command does (cli.main), not 0
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    try:
+        server.start_io()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if interrupted:
+        raise KeyboardInterrupt
     return EXIT_OK
 
 

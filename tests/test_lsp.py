@@ -5,12 +5,14 @@ documents and a failing handler never stop the server."""
 from __future__ import annotations
 
 import shutil
+import signal
 import textwrap
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from lsp_client import ROOT, LspClient, doc
+from lsp_client import HANG, ROOT, LspClient, doc
 
 ATTACKER = (ROOT / "tactics" / "attacker.tactic").read_text(encoding="utf-8")
 BROKEN = ATTACKER.replace("state get_ball = GetBall()", "state get_ball = GetBal()")
@@ -284,5 +286,18 @@ def test_shutdown_and_exit(project: Path) -> None:
     try:
         c.initialize(project)
         assert c.shutdown() == 0
+    finally:
+        c.kill()
+
+
+def test_ctrl_c_exits_130_as_every_command_does(project: Path) -> None:
+    c = LspClient(project)
+    try:
+        c.initialize(project)  # the server is up and reading
+        c.proc.send_signal(signal.SIGINT)
+        assert c.proc.wait(timeout=HANG) == 130
+        time.sleep(0.2)  # the reader thread drains stderr
+        err = b"".join(c.stderr).decode(errors="replace")
+        assert "tactic: interrupted" in err and "Traceback" not in err, err
     finally:
         c.kill()

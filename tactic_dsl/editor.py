@@ -888,7 +888,8 @@ def _offset_pos(text: str, offset: int) -> Pos:
 
 def fixes(a: Analysis, path: Path, wanted: Range | None = None) -> list[Fix]:
     """Quick fixes for the diagnostics of ``path`` (those overlapping ``wanted`` when given): the
-    did-you-mean replacements, and for W100 / W101 removing the state or giving it a way out."""
+    did-you-mean replacements, for W100 removing the state (of a tactic or a play), for W101 giving it a way
+    out."""
     out: list[Fix] = []
     for d in a.diagnostics:
         if a.real_of(d.span.file) != path:
@@ -910,18 +911,15 @@ def _state_fixes(a: Analysis, d: Diagnostic, path: Path) -> list[Fix]:
     mod = a.loaded.modules.get(d.span.file)
     if mod is None:
         return []
+    if d.code == "W100":  # a tactic's state or a play's
+        for st in [s for t in mod.tactics for s in t.states] + [s for p in mod.plays for s in p.states]:
+            if st.name_span.start == d.span.start:
+                return [_remove_state(text, st.name, st.span, d.code, path)]
+        return []
     for t in mod.tactics:
         for st in t.states:
             if st.name_span.start != d.span.start:
                 continue
-            if d.code == "W100":
-                begin = _line_start(text, st.span.start)
-                end = text.find("\n", st.span.end)
-                end = len(text) if end < 0 else end + 1
-                if text[begin:st.span.start].strip():
-                    begin = st.span.start
-                return [Fix(f"remove the unreachable state `{st.name}`", path,
-                            [((_offset_pos(text, begin), _offset_pos(text, end)), "")], d.code)]
             others = [s.name for s in t.states if s.name != st.name] + [s.name for s in t.terminals]
             start = t.starts[0].name if t.starts else None
             target = start if start and start != st.name else (others[0] if others else "next_state")
@@ -932,6 +930,22 @@ def _state_fixes(a: Analysis, d: Diagnostic, path: Path) -> list[Fix]:
             return [Fix(f"add `when done -> {target}` to `{st.name}`", path,
                         [((_offset_pos(text, head_end), _offset_pos(text, st.span.end)), block)], d.code)]
     return []
+
+
+def _remove_state(text: str, name: str, span: Span, code: str, path: Path) -> Fix:
+    """Delete a state: its whole lines (with a comment after it) when no other code stands on them, else just
+    its text."""
+    begin = _line_start(text, span.start)
+    end = text.find("\n", span.end)
+    end = len(text) if end < 0 else end + 1
+    if text[begin:span.start].strip():
+        begin = span.start
+    rest = text[span.end:end].strip()
+    if rest and not rest.startswith(("#", "//")):  # code follows: keep the indentation, remove up to it
+        begin = span.start
+        end = span.end + len(text[span.end:end]) - len(text[span.end:end].lstrip(" \t"))
+    return Fix(f"remove the unreachable state `{name}`", path,
+               [((_offset_pos(text, begin), _offset_pos(text, end)), "")], code)
 
 
 __all__ = ["Analysis", "analyze", "hover", "definition", "references", "rename", "prepare_rename",

@@ -99,7 +99,25 @@ def test_play_states_are_states_of_their_play() -> None:
     assert h is not None and h[0].startswith("```tactic\ntactic go(who: robot = self)")
     h = ed.hover(a, path, (lonely - 1, lines[lonely - 1].index("lonely") + 1))
     assert h is not None and "state of play `p`" in h[0] and "`one = go()`" in h[0]
-    fixes = ed.fixes(a, path)
-    assert fixes == []  # the state-removing fix is for tactic states; a play state is left to the author
+    (fix,) = ed.fixes(a, path)  # W100: the unreachable play state goes, lines and all
+    assert fix.title == "remove the unreachable state `lonely`" and fix.code == "W100"
+    ((start, end), new), = fix.edits
+    assert (start, end, new) == ((lonely - 1, 0), (lonely + 2, 0), "")
+    fixed = "\n".join(lines[:lonely - 1] + lines[lonely + 2:])
+    assert "lonely" not in fixed and "state first {" in fixed
+    b = ed.analyze(path, {str(path): fixed})
+    assert [d.code for d in b.diagnostics] == []
     (play,) = [s for s in ed.document_symbols(a.module, a.text) if s.kind == "play"]
     assert {c.name for c in play.children} == {"one", "first", "lonely"}
+
+
+def test_removing_a_state_keeps_other_code_on_its_line(tmp_path: Path) -> None:
+    text = "tactic t() {\n  start a\n  state a = Wait() { when done -> won }\n" \
+           "  state lone = Stop()  # never used\n  state gone = Stop() success state won\n}\n"
+    path = (tmp_path / "t.tactic").resolve()
+    a = ed.analyze(path, {str(path): text})
+    edits = {f.title: f.edits for f in ed.fixes(a, path) if f.code == "W100"}
+    lines = text.split("\n")
+    assert edits["remove the unreachable state `lone`"] == [(((3, 0), (4, 0)), "")]  # its comment goes too
+    ((start, end), new), = edits["remove the unreachable state `gone`"]
+    assert start[0] == end[0] == 4 and lines[4][:start[1]] + new + lines[4][end[1]:] == "  success state won"

@@ -210,8 +210,14 @@ def load_entry_point_plugins() -> None:
 
 
 def default_registry() -> Registry:
-    """The runtime's registry (built-ins with their implementations, plugins): kept for callers of the old
-    place; it is ``runtime.stp.registry.default_registry``, which new code imports from the runtime."""
+    """Deprecated (since 0.1, to be removed): use ``runtime.stp.registry.default_registry``, the runtime's
+    registry (built-ins with their implementations, plugins), which this returns. The language does not know
+    the runtime (only signatures, ``compiler_registry``); nothing in the project calls this any more."""
+    import warnings
+
+    warnings.warn("tactic_dsl.registry.default_registry is deprecated: import default_registry from "
+                  "runtime.stp.registry (the runtime's registry; the language checks against "
+                  "tactic_dsl.registry.compiler_registry)", DeprecationWarning, stacklevel=2)
     module = importlib.import_module("runtime.stp.registry")  # the runtime hands its registry over
     return module.default_registry()  # type: ignore[no-any-return]
 

@@ -197,3 +197,16 @@ def test_the_language_does_not_import_the_runtime() -> None:
     loaded = modules_after("import runtime.stp.skills\nimport runtime.stp.predicates")
     assert "runtime.stp.skills" in loaded and "runtime.stp.registry" not in loaded
 
+
+def test_the_old_default_registry_warns_and_hands_over_the_runtimes() -> None:
+    """tactic_dsl.registry.default_registry is deprecated (the language knows only signatures): it still returns
+    the runtime's registry, with a DeprecationWarning naming the new place."""
+    import runtime.stp.registry as runtime_registry
+    import tactic_dsl
+
+    with pytest.warns(DeprecationWarning, match="runtime.stp.registry"):
+        reg = registry_module.default_registry()
+    assert reg is runtime_registry.default_registry() and "GoTo" in reg.skills
+    with pytest.warns(DeprecationWarning):
+        assert tactic_dsl.default_registry() is reg
+    assert "default_registry" not in tactic_dsl.__all__

@@ -1,7 +1,8 @@
 import math
 
+from runtime.stp.registry import default_registry
 from runtime.world.types import RobotAction
-from tactic_dsl.registry import Param, default_registry
+from tactic_dsl.registry import Param
 
 REG = default_registry().copy()
 

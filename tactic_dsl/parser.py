@@ -382,14 +382,14 @@ class _Builder(Transformer):
         """What lark's ``Transformer.transform`` does here, bottom-up, with the methods looked up once per rule
         name: every method takes (meta, children) (``v_args(meta=True)``), a rule without one stays a Tree, and
         tokens are kept (no method is named after a terminal). lark's walk took a third more time."""
-        methods: dict[str, Any] = {}
+        methods = _BUILDER_METHODS
 
         def walk(t: Tree) -> Any:
             children = [walk(c) if isinstance(c, Tree) else c for c in t.children]
             f = methods.get(t.data)
             if f is None:
-                f = methods[t.data] = getattr(self, t.data, None) or (lambda meta, c, d=t.data: Tree(d, c, meta))
-            return f(t.meta, children)
+                f = methods[t.data] = _unbound(t.data)
+            return f(self, t.meta, children)
 
         return walk(tree)
 
@@ -746,6 +746,17 @@ class _Builder(Transformer):
 
     def point(self, meta: Any, c: list[Any]) -> ast.PointLit:
         return ast.PointLit(self._s(meta), c[0], c[1])
+
+
+_BUILDER_METHODS: dict[str, Any] = {}  # rule name -> the _Builder function building it, (self, meta, children)
+
+
+def _unbound(rule: str) -> Any:
+    """The function of ``_Builder`` for a rule (its v_args wrapper unwrapped), or one keeping the Tree."""
+    f = getattr(_Builder, rule, None)
+    if f is None or rule.startswith("_"):
+        return lambda self, meta, children: Tree(rule, children, meta)
+    return getattr(f, "base_func", f)
 
 
 def parse_expression(text: str, file: str, diags: Diagnostics) -> ast.Expr | None:

@@ -33,9 +33,15 @@ def _values(self: Any) -> tuple[Any, ...]:
 
 
 def _eq(self: Any, other: object) -> Any:
+    """As dataclass's ``(self.a, ...) == (other.a, ...)``: field by field, identical objects equal."""
+    names: tuple[str, ...] = type(self).__record_compare__
     if other.__class__ is not self.__class__:
         return NotImplemented
-    return _values(self) == _values(other)
+    for name in names:
+        a, b = getattr(self, name), getattr(other, name)
+        if a is not b and not a == b:
+            return False
+    return True
 
 
 def _hash(self: Any) -> int:

@@ -108,3 +108,13 @@ def test_the_first_records_of_several_threads_are_all_made() -> None:
     for t in threads:
         t.join()
     assert sorted(x.a for x in made) == list(range(8)) and Late not in records._PENDING  # type: ignore[attr-defined]
+
+
+def test_equality_is_the_dataclass_tuple_equality() -> None:
+    nan = float("nan")
+    rec, dc = PAIRS[1][0], PAIRS[1][1]  # frozen
+    for a, b in [((1.0, [1]), (1.0, [1])), ((nan, []), (nan, [])), ((1.0, [nan]), (1.0, [nan])),
+                 ((1.0, []), (2.0, [])), ((0.0, []), (-0.0, []))]:
+        assert (rec(x=a[0], tags=a[1]) == rec(x=b[0], tags=b[1])) == (dc(x=a[0], tags=a[1]) == dc(x=b[0], tags=b[1]))
+    same = rec(x=float("nan"))
+    assert same == same and rec(x=float("nan")) != rec(x=float("nan"))

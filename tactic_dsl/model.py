@@ -74,7 +74,7 @@ class _M:
             import copy
 
             self = copy.deepcopy(self)
-        return dataclasses.replace(self, **update) if update else self  # type: ignore[type-var]
+        return dataclasses.replace(self, **(update or {}))  # type: ignore[type-var]
 
 
 class _ByKind:

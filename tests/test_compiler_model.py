@@ -94,6 +94,7 @@ def test_records_are_immutable_values(library: m.Library) -> None:
         t.name = "other"  # type: ignore[misc]
     renamed = t.model_copy(update={"name": "other"})
     assert renamed.name == "other" and t.name == "attacker" and renamed.states is t.states
+    assert t.model_copy() == t and t.model_copy() is not t and t.model_copy(deep=True).states is not t.states
     assert pickle.loads(pickle.dumps(library)) == library and copy.deepcopy(t) == t
     assert hash(m.Num(value=2.0)) == hash(m.Num(value=2.0)) and m.Num(value=2.0) != m.Num(value=2.0, dim=(1, 0, 0))
     assert list(m.Scene.model_fields)[:3] == ["name", "division", "ball"]

@@ -296,7 +296,9 @@ def test_ctrl_c_exits_130_as_every_command_does(project: Path) -> None:
         c.initialize(project)  # the server is up and reading
         c.proc.send_signal(signal.SIGINT)
         assert c.proc.wait(timeout=HANG) == 130
-        time.sleep(0.2)  # the reader thread drains stderr
+        deadline = time.monotonic() + HANG  # the client's reader thread drains stderr
+        while b"interrupted" not in b"".join(c.stderr) and time.monotonic() < deadline:
+            time.sleep(0.05)
         err = b"".join(c.stderr).decode(errors="replace")
         assert "tactic: interrupted" in err and "Traceback" not in err, err
     finally:

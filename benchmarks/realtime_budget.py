@@ -207,8 +207,12 @@ def memory(lib: Any, nodes: int) -> tuple[float, int, dict[str, float]]:
 
 
 def child_cpu(args: list[str], repeats: int) -> float:
-    """Median CPU seconds (user + system) of a subprocess ``python -m tactic_dsl ARGS``."""
+    """Median CPU seconds (user + system) of a subprocess ``python -m tactic_dsl ARGS``, after one warm-up run
+    that writes the bytecode caches (a shell with PYTHONDONTWRITEBYTECODE would otherwise time the compiler)."""
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    subprocess.run([sys.executable, "-m", "tactic_dsl", *args], cwd=ROOT, env=env, check=False,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     times = []
     for _ in range(repeats):
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)

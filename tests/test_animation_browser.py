@@ -87,7 +87,9 @@ def test_page_loads_plays_pauses_on_space_and_steps(browser, pages, kind):
     page.keyboard.press("ArrowLeft")
     page.keyboard.press("ArrowLeft")
     assert _state(page)["frame"] == s1["frame"] - 1
+    page.evaluate("window.anim.seek(D.t[0])")  # a loaded machine may have played the 2 s run past its first second
     before = _state(page)
+    assert not before["playing"] and before["t"] == pytest.approx(0.0, abs=0.002)
     page.keyboard.press("Shift+ArrowRight")
     after = _state(page)
     assert after["t"] - before["t"] == pytest.approx(1.0, abs=0.002)

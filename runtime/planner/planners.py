@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import abc
 import math
+from array import array
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -76,6 +77,10 @@ class PlannerBase(abc.ABC):
     def setup(self, tree: Tree) -> None:  # noqa: B027 - optional hook
         """Prepare per-solve data (e.g. a nearest-neighbour index)."""
 
+    def continues(self, tree: Tree, j: int) -> bool:
+        """Whether the forced chain goes on from node j (default: the tree's rule, ``Tree.continues``)."""
+        return tree.continues(j)
+
     def solve(self, problem: Problem, budget: Budget, seed: int,
               progress: Callable[[int, int], None] | None = None, tree: Tree | None = None,
               clock: Callable[[], float] | None = None, root: int = 0, score_from: int = 0) -> Result:
@@ -117,7 +122,7 @@ class PlannerBase(abc.ABC):
                 if ex.goal:
                     goal_node = ex.node
                     break
-                if not tree.continues(ex.node) or term.done(it, len(tree)):
+                if not self.continues(tree, ex.node) or term.done(it, len(tree)):
                     break
                 src = ex.node
             if progress is not None and (it & 63) == 0:
@@ -180,22 +185,67 @@ class BGTPlanner(PlannerBase):
     busy. ``"decision"``: it runs on through the frames where they are not busy (those are deterministic:
     a node whose expansion draws nothing has one child whenever it is expanded) up to ``max_continuation``
     frames, so that a sampled decision is followed to its outcome before the planner chooses again; with a
-    small ``mu`` (e.g. 0.2) that re-samples decisions early (docs/planner.md, measured effect)."""
+    small ``mu`` (e.g. 0.2) that re-samples decisions early (docs/planner.md, measured effect).
+
+    ``decision_frames=K`` (default None: off) adds progressive widening at the decision nodes inside the mu
+    rule: a decision (a node whose expansion drew) may have ``1 + (n / K) ** 0.85`` children, n = the frames
+    explored below it before the next decision; when the rule deepens a leaf whose decision has fewer, that
+    decision is widened instead, and a forced chain stops there. The leaf to deepen is the better of two
+    random free leaves by the goal's heuristic (``Problem.score``). So a decision whose outcome shows within
+    about K frames (an aim and its shot) is re-sampled rather than followed to the horizon, while decisions
+    that come every few frames (a wandering GoTo) keep the deep rollouts of the plain rule."""
 
     name = "bgt"
 
-    def __init__(self, mu: float = 100.0, continuation: str = "busy"):
+    def __init__(self, mu: float = 100.0, continuation: str = "busy", decision_frames: float | None = None):
         if not mu > 0:
             raise ValueError("mu must be positive")
         if continuation not in ("busy", "decision"):
             raise ValueError(f"continuation must be 'busy' or 'decision', got {continuation!r}")
+        if decision_frames is not None and not decision_frames > 0:
+            raise ValueError("decision_frames must be positive")
         self.mu = mu
         self.continuation = continuation
+        self.decision_frames = decision_frames
         self.widen = 0
         self.deepen = 0
+        self._tree: Tree | None = None
+        self._zone = array("i")  # per node: its nearest decision ancestor (-1: none)
+        self._below: dict[int, int] = {}  # per decision: frames explored below it before the next decision
 
     def setup(self, tree: Tree) -> None:
         self.widen = self.deepen = 0
+        if self.decision_frames is None or self._tree is tree:  # solving again on the same tree: up to date
+            return
+        self._tree = tree
+        self._zone = array("i", [-1])
+        self._below = {}
+        for j in range(1, len(tree)):
+            self._note(tree, j)
+        tree.listeners.append(lambda j: self._note(tree, j))
+
+    def _note(self, tree: Tree, j: int) -> None:
+        i = tree.parent[j]
+        z = i if tree.stochastic[i] else self._zone[i]
+        self._zone.append(z)
+        if z >= 0:
+            self._below[z] = self._below.get(z, 0) + 1
+
+    def wants_widening(self, tree: Tree, j: int) -> int:
+        """Node j's decision if progressive widening allows it more children than it has, else -1."""
+        d = self._zone[j]
+        if d < 0 or self.decision_frames is None or not tree.selectable(d):
+            return -1
+        allowed = 1 + int((self._below.get(d, 0) / self.decision_frames) ** 0.85)
+        return d if tree.children[d] < allowed else -1
+
+    def continues(self, tree: Tree, j: int) -> bool:
+        if not tree.continues(j):
+            return False
+        if self.decision_frames is not None and self.wants_widening(tree, j) >= 0:
+            tree.resume(j)  # its decision is re-sampled first; the chain may go on from here later
+            return False
+        return True
 
     def select(self, tree: Tree) -> int:
         b = tree.avg_branching
@@ -203,9 +253,19 @@ class BGTPlanner(PlannerBase):
         if ratio > self.mu and len(tree.free_internal):
             self.widen += 1
             return tree.free_internal.choice(tree.rng)
-        if len(tree.free_leaves):
+        leaves = tree.free_leaves
+        if len(leaves):
+            leaf = leaves.choice(tree.rng)
+            if self.decision_frames is not None:
+                other = leaves.choice(tree.rng)
+                if tree.score[other] > tree.score[leaf]:
+                    leaf = other
+                d = self.wants_widening(tree, leaf)
+                if d >= 0:
+                    self.widen += 1
+                    return d
             self.deepen += 1
-            return tree.free_leaves.choice(tree.rng)
+            return leaf
         if len(tree.free_internal):
             self.widen += 1
             return tree.free_internal.choice(tree.rng)

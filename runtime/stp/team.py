@@ -144,6 +144,7 @@ class Controller:
             if isinstance(a, RoleAgent) and a.director is not None:
                 directors.setdefault(id(a.director), (a.director, []))[1].append(k)
         self._directors = tuple((d, tuple(idx)) for d, idx in directors.values())
+        self._act = _unrolled_act(self)
 
     def _ctx(self, world: WorldState, robot: RobotId) -> Context:
         return Context(world, self.field, self.regions, robot, spec=self.specs.get(robot))
@@ -156,6 +157,11 @@ class Controller:
     def act(self, world: WorldState, states: tuple[Any, ...], rng: np.random.Generator
             ) -> tuple[dict[RobotId, RobotAction], tuple[Any, ...], bool, list[Switch]]:
         """Actions of every agent's robot, the next states, b_AND over our robots, and state switches."""
+        return self._act(world, states, rng)  # type: ignore[no-any-return]
+
+    def act_loop(self, world: WorldState, states: tuple[Any, ...], rng: np.random.Generator
+                 ) -> tuple[dict[RobotId, RobotAction], tuple[Any, ...], bool, list[Switch]]:
+        """``act`` as a loop over the agents: what the function ``act`` runs (``_unrolled_act``) does."""
         actions: dict[RobotId, RobotAction] = {}
         new: list[Any] = []
         busy_all = True
@@ -211,6 +217,75 @@ class Controller:
 
     def tactic_agents(self) -> list[TacticAgent]:
         return [a for a in self.agents if isinstance(a, TacticAgent)]
+
+
+def _slow_tick(bt: BoundTactic, cell: list[Any], ctx: Context, st: TacticState, rng: np.random.Generator
+               ) -> tuple[RobotAction, TacticState, Switch | None]:
+    """A bound tactic's tick through ``BoundTactic.tick`` (it compiles for ``ctx``), remembering its list of
+    compiled functions in the slot's cell."""
+    out = bt.tick(ctx, st, rng)
+    if not bt.reference:  # compiled for this context now
+        cell[0] = bt._run
+    return out
+
+
+def _unrolled_act(c: Controller) -> Any:
+    """``Controller.act_loop`` for this controller's agents written out, one block per agent (its robot, context,
+    tactic, side and whether it counts in b_AND are constants of the block): the same calls in the same order,
+    without the loop's per-agent bookkeeping. Made from the fixed text below and agent indices only."""
+    ns: dict[str, Any] = {"__builtins__": {}, "C": c, "mirror_world": mirror_world, "_new": _new,
+                          "_A": RobotAction, "_slow": _slow_tick, "DIRECTORS": c._directors}
+    n = len(c._slots)
+    names = ", ".join(f"s{k}" for k in range(n))
+    lines = ["def act(world, states, rng):",
+             "    actions = {}",
+             "    busy_all = True",
+             "    switches = []",
+             "    robots = world.robots"]
+    if c._any_mirrored:
+        lines += ["    last = C._last_mirror",
+                  "    if last[0] is world:",
+                  "        mirrored = last[1]",
+                  "    else:",
+                  "        mirrored = mirror_world(world)",
+                  "        C._last_mirror = (world, mirrored)",
+                  "    memo_m = {}"]
+    lines.append("    memo = {}")
+    if c._directors:
+        lines += ["    for director, idx in DIRECTORS:",
+                  "        states = director.step(world, states, idx, rng, switches)"]
+    lines.append(f"    ({names}{',' if n == 1 else ''}) = states" if n else "    () = states")
+    for k, (bt, cell, tick, tactic, rid, ours, mir, ctx) in enumerate(c._slots):
+        ns.update({f"R{k}": rid, f"c{k}": ctx, f"b{k}": bt, f"cell{k}": cell, f"tick{k}": tick})
+        picture, memo = ("mirrored", "memo_m") if mir else ("world", "memo")
+        lines += [f"    if R{k} in robots:",
+                  f"        c{k}.world = c{k}.memo_world = {picture}",
+                  f"        c{k}.memo = {memo}"]
+        if bt is not None:
+            lines += [f"        runs = b{k}._run",
+                      f"        if runs is cell{k}[0]:",
+                      f"            a, s{k}, sw = runs[s{k}[0]](c{k}, s{k}, rng)",
+                      "        else:",
+                      f"            a, s{k}, sw = _slow(b{k}, cell{k}, c{k}, s{k}, rng)"]
+            busy = f"s{k}[4]"
+        elif tactic:
+            lines.append(f"        a, s{k}, sw = tick{k}(c{k}, s{k}, rng)")
+            busy = f"s{k}[4]"
+        else:
+            lines.append(f"        a, s{k}, busy, sw = tick{k}(c{k}, s{k}, rng)")
+            busy = "busy"
+        if mir:
+            lines += ["        if a[3] == 'field':",
+                      "            vx, vy, w, fr, kick, chip, drib = a",
+                      "            a = _new(_A, (-vx, -vy, w, fr, kick, chip, drib))"]
+        lines.append(f"        actions[R{k}] = a")
+        if ours:
+            lines += [f"        if not {busy}:", "            busy_all = False"]
+        lines += ["        if sw is not None:", "            switches.append(sw)"]
+    lines.append(f"    return actions, ({names}{',' if n == 1 else ''}), busy_all, switches")
+    code = compile("\n".join(lines) + "\n", "<controller act>", "exec")
+    exec(code, ns)  # the text above: fixed statements and agent indices, nothing from any file
+    return ns["act"]
 
 
 def mirror_world(w: WorldState) -> WorldState:

@@ -16,8 +16,6 @@ from runtime.stp.skills import (
     _dt,
     orientation_control,
     pose_core,
-    pose_limits,
-    pose_step,
     position_control,
 )
 from runtime.world.field import Field
@@ -66,12 +64,9 @@ def test_block_specialized_matches_run() -> None:
         speed = float(rng.choice([0.0, 1.0, 3.0, 10.0]))
         v = _pi(rng, t)
         want = block.run(ctx, v, threat, guard, distance, speed)
-        got_any = block.specialize(sp, {"distance": distance, "speed": speed})
-        got_guard = block.specialize(sp, {"distance": distance, "speed": speed, "guard": guard})
-        assert got_any is not None and got_guard is not None
-        assert got_any[1] == ("threat", "guard") and got_guard[1] == ("threat",)
-        assert repr(got_any[0](ctx, v, threat, guard)) == repr(want), case
-        assert repr(got_guard[0](ctx, v, threat)) == repr(want), case
+        got = block.specialize(sp, {"distance": distance, "speed": speed, "guard": guard})
+        assert got is not None and got[1] == ("threat", "guard")
+        assert repr(got[0](ctx, v, threat, guard)) == repr(want), case
 
 
 def test_block_is_not_specialized_without_constant_distance_and_speed() -> None:
@@ -79,8 +74,8 @@ def test_block_is_not_specialized_without_constant_distance_and_speed() -> None:
     assert Block().specialize(RobotSpec(), {"distance": 0.5}) is None
 
 
-def test_pose_step_matches_the_position_and_orientation_controllers() -> None:
-    """pose_step with pose_limits is Algorithm 2's two PI controllers (position_control, orientation_control)."""
+def test_pose_core_matches_the_position_and_orientation_controllers() -> None:
+    """pose_core is Algorithm 2's two PI controllers (position_control, orientation_control) at once."""
     rng = np.random.default_rng(11)
     for case in range(3000):
         sp = SPECS[case % len(SPECS)]
@@ -95,6 +90,5 @@ def test_pose_step_matches_the_position_and_orientation_controllers() -> None:
         dt = _dt(t, pi.t)
         vx, vy, ix, iy = position_control(ctx, tx, ty, vmax, pi, dt)
         w, ia = orientation_control(ctx, heading, wmax, pi, dt)
-        got = pose_step(t, r, pose_limits(sp, vmax, wmax), tx, ty, heading, pi)
+        got = pose_core(t, r, sp, tx, ty, heading, vmax, wmax, pi)
         assert repr(got) == repr((vx, vy, w, PI(t, ix, iy, ia))), case
-        assert repr(pose_core(t, r, sp, tx, ty, heading, vmax, wmax, pi)) == repr(got)

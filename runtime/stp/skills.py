@@ -191,7 +191,7 @@ def pose_core(t: float, r: Any, sp: RobotSpec, tx: float, ty: float, heading: fl
               pi: PI) -> tuple[float, float, float, PI]:
     """``pose_control`` for robot state ``r`` at world time ``t``: the float operations of
     ``position_control`` and ``orientation_control`` in their order (``min`` and the clamps written out,
-    constant quotients computed once). ``pose_step`` is the same with the spec's part computed beforehand."""
+    constant quotients computed once)."""
     d_t = t - pi[0]
     dt = d_t if 0.0 < d_t <= 0.25 else DT
     # position
@@ -260,8 +260,8 @@ PoseLimits = tuple[float, float, float, float]
 
 
 def pose_limits(sp: RobotSpec, vmax: float, wmax: float) -> PoseLimits:
-    """What the pose controller takes from the robot's spec and the speed caps, computed once for a skill
-    whose caps are constant: (top speed, ``2 a`` of the braking profile, top turning speed, ``2 alpha``);
+    """What the pose controller (``pose_core``) takes from the robot's spec and the speed caps, computed once
+    for a skill whose caps are constant: (top speed, ``2 a`` of the braking profile, top turning speed, ``2 alpha``);
     ``min`` written out, products in the order ``position_control`` and ``orientation_control`` compute them."""
     top = sp.max_speed
     if vmax < top:
@@ -270,69 +270,6 @@ def pose_limits(sp: RobotSpec, vmax: float, wmax: float) -> PoseLimits:
     if wmax < wtop:
         wtop = wmax
     return (top, 2.0 * BRAKE_FRACTION * sp.max_decel, wtop, 2.0 * ANG_BRAKE_FRACTION * sp.max_angular_accel)
-
-
-def pose_step(t: float, r: Any, lim: PoseLimits, tx: float, ty: float, heading: float, pi: PI
-              ) -> tuple[float, float, float, PI]:
-    """The pose controller for robot state ``r`` (x, y, theta by index) at world time ``t`` with ``lim`` from
-    ``pose_limits``: ``min`` and the clamps written out, constant quotients computed once."""
-    top, brake, wtop, ang_brake = lim
-    d_t = t - pi[0]
-    dt = d_t if 0.0 < d_t <= 0.25 else DT
-    # position
-    ex = tx - r[0]
-    ey = ty - r[1]
-    d = _hypot(ex, ey)
-    v = top
-    q = _sqrt(brake * d)
-    if q < v:
-        v = q
-    q = KP_POS * d
-    if q < v:
-        v = q
-    if d > 1e-9:
-        vx = v * ex / d
-        vy = v * ey / d
-    else:
-        vx = vy = 0.0
-    if d < I_POS_ZONE:
-        x = pi[1] + ex * dt
-        y = pi[2] + ey * dt
-        n = _hypot(x, y)
-        if n > _I_POS_CAP > 0.0:
-            ix = x * _I_POS_CAP / n
-            iy = y * _I_POS_CAP / n
-        else:
-            ix, iy = x, y
-    else:
-        ix = iy = 0.0
-    x = vx + KI_POS * ix
-    y = vy + KI_POS * iy
-    n = _hypot(x, y)
-    if n > top > 0.0:
-        vx = x * top / n
-        vy = y * top / n
-    else:
-        vx, vy = x, y
-    # orientation
-    e = (heading - r[2] + _PI) % _TAU - _PI
-    a = abs(e)
-    m = wtop
-    q = _sqrt(ang_brake * a)
-    if q < m:
-        m = q
-    q = KP_ANG * a
-    if q < m:
-        m = q
-    w = _copysign(m, e)
-    if a < I_ANG_ZONE:
-        ia = pi[3] + e * dt
-        ia = -_I_ANG_LIM if ia < -_I_ANG_LIM else _I_ANG_LIM if ia > _I_ANG_LIM else ia
-    else:
-        ia = 0.0
-    w += KI_ANG * ia
-    w = -wtop if w < -wtop else wtop if w > wtop else w
-    return vx, vy, w, _new(PI, (t, ix, iy, ia))
 
 
 _PI, _TAU = math.pi, 2.0 * math.pi
@@ -959,15 +896,15 @@ class Block:
         return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, False)), pi, True
 
     def specialize(self, sp: RobotSpec, fixed: dict[str, Any]) -> tuple[Any, tuple[str, ...]] | None:
-        """``run`` for one robot's spec with ``distance``, ``speed`` (and ``guard``) constant: -> (function of
-        (ctx, V, the other arguments), their names). The same operations as ``run`` on the same values."""
+        """``run`` for one robot's spec with ``distance`` and ``speed`` constant: -> (function of (ctx, V, threat,
+        guard), their names). The same operations as ``run`` on the same values, with ``pose_core`` written
+        out (this runs for most robots of a full team in every simulated frame)."""
         if "distance" not in fixed or "speed" not in fixed:
             return None
         distance = float(fixed["distance"])
         body = sp.radius + 0.05
-        lim = pose_limits(sp, float(fixed["speed"]), TURN_RATE)
-        step, new, action = pose_step, _new, RobotAction
-        guard = fixed.get("guard")
+        top, brake, wtop, ang_brake = pose_limits(sp, float(fixed["speed"]), TURN_RATE)
+        new, action, pi_type = _new, RobotAction, PI
 
         def run(ctx: Context, v: PI, threat: Point, guard: Point) -> tuple[RobotAction, PI, bool]:
             w = ctx.world
@@ -989,37 +926,64 @@ class Block:
             rx, ry, rtheta = r[0], r[1], r[2]
             hx, hy = qx - rx, qy - ry
             heading = rtheta if hx * hx + hy * hy < 1e-8 else _atan2(hy, hx)
-            vx, vy, wr, pi = step(w.t, r, lim, tx, ty, heading, v)
-            return new(action, (vx, vy, wr, "field", 0.0, False, False)), pi, True
-
-        if guard is None:
-            return run, ("threat", "guard")
-        gx0, gy0 = guard
-
-        def run_guard(ctx: Context, v: PI, threat: Point) -> tuple[RobotAction, PI, bool]:
-            w = ctx.world
-            r = w.robots[ctx.me]
-            gx, gy = gx0, gy0
-            qx, qy = threat[0], threat[1]
-            dx, dy = qx - gx, qy - gy
-            n = _hypot(dx, dy)
-            if n < 1e-6:
-                tx, ty = gx, gy
+            # pose_core(w.t, r, sp, tx, ty, heading, speed, TURN_RATE, v) with pose_limits computed once
+            t = w.t
+            d_t = t - v[0]
+            dt = d_t if 0.0 < d_t <= 0.25 else DT
+            ex = tx - rx
+            ey = ty - ry
+            d = _hypot(ex, ey)
+            s = top
+            q = _sqrt(brake * d)
+            if q < s:
+                s = q
+            q = KP_POS * d
+            if q < s:
+                s = q
+            if d > 1e-9:
+                vx = s * ex / d
+                vy = s * ey / d
             else:
-                reach = n - body
-                if not reach > 0.0:
-                    reach = 0.0
-                dist = distance
-                if reach < dist:
-                    dist = reach
-                tx, ty = gx + dx / n * dist, gy + dy / n * dist
-            rx, ry, rtheta = r[0], r[1], r[2]
-            hx, hy = qx - rx, qy - ry
-            heading = rtheta if hx * hx + hy * hy < 1e-8 else _atan2(hy, hx)
-            vx, vy, wr, pi = step(w.t, r, lim, tx, ty, heading, v)
-            return new(action, (vx, vy, wr, "field", 0.0, False, False)), pi, True
+                vx = vy = 0.0
+            if d < I_POS_ZONE:
+                x = v[1] + ex * dt
+                y = v[2] + ey * dt
+                m = _hypot(x, y)
+                if m > _I_POS_CAP > 0.0:
+                    ix = x * _I_POS_CAP / m
+                    iy = y * _I_POS_CAP / m
+                else:
+                    ix, iy = x, y
+            else:
+                ix = iy = 0.0
+            x = vx + KI_POS * ix
+            y = vy + KI_POS * iy
+            m = _hypot(x, y)
+            if m > top > 0.0:
+                vx = x * top / m
+                vy = y * top / m
+            else:
+                vx, vy = x, y
+            e = (heading - rtheta + _PI) % _TAU - _PI
+            a = abs(e)
+            s = wtop
+            q = _sqrt(ang_brake * a)
+            if q < s:
+                s = q
+            q = KP_ANG * a
+            if q < s:
+                s = q
+            wr = _copysign(s, e)
+            if a < I_ANG_ZONE:
+                ia = v[3] + e * dt
+                ia = -_I_ANG_LIM if ia < -_I_ANG_LIM else _I_ANG_LIM if ia > _I_ANG_LIM else ia
+            else:
+                ia = 0.0
+            wr += KI_ANG * ia
+            wr = -wtop if wr < -wtop else wtop if wr > wtop else wr
+            return new(action, (vx, vy, wr, "field", 0.0, False, False)), new(pi_type, (t, ix, iy, ia)), True
 
-        return run_guard, ("threat",)
+        return run, ("threat", "guard")
 
 
 def block_point(threat: Point, guard: Point, distance: float, radius: float) -> Point:

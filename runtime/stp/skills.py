@@ -432,34 +432,35 @@ def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi
     sp = ctx.spec if isinstance(ctx.spec, RobotSpec) else _DEFAULT_SPEC
     w = ctx.world
     r = w.robots[ctx.me]
-    b = w.ball
-    rx, ry = r.x, r.y
+    rx, ry, rtheta = r[0], r[1], r[2]
+    ball_x, ball_y, ball_vx, ball_vy, _ = w.ball  # the ball's fields, unpacked once
     hold = sp.center_to_dribbler + BALL_RADIUS
-    d_ball = _hypot(b.x - rx, b.y - ry)
+    d_ball = _hypot(ball_x - rx, ball_y - ry)
     # predict_ball(ctx, min(1.0, d_ball / max(speed, 0.5)))
     q = 0.5 if 0.5 > speed else speed
     q = d_ball / q
     horizon = q if q < 1.0 else 1.0
-    bs = _hypot(b.vx, b.vy)
+    bs = _hypot(ball_vx, ball_vy)
     if bs < 1e-6 or horizon <= 0.0:
-        bx, by = b.x, b.y
+        bx, by = ball_x, ball_y
     else:
         t = bs / 0.5
         if not t < horizon:
             t = horizon
         travel = bs * t - 0.5 * 0.5 * t * t
-        bx, by = b.x + b.vx / bs * travel, b.y + b.vy / bs * travel
+        bx, by = ball_x + ball_vx / bs * travel, ball_y + ball_vy / bs * travel
     if face is None:
         ux, uy = bx - rx, by - ry
     else:
         ux, uy = face[0] - bx, face[1] - by
     n = _hypot(ux, uy)
     if n < 1e-6:
-        ux, uy, n = math.cos(r.theta), math.sin(r.theta), 1.0
+        ux, uy, n = math.cos(rtheta), math.sin(rtheta), 1.0
     ux, uy = ux / n, uy / n
     back = hold + 0.12
     # the point behind the ball must be reachable: near a wall, come straight at the wall instead
-    lim_x, lim_y = _wall_limits(ctx.field, sp)
+    fld = ctx.field
+    lim_x, lim_y = _LIMITS[2] if fld is _LIMITS[0] and sp is _LIMITS[1] else _wall_limits(fld, sp)
     out_x, out_y = abs(bx - ux * back) > lim_x, abs(by - uy * back) > lim_y
     if out_x or out_y:
         ux = _copysign(1.0, bx) if out_x else 0.0
@@ -470,7 +471,7 @@ def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi
     relx, rely = rx - bx, ry - by
     along = relx * ux + rely * uy  # < 0: behind the ball
     lat = -relx * uy + rely * ux
-    herr = abs((heading - r.theta + math.pi) % (2.0 * math.pi) - math.pi)
+    herr = abs((heading - rtheta + _PI) % _TAU - _PI)
     sx, sy = bx - ux * back, by - uy * back  # the point behind the ball
     # clear = _segment_distance(bx, by, rx, ry, sx, sy) - (radius + ball radius)
     dx, dy = sx - rx, sy - ry
@@ -508,9 +509,9 @@ def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi
         vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, speed, TURN_RATE, pi)
         return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, dribbler)), stage, pi
     # final approach: aim the dribbler a few millimetres into the ball, slowly, moving with the ball
-    tx, ty = b.x - ux * (hold - 0.01), b.y - uy * (hold - 0.01)
+    tx, ty = ball_x - ux * (hold - 0.01), ball_y - uy * (hold - 0.01)
     vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, min(speed, FINAL_APPROACH), TURN_RATE, pi)
-    vx, vy = _clamp_norm(vx + b.vx, vy + b.vy, sp.max_speed)
+    vx, vy = _clamp_norm(vx + ball_vx, vy + ball_vy, sp.max_speed)
     return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, True)), stage, pi
 
 

@@ -144,7 +144,11 @@ class Controller:
             if isinstance(a, RoleAgent) and a.director is not None:
                 directors.setdefault(id(a.director), (a.director, []))[1].append(k)
         self._directors = tuple((d, tuple(idx)) for d, idx in directors.values())
+        self._act: Any = self._first_act  # the written-out act, made on the first call
+
+    def _first_act(self, world: WorldState, states: tuple[Any, ...], rng: np.random.Generator) -> Any:
         self._act = _unrolled_act(self)
+        return self._act(world, states, rng)
 
     def _ctx(self, world: WorldState, robot: RobotId) -> Context:
         return Context(world, self.field, self.regions, robot, spec=self.specs.get(robot))
@@ -232,17 +236,34 @@ def _slow_tick(bt: BoundTactic, cell: list[Any], ctx: Context, st: TacticState, 
 def _unrolled_act(c: Controller) -> Any:
     """``Controller.act_loop`` for this controller's agents written out, one block per agent (its robot, context,
     tactic, side and whether it counts in b_AND are constants of the block): the same calls in the same order,
-    without the loop's per-agent bookkeeping. Made from the fixed text below and agent indices only."""
+    without the loop's per-agent bookkeeping. The code (``_act_code``: fixed text and agent indices only) is
+    compiled once per shape of the agents; the agents' objects are the names of this controller's copy."""
     ns: dict[str, Any] = {"__builtins__": {}, "C": c, "mirror_world": mirror_world, "_new": _new,
                           "_A": RobotAction, "_slow": _slow_tick, "DIRECTORS": c._directors}
-    n = len(c._slots)
+    for k, (bt, cell, tick, _tactic, rid, _ours, _mir, ctx) in enumerate(c._slots):
+        ns.update({f"R{k}": rid, f"c{k}": ctx, f"b{k}": bt, f"cell{k}": cell, f"tick{k}": tick})
+    shape = (c._any_mirrored, bool(c._directors),
+             tuple((bt is not None, tactic, ours, mir) for bt, _, _, tactic, _, ours, mir, _ in c._slots))
+    code = _ACT_CODE.get(shape)
+    if code is None:
+        code = _ACT_CODE[shape] = _act_code(shape)
+    exec(code, ns)  # the text of _act_code: fixed statements and agent indices, nothing from any file
+    return ns["act"]
+
+
+_ACT_CODE: dict[tuple[Any, ...], Any] = {}  # compiled act functions by the shape of the controller's agents
+
+
+def _act_code(shape: tuple[Any, ...]) -> Any:
+    any_mirrored, directors, slots = shape
+    n = len(slots)
     names = ", ".join(f"s{k}" for k in range(n))
     lines = ["def act(world, states, rng):",
              "    actions = {}",
              "    busy_all = True",
              "    switches = []",
              "    robots = world.robots"]
-    if c._any_mirrored:
+    if any_mirrored:
         lines += ["    last = C._last_mirror",
                   "    if last[0] is world:",
                   "        mirrored = last[1]",
@@ -251,17 +272,16 @@ def _unrolled_act(c: Controller) -> Any:
                   "        C._last_mirror = (world, mirrored)",
                   "    memo_m = {}"]
     lines.append("    memo = {}")
-    if c._directors:
+    if directors:
         lines += ["    for director, idx in DIRECTORS:",
                   "        states = director.step(world, states, idx, rng, switches)"]
     lines.append(f"    ({names}{',' if n == 1 else ''}) = states" if n else "    () = states")
-    for k, (bt, cell, tick, tactic, rid, ours, mir, ctx) in enumerate(c._slots):
-        ns.update({f"R{k}": rid, f"c{k}": ctx, f"b{k}": bt, f"cell{k}": cell, f"tick{k}": tick})
+    for k, (bound, tactic, ours, mir) in enumerate(slots):
         picture, memo = ("mirrored", "memo_m") if mir else ("world", "memo")
         lines += [f"    if R{k} in robots:",
                   f"        c{k}.world = c{k}.memo_world = {picture}",
                   f"        c{k}.memo = {memo}"]
-        if bt is not None:
+        if bound:
             lines += [f"        runs = b{k}._run",
                       f"        if runs is cell{k}[0]:",
                       f"            a, s{k}, sw = runs[s{k}[0]](c{k}, s{k}, rng)",
@@ -283,9 +303,7 @@ def _unrolled_act(c: Controller) -> Any:
             lines += [f"        if not {busy}:", "            busy_all = False"]
         lines += ["        if sw is not None:", "            switches.append(sw)"]
     lines.append(f"    return actions, ({names}{',' if n == 1 else ''}), busy_all, switches")
-    code = compile("\n".join(lines) + "\n", "<controller act>", "exec")
-    exec(code, ns)  # the text above: fixed statements and agent indices, nothing from any file
-    return ns["act"]
+    return compile("\n".join(lines) + "\n", "<controller act>", "exec")
 
 
 def mirror_world(w: WorldState) -> WorldState:

@@ -1,4 +1,4 @@
-"""Skills specialized for one robot and constant arguments (``specialize``, used by the compiled tactics) give
+"""Skills specialized for one robot and constant arguments (``specialized_run``, used by the compiled tactics) give
 the same values, bit for bit, as their general ``run`` - over random robots, targets, integrator states and specs,
 including the edge cases the controllers branch on (on the target, threat on the guarded point, zero speed)."""
 
@@ -64,14 +64,14 @@ def test_block_specialized_matches_run() -> None:
         speed = float(rng.choice([0.0, 1.0, 3.0, 10.0]))
         v = _pi(rng, t)
         want = block.run(ctx, v, threat, guard, distance, speed)
-        got = block.specialize(sp, {"distance": distance, "speed": speed, "guard": guard})
+        got = block.specialized_run(sp, {"distance": distance, "speed": speed, "guard": guard})
         assert got is not None and got[1] == ("threat", "guard")
         assert repr(got[0](ctx, v, threat, guard)) == repr(want), case
 
 
 def test_block_is_not_specialized_without_constant_distance_and_speed() -> None:
-    assert Block().specialize(RobotSpec(), {"speed": 3.0}) is None
-    assert Block().specialize(RobotSpec(), {"distance": 0.5}) is None
+    assert Block().specialized_run(RobotSpec(), {"speed": 3.0}) is None
+    assert Block().specialized_run(RobotSpec(), {"distance": 0.5}) is None
 
 
 def test_pose_core_matches_the_position_and_orientation_controllers() -> None:

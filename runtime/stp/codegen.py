@@ -14,7 +14,9 @@ known at compile time (no dispatch on numbers, points, robots and regions), cons
 of built-ins that only depend on the field (regions), on the robot (``self``, ``robot(1)``) or on constant
 arguments - and world queries with constant arguments (``ball_in(own_half)``, ``ball_toward(own_goal)``) computed
 once per world picture and shared by every robot that sees it (``Context.memo``). Skill arguments go to the
-skill positionally (``run(ctx, V, *arguments)``) when it has that entry; a plugin skill gets its argument dict.
+skill positionally (``run(ctx, V, *arguments)``) when it has that entry - or to the function its
+``specialized_run(spec, constant arguments)`` gives for the robot, with the other arguments only; a plugin skill
+gets its argument dict.
 
 Values are bit-identical to the reference: constants are folded by the reference evaluator itself, and every
 operation is the same Python float operation in the same order. A non-finite argument or action (e.g. a
@@ -562,7 +564,7 @@ def _skill_body(gen: Generator, bt: BoundTactic, k: int, st: Any, ms: m.State) -
     skill = st.skill
     fast = getattr(skill, "run", None)
     ts_vars = _ts(3)
-    special = getattr(skill, "specialize", None)
+    special = getattr(skill, "specialized_run", None)
     specialized = special(_robot_spec(gen.ctx), fixed) if special is not None else None
     if specialized is not None:  # the skill's own function for this robot and these constant arguments
         fn, names = specialized

@@ -7,7 +7,10 @@ Each skill class is instantiated once per bound tactic and keeps no per-robot st
 returns the skill's variables V (an immutable NamedTuple), ``tick(ctx, args, V)`` returns
 ``(action, V', busy)``. The built-ins also have ``run(ctx, V, *arguments)`` with the arguments in signature
 order, which the compiled tactics call without building an argument dict (runtime.stp.codegen); ``tick`` is
-``run`` with the arguments taken from the dict. Constants C are the call's arguments plus the robot's spec
+``run`` with the arguments taken from the dict. A skill may also offer ``specialized_run(spec, fixed)``: its ``run``
+for one robot's spec and the arguments that are constant in a state (``fixed``), as (function of (ctx, V, the
+other arguments), their names) or None; the compiled tactics call it instead of ``run`` (the same values, tested).
+Constants C are the call's arguments plus the robot's spec
 (``ctx.spec``: speed, acceleration and turning limits); samples from D are drawn by the tactic runtime when the
 state is entered and arrive in ``args`` like any other argument. Motion commands are field-frame
 velocities (the world's servo turns them into force and torque, as the robot firmware does).
@@ -896,7 +899,7 @@ class Block:
         vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, float(speed), TURN_RATE, v)
         return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, False)), pi, True
 
-    def specialize(self, sp: RobotSpec, fixed: dict[str, Any]) -> tuple[Any, tuple[str, ...]] | None:
+    def specialized_run(self, sp: RobotSpec, fixed: dict[str, Any]) -> tuple[Any, tuple[str, ...]] | None:
         """``run`` for one robot's spec with ``distance`` and ``speed`` constant: -> (function of (ctx, V, threat,
         guard), their names). The same operations as ``run`` on the same values, with ``pose_core`` written
         out (this runs for most robots of a full team in every simulated frame)."""

@@ -427,3 +427,76 @@ def test_dry_run_to_jsonl(tmp_path):
     frames = read_jsonl(str(path))
     assert len(frames) == 5 + 3
     assert frames[0][1][0].forward == 1.0 and all(all_stopped(c) for _, c in frames[-3:])
+
+
+class SlowSimulator:
+    """A simulator stepping 1/60 s of its clock every ``wall_step`` s of ours (grSim on a loaded machine:
+    25-50 steps a second), publishing a detection packet per step; silent after ``silent_after`` s."""
+
+    def __init__(self, clk: FakeClock, wall_step: float = 1 / 30, silent_after: float = math.inf) -> None:
+        self.clk = clk
+        self.src = VisionSource(VisionTracker("blue"))
+        self.wall_step, self.silent_after = wall_step, silent_after
+        self.next_wall, self.steps = 0.0, 0
+        self.seen: list[float] = []  # capture times of the worlds the controller was given
+
+    def _publish(self, now: float) -> None:
+        while self.next_wall <= now and self.next_wall <= self.silent_after:
+            cap = 100.0 + self.steps / 60
+            pkt = encode_detection(cap, robots=[(RobotId("blue", 0), -1.0 + 0.01 * self.steps, 0.0, 0.0)])
+            self.src.feed([pkt], self.next_wall)
+            self.steps += 1
+            self.next_wall += self.wall_step
+
+    def poll(self, now: float) -> WorldState | None:
+        self._publish(now)
+        return self.src.poll(now)
+
+    def last_update(self) -> float | None:
+        return self.src.last_update()
+
+    def capture_time(self, now: float) -> float | None:
+        self._publish(now)
+        return self.src.tracker.last_capture
+
+    def wait(self, timeout: float) -> None:
+        self.clk.sleep(timeout)
+
+
+def test_frames_follow_a_slow_simulators_clock():
+    """With ``pace`` the loop runs one frame per simulator step: a grSim at half speed used to get two
+    commands per step while the planner assumed 1/60 s per frame (its robots ran ahead of grSim's)."""
+    clk = FakeClock()
+    sim = SlowSimulator(clk)
+
+    def controller(world: WorldState) -> dict[RobotId, RobotAction]:
+        sim.seen.append(world.t)
+        return {RobotId("blue", 0): RobotAction(vx=0.5)}
+
+    tx = MockTransport()
+    rep = run_loop(sim, controller, tx, clock=clk, sleep=clk.sleep, duration=2.0, robot_ids=[0], pace=sim)
+    assert rep.stop_frames == 0
+    assert 59 <= rep.frames <= 61  # 30 steps a second for 2 s, not 120 frames of the wall clock
+    steps = [round(t * 60) for t in sim.seen]
+    assert steps == list(range(steps[0], steps[0] + len(steps)))  # each step once, none skipped
+    # the same simulator without pace: two frames per step, every other one on a world already planned for
+    clk2 = FakeClock()
+    sim2 = SlowSimulator(clk2)
+    run_loop(sim2, lambda w: sim2.seen.append(w.t) or {}, MockTransport(), clock=clk2, sleep=clk2.sleep,
+             duration=2.0, robot_ids=[0])
+    assert len(sim2.seen) >= 118 and len(set(sim2.seen)) <= 61
+
+
+def test_paced_loop_still_stops_robots_when_the_simulator_goes_silent():
+    clk = FakeClock()
+    sim = SlowSimulator(clk, silent_after=1.0)
+    records = []
+    run_loop(sim, lambda w: {RobotId("blue", 0): RobotAction(vx=0.5)}, MockTransport(), clock=clk, sleep=clk.sleep,
+             duration=1.5, robot_ids=[0], pace=sim, on_frame=records.append)
+    last_packet = sim.last_update()
+    assert last_packet is not None and 0.95 <= last_packet <= 1.0
+    stops = [r for r in records if r.watchdog == VISION_SILENT]
+    assert stops and 0.08 <= stops[0].t - last_packet <= 0.1  # stopped within 100 ms of the silence
+    assert all(r.watchdog == VISION_SILENT for r in records if r.t > stops[0].t)
+    assert all(r.watchdog is None for r in records if r.t < stops[0].t)
+    assert all(all(c.is_stop for c in r.commands) for r in stops)

@@ -209,6 +209,29 @@ def test_future_dated_frame_is_an_outlier_not_the_new_clock():
     assert tr.world_state().robots[RobotId("blue", 0)].x == pytest.approx(0.69, abs=0.01)
 
 
+def test_slow_sender_clock_and_late_frames_are_used():
+    """grSim on a loaded machine steps 0.75 s of simulation per wall second and the loop reads its socket
+    late at times: the symmetric check dropped 316 of 1584 such packets (137 frames of vision-silent
+    stops). Late frames are data; a frame dated ahead is still an outlier."""
+    tr = VisionTracker("blue")
+    used = []
+    arrival = 50.0
+    for k in range(600):
+        cap = 10.0 + 0.75 * k / 60  # the sender's clock: 0.75 of ours
+        arrival = 50.0 + k / 60
+        if 300 <= k < 330:  # the loop did not read for half a second: these wait and arrive together
+            arrival = 50.0 + 330 / 60
+        used.append(tr.feed(detection(cap, frame=k, blue=[(0, k, 0, 0.0)]), arrival=arrival))
+    assert all(used) and tr.stats.clock_outliers == 0
+    assert tr.world_state().robots[RobotId("blue", 0)].x == pytest.approx(0.599, abs=0.002)
+    # dated 0.9 s ahead of that clock: dropped, the frames after it are used
+    cap = 10.0 + 0.75 * 600 / 60
+    assert not tr.feed(detection(cap + 0.9, frame=600, blue=[(0, 5000, 0, 0.0)]), arrival=arrival + 1 / 60)
+    assert tr.feed(detection(cap + 0.0125, frame=601, blue=[(0, 601, 0, 0.0)]), arrival=arrival + 2 / 60)
+    assert tr.stats.clock_outliers == 1 and tr.stats.stale == 0
+    assert tr.world_state().robots[RobotId("blue", 0)].x == pytest.approx(0.601, abs=0.002)
+
+
 def test_receiver_and_source_over_loopback():
     rx = VisionReceiver(UdpAddress("127.0.0.1", 0))
     src = VisionSource(VisionTracker("blue"), rx)

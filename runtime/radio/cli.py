@@ -324,7 +324,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                                   first_world_timeout=None if sim or player is not None else args.wait_vision,
                                   max_consecutive_errors=30, budget=math.inf if lockstep else 0.25,
                                   stop_at_goal=not args.keep_running, on_frame=capture,
-                                  stop_event=player.finished if player is not None else None, **timing)
+                                  stop_event=player.finished if player is not None else None,
+                                  pace=source if not sim and player is None else None, **timing)
         except EvaluationError as e:
             raise UserFileError(f"scene `{scene.name}`: {e}") from None
     finally:

@@ -283,6 +283,31 @@ class StatusLine:
                 pass
 
 
+class CapturePace(Protocol):
+    """The sender's clock the loop's frames can follow (``run_loop(pace=...)``)."""
+
+    def capture_time(self, now: float) -> float | None:
+        """Take in what arrived; the newest capture time (s, the sender's clock), None before any."""
+        ...
+
+    def wait(self, timeout: float) -> None:
+        """Block until new input may have arrived, at most ``timeout`` s."""
+        ...
+
+
+def _follow_capture(pace: CapturePace, cap0: float, limit: float, step: float, clock: Callable[[], float]) -> None:
+    """Wait until the capture clock passed ``cap0 + step`` (or went back: a restart), or ``clock()`` reached
+    ``limit``."""
+    while True:
+        t = clock()
+        if t >= limit:
+            return
+        c = pace.capture_time(t)
+        if c is not None and (c >= cap0 + step or c < cap0):
+            return
+        pace.wait(min(0.004, limit - t))
+
+
 def _note_goal(report: LoopReport, t: float) -> bool:
     report.goal_at = t
     return True
@@ -300,7 +325,7 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
              on_frame: Callable[[FrameRecord], None] | None = None,
              until: Callable[[WorldState], bool] | None = None, first_world_timeout: float | None = None,
              kick_latch: KickLatch | None = None, timer: Callable[[], float] | None = None,
-             stop_at_goal: bool = True) -> LoopReport:
+             stop_at_goal: bool = True, pace: CapturePace | None = None) -> LoopReport:
     """Run the control loop until ``max_frames``/``duration``/``stop_event``/``until``/interrupt; return a report.
 
     Each frame (``rate`` Hz): read the referee (``referee.poll()`` -> RefereeState or None) and the world
@@ -332,6 +357,13 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
     needs no thread here. The caller owns ``transport``/``source`` (not closed here).
 
     ``timer``: what measures the controller's time (default ``clock``; a virtual clock needs a real timer).
+
+    ``pace``: the sender's clock (a :class:`CapturePace`, e.g. the :class:`~runtime.radio.vision.VisionSource`):
+    once vision has come, each frame waits until the newest capture time advanced by most of a period
+    instead of for the wall clock, at most ``max(period, vision_timeout)`` (then the watchdog's frame). A
+    simulator slower than real time (grSim on a loaded machine: 25-50 steps per second) then gets one
+    frame per step, and the planner's 1/60 s per frame is the simulator's; with real-time vision the
+    frames come at ``rate`` as before.
 
     ``status``: print a status line (frame rate, planning time, state, vision counters) to
     ``status_stream`` (default stderr) every ``status_every`` s; None = only if that stream is a terminal.
@@ -478,6 +510,7 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
                 report.last_error = f"feedback failed: {e!r}"
             world = source.poll(now)
             last = source.last_update()
+            cap0 = pace.capture_time(now) if pace is not None else None
             present = {r.id for r in world.robots if r.team == team} if world is not None else set()
 
             reason: str | None = None
@@ -581,13 +614,17 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
                 report.reason = "controller-error"
                 break
 
-            deadline += period
-            delay = deadline - clock()
-            if delay > 0:
-                sleep(delay)
-            elif delay < -period:
-                report.late_frames += 1
+            if pace is not None and cap0 is not None:  # one frame per step of the sender's clock
+                _follow_capture(pace, cap0, now + max(period, vision_timeout), 0.75 * period, clock)
                 deadline = clock()
+            else:
+                deadline += period
+                delay = deadline - clock()
+                if delay > 0:
+                    sleep(delay)
+                elif delay < -period:
+                    report.late_frames += 1
+                    deadline = clock()
     except KeyboardInterrupt:
         report.reason = "interrupted"
     except _Terminated:

@@ -239,6 +239,9 @@ class RecordingReceiver:
             self.recorder.received(MESSAGE_SSL_VISION_2014, d)
         return list(out)
 
+    def wait(self, timeout: float) -> None:
+        self.inner.wait(timeout)
+
     def close(self) -> None:
         self.inner.close()
 

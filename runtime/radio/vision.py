@@ -10,7 +10,9 @@ the control loop. Malformed, truncated or nonsensical packets are dropped and co
 from __future__ import annotations
 
 import math
+import select
 import socket
+import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
@@ -195,9 +197,10 @@ class VisionTracker:
         """Decode and use one datagram; returns False (and counts it) if it was dropped.
 
         ``arrival``: the receiver's clock when it arrived. With it, each camera's offset between capture
-        and arrival time is learned; a frame whose offset jumps by more than ``clock_tolerance`` is an
+        and arrival time is learned; a frame dated more than ``clock_tolerance`` ahead of it is an
         outlier and dropped (the stream after it is not), unless ``resync_after`` frames in a row agree
-        on the new offset (the sender restarted or its clock was set)."""
+        on the new offset (the sender restarted or its clock was set). Late frames are used: they waited
+        in the socket, or the sender's clock runs slower than ours (grSim under load)."""
         self.stats.packets += 1
         self._arrival = arrival
         pkt = ssl_vision_wrapper_pb2.SSL_WrapperPacket()
@@ -282,7 +285,10 @@ class VisionTracker:
         if ref is None:
             self._cam_off[cam] = off
             return True
-        if abs(off - ref) <= self.clock_tolerance:
+        if off - ref <= self.clock_tolerance:
+            # within the tolerance, or late: a frame that waited in the socket (the loop was busy) or a
+            # simulator clock slower than the wall (grSim under load: 0.75-0.9) is real data, and only a
+            # frame dated ahead makes the frames after it look stale; the offset follows both slowly
             self._cam_off[cam] = ref + 0.05 * (off - ref)
             self._cam_odd.pop(cam, None)
             return True
@@ -326,6 +332,8 @@ class VisionTracker:
             self._ball = _Track(x=best[1], y=best[2], t=t, z=best[3])
 
     def _reset_time(self) -> None:
+        self._cam_off.clear()  # the sender's clock restarted: learn its offsets again
+        self._cam_odd.clear()
         self._robots.clear()
         self._ball = None
         self._cam_t.clear()
@@ -337,6 +345,11 @@ class VisionTracker:
     @property
     def has_world(self) -> bool:
         return self._t_last is not None
+
+    @property
+    def last_capture(self) -> float | None:
+        """The newest capture time of a detection frame used (the sender's clock), None before any."""
+        return self._t_last
 
     def world_state(self) -> WorldState | None:
         """The tracked world at the latest capture time (None before the first detection frame).
@@ -390,6 +403,16 @@ class VisionReceiver:
     def poll(self) -> list[bytes]:
         """All datagrams received since the last call (never blocks)."""
         return drain(self._sock) if self._sock is not None else []
+
+    def wait(self, timeout: float) -> None:
+        """Block until a datagram is ready or ``timeout`` s passed."""
+        if self._sock is None:
+            time.sleep(max(0.0, timeout))
+            return
+        try:
+            select.select([self._sock], [], [], max(0.0, timeout))
+        except (OSError, ValueError):  # closed meanwhile
+            pass
 
     def close(self) -> None:
         if self._sock is not None:
@@ -454,6 +477,22 @@ class VisionSource:
 
     def last_update(self) -> float | None:
         return self._last
+
+    def capture_time(self, now: float) -> float | None:
+        """Drain the receiver; the newest capture time used (s, the sender's clock), None before any.
+
+        The loop's frames follow it (``run_loop(pace=...)``): one frame per simulator step, even when the
+        simulator runs slower than real time."""
+        if self.receiver is not None:
+            self.feed(self.receiver.poll(), now)
+        return self.tracker.last_capture
+
+    def wait(self, timeout: float) -> None:
+        """Block until vision input may have arrived, at most ``timeout`` s."""
+        if self.receiver is not None and hasattr(self.receiver, "wait"):
+            self.receiver.wait(timeout)
+        else:
+            time.sleep(max(0.0, timeout))
 
     def on_referee(self, blue_team_on_positive_half: bool | None) -> None:
         self.tracker.set_sides(blue_team_on_positive_half)

@@ -51,6 +51,17 @@ def _state_error(a: WorldState, b: WorldState, robots: tuple[RobotId, ...]) -> t
     return dp, dv, dh
 
 
+def _possession_differs(ws: WorldState, expect: WorldState, robots: tuple[RobotId, ...]) -> bool:
+    """Whether the observed ``ws`` and ``expect`` disagree on which of our robots has the ball: a real robot a
+    centimetre behind the model's has not reached its kicker yet (the plan's turn and kick are lost), or a
+    simulator's dribbler holds a ball where the model's would not (grSim: at 0.111 m, 4 cm off centre)."""
+    for rid in robots:
+        re, ro = expect.robots.get(rid), ws.robots.get(rid)
+        if re is not None and ro is not None and re.has_ball != ro.has_ball:
+            return True
+    return False
+
+
 @dataclass
 class Replanner:
     """A controller ``(WorldState) -> actions of our robots`` that replans every ``execute_frames`` frames.
@@ -653,6 +664,9 @@ class LivePlanner:
             err = _state_error(ws, st.expect, ours)
             if err[0] > self.follow_tolerance:
                 why = "deviation"
+                continue
+            if _possession_differs(ws, st.expect, ours):
+                why = "possession"  # e.g. the plan's robot has the ball, the real one not yet: its kick is lost
                 continue
             self._following = plan
             self.prediction_error = tuple(max(x, y) for x, y in zip(self.prediction_error, err,  # type: ignore

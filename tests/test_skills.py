@@ -119,6 +119,22 @@ def test_getball_gains_possession(robot: tuple[float, float, float], ball_veloci
     assert angle_diff(r.theta, math.atan2(-f.ball.y, 4.5 - f.ball.x)) < math.radians(15)
 
 
+@pytest.mark.parametrize("mate", [(0.0, 0.05), (0.0, -0.1), (0.3, 0.0), (-0.5, 0.02)])
+def test_getball_goes_around_a_robot_in_the_way(mate: tuple[float, float]) -> None:
+    """GetBall drove straight through a teammate standing between it and the ball (pushing it up to 0.94 m
+    and, with it at (0.3 m, 0), never reaching the ball); in grSim the two bodies locked together for the
+    rest of the run. It passes beside it, never touching, and gets the ball."""
+    s = ("scene s { ball at (1 m, 0 m) robot 0 at (-1 m, 0 m) facing 0 deg runs t() "
+         f"robot 1 at ({mate[0]} m, {mate[1]} m) facing 90 deg }}")
+    ro = run(GETBALL, s, 6.0)
+    assert frame_at(ro, first_switch(ro, "get", "fin").t).robots[ME].has_ball
+    mate_id = RobotId("blue", 1)
+    closest = min(math.hypot(f.robots[ME].x - f.robots[mate_id].x, f.robots[ME].y - f.robots[mate_id].y)
+                  for f in ro.frames)
+    assert closest > 0.2  # two 0.09 m bodies never touched
+    assert all(f.robots[mate_id][:2] == ro.frames[0].robots[mate_id][:2] for f in ro.frames)
+
+
 @pytest.mark.parametrize("ball", [(4.4, 3.25), (-4.75, 2.0), (-4.75, -3.25)])
 def test_getball_takes_a_ball_lying_against_the_wall(ball: tuple[float, float]) -> None:
     s = f"scene s {{ ball at ({ball[0]} m, {ball[1]} m) robot 0 at (0 m, 0 m) runs t() }}"

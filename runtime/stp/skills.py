@@ -509,6 +509,7 @@ def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi
     else:
         tx, ty = sx, sy
     if stage != _FINAL:
+        tx, ty = _detour(w.robots, ctx.me, rx, ry, tx, ty, bx, by, sp.radius)
         vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, speed, TURN_RATE, pi)
         return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, dribbler)), stage, pi
     # final approach: aim the dribbler a few millimetres into the ball, slowly, moving with the ball
@@ -516,6 +517,38 @@ def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi
     vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, min(speed, FINAL_APPROACH), TURN_RATE, pi)
     vx, vy = _clamp_norm(vx + ball_vx, vy + ball_vy, sp.max_speed)
     return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, True)), stage, pi
+
+
+def _detour(robots: Any, me: RobotId, rx: float, ry: float, tx: float, ty: float, bx: float, by: float,
+            radius: float) -> Point:
+    """Where to drive on the way to (tx, ty): a point beside the first robot in the way (passing it a
+    little beyond its centre), else the target itself. Robots near the target or the ball are left to the
+    approach. GetBall drove straight through a teammate standing between it and the ball; in grSim the two
+    bodies locked together for the rest of the run."""
+    dx, dy = tx - rx, ty - ry
+    n2 = dx * dx + dy * dy
+    if n2 < 1e-6:
+        return tx, ty
+    clear = 2.0 * radius + 0.06  # centre to centre
+    keep = clear + 0.1
+    best = 1.0
+    wx = wy = 0.0
+    for rid, o in robots.items():
+        if rid == me:
+            continue
+        ox, oy = o[0] - rx, o[1] - ry
+        u = (ox * dx + oy * dy) / n2
+        if not 0.0 < u < best:
+            continue
+        px, py = u * dx - ox, u * dy - oy  # from the robot in the way to the closest point of the path
+        dist = _hypot(px, py)
+        if dist >= clear or _hypot(o[0] - tx, o[1] - ty) < keep or _hypot(o[0] - bx, o[1] - by) < keep:
+            continue
+        if dist < 1e-6:  # dead ahead: pass on the left
+            px, py, dist = -dy, dx, _sqrt(n2)
+        k, f = (clear + 0.05) / dist, 0.1 / _sqrt(n2)
+        best, wx, wy = u, o[0] + px * k + dx * f, o[1] + py * k + dy * f
+    return (wx, wy) if best < 1.0 else (tx, ty)
 
 
 _LIMITS: list[Any] = [None, None, (0.0, 0.0)]  # the last (field, spec) and its wall limits
@@ -535,8 +568,9 @@ def _wall_limits(fld: Any, sp: RobotSpec) -> tuple[float, float]:
 class GetBall:
     """Approach the ball and capture it with the dribbler; done when the robot has the ball.
 
-    The robot comes from behind the ball (the side opposite ``face``), going around it if needed, and
-    makes the last centimetres slowly with the dribbler on. With the ball it stays put, dribbler on.
+    The robot comes from behind the ball (the side opposite ``face``), going around it if needed and
+    passing beside any robot in its way, and makes the last centimetres slowly with the dribbler on. With
+    the ball it stays put, dribbler on.
     """
 
     def enter(self, ctx: Context, args: dict[str, Any]) -> GetBallVars:

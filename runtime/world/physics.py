@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import math
 import struct
+from operator import add
 from collections.abc import Iterable, Mapping, Sequence
 from types import MappingProxyType
 from typing import Any
@@ -199,8 +200,9 @@ class SimWorld:
             consts.append(_RobotConsts(sp, inertia, bs))
         self._consts = consts
         # per robot: the command limits of a step (speed, turn rate, kick and chip speed, kick gain)
-        self._limits = tuple((c.vmax, c.vmax2, c.wmax, c.max_kick, c.max_chip, c.kick_gain) for c in consts)
         self._servo_cache: dict[float, tuple[tuple[float, ...], ...]] = {}
+        self._step_cache: dict[float, tuple[tuple[Any, ...], ...]] = {}
+        self._pairs: dict[bytes, tuple[tuple[tuple[Any, ...], ...], list[Any]]] = {}  # see _pair_layout
 
         # --- static bodies: walls and goals (added after the dynamic ones) --------------------------------
         self._wall_body = pymunk.Body(body_type=pymunk.Body.STATIC)
@@ -431,9 +433,23 @@ class SimWorld:
         active = []
         sqrt = math.sqrt
         isfinite = math.isfinite
-        # one pass over the robots: parse and clamp the command (the servo then reads the parsed commands)
+        cos, sin = math.cos, math.sin
+        # One pass over the robots: parse and clamp the command, then the firmware servo toward it over the
+        # step (the same float operations as :meth:`_servo`), its force and torque held over the substeps and
+        # written to the buffer in one slice. With ``servo_every_substep`` the substeps' ``_servo`` calls
+        # overwrite them from the parsed commands (kept for every robot then; else only where the dribbler
+        # or kicker may act).
+        horizon = dt
+        per = self._step_cache.get(horizon)
+        if per is None:
+            per = self._step_consts(horizon)
+        out: list[float] = []
+        push = out.extend
         k = 0
-        for a, (vmax, vmax2, wmax, max_kick_k, max_chip_k, kick_gain) in zip(acts, self._limits, strict=True):
+        # (acts and per hold the n robots; the slices of the read buffer the statics too)
+        for a, (vmax, vmax2, wmax, max_kick_k, max_chip_k, kick_gain, amax_h, dmax_h, q, alim, inertia, damped,
+                mld, iad), cd, hk, ang, vx, vy, w in zip(acts, per, cooldown, held, vals0[6::6], vals0[9::6],
+                                                        vals0[10::6], vals0[11::6]):
             if a is None:
                 a = STOP_ACTION
             tx, ty, cw, frame, ks, chip, drib = a
@@ -449,7 +465,7 @@ class SimWorld:
             elif cw < -wmax:
                 cw = -wmax
             kick = 0.0
-            if ks > 0.0 and cooldown[k] <= 0.0:
+            if ks > 0.0 and cd <= 0.0:
                 kick = max_chip_k if chip else max_kick_k
                 if ks < kick:
                     kick = ks
@@ -459,12 +475,45 @@ class SimWorld:
             rf = frame == "robot"
             if not rf and frame != "field":
                 raise ValueError(f"action frame must be 'robot' or 'field', got {frame!r} for {self._ids[k]}")
-            cmds[k] = (rf, tx, ty, cw, kick, chip, drib)
-            if drib or kick or held[k]:
+            if drib or kick or hk:
                 active.append(k)
+                cmds[k] = (rf, tx, ty, cw, kick, chip, drib)
+            elif per_sub:
+                cmds[k] = (rf, tx, ty, cw, kick, chip, drib)
+            # the servo
+            if rf and (tx or ty):
+                ca = cos(ang)
+                sa = sin(ang)
+                tx, ty = ca * tx - sa * ty, sa * tx + ca * ty
+            dvx = tx - vx
+            dvy = ty - vy
+            if dvx or dvy:
+                lim = dmax_h if dvx * vx + dvy * vy < 0.0 else amax_h
+                dv2 = dvx * dvx + dvy * dvy
+                if dv2 > lim * lim:
+                    s = lim / sqrt(dv2)
+                    dvx *= s
+                    dvy *= s
+                fx = q * dvx
+                fy = q * dvy
+            else:
+                fx = fy = 0.0
+            dw = cw - w
+            if dw:
+                if dw > alim:
+                    dw = alim
+                elif dw < -alim:
+                    dw = -alim
+                tq = inertia * dw / horizon
+            else:
+                tq = 0.0
+            if damped:
+                fx -= mld * vx
+                fy -= mld * vy
+                tq -= iad * w
+            push((fx, fy, tq))
             k += 1
-        if not per_sub:  # the firmware servo once per step, its force and torque held over the substeps
-            self._servo(vals, dt)
+        self._forces[3: 3 + 3 * k] = out
 
         bx, by, bvx, bvy = vals[1], vals[2], vals[3], vals[4]
         net_x, net_y = self._net
@@ -494,13 +543,13 @@ class SimWorld:
         ball_ptr = self._body_ptrs[0]
         bm = bs.mass
         arb_i, arb_f, arb_data = self._arb_i, self._arb_f, self._arb_data
-        id_index = self._index_of_body_id
-        agg: dict[tuple[int, int], list[float]] = {}
         fired = False
-        touched: list[int] = []  # body ids (a, b, a, b...) of the pairs touching in the last substep
+        runs: list[tuple[bytes, list[float], list[float]]] = []  # runs of substeps touching the same pairs
+        touched = b""  # body ids (a, b, a, b...) of the pairs touching in the last substep, as bytes
         run_imp: list[float] = []  # their impulses summed over the run of substeps with the same pairs
         run_flts: list[float] = []  # arbiter data of the run's first substep (for the normals)
         hypot = math.hypot
+        buffer = ffi.buffer
 
         for sub in range(nsub):
             if sub:
@@ -627,34 +676,30 @@ class SimWorld:
             lib.cpSpaceEachCachedArbiter(sp, _ARB, arb_data)
             na = arb_i.num >> 1
             if na:
-                ints = ffi.unpack(arb_i.arr, 2 * na)
+                ids = buffer(arb_i.arr, 16 * na)[:]
                 flts = ffi.unpack(arb_f.arr, 4 * na)
-                if ints == touched:  # the same pairs as in the last substep: add impulses in place
-                    run_imp = [i + hypot(x, y) for i, x, y in zip(run_imp, flts[0::4], flts[1::4], strict=True)]
+                if ids == touched:  # the same pairs as in the last substep: add impulses in place
+                    run_imp = list(map(add, run_imp, map(hypot, flts[0::4], flts[1::4])))
                 else:
                     if touched:
-                        _merge_contacts(agg, touched, run_imp, run_flts)
-                    touched = ints
+                        runs.append((touched, run_imp, run_flts))
+                    touched = ids
                     run_flts = flts
-                    run_imp = [hypot(x, y) for x, y in zip(flts[0::4], flts[1::4], strict=True)]
+                    run_imp = list(map(hypot, flts[0::4], flts[1::4]))
             elif touched:
-                _merge_contacts(agg, touched, run_imp, run_flts)
-                touched = []
+                runs.append((touched, run_imp, run_flts))
+                touched = b""
 
-        if touched:
-            _merge_contacts(agg, touched, run_imp, run_flts)
-        # fold the pending position correction of the bodies that touched in the last substep into their
-        # positions, so that nothing but positions and velocities carries over to the next step
-        if touched:
-            # with zero velocity, Chipmunk's position update moves a body by exactly its pending correction
-            nd = n + 1
-            done = 0
-            fold = []
-            for bid in touched:
-                i = id_index[bid]
-                if i < nd and not (done >> i) & 1:
-                    done |= 1 << i
-                    fold.append(self._dyn_body_ptrs[i])
+        conf = None
+        if touched:  # the pairs touching in the last substep
+            runs.append((touched, run_imp, run_flts))
+            conf = self._pairs.get(touched)
+            if conf is None:
+                conf = self._pair_layout(touched)
+            # fold the pending position correction of the bodies that touched in the last substep into their
+            # positions, so that nothing but positions and velocities carries over to the next step; with zero
+            # velocity, Chipmunk's position update moves a body by exactly its pending correction
+            fold = conf[1]
             if len(fold) == 1:
                 p = fold[0]
                 v = lib.cpBodyGetVelocity(p)
@@ -680,14 +725,33 @@ class SimWorld:
             if cooldown[k] > 0.0:
                 cooldown[k] = max(0.0, cooldown[k] - dt)
         self._t += dt
-        if agg:
+        if len(runs) == 1 and conf is not None:  # one run of touching pairs, up to the last substep
+            contacts = []
+            new = tuple.__new__
+            for pos, more, flip, ja, jb, name_a, name_b in conf[0]:
+                imp = run_imp[pos]
+                for m in more:
+                    imp += run_imp[m]
+                q = 4 * pos
+                nx = run_flts[q + 2]
+                ny = run_flts[q + 3]
+                if flip:
+                    nx = -nx
+                    ny = -ny
+                # approach speed: relative velocity of the centres along the normal (a -> b), before the step
+                ap = (vals0[ja] - vals0[jb]) * nx + (vals0[ja + 1] - vals0[jb + 1]) * ny
+                contacts.append(new(Contact, (name_a, name_b, imp, ap if ap > 0.0 else 0.0)))
+        elif runs:
+            agg: dict[tuple[int, int], list[float]] = {}
+            for ids, imps, flts in runs:
+                _merge_contacts(agg, memoryview(ids).cast("P").tolist(), imps, flts)
+            id_index = self._index_of_body_id
             names = self._names
             found = []
             for (ida, idb), (imp, nx, ny) in agg.items():
                 ia = id_index[ida]
                 ib = id_index[idb]
                 ja, jb = 6 * ia, 6 * ib
-                # approach speed: relative velocity of the centres along the normal (a -> b), before the step
                 approach = (vals0[ja + 3] - vals0[jb + 3]) * nx + (vals0[ja + 4] - vals0[jb + 4]) * ny
                 found.append((ia, ib, imp, approach) if ia < ib else (ib, ia, imp, approach))
             found.sort()
@@ -760,6 +824,51 @@ class SimWorld:
         if len(self._servo_cache) >= 16:  # a step's horizon is dt / substeps: a handful of values
             self._servo_cache.clear()
         self._servo_cache[horizon] = per
+        return per
+
+    def _pair_layout(self, ids: bytes) -> tuple[tuple[tuple[Any, ...], ...], list[Any]]:
+        """For the touching pairs of a substep (arbiters' body ids, as bytes): the contact list's layout when
+        one run of substeps touched them (per body pair, sorted by body: the arbiter of its first normal, the
+        others whose impulses add to it, whether that normal points from the second body to the first, the
+        bodies' velocity offsets in the read buffer and names), and the dynamic bodies whose position
+        correction is folded (in order of first touch); kept for reuse."""
+        ints = memoryview(ids).cast("P").tolist()
+        id_index = self._index_of_body_id
+        groups: dict[tuple[int, int], list[Any]] = {}
+        fold = []
+        done = set()
+        for pos, (ida, idb) in enumerate(zip(ints[0::2], ints[1::2], strict=True)):
+            key = (ida, idb) if ida < idb else (idb, ida)
+            g = groups.get(key)
+            if g is None:
+                groups[key] = [pos, [], ida > idb]
+            else:
+                g[1].append(pos)
+            for bid in (ida, idb):
+                i = id_index[bid]
+                if i <= self._n and i not in done:
+                    done.add(i)
+                    fold.append(self._dyn_body_ptrs[i])
+        rows = []
+        for (ida, idb), (pos, more, flip) in groups.items():
+            ia, ib = id_index[ida], id_index[idb]
+            lo, hi = (ia, ib) if ia < ib else (ib, ia)
+            rows.append(((lo, hi), (pos, tuple(more), flip, 6 * ia + 3, 6 * ib + 3, self._names[lo], self._names[hi])))
+        rows.sort()
+        conf = (tuple(r for _, r in rows), fold)
+        if len(self._pairs) >= 4096:
+            self._pairs.clear()
+        self._pairs[ids] = conf
+        return conf
+
+    def _step_consts(self, horizon: float) -> tuple[tuple[Any, ...], ...]:
+        """Per robot, the command limits of a step (speed, turn rate, kick and chip speed, kick gain) and the
+        servo's numbers for ``horizon`` (:meth:`_servo_consts`), as one tuple, kept for reuse."""
+        per = tuple((c.vmax, c.vmax2, c.wmax, c.max_kick, c.max_chip, c.kick_gain, *sv)
+                    for c, sv in zip(self._consts, self._servo_consts(horizon), strict=True))
+        if len(self._step_cache) >= 16:
+            self._step_cache.clear()
+        self._step_cache[horizon] = per
         return per
 
     def _fly(self, h: float) -> None:

@@ -48,8 +48,8 @@ from __future__ import annotations
 
 import math
 import struct
-from operator import add
 from collections.abc import Iterable, Mapping, Sequence
+from operator import add
 from types import MappingProxyType
 from typing import Any
 
@@ -449,7 +449,7 @@ class SimWorld:
         # (acts and per hold the n robots; the slices of the read buffer the statics too)
         for a, (vmax, vmax2, wmax, max_kick_k, max_chip_k, kick_gain, amax_h, dmax_h, q, alim, inertia, damped,
                 mld, iad), cd, hk, ang, vx, vy, w in zip(acts, per, cooldown, held, vals0[6::6], vals0[9::6],
-                                                        vals0[10::6], vals0[11::6]):
+                                                        vals0[10::6], vals0[11::6], strict=False):
             if a is None:
                 a = STOP_ACTION
             tx, ty, cw, frame, ks, chip, drib = a

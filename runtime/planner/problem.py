@@ -14,7 +14,7 @@ from ..scene import SceneRun
 from ..stp.context import Context
 from ..stp.evaluate import bind
 from ..stp.team import Controller
-from ..world.field import Field
+from ..world.field import Field, Rect
 from ..world.physics import SimWorld, Snapshot
 from ..world.types import Contact, RobotId, WorldState
 
@@ -58,6 +58,9 @@ class Validity:
         self._wx, self._wy = self.field.wall_x, self.field.wall_y
         self._checked = tuple(r for r in self.ours if r != self.goalkeeper)
         self.rejections: dict[str, int] = dict.fromkeys(RULES, 0)
+        # the defense areas as boxes when they are rectangles (Rect.contains with no margin, inlined)
+        self._own_box = _box(self._own_da)
+        self._opp_box = _box(self._opp_da)
 
     def __call__(self, ws: WorldState, contacts: list[Contact]) -> bool:
         """Whether the state is valid (counts refusals in ``rejections``)."""
@@ -73,22 +76,31 @@ class Validity:
             hit = self._collides(contacts)
             if hit is not None:
                 return hit
+        robots = ws.robots
         if r.inside_walls:
             wx, wy = self._wx, self._wy
             b = ws.ball
             if abs(b.x) > wx or abs(b.y) > wy:
                 return "walls", "ball"
-            for rid, rs in ws.robots.items():
-                if abs(rs.x) > wx or abs(rs.y) > wy:
-                    return "walls", str(rid)
-        if r.defense_area or r.opponent_defense_area:
+            for rs in robots.values():  # x, y = rs[0], rs[1]; abs(v) > w is not -w <= v <= w (no NaN in states)
+                if not (-wx <= rs[0] <= wx and -wy <= rs[1] <= wy):
+                    for rid, rs in robots.items():
+                        if abs(rs.x) > wx or abs(rs.y) > wy:
+                            return "walls", str(rid)
+        da, oda = r.defense_area, r.opponent_defense_area
+        if da or oda:
+            own, opp = self._own_box, self._opp_box
+            get = robots.get
             for rid in self._checked:
-                s = ws.robots.get(rid)
+                s = get(rid)
                 if s is None:
                     continue
-                if r.defense_area and self._own_da.contains(s.x, s.y):
+                x, y = s[0], s[1]
+                if da and (own[0] <= x <= own[2] and own[1] <= y <= own[3] if own is not None
+                           else self._own_da.contains(x, y)):
                     return "defense_area", str(rid)
-                if r.opponent_defense_area and self._opp_da.contains(s.x, s.y):
+                if oda and (opp[0] <= x <= opp[2] and opp[1] <= y <= opp[3] if opp is not None
+                            else self._opp_da.contains(x, y)):
                     return "opponent_defense_area", str(rid)
         return None
 
@@ -135,6 +147,11 @@ class Validity:
                     (c.a in ours and c.b.startswith(opp)) or (c.b in ours and c.a.startswith(opp))):
                 return "collision", c.a if c.a in ours else c.b
         return None
+
+
+def _box(region: object) -> tuple[float, float, float, float] | None:
+    """A rectangle region's bounds (what its ``contains`` tests with no margin), else None."""
+    return (region.x0, region.y0, region.x1, region.y1) if type(region) is Rect else None
 
 
 @dataclass(frozen=True)
@@ -204,6 +221,7 @@ class Problem:
         self._goal_fn = bind(self.goal, {}, reg)  # type: ignore[arg-type]
         self._regions = self.world.field.regions
         self._score_fn: Callable[[Context], float] | None = None
+        self._ctx: Context | None = None
         self.start: Snapshot = self.world.snapshot()
         self._prepared = False
 
@@ -226,7 +244,13 @@ class Problem:
         self.start = self.world.snapshot()
 
     def context(self, ws: WorldState) -> Context:
-        return Context(ws, self.world.field, self._regions, self.me)
+        """The goal's context for ``ws`` (the last one made is reused for the same state: the goal check and
+        the heuristic score of a new node share it; treat it as read-only)."""
+        ctx = self._ctx
+        if ctx is not None and ctx.world is ws:
+            return ctx
+        ctx = self._ctx = Context(ws, self.world.field, self._regions, self.me)
+        return ctx
 
     def reached(self, ws: WorldState) -> bool:
         return bool(self._goal_fn(self.context(ws)))

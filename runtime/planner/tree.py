@@ -15,8 +15,7 @@ from __future__ import annotations
 
 from array import array
 from collections.abc import Iterator
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -107,8 +106,9 @@ class _Column:
         return (get(j) for j in range(len(self._tree)))
 
 
-@dataclass
-class Expansion:
+class Expansion(NamedTuple):
+    """What one expansion gave (a named tuple: one per expansion)."""
+
     node: int | None  # index of the new node, None when the new state was invalid
     goal: bool
     busy: bool

@@ -281,7 +281,8 @@ class SimWorld:
         self._held = [False] * n  # dribbler holds the ball
         self._cooldown = [0.0] * n  # kicker recharge time left
         self._last_contacts: list[Contact] = []
-        self._state_cache: WorldState | None = None
+        self._state_cache: WorldState | None = None  # state() while the world is unchanged (None: changed)
+        self._state_vals: list[float] = []  # the bodies as state() read them (valid with _state_cache)
         self._cmds: list[tuple[bool, float, float, float, float, bool, bool]] = [
             (False, 0.0, 0.0, 0.0, 0.0, False, False)] * n
 
@@ -428,7 +429,8 @@ class SimWorld:
         cmds = self._cmds
         max_kick = 0.0
         per_sub = self.servo_every_substep
-        vals0 = self._read()
+        # the bodies at the start of the step: as state() read them when its picture is current
+        vals0 = self._state_vals if self._state_cache is not None else self._read()
         vals: Sequence[float] = vals0
         active = []
         sqrt = math.sqrt
@@ -900,8 +902,9 @@ class SimWorld:
         immutable ``bytes``: the bodies' floats as Chipmunk holds them, then the time, the ball's flight and
         rolling phase, the kickers' recharge times, the flight flag and the dribblers' holds."""
         arr = self._get_arr
-        arr.num = 0
-        lib.cpSpaceEachBody(self._sp, _GET, self._get_data)
+        if self._state_cache is None:  # else the read buffer holds the bodies as they are (state() read them)
+            arr.num = 0
+            lib.cpSpaceEachBody(self._sp, _GET, self._get_data)
         return ffi.buffer(arr.arr, self._nstate_bytes)[:] + self._extras.pack(
             self._t, self._ball_z, self._ball_vz, self._slide_ref, *self._cooldown, self._airborne, *self._held)
 
@@ -974,7 +977,8 @@ class SimWorld:
         cached = self._state_cache
         if cached is not None:
             return cached
-        st = self._state_cache = self._make_state(self._read(), self._t, self._ball_z, self._airborne)
+        vals = self._state_vals = self._read()
+        st = self._state_cache = self._make_state(vals, self._t, self._ball_z, self._airborne)
         return st
 
     def _make_state(self, vals: Sequence[float], t: float, z: float, airborne: bool) -> WorldState:

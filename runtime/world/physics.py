@@ -49,6 +49,8 @@ from __future__ import annotations
 import math
 import struct
 from collections.abc import Iterable, Mapping, Sequence
+from functools import partial
+from itertools import repeat
 from operator import add
 from types import MappingProxyType
 from typing import Any
@@ -202,7 +204,7 @@ class SimWorld:
         # per robot: the command limits of a step (speed, turn rate, kick and chip speed, kick gain)
         self._servo_cache: dict[float, tuple[tuple[float, ...], ...]] = {}
         self._step_cache: dict[float, tuple[tuple[Any, ...], ...]] = {}
-        self._pairs: dict[bytes, tuple[tuple[tuple[Any, ...], ...], list[Any]]] = {}  # see _pair_layout
+        self._pairs: dict[bytes, tuple[Any, ...]] = {}  # see _pair_layout
 
         # --- static bodies: walls and goals (added after the dynamic ones) --------------------------------
         self._wall_body = pymunk.Body(body_type=pymunk.Body.STATIC)
@@ -283,6 +285,11 @@ class SimWorld:
         self._last_contacts: list[Contact] = []
         self._state_cache: WorldState | None = None  # state() while the world is unchanged (None: changed)
         self._state_vals: list[float] = []  # the bodies as state() read them (valid with _state_cache)
+        self._end = 6 + 6 * n  # the robots' floats in the read buffer end here (statics after)
+        self._no_ball = (False,) * n
+        # a robot whose centre is nearer the ball than this may have it (math.dist cannot miss the exact test)
+        self._near = max((c.reach for c in consts), default=0.0) + 1e-9
+        self._new_robot = partial(tuple.__new__, RobotState)
         self._cmds: list[tuple[bool, float, float, float, float, bool, bool]] = [
             (False, 0.0, 0.0, 0.0, 0.0, False, False)] * n
 
@@ -382,11 +389,10 @@ class SimWorld:
     def _canonical_reset(self) -> None:
         sp = self._sp
         ptrs = self._dyn_shape_ptrs
-        for p in ptrs:
-            lib.cpSpaceRemoveShape(sp, p)
+        k = len(ptrs)
+        list(map(lib.cpSpaceRemoveShape, repeat(sp, k), ptrs))
         lib.cpSpaceSetShapeIDCounter(sp, self._id_base)
-        for p in ptrs:
-            lib.cpSpaceAddShape(sp, p)
+        list(map(lib.cpSpaceAddShape, repeat(sp, k), ptrs))
 
     def bare_step(self, dt: float) -> None:
         """The floor of a step, for benchmarks: the canonical reset, the force buffer as it stands and
@@ -419,9 +425,9 @@ class SimWorld:
         cooldown = self._cooldown
         held = self._held
         # --- parse actions once per step -------------------------------------------------------------------
+        acts: Iterable[RobotAction | None]
         if type(actions) is dict or isinstance(actions, Mapping):
-            get = actions.get
-            acts = [get(rid) for rid in self._ids]
+            acts = map(actions.get, self._ids)
         else:
             acts = list(actions)
             if len(acts) != n:
@@ -723,9 +729,10 @@ class SimWorld:
                 va.num = 0
                 lib.cpSpaceEachBody(sp, _SET, self._vel_get)
 
-        for k in range(n):
-            if cooldown[k] > 0.0:
-                cooldown[k] = max(0.0, cooldown[k] - dt)
+        if n and max(cooldown) > 0.0:
+            for k in range(n):
+                if cooldown[k] > 0.0:
+                    cooldown[k] = max(0.0, cooldown[k] - dt)
         self._t += dt
         if len(runs) == 1 and conf is not None:  # one run of touching pairs, up to the last substep
             contacts = []
@@ -743,22 +750,37 @@ class SimWorld:
                 # approach speed: relative velocity of the centres along the normal (a -> b), before the step
                 ap = (vals0[ja] - vals0[jb]) * nx + (vals0[ja + 1] - vals0[jb + 1]) * ny
                 contacts.append(new(Contact, (name_a, name_b, imp, ap if ap > 0.0 else 0.0)))
-        elif runs:
-            agg: dict[tuple[int, int], list[float]] = {}
+        elif runs:  # several runs: per body pair, the normal of its first run, impulses added in arbiter order
+            pairs = self._pairs
+            acc: dict[tuple[int, int], list[Any]] = {}
             for ids, imps, flts in runs:
-                _merge_contacts(agg, memoryview(ids).cast("P").tolist(), imps, flts)
-            id_index = self._index_of_body_id
-            names = self._names
-            found = []
-            for (ida, idb), (imp, nx, ny) in agg.items():
-                ia = id_index[ida]
-                ib = id_index[idb]
-                ja, jb = 6 * ia, 6 * ib
-                approach = (vals0[ja + 3] - vals0[jb + 3]) * nx + (vals0[ja + 4] - vals0[jb + 4]) * ny
-                found.append((ia, ib, imp, approach) if ia < ib else (ib, ia, imp, approach))
-            found.sort()
+                lay = pairs.get(ids)
+                if lay is None:
+                    lay = self._pair_layout(ids)
+                for key, (pos, more, flip, ja, jb, name_a, name_b) in zip(lay[2], lay[0], strict=True):
+                    rec = acc.get(key)
+                    if rec is None:
+                        imp = imps[pos]
+                        for m in more:
+                            imp += imps[m]
+                        q = 4 * pos
+                        nx = flts[q + 2]
+                        ny = flts[q + 3]
+                        if flip:
+                            nx = -nx
+                            ny = -ny
+                        acc[key] = [imp, nx, ny, ja, jb, name_a, name_b]
+                    else:
+                        imp = rec[0]
+                        imp += imps[pos]
+                        for m in more:
+                            imp += imps[m]
+                        rec[0] = imp
+            contacts = []
             new = tuple.__new__
-            contacts = [new(Contact, (names[a], names[b], imp, ap if ap > 0.0 else 0.0)) for a, b, imp, ap in found]
+            for _, (imp, nx, ny, ja, jb, name_a, name_b) in sorted(acc.items()):
+                ap = (vals0[ja] - vals0[jb]) * nx + (vals0[ja + 1] - vals0[jb + 1]) * ny
+                contacts.append(new(Contact, (name_a, name_b, imp, ap if ap > 0.0 else 0.0)))
         else:
             contacts = []
         self._last_contacts = contacts
@@ -828,12 +850,12 @@ class SimWorld:
         self._servo_cache[horizon] = per
         return per
 
-    def _pair_layout(self, ids: bytes) -> tuple[tuple[tuple[Any, ...], ...], list[Any]]:
+    def _pair_layout(self, ids: bytes) -> tuple[Any, ...]:
         """For the touching pairs of a substep (arbiters' body ids, as bytes): the contact list's layout when
         one run of substeps touched them (per body pair, sorted by body: the arbiter of its first normal, the
         others whose impulses add to it, whether that normal points from the second body to the first, the
-        bodies' velocity offsets in the read buffer and names), and the dynamic bodies whose position
-        correction is folded (in order of first touch); kept for reuse."""
+        bodies' velocity offsets in the read buffer and names), the dynamic bodies whose position correction
+        is folded (in order of first touch), and the body pairs (by body index) of the rows; kept for reuse."""
         ints = memoryview(ids).cast("P").tolist()
         id_index = self._index_of_body_id
         groups: dict[tuple[int, int], list[Any]] = {}
@@ -857,7 +879,7 @@ class SimWorld:
             lo, hi = (ia, ib) if ia < ib else (ib, ia)
             rows.append(((lo, hi), (pos, tuple(more), flip, 6 * ia + 3, 6 * ib + 3, self._names[lo], self._names[hi])))
         rows.sort()
-        conf = (tuple(r for _, r in rows), fold)
+        conf = (tuple(r for _, r in rows), fold, tuple(k for k, _ in rows))
         if len(self._pairs) >= 4096:
             self._pairs.clear()
         self._pairs[ids] = conf
@@ -982,26 +1004,40 @@ class SimWorld:
         return st
 
     def _make_state(self, vals: Sequence[float], t: float, z: float, airborne: bool) -> WorldState:
+        # Built with C-level slices, maps and zips: Python code runs only for a robot near the ball (the exact
+        # break-beam test, after a distance test that cannot miss it) and an angle outside [-pi, pi].
         bx, by = vals[1], vals[2]
-        new = tuple.__new__
-        ball = new(BallState, (bx, by, vals[3], vals[4], z))
-        grounded = not (airborne and z > self.ball_spec.radius)
-        robots = {}
-        cos, sin, pi = math.cos, math.sin, math.pi
-        for rid, c, a, x, y, vx, vy, w in zip(self._ids, self._consts, vals[6::6], vals[7::6], vals[8::6],
-                                               vals[9::6], vals[10::6], vals[11::6], strict=False):  # statics last
-            has = False
-            if grounded:
-                dx = bx - x
-                dy = by - y
-                if dx * dx + dy * dy < c.reach2:
-                    ca, sa = cos(a), sin(a)
-                    lx = ca * dx + sa * dy
-                    ly = ca * dy - sa * dx
-                    has = c.box_x0 <= lx <= c.box_x1 and -c.box_y <= ly <= c.box_y
-            if not -pi <= a <= pi:
-                a = _wrap_angle(a)
-            robots[rid] = new(RobotState, (x, y, a, vx, vy, w, has))
+        ball = tuple.__new__(BallState, (bx, by, vals[3], vals[4], z))
+        end = self._end
+        th = vals[6:end:6]
+        xs = vals[7:end:6]
+        ys = vals[8:end:6]
+        has: Sequence[bool] = self._no_ball
+        if th:
+            pi = math.pi
+            if not (-pi <= min(th) and max(th) <= pi):
+                th = [a if -pi <= a <= pi else _wrap_angle(a) for a in th]
+            if not (airborne and z > self.ball_spec.radius):
+                near = self._near
+                ds = list(map(math.dist, repeat((bx, by)), zip(xs, ys, strict=True)))
+                if min(ds) < near:
+                    consts = self._consts
+                    for k, d in enumerate(ds):
+                        if d < near:
+                            c = consts[k]
+                            dx = bx - xs[k]
+                            dy = by - ys[k]
+                            if dx * dx + dy * dy < c.reach2:
+                                a = vals[6 + 6 * k]
+                                ca, sa = math.cos(a), math.sin(a)
+                                lx = ca * dx + sa * dy
+                                ly = ca * dy - sa * dx
+                                if c.box_x0 <= lx <= c.box_x1 and -c.box_y <= ly <= c.box_y:
+                                    if has is self._no_ball:
+                                        has = [False] * self._n
+                                    has[k] = True  # type: ignore[index]
+        robots = dict(zip(self._ids, map(self._new_robot, zip(
+            xs, ys, th, vals[9:end:6], vals[10:end:6], vals[11:end:6], has, strict=True)), strict=True))
         return WorldState(t, ball, MappingProxyType(robots))
 
     def robot_state(self, rid: RobotId) -> RobotState:
@@ -1079,19 +1115,6 @@ class SimWorld:
     def body_names(self) -> list[str]:
         """Names used in :class:`Contact`: ``ball``, robots (``blue0``...), ``wall``, ``goal``."""
         return list(self._names)
-
-
-def _merge_contacts(agg: dict[tuple[int, int], list[float]], ints: list[int], imps: list[float],
-                    flts: list[float]) -> None:
-    """Add a run of substeps' contacts to ``agg``: (body id, body id), smaller first -> [impulse, normal]
-    with the normal of the first substep the pair touched, pointing from the first body to the second."""
-    for ida, idb, imp, nx, ny in zip(ints[0::2], ints[1::2], imps, flts[2::4], flts[3::4], strict=True):
-        key = (ida, idb) if ida < idb else (idb, ida)
-        rec = agg.get(key)
-        if rec is None:
-            agg[key] = [imp, nx, ny] if ida < idb else [imp, -nx, -ny]
-        else:
-            rec[0] += imp
 
 
 class _RobotConsts:

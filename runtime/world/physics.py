@@ -49,7 +49,6 @@ from __future__ import annotations
 import math
 import struct
 from collections.abc import Iterable, Mapping, Sequence
-from functools import partial
 from itertools import repeat
 from operator import add
 from types import MappingProxyType
@@ -285,11 +284,6 @@ class SimWorld:
         self._last_contacts: list[Contact] = []
         self._state_cache: WorldState | None = None  # state() while the world is unchanged (None: changed)
         self._state_vals: list[float] = []  # the bodies as state() read them (valid with _state_cache)
-        self._end = 6 + 6 * n  # the robots' floats in the read buffer end here (statics after)
-        self._no_ball = (False,) * n
-        # a robot whose centre is nearer the ball than this may have it (math.dist cannot miss the exact test)
-        self._near = max((c.reach for c in consts), default=0.0) + 1e-9
-        self._new_robot = partial(tuple.__new__, RobotState)
         self._cmds: list[tuple[bool, float, float, float, float, bool, bool]] = [
             (False, 0.0, 0.0, 0.0, 0.0, False, False)] * n
 
@@ -1004,40 +998,26 @@ class SimWorld:
         return st
 
     def _make_state(self, vals: Sequence[float], t: float, z: float, airborne: bool) -> WorldState:
-        # Built with C-level slices, maps and zips: Python code runs only for a robot near the ball (the exact
-        # break-beam test, after a distance test that cannot miss it) and an angle outside [-pi, pi].
         bx, by = vals[1], vals[2]
-        ball = tuple.__new__(BallState, (bx, by, vals[3], vals[4], z))
-        end = self._end
-        th = vals[6:end:6]
-        xs = vals[7:end:6]
-        ys = vals[8:end:6]
-        has: Sequence[bool] = self._no_ball
-        if th:
-            pi = math.pi
-            if not (-pi <= min(th) and max(th) <= pi):
-                th = [a if -pi <= a <= pi else _wrap_angle(a) for a in th]
-            if not (airborne and z > self.ball_spec.radius):
-                near = self._near
-                ds = list(map(math.dist, repeat((bx, by)), zip(xs, ys, strict=True)))
-                if min(ds) < near:
-                    consts = self._consts
-                    for k, d in enumerate(ds):
-                        if d < near:
-                            c = consts[k]
-                            dx = bx - xs[k]
-                            dy = by - ys[k]
-                            if dx * dx + dy * dy < c.reach2:
-                                a = vals[6 + 6 * k]
-                                ca, sa = math.cos(a), math.sin(a)
-                                lx = ca * dx + sa * dy
-                                ly = ca * dy - sa * dx
-                                if c.box_x0 <= lx <= c.box_x1 and -c.box_y <= ly <= c.box_y:
-                                    if has is self._no_ball:
-                                        has = [False] * self._n
-                                    has[k] = True  # type: ignore[index]
-        robots = dict(zip(self._ids, map(self._new_robot, zip(
-            xs, ys, th, vals[9:end:6], vals[10:end:6], vals[11:end:6], has, strict=True)), strict=True))
+        new = tuple.__new__
+        ball = new(BallState, (bx, by, vals[3], vals[4], z))
+        grounded = not (airborne and z > self.ball_spec.radius)
+        robots = {}
+        cos, sin, pi = math.cos, math.sin, math.pi
+        for rid, c, a, x, y, vx, vy, w in zip(self._ids, self._consts, vals[6::6], vals[7::6], vals[8::6],
+                                               vals[9::6], vals[10::6], vals[11::6], strict=False):  # statics last
+            has = False
+            if grounded:
+                dx = bx - x
+                dy = by - y
+                if dx * dx + dy * dy < c.reach2:
+                    ca, sa = cos(a), sin(a)
+                    lx = ca * dx + sa * dy
+                    ly = ca * dy - sa * dx
+                    has = c.box_x0 <= lx <= c.box_x1 and -c.box_y <= ly <= c.box_y
+            if not -pi <= a <= pi:
+                a = _wrap_angle(a)
+            robots[rid] = new(RobotState, (x, y, a, vx, vy, w, has))
         return WorldState(t, ball, MappingProxyType(robots))
 
     def robot_state(self, rid: RobotId) -> RobotState:

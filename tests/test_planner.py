@@ -245,13 +245,15 @@ def test_replayed_tactic_states_and_actions_equal_the_kept_ones():
 
 def test_decision_continuation_runs_chains_to_the_cap():
     """continuation="decision": chains run on through non-busy frames; they stop only at the cap, the horizon
-    or a refused state, so the selectable leaves are the chain ends at the cap."""
+    or a refused state, so the selectable leaves are the chain ends at the cap (without progressive widening,
+    which also ends a chain where its decision is due)."""
     p = problem("reach")
-    res = BGTPlanner(0.2, continuation="decision").solve(p, Budget(iterations=3000), seed=3)
+    res = BGTPlanner(0.2, continuation="decision", decision_frames=None).solve(p, Budget(iterations=3000), seed=3)
     tree = res.tree
     assert all(tree.chain[j] == p.max_continuation for j in tree.free_leaves.items)
     assert all(tree.chain[j] > 0 for j in range(1, len(tree)))  # no chain restarts at a non-busy frame
-    busy = BGTPlanner().solve(problem("reach"), Budget(iterations=3000), seed=3).tree
+    plain = BGTPlanner(continuation="busy", decision_frames=None)
+    busy = plain.solve(problem("reach"), Budget(iterations=3000), seed=3).tree
     assert any(busy.chain[j] == 0 for j in range(1, len(busy)))
     with pytest.raises(ValueError, match="continuation"):
         BGTPlanner(continuation="sometimes")

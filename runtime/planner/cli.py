@@ -30,9 +30,12 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--mu", type=float, default=100.0,
                    help="BK-BGT balance constant: widen when decision depth / branching exceeds it (default 100, "
                    "Zickler's value)")
-    p.add_argument("--continuation", choices=["busy", "decision"], default="busy",
-                   help="forced continuation: while the tactics are busy (default, Zickler's), or on through "
-                   "deterministic frames up to 1 s so a decision is followed to its outcome (use with a small --mu)")
+    p.add_argument("--continuation", choices=["busy", "decision"], default="decision",
+                   help="forced continuation: on through deterministic frames up to 1 s or until the decision is "
+                   "due, so a decision is followed to its outcome (default), or while the tactics are busy (Zickler's)")
+    p.add_argument("--decision-frames", type=float, default=50.0, metavar="K",
+                   help="BK-BGT progressive widening: a decision is re-sampled about every K frames explored below "
+                   "it (default 50); 0: off, Zickler's plain mu rule (docs/planner.md)")
     p.add_argument("--goalkeeper", type=int, default=None, metavar="ID",
                    help="shirt number of our goalkeeper, exempt from the defense-area rule (default: the scene's, "
                    "the robot running the `goalkeeper` tactic or a play's `goalkeeper` role); -1: none")
@@ -135,7 +138,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
     except (SceneError, EvaluationError, ValueError) as e:
         raise UserFileError(str(e)) from None
     accepts = inspect.signature(PLANNERS[args.planner]).parameters
-    options: dict[str, Any] = {k: v for k, v in (("mu", args.mu), ("continuation", args.continuation)) if k in accepts}
+    frames = args.decision_frames if args.decision_frames > 0 else None
+    options: dict[str, Any] = {k: v for k, v in (("mu", args.mu), ("continuation", args.continuation),
+                                                 ("decision_frames", frames)) if k in accepts}
     planner = make_planner(args.planner, **options)
     seed = scene.seed if args.seed is None else args.seed
     budget = Budget(iterations=args.iterations, seconds=args.time, nodes=args.nodes)

@@ -13,7 +13,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from .problem import Budget, Problem, Termination
-from .tree import Tree
+from .tree import Expansion, Tree
 
 
 @dataclass
@@ -81,6 +81,10 @@ class PlannerBase(abc.ABC):
         """Whether the forced chain goes on from node j (default: the tree's rule, ``Tree.continues``)."""
         return tree.continues(j)
 
+    def expand(self, tree: Tree, i: int) -> Expansion:
+        """One expansion of node i (default: ``Tree.expand``)."""
+        return tree.expand(i)
+
     def solve(self, problem: Problem, budget: Budget, seed: int,
               progress: Callable[[int, int], None] | None = None, tree: Tree | None = None,
               clock: Callable[[], float] | None = None, root: int = 0, score_from: int = 0) -> Result:
@@ -115,7 +119,7 @@ class PlannerBase(abc.ABC):
                 break
             # extend, then keep extending the node just made while the tactics are busy (forced continuation)
             while True:
-                ex = tree.expand(src)
+                ex = self.expand(tree, src)
                 it += 1
                 if ex.node is None:
                     break
@@ -176,28 +180,36 @@ def stop_reason(tree: Tree, goal_node: int | None, stuck: bool, term: Terminatio
     return msg + (f"; {why}" if why else "")
 
 
+WIDENING_EXPONENT = 0.93
+"""Progressive widening at decision nodes: a decision with n frames explored below it (before the next
+decision) may have ``1 + (n / decision_frames) ** WIDENING_EXPONENT`` children (docs/planner.md)."""
+
+
 class BGTPlanner(PlannerBase):
     """Behavioral Kinodynamic Balanced Growth Trees (Zickler 2010): compare the average leaf depth with
     the average branching factor over internal nodes; above ``mu`` widen from a random non-busy internal
     node, else deepen from a random non-busy leaf.
 
-    ``continuation="busy"`` (default, Zickler's): a chain of forced expansions runs while the tactics are
-    busy. ``"decision"``: it runs on through the frames where they are not busy (those are deterministic:
-    a node whose expansion draws nothing has one child whenever it is expanded) up to ``max_continuation``
-    frames, so that a sampled decision is followed to its outcome before the planner chooses again; with a
-    small ``mu`` (e.g. 0.2) that re-samples decisions early (docs/planner.md, measured effect).
+    Inside that rule, **progressive widening at the decision nodes** (``decision_frames=K``, default 50;
+    None: off, Zickler's plain rule): a decision (a node whose expansion drew) with n frames explored below
+    it before the next decision may have ``1 + (n / K) ** 0.93`` children; when the rule deepens a leaf
+    whose decision has fewer, that decision is widened instead, and a forced chain stops where its decision
+    becomes due. The leaf to deepen is the better of two random free leaves by the goal's heuristic, and a
+    child identical to one its decision already has (same world and tactic states: a deterministic branch
+    drawn again) is dropped. So a decision whose outcome shows within about K frames (an aim and its shot)
+    is re-sampled instead of followed to the horizon, while decisions that come every few frames (a
+    wandering GoTo) keep deep rollouts.
 
-    ``decision_frames=K`` (default None: off) adds progressive widening at the decision nodes inside the mu
-    rule: a decision (a node whose expansion drew) may have ``1 + (n / K) ** 0.85`` children, n = the frames
-    explored below it before the next decision; when the rule deepens a leaf whose decision has fewer, that
-    decision is widened instead, and a forced chain stops there. The leaf to deepen is the better of two
-    random free leaves by the goal's heuristic (``Problem.score``). So a decision whose outcome shows within
-    about K frames (an aim and its shot) is re-sampled rather than followed to the horizon, while decisions
-    that come every few frames (a wandering GoTo) keep the deep rollouts of the plain rule."""
+    ``continuation="decision"`` (default): a forced chain runs on through the frames where the tactics are
+    not busy (those are deterministic: a node whose expansion draws nothing has one child whenever it is
+    expanded) up to ``max_continuation`` frames or until its decision is due, so that a sampled decision
+    is followed to its outcome before the planner chooses again. ``"busy"`` (Zickler's): the chain runs
+    while the tactics are busy. ``BGTPlanner(continuation="busy", decision_frames=None)`` is Zickler's
+    BK-BGT as the project had it before (docs/planner.md, modes and their measured effect)."""
 
     name = "bgt"
 
-    def __init__(self, mu: float = 100.0, continuation: str = "busy", decision_frames: float | None = None):
+    def __init__(self, mu: float = 100.0, continuation: str = "decision", decision_frames: float | None = 50.0):
         if not mu > 0:
             raise ValueError("mu must be positive")
         if continuation not in ("busy", "decision"):
@@ -209,24 +221,31 @@ class BGTPlanner(PlannerBase):
         self.decision_frames = decision_frames
         self.widen = 0
         self.deepen = 0
+        self.duplicates = 0  # children dropped as identical to a sibling
         self._tree: Tree | None = None
         self._zone = array("i")  # per node: its nearest decision ancestor (-1: none)
         self._below: dict[int, int] = {}  # per decision: frames explored below it before the next decision
+        self._kids: dict[int, list[int]] = {}  # per decision: its children
 
     def setup(self, tree: Tree) -> None:
-        self.widen = self.deepen = 0
+        self.widen = self.deepen = self.duplicates = 0
         if self.decision_frames is None or self._tree is tree:  # solving again on the same tree: up to date
             return
         self._tree = tree
         self._zone = array("i", [-1])
         self._below = {}
+        self._kids = {}
         for j in range(1, len(tree)):
             self._note(tree, j)
         tree.listeners.append(lambda j: self._note(tree, j))
 
     def _note(self, tree: Tree, j: int) -> None:
         i = tree.parent[j]
-        z = i if tree.stochastic[i] else self._zone[i]
+        if tree.stochastic[i]:
+            z = i
+            self._kids.setdefault(i, []).append(j)
+        else:
+            z = self._zone[i]
         self._zone.append(z)
         if z >= 0:
             self._below[z] = self._below.get(z, 0) + 1
@@ -236,8 +255,23 @@ class BGTPlanner(PlannerBase):
         d = self._zone[j]
         if d < 0 or self.decision_frames is None or not tree.selectable(d):
             return -1
-        allowed = 1 + int((self._below.get(d, 0) / self.decision_frames) ** 0.85)
+        allowed = 1 + int((self._below.get(d, 0) / self.decision_frames) ** WIDENING_EXPONENT)
         return d if tree.children[d] < allowed else -1
+
+    def expand(self, tree: Tree, i: int) -> Expansion:
+        ex = tree.expand(i)
+        j = ex.node
+        if j is None or self.decision_frames is None or not tree.stochastic[i]:
+            return ex
+        snap, kids = tree.snap[j], self._kids[i]
+        for k in kids[:-1]:
+            if tree.snap[k] == snap and tree.ctrl[k] == tree.ctrl[j]:  # a deterministic branch drawn again
+                kids.pop()
+                tree.drop(j)
+                tree.exhausted[j] = True
+                self.duplicates += 1
+                return Expansion(None, False, False)
+        return ex
 
     def continues(self, tree: Tree, j: int) -> bool:
         if not tree.continues(j):

@@ -91,6 +91,30 @@ RobotInit = RobotState | tuple[float, float, float] | tuple[float, float, float,
 _NET_DAMPING = 40.0
 
 
+def _canonical_pair(pos: int, flip: bool, more: Sequence[tuple[int, bool]], ja_lo: bool, imps: Sequence[float],
+                    flts: Sequence[float], imp: float = 0.0) -> tuple[float, float, float]:
+    """Impulse and normal (from the row's first body to its second) of a body pair touching through several
+    arbiters, whatever order Chipmunk reports them in (its contact cache iterates in an order that follows
+    memory addresses, so it differs between processes): the normal of the arbiter whose normal, seen from the
+    body of lower index, is the least; the impulses added to ``imp`` from the smallest."""
+    best: tuple[float, float] | None = None
+    nx = ny = 0.0
+    for p, f in ((pos, flip), *more):
+        mx = flts[4 * p + 2]
+        my = flts[4 * p + 3]
+        if f:
+            mx = -mx
+            my = -my
+        c = (mx, my) if ja_lo else (-mx, -my)
+        if best is None or c < best:
+            best = c
+            nx = mx
+            ny = my
+    for v in sorted([imps[pos], *(imps[p] for p, _ in more)]):
+        imp += v
+    return imp, nx, ny
+
+
 def _float_array(n: int) -> Any:
     # pmFloatArrayPush grows when num reaches max-1: keep headroom so the storage never moves.
     return ffi.gc(lib.pmFloatArrayNew(n + 8), lib.pmFloatArrayFree)
@@ -732,15 +756,16 @@ class SimWorld:
             contacts = []
             new = tuple.__new__
             for pos, more, flip, ja, jb, name_a, name_b in conf[0]:
-                imp = run_imp[pos]
-                for m in more:
-                    imp += run_imp[m]
-                q = 4 * pos
-                nx = run_flts[q + 2]
-                ny = run_flts[q + 3]
-                if flip:
-                    nx = -nx
-                    ny = -ny
+                if more:
+                    imp, nx, ny = _canonical_pair(pos, flip, more, ja < jb, run_imp, run_flts)
+                else:
+                    imp = run_imp[pos]
+                    q = 4 * pos
+                    nx = run_flts[q + 2]
+                    ny = run_flts[q + 3]
+                    if flip:
+                        nx = -nx
+                        ny = -ny
                 # approach speed: relative velocity of the centres along the normal (a -> b), before the step
                 ap = (vals0[ja] - vals0[jb]) * nx + (vals0[ja + 1] - vals0[jb + 1]) * ny
                 contacts.append(new(Contact, (name_a, name_b, imp, ap if ap > 0.0 else 0.0)))
@@ -754,22 +779,21 @@ class SimWorld:
                 for key, (pos, more, flip, ja, jb, name_a, name_b) in zip(lay[2], lay[0], strict=True):
                     rec = acc.get(key)
                     if rec is None:
-                        imp = imps[pos]
-                        for m in more:
-                            imp += imps[m]
-                        q = 4 * pos
-                        nx = flts[q + 2]
-                        ny = flts[q + 3]
-                        if flip:
-                            nx = -nx
-                            ny = -ny
+                        if more:
+                            imp, nx, ny = _canonical_pair(pos, flip, more, ja < jb, imps, flts)
+                        else:
+                            imp = imps[pos]
+                            q = 4 * pos
+                            nx = flts[q + 2]
+                            ny = flts[q + 3]
+                            if flip:
+                                nx = -nx
+                                ny = -ny
                         acc[key] = [imp, nx, ny, ja, jb, name_a, name_b]
+                    elif more:
+                        rec[0] = _canonical_pair(pos, flip, more, ja < jb, imps, flts, rec[0])[0]
                     else:
-                        imp = rec[0]
-                        imp += imps[pos]
-                        for m in more:
-                            imp += imps[m]
-                        rec[0] = imp
+                        rec[0] += imps[pos]
             contacts = []
             new = tuple.__new__
             for _, (imp, nx, ny, ja, jb, name_a, name_b) in sorted(acc.items()):
@@ -861,7 +885,7 @@ class SimWorld:
             if g is None:
                 groups[key] = [pos, [], ida > idb]
             else:
-                g[1].append(pos)
+                g[1].append((pos, ida > idb))
             for bid in (ida, idb):
                 i = id_index[bid]
                 if i <= self._n and i not in done:

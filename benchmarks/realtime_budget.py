@@ -252,9 +252,12 @@ def main() -> None:
     solved, n, med_its = one_frame(lib, seeds)
     lo, hi = wilson(solved, n)
     modes = {}  # the other modes, for comparison (docs/planner.md)
-    for label, opts in (("BK-BGT mu=0.2, continuation=decision", {"mu": 0.2, "continuation": "decision"}),
-                        ("BK-BGT mu=0.2, continuation=decision, max_continuation=42",
-                         {"mu": 0.2, "continuation": "decision", "max_continuation": 42}),
+    for label, opts in (("BK-BGT Zickler's plain rule (mu=100, continuation=busy, no widening at decisions)",
+                         {"continuation": "busy", "decision_frames": None}),
+                        ("BK-BGT mu=0.2, continuation=decision, no widening at decisions",
+                         {"mu": 0.2, "continuation": "decision", "decision_frames": None}),
+                        ("BK-BGT mu=0.2, continuation=decision, max_continuation=42, no widening at decisions",
+                         {"mu": 0.2, "continuation": "decision", "decision_frames": None, "max_continuation": 42}),
                         ("BK-RRT", {"rrt": True})):
         k, m_, med = one_frame(lib, seeds, **opts)
         modes[label] = {"solved": k, "seeds": m_, "rate": k / m_, "wilson95": list(wilson(k, m_)),
@@ -299,7 +302,8 @@ def main() -> None:
           + ", ".join(f"{bare / u:.3f}" for _, u in cost.values()) + ")")
     row("BK-BGT success within one frame, score_vs_keeper", ">= 50 %",
         f"{100 * solved / n:.0f} % [{100 * lo:.0f}, {100 * hi:.0f}] of {n}", solved / n >= 0.5)
-    print(f"  median {med_its:.0f} expansions fit in 1/60 s of CPU (Zickler's mu = 100, continuation while busy)")
+    print(f"  median {med_its:.0f} expansions fit in 1/60 s of CPU (default: mu = 100, widening at decisions, "
+          "continuation to the next decision)")
     for label, r in modes.items():
         lo_, hi_ = r["wilson95"]
         print(f"  {label}: {100 * r['rate']:.0f} % [{100 * lo_:.0f}, {100 * hi_:.0f}] of {r['seeds']}, "

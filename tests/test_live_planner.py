@@ -95,3 +95,30 @@ def test_followed_steps_start_where_their_plan_predicted(threaded):
     # follow tolerance (0.1 m). Still far below the old systematic 2.5 cm drift.
     tol = 1e-6 if not threaded else 5e-3
     assert dp < tol and dv < 10 * tol and dh < tol
+
+
+
+def test_plan_steps_are_made_once_per_node_and_equal_the_tree():
+    """Each cycle publishes the plan from the robots' node on; a node's step never changes, so it is made once
+    per tree (decoding every state of a path of a few hundred nodes on every cycle took more of a cycle than
+    its search). The published steps are the ones made for their nodes, and each equals the tree's own."""
+    scene, lib, start = _attacker()
+    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
+                          Budget(iterations=40), seed=7, field=Field.division("B"), threaded=False,
+                          scene_ids=start.world.robot_ids)
+    exec_problem = Problem.from_scene(build_scene(scene, lib), scene.goal, "goal")
+    src = _SceneSimSource(exec_problem, "blue", "blue", 7)
+    virtual = [0.0]
+    timing = {"clock": lambda: virtual[0], "sleep": lambda d: virtual.__setitem__(0, virtual[0] + max(d, 0.0)),
+              "timer": lambda: 0.0}
+    try:
+        run_loop(src, planner, MockTransport(), max_frames=60, robot_ids=[0], budget=math.inf, **timing)
+        plan, tree = planner._plan, planner._tree
+        assert plan is not None and tree is not None and planner.cycles >= 50 and len(plan.steps) >= 30
+        made = planner._steps
+        for st in plan.steps:
+            assert made[st.node] is st
+            assert st.expect == tree.ws[tree.parent[st.node]] and st.ctrl == tree.ctrl[st.node]
+            assert st.action == (tree.action[st.node] or {})
+    finally:
+        planner.close()

@@ -194,11 +194,13 @@ def test_overrun_never_sends_zero_commands_mid_motion():
     exec_problem = Problem.from_scene(build_scene(scene, lib), scene.goal, "goal")
     src = _SceneSimSource(exec_problem, "blue", "blue", 7)
     tx = MockTransport()
-    frames = 90
+    frames = 90  # at least; on a loaded machine the loop runs on until the planner's plans are followed
     try:
-        rep = run_loop(src, planner, tx, max_frames=frames, robot_ids=[0], budget=math.inf)
+        rep = run_loop(src, planner, tx, max_frames=600, robot_ids=[0], budget=math.inf,
+                       until=lambda ws: len(tx.frames) >= frames and planner.followed > 0)
     finally:
         planner.close()
+    frames = len(tx.frames) - rep.final_stops_sent  # the frames the loop commanded
     assert rep.stop_frames == 0
     speeds = [abs(c.forward) + abs(c.left) + abs(c.angular) for _, cmds in tx.frames[:-3] for c in cmds]
     first = next(i for i, v in enumerate(speeds) if v > 0)  # moving once the planner's world is built

@@ -509,6 +509,8 @@ class LivePlanner:
         # worker-side state
         self._tree: Tree | None = None
         self._tree_serial = 0
+        self._steps: dict[int, PlanStep] = {}  # plan steps made from the current tree, by node
+        self._steps_tree = 0  # the tree serial they belong to
         self._wlive: LiveProblem | None = None
         self._best = 0
         self._best_score = -math.inf
@@ -867,8 +869,19 @@ class LivePlanner:
             path.append(ex.node)
         if len(path) > 1 and not self._solved:
             tree.resume(path[-1])  # the search below the plan goes on from its end
-        steps = tuple(PlanStep(tree.action[j] or {}, tree.ctrl[j], tree.ws[path[k]], j)
-                      for k, j in enumerate(path[1:]))
+        # a node's step (its action, tactic states and the state it starts from, its parent's) never changes:
+        # each is built once per tree, not on every cycle's plan (decoding the states of a path of a few
+        # hundred nodes took more of a cycle than its search)
+        if self._steps_tree != self._tree_serial:
+            self._steps, self._steps_tree = {}, self._tree_serial
+        made = self._steps
+        out: list[PlanStep] = []
+        for k, j in enumerate(path[1:]):
+            made_step = made.get(j)
+            if made_step is None:
+                made_step = made[j] = PlanStep(tree.action[j] or {}, tree.ctrl[j], tree.ws[path[k]], j)
+            out.append(made_step)
+        steps = tuple(out)
         plan = Plan(self._tree_serial, frame0, steps, self._solved, root)
         with self._lock:
             self._plan = plan

@@ -122,3 +122,55 @@ def test_plan_steps_are_made_once_per_node_and_equal_the_tree():
             assert st.action == (tree.action[st.node] or {})
     finally:
         planner.close()
+
+
+class _StopLog(BGTPlanner):
+    """BK-BGT that keeps why each search stopped."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.stops: list[str] = []
+
+    def solve(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        res = super().solve(*args, **kwargs)
+        self.stops.append(res.stop)
+        return res
+
+
+def test_a_chain_cut_short_by_the_budget_goes_on_in_the_next_search():
+    """A forced chain (GetBall is busy for ~2 s) cut short by a search's budget ended in a leaf that was never
+    selectable, and the plan was continued by re-expanding the robots' node: below the robots there was no
+    node to extend ("no node can be extended" in 74 of 260 cycles of a seed-1 lockstep run, every cycle of an
+    8 s real-time run that never scored: 39,000 nodes, all copies of the tactics' one deterministic future).
+    Now every search below the robots' node extends the tree, and a node that drew nothing has one child."""
+    scene, lib, start = _attacker()
+    search = _StopLog()
+    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), search,
+                          Budget(iterations=60), seed=1, field=Field.division("B"), threaded=False,
+                          scene_ids=start.world.robot_ids)
+    exec_problem = Problem.from_scene(build_scene(scene, lib), scene.goal, "goal")
+    src = _SceneSimSource(exec_problem, "blue", "blue", 1)
+    virtual = [0.0]
+    timing = {"clock": lambda: virtual[0], "sleep": lambda d: virtual.__setitem__(0, virtual[0] + max(d, 0.0)),
+              "timer": lambda: 0.0}
+    try:
+        run_loop(src, planner, MockTransport(), max_frames=200, robot_ids=[0], budget=math.inf, **timing)
+        tree = planner._tree
+        assert tree is not None and len(search.stops) >= 10
+        assert not [s for s in search.stops if "no node can be extended" in s]
+        assert all(tree.children[j] <= 1 for j in range(len(tree)) if not tree.stochastic[j])
+    finally:
+        planner.close()
+
+
+def test_a_search_resumes_the_chain_its_budget_cut():
+    """A search cut short inside a forced chain leaves the chain's end selectable: a second search on the same
+    tree, below that chain, goes on from it."""
+    scene, lib, start = _attacker()
+    problem = Problem.from_scene(start, scene.goal, "goal")
+    res = BGTPlanner().solve(problem, Budget(iterations=25), 3)
+    tree = res.tree
+    end = len(tree) - 1
+    assert tree.busy[end] and tree.chain[end] < problem.max_continuation and tree.selectable(end)
+    again = BGTPlanner().solve(problem, Budget(iterations=25), 4, tree=tree, root=tree.parent[end])
+    assert again.stats.iterations == 25 and "no node can be extended" not in again.stop

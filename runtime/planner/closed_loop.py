@@ -863,6 +863,10 @@ class LivePlanner:
         # a plan shorter than ``min_plan`` frames is continued along the tactics (forced expansions, kept in
         # the tree), so the loop has the plan's own prediction to follow while the next search runs
         while len(path) <= self.min_plan and not (self._solved and path[-1] == self._best):
+            nxt = tree.first_child[path[-1]]
+            if nxt >= 0:  # extended before (by an earlier cycle or the search): go on along it, no duplicate
+                path.append(nxt)
+                continue
             ex = tree.expand(path[-1])
             if ex.node is None:
                 break

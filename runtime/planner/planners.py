@@ -126,7 +126,10 @@ class PlannerBase(abc.ABC):
                 if ex.goal:
                     goal_node = ex.node
                     break
-                if not self.continues(tree, ex.node) or term.done(it, len(tree)):
+                if not self.continues(tree, ex.node):
+                    break
+                if term.done(it, len(tree)):
+                    tree.resume(ex.node)  # a chain cut short by the budget goes on in the next search
                     break
                 src = ex.node
             if progress is not None and (it & 63) == 0:

@@ -142,6 +142,7 @@ class Tree:
         self.chain = array("i", [0])
         self.decisions = array("i", [0])  # stochastic nodes above a node: its decision depth
         self.children = array("i", [0])
+        self.first_child = array("i", [-1])  # each node's first child (-1: a leaf): its plan goes on there
         self.stochastic = bytearray(1)
         self.exhausted = bytearray(1)
         self.score = array("d", [problem.score(ws)])  # the goal's robustness margin (heuristic.py)
@@ -369,6 +370,7 @@ class Tree:
              actions: dict[RobotId, RobotAction], switches: tuple[Any, ...], drew: bool) -> int:
         j = len(self.parent)
         if self.children[i] == 0:
+            self.first_child[i] = j
             self.n_leaves -= 1
             self.leaf_depth_sum -= self.decisions[i]
             if not self.stochastic[i]:
@@ -391,6 +393,7 @@ class Tree:
         self.chain.append(chain)
         self.decisions.append(dd)
         self.children.append(0)
+        self.first_child.append(-1)
         self.stochastic.append(0)
         past_horizon = ws.t >= self._t_end
         self.exhausted.append(1 if past_horizon else 0)  # past the horizon: a leaf for good

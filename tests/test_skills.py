@@ -135,6 +135,24 @@ def test_getball_goes_around_a_robot_in_the_way(mate: tuple[float, float]) -> No
     assert all(f.robots[mate_id][:2] == ro.frames[0].robots[mate_id][:2] for f in ro.frames)
 
 
+@pytest.mark.parametrize(("other", "facing"), [((0.8885, 0.0), 0), ((0.89, 0.03), 15), ((1.0, -0.112), 90),
+                                               ((1.06, 0.1), -120), ((0.75, 0.1), 0)])
+def test_getball_never_pushes_a_robot_at_the_ball(other: tuple[float, float], facing: float) -> None:
+    """GetBall came from behind the ball whoever stood there: an opponent holding the ball on the side GetBall
+    comes from was pushed 0.34 m, with the ball, and GetBall never got it. It now turns its approach just
+    enough to keep clear of every robot at the ball (touching it, or near the point behind it) and gets the
+    ball without moving them."""
+    s = ("scene s { ball at (1 m, 0 m) robot 0 at (-1 m, 0 m) facing 0 deg runs t() "
+         f"opponent 1 at ({other[0]} m, {other[1]} m) facing {facing} deg }}")
+    ro = run(GETBALL, s, 6.0)
+    assert frame_at(ro, first_switch(ro, "get", "fin").t).robots[ME].has_ball
+    them = RobotId("yellow", 1)
+    closest = min(math.hypot(f.robots[ME].x - f.robots[them].x, f.robots[ME].y - f.robots[them].y)
+                  for f in ro.frames)
+    assert closest > 0.185  # two 0.09 m bodies never touched
+    assert max(math.hypot(f.robots[them].x - other[0], f.robots[them].y - other[1]) for f in ro.frames) < 1e-3
+
+
 @pytest.mark.parametrize("ball", [(4.4, 3.25), (-4.75, 2.0), (-4.75, -3.25)])
 def test_getball_takes_a_ball_lying_against_the_wall(ball: tuple[float, float]) -> None:
     s = f"scene s {{ ball at ({ball[0]} m, {ball[1]} m) robot 0 at (0 m, 0 m) runs t() }}"

@@ -470,6 +470,7 @@ def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi
         uy = _copysign(1.0, by) if out_y else 0.0
         n = _hypot(ux, uy)
         ux, uy = ux / n, uy / n
+    ux, uy = _clear_of_holders(w.robots, ctx.me, bx, by, ux, uy, hold, sp.radius)
     heading = _atan2(uy, ux)
     relx, rely = rx - bx, ry - by
     along = relx * ux + rely * uy  # < 0: behind the ball
@@ -517,6 +518,48 @@ def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi
     vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, min(speed, FINAL_APPROACH), TURN_RATE, pi)
     vx, vy = _clamp_norm(vx + ball_vx, vy + ball_vy, sp.max_speed)
     return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, True)), stage, pi
+
+
+def _clear_of_holders(robots: Any, me: RobotId, bx: float, by: float, ux: float, uy: float, hold: float,
+                      radius: float) -> Point:
+    """The approach direction (unit ``(ux, uy)``, from behind the ball toward where it will face) turned just
+    enough that the robot's last stretch - from the point behind the ball (``hold + 12 cm``) to the ball at its
+    dribbler (``hold``) - keeps ``2 * radius + 2 cm`` from the centre of every other robot. GetBall came from
+    behind the ball whoever stood there: it pushed a robot holding the ball 0.34 m and never got the ball."""
+    need = 2.0 * radius + 0.03
+    back = hold + 0.12
+    reach = back + need
+    for rid, o in robots.items():
+        ox, oy = o[0] - bx, o[1] - by
+        if abs(ox) > reach or abs(oy) > reach or rid == me:
+            continue
+        a = _hypot(ox, oy)
+        if a >= reach or a < 1e-6:
+            continue
+        # the least angle theta between the way out of the ball (-u) and the robot (o - b) that keeps every
+        # point b - s u, hold <= s <= back, `need` from o (law of cosines at both ends; the foot of the
+        # perpendicular where it falls inside)
+        theta = 0.0
+        for s_ in (hold, back):
+            c = (a * a + s_ * s_ - need * need) / (2.0 * a * s_)
+            if c < 1.0:
+                t_ = math.acos(c) if c > -1.0 else _PI
+                if t_ > theta:
+                    theta = t_
+        if a > need:
+            t_ = math.asin(need / a)
+            if hold <= a * math.cos(t_) <= back and t_ > theta:
+                theta = t_
+        elif a * math.cos(theta) > hold:  # the foot would fall inside, nearer than need: pass it
+            theta = math.acos(hold / a)
+        alpha = _atan2(oy, ox)
+        beta = _atan2(-uy, -ux)
+        off = (beta - alpha + _PI) % _TAU - _PI
+        if abs(off) >= theta:
+            continue
+        beta = alpha + (theta if off >= 0.0 else -theta)
+        ux, uy = -math.cos(beta), -math.sin(beta)
+    return ux, uy
 
 
 def _detour(robots: Any, me: RobotId, rx: float, ry: float, tx: float, ty: float, bx: float, by: float,

@@ -612,8 +612,9 @@ class GetBall:
     """Approach the ball and capture it with the dribbler; done when the robot has the ball.
 
     The robot comes from behind the ball (the side opposite ``face``), going around it if needed and
-    passing beside any robot in its way, and makes the last centimetres slowly with the dribbler on. With
-    the ball it stays put, dribbler on.
+    passing beside any robot in its way, and makes the last centimetres slowly with the dribbler on. A robot
+    at the ball (holding it, or standing behind it) turns the approach just enough to keep clear of it:
+    GetBall never pushes a robot off the ball. With the ball it stays put, dribbler on.
     """
 
     def enter(self, ctx: Context, args: dict[str, Any]) -> GetBallVars:

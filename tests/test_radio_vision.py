@@ -91,6 +91,41 @@ def test_cameras_are_merged():
     assert 3.0 < w.robots[RobotId("yellow", 2)].x < 3.03
 
 
+def test_overlapping_cameras_that_disagree_give_no_velocity_to_a_still_object():
+    """The ER-Force simulator (default realism: object_position_offset 0.02 m, camera_overlap 1 m) shows an
+    object in the overlap of its two cameras 2 cm toward each camera, both at the same capture instant.
+    The frame's measurements are averaged first and filtered once: a ball and a robot standing still there
+    stay still. (The first camera's frame used to go through the filter alone and the second was only
+    averaged into the position: a still ball at x = 1 m read -1.3 m/s, and the attacker, "moving" at
+    -1.7 m/s, never reached it in 25 s.)"""
+    tr = VisionTracker("blue")
+    for k in range(240):
+        t = 100.0 + k / 65
+        for cam, off in ((0, -20.0), (1, 20.0)):
+            tr.feed(detection(t, cam=cam, frame=k, blue=[(0, 200.0 + off, 500.0, 0.0)], balls=[(1000.0 + off, 500.0)]))
+    ws = tr.world_state()
+    r = ws.robots[RobotId("blue", 0)]
+    assert math.hypot(ws.ball.vx, ws.ball.vy) < 0.01 and math.hypot(r.vx, r.vy) < 0.01
+    assert (ws.ball.x, r.x) == pytest.approx((1.0, 0.2), abs=1e-6)
+
+
+def test_overlap_average_is_filtered_like_one_camera():
+    """A moving object seen by two cameras at each instant (one 2 cm left of the truth, one 2 cm right) is
+    tracked exactly as one camera that saw the truth would track it."""
+    two, one = VisionTracker("blue"), VisionTracker("blue")
+    for k in range(90):
+        t = 5.0 + k / 60
+        x = 1000.0 * (-1.0 + 1.2 * t - 6.0)
+        one.feed(detection(t, frame=k, blue=[(3, x, 0.0, 0.1 * k)], balls=[(x, 300.0)]))
+        for cam, off in ((1, 20.0), (0, -20.0)):
+            two.feed(detection(t, cam=cam, frame=k, blue=[(3, x + off, 0.0, 0.1 * k)], balls=[(x + off, 300.0)]))
+    a, b = one.world_state(), two.world_state()
+    ra, rb = a.robots[RobotId("blue", 3)], b.robots[RobotId("blue", 3)]
+    assert (rb.x, rb.vx, rb.theta, rb.w) == pytest.approx((ra.x, ra.vx, ra.theta, ra.w), abs=1e-9)
+    assert (b.ball.x, b.ball.vx) == pytest.approx((a.ball.x, a.ball.vx), abs=1e-9)
+    assert rb.vx == pytest.approx(1.2, abs=0.02)
+
+
 def test_geometry_packets_set_the_field():
     tr = VisionTracker("blue")
     assert tr.field == Field()

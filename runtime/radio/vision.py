@@ -99,7 +99,11 @@ class VisionStats:
 
 @dataclass(slots=True)
 class _Track:
-    """Alpha-beta filter on (x, y) and optionally the heading; field frame of SSL-Vision, metres."""
+    """Alpha-beta filter on (x, y) and optionally the heading; field frame of SSL-Vision, metres.
+
+    Measurements of one capture instant (overlapping cameras) are averaged and filtered once: a later
+    camera's measurement of the same instant redoes the update from the state before it with the mean.
+    """
 
     x: float
     y: float
@@ -110,6 +114,12 @@ class _Track:
     w: float = 0.0
     z: float = 0.0
     updates: int = 1
+    n: int = field(default=1, init=False)  # measurements averaged at capture time t
+    mean: tuple[float, float, float | None] = field(default=(0.0, 0.0, None), init=False)
+    before: tuple[float, float, float, float, float, float, float] | None = field(default=None, init=False)
+
+    def __post_init__(self) -> None:
+        self.mean = (self.x, self.y, self.theta)
 
     def predict(self, t: float) -> tuple[float, float]:
         dt = max(0.0, t - self.t)
@@ -124,15 +134,35 @@ class _Track:
             self.x, self.y, self.vx, self.vy, self.w, self.t = x, y, 0.0, 0.0, 0.0, t
             if theta is not None:
                 self.theta = theta
-            self.updates = 1
+            self.updates, self.n, self.mean, self.before = 1, 1, (x, y, self.theta), None
             return True
         if dt <= 1e-4:
-            # same capture instant seen by an overlapping camera: average the positions
-            self.x += 0.5 * (x - self.x)
-            self.y += 0.5 * (y - self.y)
+            # the same capture instant seen by an overlapping camera: the frame's measurements are averaged
+            # and filtered once (filtering the first alone and averaging the second into the position gave
+            # a still object in the overlap of two cameras that disagree by 4 cm a velocity of 1.3 m/s)
+            self.n += 1
+            mx, my, mth = self.mean
+            k = 1.0 / self.n
+            mx, my = mx + k * (x - mx), my + k * (y - my)
             if theta is not None:
-                self.theta = wrap_angle(self.theta + 0.5 * wrap_angle(theta - self.theta))
+                mth = theta if mth is None else wrap_angle(mth + k * wrap_angle(theta - mth))
+            self.mean = (mx, my, mth)
+            if self.before is None:  # the track started at this instant: it is the mean
+                self.x, self.y = mx, my
+                if mth is not None:
+                    self.theta = mth
+            else:
+                self.x, self.y, self.theta, self.vx, self.vy, self.w, t0 = self.before
+                self._step(t - t0, mx, my, mth, alpha, beta)
             return True
+        self.before = (self.x, self.y, self.theta, self.vx, self.vy, self.w, self.t)
+        self.n, self.mean = 1, (x, y, theta)
+        self._step(dt, x, y, theta, alpha, beta)
+        self.t = t
+        self.updates += 1
+        return True
+
+    def _step(self, dt: float, x: float, y: float, theta: float | None, alpha: float, beta: float) -> None:
         px, py = self.x + self.vx * dt, self.y + self.vy * dt
         rx, ry = x - px, y - py
         self.x, self.y = px + alpha * rx, py + alpha * ry
@@ -143,9 +173,6 @@ class _Track:
             rt = wrap_angle(theta - pt)
             self.theta = wrap_angle(pt + alpha * rt)
             self.w += beta / dt * rt
-        self.t = t
-        self.updates += 1
-        return True
 
 
 def _finite(*vals: float) -> bool:

@@ -48,6 +48,26 @@ def test_brakes_no_harder_than_decel_limit() -> None:
     assert abs(w.robot_state(B0).vx) < 1e-9
 
 
+@pytest.mark.parametrize("per_substep", [False, True])
+def test_a_robot_at_rest_accelerates_whatever_the_sign_of_its_rounding_residue(per_substep: bool) -> None:
+    """A stopped robot's velocity is a rounding residue (vx = -6.5e-19 m/s after a stop in a planner tree):
+    the servo chose the braking limit by its sign, so one command gave 4 m/s^2 in one world and 5 in another
+    (a prediction error that grew into a missed shot in `tactic run --sim`). It accelerates at max_accel
+    from any residue, and braking a real velocity still uses max_decel."""
+    got = []
+    for residue in (0.0, 6.5e-19, -6.5e-19, -1e-17):
+        w = SimWorld(FIELD, {B0: (0.0, 0.0, 0.2, residue, -residue, 0.0)}, BallState(-2.0, -2.0),
+                     servo_every_substep=per_substep)
+        w.step({B0: RobotAction(vx=1.444, vy=-0.405, frame="field")}, DT)
+        r = w.robot_state(B0)
+        got.append(math.hypot(r.vx, r.vy))
+    amax = w.robot_specs[B0].max_accel
+    assert max(got) - min(got) < 1e-12 and got[0] == pytest.approx(amax * DT, rel=1e-6)
+    w = SimWorld(FIELD, {B0: (0.0, 0.0, 0.0, 0.5, 0.0, 0.0)}, BallState(-2.0, -2.0))
+    w.step({B0: RobotAction(vx=-1.0, frame="field")}, DT)
+    assert 0.5 - w.robot_state(B0).vx == pytest.approx(w.robot_specs[B0].max_decel * DT, rel=1e-6)
+
+
 def test_robot_frame_follows_heading_and_field_frame_does_not() -> None:
     th = 0.7
     w = lone_robot(theta=th)

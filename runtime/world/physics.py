@@ -7,7 +7,9 @@ never by assigning velocities).
 Models, in short (numbers in :mod:`runtime.world.spec`):
 
 * Servo ("firmware"): per robot, the force and torque that would reach the desired velocity by the end of the
-  step, capped at ``mass * max_accel`` (``max_decel`` when braking) and ``inertia * max_angular_accel``,
+  step, capped at ``mass * max_accel`` (``max_decel`` when braking: the change opposes the velocity by more
+  than rounding - a robot at rest is at rest whatever the sign of its 1e-19 m/s) and ``inertia *
+  max_angular_accel``,
   held over the substeps (``servo_every_substep=True`` recomputes it at every substep, turning robot-frame
   commands with the robot inside the step). The desired speeds are clamped to ``max_speed`` and
   ``max_angular_speed``. A robot pushed by another one resists with the same capped force.
@@ -89,6 +91,13 @@ RobotInit = RobotState | tuple[float, float, float] | tuple[float, float, float,
 # Viscous damping (1/s) of a ball inside a goal moving back toward the field: the rebound off the back wall
 # dies within the 0.18 m deep goal (up to about 7 m/s), so the ball stays in (the issue saw one roll 6 m back out).
 _NET_DAMPING = 40.0
+
+
+_BRAKING = -1e-9
+"""The servo brakes (``max_decel``) where dv . v is below this (m^2/s^2), else accelerates (``max_accel``). At
+exactly 0 a robot at rest took either limit by the sign of a rounding residue (vx = -6.5e-19 m/s after a
+stop): the same command a radio round trip rounds differently (field -> robot -> field frame) gave 4 m/s^2
+in one world and 5 m/s^2 in the other, and the closed loop's prediction drifted into a missed shot."""
 
 
 def _canonical_pair(pos: int, flip: bool, more: Sequence[tuple[int, bool]], ja_lo: bool, imps: Sequence[float],
@@ -514,7 +523,7 @@ class SimWorld:
             dvx = tx - vx
             dvy = ty - vy
             if dvx or dvy:
-                lim = dmax_h if dvx * vx + dvy * vy < 0.0 else amax_h
+                lim = dmax_h if dvx * vx + dvy * vy < _BRAKING else amax_h
                 dv2 = dvx * dvx + dvy * dvy
                 if dv2 > lim * lim:
                     s = lim / sqrt(dv2)
@@ -829,7 +838,7 @@ class SimWorld:
             dvx = tx - vx
             dvy = ty - vy
             if dvx or dvy:
-                lim = dmax_h if dvx * vx + dvy * vy < 0.0 else amax_h
+                lim = dmax_h if dvx * vx + dvy * vy < _BRAKING else amax_h
                 dv2 = dvx * dvx + dvy * dvy
                 if dv2 > lim * lim:
                     s = lim / sqrt(dv2)

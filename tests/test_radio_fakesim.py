@@ -34,6 +34,14 @@ ATTACKER = str(Path(__file__).resolve().parent.parent / "examples" / "attacker.s
 KICK_REACH = 0.109  # grSim: the kicker fires only while the ball touches it
 
 
+def erforce_error(code: str, message: str) -> bytes:
+    """One ``SimulatorResponse.errors`` entry as the ER-Force simulator encodes it (its ``SimulatorError`` has the
+    message string in field 2; the current protocol revision has it in field 3)."""
+    c, m = code.encode(), message.encode()
+    err = b"\x0a" + bytes([len(c)]) + c + b"\x12" + bytes([len(m)]) + m
+    return b"\x0a" + bytes([len(err)]) + err
+
+
 def formation(team: str) -> dict[RobotId, tuple[float, float, float]]:
     """grSim's default: 11 robots per team on their own half (blue on negative x)."""
     s = -1.0 if team == "blue" else 1.0
@@ -140,15 +148,21 @@ class FakeSim:
         for data, addr in self._recv(self.ctl):
             msg = ssl_simulation_control_pb2.SimulatorCommand()
             msg.ParseFromString(data)
+            answer = b""
             with self.lock:
                 self.replacements += 1
                 for t in msg.control.teleport_robot:
                     rid = RobotId("yellow" if t.id.team == 1 else "blue", t.id.id)
-                    self._place(rid, t.x, t.y, t.orientation, t.present if t.HasField("present") else True)
+                    present = t.present if t.HasField("present") else True
+                    if present and rid not in self.on:  # as the ER-Force simulator: it has ids 0-10 only
+                        answer += erforce_error("CREATE_UNSPEC_ROBOT", f"trying to create robot {t.id.id}, but "
+                                                                       "no spec for this robot was found")
+                    self._place(rid, t.x, t.y, t.orientation, present)
                 if msg.control.HasField("teleport_ball"):
                     b = msg.control.teleport_ball
                     self.world.set_ball((b.x, b.y, b.vx, b.vy))
-            self.ctl.sendto(b"", addr)
+            if answer:  # the ER-Force simulator answers a SimulatorCommand only with errors
+                self.ctl.sendto(answer, addr)
 
     def _commands(self, team: str, cmds: list[RobotCommand]) -> None:
         self.commands += 1
@@ -345,6 +359,21 @@ def test_place_timeout_exits_5_with_what_is_wrong(capsys):
         sim.result()
     last = capsys.readouterr().out.splitlines()[-1]
     assert code == 5 and "did not confirm the placement" in last and "(exit 5)" in last
+
+
+def test_place_says_what_the_simulator_answered(fake, capsys, tmp_path):
+    """A scene robot the simulator has no robot for (the ER-Force simulator has ids 0-10 per team): --place
+    ends with exit 5 and the simulator's own answer, not only "blue12 not seen"."""
+    scene = Path(ATTACKER).read_text().replace('"../tactics/', f'"{Path(ATTACKER).parent.parent}/tactics/')
+    (tmp_path / "a12.scene").write_text(scene.replace("robot 1 at", "robot 12 at"))
+    code = run_cli(["run", str(tmp_path / "a12.scene"), "--vision", f"udp://127.0.0.1:{fake.vision_port}",
+                    "--radio", f"sslsim://127.0.0.1:{fake.port('team')}?control={fake.port('ctl')}",
+                    "--place", "--place-timeout", "0.5"])
+    out = capsys.readouterr()
+    last = out.out.splitlines()[-1]
+    assert code == 5 and "blue12 not seen" in last and last.endswith("(exit 5)")
+    assert "the simulator answered CREATE_UNSPEC_ROBOT: trying to create robot 12" in last
+    assert out.err.count("--place: the simulator answered CREATE_UNSPEC_ROBOT") == 1  # said once, not per send
 
 
 def test_robot_status_feeds_has_ball():

@@ -315,6 +315,28 @@ def test_robot_control_response_current_and_legacy():
         decode_robot_control_response(b"\x12\x05\x08", "blue")
 
 
+def erforce_error(code: str, message: str) -> bytes:
+    """A ``SimulatorError`` as the ER-Force simulator encodes it: its revision has the message string in field 2
+    (the current one: field 2 is the enum ``unsupported_capability``, the message field 3)."""
+    c, m = code.encode(), message.encode()
+    return b"\x0a" + bytes([len(c)]) + c + b"\x12" + bytes([len(m)]) + m
+
+
+def test_erforce_simulator_error_messages_are_read():
+    """The ER-Force simulator's errors (answers on the team port and on the control port) keep their message:
+    with the current definition alone only the code arrived (``CREATE_UNSPEC_ROBOT``, nothing else)."""
+    from runtime.radio.place import simulator_response_text
+
+    err = erforce_error("VELOCITY_TYPE", "The received message had a velocity type unsupported by this simulator")
+    fb = decode_robot_control_response(b"\x0a" + bytes([len(err)]) + err, "blue")
+    assert fb.errors == [SimulatorFault("VELOCITY_TYPE", "The received message had a velocity type unsupported "
+                                                          "by this simulator")]
+    err = erforce_error("CREATE_UNSPEC_ROBOT", "trying to create robot 12, but no spec for this robot was found")
+    assert simulator_response_text(b"\x0a" + bytes([len(err)]) + err) == (
+        "CREATE_UNSPEC_ROBOT: trying to create robot 12, but no spec for this robot was found")
+    assert simulator_response_text(b"") == "" and simulator_response_text(b"\xff\x01") == ""
+
+
 @pytest.mark.parametrize("decoder", [decode_grsim_packet, decode_robot_control, decode_referee])
 def test_decoders_reject_garbage(decoder):
     with pytest.raises(ValueError):

@@ -459,6 +459,7 @@ def _place(args: argparse.Namespace, source: Any, transport: Any, start: WorldSt
         t0 = clock()
         err: str | None = "nothing yet"
         last_send = -1.0
+        answered: list[str] = []  # the simulator's distinct error answers, in order
         while err is not None:
             now = clock()
             if now - last_send >= 0.1:
@@ -466,10 +467,15 @@ def _place(args: argparse.Namespace, source: Any, transport: Any, start: WorldSt
                 transport.send([], team)
                 last_send = now
             time.sleep(0.01)
+            for a in send.answers():  # type: ignore[attr-defined]
+                if a not in answered:
+                    answered.append(a)
+                    print(f"--place: the simulator answered {a}", file=sys.stderr)
             ws = source.poll(clock())
             err = placement_error(placement, unflip(ws, attack_now) if ws is not None else None)
             if err is not None and clock() - t0 > timeout:
-                print(f"--place: vision did not confirm the placement within {timeout:g} s: {err} (exit 5)")
+                why = f"; the simulator answered {' | '.join(answered)}" if answered else ""
+                print(f"--place: vision did not confirm the placement within {timeout:g} s: {err}{why} (exit 5)")
                 return 5
         print(f"placed the scene's start in {clock() - t0:.2f} s", file=sys.stderr)
         return 0

@@ -14,10 +14,13 @@ import socket
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 
+from google.protobuf.message import DecodeError
+
 from runtime.world.types import RobotId, Team, WorldState
 
 from .proto import grSim_Packet_pb2, ssl_gc_common_pb2, ssl_simulation_control_pb2
-from .sslsim import SSLSIM_CONTROL_PORT
+from .sslsim import SSLSIM_CONTROL_PORT, error_message
+from .udp import drain
 
 Pose = tuple[float, float, float]  # x, y (m), heading (rad), SSL-Vision frame
 
@@ -105,8 +108,26 @@ def placement_sender(radio_kind: str, host: str, port: int | None) -> Callable[[
         except OSError:
             pass  # retried until vision confirms or the wait times out
 
+    def answers() -> list[str]:
+        """What the simulator answered since the last call (the ER-Force simulator answers a
+        ``SimulatorCommand`` only with errors, e.g. ``CREATE_UNSPEC_ROBOT`` for an id it has no robot for)."""
+        return [text for data in drain(sock) if (text := simulator_response_text(data))]
+
     send.close = sock.close  # type: ignore[attr-defined]
+    send.answers = answers  # type: ignore[attr-defined]
     return send
+
+
+def simulator_response_text(data: bytes) -> str:
+    """The errors of a ``SimulatorResponse`` as one line (``CODE: message; ...``), "" if it has none or does
+    not decode (grSim's command port sends nothing back)."""
+    msg = ssl_simulation_control_pb2.SimulatorResponse()
+    try:
+        msg.ParseFromString(data)
+    except DecodeError:
+        return ""
+    texts = ((e.code, error_message(e)) for e in msg.errors)
+    return "; ".join(f"{code}: {text}" if text else code for code, text in texts if code or text)
 
 
 def placement_error(p: Placement, ws: WorldState | None, pos_tol: float = 0.05,

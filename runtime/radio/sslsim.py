@@ -9,12 +9,14 @@ from __future__ import annotations
 import socket
 from collections.abc import Sequence
 
+from google.protobuf import unknown_fields
 from google.protobuf.message import DecodeError
 
 from runtime.world.types import Team
 
 from .commands import RobotCommand
 from .proto import (
+    ssl_simulation_error_pb2,
     ssl_simulation_robot_control_pb2,
     ssl_simulation_robot_feedback_legacy_pb2,
     ssl_simulation_robot_feedback_pb2,
@@ -80,6 +82,18 @@ def encode_robot_control_response(feedback: Sequence[RobotFeedback] = (),
     return msg.SerializeToString()
 
 
+def error_message(err: ssl_simulation_error_pb2.SimulatorError) -> str:
+    """A ``SimulatorError``'s message in either revision: the current one has it in field 3 (field 2 is
+    ``unsupported_capability``), the ER-Force simulator sends the older revision's field 2 string, which
+    decodes as an unknown field (its errors used to arrive with the code only)."""
+    if err.message:
+        return err.message
+    for f in unknown_fields.UnknownFieldSet(err):
+        if f.field_number == 2 and f.wire_type == 2:  # length-delimited: the old revision's message string
+            return bytes(f.data).decode("utf-8", errors="replace")
+    return ""
+
+
 def decode_robot_control_response(data: bytes, team: Team | None) -> Feedback:
     """Decode a ``RobotControlResponse``; raises ValueError if it is malformed.
 
@@ -94,7 +108,7 @@ def decode_robot_control_response(data: bytes, team: Team | None) -> Feedback:
         ok = False
     fb = Feedback()
     if ok:
-        fb.errors = [SimulatorFault(code=e.code, message=e.message) for e in cur.errors]
+        fb.errors = [SimulatorFault(code=e.code, message=error_message(e)) for e in cur.errors]
         fb.robots = [RobotFeedback(team=team, id=f.id,
                                    ball_contact=f.dribbler_ball_contact if f.HasField("dribbler_ball_contact")
                                    else None)
@@ -107,7 +121,7 @@ def decode_robot_control_response(data: bytes, team: Team | None) -> Feedback:
         raise ValueError(f"malformed RobotControlResponse: {e}") from None
     if not old.IsInitialized():
         raise ValueError("RobotControlResponse with missing required fields")
-    fb.errors = [SimulatorFault(code=e.code, message=e.message) for e in old.errors]
+    fb.errors = [SimulatorFault(code=e.code, message=error_message(e)) for e in old.errors]
     for f in old.feedback:
         t: Team | None = "yellow" if f.id.team == 1 else "blue" if f.id.team == 2 else team
         contact = f.dribbler_ball_contact if f.HasField("dribbler_ball_contact") else None

@@ -391,6 +391,9 @@ def test_robot_status_feeds_has_ball():
     assert src.poll(5.0).robots[RobotId("blue", 0)].has_ball  # a state: valid until the next change
     src.on_feedback(Feedback(robots=[RobotFeedback("blue", 0, ball_contact=False)]), 5.0)
     assert not src.poll(5.1).robots[RobotId("blue", 0)].has_ball
+    # the status line and the summary say that feedback arrives and what it did
+    src.on_feedback(Feedback(robots=[RobotFeedback("yellow", 0, ball_contact=True)]), 5.1)  # not ours
+    assert src.status().endswith("; feedback 2 reports, has_ball changed 1")
 
 
 if __name__ == "__main__":

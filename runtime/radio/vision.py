@@ -460,7 +460,8 @@ class VisionSource:
     contact_fresh: float = 0.25  # s a per-frame ball-contact report (SSL simulation) stays valid
     _last: float | None = field(default=None, init=False)
     _contact: dict[int, tuple[bool, float, bool]] = field(default_factory=dict, init=False)  # id -> (v, t, state)
-    feedback_used: int = field(default=0, init=False)
+    feedback_used: int = field(default=0, init=False)  # robot-frames whose has_ball feedback changed
+    feedback_reports: int = field(default=0, init=False)  # ball-contact reports of our robots received
 
     def feed(self, datagrams: Iterable[bytes], now: float) -> None:
         for d in datagrams:
@@ -479,6 +480,9 @@ class VisionSource:
                 self._contact[r.id] = (r.ball_contact, now, False)
             elif r.infrared is not None:
                 self._contact[r.id] = (r.infrared, now, True)
+            else:
+                continue
+            self.feedback_reports += 1
 
     def poll(self, now: float) -> WorldState | None:
         if self.receiver is not None:
@@ -500,7 +504,12 @@ class VisionSource:
         return WorldState(ws.t, ws.ball, robots) if changed else ws
 
     def status(self) -> str:
-        return self.tracker.stats.text()
+        """The vision counters, and with robot feedback how many ball-contact reports came and how many
+        robot-frames they changed ``has_ball`` in (nothing there: the simulator sends no feedback here)."""
+        text = self.tracker.stats.text()
+        if self.feedback_reports:
+            text += f"; feedback {self.feedback_reports} reports, has_ball changed {self.feedback_used}"
+        return text
 
     def last_update(self) -> float | None:
         return self._last

@@ -142,6 +142,55 @@ def test_geometry_packets_set_the_field():
         assert tr.field == f
 
 
+def simulator_geometry(half_length: float, half_width: float, depth: float, width: float, shift: float = 0.0,
+                       center_circle: float | None = 500.0) -> bytes:
+    """Geometry as grSim and the ER-Force simulator send it: no penalty_area_* fields, the defense area as field
+    lines (grSim draws the PenaltyStretch line half a line width inside: ``shift``), the centre circle as an
+    arc and no center_circle_radius."""
+    p = ssl_vision_wrapper_pb2.SSL_WrapperPacket()
+    f = p.geometry.field
+    f.field_length, f.field_width = round(2 * half_length), round(2 * half_width)
+    f.goal_width, f.goal_depth, f.boundary_width = 1800, 180, 250
+    hl, dw = half_length, width / 2
+    lines = [("TopTouchLine", -hl, half_width, hl, half_width), ("LeftGoalLine", -hl, -half_width, -hl, half_width),
+             ("LeftPenaltyStretch", -hl + depth - shift, -dw, -hl + depth - shift, dw),
+             ("RightPenaltyStretch", hl - depth + shift, -dw, hl - depth + shift, dw),
+             ("LeftFieldLeftPenaltyStretch", -hl, dw, -hl + depth, dw),
+             ("LeftFieldRightPenaltyStretch", -hl, -dw, -hl + depth, -dw),
+             ("RightFieldRightPenaltyStretch", hl, dw, hl - depth, dw),
+             ("RightFieldLeftPenaltyStretch", hl, -dw, hl - depth, -dw)]
+    for name, x1, y1, x2, y2 in lines:
+        line = f.field_lines.add(name=name, thickness=10)
+        line.p1.x, line.p1.y, line.p2.x, line.p2.y = x1, y1, x2, y2
+    if center_circle is not None:
+        arc = f.field_arcs.add(name="CenterCircle", radius=center_circle, a1=0.0, a2=6.283, thickness=10)
+        arc.center.x, arc.center.y = 0.0, 0.0
+    return p.SerializeToString()
+
+
+def test_defense_area_from_the_field_lines_of_simulator_geometry():
+    """grSim and the ER-Force simulator send no penalty_area_* fields: the defense area is in the field lines.
+    ER-Force's default (12.04 x 9.02 m) used to get Division B's 1 x 2 m defense area (the goalkeeper's
+    ``ball_in(own_defense_area)`` on 2 of the real 6.5 m^2)."""
+    tr = VisionTracker("blue")
+    tr.feed(simulator_geometry(6020.0, 4510.0, 1800.0, 3600.0, center_circle=600.0))  # ER-Force, -g 2020
+    assert (tr.field.length, tr.field.width) == pytest.approx((12.04, 9.02))
+    assert (tr.field.defense_depth, tr.field.defense_width, tr.field.center_radius) == pytest.approx((1.8, 3.6, 0.6))
+    tr.feed(simulator_geometry(4500.0, 3000.0, 1000.0, 2000.0, shift=5.0))  # grSim, Division B
+    assert (tr.field.defense_depth, tr.field.defense_width) == pytest.approx((1.0, 2.0))
+    tr.feed(_bare_geometry(12000, 9000))  # nothing about the defense area: the division the size says
+    assert (tr.field.defense_depth, tr.field.defense_width) == (1.8, 3.6)
+    tr.feed(_bare_geometry(9000, 6000))
+    assert (tr.field.defense_depth, tr.field.defense_width) == (1.0, 2.0)
+
+
+def _bare_geometry(length: int, width: int) -> bytes:
+    p = ssl_vision_wrapper_pb2.SSL_WrapperPacket()
+    f = p.geometry.field
+    f.field_length, f.field_width, f.goal_width, f.goal_depth, f.boundary_width = length, width, 1000, 180, 300
+    return p.SerializeToString()
+
+
 def test_encode_detection_helper():
     tr = VisionTracker("yellow")
     tr.feed(encode_detection(3.0, robots=[(RobotId("yellow", 2), 1.0, -1.0, 0.5)], balls=[(0.25, 0.5)]))

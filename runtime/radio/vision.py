@@ -66,15 +66,43 @@ def field_from_geometry(geom: ssl_vision_geometry_pb2.SSL_GeometryFieldSize) -> 
         "margin_goal": (geom.boundary_width_goal_line if geom.HasField("boundary_width_goal_line")
                         else geom.boundary_width) / mm,
     }
-    kw["defense_depth"] = (geom.penalty_area_depth / mm if geom.HasField("penalty_area_depth")
-                           else default.defense_depth)
-    kw["defense_width"] = (geom.penalty_area_width / mm if geom.HasField("penalty_area_width")
-                           else default.defense_width)
+    # the defense area: penalty_area_* when sent; else the field lines (grSim and the ER-Force simulator send
+    # only those); else the division the field's size says (Division A from 10.5 m on)
+    depth, width = _defense_from_lines(geom)
+    division = Field.division("A") if kw["length"] >= 10.5 else default
+    if geom.HasField("penalty_area_depth"):
+        depth = geom.penalty_area_depth / mm
+    if geom.HasField("penalty_area_width"):
+        width = geom.penalty_area_width / mm
+    kw["defense_depth"] = depth if depth is not None and depth > 0 else division.defense_depth
+    kw["defense_width"] = width if width is not None and width > 0 else division.defense_width
     if geom.HasField("center_circle_radius") and geom.center_circle_radius > 0:
         kw["center_radius"] = geom.center_circle_radius / mm
+    else:
+        arcs = [a.radius / mm for a in geom.field_arcs if a.name == "CenterCircle" and a.radius > 0]
+        if arcs and math.isfinite(arcs[0]):
+            kw["center_radius"] = arcs[0]
     if kw["margin_touch"] < 0 or kw["margin_goal"] < 0:
         raise ValueError("negative boundary width")
     return Field(**kw)
+
+
+_PENALTY_SIDE_LINES = ("LeftFieldLeftPenaltyStretch", "LeftFieldRightPenaltyStretch",
+                       "RightFieldLeftPenaltyStretch", "RightFieldRightPenaltyStretch")
+
+
+def _defense_from_lines(geom: ssl_vision_geometry_pb2.SSL_GeometryFieldSize) -> tuple[float | None, float | None]:
+    """Depth and width (m) of the defense area from a geometry packet's named field lines (None if it has
+    none): the side lines run from the goal line ``depth`` into the field at y = +-width/2 (grSim and the
+    ER-Force simulator both draw them exactly; grSim's front line, ``*PenaltyStretch``, is half a line width
+    inside)."""
+    mm = 1000.0
+    sides = [ln for ln in geom.field_lines if ln.name in _PENALTY_SIDE_LINES]
+    depths = [abs(ln.p2.x - ln.p1.x) / mm for ln in sides]
+    widths = [abs(ln.p1.y) / mm * 2 for ln in sides] + [abs(ln.p2.y) / mm * 2 for ln in sides]
+    depth = max(depths) if depths and all(math.isfinite(d) for d in depths) else None
+    width = max(widths) if widths and all(math.isfinite(w) for w in widths) else None
+    return depth, width
 
 
 @dataclass(slots=True)

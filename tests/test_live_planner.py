@@ -18,6 +18,7 @@ from runtime.radio import MockTransport, run_loop
 from runtime.radio.cli import _SceneSimSource
 from runtime.scene import build_scene
 from runtime.world.field import Field
+from runtime.world.types import RobotId, WorldState
 
 ATTACKER = str(Path(__file__).resolve().parent.parent / "examples" / "attacker.scene")
 
@@ -174,3 +175,116 @@ def test_a_search_resumes_the_chain_its_budget_cut():
     assert tree.busy[end] and tree.chain[end] < problem.max_continuation and tree.selectable(end)
     again = BGTPlanner().solve(problem, Budget(iterations=25), 4, tree=tree, root=tree.parent[end])
     assert again.stats.iterations == 25 and "no node can be extended" not in again.stop
+
+
+class _Nudged(_SceneSimSource):
+    """The built-in world, with our robot's velocity nudged by ``nudge`` m/s (along its motion) one frame after
+    the first kick: what the firmware servo does in real time when the robot stands almost still after the kick
+    frame's zero command - the model picks the acceleration or the deceleration limit (4 or 5 m/s^2) by the sign
+    of dv . v, and the radio's field -> robot -> field rotation changes v in its last bits (1/60 m/s apart)."""
+
+    def __init__(self, *args: object, nudge: float = 1 / 60) -> None:
+        super().__init__(*args)  # type: ignore[arg-type]
+        self.nudge = nudge
+        self.kicked: int | None = None
+        self.nudged_at: int | None = None
+
+    def poll(self, now: float):  # type: ignore[no-untyped-def]
+        ws = super().poll(now)
+        if self.kicked is None and math.hypot(ws.ball.vx, ws.ball.vy) > 2.0:
+            self.kicked = self.steps
+        elif self.kicked is not None and self.nudged_at is None and self.steps == self.kicked + 1:
+            self.nudged_at = self.steps
+            rid = RobotId("blue", 0)
+            r = ws.robots[rid]
+            s = math.hypot(r.vx, r.vy)
+            ux, uy = (r.vx / s, r.vy / s) if s > 1e-9 else (math.cos(r.theta), math.sin(r.theta))
+            robots = dict(ws.robots)
+            robots[rid] = r._replace(vx=r.vx + self.nudge * ux, vy=r.vy + self.nudge * uy)
+            self.world.observe(WorldState(ws.t, ws.ball, robots))
+            ws = self.world.state()
+        return ws
+
+
+def test_a_world_that_leaves_an_exact_prediction_gets_a_new_tree_that_predicts_it_exactly():
+    """In real time the built-in world left the followed plan by 1/60 m/s after a kick (the servo's limit flip,
+    above); the tree was kept (its tolerance is 3 cm of position), planned the shot from where it believed the
+    robot was, and the keeper saved it in execution (one run in 20 idle). Here (lockstep, seed 1) the same nudge
+    made the old loop miss the goal in 600 frames with predictions off by up to 3.8 cm, where the unnudged run
+    scores at frame ~373. A world that has followed the predictions exactly gets a new tree as soon as it
+    leaves them (by more than ``resync``), started from the observed bodies with the prediction's hidden state
+    (dribbler holds, kick recharge) and the rest of the followed plan re-simulated: predictions are exact again
+    and the run scores (this run also meets the flip itself once, near the shot, and resynchronises there)."""
+    scene, lib, start = _attacker()
+    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
+                          Budget(iterations=60), seed=1, field=Field.division("B"), threaded=False,
+                          scene_ids=start.world.robot_ids)
+    src = _Nudged(Problem.from_scene(build_scene(scene, lib), scene.goal, "goal"), "blue", "blue", 1)
+    virtual = [0.0]
+    after: list[tuple[float, int]] = []  # per frame from the nudge on: the followed step's error, new trees so far
+
+    def on_frame(rec: object) -> None:
+        if src.nudged_at is not None:
+            after.append((max(planner.prediction_error), getattr(planner, "resyncs", 0)))
+            planner.prediction_error = (0.0, 0.0, 0.0)
+
+    try:
+        rep = run_loop(src, planner, MockTransport(), max_frames=600, robot_ids=[0], budget=math.inf,
+                       clock=lambda: virtual[0], sleep=lambda d: virtual.__setitem__(0, virtual[0] + max(d, 0.0)),
+                       timer=lambda: 0.0, until=lambda ws: src.reached, on_frame=on_frame)
+    finally:
+        planner.close()
+    assert src.nudged_at is not None and rep.controller_errors == 0 and rep.stop_frames == 0
+    assert after[0][0] > 0.01  # the frame of the nudge: the step was chosen from a state 1/60 m/s off
+    # every frame off the prediction starts a new tree (the nudge, and the flip itself where the run meets it),
+    # and the steps followed between them are exact
+    off = [k for k, (err, _) in enumerate(after) if err > 1e-9]
+    assert all(after[k][1] == (after[k - 1][1] if k else 0) + 1 for k in off)
+    assert len(off) <= 3 and planner.resyncs == len(off)
+    assert src.reached and rep.reason == "goal"
+
+
+def test_more_search_on_the_same_observation_keeps_its_new_tree():
+    """The worker searches the newest frame again while no new one has come (and no goal is known). A tree just
+    started from that frame was dropped and started again on the second cycle (the step that went out was from
+    an older plan, and the new plan starts one frame later): a second tree on every such frame in real-time runs
+    (one in two runs on an idle machine), its first search thrown away. Now the second cycle searches on."""
+    scene, lib, start = _attacker()
+    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
+                          Budget(iterations=20), seed=7, field=Field.division("B"), threaded=False,
+                          scene_ids=start.world.robot_ids)
+    seen = []
+    cycle = planner._cycle
+
+    def spy(obs):  # type: ignore[no-untyped-def]
+        seen.append(obs)
+        return cycle(obs)
+
+    planner._cycle = spy  # type: ignore[method-assign]
+    ws = start.world.state()
+    planner(ws)
+    planner.commit(True)
+    assert planner.replans == 1 and planner._plan is not None
+    root, size = planner._plan.root, len(planner._tree or ())
+    assert planner._cycle(seen[-1])
+    assert planner.replans == 1 and len(planner._tree or ()) > size and planner._plan.root == root
+
+
+def test_observing_a_world_keeps_what_no_observation_shows():
+    """``SimWorld.observe`` teleports the bodies like ``set_state`` but keeps the dribbler hold (while the
+    observation still shows the ball at the robot) and the kick recharge: a new tree started from an observation
+    near its prediction is the same world, not one where the dribbler lets go and the kicker is ready."""
+    scene, lib, start = _attacker()
+    w = start.world
+    rid = RobotId("blue", 0)
+    r = w.state().robots[rid]
+    spec = w.robot_specs[rid]
+    w.set_ball((r.x + spec.center_to_dribbler + w.ball_spec.radius, r.y))  # at the dribbler
+    k = w._index[rid]
+    w._held[k], w._cooldown[k] = True, 0.25
+    ws = w.state()
+    assert ws.robots[rid].has_ball
+    w.observe(ws)
+    assert w.holds_ball(rid) and not w.kicker_ready(rid)
+    w.set_state(ws)
+    assert not w.holds_ball(rid) and w.kicker_ready(rid)

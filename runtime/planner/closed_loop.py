@@ -6,9 +6,11 @@ from __future__ import annotations
 import contextlib
 import gc
 import math
+import statistics
 import sys
 import threading
 import time
+from collections import deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -458,7 +460,8 @@ class LivePlanner:
                  team: Team = "blue", field: Field, field_source: Callable[[], Field | None] | None = None,
                  tolerance: float = 0.03, follow_tolerance: float = 0.1, max_nodes: int = 40000,
                  max_obstacles: int = 22, threaded: bool = True, scene_ids: tuple[RobotId, ...] = (),
-                 notify: Callable[[str], None] | None = None, free_chunk: int = 1000, min_plan: int = 30) -> None:
+                 notify: Callable[[str], None] | None = None, free_chunk: int = 1000, min_plan: int = 30,
+                 exact: float = 1e-6, resync: tuple[float, float, float] = (1e-4, 1e-3, 1e-3)) -> None:
         self.make_problem = make_problem
         self.planner = planner
         self.budget = budget
@@ -474,6 +477,8 @@ class LivePlanner:
         self.notify = notify
         self.free_chunk = free_chunk
         self.min_plan = min_plan
+        self.exact = exact
+        self.resync = resync
         self.threaded = threaded
         # counters (status line, summary)
         self.frames = 0
@@ -488,6 +493,7 @@ class LivePlanner:
         self.committed = 0
         self.discarded = 0
         self.freed_chunks = 0
+        self.resyncs = 0  # new trees because the world left an exact prediction (see ``resync``)
         self.misses: dict[str, int] = {}  # why a frame could not follow a plan step
         # the largest difference between the observed world and the followed step's prediction (m, m/s, rad)
         self.prediction_error = (0.0, 0.0, 0.0)
@@ -511,6 +517,8 @@ class LivePlanner:
         self._tree_serial = 0
         self._steps: dict[int, PlanStep] = {}  # plan steps made from the current tree, by node
         self._steps_tree = 0  # the tree serial they belong to
+        self._errs: deque[float] = deque(maxlen=16)  # recent differences between a search's start and its node
+        self._made: tuple[tuple[int, int], int | None, int] | None = None  # (obs frame, tree), anchor, search root
         self._wlive: LiveProblem | None = None
         self._best = 0
         self._best_score = -math.inf
@@ -723,7 +731,8 @@ class LivePlanner:
 
     def status(self) -> str:
         n = len(self._tree) if self._tree is not None else 0
-        return (f"trees {self.replans} ({self.solved_replans} reached the goal), tree {n} nodes, "
+        resynced = f", {self.resyncs} resynced" if self.resyncs else ""
+        return (f"trees {self.replans} ({self.solved_replans} reached the goal{resynced}), tree {n} nodes, "
                 f"followed {self.followed} reactive {self.reactive_frames}, planning {self.planning_time:.2f} s")
 
     def close(self) -> None:
@@ -790,19 +799,46 @@ class LivePlanner:
         # The search plans from the node the robots will be in when its plan arrives: the frame's sent step
         # leads to ``obs.node`` (next frame), and the loop goes on along the plan it follows meanwhile.
         anchor: int | None = None  # the node for the next frame
-        if tree is not None and len(tree) < self.max_nodes:
+        strict = self._exact()
+        diverged = False  # the world left an exact prediction: the new tree re-simulates the followed plan
+        hint: int | None = None  # the node the world should be in, when near: a new tree keeps its hidden state
+        started = self._made
+        reuse = tree is not None and started is not None and started[0] == (obs.frame, self._tree_serial)
+        if reuse:  # more search for the observation this tree was started from
+            assert started is not None
+            anchor, cur = started[1], started[2]
+        elif tree is not None:
             if obs.tree == self._tree_serial and obs.node is not None and obs.start is not None:
-                if _deviation(ws, tree.ws[obs.start], p.ours) <= self.tolerance:
+                err = _state_error(ws, tree.ws[obs.start], p.ours)
+                self._note_error(err)
+                if self._agrees(err, strict):
                     anchor = obs.node
+                else:
+                    diverged = strict
+                if err[0] <= self.tolerance:
+                    hint = obs.start
             else:  # the step came from elsewhere (an older tree's plan, the tactics) while this tree's plan
-                # was on its way: go on if the world is where that plan expects it
+                # was on its way: go on if the world is where that plan expects it (and, when predictions are
+                # exact, if the step that went out is the plan's own)
                 last = self._plan
                 if last is not None and last.tree == self._tree_serial:
                     n0, n1 = last.node_at(obs.frame), last.node_at(obs.frame + 1)
-                    if n0 is not None and n1 is not None and _deviation(ws, tree.ws[n0], p.ours) <= self.tolerance:
-                        anchor = n1
+                    if n0 is not None and n1 is not None:
+                        err = _state_error(ws, tree.ws[n0], p.ours)
+                        if self._agrees(err, strict) and (not strict or self._same_step(tree, n1, obs.sent, p)):
+                            anchor = n1
+                        else:
+                            diverged = strict
+                        if err[0] <= self.tolerance:
+                            hint = n0
+            if len(tree) >= self.max_nodes:  # a new tree, from where this one says the robots are
+                anchor = None
         frame0 = obs.frame
-        if anchor is not None:
+        if reuse:
+            assert tree is not None
+            if anchor is not None:
+                frame0 = obs.frame + 1
+        elif anchor is not None:
             assert tree is not None
             cur, frame0 = anchor, obs.frame + 1
             if self.lead:  # search below where the robots will be when the plan arrives; the plan starts at anchor
@@ -816,8 +852,16 @@ class LivePlanner:
                 self._best, self._best_score = cur, self._score_of(p, tree, cur)
                 self._solved = p.reached(tree.ws[cur])
         else:
+            observe = getattr(p.world, "observe", None)
+            if tree is not None and hint is not None and observe is not None:
+                # the observed bodies, and what no observation shows (dribbler holds, kick recharge, the ball's
+                # rolling phase) from the prediction: a fresh hold or recharge would be another world
+                p.world.restore(tree.snap[hint])
+                observe(ws)
+                p.set_start()
+            else:
+                p.set_start(ws)
             self._release(tree)
-            p.set_start(ws)
             ctrl = obs.ctrl
             if ctrl is None or len(ctrl) != len(p.controller.agents) or any(
                     s is None and a.robot in ws.robots for a, s in zip(p.controller.agents, ctrl, strict=True)):
@@ -838,15 +882,28 @@ class LivePlanner:
                     # arrives, so that the loop can join it where the robots really are
                     fp = obs.plan
                     k = frame0 - fp.frame0 if fp is not None else 0
-                    for st in (fp.steps[k:k + self.lead] if fp is not None and k >= 0 else ()):
-                        if len(st.ctrl) != len(ctrl) or p.reached(tree.ws[cur]):
+                    steps = fp.steps[k:] if fp is not None and k >= 0 else ()
+                    if not diverged:
+                        steps = steps[:self.lead]
+                    else:  # the whole rest of the plan from where the robots really are: the loop goes on
+                        # sending its actions, so their outcome is known exactly again (and whether it scores)
+                        self.resyncs += 1
+                    tip = cur
+                    for n, st in enumerate(steps):
+                        if len(st.ctrl) != len(ctrl) or p.reached(tree.ws[tip]):
                             break
-                        h = tree.graft_sent(cur, st.action, st.ctrl)
+                        h = tree.graft_sent(tip, st.action, st.ctrl)
                         if h is None:
                             break
-                        cur = h
-                    self._solved = p.reached(tree.ws[cur])
+                        tip = h
+                        if n < self.lead:
+                            cur = h  # the search goes on below where the robots will be when its plan arrives
+                    self._solved = p.reached(tree.ws[tip])
+                    if self._solved:
+                        cur = tip
+                        self.solved_replans += 1
             self._best, self._best_score = cur, self._score_of(p, tree, cur)
+            self._made = ((obs.frame, self._tree_serial), anchor, cur)
         if not self._solved:
             res = self.planner.solve(p, self.budget, self.seed + self.cycles, tree=tree, root=cur,
                                      score_from=len(tree))
@@ -904,6 +961,29 @@ class LivePlanner:
             self._score = robustness(p.goal, p.registry or default_registry())  # type: ignore[arg-type]
             self._score_goal = p.goal
         return float(self._score(p.context(tree.ws[j])))
+
+    def _note_error(self, err: tuple[float, float, float]) -> None:
+        self._errs.append(max(err))
+
+    def _exact(self) -> bool:
+        """Whether the world has followed this loop's predictions exactly of late (the built-in world: no noise,
+        no delay): then a tree is kept only while it agrees within ``resync``, not ``tolerance``."""
+        errs = self._errs
+        return len(errs) >= 8 and statistics.median(errs) <= self.exact
+
+    def _agrees(self, err: tuple[float, float, float], strict: bool) -> bool:
+        if not strict:
+            return err[0] <= self.tolerance
+        rp, rv, rh = self.resync
+        return err[0] <= rp and err[1] <= rv and err[2] <= rh
+
+    @staticmethod
+    def _same_step(tree: Tree, node: int, sent: dict[RobotId, RobotAction] | None, p: Problem) -> bool:
+        """Whether our actions that went out are the ones on the tree's edge into ``node``."""
+        if sent is None:
+            return False
+        mine = tree.action[node] or {}
+        return all(sent.get(rid) == mine.get(rid) for rid in p.ours)
 
     def _release(self, tree: Tree | None) -> None:
         """Free a dropped tree in bounded chunks: one big deallocation holds the GIL (40,000 nodes took

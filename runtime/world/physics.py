@@ -1120,6 +1120,22 @@ class SimWorld:
         self._t = state.t
         self._state_cache = None
 
+    def observe(self, state: WorldState) -> None:
+        """:meth:`set_state`, keeping from the world's current state what an observation does not show: the
+        dribbler holds of robots ``state`` still shows with the ball, the kickers' recharge times, the ball's
+        sliding phase and, while it is still in the air, its vertical speed (a closed loop restarting its search
+        from an observation near its prediction: a fresh hold or recharge there would be a different world)."""
+        held, cooldown = list(self._held), list(self._cooldown)
+        slide, vz, air = self._slide_ref, self._ball_vz, self._airborne
+        self.set_state(state)
+        for rid, rs in state.robots.items():
+            k = self._index[rid]
+            self._cooldown[k] = cooldown[k]
+            self._held[k] = held[k] and rs.has_ball
+        self._slide_ref = slide
+        if air and self._airborne:
+            self._ball_vz = vz
+
     @classmethod
     def from_state(cls, field: Field, state: WorldState, **kwargs: Any) -> SimWorld:
         """A world holding exactly the robots of ``state``, at its time."""

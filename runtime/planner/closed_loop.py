@@ -448,7 +448,10 @@ class LivePlanner:
     sent step onto the observed state) and searches below the node the robots will be in when its plan
     arrives (``lead`` frames along the plan they follow, measured from the search cycles). A plan step is
     followed only from the node the robots are in (same tree), so in a noiseless world the prediction is
-    exact (``prediction_error``).
+    exact (``prediction_error``). While it has been exact of late (the median of the last 16 differences
+    <= ``exact``) the tree is kept only within ``resync`` (m, m/s, rad) instead of ``tolerance``: a world that
+    leaves it gets a new tree from the observed bodies with the prediction's hidden state, the rest of the
+    followed plan re-simulated into it (``resyncs``).
 
     The planner's world is rebuilt (``make_problem``) whenever the field (from vision geometry) or the set
     of robots the planner keeps changes: the scene's robots that vision shows plus up to

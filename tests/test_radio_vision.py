@@ -126,6 +126,33 @@ def test_overlap_average_is_filtered_like_one_camera():
     assert rb.vx == pytest.approx(1.2, abs=0.02)
 
 
+def test_cameras_offsets_are_learned_so_a_missing_detection_moves_nothing():
+    """The ER-Force simulator's two cameras see everything 2 cm toward themselves and miss 5 % of the ball's and
+    2 % of the robots' detections. Seen by one camera only, a still ball jumped 2 cm and read up to 0.4 m/s
+    (p95 0.26 m/s over 20 s); with each camera's offset learned from the frames both saw, it stays still, and
+    the world between the two cameras' packets of one instant is right too."""
+    import numpy as np
+
+    rng = np.random.default_rng(3)
+    tr = VisionTracker("blue")
+    speeds, mid = [], []
+    for k in range(1300):
+        t = 100.0 + k / 65
+        for cam, off in ((0, -20.0), (1, 20.0)):
+            blue = [] if rng.random() < 0.02 else [(0, 200.0 + off + rng.normal(0, 1.3), 500.0, 0.0)]
+            balls = [] if rng.random() < 0.05 else [(1000.0 + off + rng.normal(0, 1.4), 500.0 + rng.normal(0, 1.4))]
+            tr.feed(detection(t, cam=cam, frame=k, blue=blue, balls=balls))
+            if k > 130 and cam == 0:
+                mid.append(tr.world_state().ball.x)
+        if k > 130:  # after 2 s
+            b = tr.world_state().ball
+            speeds.append(math.hypot(b.vx, b.vy))
+    assert float(np.percentile(speeds, 95)) < 0.06 and max(speeds) < 0.12
+    assert max(abs(x - 1.0) for x in mid) < 0.006
+    r = tr.world_state().robots[RobotId("blue", 0)]
+    assert abs(r.x - 0.2) < 0.004 and math.hypot(r.vx, r.vy) < 0.1
+
+
 def test_geometry_packets_set_the_field():
     tr = VisionTracker("blue")
     assert tr.field == Field()

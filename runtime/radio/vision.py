@@ -145,6 +145,7 @@ class _Track:
     n: int = field(default=1, init=False)  # measurements averaged at capture time t
     mean: tuple[float, float, float | None] = field(default=(0.0, 0.0, None), init=False)
     before: tuple[float, float, float, float, float, float, float] | None = field(default=None, init=False)
+    seen: dict[int, tuple[float, float]] = field(default_factory=dict, init=False)  # camera -> (x, y) at t
 
     def __post_init__(self) -> None:
         self.mean = (self.x, self.y, self.theta)
@@ -221,7 +222,7 @@ class VisionTracker:
     def __init__(self, team: Team = "blue", *, attack_positive_x: bool | None = True,
                  field: Field | None = None, alpha: float = 0.6, beta: float = 0.2, lost_after: float = 0.5,
                  min_confidence: float = 0.1, ball_gate: float = 0.5, hold_forward: float = _HOLD_FORWARD_MAX,
-                 clock_tolerance: float = 0.25, resync_after: int = 3) -> None:
+                 clock_tolerance: float = 0.25, resync_after: int = 3, bias_rate: float = 0.02) -> None:
         if team not in ("blue", "yellow"):
             raise ValueError(f"team must be 'blue' or 'yellow', got {team!r}")
         self.team: Team = team
@@ -245,6 +246,8 @@ class VisionTracker:
         self._cam_off: dict[int, float] = {}  # camera -> capture time minus arrival time (learned)
         self._cam_odd: dict[int, list[float]] = {}  # camera -> offsets of consecutive outliers
         self._arrival: float | None = None
+        self._bias: dict[tuple[str, int], tuple[float, float]] = {}  # (robot|ball, camera) -> learned offset, m
+        self.bias_rate, self.bias_gate, self.bias_max = bias_rate, 0.15, 0.1
 
     # ---- input -------------------------------------------------------------------------------------
 
@@ -309,6 +312,8 @@ class VisionTracker:
         self._cam_t[cam] = t
         if self._t0 is None:
             self._t0 = t
+        if self._t_last is None or t > self._t_last + 1e-4:  # a new instant: the last one is complete
+            self._learn_biases()
         self._t_last = t if self._t_last is None else max(self._t_last, t)
         self.stats.detections += 1
         sides: tuple[tuple[Team, Iterable[ssl_vision_detection_pb2.SSL_DetectionRobot]], ...] = (
@@ -322,13 +327,59 @@ class VisionTracker:
                 key = (team, int(r.robot_id))
                 x, y = r.x / 1000.0, r.y / 1000.0
                 th = wrap_angle(r.orientation) if r.HasField("orientation") else None
-                tr = self._robots.get(key)
-                if tr is None:
-                    self._robots[key] = _Track(x=x, y=y, t=t, theta=th if th is not None else 0.0)
-                else:
-                    tr.update(t, x, y, th, self.alpha, self.beta, self.lost_after)
-        self._ball_detections(t, det.balls)
+                self._robots[key] = self._measure(self._robots.get(key), "robot", cam, t, x, y, th)
+        self._ball_detections(t, det.balls, cam)
         return True
+
+    def _measure(self, tr: _Track | None, kind: str, cam: int, t: float, x: float, y: float,
+                 th: float | None) -> _Track:
+        """One camera's measurement of an object, corrected by that camera's learned offset, into its track.
+
+        Cameras that see the same object at the same instant disagree by a steady offset (the ER-Force
+        simulator: 2 cm toward each camera); each pair's difference teaches the two cameras' offsets (their
+        sum kept), applied once the instant is complete. Without it an object seen by one camera only in a
+        frame (2 % of robot, 5 % of ball detections) jumped 2 cm: a still ball read up to 0.4 m/s."""
+        bx, by = self._bias.get((kind, cam), (0.0, 0.0))
+        x, y = x - bx, y - by
+        if tr is None:
+            tr = _Track(x=x, y=y, t=t, theta=th if th is not None else 0.0)
+        else:
+            same = abs(t - tr.t) <= 1e-4
+            if not tr.update(t, x, y, th, self.alpha, self.beta, self.lost_after):
+                return tr  # older than the track
+            if not same:
+                tr.seen.clear()
+        tr.seen.setdefault(cam, (x, y))
+        return tr
+
+    def _learn_biases(self) -> None:
+        """At a new instant: every track's last instant teaches the offsets of the cameras that saw it (all
+        of one instant's measurements are corrected with the same offsets)."""
+        tracks = [("robot", tr) for tr in self._robots.values()]
+        if self._ball is not None:
+            tracks.append(("ball", self._ball))
+        for kind, tr in tracks:
+            if len(tr.seen) > 1:
+                self._learn_bias(kind, tr.seen)
+            tr.seen.clear()
+
+    def _learn_bias(self, kind: str, seen: dict[int, tuple[float, float]]) -> None:
+        """Move the offsets of every pair of cameras that saw one object at one instant toward their
+        (corrected) difference; a difference beyond ``bias_gate`` is not the same object's."""
+        cams = sorted(seen)
+        for i, a in enumerate(cams):
+            for b in cams[i + 1:]:
+                ex, ey = seen[a][0] - seen[b][0], seen[a][1] - seen[b][1]
+                if math.hypot(ex, ey) > self.bias_gate:
+                    continue
+                k = 0.5 * self.bias_rate
+                for cam, sign in ((a, 1.0), (b, -1.0)):
+                    ox, oy = self._bias.get((kind, cam), (0.0, 0.0))
+                    ox, oy = ox + sign * k * ex, oy + sign * k * ey
+                    n = math.hypot(ox, oy)
+                    if n > self.bias_max:
+                        ox, oy = ox * self.bias_max / n, oy * self.bias_max / n
+                    self._bias[(kind, cam)] = (ox, oy)
 
     def _clock_ok(self, cam: int, t: float) -> bool:
         """Per-camera clock check (see :meth:`feed`); False: drop this frame as a clock outlier."""
@@ -360,15 +411,17 @@ class VisionTracker:
         self.stats.clock_outliers += 1
         return False
 
-    def _ball_detections(self, t: float, balls: Iterable[ssl_vision_detection_pb2.SSL_DetectionBall]) -> None:
+    def _ball_detections(self, t: float, balls: Iterable[ssl_vision_detection_pb2.SSL_DetectionBall],
+                         cam: int = 0) -> None:
         cands = []
+        bx, by = self._bias.get(("ball", cam), (0.0, 0.0))
         for b in balls:
             conf, x, y = b.confidence, b.x, b.y
             z = b.z if b.HasField("z") else 0.0
             if conf < self.min_confidence or not _finite(x, y, z):
                 self.stats.rejected += 1
                 continue
-            cands.append((conf, x / 1000.0, y / 1000.0, max(0.0, z / 1000.0)))
+            cands.append((conf, x / 1000.0 - bx, y / 1000.0 - by, max(0.0, z / 1000.0)))
         if not cands:
             return
         bt = self._ball
@@ -380,15 +433,17 @@ class VisionTracker:
             if not near:
                 return  # no detection consistent with the tracked ball: likely a false positive
             _, best = min(near, key=lambda nc: nc[0])
-            bt.update(t, best[1], best[2], None, self.alpha, self.beta, self.lost_after)
+            self._measure(bt, "ball", cam, t, best[1] + bx, best[2] + by, None)
             bt.z = best[3]
         else:
             best = max(cands, key=lambda c: c[0])
-            self._ball = _Track(x=best[1], y=best[2], t=t, z=best[3])
+            self._ball = self._measure(None, "ball", cam, t, best[1] + bx, best[2] + by, None)
+            self._ball.z = best[3]
 
     def _reset_time(self) -> None:
         self._cam_off.clear()  # the sender's clock restarted: learn its offsets again
         self._cam_odd.clear()
+        self._bias.clear()
         self._robots.clear()
         self._ball = None
         self._cam_t.clear()

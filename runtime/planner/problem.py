@@ -179,12 +179,13 @@ class Termination:
         self.clock = clock
         self.start = clock()
         self._deadline = None if budget.seconds is None else self.start + budget.seconds
+        self._iterations = budget.iterations
+        self._nodes = budget.nodes
 
     def done(self, iterations: int, nodes: int) -> bool:
-        b = self.budget
-        if iterations >= b.iterations:
+        if iterations >= self._iterations:
             return True
-        if b.nodes is not None and nodes >= b.nodes:
+        if self._nodes is not None and nodes >= self._nodes:
             return True
         return self._deadline is not None and (iterations & 15) == 0 and self.clock() >= self._deadline
 
@@ -244,12 +245,13 @@ class Problem:
         self.start = self.world.snapshot()
 
     def context(self, ws: WorldState) -> Context:
-        """The goal's context for ``ws`` (the last one made is reused for the same state: the goal check and
-        the heuristic score of a new node share it; treat it as read-only)."""
+        """The goal's context for ``ws``: one context, pointed at each new state in turn (the goal check and the
+        heuristic score of a new node share it; read-only, and valid until the next call)."""
         ctx = self._ctx
-        if ctx is not None and ctx.world is ws:
-            return ctx
-        ctx = self._ctx = Context(ws, self.world.field, self._regions, self.me)
+        if ctx is None:
+            ctx = self._ctx = Context(ws, self.world.field, self._regions, self.me)
+        elif ctx.world is not ws:
+            ctx.world = ws
         return ctx
 
     def reached(self, ws: WorldState) -> bool:

@@ -14,7 +14,8 @@ to what the expansion computed (tested). About 1 KB per node on a 6 v 6 scene in
 from __future__ import annotations
 
 from array import array
-from collections.abc import Iterator
+from collections import deque
+from collections.abc import Iterator, Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -114,6 +115,10 @@ class Expansion(NamedTuple):
     busy: bool
 
 
+_new = tuple.__new__
+_REFUSED = Expansion(None, False, False)
+
+
 class Tree:
     """The search tree. ``expand(i)`` is the hot path: restore, tactics, step, checks, save.
 
@@ -151,8 +156,11 @@ class Tree:
         self._ctrl: dict[int, tuple[Any, ...]] = {0: ctrl}  # kept tactic states
         self._act: dict[int, dict[RobotId, RobotAction]] = {}  # kept actions (edges that drew)
         self._switch: dict[int, tuple[Any, ...]] = {}  # state switches on the edge, where there were any
+        # the latest nodes' records: world state, tactic states, actions into the node (every robot's; our
+        # robots' are read out by ``actions``), in insertion order (``_order``: the oldest goes first)
         self._recent: dict[int, tuple[WorldState, tuple[Any, ...], dict[RobotId, RobotAction] | None]] = {
             0: (ws, ctrl, None)}
+        self._order: deque[int] = deque([0])
         self._tip = 0  # the newest node
         self.ws = _Column(self, self.state)
         self.ctrl = _Column(self, self.tactic_states)
@@ -209,11 +217,16 @@ class Tree:
             return None
         rec = self._recent.get(j)
         if rec is not None and rec[2] is not None:
-            return rec[2]
+            return self._mine(rec[2])
         acts = self._act.get(j)
         if acts is None:
             acts = self._replay(j)[2]
         return acts
+
+    def _mine(self, actions: dict[RobotId, RobotAction]) -> dict[RobotId, RobotAction]:
+        """Our robots' actions out of every robot's (the edge keeps ours only: opponents replay themselves)."""
+        ours = self._ours
+        return {rid: a for rid, a in actions.items() if rid in ours} if len(actions) > len(ours) else actions
 
     def _replay(self, j: int) -> tuple[WorldState, tuple[Any, ...], dict[RobotId, RobotAction]]:
         """Recompute node j's tactic states and the actions into it: ``controller.act`` from the nearest
@@ -242,9 +255,11 @@ class Tree:
 
     def _remember(self, j: int, rec: tuple[WorldState, tuple[Any, ...], dict[RobotId, RobotAction] | None]) -> None:
         recent = self._recent
+        if j not in recent:
+            self._order.append(j)
         recent[j] = rec
         if len(recent) > RECENT:
-            del recent[next(iter(recent))]
+            del recent[self._order.popleft()]  # the first key of the dict, without its scan past deleted slots
 
     def snapshot(self, j: int) -> Snapshot:
         return self.snap[j]
@@ -306,21 +321,19 @@ class Tree:
             ws_i = world.state()
             ctrl_i = self.tactic_states(i)
         watch = self._watch
-        watch.rng, watch.used = self.rng, False
+        watch.rng = self.rng
+        watch.used = False
         actions, ctrl, busy, switches = p.controller.act(ws_i, ctrl_i, watch)  # type: ignore[arg-type]
-        first = self.children[i] == 0 and not self.stochastic[i]
         contacts = world.step(actions, p.dt)
         ws = world.state()
         bad = p.validity.allows(ws_i, ws, contacts)
         if bad is not None:
             self._refuse(bad)
-            if first:
+            if self.children[i] == 0 and not self.stochastic[i]:  # its first expansion
                 self._first_expansion(i, watch.used)
-            return Expansion(None, False, False)
-        ours = self._ours  # the edge keeps our robots' actions only: the plan is ours, opponents replay themselves
-        mine = {rid: a for rid, a in actions.items() if rid in ours} if len(actions) > len(ours) else actions
-        j = self._add(i, ws, world.snapshot(), ctrl, busy, mine, tuple(switches), watch.used)
-        return Expansion(j, p.reached(ws), busy)
+            return _REFUSED
+        j = self._add(i, ws, world.snapshot(), ctrl, busy, actions, switches, watch.used)
+        return _new(Expansion, (j, p.reached(ws), busy))
 
     def graft(self, i: int, actions: dict[RobotId, RobotAction], ctrl: tuple[Any, ...], busy: bool) -> int | None:
         """Add a child of node i reached by given actions (a warm start from a previous plan), if V holds."""
@@ -367,46 +380,58 @@ class Tree:
         self.refused[bad] = self.refused.get(bad, 0) + 1
 
     def _add(self, i: int, ws: WorldState, snap: Snapshot, ctrl: tuple[Any, ...], busy: bool,
-             actions: dict[RobotId, RobotAction], switches: tuple[Any, ...], drew: bool) -> int:
-        j = len(self.parent)
-        if self.children[i] == 0:
+             actions: dict[RobotId, RobotAction], switches: Sequence[Any], drew: bool) -> int:
+        """Add child j of node i: ``actions`` every robot's on the edge (the kept copy is ours only)."""
+        parent = self.parent
+        j = len(parent)
+        children, stochastic, decisions, depth = self.children, self.stochastic, self.decisions, self.depth
+        nc = children[i]
+        if nc == 0:
             self.first_child[i] = j
             self.n_leaves -= 1
-            self.leaf_depth_sum -= self.decisions[i]
-            if not self.stochastic[i]:
+            self.leaf_depth_sum -= decisions[i]
+            if not stochastic[i]:
                 self._first_expansion(i, drew)
-            if self.stochastic[i]:
+            stoch = stochastic[i]
+            if stoch:
                 self.n_internal += 1
-        stoch = self.stochastic[i]
+        else:
+            stoch = stochastic[i]
         if stoch:
             self.internal_children += 1
-        self.children[i] += 1
+        children[i] = nc + 1
         p = self.problem
         cap = p.max_continuation
         through = self.through
         chain = self.chain[i] % cap + 1 if busy or through else 0
-        dd = self.decisions[i] + (1 if stoch else 0)
-        self.parent.append(i)
-        self.depth.append(self.depth[i] + 1)
+        dd = decisions[i] + 1 if stoch else decisions[i]
+        d = depth[i] + 1
+        parent.append(i)
+        depth.append(d)
         self.snap.append(snap)
         self._busy.append(1 if busy else 0)
         self.chain.append(chain)
-        self.decisions.append(dd)
-        self.children.append(0)
+        decisions.append(dd)
+        children.append(0)
         self.first_child.append(-1)
-        self.stochastic.append(0)
+        stochastic.append(0)
         past_horizon = ws.t >= self._t_end
         self.exhausted.append(1 if past_horizon else 0)  # past the horizon: a leaf for good
         self.score.append(p.score(ws))
         free = not past_horizon and (chain >= cap or not (busy or through))
-        if drew or free or self.keep_all or not self.depth[j] % CHECKPOINT:  # may be expanded again, cannot
-            # be replayed, or a checkpoint that bounds replays: keep
+        keep_all = self.keep_all
+        if drew or free or keep_all or not d % CHECKPOINT:  # may be expanded again, cannot be replayed, or a
+            # checkpoint that bounds replays: keep
             self._ctrl[j] = ctrl
-        if drew or self.keep_all:
-            self._act[j] = actions
+        if drew or keep_all:
+            self._act[j] = self._mine(actions)
         if switches:
-            self._switch[j] = switches
-        self._remember(j, (ws, ctrl, actions))
+            self._switch[j] = tuple(switches)
+        recent = self._recent  # _remember(j, ...): j is new
+        self._order.append(j)
+        recent[j] = (ws, ctrl, actions)
+        if len(recent) > RECENT:
+            del recent[self._order.popleft()]
         self._tip = j
         self.n_leaves += 1
         self.leaf_depth_sum += dd

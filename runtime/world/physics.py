@@ -62,7 +62,7 @@ from pymunk._chipmunk_cffi import ffi, lib
 
 from .field import Field
 from .spec import BallSpec, RobotSpec
-from .types import STOP_ACTION, BallState, Contact, RobotAction, RobotId, RobotState, WorldState
+from .types import STOP_ACTION, BallState, Contact, RobotAction, RobotId, RobotState, WorldState, world_state
 
 __all__ = ["SimWorld", "Snapshot", "CAT_BALL", "CAT_ROBOT", "CAT_WALL", "CAT_GOAL"]
 
@@ -81,6 +81,16 @@ _ZERO = (0.0, 0.0)
 _GET = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
 _SET = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
 _ARB = ffi.addressof(lib, "pmSpaceArbiterIteratorFuncBatched")
+
+# the Chipmunk functions of the hot path as module globals (a global read is cheaper than ``lib``'s getattr)
+_each_body = lib.cpSpaceEachBody
+_space_step = lib.cpSpaceStep
+_each_arbiter = lib.cpSpaceEachCachedArbiter
+_get_velocity = lib.cpBodyGetVelocity
+_set_velocity = lib.cpBodySetVelocity
+_remove_shape = lib.cpSpaceRemoveShape
+_add_shape = lib.cpSpaceAddShape
+_set_id_counter = lib.cpSpaceSetShapeIDCounter
 
 Snapshot = Any
 """Opaque saved state (``SimWorld``: one ``bytes``, see :meth:`SimWorld.snapshot`)."""
@@ -133,6 +143,12 @@ def _int_array(n: int) -> Any:
     return ffi.gc(lib.pmIntArrayNew(n + 8), lib.pmIntArrayFree)
 
 
+def _count(array: Any) -> Any:
+    """A batch array's ``num`` (its fill count, the batch iterators' cursor) as a writable int view: cheaper to
+    read and reset than the cdata field (the struct itself never moves, even when its storage grows)."""
+    return memoryview(ffi.buffer(array, ffi.sizeof(ffi.typeof(array).item))).cast("i")
+
+
 def _wrap_angle(a: float) -> float:
     return math.atan2(math.sin(a), math.cos(a))
 
@@ -180,6 +196,7 @@ class SimWorld:
         self.servo_every_substep = bool(servo_every_substep)
         self.max_ball_travel = float(max_ball_travel)
         self.ball_spec = ball_spec or BallSpec()
+        self._ball_radius = self.ball_spec.radius
         robot_map: dict[RobotId, RobotInit] = dict(robots.items() if isinstance(robots, Mapping) else robots)
         base = robot_spec or RobotSpec()
         overrides = dict(robot_specs or {})
@@ -273,12 +290,16 @@ class SimWorld:
         self._get_data.floatArray = self._get_arr
         self._get_data.intArray = self._get_int
         # the read buffer seen as doubles (the storage never moves): a read converts only what is looked at
-        self._get_view: Any = memoryview(ffi.buffer(self._get_arr.arr, 8 * self._nstate)).cast("d")
+        self._get_buf = ffi.buffer(self._get_arr.arr, 8 * self._nstate)
+        self._get_view: Any = memoryview(self._get_buf).cast("d")
+        self._get_num = _count(self._get_arr)
         self._set_arr = _float_array(self._nstate)
         self._set_data = ffi.new("pmBatchedData *")
         self._set_data.fields = _F_STATE
         self._set_data.floatArray = self._set_arr
         self._set_data.intArray = self._get_int
+        self._set_num = _count(self._set_arr)
+        self._set_ptr = self._set_arr.arr  # its storage never moves (the set iterator only reads it)
         self._force_arr = _float_array(3 * nb)
         self._force_arr.arr[0 : 3 * nb] = [0.0] * (3 * nb)
         self._force_data = ffi.new("pmBatchedData *")
@@ -286,12 +307,15 @@ class SimWorld:
         self._force_data.floatArray = self._force_arr
         self._force_data.intArray = self._get_int
         self._forces = self._force_arr.arr  # written in place: fx, fy, torque per body (statics stay 0)
+        self._force_num = _count(self._force_arr)
         self._arb_f = _float_array(64)
         self._arb_i = _int_array(32)
         self._arb_data = ffi.new("pmBatchedData *")
         self._arb_data.fields = _F_ARB
         self._arb_data.floatArray = self._arb_f
         self._arb_data.intArray = self._arb_i
+        self._arb_f_num = _count(self._arb_f)
+        self._arb_i_num = _count(self._arb_i)
         self._vel_arr = _float_array(3 * nb)  # velocities saved while folding position corrections
         self._vel_get = ffi.new("pmBatchedData *")
         self._vel_get.fields = lib.VELOCITY | lib.ANGULAR_VELOCITY
@@ -403,34 +427,34 @@ class SimWorld:
 
     def _read(self) -> list[float]:
         """Every body's (angle, x, y, vx, vy, w), in body order, as a list (a copy)."""
-        self._get_arr.num = 0
-        lib.cpSpaceEachBody(self._sp, _GET, self._get_data)
+        self._get_num[0] = 0
+        _each_body(self._sp, _GET, self._get_data)
         return self._get_view.tolist()  # type: ignore[no-any-return]
 
     def _look(self) -> Sequence[float]:
         """Read the bodies into the read buffer and return its live view (valid until the next read)."""
-        self._get_arr.num = 0
-        lib.cpSpaceEachBody(self._sp, _GET, self._get_data)
+        self._get_num[0] = 0
+        _each_body(self._sp, _GET, self._get_data)
         return self._get_view  # type: ignore[no-any-return]
 
     def _canonical_reset(self) -> None:
         sp = self._sp
         ptrs = self._dyn_shape_ptrs
         k = len(ptrs)
-        list(map(lib.cpSpaceRemoveShape, repeat(sp, k), ptrs))
-        lib.cpSpaceSetShapeIDCounter(sp, self._id_base)
-        list(map(lib.cpSpaceAddShape, repeat(sp, k), ptrs))
+        list(map(_remove_shape, repeat(sp, k), ptrs))
+        _set_id_counter(sp, self._id_base)
+        list(map(_add_shape, repeat(sp, k), ptrs))
 
     def bare_step(self, dt: float) -> None:
         """The floor of a step, for benchmarks: the canonical reset, the force buffer as it stands and
         ``substeps`` Chipmunk steps; no servo, ball model, dribbler, kicker, contacts or time."""
         self._canonical_reset()
-        sp, farr, fdata = self._sp, self._force_arr, self._force_data
+        sp, fnum, fdata = self._sp, self._force_num, self._force_data
         h = dt / self.substeps
         for _ in range(self.substeps):
-            farr.num = 0
-            lib.cpSpaceEachBody(sp, _SET, fdata)
-            lib.cpSpaceStep(sp, h)
+            fnum[0] = 0
+            _each_body(sp, _SET, fdata)
+            _space_step(sp, h)
         self._state_cache = None
 
     def step(
@@ -572,12 +596,13 @@ class SimWorld:
         self._canonical_reset()
 
         sp = self._sp
-        farr = self._force_arr
+        fnum = self._force_num
         forces = self._forces
         fdata = self._force_data
         ball_ptr = self._body_ptrs[0]
         bm = bs.mass
         arb_i, arb_f, arb_data = self._arb_i, self._arb_f, self._arb_data
+        arb_i_num, arb_f_num = self._arb_i_num, self._arb_f_num
         fired = False
         runs: list[tuple[bytes, list[float], list[float]]] = []  # runs of substeps touching the same pairs
         touched = b""  # body ids (a, b, a, b...) of the pairs touching in the last substep, as bytes
@@ -592,7 +617,7 @@ class SimWorld:
                     vals = self._look()  # the live buffer (vals0 keeps the start of the step)
                     bx, by, bvx, bvy = vals[1], vals[2], vals[3], vals[4]
                 elif bvx or bvy or self._airborne:
-                    v = lib.cpBodyGetVelocity(ball_ptr)
+                    v = _get_velocity(ball_ptr)
                     bvx = v.x
                     bvy = v.y
             if per_sub:
@@ -636,7 +661,7 @@ class SimWorld:
                         hs = kick
                     bvx = ca * hs
                     bvy = sa * hs
-                    lib.cpBodySetVelocity(ball_ptr, (bvx, bvy))
+                    _set_velocity(ball_ptr, (bvx, bvy))
                     self._slide_ref = hs
                     continue
                 if held[k]:
@@ -677,7 +702,7 @@ class SimWorld:
                         dec = bs.rolling_decel
                     if spd <= dec * h:
                         if spd < 1e-9:
-                            lib.cpBodySetVelocity(ball_ptr, (0.0, 0.0))
+                            _set_velocity(ball_ptr, (0.0, 0.0))
                             bvx = bvy = 0.0
                             self._slide_ref = 0.0
                         else:
@@ -698,18 +723,18 @@ class SimWorld:
                 ball_fy -= bm * _NET_DAMPING * bvy
             forces[0] = ball_fx
             forces[1] = ball_fy
-            farr.num = 0
-            lib.cpSpaceEachBody(sp, _SET, fdata)
-            lib.cpSpaceStep(sp, h)
+            fnum[0] = 0
+            _each_body(sp, _SET, fdata)
+            _space_step(sp, h)
 
             if self._airborne:
                 self._fly(h)
 
             # contacts of this substep (the cache holds exactly the pairs touching in it)
-            arb_i.num = 0
-            arb_f.num = 0
-            lib.cpSpaceEachCachedArbiter(sp, _ARB, arb_data)
-            na = arb_i.num >> 1
+            arb_i_num[0] = 0
+            arb_f_num[0] = 0
+            _each_arbiter(sp, _ARB, arb_data)
+            na = arb_i_num[0] >> 1
             if na:
                 ids = buffer(arb_i.arr, 16 * na)[:]
                 flts = ffi.unpack(arb_f.arr, 4 * na)
@@ -950,22 +975,20 @@ class SimWorld:
         """Save the whole mutable state (bodies, ball flight and rolling phase, dribbler/kicker, time) as one
         immutable ``bytes``: the bodies' floats as Chipmunk holds them, then the time, the ball's flight and
         rolling phase, the kickers' recharge times, the flight flag and the dribblers' holds."""
-        arr = self._get_arr
         if self._state_cache is None:  # else the read buffer holds the bodies as they are (state() read them)
-            arr.num = 0
-            lib.cpSpaceEachBody(self._sp, _GET, self._get_data)
-        return ffi.buffer(arr.arr, self._nstate_bytes)[:] + self._extras.pack(
+            self._get_num[0] = 0
+            _each_body(self._sp, _GET, self._get_data)
+        return self._get_buf[:] + self._extras.pack(
             self._t, self._ball_z, self._ball_vz, self._slide_ref, *self._cooldown, self._airborne, *self._held)
 
     def restore(self, snap: Snapshot) -> None:
         """Return exactly to a saved state of this world (or of a world built with the same arguments)."""
         if type(snap) is not bytes or len(snap) != self._snap_bytes:
             raise ValueError("snapshot of a different world (other bodies): restore it into a world built alike")
-        arr = self._set_arr
         nb = self._nstate_bytes
-        ffi.memmove(arr.arr, snap, nb)
-        arr.num = 0
-        lib.cpSpaceEachBody(self._sp, _SET, self._set_data)
+        ffi.memmove(self._set_ptr, snap, nb)
+        self._set_num[0] = 0
+        _each_body(self._sp, _SET, self._set_data)
         x = self._extras.unpack_from(snap, nb)
         n = self._n
         self._t, self._ball_z, self._ball_vz, self._slide_ref = x[0], x[1], x[2], x[3]
@@ -1034,7 +1057,7 @@ class SimWorld:
         bx, by = vals[1], vals[2]
         new = tuple.__new__
         ball = new(BallState, (bx, by, vals[3], vals[4], z))
-        grounded = not (airborne and z > self.ball_spec.radius)
+        grounded = not (airborne and z > self._ball_radius)
         robots = {}
         cos, sin, pi = math.cos, math.sin, math.pi
         for rid, c, a, x, y, vx, vy, w in zip(self._ids, self._consts, vals[6::6], vals[7::6], vals[8::6],
@@ -1051,7 +1074,7 @@ class SimWorld:
             if not -pi <= a <= pi:
                 a = _wrap_angle(a)
             robots[rid] = new(RobotState, (x, y, a, vx, vy, w, has))
-        return WorldState(t, ball, MappingProxyType(robots))
+        return world_state(t, ball, MappingProxyType(robots))
 
     def robot_state(self, rid: RobotId) -> RobotState:
         k = self._index[rid]

@@ -88,6 +88,20 @@ class WorldState:
         return f"WorldState(t={self.t!r}, ball={self.ball!r}, robots={dict(self.robots)!r})"
 
 
+_ws_new = object.__new__
+_ws_t, _ws_ball, _ws_robots = (WorldState.__dict__[k].__set__ for k in ("t", "ball", "robots"))
+
+
+def world_state(t: float, ball: BallState, robots: Mapping[RobotId, RobotState]) -> WorldState:
+    """``WorldState(t, ball, robots)`` without the frozen dataclass's ``__init__`` (its slots set directly): the
+    same value, for the hot path that builds one per frame."""
+    ws = _ws_new(WorldState)
+    _ws_t(ws, t)
+    _ws_ball(ws, ball)
+    _ws_robots(ws, robots)
+    return ws
+
+
 copyreg.pickle(MappingProxyType, lambda mp: (MappingProxyType, (dict(mp),)))  # states pickle (worker processes)
 
 

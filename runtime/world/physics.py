@@ -231,6 +231,7 @@ class SimWorld:
         self._air_filter = pymunk.ShapeFilter(categories=CAT_BALL, mask=CAT_WALL | CAT_GOAL)
         self._ball_shape.filter = self._ground_filter
         space.add(self._ball_body)
+        self._ball_m_inv = 1.0 / lib.cpBodyGetMass(self._ball_body._body)  # Chipmunk's m_inv (cpBodySetMass)
 
         self._robot_bodies: list[pymunk.Body] = []
         self._robot_shapes: list[pymunk.Poly] = []
@@ -250,6 +251,9 @@ class SimWorld:
             self._robot_shapes.append(shape)
             consts.append(_RobotConsts(sp, inertia, bs))
         self._consts = consts
+        self._consts_of = dict(zip(ids, consts, strict=True))
+        # half side of the box around the ball outside which no robot passes the break-beam test (state())
+        self._reach_box = max((c.reach for c in consts), default=0.0) + 1e-3
         # per robot: the command limits of a step (speed, turn rate, kick and chip speed, kick gain)
         self._servo_cache: dict[float, tuple[tuple[float, ...], ...]] = {}
         self._step_cache: dict[float, tuple[tuple[Any, ...], ...]] = {}
@@ -610,6 +614,9 @@ class SimWorld:
         run_flts: list[float] = []  # arbiter data of the run's first substep (for the normals)
         hypot = math.hypot
         buffer = ffi.buffer
+        m_inv = self._ball_m_inv
+        na = 0  # arbiters of the last substep
+        ball_fx = ball_fy = 0.0  # the force on the ball in the last substep
 
         for sub in range(nsub):
             if sub:
@@ -617,9 +624,14 @@ class SimWorld:
                     vals = self._look()  # the live buffer (vals0 keeps the start of the step)
                     bx, by, bvx, bvy = vals[1], vals[2], vals[3], vals[4]
                 elif bvx or bvy or self._airborne:
-                    v = _get_velocity(ball_ptr)
-                    bvx = v.x
-                    bvy = v.y
+                    if na:
+                        v = _get_velocity(ball_ptr)
+                        bvx = v.x
+                        bvy = v.y
+                    else:  # nothing touched in the last substep: Chipmunk only integrated the ball's force
+                        # (cpBodyUpdateVelocity: v * damping + (gravity + f * m_inv) * h, damping 1, no gravity)
+                        bvx = bvx + (0.0 + ball_fx * m_inv) * h
+                        bvy = bvy + (0.0 + ball_fy * m_inv) * h
             if per_sub:
                 self._servo(vals, h)
             airborne = self._airborne
@@ -1057,13 +1069,20 @@ class SimWorld:
         bx, by = vals[1], vals[2]
         new = tuple.__new__
         ball = new(BallState, (bx, by, vals[3], vals[4], z))
-        grounded = not (airborne and z > self._ball_radius)
+        if airborne and z > self._ball_radius:  # above the robots: no robot has it (NaN bounds compare false)
+            xlo = xhi = ylo = yhi = math.nan
+        else:  # a box around the ball holding every robot whose break-beam test could pass (a margin past reach)
+            r = self._reach_box
+            xlo, xhi, ylo, yhi = bx - r, bx + r, by - r, by + r
         robots = {}
         cos, sin, pi = math.cos, math.sin, math.pi
-        for rid, c, a, x, y, vx, vy, w in zip(self._ids, self._consts, vals[6::6], vals[7::6], vals[8::6],
-                                               vals[9::6], vals[10::6], vals[11::6], strict=False):  # statics last
+        npi = -pi
+        consts = self._consts_of
+        for rid, a, x, y, vx, vy, w in zip(self._ids, vals[6::6], vals[7::6], vals[8::6], vals[9::6], vals[10::6],
+                                           vals[11::6], strict=False):  # statics last
             has = False
-            if grounded:
+            if xlo < x < xhi and ylo < y < yhi:
+                c = consts[rid]
                 dx = bx - x
                 dy = by - y
                 if dx * dx + dy * dy < c.reach2:
@@ -1071,7 +1090,7 @@ class SimWorld:
                     lx = ca * dx + sa * dy
                     ly = ca * dy - sa * dx
                     has = c.box_x0 <= lx <= c.box_x1 and -c.box_y <= ly <= c.box_y
-            if not -pi <= a <= pi:
+            if not npi <= a <= pi:
                 a = _wrap_angle(a)
             robots[rid] = new(RobotState, (x, y, a, vx, vy, w, has))
         return world_state(t, ball, MappingProxyType(robots))

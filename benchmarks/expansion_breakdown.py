@@ -47,8 +47,8 @@ def breakdown(scene: str, iterations: int) -> tuple[float, dict[str, float], int
             ctrl_i = self.tactic_states(i)
         t1 = pc()
         watch = self._watch
-        watch.rng, watch.used = self.rng, False
-        first = self.children[i] == 0 and not self.stochastic[i]
+        watch.rng = self.rng
+        watch.used = False
         actions, ctrl, busy, sw = p.controller.act(ws_i, ctrl_i, watch)  # type: ignore[arg-type]
         t2 = pc()
         contacts = w.step(actions, p.dt)
@@ -60,14 +60,12 @@ def breakdown(scene: str, iterations: int) -> tuple[float, dict[str, float], int
         self.expansions += 1
         if bad is not None:
             self._refuse(bad)
-            if first:
+            if self.children[i] == 0 and not self.stochastic[i]:
                 self._first_expansion(i, watch.used)
             return tree_module.Expansion(None, False, False)
         snap = w.snapshot()
         t6 = pc()
-        ours = self._ours
-        mine = {rid: a for rid, a in actions.items() if rid in ours} if len(actions) > len(ours) else actions
-        j = self._add(i, ws, snap, ctrl, busy, mine, tuple(sw), watch.used)
+        j = self._add(i, ws, snap, ctrl, busy, actions, sw, watch.used)
         t7 = pc()
         goal = p.reached(ws)
         t8 = pc()

@@ -290,8 +290,9 @@ class Tree:
 
     def continues(self, j: int) -> bool:
         """Forced continuation: keep extending node j (its tactics are busy, its chain not at its cap)."""
-        return ((self.through or bool(self._busy[j])) and self.chain[j] < self.problem.max_continuation
-                and not self.exhausted[j])
+        if not (self.through or self._busy[j]):
+            return False
+        return self.chain[j] < self.problem.max_continuation and not self.exhausted[j]
 
     def _first_expansion(self, i: int, drew: bool) -> None:
         """What expanding node i for the first time says about it: stochastic (may branch) or exhausted."""
@@ -386,12 +387,20 @@ class Tree:
         j = len(parent)
         children, stochastic, decisions, depth = self.children, self.stochastic, self.decisions, self.depth
         nc = children[i]
+        keep_all = self.keep_all
         if nc == 0:
             self.first_child[i] = j
             self.n_leaves -= 1
             self.leaf_depth_sum -= decisions[i]
             if not stochastic[i]:
-                self._first_expansion(i, drew)
+                if drew:
+                    self._first_expansion(i, True)
+                else:  # _first_expansion(i, False), written out: the forced chain's every frame
+                    self.exhausted[i] = True
+                    if i in self.free_leaves.pos:
+                        self.free_leaves.discard(i)
+                    if i and depth[i] % CHECKPOINT and not keep_all and i not in self._act:
+                        self._ctrl.pop(i, None)  # never expanded again: replayable from its parent
             stoch = stochastic[i]
             if stoch:
                 self.n_internal += 1
@@ -419,7 +428,6 @@ class Tree:
         self.exhausted.append(1 if past_horizon else 0)  # past the horizon: a leaf for good
         self.score.append(p.score(ws))
         free = not past_horizon and (chain >= cap or not (busy or through))
-        keep_all = self.keep_all
         if drew or free or keep_all or not d % CHECKPOINT:  # may be expanded again, cannot be replayed, or a
             # checkpoint that bounds replays: keep
             self._ctrl[j] = ctrl

@@ -510,8 +510,8 @@ class SimWorld:
         push = out.extend
         k = 0
         # (acts and per hold the n robots; the slices of the read buffer the statics too)
-        for a, (vmax, vmax2, wmax, max_kick_k, max_chip_k, kick_gain, amax_h, dmax_h, q, alim, inertia, damped,
-                mld, iad), cd, hk, ang, vx, vy, w in zip(acts, per, cooldown, held, vals0[6::6], vals0[9::6],
+        for a, (vmax, vmax2, wmax, nwmax, max_kick_k, max_chip_k, kick_gain, amax_h, dmax_h, q, alim, nalim, inertia,
+                damped, mld, iad), cd, hk, ang, vx, vy, w in zip(acts, per, cooldown, held, vals0[6::6], vals0[9::6],
                                                         vals0[10::6], vals0[11::6], strict=False):
             if a is None:
                 a = STOP_ACTION
@@ -525,8 +525,8 @@ class SimWorld:
                 ty *= sc
             if cw > wmax:
                 cw = wmax
-            elif cw < -wmax:
-                cw = -wmax
+            elif cw < nwmax:
+                cw = nwmax
             kick = 0.0
             if ks > 0.0 and cd <= 0.0:
                 kick = max_chip_k if chip else max_kick_k
@@ -565,8 +565,8 @@ class SimWorld:
             if dw:
                 if dw > alim:
                     dw = alim
-                elif dw < -alim:
-                    dw = -alim
+                elif dw < nalim:
+                    dw = nalim
                 tq = inertia * dw / horizon
             else:
                 tq = 0.0
@@ -615,6 +615,8 @@ class SimWorld:
         hypot = math.hypot
         buffer = ffi.buffer
         m_inv = self._ball_m_inv
+        switch_ratio, sliding_decel, rolling_decel = bs.switch_ratio, bs.sliding_decel, bs.rolling_decel
+        ball_damping = bs.damping
         na = 0  # arbiters of the last substep
         ball_fx = ball_fy = 0.0  # the force on the ball in the last substep
 
@@ -705,13 +707,13 @@ class SimWorld:
                     spd = sqrt(bvx * bvx + bvy * bvy)
                     if spd > self._slide_ref:
                         self._slide_ref = spd
-                    thr = bs.switch_ratio * self._slide_ref
+                    thr = switch_ratio * self._slide_ref
                     if spd > thr:
-                        dec = bs.sliding_decel
+                        dec = sliding_decel
                         if dec * h > spd - thr:  # reaches the rolling speed inside this substep: slide, then roll
-                            dec = (spd - thr + bs.rolling_decel * (h - (spd - thr) / dec)) / h
+                            dec = (spd - thr + rolling_decel * (h - (spd - thr) / dec)) / h
                     else:
-                        dec = bs.rolling_decel
+                        dec = rolling_decel
                     if spd <= dec * h:
                         if spd < 1e-9:
                             _set_velocity(ball_ptr, (0.0, 0.0))
@@ -726,9 +728,9 @@ class SimWorld:
                         ball_fy = -q * bvy
                 else:
                     self._slide_ref = 0.0
-            if bs.damping:
-                ball_fx -= bm * bs.damping * bvx
-                ball_fy -= bm * bs.damping * bvy
+            if ball_damping:
+                ball_fx -= bm * ball_damping * bvx
+                ball_fy -= bm * ball_damping * bvy
             if (bx > net_x and bvx < 0 or bx < -net_x and bvx > 0) and -net_y < by < net_y:
                 # inside a goal and coming back out: the net takes the rebound (no bounce back into play)
                 ball_fx -= bm * _NET_DAMPING * bvx
@@ -950,9 +952,10 @@ class SimWorld:
         return conf
 
     def _step_consts(self, horizon: float) -> tuple[tuple[Any, ...], ...]:
-        """Per robot, the command limits of a step (speed, turn rate, kick and chip speed, kick gain) and the
-        servo's numbers for ``horizon`` (:meth:`_servo_consts`), as one tuple, kept for reuse."""
-        per = tuple((c.vmax, c.vmax2, c.wmax, c.max_kick, c.max_chip, c.kick_gain, *sv)
+        """Per robot, the command limits of a step (speed, turn rate and its negative, kick and chip speed, kick
+        gain) and the servo's numbers for ``horizon`` (:meth:`_servo_consts`, the turn's acceleration cap followed
+        by its negative), as one tuple, kept for reuse."""
+        per = tuple((c.vmax, c.vmax2, c.wmax, -c.wmax, c.max_kick, c.max_chip, c.kick_gain, *sv[:4], -sv[3], *sv[4:])
                     for c, sv in zip(self._consts, self._servo_consts(horizon), strict=True))
         if len(self._step_cache) >= 16:
             self._step_cache.clear()

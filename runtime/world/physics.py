@@ -91,6 +91,7 @@ _set_velocity = lib.cpBodySetVelocity
 _remove_shape = lib.cpSpaceRemoveShape
 _add_shape = lib.cpSpaceAddShape
 _set_id_counter = lib.cpSpaceSetShapeIDCounter
+_join = b"".join
 
 Snapshot = Any
 """Opaque saved state (``SimWorld``: one ``bytes``, see :meth:`SimWorld.snapshot`)."""
@@ -295,6 +296,7 @@ class SimWorld:
         self._get_data.intArray = self._get_int
         # the read buffer seen as doubles (the storage never moves): a read converts only what is looked at
         self._get_buf = ffi.buffer(self._get_arr.arr, 8 * self._nstate)
+        self._get_bytes = memoryview(self._get_buf)  # the read buffer's bytes (a snapshot's first part)
         self._get_view: Any = memoryview(self._get_buf).cast("d")
         self._get_num = _count(self._get_arr)
         self._set_arr = _float_array(self._nstate)
@@ -993,8 +995,8 @@ class SimWorld:
         if self._state_cache is None:  # else the read buffer holds the bodies as they are (state() read them)
             self._get_num[0] = 0
             _each_body(self._sp, _GET, self._get_data)
-        return self._get_buf[:] + self._extras.pack(
-            self._t, self._ball_z, self._ball_vz, self._slide_ref, *self._cooldown, self._airborne, *self._held)
+        return _join((self._get_bytes, self._extras.pack(
+            self._t, self._ball_z, self._ball_vz, self._slide_ref, *self._cooldown, self._airborne, *self._held)))
 
     def restore(self, snap: Snapshot) -> None:
         """Return exactly to a saved state of this world (or of a world built with the same arguments)."""

@@ -79,11 +79,12 @@ class Validity:
         robots = ws.robots
         if r.inside_walls:
             wx, wy = self._wx, self._wy
+            nwx, nwy = -wx, -wy
             b = ws.ball
             if abs(b.x) > wx or abs(b.y) > wy:
                 return "walls", "ball"
             for rs in robots.values():  # x, y = rs[0], rs[1]; abs(v) > w is not -w <= v <= w (no NaN in states)
-                if not (-wx <= rs[0] <= wx and -wy <= rs[1] <= wy):
+                if not (nwx <= rs[0] <= wx and nwy <= rs[1] <= wy):
                     for rid, rs in robots.items():
                         if abs(rs.x) > wx or abs(rs.y) > wy:
                             return "walls", str(rid)
@@ -91,6 +92,19 @@ class Validity:
         if da or oda:
             own, opp = self._own_box, self._opp_box
             get = robots.get
+            if own is not None and opp is not None:  # both rectangles (as in the SSL fields): the boxes unpacked
+                ox0, oy0, ox1, oy1 = own
+                px0, py0, px1, py1 = opp
+                for rid in self._checked:
+                    s = get(rid)
+                    if s is None:
+                        continue
+                    x, y = s[0], s[1]
+                    if da and ox0 <= x <= ox1 and oy0 <= y <= oy1:
+                        return "defense_area", str(rid)
+                    if oda and px0 <= x <= px1 and py0 <= y <= py1:
+                        return "opponent_defense_area", str(rid)
+                return None
             for rid in self._checked:
                 s = get(rid)
                 if s is None:

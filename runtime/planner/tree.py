@@ -388,10 +388,9 @@ class Tree:
         children, stochastic, decisions, depth = self.children, self.stochastic, self.decisions, self.depth
         nc = children[i]
         keep_all = self.keep_all
-        if nc == 0:
+        if nc == 0:  # leaf i becomes internal and j a leaf: the leaf count stays, their depth sum gains j's
+            # decisions less i's (1 if i is a decision, else 0)
             self.first_child[i] = j
-            self.n_leaves -= 1
-            self.leaf_depth_sum -= decisions[i]
             if not stochastic[i]:
                 if drew:
                     self._first_expansion(i, True)
@@ -404,10 +403,14 @@ class Tree:
             stoch = stochastic[i]
             if stoch:
                 self.n_internal += 1
+                self.internal_children += 1
+                self.leaf_depth_sum += 1
         else:
             stoch = stochastic[i]
-        if stoch:
-            self.internal_children += 1
+            if stoch:
+                self.internal_children += 1
+            self.n_leaves += 1
+            self.leaf_depth_sum += decisions[i] + 1 if stoch else decisions[i]
         children[i] = nc + 1
         p = self.problem
         cap = p.max_continuation
@@ -441,8 +444,6 @@ class Tree:
         if len(recent) > RECENT:
             del recent[self._order.popleft()]
         self._tip = j
-        self.n_leaves += 1
-        self.leaf_depth_sum += dd
         if free:
             self.free_leaves.add(j)
         for listener in self.listeners:

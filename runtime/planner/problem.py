@@ -259,27 +259,39 @@ class Problem:
         self.start = self.world.snapshot()
 
     def context(self, ws: WorldState) -> Context:
-        """The goal's context for ``ws``: one context, pointed at each new state in turn (the goal check and the
-        heuristic score of a new node share it; read-only, and valid until the next call)."""
+        """The goal's context for ``ws`` (the last one made is reused for the same state; a context is never
+        changed, so threads may share the problem: the live loop checks the goal beside a search)."""
         ctx = self._ctx
-        if ctx is None:
-            ctx = self._ctx = Context(ws, self.world.field, self._regions, self.me)
-        elif ctx.world is not ws:
-            ctx.world = ws
+        if ctx is not None and ctx.world is ws:
+            return ctx
+        ctx = self._ctx = self.goal_context(ws)
         return ctx
+
+    def goal_context(self, ws: WorldState) -> Context:
+        """A new context for the goal at ``ws``, the caller's own: a tree points one at each new node in turn
+        (``ctx.world = ws``) for :meth:`score_at` and :meth:`reached_at`."""
+        return Context(ws, self.world.field, self._regions, self.me)
 
     def reached(self, ws: WorldState) -> bool:
         return bool(self._goal_fn(self.context(ws)))
 
+    def reached_at(self, ctx: Context) -> bool:
+        """:meth:`reached` for the state of a context the caller owns."""
+        return bool(self._goal_fn(ctx))
+
     def score(self, ws: WorldState) -> float:
         """How near ``ws`` is to the goal: the goal's robustness margin (>= 0 in X_obj; ``heuristic.py``)."""
+        return self.score_at(self.context(ws))
+
+    def score_at(self, ctx: Context) -> float:
+        """:meth:`score` for the state of a context the caller owns."""
         fn = self._score_fn
         if fn is None:
             from ..stp.registry import default_registry
             from .heuristic import robustness
 
             fn = self._score_fn = robustness(self.goal, self.registry or default_registry())  # type: ignore[arg-type]
-        return fn(self.context(ws))
+        return fn(ctx)
 
     @property
     def ours(self) -> tuple[RobotId, ...]:

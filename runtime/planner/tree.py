@@ -151,6 +151,7 @@ class Tree:
         self.stochastic = bytearray(1)
         self.exhausted = bytearray(1)
         self.score = array("d", [problem.score(ws)])  # the goal's robustness margin (heuristic.py)
+        self._goal_ctx = problem.goal_context(ws)  # the tree's own, pointed at each new node (one search thread)
         self.keep_all = keep_all
         self.through = False  # continuation mode "decision": chains run on whether or not the tactics are busy
         self._ctrl: dict[int, tuple[Any, ...]] = {0: ctrl}  # kept tactic states
@@ -334,7 +335,7 @@ class Tree:
                 self._first_expansion(i, watch.used)
             return _REFUSED
         j = self._add(i, ws, world.snapshot(), ctrl, busy, actions, switches, watch.used)
-        return _new(Expansion, (j, p.reached(ws), busy))
+        return _new(Expansion, (j, p.reached_at(self._goal_ctx), busy))  # _add pointed it at ws
 
     def graft(self, i: int, actions: dict[RobotId, RobotAction], ctrl: tuple[Any, ...], busy: bool) -> int | None:
         """Add a child of node i reached by given actions (a warm start from a previous plan), if V holds."""
@@ -429,7 +430,9 @@ class Tree:
         stochastic.append(0)
         past_horizon = ws.t >= self._t_end
         self.exhausted.append(1 if past_horizon else 0)  # past the horizon: a leaf for good
-        self.score.append(p.score(ws))
+        ctx = self._goal_ctx
+        ctx.world = ws
+        self.score.append(p.score_at(ctx))
         free = not past_horizon and (chain >= cap or not (busy or through))
         if drew or free or keep_all or not d % CHECKPOINT:  # may be expanded again, cannot be replayed, or a
             # checkpoint that bounds replays: keep

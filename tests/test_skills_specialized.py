@@ -92,3 +92,95 @@ def test_pose_core_matches_the_position_and_orientation_controllers() -> None:
         w, ia = orientation_control(ctx, heading, wmax, pi, dt)
         got = pose_core(t, r, sp, tx, ty, heading, vmax, wmax, pi)
         assert repr(got) == repr((vx, vy, w, PI(t, ix, iy, ia))), case
+
+
+def _detour_as_written(robots, me, rx, ry, tx, ty, bx, by, radius):  # type: ignore[no-untyped-def]
+    """GetBall's detour as it was first written (01f9390): the specification ``_detour`` is held to."""
+    dx, dy = tx - rx, ty - ry
+    n2 = dx * dx + dy * dy
+    if n2 < 1e-6:
+        return tx, ty
+    clear = 2.0 * radius + 0.06
+    keep = clear + 0.1
+    best = 1.0
+    wx = wy = 0.0
+    for rid, o in robots.items():
+        if rid == me:
+            continue
+        ox, oy = o[0] - rx, o[1] - ry
+        u = (ox * dx + oy * dy) / n2
+        if not 0.0 < u < best:
+            continue
+        px, py = u * dx - ox, u * dy - oy
+        dist = math.hypot(px, py)
+        if dist >= clear or math.hypot(o[0] - tx, o[1] - ty) < keep or math.hypot(o[0] - bx, o[1] - by) < keep:
+            continue
+        if dist < 1e-6:
+            px, py, dist = -dy, dx, math.sqrt(n2)
+        k, f = (clear + 0.05) / dist, 0.1 / math.sqrt(n2)
+        best, wx, wy = u, o[0] + px * k + dx * f, o[1] + py * k + dy * f
+    return (wx, wy) if best < 1.0 else (tx, ty)
+
+
+def test_detour_matches_it_as_written() -> None:
+    """Robots on, beside and behind the path (dead ahead, at the target, at the ball, on the robot itself)."""
+    from runtime.stp.skills import _detour
+
+    rng = np.random.default_rng(13)
+    hits = 0
+    for case in range(4000):
+        rx, ry = float(rng.uniform(-4, 4)), float(rng.uniform(-3, 3))
+        tx, ty = _near(rng, rx, ry)
+        bx, by = _near(rng, tx, ty)
+        robots = {}
+        for k in range(int(rng.integers(0, 12))):
+            u = float(rng.choice([-0.2, 0.0, 0.3, 0.5, 1.0, 1.2, float(rng.uniform(0, 1))]))
+            off = float(rng.choice([0.0, 1e-7, 0.05, 0.1, 0.2, 0.3, 1.0])) * float(rng.choice([-1.0, 1.0]))
+            n = math.hypot(tx - rx, ty - ry) or 1.0
+            ox = rx + u * (tx - rx) - off * (ty - ry) / n
+            oy = ry + u * (ty - ry) + off * (tx - rx) / n
+            if rng.random() < 0.05:
+                ox, oy = rx, ry  # on top of the robot
+            robots[RobotId("yellow" if k % 2 else "blue", k)] = RobotState(ox, oy, 0.0)
+        me = RobotId("blue", 99)
+        robots[me] = RobotState(rx, ry, 0.0)
+        robots = dict(sorted(robots.items(), key=lambda kv: float(rng.random())))  # me anywhere in the order
+        radius = float(rng.choice([0.09, 0.085]))
+        want = _detour_as_written(robots, me, rx, ry, tx, ty, bx, by, radius)
+        got = _detour(robots, me, rx, ry, tx, ty, bx, by, radius)
+        assert repr(got) == repr(want), case
+        hits += want != (tx, ty)
+    assert hits > 200  # the cases reach the detour itself, not only the straight path
+
+
+def test_a_specialized_text_is_written_into_the_state_only_in_its_simple_form() -> None:
+    """The compiled tactics write a specialized skill's text (``__tactic_source__``) into the state's function when
+    it is one straight body ending in its return; anything else (a loop, a nested function, an assigned
+    parameter, a second return) is called as the function it is."""
+    import ast
+
+    from runtime.stp import skills
+    from runtime.stp.codegen import _inline
+
+    class Gen:
+        ns: dict[str, object] = {}
+        n = 0
+
+        def temp(self) -> int:
+            self.n += 1
+            return self.n
+
+        def const(self, v: object) -> ast.expr:
+            name = f"_k{len(self.ns)}"
+            self.ns[name] = v
+            return ast.Name(name, ast.Load())
+
+    inputs = [ast.Name("ctx", ast.Load()), ast.Name("v", ast.Load()), ast.Name("a0", ast.Load()),
+              ast.Name("a1", ast.Load())]
+    fn, names = Block().specialized_run(RobotSpec(), {"distance": 0.5, "speed": 3.0})  # type: ignore[misc]
+    got = _inline(Gen(), fn, inputs)  # type: ignore[arg-type]
+    assert got is not None and len(got[0]) > 20 and isinstance(got[1], ast.Tuple)
+    for body in ("for _ in (1,):\n        pass", "def g():\n        pass", "threat = 1", "if v:\n        return 1"):
+        text = f"def run(ctx, v, threat, guard):\n    {body}\n    return 1, v, True\n"
+        assert _inline(Gen(), skills.source_function(text, "run"), inputs) is None, body  # type: ignore[arg-type]
+    assert _inline(Gen(), Block().run, inputs) is None  # type: ignore[arg-type]  # no text: called

@@ -15,8 +15,10 @@ of built-ins that only depend on the field (regions), on the robot (``self``, ``
 arguments - and world queries with constant arguments (``ball_in(own_half)``, ``ball_toward(own_goal)``) computed
 once per world picture and shared by every robot that sees it (``Context.memo``). Skill arguments go to the
 skill positionally (``run(ctx, V, *arguments)``) when it has that entry - or to the function its
-``specialized_run(spec, constant arguments)`` gives for the robot, with the other arguments only; a plugin skill
-gets its argument dict.
+``specialized_run(spec, constant arguments)`` gives for the robot, with the other arguments only (when that
+function carries its text, ``__tactic_source__``, in the simple form ``_inline`` accepts, the text is written into
+the state's function instead of called); a plugin skill gets its argument dict. A world query whose arguments are
+constants may have a specializer (``predicates.specializes``): its function of ``ctx`` alone is called instead.
 
 Values are bit-identical to the reference: constants are folded by the reference evaluator itself, and every
 operation is the same Python float operation in the same order. A non-finite argument or action (e.g. a
@@ -30,6 +32,7 @@ the arguments, shared per frame); untagged functions (plugins) are called every 
 from __future__ import annotations
 
 import ast
+import copy
 import inspect
 import math
 from collections.abc import Callable
@@ -46,6 +49,7 @@ if TYPE_CHECKING:
     from .tactics import BoundTactic
 
 DEPENDS_ATTR = "__tactic_depends__"
+SPECIALIZE_ATTR = "__tactic_specialize__"  # a world query's specializer for constant arguments (predicates.specializes)
 INF = math.inf
 
 # one slot number per shared world query (function, constant arguments), across all tactics
@@ -259,15 +263,22 @@ class Generator:
         inline = _inlines().get(impl)
         if inline is not None:  # a few one-line built-ins, written out: the same operations
             return _E(inline(self, args), kind)
-        f = self.bind_name("f", impl)
         names = [p.name for p in ps]
-        if not args or _positional(impl, names):
-            node: ast.expr = _call(f, self.local("ctx"), *[self.node(a) for a in args])
+        shared = dep == "world" and all(a.const for a in args)  # one value per world picture
+        key = (impl, *(a.value for a in args))
+        call_impl, call_args = impl, args
+        if shared:
+            special = getattr(impl, SPECIALIZE_ATTR, None)
+            fn = special(**{n: a.value for n, a in zip(names, args, strict=True)}) if special is not None else None
+            if fn is not None:  # its own function of ctx for these constant arguments: no arguments to pass
+                call_impl, call_args = fn, []
+        f = self.bind_name("f", call_impl)
+        if not call_args or _positional(call_impl, names):
+            node: ast.expr = _call(f, self.local("ctx"), *[self.node(a) for a in call_args])
         else:
             node = _call(f, self.local("ctx"), keywords=[ast.keyword(n, self.node(a))
-                                                        for n, a in zip(names, args, strict=True)])
-        if dep == "world" and all(a.const for a in args):
-            key = (impl, *(a.value for a in args))
+                                                        for n, a in zip(names, call_args, strict=True)])
+        if shared:
             try:
                 slot = _SLOTS.setdefault(key, len(_SLOTS))
             except TypeError:  # an unhashable constant: no sharing
@@ -566,11 +577,17 @@ def _skill_body(gen: Generator, bt: BoundTactic, k: int, st: Any, ms: m.State) -
     ts_vars = _ts(3)
     special = getattr(skill, "specialized_run", None)
     specialized = special(_robot_spec(gen.ctx), fixed) if special is not None else None
+    inlined = None
     if specialized is not None:  # the skill's own function for this robot and these constant arguments
         fn, names = specialized
-        f = gen.bind_name("s", fn)
         pos = {p.name: i for i, p in enumerate(sig.params)}
-        call = _call(f, _name("ctx"), ts_vars, *[values[pos[n]] for n in names])
+        inputs = [_name("ctx"), ts_vars, *[values[pos[n]] for n in names]]
+        inlined = _inline(gen, fn, inputs)
+        if inlined is not None:  # its text written into this function: no call, the same statements
+            stmts.extend(inlined[0])
+            call = inlined[1]
+        else:
+            call = _call(gen.bind_name("s", fn), *inputs)
     elif fast is not None:
         f = gen.bind_name("s", fast)
         call = _call(f, _name("ctx"), ts_vars, *values)
@@ -592,6 +609,78 @@ def _skill_body(gen: Generator, bt: BoundTactic, k: int, st: Any, ms: m.State) -
     fields += [_name("v"), _name("b"), _ts(5)]
     new_ts = _call("_new", _name("_TS"), ast.Tuple(fields, ast.Load()))
     return [*stmts, ast.Return(ast.Tuple([_name("a"), new_ts, ast.Constant(None)], ast.Load()))]
+
+
+_SCOPES = (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda, ast.ClassDef, ast.ListComp, ast.SetComp, ast.DictComp,
+           ast.GeneratorExp, ast.Global, ast.Nonlocal, ast.Return, ast.Yield, ast.YieldFrom, ast.Await, ast.Try,
+           ast.With, ast.For, ast.While, ast.Delete, ast.Import, ast.ImportFrom)
+
+
+def _inline(gen: Generator, fn: Any, inputs: list[ast.expr]) -> tuple[list[ast.stmt], ast.expr] | None:
+    """``fn``'s body, from its ``__tactic_source__`` (a skill's text made from its fixed template), written into
+    the state's function: its parameters replaced by ``inputs`` (names or constants), its locals renamed
+    apart, the other names it reads bound to their values; -> (the statements before its return, the
+    returned expression). None when the text is not of that simple form (one return, at the end; no loops,
+    nested scopes or handlers; parameters never assigned): the function is called instead."""
+    src = getattr(fn, "__tactic_source__", None)
+    glob: dict[str, Any] | None = getattr(fn, "__globals__", None)
+    if not isinstance(src, str) or glob is None:
+        return None
+    names_of: dict[str, Any] = glob
+    try:
+        tree = ast.parse(src)
+    except SyntaxError:
+        return None
+    fdef = tree.body[0] if len(tree.body) == 1 else None
+    if not isinstance(fdef, ast.FunctionDef) or fdef.decorator_list:
+        return None
+    a = fdef.args
+    if a.posonlyargs or a.vararg or a.kwonlyargs or a.kwarg or a.defaults or len(a.args) != len(inputs):
+        return None
+    if not all(isinstance(x, ast.Name | ast.Constant) for x in inputs):
+        return None
+    body, last = fdef.body[:-1], fdef.body[-1]
+    if not isinstance(last, ast.Return) or last.value is None:
+        return None
+    stored: set[str] = set()
+    for stmt in body:
+        for n in ast.walk(stmt):
+            if isinstance(n, _SCOPES):
+                return None
+            if isinstance(n, ast.Name) and not isinstance(n.ctx, ast.Load):
+                stored.add(n.id)
+    for n in ast.walk(last.value):
+        if isinstance(n, _SCOPES) or isinstance(n, ast.NamedExpr):
+            return None
+    params = {x.arg: node for x, node in zip(a.args, inputs, strict=True)}
+    if stored & params.keys():
+        return None
+    prefix = f"_i{gen.temp()}_"
+    builtins = names_of.get("__builtins__", {})
+    builtins = builtins if isinstance(builtins, dict) else vars(builtins)
+    free: dict[str, ast.expr] = {}
+
+    class Rename(ast.NodeTransformer):
+        def visit_Name(self, n: ast.Name) -> ast.expr:
+            if n.id in params:
+                return ast.copy_location(copy.copy(params[n.id]), n)
+            if n.id in stored:
+                return ast.copy_location(ast.Name(prefix + n.id, n.ctx), n)
+            if n.id not in free:
+                if n.id in names_of:
+                    free[n.id] = gen.const(names_of[n.id])
+                elif n.id in builtins:
+                    free[n.id] = gen.const(builtins[n.id])
+                else:
+                    raise NameError(n.id)
+            return ast.copy_location(copy.copy(free[n.id]), n)
+
+    try:
+        out = [Rename().visit(stmt) for stmt in body]
+        value = Rename().visit(last.value)
+    except NameError:
+        return None
+    return out, value
 
 
 def _robot_spec(ctx: Context) -> Any:

@@ -20,9 +20,9 @@ from typing import Any, TypeVar
 
 from tactic_dsl.registry import Param, function, predicate
 
-from ..world.field import REGION_NAMES, Rect, Region, Segment
+from ..world.field import REGION_NAMES, Circle, Rect, Region, Segment
 from ..world.types import RobotId
-from .codegen import DEPENDS_ATTR
+from .codegen import DEPENDS_ATTR, SPECIALIZE_ATTR
 from .context import Context
 from .evaluate import EvaluationError
 
@@ -36,6 +36,18 @@ def depends(kind: str) -> Callable[[F], F]:
 
     def deco(f: F) -> F:
         setattr(f, DEPENDS_ATTR, kind)
+        return f
+
+    return deco
+
+
+def specializes(general: Any) -> Callable[[F], F]:
+    """Register ``f`` as ``general``'s specializer: ``f(**constant arguments)`` -> a function of ``ctx`` alone that
+    gives what ``general(ctx, **those arguments)`` gives, bit for bit, or None (the compiled tactics then call
+    ``general``). For world queries whose arguments are constants (the region and its bounds read once)."""
+
+    def deco(f: F) -> F:
+        setattr(general, SPECIALIZE_ATTR, f)
         return f
 
     return deco
@@ -128,6 +140,30 @@ def ball_in(ctx: Context, region: Region) -> bool:
     return region.contains(b.x, b.y)
 
 
+@specializes(ball_in)
+def _ball_in_for(region: Region) -> Callable[[Context], bool] | None:
+    """``ball_in`` for one rectangle or circle: ``contains`` with its bounds (margin 0: ``x0 - 0.0`` is ``x0``)
+    read once."""
+    if type(region) is Rect:
+        x0, x1, y0, y1 = region.x0 - 0.0, region.x1 + 0.0, region.y0 - 0.0, region.y1 + 0.0
+
+        def in_rect(ctx: Context) -> bool:
+            b = ctx.world.ball
+            return x0 <= b[0] <= x1 and y0 <= b[1] <= y1
+
+        return in_rect
+    if type(region) is Circle:
+        cx, cy, r = region.cx, region.cy, region.r + 0.0
+        hypot = math.hypot
+
+        def in_circle(ctx: Context) -> bool:
+            b = ctx.world.ball
+            return hypot(b[0] - cx, b[1] - cy) <= r
+
+        return in_circle
+    return None
+
+
 @predicate("inside", params=[Param("what", "point"), Param("region", "region")],
            doc="A point (or robot) is inside the region.")
 @depends("pure")
@@ -176,6 +212,56 @@ def ball_toward(ctx: Context, region: Region, margin: float, min_speed: float) -
     ax, ay = region.anchor
     t = ((ax - b.x) * b.vx + (ay - b.y) * b.vy) / (speed * speed)
     return t > 0 and math.hypot(b.x + t * b.vx - ax, b.y + t * b.vy - ay) <= margin + getattr(region, "r", 0.0)
+
+
+@specializes(ball_toward)
+def _ball_toward_for(region: Region, margin: float, min_speed: float) -> Callable[[Context], bool] | None:
+    """``ball_toward`` for one rectangle or segment: the box grown by the margin computed once and
+    ``_ray_hits_box`` written out (``max``/``min`` as the comparisons they make), the same operations."""
+    if not (type(region) is Rect or type(region) is Segment) or type(margin) not in (float, int) \
+            or type(min_speed) not in (float, int):
+        return None
+    box: Rect | Segment = region  # type: ignore[assignment]
+    x0, x1 = sorted((box.x0, box.x1))
+    y0, y1 = sorted((box.y0, box.y1))
+    bx0, by0, bx1, by1 = x0 - margin, y0 - margin, x1 + margin, y1 + margin
+    hypot, inf = math.hypot, math.inf
+
+    def toward(ctx: Context) -> bool:
+        px, py, dx, dy, _ = ctx.world.ball
+        speed = hypot(dx, dy)
+        if speed < min_speed:
+            return False
+        lo, hi = 0.0, inf
+        if abs(dx) < 1e-12:
+            if px < bx0 or px > bx1:
+                return False
+        else:
+            t0, t1 = (bx0 - px) / dx, (bx1 - px) / dx
+            if t0 > t1:
+                t0, t1 = t1, t0
+            if t0 > lo:  # lo, hi = max(lo, t0), min(hi, t1)
+                lo = t0
+            if t1 < hi:
+                hi = t1
+            if lo > hi:
+                return False
+        if abs(dy) < 1e-12:
+            if py < by0 or py > by1:
+                return False
+        else:
+            t0, t1 = (by0 - py) / dy, (by1 - py) / dy
+            if t0 > t1:
+                t0, t1 = t1, t0
+            if t0 > lo:
+                lo = t0
+            if t1 < hi:
+                hi = t1
+            if lo > hi:
+                return False
+        return True
+
+    return toward
 
 
 @function("ball_crossing", returns="point", params=[Param("line", "region", doc="a segment, e.g. own_goal_mouth")],

@@ -577,12 +577,11 @@ def _detour(robots: Any, me: RobotId, rx: float, ry: float, tx: float, ty: float
     best = 1.0
     wx = wy = 0.0
     for rid, o in robots.items():
-        if rid == me:
+        # u first: most robots are not beside the path (the test for the robot itself comes after)
+        u = ((o[0] - rx) * dx + (o[1] - ry) * dy) / n2
+        if not 0.0 < u < best or rid == me:
             continue
         ox, oy = o[0] - rx, o[1] - ry
-        u = (ox * dx + oy * dy) / n2
-        if not 0.0 < u < best:
-            continue
         px, py = u * dx - ox, u * dy - oy  # from the robot in the way to the closest point of the path
         dist = _hypot(px, py)
         if dist >= clear or _hypot(o[0] - tx, o[1] - ty) < keep or _hypot(o[0] - bx, o[1] - by) < keep:
@@ -980,92 +979,109 @@ class Block:
     def specialized_run(self, sp: RobotSpec, fixed: dict[str, Any]) -> tuple[Any, tuple[str, ...]] | None:
         """``run`` for one robot's spec with ``distance`` and ``speed`` constant: -> (function of (ctx, V, threat,
         guard), their names). The same operations as ``run`` on the same values, with ``pose_core`` written
-        out (this runs for most robots of a full team in every simulated frame)."""
+        out and the limits as constants (this runs for most robots of a full team in every simulated frame).
+        The function is ``_BLOCK_RUN`` with the constants filled in; its text is its ``__tactic_source__``, which
+        the compiled tactics write into the state's own function (runtime.stp.codegen)."""
         if "distance" not in fixed or "speed" not in fixed:
             return None
-        distance = float(fixed["distance"])
-        body = sp.radius + 0.05
         top, brake, wtop, ang_brake = pose_limits(sp, float(fixed["speed"]), TURN_RATE)
-        new, action, pi_type = _new, RobotAction, PI
+        consts = {"distance": float(fixed["distance"]), "body": sp.radius + 0.05, "top": top, "brake": brake,
+                  "wtop": wtop, "ang_brake": ang_brake}
+        if not all(math.isfinite(c) for c in consts.values()):
+            return None  # written as literals below; the general run handles what is left
+        return source_function(_BLOCK_RUN.format(**{k: repr(c) for k, c in consts.items()}), "run"), ("threat", "guard")
 
-        def run(ctx: Context, v: PI, threat: Point, guard: Point) -> tuple[RobotAction, PI, bool]:
-            w = ctx.world
-            r = w.robots[ctx.me]
-            gx, gy = guard
-            qx, qy = threat[0], threat[1]
-            dx, dy = qx - gx, qy - gy
-            n = _hypot(dx, dy)
-            if n < 1e-6:
-                tx, ty = gx, gy
-            else:
-                reach = n - body
-                if not reach > 0.0:
-                    reach = 0.0
-                dist = distance
-                if reach < dist:
-                    dist = reach
-                tx, ty = gx + dx / n * dist, gy + dy / n * dist
-            rx, ry, rtheta = r[0], r[1], r[2]
-            hx, hy = qx - rx, qy - ry
-            heading = rtheta if hx * hx + hy * hy < 1e-8 else _atan2(hy, hx)
-            # pose_core(w.t, r, sp, tx, ty, heading, speed, TURN_RATE, v) with pose_limits computed once
-            t = w.t
-            d_t = t - v[0]
-            dt = d_t if 0.0 < d_t <= 0.25 else DT
-            ex = tx - rx
-            ey = ty - ry
-            d = _hypot(ex, ey)
-            s = top
-            q = _sqrt(brake * d)
-            if q < s:
-                s = q
-            q = KP_POS * d
-            if q < s:
-                s = q
-            if d > 1e-9:
-                vx = s * ex / d
-                vy = s * ey / d
-            else:
-                vx = vy = 0.0
-            if d < I_POS_ZONE:
-                x = v[1] + ex * dt
-                y = v[2] + ey * dt
-                m = _hypot(x, y)
-                if m > _I_POS_CAP > 0.0:
-                    ix = x * _I_POS_CAP / m
-                    iy = y * _I_POS_CAP / m
-                else:
-                    ix, iy = x, y
-            else:
-                ix = iy = 0.0
-            x = vx + KI_POS * ix
-            y = vy + KI_POS * iy
-            m = _hypot(x, y)
-            if m > top > 0.0:
-                vx = x * top / m
-                vy = y * top / m
-            else:
-                vx, vy = x, y
-            e = (heading - rtheta + _PI) % _TAU - _PI
-            a = abs(e)
-            s = wtop
-            q = _sqrt(ang_brake * a)
-            if q < s:
-                s = q
-            q = KP_ANG * a
-            if q < s:
-                s = q
-            wr = _copysign(s, e)
-            if a < I_ANG_ZONE:
-                ia = v[3] + e * dt
-                ia = -_I_ANG_LIM if ia < -_I_ANG_LIM else _I_ANG_LIM if ia > _I_ANG_LIM else ia
-            else:
-                ia = 0.0
-            wr += KI_ANG * ia
-            wr = -wtop if wr < -wtop else wtop if wr > wtop else wr
-            return new(action, (vx, vy, wr, "field", 0.0, False, False)), new(pi_type, (t, ix, iy, ia)), True
 
-        return run, ("threat", "guard")
+def source_function(text: str, name: str) -> Any:
+    """The function ``name`` defined by ``text`` (fixed text of this module with constants filled in, nothing from
+    any file), in a namespace of this module's helpers; the text is kept as its ``__tactic_source__``."""
+    ns = dict(_TEMPLATE_NS)
+    exec(compile(text, f"<skills {name}>", "exec"), ns)
+    fn = ns[name]
+    fn.__tactic_source__ = text
+    return fn
+
+
+# Block's run for constant distance, speed and spec (``Block.specialized_run``): pose_core written out, its limits
+# ({top}, {brake}: ``2 a`` of the braking profile, {wtop}, {ang_brake}) and ``sp.radius + 0.05`` ({body}) as
+# literals. The names it reads besides its parameters and locals are those of _TEMPLATE_NS.
+_BLOCK_RUN = """
+def run(ctx, v, threat, guard):
+    w = ctx.world
+    r = w.robots[ctx.me]
+    gx, gy = guard
+    qx, qy = threat[0], threat[1]
+    dx, dy = qx - gx, qy - gy
+    n = _hypot(dx, dy)
+    if n < 1e-6:
+        tx, ty = gx, gy
+    else:
+        reach = n - {body}
+        if not reach > 0.0:
+            reach = 0.0
+        dist = {distance}
+        if reach < dist:
+            dist = reach
+        tx, ty = gx + dx / n * dist, gy + dy / n * dist
+    rx, ry, rtheta = r[0], r[1], r[2]
+    hx, hy = qx - rx, qy - ry
+    heading = rtheta if hx * hx + hy * hy < 1e-8 else _atan2(hy, hx)
+    t = w.t
+    d_t = t - v[0]
+    dt = d_t if 0.0 < d_t <= 0.25 else DT
+    ex = tx - rx
+    ey = ty - ry
+    d = _hypot(ex, ey)
+    s = {top}
+    q = _sqrt({brake} * d)
+    if q < s:
+        s = q
+    q = KP_POS * d
+    if q < s:
+        s = q
+    if d > 1e-9:
+        vx = s * ex / d
+        vy = s * ey / d
+    else:
+        vx = vy = 0.0
+    if d < I_POS_ZONE:
+        x = v[1] + ex * dt
+        y = v[2] + ey * dt
+        m = _hypot(x, y)
+        if m > _I_POS_CAP > 0.0:
+            ix = x * _I_POS_CAP / m
+            iy = y * _I_POS_CAP / m
+        else:
+            ix, iy = x, y
+    else:
+        ix = iy = 0.0
+    x = vx + KI_POS * ix
+    y = vy + KI_POS * iy
+    m = _hypot(x, y)
+    if m > {top} > 0.0:
+        vx = x * {top} / m
+        vy = y * {top} / m
+    else:
+        vx, vy = x, y
+    e = (heading - rtheta + _PI) % _TAU - _PI
+    a = abs(e)
+    s = {wtop}
+    q = _sqrt({ang_brake} * a)
+    if q < s:
+        s = q
+    q = KP_ANG * a
+    if q < s:
+        s = q
+    wr = _copysign(s, e)
+    if a < I_ANG_ZONE:
+        ia = v[3] + e * dt
+        ia = -_I_ANG_LIM if ia < -_I_ANG_LIM else _I_ANG_LIM if ia > _I_ANG_LIM else ia
+    else:
+        ia = 0.0
+    wr += KI_ANG * ia
+    wr = -{wtop} if wr < -{wtop} else {wtop} if wr > {wtop} else wr
+    return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, False)), _new(PI, (t, ix, iy, ia)), True
+"""
 
 
 def block_point(threat: Point, guard: Point, distance: float, radius: float) -> Point:
@@ -1094,3 +1110,11 @@ class Stop:
 
 
 _STOP_FIELD = RobotAction(0.0, 0.0, 0.0, "field")
+
+
+# what the functions made from this module's templates (source_function) read besides their own names
+_TEMPLATE_NS: dict[str, Any] = {
+    "__builtins__": {"abs": abs}, "_hypot": _hypot, "_sqrt": _sqrt, "_atan2": _atan2, "_copysign": _copysign,
+    "_new": _new, "RobotAction": RobotAction, "PI": PI, "DT": DT, "KP_POS": KP_POS, "KI_POS": KI_POS,
+    "I_POS_ZONE": I_POS_ZONE, "_I_POS_CAP": _I_POS_CAP, "KP_ANG": KP_ANG, "KI_ANG": KI_ANG, "I_ANG_ZONE": I_ANG_ZONE,
+    "_I_ANG_LIM": _I_ANG_LIM, "_PI": _PI, "_TAU": _TAU}

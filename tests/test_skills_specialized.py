@@ -184,3 +184,25 @@ def test_a_specialized_text_is_written_into_the_state_only_in_its_simple_form() 
         text = f"def run(ctx, v, threat, guard):\n    {body}\n    return 1, v, True\n"
         assert _inline(Gen(), skills.source_function(text, "run"), inputs) is None, body  # type: ignore[arg-type]
     assert _inline(Gen(), Block().run, inputs) is None  # type: ignore[arg-type]  # no text: called
+
+
+def test_an_inlined_block_with_a_non_finite_command_is_the_error_naming_tactic_and_state() -> None:
+    """A non-finite integrator in the skill's variables (V) makes the inlined Block's command non-finite: the
+    compiled state raises the error the called skill raised, naming the tactic, the state and the skill."""
+    import pytest
+
+    from runtime.stp.evaluate import EvaluationError
+    from runtime.stp.registry import default_registry
+    from runtime.stp.tactics import BoundTactic
+    from tactic_dsl import compile_source
+
+    lib = compile_source("tactic guard_it() {\n  start hold\n  state hold = Block(distance = 0.5 m)\n}\n")
+    bt = BoundTactic(lib.tactics["guard_it"], ME, {}, default_registry())
+    robots = {ME: RobotState(-4.0, 0.05, 0.0)}  # near its point on the line: the integral runs
+    ctx = Context(WorldState(1.0, BallState(0.0, 0.0), robots), FIELD, FIELD.regions, ME, spec=RobotSpec())
+    ts = bt.initial(ctx, np.random.default_rng(0))
+    ts = ts._replace(vars=PI(0.99, math.nan, 0.0, 0.0))
+    with pytest.raises(EvaluationError, match=r"tactic `guard_it` on blue3, state `hold`: Block gave a non-finite "
+                                              r"command \(vx nan"):
+        bt.tick(ctx, ts, np.random.default_rng(0))
+    assert any(k.startswith("_i") for k in bt._run[0].__code__.co_varnames)  # the Block was written in

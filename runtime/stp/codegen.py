@@ -599,7 +599,11 @@ def _skill_body(gen: Generator, bt: BoundTactic, k: int, st: Any, ms: m.State) -
                        ast.Store())
     stmts.append(ast.Assign([unpack], call))
     # a non-finite action: (vx - vx) + ... is nan unless all are finite
-    parts = [ast.BinOp(_item(_name("a"), i), ast.Sub(), _item(_name("a"), i)) for i in (AVX, AVY, AW, AKICK)]
+    fields_of = _action_fields(gen, call) if inlined is not None else None
+    if fields_of is not None:  # the inlined text builds the action from locals and constants: read those
+        parts = [ast.BinOp(copy.copy(fields_of[i]), ast.Sub(), copy.copy(fields_of[i])) for i in (AVX, AVY, AW, AKICK)]
+    else:
+        parts = [ast.BinOp(_item(_name("a"), i), ast.Sub(), _item(_name("a"), i)) for i in (AVX, AVY, AW, AKICK)]
     total: ast.expr = parts[0]
     for q in parts[1:]:
         total = ast.BinOp(total, ast.Add(), q)
@@ -681,6 +685,22 @@ def _inline(gen: Generator, fn: Any, inputs: list[ast.expr]) -> tuple[list[ast.s
     except NameError:
         return None
     return out, value
+
+
+def _action_fields(gen: Generator, result: ast.expr) -> list[ast.expr] | None:
+    """The seven fields of the action in an inlined skill's returned ``(tuple.__new__(RobotAction, (...)), V,
+    busy)`` when each is a name or a constant (evaluated once, before), else None."""
+    if not (isinstance(result, ast.Tuple) and len(result.elts) == 3 and isinstance(result.elts[0], ast.Call)):
+        return None
+    c = result.elts[0]
+    if not (isinstance(c.func, ast.Name) and gen.ns.get(c.func.id) is tuple.__new__ and len(c.args) == 2
+            and not c.keywords and isinstance(c.args[0], ast.Name) and gen.ns.get(c.args[0].id) is RobotAction
+            and isinstance(c.args[1], ast.Tuple) and len(c.args[1].elts) == len(RobotAction._fields)):
+        return None
+    elts = c.args[1].elts
+    # (not the names the result is unpacked into)
+    ok = all(isinstance(x, ast.Constant) or (isinstance(x, ast.Name) and x.id not in ("a", "v", "b")) for x in elts)
+    return elts if ok else None
 
 
 def _robot_spec(ctx: Context) -> Any:

@@ -206,3 +206,34 @@ def test_an_inlined_block_with_a_non_finite_command_is_the_error_naming_tactic_a
                                               r"command \(vx nan"):
         bt.tick(ctx, ts, np.random.default_rng(0))
     assert any(k.startswith("_i") for k in bt._run[0].__code__.co_varnames)  # the Block was written in
+
+
+def test_tactics_compile_in_several_threads_at_once() -> None:
+    """A threaded live planner compiles its tactics while the main thread compiles its own: Python 3.11's ast
+    conversions are not safe to run at once (without the compiler's lock, 2 of 3 runs of this test failed with
+    "SystemError: AST constructor recursion depth mismatch")."""
+    import threading
+    from pathlib import Path
+
+    from runtime.scene import build_scene
+    from tactic_dsl import compile_paths
+
+    lib = compile_paths([Path(__file__).resolve().parent.parent / "benchmarks" / "scenes.tactic"]).library
+    errors: list[BaseException] = []
+
+    def work() -> None:
+        try:
+            for _ in range(6):
+                run = build_scene(lib.scenes["full_6v6"], lib)
+                ws = run.world.state()
+                rng = np.random.default_rng(0)
+                run.controller.act(ws, run.controller.initial(ws, rng), rng)
+        except BaseException as e:  # noqa: BLE001 - reported below
+            errors.append(e)
+
+    threads = [threading.Thread(target=work) for _ in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors, errors

@@ -35,6 +35,7 @@ import ast
 import copy
 import inspect
 import math
+import threading
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -51,6 +52,12 @@ if TYPE_CHECKING:
 DEPENDS_ATTR = "__tactic_depends__"
 SPECIALIZE_ATTR = "__tactic_specialize__"  # a world query's specializer for constant arguments (predicates.specializes)
 INF = math.inf
+
+# Python 3.11's conversions between ast objects and the compiler's own tree keep one recursion count per process:
+# two threads converting at once (a threaded live planner compiling its tactics while the main thread compiles its
+# own) can fail with "SystemError: AST constructor recursion depth mismatch". This module's ast.parse and
+# compile(tree) run one at a time.
+AST_LOCK = threading.Lock()
 
 # one slot number per shared world query (function, constant arguments), across all tactics
 _SLOTS: dict[tuple[Any, ...], int] = {}
@@ -497,7 +504,8 @@ def compile_tactic(bt: BoundTactic, ctx: Context) -> list[Any]:
         module.append(ast.FunctionDef(f"run_{k}", args, body, [], None, None))
     tree = ast.Module(module, [])
     _locate(tree)
-    code = compile(tree, f"<tactic {bt.tactic.name} on {bt.robot}>", "exec")
+    with AST_LOCK:
+        code = compile(tree, f"<tactic {bt.tactic.name} on {bt.robot}>", "exec")
     exec(code, ns)  # runs the definitions of the ast built above; no text of any file is executed
     return [ns[f"run_{k}"] for k in range(len(bt.states))]
 
@@ -632,7 +640,8 @@ def _inline(gen: Generator, fn: Any, inputs: list[ast.expr]) -> tuple[list[ast.s
         return None
     names_of: dict[str, Any] = glob
     try:
-        tree = ast.parse(src)
+        with AST_LOCK:
+            tree = ast.parse(src)
     except SyntaxError:
         return None
     fdef = tree.body[0] if len(tree.body) == 1 else None

@@ -515,6 +515,8 @@ def _locate(tree: ast.AST) -> None:
     stack = [tree]
     while stack:
         n = stack.pop()
+        if getattr(n, "_located", False):  # an inlined skill's copy: placed already
+            continue
         if "lineno" in n._attributes:
             n.lineno = n.end_lineno = 1  # type: ignore[attr-defined]
             n.col_offset = n.end_col_offset = 0  # type: ignore[attr-defined]
@@ -628,6 +630,70 @@ _SCOPES = (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda, ast.ClassDef, ast.
            ast.With, ast.For, ast.While, ast.Delete, ast.Import, ast.ImportFrom)
 
 
+_TEMPLATES: dict[str, Any] = {}  # a skill's text -> (parameter names, body, returned expression, locals) or None
+
+
+def _template(src: str) -> Any:
+    """``src`` parsed once and checked for the simple form ``_inline`` writes in (None: not of that form)."""
+    if src in _TEMPLATES:
+        return _TEMPLATES[src]
+    out = None
+    try:
+        with AST_LOCK:
+            tree = ast.parse(src)
+    except SyntaxError:
+        tree = None
+    fdef = tree.body[0] if tree is not None and len(tree.body) == 1 else None
+    if isinstance(fdef, ast.FunctionDef) and not fdef.decorator_list:
+        a = fdef.args
+        body, last = fdef.body[:-1], fdef.body[-1]
+        if not (a.posonlyargs or a.vararg or a.kwonlyargs or a.kwarg or a.defaults) \
+                and isinstance(last, ast.Return) and last.value is not None:
+            stored: set[str] = set()
+            simple = True
+            for n in (x for stmt in body for x in ast.walk(stmt)):
+                if isinstance(n, _SCOPES):
+                    simple = False
+                elif isinstance(n, ast.Name) and not isinstance(n.ctx, ast.Load):
+                    stored.add(n.id)
+            if any(isinstance(n, (*_SCOPES, ast.NamedExpr)) for n in ast.walk(last.value)):
+                simple = False
+            params = tuple(x.arg for x in a.args)
+            if simple and not stored & set(params):
+                out = (params, body, last.value, frozenset(stored))
+    _TEMPLATES[src] = out
+    return out
+
+
+def _located_copy(n: Any, rename: Callable[[ast.Name], ast.expr]) -> Any:
+    """A copy of the tree ``n`` with every name replaced by ``rename(name)``, every node on line 1 (``_locate``
+    leaves it alone)."""
+    if isinstance(n, ast.Name):
+        return rename(n)
+    if not n._fields and not n._attributes:  # Load, Store, operators: shared
+        return n
+    new = n.__class__.__new__(n.__class__)
+    for f in n._fields:
+        v = getattr(n, f, None)
+        if isinstance(v, list):
+            v = [_located_copy(x, rename) if isinstance(x, ast.AST) else x for x in v]
+        elif isinstance(v, ast.AST):
+            v = _located_copy(v, rename)
+        setattr(new, f, v)
+    if n._attributes:
+        new.lineno = new.end_lineno = 1
+        new.col_offset = new.end_col_offset = 0
+    new._located = True
+    return new
+
+
+def _at_line_1(n: ast.expr) -> ast.expr:
+    n.lineno = n.end_lineno = 1  # type: ignore[attr-defined]
+    n.col_offset = n.end_col_offset = 0  # type: ignore[attr-defined]
+    n._located = True  # type: ignore[attr-defined]
+    return n
+
+
 def _inline(gen: Generator, fn: Any, inputs: list[ast.expr]) -> tuple[list[ast.stmt], ast.expr] | None:
     """``fn``'s body, from its ``__tactic_source__`` (a skill's text made from its fixed template), written into
     the state's function: its parameters replaced by ``inputs`` (names or constants), its locals renamed
@@ -639,58 +705,33 @@ def _inline(gen: Generator, fn: Any, inputs: list[ast.expr]) -> tuple[list[ast.s
     if not isinstance(src, str) or glob is None:
         return None
     names_of: dict[str, Any] = glob
-    try:
-        with AST_LOCK:
-            tree = ast.parse(src)
-    except SyntaxError:
+    t = _template(src)
+    if t is None or len(t[0]) != len(inputs) or not all(isinstance(x, ast.Name | ast.Constant) for x in inputs):
         return None
-    fdef = tree.body[0] if len(tree.body) == 1 else None
-    if not isinstance(fdef, ast.FunctionDef) or fdef.decorator_list:
-        return None
-    a = fdef.args
-    if a.posonlyargs or a.vararg or a.kwonlyargs or a.kwarg or a.defaults or len(a.args) != len(inputs):
-        return None
-    if not all(isinstance(x, ast.Name | ast.Constant) for x in inputs):
-        return None
-    body, last = fdef.body[:-1], fdef.body[-1]
-    if not isinstance(last, ast.Return) or last.value is None:
-        return None
-    stored: set[str] = set()
-    for stmt in body:
-        for n in ast.walk(stmt):
-            if isinstance(n, _SCOPES):
-                return None
-            if isinstance(n, ast.Name) and not isinstance(n.ctx, ast.Load):
-                stored.add(n.id)
-    for n in ast.walk(last.value):
-        if isinstance(n, _SCOPES) or isinstance(n, ast.NamedExpr):
-            return None
-    params = {x.arg: node for x, node in zip(a.args, inputs, strict=True)}
-    if stored & params.keys():
-        return None
+    names, body, result, stored = t
+    params = dict(zip(names, inputs, strict=True))
     prefix = f"_i{gen.temp()}_"
     builtins = names_of.get("__builtins__", {})
     builtins = builtins if isinstance(builtins, dict) else vars(builtins)
     free: dict[str, ast.expr] = {}
 
-    class Rename(ast.NodeTransformer):
-        def visit_Name(self, n: ast.Name) -> ast.expr:
-            if n.id in params:
-                return ast.copy_location(copy.copy(params[n.id]), n)
-            if n.id in stored:
-                return ast.copy_location(ast.Name(prefix + n.id, n.ctx), n)
-            if n.id not in free:
-                if n.id in names_of:
-                    free[n.id] = gen.const(names_of[n.id])
-                elif n.id in builtins:
-                    free[n.id] = gen.const(builtins[n.id])
-                else:
-                    raise NameError(n.id)
-            return ast.copy_location(copy.copy(free[n.id]), n)
+    def rename(n: ast.Name) -> ast.expr:
+        if n.id in params:
+            return _at_line_1(copy.copy(params[n.id]))
+        if n.id in stored:
+            return _at_line_1(ast.Name(prefix + n.id, n.ctx))
+        if n.id not in free:
+            if n.id in names_of:
+                free[n.id] = gen.const(names_of[n.id])
+            elif n.id in builtins:
+                free[n.id] = gen.const(builtins[n.id])
+            else:
+                raise NameError(n.id)
+        return _at_line_1(copy.copy(free[n.id]))
 
     try:
-        out = [Rename().visit(stmt) for stmt in body]
-        value = Rename().visit(last.value)
+        out = [_located_copy(stmt, rename) for stmt in body]
+        value = _located_copy(result, rename)
     except NameError:
         return None
     return out, value

@@ -995,11 +995,17 @@ class Block:
 def source_function(text: str, name: str) -> Any:
     """The function ``name`` defined by ``text`` (fixed text of this module with constants filled in, nothing from
     any file), in a namespace of this module's helpers; the text is kept as its ``__tactic_source__``."""
-    ns = dict(_TEMPLATE_NS)
-    exec(compile(text, f"<skills {name}>", "exec"), ns)
-    fn = ns[name]
-    fn.__tactic_source__ = text
+    key = (text, name)
+    fn = _SOURCE_FUNCTIONS.get(key)
+    if fn is None:
+        ns = dict(_TEMPLATE_NS)
+        exec(compile(text, f"<skills {name}>", "exec"), ns)
+        fn = _SOURCE_FUNCTIONS[key] = ns[name]
+        fn.__tactic_source__ = text
     return fn
+
+
+_SOURCE_FUNCTIONS: dict[tuple[str, str], Any] = {}  # made once per text (they keep nothing between calls)
 
 
 # Block's run for constant distance, speed and spec (``Block.specialized_run``): pose_core written out, its limits

@@ -76,8 +76,8 @@ def test_run_grsim_radio_sends_decodable_packets(capsys):
 
     lis = Listener()
     try:
-        assert main(["run", SCENE, "--sim", "--seconds", "0.4", "--radio", f"grsim://127.0.0.1:{lis.port}",
-                     *GOAL]) == 1
+        assert main(["run", SCENE, "--sim", "--lockstep", "--iterations", "20", "--seconds", "0.4", "--radio",
+                     f"grsim://127.0.0.1:{lis.port}", *GOAL]) == 1  # simulated time: 24 frames whatever the load
     finally:
         lis.close()
     assert len(lis.packets) > 5
@@ -92,8 +92,8 @@ def test_run_sslsim_radio_sends_decodable_packets(capsys):
 
     lis = Listener()
     try:
-        assert main(["run", SCENE, "--seconds", "0.4", "--team", "yellow",
-                     "--radio", f"sslsim://127.0.0.1:{lis.port}", *GOAL]) == 1
+        assert main(["run", SCENE, "--sim", "--lockstep", "--iterations", "20", "--seconds", "0.4", "--team",
+                     "yellow", "--radio", f"sslsim://127.0.0.1:{lis.port}", *GOAL]) == 1
     finally:
         lis.close()
     assert len(lis.packets) > 5

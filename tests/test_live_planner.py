@@ -4,6 +4,7 @@ plan's end stays searchable instead of ending the branch."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -99,21 +100,32 @@ def test_followed_steps_start_where_their_plan_predicted(threaded):
 
 
 
+def _lockstep(search: BGTPlanner, seed: int, iterations: int, max_frames: int,
+              until: Callable[[_SceneSimSource], bool] | None = None) -> tuple[LivePlanner, _SceneSimSource]:
+    """The attacker scene's closed loop in lockstep (a virtual clock; each cycle searches ``iterations``)
+    against the built-in world, run for ``max_frames`` (or until ``until(source)``); the caller closes it."""
+    scene, lib, start = _attacker()
+    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), search,
+                          Budget(iterations=iterations), seed=seed, field=Field.division("B"), threaded=False,
+                          scene_ids=start.world.robot_ids)
+    src = _SceneSimSource(Problem.from_scene(build_scene(scene, lib), scene.goal, "goal"), "blue", "blue", seed)
+    virtual = [0.0]
+    try:
+        run_loop(src, planner, MockTransport(), max_frames=max_frames, robot_ids=[0], budget=math.inf,
+                 until=(lambda ws: until(src)) if until is not None else None, clock=lambda: virtual[0],
+                 sleep=lambda d: virtual.__setitem__(0, virtual[0] + max(d, 0.0)), timer=lambda: 0.0)
+    except BaseException:
+        planner.close()
+        raise
+    return planner, src
+
+
 def test_plan_steps_are_made_once_per_node_and_equal_the_tree():
     """Each cycle publishes the plan from the robots' node on; a node's step never changes, so it is made once
     per tree (decoding every state of a path of a few hundred nodes on every cycle took more of a cycle than
     its search). The published steps are the ones made for their nodes, and each equals the tree's own."""
-    scene, lib, start = _attacker()
-    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
-                          Budget(iterations=40), seed=7, field=Field.division("B"), threaded=False,
-                          scene_ids=start.world.robot_ids)
-    exec_problem = Problem.from_scene(build_scene(scene, lib), scene.goal, "goal")
-    src = _SceneSimSource(exec_problem, "blue", "blue", 7)
-    virtual = [0.0]
-    timing = {"clock": lambda: virtual[0], "sleep": lambda d: virtual.__setitem__(0, virtual[0] + max(d, 0.0)),
-              "timer": lambda: 0.0}
+    planner, _ = _lockstep(BGTPlanner(), 7, 40, 60)
     try:
-        run_loop(src, planner, MockTransport(), max_frames=60, robot_ids=[0], budget=math.inf, **timing)
         plan, tree = planner._plan, planner._tree
         assert plan is not None and tree is not None and planner.cycles >= 50 and len(plan.steps) >= 30
         made = planner._steps
@@ -144,18 +156,9 @@ def test_a_chain_cut_short_by_the_budget_goes_on_in_the_next_search():
     node to extend ("no node can be extended" in 74 of 260 cycles of a seed-1 lockstep run, every cycle of an
     8 s real-time run that never scored: 39,000 nodes, all copies of the tactics' one deterministic future).
     Now every search below the robots' node extends the tree, and a node that drew nothing has one child."""
-    scene, lib, start = _attacker()
     search = _StopLog()
-    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), search,
-                          Budget(iterations=60), seed=1, field=Field.division("B"), threaded=False,
-                          scene_ids=start.world.robot_ids)
-    exec_problem = Problem.from_scene(build_scene(scene, lib), scene.goal, "goal")
-    src = _SceneSimSource(exec_problem, "blue", "blue", 1)
-    virtual = [0.0]
-    timing = {"clock": lambda: virtual[0], "sleep": lambda d: virtual.__setitem__(0, virtual[0] + max(d, 0.0)),
-              "timer": lambda: 0.0}
+    planner, _ = _lockstep(search, 1, 60, 200)
     try:
-        run_loop(src, planner, MockTransport(), max_frames=200, robot_ids=[0], budget=math.inf, **timing)
         tree = planner._tree
         assert tree is not None and len(search.stops) >= 10
         assert not [s for s in search.stops if "no node can be extended" in s]
@@ -288,3 +291,16 @@ def test_observing_a_world_keeps_what_no_observation_shows():
     assert w.holds_ball(rid) and not w.kicker_ready(rid)
     w.set_state(ws)
     assert not w.holds_ball(rid) and w.kicker_ready(rid)
+
+
+def test_predictions_stay_exact_through_a_kick_and_the_shot_scores():
+    """Seed 12 at 20 expansions per frame: after the first kick the attacker, stopped, was sent the plan's
+    field-frame command through the radio's robot frame; the round trip left its velocity a rounding residue
+    of the other sign from the planner's, the servo braked (4 m/s^2) in one world and accelerated (5 m/s^2) in
+    the other, the prediction drifted to 7.4 cm and 4.85 m/s, 17 trees were built and the run never scored.
+    Now one tree's plan is followed with predictions exact to rounding and the goal is reached."""
+    planner, src = _lockstep(BGTPlanner(), 12, 20, 480, until=lambda src: src.reached)
+    planner.close()
+    assert src.reached
+    assert planner.replans == 1
+    assert max(planner.prediction_error) < 1e-9  # the radio's frame round trip rounds: 1e-14 m

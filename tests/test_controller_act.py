@@ -64,3 +64,34 @@ def test_a_robot_off_the_field_keeps_its_state_and_gets_no_action() -> None:
     actions, states, _, _ = run.controller.act(part, st, np.random.default_rng(0))
     k = next(i for i, a in enumerate(run.controller.agents) if a.robot == gone)
     assert gone not in actions and len(actions) == 11 and states[k] is st[k]
+
+
+def test_two_controllers_over_one_team_compile_each_tactic_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The live loop's planner and its reactive fallback are two controllers over the same agents (each with its
+    own, equal, regions). Ticking them in turn must not recompile the tactics: it did, every frame, and a full
+    team's loop ran at 5-9 Hz instead of 60 while a compile took ~85 ms."""
+    from runtime.planner.closed_loop import scene_problem_factory
+    from runtime.stp import codegen
+    from tactic_dsl import compile_condition
+
+    lib = compile_paths([FILES[0]]).library
+    scene = lib.scenes["full_6v6"]
+    run = build_scene(scene, lib)
+    frames: list[tuple[WorldState, tuple[object, ...]]] = []
+    rollout(run, 1, 0.5, on_frame=lambda ws, st: frames.append((ws, st)))
+    make = scene_problem_factory(scene, lib, compile_condition("ball_in(opponent_goal)"), "ball_in(opponent_goal)")
+    live = make(run.world.field, frames[0][0], ())
+    assert live is not None
+    planner_side, reactive = live.problem.controller, live.reactive
+    assert planner_side is not reactive and planner_side.regions is not reactive.regions
+    calls: list[str] = []
+    compile_tactic = codegen.compile_tactic
+    monkeypatch.setattr(codegen, "compile_tactic", lambda bt, ctx: calls.append(bt.tactic.name)
+                        or compile_tactic(bt, ctx))
+    alone = Controller(run.world.field, copy.deepcopy(list(live.reactive.agents)), specs=dict(reactive.specs))
+    for k, (ws, st) in enumerate(frames):
+        got = (planner_side if k % 2 else reactive).act(ws, st, np.random.default_rng(k))
+        assert repr(got) == repr(alone.act(ws, st, np.random.default_rng(k))), f"t = {ws.t}"
+    assert len(frames) > 20
+    # one compile per bound tactic (12 robots) for the shared agents, and 12 for the deep copy's own
+    assert len(calls) == 2 * 12, sorted(calls)

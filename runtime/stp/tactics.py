@@ -132,6 +132,11 @@ def bind_params(specs: list[m.ParamSpec], given: dict[str, m.Expr], outer: dict[
     return out
 
 
+def _same(a: Any, b: Any) -> bool:
+    """Identical or equal (a compile key's part: regions, field, spec)."""
+    return a is b or a == b
+
+
 class BoundTactic:
     """A tactic put on one robot with its arguments: ready to tick."""
 
@@ -293,8 +298,12 @@ class BoundTactic:
 
     def _compile(self, ctx: Context) -> None:
         key = self._compiled_for
-        if key and ctx.me == key[0] and ctx.regions is key[1] and ctx.field is key[2] and ctx.spec is key[3]:
-            self._compiled_for = (ctx.me, ctx.regions, ctx.field, ctx.spec)  # an equal robot id: same code
+        if key and ctx.me == key[0] and _same(ctx.regions, key[1]) and _same(ctx.field, key[2]) \
+                and _same(ctx.spec, key[3]):
+            # equal robot, regions, field and spec: the same code. Two controllers over one set of agents (the
+            # live loop's planner and reactive fallback) each hold their own equal regions; comparing only
+            # identities made them recompile every tactic each time the other had ticked it.
+            self._compiled_for = (ctx.me, ctx.regions, ctx.field, ctx.spec)
             return
         self._run = codegen.compile_tactic(self, ctx)
         self._compiled_for = (ctx.me, ctx.regions, ctx.field, ctx.spec)

@@ -304,3 +304,37 @@ def test_predictions_stay_exact_through_a_kick_and_the_shot_scores():
     assert src.reached
     assert planner.replans == 1
     assert max(planner.prediction_error) < 1e-9  # the radio's frame round trip rounds: 1e-14 m
+
+
+def test_the_search_thread_compiles_a_new_world_before_the_loop_drives_with_it(monkeypatch):
+    """A full team's tactics take ~0.3 s to compile. The loop thread must not pay that in the first frame it
+    drives with a new planner world (it did: every full-team run began with a watchdog overrun); the search
+    thread compiles them before it hands the world over."""
+    import threading
+    import time
+
+    from runtime.stp import codegen
+
+    scene, lib = load_scene(str(Path(__file__).resolve().parent.parent / "benchmarks" / "scenes.tactic"),
+                            "full_6v6")
+    run = build_scene(scene, lib)
+    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
+                          Budget(iterations=20), seed=3, field=Field.division("B"), threaded=True,
+                          scene_ids=run.world.robot_ids)
+    where: list[str] = []
+    compile_tactic = codegen.compile_tactic
+    monkeypatch.setattr(codegen, "compile_tactic", lambda bt, ctx: where.append(threading.current_thread().name)
+                        or compile_tactic(bt, ctx))
+    ws = run.world.state()
+    try:
+        assert planner(ws) == {}  # the world is being built
+        for _ in range(2000):
+            if planner._live is not None:
+                break
+            time.sleep(0.005)
+            assert planner(ws) == {} or planner._live is not None
+        assert planner._live is not None
+        assert planner(ws)  # driving
+    finally:
+        planner.close()
+    assert where and "MainThread" not in where, where

@@ -789,6 +789,10 @@ class LivePlanner:
                 self.make_problem(field, obs.ws, obs.extras)
             if new is None:
                 return False
+            if new is not obs.live:
+                # compiled here, before the loop drives with it: a full team's tactics take ~0.3 s, which
+                # the loop's first frame with the new world would spend instead (a watchdog overrun)
+                new.problem.prepare(obs.ws, new.initial_ctrl(obs.ws, np.random.default_rng(0)))
             self.rebuilds += new is not obs.live
             live = new
         if live is not self._wlive:

@@ -58,6 +58,22 @@ def test_clamps_are_applied_and_counted():
     assert "kick 3" in st.summary()
 
 
+def test_a_command_at_a_limit_but_for_rounding_is_neither_clamped_nor_counted():
+    """A skill driving at full speed scales its direction to the limit, and the product can come out 1 ulp above
+    it: a full-team run counted 22 'speed clamps' in 8 s, every one 3.0000000000000004 m/s against 3.0."""
+    x, y = -0.15885683833831, -0.4821664994140733
+    n = math.hypot(x, y)
+    vx, vy = x * 3.0 / n, y * 3.0 / n  # pose_core's scaling to `top` = 3 m/s
+    assert math.hypot(vx, vy) > 3.0
+    st = ClampStats()
+    cmd = RobotCommand(id=4, forward=vx, left=vy, angular=math.nextafter(20.0, 21.0),
+                       kick_speed=math.nextafter(6.5, 7.0))
+    assert clamp_command(cmd, LIM, st) is cmd
+    assert st.total == 0
+    over = RobotCommand(id=4, forward=3.0 * (1 + 1e-6))
+    assert clamp_command(over, LIM, st).forward == 3.0 and st.speed == 1  # a real excess still is
+
+
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
 def test_nonfinite_values_become_zero_and_are_counted(bad):
     st = ClampStats()

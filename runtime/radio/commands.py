@@ -121,6 +121,11 @@ def _finite(v: float) -> bool:
     return isinstance(v, int | float) and math.isfinite(v)
 
 
+_SLACK = 1.0 + 1e-9
+"""A value within a relative 1e-9 of its limit is at the limit: a controller's speed computed as exactly the limit
+often comes out 1 ulp above it (3.0000000000000004 m/s), which is rounding, not a command to clamp and count."""
+
+
 def clamp_command(cmd: RobotCommand, limits: CommandLimits, stats: ClampStats | None = None) -> RobotCommand:
     """Return ``cmd`` with every value finite and within ``limits``; count changes in ``stats``."""
     st = stats if stats is not None else ClampStats()
@@ -138,17 +143,17 @@ def clamp_command(cmd: RobotCommand, limits: CommandLimits, stats: ClampStats | 
         st.nonfinite += 1
         st._hit(cmd.id)
     speed = math.hypot(fwd, left)
-    if speed > limits.max_speed:
+    if speed > limits.max_speed * _SLACK:
         k = limits.max_speed / speed
         fwd, left = fwd * k, left * k
         st.speed += 1
         st._hit(cmd.id)
-    if abs(ang) > limits.max_angular:
+    if abs(ang) > limits.max_angular * _SLACK:
         ang = math.copysign(limits.max_angular, ang)
         st.angular += 1
         st._hit(cmd.id)
     kmax = limits.max_chip if cmd.chip else limits.max_kick
-    if kick < 0.0 or kick > kmax:
+    if kick < 0.0 or kick > kmax * _SLACK:
         kick = min(max(kick, 0.0), kmax)
         st.kick += 1
         st._hit(cmd.id)

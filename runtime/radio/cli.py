@@ -342,8 +342,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         write_atomic(Path(args.animation), animation_html(capture.doc(report)))
     print(f"{scene.name}: {report.summary()}", file=sys.stderr)
     ep, ev, eh = planner.prediction_error
+    resynced = f", {planner.resyncs} resynced" if planner.resyncs else ""
     print(f"{scene.name}: {report.frames} frames, {planner.replans} trees ({planner.solved_replans} reached the "
-          f"goal), {planner.rebuilds} planner worlds, planning {planner.planning_time:.2f} s, followed plan "
+          f"goal{resynced}), {planner.rebuilds} planner worlds, planning {planner.planning_time:.2f} s, followed plan "
           f"{planner.followed} frames (prediction off by at most {ep * 100:.1f} cm, {ev:.2f} m/s, "
           f"{math.degrees(eh):.1f} deg), reactive {planner.reactive_frames} {planner.misses}, "
           f"idle {planner.idle_frames}, "

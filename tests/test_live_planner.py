@@ -338,3 +338,51 @@ def test_the_search_thread_compiles_a_new_world_before_the_loop_drives_with_it(m
     finally:
         planner.close()
     assert where and "MainThread" not in where, where
+
+
+def test_no_plan_is_made_from_a_frame_the_loop_idled():
+    """While the search thread builds the planner's world the loop idles (our robots get stop commands). A plan
+    searched from such a frame assumes its steps go out from the next frame on; the loop joined it frames
+    later, its predictions 0.4-3 cm off (the threaded case of the test above failed so in a full run). The world
+    is built and handed over, and the search waits for a frame the loop drove."""
+    from runtime.planner.closed_loop import _Obs
+
+    scene, lib, start = _attacker()
+    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
+                          Budget(iterations=20), seed=7, field=Field.division("B"), threaded=False,
+                          scene_ids=start.world.robot_ids)
+    ws = start.world.state()
+    key = (Field.division("B"), tuple(sorted(ws.robots)))
+    assert planner._cycle(_Obs(ws, 1, None, key, (), None)) is False
+    assert planner._wlive is not None and planner._wlive.key == key
+    assert planner._plan is None and planner._tree is None
+
+
+def test_a_step_from_elsewhere_is_grafted_where_the_world_is():
+    """A frame the loop drove with something other than the newest plan's step (the tactics, until the first
+    plan arrives) leaves the robots off that plan's next node. The search goes on from the step that went out,
+    grafted where the world is, not from the plan's next node (which put predictions up to 3 cm off)."""
+    from runtime.planner.closed_loop import _Obs
+    from runtime.world.types import RobotAction
+
+    scene, lib, start = _attacker()
+    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
+                          Budget(iterations=20), seed=7, field=Field.division("B"), threaded=False,
+                          scene_ids=start.world.robot_ids)
+    ws = start.world.state()
+    assert planner(ws)  # frame 1: the tactics drive (no plan yet); the search grafts that step
+    planner.commit(True)
+    first = planner._plan
+    assert first is not None and first.frame0 == 2
+    tree = planner._tree
+    assert tree is not None
+    n0, n1 = first.node_at(2), first.node_at(3)
+    us = planner._live.problem.ours[0]
+    stop = RobotAction()
+    assert tree.action[n1][us] != stop  # the plan drives on; the loop sends a stop instead
+    obs = _Obs(tree.ws[n0], 2, first.steps[0].ctrl, planner._live.key, (), planner._live,
+               sent={us: stop}, after=first.steps[0].ctrl)
+    assert planner._cycle(obs)
+    plan = planner._plan
+    assert plan.tree == first.tree and plan.frame0 == 3
+    assert plan.root != n1 and tree.parent[plan.root] == n0 and tree.action[plan.root][us] == stop

@@ -800,6 +800,11 @@ class LivePlanner:
             self._tree = None
             with self._lock:
                 self._wlive = live
+        if obs.live is None:
+            # the loop is not driving with this world yet (idle frames stop our robots): a plan from here would
+            # assume its steps went out from the next frame on, and the loop would join it later, off by the
+            # frames it idled (0.4-3 cm at start-up)
+            return False
         p = live.problem
         ws = obs.ws
         tree = self._tree
@@ -825,15 +830,29 @@ class LivePlanner:
                 if err[0] <= self.tolerance:
                     hint = obs.start
             else:  # the step came from elsewhere (an older tree's plan, the tactics) while this tree's plan
-                # was on its way: go on if the world is where that plan expects it (and, when predictions are
-                # exact, if the step that went out is the plan's own)
+                # was on its way: go on if the world is where that plan expects it, along the plan when the step
+                # that went out is the plan's own, else along that step grafted where the world is
                 last = self._plan
                 if last is not None and last.tree == self._tree_serial:
                     n0, n1 = last.node_at(obs.frame), last.node_at(obs.frame + 1)
                     if n0 is not None and n1 is not None:
                         err = _state_error(ws, tree.ws[n0], p.ours)
-                        if self._agrees(err, strict) and (not strict or self._same_step(tree, n1, obs.sent, p)):
-                            anchor = n1
+                        sent, after = obs.sent, obs.after
+                        if self._agrees(err, strict):
+                            if self._same_step(tree, n1, sent, p):
+                                anchor = n1
+                            elif sent is not None and after is not None and len(after) == len(p.controller.agents):
+                                # the plan's next node is not where the robots go (e.g. the tactics drove until
+                                # the first plan arrived): taking it anyway put predictions up to 3 cm off
+                                g = tree.graft_sent(n0, sent, after)
+                                if g is not None:
+                                    anchor = g
+                                else:
+                                    diverged = strict
+                            elif not strict:
+                                anchor = n1
+                            else:
+                                diverged = True
                         else:
                             diverged = strict
                         if err[0] <= self.tolerance:
@@ -879,8 +898,6 @@ class LivePlanner:
             cur = 0
             self._solved = tree.root_goal
             sent, after = obs.sent, obs.after
-            if obs.live is None:  # an idle frame: nothing went out for our robots, their tactics did not tick
-                sent, after = {}, ctrl
             if sent is not None and after is not None and len(after) == len(ctrl) and not self._solved:
                 g = tree.graft_sent(0, sent, after)  # the step that went out from the observed state
                 if g is not None:

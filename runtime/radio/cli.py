@@ -105,6 +105,7 @@ class _SceneSimSource:
         self.rng = np.random.default_rng(seed)
         self.ours = set(problem.ours)
         self.ctrl = problem.controller.initial(self.world.state(), self.rng)
+        problem.prepare(self.world.state(), self.ctrl)  # its tactics compiled now, not in the loop's first frame
         self._pending: dict[RobotId, RobotAction] = {}
         self._started = False
         self._last: float | None = None

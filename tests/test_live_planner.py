@@ -386,3 +386,33 @@ def test_a_step_from_elsewhere_is_grafted_where_the_world_is():
     plan = planner._plan
     assert plan.tree == first.tree and plan.frame0 == 3
     assert plan.root != n1 and tree.parent[plan.root] == n0 and tree.action[plan.root][us] == stop
+
+
+def test_a_dropped_tree_is_freed_without_the_cyclic_collector():
+    """The loop frees a dropped tree in chunks, beside the 60 Hz sender. The tree's per-node views held it in a
+    reference cycle, so what was left of every dropped tree (the window of recent nodes' world states) waited
+    for a cyclic collection; with a full team those took 0.7-0.9 s in the search thread, holding the
+    interpreter, and the loop sent nothing meanwhile."""
+    import gc
+    import weakref
+
+    scene, lib, start = _attacker()
+    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
+                          Budget(iterations=50), seed=7, field=Field.division("B"), threaded=False,
+                          scene_ids=start.world.robot_ids)
+    ws = start.world.state()
+    planner(ws)
+    planner.commit(True)
+    tree = planner._tree
+    assert tree is not None and len(tree) > 50
+    gone = weakref.ref(tree)
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        planner._release(tree)
+        planner._tree = None
+        del tree
+        assert gone() is None  # freed by reference counting alone
+    finally:
+        if was:
+            gc.enable()

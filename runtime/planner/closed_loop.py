@@ -424,7 +424,10 @@ def live_interpreter() -> Iterator[None]:
     thresholds = gc.get_threshold()
     switch = sys.getswitchinterval()
     gc.freeze()
-    gc.set_threshold(thresholds[0], 1000, 1000)
+    # young collections as usual (the middle generation every 10 young ones: a few thousand objects each),
+    # never a full one. A middle threshold of 1000 made each middle collection traverse ~700,000 tree objects:
+    # 0.7-0.9 s holding the interpreter, and a full team's loop sent nothing for up to 0.7 s
+    gc.set_threshold(thresholds[0], 10, 10**9)
     sys.setswitchinterval(0.001)
     try:
         yield
@@ -1020,3 +1023,14 @@ class LivePlanner:
                 del lst[-self.free_chunk:]
                 self.freed_chunks += 1
                 time.sleep(0)  # let the loop thread take the GIL between chunks
+        # the kept records (tactic states, actions, the window of recent nodes' world states: ~100 objects each
+        # on a full team) in chunks too, and the tree's columns let go of it: they held it in a reference cycle,
+        # so what was left of every dropped tree waited for a cyclic collection of the whole heap
+        for d in [v for v in vars(tree).values() if isinstance(v, dict) and len(v) > 100]:
+            while d:
+                for _ in range(min(100, len(d))):
+                    d.popitem()
+                self.freed_chunks += 1
+                time.sleep(0)
+        tree.release()
+        self.planner.release(tree)

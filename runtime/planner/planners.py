@@ -77,6 +77,11 @@ class PlannerBase(abc.ABC):
     def setup(self, tree: Tree) -> None:  # noqa: B027 - optional hook
         """Prepare per-solve data (e.g. a nearest-neighbour index)."""
 
+    def release(self, tree: Tree) -> None:
+        """Drop the per-solve data kept for ``tree`` (a dropped tree is then referenced by nothing here)."""
+        if getattr(self, "_tree", None) is tree:
+            self._tree: Tree | None = None
+
     def continues(self, tree: Tree, j: int) -> bool:
         """Whether the forced chain goes on from node j (default: the tree's rule, ``Tree.continues``)."""
         return tree.continues(j)
@@ -225,7 +230,7 @@ class BGTPlanner(PlannerBase):
         self.widen = 0
         self.deepen = 0
         self.duplicates = 0  # children dropped as identical to a sibling
-        self._tree: Tree | None = None
+        self._tree = None
         self._zone = array("i")  # per node: its nearest decision ancestor (-1: none)
         self._below: dict[int, int] = {}  # per decision: frames explored below it before the next decision
         self._kids: dict[int, list[int]] = {}  # per decision: its children

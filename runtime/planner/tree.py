@@ -82,6 +82,10 @@ class IndexedSet:
         return len(self.items)
 
 
+def _released(j: int) -> Any:
+    raise RuntimeError("the tree was released")
+
+
 class _Column:
     """A read-only per-node view (``tree.ws``, ``tree.ctrl``, ``tree.action``): ``view[j]``, ``len``, iteration."""
 
@@ -193,6 +197,14 @@ class Tree:
 
     def __len__(self) -> int:
         return len(self.parent)
+
+    def release(self) -> None:
+        """Break the tree's reference cycles (its per-node views and its listeners hold it), so that a dropped
+        tree is freed as soon as its last reference goes, not by a cyclic collection; its views are empty
+        afterwards."""
+        for col in (self.ws, self.ctrl, self.action, self.switches, self.busy):
+            col._tree, col._get = (), _released  # type: ignore[assignment]
+        self.listeners.clear()
 
     # -- node contents ---------------------------------------------------------------------------------------
     def state(self, j: int) -> WorldState:

@@ -12,7 +12,9 @@ compile costs ~85 ms for 12 robots: the loop thread must not pay it while it dri
 machine's load; compare runs made moments apart.
 
 Found with it (stop 13): the loop's planner and reactive controllers recompiled every tactic each time the
-other had ticked it; full_6v6 ran at 5-9 Hz for seconds at a time (252-396 frames in 15 s).
+other had ticked it; full_6v6 ran at 5-9 Hz for seconds at a time (252-396 frames in 15 s). And, in runs of 30 s,
+the cyclic collector's middle generation traversing the search tree for 0.7 s at a time (loop gaps of 0.3-0.7 s
+on full_11v11): stalls of that kind show only in runs longer than ~10 s.
 """
 
 from __future__ import annotations

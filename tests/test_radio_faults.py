@@ -213,18 +213,29 @@ def test_dropped_trees_are_freed_in_bounded_chunks():
     """Dropping a 40,000-node tree held the GIL for 131 ms; the planner frees it a chunk at a time."""
     from runtime.planner.closed_loop import LivePlanner
 
+    released: list[object] = []
+
     class Big:
         def __init__(self) -> None:
             self.ws = [object() for _ in range(40000)]
             self.snap = [bytes(8) for _ in range(40000)]
+            self.recent = {j: (object(), object()) for j in range(1024)}  # the window of recent nodes' records
             self.small = [1, 2]
 
+        def release(self) -> None:  # breaks the tree's reference cycles
+            released.append(self)
+
+    class Search:
+        def release(self, tree: object) -> None:  # drops its per-tree data
+            released.append(("search", tree))
+
     lp = LivePlanner.__new__(LivePlanner)
-    lp.free_chunk, lp.freed_chunks = 1000, 0
+    lp.free_chunk, lp.freed_chunks, lp.planner = 1000, 0, Search()
     tree = Big()
     lp._release(tree)  # type: ignore[arg-type]
-    assert tree.ws == [] and tree.snap == [] and tree.small == [1, 2]
-    assert lp.freed_chunks == 80
+    assert tree.ws == [] and tree.snap == [] and tree.recent == {} and tree.small == [1, 2]
+    assert lp.freed_chunks == 80 + 11  # 40 + 40 list chunks of 1000, 11 dict chunks of <= 100 records
+    assert released == [tree, ("search", tree)]
 
 
 def test_kick_is_resent_until_the_ball_leaves():

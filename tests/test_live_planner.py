@@ -29,15 +29,20 @@ def _attacker() -> tuple[object, object, object]:
     return scene, lib, build_scene(scene, lib)
 
 
+def _inline(iterations: int, seed: int = 7) -> tuple[LivePlanner, object]:
+    """The attacker scene's live planner searching inline (``threaded=False``), and the scene's start."""
+    scene, lib, start = _attacker()
+    return LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
+                       Budget(iterations=iterations), seed=seed, field=Field.division("B"), threaded=False,
+                       scene_ids=start.world.robot_ids), start
+
+
 def test_the_end_of_a_plan_stays_searchable():
     """A plan continued along busy tactics (the attacker's GetBall is busy for ~2 s) ended in a busy leaf that
     was never selectable: every later search below the executed node found nothing to extend (0 expansions
     per frame in `tactic run --sim` after the first). The plan's end is a selectable leaf, and a search from
     the plan's first node extends the tree."""
-    scene, lib, start = _attacker()
-    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
-                          Budget(iterations=10), seed=7, field=Field.division("B"), threaded=False,
-                          scene_ids=start.world.robot_ids)
+    planner, start = _inline(10)
     ws = start.world.state()
     planner(ws)
     planner.commit(True)  # one inline search cycle on this frame
@@ -252,10 +257,7 @@ def test_more_search_on_the_same_observation_keeps_its_new_tree():
     started from that frame was dropped and started again on the second cycle (the step that went out was from
     an older plan, and the new plan starts one frame later): a second tree on every such frame in real-time runs
     (one in two runs on an idle machine), its first search thrown away. Now the second cycle searches on."""
-    scene, lib, start = _attacker()
-    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
-                          Budget(iterations=20), seed=7, field=Field.division("B"), threaded=False,
-                          scene_ids=start.world.robot_ids)
+    planner, start = _inline(20)
     seen = []
     cycle = planner._cycle
 
@@ -347,10 +349,7 @@ def test_no_plan_is_made_from_a_frame_the_loop_idled():
     is built and handed over, and the search waits for a frame the loop drove."""
     from runtime.planner.closed_loop import _Obs
 
-    scene, lib, start = _attacker()
-    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
-                          Budget(iterations=20), seed=7, field=Field.division("B"), threaded=False,
-                          scene_ids=start.world.robot_ids)
+    planner, start = _inline(20)
     ws = start.world.state()
     key = (Field.division("B"), tuple(sorted(ws.robots)))
     assert planner._cycle(_Obs(ws, 1, None, key, (), None)) is False
@@ -365,10 +364,7 @@ def test_a_step_from_elsewhere_is_grafted_where_the_world_is():
     from runtime.planner.closed_loop import _Obs
     from runtime.world.types import RobotAction
 
-    scene, lib, start = _attacker()
-    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
-                          Budget(iterations=20), seed=7, field=Field.division("B"), threaded=False,
-                          scene_ids=start.world.robot_ids)
+    planner, start = _inline(20)
     ws = start.world.state()
     assert planner(ws)  # frame 1: the tactics drive (no plan yet); the search grafts that step
     planner.commit(True)
@@ -396,10 +392,7 @@ def test_a_dropped_tree_is_freed_without_the_cyclic_collector():
     import gc
     import weakref
 
-    scene, lib, start = _attacker()
-    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
-                          Budget(iterations=50), seed=7, field=Field.division("B"), threaded=False,
-                          scene_ids=start.world.robot_ids)
+    planner, start = _inline(50)
     ws = start.world.state()
     planner(ws)
     planner.commit(True)

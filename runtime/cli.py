@@ -124,8 +124,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
     from tactic_dsl.cli import EXIT_OK, EXIT_PROBLEMS, ProgressBar, UsageError, print_diagnostics, write_atomic
     from tactic_dsl.compiler import compile_paths
 
+    from .pictures.animation import animation_html
+    from .pictures.trajectory import skills_of, trajectory_svg
     from .scene import SceneError, build_scene
-    from .sim_picture import skills_of, trajectory_html, trajectory_svg
     from .simulate import describe_agents, override, simulate, trajectory
     from .stp.evaluate import EvaluationError
 
@@ -213,7 +214,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
         write_atomic(Path(args.picture), trajectory_svg(pic))
         written.append(args.picture)
     if args.animation:
-        write_atomic(Path(args.animation), trajectory_html(pic))
+        write_atomic(Path(args.animation), animation_html(pic))
         written.append(args.animation)
     agents = describe_agents(run)
     if args.format == "json":

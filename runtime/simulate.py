@@ -21,9 +21,9 @@ from typing import Any
 
 from tactic_dsl import model as m
 
+from .pictures.canvas import field_doc
 from .rollout import DT, Rollout, rollout
 from .scene import OURS, THEIRS, SceneError, SceneRun
-from .sim_picture import field_doc
 from .stp.team import DrivesAgent, PathAgent, RoleAgent, TacticAgent
 from .world.types import RobotId, WorldState
 

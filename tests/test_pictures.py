@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from runtime.sim_picture import CHAR_W, FIELD_COLOUR, contrast
+from runtime.pictures.canvas import CHAR_W, FIELD_COLOUR, contrast
 from tactic_dsl.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -174,7 +174,7 @@ def test_tactic_run_writes_the_same_animation_page(tmp_path, capsys):
 
 
 def _doc(ball: list[tuple[float, float]], robots: dict[str, list[tuple[float, float]]], **extra):
-    from runtime.sim_picture import field_doc
+    from runtime.pictures.canvas import field_doc
     from runtime.world.field import Field
 
     frames = [{"t": k / 60, "ball": [bx, by, 0.0, 0.0, 0.0],
@@ -185,7 +185,7 @@ def _doc(ball: list[tuple[float, float]], robots: dict[str, list[tuple[float, fl
 
 
 def test_events_kick_pass_save_goal_and_fast_contacts_only():
-    from runtime.picture_events import find_events
+    from runtime.pictures.events import find_events
 
     n = 120
     # blue0 at (0, 0) kicks at frame 10 toward blue1 at (1.2, 0) (3 m/s), who kicks it at frame 60 into the goal

@@ -105,11 +105,11 @@ def goal_option(text: str | None) -> tuple[Any, str | None]:
 def cmd_plan(args: argparse.Namespace) -> int:
     from tactic_dsl.cli import ProgressBar, UsageError, UserFileError, write_atomic
 
+    from ..pictures.plan import plan_svg
     from ..scene import SceneError, build_scene
     from ..stp.evaluate import EvaluationError
     from ..world.types import RobotId
     from . import Budget, Problem, extract, make_planner, replay
-    from .picture import plan_svg
     from .planners import PLANNERS
 
     if args.iterations < 1:
@@ -162,8 +162,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if args.picture:
         write_atomic(Path(args.picture), plan_svg(plan, problem.world.field, result))
     if args.animation:
-        from ..animation import animation_html
-        from .picture import plan_document
+        from ..pictures.animation import animation_html
+        from ..pictures.plan import plan_document
 
         write_atomic(Path(args.animation), animation_html(plan_document(plan, problem.world.field)))
     s = result.stats

@@ -12,7 +12,7 @@ from typing import Any
 
 from runtime.world.types import RobotId, WorldState
 
-from ..sim_picture import field_doc
+from ..pictures.canvas import field_doc
 
 
 def tactic_states(planner: Any) -> dict[str, str]:
@@ -88,7 +88,7 @@ class RunCapture:
         skills: dict[str, dict[str, str]] = {}
         agents = self.planner.our_agents()
         if agents:
-            from ..sim_picture import skills_of
+            from ..pictures.trajectory import skills_of
 
             planner = self.planner
             skills = skills_of([a for a, _ in agents], lambda r: f"{planner.loop_robot(r).team}{r.id}")

@@ -338,7 +338,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if capture is not None and args.animation:
         from tactic_dsl.cli import write_atomic
 
-        from ..animation import animation_html
+        from ..pictures.animation import animation_html
 
         write_atomic(Path(args.animation), animation_html(capture.doc(report)))
     print(f"{scene.name}: {report.summary()}", file=sys.stderr)

@@ -27,10 +27,10 @@ from tactic_dsl import compile_condition
 from tactic_dsl import model as m
 from tactic_dsl.loader import project_root
 
+from ..pictures.rollout import write_rollout_svg
 from . import stats
 from .executor import Executor, SerialExecutor, local_cores, make_executor, terminate
 from .judge import ROLLOUT_KINDS, SeedOutcome, TimelineEntry, describe
-from .picture import write_rollout_svg
 from .worker import JobResult, SeedJob, load_scene, plan_run, run_job, simulate
 
 DEFAULT_REPORT_DIR = ".tactic-test-reports"

@@ -1,6 +1,6 @@
 """One animation page for `tactic sim`, `tactic plan` and `tactic run` (``--animation out.html``).
 
-Every command hands in a trajectory document (runtime.simulate.trajectory's shape; runtime.picture_events.plan_doc
+Every command hands in a trajectory document (runtime.simulate.trajectory's shape; runtime.pictures.plan.plan_doc
 for a plan, runtime.radio.capture for a run). The page is one self-contained file (no network, no libraries):
 the field with the paths (arrows, 1 s ticks) and the numbered events, the robots and the ball moving over it
 (name and tactic state on a badge kept inside the field; the ball with a white halo; a banner at a goal), the
@@ -14,21 +14,9 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from .picture_events import find_events
-from .sim_picture import (
-    BALL_COLOUR,
-    EVENT_COLOURS,
-    PANEL,
-    TEAM_COLOURS,
-    Canvas,
-    _title_lines,
-    draw_paths,
-    esc,
-    event_markers,
-    ink_on,
-    legend_lines,
-    timeline_svg,
-)
+from .canvas import BALL_COLOUR, EVENT_COLOURS, PANEL, TEAM_COLOURS, Canvas, esc, ink_on
+from .events import find_events
+from .trajectory import _title_lines, draw_paths, event_markers, legend_lines, timeline_svg
 
 
 def animation_html(doc: dict[str, Any]) -> str:

@@ -2,7 +2,7 @@
 page show (state switches, kicks, passes received, saves and interceptions, goals, robot contacts over the
 foul speed), and each robot's timeline of tactic states and skills.
 
-Works on the documents of `tactic sim` (runtime.simulate.trajectory), `tactic plan` (:func:`plan_doc`) and
+Works on the documents of `tactic sim` (runtime.simulate.trajectory), `tactic plan` (runtime.pictures.plan.plan_doc) and
 `tactic run` (runtime.radio.capture): frames with ``t``, ``ball`` [x, y, ...] and ``robots`` {name: [x, y,
 theta, ...]}, optionally ``states`` {name: state}; ``switches`` and ``contacts`` when known. A kick is found
 from the ball itself (its speed jumps by more than ``KICK_JUMP`` next to a robot), so commanded kicks that
@@ -162,43 +162,3 @@ def timelines(doc: dict[str, Any]) -> dict[str, list[tuple[float, float, str, st
     for name, (t0, st) in cur.items():
         out.setdefault(name, []).append((t0, max(end, t0), st, skills.get(name, {}).get(st, "")))
     return out
-
-
-def plan_doc(plan: Any, field: Any, radius: float = 0.09, ball_radius: float = 0.0215) -> dict[str, Any]:
-    """A plan (runtime.planner.plan.Plan) as a trajectory document: its steps as frames, the tactic state and
-    skill of each command, the state changes as switches."""
-    from .sim_picture import field_doc
-
-    names = list(plan.start_robots)
-    t0 = plan.start_time
-    frames: list[dict[str, Any]] = [{"t": 0.0, "ball": [plan.start_ball[0], plan.start_ball[1], 0.0, 0.0, 0.0],
-               "robots": {n: [p.x, p.y, p.theta, 0.0, 0.0, 0.0, False] for n, p in plan.start_robots.items()},
-               "states": {}}]
-    skills: dict[str, dict[str, str]] = {}
-    for s in plan.steps:
-        states = {}
-        for n, c in s.commands.items():
-            if c.state:
-                states[n] = c.state
-                if c.skill:
-                    skills.setdefault(n, {})[c.state] = c.skill
-        frames[-1]["states"] = states or frames[-1]["states"]
-        frames.append({"t": s.t - t0 + plan.dt, "ball": [s.ball[0], s.ball[1], 0.0, 0.0, 0.0],
-                       "robots": {n: [p.x, p.y, p.theta, 0.0, 0.0, 0.0, False] for n, p in s.robots.items()},
-                       "states": states})
-    switches = []
-    prev: dict[str, str] = {}
-    for fr in frames:
-        for n, st in fr["states"].items():
-            if n in prev and prev[n] != st:
-                switches.append({"t": fr["t"], "robot": n, "tactic": "", "from": prev[n], "to": st, "why": "",
-                                 "probability": 1.0})
-            prev[n] = st
-    robots = [{"name": n, "team": "blue" if n.startswith("blue") else "yellow",
-               "id": int(n.lstrip("abcdefghijklmnopqrstuvwxyz")), "ours": n.startswith("blue"), "behaviour": "",
-               "radius": radius} for n in names]
-    return {"kind": "plan", "scene": {"name": plan.scene, "file": "", "line": 0}, "seed": plan.seed,
-            "seconds": plan.duration, "duration": plan.duration, "field": field_doc(field, ball_radius),
-            "robots": robots, "frames": frames, "switches": switches, "skills": skills,
-            "goal": {"text": plan.goal, "reached_at": plan.duration if plan.solved else None},
-            "planner": plan.planner, "solved": plan.solved}

@@ -1,5 +1,5 @@
 """A small SVG picture of a rollout: the field, the ball's and every robot's path (arrows and 1 s ticks), the
-run's kicks, passes, saves and goals as numbered markers listed under the field (runtime.picture_events), and
+run's kicks, passes, saves and goals as numbered markers listed under the field (runtime.pictures.events), and
 the world at a marked time (the moment an expectation failed). Written next to scene-test reports."""
 
 from __future__ import annotations
@@ -7,20 +7,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..picture_events import find_events
-from ..sim_picture import (
-    BALL_COLOUR,
-    TEAM_COLOURS,
-    Canvas,
-    esc,
-    event_markers,
-    field_doc,
-    path_marks,
-    polyline,
-    robot_body,
-)
 from ..world.field import Field
 from ..world.types import WorldState
+from .canvas import BALL_COLOUR, TEAM_COLOURS, Canvas, esc, field_doc, polyline
+from .events import find_events
+from .trajectory import event_markers, path_marks, robot_body
 
 
 def rollout_svg(fld: Field, frames: Sequence[WorldState], mark: float | None = None, title: str = "",

@@ -1,6 +1,6 @@
 """`tactic lsp`: a language server for .tactic and .scene files over stdio (pygls, lsprotocol types).
 
-It hands an editor what the compiler knows (tactic_dsl.editor does the work): the diagnostics of `tactic check`
+It hands an editor what the compiler knows (tactic_dsl.lsp_analysis does the work): the diagnostics of `tactic check`
 on open and, debounced, on every change, for the document, the files it `use`s and the open documents that use
 it; hover from the registry and the syntax tree; definitions and references; completion; document and
 workspace symbols; rename of states and parameters; formatting (`tactic fmt`); quick fixes for the did-you-mean
@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from . import editor as ed
+from . import lsp_analysis as ed
 
 if TYPE_CHECKING:  # pragma: no cover
     from pygls.lsp.server import LanguageServer

@@ -259,7 +259,7 @@ def test_random_bytes_and_nonsense_positions_get_answers(client: LspClient, proj
 
 def test_a_failing_handler_answers_with_an_error_and_the_server_goes_on(project: Path, tmp_path: Path) -> None:
     (tmp_path / "break_hover.py").write_text(textwrap.dedent("""
-        import tactic_dsl.editor as editor
+        import tactic_dsl.lsp_analysis as editor
 
         def hover(*args, **kwargs):
             raise RuntimeError("hover is broken on purpose")

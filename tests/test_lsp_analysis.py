@@ -1,4 +1,4 @@
-"""The editor features behind `tactic lsp` (tactic_dsl.editor) never fail on what is typed: broken library text
+"""The editor features behind `tactic lsp` (tactic_dsl.lsp_analysis) never fail on what is typed: broken library text
 and grammar-generated programs, asked at every kind of position."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from tactic_strategies import files, mutated
 
-from tactic_dsl import editor as ed
+from tactic_dsl import lsp_analysis as ed
 
 ROOT = Path(__file__).resolve().parent.parent
 LIBRARY = "\n\n".join(p.read_text(encoding="utf-8") for p in sorted((ROOT / "tactics").glob("*.tactic"))[:3])

@@ -1,7 +1,8 @@
-"""What an editor asks of the compiler, without the Language Server Protocol: the analysis of an open document
-(diagnostics of it and of the files it `use`s), the names it defines and refers to, and from those hover text,
-definitions, references, completions, symbols, renames and quick fixes. ``tactic_dsl.lsp`` turns these into
-LSP messages; everything here takes and gives 0-based (line, character) positions in Python characters.
+"""The language server's analysis (``tactic_dsl.lsp`` turns it into LSP messages): what an editor asks of the
+compiler, without the protocol. The analysis of an open document (diagnostics of it and of the files it `use`s),
+the names it defines and refers to, and from those hover text, definitions, references, completions, symbols,
+renames and quick fixes; everything here takes and gives 0-based (line, character) positions in Python
+characters.
 
 The index is built from the syntax tree of every file an analysis loaded (docs/language.md): tactics, plays,
 scenes, states, parameters and skill aliases are definitions; `start`, clause targets, roles, `runs`, scene

@@ -242,11 +242,15 @@ def test_referee_roundtrip_and_field_numbers():
     ) == (0, 1, 3, 17)
 
 
-def test_referee_decoder_keeps_unknown_game_events():
-    data = encode_referee("HALT", command_counter=1)
-    # append an unknown length-delimited field 16 (game_events), as real game controllers send
-    extra = bytes([0x82, 0x01, 3, 0x08, 0x01, 0x00])  # tag (16 << 3 | 2) as a varint, length 3, payload
-    assert decode_referee(data + extra).command == "HALT"
+def test_referee_decoder_reads_game_events():
+    from runtime.radio.proto import ssl_gc_game_event_pb2, ssl_gc_referee_message_pb2
+
+    msg = ssl_gc_referee_message_pb2.Referee()
+    msg.ParseFromString(encode_referee("STOP", command_counter=1))
+    ev = ssl_gc_game_event_pb2.GameEvent(type=ssl_gc_game_event_pb2.GameEvent.BALL_LEFT_FIELD_TOUCH_LINE)
+    ev.ball_left_field_touch_line.by_team = 1  # YELLOW
+    msg.game_events.append(ev)  # field 16, as real game controllers send it
+    assert decode_referee(msg.SerializeToString()).command == "STOP"
 
 
 def test_grsim_encoder_roundtrip_and_chip():

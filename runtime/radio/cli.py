@@ -12,6 +12,7 @@ import os
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -168,22 +169,76 @@ _EXIT = {"goal": 0, "duration": 1, "max-frames": 1, "stopped": 1, "no-vision": 3
          "interrupted": 130, "terminated": 143}
 
 
-def cmd_run(args: argparse.Namespace) -> int:
-    from tactic_dsl.cli import UsageError, UserFileError
-    from tactic_dsl.compiler import compile_condition
+@dataclass
+class _Run:
+    """One `tactic run`: the checked options and what the steps of :func:`cmd_run` open and build."""
 
-    from ..planner import Budget, Problem
-    from ..planner.cli import goal_option, load_scene
-    from ..planner.closed_loop import LivePlanner, live_interpreter, scene_problem_factory
-    from ..planner.planners import BGTPlanner
-    from ..scene import OURS, SceneError, build_scene
+    args: argparse.Namespace
+    sim: bool
+    replay: str | None
+    speed: float | None
+    lockstep: bool
+    team: Team
+    attack: bool | None
+    transport: Any = None
+    source: Any = None
+    referee: Any = None
+    player: Any = None
+    planner: Any = None
+    controller: Any = None
+    recorder: Any = None
+    capture: Any = None
+    scene: Any = None
+    start: Any = None
+    plan_problem: Any = None
+    has_goal: bool = False
+    timing: dict[str, Any] = field(default_factory=dict)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """`tactic run`: check the options, open the radio and vision, build the planner, run the loop, report."""
+    from tactic_dsl.cli import UserFileError
+
+    from ..planner.closed_loop import live_interpreter
     from ..stp.evaluate import EvaluationError
-    from ..world.field import Field
-    from ..world.spec import RobotSpec
-    from . import open_referee, open_vision_source, run_loop
-    from .udp import UdpUrlError
-    from .url import RadioUrlError, parse_radio_url
-    from .vision import hold_reach
+    from . import run_loop
+
+    run = _check_options(args)
+    _open_io(run)  # URLs first: a bad URL is a usage error before any compiling
+    try:
+        _build_planner(run)
+        if args.place:
+            code = _place(args, run.source, run.transport, run.start.world.state(), run.team, run.attack)
+            if code:
+                return code
+        run.timing = _timing(run)
+        _hook_recording(run)
+        try:
+            with live_interpreter():
+                report = run_loop(run.source, run.controller, run.transport, **_loop_options(run))
+        except EvaluationError as e:
+            raise UserFileError(f"scene `{run.scene.name}`: {e}") from None
+    finally:
+        if run.planner is not None:
+            run.planner.close()
+        _close(run.transport, run.source, run.referee)
+        if run.recorder is not None:
+            run.recorder.close()
+    _write_animation(run, report)
+    _print_summaries(run, report)
+    code, why = _ending(run, report)
+    if report.last_error and code not in (0,):
+        print(f"  last error: {report.last_error}", file=sys.stderr)
+    print(f"{run.scene.name}: {why} (exit {code})")
+    return code
+
+
+def _check_options(args: argparse.Namespace) -> _Run:
+    """Usage errors (exit 2) before anything is opened: ranges, combinations, the log path and --speed."""
+    from tactic_dsl.cli import UsageError
+
+    from .recording import check_record_paths, log_path, parse_speed
+    from .url import parse_radio_url
 
     if args.iterations < 1:
         raise UsageError("--iterations must be at least 1")
@@ -196,9 +251,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     sim = args.vision is None
     if args.lockstep and not sim:
         raise UsageError("--lockstep needs the built-in world (--sim)")
-    from .recording import check_record_paths, log_path, open_log_replay, parse_speed
-    from .ssllog import SslLogError
-
     try:
         replay = log_path(args.vision) if args.vision else None
         speed = parse_speed(args.speed)
@@ -214,142 +266,184 @@ def cmd_run(args: argparse.Namespace) -> int:
     lockstep = args.lockstep or (replay is not None and speed is None)
     if args.place and (sim or args.radio is None or parse_radio_url(args.radio).kind not in ("grsim", "sslsim")):
         raise UsageError("--place needs --vision and a simulator radio (--radio grsim://... or sslsim://...)")
-    team = args.team
     attack: bool | None = {"auto": None, "positive": True, "negative": False}[args.side]
-    # URLs first: a bad URL is a usage error before any compiling
-    transport: Any = None
-    source: Any = None
-    referee: Any = None
-    player: Any = None
+    return _Run(args, sim=sim, replay=replay, speed=speed, lockstep=lockstep, team=args.team, attack=attack)
+
+
+def _open_io(run: _Run) -> None:
+    """Open the radio, the vision source (or the log replay) and the referee; a bad URL is a usage error."""
+    from tactic_dsl.cli import UsageError, UserFileError
+
+    from . import open_referee, open_vision_source
+    from .recording import open_log_replay
+    from .ssllog import SslLogError
+    from .udp import UdpUrlError
+    from .url import RadioUrlError
+
+    args = run.args
     try:
-        if args.radio is not None or not sim:
-            transport = _open_radio(args.radio or "jsonl:-", team)
-        if replay is not None:
-            player = open_log_replay(args.vision, team, speed, attack)
-            source, referee = player.source(), player.referee()
+        if args.radio is not None or not run.sim:
+            run.transport = _open_radio(args.radio or "jsonl:-", run.team)
+        if run.replay is not None:
+            run.player = open_log_replay(args.vision, run.team, run.speed, run.attack)
+            run.source, run.referee = run.player.source(), run.player.referee()
         elif args.vision:
-            source = open_vision_source(args.vision, team, attack_positive_x=attack)
+            run.source = open_vision_source(args.vision, run.team, attack_positive_x=run.attack)
         if args.referee:
-            referee = open_referee(args.referee)
+            run.referee = open_referee(args.referee)
     except SslLogError as e:
-        _close(transport, source, referee)
+        _close(run.transport, run.source, run.referee)
         raise UserFileError(str(e)) from None
     except (RadioUrlError, UdpUrlError, ValueError) as e:
-        _close(transport, source, referee)
+        _close(run.transport, run.source, run.referee)
         raise UsageError(str(e)) from None
     except OSError as e:
-        _close(transport, source, referee)
+        _close(run.transport, run.source, run.referee)
         raise UsageError(f"cannot open: {e}") from None
-    planner: Any = None
-    recorder: Any = None
-    capture: Any = None
-    try:
-        scene, lib = load_scene(args.file, args.scene)
-        if args.spec:  # issue 16: a calibrated spec replaces the scene's own
-            from ..world.spec import SpecFileError, load_spec_file
 
-            try:
-                load_spec_file(args.spec)
-            except SpecFileError as e:
-                raise UserFileError(str(e)) from None
-            scene = scene.model_copy(update={"spec_file": os.path.abspath(args.spec)})
-        goal, goal_text = goal_option(args.goal)
-        has_goal = goal is not None or scene.goal is not None
-        if not has_goal:  # nothing to reach: plan to keep executing the tactics
-            goal, goal_text = compile_condition("false", where="--goal"), "none"
-        seed = scene.seed if args.seed is None else args.seed
+
+def _build_planner(run: _Run) -> None:
+    """Load the scene (and --spec, --goal), build the live planner (with latency compensation) and, with
+    --sim, the built-in world as the source."""
+    from tactic_dsl.cli import UserFileError
+    from tactic_dsl.compiler import compile_condition
+
+    from ..planner import Budget, Problem
+    from ..planner.cli import goal_option, load_scene
+    from ..planner.closed_loop import LivePlanner, scene_problem_factory
+    from ..planner.planners import BGTPlanner
+    from ..scene import OURS, SceneError, build_scene
+    from ..stp.evaluate import EvaluationError
+    from ..world.field import Field
+    from ..world.spec import RobotSpec
+    from .vision import hold_reach
+
+    args = run.args
+    scene, lib = load_scene(args.file, args.scene)
+    if args.spec:  # issue 16: a calibrated spec replaces the scene's own
+        from ..world.spec import SpecFileError, load_spec_file
+
         try:
-            start = build_scene(scene, lib)
-            plan_problem = Problem.from_scene(start, goal, goal_text)
-            exec_problem = Problem.from_scene(build_scene(scene, lib), goal, goal_text) if sim else None
-            spec = RobotSpec.build(**scene.spec) if scene.spec else RobotSpec()
-        except (SceneError, EvaluationError, ValueError) as e:
+            load_spec_file(args.spec)
+        except SpecFileError as e:
             raise UserFileError(str(e)) from None
-        if source is not None:
-            source.tracker.hold_forward = hold_reach(spec)
-        field_source = None
-        if source is not None:
-            tracker = source.tracker
-            field_source = lambda: tracker.field if tracker.geometry_received else None  # noqa: E731
-        budget = Budget(iterations=args.iterations, seconds=None if lockstep else 1 / 60)
-        planner = LivePlanner(scene_problem_factory(scene, lib, goal, goal_text or "goal"), BGTPlanner(), budget,
-                              seed=seed, team=team, field=Field.division(scene.division),
-                              field_source=field_source, threaded=not lockstep,
-                              scene_ids=start.world.robot_ids, notify=lambda m: print(f"note: {m}", file=sys.stderr))
-        controller: Any = planner
-        ws_spec = start.world_spec
-        if ws_spec is not None and ws_spec.total_delay > 0 and not args.no_predict:  # issue 16: latency
-            from ..calibrate.latency import LatencyCompensator
+        scene = scene.model_copy(update={"spec_file": os.path.abspath(args.spec)})
+    run.scene = scene
+    goal, goal_text = goal_option(args.goal)
+    run.has_goal = goal is not None or scene.goal is not None
+    if not run.has_goal:  # nothing to reach: plan to keep executing the tactics
+        goal, goal_text = compile_condition("false", where="--goal"), "none"
+    seed = scene.seed if args.seed is None else args.seed
+    try:
+        start = build_scene(scene, lib)
+        plan_problem = Problem.from_scene(start, goal, goal_text)
+        exec_problem = Problem.from_scene(build_scene(scene, lib), goal, goal_text) if run.sim else None
+        spec = RobotSpec.build(**scene.spec) if scene.spec else RobotSpec()
+    except (SceneError, EvaluationError, ValueError) as e:
+        raise UserFileError(str(e)) from None
+    run.start, run.plan_problem = start, plan_problem
+    field_source = None
+    if run.source is not None:
+        tracker = run.source.tracker
+        tracker.hold_forward = hold_reach(spec)
+        field_source = lambda: tracker.field if tracker.geometry_received else None  # noqa: E731
+    budget = Budget(iterations=args.iterations, seconds=None if run.lockstep else 1 / 60)
+    run.planner = LivePlanner(scene_problem_factory(scene, lib, goal, goal_text or "goal"), BGTPlanner(), budget,
+                              seed=seed, team=run.team, field=Field.division(scene.division),
+                              field_source=field_source, threaded=not run.lockstep,
+                              scene_ids=start.world.robot_ids,
+                              notify=lambda m: print(f"note: {m}", file=sys.stderr))
+    run.controller = run.planner
+    ws_spec = start.world_spec
+    if ws_spec is not None and ws_spec.total_delay > 0 and not args.no_predict:  # issue 16: latency
+        from ..calibrate.latency import LatencyCompensator
 
-            controller = LatencyCompensator(planner, ws_spec, Field.division(scene.division), dt=plan_problem.dt)
-        if sim:
-            source = _SceneSimSource(exec_problem, team, OURS, seed, dt=plan_problem.dt)
-            if transport is None:
-                transport = _NullTransport()
-        seconds = args.seconds if args.seconds is not None else (scene.duration if sim else None)
-        robot_ids = [r.id for r in plan_problem.ours]
-        if args.place:
-            code = _place(args, source, transport, start.world.state(), team, attack)
-            if code:
-                return code
-        timing: dict[str, Any] = {}
-        if player is not None and lockstep:  # --speed max: the log's virtual clock
-            timing = {"clock": player.clock, "sleep": player.sleep, "timer": time.perf_counter}
-        elif args.lockstep:  # a virtual clock: sleeping advances it, planning takes no simulated time
-            virtual = [0.0]
+        run.controller = LatencyCompensator(run.planner, ws_spec, Field.division(scene.division), dt=plan_problem.dt)
+    if run.sim:
+        run.source = _SceneSimSource(exec_problem, run.team, OURS, seed, dt=plan_problem.dt)
+        if run.transport is None:
+            run.transport = _NullTransport()
 
-            def _sleep(d: float) -> None:
-                virtual[0] += max(0.0, d)
 
-            timing = {"clock": lambda: virtual[0], "sleep": _sleep, "timer": time.perf_counter}
-        until = None
-        if has_goal:
-            until = (lambda ws: source.reached) if sim else planner.reached
-        recorder, capture = _recording(args, scene, start, source, referee, transport, sim, planner)
-        if recorder is not None:
-            from .recording import wrap
+def _timing(run: _Run) -> dict[str, Any]:
+    """The loop's clock: the log's virtual clock (--speed max), a virtual one (--lockstep), else real time."""
+    if run.player is not None and run.lockstep:  # --speed max: the log's virtual clock
+        return {"clock": run.player.clock, "sleep": run.player.sleep, "timer": time.perf_counter}
+    if run.args.lockstep:  # a virtual clock: sleeping advances it, planning takes no simulated time
+        virtual = [0.0]
 
-            source, referee, transport = wrap(recorder, source, referee, transport, sim=sim,
-                                              field=start.world.field)
-            if player is not None:  # a replay recorded again: its messages, stamped with the log's times
-                player.recorder = recorder
-                recorder.clock = lambda: player._last_ts
-            elif "clock" in timing:  # lockstep: records carry the simulated time
-                base, virtual_clock = time.time_ns(), timing["clock"]
-                recorder.clock = lambda: base + int(virtual_clock() * 1e9)
-        try:
-            with live_interpreter():
-                report = run_loop(source, controller, transport, team=team, referee=referee, duration=seconds,
-                                  robot_ids=robot_ids, status=True if args.status else None,
-                                  install_signal_handlers=True, until=until, vision_timeout=args.vision_timeout,
-                                  first_world_timeout=None if sim or player is not None else args.wait_vision,
-                                  max_consecutive_errors=30, budget=math.inf if lockstep else 0.25,
-                                  stop_at_goal=not args.keep_running, on_frame=capture,
-                                  stop_event=player.finished if player is not None else None,
-                                  pace=source if not sim and player is None else None, **timing)
-        except EvaluationError as e:
-            raise UserFileError(f"scene `{scene.name}`: {e}") from None
-    finally:
-        if planner is not None:
-            planner.close()
-        _close(transport, source, referee)
-        if recorder is not None:
-            recorder.close()
-    if capture is not None and args.animation:
+        def _sleep(d: float) -> None:
+            virtual[0] += max(0.0, d)
+
+        return {"clock": lambda: virtual[0], "sleep": _sleep, "timer": time.perf_counter}
+    return {}
+
+
+def _hook_recording(run: _Run) -> None:
+    """--record / --animation: the recorder wraps source, referee and transport; its records carry the
+    loop's clock (the log's times when a replay is recorded again, simulated time in lockstep)."""
+    run.recorder, run.capture = _recording(run.args, run.scene, run.start, run.source, run.referee, run.transport,
+                                           run.sim, run.planner)
+    recorder = run.recorder
+    if recorder is None:
+        return
+    from .recording import wrap
+
+    run.source, run.referee, run.transport = wrap(recorder, run.source, run.referee, run.transport, sim=run.sim,
+                                                  field=run.start.world.field)
+    player = run.player
+    if player is not None:  # a replay recorded again: its messages, stamped with the log's times
+        player.recorder = recorder
+        recorder.clock = lambda: player._last_ts
+    elif "clock" in run.timing:  # lockstep: records carry the simulated time
+        base, virtual_clock = time.time_ns(), run.timing["clock"]
+        recorder.clock = lambda: base + int(virtual_clock() * 1e9)
+
+
+def _loop_options(run: _Run) -> dict[str, Any]:
+    """run_loop's keyword arguments for this run."""
+    args, sim, player = run.args, run.sim, run.player
+    seconds = args.seconds if args.seconds is not None else (run.scene.duration if sim else None)
+    until = None
+    if run.has_goal:
+        source = run.source
+        until = (lambda ws: source.reached) if sim else run.planner.reached
+    return dict(team=run.team, referee=run.referee, duration=seconds,
+                robot_ids=[r.id for r in run.plan_problem.ours], status=True if args.status else None,
+                install_signal_handlers=True, until=until, vision_timeout=args.vision_timeout,
+                first_world_timeout=None if sim or player is not None else args.wait_vision,
+                max_consecutive_errors=30, budget=math.inf if run.lockstep else 0.25,
+                stop_at_goal=not args.keep_running, on_frame=run.capture,
+                stop_event=player.finished if player is not None else None,
+                pace=run.source if not sim and player is None else None, **run.timing)
+
+
+def _write_animation(run: _Run, report: Any) -> None:
+    if run.capture is not None and run.args.animation:
         from tactic_dsl.cli import write_atomic
 
         from ..pictures.animation import animation_html
 
-        write_atomic(Path(args.animation), animation_html(capture.doc(report)))
-    print(f"{scene.name}: {report.summary()}", file=sys.stderr)
+        write_atomic(Path(run.args.animation), animation_html(run.capture.doc(report)))
+
+
+def _print_summaries(run: _Run, report: Any) -> None:
+    """The loop's and the planner's end summaries (stderr)."""
+    name, planner = run.scene.name, run.planner
+    print(f"{name}: {report.summary()}", file=sys.stderr)
     ep, ev, eh = planner.prediction_error
     resynced = f", {planner.resyncs} resynced" if planner.resyncs else ""
-    print(f"{scene.name}: {report.frames} frames, {planner.replans} trees ({planner.solved_replans} reached the "
+    print(f"{name}: {report.frames} frames, {planner.replans} trees ({planner.solved_replans} reached the "
           f"goal{resynced}), {planner.rebuilds} planner worlds, planning {planner.planning_time:.2f} s, followed plan "
           f"{planner.followed} frames (prediction off by at most {ep * 100:.1f} cm, {ev:.2f} m/s, "
           f"{math.degrees(eh):.1f} deg), reactive {planner.reactive_frames} {planner.misses}, "
           f"idle {planner.idle_frames}, "
           f"watchdog stop frames {report.stop_frames}", file=sys.stderr)
+
+
+def _ending(run: _Run, report: Any) -> tuple[int, str]:
+    """The exit code (EXIT_CODES_HELP) and the last line's reason for the run's ending."""
+    args, sim, player, source, has_goal = run.args, run.sim, run.player, run.source, run.has_goal
     reached = report.goal_at is not None or (sim and has_goal and source.reached)
     code = _EXIT.get(report.reason, 1)
     if report.reason in ("duration", "max-frames", "stopped"):
@@ -376,11 +470,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     elif reached:
         why = "ran to the end; goal reached" + (f" at {t_goal:.2f} s" if t_goal is not None else "")
     else:
-        why = f"ran {args.seconds or scene.duration or 0:g} s without reaching the goal"
-    if report.last_error and code not in (0,):
-        print(f"  last error: {report.last_error}", file=sys.stderr)
-    print(f"{scene.name}: {why} (exit {code})")
-    return code
+        why = f"ran {args.seconds or run.scene.duration or 0:g} s without reaching the goal"
+    return code, why
 
 
 def _recording(args: argparse.Namespace, scene: Any, start: Any, source: Any, referee: Any, transport: Any,

@@ -308,9 +308,413 @@ def _follow_capture(pace: CapturePace, cap0: float, limit: float, step: float, c
         pace.wait(min(0.004, limit - t))
 
 
-def _note_goal(report: LoopReport, t: float) -> bool:
-    report.goal_at = t
-    return True
+@dataclass(slots=True)
+class _Decision:
+    """What one frame decided: the actions to send, or the watchdog reason to stop instead."""
+
+    reason: str | None = None
+    actions: Mapping[RobotId, RobotAction] | None = None
+    plan_time: float | None = None
+    done: bool = False  # the run ends in this frame (report.reason set)
+
+
+@dataclass(slots=True)
+class _Inputs:
+    """What one frame read: the loop time, the world, feedback kicks and the capture clock."""
+
+    now: float
+    world: WorldState | None
+    last: float | None
+    kicked: set[int]
+    cap0: float | None
+    present: set[int]
+
+
+class _Loop:
+    """The state of one :func:`run_loop` run and its named steps (read inputs, decide, send, pace, stop)."""
+
+    def __init__(self, source: WorldSource, controller: Controller, transport: Transport, *, team: Team,
+                 referee: Any, guard: RefereeGuard | None, limits: CommandLimits | None, rate: float,
+                 budget: float | None, vision_timeout: float, max_frames: int | None, duration: float | None,
+                 clock: Callable[[], float], sleep: Callable[[float], None], robot_ids: Iterable[int],
+                 threaded: bool, max_consecutive_errors: int | None, install_signal_handlers: bool,
+                 stop_event: threading.Event | None, status: bool | None, status_stream: IO[str] | None,
+                 status_every: float, final_stop_repeats: int, on_frame: Callable[[FrameRecord], None] | None,
+                 until: Callable[[WorldState], bool] | None, first_world_timeout: float | None,
+                 kick_latch: KickLatch | None, timer: Callable[[], float] | None, stop_at_goal: bool,
+                 pace: CapturePace | None) -> None:
+        self.source, self.controller, self.transport, self.team = source, controller, transport, team
+        self.referee = referee
+        self.period = 1.0 / rate
+        self.budget = self.period if budget is None else budget
+        self.limits = limits if limits is not None else CommandLimits()
+        self.guard = guard if guard is not None else RefereeGuard(team)
+        self.latch = kick_latch if kick_latch is not None else KickLatch()
+        self.clock, self.sleep = clock, sleep
+        self.timer = timer if timer is not None else clock
+        self.vision_timeout = vision_timeout
+        self.max_frames, self.duration, self.stop_event = max_frames, duration, stop_event
+        self.max_consecutive_errors = max_consecutive_errors
+        self.install_signal_handlers = install_signal_handlers
+        self.final_stop_repeats = final_stop_repeats
+        self.on_frame, self.until, self.stop_at_goal = on_frame, until, stop_at_goal
+        self.first_world_timeout = first_world_timeout
+        self.pace = pace
+        self.report = LoopReport()
+        self.fixed = frozenset(int(i) for i in robot_ids)
+        self.report.robots.update(self.fixed)
+        stream = status_stream if status_stream is not None else sys.stderr
+        if status is None:
+            status = bool(getattr(stream, "isatty", lambda: False)())
+        self.line = StatusLine(stream, status_every) if status else None
+        self.executor = _Worker() if threaded else None
+        self.inflight: _Plan | None = None
+        self.inflight_t0 = 0.0
+        self.state = "starting"
+        self.consecutive_errors = 0
+        self.seen_errors: set[str] = set()
+        self.actuate = getattr(source, "actuate", None)
+        self.on_referee = getattr(source, "on_referee", None)
+        self.on_feedback = getattr(source, "on_feedback", None)
+        self.src_status = getattr(source, "status", None)
+        self.ctl_status = getattr(controller, "status", None)
+        self.ctl_commit = getattr(controller, "commit", None)
+        self.present_before: set[int] = set()
+        self.moving_last: set[int] = set()  # robots whose last command was not a stop
+        self.old_term: Any = None
+        self.installed = False
+        self.stopping = False
+        self.start = 0.0
+        self.deadline = 0.0
+
+    # -- sending ------------------------------------------------------------------------------------------
+    def send(self, cmds: list[RobotCommand]) -> None:
+        """Send one frame of commands (a failing transport is counted, never skips the simulated world)."""
+        report = self.report
+        try:
+            self.transport.send(cmds, self.team)
+        except Exception as e:  # a transport must not raise, but a stop frame must never be skipped
+            report.send_failures += 1
+            report.last_error = f"transport.send failed: {e!r}"
+            log.error("transport.send failed", exc_info=True)
+        if self.actuate is not None:
+            self.actuate(cmds, self.team)
+        for c in cmds:
+            if c.is_stop:
+                self.moving_last.discard(c.id)
+            else:
+                self.moving_last.add(c.id)
+
+    def watchdog(self, reason: str) -> list[RobotCommand]:
+        """Stop every known robot for ``reason`` (counted in the report)."""
+        report = self.report
+        report.stop_frames += 1
+        report.watchdog[reason] = report.watchdog.get(reason, 0) + 1
+        self.latch.clear()
+        cmds = stop_all(report.robots)
+        self.send(cmds)
+        return cmds
+
+    def note_error(self, e: BaseException) -> None:
+        """Count a controller error (its traceback logged once per distinct error)."""
+        self.consecutive_errors += 1
+        self.report.controller_errors += 1
+        self.report.last_error = f"controller raised {type(e).__name__}: {e}"
+        key = f"{type(e).__name__}: {e}"
+        if key not in self.seen_errors:  # full traceback once per distinct error
+            self.seen_errors.add(key)
+            log.error("controller raised; robots stopped", exc_info=e)
+
+    # -- status -------------------------------------------------------------------------------------------
+    def source_text(self) -> str:
+        if not callable(self.src_status):
+            return ""
+        try:
+            return str(self.src_status())
+        except Exception as e:  # status is cosmetic
+            return f"source status failed: {e!r}"
+
+    def status_text(self, fps: float) -> str:
+        extra = ""
+        if callable(self.ctl_status):
+            try:
+                extra = f" | plan {self.ctl_status()}"
+            except Exception as e:  # status is cosmetic
+                extra = f" | plan status failed: {e!r}"
+        src = self.source_text()
+        src = f" | {src}" if src else ""
+        ref = self.guard.command or "-"
+        ts = self.transport.stats
+        report = self.report
+        fails = report.referee_failures + report.feedback_failures + report.send_failures
+        return (f"[{self.transport.name}] {fps:5.1f} Hz | planning {report.plan_time_mean * 1e3:5.2f} ms"
+                f" (max {report.plan_time_max * 1e3:.2f}) | {self.state}{extra}{src} | ref {ref}"
+                f" | clamps {report.clamp.total} | sent {ts.frames} err {ts.send_errors + ts.sim_errors}"
+                f" | failures {fails}")
+
+    # -- signals ------------------------------------------------------------------------------------------
+    def install_term_handler(self) -> None:
+        """SIGTERM unwinds the loop (so the final stops go out); while they go out, further ones are ignored."""
+        if not (self.install_signal_handlers and threading.current_thread() is threading.main_thread()):
+            return
+
+        def _on_term(signum: int, frame: FrameType | None) -> None:
+            if self.stopping:  # the final stops are going out: do not abort them
+                self.report.signals_during_stop += 1
+                return
+            self.stopping = True
+            raise _Terminated()
+
+        try:
+            self.old_term = signal.signal(signal.SIGTERM, _on_term)
+            self.installed = True
+        except (ValueError, OSError):
+            self.installed = False
+
+    def restore_term_handler(self) -> None:
+        if self.installed:
+            try:
+                signal.signal(signal.SIGTERM, self.old_term if self.old_term is not None else signal.SIG_DFL)
+            except (ValueError, OSError):
+                pass
+
+    # -- one frame ----------------------------------------------------------------------------------------
+    def ended(self, now: float) -> bool:
+        """Whether the run ends before this frame (frames, duration, stop event); sets the report's reason."""
+        report = self.report
+        if self.max_frames is not None and report.frames >= self.max_frames:
+            report.reason = "max-frames"
+        elif self.duration is not None and now - self.start >= self.duration:
+            report.reason = "duration"
+        elif self.stop_event is not None and self.stop_event.is_set():
+            report.reason = "stopped"
+        else:
+            return False
+        return True
+
+    def read_inputs(self, now: float) -> _Inputs:
+        """Referee (into the guard), radio feedback (kicks seen), then the world and the capture clock."""
+        report, team = self.report, self.team
+        if self.referee is not None:
+            ref: RefereeState | None = None
+            try:
+                ref = self.referee.poll()
+            except Exception as e:
+                report.referee_failures += 1
+                report.last_error = f"referee poll failed: {e!r}"
+            self.guard.update(ref)
+            if ref is not None and self.on_referee is not None:
+                self.on_referee(ref.blue_team_on_positive_half)
+        kicked: set[int] = set()
+        try:
+            fb = self.transport.poll_feedback()
+            kicked = {r.id for r in fb.robots if (r.team is None or r.team == team) and (r.flat_kick or r.chip_kick)}
+            if self.on_feedback is not None:
+                self.on_feedback(fb, now)
+        except Exception as e:
+            report.feedback_failures += 1
+            report.last_error = f"feedback failed: {e!r}"
+        world = self.source.poll(now)
+        last = self.source.last_update()
+        cap0 = self.pace.capture_time(now) if self.pace is not None else None
+        present = {r.id for r in world.robots if r.team == team} if world is not None else set()
+        return _Inputs(now, world, last, kicked, cap0, present)
+
+    def account_plan(self, plan_time: float) -> None:
+        report = self.report
+        report.plan_calls += 1
+        report.plan_time_total += plan_time
+        report.plan_time_max = max(report.plan_time_max, plan_time)
+
+    def plan_inline(self, world: WorldState) -> _Decision:
+        """Call the controller in the loop's thread; over ``budget`` its actions are dropped."""
+        d = _Decision()
+        t0 = self.timer()
+        try:
+            d.actions = self.controller(world)
+            self.consecutive_errors = 0
+        except Exception as e:
+            self.note_error(e)
+            d.reason, self.state = CONTROLLER_ERROR, f"STOPPED: {self.report.last_error}"
+        d.plan_time = self.timer() - t0
+        self.account_plan(d.plan_time)
+        if d.reason is None and d.plan_time > self.budget:
+            d.actions = None
+            d.reason, self.state = OVERRUN, f"STOPPED: planning overran ({d.plan_time * 1e3:.1f} ms)"
+        return d
+
+    def plan_threaded(self, world: WorldState) -> _Decision:
+        """Call the controller in the worker thread, waiting at most ``budget``; a late result is dropped."""
+        d = _Decision()
+        assert self.executor is not None
+        clock = self.clock
+        if self.inflight is None:
+            self.inflight, self.inflight_t0 = self.executor.submit(self.controller, world), clock()
+            fresh = True
+        else:
+            fresh = False  # still busy with a frame we already gave up on
+        remaining = max(0.0, self.budget - (clock() - self.inflight_t0)) if fresh else 0.0
+        done, _ = concurrent.futures.wait([self.inflight], timeout=remaining)
+        if not done:
+            d.reason, self.state = OVERRUN, "STOPPED: planning overran (still running)"
+            return d
+        fut, self.inflight = self.inflight, None
+        d.plan_time = clock() - self.inflight_t0
+        self.account_plan(d.plan_time)
+        exc = fut.exception()
+        if exc is not None:
+            self.note_error(exc)
+            d.reason, self.state = CONTROLLER_ERROR, f"STOPPED: {self.report.last_error}"
+        elif not fresh or d.plan_time > self.budget:
+            d.reason, self.state = OVERRUN, f"STOPPED: planning overran ({d.plan_time * 1e3:.1f} ms)"
+        else:
+            d.actions = fut.result()
+            self.consecutive_errors = 0
+        return d
+
+    def decide(self, inp: _Inputs) -> _Decision:
+        """The watchdog's checks (no world, silent vision), the goal, else the controller's actions."""
+        report, now, world = self.report, inp.now, inp.world
+        if world is None or inp.last is None:
+            self.state = "waiting for the world (no vision yet)"
+            if self.first_world_timeout is not None and now - self.start >= self.first_world_timeout:
+                report.reason = "no-vision"
+                self.watchdog(NO_WORLD)
+                return _Decision(reason=NO_WORLD, done=True)
+            return _Decision(reason=NO_WORLD)
+        if now - inp.last > self.vision_timeout:
+            self.state = f"STOPPED: vision silent for {now - inp.last:.2f} s"
+            return _Decision(reason=VISION_SILENT)
+        if self.until is not None and report.goal_at is None and self.until(world):
+            report.goal_at = now - self.start
+            if self.stop_at_goal:
+                report.reason = "goal"
+                return _Decision(done=True)
+        return self.plan_inline(world) if self.executor is None else self.plan_threaded(world)
+
+    def send_planned(self, inp: _Inputs, actions: Mapping[RobotId, RobotAction]
+                     ) -> tuple[list[RobotCommand], bool, str | None]:
+        """Build, latch, guard and send the controller's commands (plus stops for idle and vanished robots).
+
+        Returns the commands sent, whether they went out as planned, and the watchdog reason if malformed
+        actions stopped the robots instead."""
+        report, team, world = self.report, self.team, inp.world
+        assert world is not None
+        try:
+            planned = build_commands(actions, world, team, self.limits, report.clamp)
+            if self.fixed:
+                planned = [c for c in planned if c.id in self.fixed]
+            planned = self.latch.apply(planned, world, team, inp.now, inp.kicked)
+            cmds = self.guard.apply(planned, world)
+        except Exception as e:  # malformed controller output (e.g. not RobotActions)
+            self.note_error(e)
+            self.state = f"STOPPED: {report.last_error}"
+            return self.watchdog(CONTROLLER_ERROR), False, CONTROLLER_ERROR
+        sent_as_planned = cmds == planned
+        commanded = {c.id for c in cmds}
+        report.robots.update(commanded)
+        # known robots in the world without an action: stop; a robot that just left: one stop
+        idle = {i for i in report.robots - commanded if i in inp.present}
+        gone = {i for i in report.robots - commanded - inp.present
+                if i in self.present_before or i in self.moving_last}
+        report.vanished_stops += len(gone)
+        cmds += stop_all(idle | gone)
+        cmds.sort(key=lambda c: c.id)
+        self.send(cmds)
+        self.state = "running" if self.guard.mode == "free" else f"running ({self.guard.command})"
+        return cmds, sent_as_planned, None
+
+    def frame(self, now: float) -> bool:
+        """One frame: read, decide, send, tell the controller and the hooks. True: the run ends here."""
+        report = self.report
+        frame_no = report.frames
+        report.frames += 1
+        inp = self.read_inputs(now)
+        d = self.decide(inp)
+        if d.done:
+            return True
+        reason = d.reason
+        sent_as_planned = False
+        if reason is not None:
+            cmds = self.watchdog(reason)
+        else:
+            assert d.actions is not None
+            cmds, sent_as_planned, reason = self.send_planned(inp, d.actions)
+        if self.ctl_commit is not None and inp.world is not None and inp.last is not None:
+            try:
+                self.ctl_commit(sent_as_planned)
+            except Exception as e:
+                self.note_error(e)
+        self.present_before = inp.present
+        report.kicks_resent = self.latch.resent
+        if self.on_frame is not None:
+            self.on_frame(FrameRecord(frame_no, now, inp.world, cmds, reason, d.plan_time))
+        if self.line is not None:
+            self.line.maybe_write(now, report.frames, self.status_text)
+        if (reason == CONTROLLER_ERROR and self.max_consecutive_errors is not None
+                and self.consecutive_errors >= self.max_consecutive_errors):
+            report.reason = "controller-error"
+            return True
+        self.wait_next(now, inp.cap0)
+        return False
+
+    def wait_next(self, now: float, cap0: float | None) -> None:
+        """Pace the next frame: on the sender's capture clock (``pace``) or on the wall clock at ``rate``."""
+        if self.pace is not None and cap0 is not None:  # one frame per step of the sender's clock
+            _follow_capture(self.pace, cap0, now + max(self.period, self.vision_timeout), 0.75 * self.period,
+                            self.clock)
+            self.deadline = self.clock()
+            return
+        self.deadline += self.period
+        delay = self.deadline - self.clock()
+        if delay > 0:
+            self.sleep(delay)
+        elif delay < -self.period:
+            self.report.late_frames += 1
+            self.deadline = self.clock()
+
+    # -- the run ------------------------------------------------------------------------------------------
+    def final_stops(self) -> None:
+        """Whatever ended the run, robots must not keep driving: ``final_stop_repeats`` stop frames."""
+        report = self.report
+        self.stopping = True
+        for _ in range(max(1, self.final_stop_repeats)):
+            try:
+                self.transport.send(stop_all(report.robots), self.team)
+                report.final_stops_sent += 1
+            except Exception as e:
+                report.final_stop_failures += 1
+                report.last_error = f"final stop failed: {e!r}"
+        if self.actuate is not None:
+            try:
+                self.actuate(stop_all(report.robots), self.team)
+            except Exception:
+                report.final_stop_failures += 1
+
+    def run(self) -> LoopReport:
+        report = self.report
+        self.install_term_handler()
+        self.start = self.deadline = self.clock()
+        try:
+            while True:
+                now = self.clock()
+                if self.ended(now) or self.frame(now):
+                    break
+        except KeyboardInterrupt:
+            report.reason = "interrupted"
+        except _Terminated:
+            report.reason = "terminated"
+        finally:
+            self.final_stops()
+            if self.executor is not None:
+                self.executor.shutdown()
+            self.restore_term_handler()
+            if self.line is not None:
+                self.line.finish()
+            report.source_text = self.source_text()
+        if not report.reason:
+            report.reason = "error"
+        return report
 
 
 def run_loop(source: WorldSource, controller: Controller, transport: Transport, *, team: Team = "blue",
@@ -368,292 +772,10 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
     ``status``: print a status line (frame rate, planning time, state, vision counters) to
     ``status_stream`` (default stderr) every ``status_every`` s; None = only if that stream is a terminal.
     """
-    period = 1.0 / rate
-    budget = period if budget is None else budget
-    limits = limits if limits is not None else CommandLimits()
-    guard = guard if guard is not None else RefereeGuard(team)
-    latch = kick_latch if kick_latch is not None else KickLatch()
-    timer = timer if timer is not None else clock
-    report = LoopReport()
-    fixed = frozenset(int(i) for i in robot_ids)
-    report.robots.update(fixed)
-    stream = status_stream if status_stream is not None else sys.stderr
-    if status is None:
-        status = bool(getattr(stream, "isatty", lambda: False)())
-    line = StatusLine(stream, status_every) if status else None
-    executor = _Worker() if threaded else None
-    inflight: _Plan | None = None
-    inflight_t0 = 0.0
-    state = "starting"
-    consecutive_errors = 0
-    seen_errors: set[str] = set()
-    actuate = getattr(source, "actuate", None)
-    on_referee = getattr(source, "on_referee", None)
-    on_feedback = getattr(source, "on_feedback", None)
-    src_status = getattr(source, "status", None)
-    ctl_status = getattr(controller, "status", None)
-    ctl_commit = getattr(controller, "commit", None)
-    present_before: set[int] = set()
-    moving_last: set[int] = set()  # robots whose last command was not a stop
-
-    def send(cmds: list[RobotCommand]) -> None:
-        try:
-            transport.send(cmds, team)
-        except Exception as e:  # a transport must not raise, but a stop frame must never be skipped
-            report.send_failures += 1
-            report.last_error = f"transport.send failed: {e!r}"
-            log.error("transport.send failed", exc_info=True)
-        if actuate is not None:
-            actuate(cmds, team)
-        for c in cmds:
-            if c.is_stop:
-                moving_last.discard(c.id)
-            else:
-                moving_last.add(c.id)
-
-    def watchdog(reason: str) -> list[RobotCommand]:
-        report.stop_frames += 1
-        report.watchdog[reason] = report.watchdog.get(reason, 0) + 1
-        latch.clear()
-        cmds = stop_all(report.robots)
-        send(cmds)
-        return cmds
-
-    def note_error(e: BaseException) -> None:
-        nonlocal consecutive_errors
-        consecutive_errors += 1
-        report.controller_errors += 1
-        report.last_error = f"controller raised {type(e).__name__}: {e}"
-        key = f"{type(e).__name__}: {e}"
-        if key not in seen_errors:  # full traceback once per distinct error
-            seen_errors.add(key)
-            log.error("controller raised; robots stopped", exc_info=e)
-
-    def source_text() -> str:
-        if not callable(src_status):
-            return ""
-        try:
-            return str(src_status())
-        except Exception as e:  # status is cosmetic
-            return f"source status failed: {e!r}"
-
-    def status_text(fps: float) -> str:
-        extra = ""
-        if callable(ctl_status):
-            try:
-                extra = f" | plan {ctl_status()}"
-            except Exception as e:  # status is cosmetic
-                extra = f" | plan status failed: {e!r}"
-        src = source_text()
-        src = f" | {src}" if src else ""
-        ref = guard.command or "-"
-        ts = transport.stats
-        fails = report.referee_failures + report.feedback_failures + report.send_failures
-        return (f"[{transport.name}] {fps:5.1f} Hz | planning {report.plan_time_mean * 1e3:5.2f} ms"
-                f" (max {report.plan_time_max * 1e3:.2f}) | {state}{extra}{src} | ref {ref}"
-                f" | clamps {report.clamp.total} | sent {ts.frames} err {ts.send_errors + ts.sim_errors}"
-                f" | failures {fails}")
-
-    old_term: Any = None
-    installed = False
-    stopping = [False]
-    if install_signal_handlers and threading.current_thread() is threading.main_thread():
-        def _on_term(signum: int, frame: FrameType | None) -> None:
-            if stopping[0]:  # the final stops are going out: do not abort them
-                report.signals_during_stop += 1
-                return
-            stopping[0] = True
-            raise _Terminated()
-
-        try:
-            old_term = signal.signal(signal.SIGTERM, _on_term)
-            installed = True
-        except (ValueError, OSError):
-            installed = False
-
-    start = clock()
-    deadline = start
-    try:
-        while True:
-            if max_frames is not None and report.frames >= max_frames:
-                report.reason = "max-frames"
-                break
-            now = clock()
-            if duration is not None and now - start >= duration:
-                report.reason = "duration"
-                break
-            if stop_event is not None and stop_event.is_set():
-                report.reason = "stopped"
-                break
-            frame_no = report.frames
-            report.frames += 1
-
-            ref: RefereeState | None = None
-            if referee is not None:
-                try:
-                    ref = referee.poll()
-                except Exception as e:
-                    report.referee_failures += 1
-                    report.last_error = f"referee poll failed: {e!r}"
-                guard.update(ref)
-                if ref is not None and on_referee is not None:
-                    on_referee(ref.blue_team_on_positive_half)
-            kicked: set[int] = set()
-            try:
-                fb = transport.poll_feedback()
-                kicked = {r.id for r in fb.robots if (r.team is None or r.team == team)
-                          and (r.flat_kick or r.chip_kick)}
-                if on_feedback is not None:
-                    on_feedback(fb, now)
-            except Exception as e:
-                report.feedback_failures += 1
-                report.last_error = f"feedback failed: {e!r}"
-            world = source.poll(now)
-            last = source.last_update()
-            cap0 = pace.capture_time(now) if pace is not None else None
-            present = {r.id for r in world.robots if r.team == team} if world is not None else set()
-
-            reason: str | None = None
-            plan_time: float | None = None
-            actions: Mapping[RobotId, RobotAction] | None = None
-            if world is None or last is None:
-                reason, state = NO_WORLD, "waiting for the world (no vision yet)"
-                if first_world_timeout is not None and now - start >= first_world_timeout:
-                    report.reason = "no-vision"
-                    watchdog(reason)
-                    break
-            elif now - last > vision_timeout:
-                reason, state = VISION_SILENT, f"STOPPED: vision silent for {now - last:.2f} s"
-            elif until is not None and report.goal_at is None and until(world) and _note_goal(report, now - start) \
-                    and stop_at_goal:
-                report.reason = "goal"
-                break
-            elif executor is None:
-                t0 = timer()
-                try:
-                    actions = controller(world)
-                    consecutive_errors = 0
-                except Exception as e:
-                    note_error(e)
-                    reason, state = CONTROLLER_ERROR, f"STOPPED: {report.last_error}"
-                plan_time = timer() - t0
-                report.plan_calls += 1
-                report.plan_time_total += plan_time
-                report.plan_time_max = max(report.plan_time_max, plan_time)
-                if reason is None and plan_time > budget:
-                    actions = None
-                    reason, state = OVERRUN, f"STOPPED: planning overran ({plan_time * 1e3:.1f} ms)"
-            else:
-                if inflight is None:
-                    inflight, inflight_t0 = executor.submit(controller, world), clock()
-                    fresh = True
-                else:
-                    fresh = False  # still busy with a frame we already gave up on
-                remaining = max(0.0, budget - (clock() - inflight_t0)) if fresh else 0.0
-                done, _ = concurrent.futures.wait([inflight], timeout=remaining)
-                if done:
-                    fut, inflight = inflight, None
-                    plan_time = clock() - inflight_t0
-                    report.plan_calls += 1
-                    report.plan_time_total += plan_time
-                    report.plan_time_max = max(report.plan_time_max, plan_time)
-                    exc = fut.exception()
-                    if exc is not None:
-                        note_error(exc)
-                        reason, state = CONTROLLER_ERROR, f"STOPPED: {report.last_error}"
-                    elif not fresh or plan_time > budget:
-                        reason, state = OVERRUN, f"STOPPED: planning overran ({plan_time * 1e3:.1f} ms)"
-                    else:
-                        actions = fut.result()
-                        consecutive_errors = 0
-                else:
-                    reason, state = OVERRUN, "STOPPED: planning overran (still running)"
-
-            sent_as_planned = False
-            if reason is not None:
-                cmds = watchdog(reason)
-            else:
-                assert actions is not None and world is not None
-                try:
-                    planned = build_commands(actions, world, team, limits, report.clamp)
-                    if fixed:
-                        planned = [c for c in planned if c.id in fixed]
-                    planned = latch.apply(planned, world, team, now, kicked)
-                    cmds = guard.apply(planned, world)
-                except Exception as e:  # malformed controller output (e.g. not RobotActions)
-                    note_error(e)
-                    reason, state = CONTROLLER_ERROR, f"STOPPED: {report.last_error}"
-                    cmds = watchdog(reason)
-                else:
-                    sent_as_planned = cmds == planned
-                    commanded = {c.id for c in cmds}
-                    report.robots.update(commanded)
-                    # known robots in the world without an action: stop; a robot that just left: one stop
-                    idle = {i for i in report.robots - commanded if i in present}
-                    gone = {i for i in report.robots - commanded - present
-                            if i in present_before or i in moving_last}
-                    report.vanished_stops += len(gone)
-                    cmds += stop_all(idle | gone)
-                    cmds.sort(key=lambda c: c.id)
-                    send(cmds)
-                    mode = guard.mode
-                    state = "running" if mode == "free" else f"running ({guard.command})"
-            if ctl_commit is not None and world is not None and last is not None:
-                try:
-                    ctl_commit(sent_as_planned)
-                except Exception as e:
-                    note_error(e)
-            present_before = present
-            report.kicks_resent = latch.resent
-            if on_frame is not None:
-                on_frame(FrameRecord(frame_no, now, world, cmds, reason, plan_time))
-            if line is not None:
-                line.maybe_write(now, report.frames, status_text)
-            if (reason == CONTROLLER_ERROR and max_consecutive_errors is not None
-                    and consecutive_errors >= max_consecutive_errors):
-                report.reason = "controller-error"
-                break
-
-            if pace is not None and cap0 is not None:  # one frame per step of the sender's clock
-                _follow_capture(pace, cap0, now + max(period, vision_timeout), 0.75 * period, clock)
-                deadline = clock()
-            else:
-                deadline += period
-                delay = deadline - clock()
-                if delay > 0:
-                    sleep(delay)
-                elif delay < -period:
-                    report.late_frames += 1
-                    deadline = clock()
-    except KeyboardInterrupt:
-        report.reason = "interrupted"
-    except _Terminated:
-        report.reason = "terminated"
-    finally:
-        # whatever happened (including exceptions we do not handle), robots must not keep driving
-        stopping[0] = True
-        for _ in range(max(1, final_stop_repeats)):
-            try:
-                transport.send(stop_all(report.robots), team)
-                report.final_stops_sent += 1
-            except Exception as e:
-                report.final_stop_failures += 1
-                report.last_error = f"final stop failed: {e!r}"
-        if actuate is not None:
-            try:
-                actuate(stop_all(report.robots), team)
-            except Exception:
-                report.final_stop_failures += 1
-        if executor is not None:
-            executor.shutdown()
-        if installed:
-            try:
-                signal.signal(signal.SIGTERM, old_term if old_term is not None else signal.SIG_DFL)
-            except (ValueError, OSError):
-                pass
-        if line is not None:
-            line.finish()
-        report.source_text = source_text()
-    if not report.reason:
-        report.reason = "error"
-    return report
+    return _Loop(source, controller, transport, team=team, referee=referee, guard=guard, limits=limits, rate=rate,
+                 budget=budget, vision_timeout=vision_timeout, max_frames=max_frames, duration=duration, clock=clock,
+                 sleep=sleep, robot_ids=robot_ids, threaded=threaded, max_consecutive_errors=max_consecutive_errors,
+                 install_signal_handlers=install_signal_handlers, stop_event=stop_event, status=status,
+                 status_stream=status_stream, status_every=status_every, final_stop_repeats=final_stop_repeats,
+                 on_frame=on_frame, until=until, first_world_timeout=first_world_timeout, kick_latch=kick_latch,
+                 timer=timer, stop_at_goal=stop_at_goal, pace=pace).run()

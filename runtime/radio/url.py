@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from urllib.parse import parse_qs, urlsplit
+from urllib.parse import SplitResult, parse_qs, urlsplit
 
 from runtime.world.types import Team
 
@@ -56,6 +57,97 @@ def _opts(url: str, query: str, allowed: tuple[str, ...]) -> dict[str, str]:
     return out
 
 
+def _parse_grsim(url: str, scheme: str, parts: SplitResult, port: int | None, rest: str) -> RadioUrl:
+    opts = _opts(url, parts.query, ("status",))
+    if parts.path not in ("", "/"):
+        raise RadioUrlError(url, "grsim:// takes HOST:PORT only")
+    status = opts.get("status")
+    if status not in (None, "", "auto") and not str(status).isdigit():
+        raise RadioUrlError(url, f"status must be 'auto' or a port, got {status!r}")
+    return RadioUrl(kind="grsim", host=parts.hostname or GRSIM_DEFAULT_HOST,
+                    port=port if port is not None else GRSIM_DEFAULT_PORT, options=opts)
+
+
+def _parse_sslsim(url: str, scheme: str, parts: SplitResult, port: int | None, rest: str) -> RadioUrl:
+    opts = _opts(url, parts.query, ("control",))
+    if parts.path not in ("", "/"):
+        raise RadioUrlError(url, f"{scheme}:// takes HOST[:PORT] only")
+    if "control" in opts and not opts["control"].isdigit():
+        raise RadioUrlError(url, f"control must be a port number, got {opts['control']!r}")
+    team: Team | None = {"sslsim-blue": "blue", "sslsim-yellow": "yellow"}.get(scheme)  # type: ignore[assignment]
+    if port is None and team is not None:
+        port = SSLSIM_TEAM_PORTS[team]
+    return RadioUrl(kind="sslsim", host=parts.hostname or SSLSIM_DEFAULT_HOST, port=port, team=team, options=opts)
+
+
+def _parse_path(url: str, scheme: str, parts: SplitResult, port: int | None, rest: str) -> RadioUrl:
+    path, _, query = rest.partition("?")
+    # serial:///dev/ttyUSB0 -> /dev/ttyUSB0; file://out.bin -> out.bin; file:///tmp/x -> /tmp/x
+    if not path:
+        raise RadioUrlError(url, f"{scheme}:// needs a path")
+    opts = _opts(url, query, ("baud",) if scheme == "serial" else ())
+    if "baud" in opts:
+        try:
+            if int(opts["baud"]) <= 0:
+                raise ValueError
+        except ValueError:
+            raise RadioUrlError(url, f"baud must be a positive integer, got {opts['baud']!r}") from None
+    return RadioUrl(kind=scheme, path=path, options=opts)
+
+
+def _open_grsim(url: str, u: RadioUrl, team: Team) -> Transport:
+    status = u.options.get("status")
+    status_port: int | None = None
+    if status is not None:
+        status_port = GRSIM_STATUS_PORTS[team] if status in ("", "auto") else int(status)
+    assert u.host is not None and u.port is not None
+    return GrSimTransport(u.host, u.port, status_port=status_port)
+
+
+def _open_sslsim(url: str, u: RadioUrl, team: Team) -> Transport:
+    if u.team is not None and u.team != team:
+        raise RadioUrlError(url, f"the URL addresses the {u.team} team's control port but we play {team}")
+    assert u.host is not None
+    return SslSimTransport(u.host, u.port)
+
+
+def _open_binary(url: str, u: RadioUrl, team: Team) -> Transport:
+    assert u.path is not None
+    return BinaryRadioTransport(u.path, baud=int(u.options["baud"]) if "baud" in u.options else None)
+
+
+def _open_jsonl(url: str, u: RadioUrl, team: Team) -> Transport:
+    assert u.path is not None
+    return JsonlTransport(u.path)
+
+
+@dataclass(frozen=True, slots=True)
+class TransportKind:
+    """One registered ``--radio`` scheme: how its URL is parsed and how its transport is opened."""
+
+    kind: str
+    parse: Callable[[str, str, SplitResult, int | None, str], RadioUrl]
+    open: Callable[[str, RadioUrl, Team], Transport]
+
+
+# scheme -> kind; a new transport registers here (register_transport), not in an if-chain
+TRANSPORTS: dict[str, TransportKind] = {}
+
+
+def register_transport(schemes: tuple[str, ...], kind: TransportKind) -> None:
+    """Make ``scheme://...`` ``--radio`` URLs open ``kind``'s transport."""
+    for scheme in schemes:
+        TRANSPORTS[scheme] = kind
+
+
+register_transport(("grsim",), TransportKind("grsim", _parse_grsim, _open_grsim))
+register_transport(("sslsim", "sslsim-blue", "sslsim-yellow"), TransportKind("sslsim", _parse_sslsim, _open_sslsim))
+register_transport(("serial",), TransportKind("serial", _parse_path, _open_binary))
+register_transport(("file",), TransportKind("file", _parse_path, _open_binary))
+register_transport(("jsonl",), TransportKind("jsonl", _parse_path, _open_jsonl))
+_MOCK = TransportKind("mock", lambda *a: RadioUrl(kind="mock"), lambda url, u, team: MockTransport())
+
+
 def parse_radio_url(url: str) -> RadioUrl:
     """Parse a ``--radio`` value; raises :class:`RadioUrlError` (a ValueError) with the accepted forms."""
     if not isinstance(url, str) or not url.strip():
@@ -74,45 +166,10 @@ def parse_radio_url(url: str) -> RadioUrl:
         port = parts.port
     except ValueError as e:
         raise RadioUrlError(url, str(e)) from None
-    if scheme == "grsim":
-        opts = _opts(url, parts.query, ("status",))
-        if parts.path not in ("", "/"):
-            raise RadioUrlError(url, "grsim:// takes HOST:PORT only")
-        return RadioUrl(kind="grsim", host=parts.hostname or GRSIM_DEFAULT_HOST,
-                        port=port if port is not None else GRSIM_DEFAULT_PORT, options=opts)
-    if scheme in ("sslsim", "sslsim-blue", "sslsim-yellow"):
-        opts = _opts(url, parts.query, ("control",))
-        if parts.path not in ("", "/"):
-            raise RadioUrlError(url, f"{scheme}:// takes HOST[:PORT] only")
-        if "control" in opts and not opts["control"].isdigit():
-            raise RadioUrlError(url, f"control must be a port number, got {opts['control']!r}")
-        team: Team | None = None
-        if scheme == "sslsim-blue":
-            team = "blue"
-        elif scheme == "sslsim-yellow":
-            team = "yellow"
-        if port is None and team is not None:
-            port = SSLSIM_TEAM_PORTS[team]
-        return RadioUrl(kind="sslsim", host=parts.hostname or SSLSIM_DEFAULT_HOST, port=port, team=team,
-                        options=opts)
-    if scheme in ("serial", "file", "jsonl"):
-        path_q, _, query = rest.partition("?")
-        # serial:///dev/ttyUSB0 -> /dev/ttyUSB0; file://out.bin -> out.bin; file:///tmp/x -> /tmp/x
-        path = path_q
-        if not path:
-            raise RadioUrlError(url, f"{scheme}:// needs a path")
-        opts = _opts(url, query, ("baud",) if scheme == "serial" else ())
-        if scheme == "serial":
-            if "baud" in opts:
-                try:
-                    if int(opts["baud"]) <= 0:
-                        raise ValueError
-                except ValueError:
-                    raise RadioUrlError(url, f"baud must be a positive integer, got {opts['baud']!r}") \
-                        from None
-            return RadioUrl(kind="serial", path=path, options=opts)
-        return RadioUrl(kind=scheme, path=path, options=opts)
-    raise RadioUrlError(url, f"unknown scheme {scheme!r}")
+    kind = TRANSPORTS.get(scheme)
+    if kind is None:
+        raise RadioUrlError(url, f"unknown scheme {scheme!r}")
+    return kind.parse(url, scheme, parts, port, rest)
 
 
 def open_transport(url: str, team: Team) -> Transport:
@@ -124,29 +181,5 @@ def open_transport(url: str, team: Team) -> Transport:
     if team not in ("blue", "yellow"):
         raise ValueError(f"team must be 'blue' or 'yellow', got {team!r}")
     u = parse_radio_url(url)
-    if u.kind == "grsim":
-        status = u.options.get("status")
-        status_port: int | None = None
-        if status is not None:
-            if status in ("", "auto"):
-                status_port = GRSIM_STATUS_PORTS[team]
-            else:
-                try:
-                    status_port = int(status)
-                except ValueError:
-                    raise RadioUrlError(url, f"status must be 'auto' or a port, got {status!r}") from None
-        assert u.host is not None and u.port is not None
-        return GrSimTransport(u.host, u.port, status_port=status_port)
-    if u.kind == "sslsim":
-        if u.team is not None and u.team != team:
-            raise RadioUrlError(url, f"the URL addresses the {u.team} team's control port but we play {team}")
-        assert u.host is not None
-        return SslSimTransport(u.host, u.port)
-    if u.kind in ("serial", "file"):
-        assert u.path is not None
-        baud = int(u.options["baud"]) if "baud" in u.options else None
-        return BinaryRadioTransport(u.path, baud=baud)
-    if u.kind == "jsonl":
-        assert u.path is not None
-        return JsonlTransport(u.path)
-    return MockTransport()
+    kinds = {k.kind: k for k in TRANSPORTS.values()} | {"mock": _MOCK}
+    return kinds[u.kind].open(url, u, team)

@@ -284,7 +284,7 @@ _COLOUR_SWAP: dict[str, Team] = {"blue": "yellow", "yellow": "blue"}
 
 def swap_colours(ws: WorldState) -> WorldState:
     """The same world with the team colours exchanged (our robots are blue inside the planner)."""
-    return WorldState(ws.t, ws.ball, {RobotId(_COLOUR_SWAP[r.team], r.id): s for r, s in ws.robots.items()})
+    return WorldState(ws.t, ws.ball, {RobotId(_COLOUR_SWAP[r.team], r.id): s for r, s in ws.robots.items()}, ws.game)
 
 
 @dataclass
@@ -598,7 +598,7 @@ class LivePlanner:
             if new is not None:
                 self._ctrl = new.initial_ctrl(ws, self._rng, self._ctrl)
                 self._live = live = new
-        wkey = WorldState(ws.t, ws.ball, {r: s for r, s in ws.robots.items() if r in ids})
+        wkey = WorldState(ws.t, ws.ball, {r: s for r, s in ws.robots.items() if r in ids}, ws.game)
         if live is None:  # nothing to drive yet (the first world is being built, or none of ours is seen)
             self.idle_frames += 1
             self._pending = None
@@ -608,7 +608,8 @@ class LivePlanner:
             self._ctrl = live.initial_ctrl(ws, self._rng, self._ctrl)
         self._unposted = _Obs(wkey, f, self._ctrl, key, extras, live)
         mine = live.key[1]
-        wsp = wkey if mine == ids else WorldState(ws.t, ws.ball, {r: s for r, s in ws.robots.items() if r in mine})
+        wsp = wkey if mine == ids else WorldState(ws.t, ws.ball, {r: s for r, s in ws.robots.items() if r in mine},
+                                                          ws.game)
         actions = self._choose(wsp, f, live)
         ours = set(live.problem.ours)
         return {self._out(rid): a for rid, a in actions.items() if rid in ours}

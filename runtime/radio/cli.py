@@ -140,7 +140,7 @@ class _SceneSimSource:
 
 
 def _swap(ws: WorldState) -> WorldState:
-    return WorldState(ws.t, ws.ball, {RobotId(_OTHER[r.team], r.id): s for r, s in ws.robots.items()})
+    return WorldState(ws.t, ws.ball, {RobotId(_OTHER[r.team], r.id): s for r, s in ws.robots.items()}, ws.game)
 
 
 class _NullTransport:

@@ -31,6 +31,31 @@ STAGE_NAMES: dict[int, str] = {v.number: v.name for v in _ENUMS["Stage"].values}
 
 
 @dataclass(frozen=True, slots=True)
+class TeamInfo:
+    """The part of a ``Referee.TeamInfo`` the runtime uses (one per colour)."""
+
+    name: str = ""
+    score: int = 0
+    red_cards: int = 0
+    yellow_cards: int = 0
+    yellow_card_times: tuple[int, ...] = ()  # µs left of each active yellow card
+    timeouts: int = 0
+    timeout_time: int = 0  # µs of timeout left
+    goalkeeper: int = 0
+    can_place_ball: bool | None = None
+    max_allowed_bots: int | None = None
+
+
+def _team_info(info: ssl_gc_referee_message_pb2.Referee.TeamInfo) -> TeamInfo:
+    return TeamInfo(
+        name=info.name, score=info.score, red_cards=info.red_cards, yellow_cards=info.yellow_cards,
+        yellow_card_times=tuple(info.yellow_card_times), timeouts=info.timeouts, timeout_time=info.timeout_time,
+        goalkeeper=info.goalkeeper,
+        can_place_ball=info.can_place_ball if info.HasField("can_place_ball") else None,
+        max_allowed_bots=info.max_allowed_bots if info.HasField("max_allowed_bots") else None)
+
+
+@dataclass(frozen=True, slots=True)
 class RefereeState:
     """The part of a referee packet the runtime uses. Positions are metres in SSL-Vision coordinates."""
 
@@ -43,6 +68,8 @@ class RefereeState:
     designated_position: tuple[float, float] | None = None
     blue_team_on_positive_half: bool | None = None
     source: str | None = None  # source_identifier, when the game controller sends one
+    yellow: TeamInfo | None = None
+    blue: TeamInfo | None = None
 
 
 def decode_referee(data: bytes) -> RefereeState:
@@ -70,24 +97,37 @@ def decode_referee(data: bytes) -> RefereeState:
         designated_position=dp,
         blue_team_on_positive_half=sides,
         source=msg.source_identifier if msg.HasField("source_identifier") else None,
+        yellow=_team_info(msg.yellow),
+        blue=_team_info(msg.blue),
     )
 
 
 def encode_referee(command: str, *, command_counter: int = 0, stage: str = "NORMAL_FIRST_HALF",
                    packet_timestamp: int = 0, command_timestamp: int = 0,
                    blue_team_on_positive_half: bool | None = None,
-                   designated_position: tuple[float, float] | None = None, source: str | None = None) -> bytes:
-    """A complete ``Referee`` datagram (all required fields set; team infos empty). For tests and tools."""
+                   designated_position: tuple[float, float] | None = None, source: str | None = None,
+                   next_command: str | None = None, yellow: TeamInfo | None = None,
+                   blue: TeamInfo | None = None) -> bytes:
+    """A complete ``Referee`` datagram (all required fields set; team infos empty unless given). For tests and
+    tools (the referee sender of the tests speaks exactly the game controller's wire format)."""
     msg = _Referee()
     msg.packet_timestamp = packet_timestamp
     msg.stage = _Referee.Stage.Value(stage)
     msg.command = _Referee.Command.Value(command)
     msg.command_counter = command_counter
     msg.command_timestamp = command_timestamp
-    for info in (msg.yellow, msg.blue):
-        info.name = ""
+    for info, given in ((msg.yellow, yellow), (msg.blue, blue)):
+        ti = given if given is not None else TeamInfo()
+        info.name = ti.name
         for f in ("score", "red_cards", "yellow_cards", "timeouts", "timeout_time", "goalkeeper"):
-            setattr(info, f, 0)
+            setattr(info, f, getattr(ti, f))
+        info.yellow_card_times.extend(ti.yellow_card_times)
+        if ti.can_place_ball is not None:
+            info.can_place_ball = ti.can_place_ball
+        if ti.max_allowed_bots is not None:
+            info.max_allowed_bots = ti.max_allowed_bots
+    if next_command is not None:
+        msg.next_command = _Referee.Command.Value(next_command)
     if blue_team_on_positive_half is not None:
         msg.blue_team_on_positive_half = blue_team_on_positive_half
     if source is not None:

@@ -584,7 +584,7 @@ class VisionSource:
             robots[key] = RobotState(st.x, st.y, st.theta, st.vx, st.vy, st.w, v)
             self.feedback_used += 1
             changed = True
-        return WorldState(ws.t, ws.ball, robots) if changed else ws
+        return WorldState(ws.t, ws.ball, robots, ws.game) if changed else ws
 
     def status(self) -> str:
         """The vision counters, and with robot feedback how many ball-contact reports came and how many

@@ -318,7 +318,7 @@ def mirror_world(w: WorldState) -> WorldState:
     for k, (x, y, theta, vx, vy, om, has_ball) in w.robots.items():
         robots[k] = new(state, (-x, -y, (theta + pi + pi) % tau - pi, -vx, -vy, om, has_ball))
     bx, by, bvx, bvy, bz = w.ball
-    return WorldState(w.t, new(BallState, (-bx, -by, -bvx, -bvy, bz)), robots)
+    return WorldState(w.t, new(BallState, (-bx, -by, -bvx, -bvy, bz)), robots, w.game.mirrored())
 
 
 def _wrap(a: float) -> float:

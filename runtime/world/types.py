@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Literal, NamedTuple
 
+from runtime.game.state import RUNNING, GameSituation
+
 Team = Literal["blue", "yellow"]
 
 
@@ -83,22 +85,26 @@ class WorldState:
     t: float
     ball: BallState
     robots: Mapping[RobotId, RobotState] = field(default_factory=dict)
+    game: GameSituation = RUNNING  # the referee's game state (runtime.game.state); open play by default
 
-    def __repr__(self) -> str:  # the same text whatever mapping holds the robots
-        return f"WorldState(t={self.t!r}, ball={self.ball!r}, robots={dict(self.robots)!r})"
+    def __repr__(self) -> str:  # the same text whatever mapping holds the robots (and no game when it is open play)
+        text = f"WorldState(t={self.t!r}, ball={self.ball!r}, robots={dict(self.robots)!r}"
+        return text + ")" if self.game == RUNNING else text + f", game={self.game!r})"
 
 
 _ws_new = object.__new__
-_ws_t, _ws_ball, _ws_robots = (WorldState.__dict__[k].__set__ for k in ("t", "ball", "robots"))
+_ws_t, _ws_ball, _ws_robots, _ws_game = (WorldState.__dict__[k].__set__ for k in ("t", "ball", "robots", "game"))
 
 
-def world_state(t: float, ball: BallState, robots: Mapping[RobotId, RobotState]) -> WorldState:
-    """``WorldState(t, ball, robots)`` without the frozen dataclass's ``__init__`` (its slots set directly): the
-    same value, for the hot path that builds one per frame."""
+def world_state(t: float, ball: BallState, robots: Mapping[RobotId, RobotState],
+                game: GameSituation = RUNNING) -> WorldState:
+    """``WorldState(t, ball, robots, game)`` without the frozen dataclass's ``__init__`` (its slots set directly):
+    the same value, for the hot path that builds one per frame."""
     ws = _ws_new(WorldState)
     _ws_t(ws, t)
     _ws_ball(ws, ball)
     _ws_robots(ws, robots)
+    _ws_game(ws, game)
     return ws
 
 

@@ -1,0 +1,16 @@
+"""The game as the referee runs it: team-relative game states (:mod:`runtime.game.state`)."""
+
+from __future__ import annotations
+
+from .state import (
+    FREE_KICK_TIMEOUT,
+    KICKOFF_TIMEOUT,
+    PENALTY_TIMEOUT,
+    GameSituation,
+    GameState,
+    GameStateTracker,
+    game_state_of,
+)
+
+__all__ = ["FREE_KICK_TIMEOUT", "KICKOFF_TIMEOUT", "PENALTY_TIMEOUT", "GameSituation", "GameState",
+           "GameStateTracker", "game_state_of"]

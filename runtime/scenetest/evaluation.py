@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from tactic_dsl import model as m
-from tactic_dsl.checks import _MAGNITUDES, in_range
+from tactic_dsl.checks import MAGNITUDES, in_range
 from tactic_dsl.diagnostics import Diagnostics, Span, did_you_mean, render_all
 from tactic_dsl.exprs import Scope, check_expr, expect_type, fold
 from tactic_dsl.loader import project_root
@@ -230,7 +230,7 @@ def check_point(lib: m.Library, sc: m.Scene, point: tuple[ParamValue, ...], regi
                     continue
                 what = f"`{arg}` of `{st.call.skill}` in state `{st.name}` of `{t.name}`"
                 ptype = TYPE_NAMES.get(sp.type)
-                if ptype is not None and ptype.kind == "scalar" and ptype.dim in _MAGNITUDES and got < 0:
+                if ptype is not None and ptype.kind == "scalar" and ptype.dim in MAGNITUDES and got < 0:
                     raise EvalUsageError(
                         f"--param {pv.name}={pv.text}: {what} would be {format_quantity(got, ptype.dim)}; "
                         f"{ptype.describe()} there is a magnitude: use values that keep it >= 0")

@@ -26,8 +26,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from runtime.scenetest.evaluation import Evaluation, grid, parse_param, plan_jobs, run, targets_of  # noqa: E402
 from runtime.scenetest.executor import ProcessExecutor, SerialExecutor, local_cores  # noqa: E402
+from runtime.scenetest.monte_carlo import Evaluation, grid, parse_param, plan_jobs, run, targets_of  # noqa: E402
 from runtime.scenetest.worker import load_library  # noqa: E402
 from runtime.stp.registry import default_registry  # noqa: E402
 

@@ -128,7 +128,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
     from .pictures.trajectory import skills_of, trajectory_svg
     from .scene import SceneError, build_scene
     from .simulate import describe_agents, override, simulate, trajectory
-    from .stp.evaluate import EvaluationError
+    from .stp.closures import EvaluationError
 
     if args.seconds is not None and not (args.seconds >= 0 and args.seconds < 1e6):
         raise UsageError("--seconds must be a non-negative number of seconds")

@@ -14,8 +14,8 @@ import numpy as np
 from tactic_dsl import model as m
 from tactic_dsl.registry import Registry
 
+from .stp.closures import EvaluationError, Fn, bind
 from .stp.context import Context
-from .stp.evaluate import EvaluationError, Fn, bind
 from .stp.registry import default_registry
 from .stp.tactics import BoundTactic
 from .stp.team import Agent, Controller, DrivesAgent, PathAgent, TacticAgent, assign_play

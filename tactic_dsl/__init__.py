@@ -6,7 +6,7 @@ Public API::
     library = compile_file("tactics/attacker.tactic")   # -> model.Library (pydantic)
 
 Users extend the language with the registry decorators ``skill``, ``predicate`` and ``function``.
-``default_registry`` (the runtime's registry) is deprecated here: import it from ``runtime.stp.registry``.
+The runtime's registry (signatures with implementations) is ``runtime.stp.registry.default_registry``.
 The names are imported on first use (PEP 562), so that `tactic --help` does not load the compiler.
 """
 
@@ -18,16 +18,15 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from .compiler import Result, compile_condition, compile_file, compile_paths, compile_source
     from .diagnostics import CompileError, Diagnostic, Span
-    from .registry import Param, Registry, default_registry, function, predicate, skill  # noqa: F401
+    from .registry import Param, Registry, function, predicate, skill  # noqa: F401
 
 _WHERE = {"compile_file": "compiler", "compile_source": "compiler", "compile_paths": "compiler",
           "compile_condition": "compiler", "Result": "compiler", "CompileError": "diagnostics",
           "Diagnostic": "diagnostics", "Span": "diagnostics", "Param": "registry", "Registry": "registry",
-          "default_registry": "registry", "skill": "registry", "predicate": "registry", "function": "registry"}
+          "skill": "registry", "predicate": "registry", "function": "registry"}
 
 __all__ = ["compile_file", "compile_source", "compile_paths", "compile_condition", "Result", "CompileError",
            "Diagnostic", "Span", "Param", "Registry", "skill", "predicate", "function"]
-# `from tactic_dsl import default_registry` still works (deprecated: it warns, see registry.default_registry)
 
 
 def __getattr__(name: str) -> Any:

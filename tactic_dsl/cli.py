@@ -183,7 +183,7 @@ LAZY_COMMANDS: dict[str, tuple[str, str]] = {
     "sim": ("runtime.cli", "run a scene forward (no planning): timeline, trajectory, picture"),
     "plan": ("runtime.planner.cli", "plan tactics to a goal with BK-BGT / BK-RRT"),
     "run": ("runtime.radio.cli", "run a scene's tactics on robots (vision -> BK-BGT replanning -> radio)"),
-    "eval": ("runtime.scenetest.evaluation", "Monte-Carlo over seeds and parameters: success rates with intervals "
+    "eval": ("runtime.scenetest.monte_carlo", "Monte-Carlo over seeds and parameters: success rates with intervals "
              "(local or Ray)"),
     "calibrate": ("runtime.calibrate.cli", "fit the built-in world to a simulator or robot from vision, write a spec "
                   "file"),

@@ -9,9 +9,9 @@ from . import model as m
 from .checks import Geometry, check_play, check_scene, check_scene_robots, check_skill_defs, check_tactic, collect_names
 from .diagnostics import CompileError, Diagnostics
 from .exprs import Scope, check_expr, expect_type
+from .lean_dataclass import record
 from .loader import Loaded, collect_files, load
 from .parser import parse_expression
-from .records import record
 from .registry import Registry, compiler_registry
 from .types import BOOL
 

@@ -10,7 +10,7 @@ from collections.abc import Iterable, Iterator
 from dataclasses import field
 from typing import Literal
 
-from .records import record
+from .lean_dataclass import record
 
 Severity = Literal["error", "warning"]
 

@@ -14,7 +14,7 @@ from . import model as m
 from . import syntax as ast
 from . import units
 from .diagnostics import Diagnostics, Span, did_you_mean
-from .records import record
+from .lean_dataclass import record
 from .registry import FunctionSig, Param, Registry
 from .types import BOOL, NUMBER, POINT, ROBOT, TYPE_NAMES, VType, type_name
 

@@ -16,8 +16,8 @@ from pathlib import Path
 
 from . import syntax as ast
 from .diagnostics import Diagnostics, Span
+from .lean_dataclass import record
 from .parser import normalize_newlines, parse
-from .records import record
 from .settings import ROOT_OVERRIDE, SOURCE_OVERLAY
 
 MAX_FILE_BYTES = 8 * 1024 * 1024

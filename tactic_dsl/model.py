@@ -2,7 +2,7 @@
 
 Guards and arguments are expression trees (``Expr``); the runtime evaluates them, nothing is eval'd.
 
-The records are frozen, slotted, keyword-only dataclasses (``records.record``): the compiler builds them
+The records are frozen, slotted, keyword-only dataclasses (``lean_dataclass.record``): the compiler builds them
 without validating (it made them from checked input), and `tactic check` never imports pydantic. pydantic is
 the JSON codec, loaded on first use: each record has the pydantic methods callers use - ``model_validate`` /
 ``model_validate_json`` (validating, with the same rules as before: unknown fields refused, ``kind`` picks
@@ -16,7 +16,7 @@ import dataclasses
 from dataclasses import field
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
-from .records import record
+from .lean_dataclass import record
 
 if TYPE_CHECKING:
     from typing import Self

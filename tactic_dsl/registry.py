@@ -18,7 +18,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import field
 from typing import Any, TypeVar
 
-from .records import record
+from .lean_dataclass import record
 from .types import TYPE_NAMES, VType
 
 T = TypeVar("T")
@@ -209,25 +209,12 @@ def load_entry_point_plugins() -> None:
         _plugins_done.add(key)
 
 
-def default_registry() -> Registry:
-    """Deprecated (since 0.1, to be removed): use ``runtime.stp.registry.default_registry``, the runtime's
-    registry (built-ins with their implementations, plugins), which this returns. The language does not know
-    the runtime (only signatures, ``compiler_registry``); nothing in the project calls this any more."""
-    import warnings
-
-    warnings.warn("tactic_dsl.registry.default_registry is deprecated: import default_registry from "
-                  "runtime.stp.registry (the runtime's registry; the language checks against "
-                  "tactic_dsl.registry.compiler_registry)", DeprecationWarning, stacklevel=2)
-    module = importlib.import_module("runtime.stp.registry")  # the runtime hands its registry over
-    return module.default_registry()  # type: ignore[no-any-return]
-
-
 def compiler_registry() -> Registry:
     """The signatures the compiler checks against, without importing the runtime: the built-ins from
     ``builtins_table`` (generated from the runtime's registry by ``python -m tactic_dsl.docs``; a test keeps
     it current) overlaid with everything registered in REGISTRY (plugins; the built-ins themselves once the
-    runtime is imported). The runtime hands its own registry (``default_registry()``) where it needs the
-    implementations."""
+    runtime is imported). The runtime hands its own registry (``runtime.stp.registry.default_registry()``)
+    where it needs the implementations."""
     from .builtins_table import FUNCTIONS, SKILLS
 
     load_entry_point_plugins()

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import field
 
 from .diagnostics import Span
-from .records import record
+from .lean_dataclass import record
 from .units import Dim
 
 # ---- expressions -----------------------------------------------------------------

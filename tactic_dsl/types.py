@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Literal
 
 from . import units
-from .records import record
+from .lean_dataclass import record
 from .units import Dim
 
 Kind = Literal["scalar", "bool", "point", "region", "robot"]

@@ -184,11 +184,10 @@ def test_an_installed_plugin_is_found_without_a_scan_when_none_is(tmp_path: Path
 def test_the_language_does_not_import_the_runtime() -> None:
     """The one import circle is gone: no module of tactic_dsl imports runtime at import time, and the runtime's
     skills and predicates import on their own (they register into the language's registry, not the reverse).
-    Only the generator of docs and tables (tactic_dsl.docs) and the old place of default_registry reach into the
-    runtime, inside functions."""
+    Only the generator of docs and tables (tactic_dsl.docs) reaches into the runtime, inside functions."""
     import ast as pyast
 
-    for path in sorted((ROOT / "tactic_dsl").glob("*.py")):
+    for path in sorted((ROOT / "tactic_dsl").rglob("*.py")):
         tree = pyast.parse(path.read_text(encoding="utf-8"))
         for node in tree.body:  # module level only
             names = [a.name for a in node.names] if isinstance(node, pyast.Import) else (
@@ -198,15 +197,10 @@ def test_the_language_does_not_import_the_runtime() -> None:
     assert "runtime.stp.skills" in loaded and "runtime.stp.registry" not in loaded
 
 
-def test_the_old_default_registry_warns_and_hands_over_the_runtimes() -> None:
-    """tactic_dsl.registry.default_registry is deprecated (the language knows only signatures): it still returns
-    the runtime's registry, with a DeprecationWarning naming the new place."""
-    import runtime.stp.registry as runtime_registry
+def test_the_deprecated_default_registry_is_gone() -> None:
+    """The language knows only signatures: the runtime's registry lives in runtime.stp.registry alone."""
     import tactic_dsl
 
-    with pytest.warns(DeprecationWarning, match="runtime.stp.registry"):
-        reg = registry_module.default_registry()
-    assert reg is runtime_registry.default_registry() and "GoTo" in reg.skills
-    with pytest.warns(DeprecationWarning):
-        assert tactic_dsl.default_registry() is reg
-    assert "default_registry" not in tactic_dsl.__all__
+    assert not hasattr(registry_module, "default_registry")
+    with pytest.raises(AttributeError):
+        tactic_dsl.default_registry  # noqa: B018

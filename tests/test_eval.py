@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from runtime.scenetest.evaluation import _split_values
+from runtime.scenetest.monte_carlo import _split_values
 from tactic_dsl.cli import main
 
 CHOOSER = """

@@ -191,7 +191,7 @@ def test_an_inlined_block_with_a_non_finite_command_is_the_error_naming_tactic_a
     compiled state raises the error the called skill raised, naming the tactic, the state and the skill."""
     import pytest
 
-    from runtime.stp.evaluate import EvaluationError
+    from runtime.stp.closures import EvaluationError
     from runtime.stp.registry import default_registry
     from runtime.stp.tactics import BoundTactic
     from tactic_dsl import compile_source

@@ -1,4 +1,4 @@
-"""Compiled tactics (runtime.stp.codegen) against the reference closures (runtime.stp.evaluate): the same actions,
+"""Compiled tactics (runtime.stp.codegen) against the reference closures (runtime.stp.closures): the same actions,
 tactic states, switches and random draws on many random worlds and tactic states, for the library's tactics and for
 random well-typed tactics; and a non-finite argument is an error naming the tactic, state and argument."""
 
@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from runtime.scene import build_scene
+from runtime.stp.closures import EvaluationError
 from runtime.stp.context import Context
-from runtime.stp.evaluate import EvaluationError
 from runtime.stp.registry import default_registry
 from runtime.stp.tactics import BoundTactic, TacticState
 from runtime.stp.team import mirror_world

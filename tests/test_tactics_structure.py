@@ -193,7 +193,7 @@ def test_tactic_state_repr_without_memory_is_unchanged() -> None:
 def test_memory_that_is_not_finite_is_an_error_naming_tactic_state_and_name() -> None:
     import pytest
 
-    from runtime.stp.evaluate import EvaluationError
+    from runtime.stp.closures import EvaluationError
 
     lib = compile_source("""
     tactic t() {

@@ -107,7 +107,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
     from ..pictures.plan import plan_svg
     from ..scene import SceneError, build_scene
-    from ..stp.evaluate import EvaluationError
+    from ..stp.closures import EvaluationError
     from ..world.types import RobotId
     from . import Budget, Problem, extract, make_planner, replay
     from .planners import PLANNERS

@@ -15,8 +15,8 @@ from typing import Any
 from tactic_dsl import model as m
 from tactic_dsl.registry import Registry
 
+from ..stp.closures import bind, to_point
 from ..stp.context import Context
-from ..stp.evaluate import bind, to_point
 
 Score = Callable[[Context], float]
 

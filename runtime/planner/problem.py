@@ -11,8 +11,8 @@ from typing import Literal
 from tactic_dsl import model as m
 
 from ..scene import SceneRun
+from ..stp.closures import bind
 from ..stp.context import Context
-from ..stp.evaluate import bind
 from ..stp.team import Controller
 from ..world.field import Field, Rect
 from ..world.physics import SimWorld, Snapshot

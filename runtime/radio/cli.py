@@ -200,7 +200,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from tactic_dsl.cli import UserFileError
 
     from ..planner.closed_loop import live_interpreter
-    from ..stp.evaluate import EvaluationError
+    from ..stp.closures import EvaluationError
     from . import run_loop
 
     run = _check_options(args)
@@ -313,7 +313,7 @@ def _build_planner(run: _Run) -> None:
     from ..planner.closed_loop import LivePlanner, scene_problem_factory
     from ..planner.planners import BGTPlanner
     from ..scene import OURS, SceneError, build_scene
-    from ..stp.evaluate import EvaluationError
+    from ..stp.closures import EvaluationError
     from ..world.field import Field
     from ..world.spec import RobotSpec
     from .vision import hold_reach

@@ -18,8 +18,8 @@ from tactic_dsl import model as m
 from tactic_dsl import units
 from tactic_dsl.registry import Registry
 
+from ..stp.closures import bind
 from ..stp.context import Context
-from ..stp.evaluate import bind
 from ..world.types import RobotId
 
 # ---- printing ---------------------------------------------------------------------------------

@@ -23,7 +23,7 @@ from tactic_dsl.diagnostics import render_all
 
 from ..rollout import DT, Rollout, rollout
 from ..scene import SceneError, SceneRun, build_scene
-from ..stp.evaluate import EvaluationError
+from ..stp.closures import EvaluationError
 from ..world.types import WorldState
 from .explain import explain
 from .judge import ROLLOUT_KINDS, SeedOutcome, TimelineEntry, judge, rollout_seconds, timeline

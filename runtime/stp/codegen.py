@@ -43,8 +43,8 @@ from tactic_dsl import model as m
 from tactic_dsl.registry import Registry
 
 from ..world.types import BallState, RobotAction, RobotId, RobotState
+from .closures import EvaluationError, _bind, binary, divide, negate, to_point
 from .context import Context
-from .evaluate import EvaluationError, _bind, binary, divide, negate, to_point
 
 if TYPE_CHECKING:
     from .tactics import BoundTactic

@@ -22,9 +22,9 @@ from tactic_dsl.registry import Param, function, predicate
 
 from ..world.field import REGION_NAMES, Circle, Rect, Region, Segment
 from ..world.types import RobotId
+from .closures import EvaluationError
 from .codegen import DEPENDS_ATTR, SPECIALIZE_ATTR
 from .context import Context
-from .evaluate import EvaluationError
 
 Point = tuple[float, float]
 F = TypeVar("F", bound=Callable[..., Any])

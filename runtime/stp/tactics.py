@@ -7,7 +7,7 @@ then the active skill's operator writes the robot's action. The per-robot state 
 ``TacticState`` value, so a planner node keeps it by reference.
 
 Each state runs as one Python function compiled from its expression trees (runtime.stp.codegen) on the first
-tick; the tree-walking closures of runtime.stp.evaluate stay as the reference (``reference_tactics``), which the
+tick; the tree-walking closures of runtime.stp.closures stay as the reference (``reference_tactics``), which the
 tests hold the compiled functions to, value for value.
 """
 
@@ -25,8 +25,8 @@ from tactic_dsl.registry import Registry
 
 from ..world.types import STOP_ACTION, RobotAction, RobotId
 from . import codegen
+from .closures import EvaluationError, Fn, bind, bind_sample, is_constant, to_point
 from .context import Context
-from .evaluate import EvaluationError, Fn, bind, bind_sample, is_constant, to_point
 
 
 class SkillImpl(Protocol):
@@ -348,7 +348,7 @@ class BoundTactic:
 
     def tick_reference(self, ctx: Context, ts: TacticState, rng: np.random.Generator, clauses: bool = True
                        ) -> tuple[RobotAction, TacticState, Switch | None]:
-        """The reference tick: the closures of runtime.stp.evaluate, the skill's argument dict."""
+        """The reference tick: the closures of runtime.stp.closures, the skill's argument dict."""
         st = self.states[ts.state]
         ctx.entered_at, ctx.busy, ctx.memory = ts.entered_at, ts.busy, ts.memory
         if st.child is not None:

@@ -25,8 +25,8 @@ from tactic_dsl.registry import Registry
 
 from ..world.field import Field
 from ..world.types import BallState, RobotAction, RobotId, RobotState, WorldState
+from .closures import EvaluationError
 from .context import Context
-from .evaluate import EvaluationError
 from .tactics import BoundTactic, Switch, TacticState, bind_params
 
 
@@ -336,7 +336,7 @@ def _role_anchor(role: m.Role, play_params: dict[str, Any], world: WorldState, r
                  ) -> tuple[float, float]:
     """Where a role's robot should come from: the first constant point among the role's arguments (a
     receiver's spot), else the ball."""
-    from .evaluate import bind, is_constant
+    from .closures import bind, is_constant
 
     for expr in role.args.values():
         if resolve_roles(expr, {}) is not expr:  # names another role's robot: not a place of its own
@@ -501,7 +501,7 @@ class PlayDirector:
 
     def __init__(self, play: m.Play, params: dict[str, Any], chosen: dict[str, RobotId], registry: Registry,
                  field: Field):
-        from .evaluate import bind
+        from .closures import bind
 
         self.play = play
         self.names = [s.name for s in play.states]

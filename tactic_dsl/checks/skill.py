@@ -5,7 +5,7 @@ from __future__ import annotations
 from .. import model as m
 from ..diagnostics import Diagnostics, did_you_mean
 from ..exprs import Scope
-from ..records import record
+from ..lean_dataclass import record
 from ..registry import Registry, SkillSig
 from .common import check_skill_args
 from .use import Symbols

@@ -9,7 +9,7 @@ from pathlib import Path
 from .. import syntax as ast
 from .. import units
 from ..diagnostics import Diagnostics, Span, did_you_mean
-from ..records import record
+from ..lean_dataclass import record
 from ..registry import Registry
 from ..types import NUMBER, VType
 from .common import LENGTH, SPEED, constant

@@ -8,7 +8,7 @@ from .. import model as m
 from .. import syntax as ast
 from ..diagnostics import Diagnostics, Span, did_you_mean
 from ..exprs import NamedCondition, Scope, check_expr, expect_type, fold
-from ..records import record
+from ..lean_dataclass import record
 from ..registry import Registry
 from ..types import BOOL, NUMBER, POINT, REGION, VType
 from .common import (

@@ -6,8 +6,8 @@ from dataclasses import field
 
 from .. import syntax as ast
 from ..diagnostics import Diagnostics, Span, did_you_mean
+from ..lean_dataclass import record
 from ..loader import Loaded
-from ..records import record
 
 
 @record

@@ -205,7 +205,7 @@ def check_point(lib: m.Library, sc: m.Scene, point: tuple[ParamValue, ...], regi
     a negative magnitude and is inside the skill parameter's range (E017 for constants), and the scene
     builds (branch probabilities in [0, 1] summing to 1)."""
     from ..scene import SceneError, build_scene
-    from ..stp.evaluate import EvaluationError
+    from ..stp.closures import EvaluationError
 
     label = ", ".join(f"{p.name}={p.text}" for p in point)
     for pv in point:

@@ -1,4 +1,4 @@
-"""``records.record`` behaves as ``dataclasses.dataclass`` for what the compiler's classes use."""
+"""``lean_dataclass.record`` behaves as ``dataclasses.dataclass`` for what the compiler's classes use."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ from typing import Any
 
 import pytest
 
-from tactic_dsl import records
-from tactic_dsl.records import record
+from tactic_dsl import lean_dataclass
+from tactic_dsl.lean_dataclass import record
 
 OPTIONS: list[dict[str, bool]] = [{}, {"frozen": True}, {"frozen": True, "slots": True},
                                   {"frozen": True, "slots": True, "kw_only": True}, {"slots": True}]
@@ -101,13 +101,13 @@ def test_the_first_records_of_several_threads_are_all_made() -> None:
         a: int
         b: int = 2
 
-    assert Late in records._PENDING
+    assert Late in lean_dataclass._PENDING
     threads = [threading.Thread(target=lambda i=i: made.append(Late(i))) for i in range(8)]
     for t in threads:
         t.start()
     for t in threads:
         t.join()
-    assert sorted(x.a for x in made) == list(range(8)) and Late not in records._PENDING  # type: ignore[attr-defined]
+    assert sorted(x.a for x in made) == list(range(8)) and Late not in lean_dataclass._PENDING  # type: ignore[attr-defined]
 
 
 def test_equality_is_the_dataclass_tuple_equality() -> None:

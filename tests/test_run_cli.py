@@ -168,7 +168,9 @@ def test_run_closes_the_loop_over_vision_packets(capsys):
                 moving.append(abs(c.veltangent) + abs(c.velnormal))
     assert len(moving) > 20  # commands flowed at the loop's rate
     assert max(moving) > 0.3  # and the planner drove the attacker (not only watchdog stops)
-    assert "Traceback" not in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    assert "warning: --vision without --referee" in err  # live vision, no game controller: said once
 
 
 def test_run_obeys_a_referee_halt(capsys):

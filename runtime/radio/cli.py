@@ -291,6 +291,9 @@ def _open_io(run: _Run) -> None:
             run.source = open_vision_source(args.vision, run.team, attack_positive_x=run.attack)
         if args.referee:
             run.referee = open_referee(args.referee)
+        elif args.vision and run.replay is None:
+            print("warning: --vision without --referee: no game controller is heard, so the referee's HALT and "
+                  "STOP are not obeyed (add --referee udp://224.5.23.1:10003 at a match)", file=sys.stderr)
     except SslLogError as e:
         _close(run.transport, run.source, run.referee)
         raise UserFileError(str(e)) from None

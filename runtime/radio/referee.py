@@ -139,37 +139,93 @@ def encode_referee(command: str, *, command_counter: int = 0, stage: str = "NORM
 
 
 class RefereeReceiver:
-    """Non-blocking receiver of referee datagrams; :meth:`poll` returns the newest decoded state."""
+    """Non-blocking receiver of referee datagrams; :meth:`poll` returns the decoded state in force.
+
+    Robust to a restarted or second game controller (see :meth:`feed`): a HALT takes effect at once from any
+    source; any other packet from a new source, or with a command counter below the one in force (a restart
+    without a source id), is followed only once that source has proven itself with ``prove`` packets in a row
+    whose ``packet_timestamp`` advances. ``heard`` counts the valid packets (the loop's silence clock).
+    """
 
     def __init__(self, address: UdpAddress | str = f"udp://{REFEREE_DEFAULT_GROUP}:{REFEREE_DEFAULT_PORT}",
-                 sock: socket.socket | None = None) -> None:
+                 sock: socket.socket | None = None, *, prove: int = 3) -> None:
         self.address = address if isinstance(address, UdpAddress) else \
             parse_udp_url(address, REFEREE_DEFAULT_GROUP, REFEREE_DEFAULT_PORT)
         self._sock: socket.socket | None = sock if sock is not None else receiver_socket(self.address)
+        self.prove = max(1, prove)
         self.packets = 0
+        self.heard = 0  # packets that decoded (from any source)
         self.malformed = 0  # did not decode or were incomplete
-        self.out_of_order = 0  # older command counter than the state in force
-        self.other_source = 0  # from another game controller than the first one heard
+        self.out_of_order = 0  # older command counter than the state in force, not (yet) a proven restart
+        self.other_source = 0  # from another source than the one followed, not (yet) proven
+        self.halts_at_once = 0  # HALTs obeyed at once from a new source or after a counter reset
+        self.switches = 0  # times a new source (or a reset counter) proved itself and was followed
         self.state: RefereeState | None = None
+        self._followed: RefereeState | None = None  # the newest packet of the source followed
+        self._candidate: RefereeState | None = None  # the newest packet of a source proving itself
+        self._candidate_run = 0
+        self._overridden = False  # a HALT from an unproven source is in force over the followed one
 
     def feed(self, data: bytes) -> RefereeState | None:
-        """Use one datagram; a bad, older or foreign packet never changes the state (returns None)."""
+        """Use one datagram; returns the new state in force, or None when it did not change it.
+
+        - The first valid packet is followed. Later ones from the same source with a counter at least the
+          followed one's are followed (a repeat refreshes the state).
+        - A HALT from a new source, or with a reset counter, is in force at once (it stays in force until the
+          followed source sends a newer command or the new one has proven itself).
+        - Any other packet from a new source or with a reset counter is a candidate: after ``prove`` of them in
+          a row with advancing ``packet_timestamp`` and non-decreasing counters, that source is followed.
+        """
         self.packets += 1
         try:
             st = decode_referee(data)
         except ValueError:
             self.malformed += 1
             return None
-        cur = self.state
-        if cur is not None:
-            if cur.source is not None and st.source != cur.source:
-                self.other_source += 1
-                return None
-            if st.command_counter < cur.command_counter:
-                self.out_of_order += 1
-                return None
-        self.state = st
-        return st
+        self.heard += 1
+        fol = self._followed
+        if fol is None or (st.source == fol.source and st.command_counter >= fol.command_counter):
+            newer = fol is None or st.command_counter > fol.command_counter
+            self._followed = st
+            if newer:  # the followed controller is alive and commanding: forget a candidate
+                self._candidate, self._candidate_run = None, 0
+            if newer or not self._overridden:  # a repeat does not lift a foreign HALT
+                self._overridden = False
+                self.state = st
+                return st
+            return None
+        if st.source == fol.source:
+            self.out_of_order += 1
+        else:
+            self.other_source += 1
+        cand = self._candidate
+        if (cand is not None and st.source == cand.source and st.packet_timestamp > cand.packet_timestamp
+                and st.command_counter >= cand.command_counter):
+            self._candidate_run += 1
+        else:
+            self._candidate_run = 1
+        self._candidate = st
+        if self._candidate_run >= self.prove:  # proven: follow this source from now on
+            self.switches += 1
+            self._followed, self._candidate, self._candidate_run = st, None, 0
+            self._overridden = False
+            self.state = st
+            return st
+        if st.command == "HALT":  # safety first: a HALT from anyone on the referee address stops the robots
+            if not self._overridden:
+                self.halts_at_once += 1
+            self._overridden = True
+            self.state = st
+            return st
+        return None
+
+    def status(self) -> str:
+        """Counters for the run summary (only the non-zero ones)."""
+        parts = [f"{n} {k}" for k, n in (("malformed", self.malformed), ("out of order", self.out_of_order),
+                                          ("other source", self.other_source),
+                                          ("HALTs at once", self.halts_at_once),
+                                          ("source switches", self.switches)) if n]
+        return f"referee {self.heard} packets" + (f" ({', '.join(parts)})" if parts else "")
 
     def poll(self) -> RefereeState | None:
         """Newest state after reading everything queued (the previous one if nothing new arrived)."""

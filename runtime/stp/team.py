@@ -3,16 +3,16 @@
 A ``Controller`` turns a world picture into every controlled robot's action each frame. Its state
 is a tuple of per-agent values (immutable), so planners store it in a node by reference.
 
-A play puts tactics on robots by cost (``assign_play``); `role(NAME)` in its arguments is replaced by the robot
-the assignment gave role NAME. A play with states is a state machine over its roles: each role is a
-``RoleAgent`` whose value (``RoleState``) carries the play's active state next to the role's tactic state, so the
-play's state is part of x like any tactic's sigma; the ``PlayDirector`` fires the play's clauses once a frame,
-before the robots act, and restarts the roles the entered state gives a new tactic.
+A play puts tactics on robots by cost (``assign_play``: the roles chosen in runtime/stp/assignment.py, then bound
+by ``bind_play``); `role(NAME)` in its arguments is replaced by the robot the assignment gave role NAME. A play
+with states is a state machine over its roles: each role is a ``RoleAgent`` whose value (``RoleState``) carries
+the play's active state next to the role's tactic state, so the play's state is part of x like any tactic's
+sigma; the ``PlayDirector`` fires the play's clauses once a frame, before the robots act, and restarts the roles
+the entered state gives a new tactic.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 from dataclasses import field as dc_field
@@ -25,6 +25,7 @@ from tactic_dsl.registry import Registry
 
 from ..world.field import Field
 from ..world.types import BallState, RobotAction, RobotId, RobotState, WorldState
+from .assignment import choose_roles, resolve_roles
 from .closures import EvaluationError
 from .context import Context
 from .tactics import BoundTactic, Switch, TacticState, bind_params
@@ -332,22 +333,6 @@ def _cell() -> list[Any]:
     return [None]
 
 
-def _role_anchor(role: m.Role, play_params: dict[str, Any], world: WorldState, registry: Registry
-                 ) -> tuple[float, float]:
-    """Where a role's robot should come from: the first constant point among the role's arguments (a
-    receiver's spot), else the ball."""
-    from .closures import bind, is_constant
-
-    for expr in role.args.values():
-        if resolve_roles(expr, {}) is not expr:  # names another role's robot: not a place of its own
-            continue
-        if is_constant(expr, play_params, registry):
-            v = bind(expr, play_params, registry)(None)  # type: ignore[arg-type]
-            if type(v) is tuple:
-                return v  # type: ignore[no-any-return]
-    return (world.ball.x, world.ball.y)
-
-
 def assign_play(play: m.Play, args: dict[str, m.Expr], library: m.Library, robots: list[RobotId],
                 world: WorldState, registry: Registry, field: Field | None = None) -> list[TacticAgent]:
     """Put a play's tactics on robots: pinned roles by shirt number first; the other roles by cost, the
@@ -356,31 +341,14 @@ def assign_play(play: m.Play, args: dict[str, m.Expr], library: m.Library, robot
     `role(NAME)` is resolved to the robot of role NAME. A play with states gives ``RoleAgent``s sharing one
     ``PlayDirector`` (``field``: the field its conditions are evaluated on)."""
     params = bind_params(play.params, args, {}, registry, f"play `{play.name}`")
-    free = sorted(robots)
-    chosen: dict[str, RobotId] = {}
-    for role in play.roles:
-        if role.robot is not None:
-            rid = next((r for r in free if r.id == role.robot), None)
-            if rid is None:
-                raise EvaluationError(f"play `{play.name}`: role `{role.name}` needs robot {role.robot}, which is "
-                                      "not on the field")
-            chosen[role.name] = rid
-            free.remove(rid)
-    open_roles = [r for r in play.roles if r.robot is None]
-    if len(open_roles) > len(free):
-        raise EvaluationError(f"play `{play.name}`: no robot left for role `{open_roles[len(free)].name}`")
-    if open_roles:
-        anchors = [_role_anchor(r, params, world, registry) for r in open_roles]
-        best: tuple[tuple[float, tuple[float, ...]], tuple[RobotId, ...]] | None = None
-        for perm in itertools.permutations(free, len(open_roles)):  # plays have a handful of roles
-            dists = tuple(math.hypot(world.robots[rid].x - ax, world.robots[rid].y - ay)
-                          for rid, (ax, ay) in zip(perm, anchors, strict=True))
-            key = (round(sum(dists), 9), dists)  # least total; on a tie, earlier roles get nearer robots
-            if best is None or key < best[0]:
-                best = (key, perm)
-        assert best is not None
-        for role, rid in zip(open_roles, best[1], strict=True):
-            chosen[role.name] = rid
+    return bind_play(play, params, choose_roles(play, params, robots, world, registry), library, registry, field)
+
+
+def bind_play(play: m.Play, params: dict[str, Any], chosen: dict[str, RobotId], library: m.Library,
+              registry: Registry, field: Field | None = None) -> list[TacticAgent]:
+    """The agents of a play whose roles have their robots (``chosen``, role name -> robot; a role without one is
+    left out): each role's tactic bound to its robot, `role(NAME)` resolved; for a play with states,
+    ``RoleAgent``s sharing one ``PlayDirector``."""
     def bound(role: str, tactic_name: str, role_args: dict[str, m.Expr]) -> BoundTactic:
         tactic = library.tactics.get(tactic_name)
         if tactic is None:
@@ -389,7 +357,11 @@ def assign_play(play: m.Play, args: dict[str, m.Expr], library: m.Library, robot
         return BoundTactic(tactic, chosen[role], resolved, registry, outer=params)
 
     if not play.states:
-        return [TacticAgent(bound(role.name, role.tactic, role.args)) for role in play.roles]
+        return [TacticAgent(bound(role.name, role.tactic, role.args)) for role in play.roles if role.name in chosen]
+    missing = [role.name for role in play.roles if role.name not in chosen]
+    if missing:
+        raise EvaluationError(f"play `{play.name}`: no robot for role `{missing[0]}` (a play with states needs "
+                              "every role)")
     director = PlayDirector(play, params, chosen, registry, field or Field.division("B"))
     agents: list[TacticAgent] = []
     for i, role in enumerate(play.roles):
@@ -402,27 +374,6 @@ def assign_play(play: m.Play, args: dict[str, m.Expr], library: m.Library, robot
         director.roles.append(RoleTactics(tactics))
         agents.append(RoleAgent(director.roles[-1], director=director, role=i))  # type: ignore[arg-type]
     return agents
-
-
-def resolve_roles(e: m.Expr, chosen: dict[str, RobotId]) -> m.Expr:
-    """``e`` with every `role(NAME)` replaced by `robot(N)`, N the shirt number of the robot role NAME got."""
-    if isinstance(e, m.RoleRef):
-        if e.name not in chosen:
-            return m.RoleRef(name=e.name)  # a new object: tells the caller a role is named
-        return m.Call(func="robot", args={"id": m.Num(value=float(chosen[e.name].id))})
-    if isinstance(e, m.PointExpr):
-        return m.PointExpr(x=resolve_roles(e.x, chosen), y=resolve_roles(e.y, chosen))
-    if isinstance(e, m.Call):
-        return m.Call(func=e.func, args={k: resolve_roles(v, chosen) for k, v in e.args.items()}) if e.args else e
-    if isinstance(e, m.Unary):
-        return m.Unary(op=e.op, operand=resolve_roles(e.operand, chosen))
-    if isinstance(e, m.Binary):
-        return m.Binary(op=e.op, left=resolve_roles(e.left, chosen), right=resolve_roles(e.right, chosen))
-    if isinstance(e, m.Compare):
-        return m.Compare(op=e.op, left=resolve_roles(e.left, chosen), right=resolve_roles(e.right, chosen))
-    if isinstance(e, m.Logic):
-        return m.Logic(op=e.op, operands=[resolve_roles(o, chosen) for o in e.operands])
-    return e
 
 
 class RoleState(NamedTuple):

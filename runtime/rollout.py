@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .game.state import RUNNING
 from .scene import SceneRun
 from .stp.tactics import Switch
 from .world.types import Contact, RobotAction, RobotId, WorldState
@@ -45,6 +46,12 @@ def rollout(run: SceneRun, seed: int, seconds: float, dt: float = DT,
         start = world.snapshot()
         run._initial_snapshot = start  # type: ignore[attr-defined]
     world.restore(start)
+    script = run.referee
+    if script is not None:  # the scene's referee: world.game follows its script, frame by frame
+        script.reset()
+        world.set_game(script.of(world.state()))
+    else:
+        world.set_game(RUNNING)
     ws = world.state()
     states = run.controller.initial(ws, rng)
     out = Rollout(seed, dt, [ws])
@@ -56,6 +63,11 @@ def rollout(run: SceneRun, seed: int, seconds: float, dt: float = DT,
         actions, states, _busy, switches = run.controller.act(ws, states, rng)
         contacts = world.step(actions, dt)
         ws = world.state()
+        if script is not None:
+            game = script.of(ws)
+            if game != ws.game:
+                world.set_game(game)
+                ws = world.state()
         out.frames.append(ws)
         out.actions.append(actions)
         out.switches.extend(switches)

@@ -14,6 +14,7 @@ import numpy as np
 from tactic_dsl import model as m
 from tactic_dsl.registry import Registry
 
+from .game.script import ScriptedReferee, ScriptError, scene_calls
 from .stp.closures import EvaluationError, Fn, bind
 from .stp.context import Context
 from .stp.registry import default_registry
@@ -44,6 +45,7 @@ class SceneRun:
     registry: Registry
     world_spec: WorldSpec | None = None  # the spec file in force (scene's `spec "FILE"` or --spec), if any
     goalkeeper: RobotId | None = None  # ours allowed in our defense area (see `keeper_of`)
+    referee: ScriptedReferee | None = None  # the scene's scripted referee (`referee ... at T` lines), if any
 
     def condition(self, expr: m.Expr) -> Fn:
         """A scene condition as ``fn(ctx) -> bool``; build the context with ``context(world_state)``."""
@@ -114,7 +116,20 @@ def build_scene(scene: m.Scene, library: m.Library, registry: Registry | None = 
     except EvaluationError as e:
         raise SceneError(f"scene `{scene.name}` ({scene.file}:{scene.line}): {e}") from None
     controller = Controller(fld, agents, specs=dict(world.robot_specs))
-    return SceneRun(scene, world, controller, ours[0], reg, world_spec, keeper_of(scene, library, agents))
+    keeper = keeper_of(scene, library, agents)
+    return SceneRun(scene, world, controller, ours[0], reg, world_spec, keeper, scripted_referee(scene, keeper))
+
+
+def scripted_referee(scene: m.Scene, keeper: RobotId | None) -> ScriptedReferee | None:
+    """The scene's `referee` lines as a scripted referee (our goalkeeper the scene's), or None without any."""
+    calls = scene_calls(scene)
+    if not calls:
+        return None
+    try:
+        return ScriptedReferee(calls, team=OURS, division=scene.division,
+                               keeper=keeper.id if keeper is not None else None)
+    except ScriptError as e:
+        raise SceneError(f"scene `{scene.name}` ({scene.file}:{scene.line}): {e}") from None
 
 
 KEEPER_TACTIC = "goalkeeper"  # the library's goalkeeper (tactics/goalkeeper.tactic)

@@ -33,6 +33,8 @@ from typing import Any, NamedTuple
 
 from tactic_dsl.registry import Param, skill
 
+from ..game import rules
+from ..game.state import GameState
 from ..world.spec import RobotSpec
 from ..world.types import RobotAction, RobotId
 from .context import Context
@@ -352,6 +354,33 @@ def predict_ball(ctx: Context, horizon: float) -> Point:
     return (b.x + b.vx / s * travel, b.y + b.vy / s * travel)
 
 
+# ---- the game's rules ----------------------------------------------------------------------
+
+_RUNNING = GameState.running
+
+
+def obey_rules(ctx: Context, action: RobotAction) -> RobotAction:
+    """``action`` made to keep the rules of the game state in ``ctx.world.game`` (runtime.game.rules.obey): the
+    controller calls it for every tactic's robot outside open play, so every skill obeys STOP's speed and ball
+    distance, the kickoff halves, the placement corridor, ... by itself (TIGERs limit the speed inside their move
+    skill the same way). The same object in open play."""
+    w = ctx.world
+    g = w.game
+    if g.state is _RUNNING:
+        return action
+    return rules.obey(g, w, ctx.field, ctx.me, action, radius=_spec(ctx).radius)
+
+
+def legal_target(ctx: Context, tx: float, ty: float) -> Point:
+    """Where to drive instead of (tx, ty) so as to keep the game's rules (the nearest legal point with a margin);
+    (tx, ty) itself in open play."""
+    w = ctx.world
+    g = w.game
+    if g.state is _RUNNING:
+        return (tx, ty)
+    return rules.legal_point(g, w, ctx.field, ctx.me, (tx, ty), radius=_spec(ctx).radius)
+
+
 # ---- GoTo ------------------------------------------------------------------------------------
 
 
@@ -396,6 +425,8 @@ class GoTo:
             angle_tolerance: float, face: Point | None) -> tuple[RobotAction, GoToVars, bool]:
         tx, ty = target
         w = ctx.world
+        if w.game.state is not _RUNNING:  # a target the game's rules forbid: the nearest legal one
+            tx, ty = legal_target(ctx, tx, ty)
         r = w.robots[ctx.me]
         heading = v.heading
         if heading is None:

@@ -23,11 +23,13 @@ import numpy as np
 from tactic_dsl import model as m
 from tactic_dsl.registry import Registry
 
+from ..game.state import RUNNING
 from ..world.field import Field
 from ..world.types import BallState, RobotAction, RobotId, RobotState, WorldState
 from .assignment import choose_roles, resolve_roles
 from .closures import EvaluationError
 from .context import Context
+from .skills import obey_rules
 from .tactics import BoundTactic, Switch, TacticState, bind_params
 
 
@@ -180,6 +182,7 @@ class Controller:
                 mirrored = mirror_world(world)
                 self._last_mirror = (world, mirrored)
         robots = world.robots
+        ruled = world.game is not RUNNING  # outside open play the tactics' actions keep the game's rules
         memo: dict[int, Any] = {}  # world queries shared by the robots that see this picture
         memo_m: dict[int, Any] = {}
         if self._directors:
@@ -209,6 +212,8 @@ class Controller:
                 busy = s[4]
             else:
                 a, s, busy, sw = tick(ctx, st, rng)  # type: ignore[misc]
+            if ruled and (bt is not None or tactic):  # in the tactic's own frame, before un-mirroring
+                a = obey_rules(ctx, a)
             if mir and a[3] == "field":
                 vx, vy, w, fr, kick, chip, drib = a
                 a = _new(RobotAction, (-vx, -vy, w, fr, kick, chip, drib))
@@ -240,7 +245,8 @@ def _unrolled_act(c: Controller) -> Any:
     without the loop's per-agent bookkeeping. The code (``_act_code``: fixed text and agent indices only) is
     compiled once per shape of the agents; the agents' objects are the names of this controller's copy."""
     ns: dict[str, Any] = {"__builtins__": {}, "C": c, "mirror_world": mirror_world, "_new": _new,
-                          "_A": RobotAction, "_slow": _slow_tick, "DIRECTORS": c._directors}
+                          "_A": RobotAction, "_slow": _slow_tick, "DIRECTORS": c._directors, "RUNNING": RUNNING,
+                          "OBEY": obey_rules}
     for k, (bt, cell, tick, _tactic, rid, _ours, _mir, ctx) in enumerate(c._slots):
         ns.update({f"R{k}": rid, f"c{k}": ctx, f"b{k}": bt, f"cell{k}": cell, f"tick{k}": tick})
     shape = (c._any_mirrored, bool(c._directors),
@@ -273,6 +279,8 @@ def _act_code(shape: tuple[Any, ...]) -> Any:
                   "        C._last_mirror = (world, mirrored)",
                   "    memo_m = {}"]
     lines.append("    memo = {}")
+    if any(bound or tactic for bound, tactic, _o, _m in slots):
+        lines.append("    ruled = world.game is not RUNNING")
     if directors:
         lines += ["    for director, idx in DIRECTORS:",
                   "        states = director.step(world, states, idx, rng, switches)"]
@@ -295,6 +303,8 @@ def _act_code(shape: tuple[Any, ...]) -> Any:
         else:
             lines.append(f"        a, s{k}, busy, sw = tick{k}(c{k}, s{k}, rng)")
             busy = "busy"
+        if bound or tactic:  # the game's rules, in the tactic's own frame (before un-mirroring)
+            lines += ["        if ruled:", f"            a = OBEY(c{k}, a)"]
         if mir:
             lines += ["        if a[3] == 'field':",
                       "            vx, vy, w, fr, kick, chip, drib = a",

@@ -60,6 +60,7 @@ import pymunk
 import pymunk.batch
 from pymunk._chipmunk_cffi import ffi, lib
 
+from ..game.state import RUNNING, GameSituation
 from .field import Field
 from .spec import BallSpec, RobotSpec
 from .types import STOP_ACTION, BallState, Contact, RobotAction, RobotId, RobotState, WorldState, world_state
@@ -210,6 +211,7 @@ class SimWorld:
         self._index = {rid: k for k, rid in enumerate(ids)}
         self.robot_specs: dict[RobotId, RobotSpec] = {rid: overrides.get(rid, base) for rid in ids}
         self._t = float(t)
+        self.game: GameSituation = RUNNING  # the referee's game state the world's states carry (set_game)
         n = len(ids)
         self._n = n
 
@@ -1098,7 +1100,7 @@ class SimWorld:
             if not npi <= a <= pi:
                 a = _wrap_angle(a)
             robots[rid] = new(RobotState, (x, y, a, vx, vy, w, has))
-        return world_state(t, ball, MappingProxyType(robots))
+        return world_state(t, ball, MappingProxyType(robots), self.game)
 
     def robot_state(self, rid: RobotId) -> RobotState:
         k = self._index[rid]
@@ -1165,7 +1167,15 @@ class SimWorld:
             self.set_robot(rid, rs)
         self.set_ball(state.ball)
         self._t = state.t
+        self.game = state.game
         self._state_cache = None
+
+    def set_game(self, game: GameSituation) -> None:
+        """The game situation the world's states carry from now on (a scene's scripted referee, the live
+        referee's state for the planner's predictions); the physics does not look at it."""
+        if game is not self.game:
+            self.game = game
+            self._state_cache = None
 
     def observe(self, state: WorldState) -> None:
         """:meth:`set_state`, keeping from the world's current state what an observation does not show: the

@@ -178,3 +178,18 @@ def test_attacker_keeps_the_rules_by_itself_under_stop_and_plays_on_after() -> N
                 assert math.hypot(r.x - ws.ball.x, r.y - ws.ball.y) >= 0.5 + 0.09 + 0.05  # the guard's margin
                 assert math.hypot(r.vx, r.vy) <= 1.4
     assert any(ws.game.state is GameState.running and ws.t > 4.0 for ws in ro.frames)  # the free kick was taken
+
+
+def test_planner_validity_refuses_states_that_break_the_game_rules() -> None:
+    from runtime.planner.problem import Rules, Validity
+
+    v = Validity(F, Rules(), (B0, B1), goalkeeper=B1)
+    near = {B0: RobotState(0.3, 0.0, 0.0), B1: RobotState(-F.half_length + 0.3, 0.0, 0.0)}
+    assert v.check(world(near), []) is None  # open play: near the ball is fine, the keeper in its area too
+    stopped = world(near, game=sit("stop"))
+    assert v.check(stopped, []) == ("ball_distance", "blue0")
+    assert v(stopped, []) is False and v.rejections["ball_distance"] == 1
+    far = world({B0: RobotState(-1.0, 0.0, 0.0), B1: near[B1]}, game=sit("stop"))
+    assert v.check(far, []) is None
+    assert v.allows(stopped, stopped, []) is None  # the start broke it already: the robot may still leave
+    assert "ball_distance" not in Validity(F, Rules(), (B0,)).rejections  # no new key in open play's counts

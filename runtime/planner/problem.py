@@ -10,6 +10,8 @@ from typing import Literal
 
 from tactic_dsl import model as m
 
+from ..game import rules as game_rules
+from ..game.state import GameState
 from ..scene import SceneRun
 from ..stp.closures import bind
 from ..stp.context import Context
@@ -19,6 +21,7 @@ from ..world.physics import SimWorld, Snapshot
 from ..world.types import Contact, RobotId, WorldState
 
 DT = 1.0 / 60.0
+_RUNNING = GameState.running
 
 
 @dataclass(frozen=True)
@@ -63,11 +66,23 @@ class Validity:
         self._opp_box = _box(self._opp_da)
 
     def __call__(self, ws: WorldState, contacts: list[Contact]) -> bool:
-        """Whether the state is valid (counts refusals in ``rejections``)."""
+        """Whether the state is valid (counts refusals in ``rejections``; a game rule's name appears once one
+        refused a state)."""
         bad = self.check(ws, contacts)
         if bad is not None:
-            self.rejections[bad[0]] += 1
+            self.rejections[bad[0]] = self.rejections.get(bad[0], 0) + 1
         return bad is None
+
+    def game_violations(self, ws: WorldState) -> set[tuple[str, str]]:
+        """The game state's rules (runtime.game.rules) our robots break in ``ws``, as (rule, body name) pairs
+        ("team" for the robot count); none in open play. No grace: a rule the parent state already broke may
+        stay broken (``allows``), so a plan is never frozen by where the robots were when the command came."""
+        g = ws.game
+        if g.state is _RUNNING or not self.ours:
+            return set()
+        keeper = self.goalkeeper.id if self.goalkeeper is not None else None
+        return {(v.rule, str(v.robot) if v.robot is not None else "team")
+                for v in game_rules.violations(g, ws, self.field, self.ours[0].team, keeper=keeper, grace=0.0)}
 
     def check(self, ws: WorldState, contacts: list[Contact]) -> tuple[str, str] | None:
         """The first rule broken, as (rule, body name), or None when the state is valid."""
@@ -88,6 +103,10 @@ class Validity:
                     for rid, rs in robots.items():
                         if abs(rs.x) > wx or abs(rs.y) > wy:
                             return "walls", str(rid)
+        if ws.game.state is not _RUNNING:  # the game state's rules (none in open play)
+            broken = self.game_violations(ws)
+            if broken:
+                return min(broken)
         da, oda = r.defense_area, r.opponent_defense_area
         if da or oda:
             own, opp = self._own_box, self._opp_box
@@ -119,8 +138,8 @@ class Validity:
         return None
 
     def violations(self, ws: WorldState) -> set[tuple[str, str]]:
-        """Every state rule the state breaks, as (rule, body name) pairs."""
-        out: set[tuple[str, str]] = set()
+        """Every state rule the state breaks, as (rule, body name) pairs (the game state's rules too)."""
+        out: set[tuple[str, str]] = self.game_violations(ws)
         r = self.rules
         if r.inside_walls:
             wx, wy = self._wx, self._wy
@@ -314,6 +333,9 @@ class Problem:
         ours = tuple(a.robot for a in run.controller.agents if a.ours) or (run.me,)
         keeper = run.goalkeeper if goalkeeper == "scene" else goalkeeper
         validity = Validity(run.world.field, rules or Rules(), ours, keeper)  # type: ignore[arg-type]
+        if run.referee is not None:  # plan in the game state the scene's referee gives at the start (the live
+            run.referee.reset()     # loop's planner gets each new one from its observations: set_state)
+            run.world.set_game(run.referee.of(run.world.state()))
         if horizon is not None and horizon < 0:
             horizon = run.scene.duration
         return Problem(run.world, run.controller, g, text, run.me, validity, dt, registry=run.registry,

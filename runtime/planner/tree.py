@@ -390,7 +390,7 @@ class Tree:
 
     def _refuse(self, bad: tuple[str, str]) -> None:
         self.rejected += 1
-        self.rejections[bad[0]] += 1
+        self.rejections[bad[0]] = self.rejections.get(bad[0], 0) + 1  # a game rule's name once it refused one
         self.refused[bad] = self.refused.get(bad, 0) + 1
 
     def _add(self, i: int, ws: WorldState, snap: Snapshot, ctrl: tuple[Any, ...], busy: bool,

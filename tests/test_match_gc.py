@@ -1,0 +1,130 @@
+"""The league's ssl-game-controller as the referee: our auto-referee's events drive its commands.
+
+The controller runs on loopback with its clock on the CI connection (deterministic: each CiInput carries the
+time and a tracker frame of a scripted world, each answer is the Referee message for that time); its Referee
+messages are decoded by runtime/radio/referee.py. Needs the binary (``.ci/run`` installs it with ``go
+install``; see runtime/match/gcproc.py for where it is looked up).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from runtime.match.autoref import AutoRefConfig, AutoReferee, Command
+from runtime.match.events import GameEvent
+from runtime.match.gcproc import GameControllerProcess, find_game_controller
+from runtime.match.rcon import AutoRefClient, CiClient, RconError, command_change, tracker_packet
+from runtime.radio.referee import RefereeState, decode_referee
+from runtime.world.field import Field
+from runtime.world.types import BallState, RobotId, RobotState, WorldState
+
+GC = find_game_controller()
+pytestmark = pytest.mark.skipif(GC is None, reason="ssl-game-controller is not installed (.ci/run installs it)")
+
+T0 = 1_700_000_000_000_000_000  # ns: the controller's clock starts here
+
+
+class Rig:
+    """The controller, its CI connection and a scripted world (two robots and the ball)."""
+
+    def __init__(self, gc: GameControllerProcess) -> None:
+        self.gc = gc
+        self.ci = CiClient(port=gc.ports["ci"])
+        self.t = T0
+        self.n = 0
+        self.ball = BallState(0.0, 0.0)
+        self.robots = {RobotId("blue", 0): RobotState(-2.0, 0.0, 0.0), RobotId("yellow", 0): RobotState(2.0, 0.0, 3.14)}
+
+    def world(self) -> WorldState:
+        return WorldState(self.t / 1e9, self.ball, dict(self.robots))
+
+    def tick(self, dt: float = 0.05, commands: tuple[str, ...] = ()) -> RefereeState:
+        self.t += int(dt * 1e9)
+        self.n += 1
+        data = self.ci.tick(self.t, api_inputs=[command_change(c) for c in commands],
+                            tracker=tracker_packet(self.world(), self.n))
+        return decode_referee(data)
+
+
+@pytest.fixture
+def rig():
+    assert GC is not None
+    with GameControllerProcess(GC, ci=True) as gc:
+        r = Rig(gc)
+        try:
+            yield r
+        finally:
+            r.ci.close()
+
+
+def _until(rig: Rig, pred, seconds: float, dt: float = 0.1) -> list[RefereeState]:
+    seen: list[RefereeState] = []
+    for _ in range(int(seconds / dt)):
+        st = rig.tick(dt)
+        if not seen or (seen[-1].command, seen[-1].command_counter, seen[-1].stage) != \
+                (st.command, st.command_counter, st.stage):
+            seen.append(st)
+        if pred(st):
+            return seen
+    return seen
+
+
+def test_ball_left_field_from_our_autoref_gives_the_other_team_placement_and_free_kick(rig):
+    first = rig.tick()
+    assert first.command == "HALT" and first.stage == "NORMAL_FIRST_HALF_PRE" and first.source
+    ref = AutoRefClient(port=rig.gc.ports["autoref"], identifier="tactic-dsl-test")
+    try:
+        ref.register()
+        assert rig.tick(commands=("STOP",)).command == "STOP"
+        running = rig.tick(commands=("FORCE_START",))
+        running = _until(rig, lambda s: s.stage == "NORMAL_FIRST_HALF", 1.0)[-1]
+        assert running.command == "FORCE_START" and running.stage == "NORMAL_FIRST_HALF"
+        # the ball rolls over the touch line (Division A field: 9 m wide), yellow touched it last:
+        # our auto-referee sees it and reports it
+        auto = AutoReferee(AutoRefConfig(Field.division("A"), "A"))
+        yellow = RobotId("yellow", 0)
+        rig.robots[yellow] = RobotState(1.0, 4.35, 1.57)
+        rig.ball = BallState(1.0, 4.45, 0.0, 1.0)
+        assert auto.observe(rig.world(), Command("FORCE_START", 2), touches=[yellow]) == []
+        rig.ball = BallState(1.0, 4.56, 0.0, 1.0)
+        events = auto.observe(rig.world(), Command("FORCE_START", 2), touches=[])
+        assert [e.kind for e in events] == ["BALL_LEFT_FIELD_TOUCH_LINE"]
+        assert events[0].team == "yellow" and events[0].location == pytest.approx((1.0, 4.5), abs=0.02)
+        assert ref.send(events[0]), ref.rejected
+        seen = _until(rig, lambda s: s.command.startswith("BALL_PLACEMENT"), 5.0)
+    finally:
+        ref.close()
+    stop = next(s for s in seen if s.command == "STOP")
+    assert stop.next_command == "DIRECT_FREE_BLUE"  # the free kick goes to the other team
+    place = seen[-1]
+    assert place.command == "BALL_PLACEMENT_BLUE", [s.command for s in seen]
+    # the placement target: 0.2 m inside the touch line where the ball crossed it
+    assert place.designated_position == pytest.approx((1.0, 4.3), abs=1e-3)
+    assert place.command_counter > stop.command_counter > running.command_counter
+
+
+def test_registration_with_an_empty_identifier_is_rejected(rig):
+    rig.tick()
+    ref = AutoRefClient(port=rig.gc.ports["autoref"], identifier="")
+    try:
+        with pytest.raises(RconError, match="rejected"):
+            ref.register()
+    finally:
+        ref.close()
+
+
+def test_possible_goal_halts_the_game(rig):
+    rig.tick()
+    ref = AutoRefClient(port=rig.gc.ports["autoref"], identifier="tactic-dsl-goal")
+    try:
+        ref.register()
+        rig.tick(commands=("STOP",))
+        rig.tick(commands=("FORCE_START",))
+        _until(rig, lambda s: s.stage == "NORMAL_FIRST_HALF", 1.0)
+        ev = GameEvent("POSSIBLE_GOAL", 0.0, "blue", 0, (6.0, 0.1), {"kicking_team": "blue", "max_ball_height": 0.0})
+        assert ref.send(ev), ref.rejected
+        seen = _until(rig, lambda s: s.command == "HALT", 2.0)
+    finally:
+        ref.close()
+    # the league's controller halts for the human referee to approve a possible goal (auto-approve is off)
+    assert seen[-1].command == "HALT"

@@ -18,7 +18,7 @@ from . import syntax as ast
 from .diagnostics import Diagnostics, Span
 from .lean_dataclass import record
 from .parser import normalize_newlines, parse
-from .settings import ROOT_OVERRIDE, SOURCE_OVERLAY
+from .settings import ROOT_OVERRIDE, SOURCE_OVERLAY, SOURCE_PARSER
 
 MAX_FILE_BYTES = 8 * 1024 * 1024
 EXTENSIONS = (".tactic", ".scene")
@@ -176,7 +176,7 @@ def _load(real: Path, shown: str, out: Loaded, diags: Diagnostics, stack: list[s
         return
     out.sources[shown] = text
     out.root_of[shown] = root
-    module = parse(text, shown, diags)
+    module = (SOURCE_PARSER.get() or parse)(text, shown, diags)
     if module is None:
         return
     out.modules[shown] = module

@@ -1,11 +1,14 @@
 """`tactic lsp`: a language server for .tactic and .scene files over stdio (pygls, lsprotocol types).
 
-It hands an editor what the compiler knows (tactic_dsl.lsp_analysis does the work): the diagnostics of `tactic check`
-on open and, debounced, on every change, for the document, the files it `use`s and the open documents that use
-it; hover from the registry and the syntax tree; definitions and references; completion; document and
-workspace symbols; rename of states and parameters; formatting (`tactic fmt`); quick fixes for the did-you-mean
-hints and for W100 / W101. A broken document never stops it: every request answers, and a handler that fails
-is logged and answered with an error (pygls's JSON-RPC layer), never an exit.
+It hands an editor what the compiler knows (tactic_dsl.lsp_analysis does the work): the diagnostics of
+`tactic check` on open and on every change (only the declarations an edit touched are parsed again:
+lsp_analysis.ParseCache; the name index is built on the first request that needs it), for the document, the
+files it `use`s and the open documents that use it; hover from the registry and the syntax tree; definitions
+and references; completion (distributions after `~`, skills and the file's tactics after `state x =`);
+document and workspace symbols; rename of states, parameters, memory values, named conditions, tactics and
+plays; formatting (`tactic fmt`); quick fixes for the did-you-mean hints and for W100 / W101. A broken document
+never stops it: every request answers, and a handler that fails is logged and answered with an error (pygls's
+JSON-RPC layer), never an exit.
 
 Needs the `lsp` extra: ``pip install 'tactic-dsl[lsp]'``.
 """
@@ -28,7 +31,10 @@ if TYPE_CHECKING:  # pragma: no cover
 
 log = logging.getLogger("tactic_dsl.lsp")
 
-DEFAULT_DEBOUNCE = 0.3  # seconds after the last change before a document is checked again
+# seconds after the last change before a document is checked again. 0: at once, after the changes already
+# received (a burst of keystrokes is checked once); a check of tactics/attacker.tactic takes ~10 ms, of a
+# 2,000-line file ~60-100 ms with the parse cache (benchmarks/lsp_latency.py)
+DEFAULT_DEBOUNCE = 0.0
 _SEVERITY = {"error": 1, "warning": 2}
 _SYMBOL_KIND = {"tactic": 5, "play": 5, "scene": 2, "state": 12, "parameter": 13, "role": 7, "skill": 12}
 _COMPLETION_KIND = {"skill": 3, "function": 3, "state": 12, "parameter": 6, "unit": 11, "tactic": 7, "play": 7,
@@ -62,6 +68,7 @@ class TacticServer:
         self.published: dict[Path, set[Path]] = {}  # open document -> the files it published diagnostics for
         self.debounce = float(os.environ.get("TACTIC_LSP_DEBOUNCE", DEFAULT_DEBOUNCE))
         self.symbol_cache: dict[Path, tuple[float, list[ed.Symbol]]] = {}
+        self.parse_cache = ed.ParseCache()  # the declarations parsed so far, by their text (every document's)
 
     # ---- documents and diagnostics
     def overlay(self) -> dict[str, str]:
@@ -95,7 +102,7 @@ class TacticServer:
         if path not in self.uris:
             return
         try:
-            a = ed.analyze(path, self.overlay())
+            a = ed.analyze(path, self.overlay(), cache=self.parse_cache)
         except Exception:  # a bug in the compiler must not stop the server; the document keeps its last analysis
             log.exception("checking %s failed", path)
             return

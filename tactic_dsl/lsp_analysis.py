@@ -23,7 +23,7 @@ from .diagnostics import Diagnostic, Diagnostics, Span
 from .loader import EXTENSIONS, Loaded, display, load
 from .parser import RESERVED, normalize_newlines, parse
 from .registry import FunctionSig, Param, Registry, SkillSig, compiler_registry
-from .settings import SOURCE_OVERLAY
+from .settings import SOURCE_OVERLAY, SOURCE_PARSER
 from .types import TYPE_NAMES
 from .units import DISPLAY_UNIT, UNITS
 
@@ -59,8 +59,17 @@ class Analysis:
     loaded: Loaded
     diagnostics: list[Diagnostic]
     registry: Registry
-    occurrences: list[Occurrence] = field(default_factory=list)
     real_paths: dict[str, Path] = field(default_factory=dict)  # display path -> real path
+    _occurrences: list[Occurrence] | None = None
+
+    @property
+    def occurrences(self) -> list[Occurrence]:
+        """Every name's definitions and references; indexed on first use, so that the diagnostics of an edit
+        (published before any request) do not wait for the index."""
+        if self._occurrences is None:
+            self._occurrences = []
+            _Indexer(self).run()
+        return self._occurrences
 
     @property
     def module(self) -> ast.Module | None:
@@ -97,25 +106,159 @@ class Analysis:
         return [o for o in self.occurrences if o.key == key]
 
 
-def analyze(path: Path, overlay: dict[str, str], registry: Registry | None = None) -> Analysis:
+# ---- parsing only what an edit touched ---------------------------------------------------------------------
+
+
+_DECL_START = re.compile(r"[A-Za-z_]")
+_CACHE_LIMIT = 4000  # declarations kept per cache (a few thousand-line files' worth); the oldest go first
+
+
+class ParseCache:
+    """Parse a file declaration by declaration, reusing what did not change (``tactic lsp`` keeps one per
+    session). A file is cut before every line that starts a top-level declaration (outside braces, parentheses
+    and brackets; comments and strings blanked); each piece's lark tree is kept by its text, so an edit re-parses
+    the declaration it touched only, and the syntax objects by (text, line, offset), so the declarations before
+    the edit are not even rebuilt. The result equals ``parser.parse`` of the whole text (tests/test_lsp.py holds
+    it to that); any piece that does not parse on its own, and any text the parser's limits refuse, is parsed
+    whole by ``parser.parse``, so the diagnostics are the compiler's exactly."""
+
+    def __init__(self) -> None:
+        self.trees: dict[str, Any] = {}
+        self.built: dict[tuple[str, str, int, int], tuple[list[Any], list[Diagnostic]]] = {}
+        self.pieces_parsed = 0  # how many pieces went through lark (the tests and the benchmark read it)
+
+    def parse(self, text: str, file: str, diags: Diagnostics) -> ast.Module | None:
+        from .parser import MAX_DEPTH, MAX_PIECES, _depth, pieces, too_deep
+
+        if "\x00" in text or (len(text) > MAX_PIECES and pieces(text) > MAX_PIECES) or too_deep(text) is not None:
+            return parse(text, file, diags)
+        module = ast.Module(file)
+        tables: dict[type, list[Any]] = {ast.Use: module.uses, ast.SkillDef: module.skills,
+                                         ast.TacticDecl: module.tactics, ast.PlayDecl: module.plays,
+                                         ast.SceneDecl: module.scenes}
+        got: list[tuple[list[Any], list[Diagnostic]]] = []
+        for piece, line0, pos0 in split_declarations(text):
+            key = (file, piece, line0, pos0)
+            built = self.built.get(key)
+            if built is None:
+                tree = self.trees.get(piece)
+                if tree is None:
+                    try:
+                        tree = _lark_parse(piece)
+                    except Exception:  # noqa: BLE001 - a syntax error: the whole text says it as the compiler does
+                        return parse(text, file, diags)
+                    self.pieces_parsed += 1
+                    if _depth(tree)[0] > MAX_DEPTH:
+                        return parse(text, file, diags)
+                    _bounded_put(self.trees, piece, tree)
+                d = Diagnostics()
+                part = _ShiftedBuilder(file, d, line0, pos0).transform(tree)
+                built = ([*part.uses, *part.skills, *part.tactics, *part.plays, *part.scenes], list(d.items))
+                _bounded_put(self.built, key, built)
+            got.append(built)
+        for items, ds in got:
+            for it in items:
+                tables[type(it)].append(it)
+            diags.items.extend(ds)
+        return module
+
+
+def _bounded_put(cache: dict[Any, Any], key: Any, value: Any) -> None:
+    if len(cache) >= _CACHE_LIMIT:
+        for k in list(cache)[: _CACHE_LIMIT // 4]:
+            del cache[k]
+    cache[key] = value
+
+
+def _lark_parse(text: str) -> Any:
+    from .parser import _lark
+
+    return _lark().parse(text, start="start")
+
+
+def split_declarations(text: str) -> list[tuple[str, int, int]]:
+    """The text cut into pieces that each hold whole top-level declarations: (piece, lines before it, characters
+    before it). A piece starts at a line whose first character begins a name at depth 0 of `{ ( [`; comments and
+    strings are blanked first so their brackets do not count. Unbalanced text gives fewer, larger pieces."""
+    from .parser import _BLANK
+
+    blanked = _BLANK.sub(lambda m: " " * len(m.group()), text) if ("#" in text or "/" in text or '"' in text) \
+        else text
+    cuts = [0]
+    depth = 0
+    offset = 0
+    lines = blanked.split("\n")
+    starts: list[int] = []
+    for i, line in enumerate(lines):
+        if i and depth == 0 and line[:1] and _DECL_START.match(line[:1]):
+            cuts.append(offset)
+            starts.append(i)
+        depth += (line.count("{") + line.count("(") + line.count("[")
+                  - line.count("}") - line.count(")") - line.count("]"))
+        offset += len(line) + 1
+    out = []
+    line_of = [0, *starts]
+    for k, c in enumerate(cuts):
+        end = cuts[k + 1] if k + 1 < len(cuts) else len(text)
+        out.append((text[c:end], line_of[k], c))
+    return out
+
+
+def _shifted_builder() -> type:
+    from .parser import _Builder
+
+    class Shifted(_Builder):  # type: ignore[misc, valid-type]
+        """The parser's builder for a piece that starts ``line0`` lines and ``pos0`` characters into its file."""
+
+        def __init__(self, file: str, diags: Diagnostics, line0: int, pos0: int) -> None:
+            super().__init__(file, diags)
+            self.line0, self.pos0 = line0, pos0
+
+        def _s(self, meta: Any) -> Span:
+            if getattr(meta, "empty", False):
+                return Span.whole_file(self.file)
+            return Span(self.file, meta.line + self.line0, meta.column, meta.end_line + self.line0, meta.end_column,
+                        meta.start_pos + self.pos0, meta.end_pos + self.pos0)
+
+        def _t(self, tok: Any) -> Span:
+            return Span(self.file, (tok.line or 1) + self.line0, tok.column or 1, (tok.end_line or 1) + self.line0,
+                        tok.end_column or 1, (tok.start_pos or 0) + self.pos0, (tok.end_pos or 0) + self.pos0)
+
+    return Shifted
+
+
+_SHIFTED: type | None = None
+
+
+def _ShiftedBuilder(file: str, diags: Diagnostics, line0: int, pos0: int) -> Any:  # noqa: N802
+    global _SHIFTED
+    if _SHIFTED is None:
+        _SHIFTED = _shifted_builder()
+    return _SHIFTED(file, diags, line0, pos0)
+
+
+def analyze(path: Path, overlay: dict[str, str], registry: Registry | None = None,
+            cache: ParseCache | None = None) -> Analysis:
     """Compile the file at ``path`` (and what it uses), reading open documents from ``overlay`` (real path ->
-    text). Never raises for bad input."""
+    text). ``cache``: parse only the declarations that changed since the cache last saw these files (the
+    language server's). Never raises for bad input."""
     from .compiler import compile_loaded
 
     reg = registry or compiler_registry()
     diags = Diagnostics()
     token = SOURCE_OVERLAY.set(overlay)
+    ptoken = SOURCE_PARSER.set(cache.parse if cache is not None else None)
     try:
         loaded = load([path], diags, None)
         compile_loaded(loaded, diags, reg)
     finally:
+        SOURCE_PARSER.reset(ptoken)
         SOURCE_OVERLAY.reset(token)
     shown = loaded.roots[0] if loaded.roots else display(path)
     a = Analysis(Path(os.path.realpath(path)), shown, loaded, diags.sorted(), reg)
     for f in loaded.sources:
         a.real_paths[f] = Path(os.path.realpath(f))
     a.real_paths[shown] = a.path
-    _Indexer(a).run()
     return a
 
 
@@ -534,25 +677,59 @@ class RenameError(Exception):
     """A rename that cannot be done (not a state or parameter, or not a valid new name)."""
 
 
+_RENAMABLE = ("state", "param", "local", "tactic", "play")
+
+
 def rename(a: Analysis, path: Path, pos: Pos, new_name: str) -> dict[Path, list[tuple[Range, str]]]:
-    """The edits renaming the state or parameter under the cursor, by file."""
+    """The edits renaming what is under the cursor, by file: a state, a parameter, a memory value or named
+    condition (`let`, `condition`), a tactic or a play (its declaration and every use in the loaded files; a
+    qualified use `file.name` keeps its `file.`)."""
     o = a.at(path, pos)
-    if o is None or o.key[0] not in ("state", "param"):
-        raise RenameError("only a state or a parameter can be renamed")
+    if o is None or o.key[0] not in _RENAMABLE:
+        raise RenameError("only a state, a parameter, a memory value (`let`), a named condition, a tactic or a "
+                          "play can be renamed")
     if not NAME_RE.match(new_name) or new_name in RESERVED:
         raise RenameError(f"`{new_name}` is not a name (letters, digits, `_`; not a keyword)")
-    clash = o.key[:-1] + (new_name,)
-    if a.definitions(clash):
+    kind = o.key[0]
+    if kind in ("local", "param"):  # one namespace inside a tactic: its parameters and what it declares
+        scope = o.key[1:-1]
+        if a.definitions(("local", *scope, new_name)) or a.definitions(("param", *scope, new_name)):
+            raise RenameError(f"`{new_name}` is already declared there")
+        if new_name in a.registry.functions:
+            raise RenameError(f"`{new_name}` is a predicate or quantity of the language; choose another name")
+    elif kind in ("tactic", "play"):
+        if any(oc.definition and oc.key[0] in ("tactic", "play") and oc.key[-1] == new_name
+               for oc in a.occurrences):
+            raise RenameError(f"a tactic or play named `{new_name}` is already declared")
+        if new_name in a.registry.skills:
+            raise RenameError(f"`{new_name}` is a skill; a tactic of that name could not be told apart from it")
+    elif a.definitions(o.key[:-1] + (new_name,)):
         raise RenameError(f"`{new_name}` is already declared there")
     edits: dict[Path, list[tuple[Range, str]]] = {}
     for r in a.references(o.key):
-        edits.setdefault(a.real_of(r.file), []).append((r.range, new_name))
+        rng = r.range
+        if kind in ("tactic", "play"):
+            rng = _after_qualifier(a, r)
+        edits.setdefault(a.real_of(r.file), []).append((rng, new_name))
     return edits
+
+
+def _after_qualifier(a: Analysis, o: Occurrence) -> Range:
+    """The range of a tactic or play name without the `file.` a qualified use writes before it."""
+    (sl, sc), (el, ec) = o.range
+    lines = a.loaded.sources.get(o.file, "").split("\n")
+    if sl == el and 0 <= sl < len(lines):
+        dot = lines[sl].rfind(".", sc, ec)
+        if dot >= 0:
+            return (sl, dot + 1), (el, ec)
+    return o.range
 
 
 def prepare_rename(a: Analysis, path: Path, pos: Pos) -> Range | None:
     o = a.at(path, pos)
-    return o.range if o is not None and o.key[0] in ("state", "param") else None
+    if o is None or o.key[0] not in _RENAMABLE:
+        return None
+    return _after_qualifier(a, o) if o.key[0] in ("tactic", "play") else o.range
 
 
 # ---- symbols ---------------------------------------------------------------------------------------------------
@@ -763,8 +940,12 @@ def completions(text: str, pos: Pos, registry: Registry, analysis: Analysis | No
         return [Completion(p, "play", "play") for p in plays]
     if re.search(r"(?:->|\bstart)[ \t]*\w*$", before) and kind in ("tactic", "play"):
         return [Completion(s, "state", "state") for s in _states_in(text, start)]
-    if re.search(r"\bstate[ \t]+\w+[ \t]*=[ \t]*\w*$", before) or re.search(r"\bskill[ \t]+\w+[ \t]*=[ \t]*\w*$",
-                                                                            before):
+    if re.search(r"~[ \t]*\w*$", before):  # `let aim ~ `, `speed ~ `: a distribution
+        return [Completion(n, "function", sig, doc, None) for n, sig, doc in DISTRIBUTIONS]
+    if re.search(r"\bstate[ \t]+\w+[ \t]*=[ \t]*\w*$", before):  # a skill, or a tactic run as a sub-tactic
+        own = owner if kind == "tactic" else None
+        return skills() + [Completion(t, "tactic", "tactic (runs as a sub-tactic)") for t in tactics if t != own]
+    if re.search(r"\bskill[ \t]+\w+[ \t]*=[ \t]*\w*$", before):
         return skills()
     call = _open_call(before)
     if call is not None and re.search(r"[(,][ \t]*\w*$", before):
@@ -789,6 +970,17 @@ def completions(text: str, pos: Pos, registry: Registry, analysis: Analysis | No
     return functions() + params() + skills() + [Completion(k, "keyword") for k in ("not", "and", "or", "done",
                                                                                    "true", "false", "succeeded",
                                                                                    "failed")]
+
+
+# What may follow `~` (docs/language.md, "Sampled arguments"): (name, signature, documentation)
+DISTRIBUTIONS = (
+    ("uniform", "uniform(low, high) | uniform(region)",
+     "A number uniformly in [low, high] (same unit for both), a point along the segment from one point to "
+     "another, or a point in a region (`uniform(opponent_goal_mouth)`)."),
+    ("normal", "normal(mean, sd)",
+     "A number with a normal distribution; for a point mean, each coordinate with sd (a length)."),
+    ("choice", "choice(a, b, ...)", "One of the options, each equally likely (`choice(0.5 s, 1 s, 2 s)`)."),
+)
 
 
 @dataclass

@@ -17,10 +17,13 @@ HANG = 60.0  # seconds: only a guard against a hung server, never a speed limit
 
 
 class LspClient:
-    def __init__(self, cwd: Path, extra_args: list[str] | None = None, debounce: float = 0.01):
-        env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    def __init__(self, cwd: Path, extra_args: list[str] | None = None, debounce: float | None = 0.01,
+                 root: Path | None = None):
+        """``debounce``: the server's (None: its default); ``root``: the source tree to run (default this one)."""
+        env = dict(os.environ, PYTHONPATH=str(root or ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+        wait = ["--debounce", str(debounce)] if debounce is not None else []
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "tactic_dsl", *(extra_args or []), "lsp", "--debounce", str(debounce)],
+            [sys.executable, "-m", "tactic_dsl", *(extra_args or []), "lsp", *wait],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=cwd, env=env)
         self.ids = itertools.count(1)
         self.responses: dict[int, queue.Queue[dict[str, Any]]] = {}

@@ -303,3 +303,98 @@ def test_ctrl_c_exits_130_as_every_command_does(project: Path) -> None:
         assert "tactic: interrupted" in err and "Traceback" not in err, err
     finally:
         c.kill()
+
+
+def test_completion_offers_distributions_after_a_tilde_and_the_files_tactics_after_state_equals(
+        client: LspClient, project: Path) -> None:
+    helper = "tactic helper() {\n  start a\n  state a = Stop() { when done -> ok }\n  success state ok\n}\n\n"
+    text = helper + ATTACKER.replace("    let aim ~ uniform(opponent_goal_mouth)", "    let aim ~ ")
+    path = project / "completing.tactic"
+    path.write_text(text)
+    uri = client.open(path, text)
+    line = next(i for i, x in enumerate(text.split("\n")) if "let aim ~" in x)
+    items = client.result("textDocument/completion", doc(uri, line, len("    let aim ~ ")))["items"]
+    assert {i["label"] for i in items} == {"uniform", "normal", "choice"}
+    assert "uniform(region)" in next(i for i in items if i["label"] == "uniform")["detail"]
+
+    typed = text.replace("  success state scored\n", "  state sub = \n  success state scored\n")
+    client.change(uri, typed)
+    line = typed.split("\n").index("  state sub = ")
+    labels = {i["label"] for i in client.result("textDocument/completion", doc(uri, line, len("  state sub = ")))[
+        "items"]}
+    assert {"helper", "GetBall", "Kick"} <= labels and "attacker" not in labels  # not itself
+
+
+def _apply(text: str, edits: list[dict]) -> str:
+    lines = text.split("\n")
+    offsets = [0]
+    for x in lines:
+        offsets.append(offsets[-1] + len(x) + 1)
+    out = text
+    for e in sorted(edits, key=lambda e: (e["range"]["start"]["line"], e["range"]["start"]["character"]),
+                    reverse=True):
+        s, t = e["range"]["start"], e["range"]["end"]
+        a, b = offsets[s["line"]] + s["character"], offsets[t["line"]] + t["character"]
+        out = out[:a] + e["newText"] + out[b:]
+    return out
+
+
+def test_rename_of_a_memory_value_and_of_a_tactic_everywhere_it_is_used(client: LspClient, project: Path) -> None:
+    from tactic_dsl import lsp_analysis as ed
+
+    root = project / "renaming"
+    root.mkdir()
+    (root / "attacker.tactic").write_text(ATTACKER)
+    (root / "s.scene").write_text(SCENE)
+    uri = client.open(root / "attacker.tactic")
+    scene_uri = client.open(root / "s.scene", SCENE)
+    client.next_diagnostics(scene_uri)
+    lines = ATTACKER.split("\n")
+    let = next(i for i, x in enumerate(lines) if "let aim ~" in x)
+    edit = client.result("textDocument/rename", {**doc(uri, let, lines[let].index("aim") + 1), "newName": "spot"})
+    renamed = _apply(ATTACKER, edit["changes"][uri])
+    assert "aim" not in renamed.replace("aim_", "")  # the `let` and both uses (`target = aim`), not aim_goal
+    assert renamed.count("spot") == 3 and list(edit["changes"]) == [uri]
+    clash = client.request("textDocument/rename", {**doc(uri, let, lines[let].index("aim") + 1),
+                                                   "newName": "kick_speed"})
+    assert "already declared" in clash["error"]["message"]
+
+    header = next(i for i, x in enumerate(lines) if x.startswith("tactic attacker"))
+    edit = client.result("textDocument/rename", {**doc(uri, header, len("tactic att")), "newName": "striker"})
+    assert set(edit["changes"]) == {uri, scene_uri}
+    new_tactic, new_scene = _apply(ATTACKER, edit["changes"][uri]), _apply(SCENE, edit["changes"][scene_uri])
+    assert "tactic striker(" in new_tactic and "runs striker(kick_speed" in new_scene
+    (root / "attacker.tactic").write_text(new_tactic)
+    (root / "s.scene").write_text(new_scene)
+    assert ed.analyze(root / "s.scene", {}).diagnostics == []
+    skill = client.request("textDocument/rename", {**doc(uri, header, len("tactic att")), "newName": "Kick"})
+    assert "is a skill" in skill["error"]["message"]
+
+
+def test_an_edit_is_checked_with_the_default_debounce_and_parses_only_its_declaration(project: Path) -> None:
+    """The server as editors start it (no --debounce): an edit's diagnostics come without waiting for more
+    typing, and only the declaration the edit touched went through the parser again."""
+    from tactic_dsl import lsp
+    from tactic_dsl import lsp_analysis as ed
+
+    assert lsp.DEFAULT_DEBOUNCE == 0.0
+    c = LspClient(project, debounce=None)
+    try:
+        c.initialize(project)
+        uri = c.open(project / "attacker.tactic")
+        c.next_diagnostics(uri)
+        c.change(uri, BROKEN)
+        (d,) = c.next_diagnostics(uri, lambda ds: bool(ds))
+        assert "GetBal" in d["message"]
+    finally:
+        c.kill()
+    cache = ed.ParseCache()
+    many = "\n".join(ATTACKER.replace("tactic attacker(", f"tactic attacker{k}(") for k in range(20))
+    path = project / "many.tactic"
+    ed.analyze(path, {str(path.resolve()): many}, cache=cache)
+    before = cache.pieces_parsed
+    i = many.index("GetBall()", len(many) // 2)
+    a = ed.analyze(path, {str(path.resolve()): many[:i] + "GetBal()" + many[i + 9:]}, cache=cache)
+    assert cache.pieces_parsed - before == 1
+    assert [x.code for x in a.diagnostics] == [x.code for x in ed.analyze(
+        path, {str(path.resolve()): many[:i] + "GetBal()" + many[i + 9:]}).diagnostics] != []

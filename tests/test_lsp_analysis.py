@@ -121,3 +121,39 @@ def test_removing_a_state_keeps_other_code_on_its_line(tmp_path: Path) -> None:
     assert edits["remove the unreachable state `lone`"] == [(((3, 0), (4, 0)), "")]  # its comment goes too
     ((start, end), new), = edits["remove the unreachable state `gone`"]
     assert start[0] == end[0] == 4 and lines[4][:start[1]] + new + lines[4][end[1]:] == "  success state won"
+
+
+_CACHE = ed.ParseCache()  # one for the whole run, as the server keeps one: pieces seen before are reused
+
+
+def _parsed_both_ways(text: str) -> tuple[tuple[str, list[object]], tuple[str, list[object]]]:
+    from tactic_dsl.diagnostics import Diagnostics
+    from tactic_dsl.parser import parse
+
+    whole, pieces = Diagnostics(), Diagnostics()
+    a, b = parse(text, "f.tactic", whole), _CACHE.parse(text, "f.tactic", pieces)
+    return (repr(a), [d.to_dict() for d in whole.items]), (repr(b), [d.to_dict() for d in pieces.items])
+
+
+@FAST
+@given(mutated(LIBRARY))
+def test_the_parse_cache_gives_what_the_parser_gives_on_broken_library_text(text: str) -> None:
+    """Declaration by declaration with reuse, or whole: the same syntax tree (spans and offsets included) and
+    the same diagnostics, for text that parses and text that does not."""
+    whole, pieces = _parsed_both_ways(text)
+    assert pieces == whole
+
+
+@FAST
+@given(files)
+def test_the_parse_cache_gives_what_the_parser_gives_on_generated_programs(text: str) -> None:
+    whole, pieces = _parsed_both_ways(text)
+    assert pieces == whole
+
+
+def test_the_parse_cache_cuts_before_top_level_declarations_only() -> None:
+    text = ('use "a.tactic"\n# tactic not_here\ntactic t() {\n  start a\n  state a = GoTo(target = (0 m,\n'
+            'tactic_x)) { when done -> a }\n}\nscene s {\n  duration 1 s\n}\n')
+    cuts = [(piece.split("\n")[0], line, pos) for piece, line, pos in ed.split_declarations(text)]
+    assert cuts == [('use "a.tactic"', 0, 0), ("tactic t() {", 2, text.index("tactic t")),
+                    ("scene s {", 7, text.index("scene s"))]

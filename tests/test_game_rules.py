@@ -193,3 +193,58 @@ def test_planner_validity_refuses_states_that_break_the_game_rules() -> None:
     assert v.check(far, []) is None
     assert v.allows(stopped, stopped, []) is None  # the start broke it already: the robot may still leave
     assert "ball_distance" not in Validity(F, Rules(), (B0,)).rejections  # no new key in open play's counts
+
+
+PLACING = '''
+tactic placer(tx: length = 1 m, ty: length = 1 m) {
+  start place
+  state place = PlaceBall(target = (tx, ty)) { when done -> placed }
+  success state placed
+}
+tactic former(slot: number = 0) {
+  start hold
+  state hold = Formation(slot = slot)
+}
+scene placing {
+  division B
+  ball at (1 m, 0.5 m)
+  robot 0 at (-1 m, -1 m) facing 0 deg runs placer(tx = -1 m, ty = 1.5 m)
+  robot 1 at (0.5 m, 0.5 m) runs former(slot = 0)
+  opponent 1 at (-0.5 m, 1 m)
+  duration 12 s
+}
+'''
+
+
+def _placing_run(target: tuple[float, float]):  # type: ignore[no-untyped-def]
+    from tactic_dsl.compiler import compile_source
+
+    reg = default_registry()
+    lib = compile_source(PLACING, "placing.scene", reg)
+    run = build_scene(lib.scenes["placing"], lib, reg)
+    run.referee = ScriptedReferee([RefereeCall(0.0, "ball_placement us", target)])
+    return run
+
+
+def test_place_ball_and_the_judge_of_placement_and_rules() -> None:
+    """PlaceBall brings the ball 2.5 m to the target, releases it and backs off; the judge's `placed` and `no rule
+    violations` verdicts on that run, and a `placed` that cannot hold (a target the placer was not given)."""
+    from runtime.scenetest.judge import judge
+    from tactic_dsl import model as m
+    from tactic_dsl.compiler import compile_condition
+
+    reg = default_registry()
+    run = _placing_run((-1.0, 1.5))
+    ro = rollout(run, 0, 12.0)
+    exps = [m.Expectation(kind="rules", condition=m.Num(value=1.0), text=""),
+            m.Expectation(kind="placed", condition=m.Num(value=1.0), text="", time=10.0),
+            m.Expectation(kind="eventually", condition=compile_condition("has_ball", reg), text="has_ball", time=5.0)]
+    rules_o, placed_o, got_o = judge(run, ro, exps)
+    assert rules_o.held, rules_o.reason
+    assert placed_o.held and placed_o.time is not None and placed_o.time < 10.0, placed_o.reason
+    assert got_o.held
+    last = ro.frames[-1]
+    assert math.hypot(last.ball.x + 1.0, last.ball.y - 1.5) <= 0.05
+    elsewhere = _placing_run((2.0, -2.0))  # the referee wants it elsewhere: not placed there
+    (bad,) = judge(elsewhere, rollout(elsewhere, 0, 12.0), exps[1:2])
+    assert not bad.held and "not placed within 0.15 m of (2, -2)" in bad.reason

@@ -14,17 +14,21 @@ initial state):
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from tactic_dsl import model as m
 
+from ..game.rules import BALL_RADIUS, PLACEMENT_TIME, PLACEMENT_TOLERANCE, RuleMonitor
+from ..game.script import scene_calls
 from ..rollout import Rollout
-from ..scene import SceneRun
+from ..scene import OURS, SceneRun
 from ..stp.team import TacticAgent
 from .explain import ClosestApproach, explain, pretty
 
-ROLLOUT_KINDS = ("eventually", "always", "never", "at")
+ROLLOUT_KINDS = ("eventually", "always", "never", "at", "rules", "placed")
+RULE_KINDS = ("rules", "placed")  # judged on the game's rules and the scripted referee (``_judge_rules``)
 _EPS = 1e-9
 
 
@@ -77,6 +81,9 @@ def rollout_seconds(scene: m.Scene, expectations: Sequence[m.Expectation]) -> fl
     for e in expectations:
         if e.kind in ("eventually", "at") and e.time is not None:
             t = max(t, e.time)
+        if e.kind == "placed" and e.time is not None:
+            calls = [c.t for c in scene_calls(scene) if _placement_ours(c.command)]
+            t = max([t] + [c + e.time for c in calls])
     return t
 
 
@@ -107,6 +114,13 @@ def timeline(run: SceneRun, ro: Rollout) -> list[TimelineEntry]:
 
 def judge(run: SceneRun, ro: Rollout, expectations: Sequence[m.Expectation]) -> list[SeedOutcome]:
     """Decide every rollout expectation on the frames of ``ro``."""
+    if any(e.kind in RULE_KINDS for e in expectations):
+        ruled = {id(e): o for e, o in zip([e for e in expectations if e.kind in RULE_KINDS],
+                                          _judge_rules(run, ro, [e for e in expectations if e.kind in RULE_KINDS]),
+                                          strict=True)}
+        plain = judge(run, ro, [e for e in expectations if e.kind not in RULE_KINDS])
+        it = iter(plain)
+        return [ruled[id(e)] if e.kind in RULE_KINDS else next(it) for e in expectations]
     reg = run.registry
     duration = run.scene.duration
     half = ro.dt / 2
@@ -175,6 +189,85 @@ def judge(run: SceneRun, ro: Rollout, expectations: Sequence[m.Expectation]) -> 
     return out
 
 
+def _placement_ours(command: str) -> bool:
+    words = command.lower().replace("-", "_").split()
+    return (words == ["ball_placement", "us"]) or command.upper() == f"BALL_PLACEMENT_{OURS.upper()}"
+
+
+PLACED_SPEED = 0.1  # m/s: the ball is at rest below this
+PLACED_CLEARANCE = 0.05  # m: after placing, our robots keep this far from the ball (the game controller's rule)
+
+
+def _judge_rules(run: SceneRun, ro: Rollout, expectations: Sequence[m.Expectation]) -> list[SeedOutcome]:
+    """`expect no rule violations`: no robot of ours breaks a rule of the game state (runtime.game.rules, with its
+    grace after each command; touching and double touch over time) in any frame of the scene's duration.
+    `expect placed within TOL within T`: after each `referee ball_placement us` line the ball comes to rest within
+    TOL of its target, our robots 0.05 m clear of it, within T of the command."""
+    duration = run.scene.duration
+    field = run.world.field
+    keeper = run.goalkeeper.id if run.goalkeeper is not None else None
+    radius = max((sp.radius for rid, sp in run.world.robot_specs.items() if rid.team == OURS), default=0.09)
+    out: list[SeedOutcome] = []
+    for e in expectations:
+        if e.kind == "rules":
+            mon = RuleMonitor(field, OURS, keeper=keeper, radius=radius, division=run.scene.division)
+            for ws in ro.frames:
+                if ws.t > duration + _EPS:
+                    break
+                mon.feed(ws)
+            if mon.found:
+                first = mon.found[0]
+                more = [str(v) for v in mon.found[:8]]
+                if len(mon.found) > 8:
+                    more.append(f"... {len(mon.found) - 8} more")
+                out.append(SeedOutcome(ro.seed, False, first.t, f"first rule violation at {first.t:.2f} s: {first}",
+                                       tuple(more)))
+            else:
+                span = min(ro.frames[-1].t if ro.frames else 0.0, duration)
+                out.append(SeedOutcome(ro.seed, True, None, f"no rule violation by our robots in {span:.2f} s"))
+            continue
+        script = run.referee.calls if run.referee is not None else []
+        calls = [c for c in script if _placement_ours(c.command)]
+        if not calls:
+            out.append(SeedOutcome(ro.seed, False, None, "the scene has no `referee ball_placement us` line",
+                                   error="no placement to judge"))
+            continue
+        tol = getattr(e, "tolerance", None)  # `placed within TOL`
+        tol = float(tol) if tol is not None else PLACEMENT_TOLERANCE
+        limit = e.time if e.time is not None else PLACEMENT_TIME
+        verdict: SeedOutcome | None = None
+        last = 0.0
+        for c in calls:
+            target = c.target
+            if target is None:
+                verdict = SeedOutcome(ro.seed, False, c.t, f"`referee ball_placement us` at {c.t:g} s names no target",
+                                      error="no target")
+                break
+            done_at = None
+            best = math.inf
+            for ws in ro.frames:
+                if ws.t < c.t - _EPS:
+                    continue
+                if ws.t > c.t + limit + _EPS:
+                    break
+                b = ws.ball
+                d = math.hypot(b.x - target[0], b.y - target[1])
+                best = min(best, d)
+                if d <= tol and math.hypot(b.vx, b.vy) < PLACED_SPEED and all(
+                        math.hypot(r.x - b.x, r.y - b.y) - radius - BALL_RADIUS >= PLACED_CLEARANCE
+                        for rid, r in ws.robots.items() if rid.team == OURS):
+                    done_at = ws.t
+                    break
+            if done_at is None:
+                verdict = SeedOutcome(ro.seed, False, c.t + limit,
+                                      f"the ball was not placed within {tol:g} m of ({target[0]:g}, {target[1]:g}) "
+                                      f"within {limit:g} s of {c.t:g} s (nearest {best:.3f} m)")
+                break
+            last = max(last, done_at)
+        out.append(verdict or SeedOutcome(ro.seed, True, last, f"placed at {last:.2f} s"))
+    return out
+
+
 def _missed(seed: int, e: m.Expectation, deadline: float, tr: _Track) -> SeedOutcome:
     values: list[str] = []
     if tr.last_ctx is not None:
@@ -197,6 +290,11 @@ def describe(e: m.Expectation) -> str:
         s = f"never {cond}"
     elif e.kind == "at":
         s = f"{cond} at {e.time:g} s"
+    elif e.kind == "rules":
+        s = "no rule violations"
+    elif e.kind == "placed":
+        tol = getattr(e, "tolerance", None)
+        s = f"placed within {tol if tol is not None else PLACEMENT_TOLERANCE:g} m within {e.time:g} s"
     else:
         s = f"plan reaches {cond}" + (f" within {e.iterations} iterations" if e.iterations else "")
     if e.probability is not None:

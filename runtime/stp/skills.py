@@ -1149,6 +1149,150 @@ class Stop:
 _STOP_FIELD = RobotAction(0.0, 0.0, 0.0, "field")
 
 
+# ---- the standard plays' skills: Formation, PlaceBall ------------------------------------------------------
+
+_KICKOFF_SPOTS = ((-0.9, 1.2), (-0.9, -1.2), (-1.8, 0.0), (-1.8, 1.6), (-1.8, -1.6), (-2.7, 0.8), (-2.7, -0.8),
+                  (-0.9, 2.2), (-0.9, -2.2), (-2.7, 2.0))  # own half, outside the centre circle (team frame, m)
+_SPREAD = (0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5, 2.0, -2.0, 2.5)  # the places side by side, m or (around the ball) rad
+
+
+def formation_spot(ctx: Context, slot: int, distance: float) -> Point:
+    """Place ``slot`` of the standard formation for the game state in ``ctx.world.game``, before the rules make it
+    legal: our kickoff or theirs, spots in our half; a penalty, a line 1.4 m behind the ball (for theirs, between
+    the ball and their goal); otherwise an arc ``distance`` from the ball on its side of our goal."""
+    w = ctx.world
+    st = w.game.state
+    b = w.ball
+    k = int(slot) % len(_SPREAD)
+    hl = ctx.field.half_length
+    if st in (GameState.prepare_kickoff_us, GameState.prepare_kickoff_them, GameState.kickoff_us,
+              GameState.kickoff_them):
+        x, y = _KICKOFF_SPOTS[k]
+        return (x * hl / 4.5, y)
+    if st in (GameState.prepare_penalty_us, GameState.penalty_us):
+        return (b.x - rules.PENALTY_BEHIND - 0.4, b.y + _SPREAD[k])
+    if st in (GameState.prepare_penalty_them, GameState.penalty_them):
+        return (b.x + rules.PENALTY_BEHIND + 0.4, b.y + _SPREAD[k])
+    a = math.atan2(-b.y, -hl - b.x) + _SPREAD[k]
+    lx, ly = hl - 0.15, ctx.field.half_width - 0.15
+    x, y = b.x + distance * math.cos(a), b.y + distance * math.sin(a)
+    return (max(-lx, min(lx, x)), max(-ly, min(ly, y)))
+
+
+@skill("Formation", finishes=False, params=[
+    Param("slot", "number", default="0", whole=True, doc="which place of the formation: 0, 1, 2, ..."),
+    Param("distance", "length", default="0.9 m", doc="how far from the ball the places around it are"),
+    _SPEED,
+])
+class Formation:
+    """Hold place ``slot`` of the standard formation of the game state, facing the ball; never done.
+
+    At a kickoff (ours or theirs) the places are spots in our half outside the centre circle; at a penalty a
+    line 1.4 m behind the ball; otherwise (STOP, a free kick, ball placement) an arc ``distance`` from the ball
+    toward our goal, slot 0 on the ball-goal line and the others alternately beside it. The place is then made
+    legal for the game state (runtime.game.rules: the ball's 0.5 m, the placement corridor, the defense areas,
+    the halves), so the robot keeps the rules by itself.
+    """
+
+    def enter(self, ctx: Context, args: dict[str, Any]) -> PI:
+        return PI0
+
+    def tick(self, ctx: Context, args: dict[str, Any], v: PI) -> tuple[RobotAction, PI, bool]:
+        return self.run(ctx, v, args["slot"], args["distance"], args["speed"])
+
+    def run(self, ctx: Context, v: PI, slot: float, distance: float, speed: float) -> tuple[RobotAction, PI, bool]:
+        w = ctx.world
+        r = w.robots[ctx.me]
+        tx, ty = formation_spot(ctx, int(slot), float(distance))
+        tx, ty = legal_target(ctx, tx, ty)
+        b = w.ball
+        heading = _heading_to(tx, ty, b.x, b.y, r.theta)
+        vx, vy, wr, pi = pose_core(w.t, r, _spec(ctx), tx, ty, heading, float(speed), TURN_RATE, v)
+        return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, False)), pi, True
+
+
+_GET, _CARRY, _RELEASE, _BACK = 0, 1, 2, 3
+
+
+class PlaceVars(NamedTuple):
+    stage: int  # 0: get the ball, 1: dribble it to the target, 2: release it, 3: back off
+    approach: int  # approach_ball's stage while getting the ball
+    since: float  # world time the stage began
+    pi: PI
+
+
+@skill("PlaceBall", params=[
+    Param("target", "point", doc="where the ball is to be placed (e.g. placement_target)"),
+    Param("tolerance", "length", default="5 cm", doc="the ball counts as there within this distance"),
+    Param("speed", "speed", default="0.8 m/s", doc="top speed with the ball"),
+    Param("back_off", "length", default="0.15 m", doc="how far the robot backs away from the placed ball"),
+])
+class PlaceBall:
+    """Bring the ball to a target, release it and back off; done when the ball lies within ``tolerance`` of
+    the target and the robot is ``back_off`` away from it (ball placement: 0.15 m of the target in 30 s).
+
+    The robot gets the ball facing the target, dribbles it there (Dribble's gentle ramps), stops with it, turns
+    the dribbler off, waits 0.3 s and backs straight away facing the ball. A ball lost on the way, or one that
+    rolls off the target after the release, is fetched again.
+    """
+
+    def enter(self, ctx: Context, args: dict[str, Any]) -> PlaceVars:
+        return PlaceVars(_GET, _BEHIND, ctx.world.t, PI0)
+
+    def tick(self, ctx: Context, args: dict[str, Any], v: PlaceVars) -> tuple[RobotAction, PlaceVars, bool]:
+        return self.run(ctx, v, args["target"], args["tolerance"], args["speed"], args["back_off"])
+
+    def run(self, ctx: Context, v: PlaceVars, target: Point, tolerance: float, speed: float, back_off: float
+            ) -> tuple[RobotAction, PlaceVars, bool]:
+        w = ctx.world
+        r = w.robots[ctx.me]
+        b = w.ball
+        t = w.t
+        tx, ty = float(target[0]), float(target[1])
+        tol = float(tolerance)
+        sp = _spec(ctx)
+        hold = hold_distance(sp)
+        off = _hypot(b.x - tx, b.y - ty)
+        stage = v.stage
+        if stage == _BACK and off > max(2.0 * tol, 0.1):
+            stage = _GET  # it rolled away: fetch it again
+        if stage == _GET and off <= tol and _hypot(b.vx, b.vy) < 0.1 and not r.has_ball:
+            stage = _BACK  # already there
+        if stage == _GET and r.has_ball:
+            stage = _CARRY
+        if stage == _CARRY and not r.has_ball:
+            stage = _GET
+        if stage != v.stage:
+            v = PlaceVars(stage, _BEHIND, t, PI0)
+        if stage == _GET:
+            a, approach, pi = approach_ball(ctx, (tx, ty), 1.0, v.approach, v.pi)
+            return a, PlaceVars(stage, approach, v.since, pi), True
+        if stage == _CARRY:
+            a, _, busy = _DRIBBLE.run(ctx, _NO_VARS, (tx, ty), speed, min(tol, 0.04))
+            if not busy:
+                return brake(ctx, BALL_ACCEL, False), PlaceVars(_RELEASE, _BEHIND, t, PI0), True
+            return a, v, True
+        if stage == _RELEASE:
+            if t - v.since < 0.3 or not is_stopped(ctx):
+                return brake(ctx, BALL_ACCEL, False), v, True
+            v = PlaceVars(_BACK, _BEHIND, t, PI0)
+        # back off: straight away from the ball, facing it
+        dx, dy = r.x - b.x, r.y - b.y
+        n = _hypot(dx, dy)
+        ux, uy = (dx / n, dy / n) if n > 1e-6 else (-math.cos(r.theta), -math.sin(r.theta))
+        want = hold + float(back_off)
+        bx, by = b.x + ux * want, b.y + uy * want
+        heading = _atan2(-uy, -ux)
+        vx, vy, wr, pi = pose_core(t, r, sp, bx, by, heading, 0.5, TURN_RATE, v.pi)
+        done = n >= want - 0.02 and off <= tol
+        return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, False)), PlaceVars(_BACK, _BEHIND, v.since, pi), \
+            not done
+
+
+_DRIBBLE = Dribble()
+_NO_VARS = NoVars()
+
+
 # what the functions made from this module's templates (source_function) read besides their own names
 _TEMPLATE_NS: dict[str, Any] = {
     "__builtins__": {"abs": abs}, "_hypot": _hypot, "_sqrt": _sqrt, "_atan2": _atan2, "_copysign": _copysign,

@@ -6,7 +6,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from . import model as m
-from .checks import Geometry, check_play, check_scene, check_scene_robots, check_skill_defs, check_tactic, collect_names
+from .checks import (Geometry, check_play, check_playbook, check_scene, check_scene_robots, check_skill_defs,
+                     check_tactic, collect_names)
 from .diagnostics import CompileError, Diagnostics
 from .exprs import Scope, check_expr, expect_type
 from .lean_dataclass import record
@@ -42,13 +43,18 @@ def compile_loaded(loaded: Loaded, diags: Diagnostics, registry: Registry, geome
         p = check_play(file, pdecl, sym, registry, diags, loaded.sources[file])
         if p is not None:
             plays[name] = p if p.name == name else p.model_copy(update={"name": name})
+    playbooks = {}
+    for name, (file, bdecl) in sym.playbooks.items():
+        b = check_playbook(file, loaded.sources[file], bdecl, sym, registry, diags)
+        if b is not None:
+            playbooks[name] = b if b.name == name else b.model_copy(update={"name": name})
     for name, (file, sdecl) in sym.scenes.items():
         s = check_scene(file, loaded.sources[file], sdecl, sym, registry, diags, loaded.root_of.get(file), geometry)
         if s is not None:
             s = s if s.name == name else s.model_copy(update={"name": name})
             scenes[name] = s
             check_scene_robots(s, sdecl, tactics, plays, diags)
-    return m.Library(tactics=tactics, plays=plays, scenes=scenes, files=list(loaded.modules))
+    return m.Library(tactics=tactics, plays=plays, scenes=scenes, playbooks=playbooks, files=list(loaded.modules))
 
 
 def with_children(tactics: dict[str, m.Tactic]) -> dict[str, m.Tactic]:

@@ -408,6 +408,72 @@ tactic t() {
   state a = go(spot = p) { when done -> a }
 }
 """}),
+"E070": ("A `playbook` with no entries chooses no play in any game state. See language.md, \"Playbooks\".",
+         {"example.tactic": """playbook standard {
+}
+"""}),
+"E071": ("A scene's `referee COMMAND [us|them] [(x, y)] at T` line that cannot be given: an unknown command (the "
+         "game controller's command names in lower case without the colour: `halt`, `stop`, `normal_start`, "
+         "`force_start`, `prepare_kickoff`, `prepare_penalty`, `direct_free`, `timeout`, `ball_placement`), a team "
+         "missing where the command is for one team (or given where it is for both), a ball placement without "
+         "its target (or a target on another command), a time after the scene's end, or two commands at the "
+         "same time.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = Stop() { stay }
+}
+
+scene s {
+  robot 0 at (1 m, 0 m) runs t()
+  referee direct_free at 2 s
+}
+"""}),
+"E072": ("`expect placed within TOL within T` judges the ball placements the scene's scripted referee orders "
+         "(`referee ball_placement us (x, y) at T`); a scene without one has nothing to judge.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = Stop() { stay }
+}
+
+scene s {
+  robot 0 at (1 m, 0 m) runs t()
+  duration 40 s
+  expect placed within 0.15 m within 30 s
+}
+"""}),
+"W120": ("A game state in which no entry of a playbook can apply (each entry's condition is false there): our "
+         "robots would stand still in it. The game-state predicates (`stopped`, `our_kickoff`, ...) decide this; "
+         "a condition on anything else about the world counts as possibly true. Add entries, or an `otherwise` "
+         "entry last.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = Stop() { stay }
+}
+play p() {
+  role a = t()
+}
+
+playbook standard {
+  when stopped or halted -> p()
+  when running -> p()
+}
+"""}),
+"W121": ("A playbook entry that can never be chosen: its condition holds in no game state (`stopped and "
+         "running`), or wherever it could hold an entry ranked above it (a higher `priority`, or the same and "
+         "written earlier) surely holds, so that one is chosen instead.",
+         {"example.tactic": """tactic t() {
+  start a
+  state a = Stop() { stay }
+}
+play p() {
+  role a = t()
+}
+
+playbook standard {
+  otherwise -> p()
+  when stopped -> p()
+}
+"""}),
 "W106": ("A tactic or play parameter with the name of a predicate (`has_ball`): inside the declaration the "
          "name means the parameter, so a condition written with it no longer looks at the world. Usually a "
          "mistake; rename the parameter. (Other world functions, such as `distance`, may be shadowed on purpose "

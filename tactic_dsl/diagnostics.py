@@ -52,6 +52,9 @@ CODES: dict[str, str] = {
     "E062": "`succeeded` or `failed` outside a state that runs a tactic",
     "E063": "a bad timeout",
     "E064": "memory where it cannot be read",
+    "E070": "a playbook without entries",
+    "E071": "a referee command that cannot be given",
+    "E072": "`expect placed` without a ball placement",
     "W100": "unreachable state",
     "W101": "state with no way out",
     "W102": "clause after an unconditional clause never fires",
@@ -60,6 +63,8 @@ CODES: dict[str, str] = {
     "W106": "a parameter hides a predicate",
     "W107": "a state re-entered every frame",
     "W108": "`succeeded` or `failed` that never holds",
+    "W120": "a game state no entry of a playbook covers",
+    "W121": "a playbook entry that can never apply",
 }
 
 

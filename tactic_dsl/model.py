@@ -366,6 +366,33 @@ class Play(_M):
     line: int = 0
 
 
+@record(frozen=True, slots=True, kw_only=True)
+class PlaybookEntry(_M):
+    """One line of a playbook: while ``condition`` holds (over the game state and the world), play ``play`` with
+    ``args`` may run; of the entries that hold, the one of highest ``priority`` runs (ties: the first written).
+    ``hold``: once chosen, the entry keeps running at least that long unless an entry of higher priority
+    holds (hysteresis). ``otherwise``: the `otherwise` entry (its condition is true)."""
+
+    condition: Expr
+    text: str  # the condition as written ("otherwise" for the catch-all)
+    play: str
+    args: dict[str, Expr] = field(default_factory=dict)
+    priority: float = 0.0
+    hold: float = 0.0
+    otherwise: bool = False
+    line: int = 0
+
+
+@record(frozen=True, slots=True, kw_only=True)
+class Playbook(_M):
+    """Which play runs in which game state: chosen every frame (runtime/stp/playbook.py)."""
+
+    name: str
+    entries: list[PlaybookEntry]
+    file: str = ""
+    line: int = 0
+
+
 # ---- scenes -----------------------------------------------------------------------------
 
 
@@ -406,12 +433,39 @@ class Placement(_M):
     behaviour: Behaviour | None = None
 
 
+# The scripted referee's commands (the game controller's ``Referee.command`` names, lower case, without the team
+# colour: the team is ``RefereeEvent.team``); those in TEAM_COMMANDS name a team, ball_placement a target too.
+REFEREE_COMMANDS = ("halt", "stop", "normal_start", "force_start", "prepare_kickoff", "prepare_penalty",
+                    "direct_free", "timeout", "ball_placement")
+TEAM_COMMANDS = ("prepare_kickoff", "prepare_penalty", "direct_free", "timeout", "ball_placement")
+
+
+@record(frozen=True, slots=True, kw_only=True)
+class RefereeEvent(_M):
+    """`referee COMMAND [us|them] [(x, y)] at T` in a scene: the scripted referee gives COMMAND at world time T.
+    ``team``: "us" (our team, blue in scenes) or "them"; ``target``: the ball placement target in metres, in our
+    team's frame (+x toward the opponent goal)."""
+
+    command: Literal["halt", "stop", "normal_start", "force_start", "prepare_kickoff", "prepare_penalty",
+                     "direct_free", "timeout", "ball_placement"]
+    team: Literal["us", "them"] | None = None
+    target: tuple[float, float] | None = None
+    time: float
+    line: int = 0
+
+
 @record(frozen=True, slots=True, kw_only=True)
 class Expectation(_M):
-    kind: Literal["eventually", "always", "never", "at", "plan"]
+    """An `expect` line. ``rules`` (`expect no rule violations`): no robot of ours breaks a rule of the game state
+    (runtime/game/rules.py) in any frame; ``placed`` (`expect placed within TOL within T`): after each
+    `referee ball_placement` of the scene, the ball comes to rest within ``tolerance`` of the target within T of
+    the command (``condition`` is then `distance(ball, placement_target) <= TOL`)."""
+
+    kind: Literal["eventually", "always", "never", "at", "plan", "rules", "placed"]
     condition: Expr
     text: str
     time: float | None = None  # `within T` / `at T`
+    tolerance: float | None = None  # `placed within TOL`
     iterations: int | None = None
     comparison: Literal[">=", ">", "<=", "<", "==", "!="] | None = None
     probability: float | None = None
@@ -427,6 +481,8 @@ class Scene(_M):
     ball_velocity: tuple[float, float] = (0.0, 0.0)
     robots: list[Placement] = field(default_factory=list)
     play: Runs | None = None
+    playbook: str | None = None  # `playbook NAME`: our robots' plays chosen every frame by the game state
+    referee: list[RefereeEvent] = field(default_factory=list)  # the scripted referee, in time order
     seed: int = 0
     duration: float = 5.0
     goal: Expr | None = None
@@ -446,4 +502,5 @@ class Library(_M):
     tactics: dict[str, Tactic] = field(default_factory=dict)
     plays: dict[str, Play] = field(default_factory=dict)
     scenes: dict[str, Scene] = field(default_factory=dict)
+    playbooks: dict[str, Playbook] = field(default_factory=dict)
     files: list[str] = field(default_factory=list)

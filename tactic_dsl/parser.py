@@ -34,7 +34,7 @@ from .units import UNITS  # noqa: E402
 # Words of the structure of the language that cannot be declared as names. (Scene words such as `ball`,
 # `speed`, `robot` or `duration` stay usable: they are also world functions and skill parameters.)
 RESERVED = frozenset({"use", "skill", "tactic", "start", "state", "success", "failure", "when", "after",
-                      "otherwise", "play", "role", "scene", "expect", "not", "and", "or", "true", "false", "done",
+                      "otherwise", "play", "playbook", "role", "scene", "expect", "not", "and", "or", "true", "false", "done",
                       "let", "stay"})
 
 MAX_DEPTH = 100  # nesting limit for expressions (docs/language.md); deeper input is reported, never a crash
@@ -426,7 +426,8 @@ class _Builder(Transformer):
     def start(self, meta: Any, items: list[Any]) -> ast.Module:
         m = ast.Module(self.file)
         tables: dict[type, list[Any]] = {ast.Use: m.uses, ast.SkillDef: m.skills, ast.TacticDecl: m.tactics,
-                                         ast.PlayDecl: m.plays, ast.SceneDecl: m.scenes}
+                                         ast.PlayDecl: m.plays, ast.SceneDecl: m.scenes,
+                                         ast.PlaybookDecl: m.playbooks}
         for it in items:
             tables[type(it)].append(it)
         return m
@@ -556,6 +557,31 @@ class _Builder(Transformer):
     def robot_pin(self, meta: Any, c: list[Any]) -> int:
         return self._int(c[0])
 
+    # ---- playbooks
+    def playbook(self, meta: Any, c: list[Any]) -> ast.PlaybookDecl:
+        return ast.PlaybookDecl(str(self._decl(c[0], "playbook")), self._t(c[0]),
+                                [e for e in c[1:] if isinstance(e, ast.PlaybookEntryDecl)], self._s(meta))
+
+    def _entry(self, meta: Any, cond: ast.Expr | None, c: list[Any]) -> ast.PlaybookEntryDecl:
+        e = ast.PlaybookEntryDecl(cond, str(c[0]), self._t(c[0]), c[1] or [], None, None, self._s(meta))
+        for kind, value, span in c[2:]:
+            if getattr(e, kind) is not None:
+                e.repeated.append((kind, span))
+            setattr(e, kind, value)
+        return e
+
+    def when_entry(self, meta: Any, c: list[Any]) -> ast.PlaybookEntryDecl:
+        return self._entry(meta, c[0], c[1:])
+
+    def otherwise_entry(self, meta: Any, c: list[Any]) -> ast.PlaybookEntryDecl:
+        return self._entry(meta, None, c)
+
+    def entry_priority(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
+        return ("priority", c[0], self._s(meta))
+
+    def entry_hold(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
+        return ("hold", c[0], self._s(meta))
+
     # ---- scenes
     def scene(self, meta: Any, c: list[Any]) -> ast.SceneDecl:
         sc = ast.SceneDecl(str(self._decl(c[0], "scene")), self._t(c[0]), span=self._s(meta))
@@ -564,6 +590,8 @@ class _Builder(Transformer):
                 sc.robots.append(value)
             elif kind == "expect":
                 sc.expects.append(value)
+            elif kind == "referee":
+                sc.referee.append(value)
             elif kind == "spec":
                 sc.spec.extend(value)
             else:
@@ -607,6 +635,20 @@ class _Builder(Transformer):
     def scene_play(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
         return ("play", ast.RunsNode(str(c[0]), self._t(c[0]), c[1] or [], self._s(meta)), self._s(meta))
 
+    def scene_playbook(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
+        return ("playbook", (str(c[0]), self._t(c[0])), self._s(meta))
+
+    def referee(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
+        node = ast.RefereeNode(str(c[0]), self._t(c[0]), str(c[1]) if c[1] is not None else None,
+                               self._t(c[1]) if c[1] is not None else None, c[2], c[3], self._s(meta))
+        return ("referee", node, self._s(meta))
+
+    def team(self, meta: Any, c: list[Any]) -> Token:
+        return c[0]  # type: ignore[no-any-return]
+
+    def referee_target(self, meta: Any, c: list[Any]) -> ast.PointLit:
+        return ast.PointLit(self._s(meta), c[0], c[1])
+
     def seed(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
         return ("seed", (self._int(c[0]), self._s(meta)), self._s(meta))
 
@@ -647,6 +689,13 @@ class _Builder(Transformer):
     def plan_reaches(self, meta: Any, c: list[Any]) -> ast.ExpectNode:
         its = self._int(c[1]) if c[1] is not None else None
         return ast.ExpectNode("plan", c[0], None, its, None, None, None, self._s(meta))
+
+    def no_violations(self, meta: Any, c: list[Any]) -> ast.ExpectNode:
+        return ast.ExpectNode("rules", ast.BoolLit(self._s(meta), True), None, None, None, None, None, self._s(meta))
+
+    def placed(self, meta: Any, c: list[Any]) -> ast.ExpectNode:
+        return ast.ExpectNode("placed", ast.BoolLit(self._s(meta), True), c[1], None, None, None, None,
+                              self._s(meta), tolerance=c[0])
 
     def probability(self, meta: Any, c: list[Any]) -> tuple[str, float, int, Span, Span]:
         return (str(c[0]), float(c[1]), self._int(c[2]), self._t(c[1]), self._t(c[2]))

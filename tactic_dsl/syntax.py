@@ -269,6 +269,30 @@ class PlayDecl:
     states: list[PlayStateDecl] = field(default_factory=list)
 
 
+@record
+class PlaybookEntryDecl:
+    """`when GUARD -> PLAY(ARGS) [priority P] [hold T]` (``condition`` None: `otherwise`)."""
+
+    condition: Expr | None
+    play: str
+    play_span: Span
+    args: list[Arg]
+    priority: Expr | None
+    hold: Expr | None
+    span: Span
+    repeated: list[tuple[str, Span]] = field(default_factory=list)  # `priority` / `hold` given twice
+
+
+@record
+class PlaybookDecl:
+    """`playbook NAME { entries }`: which play runs in which game state."""
+
+    name: str
+    name_span: Span
+    entries: list[PlaybookEntryDecl]
+    span: Span
+
+
 # ---- scenes ------------------------------------------------------------------------
 
 
@@ -306,8 +330,21 @@ class RobotPlace:
 
 
 @record
+class RefereeNode:
+    """`referee COMMAND [us|them] [(x, y)] at T`: a scripted referee command of a scene."""
+
+    command: str
+    command_span: Span
+    team: str | None
+    team_span: Span | None
+    target: Expr | None  # the ball placement target (a point)
+    time: Expr
+    span: Span
+
+
+@record
 class ExpectNode:
-    kind: str  # eventually / always / never / at / plan
+    kind: str  # eventually / always / never / at / plan / rules / placed
     condition: Expr
     time: Expr | None  # within / at
     iterations: int | None
@@ -317,6 +354,7 @@ class ExpectNode:
     span: Span
     probability_span: Span | None = None
     seeds_span: Span | None = None
+    tolerance: Expr | None = None  # `placed within TOLERANCE within T`
 
 
 @record
@@ -327,12 +365,14 @@ class SceneDecl:
     ball: tuple[Expr, Expr | None, Span] | None = None
     robots: list[RobotPlace] = field(default_factory=list)
     play: RunsNode | None = None
+    playbook: tuple[str, Span] | None = None  # `playbook NAME`
     seed: tuple[int, Span] | None = None
     duration: Expr | None = None
     goal: Expr | None = None
     spec: list[Arg] = field(default_factory=list)
     spec_file: tuple[str, Span] | None = None  # `spec "field.spec"`
     expects: list[ExpectNode] = field(default_factory=list)
+    referee: list[RefereeNode] = field(default_factory=list)
     span: Span | None = None
     repeated: list[tuple[str, Span]] = field(default_factory=list)  # items given twice
 
@@ -345,3 +385,4 @@ class Module:
     tactics: list[TacticDecl] = field(default_factory=list)
     plays: list[PlayDecl] = field(default_factory=list)
     scenes: list[SceneDecl] = field(default_factory=list)
+    playbooks: list[PlaybookDecl] = field(default_factory=list)

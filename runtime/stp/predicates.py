@@ -18,6 +18,7 @@ import math
 from collections.abc import Callable
 from typing import Any, TypeVar
 
+from tactic_dsl.game_states import OTHER_GAME_FUNCTIONS, STATE_PREDICATES
 from tactic_dsl.registry import Param, function, predicate
 
 from ..world.field import REGION_NAMES, Circle, Rect, Region, Segment
@@ -375,3 +376,40 @@ def _heading_error(ctx: Context, who: RobotId, target: Point) -> float:
     r = _robot(ctx, who)
     want = math.atan2(target[1] - r.y, target[0] - r.x)
     return (want - r.theta + math.pi) % (2 * math.pi) - math.pi
+
+
+# ---- the game state (the referee's, runtime/game/state.py; tactic_dsl/game_states.py names them) -----------------
+
+
+def _state_predicate(name: str, states: frozenset[str], doc: str) -> None:
+    @depends("world")
+    def impl(ctx: Context) -> bool:
+        return ctx.world.game.state.value in states
+
+    impl.__name__ = name
+    predicate(name, doc=doc)(impl)
+
+
+for _name, (_states, _doc) in STATE_PREDICATES.items():
+    _state_predicate(_name, _states, _doc)
+
+
+@predicate("ball_in_play", doc=OTHER_GAME_FUNCTIONS["ball_in_play"][1])
+@depends("world")
+def ball_in_play(ctx: Context) -> bool:
+    return bool(ctx.world.game.ball_in_play)
+
+
+@function("placement_target", returns="point", doc=OTHER_GAME_FUNCTIONS["placement_target"][1])
+@depends("world")
+def placement_target(ctx: Context) -> Point:
+    target = ctx.world.game.placement_target
+    if target is None:
+        return (ctx.world.ball.x, ctx.world.ball.y)
+    return (float(target[0]), float(target[1]))
+
+
+@function("game_state_time", returns="duration", doc=OTHER_GAME_FUNCTIONS["game_state_time"][1])
+@depends("world")
+def game_state_time(ctx: Context) -> float:
+    return ctx.world.t - ctx.world.game.since

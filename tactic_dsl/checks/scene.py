@@ -11,7 +11,7 @@ from ..diagnostics import Diagnostics, Span, did_you_mean
 from ..exprs import Scope, check_expr, expect_type, fold
 from ..registry import Registry
 from ..types import BOOL, POINT, TYPE_NAMES
-from .common import ANGLE, DURATION, SPEED, ast_children, check_tactic_args, constant, source_text
+from .common import ANGLE, DURATION, LENGTH, SPEED, ast_children, check_tactic_args, constant, source_text
 from .spec import Geometry, check_spec_fields, check_spec_file
 from .use import Symbols, library_key, lookup, report_unknown
 
@@ -86,6 +86,8 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
             if len(play.roles) > len(ours) and not unplaced:
                 diags.error("E046", f"play `{play.name}` has {len(play.roles)} roles but the scene places "
                             f"{len(ours)} of our robots", s.play.span)
+    if s.playbook is not None:
+        _scene_playbook(file, s, sym, fields, diags)
     if s.seed is not None:
         fields["seed"] = s.seed[0]
     if s.duration is not None:
@@ -105,11 +107,15 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
     if s.spec_file is not None:
         fields["spec_file"], radii = check_spec_file(file, *s.spec_file, diags, root, geometry)
     _check_room(fields, placements, spans, s, diags, geometry, radii)
+    scene_length = fields.get("duration", m.Scene.model_fields["duration"].default)
+    length = scene_length if isinstance(scene_length, float) else None
+    fields["referee"] = referee = check_referee(s.referee, registry, diags, length)
     expects = []
     for e in s.expects:
-        scene_length = fields.get("duration", m.Scene.model_fields["duration"].default)
-        ex = _expectation(e, cond_scope, registry, source, diags,
-                          scene_length if isinstance(scene_length, float) else None)
+        if e.kind in ("rules", "placed"):
+            ex = _rule_expectation(e, referee, registry, diags, length)
+        else:
+            ex = _expectation(e, cond_scope, registry, source, diags, length)
         if ex is not None:
             expects.append(ex)
     fields["expects"] = expects
@@ -214,6 +220,125 @@ def _placement(file: str, r: ast.RobotPlace, sym: Symbols, registry: Registry, d
     assert isinstance(pos, tuple) and isinstance(theta, float) and vel is not None
     return m.Placement(opponent=r.opponent, id=r.id, x=pos[0], y=pos[1], theta=theta, vx=vel[0], vy=vel[1],
                        behaviour=beh)
+
+
+def _scene_playbook(file: str, s: ast.SceneDecl, sym: Symbols, fields: dict[str, object], diags: Diagnostics
+                    ) -> None:
+    """`playbook NAME`: our robots' plays chosen every frame by the game state (instead of `play` or `runs`)."""
+    assert s.playbook is not None
+    name, span = s.playbook
+    if s.play is not None:
+        diags.error("E045", "a scene runs either a play or a playbook, not both", span, "keep one of them")
+    if any(r.behaviour is not None for r in s.robots if not r.opponent):
+        diags.error("E045", "a scene either runs a playbook or gives our robots tactics, not both", span,
+                    "remove the `runs` of our robots (the playbook's plays give them their tactics)")
+    if lookup(sym.playbooks, name, file, sym) is None:  # type: ignore[arg-type]
+        report_unknown("playbook", sym.playbooks, name, span, file, sym, diags,  # type: ignore[arg-type]
+                       "declare it with `playbook NAME { when CONDITION -> PLAY() ... }`")
+        return
+    fields["playbook"] = library_key(sym.playbooks, name, file, sym)  # type: ignore[arg-type]
+
+
+def check_referee(lines: list[ast.RefereeNode], registry: Registry, diags: Diagnostics, duration: float | None
+                  ) -> list[m.RefereeEvent]:
+    """`referee COMMAND [us|them] [(x, y)] at T` lines: a known command, a team exactly where the command names
+    one, a constant target for ball placement only, a time within the scene; in time order (one command a
+    time)."""
+    out: list[m.RefereeEvent] = []
+    at: dict[float, int] = {}
+    for r in lines:
+        ok = True
+        command = r.command
+        if command not in m.REFEREE_COMMANDS:
+            base = command.lower().removesuffix("_us").removesuffix("_them").removesuffix("_blue")\
+                .removesuffix("_yellow")
+            hint = (f"write `referee {base} us` or `referee {base} them`" if base in m.TEAM_COMMANDS else
+                    did_you_mean(command, m.REFEREE_COMMANDS) or "commands: " + ", ".join(m.REFEREE_COMMANDS))
+            diags.error("E071", f"unknown referee command `{command}`", r.command_span, hint)
+            continue
+        if command in m.TEAM_COMMANDS and r.team is None:
+            diags.error("E071", f"`referee {command}` needs the team it is for", r.command_span,
+                        f"write `referee {command} us ...` (our team) or `referee {command} them ...`")
+            ok = False
+        if command not in m.TEAM_COMMANDS and r.team is not None:
+            diags.error("E071", f"`referee {command}` is for both teams: it names no team", r.team_span or r.span,
+                        f"write `referee {command} at T`")
+            ok = False
+        target: tuple[float, float] | None = None
+        if command == "ball_placement":
+            if r.target is None:
+                diags.error("E071", "`referee ball_placement` needs the target the ball is to be placed at",
+                            r.span, "write `referee ball_placement us (1 m, 0.5 m) at T`")
+                ok = False
+            else:
+                v = constant(r.target, POINT, "the placement target", registry, diags)
+                if isinstance(v, tuple):
+                    target = v
+                else:
+                    ok = False
+        elif r.target is not None:
+            diags.error("E071", f"`referee {command}` takes no target (only ball_placement does)", r.target.span,
+                        "remove the point")
+            ok = False
+        t = constant(r.time, DURATION, "the time of a referee command", registry, diags)
+        if not isinstance(t, float):
+            continue
+        if t < 0:
+            diags.error("E017", "the time of a referee command must not be negative", r.time.span)
+            continue
+        if duration is not None and t > duration + 1e-9:
+            diags.error("E071", f"the referee command at {t:g} s comes after the scene's end ({duration:g} s)",
+                        r.time.span, f"give it at most {duration:g} s, or lengthen the scene with `duration {t:g} s`")
+            continue
+        if t in at:
+            diags.error("E071", f"two referee commands at {t:g} s (the other on line {at[t]})", r.time.span,
+                        "the referee gives one command at a time: give them different times")
+            continue
+        at[t] = r.span.line
+        if ok:
+            out.append(m.RefereeEvent(command=command, team=r.team, target=target, time=t,  # type: ignore[arg-type]
+                                      line=r.span.line))
+    return sorted(out, key=lambda e: e.time)
+
+
+def _rule_expectation(e: ast.ExpectNode, referee: list[m.RefereeEvent], registry: Registry, diags: Diagnostics,
+                      duration: float | None) -> m.Expectation | None:
+    """`expect no rule violations` and `expect placed within TOL within T` (with an optional `with probability`)."""
+    if e.probability is not None and not (0.0 <= e.probability <= 1.0):
+        diags.error("E020", f"probability {e.probability:g} is outside [0, 1]", e.probability_span or e.span,
+                    "write a number between 0 and 1")
+        return None
+    if e.seeds is not None and e.seeds < 1:
+        diags.error("E017", "at least one seed is needed", e.seeds_span or e.span)
+        return None
+    common = dict(comparison=e.comparison, probability=e.probability, seeds=e.seeds, line=e.span.line)
+    if e.kind == "rules":
+        return m.Expectation(kind="rules", condition=m.BoolConst(value=True), text="no rule violations",
+                             **common)  # type: ignore[arg-type]
+    assert e.tolerance is not None and e.time is not None
+    tol = constant(e.tolerance, LENGTH, "the placement tolerance", registry, diags)
+    window = constant(e.time, DURATION, "the time", registry, diags)
+    if not isinstance(tol, float) or not isinstance(window, float):
+        return None
+    if tol <= 0 or window <= 0:
+        diags.error("E017", "the placement tolerance and time must be positive",
+                    (e.tolerance if tol <= 0 else e.time).span)
+        return None
+    placements = [r for r in referee if r.command == "ball_placement"]
+    if not placements:
+        diags.error("E072", "`expect placed` in a scene without a `referee ball_placement` line", e.span,
+                    "add `referee ball_placement us (x, y) at T` (the placement this expectation judges)")
+        return None
+    last = placements[-1].time
+    if duration is not None and last + window > duration + 1e-9:
+        diags.error("E049", f"the expectation's window ends at {last + window:g} s (the ball placement at {last:g} s "
+                    f"plus {window:g} s), after the scene ({duration:g} s)", e.time.span,
+                    f"lengthen the scene with `duration {last + window:g} s`")
+        return None
+    condition = m.Compare(op="<=", left=m.Call(func="distance", args={
+        "a": m.Call(func="ball"), "b": m.Call(func="placement_target")}), right=m.Num(value=tol, dim=(1, 0, 0)))
+    return m.Expectation(kind="placed", condition=condition, text=f"placed within {tol:g} m", time=window,
+                         tolerance=tol, **common)  # type: ignore[arg-type]
 
 
 def _expectation(e: ast.ExpectNode, scope: Scope, registry: Registry, source: str,

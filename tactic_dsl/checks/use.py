@@ -24,12 +24,13 @@ class Symbols:
     tactics: dict[str, tuple[str, ast.TacticDecl]] = field(default_factory=dict)
     plays: dict[str, tuple[str, ast.PlayDecl]] = field(default_factory=dict)
     scenes: dict[str, tuple[str, ast.SceneDecl]] = field(default_factory=dict)
+    playbooks: dict[str, tuple[str, ast.PlaybookDecl]] = field(default_factory=dict)
     visible: dict[str, set[str]] = field(default_factory=dict)  # file -> files whose names it sees
     # kind -> declared name -> [(file, key)]
     index: dict[str, dict[str, list[tuple[str, str]]]] = field(default_factory=dict)
 
     def kind_of(self, table: object) -> str:
-        return next(k for k in ("skill", "tactic", "play", "scene") if getattr(self, k + "s") is table)
+        return next(k for k in ("skill", "tactic", "play", "scene", "playbook") if getattr(self, k + "s") is table)
 
     def candidates(self, kind: str, written: str, file: str) -> list[tuple[str, str]]:
         """The (file, key) declarations the name ``written`` can mean in ``file``: its own declaration if it
@@ -62,7 +63,7 @@ def collect_names(loaded: Loaded, diags: Diagnostics) -> Symbols:
     found: dict[str, list[tuple[str, str, object]]] = {}  # kind -> (name, file, decl) in load order
     for file, mod in loaded.modules.items():
         for kind, items in (("skill", mod.skills), ("tactic", mod.tactics), ("play", mod.plays),
-                            ("scene", mod.scenes)):
+                            ("scene", mod.scenes), ("playbook", mod.playbooks)):
             seen: dict[str, Span] = {}
             for it in items:
                 name, span = it.name, it.name_span

@@ -95,6 +95,9 @@ def build_scene(scene: m.Scene, library: m.Library, registry: Registry | None = 
     ws = world.state()
     agents: list[Agent] = []
     try:
+        if scene.playbook is not None:  # the playbook's runtime (runtime/stp/playbook.py) lands next
+            raise SceneError(f"scene `{scene.name}` ({scene.file}:{scene.line}): `playbook {scene.playbook}` "
+                             "is checked but not run yet; run a `play` instead")
         if scene.play is not None:
             play = library.plays.get(scene.play.tactic)
             if play is None:

@@ -6,8 +6,16 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from . import model as m
-from .checks import (Geometry, check_play, check_playbook, check_scene, check_scene_robots, check_skill_defs,
-                     check_tactic, collect_names)
+from .checks import (
+    Geometry,
+    check_play,
+    check_playbook,
+    check_scene,
+    check_scene_robots,
+    check_skill_defs,
+    check_tactic,
+    collect_names,
+)
 from .diagnostics import CompileError, Diagnostics
 from .exprs import Scope, check_expr, expect_type
 from .lean_dataclass import record

@@ -34,8 +34,8 @@ from .units import UNITS  # noqa: E402
 # Words of the structure of the language that cannot be declared as names. (Scene words such as `ball`,
 # `speed`, `robot` or `duration` stay usable: they are also world functions and skill parameters.)
 RESERVED = frozenset({"use", "skill", "tactic", "start", "state", "success", "failure", "when", "after",
-                      "otherwise", "play", "playbook", "role", "scene", "expect", "not", "and", "or", "true", "false", "done",
-                      "let", "stay"})
+                      "otherwise", "play", "playbook", "role", "scene", "expect", "not", "and", "or", "true", "false",
+                      "done", "let", "stay"})
 
 MAX_DEPTH = 100  # nesting limit for expressions (docs/language.md); deeper input is reported, never a crash
 BALANCE_ABOVE = 16  # a sum (`+`/`-`) or product (all `*`) of more terms than this is grouped in halves

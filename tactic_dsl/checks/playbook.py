@@ -132,8 +132,8 @@ def truth(e: m.Expr, state: str) -> bool | None:
         if e.op == "and":
             return False if False in values else (None if None in values else True)
         return True if True in values else (None if None in values else False)
-    v = fold(e)
-    return v if isinstance(v, bool) else None
+    folded = fold(e)
+    return folded if isinstance(folded, bool) else None
 
 
 def rank(entries: list[m.PlaybookEntry]) -> list[int]:
@@ -159,8 +159,8 @@ def _coverage(pb: ast.PlaybookDecl, entries: list[m.PlaybookEntry], spans: list[
         above = order[:pos]
         shadows = {j for k in possible for j in above if table[j][k] is True}
         if all(any(table[j][k] is True for j in above) for k in possible):
-            lines = ", ".join(str(entries[j].line) for j in sorted(shadows))
+            lines = ("lines " if len(shadows) > 1 else "line ") + ", ".join(str(entries[j].line)
+                                                                              for j in sorted(shadows))
             diags.warning("W121", f"this entry of playbook `{pb.name}` can never apply: wherever "
-                          f"`{entries[i].text}` holds, an entry ranked above it holds too (line{'s' if len(shadows) > 1 else ''} "
-                          f"{lines})", spans[i],
+                          f"`{entries[i].text}` holds, an entry ranked above it holds too ({lines})", spans[i],
                           "give it a higher priority, move it up, or narrow the entry above it")

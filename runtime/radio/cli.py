@@ -28,9 +28,11 @@ EXIT_CODES_HELP = """exit codes:
        (also: --seconds ran out for a scene without a goal, or --keep-running ran to its end)
   1    --seconds ran out without reaching the goal; or errors in the files
   2    usage errors
-  3    no vision packet within --wait-vision seconds
+  3    no vision: no packet within --wait-vision seconds, or vision stopped for --vision-lost seconds
+       during the run (the simulator or SSL-Vision died)
   4    the controller (planner) kept failing
   5    --place: vision did not confirm the placement in time
+  6    --record-required: a --record file could not be written (full disk...)
   130  interrupted (Ctrl-C, SIGINT)
   143  terminated (SIGTERM)
 Every ending says why in its last line."""
@@ -62,19 +64,25 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--place", action="store_true",
                    help="with --vision and a grsim:// or sslsim:// radio: put the scene's start into the "
                    "simulator first (other robots off the field) and wait until vision shows it")
-    p.add_argument("--place-timeout", type=float, default=4.0, metavar="S",
+    p.add_argument("--place-timeout", type=_positive("--place-timeout"), default=4.0, metavar="S",
                    help="--place: exit 5 when vision has not shown the placement after S seconds (default 4)")
     p.add_argument("--referee", metavar="URL", help="game-controller referee, e.g. udp://224.5.23.1:10003")
-    p.add_argument("--seconds", type=float, default=None,
+    p.add_argument("--seconds", type=_positive("--seconds"), default=None,
                    help="run length (default: the scene's duration with --sim, until the goal or Ctrl-C "
                    "with --vision)")
     p.add_argument("--keep-running", action="store_true",
                    help="do not end the run when the goal is reached (run to --seconds or Ctrl-C)")
-    p.add_argument("--wait-vision", type=float, default=5.0, metavar="S",
+    p.add_argument("--wait-vision", type=_positive("--wait-vision"), default=5.0, metavar="S",
                    help="exit 3 when no vision frame arrived within S seconds (default 5)")
-    p.add_argument("--vision-timeout", type=float, default=0.08, metavar="S",
+    p.add_argument("--vision-timeout", type=_positive("--vision-timeout"), default=0.08, metavar="S",
                    help="stop every robot when vision is silent for S seconds (default 0.08: stopped "
                    "within 100 ms)")
+    p.add_argument("--vision-lost", type=_positive("--vision-lost", inf=True), default=1.0, metavar="S",
+                   help="end the run (exit 3) when vision that had come is silent for S seconds: the simulator "
+                   "or SSL-Vision died (default 1; `inf`: only stop the robots and wait)")
+    p.add_argument("--record-required", action="store_true",
+                   help="end the run (exit 6) when a --record file cannot be written; by default recording "
+                   "stops with one line and the run goes on")
     p.add_argument("--iterations", type=int, default=200,
                    help="BK-BGT expansions per search cycle (one cycle per frame at most; default 200)")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: the scene's seed)")
@@ -88,6 +96,23 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--no-predict", action="store_true", help="plan from the observed world, not from it predicted "
                    "forward by the spec's vision + command delay")
     p.set_defaults(func=cmd_run)
+
+
+def _positive(option: str, inf: bool = False) -> Any:
+    """An argparse type: a positive finite number of seconds (``inf`` too if allowed), naming ``option``."""
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            v = math.nan
+        if not (v > 0 and (math.isfinite(v) or (inf and v == math.inf))):
+            raise argparse.ArgumentTypeError(f"{option} takes a positive number of seconds"
+                                              f"{' or inf' if inf else ''}, not `{text}`")
+        return v
+
+    parse.__name__ = option
+    return parse
 
 
 class _SceneSimSource:
@@ -165,7 +190,12 @@ class _NullTransport:
         pass
 
 
-_EXIT = {"goal": 0, "duration": 1, "max-frames": 1, "stopped": 1, "no-vision": 3, "controller-error": 4,
+# the loop thread's work per frame (reading vision, the planner's per-frame step, sending): a frame that took
+# longer sends stops instead of what it computed, and a frame that starts later than this stops the robots
+LOOP_WORK_BOUND = 4 / 60
+
+_EXIT = {"goal": 0, "duration": 1, "max-frames": 1, "stopped": 1, "no-vision": 3, "vision-lost": 3,
+         "controller-error": 4,
          "interrupted": 130, "terminated": 143}
 
 
@@ -228,9 +258,17 @@ def cmd_run(args: argparse.Namespace) -> int:
     _print_summaries(run, report)
     code, why = _ending(run, report)
     if report.last_error and code not in (0,):
-        print(f"  last error: {report.last_error}", file=sys.stderr)
-    print(f"{run.scene.name}: {why} (exit {code})")
+        _say(f"  last error: {report.last_error}", sys.stderr)
+    _say(f"{run.scene.name}: {why} (exit {code})", sys.stdout)
     return code
+
+
+def _say(text: str, stream: Any) -> None:
+    """Print a line; a closed pipe (``tactic run ... | head``) must not change the exit code."""
+    try:
+        print(text, file=stream, flush=True)
+    except (OSError, ValueError):
+        pass
 
 
 def _check_options(args: argparse.Namespace) -> _Run:
@@ -415,10 +453,27 @@ def _loop_options(run: _Run) -> dict[str, Any]:
                 robot_ids=[r.id for r in run.plan_problem.ours], status=True if args.status else None,
                 install_signal_handlers=True, until=until, vision_timeout=args.vision_timeout,
                 first_world_timeout=None if sim or player is not None else args.wait_vision,
-                max_consecutive_errors=30, budget=math.inf if run.lockstep else 0.25,
-                stop_at_goal=not args.keep_running, on_frame=run.capture,
-                stop_event=player.finished if player is not None else None,
+                max_consecutive_errors=30, budget=math.inf if run.lockstep else LOOP_WORK_BOUND,
+                stop_at_goal=not args.keep_running, on_frame=run.capture, stop_event=_stop_event(run),
+                vision_lost_after=None if sim or player is not None or args.vision_lost == math.inf
+                else args.vision_lost,
                 pace=run.source if not sim and player is None else None, **run.timing)
+
+
+class _AnyEvent:
+    """Set when any of its events is (the loop's ``stop_event``: the log ended, a required recording failed)."""
+
+    def __init__(self, *events: Any) -> None:
+        self.events = [e for e in events if e is not None]
+
+    def is_set(self) -> bool:
+        return any(e.is_set() for e in self.events)
+
+
+def _stop_event(run: _Run) -> Any:
+    finished = run.player.finished if run.player is not None else None
+    failed = run.recorder.failed if run.recorder is not None and run.args.record_required else None
+    return _AnyEvent(finished, failed) if finished is not None or failed is not None else None
 
 
 def _write_animation(run: _Run, report: Any) -> None:
@@ -433,15 +488,18 @@ def _write_animation(run: _Run, report: Any) -> None:
 def _print_summaries(run: _Run, report: Any) -> None:
     """The loop's and the planner's end summaries (stderr)."""
     name, planner = run.scene.name, run.planner
-    print(f"{name}: {report.summary()}", file=sys.stderr)
+    _say(f"{name}: {report.summary()}", sys.stderr)
     ep, ev, eh = planner.prediction_error
     resynced = f", {planner.resyncs} resynced" if planner.resyncs else ""
-    print(f"{name}: {report.frames} frames, {planner.replans} trees ({planner.solved_replans} reached the "
-          f"goal{resynced}), {planner.rebuilds} planner worlds, planning {planner.planning_time:.2f} s, followed plan "
-          f"{planner.followed} frames (prediction off by at most {ep * 100:.1f} cm, {ev:.2f} m/s, "
-          f"{math.degrees(eh):.1f} deg), reactive {planner.reactive_frames} {planner.misses}, "
-          f"idle {planner.idle_frames}, "
-          f"watchdog stop frames {report.stop_frames}", file=sys.stderr)
+    _say(f"{name}: {report.frames} frames, {planner.replans} trees ({planner.solved_replans} reached the "
+         f"goal{resynced}), {planner.rebuilds} planner worlds, planning {planner.planning_time:.2f} s, followed plan "
+         f"{planner.followed} frames (prediction off by at most {ep * 100:.1f} cm, {ev:.2f} m/s, "
+         f"{math.degrees(eh):.1f} deg), reactive {planner.reactive_frames} {planner.misses}, "
+         f"idle {planner.idle_frames}, "
+         f"watchdog stop frames {report.stop_frames}", sys.stderr)
+    rec = run.recorder
+    if rec is not None and rec.dropped:
+        _say(f"{name}: --record dropped {rec.dropped} records the writer could not keep up with", sys.stderr)
 
 
 def _ending(run: _Run, report: Any) -> tuple[int, str]:
@@ -452,10 +510,17 @@ def _ending(run: _Run, report: Any) -> tuple[int, str]:
     if report.reason in ("duration", "max-frames", "stopped"):
         code = 0 if (reached or not has_goal) else 1
     t_goal = source.reached_at if sim else report.goal_at
+    if args.record_required and run.recorder is not None and run.recorder.failed.is_set() \
+            and report.reason not in ("interrupted", "terminated"):
+        return 6, f"recording failed (--record-required): {run.recorder.errors[0]}; robots stopped"
     if report.reason == "goal":
         why = f"goal reached at {t_goal:.2f} s"
     elif report.reason == "no-vision":
         why = _no_vision_text(args.vision, source)
+    elif report.reason == "vision-lost":
+        why = (f"vision stopped: nothing usable on {args.vision} for {args.vision_lost:g} s after "
+               f"{report.vision_lost_at - args.vision_lost:.1f} s of the run (did the simulator or SSL-Vision "
+               "die?); robots stopped")
     elif report.reason == "controller-error":
         why = f"the planner kept failing: {report.last_error}"
     elif report.reason == "interrupted":
@@ -468,6 +533,9 @@ def _ending(run: _Run, report: Any) -> tuple[int, str]:
     elif report.reason == "stopped" and player is not None:
         why = f"the log ended after {report.frames / 60:.1f} s of loop time" + (
             "; goal reached" if reached else "; goal not reached" if has_goal else "")
+        if player.gaps:
+            why += (f"; {player.gaps} gap(s) in the log longer than {player.max_gap_ns / 1e9:g} s shortened "
+                    f"({player.gap_skipped:.1f} s of log time skipped)")
     elif not has_goal:
         why = f"ran {report.frames / 60:.1f} s (no goal to reach)"
     elif reached:
@@ -491,7 +559,8 @@ def _recording(args: argparse.Namespace, scene: Any, start: Any, source: Any, re
                 "goal": scene.goal_text or "", "planner": planner, "field": start.world.field,
                 "field_source": geometry}
         try:
-            recorder = open_recorder(args.record, meta)
+            recorder = open_recorder(args.record, meta, notify=lambda line: _say(line, sys.stderr))
+            recorder.required = bool(getattr(args, "record_required", False))
         except (OSError, ImportError) as e:
             from tactic_dsl.cli import UsageError
 
@@ -507,13 +576,13 @@ def _open_radio(url: str, team: Team) -> Any:
     """The --radio transport; a grsim:// URL without ``status`` also reads grSim's robot status (its
     infrared break-beam feeds has_ball) when the team's status port (30011 / 30012) can be bound."""
     from . import open_transport
-    from .url import parse_radio_url
+    from .url import RadioUrlError, parse_radio_url
 
     u = parse_radio_url(url)
     if u.kind == "grsim" and "status" not in u.options:
         try:
             return open_transport(url + ("&" if "?" in url else "?") + "status=auto", team)
-        except OSError:
+        except (OSError, RadioUrlError):  # a URL error is said again below, with the user's URL
             pass
     return open_transport(url, team)
 
@@ -530,14 +599,14 @@ def _place(args: argparse.Namespace, source: Any, transport: Any, start: WorldSt
            attack: bool | None, clock: Any = None) -> int:
     """--place: send the placement until vision confirms it; 0, or the exit code after a message."""
     from .place import placement_error, placement_from_scene, placement_sender, unflip
-    from .url import parse_radio_url
+    from .url import parse_radio_url, resolve_host
 
     clock = clock or time.monotonic
     timeout = args.place_timeout
     u = parse_radio_url(args.radio)
     assert u.host is not None
     control = int(u.options["control"]) if "control" in u.options else None
-    send = placement_sender(u.kind, u.host, u.port if u.kind == "grsim" else control)
+    send = placement_sender(u.kind, resolve_host(args.radio, u.host), u.port if u.kind == "grsim" else control)
     tracker = source.tracker
     try:
         t0 = clock()

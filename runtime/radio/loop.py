@@ -37,6 +37,7 @@ CONTROLLER_ERROR = "controller-error"
 OVERRUN = "overrun"
 VISION_SILENT = "vision-silent"
 NO_WORLD = "no-world"
+LATE = "loop-late"  # the frame started too long after the previous one: its world is old, its timing unknown
 
 
 class WorldSource(Protocol):
@@ -208,6 +209,8 @@ class LoopReport:
     plan_time_total: float = 0.0
     plan_time_max: float = 0.0
     late_frames: int = 0  # frames that started more than one period late
+    late_stops: int = 0  # frames that started more than ``late_after`` after the previous one (robots stopped)
+    longest_gap: float = 0.0  # s, the longest time between two frame starts
     send_failures: int = 0  # transport.send raised (should not happen; counted, not fatal)
     final_stops_sent: int = 0  # stop frames sent on exit
     robots: set[int] = field(default_factory=set)  # our robot ids the loop knew (stopped on exit)
@@ -221,6 +224,10 @@ class LoopReport:
     kicks_resent: int = 0  # commands that re-sent a kick (KickLatch)
     vanished_stops: int = 0  # stop commands sent once to our robots that left the world
     goal_at: float | None = None  # loop time (s since start) the goal / success state was seen
+    hook_failures: int = 0  # on_frame (recording, animation capture) raised: counted, the run goes on
+    transport_errors: int = 0  # the transport's own send errors (TransportStats.send_errors + sim_errors)
+    transport_error: str | None = None  # the last of them
+    vision_lost_at: float | None = None  # loop time vision had been silent for ``vision_lost_after`` s
     source_text: str = ""  # the world source's counters (vision packets...) at the end
 
     @property
@@ -235,8 +242,15 @@ class LoopReport:
                                           ("referee failures", self.referee_failures),
                                           ("feedback failures", self.feedback_failures),
                                           ("send failures", self.send_failures),
-                                          ("final-stop failures", self.final_stop_failures)) if n]
+                                          ("send errors", self.transport_errors),
+                                          ("final-stop failures", self.final_stop_failures),
+                                          ("frame-hook failures", self.hook_failures)) if n]
         text += "; " + (", ".join(fails) if fails else "no failures")
+        if self.transport_errors and self.transport_error:
+            text += f" (last send error: {self.transport_error})"
+        if self.late_frames or self.late_stops:
+            text += (f"; late frames {self.late_frames}, stopped for lateness {self.late_stops}, longest gap"
+                     f" {self.longest_gap * 1e3:.0f} ms")
         if self.kicks_resent:
             text += f"; kicks re-sent {self.kicks_resent}"
         if self.source_text:
@@ -245,7 +259,10 @@ class LoopReport:
 
 
 class StatusLine:
-    """A one-line status on a stream (rewritten in place on a terminal, one line per update otherwise)."""
+    """A one-line status on a stream (rewritten in place on a terminal, one line per update otherwise).
+
+    The loop only hands the text over: a writer thread writes it, so a stream that blocks (a pipe nobody
+    reads) cannot hold the loop, and one that fails (a closed pipe) ends the status line, not the run."""
 
     def __init__(self, stream: IO[str] | None = None, every: float = 0.5) -> None:
         self.stream = stream if stream is not None else sys.stderr
@@ -254,8 +271,14 @@ class StatusLine:
         self._last_t: float | None = None
         self._last_frames = 0
         self.last_text = ""
+        self.broken = False  # the stream failed: no more status
+        self.dropped = 0  # updates the writer had not caught up with
+        self._q: queue.Queue[str | None] = queue.Queue(maxsize=16)
+        self._thread: threading.Thread | None = None
 
     def maybe_write(self, now: float, frames: int, text_fn: Callable[[float], str]) -> None:
+        if self.broken:
+            return
         if self._last_t is None:
             self._last_t, self._last_frames = now, frames
             return
@@ -265,22 +288,41 @@ class StatusLine:
         fps = (frames - self._last_frames) / span if span > 0 else 0.0
         self._last_t, self._last_frames = now, frames
         self.last_text = text_fn(fps)
-        try:
-            if self._tty:
-                self.stream.write("\r\x1b[2K" + self.last_text)
-            else:
-                self.stream.write(self.last_text + "\n")
-            self.stream.flush()
-        except (OSError, ValueError):
-            pass
+        self._put(("\r\x1b[2K" + self.last_text) if self._tty else self.last_text + "\n")
 
-    def finish(self) -> None:
-        if self._tty and self.last_text:
+    def _put(self, text: str | None) -> None:
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run, name="status-line", daemon=True)
+            self._thread.start()
+        try:
+            self._q.put_nowait(text)
+        except queue.Full:
+            self.dropped += 1
+
+    def _run(self) -> None:
+        while True:
+            text = self._q.get()
+            if text is None:
+                return
+            if self.broken:
+                continue
             try:
-                self.stream.write("\n")
+                self.stream.write(text)
                 self.stream.flush()
             except (OSError, ValueError):
-                pass
+                self.broken = True
+
+    def finish(self, timeout: float = 0.2) -> None:
+        """End the line on a terminal; waits at most ``timeout`` s for the writer."""
+        if self._thread is None:
+            return
+        if self._tty and self.last_text:
+            self._put("\n")
+        try:
+            self._q.put(None, timeout=timeout)
+        except queue.Full:
+            return
+        self._thread.join(timeout)
 
 
 class CapturePace(Protocol):
@@ -342,7 +384,7 @@ class _Loop:
                  status_every: float, final_stop_repeats: int, on_frame: Callable[[FrameRecord], None] | None,
                  until: Callable[[WorldState], bool] | None, first_world_timeout: float | None,
                  kick_latch: KickLatch | None, timer: Callable[[], float] | None, stop_at_goal: bool,
-                 pace: CapturePace | None) -> None:
+                 pace: CapturePace | None, late_after: float | None, vision_lost_after: float | None) -> None:
         self.source, self.controller, self.transport, self.team = source, controller, transport, team
         self.referee = referee
         self.period = 1.0 / rate
@@ -360,6 +402,12 @@ class _Loop:
         self.on_frame, self.until, self.stop_at_goal = on_frame, until, stop_at_goal
         self.first_world_timeout = first_world_timeout
         self.pace = pace
+        if late_after is None:  # no frame budget (lockstep, tests timing nothing): no lateness either
+            late_after = 4.0 * self.period if math.isfinite(self.budget) else math.inf
+        self.late_after = late_after
+        self.vision_lost_after = vision_lost_after
+        self.last_frame: float | None = None
+        self.hook_errors: set[str] = set()
         self.report = LoopReport()
         self.fixed = frozenset(int(i) for i in robot_ids)
         self.report.robots.update(self.fixed)
@@ -572,8 +620,9 @@ class _Loop:
             self.consecutive_errors = 0
         return d
 
-    def decide(self, inp: _Inputs) -> _Decision:
-        """The watchdog's checks (no world, silent vision), the goal, else the controller's actions."""
+    def decide(self, inp: _Inputs, gap: float) -> _Decision:
+        """The watchdog's checks (no world, silent or lost vision, a late frame), the goal, else the
+        controller's actions."""
         report, now, world = self.report, inp.now, inp.world
         if world is None or inp.last is None:
             self.state = "waiting for the world (no vision yet)"
@@ -582,9 +631,17 @@ class _Loop:
                 self.watchdog(NO_WORLD)
                 return _Decision(reason=NO_WORLD, done=True)
             return _Decision(reason=NO_WORLD)
+        if self.vision_lost_after is not None and now - inp.last > self.vision_lost_after:
+            report.reason, report.vision_lost_at = "vision-lost", now - self.start
+            self.watchdog(VISION_SILENT)
+            return _Decision(reason=VISION_SILENT, done=True)
         if now - inp.last > self.vision_timeout:
             self.state = f"STOPPED: vision silent for {now - inp.last:.2f} s"
             return _Decision(reason=VISION_SILENT)
+        if gap > self.late_after:
+            report.late_stops += 1
+            self.state = f"STOPPED: the loop ran late ({gap * 1e3:.0f} ms since the previous frame)"
+            return _Decision(reason=LATE)
         if self.until is not None and report.goal_at is None and self.until(world):
             report.goal_at = now - self.start
             if self.stop_at_goal:
@@ -629,8 +686,11 @@ class _Loop:
         report = self.report
         frame_no = report.frames
         report.frames += 1
+        gap = 0.0 if self.last_frame is None else now - self.last_frame
+        self.last_frame = now
+        report.longest_gap = max(report.longest_gap, gap)
         inp = self.read_inputs(now)
-        d = self.decide(inp)
+        d = self.decide(inp, gap)
         if d.done:
             return True
         reason = d.reason
@@ -648,7 +708,7 @@ class _Loop:
         self.present_before = inp.present
         report.kicks_resent = self.latch.resent
         if self.on_frame is not None:
-            self.on_frame(FrameRecord(frame_no, now, inp.world, cmds, reason, d.plan_time))
+            self.call_hook(FrameRecord(frame_no, now, inp.world, cmds, reason, d.plan_time))
         if self.line is not None:
             self.line.maybe_write(now, report.frames, self.status_text)
         if (reason == CONTROLLER_ERROR and self.max_consecutive_errors is not None
@@ -657,6 +717,18 @@ class _Loop:
             return True
         self.wait_next(now, inp.cap0)
         return False
+
+    def call_hook(self, rec: FrameRecord) -> None:
+        """``on_frame`` (recording, animation capture) is optional: its errors are counted and logged once."""
+        assert self.on_frame is not None
+        try:
+            self.on_frame(rec)
+        except Exception as e:
+            self.report.hook_failures += 1
+            key = f"{type(e).__name__}: {e}"
+            if key not in self.hook_errors:
+                self.hook_errors.add(key)
+                log.error("on_frame raised (the run goes on): %s", key)
 
     def wait_next(self, now: float, cap0: float | None) -> None:
         """Pace the next frame: on the sender's capture clock (``pace``) or on the wall clock at ``rate``."""
@@ -712,6 +784,10 @@ class _Loop:
             if self.line is not None:
                 self.line.finish()
             report.source_text = self.source_text()
+            ts = getattr(self.transport, "stats", None)
+            if ts is not None:
+                report.transport_errors = int(ts.send_errors + ts.sim_errors)
+                report.transport_error = ts.last_error
         if not report.reason:
             report.reason = "error"
         return report
@@ -729,7 +805,8 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
              on_frame: Callable[[FrameRecord], None] | None = None,
              until: Callable[[WorldState], bool] | None = None, first_world_timeout: float | None = None,
              kick_latch: KickLatch | None = None, timer: Callable[[], float] | None = None,
-             stop_at_goal: bool = True, pace: CapturePace | None = None) -> LoopReport:
+             stop_at_goal: bool = True, pace: CapturePace | None = None, late_after: float | None = None,
+             vision_lost_after: float | None = None) -> LoopReport:
     """Run the control loop until ``max_frames``/``duration``/``stop_event``/``until``/interrupt; return a report.
 
     Each frame (``rate`` Hz): read the referee (``referee.poll()`` -> RefereeState or None) and the world
@@ -769,6 +846,12 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
     frame per step, and the planner's 1/60 s per frame is the simulator's; with real-time vision the
     frames come at ``rate`` as before.
 
+    ``late_after``: a frame that starts more than this many seconds after the previous one (default four
+    periods, or never with an infinite ``budget``: the loop itself was held up) stops the robots
+    (``loop-late``) instead of sending what it planned. ``vision_lost_after``: once vision has come, silence
+    this long ends the run (``vision-lost``: the simulator or SSL-Vision died); None: silence only stops
+    the robots.
+
     ``status``: print a status line (frame rate, planning time, state, vision counters) to
     ``status_stream`` (default stderr) every ``status_every`` s; None = only if that stream is a terminal.
     """
@@ -778,4 +861,5 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
                  install_signal_handlers=install_signal_handlers, stop_event=stop_event, status=status,
                  status_stream=status_stream, status_every=status_every, final_stop_repeats=final_stop_repeats,
                  on_frame=on_frame, until=until, first_world_timeout=first_world_timeout, kick_latch=kick_latch,
-                 timer=timer, stop_at_goal=stop_at_goal, pace=pace).run()
+                 timer=timer, stop_at_goal=stop_at_goal, pace=pace, late_after=late_after,
+                 vision_lost_after=vision_lost_after).run()

@@ -165,27 +165,38 @@ class McapSink:
             if sent is not None:
                 self._json("/commands", rec.timestamp_ns, {"team": sent[0], "commands": [c.to_dict() for c in sent[1]]})
 
-    def frame(self, ns: int, record: Any, states: Callable[[], dict[str, str]]) -> None:
-        """One loop frame: the world used, our tactic states, the plan followed (when it changed), the scene."""
+    def snapshot(self, record: Any, states: Callable[[], dict[str, str]]) -> Any:
+        """What one loop frame adds, read in the loop's thread: the world used, our tactic states, the plan
+        followed (when it changed) and the field; written later by :meth:`write_frame`."""
         if self.closed or record.world is None:
+            return None
+        plan = self.planner.current_plan() if self.planner is not None else None
+        fld = (self.field_source() if self.field_source else None) or self.field
+        return record.world, record.watchdog, states(), plan, fld
+
+    def write_frame(self, ns: int, snap: Any) -> None:
+        if self.closed:
             return
-        ws = record.world
-        st = states()
+        ws, watchdog, st, plan, fld = snap
         self._json("/world", ns, {
-            "t": ws.t, "watchdog": record.watchdog,
+            "t": ws.t, "watchdog": watchdog,
             "ball": {"x": ws.ball.x, "y": ws.ball.y, "z": ws.ball.z, "vx": ws.ball.vx, "vy": ws.ball.vy},
             "robots": [{"name": f"{rid.team}{rid.id}", "x": r.x, "y": r.y, "theta": r.theta, "vx": r.vx, "vy": r.vy,
                         "has_ball": r.has_ball} for rid, r in sorted(ws.robots.items(),
                                                                      key=lambda kv: (kv[0].team, kv[0].id))]})
         self._json("/tactic_states", ns, {"states": st})
-        plan = self.planner.current_plan() if self.planner is not None else None
         if plan is not None and id(plan) != self._plan_id and getattr(plan, "steps", None) \
                 and ns - self._plan_ns >= PLAN_EVERY_NS:
             self._plan_id, self._plan_ns = id(plan), ns
             self._json("/plan", ns, self._plan_json(plan))
-        fld = (self.field_source() if self.field_source else None) or self.field
         if fld is not None:
             self._json("/field", ns, scene_update(ns, ws, fld, st))
+
+    def frame(self, ns: int, record: Any, states: Callable[[], dict[str, str]]) -> None:
+        """One loop frame at once (:meth:`snapshot` then :meth:`write_frame`)."""
+        snap = self.snapshot(record, states)
+        if snap is not None:
+            self.write_frame(ns, snap)
 
     def _plan_json(self, plan: Any) -> dict[str, Any]:
         """The live planner's plan (runtime.planner.closed_loop.Plan: predicted states from the matched node)

@@ -89,9 +89,47 @@ def _key(item: tuple[RobotId, Any]) -> tuple[str, int]:
     return item[0].team, item[0].id
 
 
-def open_recorder(paths: Sequence[str], meta: dict[str, Any]) -> Recorder:
-    """One sink per file: ``.mcap`` -> MCAP (needs the ``record`` extra), else an SSL log."""
+def remove_stale_parts(path: str | os.PathLike[str]) -> list[Path]:
+    """Remove the partial files (``.NAME.PID.part``) that runs killed while recording to ``path`` left behind
+    (their process is gone); returns them. A live run's partial file is left alone."""
+    p = Path(path)
+    removed = []
+    for part in p.parent.glob(f".{glob_escape(p.name)}.*.part"):
+        pid_text = part.name[len(p.name) + 2:-len(".part")]
+        if not pid_text.isdigit() or int(pid_text) == os.getpid() or _alive(int(pid_text)):
+            continue
+        try:
+            part.unlink()
+            removed.append(part)
+        except OSError:
+            pass
+    return removed
+
+
+def glob_escape(name: str) -> str:
+    import glob
+
+    return glob.escape(name)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def open_recorder(paths: Sequence[str], meta: dict[str, Any], notify: Any = None) -> Recorder:
+    """One sink per file: ``.mcap`` -> MCAP (needs the ``record`` extra), else an SSL log. Partial files a
+    killed run left for the same names are removed first (said through ``notify``)."""
     sinks: list[Any] = []
+    for p in paths:
+        for part in remove_stale_parts(p):
+            if notify is not None:
+                notify(f"--record: removed `{part}`, the partial file of a run that was killed while recording")
     try:
         for p in paths:
             if p.lower().endswith(".mcap"):
@@ -106,7 +144,7 @@ def open_recorder(paths: Sequence[str], meta: dict[str, Any]) -> Recorder:
             if abort is not None:
                 abort()
         raise
-    return Recorder(sinks)
+    return Recorder(sinks, notify=notify)
 
 
 def check_record_paths(paths: Sequence[str]) -> None:

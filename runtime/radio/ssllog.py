@@ -23,6 +23,7 @@ import json
 import os
 import struct
 import threading
+import zlib
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -48,7 +49,11 @@ MESSAGE_SSL_INDEX_2021 = 6
 VISION_TYPES = (MESSAGE_SSL_VISION_2010, MESSAGE_SSL_VISION_2014)
 SENT_TAG = b"tactic-dsl/sent-commands\n"
 _RECORD = struct.Struct(">qii")
-MAX_MESSAGE = 64 << 20  # a size above this is a damaged file, not a message
+# a size above this is a damaged file, not a message: vision and referee messages are UDP datagrams (< 64 KiB),
+# our sent-commands records a few KiB. (The former 64 MiB let a 1.6 MB gzip log claim 1.6 GiB.)
+MAX_MESSAGE = 1 << 20
+READ_AHEAD_BYTES = 8 << 20  # what a replay keeps read ahead of the loop, at most
+MAX_GAP = 1.0  # s: a longer gap between two messages of a replayed log is shortened to this (and reported)
 
 
 class SslLogError(ValueError):
@@ -64,12 +69,28 @@ class LogRecord:
     data: bytes
 
     @property
+    def is_sent(self) -> bool:
+        """Whether this is a sent-commands record of ours (without decoding it)."""
+        return self.type == MESSAGE_UNKNOWN and self.data.startswith(SENT_TAG)
+
+    @property
     def sent(self) -> tuple[str, list[RobotCommand]] | None:
-        """The (team, commands) of a sent-commands record of ours; None for any other record."""
-        if self.type != MESSAGE_UNKNOWN or not self.data.startswith(SENT_TAG):
+        """The (team, commands) of a sent-commands record of ours; None for any other record. ValueError (with
+        what is wrong) for a damaged one; :func:`read_log` checks each as it reads it."""
+        if not self.is_sent:
             return None
-        d = json.loads(self.data[len(SENT_TAG):])
-        return str(d["team"]), [RobotCommand.from_dict(c) for c in d["commands"]]
+        return _decode_sent(self.data[len(SENT_TAG):])
+
+
+def _decode_sent(payload: bytes) -> tuple[str, list[RobotCommand]]:
+    try:
+        d = json.loads(payload)
+        team, commands = d["team"], d["commands"]
+        if team not in ("blue", "yellow") or not isinstance(commands, list):
+            raise ValueError(f"team {team!r}, commands of type {type(commands).__name__}")
+        return str(team), [RobotCommand.from_dict(c) for c in commands]
+    except (ValueError, KeyError, TypeError, AttributeError, OverflowError) as e:
+        raise ValueError(f"a sent-commands record that does not decode ({type(e).__name__}: {e})") from None
 
 
 def sent_record(timestamp_ns: int, commands: Sequence[RobotCommand], team: str) -> LogRecord:
@@ -144,7 +165,7 @@ def read_log(path: str | os.PathLike[str]) -> Iterator[LogRecord]:
     try:
         try:
             head = f.read(16)
-        except (OSError, EOFError) as e:
+        except (OSError, EOFError, zlib.error) as e:
             raise SslLogError(f"{p}: truncated or damaged compressed data in the first 16 bytes of the log ({e})") \
                 from None
         if len(head) < 16 or head[:12] != HEADER:
@@ -169,15 +190,21 @@ def read_log(path: str | os.PathLike[str]) -> Iterator[LogRecord]:
                 if size < 0 or size > MAX_MESSAGE:
                     raise SslLogError(f"{p}: damaged at byte {offset} (record {n + 1} claims {size} bytes)")
                 data = f.read(size)
-            except (OSError, EOFError, gzip.BadGzipFile) as e:
+            except (OSError, EOFError, gzip.BadGzipFile, zlib.error) as e:
                 raise SslLogError(f"{p}: truncated or damaged compressed data after byte {offset} of the log "
                                   f"({e}): {hint}") from None
             if len(data) < size:
                 raise SslLogError(f"{p}: truncated at byte {offset} (record {n + 1} has {len(data)} of {size} "
                                   f"bytes): {hint}")
+            rec = LogRecord(ts, typ, data)
+            if rec.is_sent:
+                try:
+                    _decode_sent(data[len(SENT_TAG):])
+                except ValueError as e:
+                    raise SslLogError(f"{p}: damaged at byte {offset} (record {n + 1}: {e})") from None
             n += 1
             offset += 16 + size
-            yield LogRecord(ts, typ, data)
+            yield rec
     finally:
         f.close()
 
@@ -196,34 +223,113 @@ def write_log(path: str | os.PathLike[str], records: Sequence[LogRecord]) -> Pat
 class Recorder:
     """Where a run's messages go: any of an SSL log writer and an MCAP writer (``runtime.radio.mcaprec``).
 
-    ``clock``: nanoseconds for each record (default the wall clock, as SSL logs are stamped)."""
+    Recording is optional, the radio is not: the loop only stamps and queues each record (``clock``: ns, default
+    the wall clock, as SSL logs are stamped, read when the record is made); a writer thread writes them. A full
+    queue drops the record (counted in ``dropped``); a sink that fails (a full disk, a removed folder) is aborted,
+    its partial file removed, one line said through ``notify`` and ``failed`` set; the run goes on."""
 
-    def __init__(self, sinks: Sequence[Any], clock: Callable[[], int] | None = None) -> None:
+    def __init__(self, sinks: Sequence[Any], clock: Callable[[], int] | None = None, *,
+                 notify: Callable[[str], None] | None = None, queue_size: int = 8192) -> None:
+        import queue
         import time
 
         self.sinks = list(sinks)
         self.clock = clock or time.time_ns
+        self.notify = notify or _stderr_line
+        self.dropped = 0  # records the writer could not keep up with
+        self.required = False  # a failure ends the run (said so in its line; the caller stops the loop)
+        self.errors: list[str] = []  # one line per failed sink
+        self.failed = threading.Event()
+        self._q: queue.Queue[Any] = queue.Queue(maxsize=queue_size)
+        self._closed = False
+        self._thread = threading.Thread(target=self._run, name="recorder", daemon=True)
+        self._thread.start()
+
+    def _put(self, item: Any) -> None:
+        import queue
+
+        if self._closed or not self.sinks:
+            return
+        try:
+            self._q.put_nowait(item)
+        except queue.Full:
+            self.dropped += 1
 
     def received(self, typ: int, data: bytes) -> None:
-        rec = LogRecord(self.clock(), typ, bytes(data))
-        for s in self.sinks:
-            s.write(rec)
+        self._put((LogRecord(self.clock(), typ, bytes(data)), None, None))
 
     def sent(self, commands: Sequence[RobotCommand], team: str) -> None:
-        rec = sent_record(self.clock(), commands, team)
-        for s in self.sinks:
-            s.write(rec)
+        self._put((sent_record(self.clock(), commands, team), None, None))
 
     def frame(self, record: Any, states: Callable[[], dict[str, str]] = dict) -> None:
-        """The loop's ``on_frame``: sinks with a ``frame`` method (MCAP) get the frame and the tactic states."""
+        """The loop's ``on_frame``: sinks with a ``frame`` method (MCAP) get the frame and the tactic states
+        (read now, in the loop's thread; written by the writer thread)."""
         for s in self.sinks:
-            f = getattr(s, "frame", None)
-            if f is not None:
-                f(self.clock(), record, states)
+            snap = getattr(s, "snapshot", None)
+            if snap is not None:
+                try:
+                    data = snap(record, states)
+                except Exception as e:  # the planner's view is optional too
+                    self._fail(s, e)
+                    continue
+                if data is not None:
+                    self._put((None, s, (self.clock(), data)))
 
-    def close(self) -> None:
-        for s in self.sinks:
-            s.close()
+    def _run(self) -> None:
+        while True:
+            item = self._q.get()
+            if item is None:
+                return
+            rec, sink, frame = item
+            for s in ([sink] if sink is not None else list(self.sinks)):
+                if s not in self.sinks:
+                    continue
+                try:
+                    if rec is not None:
+                        s.write(rec)
+                    else:
+                        s.write_frame(*frame)
+                except Exception as e:
+                    self._fail(s, e)
+
+    def _fail(self, sink: Any, e: BaseException) -> None:
+        if sink not in self.sinks:
+            return
+        self.sinks.remove(sink)
+        try:
+            sink.abort()
+        except Exception:
+            pass
+        why = e.strerror if isinstance(e, OSError) and e.strerror else f"{type(e).__name__}: {e}"
+        self.errors.append(f"{getattr(sink, 'path', '?')}: {why}")
+        then = "the run ends (--record-required)" if self.required else "the run goes on without it"
+        self.failed.set()
+        self.notify(f"--record {self.errors[-1]}: recording stopped; {then}")
+
+    def close(self, timeout: float = 10.0) -> None:
+        """Write what is queued (at most ``timeout`` s), then finish every file (renamed into place)."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._q.put(None, timeout=timeout)
+        except Exception:
+            pass
+        self._thread.join(timeout)
+        for s in list(self.sinks):
+            try:
+                s.close()
+            except Exception as e:
+                self._fail(s, e)
+
+
+def _stderr_line(line: str) -> None:
+    import sys
+
+    try:
+        print(line, file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
 
 
 class RecordingReceiver:
@@ -277,8 +383,10 @@ class RecordingTransport:
         self.stats = inner.stats
 
     def send(self, commands: Sequence[RobotCommand], team: Team) -> None:
-        self.recorder.sent(commands, team)
-        self.inner.send(commands, team)
+        try:
+            self.inner.send(commands, team)  # the radio first: recording can neither delay nor prevent it
+        finally:
+            self.recorder.sent(commands, team)
 
     def poll_feedback(self) -> Feedback:
         fb: Feedback = self.inner.poll_feedback()
@@ -306,23 +414,31 @@ class LogPlayer:
 
     def __init__(self, path: str | os.PathLike[str], team: Team, *, speed: float | None = 1.0,
                  attack_positive_x: bool | None = True, tracker: VisionTracker | None = None,
-                 lookahead: int = 2000) -> None:
+                 lookahead: int = 2000, read_ahead_bytes: int = READ_AHEAD_BYTES, max_gap: float = MAX_GAP) -> None:
         self.path = Path(path)
         if speed is not None and not speed > 0:
             raise ValueError(f"replay speed must be positive, got {speed}")
         # the log is read as it plays (a match log is hundreds of MB); damage found before the replay starts
         # raises here, later damage ends the replay with ``error`` set
         self._it = (r for r in read_log(self.path)
-                    if r.type in VISION_TYPES or r.type == MESSAGE_SSL_REFBOX_2013 or r.sent is not None)
+                    if r.type in VISION_TYPES or r.type == MESSAGE_SSL_REFBOX_2013 or r.is_sent)
         self._buf: deque[LogRecord] = deque()
+        self._buf_bytes = 0  # payload bytes in _buf: the read-ahead is bounded by read_ahead_bytes too
+        self._sent_ts: deque[int] = deque()  # timestamps of the sent-commands records in _buf, in order
+        self.read_ahead_bytes = read_ahead_bytes
+        self.max_gap_ns = int(max_gap * 1e9)
+        self.gaps = 0  # gaps longer than max_gap, shortened to it
+        self.gap_skipped = 0.0  # s of log time they held
+        self._skew = 0  # ns taken out of the log's times so far (the shortened gaps)
+        self._read_ts: int | None = None  # the newest (shifted) log time read
         self._eof = False
         self.error: SslLogError | None = None
         self._fill(lookahead, raise_errors=True)
         if not any(r.type in VISION_TYPES for r in self._buf):
-            raise SslLogError(f"{self.path}: no vision messages (types 2 or 4) in the first {lookahead} messages "
+            raise SslLogError(f"{self.path}: no vision messages (types 2 or 4) in the first {len(self._buf)} messages "
                               "of the log: nothing to replay")
         self.speed = speed
-        self.framed = speed is None and any(r.sent is not None for r in self._buf)
+        self.framed = speed is None and bool(self._sent_ts)
         self.ts0 = self._buf[0].timestamp_ns
         self.tracker = tracker or VisionTracker(team, attack_positive_x=attack_positive_x)
         self.referee_rx = _referee_state()
@@ -339,26 +455,42 @@ class LogPlayer:
         self.recorder: Recorder | None = None  # --record during a replay: the replayed messages go there too
 
     def _fill(self, n: int, raise_errors: bool = False) -> None:
-        while len(self._buf) < n and not self._eof:
+        while len(self._buf) < n and not self._eof and (self._buf_bytes < self.read_ahead_bytes or not self._buf):
             try:
-                self._buf.append(next(self._it))
+                r = next(self._it)
             except StopIteration:
                 self._eof = True
+                break
             except SslLogError as e:
                 self._eof = True
                 if raise_errors:
                     raise
                 self.error = e
+                break
+            r = self._shorten_gap(r)
+            self._buf.append(r)
+            self._buf_bytes += len(r.data)
+            if r.is_sent:
+                self._sent_ts.append(r.timestamp_ns)
+
+    def _shorten_gap(self, r: LogRecord) -> LogRecord:
+        """A gap longer than ``max_gap`` before ``r`` is shortened to it (a log of two sessions, a clock set
+        while recording): the replay goes on instead of idling through it. Returns ``r`` on the shifted clock."""
+        ts = r.timestamp_ns - self._skew
+        if self._read_ts is not None and ts - self._read_ts > self.max_gap_ns:
+            gap = ts - self._read_ts
+            self.gaps += 1
+            self.gap_skipped += (gap - self.max_gap_ns) / 1e9
+            self._skew += gap - self.max_gap_ns
+            ts = r.timestamp_ns - self._skew
+        self._read_ts = ts if self._read_ts is None else max(self._read_ts, ts)
+        return r if ts == r.timestamp_ns else LogRecord(ts, r.type, r.data)
 
     def _next_sent_ts(self) -> int:
-        for r in self._buf:
-            if r.sent is not None:
-                return r.timestamp_ns
-        while not self._eof:
+        if not self._sent_ts:
             self._fill(len(self._buf) + 256)
-            for r in list(self._buf)[-256:]:
-                if r.sent is not None:
-                    return r.timestamp_ns
+        if self._sent_ts:
+            return self._sent_ts[0]
         return self._buf[-1].timestamp_ns if self._buf else self._last_ts
 
     def clock(self) -> float:
@@ -373,15 +505,16 @@ class LogPlayer:
 
     def _feed(self, r: LogRecord) -> None:
         self.i += 1
-        self._last_ts = r.timestamp_ns
-        if self.recorder is not None and r.sent is None:  # a replay recorded again: what it replays
+        ts = r.timestamp_ns
+        self._last_ts = ts
+        if self.recorder is not None and not r.is_sent:  # a replay recorded again: what it replays
             self.recorder.received(r.type, r.data)
         if r.type == MESSAGE_SSL_REFBOX_2013:
             self.referee_rx.feed(r.data)
             self.referee_fed += 1
         elif r.type in VISION_TYPES:
             before = self.tracker.stats.detections
-            self.tracker.feed(r.data, arrival=(r.timestamp_ns - self.ts0) / 1e9)
+            self.tracker.feed(r.data, arrival=(ts - self.ts0) / 1e9)
             self.vision_fed += 1
             if self.tracker.stats.detections != before:
                 self._last = self._now
@@ -389,7 +522,21 @@ class LogPlayer:
     def _pop(self) -> LogRecord | None:
         if not self._buf:
             self._fill(256)
-        return self._buf.popleft() if self._buf else None
+        if not self._buf:
+            return None
+        r = self._buf.popleft()
+        self._buf_bytes -= len(r.data)
+        if r.is_sent:
+            self._sent_ts.popleft()
+        return r
+
+    def _peek_ts(self) -> int | None:
+        """The (gap-shortened) log time of the next message, None at the end."""
+        if not self._buf:
+            self._fill(256)
+        if not self._buf:
+            return None
+        return self._buf[0].timestamp_ns
 
     def advance(self, now: float) -> None:
         """Feed everything up to loop time ``now`` (framed: up to and including the next sent record)."""
@@ -399,17 +546,15 @@ class LogPlayer:
         if self.framed:
             while (r := self._pop()) is not None:
                 self._feed(r)
-                if r.sent is not None:
+                if r.is_sent:
                     break
         else:
             scale = self.speed if self.speed is not None else 1.0
             limit = self.ts0 + int((now - self._c0) * scale * 1e9)
-            while True:
-                if not self._buf:
-                    self._fill(256)
-                if not self._buf or self._buf[0].timestamp_ns > limit:
-                    break
-                self._feed(self._buf.popleft())
+            while (ts := self._peek_ts()) is not None and ts <= limit:
+                r = self._pop()
+                assert r is not None
+                self._feed(r)
         if not self._buf:
             self._fill(1)
             if not self._buf:
@@ -426,7 +571,9 @@ class LogPlayer:
         return LogReferee(self)
 
     def status(self) -> str:
-        return f"log {self.i} messages replayed, {self.tracker.stats.text()}"
+        gaps = f", {self.gaps} gaps over {self.max_gap_ns / 1e9:g} s shortened ({self.gap_skipped:.1f} s of log " \
+            "time skipped)" if self.gaps else ""
+        return f"log {self.i} messages replayed{gaps}, {self.tracker.stats.text()}"
 
     def close(self) -> None:
         pass

@@ -95,20 +95,31 @@ def _parse_path(url: str, scheme: str, parts: SplitResult, port: int | None, res
     return RadioUrl(kind=scheme, path=path, options=opts)
 
 
+def resolve_host(url: str, host: str) -> str:
+    """The IPv4 address of ``host``, looked up once when the transport opens (not on every frame); a name that
+    does not resolve is a :class:`RadioUrlError`."""
+    import socket
+
+    try:
+        return str(socket.getaddrinfo(host, None, socket.AF_INET, socket.SOCK_DGRAM)[0][4][0])
+    except (OSError, UnicodeError) as e:
+        raise RadioUrlError(url, f"cannot resolve host {host!r} ({getattr(e, 'strerror', None) or e})") from None
+
+
 def _open_grsim(url: str, u: RadioUrl, team: Team) -> Transport:
     status = u.options.get("status")
     status_port: int | None = None
     if status is not None:
         status_port = GRSIM_STATUS_PORTS[team] if status in ("", "auto") else int(status)
     assert u.host is not None and u.port is not None
-    return GrSimTransport(u.host, u.port, status_port=status_port)
+    return GrSimTransport(resolve_host(url, u.host), u.port, status_port=status_port)
 
 
 def _open_sslsim(url: str, u: RadioUrl, team: Team) -> Transport:
     if u.team is not None and u.team != team:
         raise RadioUrlError(url, f"the URL addresses the {u.team} team's control port but we play {team}")
     assert u.host is not None
-    return SslSimTransport(u.host, u.port)
+    return SslSimTransport(resolve_host(url, u.host), u.port)
 
 
 def _open_binary(url: str, u: RadioUrl, team: Team) -> Transport:

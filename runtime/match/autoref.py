@@ -46,9 +46,12 @@ Division = Literal["A", "B"]
 class RefereeView(Protocol):
     """What the auto-referee reads of the referee message in force (``RefereeState`` has it)."""
 
-    command: str
-    command_counter: int
-    designated_position: tuple[float, float] | None
+    @property
+    def command(self) -> str: ...
+    @property
+    def command_counter(self) -> int: ...
+    @property
+    def designated_position(self) -> tuple[float, float] | None: ...
 
 
 @dataclass(frozen=True)

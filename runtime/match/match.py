@@ -1,0 +1,373 @@
+"""A whole match in the built-in world: two teams, the auto-referee, the built-in game controller, a report.
+
+Every frame (1/60 s of simulated time, on a virtual clock):
+
+1. the auto-referee looks at the world (and the robots touching the ball, from the world's contacts) under
+   the referee message in force and reports game events;
+2. the built-in game controller decides on them and advances its clocks; its ``Referee`` datagram is decoded
+   and fed to each team's ``GameStateTracker`` (h1's), exactly as a real controller's would be;
+3. both teams act on the world with their game situation (the team attacking -x sees the field mirrored, as
+   every opponent in a scene does), each team's commands pass its ``RefereeGuard`` (as in ``tactic run``), and
+   the world steps.
+
+Nothing reads the wall clock and every random choice comes from one ``numpy`` generator seeded with ``seed``,
+so the same seed gives the same match bit for bit; the teams are the reactive STP tactics (no search), which is
+what makes a match run many times faster than real time.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import struct
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from runtime.game.state import GameStateTracker
+from runtime.radio.commands import CommandLimits, build_commands
+from runtime.radio.referee import RefereeGuard, decode_referee
+from runtime.stp.registry import default_registry
+from runtime.stp.tactics import BoundTactic
+from runtime.stp.team import Agent, Controller, TacticAgent
+from runtime.world.field import Field
+from runtime.world.physics import SimWorld
+from runtime.world.types import BallState, RobotAction, RobotId, RobotState, Team, WorldState
+from tactic_dsl import model as m
+from tactic_dsl.registry import Registry
+
+from .autoref import AutoRefConfig, AutoReferee
+from .controller import BuiltinController, ControllerConfig
+from .events import STOP_RULES, GameEvent
+
+Division = Literal["A", "B"]
+DT = 1.0 / 60.0
+TEAMS: tuple[Team, Team] = ("blue", "yellow")
+REPORT_FORMAT = "tactic-match-report"
+REPORT_VERSION = 1
+
+
+class MatchError(ValueError):
+    """A team that cannot be put on the field (unknown tactic, too few robots for a play); says why."""
+
+
+@dataclass
+class TeamSetup:
+    """One team: its colour and what its robots run.
+
+    ``library``: the compiled tactic files. ``play``: a play of the library put on all robots (its roles first,
+    the lineup fills the rest); None: the lineup alone: robot 0 the ``goalkeeper`` tactic, robot 1 the
+    ``attacker``, every other robot a ``defender`` at its own distance (1.2 m, 1.8 m, ...) from our goal.
+    """
+
+    colour: Team
+    library: m.Library
+    play: str | None = None
+    name: str = ""
+    robots: int = 6
+    can_place_ball: bool = False  # no placement tactic in the library yet: the referee places the ball
+
+
+@dataclass
+class MatchConfig:
+    division: Division = "B"
+    half_seconds: float = 300.0
+    half_time_seconds: float = 5.0
+    seed: int = 0
+    dt: float = DT
+    first_kickoff: Team = "blue"
+
+
+@dataclass
+class Frame:
+    """What the match keeps of one frame (for the animation and the log)."""
+
+    t: float
+    ball: tuple[float, float, float]
+    robots: dict[str, tuple[float, float, float]]
+    command: str
+    stage: str
+    score: tuple[int, int]
+
+
+@dataclass
+class MatchResult:
+    config: MatchConfig
+    controller: BuiltinController
+    autoref: AutoReferee
+    guards: dict[Team, RefereeGuard]
+    frames: int = 0
+    late_frames: int = 0
+    interrupted: bool = False
+    simulated_seconds: float = 0.0
+    digest: str = ""
+    teams: dict[Team, str] = field(default_factory=dict)
+    frames_kept: list[Frame] = field(default_factory=list)
+
+    def report(self) -> dict[str, Any]:
+        c = self.controller
+        restarts = [r.as_dict() for r in c.restarts]
+        judged = [r for r in c.restarts if r.command != "FORCE_START"]
+        ours = [p for p in c.placements if p.team is not None]
+        stop_fouls = {team: sum(n for k, n in c.fouls[team].items() if k in STOP_RULES) for team in ("blue", "yellow")}
+        return {
+            "format": REPORT_FORMAT, "version": REPORT_VERSION,
+            "seed": self.config.seed, "division": self.config.division,
+            "half_seconds": self.config.half_seconds,
+            "teams": self.teams,
+            "score": dict(c.score),
+            "goals": c.goals,
+            "fouls": {team: dict(sorted(c.fouls[team].items())) for team in ("blue", "yellow")},
+            "stop_rule_fouls": stop_fouls,
+            "yellow_cards": dict(c.yellow_cards),
+            "restarts": restarts,
+            "restarts_taken": {"taken": sum(1 for r in judged if r.taken), "of": len(judged)},
+            "placements": [p.as_dict() for p in c.placements],
+            "team_placements": {"ok": sum(1 for p in ours if p.ok), "of": len(ours)},
+            "guard_corrections": {team: _guard_dict(g) for team, g in self.guards.items()},
+            "state_seconds": {k: round(v, 3) for k, v in sorted(c.state_seconds.items())},
+            "events": len(c.events),
+            "frames": self.frames, "late_frames": self.late_frames,
+            "simulated_seconds": round(self.simulated_seconds, 3),
+            "stage": c.stage, "completed": c.finished, "interrupted": self.interrupted,
+            "digest": self.digest,
+        }
+
+
+def _guard_dict(g: RefereeGuard) -> dict[str, int]:
+    s = g.stats
+    return {"halt": s.halt_frames, "stop_frames": s.stop_frames, "commands_changed": s.commands_changed,
+            "kicks_blocked": s.kicks_blocked, "pushed_out": s.pushed_out}
+
+
+# -- the teams ------------------------------------------------------------------------------------------------
+def formation(team: Team, n: int, field_: Field, positive: bool, rng: np.random.Generator
+              ) -> dict[RobotId, RobotState]:
+    """Kickoff positions in the team's own half: the keeper on the goal line, the rest in a spread of rows."""
+    s = 1.0 if positive else -1.0
+    hl, hw = field_.half_length, field_.half_width
+    out: dict[RobotId, RobotState] = {}
+    face = math.pi if positive else 0.0
+    out[RobotId(team, 0)] = RobotState(s * (hl - 0.15), 0.0, face)
+    rows = max(1, math.ceil((n - 1) / 3))
+    k = 1
+    for row in range(rows):
+        x = s * (hl * (0.25 + 0.55 * (row + 1) / (rows + 1)))
+        cols = min(3, n - k)
+        for c in range(cols):
+            y = (c - (cols - 1) / 2) * (hw * 0.6)
+            jx, jy = (float(v) for v in rng.uniform(-0.05, 0.05, 2))
+            out[RobotId(team, k)] = RobotState(x + jx, y + jy, face)
+            k += 1
+    return out
+
+
+def _agents(setup: TeamSetup, mirrored: bool, world: WorldState, reg: Registry, fld: Field) -> list[Agent]:
+    from runtime.stp.team import assign_play
+
+    lib = setup.library
+    ids = sorted(r for r in world.robots if r.team == setup.colour)
+    agents: list[Agent] = []
+    free = list(ids)
+    if setup.play is not None:
+        play = lib.plays.get(setup.play)
+        if play is None:
+            raise MatchError(f"team {setup.colour}: no play `{setup.play}` in its files (plays: "
+                             f"{', '.join(sorted(lib.plays)) or 'none'})")
+        try:
+            view = world if not mirrored else _mirror(world)
+            got = assign_play(play, {}, lib, [r for r in ids if r.id != 0], view, reg, fld)
+        except ValueError as e:
+            raise MatchError(f"team {setup.colour}: {e}") from None
+        for a in got:
+            a.ours, a.mirrored = True, mirrored
+            agents.append(a)
+            free.remove(a.robot)
+    need = ["goalkeeper", "attacker", "defender"]
+    missing = [n for n in need if n not in lib.tactics]
+    if missing:
+        raise MatchError(f"team {setup.colour}: its files lack the lineup's tactic(s) {', '.join(missing)} "
+                         "(give tactics/ or a play)")
+    distance = 1.2
+    for rid in free:
+        args: dict[str, m.Expr] = {}
+        if rid.id == 0:
+            name = "goalkeeper"
+        elif rid.id == 1 and setup.play is None:
+            name = "attacker"
+        else:
+            name, args = "defender", {"distance": m.Num(value=distance, dim=(1, 0, 0))}
+            distance += 0.6
+        tactic = lib.tactics[name]
+        agents.append(TacticAgent(BoundTactic(tactic, rid, args, reg), ours=True, mirrored=mirrored))
+    return agents
+
+
+def _mirror(ws: WorldState) -> WorldState:
+    from runtime.stp.team import mirror_world
+
+    return mirror_world(ws)
+
+
+# -- the match ------------------------------------------------------------------------------------------------
+class Match:
+    """Set up with :meth:`__init__`, run with :meth:`run` (or :meth:`step` frame by frame)."""
+
+    def __init__(self, config: MatchConfig, blue: TeamSetup, yellow: TeamSetup,
+                 registry: Registry | None = None) -> None:
+        if blue.colour != "blue" or yellow.colour != "yellow":
+            raise MatchError("the teams are blue and yellow")
+        self.cfg = config
+        self.fld = Field.division(config.division)
+        self.reg = registry or default_registry()
+        self.teams: dict[Team, TeamSetup] = {"blue": blue, "yellow": yellow}
+        self.rng = np.random.default_rng(config.seed)
+        limit = 11 if config.division == "A" else 6
+        for t in (blue, yellow):
+            if not 1 <= t.robots <= limit:
+                raise MatchError(f"team {t.colour}: {t.robots} robots; division {config.division} allows 1 to {limit}")
+        robots = formation("blue", blue.robots, self.fld, False, self.rng) | \
+            formation("yellow", yellow.robots, self.fld, True, self.rng)
+        self.world = SimWorld(self.fld, robots, BallState(0.0, 0.0))
+        keepers: dict[Team, int] = {"blue": 0, "yellow": 0}
+        self.gc = BuiltinController(ControllerConfig(
+            self.fld, config.division, half_seconds=config.half_seconds, half_time_seconds=config.half_time_seconds,
+            first_kickoff=config.first_kickoff, keepers=keepers,
+            can_place_ball={"blue": blue.can_place_ball, "yellow": yellow.can_place_ball},
+            names={"blue": blue.name or "blue", "yellow": yellow.name or "yellow"}), place_ball=self._place_ball)
+        self.autoref = AutoReferee(AutoRefConfig(self.fld, config.division), keepers=keepers)
+        self.trackers: dict[Team, GameStateTracker] = {
+            c: GameStateTracker(c, attack_positive_x=None, division=config.division, silence_stop=None,
+                                silence_halt=None) for c in TEAMS}
+        self.guards: dict[Team, RefereeGuard] = {"blue": RefereeGuard("blue"), "yellow": RefereeGuard("yellow")}
+        self.limits = CommandLimits()
+        self._sides: bool | None = None
+        self.controller: Controller | None = None
+        self.states: tuple[Any, ...] = ()
+        self.touching: list[RobotId] = []
+        self.frames = 0
+        self._hash = hashlib.sha256()
+        self.result = MatchResult(config, self.gc, self.autoref, self.guards,
+                                  teams={"blue": blue.name or (blue.play or "lineup"),
+                                         "yellow": yellow.name or (yellow.play or "lineup")})
+        self.keep_frames = False
+        self.ref_bytes = b""
+
+    def _place_ball(self, x: float, y: float) -> None:
+        self.world.set_ball(BallState(x, y))
+
+    def _setup_sides(self, blue_positive: bool) -> None:
+        """The teams' agents for the current sides: the team attacking -x is mirrored. At a change of sides
+        (half time) the robots are put in the kickoff formation of their new half, as teams do in the break."""
+        if self._sides is not None:
+            robots = formation("blue", self.teams["blue"].robots, self.fld, blue_positive, self.rng) | \
+                formation("yellow", self.teams["yellow"].robots, self.fld, not blue_positive, self.rng)
+            for rid, rs in robots.items():
+                self.world.set_robot(rid, rs)
+            self.world.set_ball(BallState(0.0, 0.0))
+        self._sides = blue_positive
+        self.autoref.cfg.blue_on_positive_half = blue_positive
+        ws = self.world.state()
+        agents = _agents(self.teams["blue"], blue_positive, ws, self.reg, self.fld) + \
+            _agents(self.teams["yellow"], not blue_positive, ws, self.reg, self.fld)
+        self.controller = Controller(self.fld, agents, specs=dict(self.world.robot_specs))
+        self.states = self.controller.initial(ws, self.rng)
+
+    def step(self) -> bool:
+        """One frame; False once the match is over."""
+        gc = self.gc
+        if gc.finished:
+            return False
+        ws = self.world.state()
+        t = ws.t
+        ref = decode_referee(self.ref_bytes) if self.ref_bytes else gc.referee_state(t)
+        events = self.autoref.observe(ws, ref, touches=self.touching)
+        gc.step(ws, events)
+        if gc.blue_on_positive_half != self._sides:
+            self._setup_sides(gc.blue_on_positive_half)
+        self.ref_bytes = gc.referee(t)
+        ref = decode_referee(self.ref_bytes)
+        # the team attacking +x sees the field as it is: its situation is the world's
+        front: Team = "yellow" if gc.blue_on_positive_half else "blue"
+        ball = self.world.ball_state()
+        for c, tr in self.trackers.items():
+            tr.referee(ref, t)  # type: ignore[arg-type]
+            s = 1.0 if tr.attack_positive_x else -1.0
+            sit = tr.update(t, (s * ball.x, s * ball.y))
+            if c == front:
+                self.world.set_game(sit)
+            self.guards[c].update(ref)  # type: ignore[arg-type]
+        ws = self.world.state()
+        assert self.controller is not None
+        actions, self.states, _busy, _sw = self.controller.act(ws, self.states, self.rng)
+        guarded: dict[RobotId, RobotAction] = {}
+        for c in TEAMS:
+            cmds = build_commands(actions, ws, c, self.limits)
+            for cmd in self.guards[c].apply(cmds, ws):
+                guarded[RobotId(c, cmd.id)] = cmd.to_action()
+        contacts = self.world.step(guarded, self.cfg.dt)
+        touching = {c.b if c.a == "ball" else c.a for c in contacts if "ball" in (c.a, c.b)}
+        after = self.world.state()
+        self.touching = sorted({rid for rid in after.robots if str(rid) in touching or after.robots[rid].has_ball})
+        self.frames += 1
+        self._digest(after)
+        if self.keep_frames:
+            self.result.frames_kept.append(Frame(
+                after.t, (after.ball.x, after.ball.y, after.ball.z),
+                {str(r): (s.x, s.y, s.theta) for r, s in after.robots.items()}, gc.command, gc.stage,
+                (gc.score["blue"], gc.score["yellow"])))
+        return not gc.finished
+
+    def _digest(self, ws: WorldState) -> None:
+        vals = [ws.t, ws.ball.x, ws.ball.y, ws.ball.z]
+        for rid in sorted(ws.robots):
+            r = ws.robots[rid]
+            vals += [r.x, r.y, r.theta]
+        self._hash.update(struct.pack(f"<{len(vals)}d", *vals))
+
+    def run(self, progress: Callable[[Match], None] | None = None, every: int = 60) -> MatchResult:
+        """Play to the end (or until KeyboardInterrupt: the result so far, marked interrupted)."""
+        try:
+            while self.step():
+                if progress is not None and self.frames % every == 0:
+                    progress(self)
+        except KeyboardInterrupt:
+            self.result.interrupted = True
+        return self.finish()
+
+    def finish(self) -> MatchResult:
+        r = self.result
+        r.frames = self.frames
+        r.simulated_seconds = self.world.state().t
+        r.digest = self._hash.hexdigest()[:16]
+        return r
+
+    def status_line(self) -> str:
+        gc = self.gc
+        t = self.world.state().t
+        half = "1st" if gc.stage.startswith("NORMAL_FIRST") else "2nd" if "SECOND" in gc.stage else gc.stage.lower()
+        left = max(0.0, gc.cfg.half_seconds - gc.stage_elapsed)
+        fouls = {c: sum(gc.fouls[c].values()) for c in ("blue", "yellow")}
+        return (f"{half} {int(left // 60)}:{int(left % 60):02d} left  blue {gc.score['blue']} - "
+                f"{gc.score['yellow']} yellow  {gc.command:<20} fouls {fouls['blue']}/{fouls['yellow']}  "
+                f"sim {t:7.1f} s")
+
+
+def load_team(colour: Team, paths: list[str], play: str | None, robots: int, name: str = "") -> TeamSetup:
+    """A team from tactic files or folders (compile errors raise ``CompileError``)."""
+    from tactic_dsl.compiler import CompileError, compile_paths
+
+    res = compile_paths([Path(p) for p in paths])
+    if res.diagnostics.errors:
+        raise CompileError(res.diagnostics, res.sources)
+    return TeamSetup(colour, res.library, play=play, robots=robots, name=name or (play or "lineup"))
+
+
+def event_summary(events: list[GameEvent]) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for e in events:
+        out[e.kind] = out.get(e.kind, 0) + 1
+    return dict(sorted(out.items()))

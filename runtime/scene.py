@@ -95,9 +95,13 @@ def build_scene(scene: m.Scene, library: m.Library, registry: Registry | None = 
     ws = world.state()
     agents: list[Agent] = []
     try:
-        if scene.playbook is not None:  # the playbook's runtime (runtime/stp/playbook.py) lands next
-            raise SceneError(f"scene `{scene.name}` ({scene.file}:{scene.line}): `playbook {scene.playbook}` "
-                             "is checked but not run yet; run a `play` instead")
+        if scene.playbook is not None:  # plays chosen every frame by the game state (runtime/stp/playbook.py)
+            from .stp.playbook import playbook_agents
+
+            book = library.playbooks.get(scene.playbook)
+            if book is None:
+                raise SceneError(f"scene `{scene.name}`: unknown playbook `{scene.playbook}`")
+            agents.extend(playbook_agents(book, library, ours, reg, fld, specs))
         if scene.play is not None:
             play = library.plays.get(scene.play.tactic)
             if play is None:

@@ -24,6 +24,7 @@ from tactic_dsl import model as m
 from .pictures.canvas import field_doc
 from .rollout import DT, Rollout, rollout
 from .scene import OURS, THEIRS, SceneError, SceneRun
+from .stp.playbook import PlaybookAgent
 from .stp.team import DrivesAgent, PathAgent, RoleAgent, TacticAgent
 from .world.types import RobotId, WorldState
 
@@ -50,10 +51,10 @@ def override(scene: m.Scene, library: m.Library, name: str, robot: int | None = 
     for p in scene.robots:
         if not p.opponent and p.id == who:
             p = p.model_copy(update={"behaviour": m.Runs(tactic=name)})
-        elif not p.opponent and scene.play is not None:
+        elif not p.opponent and (scene.play is not None or scene.playbook is not None):
             p = p.model_copy(update={"behaviour": None})
         robots.append(p)
-    return scene.model_copy(update={"robots": robots, "play": None})
+    return scene.model_copy(update={"robots": robots, "play": None, "playbook": None})
 
 
 def describe_agents(run: SceneRun) -> dict[RobotId, str]:
@@ -64,6 +65,9 @@ def describe_agents(run: SceneRun) -> dict[RobotId, str]:
             names = sorted({b.tactic.name for b in a.director.roles[a.role].bound})
             out[a.robot] = (f"play {a.director.play.name}, role {a.director.play.roles[a.role].name} (tactics "
                             f"{', '.join(names)})")
+        elif isinstance(a, PlaybookAgent):
+            plays = sorted({e.play for e in a.director.entries})
+            out[a.robot] = f"playbook {a.director.playbook.name} (plays {', '.join(plays)})"
         elif isinstance(a, TacticAgent):
             out[a.robot] = f"tactic {a.tactic.tactic.name}" + (" (its side of the field)" if a.mirrored else "")
         elif isinstance(a, PathAgent):

@@ -144,8 +144,9 @@ class Controller:
         # the plays with states among the agents, each with the indices of its roles' agents (in role order)
         directors: dict[int, tuple[PlayDirector, list[int]]] = {}
         for k, a in enumerate(self.agents):
-            if isinstance(a, RoleAgent) and a.director is not None:
-                directors.setdefault(id(a.director), (a.director, []))[1].append(k)
+            d = getattr(a, "director", None)  # a play's with states (RoleAgent) or a playbook's (stp/playbook.py)
+            if d is not None:
+                directors.setdefault(id(d), (d, []))[1].append(k)
         self._directors = tuple((d, tuple(idx)) for d, idx in directors.values())
         self._act: Any = self._first_act  # the written-out act, made on the first call
 

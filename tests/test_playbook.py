@@ -1,0 +1,134 @@
+"""Playbooks at run time (runtime/stp/playbook.py): the entry of highest priority that applies runs, the hold
+time keeps it against entries of no higher priority, the roles are assigned again when a robot leaves, and a
+scene's scripted referee switches the plays as it goes."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from runtime.game.state import GameSituation, GameState
+from runtime.rollout import rollout
+from runtime.scene import build_scene
+from runtime.stp.playbook import PlaybookAgent, PlaybookState
+from runtime.world.types import BallState, RobotId, RobotState, WorldState
+from tactic_dsl import compile_source
+
+SOURCE = """
+tactic hold(spot: point = (0 m, 0 m)) {
+  start go
+  state go = GoTo(target = spot) { stay }
+}
+tactic chase() {
+  start get
+  state get = GetBall() { stay }
+}
+play stand() {
+  role a = hold(spot = (-1 m, 0 m))
+  role b = hold(spot = (-1 m, 1 m))
+}
+play attack() {
+  role striker = chase()
+  role back = hold(spot = (-2 m, 0 m))
+}
+playbook standard {
+  when halted -> stand() priority 100
+  when stopped -> stand() priority 10
+  when running -> attack() hold 0.5 s
+  otherwise -> stand()
+}
+scene s {
+  ball at (1 m, 0 m)
+  robot 0 at (-1 m, -1 m)
+  robot 1 at (-2 m, 1 m)
+  robot 2 at (0.5 m, 0 m)
+  playbook standard
+  duration 3 s
+  referee stop at 1 s
+  referee force_start at 2 s
+}
+"""
+
+B0, B1, B2 = (RobotId("blue", i) for i in range(3))
+
+
+def _world(t: float, state: GameState = GameState.running, robots: tuple[RobotId, ...] = (B0, B1, B2)
+           ) -> WorldState:
+    at = {B0: (-1.0, -1.0), B1: (-2.0, 1.0), B2: (0.5, 0.0)}
+    game = GameSituation(state=state, since=0.0) if state != GameState.running else GameSituation.running()
+    return WorldState(t, BallState(1.0, 0.0, 0.0, 0.0, 0.0),
+                      {r: RobotState(*at[r], 0.0, 0.0, 0.0, 0.0, False) for r in robots}, game)
+
+
+def _setup():  # type: ignore[no-untyped-def]
+    lib = compile_source(SOURCE)
+    run = build_scene(lib.scenes["s"], lib)
+    ctl = run.controller
+    assert all(isinstance(a, PlaybookAgent) for a in ctl.agents)
+    return ctl, np.random.default_rng(0)
+
+
+def _plays(states: tuple[PlaybookState, ...]) -> str:
+    ctl_names = {0: "halt", 1: "stop", 2: "attack", 3: "otherwise"}
+    return ctl_names[states[0].entry]
+
+
+def _roles(ctl, states) -> dict[RobotId, str]:  # type: ignore[no-untyped-def]
+    d = ctl.agents[0].director
+    out = {}
+    for a, s in zip(ctl.agents, states, strict=True):
+        out[a.robot] = next((name for name, r in s.chosen if r == a.robot), "-")
+    assert d is not None
+    return out
+
+
+def test_the_applicable_entry_of_highest_priority_runs_and_every_robot_without_a_role_stands_still():
+    ctl, rng = _setup()
+    w = _world(0.0)
+    states = ctl.initial(w, rng)
+    actions, states, _, switches = ctl.act(w, states, rng)
+    assert _plays(states) == "attack"
+    assert [s.why for s in switches if s.tactic == "playbook standard"] == ["running"]
+    roles = _roles(ctl, states)
+    assert roles[B2] == "striker" and roles[B1] == "back" and roles[B0] == "-"  # nearest the ball / the spot
+    assert actions[B0].vx == actions[B0].vy == 0.0
+    _, states, _, _ = ctl.act(_world(1 / 60, GameState.halt), states, rng)
+    assert _plays(states) == "halt"  # priority 100: at once, whatever the hold time
+
+
+def test_the_hold_time_keeps_the_entry_against_one_of_no_higher_priority():
+    ctl, rng = _setup()
+    states = ctl.initial(_world(0.0), rng)
+    _, states, _, _ = ctl.act(_world(0.0), states, rng)
+    assert _plays(states) == "attack"
+    # their free kick: only `otherwise` (priority 0, as attack's) applies; attack holds for 0.5 s
+    _, states, _, _ = ctl.act(_world(0.2, GameState.direct_free_them), states, rng)
+    assert _plays(states) == "attack"
+    _, states, _, _ = ctl.act(_world(0.6, GameState.direct_free_them), states, rng)
+    assert _plays(states) == "otherwise"
+    # STOP (priority 10) preempts at once
+    _, states, _, _ = ctl.act(_world(0.62, GameState.running), states, rng)
+    assert _plays(states) == "attack"
+    _, states, _, _ = ctl.act(_world(0.64, GameState.stop), states, rng)
+    assert _plays(states) == "stop"
+
+
+def test_a_robot_that_leaves_has_its_role_given_to_another_and_the_others_keep_theirs():
+    ctl, rng = _setup()
+    states = ctl.initial(_world(0.0), rng)
+    _, states, _, _ = ctl.act(_world(0.0), states, rng)
+    before = _roles(ctl, states)
+    assert before[B2] == "striker"
+    kept = states[1].inner
+    _, states, _, switches = ctl.act(_world(1 / 60, robots=(B0, B1)), states, rng)
+    after = _roles(ctl, states)
+    assert after[B0] == "striker" and after[B1] == "back"
+    assert states[1].inner is not None and states[1].inner[0] == kept[0]  # B1 kept its role and tactic state
+    assert any(s.why.startswith("robots changed") for s in switches)
+
+
+def test_a_scripted_referee_switches_the_plays_of_a_scene():
+    lib = compile_source(SOURCE)
+    run = build_scene(lib.scenes["s"], lib)
+    ro = rollout(run, 0, 2.2)
+    book = [(round(s.t, 2), s.target) for s in ro.switches if s.tactic == "playbook standard"]
+    assert book == [(0.0, "attack"), (1.0, "stand [stopped]"), (2.0, "attack")]

@@ -226,3 +226,38 @@ def test_bad_options_are_usage_errors_naming_the_option(argv, word, capsys):
         raise SystemExit(main(["run", ATTACKER, *argv]))
     err = capsys.readouterr().err
     assert e.value.code == 2 and word in err and "Traceback" not in err
+
+
+def test_the_world_is_one_instant_across_cameras():
+    """Camera 0 sees a 5 m/s ball, camera 1 (8 ms later) only a robot: the ball is predicted to camera 1's
+    instant (it was 4 cm behind, over the planner's 3 cm tolerance)."""
+    tr = VisionTracker("blue")
+    for k in range(30):
+        t = 100.0 + k / 60
+        tr.feed(encode_detection(t, camera_id=0, balls=[(5.0 * (t - 100.0), 0.0)]))
+        tr.feed(encode_detection(t + 0.008, camera_id=1, robots=[(RobotId("blue", 0), -1.0, 0.0, 0.0)]))
+    ws = tr.world_state()
+    assert ws is not None and abs(ws.ball.x - 5.0 * (29 / 60 + 0.008)) < 0.005
+
+
+def test_a_flood_of_detections_is_capped_and_counted():
+    tr = VisionTracker("blue")
+    flood = encode_detection(1.0, robots=[(RobotId("blue", i % 16), 0.01 * i, 0.0, 0.0) for i in range(510)],
+                             balls=[(0.001 * i, 0.0) for i in range(2351)])
+    tr.feed(flood)
+    assert tr.stats.dropped_detections == (510 - 16) + (2351 - 16)
+    assert len(tr.world_state().robots) == 16
+    src = VisionSource(VisionTracker("blue"))
+    src.feed([encode_detection(1.0 + k / 1000, robots=[(RobotId("blue", 0), 0, 0, 0)]) for k in range(500)], 0.0)
+    assert src.tracker.stats.dropped_packets == 500 - 32 and src.tracker.stats.detections == 32
+
+
+def test_a_field_mismatch_is_said_only_when_it_matters():
+    from dataclasses import replace
+
+    from runtime.planner.closed_loop import field_differences
+    from runtime.world.field import Field
+
+    a = Field.division("A")
+    assert field_differences(replace(a, center_radius=0.495), a) == []
+    assert field_differences(Field.division("B"), a)[0].startswith("length 9 m (scene 12 m)")

@@ -437,6 +437,20 @@ def live_interpreter() -> Iterator[None]:
         gc.unfreeze()
 
 
+def field_differences(seen: Field, planned: Field, tolerance: float = 0.01) -> list[str]:
+    """The dimensions in which vision's field differs from the scene's by ``tolerance`` (m) or more, as
+    ``name seen m (scene planned m)``; geometry packets round to millimetres and Division A's centre circle
+    is 0.5 m in the rules but 0.495 m in some simulators, which is no difference to plan for."""
+    import dataclasses
+
+    out = []
+    for f in dataclasses.fields(planned):
+        a, b = getattr(seen, f.name), getattr(planned, f.name)
+        if isinstance(a, int | float) and isinstance(b, int | float) and abs(a - b) >= tolerance:
+            out.append(f"{f.name} {a:g} m (scene {b:g} m)")
+    return out
+
+
 class LivePlanner:
     """A loop controller ``(WorldState) -> our robots' actions`` that never waits for the search.
 
@@ -560,11 +574,13 @@ class LivePlanner:
         f = self.field_source() if self.field_source is not None else None
         if f is None:
             return self.scene_field
-        if f != self.scene_field and not self._field_said and self.notify is not None:
-            self._field_said = True
-            self.notify(f"vision reports a {f.length:g} x {f.width:g} m field (goal {f.goal_width:g} m wide); "
-                        f"the scene is planned for {self.scene_field.length:g} x {self.scene_field.width:g} m: "
-                        "planning on the field vision reports")
+        if not self._field_said and self.notify is not None:
+            differ = field_differences(f, self.scene_field)
+            if differ:  # said only when a difference matters (>= 1 cm), in the dimensions that differ
+                self._field_said = True
+                self.notify(f"vision reports a {f.length:g} x {f.width:g} m field (goal {f.goal_width:g} m wide); "
+                            f"the scene is planned for {self.scene_field.length:g} x {self.scene_field.width:g} m "
+                            f"({'; '.join(differ)}): planning on the field vision reports")
         return f
 
     def __call__(self, ws: WorldState) -> dict[RobotId, RobotAction]:

@@ -13,7 +13,7 @@ import math
 import select
 import socket
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -38,6 +38,12 @@ _HOLD_FORWARD_MAX = 0.073 + 0.0215 + 0.012
 _HOLD_FORWARD_MIN = 0.05
 _HOLD_LATERAL = 0.04
 _HOLD_MAX_Z = 0.05
+
+# bounded work per packet and per frame (a flood of detections or datagrams must not hold the loop):
+MAX_ROBOT_ID = 15  # SSL robot ids are 0..15; a higher id is not a robot of a match (rejected)
+MAX_ROBOTS_PER_TEAM = 16  # detections of one team in one camera frame beyond these are dropped
+MAX_BALLS = 16  # ball detections in one camera frame beyond these are dropped
+MAX_PACKETS_PER_POLL = 32  # datagrams used per loop frame (4 cameras at 60-75 Hz send ~5): the newest are kept
 
 
 def hold_reach(spec: Any = None, ball_radius: float = 0.0215) -> float:
@@ -119,10 +125,14 @@ class VisionStats:
     rejected: int = 0  # single detections dropped (non-finite, low confidence, no robot id)
     clock_outliers: int = 0  # detection frames whose capture time jumped away from the camera's clock
     clock_resyncs: int = 0  # camera clocks re-learned after a confirmed jump (sender restart)
+    dropped_packets: int = 0  # datagrams over MAX_PACKETS_PER_POLL in one loop frame (the oldest; not decoded)
+    dropped_detections: int = 0  # robot or ball detections over the per-frame caps (not looked at)
 
     def text(self) -> str:
+        flood = (f", flood: {self.dropped_packets} pkts and {self.dropped_detections} detections dropped"
+                 if self.dropped_packets or self.dropped_detections else "")
         return (f"vision {self.packets} pkts: {self.detections} det, {self.geometry} geo, {self.malformed} malformed, "
-                f"{self.stale} stale, {self.clock_outliers} clock outliers, {self.rejected} rejected")
+                f"{self.stale} stale, {self.clock_outliers} clock outliers, {self.rejected} rejected{flood}")
 
 
 @dataclass(slots=True)
@@ -316,11 +326,14 @@ class VisionTracker:
             self._learn_biases()
         self._t_last = t if self._t_last is None else max(self._t_last, t)
         self.stats.detections += 1
-        sides: tuple[tuple[Team, Iterable[ssl_vision_detection_pb2.SSL_DetectionRobot]], ...] = (
+        sides: tuple[tuple[Team, Sequence[ssl_vision_detection_pb2.SSL_DetectionRobot]], ...] = (
             ("yellow", det.robots_yellow), ("blue", det.robots_blue))
         for team, robots in sides:
+            if len(robots) > MAX_ROBOTS_PER_TEAM:
+                self.stats.dropped_detections += len(robots) - MAX_ROBOTS_PER_TEAM
+                robots = robots[:MAX_ROBOTS_PER_TEAM]
             for r in robots:
-                if not r.HasField("robot_id") or r.confidence < self.min_confidence \
+                if not r.HasField("robot_id") or r.robot_id > MAX_ROBOT_ID or r.confidence < self.min_confidence \
                         or not _finite(r.x, r.y, r.orientation if r.HasField("orientation") else 0.0):
                     self.stats.rejected += 1
                     continue
@@ -411,10 +424,13 @@ class VisionTracker:
         self.stats.clock_outliers += 1
         return False
 
-    def _ball_detections(self, t: float, balls: Iterable[ssl_vision_detection_pb2.SSL_DetectionBall],
+    def _ball_detections(self, t: float, balls: Sequence[ssl_vision_detection_pb2.SSL_DetectionBall],
                          cam: int = 0) -> None:
         cands = []
         bx, by = self._bias.get(("ball", cam), (0.0, 0.0))
+        if len(balls) > MAX_BALLS:
+            self.stats.dropped_detections += len(balls) - MAX_BALLS
+            balls = balls[:MAX_BALLS]
         for b in balls:
             conf, x, y = b.confidence, b.x, b.y
             z = b.z if b.HasField("z") else 0.0
@@ -464,7 +480,9 @@ class VisionTracker:
     def world_state(self) -> WorldState | None:
         """The tracked world at the latest capture time (None before the first detection frame).
 
-        ``t`` is seconds since the first detection frame the tracker used. Robots keep their colours
+        Every object is predicted to that one instant (from its own last capture, with its filtered velocity):
+        cameras capture at different instants, and a 5 m/s ball last seen by a camera 8 ms earlier is 4 cm
+        behind otherwise. ``t`` is seconds since the first detection frame the tracker used. Robots keep their colours
         (``RobotId("blue", 3)``); ``has_ball`` is estimated from the ball's position in front of a robot.
         """
         if self._t_last is None or self._t0 is None:
@@ -478,12 +496,15 @@ class VisionTracker:
         elif now - bt.t > self.lost_after:
             ball = BallState(s * bt.x, s * bt.y, 0.0, 0.0, 0.0)
         else:
-            ball = BallState(s * bt.x, s * bt.y, s * bt.vx, s * bt.vy, bt.z)
+            bx, by = bt.predict(now)
+            ball = BallState(s * bx, s * by, s * bt.vx, s * bt.vy, bt.z)
         robots: dict[RobotId, RobotState] = {}
         for (team, rid), tr in sorted(self._robots.items()):
-            if now - tr.t > self.lost_after:
+            dt = now - tr.t
+            if dt > self.lost_after:
                 continue
-            x, y, th = s * tr.x, s * tr.y, wrap_angle(tr.theta + turn)
+            px, py = tr.predict(now)
+            x, y, th = s * px, s * py, wrap_angle(tr.theta + tr.w * max(0.0, dt) + turn)
             robots[RobotId(team, rid)] = RobotState(x=x, y=y, theta=th, vx=s * tr.vx, vy=s * tr.vy, w=tr.w,
                                                     has_ball=bt is not None and self._holds(x, y, th, ball))
         return WorldState(t=now - self._t0, ball=ball, robots=robots)
@@ -547,6 +568,13 @@ class VisionSource:
     feedback_reports: int = field(default=0, init=False)  # ball-contact reports of our robots received
 
     def feed(self, datagrams: Iterable[bytes], now: float) -> None:
+        """Use what arrived; over ``MAX_PACKETS_PER_POLL`` datagrams only the newest are decoded (the rest are
+        counted in ``stats.dropped_packets``): a flood costs the loop a bounded time per frame."""
+        datagrams = list(datagrams)
+        if len(datagrams) > MAX_PACKETS_PER_POLL:
+            self.tracker.stats.dropped_packets += len(datagrams) - MAX_PACKETS_PER_POLL
+            self.tracker.stats.packets += len(datagrams) - MAX_PACKETS_PER_POLL
+            datagrams = datagrams[-MAX_PACKETS_PER_POLL:]
         for d in datagrams:
             before = self.tracker.stats.detections
             self.tracker.feed(d, arrival=now)

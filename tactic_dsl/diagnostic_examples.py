@@ -320,7 +320,8 @@ scene s {
 "W101": ("A state that is not terminal and has no clause: once entered, the tactic stays in it forever. "
          "Add a clause, or make it a `success state`/`failure state`; if the state should run its skill for "
          "good (a keeper that only blocks), write `stay` in its block: `state guard = Block() { stay }`. (For a "
-         "skill that never finishes the hint does not suggest `when done`, which would give W104.)"),
+         "skill that never finishes the hint does not suggest `when done`, which would give W104.) A play's "
+         "state with no clause is warned about the same way; `stay` in its block says it is meant to last."),
 "W102": ("A clause after an unconditional one (`otherwise`, `when true`, `after 0 s`) can never fire: the "
          "earlier clause always wins. Move the unconditional clause last."),
 "W103": "A terminal state ends the tactic; clauses written on it are ignored.",
@@ -406,6 +407,22 @@ tactic t() {
   let p ~ uniform(opponent_half)
   start a
   state a = go(spot = p) { when done -> a }
+}
+"""}),
+"E065": ("`after N tries` counts how often a tactic's state was entered (the tactic keeps the count in its "
+         "memory); a play's state keeps no such count. Count in the tactic a role runs, or let the play move on "
+         "after a time or on a condition.",
+         {"example.tactic": """tactic fetch() {
+  start get
+  state get = GetBall() { when has_ball -> got }
+  success state got
+}
+play p() {
+  role a = fetch()
+  start trying
+  state trying {
+    after 3 tries -> trying
+  }
 }
 """}),
 "E070": ("A `playbook` with no entries chooses no play in any game state. See language.md, \"Playbooks\".",

@@ -52,6 +52,7 @@ CODES: dict[str, str] = {
     "E062": "`succeeded` or `failed` outside a state that runs a tactic",
     "E063": "a bad timeout",
     "E064": "memory where it cannot be read",
+    "E065": "`after N tries` in a play's state",
     "E070": "a playbook without entries",
     "E071": "a referee command that cannot be given",
     "E072": "`expect placed` without a ball placement",

@@ -36,7 +36,7 @@ from lark import Lark, Token, Tree
 from lark.exceptions import LarkError
 
 from .diagnostics import Diagnostic, Diagnostics
-from .parser import normalize_newlines, parse
+from .parser import WholeWords, normalize_newlines, parse
 
 INDENT = "  "
 CONTINUATION = 2  # extra levels of a line a comment or the width broke
@@ -68,7 +68,7 @@ def _full_lark() -> Lark:
     """The grammar with every token kept (keywords, braces, commas) and comments handed to ``_comments``."""
     text = (Path(__file__).parent / "grammar.lark").read_text(encoding="utf-8")
     return Lark(text, parser="lalr", lexer="contextual", keep_all_tokens=True, maybe_placeholders=False,
-                start="start", lexer_callbacks={"COMMENT": _comments.append})
+                postlex=WholeWords(), start="start", lexer_callbacks={"COMMENT": _comments.append})
 
 
 def _parse_full(text: str) -> tuple[Tree, list[Token]]:

@@ -59,6 +59,18 @@ _TERMINAL_WORDS = {
 }
 
 
+class WholeWords:
+    """Lark's contextual lexer matches only what the parser accepts next, so where a keyword is accepted but
+    no name (after `goal x`, a scene line may start with `ball`), `ball_in` would be read as `ball` + `_in`.
+    Accepting NAME everywhere reads every word whole (a keyword is still a keyword: lark turns a NAME that
+    spells one into it); a name where none is accepted is then reported as that name."""
+
+    always_accept = ("NAME",)
+
+    def process(self, stream: Any) -> Any:
+        return stream
+
+
 @lru_cache(maxsize=1)
 def _lark() -> Lark:
     """One LALR parser for both entry points (a file, a lone expression). Its tables are cached in the user's
@@ -73,9 +85,10 @@ def _lark() -> Lark:
 
         import lark
 
-        key = hashlib.sha256((text + repr(sorted(options.items())) + lark.__version__).encode()).hexdigest()[:16]
+        key = hashlib.sha256((text + repr(sorted(options.items())) + lark.__version__ + "+NAME").encode()
+                             ).hexdigest()[:16]
         options["cache"] = str(folder / f"grammar-{key}.lark-cache")
-    parser = Lark(text, **options)
+    parser = Lark(text, postlex=WholeWords(), **options)
     _skip_unit_reductions(parser)
     return parser
 
@@ -543,9 +556,11 @@ class _Builder(Transformer):
                             [i for i in items if isinstance(i, ast.PlayStateDecl)])
 
     def play_state(self, meta: Any, c: list[Any]) -> ast.PlayStateDecl:
+        stays = [i[1] for i in c[1:] if isinstance(i, tuple)]
         return ast.PlayStateDecl(str(self._decl(c[0], "state")), self._t(c[0]),
                                  [i for i in c[1:] if isinstance(i, ast.RoleAssign)],
-                                 [i for i in c[1:] if isinstance(i, ast.ClauseNode)], self._s(meta))
+                                 [i for i in c[1:] if isinstance(i, ast.ClauseNode)], self._s(meta),
+                                 stays[0] if stays else None)
 
     def role_assign(self, meta: Any, c: list[Any]) -> ast.RoleAssign:
         return ast.RoleAssign(str(c[0]), self._t(c[0]), str(c[1]), self._t(c[1]), c[2] or [], self._s(meta))

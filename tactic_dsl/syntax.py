@@ -256,6 +256,7 @@ class PlayStateDecl:
     assigns: list[RoleAssign]
     clauses: list[ClauseNode]
     span: Span
+    stay: Span | None = None  # `stay`: the play is meant to stay in this state for good
 
 
 @record

@@ -40,6 +40,11 @@ def check_clause(c: ast.ClauseNode, scope: Scope, names: dict[str, Span],
     cond: m.Expr | None
     if c.kind == "otherwise":
         cond = m.BoolConst(value=True)
+    elif c.kind == "tries" and (tries_slot is None or mem is None):  # a play's state: no count of entries
+        diags.error("E065", "`after N tries` counts the entries into a tactic's state; a play's state keeps no "
+                    "such count", c.span, "count in the tactic the role runs (`after 3 tries -> gave_up` in "
+                    "its state), or move on after a time (`after 5 s -> next`) or on a condition")
+        return None
     elif c.kind == "tries":
         assert c.condition is not None and tries_slot is not None and mem is not None
         t = check_expr(c.condition, replace(scope, reads=None), diags)
@@ -131,3 +136,41 @@ def unconditional(c: ast.ClauseNode) -> bool:
     if c.kind == "when" and isinstance(c.condition, ast.BoolLit) and c.condition.value:
         return True
     return c.kind == "after" and isinstance(c.condition, ast.Quantity) and c.condition.value <= 0
+
+
+def reachable(start: str, targets: dict[str, list[str]], also: tuple[str, ...] = ()) -> set[str]:
+    """The states reachable from ``start`` (and from ``also``) through ``targets`` (state -> its clauses'
+    targets)."""
+    reach = {start, *also}
+    stack = [start]
+    while stack:
+        for nxt in targets.get(stack.pop(), []):
+            if nxt not in reach:
+                reach.add(nxt)
+                stack.append(nxt)
+    return reach
+
+
+def clause_order(state: str, clauses: list[ast.ClauseNode], diags: Diagnostics, restarts: str) -> None:
+    """W102: a clause after an unconditional one never fires; W107: an unconditional clause back to its own
+    state re-enters it every frame (``restarts``: what starts over then). Tactics' and plays' states alike."""
+    for i, c in enumerate(clauses[:-1]):
+        if unconditional(c):
+            nxt = clauses[i + 1]
+            diags.warning("W102", "this clause never fires: an earlier clause always holds", nxt.span,
+                          f"the clause at line {c.span.line} is unconditional; move it last")
+            break
+    for c in clauses:
+        if unconditional(c) and len(c.branches) == 1 and c.branches[0].target == state:
+            diags.warning("W107", f"this clause re-enters `{state}` every frame: `elapsed` restarts{restarts}",
+                          c.span, "a state stays active until one of its clauses fires: remove this clause (write "
+                          "`stay` if the state has no other clause)")
+        if unconditional(c):
+            break
+
+
+def no_way_out(state: str, span: Span, clauses: list[ast.ClauseNode], stay: Span | None, machine: str,
+               hint: str, diags: Diagnostics) -> None:
+    """W101: a state with no clause and no `stay` (``machine``: "the tactic", "play `p`")."""
+    if not clauses and stay is None:
+        diags.warning("W101", f"state `{state}` has no way out: {machine} stays in it forever", span, hint)

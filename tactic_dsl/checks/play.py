@@ -9,7 +9,7 @@ from ..exprs import Scope, fold
 from ..registry import Registry
 from ..types import VType
 from .common import check_params, check_tactic_args
-from .machine import check_clause
+from .machine import check_clause, clause_order, no_way_out, reachable
 from .use import Symbols, library_key
 
 
@@ -92,16 +92,14 @@ def _check_play_states(file: str, source: str, p: ast.PlayDecl, role_names: froz
         clauses = [c for c in (check_clause(c, cscope, names, defaults, source, diags) for c in st.clauses)
                    if c is not None]
         out.append(m.PlayState(name=st.name, assigns=assigns, clauses=clauses, line=st.span.line))
+    for st in p.states:
+        no_way_out(st.name, st.name_span, st.clauses, st.stay, f"play `{p.name}`",
+                   "add a clause like `after 5 s -> next_state`, or write `stay` in its block if the play should "
+                   "stay in it for good", diags)
+        clause_order(st.name, st.clauses, diags, " and the roles it gives a tactic start it over")
     if start in names:
-        reach, stack = {start}, [start]
-        by_name = {s.name: s for s in out}
-        while stack:
-            cur = by_name.get(stack.pop())
-            for c in (cur.clauses if cur is not None else []):
-                for b in c.branches:
-                    if b.target not in reach:
-                        reach.add(b.target)
-                        stack.append(b.target)
+        targets = {s.name: [b.target for c in s.clauses for b in c.branches] for s in out}
+        reach = reachable(start, targets)
         for st in p.states:
             if st.name not in reach:
                 diags.warning("W100", f"state `{st.name}` of play `{p.name}` can never be reached from `{start}`",

@@ -23,7 +23,7 @@ from .common import (
     non_negative,
     source_text,
 )
-from .machine import Memory, check_clause, unconditional
+from .machine import Memory, check_clause, clause_order, no_way_out, reachable
 from .skill import SkillAlias
 from .use import Symbols, library_key, lookup, not_visible_hint
 
@@ -385,19 +385,8 @@ def graph_checks(tactic: m.Tactic, decl: ast.TacticDecl, diags: Diagnostics, reg
     """Warnings about the automaton's shape: unreachable states, dead ends, clauses that never fire, states
     re-entered every frame."""
     spans = {s.name: s.name_span for s in decl.states} | {s.name: s.name_span for s in decl.terminals}
-    reach, stack = {tactic.start}, [tactic.start]
-    if tactic.timeout is not None:
-        reach.add(tactic.timeout.target)
-    by_name = {s.name: s for s in tactic.states}
-    while stack:
-        s = by_name.get(stack.pop())
-        if s is None:
-            continue
-        for clause in s.clauses:
-            for b in clause.branches:
-                if b.target not in reach:
-                    reach.add(b.target)
-                    stack.append(b.target)
+    targets = {s.name: [b.target for c in s.clauses for b in c.branches] for s in tactic.states}
+    reach = reachable(tactic.start, targets, (tactic.timeout.target,) if tactic.timeout is not None else ())
     for s in tactic.states:
         if s.name not in reach:
             diags.warning("W100", f"state `{s.name}` can never be reached from `{tactic.start}`",
@@ -408,27 +397,12 @@ def graph_checks(tactic: m.Tactic, decl: ast.TacticDecl, diags: Diagnostics, reg
             diags.warning("W103", f"{term.kind} state `{term.name}` ends the tactic: what its block says is "
                           "ignored", first, "remove the block, or make it a `state NAME = Skill(...)`")
     for st in decl.states:
-        if not st.clauses and st.stay is None:
-            sig = registry.skills.get(st.skill) if registry is not None else None
-            if sig is not None and not sig.finishes:
-                hint = (f"`{st.skill}` never finishes: write `stay` in the state's block if it should run the "
-                        "skill for good, or add a clause on the world like `when has_ball -> next_state`")
-            else:
-                hint = ("add a clause like `when done -> next_state`, write `{ stay }` if the state should run "
-                        "for good, or make it a `success state` / `failure state`")
-            diags.warning("W101", f"state `{st.name}` has no way out: the tactic stays in it forever",
-                          st.name_span, hint)
-        for i, c in enumerate(st.clauses[:-1]):
-            if unconditional(c):
-                nxt = st.clauses[i + 1]
-                diags.warning("W102", "this clause never fires: an earlier clause always holds", nxt.span,
-                              f"the clause at line {c.span.line} is unconditional; move it last")
-                break
-        for c in st.clauses:
-            if unconditional(c) and len(c.branches) == 1 and c.branches[0].target == st.name:
-                diags.warning("W107", f"this clause re-enters `{st.name}` every frame: `elapsed` restarts, "
-                              "samples are drawn again and the skill starts over", c.span,
-                              "a state stays active until one of its clauses fires: remove this clause (write "
-                              "`stay` if the state has no other clause)")
-            if unconditional(c):
-                break
+        sig = registry.skills.get(st.skill) if registry is not None else None
+        if sig is not None and not sig.finishes:
+            hint = (f"`{st.skill}` never finishes: write `stay` in the state's block if it should run the "
+                    "skill for good, or add a clause on the world like `when has_ball -> next_state`")
+        else:
+            hint = ("add a clause like `when done -> next_state`, write `{ stay }` if the state should run "
+                    "for good, or make it a `success state` / `failure state`")
+        no_way_out(st.name, st.name_span, st.clauses, st.stay, "the tactic", hint, diags)
+        clause_order(st.name, st.clauses, diags, ", samples are drawn again and the skill starts over")

@@ -61,6 +61,8 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--radio", metavar="URL", help="where commands go: grsim://HOST:PORT, sslsim://HOST:PORT, "
                    "jsonl:-, file://PATH, serial://DEV (default: jsonl:- with --vision, none with --sim)")
     p.add_argument("--sim", action="store_true", help="run against the built-in world (default without --vision)")
+    p.add_argument("--publish-vision", metavar="URL", help="with --sim: send the built-in world as SSL-Vision "
+                   "packets to URL (e.g. udp://224.5.23.2:10006), so that vision clients and log recorders see it")
     p.add_argument("--place", action="store_true",
                    help="with --vision and a grsim:// or sslsim:// radio: put the scene's start into the "
                    "simulator first (other robots off the field) and wait until vision shows it")
@@ -289,6 +291,8 @@ def _check_options(args: argparse.Namespace) -> _Run:
     sim = args.vision is None
     if args.lockstep and not sim:
         raise UsageError("--lockstep needs the built-in world (--sim)")
+    if getattr(args, "publish_vision", None) and not sim:
+        raise UsageError("--publish-vision sends the built-in world: it goes with --sim, not --vision")
     try:
         replay = log_path(args.vision) if args.vision else None
         speed = parse_speed(args.speed)
@@ -346,7 +350,7 @@ def _open_io(run: _Run) -> None:
 def _build_planner(run: _Run) -> None:
     """Load the scene (and --spec, --goal), build the live planner (with latency compensation) and, with
     --sim, the built-in world as the source."""
-    from tactic_dsl.cli import UserFileError
+    from tactic_dsl.cli import UsageError, UserFileError
     from tactic_dsl.compiler import compile_condition
 
     from ..planner import Budget, Problem
@@ -404,6 +408,15 @@ def _build_planner(run: _Run) -> None:
         run.source = _SceneSimSource(exec_problem, run.team, OURS, seed, dt=plan_problem.dt)
         if run.transport is None:
             run.transport = _NullTransport()
+        if getattr(args, "publish_vision", None):
+            from .publish import PublishingSimSource, VisionPublisher
+            from .udp import UdpUrlError
+
+            try:
+                publisher = VisionPublisher(args.publish_vision)
+            except (UdpUrlError, ValueError) as e:
+                raise UsageError(f"--publish-vision: {e}") from None
+            run.source = PublishingSimSource(run.source, publisher, start.world.field)
 
 
 def _timing(run: _Run) -> dict[str, Any]:

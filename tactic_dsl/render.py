@@ -1,4 +1,4 @@
-"""`tactic render`: draw compiled tactics and plays as Graphviz graphs (DOT, SVG, PNG, PDF).
+"""`tactic render`: draw compiled tactics, plays and playbooks as Graphviz graphs (DOT, SVG, PNG, PDF).
 
 One node per state, labelled with its name, its skill and its key arguments (``speed = 5 m/s``,
 ``target ~ uniform(opponent_goal_mouth)``) and the memory it sets on entry (``let aim ~ ...``); a state that
@@ -295,6 +295,68 @@ def add_play_states(g: graphviz.Digraph, p: m.Play, registry: Registry) -> None:
                              fontsize="10")
 
 
+def add_playbook(g: graphviz.Digraph, pb: m.Playbook, library: m.Library, registry: Registry,
+                 drawn_plays: Iterable[str] = ()) -> None:
+    """A playbook: its entries in the order they are tried (highest priority first, then as written), each with
+    its condition, priority and hold time, chained by "else" edges, each pointing at the play it runs (into the
+    play's cluster when it is drawn in the same graph, else at a box naming the play and its roles)."""
+    drawn = set(drawn_plays)
+    order = sorted(range(len(pb.entries)), key=lambda i: (-pb.entries[i].priority, i))
+    base = f"playbook.{pb.name}"
+    with g.subgraph(name=f"cluster_playbook_{pb.name}") as sub:
+        sub.attr(label=_h(f"playbook {pb.name}"), style="rounded,filled", fillcolor="#eefaf0", color="#2e8b57",
+                 fontsize="13")
+        sub.node(f"{base}.__frame", label="each frame", shape="oval", style="filled", fillcolor="#d9f2e0",
+                 color="#2e8b57", fontsize="10")
+        prev = f"{base}.__frame"
+        for k, i in enumerate(order):
+            e = pb.entries[i]
+            rows = ["<b>otherwise</b>" if e.otherwise else f"<b>when</b> {_h(e.text)}"]
+            extra = [f"priority {e.priority:g}"] if e.priority else []
+            if e.hold:
+                extra.append(f"hold {e.hold:g} s")
+            if extra:
+                rows.append(f'<font point-size="10">{_h(", ".join(extra))}</font>')
+            node = f"{base}.{i}"
+            sub.node(node, label=_html_label(rows), shape="box", style="rounded,filled", fillcolor="#d9f2e0",
+                     color="#2e8b57")
+            sub.edge(prev, node, label="" if k == 0 else "else", style="solid" if k == 0 else "dashed",
+                     color="#2e8b57", fontsize="9")
+            prev = node
+    boxes: set[str] = set()
+    for i, e in enumerate(pb.entries):
+        args = [f"{k} = {format_expr(v, registry)}" for k, v in e.args.items()]
+        label = _html_label([_h(x) for a in args for x in _lines(a)]) if args else ""
+        if e.play in drawn:
+            play = library.plays[e.play]
+            target = f"play.{e.play}.{play.roles[0].name}" if play.roles else f"playbook.play.{e.play}"
+            g.edge(f"{base}.{i}", target, label=label, lhead=f"cluster_play_{e.play}", color="#2e8b57",
+                   penwidth="1.5")
+            continue
+        box = f"{base}.play.{e.play}"
+        if box not in boxes:
+            boxes.add(box)
+            found = library.plays.get(e.play)
+            rows = [f"<b>play {_h(e.play)}</b>"]
+            if found is not None:
+                for r in found.roles:
+                    rows.append(f'<font point-size="10">{_h(f"role {r.name} = {r.tactic}()")}</font>')
+            g.node(box, label=_html_label(rows), shape="box3d", style="filled", fillcolor="#fff3b0")
+        g.edge(f"{base}.{i}", box, label=label, color="#2e8b57", penwidth="1.5")
+
+
+def playbook_graph(pb: m.Playbook, library: m.Library, registry: Registry | None = None, rankdir: str = "TB",
+                   expand: bool = False) -> graphviz.Digraph:
+    """A playbook: its entries -> the plays they run (``expand``: each play drawn with its roles)."""
+    reg = registry if registry is not None else compiler_registry()
+    g = _new_graph(pb.name, rankdir)
+    plays = list(dict.fromkeys(e.play for e in pb.entries if e.play in library.plays)) if expand else []
+    for name in plays:
+        add_play(g, library.plays[name], library, reg)
+    add_playbook(g, pb, library, reg, plays)
+    return g
+
+
 def play_graph(p: m.Play, library: m.Library, registry: Registry | None = None, expand: bool = False,
                rankdir: str = "TB") -> graphviz.Digraph:
     """A play: its roles -> the tactics they run (``expand``: each tactic drawn in full as a cluster)."""
@@ -312,9 +374,10 @@ def play_graph(p: m.Play, library: m.Library, registry: Registry | None = None, 
 
 def library_graph(library: m.Library, tactics: Iterable[str], plays: Iterable[str],
                   registry: Registry | None = None, name: str = "tactics", rankdir: str = "TB",
-                  expand: bool = False) -> graphviz.Digraph:
-    """Several tactics (each a cluster) and plays in one graph; a play's roles point into the clusters of
-    the tactics drawn (with ``expand``, every tactic a play uses is drawn)."""
+                  expand: bool = False, playbooks: Iterable[str] = ()) -> graphviz.Digraph:
+    """Several tactics (each a cluster), plays and playbooks in one graph; a play's roles point into the
+    clusters of the tactics drawn, a playbook's entries into the plays drawn (with ``expand``, every tactic a
+    play uses is drawn)."""
     reg = registry if registry is not None else compiler_registry()
     g = _new_graph(name, rankdir)
     plays = list(plays)
@@ -328,6 +391,8 @@ def library_graph(library: m.Library, tactics: Iterable[str], plays: Iterable[st
             drawn[t] = _cluster(g, library.tactics[t], reg)
     for p in plays:
         add_play(g, library.plays[p], library, reg, drawn)
+    for b in playbooks:
+        add_playbook(g, library.playbooks[b], library, reg, plays)
     return g
 
 
@@ -376,8 +441,14 @@ def cmd_render(args: argparse.Namespace) -> int:
     here = display(src.resolve())
     own_tactics = [n for n, t in lib.tactics.items() if t.file == here]
     own_plays = [n for n, p in lib.plays.items() if p.file == here]
+    own_books = [n for n, b in lib.playbooks.items() if b.file == here]
     rankdir = args.rankdir
-    if args.tactic or args.play:
+    if args.playbook:
+        if args.playbook not in lib.playbooks:
+            raise UsageError(f"no playbook `{args.playbook}` in {args.file}; "
+                             + _choices("playbooks", list(lib.playbooks), args.playbook))
+        g = playbook_graph(lib.playbooks[args.playbook], lib, reg, rankdir=rankdir, expand=args.expand)
+    elif args.tactic or args.play:
         if args.tactic and args.tactic not in lib.tactics:
             raise UsageError(f"no tactic `{args.tactic}` in {args.file}; "
                              + _choices("tactics", list(lib.tactics), args.tactic))
@@ -392,22 +463,27 @@ def cmd_render(args: argparse.Namespace) -> int:
         else:
             g = play_graph(lib.plays[args.play], lib, reg, expand=args.expand, rankdir=rankdir)
     else:
-        if not own_tactics and not own_plays:  # a scene file: draw what its scenes run (through its `use`s)
+        if not own_tactics and not own_plays and not own_books:  # a scene file: what its scenes run
             for sc in (sc for sc in lib.scenes.values() if sc.file == here):
+                if sc.playbook is not None and sc.playbook not in own_books:
+                    own_books.append(sc.playbook)
                 for pl in sc.robots:
                     if isinstance(pl.behaviour, m.Runs) and pl.behaviour.tactic not in own_tactics:
                         own_tactics.append(pl.behaviour.tactic)
                 if sc.play is not None and sc.play.tactic not in own_plays:
                     own_plays.append(sc.play.tactic)
-        if not own_tactics and not own_plays:
-            raise UserFileError(f"{args.file} declares no tactic or play to draw, and runs none in a scene")
-        if len(own_tactics) == 1 and not own_plays:
+        if not own_tactics and not own_plays and not own_books:
+            raise UserFileError(f"{args.file} declares no tactic or play to draw (nor a playbook), and runs "
+                                "none in a scene")
+        if len(own_books) == 1 and not own_tactics and not own_plays:
+            g = playbook_graph(lib.playbooks[own_books[0]], lib, reg, rankdir=rankdir, expand=args.expand)
+        elif len(own_tactics) == 1 and not own_plays and not own_books:
             g = tactic_graph(lib.tactics[own_tactics[0]], reg, rankdir=rankdir)
-        elif len(own_plays) == 1 and not own_tactics:
+        elif len(own_plays) == 1 and not own_tactics and not own_books:
             g = play_graph(lib.plays[own_plays[0]], lib, reg, expand=args.expand, rankdir=rankdir)
         else:
             g = library_graph(lib, own_tactics, own_plays, reg, name=src.stem, rankdir=rankdir,
-                              expand=args.expand)
+                              expand=args.expand, playbooks=own_books)
     try:
         data = render_bytes(g, fmt)
     except DotMissing:
@@ -439,13 +515,15 @@ def register_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[
         "render", help="draw tactics and plays as graphs (dot, svg, png)",
         description="Draw the tactics and plays of a file as a graph: one node per state with its skill and "
         "key arguments, the start and terminal states marked, clauses as edges with their order, guard and "
-        "probabilities. Without --tactic/--play, everything the file declares is drawn (tactics as "
+        "probabilities; a playbook as its entries in the order they are tried, each pointing at its play. "
+        "Without --tactic/--play/--playbook, everything the file declares is drawn (tactics as "
         "clusters). The output format follows the extension of -o (.dot needs no Graphviz program; .svg, "
         ".png and .pdf need `dot`); without -o, DOT text goes to stdout. Exit 0 when drawn, 1 on errors in "
         "the file or when Graphviz is missing, 2 on usage errors.")
     r.add_argument("file", help="a .tactic file")
     r.add_argument("--tactic", metavar="NAME", help="draw only this tactic")
     r.add_argument("--play", metavar="NAME", help="draw only this play")
+    r.add_argument("--playbook", metavar="NAME", help="draw only this playbook (with --expand: its plays' roles)")
     r.add_argument("--expand", action="store_true", help="draw the tactics a play uses in full")
     r.add_argument("--rankdir", choices=["TB", "LR"], default="TB", help="layout direction (default TB)")
     r.add_argument("-o", "--output", metavar="FILE", help="graph.svg, graph.png, graph.pdf or graph.dot "
@@ -454,5 +532,6 @@ def register_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[
     r.set_defaults(func=cmd_render)
 
 
-__all__ = ["tactic_graph", "play_graph", "library_graph", "add_tactic", "add_play", "render_bytes",
+__all__ = ["tactic_graph", "play_graph", "playbook_graph", "library_graph", "add_tactic", "add_play",
+           "add_playbook", "render_bytes",
            "register_commands", "DotMissing"]

@@ -13,8 +13,12 @@ from typing import Any
 def register_commands(sub: Any) -> None:
     p = sub.add_parser("plan", help="plan tactics to a goal with BK-BGT / BK-RRT",
                        description="Search over the executions of a scene's tactics (BK-BGT or BK-RRT in the "
-                       "simulated world) for a way to reach the goal. Exit 0 when solved, 1 when not solved "
-                       "or on errors in the files, 2 on usage errors.")
+                       "simulated world) for a way to reach the goal, then replay the plan open loop (our robots "
+                       "get the plan's commands, the opponents their own behaviour with fresh random draws). Exit 0 "
+                       "when solved and the replay reaches the goal, 1 when not solved or on errors in the files, 2 "
+                       "on usage errors, 3 when solved but the plan's open-loop replay misses the goal (the plan "
+                       "relied on the opponents' random choices or on contacts the replay does not repeat; with "
+                       "--no-replay the replay is not run and a solved plan exits 0).")
     p.add_argument("file", help="a .tactic or .scene file with the scene (and what it uses)")
     p.add_argument("--scene", help="scene name in FILE, or a path to a .scene file (default: the only scene)")
     p.add_argument("--goal", help="goal condition, e.g. 'ball_in(opponent_goal)' (default: the scene's goal)")
@@ -36,10 +40,16 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--decision-frames", type=float, default=50.0, metavar="K",
                    help="BK-BGT progressive widening: a decision is re-sampled about every K frames explored below "
                    "it (default 50); 0: off, Zickler's plain mu rule (docs/planner.md)")
+    from .planners import WIDENING_EXPONENT
+
+    p.add_argument("--widening", type=float, default=WIDENING_EXPONENT, metavar="A",
+                   help="BK-BGT progressive widening exponent: a decision with n frames explored below it may have "
+                   f"1 + (n / K) ** A children (default {WIDENING_EXPONENT:g}; docs/planner.md)")
     p.add_argument("--goalkeeper", type=int, default=None, metavar="ID",
                    help="shirt number of our goalkeeper, exempt from the defense-area rule (default: the scene's, "
                    "the robot running the `goalkeeper` tactic or a play's `goalkeeper` role); -1: none")
-    p.add_argument("--no-replay", action="store_true", help="skip the open-loop replay check")
+    p.add_argument("--no-replay", action="store_true",
+                   help="skip the open-loop replay check (a solved plan then exits 0, never 3)")
     p.add_argument("-o", "--output", help="write the plan JSON here")
     p.add_argument("--picture", help="write an SVG picture of the tree and plan here")
     p.add_argument("--animation", metavar="FILE", help="write an animation of the plan (.html)")
@@ -116,6 +126,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         raise UsageError("--iterations must be at least 1")
     if args.time is not None and args.time <= 0:
         raise UsageError("--time must be positive")
+    if not args.widening > 0:
+        raise UsageError("--widening must be positive")
     if args.horizon is not None and args.horizon <= 0:
         raise UsageError("--horizon must be positive")
     if args.animation and not args.animation.lower().endswith((".html", ".htm")):
@@ -140,7 +152,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     accepts = inspect.signature(PLANNERS[args.planner]).parameters
     frames = args.decision_frames if args.decision_frames > 0 else None
     options: dict[str, Any] = {k: v for k, v in (("mu", args.mu), ("continuation", args.continuation),
-                                                 ("decision_frames", frames)) if k in accepts}
+                                                 ("decision_frames", frames), ("widening", args.widening))
+                                  if k in accepts}
     planner = make_planner(args.planner, **options)
     seed = scene.seed if args.seed is None else args.seed
     budget = Budget(iterations=args.iterations, seconds=args.time, nodes=args.nodes)
@@ -186,4 +199,28 @@ def cmd_plan(args: argparse.Namespace) -> int:
             print(f"  best node: goal margin {plan.best_score:.3f} (>= 0 means reached)")
         if s.rejected:
             print(f"  rejected states: {', '.join(f'{k} {v}' for k, v in result.rejections.items() if v)}")
+    if replayed is False:
+        choices = opponent_choices(problem, result)
+        why = (f"; the search's path went through {len(choices)} probabilistic transition(s) of the opponents "
+               f"(and their sampled arguments), which the replay draws afresh: {'; '.join(choices[:3])}"
+               f"{' ...' if len(choices) > 3 else ''}" if choices else
+               "; the path went through no probabilistic transition of the opponents, so the replay differs in "
+               "their sampled arguments or the world's contacts")
+        print(f"{scene.name}: the plan's open-loop replay MISSES the goal (exit 3): solved in the search, but our "
+              f"robots' planned commands with the opponents' own behaviour (seed {seed}) do not reach it{why}. "
+              "Closed loop (`tactic run`) replans as the world moves; --no-replay skips this check.", file=sys.stderr)
+        return 3
     return 0 if result.solved else 1
+
+
+def opponent_choices(problem: Any, result: Any) -> list[str]:
+    """The opponents' probabilistic transitions on the plan's path, in words (what an open-loop replay redraws)."""
+    ours = set(problem.ours)
+    out = []
+    tree = result.tree
+    for j in result.path:
+        for sw in tree.switches[j]:
+            if sw.robot not in ours and sw.probability < 1:
+                out.append(f"{sw.robot.team}{sw.robot.id} {sw.tactic} {sw.source} -> {sw.target} "
+                           f"(p {sw.probability:.2f}) at {sw.t:.2f} s")
+    return out

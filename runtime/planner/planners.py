@@ -217,14 +217,18 @@ class BGTPlanner(PlannerBase):
 
     name = "bgt"
 
-    def __init__(self, mu: float = 100.0, continuation: str = "decision", decision_frames: float | None = 50.0):
+    def __init__(self, mu: float = 100.0, continuation: str = "decision", decision_frames: float | None = 50.0,
+                 widening: float = WIDENING_EXPONENT):
         if not mu > 0:
             raise ValueError("mu must be positive")
         if continuation not in ("busy", "decision"):
             raise ValueError(f"continuation must be 'busy' or 'decision', got {continuation!r}")
         if decision_frames is not None and not decision_frames > 0:
             raise ValueError("decision_frames must be positive")
+        if not widening > 0:
+            raise ValueError("widening must be positive")
         self.mu = mu
+        self.widening = widening
         self.continuation = continuation
         self.decision_frames = decision_frames
         self.widen = 0
@@ -263,7 +267,7 @@ class BGTPlanner(PlannerBase):
         d = self._zone[j]
         if d < 0 or self.decision_frames is None or not tree.selectable(d):
             return -1
-        allowed = 1 + int((self._below.get(d, 0) / self.decision_frames) ** WIDENING_EXPONENT)
+        allowed = 1 + int((self._below.get(d, 0) / self.decision_frames) ** self.widening)
         return d if tree.children[d] < allowed else -1
 
     def expand(self, tree: Tree, i: int) -> Expansion:

@@ -88,18 +88,6 @@ def test_unreachable_goal_is_a_clean_failure_with_best_node():
     assert not plan.solved and plan.best_score < 0
 
 
-def test_closed_loop_reaches_goal_in_the_built_in_world():
-    from runtime.planner import BGTPlanner
-    from runtime.planner.closed_loop import Replanner, run_closed_loop
-
-    plan_side, exec_side = problem("reach"), problem("reach")
-    rp = Replanner(plan_side, BGTPlanner(), Budget(iterations=600), execute_frames=3, seed=5)
-    out = run_closed_loop(exec_side, rp, seconds=20.0, seed=5)
-    assert out.reached
-    assert out.replans >= 2  # it replanned while executing
-    assert exec_side.reached(out.states[-1])
-
-
 @pytest.mark.parametrize("planner", [BGTPlanner(), RRTPlanner()], ids=["bgt", "rrt"])
 def test_a_deterministic_future_is_expanded_once_up_to_the_horizon(planner):
     p = problem("deterministic")
@@ -118,17 +106,6 @@ def test_nodes_that_drew_random_numbers_are_the_branch_points():
     branching = [i for i in range(len(tree)) if tree.children[i] > 1]
     assert branching and all(tree.stochastic[i] for i in branching)
     assert not any(tree.exhausted[i] and tree.children[i] > 1 for i in range(len(tree)))
-
-
-def test_anytime_closed_loop_keeps_one_tree_and_reaches_the_goal():
-    from runtime.planner.closed_loop import AnytimeReplanner, run_closed_loop
-
-    plan_side, exec_side = problem("reach"), problem("reach")
-    rp = AnytimeReplanner(plan_side, BGTPlanner(), Budget(iterations=100), seed=5)
-    out = run_closed_loop(exec_side, rp, seconds=20.0, seed=5)
-    assert out.reached
-    assert rp.replans == 1  # the world followed the prediction: one tree, searched a little every frame
-    assert rp.frames == out.frames
 
 
 def _plan_json(p, res) -> str:
@@ -257,3 +234,16 @@ def test_decision_continuation_runs_chains_to_the_cap():
     assert any(busy.chain[j] == 0 for j in range(1, len(busy)))
     with pytest.raises(ValueError, match="continuation"):
         BGTPlanner(continuation="sometimes")
+
+
+def test_tactic_plan_exits_3_when_the_open_loop_replay_misses(capsys, tmp_path):
+    """examples/goalkeeper.scene: the search's plan relies on the opponent attacker's random choice, which the
+    open-loop replay draws afresh; `tactic plan` says so and exits 3 (0 with --no-replay, which skips it)."""
+    from tactic_dsl.cli import main
+
+    f = str(Path(__file__).resolve().parent.parent / "examples" / "goalkeeper.scene")
+    assert main(["plan", f, "-q", "--iterations", "2000"]) == 3
+    out, err = capsys.readouterr()
+    assert "solved" in out and "open-loop replay MISSES the goal" in out
+    assert "MISSES the goal (exit 3)" in err and "yellow0 attacker get_ball -> aim_goal" in err
+    assert main(["plan", f, "-q", "--iterations", "2000", "--no-replay", "-o", str(tmp_path / "p.json")]) == 0

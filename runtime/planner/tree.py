@@ -349,20 +349,6 @@ class Tree:
         j = self._add(i, ws, world.snapshot(), ctrl, busy, actions, switches, watch.used)
         return _new(Expansion, (j, p.reached_at(self._goal_ctx), busy))  # _add pointed it at ws
 
-    def graft(self, i: int, actions: dict[RobotId, RobotAction], ctrl: tuple[Any, ...], busy: bool) -> int | None:
-        """Add a child of node i reached by given actions (a warm start from a previous plan), if V holds."""
-        p = self.problem
-        world = p.world
-        world.restore(self.snap[i])
-        parent = self.state(i)
-        contacts = world.step(actions, p.dt)
-        ws = world.state()
-        bad = p.validity.allows(parent, ws, contacts)
-        if bad is not None:
-            self._refuse(bad)
-            return None
-        return self._add(i, ws, world.snapshot(), ctrl, busy, actions, (), True)
-
     def graft_sent(self, i: int, ours: dict[RobotId, RobotAction], ctrl: tuple[Any, ...]) -> int | None:
         """Add the child of node i that a step already sent leads to (the closed loop's frame): our robots'
         actions and tactic states as sent, the other robots' as the controller gives them at node i. The

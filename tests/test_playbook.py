@@ -132,3 +132,14 @@ def test_a_scripted_referee_switches_the_plays_of_a_scene():
     ro = rollout(run, 0, 2.2)
     book = [(round(s.t, 2), s.target) for s in ro.switches if s.tactic == "playbook standard"]
     assert book == [(0.0, "attack"), (1.0, "stand [stopped]"), (2.0, "attack")]
+
+
+def test_a_robot_seen_again_by_the_live_loop_starts_unchosen_and_gets_a_role():
+    ctl, rng = _setup()
+    states = ctl.initial(_world(0.0, robots=(B0, B1)), rng)
+    states = (states[0], states[1], None)  # the loop's value for a robot it has not seen yet
+    _, states, _, _ = ctl.act(_world(0.0, robots=(B0, B1)), states, rng)
+    assert states[2].role == -1 and {name for name, _ in states[0].chosen} == {"striker", "back"}
+    fresh = ctl.agents[2].initial(None, rng)  # type: ignore[arg-type]
+    _, states, _, _ = ctl.act(_world(1 / 60), (states[0], states[1], fresh), rng)
+    assert states[0].entry == states[1].entry == 2 and states[2].role == -1  # the play's two roles are taken

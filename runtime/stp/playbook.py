@@ -176,8 +176,9 @@ class PlaybookDirector:
              switches: list[Switch]) -> tuple[Any, ...]:
         """The controller's hook (as ``PlayDirector.step``): choose the entry, switch or reassign, then let a
         play with states fire its clauses; ``idx``: the indices of this playbook's agents in ``states``."""
-        mine: list[PlaybookState] = [states[k] for k in idx]
-        first = mine[0]
+        mine: list[PlaybookState] = [states[k] if states[k] is not None else UNCHOSEN for k in idx]
+        # the robots share the entry; a robot the live loop has just seen again starts unchosen (None or UNCHOSEN)
+        first = next((st for st in mine if st.entry != -2), UNCHOSEN)
         entry = self.choose(world, first.entry, first.since)
         new = mine
         if entry != first.entry:
@@ -252,7 +253,8 @@ class PlaybookAgent:
 
     def tick(self, ctx: Context, state: PlaybookState, rng: np.random.Generator
              ) -> tuple[RobotAction, PlaybookState, bool, Switch | None]:
-        if state.role < 0:
+        if state is None or state.role < 0:  # no role (or not chosen yet): stand still
+            state = state if state is not None else UNCHOSEN
             return STOP_ACTION, state, False, None
         agent = self.director.binding(state.entry, state.chosen).agents[state.role]
         inner = state.inner if state.inner is not None else agent.initial(ctx, rng)

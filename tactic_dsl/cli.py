@@ -185,6 +185,8 @@ LAZY_COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("runtime.radio.cli", "run a scene's tactics on robots (vision -> BK-BGT replanning -> radio)"),
     "eval": ("runtime.scenetest.monte_carlo", "Monte-Carlo over seeds and parameters: success rates with intervals "
              "(local or Ray)"),
+    "match": ("runtime.match.cli", "play a refereed match of two teams in the built-in world; report score, fouls, "
+              "restarts"),
     "calibrate": ("runtime.calibrate.cli", "fit the built-in world to a simulator or robot from vision, write a spec "
                   "file"),
 }

@@ -1,0 +1,230 @@
+"""`tactic match`: a whole refereed match of two teams in the built-in world, and its report.
+
+    tactic match                                             # lineup of tactics/ vs itself, division B, 6 v 6
+    tactic match --division A --robots 11 --half 5min --seed 3 --format json -o report.json
+    tactic match --blue tactics --yellow my_team/ --record match.log.gz --animation match.html
+
+Each team is a set of tactic files (``--blue``/``--yellow``, default ``tactics``) and optionally a play of them
+(``--blue-play``); without a play the team is the lineup of runtime.match.match.TeamSetup. The auto-referee
+(runtime.match.autoref) and the built-in game controller (runtime.match.controller) referee the match. Exit codes:
+0 the match was played, 1 errors in the teams' files, 2 wrong usage, 130 interrupted (the report so far).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+HALF_RE = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*(min|m|s|sec)?\s*$")
+
+
+def parse_duration(text: str) -> float:
+    """``5min``, ``300s``, ``90`` (seconds) -> seconds; ValueError with what is accepted."""
+    mt = HALF_RE.match(text)
+    if mt is None or float(mt.group(1)) <= 0:
+        raise ValueError(f"`{text}` is not a duration: write e.g. 5min, 300s or 90 (seconds, > 0)")
+    v = float(mt.group(1))
+    return v * 60.0 if mt.group(2) in ("min", "m") else v
+
+
+def register_commands(sub: Any) -> None:
+    p = sub.add_parser(
+        "match", help="play a refereed match of two teams in the built-in world; report score, fouls, restarts",
+        description="Play a whole match in the built-in world: two teams of tactics, refereed by the project's "
+        "auto-referee and built-in game controller (halves, kickoffs, free kicks, ball placement), on a virtual "
+        "clock (the same --seed gives the same match, faster than real time). Prints the end-of-match report. "
+        "Exit 0 when played, 1 on errors in the teams' files, 2 on usage errors, 130 when interrupted (with the "
+        "report so far).")
+    p.add_argument("--blue", action="append", metavar="PATH", help="the blue team's tactic files or folders "
+                   "(repeatable; default: tactics)")
+    p.add_argument("--yellow", action="append", metavar="PATH", help="the yellow team's (default: tactics)")
+    p.add_argument("--blue-play", metavar="NAME", help="a play of the blue team's files on its robots")
+    p.add_argument("--yellow-play", metavar="NAME", help="a play of the yellow team's files on its robots")
+    p.add_argument("--division", choices=["A", "B"], default="B", help="field and rules (default: B)")
+    p.add_argument("--robots", type=int, default=None, metavar="N",
+                   help="robots per team (default: 6 in division B, 11 in A)")
+    p.add_argument("--half", default="5min", metavar="DURATION", help="length of a half (default: 5min)")
+    p.add_argument("--half-time", default="5s", metavar="DURATION", help="the break between halves (default: 5s)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--sim", action="store_true", default=True,
+                      help="the built-in world on a virtual clock, as fast as it goes (default)")
+    mode.add_argument("--realtime", action="store_true", help="the built-in world paced to the wall clock")
+    p.add_argument("--record", metavar="FILE", help="write vision and referee messages as an SSL log (.log, "
+                   ".log.gz): replay with `tactic run --vision log://FILE`")
+    p.add_argument("--animation", metavar="FILE", help="write an animation of the match (.html)")
+    p.add_argument("--format", choices=["text", "json"], default="text", help="the report as text or JSON")
+    p.add_argument("-o", "--output", metavar="FILE", help="write the report here (JSON with --format json)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no live status line")
+    p.set_defaults(func=cmd_match)
+
+
+def _default_library() -> Path | None:
+    """``tactics`` in the current folder, else the project's own library beside the package (a source install)."""
+    here = Path("tactics")
+    if here.is_dir():
+        return here
+    beside = Path(__file__).resolve().parents[2] / "tactics"
+    return beside if beside.is_dir() else None
+
+
+def _fail(msg: str, code: int = 2) -> int:
+    print(f"tactic match: error: {msg}", file=sys.stderr)
+    return code
+
+
+def cmd_match(args: argparse.Namespace) -> int:
+    from tactic_dsl.cli import write_atomic
+    from tactic_dsl.compiler import CompileError
+
+    from .match import Match, MatchConfig, MatchError, load_team
+
+    try:
+        half = parse_duration(args.half)
+        half_time = parse_duration(args.half_time) if args.half_time not in ("0", "0s") else 0.0
+    except ValueError as e:
+        return _fail(str(e))
+    for opt, suffixes in (("record", (".log", ".log.gz", ".gz")), ("animation", (".html", ".htm"))):
+        v = getattr(args, opt)
+        if v is not None and not v.endswith(suffixes):
+            return _fail(f"--{opt} `{v}`: the file must end in {' or '.join(suffixes)}")
+    robots = args.robots if args.robots is not None else (11 if args.division == "A" else 6)
+    default = _default_library()
+    if (not args.blue or not args.yellow) and default is None:
+        return _fail("no tactics/ folder here (nor beside the installed package): give the teams' files with "
+                     "--blue PATH and --yellow PATH")
+    try:
+        blue = load_team("blue", args.blue or [str(default)], args.blue_play, robots)
+        yellow = load_team("yellow", args.yellow or [str(default)], args.yellow_play, robots)
+        mt = Match(MatchConfig(division=args.division, half_seconds=half, half_time_seconds=half_time,
+                               seed=args.seed), blue, yellow)
+    except CompileError as e:
+        print(str(e), file=sys.stderr)
+        return 1
+    except MatchError as e:
+        return _fail(str(e), 1 if "files" in str(e) else 2)
+    recorder = _Recorder(args.record, mt) if args.record else None
+    mt.keep_frames = bool(args.animation)
+    live = not args.quiet and sys.stderr.isatty()
+    start = time.perf_counter()
+    cpu0 = time.process_time()
+
+    def progress(m: Any) -> None:
+        if live:
+            print("\r" + m.status_line(), end="", file=sys.stderr, flush=True)
+
+    interrupted = False
+    try:
+        while mt.step():
+            if recorder is not None:
+                recorder.frame()
+            if args.realtime:
+                ahead = mt.world.state().t - (time.perf_counter() - start)
+                if ahead > 0:
+                    time.sleep(ahead)
+            if mt.frames % 30 == 0:
+                progress(mt)
+    except KeyboardInterrupt:
+        interrupted = True
+    res = mt.finish()
+    res.interrupted = interrupted
+    if live:
+        print(file=sys.stderr)
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu0
+    report = res.report()
+    report["wall_seconds"] = round(wall, 2)
+    report["cpu_seconds"] = round(cpu, 2)
+    report["speed"] = round(res.simulated_seconds / wall, 2) if wall > 0 else None
+    if recorder is not None:
+        recorder.close()
+    if args.animation:
+        from runtime.pictures.animation import animation_html
+
+        from .picture import match_doc
+
+        write_atomic(Path(args.animation), animation_html(match_doc(mt)))
+    text = json.dumps(report, indent=2) if args.format == "json" else render_report(report)
+    if args.output:
+        write_atomic(Path(args.output), text + "\n")
+    else:
+        print(text)
+    return 130 if interrupted else 0
+
+
+def render_report(r: dict[str, Any]) -> str:
+    """The report as text: score, goals, fouls, restarts, placements, guard, time per state."""
+    lines = [f"match {r['teams']['blue']} (blue) vs {r['teams']['yellow']} (yellow), division {r['division']}, "
+             f"seed {r['seed']}" + ("  [interrupted]" if r["interrupted"] else "")]
+    lines.append(f"score      blue {r['score']['blue']} - {r['score']['yellow']} yellow"
+                 + ("" if r["completed"] else f"   (stopped in {r['stage']})"))
+    for g in r["goals"]:
+        lines.append(f"  goal     {g['team']} at {g['t']:.1f} s" + (f" (kick by {g['kicking_team']} {g['bot']})"
+                                                                  if g.get("bot") is not None else ""))
+    for team in ("blue", "yellow"):
+        f = r["fouls"][team]
+        body = ", ".join(f"{k.lower()} {n}" for k, n in f.items()) or "none"
+        lines.append(f"fouls      {team:<6} {body}")
+    rt = r["restarts_taken"]
+    kinds: dict[str, list[int]] = {}
+    for x in r["restarts"]:
+        k = x["command"].rsplit("_", 1)[0] if x["team"] else x["command"]
+        c = kinds.setdefault(k.lower(), [0, 0])
+        c[0] += 1 if x["taken"] else 0
+        c[1] += 1
+    lines.append(f"restarts   {rt['taken']} of {rt['of']} taken in time   "
+                 + ", ".join(f"{k} {a}/{b}" for k, (a, b) in sorted(kinds.items())))
+    tp = r["team_placements"]
+    by_ref = sum(1 for p in r["placements"] if p["team"] is None)
+    lines.append(f"placements {tp['ok']} of {tp['of']} by the teams succeeded; {by_ref} by the referee")
+    for team in ("blue", "yellow"):
+        g = r["guard_corrections"][team]
+        lines.append(f"guard      {team:<6} " + ", ".join(f"{k} {v}" for k, v in g.items()))
+    lines.append("states     " + ", ".join(f"{k} {v:.0f} s" for k, v in r["state_seconds"].items() if v >= 0.5))
+    speed = f", x{r['speed']:.1f} real time" if r.get("speed") else ""
+    lines.append(f"frames     {r['frames']} ({r['simulated_seconds']:.0f} s simulated, {r['late_frames']} late"
+                 f"{speed}), digest {r['digest']}")
+    return "\n".join(lines)
+
+
+class _Recorder:
+    """Vision (every frame) and referee (10 Hz and on every change) of the match as an SSL log."""
+
+    def __init__(self, path: str, mt: Any) -> None:
+        from runtime.radio.ssllog import SslLogWriter
+
+        self.mt = mt
+        self.w = SslLogWriter(path)
+        self.n = 0
+        self._last = -1
+        from runtime.radio.ssllog import MESSAGE_SSL_VISION_2014, LogRecord
+        from runtime.radio.vision import encode_geometry
+
+        self.w.write(LogRecord(self._ns(), MESSAGE_SSL_VISION_2014, encode_geometry(mt.fld)))
+
+    def _ns(self) -> int:
+        from .controller import EPOCH_US
+
+        return (EPOCH_US + int(round(self.mt.world.state().t * 1e6))) * 1000
+
+    def frame(self) -> None:
+        from runtime.radio.ssllog import MESSAGE_SSL_REFBOX_2013, MESSAGE_SSL_VISION_2014, LogRecord
+        from runtime.radio.vision import encode_detection
+
+        ws = self.mt.world.state()
+        ns = self._ns()
+        self.w.write(LogRecord(ns, MESSAGE_SSL_VISION_2014, encode_detection(
+            ws.t, frame_number=self.n, robots=[(rid, r.x, r.y, r.theta) for rid, r in sorted(ws.robots.items())],
+            balls=[(ws.ball.x, ws.ball.y)])))
+        ref = self.mt.ref_bytes
+        if ref and (self.n % 6 == 0 or self.mt.gc.counter != self._last):
+            self.w.write(LogRecord(ns, MESSAGE_SSL_REFBOX_2013, ref))
+            self._last = self.mt.gc.counter
+        self.n += 1
+
+    def close(self) -> None:
+        self.w.close()

@@ -1,0 +1,75 @@
+"""`tactic match` from the command line: the report, the files it writes, usage errors, Ctrl-C."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from runtime.match.cli import parse_duration
+from runtime.radio.referee import decode_referee
+from runtime.radio.ssllog import MESSAGE_SSL_REFBOX_2013, MESSAGE_SSL_VISION_2014, read_log
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def tactic(*args: str, **kw) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "tactic_dsl", *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=300, **kw)
+
+
+def test_durations():
+    assert parse_duration("5min") == 300.0 and parse_duration("90") == 90.0 and parse_duration("2.5 s") == 2.5
+    for bad in ("five", "-3s", "0"):
+        try:
+            parse_duration(bad)
+        except ValueError as e:
+            assert "duration" in str(e)
+        else:
+            raise AssertionError(bad)
+
+
+def test_a_short_match_writes_its_report_log_and_animation(tmp_path):
+    log, page, out = tmp_path / "m.log.gz", tmp_path / "m.html", tmp_path / "r.json"
+    r = tactic("match", "--half", "8s", "--half-time", "1s", "--seed", "4", "--format", "json", "-o", str(out),
+               "--record", str(log), "--animation", str(page), "-q")
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(out.read_text())
+    assert rep["completed"] and rep["seed"] == 4 and rep["division"] == "B"
+    assert set(rep["score"]) == {"blue", "yellow"} and rep["restarts"][0]["command"] == "KICKOFF_BLUE"
+    assert rep["frames"] > 2 * 8 * 60
+    recs = list(read_log(log))
+    vision = [x for x in recs if x.type == MESSAGE_SSL_VISION_2014]
+    refs = [decode_referee(x.data) for x in recs if x.type == MESSAGE_SSL_REFBOX_2013]
+    assert len(vision) >= rep["frames"] and refs
+    assert refs[-1].stage in ("NORMAL_SECOND_HALF", "POST_GAME")
+    html = page.read_text()
+    assert html.startswith("<!DOCTYPE html>") or "<html" in html[:200]
+    assert "kickoff blue 0:0" in html
+
+
+def test_usage_errors_exit_2():
+    r = tactic("match", "--half", "soon")
+    assert r.returncode == 2 and "duration" in r.stderr
+    r = tactic("match", "--record", "m.txt")
+    assert r.returncode == 2 and "--record" in r.stderr
+    r = tactic("match", "--robots", "9")
+    assert r.returncode == 2 and "division B allows 1 to 6" in r.stderr
+    r = tactic("match", "--blue-play", "nothing_like_it")
+    assert r.returncode == 1 and "no play `nothing_like_it`" in r.stderr
+
+
+def test_ctrl_c_ends_with_the_report_so_far(tmp_path):
+    p = subprocess.Popen([sys.executable, "-m", "tactic_dsl", "match", "--format", "json", "-q"], cwd=ROOT,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         env=os.environ | {"PYTHONUNBUFFERED": "1"})
+    time.sleep(6.0)  # started and playing (the match is 10 minutes of simulated time)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    rep = json.loads(out)
+    assert rep["interrupted"] and not rep["completed"] and rep["frames"] > 0

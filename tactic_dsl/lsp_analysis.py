@@ -21,6 +21,7 @@ from typing import Any
 from . import syntax as ast
 from .diagnostics import Diagnostic, Diagnostics, Span
 from .loader import EXTENSIONS, Loaded, display, load
+from .model import REFEREE_COMMANDS
 from .parser import RESERVED, normalize_newlines, parse
 from .registry import FunctionSig, Param, Registry, SkillSig, compiler_registry
 from .settings import SOURCE_OVERLAY, SOURCE_PARSER
@@ -135,7 +136,7 @@ class ParseCache:
         module = ast.Module(file)
         tables: dict[type, list[Any]] = {ast.Use: module.uses, ast.SkillDef: module.skills,
                                          ast.TacticDecl: module.tactics, ast.PlayDecl: module.plays,
-                                         ast.SceneDecl: module.scenes}
+                                         ast.SceneDecl: module.scenes, ast.PlaybookDecl: module.playbooks}
         got: list[tuple[list[Any], list[Diagnostic]]] = []
         for piece, line0, pos0 in split_declarations(text):
             key = (file, piece, line0, pos0)
@@ -153,7 +154,8 @@ class ParseCache:
                     _bounded_put(self.trees, piece, tree)
                 d = Diagnostics()
                 part = _ShiftedBuilder(file, d, line0, pos0).transform(tree)
-                built = ([*part.uses, *part.skills, *part.tactics, *part.plays, *part.scenes], list(d.items))
+                built = ([*part.uses, *part.skills, *part.tactics, *part.plays, *part.scenes, *part.playbooks],
+                         list(d.items))
                 _bounded_put(self.built, key, built)
             got.append(built)
         for items, ds in got:
@@ -273,7 +275,8 @@ def parse_only(text: str, shown: str) -> ast.Module | None:
 class _Indexer:
     def __init__(self, a: Analysis):
         self.a = a
-        self.decls: dict[str, dict[str, list[tuple[str, Any]]]] = {"tactic": {}, "play": {}}  # kind -> name -> defs
+        # kind -> name -> defs
+        self.decls: dict[str, dict[str, list[tuple[str, Any]]]] = {"tactic": {}, "play": {}, "playbook": {}}
         self.aliases: set[str] = set()
         self.locals: dict[str, set[str]] = {}  # tactic -> the names it declares with `let`, `condition`, ...
 
@@ -288,6 +291,8 @@ class _Indexer:
                 self.decls["tactic"].setdefault(t.name, []).append((file, t))
             for p in m.plays:
                 self.decls["play"].setdefault(p.name, []).append((file, p))
+            for b in m.playbooks:
+                self.decls["playbook"].setdefault(b.name, []).append((file, b))
             self.aliases.update(s.name for s in m.skills)
         for file, m in mods.items():
             for u in m.uses:
@@ -300,6 +305,8 @@ class _Indexer:
                 self.play(file, p)
             for sc in m.scenes:
                 self.scene(file, sc)
+            for b in m.playbooks:
+                self.playbook(file, b)
 
     def resolve(self, kind: str, name: str, file: str) -> tuple[str, Any] | None:
         """The declaration a tactic or play name written in ``file`` means: `STEM.NAME` is NAME of the file
@@ -411,7 +418,18 @@ class _Indexer:
                           "tactic")
         if sc.play is not None:
             self.runs(file, sc.play.tactic, sc.play.tactic_span, sc.play.args, set(), None, sc, "play")
-        self.generic(file, sc, set(), None, sc, skip={"play", "name_span", "span"}, runs_done=True)
+        if sc.playbook is not None:
+            self.runs(file, sc.playbook[0], sc.playbook[1], [], set(), None, sc, "playbook")
+        self.generic(file, sc, set(), None, sc, skip={"play", "playbook", "name_span", "span"}, runs_done=True)
+
+    def playbook(self, file: str, b: ast.PlaybookDecl) -> None:
+        """A playbook: its name, and each entry's play (definition, hover, references) and expressions."""
+        self.add(file, b.name_span, ("playbook", file, b.name), True, b)
+        for e in b.entries:
+            self.runs(file, e.play, e.play_span, e.args, set(), None, b, "play")
+            for x in (e.condition, e.priority, e.hold):
+                if x is not None:
+                    self.expr(file, x, set(), None, b)
 
     def value(self, file: str, v: Any, params: set[str], owner_name: str | None, owner: Any) -> None:
         if isinstance(v, ast.Dist):
@@ -620,6 +638,10 @@ def _definition_hover(a: Analysis, d: Occurrence) -> str | None:
         return f"```tactic\nplay {n.name}({params})\n```\n\n{roles}\n\nin `{d.file}`"
     if isinstance(n, ast.SceneDecl):
         return f"```tactic\nscene {n.name}\n```\n\n{len(n.robots)} robot(s), {len(n.expects)} expectation(s)"
+    if isinstance(n, ast.PlaybookDecl):
+        entries = "\n".join(f"- `{_source(a, d.file, e.span)}`" for e in n.entries)
+        return (f"```tactic\nplaybook {n.name}\n```\n\nwhich play runs in which game state, chosen every frame "
+                f"(highest priority first, then as written):\n\n{entries}\n\nin `{d.file}`")
     if isinstance(n, ast.SkillDef):
         return f"```tactic\n{_source(a, d.file, n.span)}\n```\n\nconfigured skill (an alias of `{n.primitive}`)"
     if isinstance(n, ast.RoleDecl):
@@ -770,6 +792,10 @@ def document_symbols(module: ast.Module | None, text: str) -> list[Symbol]:
                  for ps in getattr(p, "states", [])]
         out.append(Symbol(p.name, "play", f"{len(p.roles)} role(s)", span_range(p.span), span_range(p.name_span),
                           kids))
+    for b in module.playbooks:
+        kids = [Symbol(e.play, "play", src(e.span), span_range(e.span), span_range(e.play_span)) for e in b.entries]
+        out.append(Symbol(b.name, "play", f"playbook, {len(b.entries)} entr{'y' if len(b.entries) == 1 else 'ies'}",
+                          span_range(b.span), span_range(b.name_span), kids))
     for sc in module.scenes:
         whole = span_range(sc.span) if sc.span is not None else span_range(sc.name_span)
         out.append(Symbol(sc.name, "scene", f"{len(sc.robots)} robot(s)", whole, span_range(sc.name_span)))
@@ -828,8 +854,9 @@ class Completion:
 
 _KEYWORDS_IN_TACTIC = ["state", "start", "success state", "failure state", "let", "condition", "timeout"]
 _KEYWORDS_IN_STATE = ["when", "after", "otherwise", "let", "stay"]
-_TOP = ["tactic", "play", "scene", "use", "skill"]
-_SCENE = ["division", "ball at", "robot", "opponent", "play", "seed", "duration", "goal", "spec", "expect"]
+_TOP = ["tactic", "play", "playbook", "scene", "use", "skill"]
+_SCENE = ["division", "ball at", "robot", "opponent", "play", "playbook", "seed", "duration", "goal", "spec",
+          "expect", "referee"]
 _UNIT_NAMES = list(UNITS)
 _UNIT_AFTER = re.compile(r"(?<![A-Za-z_0-9.])(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?[ \t]*[A-Za-z/^]*$")
 
@@ -838,15 +865,16 @@ def _enclosing(text: str, offset: int) -> tuple[str | None, str | None, int]:
     """(kind, name, start offset) of the top-level declaration the offset is in, read from the text (it may not
     parse while being typed)."""
     best: tuple[str | None, str | None, int] = (None, None, 0)
-    for m in re.finditer(r"^[ \t]*(tactic|play|scene)[ \t]+([A-Za-z_][A-Za-z0-9_]*)", text, re.M):
+    # a playbook at the start of its line only (a scene's `playbook NAME` line is indented)
+    for m in re.finditer(r"^(?:[ \t]*(tactic|play|scene)|(playbook))[ \t]+([A-Za-z_][A-Za-z0-9_]*)", text, re.M):
         if m.start() > offset:
             break
-        best = (m.group(1), m.group(2), m.start())
+        best = (m.group(1) or m.group(2), m.group(3), m.start())
     return best
 
 
 def _states_in(text: str, start: int) -> list[str]:
-    nxt = re.search(r"^[ \t]*(tactic|play|scene)\b", text[start + 1:], re.M)
+    nxt = re.search(r"^(?:[ \t]*(?:tactic|play|scene)|playbook)\b", text[start + 1:], re.M)
     body = text[start:start + 1 + nxt.start()] if nxt else text[start:]
     return list(dict.fromkeys(re.findall(r"\bstate[ \t]+([A-Za-z_][A-Za-z0-9_]*)", body)))
 
@@ -938,6 +966,14 @@ def completions(text: str, pos: Pos, registry: Registry, analysis: Analysis | No
         return [Completion(t, "tactic", "tactic") for t in tactics]
     if re.search(r"^[ \t]*play[ \t]+\w*$", before) and kind == "scene":
         return [Completion(p, "play", "play") for p in plays]
+    if kind == "playbook" and re.search(r"->[ \t]*\w*$", before):  # the play an entry runs
+        return [Completion(p, "play", "play") for p in plays]
+    if kind == "scene" and re.search(r"^[ \t]*playbook[ \t]+\w*$", before):
+        books = sorted(set(re.findall(r"^[ \t]*playbook[ \t]+(\w+)", text, re.M)) | {
+            o.key[-1] for o in (analysis.occurrences if analysis else []) if o.key[0] == "playbook" and o.definition})
+        return [Completion(b, "play", "playbook") for b in books]
+    if kind == "scene" and re.search(r"^[ \t]*referee[ \t]+\w*$", before):
+        return [Completion(c, "keyword", "referee command") for c in REFEREE_COMMANDS]
     if re.search(r"(?:->|\bstart)[ \t]*\w*$", before) and kind in ("tactic", "play"):
         return [Completion(s, "state", "state") for s in _states_in(text, start)]
     if re.search(r"~[ \t]*\w*$", before):  # `let aim ~ `, `speed ~ `: a distribution
@@ -967,6 +1003,8 @@ def completions(text: str, pos: Pos, registry: Registry, analysis: Analysis | No
             return [Completion(k, "keyword") for k in _SCENE]
         if kind == "play":
             return [Completion("role", "keyword")]
+        if kind == "playbook":  # an entry, or the game-state predicates of its condition
+            return [Completion(k, "keyword") for k in ("when", "otherwise", "priority", "hold")] + functions()
     return functions() + params() + skills() + [Completion(k, "keyword") for k in ("not", "and", "or", "done",
                                                                                    "true", "false", "succeeded",
                                                                                    "failed")]

@@ -121,3 +121,34 @@ def _check(text: str):  # type: ignore[no-untyped-def]
         p = Path(d) / "book.tactic"
         p.write_text(text, encoding="utf-8")
         return compile_paths([p])
+
+
+def test_the_language_server_knows_playbooks(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    import tactic_dsl.lsp_analysis as la
+
+    path = tmp_path / "book.tactic"
+    text = format_text(SOURCE)
+    path.write_text(text, encoding="utf-8")
+    a = la.analyze(path, {}, cache=la.ParseCache())
+    assert not a.diagnostics and a.module is not None and [b.name for b in a.module.playbooks] == ["standard"]
+    lines = text.split("\n")
+    row = next(i for i, line in enumerate(lines) if "our_ball_placement ->" in line)
+    # definition of an entry's play, hover on a game-state predicate
+    (loc,) = la.definition(a, path, (row, lines[row].index("place(") + 1))
+    assert lines[loc.range[0][0]].startswith("play place")
+    shown = la.hover(a, path, (row, lines[row].index("our_ball") + 1))
+    assert shown is not None and "BALL_PLACEMENT" in shown[0]
+    # the scene's `playbook standard` leads to the playbook, whose hover lists its entries
+    use = next(i for i, line in enumerate(lines) if line.strip() == "playbook standard")
+    (loc,) = la.definition(a, path, (use, lines[use].index("standard") + 1))
+    assert lines[loc.range[0][0]].startswith("playbook standard {")
+    shown = la.hover(a, path, (use, lines[use].index("standard") + 1))
+    assert shown is not None and "priority 5 hold 0.5 s" in shown[0]
+    assert "standard" in [s.name for s in la.document_symbols(a.module, text)]
+    # completion: the plays after `->` in a playbook, the commands after `referee`
+    typed = text.replace("  otherwise -> stand()", "  otherwise -> ")
+    at = next(i for i, line in enumerate(typed.split("\n")) if line.startswith("  otherwise -> "))
+    assert [c.label for c in la.completions(typed, (at, 15), a.registry, a)] == ["place", "stand"]
+    typed = text.replace("  referee stop at 1 s", "  referee ")
+    at = next(i for i, line in enumerate(typed.split("\n")) if line == "  referee ")
+    assert "ball_placement" in [c.label for c in la.completions(typed, (at, 10), a.registry, a)]

@@ -191,6 +191,39 @@ def test_plot_has_one_series_per_expectation(project: Path, capsys: pytest.Captu
     assert (project / "one.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_the_plots_title_and_labels_are_inside_the_picture(project: Path, capsys: pytest.CaptureFixture[str],
+                                                            monkeypatch: pytest.MonkeyPatch) -> None:
+    """The title was cut at both edges of a one-parameter plot (wider than the figure): now wrapped and laid out."""
+    pytest.importorskip("matplotlib")
+    from runtime.scenetest import monte_carlo
+
+    seen: list[object] = []
+    real = monte_carlo.write_plot
+    monkeypatch.setattr(monte_carlo, "write_plot", lambda ev, path: (seen.append(ev), real(ev, path))[1])
+    long_name = "the_chooser_goes_right_most_of_the_time"  # the title is wider than the figure
+    (project / "test_long.scene").write_text(SCENE.replace("scene choose {", f"scene {long_name} {{"))
+    code = main(["eval", "test_long.scene", "--scene", long_name, "--seeds", "2", "--param", "p=0,1",
+                 "--workers", "0", "--plot", "sweep.svg"])
+    assert code == 0, capsys.readouterr().err
+    fig = monte_carlo.plot_figure(seen[0])  # type: ignore[arg-type]
+    fig.canvas.draw()
+    box = fig.bbox
+    texts = [fig._suptitle, *(t for ax in fig.axes for t in (ax.xaxis.label, ax.yaxis.label, ax.title))]
+    for text in texts:
+        if text is None or not text.get_text():
+            continue
+        ext = text.get_window_extent()
+        assert box.x0 <= ext.x0 and ext.x1 <= box.x1 and box.y0 <= ext.y0 and ext.y1 <= box.y1, text.get_text()
+    assert "95% Wilson" in " ".join(fig._suptitle.get_text().split())
+
+
+def test_eval_help_prints_a_plain_percent(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["eval", "--help"])
+    out = capsys.readouterr().out
+    assert "95% Wilson" in " ".join(out.split()) and "%%" not in out
+
+
 def _interrupt(cmd: list[str], cwd: Path, ready: bytes) -> tuple[int, str, str]:
     """Start ``cmd``, wait until its stderr matches ``ready`` (seeds are running), send SIGINT, collect what
     it printed."""

@@ -464,6 +464,21 @@ def write_plot(ev: Evaluation, path: Path) -> None:
     """Success rate with its 95 % interval against each swept parameter (one line per expectation, the other
     parameters pooled); with two parameters also a heat map of each expectation's rate. SVG or PNG by suffix;
     every expectation's series carries the SVG id ``series-<param>-<k>``."""
+    plt = _pyplot()
+    fig = plot_figure(ev)
+    fmt = path.suffix.lower().lstrip(".")
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        fig.savefig(tmp, format=fmt)
+        os.replace(tmp, path)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        raise EvalUsageError(f"cannot write `{path}`: {e.strerror or e}") from None
+    finally:
+        plt.close(fig)
+
+
+def _pyplot() -> Any:
     try:
         import matplotlib
 
@@ -471,15 +486,24 @@ def write_plot(ev: Evaluation, path: Path) -> None:
         import matplotlib.pyplot as plt
     except ImportError:
         raise EvalUsageError(f"--plot needs matplotlib, which is not installed: {SCALE_HINT}") from None
+    return plt
+
+
+def plot_figure(ev: Evaluation) -> Any:
+    """The matplotlib figure of ``write_plot``: the title wrapped to the figure's width and laid out with the
+    axes (constrained layout), so that no text is cut at the edges."""
+    import textwrap
+
+    plt = _pyplot()
     sweeps = ev.sweeps or []
     n_line = max(1, len(sweeps))
     n_heat = len(ev.targets) if len(sweeps) == 2 else 0
     cols = n_line + n_heat
-    fig, axes = plt.subplots(1, cols, figsize=(5.5 * cols, 4.2), squeeze=False)
+    fig, axes = plt.subplots(1, cols, figsize=(5.5 * cols, 4.2), squeeze=False, layout="constrained")
     title = f"{ev.scene.name}: success rate over {len(ev.seeds)} seeds per point (95% Wilson)"
     if ev.interrupted:
         title += f" - interrupted, {ev.done}/{len(ev.jobs)} runs"
-    fig.suptitle(title)
+    fig.suptitle("\n".join(textwrap.wrap(title, max(20, int(5.5 * cols * 72 / 12 / 0.62)))), fontsize=12)
     for si in range(n_line):
         ax = axes[0][si]
         if sweeps:
@@ -536,17 +560,7 @@ def write_plot(ev: Evaluation, path: Path) -> None:
                         ax.text(i, j, f"{v:.2f}", ha="center", va="center", fontsize=7,
                                 color="white" if v < 0.5 else "black")
             fig.colorbar(im, ax=ax, fraction=0.046)
-    fig.tight_layout()
-    fmt = path.suffix.lower().lstrip(".")
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        fig.savefig(tmp, format=fmt)
-        os.replace(tmp, path)
-    except OSError as e:
-        tmp.unlink(missing_ok=True)
-        raise EvalUsageError(f"cannot write `{path}`: {e.strerror or e}") from None
-    finally:
-        plt.close(fig)
+    return fig
 
 
 def _short(label: str, width: int = 60) -> str:
@@ -560,7 +574,7 @@ def register_commands(sub: Any) -> None:
     p = sub.add_parser(
         "eval", help="Monte-Carlo over seeds and parameters: success rates with intervals (local or Ray)",
         description="Judge a scene's expectations (and its goal) over N seeds for every point of a grid of "
-        "tactic or play parameters; report per point and expectation the successes, the 95%% Wilson "
+        "tactic or play parameters; report per point and expectation the successes, the 95% Wilson "
         "interval, the median time of the event and the seeds that failed. Exit 0 when it ran, 1 on errors "
         "in the files, 2 on usage errors (a bad parameter name, value or unit), 130 when interrupted "
         "(partial results are printed).")

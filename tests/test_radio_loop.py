@@ -190,7 +190,8 @@ def test_vision_source_silence_with_real_tracker():
         def poll(self, now):
             if now < 0.3:
                 pkt = encode_detection(
-                    100.0 + now, robots=[(RobotId("blue", i), -1.0 - i, 0.0, 0.0) for i in OURS]
+                    100.0 + now, robots=[(RobotId("blue", i), -1.0 - i, 0.0, 0.0) for i in OURS],
+                    balls=[(1.0, 0.0)],  # a ball vision never saw would hold the robots (NO_BALL)
                 )
                 self.feed([pkt], now)
             return self.tracker.world_state()
@@ -443,7 +444,8 @@ class SlowSimulator:
     def _publish(self, now: float) -> None:
         while self.next_wall <= now and self.next_wall <= self.silent_after:
             cap = 100.0 + self.steps / 60
-            pkt = encode_detection(cap, robots=[(RobotId("blue", 0), -1.0 + 0.01 * self.steps, 0.0, 0.0)])
+            pkt = encode_detection(cap, robots=[(RobotId("blue", 0), -1.0 + 0.01 * self.steps, 0.0, 0.0)],
+                                   balls=[(1.0, 0.0)])  # a ball never seen would hold the robots
             self.src.feed([pkt], self.next_wall)
             self.steps += 1
             self.next_wall += self.wall_step

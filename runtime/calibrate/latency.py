@@ -11,6 +11,7 @@ predictor). Its time is the observed time plus the prediction.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Mapping
 from typing import Any
 
 from runtime.world.field import Field
@@ -70,12 +71,20 @@ class LatencyCompensator:
         self._sent.append(self._last)
         return acts
 
-    def commit(self, sent: bool) -> None:
-        if not sent and self._sent:  # stops went out instead: the robots got those
-            self._sent[-1] = {rid: RobotAction() for rid in self._last}
+    def commit(self, sent: bool, actions: Mapping[RobotId, RobotAction] | None = None) -> None:
+        """What went out (see LivePlanner.commit): as planned, stops instead, or ``actions`` for the robots
+        the referee guard changed; the actions in flight are those."""
+        if not sent and self._sent:
+            if actions is None:  # stops went out instead: the robots got those
+                self._sent[-1] = {rid: RobotAction() for rid in self._last}
+            else:
+                self._sent[-1] = {**self._last, **actions}
         c = getattr(self.inner, "commit", None)
         if c is not None:
-            c(sent)
+            if actions is not None and not sent:
+                c(sent, actions=actions)
+            else:
+                c(sent)
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self.inner, name)

@@ -121,25 +121,46 @@ class GameSituation:
 
 
 RUNNING = GameSituation()
+BALL_UNSEEN = GameSituation(ball_seen=False)  # open play, but vision has never seen the ball (a placeholder)
 
 
 class TeamInfoLike(Protocol):
-    goalkeeper: int
-    yellow_cards: int
-    red_cards: int
-    max_allowed_bots: int | None
+    @property
+    def goalkeeper(self) -> int: ...
+
+    @property
+    def yellow_cards(self) -> int: ...
+
+    @property
+    def red_cards(self) -> int: ...
+
+    @property
+    def max_allowed_bots(self) -> int | None: ...
 
 
 class RefereeLike(Protocol):
     """What the tracker reads of a referee message (``runtime.radio.referee.RefereeState`` has it all)."""
 
-    command: str
-    command_counter: int
-    stage: str
-    next_command: str | None
-    designated_position: tuple[float, float] | None
-    blue_team_on_positive_half: bool | None
-    source: str | None
+    @property
+    def command(self) -> str: ...
+
+    @property
+    def command_counter(self) -> int: ...
+
+    @property
+    def stage(self) -> str: ...
+
+    @property
+    def next_command(self) -> str | None: ...
+
+    @property
+    def designated_position(self) -> tuple[float, float] | None: ...
+
+    @property
+    def blue_team_on_positive_half(self) -> bool | None: ...
+
+    @property
+    def source(self) -> str | None: ...
 
     @property
     def yellow(self) -> TeamInfoLike | None: ...
@@ -296,6 +317,11 @@ class GameStateTracker:
             self.situation = sit
         return self.situation
 
+    def silent_for(self, t: float) -> float:
+        """Seconds at ``t`` since the last referee message (since the first call when none came yet)."""
+        last = self._heard if self._heard is not None else self._t0
+        return 0.0 if last is None else max(0.0, t - last)
+
     def _timeout(self, st: GameState) -> float:
         if st in (GameState.kickoff_us, GameState.kickoff_them):
             return KICKOFF_TIMEOUT
@@ -306,8 +332,8 @@ class GameStateTracker:
     def _situation(self, ref: RefereeLike | None, state: GameState, since: float, in_play: bool, silent: bool,
                    seen: bool) -> GameSituation:
         if ref is None:
-            if state is GameState.running and not silent and seen:
-                return RUNNING
+            if state is GameState.running and not silent:
+                return RUNNING if seen else BALL_UNSEEN
             return GameSituation(state=state, command="", since=since, ball_in_play=in_play,
                                  referee_silent=silent, ball_seen=seen)
         s = 1.0 if self.attack_positive_x else -1.0

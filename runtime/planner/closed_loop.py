@@ -12,7 +12,7 @@ import sys
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -287,6 +287,7 @@ class LivePlanner:
         self.reactive_frames = 0  # frames that ran the tactics on the observed world
         self.idle_frames = 0  # frames with nothing to command (no problem yet)
         self.committed = 0
+        self.guarded = 0  # committed with some robots' commands changed by the referee guard
         self.discarded = 0
         self.freed_chunks = 0
         self.resyncs = 0  # new trees because the world left an exact prediction (see ``resync``)
@@ -467,6 +468,9 @@ class LivePlanner:
             if len(st.ctrl) != len(self._ctrl or ()):
                 why = "other-world"
                 continue
+            if st.expect.game != ws.game:
+                why = "game-state"  # planned under another game state (the referee spoke since)
+                continue
             if plan.tree == tree_c and node_c is not None and plan.node_at(f) != node_c:
                 why = "other-branch"  # the plan leaves the path the robots are on before this frame
                 continue
@@ -491,8 +495,11 @@ class LivePlanner:
         self.reactive_frames += 1
         return acts
 
-    def commit(self, sent: bool) -> None:
-        """The loop sent this frame's actions unchanged (``sent``) or replaced them (stops, referee)."""
+    def commit(self, sent: bool, actions: Mapping[RobotId, RobotAction] | None = None) -> None:
+        """The loop sent this frame's actions unchanged (``sent``) or replaced them (watchdog stops). With
+        ``actions`` (not ``sent``): the referee guard changed these robots' commands (the loop's colours: what
+        went out), the others went out as planned. The tactic states then advance with the step (the tactics
+        keep running under STOP), the search learns the step that really went out, and the plan is left."""
         pend, self._pending = self._pending, None
         obs, self._unposted = self._unposted, None
         if pend is None:
@@ -500,6 +507,18 @@ class LivePlanner:
                 self._post(obs)
             return
         tree_id, start, node, ctrl, acts = pend
+        if not sent and actions is not None:
+            self.committed += 1
+            self.guarded += 1
+            self._last_commit = (None, None)
+            self._ctrl = ctrl
+            if obs is not None:
+                went = dict(acts)
+                for rid, a in actions.items():
+                    went[self._out(rid)] = a  # the colour swap is its own inverse
+                obs.sent, obs.after, obs.tree, obs.start, obs.node, obs.plan = went, ctrl, None, None, None, None
+                self._post(obs)
+            return
         if sent:
             self.committed += 1
             self._last_commit = (tree_id, node)
@@ -604,6 +623,11 @@ class LivePlanner:
         p = live.problem
         ws = obs.ws
         tree = self._tree
+        if tree is not None and len(tree) and tree.ws[0].game != ws.game:
+            # the referee changed the game (or the ball came into play): the tree's tactics ran under another
+            # state's rules, so a new tree from the observation
+            self._release(tree)
+            tree = self._tree = None
         # The search plans from the node the robots will be in when its plan arrives: the frame's sent step
         # leads to ``obs.node`` (next frame), and the loop goes on along the plan it follows meanwhile.
         anchor: int | None = None  # the node for the next frame

@@ -21,7 +21,8 @@ from dataclasses import dataclass, field, replace
 from types import FrameType
 from typing import IO, Any, Protocol
 
-from runtime.world.types import RobotAction, RobotId, Team, WorldState
+from runtime.game.state import GameState, GameStateTracker
+from runtime.world.types import RobotAction, RobotId, Team, WorldState, world_state
 
 from .commands import ClampStats, CommandLimits, RobotCommand, build_commands, stop_all
 from .referee import RefereeGuard, RefereeState
@@ -38,6 +39,7 @@ OVERRUN = "overrun"
 VISION_SILENT = "vision-silent"
 NO_WORLD = "no-world"
 LATE = "loop-late"  # the frame started too long after the previous one: its world is old, its timing unknown
+NO_BALL = "no-ball"  # vision has never seen the ball: nothing may chase its placeholder
 
 
 class WorldSource(Protocol):
@@ -229,6 +231,16 @@ class LoopReport:
     transport_error: str | None = None  # the last of them
     vision_lost_at: float | None = None  # loop time vision had been silent for ``vision_lost_after`` s
     source_text: str = ""  # the world source's counters (vision packets...) at the end
+    game_frames: dict[str, int] = field(default_factory=dict)  # game state -> frames with a world
+    committed: dict[str, int] = field(default_factory=dict)  # game state -> frames the controller's step went out
+    guarded: int = 0  # committed frames in which the guard changed some robot's command (per-robot commit)
+    halted_time: float = 0.0  # s of HALT (the controller's clock stood still)
+    referee_silences: int = 0  # times the referee went silent for more than the silence timeout
+    referee_silent_max: float = 0.0  # the longest referee silence, s
+    guard: dict[str, int] = field(default_factory=dict)  # guard corrections by rule
+    guard_after_grace: dict[str, int] = field(default_factory=dict)  # the same, after a state's grace time
+    guard_text: str = ""
+    referee_text: str = ""  # the referee receiver's counters at the end
 
     @property
     def plan_time_mean(self) -> float:
@@ -255,7 +267,39 @@ class LoopReport:
             text += f"; kicks re-sent {self.kicks_resent}"
         if self.source_text:
             text += f"; {self.source_text}"
+        return text + self.game_summary()
+
+    def game_summary(self) -> str:
+        """The game states, commits and guard corrections ("" when the whole run was open play, no referee)."""
+        if set(self.game_frames) <= {"running"} and not self.referee_text and not self.guard:
+            return ""
+        states = ", ".join(f"{k} {self.committed.get(k, 0)}/{n}" for k, n in sorted(self.game_frames.items()))
+        text = f"; game states (frames committed/with a world): {states or 'none'}"
+        if self.guarded:
+            text += f", {self.guarded} committed with guard changes"
+        if self.halted_time:
+            text += f"; halted {self.halted_time:.2f} s (tactic clocks paused)"
+        if self.referee_text:
+            text += f"; {self.referee_text}"
+        if self.referee_silences:
+            text += (f"; REFEREE SILENT {self.referee_silences} time(s), longest {self.referee_silent_max:.2f} s "
+                     "(treated as STOP after 1 s, HALT after 10 s)")
+        if self.guard_text:
+            text += f"; {self.guard_text}"
         return text
+
+    def to_dict(self) -> dict[str, Any]:
+        """The report as plain JSON values (for ``--format json``)."""
+        out: dict[str, Any] = {}
+        for k in self.__dataclass_fields__:
+            v = getattr(self, k)
+            if isinstance(v, set):
+                v = sorted(v)
+            elif isinstance(v, ClampStats):
+                v = {f: getattr(v, f) for f in v.__dataclass_fields__}
+            out[k] = v
+        out["plan_time_mean"] = self.plan_time_mean
+        return out
 
 
 class StatusLine:
@@ -358,6 +402,7 @@ class _Decision:
     actions: Mapping[RobotId, RobotAction] | None = None
     plan_time: float | None = None
     done: bool = False  # the run ends in this frame (report.reason set)
+    halted: bool = False  # HALT: stops sent, the controller not called (its clock stands still)
 
 
 @dataclass(slots=True)
@@ -384,9 +429,18 @@ class _Loop:
                  status_every: float, final_stop_repeats: int, on_frame: Callable[[FrameRecord], None] | None,
                  until: Callable[[WorldState], bool] | None, first_world_timeout: float | None,
                  kick_latch: KickLatch | None, timer: Callable[[], float] | None, stop_at_goal: bool,
-                 pace: CapturePace | None, late_after: float | None, vision_lost_after: float | None) -> None:
+                 pace: CapturePace | None, late_after: float | None, vision_lost_after: float | None,
+                 game: GameStateTracker | None = None, referee_silence: float = 1.0) -> None:
         self.source, self.controller, self.transport, self.team = source, controller, transport, team
         self.referee = referee
+        self.game = game if game is not None else GameStateTracker(
+            team, silence_stop=referee_silence if referee is not None else None)
+        self.src_tracker = getattr(source, "tracker", None)  # a vision tracker: which way we attack
+        self._heard: Any = None  # the referee's packet count (or state) last handed to the tracker
+        self._ref_new: RefereeState | None = None
+        self._silent = False
+        self.paused = 0.0  # s of HALT so far: the controller's clock is the world's less this
+        self.halt_since: float | None = None
         self.period = 1.0 / rate
         self.budget = self.period if budget is None else budget
         self.limits = limits if limits is not None else CommandLimits()
@@ -427,6 +481,7 @@ class _Loop:
         self.src_status = getattr(source, "status", None)
         self.ctl_status = getattr(controller, "status", None)
         self.ctl_commit = getattr(controller, "commit", None)
+        self.commit_actions = _takes_actions(self.ctl_commit)
         self.present_before: set[int] = set()
         self.moving_last: set[int] = set()  # robots whose last command was not a stop
         self.old_term: Any = None
@@ -434,6 +489,7 @@ class _Loop:
         self.stopping = False
         self.start = 0.0
         self.deadline = 0.0
+        self._last_t = 0.0
 
     # -- sending ------------------------------------------------------------------------------------------
     def send(self, cmds: list[RobotCommand]) -> None:
@@ -491,7 +547,10 @@ class _Loop:
                 extra = f" | plan status failed: {e!r}"
         src = self.source_text()
         src = f" | {src}" if src else ""
-        ref = self.guard.command or "-"
+        g = self.guard.game
+        ref = f"{g.command or '-'} [{g.state.value}]" if self.referee is not None else "-"
+        if g.referee_silent:
+            ref += f" SILENT {self.game.silent_for(self._last_t):.1f} s"
         ts = self.transport.stats
         report = self.report
         fails = report.referee_failures + report.feedback_failures + report.send_failures
@@ -550,7 +609,9 @@ class _Loop:
             except Exception as e:
                 report.referee_failures += 1
                 report.last_error = f"referee poll failed: {e!r}"
-            self.guard.update(ref)
+            heard = getattr(self.referee, "heard", ref)  # a receiver counts packets; else a new state object
+            if ref is not None and heard is not self._heard and heard != self._heard:
+                self._heard, self._ref_new = heard, ref
             if ref is not None and self.on_referee is not None:
                 self.on_referee(ref.blue_team_on_positive_half)
         kicked: set[int] = set()
@@ -563,10 +624,45 @@ class _Loop:
             report.feedback_failures += 1
             report.last_error = f"feedback failed: {e!r}"
         world = self.source.poll(now)
+        if world is not None:
+            world = self.situate(world)
         last = self.source.last_update()
         cap0 = self.pace.capture_time(now) if self.pace is not None else None
         present = {r.id for r in world.robots if r.team == team} if world is not None else set()
         return _Inputs(now, world, last, kicked, cap0, present)
+
+    def situate(self, world: WorldState) -> WorldState:
+        """The world with the game situation in force (GameStateTracker: referee, ball); guard and report."""
+        tr, report = self.game, self.report
+        if self.src_tracker is not None:
+            tr.attack_positive_x = bool(getattr(self.src_tracker, "attack_positive_x", True))
+        t = self._last_t = world.t
+        if self._ref_new is not None:
+            tr.referee(self._ref_new, t)
+            self._ref_new = None
+        g = tr.update(t, (world.ball.x, world.ball.y), ball_seen=world.game.ball_seen)
+        self.guard.update(g)
+        key = g.state.value
+        report.game_frames[key] = report.game_frames.get(key, 0) + 1
+        if g.referee_silent:
+            report.referee_silent_max = max(report.referee_silent_max, tr.silent_for(t))
+            if not self._silent:
+                report.referee_silences += 1
+                log.warning("referee silent for more than %.1f s: treated as STOP (HALT after %.0f s)",
+                            tr.silence_stop or 0.0, tr.silence_halt or 0.0)
+        self._silent = g.referee_silent
+        if g is world.game:
+            return world
+        return world_state(world.t, world.ball, world.robots, g)
+
+    def controller_world(self, world: WorldState) -> WorldState:
+        """The world as the controller sees it: its clock (and the game's) without the time spent halted, so
+        that no `after T` or timeout fires because of a HALT."""
+        p = self.paused
+        if not p:
+            return world
+        g = world.game
+        return world_state(world.t - p, world.ball, world.robots, replace(g, since=g.since - p))
 
     def account_plan(self, plan_time: float) -> None:
         report = self.report
@@ -647,14 +743,29 @@ class _Loop:
             if self.stop_at_goal:
                 report.reason = "goal"
                 return _Decision(done=True)
-        return self.plan_inline(world) if self.executor is None else self.plan_threaded(world)
+        g = world.game
+        if g.state is GameState.halt:  # every robot stops at once; the tactics wait (their clocks paused)
+            if self.halt_since is None:
+                self.halt_since = world.t
+            self.state = "HALT" + (" (referee silent)" if g.referee_silent else "")
+            return _Decision(halted=True)
+        if self.halt_since is not None:
+            self.paused += world.t - self.halt_since
+            report.halted_time = self.paused
+            self.halt_since = None
+        if not g.ball_seen:
+            self.state = "waiting for the ball (vision has never seen it)"
+            return _Decision(reason=NO_BALL)
+        cw = self.controller_world(world)
+        return self.plan_inline(cw) if self.executor is None else self.plan_threaded(cw)
 
     def send_planned(self, inp: _Inputs, actions: Mapping[RobotId, RobotAction]
-                     ) -> tuple[list[RobotCommand], bool, str | None]:
+                     ) -> tuple[list[RobotCommand], bool, str | None, dict[RobotId, RobotAction] | None]:
         """Build, latch, guard and send the controller's commands (plus stops for idle and vanished robots).
 
-        Returns the commands sent, whether they went out as planned, and the watchdog reason if malformed
-        actions stopped the robots instead."""
+        Returns the commands sent, whether they went out as planned, the watchdog reason if malformed
+        actions stopped the robots instead, and what went out for the robots whose command the guard changed
+        (None when it changed none)."""
         report, team, world = self.report, self.team, inp.world
         assert world is not None
         try:
@@ -666,8 +777,10 @@ class _Loop:
         except Exception as e:  # malformed controller output (e.g. not RobotActions)
             self.note_error(e)
             self.state = f"STOPPED: {report.last_error}"
-            return self.watchdog(CONTROLLER_ERROR), False, CONTROLLER_ERROR
+            return self.watchdog(CONTROLLER_ERROR), False, CONTROLLER_ERROR, None
         sent_as_planned = cmds == planned
+        changed = None if sent_as_planned else {
+            RobotId(team, c.id): c.to_action() for c, p in zip(cmds, planned, strict=True) if c != p}
         commanded = {c.id for c in cmds}
         report.robots.update(commanded)
         # known robots in the world without an action: stop; a robot that just left: one stop
@@ -678,8 +791,9 @@ class _Loop:
         cmds += stop_all(idle | gone)
         cmds.sort(key=lambda c: c.id)
         self.send(cmds)
-        self.state = "running" if self.guard.mode == "free" else f"running ({self.guard.command})"
-        return cmds, sent_as_planned, None
+        g = self.guard.game
+        self.state = "running" if g.state is GameState.running else f"running ({g.state.value})"
+        return cmds, sent_as_planned, None, changed
 
     def frame(self, now: float) -> bool:
         """One frame: read, decide, send, tell the controller and the hooks. True: the run ends here."""
@@ -695,16 +809,18 @@ class _Loop:
             return True
         reason = d.reason
         sent_as_planned = False
-        if reason is not None:
+        changed: dict[RobotId, RobotAction] | None = None
+        if d.halted:
+            self.latch.clear()
+            cmds = stop_all(report.robots)
+            self.send(cmds)
+        elif reason is not None:
             cmds = self.watchdog(reason)
         else:
             assert d.actions is not None
-            cmds, sent_as_planned, reason = self.send_planned(inp, d.actions)
-        if self.ctl_commit is not None and inp.world is not None and inp.last is not None:
-            try:
-                self.ctl_commit(sent_as_planned)
-            except Exception as e:
-                self.note_error(e)
+            cmds, sent_as_planned, reason, changed = self.send_planned(inp, d.actions)
+        if self.ctl_commit is not None and inp.world is not None and inp.last is not None and not d.halted:
+            self.commit(sent_as_planned, changed if reason is None else None, inp.world.game.state.value)
         self.present_before = inp.present
         report.kicks_resent = self.latch.resent
         if self.on_frame is not None:
@@ -729,6 +845,25 @@ class _Loop:
             if key not in self.hook_errors:
                 self.hook_errors.add(key)
                 log.error("on_frame raised (the run goes on): %s", key)
+
+    def commit(self, sent: bool, changed: dict[RobotId, RobotAction] | None, state: str) -> None:
+        """Tell the controller what went out: as planned, or changed by the guard for some robots (per-robot
+        commit: the tactics advance with the step that went out), or nothing of it (a watchdog stop)."""
+        report = self.report
+        try:
+            if changed is not None and self.commit_actions:
+                assert self.ctl_commit is not None
+                self.ctl_commit(False, actions=changed)
+            else:
+                assert self.ctl_commit is not None
+                self.ctl_commit(sent)
+        except Exception as e:
+            self.note_error(e)
+            return
+        if sent or (changed is not None and self.commit_actions):
+            report.committed[state] = report.committed.get(state, 0) + 1
+            if not sent:
+                report.guarded += 1
 
     def wait_next(self, now: float, cap0: float | None) -> None:
         """Pace the next frame: on the sender's capture clock (``pace``) or on the wall clock at ``rate``."""
@@ -788,6 +923,18 @@ class _Loop:
             if ts is not None:
                 report.transport_errors = int(ts.send_errors + ts.sim_errors)
                 report.transport_error = ts.last_error
+            gs = self.guard.stats
+            report.guard, report.guard_after_grace = dict(gs.corrections), dict(gs.after_grace)
+            report.guard_text = gs.summary(self.guard.grace) if (gs.corrections or self.referee is not None) else ""
+            rx = getattr(self.referee, "inner", self.referee)
+            status = getattr(rx, "status", None)
+            if callable(status):
+                try:
+                    report.referee_text = str(status())
+                except Exception as e:  # cosmetic
+                    report.referee_text = f"referee status failed: {e!r}"
+            if self.halt_since is not None and self._last_t is not None:
+                report.halted_time = self.paused + self._last_t - self.halt_since
         if not report.reason:
             report.reason = "error"
         return report
@@ -806,16 +953,24 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
              until: Callable[[WorldState], bool] | None = None, first_world_timeout: float | None = None,
              kick_latch: KickLatch | None = None, timer: Callable[[], float] | None = None,
              stop_at_goal: bool = True, pace: CapturePace | None = None, late_after: float | None = None,
-             vision_lost_after: float | None = None) -> LoopReport:
+             vision_lost_after: float | None = None, game: GameStateTracker | None = None,
+             referee_silence: float = 1.0) -> LoopReport:
     """Run the control loop until ``max_frames``/``duration``/``stop_event``/``until``/interrupt; return a report.
 
     Each frame (``rate`` Hz): read the referee (``referee.poll()`` -> RefereeState or None) and the world
-    (``source.poll(now)``); call ``controller(world)`` -> ``{RobotId: RobotAction}``; build robot
+    (``source.poll(now)``); the ``game`` tracker (default a :class:`~runtime.game.state.GameStateTracker` for
+    ``team``, referee silence after ``referee_silence`` s when there is a referee) sets ``world.game``; call
+    ``controller(world)`` -> ``{RobotId: RobotAction}``; build robot
     commands for our ``team`` (field->robot frame, clamped to ``limits``), keep kicks armed
     (``kick_latch``, default a :class:`KickLatch`), let ``guard`` (default: a :class:`RefereeGuard` for
     ``team``) enforce HALT/STOP, send them with ``transport.send`` and hand them to ``source.actuate`` if
     the source has it (simulated world). A controller with ``commit(sent: bool)`` learns each frame
-    whether its actions went out unchanged. Feedback from ``transport.poll_feedback()`` goes to
+    whether its actions went out unchanged; one with ``commit(sent, actions=None)`` is told per robot what
+    the guard changed (``actions``: what went out instead, the others as planned): its tactics advance with
+    the step that went out, so they keep running under STOP. Under HALT every robot gets a stop in the frame
+    the HALT is read, the controller is not called, and its clock (``world.t``, ``world.game.since``) leaves
+    the halted time out, so no `after T` fires because of it. Before vision has seen the ball, robots are
+    stopped (watchdog ``no-ball``). Feedback from ``transport.poll_feedback()`` goes to
     ``source.on_feedback`` if the source has it.
 
     Our robots: the ids in ``robot_ids`` (or, without them, every robot the controller ever gave an
@@ -862,4 +1017,16 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
                  status_stream=status_stream, status_every=status_every, final_stop_repeats=final_stop_repeats,
                  on_frame=on_frame, until=until, first_world_timeout=first_world_timeout, kick_latch=kick_latch,
                  timer=timer, stop_at_goal=stop_at_goal, pace=pace, late_after=late_after,
-                 vision_lost_after=vision_lost_after).run()
+                 vision_lost_after=vision_lost_after, game=game, referee_silence=referee_silence).run()
+
+
+def _takes_actions(commit: Any) -> bool:
+    """Whether a controller's ``commit`` takes ``actions=`` (per-robot commit) besides ``sent``."""
+    if commit is None:
+        return False
+    import inspect
+
+    try:
+        return "actions" in inspect.signature(commit).parameters
+    except (TypeError, ValueError):
+        return False

@@ -3,7 +3,9 @@
 The guard post-processes each frame's commands so that the referee's orders are obeyed whatever the
 controller wants: HALT -> every robot stops; STOP (and the opponent's ball placement) -> speed capped
 below 1.5 m/s, no kicks, and no motion toward the ball while closer than 0.5 m (robots inside are
-pushed out).
+pushed out); the opponent's free kick -> 0.5 m from the ball; no kicks where the rules allow none.
+The skills obey the rules themselves (runtime.game.rules); the guard is the last line and counts what
+it still had to change.
 """
 
 from __future__ import annotations
@@ -11,10 +13,12 @@ from __future__ import annotations
 import math
 import socket
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 from google.protobuf.message import DecodeError
 
+from runtime.game.rules import may_kick
+from runtime.game.state import RUNNING, GameSituation, GameState, game_state_of
 from runtime.world.types import RobotId, Team, WorldState
 
 from .commands import RobotCommand, field_to_robot, robot_to_field, stop_command
@@ -247,78 +251,132 @@ def open_referee(url: str = f"udp://{REFEREE_DEFAULT_GROUP}:{REFEREE_DEFAULT_POR
 
 @dataclass(slots=True)
 class GuardStats:
+    """What the guard changed. ``corrections``: commands changed, by rule (``halt``, ``kick``, ``stop_speed``,
+    ``ball_distance``); ``after_grace``: the same, counted only ``grace`` s after the game state began (when
+    skills that obey the rules leave the guard nothing to do: it should stay near zero)."""
+
     halt_frames: int = 0
     stop_frames: int = 0
     commands_changed: int = 0
     kicks_blocked: int = 0
     pushed_out: int = 0
+    corrections: dict[str, int] = field(default_factory=dict)
+    after_grace: dict[str, int] = field(default_factory=dict)
+
+    def count(self, rule: str, settled: bool) -> None:
+        self.corrections[rule] = self.corrections.get(rule, 0) + 1
+        if settled:
+            self.after_grace[rule] = self.after_grace.get(rule, 0) + 1
+
+    def summary(self, grace: float) -> str:
+        n, late = sum(self.corrections.values()), sum(self.after_grace.values())
+        if not n:
+            return "guard corrections: none"
+        by = ", ".join(f"{k} {v}" for k, v in sorted(self.corrections.items()))
+        late_by = ", ".join(f"{k} {v}" for k, v in sorted(self.after_grace.items()))
+        return (f"guard corrections: {n} ({by}), {late} after the {grace:g} s grace"
+                + (f" ({late_by})" if late else ""))
+
+
+# The states in which our robots keep 0.5 m from the ball (runtime.game.rules.zones' ball_distance zone) and
+# those with the STOP speed cap (the league's is STOP only; the opponent's placement is capped as before).
+_BALL_DISTANCE_STATES = frozenset({GameState.stop, GameState.direct_free_them, GameState.ball_placement_them})
+_SPEED_CAP_STATES = frozenset({GameState.stop, GameState.ball_placement_them})
 
 
 class RefereeGuard:
-    """Makes commands obey the current referee command (call :meth:`update`, then :meth:`apply`).
+    """Makes commands obey the current game state, the last line after the skills (call :meth:`update`, then
+    :meth:`apply`).
 
-    HALT: every command becomes a stop (zero velocity, no kick, dribbler off).
-    STOP, and BALL_PLACEMENT of the other team: kicks are removed; a robot whose centre is closer than
-    ``stop_distance + robot_radius + margin`` to the ball loses any velocity component toward the ball,
-    and inside ``stop_distance + robot_radius`` it is pushed away at ``push_speed``; the linear speed is
-    capped at ``stop_speed`` (1.4 < 1.5 m/s). The ball position comes from the world state the
-    commands were planned on; a robot missing from it only gets the speed cap. Without any referee
-    state the guard lets everything through.
+    HALT: every command becomes a stop (zero velocity, no kick, dribbler off). In every state where our
+    robots may not kick (``runtime.game.rules.may_kick``), kicks are removed. STOP, the opponent's free kick
+    and the opponent's ball placement: a robot whose centre is closer than ``stop_distance + robot_radius +
+    margin`` to the ball loses any velocity component toward the ball, and inside ``stop_distance +
+    robot_radius`` it is pushed away at ``push_speed``. STOP and the opponent's placement: the linear speed
+    is capped at ``stop_speed`` (1.4 < 1.5 m/s). The ball position comes from the world state the commands
+    were planned on (a ball vision never saw is no reason to move anyone); a robot missing from it only gets
+    the speed cap. Without any referee state (open play) the guard lets everything through. Each changed
+    command is counted by rule in :attr:`stats` (also after the ``grace`` s a state gives the robots).
     """
 
     def __init__(self, team: Team, *, stop_speed: float = 1.4, stop_distance: float = 0.5,
-                 robot_radius: float = 0.09, margin: float = 0.05, push_speed: float = 0.5) -> None:
+                 robot_radius: float = 0.09, margin: float = 0.05, push_speed: float = 0.5,
+                 grace: float = 2.0) -> None:
         self.team: Team = team
         self.stop_speed = stop_speed
         self.stop_distance = stop_distance
         self.robot_radius = robot_radius
         self.margin = margin
         self.push_speed = min(push_speed, stop_speed)
-        self.state: RefereeState | None = None
+        self.grace = grace
+        self.game: GameSituation = RUNNING
+        self._heard = False
         self.stats = GuardStats()
 
     @property
     def command(self) -> str | None:
-        return self.state.command if self.state is not None else None
+        """The referee command in force (None before any)."""
+        return self.game.command if self._heard else None
 
-    def update(self, state: RefereeState | None) -> None:
-        if state is not None:
-            self.state = state
+    @property
+    def state(self) -> GameState:
+        return self.game.state
+
+    def update(self, state: RefereeState | GameSituation | None) -> None:
+        """The game situation in force (from the loop's GameStateTracker), or a bare referee state (its
+        command read for our team); None: nothing new."""
+        if state is None:
+            return
+        if isinstance(state, GameSituation):
+            self.game = state
+            self._heard = self._heard or state.command != RUNNING.command or not state.is_default
+        else:
+            self.game = GameSituation(state=game_state_of(state.command, self.team, self.game.state),
+                                      command=state.command, stage=state.stage, ball_in_play=False)
+            self._heard = True
 
     @property
     def mode(self) -> str:
-        """``halt``, ``stop`` or ``free`` for the current referee command."""
-        cmd = self.command
-        if cmd is None:
-            return "free"
-        if cmd == "HALT":
+        """``halt``, ``stop`` (speed cap and ball distance) or ``free`` (at most kicks removed and distance
+        kept at the opponent's free kick) for the current game state."""
+        st = self.game.state
+        if st is GameState.halt:
             return "halt"
-        if cmd == "STOP":
+        if st in _SPEED_CAP_STATES:
             return "stop"
-        if cmd.startswith("BALL_PLACEMENT_"):
-            placing = cmd.removeprefix("BALL_PLACEMENT_").lower()
-            return "free" if placing == self.team else "stop"
         return "free"
 
     def apply(self, commands: Sequence[RobotCommand], world: WorldState | None) -> list[RobotCommand]:
-        mode = self.mode
-        if mode == "free":
+        g = self.game
+        st = g.state
+        if st is GameState.running:
             return list(commands)
-        if mode == "halt":
+        t = world.t if world is not None else g.since
+        settled = t - g.since >= self.grace
+        if st is GameState.halt:
             self.stats.halt_frames += 1
             out = [stop_command(c.id) for c in commands]
-            self.stats.commands_changed += sum(1 for a, b in zip(commands, out, strict=True) if a != b)
+            for a, b in zip(commands, out, strict=True):
+                if a != b:
+                    self.stats.commands_changed += 1
+                    self.stats.count("halt", settled)
             return out
-        self.stats.stop_frames += 1
-        return [self._stop_rules(c, world) for c in commands]
+        if st in _SPEED_CAP_STATES:
+            self.stats.stop_frames += 1
+        kicks = may_kick(g)
+        distance = st in _BALL_DISTANCE_STATES and world is not None and world.game.ball_seen
+        cap = st in _SPEED_CAP_STATES
+        return [self._rules(c, world, kicks, distance, cap, settled) for c in commands]
 
-    def _stop_rules(self, c: RobotCommand, world: WorldState | None) -> RobotCommand:
+    def _rules(self, c: RobotCommand, world: WorldState | None, kicks: bool, distance: bool, cap: bool,
+               settled: bool) -> RobotCommand:
         fwd, left, kick = c.forward, c.left, c.kick_speed
-        if kick > 0:
+        if kick > 0 and not kicks:
             kick = 0.0
             self.stats.kicks_blocked += 1
+            self.stats.count("kick", settled)
         st = world.robots.get(RobotId(self.team, c.id)) if world is not None else None
-        if st is not None and world is not None:
+        if distance and st is not None and world is not None:
             vx, vy = robot_to_field(fwd, left, st.theta)
             dx, dy = st.x - world.ball.x, st.y - world.ball.y  # ball -> robot
             d = math.hypot(dx, dy)
@@ -326,17 +384,24 @@ class RefereeGuard:
             if d < keep + self.margin:
                 ux, uy = (dx / d, dy / d) if d > 1e-6 else (-1.0, 0.0)
                 radial = vx * ux + vy * uy  # > 0: moving away from the ball
+                changed = False
                 if radial < 0:
                     vx, vy = vx - radial * ux, vy - radial * uy
                     radial = 0.0
+                    changed = True
                 if d < keep and radial < self.push_speed:
                     vx, vy = vx + (self.push_speed - radial) * ux, vy + (self.push_speed - radial) * uy
                     self.stats.pushed_out += 1
-            fwd, left = field_to_robot(vx, vy, st.theta)
-        sp = math.hypot(fwd, left)
-        if sp > self.stop_speed:
-            k = self.stop_speed / sp
-            fwd, left = fwd * k, left * k
+                    changed = True
+                if changed:
+                    self.stats.count("ball_distance", settled)
+                    fwd, left = field_to_robot(vx, vy, st.theta)
+        if cap:
+            sp = math.hypot(fwd, left)
+            if sp > self.stop_speed:
+                k = self.stop_speed / sp
+                fwd, left = fwd * k, left * k
+                self.stats.count("stop_speed", settled)
         out = replace(c, forward=fwd, left=left, kick_speed=kick)
         if out != c:
             self.stats.commands_changed += 1

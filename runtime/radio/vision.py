@@ -19,6 +19,7 @@ from typing import Any
 
 from google.protobuf.message import DecodeError
 
+from runtime.game.state import BALL_UNSEEN, RUNNING
 from runtime.world.field import Field
 from runtime.world.types import BallState, RobotId, RobotState, Team, WorldState
 
@@ -484,6 +485,7 @@ class VisionTracker:
         cameras capture at different instants, and a 5 m/s ball last seen by a camera 8 ms earlier is 4 cm
         behind otherwise. ``t`` is seconds since the first detection frame the tracker used. Robots keep their colours
         (``RobotId("blue", 3)``); ``has_ball`` is estimated from the ball's position in front of a robot.
+        Before vision has seen the ball it sits at the centre spot and ``game.ball_seen`` is False.
         """
         if self._t_last is None or self._t0 is None:
             return None
@@ -491,8 +493,9 @@ class VisionTracker:
         s = 1.0 if self.attack_positive_x else -1.0
         turn = 0.0 if self.attack_positive_x else math.pi
         bt = self._ball
-        if bt is None:
-            ball = BallState(0.0, 0.0)
+        game = RUNNING
+        if bt is None:  # never seen: a placeholder at the centre spot, flagged so that nothing chases it
+            ball, game = BallState(0.0, 0.0), BALL_UNSEEN
         elif now - bt.t > self.lost_after:
             ball = BallState(s * bt.x, s * bt.y, 0.0, 0.0, 0.0)
         else:
@@ -507,7 +510,7 @@ class VisionTracker:
             x, y, th = s * px, s * py, wrap_angle(tr.theta + tr.w * max(0.0, dt) + turn)
             robots[RobotId(team, rid)] = RobotState(x=x, y=y, theta=th, vx=s * tr.vx, vy=s * tr.vy, w=tr.w,
                                                     has_ball=bt is not None and self._holds(x, y, th, ball))
-        return WorldState(t=now - self._t0, ball=ball, robots=robots)
+        return WorldState(t=now - self._t0, ball=ball, robots=robots, game=game)
 
     def _holds(self, x: float, y: float, th: float, ball: BallState) -> bool:
         dx, dy = ball.x - x, ball.y - y

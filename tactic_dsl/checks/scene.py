@@ -232,11 +232,28 @@ def _scene_playbook(file: str, s: ast.SceneDecl, sym: Symbols, fields: dict[str,
     if any(r.behaviour is not None for r in s.robots if not r.opponent):
         diags.error("E045", "a scene either runs a playbook or gives our robots tactics, not both", span,
                     "remove the `runs` of our robots (the playbook's plays give them their tactics)")
-    if lookup(sym.playbooks, name, file, sym) is None:  # type: ignore[arg-type]
+    book = lookup(sym.playbooks, name, file, sym)  # type: ignore[arg-type]
+    if book is None:
         report_unknown("playbook", sym.playbooks, name, span, file, sym, diags,  # type: ignore[arg-type]
                        "declare it with `playbook NAME { when CONDITION -> PLAY() ... }`")
         return
+    assert isinstance(book, ast.PlaybookDecl)
     fields["playbook"] = library_key(sym.playbooks, name, file, sym)  # type: ignore[arg-type]
+    ours = {r.id for r in s.robots if not r.opponent}
+    book_file = sym.playbooks[fields["playbook"]][0]  # type: ignore[index]
+    for e in book.entries:  # a play may have more roles than robots here (the last stay empty), but not pins
+        play = lookup(sym.plays, e.play, book_file, sym)  # type: ignore[arg-type]
+        if not isinstance(play, ast.PlayDecl):
+            continue  # reported at the playbook
+        for r in play.roles:
+            if r.robot is not None and r.robot not in ours:
+                diags.error("E046", f"play `{play.name}` (line {e.span.line} of playbook `{book.name}`) puts role "
+                            f"`{r.name}` on robot {r.robot}, which the scene does not place", span,
+                            f"add `robot {r.robot} at (x, y)`")
+        if play.states and len(play.roles) > len(ours):
+            diags.error("E046", f"play `{play.name}` (line {e.span.line} of playbook `{book.name}`) has states and "
+                        f"{len(play.roles)} roles, but the scene places {len(ours)} of our robots", span,
+                        "a play with states needs a robot for every role")
 
 
 def check_referee(lines: list[ast.RefereeNode], registry: Registry, diags: Diagnostics, duration: float | None

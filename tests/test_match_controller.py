@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from runtime.game.state import GameState, GameStateTracker
@@ -184,3 +186,33 @@ def test_a_short_match_completes_and_the_same_seed_gives_the_same_report(short_m
     assert a["restarts"][0]["command"] == "KICKOFF_BLUE"
     assert sum(a["state_seconds"].values()) == pytest.approx(a["simulated_seconds"], abs=0.05)
     assert a["stop_rule_fouls"] == {"blue": 0, "yellow": 0}
+
+
+def test_a_team_can_be_a_playbook_of_the_standard_plays(tmp_path):
+    import shutil
+
+    root = Path(__file__).resolve().parents[1]
+    for f in (root / "tactics").glob("*.tactic"):
+        shutil.copy(f, tmp_path / f.name)
+    (tmp_path / ".git").mkdir()  # the project root `use` may read from
+    (tmp_path / "book.tactic").write_text(
+        'use "standard_plays.tactic"\n\n'
+        "playbook standard {\n"
+        "  when halted -> halt() priority 20\n"
+        "  when our_kickoff -> kickoff_us() priority 10\n"
+        "  when their_kickoff -> kickoff_them() priority 10\n"
+        "  when our_free_kick -> free_kick_us() priority 10\n"
+        "  when their_free_kick -> free_kick_them() priority 10\n"
+        "  when their_ball_placement -> ball_placement_them() priority 10\n"
+        "  when stopped -> stop_formation() priority 5\n"
+        "  otherwise -> open_play()\n"
+        "}\n")
+    team = load_team("blue", [str(tmp_path)], None, 4)
+    assert team.playbook == "standard" and not team.can_place_ball
+    cfg = MatchConfig(division="B", half_seconds=8.0, half_time_seconds=1.0, seed=5)
+    mt = Match(cfg, team, load_team("yellow", [str(tmp_path)], None, 4))
+    rep = mt.run().report()
+    assert rep["completed"] and rep["teams"]["blue"] == "playbook standard"
+    kickoff = rep["restarts"][0]
+    assert kickoff["command"] == "KICKOFF_BLUE" and kickoff["taken"] and kickoff["seconds"] < 3.0
+    assert rep["stop_rule_fouls"] == {"blue": 0, "yellow": 0}

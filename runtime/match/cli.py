@@ -45,6 +45,9 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--yellow", action="append", metavar="PATH", help="the yellow team's (default: tactics)")
     p.add_argument("--blue-play", metavar="NAME", help="a play of the blue team's files on its robots")
     p.add_argument("--yellow-play", metavar="NAME", help="a play of the yellow team's files on its robots")
+    p.add_argument("--blue-playbook", metavar="NAME", help="a playbook of the blue team's files (default: the "
+                   "playbook `standard` when its files have one and no --blue-play is given)")
+    p.add_argument("--yellow-playbook", metavar="NAME", help="a playbook of the yellow team's files")
     p.add_argument("--division", choices=["A", "B"], default="B", help="field and rules (default: B)")
     p.add_argument("--robots", type=int, default=None, metavar="N",
                    help="robots per team (default: 6 in division B, 11 in A)")
@@ -99,8 +102,9 @@ def cmd_match(args: argparse.Namespace) -> int:
         return _fail("no tactics/ folder here (nor beside the installed package): give the teams' files with "
                      "--blue PATH and --yellow PATH")
     try:
-        blue = load_team("blue", args.blue or [str(default)], args.blue_play, robots)
-        yellow = load_team("yellow", args.yellow or [str(default)], args.yellow_play, robots)
+        blue = load_team("blue", args.blue or [str(default)], args.blue_play, robots, playbook=args.blue_playbook)
+        yellow = load_team("yellow", args.yellow or [str(default)], args.yellow_play, robots,
+                           playbook=args.yellow_playbook)
         mt = Match(MatchConfig(division=args.division, half_seconds=half, half_time_seconds=half_time,
                                seed=args.seed), blue, yellow)
     except CompileError as e:

@@ -35,7 +35,7 @@ from runtime.stp.tactics import BoundTactic
 from runtime.stp.team import Agent, Controller, TacticAgent
 from runtime.world.field import Field
 from runtime.world.physics import SimWorld
-from runtime.world.types import BallState, RobotAction, RobotId, RobotState, Team, WorldState
+from runtime.world.types import BallState, RobotAction, RobotId, RobotState, Team, WorldState, world_state
 from tactic_dsl import model as m
 from tactic_dsl.registry import Registry
 
@@ -48,6 +48,7 @@ DT = 1.0 / 60.0
 TEAMS: tuple[Team, Team] = ("blue", "yellow")
 REPORT_FORMAT = "tactic-match-report"
 REPORT_VERSION = 1
+DEFAULT_PLAYBOOK = "standard"
 
 
 class MatchError(ValueError):
@@ -66,6 +67,7 @@ class TeamSetup:
     colour: Team
     library: m.Library
     play: str | None = None
+    playbook: str | None = None  # a playbook of the library chooses the play every frame (before ``play``)
     name: str = ""
     robots: int = 6
     can_place_ball: bool = False  # no placement tactic in the library yet: the referee places the ball
@@ -165,11 +167,24 @@ def formation(team: Team, n: int, field_: Field, positive: bool, rng: np.random.
     return out
 
 
-def _agents(setup: TeamSetup, mirrored: bool, world: WorldState, reg: Registry, fld: Field) -> list[Agent]:
+def _agents(setup: TeamSetup, view: WorldState, reg: Registry, fld: Field,
+            specs: dict[RobotId, Any]) -> list[Agent]:
+    """The team's agents; ``view`` is the world in the team's own frame (it attacks +x there)."""
     from runtime.stp.team import assign_play
 
     lib = setup.library
-    ids = sorted(r for r in world.robots if r.team == setup.colour)
+    ids = sorted(r for r in view.robots if r.team == setup.colour)
+    if setup.playbook is not None:
+        from runtime.stp.playbook import playbook_agents
+
+        pb = lib.playbooks.get(setup.playbook)
+        if pb is None:
+            raise MatchError(f"team {setup.colour}: no playbook `{setup.playbook}` in its files (playbooks: "
+                             f"{', '.join(sorted(lib.playbooks)) or 'none'})")
+        try:
+            return list(playbook_agents(pb, lib, ids, reg, fld, specs))
+        except ValueError as e:
+            raise MatchError(f"team {setup.colour}: {e}") from None
     agents: list[Agent] = []
     free = list(ids)
     if setup.play is not None:
@@ -178,12 +193,10 @@ def _agents(setup: TeamSetup, mirrored: bool, world: WorldState, reg: Registry, 
             raise MatchError(f"team {setup.colour}: no play `{setup.play}` in its files (plays: "
                              f"{', '.join(sorted(lib.plays)) or 'none'})")
         try:
-            view = world if not mirrored else _mirror(world)
             got = assign_play(play, {}, lib, [r for r in ids if r.id != 0], view, reg, fld)
         except ValueError as e:
             raise MatchError(f"team {setup.colour}: {e}") from None
         for a in got:
-            a.ours, a.mirrored = True, mirrored
             agents.append(a)
             free.remove(a.robot)
     need = ["goalkeeper", "attacker", "defender"]
@@ -202,7 +215,7 @@ def _agents(setup: TeamSetup, mirrored: bool, world: WorldState, reg: Registry, 
             name, args = "defender", {"distance": m.Num(value=distance, dim=(1, 0, 0))}
             distance += 0.6
         tactic = lib.tactics[name]
-        agents.append(TacticAgent(BoundTactic(tactic, rid, args, reg), ours=True, mirrored=mirrored))
+        agents.append(TacticAgent(BoundTactic(tactic, rid, args, reg), ours=True))
     return agents
 
 
@@ -245,8 +258,8 @@ class Match:
         self.guards: dict[Team, RefereeGuard] = {"blue": RefereeGuard("blue"), "yellow": RefereeGuard("yellow")}
         self.limits = CommandLimits()
         self._sides: bool | None = None
-        self.controller: Controller | None = None
-        self.states: tuple[Any, ...] = ()
+        self.controllers: dict[Team, Controller] = {}
+        self.states: dict[Team, tuple[Any, ...]] = {}
         self.touching: list[RobotId] = []
         self.frames = 0
         self._hash = hashlib.sha256()
@@ -271,10 +284,24 @@ class Match:
         self._sides = blue_positive
         self.autoref.cfg.blue_on_positive_half = blue_positive
         ws = self.world.state()
-        agents = _agents(self.teams["blue"], blue_positive, ws, self.reg, self.fld) + \
-            _agents(self.teams["yellow"], not blue_positive, ws, self.reg, self.fld)
-        self.controller = Controller(self.fld, agents, specs=dict(self.world.robot_specs))
-        self.states = self.controller.initial(ws, self.rng)
+        specs = dict(self.world.robot_specs)
+        for c in TEAMS:
+            view = self._view(ws, c)
+            self.controllers[c] = Controller(self.fld, _agents(self.teams[c], view, self.reg, self.fld, specs),
+                                             specs=specs)
+            self.states[c] = self.controllers[c].initial(view, self.rng)
+
+    def _mirrored(self, team: Team) -> bool:
+        """Whether ``team`` attacks -x now (it sees the field rotated by 180 degrees)."""
+        return (team == "blue") == bool(self._sides)
+
+    def _view(self, ws: WorldState, team: Team) -> WorldState:
+        """The world in ``team``'s frame with ``team``'s own game situation (from its tracker)."""
+        sit = self.trackers[team].situation
+        if self._mirrored(team):
+            w = _mirror(ws)
+            return world_state(w.t, w.ball, w.robots, sit)
+        return world_state(ws.t, ws.ball, ws.robots, sit)
 
     def step(self) -> bool:
         """One frame; False once the match is over."""
@@ -290,7 +317,7 @@ class Match:
             self._setup_sides(gc.blue_on_positive_half)
         self.ref_bytes = gc.referee(t)
         ref = decode_referee(self.ref_bytes)
-        # the team attacking +x sees the field as it is: its situation is the world's
+        # each team's tracker reads the referee message; the team attacking +x's situation is the world's
         front: Team = "yellow" if gc.blue_on_positive_half else "blue"
         ball = self.world.ball_state()
         for c, tr in self.trackers.items():
@@ -299,12 +326,15 @@ class Match:
             sit = tr.update(t, (s * ball.x, s * ball.y))
             if c == front:
                 self.world.set_game(sit)
-            self.guards[c].update(ref)  # type: ignore[arg-type]
+            self.guards[c].update(ref)
         ws = self.world.state()
-        assert self.controller is not None
-        actions, self.states, _busy, _sw = self.controller.act(ws, self.states, self.rng)
         guarded: dict[RobotId, RobotAction] = {}
         for c in TEAMS:
+            view = self._view(ws, c)
+            actions, self.states[c], _busy, _sw = self.controllers[c].act(view, self.states[c], self.rng)
+            if self._mirrored(c):
+                actions = {rid: (a._replace(vx=-a.vx, vy=-a.vy) if a.frame == "field" else a)
+                           for rid, a in actions.items()}
             cmds = build_commands(actions, ws, c, self.limits)
             for cmd in self.guards[c].apply(cmds, ws):
                 guarded[RobotId(c, cmd.id)] = cmd.to_action()
@@ -356,14 +386,29 @@ class Match:
                 f"sim {t:7.1f} s")
 
 
-def load_team(colour: Team, paths: list[str], play: str | None, robots: int, name: str = "") -> TeamSetup:
-    """A team from tactic files or folders (compile errors raise ``CompileError``)."""
+def load_team(colour: Team, paths: list[str], play: str | None, robots: int, name: str = "",
+              playbook: str | None = None) -> TeamSetup:
+    """A team from tactic files or folders (compile errors raise ``CompileError``). Without a play or playbook
+    named, the files' playbook ``standard`` when they have one, else the lineup."""
     from tactic_dsl.compiler import CompileError, compile_paths
 
     res = compile_paths([Path(p) for p in paths])
     if res.diagnostics.errors:
         raise CompileError(res.diagnostics, res.sources)
-    return TeamSetup(colour, res.library, play=play, robots=robots, name=name or (play or "lineup"))
+    lib = res.library
+    if playbook is None and play is None and DEFAULT_PLAYBOOK in lib.playbooks:
+        playbook = DEFAULT_PLAYBOOK
+    label = name or (f"playbook {playbook}" if playbook else f"play {play}" if play else "lineup")
+    return TeamSetup(colour, lib, play=play, playbook=playbook, robots=robots, name=label,
+                     can_place_ball=playbook is not None and _places_ball(lib, playbook))
+
+
+def _places_ball(lib: m.Library, playbook: str) -> bool:
+    """Whether the playbook has an entry for our own ball placement (then the team says it can place the ball):
+    an entry whose condition names ``our_ball_placement`` or the state ``ball_placement_us``."""
+    pb = lib.playbooks[playbook]
+    return any(not e.otherwise and ("our_ball_placement" in e.text or "ball_placement_us" in e.text)
+               for e in pb.entries)
 
 
 def event_summary(events: list[GameEvent]) -> dict[str, int]:

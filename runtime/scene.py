@@ -146,7 +146,15 @@ KEEPER_ROLES = ("goalkeeper", "keeper")
 def keeper_of(scene: m.Scene, library: m.Library, agents: list[Agent]) -> RobotId | None:
     """Our goalkeeper, the one robot of ours the defense-area rule exempts (in a game: the shirt number the
     team announces to the game controller): the robot a play's role named `goalkeeper` or `keeper` is on,
-    else the one of ours running the tactic named `goalkeeper`; None when there is none or several."""
+    else the one of ours running the tactic named `goalkeeper`; under a playbook, the robot its plays pin such a
+    role on (`on robot N`, the same in every play); None when there is none or several."""
+    book = library.playbooks.get(scene.playbook) if scene.playbook is not None else None
+    if book is not None:  # a playbook: the robot its plays pin a keeper role on (the same in every play)
+        pins = {r.robot for e in book.entries for r in library.plays[e.play].roles
+                if e.play in library.plays and r.name in KEEPER_ROLES and r.robot is not None}
+        ours = {a.robot for a in agents if a.ours}
+        keeper = next((rid for rid in ours if pins == {rid.id}), None)
+        return keeper
     play = library.plays.get(scene.play.tactic) if scene.play is not None else None
     if play is not None:  # the play's agents come first, in the order of its roles
         by_role = [a.robot for role, a in zip(play.roles, agents, strict=False) if role.name in KEEPER_ROLES]

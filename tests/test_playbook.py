@@ -143,3 +143,13 @@ def test_a_robot_seen_again_by_the_live_loop_starts_unchosen_and_gets_a_role():
     fresh = ctl.agents[2].initial(None, rng)  # type: ignore[arg-type]
     _, states, _, _ = ctl.act(_world(1 / 60), (states[0], states[1], fresh), rng)
     assert states[0].entry == states[1].entry == 2 and states[2].role == -1  # the play's two roles are taken
+
+
+def test_a_playbook_s_goalkeeper_is_the_robot_its_plays_pin_the_keeper_role_on():
+    src = SOURCE.replace("  role a = hold(spot = (-1 m, 0 m))", "  role keeper = hold(spot = (-4 m, 0 m)) on robot 1")
+    src = src.replace("  role back = hold(spot = (-2 m, 0 m))",
+                      "  role goalkeeper = hold(spot = (-4 m, 0 m)) on robot 1")
+    lib = compile_source(src)
+    assert build_scene(lib.scenes["s"], lib).goalkeeper == B1
+    lib = compile_source(src.replace("(-4 m, 0 m)) on robot 1\n  role b", "(-4 m, 0 m)) on robot 0\n  role b"))
+    assert build_scene(lib.scenes["s"], lib).goalkeeper is None  # two plays, two keepers: none is sure

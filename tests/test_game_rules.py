@@ -61,9 +61,10 @@ def test_stop_speed_ball_distance_and_opponent_defense_area_after_the_grace() ->
 
 
 def test_kickoff_halves_centre_circle_and_the_kicker() -> None:
-    them = sit("prepare_kickoff_them")
+    them = sit("kickoff_them", since=4.9)  # after NORMAL_START: in place at once, no grace
     w = world({B0: RobotState(-0.3, 0.0, 0.0), B1: RobotState(0.05, 2.0, 0.0)})
     assert rules_of(them, w) == {("centre_circle", B0), ("own_half", B1)}
+    assert rules_of(sit("prepare_kickoff_them"), w) == set()  # still taking their places
     us = sit("kickoff_us")  # after NORMAL_START: the kicker (nearest to the ball) may cross, the others not
     w = world({B0: RobotState(0.05, 0.0, 0.0), B1: RobotState(0.3, 2.0, 0.0)})
     assert rules_of(us, w) == {("own_half", B1)}
@@ -71,12 +72,12 @@ def test_kickoff_halves_centre_circle_and_the_kicker() -> None:
 
 def test_penalty_positions() -> None:
     ball = (-F.half_length + 6.0, 0.0)  # their penalty mark (division B: 6 m from our goal)
-    s = sit("prepare_penalty_them", our_goalkeeper=0)
+    s = sit("penalty_them", our_goalkeeper=0)
     w = world({B0: RobotState(-F.half_length + 0.5, 0.0, 0.0), B1: RobotState(ball[0] + 0.5, 1.0, 0.0)}, ball)
     assert rules_of(s, w) == {("keeper_goal_line", B0), ("penalty_behind", B1)}
     w = world({B0: RobotState(-F.half_length + 0.05, 0.0, 0.0), B1: RobotState(ball[0] + 1.2, 1.0, 0.0)}, ball)
     assert rules_of(s, w) == set()
-    us = sit("prepare_penalty_us")
+    us = sit("penalty_us")
     w = world({B0: RobotState(-1.7, 0.0, 0.0), B1: RobotState(-1.8, 1.0, 0.0)}, (-1.5, 0.0))
     assert rules_of(us, w) == {("penalty_behind", B1)}  # B0 is the kicker
 

@@ -9,7 +9,8 @@ The world is in the team frame (+x toward the opponent goal) and ``team`` is our
 the placement corridor and the defense areas are measured from the robot's edge (centre distance less its
 radius); the half-field rules (own half at a kickoff, 1 m behind the ball at a penalty) ask the whole robot to be
 on the right side. Positional rules and the STOP speed count only ``GRACE`` seconds after the state began (the
-robots need time to get there); the default situation (open play) has no rules here, so running play is unchanged.
+robots need time to get there; at a kickoff or penalty they count from NORMAL_START, the preparation being the
+time to get there); the default situation (open play) has no rules here, so running play is unchanged.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ TOLERANCE = 0.01  # m: how far over a line counts as a violation (measurement no
 ROBOT_RADIUS = 0.09
 BALL_RADIUS = 0.0215
 MARGIN = 0.08  # m: how far inside the legal side obey() keeps a robot's edge (the guard acts at 0.05)
-PUSH_SPEED = 0.6  # m/s: how fast obey() moves a robot out of a zone it is in
+PUSH_SPEED = 1.0  # m/s: how fast obey() moves a robot out of a zone it is in
 KP_ZONE = 3.0  # 1/s: inward speed allowed per metre of clearance left
 ZONE_DECEL = 1.5  # m/s^2: the braking obey() assumes toward a zone's edge
 
@@ -56,6 +57,15 @@ KICKER_STATES = frozenset({GameState.kickoff_us, GameState.direct_free_us, GameS
                            GameState.prepare_kickoff_us, GameState.prepare_penalty_us})
 """Our restarts: one robot of ours (the kicker) is exempt from the rules that keep the others back."""
 
+PREPARE_STATES = frozenset({GameState.prepare_kickoff_us, GameState.prepare_kickoff_them,
+                            GameState.prepare_penalty_us, GameState.prepare_penalty_them})
+"""While the referee prepares a kickoff or penalty, robots take their places: the positional rules count from
+NORMAL_START (touching the ball counts at once)."""
+
+SET_PIECE_STATES = frozenset({GameState.kickoff_us, GameState.kickoff_them, GameState.penalty_us,
+                              GameState.penalty_them})
+"""After NORMAL_START of a kickoff or penalty the positions count at once, with no grace."""
+
 RULE_NAMES = ("halt", "stop_speed", "ball_distance", "opponent_defense_area", "defense_area", "own_half",
               "centre_circle", "penalty_behind", "keeper_goal_line", "placement_corridor", "ball_touched",
               "double_touch", "robot_count")
@@ -72,6 +82,15 @@ class Zone(NamedTuple):
     c: float = 0.0
     d: float = 0.0
     e: float = 0.0
+
+    def exits(self, x: float, y: float, radius: float) -> list[tuple[float, float, float]]:
+        """A box's ways out for a robot inside it, nearest first: (clearance, direction) per side; otherwise
+        the one way of :meth:`clearance`."""
+        if self.kind == "box" and self.a <= x <= self.c and self.b <= y <= self.d:
+            sides = sorted(((x - self.a, -1.0, 0.0), (self.c - x, 1.0, 0.0), (y - self.b, 0.0, -1.0),
+                            (self.d - y, 0.0, 1.0)))
+            return [(-depth - radius, nx, ny) for depth, nx, ny in sides]
+        return [self.clearance(x, y, radius)]
 
     def clearance(self, x: float, y: float, radius: float) -> tuple[float, float, float]:
         """(how far the robot's edge is on the legal side, negative inside; the unit direction to move out)."""
@@ -203,7 +222,8 @@ def zones(sit: GameSituation, world: WorldState, field: Field, me: RobotId, *, k
         out.append(Zone("own_half", "x_max", -radius))
     if st in (GameState.prepare_kickoff_them, GameState.kickoff_them) and not in_play:
         out.append(Zone("centre_circle", "disk", 0.0, 0.0, field.center_radius))
-    if st in (GameState.prepare_kickoff_us, GameState.prepare_penalty_us):  # the ball waits for NORMAL_START
+    if st in (GameState.prepare_kickoff_us, GameState.prepare_penalty_us, GameState.prepare_penalty_them) or (
+            st is GameState.penalty_them and not in_play):  # the ball is not ours to touch (yet)
         out.append(Zone("ball_touched", "disk", b.x, b.y, BALL_RADIUS + TOUCH_MARGIN))
     if st in (GameState.prepare_penalty_us, GameState.penalty_us) and not is_kicker and not in_play:
         out.append(Zone("penalty_behind", "x_max", b.x - PENALTY_BEHIND - radius))
@@ -246,18 +266,40 @@ def obey(sit: GameSituation, world: WorldState, field: Field, me: RobotId, actio
         c, s = math.cos(r.theta), math.sin(r.theta)
         vx, vy = c * vx - s * vy, s * vx + c * vy
     fx, fy = vx, vy
+    # each zone bounds the velocity along its normal from below: at least `out` away from a zone the robot is
+    # in, at most `allowed` toward one it nears; the bounds are enforced in turn, a few passes (one zone's
+    # correction can undo another's: a robot in the opponent's defense area beside the placement corridor)
+    bounds: list[tuple[float, float, float]] = []
+    # (index in bounds, the box's ways out) for each box the robot is in
+    boxed: list[tuple[int, list[tuple[float, float, float]]]] = []
     for z in zones(sit, world, field, me, keeper=keeper, kicker=kicker, radius=radius):
-        clear, nx, ny = z.clearance(r.x, r.y, radius)
+        ways = z.exits(r.x, r.y, radius)
+        clear, nx, ny = ways[0]
         clear -= margin
-        vn = fx * nx + fy * ny  # > 0: away from the zone
         if clear < 0.0:
-            out = min(PUSH_SPEED, 0.2 + KP_ZONE * -clear)
-            if vn < out:
-                fx, fy = fx + (out - vn) * nx, fy + (out - vn) * ny
+            least = min(PUSH_SPEED, 0.2 + KP_ZONE * -clear)
+            if len(ways) > 1:
+                boxed.append((len(bounds), ways))
         else:
-            allowed = min(KP_ZONE * clear, math.sqrt(2.0 * ZONE_DECEL * clear))
-            if vn < -allowed:
-                fx, fy = fx + (-allowed - vn) * nx, fy + (-allowed - vn) * ny
+            least = -min(KP_ZONE * clear, math.sqrt(2.0 * ZONE_DECEL * clear))
+            if least < -4.0:
+                continue  # far away: no bound worth checking
+        bounds.append((least, nx, ny))
+    for i, ways in boxed:  # out of a box by the nearest side that does not lead into another zone near the robot
+        least = bounds[i][0]
+        for _clear, nx, ny in ways:
+            if all(j == i or b[0] < -0.3 or nx * b[1] + ny * b[2] > -0.3 for j, b in enumerate(bounds)):
+                bounds[i] = (least, nx, ny)
+                break
+    for _ in range(4 if len(bounds) > 1 else 1):
+        moved = False
+        for least, nx, ny in bounds:
+            vn = fx * nx + fy * ny  # > 0: away from the zone
+            if vn < least - 1e-9:
+                fx, fy = fx + (least - vn) * nx, fy + (least - vn) * ny
+                moved = True
+        if not moved:
+            break
     if st is GameState.stop or st is GameState.ball_placement_them:
         sp = math.hypot(fx, fy)
         if sp > OBEY_SPEED:
@@ -320,6 +362,10 @@ def violations(sit: GameSituation, world: WorldState, field: Field, team: Team, 
         return []
     t = world.t
     settled = t - sit.since >= grace
+    if st in PREPARE_STATES:
+        settled = False  # the robots are taking their places: they must be there at NORMAL_START
+    elif st in SET_PIECE_STATES:
+        settled = True  # after NORMAL_START: in place already (the preparation was the time to get there)
     out: list[Violation] = []
     ours = [(rid, r) for rid, r in world.robots.items() if rid.team == team]
     if len(ours) > max_bots(sit, division):
@@ -370,7 +416,7 @@ class RuleMonitor:
         t = world.t
         touch = [rid for rid in world.robots if touching(world, rid, self.radius)]
         ours_touch = [rid for rid in touch if rid.team == self.team]
-        if st in NO_TOUCH_STATES and t - sit.since >= self.grace:
+        if st in NO_TOUCH_STATES and (t - sit.since >= self.grace or st in PREPARE_STATES):
             now.extend(Violation(t, "ball_touched", rid, f"touched the ball under {st.value}") for rid in ours_touch)
         if st in (GameState.kickoff_us, GameState.direct_free_us) and (st, sit.since) != self._restart:
             self._restart = (st, sit.since)

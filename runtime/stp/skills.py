@@ -1182,7 +1182,7 @@ def formation_spot(ctx: Context, slot: int, distance: float) -> Point:
 @skill("Formation", finishes=False, params=[
     Param("slot", "number", default="0", whole=True, doc="which place of the formation: 0, 1, 2, ..."),
     Param("distance", "length", default="0.9 m", doc="how far from the ball the places around it are"),
-    _SPEED,
+    Param("speed", "speed", default="3 m/s", doc="top speed (the rules cap it under STOP)"),
 ])
 class Formation:
     """Hold place ``slot`` of the standard formation of the game state, facing the ball; never done.

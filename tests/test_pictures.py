@@ -206,3 +206,29 @@ def test_events_kick_pass_save_goal_and_fast_contacts_only():
     robots2 = {**robots, "yellow0": [(ball[39][0] + 0.05, 0.0)] * n, "blue1": [(0.0, 2.0)] * n}
     kinds2 = [(e["kind"], e["robot"]) for e in find_events(_doc(ball2, robots2))]
     assert kinds2 == [("kick", "blue0"), ("save", "yellow0")]
+
+
+def test_a_runs_kick_speeds_are_the_worlds_whatever_the_loop_clocks_jitter() -> None:
+    """`tactic run --animation` listed 8.4-10.6 m/s kicks (the limit is 6.5 m/s): its frames were timed by the
+    loop's clock, whose jitter (a frame handled late, the next one early) divided a 1/60 s step of the ball by a
+    few milliseconds. The frames now carry the world's time: a 5 m/s kick reads 5.0 m/s."""
+    from types import SimpleNamespace
+
+    from runtime.pictures.events import find_events
+    from runtime.radio.capture import RunCapture
+    from runtime.radio.loop import FrameRecord
+    from runtime.world.field import Field
+    from runtime.world.types import BallState, RobotId, RobotState, WorldState
+
+    scene = SimpleNamespace(name="s", file="", line=0, division="B", seed=0, goal=None, goal_text="")
+    planner = SimpleNamespace(tactic_states=dict, our_agents=list)
+    cap = RunCapture(scene, SimpleNamespace(world=SimpleNamespace(field=Field(), robot_specs={})), planner)
+    dt, jitter = 1 / 60, [0.0, 0.012, -0.012, 0.006, -0.006]
+    bx = 0.0
+    for k in range(40):
+        speed = 0.0 if k < 20 else 5.0  # kicked at frame 20
+        bx += speed * dt
+        ws = WorldState(k * dt, BallState(bx, 0.0, speed, 0.0), {RobotId("blue", 0): RobotState(-0.1, 0.0, 0.0)})
+        cap(FrameRecord(k, 100.0 + k * dt + jitter[k % len(jitter)], ws, [], None, None))
+    kicks = [e for e in find_events(cap.doc()) if e["kind"] == "kick"]
+    assert [e["text"] for e in kicks] == ["blue0 kicks (5.0 m/s)"]

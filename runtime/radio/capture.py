@@ -1,9 +1,10 @@
 """What a `tactic run` looked like, frame by frame: the loop's ``on_frame`` hook for ``--animation`` and MCAP.
 
-Each frame keeps the observed world (the loop's frame: our robots in our colour, +x toward the opponent
-goal), the commands sent, the watchdog reason, and each of our tactics' active state as the planner last
-committed it. :meth:`RunCapture.doc` turns that into the trajectory document the pictures and the animation
-page read (runtime.simulate.trajectory's shape), with state switches found from the state changes.
+Each frame keeps the observed world at the world's own time (the vision frame's or the built-in world's `t`,
+not the loop clock; the loop's frame: our robots in our colour, +x toward the opponent goal), the commands
+sent, the watchdog reason, and each of our tactics' active state as the planner last committed it.
+:meth:`RunCapture.doc` turns that into the trajectory document the pictures and the animation page read
+(runtime.simulate.trajectory's shape), with state switches found from the state changes.
 """
 
 from __future__ import annotations
@@ -48,15 +49,18 @@ class RunCapture:
         if not self.keep or rec.world is None:
             return
         ws: WorldState = rec.world
+        # the world's own time (the vision frame's, or the built-in world's), not the loop clock: speeds read from
+        # the frames (the pictures' kicks) are distance over world time; the loop clock's jitter made a 5 m/s kick
+        # read 4.1 m/s on an idle machine and 8-10 m/s on a loaded one
         if self._t0 is None:
-            self._t0 = rec.t
+            self._t0 = ws.t
         robots = {}
         for rid, r in ws.robots.items():
             name = f"{rid.team}{rid.id}"
             self.names[name] = rid.team
             robots[name] = [r.x, r.y, r.theta, r.vx, r.vy, r.w, r.has_ball]
         self.frames.append({
-            "t": rec.t - self._t0,
+            "t": ws.t - self._t0,
             "ball": [ws.ball.x, ws.ball.y, ws.ball.vx, ws.ball.vy, ws.ball.z],
             "robots": robots,
             "states": self.states(),

@@ -4,7 +4,7 @@ shown are the compiler's own).
 
     python -m tactic_dsl.docs                 # (re)write docs/skills.md and docs/diagnostics.md
     python -m tactic_dsl.docs --check         # exit 1 when one of them is out of date
-    python -m tactic_dsl.docs --graphs        # also draw docs/graphs/NAME.svg for every tactic and play
+    python -m tactic_dsl.docs --graphs        # also draw docs/graphs/NAME.svg for every tactic, play, playbook
     tactic docs -o my_skills.md --all         # also document skills added by plugins (--plugin MODULE)
 
 By default only the built-in entries (registered by ``runtime.*`` modules) are documented, so the
@@ -172,11 +172,11 @@ def generate(registry: Registry | None = None, include_plugins: bool = False) ->
 
 
 def write_graphs(library: Path = DEFAULT_LIBRARY, out_dir: Path = DEFAULT_GRAPHS) -> list[Path]:
-    """Draw every tactic and play of the library folder as ``out_dir/NAME.svg`` (needs Graphviz's `dot`).
-    Plays are drawn with the tactics they use in full."""
+    """Draw every tactic and play of the library folder as ``out_dir/NAME.svg``, every playbook as
+    ``out_dir/playbook_NAME.svg`` (needs Graphviz's `dot`). Plays are drawn with the tactics they use in full."""
     from .cli import UserFileError, write_atomic
     from .compiler import compile_paths
-    from .render import play_graph, render_bytes, tactic_graph
+    from .render import play_graph, playbook_graph, render_bytes, tactic_graph
 
     res = compile_paths([library])
     if not res.ok:
@@ -186,6 +186,7 @@ def write_graphs(library: Path = DEFAULT_LIBRARY, out_dir: Path = DEFAULT_GRAPHS
     lib = res.library
     graphs = [(n, tactic_graph(t)) for n, t in lib.tactics.items()]
     graphs += [(n, play_graph(p, lib, expand=True)) for n, p in lib.plays.items()]
+    graphs += [(f"playbook_{n}", playbook_graph(b, lib)) for n, b in lib.playbooks.items()]
     for name, g in graphs:
         path = out_dir / f"{name}.svg"
         write_atomic(path, render_bytes(g, "svg"))

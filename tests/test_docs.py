@@ -97,7 +97,7 @@ def test_doc_links_point_at_existing_anchors_and_files() -> None:
 
 def test_every_library_tactic_and_play_has_its_graph() -> None:
     lib = compile_paths([ROOT / "tactics"]).library
-    for name in [*lib.tactics, *lib.plays]:
+    for name in [*lib.tactics, *lib.plays, *(f"playbook_{b}" for b in lib.playbooks)]:
         svg = DOCS / "graphs" / f"{name}.svg"
         assert svg.exists(), f"missing {svg}: draw it with `python -m tactic_dsl.docs --graphs`"
         assert "<svg" in svg.read_text(encoding="utf-8")

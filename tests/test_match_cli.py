@@ -49,7 +49,7 @@ def test_a_short_match_writes_its_report_log_and_animation(tmp_path):
     assert refs[-1].stage in ("NORMAL_SECOND_HALF", "POST_GAME")
     html = page.read_text()
     assert html.startswith("<!DOCTYPE html>") or "<html" in html[:200]
-    assert "kickoff blue 0:0" in html
+    assert "prepare kickoff blue 0:0" in html and "running 0:0" in html
 
 
 def test_usage_errors_exit_2():

@@ -131,6 +131,8 @@ def cmd_match(args: argparse.Namespace) -> int:
                 ahead = mt.world.state().t - (time.perf_counter() - start)
                 if ahead > 0:
                     time.sleep(ahead)
+                elif ahead < -mt.cfg.dt:
+                    mt.late_frames += 1  # behind the wall clock by more than a frame
             if mt.frames % 30 == 0:
                 progress(mt)
     except KeyboardInterrupt:

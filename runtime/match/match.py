@@ -262,6 +262,7 @@ class Match:
         self.states: dict[Team, tuple[Any, ...]] = {}
         self.touching: list[RobotId] = []
         self.frames = 0
+        self.late_frames = 0  # frames behind the wall clock (--realtime only; the virtual clock is never late)
         self._hash = hashlib.sha256()
         self.result = MatchResult(config, self.gc, self.autoref, self.guards,
                                   teams={"blue": blue.name or (blue.play or "lineup"),
@@ -347,9 +348,18 @@ class Match:
         if self.keep_frames:
             self.result.frames_kept.append(Frame(
                 after.t, (after.ball.x, after.ball.y, after.ball.z),
-                {str(r): (s.x, s.y, s.theta) for r, s in after.robots.items()}, gc.command, gc.stage,
+                {str(r): (s.x, s.y, s.theta) for r, s in after.robots.items()}, self._label(), gc.stage,
                 (gc.score["blue"], gc.score["yellow"])))
         return not gc.finished
+
+    def _label(self) -> str:
+        """The game state in words for the animation: ``free_kick blue``, ``running``, ``stop``, ..."""
+        gc = self.gc
+        name = gc.state_name()
+        team = "blue" if gc.command.endswith("_BLUE") else "yellow" if gc.command.endswith("_YELLOW") else None
+        if team is None and name in ("kickoff", "penalty") and gc.restarts and gc.restarts[-1].team:
+            team = gc.restarts[-1].team
+        return f"{name} {team}" if team and name != "running" else name
 
     def _digest(self, ws: WorldState) -> None:
         vals = [ws.t, ws.ball.x, ws.ball.y, ws.ball.z]
@@ -371,6 +381,7 @@ class Match:
     def finish(self) -> MatchResult:
         r = self.result
         r.frames = self.frames
+        r.late_frames = self.late_frames
         r.simulated_seconds = self.world.state().t
         r.digest = self._hash.hexdigest()[:16]
         return r

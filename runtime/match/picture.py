@@ -14,12 +14,8 @@ from .match import Match
 KEEP_EVERY = 6  # of the 60 frames a second
 
 
-def _label(command: str, score: tuple[int, int]) -> str:
-    c = command.lower().replace("_", " ")
-    for colour in (" blue", " yellow"):
-        if c.endswith(colour):
-            c = c[: -len(colour)].replace("direct free", "free kick") + colour
-    return f"{c} {score[0]}:{score[1]}"
+def _label(state: str, score: tuple[int, int]) -> str:
+    return f"{state.replace('_', ' ')} {score[0]}:{score[1]}"
 
 
 def match_doc(mt: Match) -> dict[str, Any]:

@@ -32,7 +32,12 @@ message shown."""
 # code -> (explanation, {file name: text}); the first file is the one checked.
 SECTIONS: dict[str, str | tuple[str, dict[str, str]]] = {
 "E001": ("The text does not follow the grammar. The message names what was found and the hint what the parser "
-         "expected at that point, in words (`a name`, `a quantity with a unit (like 2 m/s)`, `}`). Also reported: "
+         "expected at that point, in words (`a name`, `a quantity with a unit (like 2 m/s)`, `}`), or the fix when "
+         "the words before say what was meant: a misspelt keyword (`wehn`: did you mean `when`?), a tactic or "
+         "skill run without its parentheses (`runs goalkeeper`: reported at the name, write `goalkeeper()`), "
+         "`robot 1` in a condition (write `robot(1)`), `goal never ...` (a goal is a condition; `never` belongs "
+         "to `expect`). A word is read whole: `ball_in` is one name, even where a keyword (`ball`) could "
+         "start. Also reported: "
          "NUL bytes, expressions nested deeper than 100 levels (see language.md), whole numbers of more than "
          "18 digits written "
          "where the grammar wants one, and a keyword used to name a declaration.",
@@ -328,7 +333,8 @@ scene s {
 "W104": ("`done` holds when the state's skill reports its objective reached; some skills never do (`Block` "
          "keeps blocking), so `done` in their state never holds and the clause never fires. Use a condition "
          "on the world, or `after` a duration; if the state should run the skill for good, write `stay` "
-         "instead of the clause."),
+         "instead of the clause. In a state that runs a tactic, `done` holds once that tactic ends: a tactic none "
+         "of whose success or failure states can be reached never ends, and is warned about the same way."),
 "W107": ("An unconditional clause (`otherwise`, `when true`, `after 0 s`) that leads back to its own state "
          "fires every frame: the state is re-entered 60 times a second, restarting `elapsed`, drawing its "
          "samples again and starting its skill over. A state stays active until one of its clauses fires, so "
@@ -356,7 +362,8 @@ tactic t() {
 """}),
 "E060": ("A memory value (`let`) read where it may not have been set yet: a value read in a state must be set "
          "at the top of the tactic, or in the state itself (before the read), or in every state that leads "
-         "to it. A `let` at the top of the tactic reads only the ones above it.",
+         "to it. A `let` at the top of the tactic reads only the ones above it. `let shots = shots + 1` in a "
+         "state, with no `let shots = 0` at the top, reads `shots` before its first value.",
          {"example.tactic": """tactic t() {
   start get
   state get = GetBall() { when has_ball -> shoot }
@@ -387,7 +394,8 @@ tactic pong() {
 }
 """}),
 "E063": ("A tactic has at most one `timeout`, and it leads to a success or failure state: it ends the tactic "
-         "from whatever state it is in.",
+         "from whatever state it is in. Its time is positive: `timeout 0 s` would end the tactic in the frame it "
+         "starts.",
          {"example.tactic": """tactic t() {
   timeout 10 s -> get
   start get

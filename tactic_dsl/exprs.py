@@ -47,6 +47,7 @@ class Scope:
     no_memory: str | None = None  # why memory cannot be read here (E064), if it cannot
     reads: list[tuple[int, Span]] | None = None  # memory reads are recorded here (for E060)
     roles: frozenset[str] | None = None  # a play's roles (`role(NAME)`); None outside a play
+    broken: frozenset[str] = frozenset()  # names whose declaration had errors (reported there): not reported again
 
 
 Typed = tuple[VType, m.Expr]
@@ -165,6 +166,8 @@ def _check_name(e: ast.Name, scope: Scope, diags: Diagnostics) -> Typed | None:
     if e.id in scope.registry.skills:
         diags.error("E015", f"`{e.id}` is a skill, not a value", e.span, "skills run in states: `state s = "
                     f"{e.id}(...)`")
+        return None
+    if e.id in scope.broken:  # its declaration is wrong and says so: no cascade of "unknown name"
         return None
     candidates = list(scope.params) + list(scope.memory) + list(scope.conditions) + list(scope.registry.functions)
     diags.error("E010", f"unknown name `{e.id}`", e.span,

@@ -327,6 +327,9 @@ def _syntax_diagnostic(e: UnexpectedInput, text: str, file: str) -> Any:
                           f"expected {_expected_words(set(e.expected))}; is a `}}` or `)` missing?")
     if isinstance(e, UnexpectedToken):
         tok = e.token
+        called = _called_without_parentheses(e, text, file)
+        if called is not None:
+            return called
         if tok.type == "$END":
             lines = text.split("\n")
             line, col = len(lines), len(lines[-1]) + 1
@@ -338,7 +341,18 @@ def _syntax_diagnostic(e: UnexpectedInput, text: str, file: str) -> Any:
         end_col = (tok.end_column or col + len(value)) if tok.end_line == tok.line else col + 1
         accepted = _accepted(e)
         hint = f"expected {_expected_words(accepted)}"
-        extra = _special_hint(tok, text, accepted)
+        fix = _fix_hint(tok, text)
+        if fix is not None:
+            hint = fix
+        elif tok.type == "NAME":
+            from .builtins_table import FUNCTIONS, SKILLS
+            from .diagnostics import did_you_mean
+
+            typo = did_you_mean(value, _keywords(accepted)) if value not in FUNCTIONS and value not in SKILLS \
+                else None
+            if typo:
+                hint = f"{typo} ({hint})"
+        extra = _special_hint(tok, text, accepted) if fix is None else None
         if extra:
             hint += f"; {extra}"
         return Diagnostic("error", "E001", f"unexpected {_token_words(tok)} `{shown}`",
@@ -364,6 +378,83 @@ def _accepted(e: UnexpectedToken) -> set[str]:
     """What the parser would really accept here. LALR's ``expected`` is the lookahead set of a merged
     state (it lists scene keywords inside a tactic); ``accepts`` follows the reductions first."""
     return set(getattr(e, "accepts", None) or e.expected)
+
+
+_WORD_AT_END = re.compile(r"([A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)?)$")
+
+
+def _word_before(text: str, pos: int) -> tuple[str, int] | None:
+    """The word (name or keyword) that ends the text before ``pos``, blanks and comments skipped, with its
+    offset; None when a symbol comes first."""
+    before = text[:pos]
+    while True:
+        stripped = before.rstrip()
+        line_start = stripped.rfind("\n") + 1
+        line = stripped[line_start:]
+        cut = min((i for i in (line.find("#"), line.find("//")) if i >= 0), default=-1)
+        if cut < 0 or '"' in line[:cut]:
+            break
+        before = stripped[:line_start + cut]
+    m = _WORD_AT_END.search(stripped)
+    return (m.group(1), m.start(1)) if m else None
+
+
+def _offset_span(file: str, text: str, start: int, end: int) -> Span:
+    line = text.count("\n", 0, start) + 1
+    col = start - (text.rfind("\n", 0, start) + 1) + 1
+    return Span(file, line, col, line, col + (end - start), start, end)
+
+
+def _called_without_parentheses(e: UnexpectedToken, text: str, file: str) -> Any:
+    """`runs goalkeeper` (or `= GetBall {`): where only `(` can follow a tactic's or skill's name, the problem
+    is the name, not the next line's first word: reported at the name, with its call written out."""
+    from .diagnostics import Diagnostic
+
+    if _accepted(e) != {"LPAR"}:
+        return None
+    prev = _word_before(text, e.token.start_pos if e.token.type != "$END" else len(text))
+    if prev is None or prev[0] in RESERVED:
+        return None
+    word, start = prev
+    return Diagnostic("error", "E001", f"missing `()` after `{word}`", _offset_span(file, text, start,
+                                                                                   start + len(word)),
+                      f"write `{word}()`: a tactic or skill is run with its arguments in parentheses, even when it "
+                      "takes none")
+
+
+_TEMPORAL = ("never", "always", "eventually")
+
+
+def _keywords(accepted: set[str]) -> list[str]:
+    """The keywords (fixed words) among the accepted terminals."""
+    out = []
+    for name in accepted:
+        if name == "TERMINAL_KIND":
+            out += ["success", "failure"]
+            continue
+        try:
+            pattern = _lark().get_terminal(name).pattern
+        except KeyError:
+            continue
+        if pattern.type == "str" and str(pattern.value).isidentifier():
+            out.append(str(pattern.value))
+    return sorted(out)
+
+
+def _fix_hint(tok: Token, text: str) -> str | None:
+    """The fix, when the words before the unexpected token say what was meant (it replaces the list of what
+    was expected): `robot 1` -> `robot(1)`; `goal never COND` -> `expect never COND`."""
+    prev = _word_before(text, tok.start_pos or 0)
+    if prev is None:
+        return None
+    if prev[0] in ("robot", "opponent") and tok.type in ("NUMBER", "INT") and str(tok).isdigit():
+        return f"write `{prev[0]}({tok})`: a robot is named by its shirt number in parentheses"
+    if prev[0] in _TEMPORAL and tok.type == "NAME":
+        line = text[text.rfind("\n", 0, prev[1]) + 1:prev[1]].split()
+        if line[:1] == ["goal"]:
+            return (f"a `goal` is a condition, and `{prev[0]}` is a word of `expect`: write `expect {prev[0]} "
+                    f"{tok}(...)`, or `goal not {tok}(...)` for a goal that holds when it does not")
+    return None
 
 
 def _special_hint(tok: Token, text: str, accepted: set[str]) -> str | None:

@@ -267,12 +267,19 @@ def add_play(g: graphviz.Digraph, p: m.Play, library: m.Library, registry: Regis
             g.node(box, label=_html_label(rows), shape="box3d", style="filled", fillcolor="#eef4fb")
         g.edge(src, box, label=label, color="#c9a400", penwidth="1.5")
     if p.states:
-        add_play_states(g, p, registry)
+        add_play_states(g, p, registry, drawn)
 
 
-def add_play_states(g: graphviz.Digraph, p: m.Play, registry: Registry) -> None:
+def play_tactics(p: m.Play) -> list[str]:
+    """The tactics a play runs: its roles' and those its states give roles, in order, once each."""
+    return list(dict.fromkeys([*(r.tactic for r in p.roles), *(a.tactic for st in p.states for a in st.assigns)]))
+
+
+def add_play_states(g: graphviz.Digraph, p: m.Play, registry: Registry, drawn: dict[str, str] | None = None
+                    ) -> None:
     """A play's state machine: a node per state listing the tactics it gives roles, edges labelled with the
-    clauses (and their probabilities) as in a tactic's graph; the start state has an entry arrow."""
+    clauses (and their probabilities) as in a tactic's graph; the start state has an entry arrow. A tactic a
+    state gives a role that is drawn (``drawn``) gets a dashed edge from the state into its cluster."""
     with g.subgraph(name=f"cluster_play_states_{p.name}") as sub:
         sub.attr(label=_h(f"play {p.name}: states"), style="rounded", color="#c9a400", fontsize="12")
         start = f"play.{p.name}.state.__start"
@@ -293,6 +300,11 @@ def add_play_states(g: graphviz.Digraph, p: m.Play, registry: Registry) -> None:
                     label = c.text if prob in ("1", "1.0") else f"{c.text} [{prob}]"
                     sub.edge(f"play.{p.name}.state.{st.name}", f"play.{p.name}.state.{b.target}", label=_h(label),
                              fontsize="10")
+    for st in p.states:
+        for a in st.assigns:
+            if drawn and a.tactic in drawn:
+                g.edge(f"play.{p.name}.state.{st.name}", drawn[a.tactic], label=_h(a.role), style="dashed",
+                       lhead=f"cluster_{a.tactic}", color="#c9a400", fontsize="10")
 
 
 def add_playbook(g: graphviz.Digraph, pb: m.Playbook, library: m.Library, registry: Registry,
@@ -364,7 +376,7 @@ def play_graph(p: m.Play, library: m.Library, registry: Registry | None = None, 
     g = _new_graph(p.name, rankdir)
     drawn: dict[str, str] = {}
     if expand:
-        for name in dict.fromkeys(r.tactic for r in p.roles):
+        for name in play_tactics(p):
             t = library.tactics.get(name)
             if t is not None:
                 drawn[name] = _cluster(g, t, reg)
@@ -384,7 +396,7 @@ def library_graph(library: m.Library, tactics: Iterable[str], plays: Iterable[st
     names = list(dict.fromkeys(tactics))
     if expand:
         for p in plays:
-            names += [r.tactic for r in library.plays[p].roles if r.tactic not in names]
+            names += [x for x in play_tactics(library.plays[p]) if x not in names]
     drawn: dict[str, str] = {}
     for t in names:
         if t in library.tactics:

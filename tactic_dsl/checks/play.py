@@ -18,7 +18,8 @@ def check_play(file: str, p: ast.PlayDecl, sym: Symbols, registry: Registry,
     n = len(diags.errors)
     params, ptypes = check_params(p.params, registry, diags)
     role_names = frozenset(r.name for r in p.roles)
-    scope = Scope(registry, ptypes, where="in a play", roles=role_names)
+    broken = frozenset(q.name for q in p.params if q.name not in ptypes)  # reported where declared
+    scope = Scope(registry, ptypes, where="in a play", roles=role_names, broken=broken)
     roles: list[m.Role] = []
     names: set[str] = set()
     pinned: dict[int, str] = {}
@@ -67,9 +68,10 @@ def _check_play_states(file: str, source: str, p: ast.PlayDecl, role_names: froz
     if start is not None and start not in names:
         diags.error("E031", f"start state `{start}` is not a state of play `{p.name}`", p.starts[0].span,
                     did_you_mean(start, names) or "declare it with `state NAME { ... }`")
-    scope = Scope(registry, ptypes, where="in a play", roles=role_names)
+    broken = frozenset(q.name for q in p.params if q.name not in ptypes)  # reported where declared
+    scope = Scope(registry, ptypes, where="in a play", roles=role_names, broken=broken)
     cscope = Scope(registry, ptypes, allow_done=False, where="in a play's clause (a play has no skill to be done)",
-                   roles=role_names)
+                   roles=role_names, broken=broken)
     defaults = {q.name: fold(q.default) for q in params if q.default is not None}
     out: list[m.PlayState] = []
     for st in p.states:

@@ -13,6 +13,7 @@ from ..registry import Registry
 from ..types import BOOL, NUMBER, POINT, REGION, VType
 from .common import (
     DURATION,
+    ast_children,
     check_params,
     check_sample,
     check_skill_args,
@@ -35,6 +36,8 @@ def _let_type(let: ast.LetDecl, scope: Scope) -> VType | None:
     if not let.sampled:
         assert isinstance(let.value, ast.Expr)
         t = check_expr(let.value, sc, quiet)
+        if t is None and let.name not in sc.memory and name_nodes(let.value, let.name):
+            return _self_type(let.name, let.value, sc)
         return t[0] if t is not None else None
     assert isinstance(let.value, ast.Dist)
     d = let.value
@@ -48,6 +51,44 @@ def _let_type(let: ast.LetDecl, scope: Scope) -> VType | None:
     if d.name in ("uniform", "normal"):
         return POINT if t[0].kind in ("point", "robot", "region") else t[0]
     return t[0]
+
+
+def _self_type(name: str, value: ast.Expr, scope: Scope) -> VType | None:
+    """The type of `let NAME = ...NAME...` that reads its own name (`let shots = shots + 1`): the type that
+    the value keeps when NAME has it (tried: a number, a truth value, a point, the type of each part of the
+    value), so that the read is reported as what it is, a read before the first value (E060), not as an
+    unknown name."""
+    quiet = Diagnostics()
+    tried: list[VType] = [NUMBER, BOOL, POINT]
+    stack = [value]
+    while stack:
+        node = stack.pop()
+        got = check_expr(node, scope, quiet)
+        if got is not None and got[0] not in tried:
+            tried.append(got[0])
+        stack.extend(ast_children(node))
+    for vt in tried:
+        got = check_expr(value, replace(scope, memory={**scope.memory, name: (vt, -1)}), quiet)
+        if got is not None and got[0] == vt:
+            return vt
+    return None
+
+
+def _untyped_lets(lets: list[ast.LetDecl], scope: Scope, params: set[str]) -> set[str]:
+    """The memory names no `let` can give a type to, even reading the ones declared further down (their
+    `let`s report why): uses of them are not reported again."""
+    known = dict(scope.memory)
+    changed = True
+    while changed:
+        changed = False
+        for let in lets:
+            if let.name in known or let.name in params:
+                continue
+            vt = _let_type(let, replace(scope, memory=known))
+            if vt is not None:
+                known[let.name] = (vt, -1)
+                changed = True
+    return {let.name for let in lets if let.name not in known and let.name not in params}
 
 
 def _check_let(let: ast.LetDecl, scope: Scope, mem: Memory, diags: Diagnostics) -> m.Let | None:
@@ -147,7 +188,8 @@ def check_tactic(file: str, source: str, t: ast.TacticDecl, sym: Symbols, aliase
                     "a state may run another tactic, but no tactic may (through others) run itself")
     # memory: every name is declared by its first `let` (tactic level first, then the states in order)
     mem = Memory()
-    base = Scope(registry, ptypes, where="in a skill argument", memory=mem.by_name)
+    broken = {p.name for p in t.params if p.name not in ptypes}  # reported: their uses are not reported again
+    base = Scope(registry, ptypes, where="in a skill argument", memory=mem.by_name, broken=frozenset(broken))
     for let in [*t.lets, *(x for st in t.states for x in st.lets)]:
         if let.name in mem.by_name:
             continue
@@ -163,6 +205,8 @@ def check_tactic(file: str, source: str, t: ast.TacticDecl, sym: Symbols, aliase
                 diags.warning("W106", f"memory value `{let.name}` hides the predicate `{let.name}`: in this "
                               f"tactic `{let.name}` is the memory value", let.name_span,
                               f"rename it, e.g. `{let.name}_value`")
+    broken |= _untyped_lets([*t.lets, *(x for st in t.states for x in st.lets)], base, set(ptypes))
+    base = replace(base, broken=frozenset(broken))
     tries_slots: dict[str, int] = {}
     for st in t.states:
         if any(c.kind == "tries" for c in st.clauses):
@@ -182,13 +226,15 @@ def check_tactic(file: str, source: str, t: ast.TacticDecl, sym: Symbols, aliase
             continue
         reads: list[tuple[int, Span]] = []
         csc = Scope(registry, ptypes, allow_done=True, where="in a condition", memory=mem.by_name,
-                    conditions=dict(conditions), reads=reads)
+                    conditions=dict(conditions), reads=reads, broken=frozenset(broken))
         ct = check_expr(cd.expr, csc, diags)
         if ct is None:
+            broken.add(cd.name)
             continue
         if ct[0] != BOOL:
             diags.error("E015", f"a named condition is a condition, this is {ct[0].describe()}", cd.expr.span,
                         "compare it, like `... < 0.5 m`")
+            broken.add(cd.name)
             continue
         conditions[cd.name] = NamedCondition(ct[1], bool(done_nodes(cd.expr)), sorted({r for r, _ in reads}),
                                              cd.span)
@@ -196,7 +242,7 @@ def check_tactic(file: str, source: str, t: ast.TacticDecl, sym: Symbols, aliase
         if f is not None and f.returns == "bool":
             diags.warning("W106", f"condition `{cd.name}` hides the predicate `{cd.name}`", cd.name_span,
                           f"rename it, e.g. `{cd.name}_now`")
-    base = replace(base, conditions=conditions)
+    base = replace(base, conditions=conditions, broken=frozenset(broken))
     # tactic-level lets, in order: each reads only what the ones before it set
     tactic_lets: list[m.Let] = []
     assigned: set[int] = set()
@@ -218,7 +264,7 @@ def check_tactic(file: str, source: str, t: ast.TacticDecl, sym: Symbols, aliase
         tactic_lets.append(m.Let(slot=timeout_slot, name="timeout start", value=m.Value(expr=m.Call(func="time")),
                                  line=to.span.line))
         assigned.add(timeout_slot)
-        tt = check_expr(to.after, Scope(registry, ptypes, where="in a timeout"), diags)
+        tt = check_expr(to.after, Scope(registry, ptypes, where="in a timeout", broken=frozenset(broken)), diags)
         terminals = {x.name for x in t.terminals}
         if to.target not in names:
             diags.error("E010", f"unknown state `{to.target}`", to.target_span,
@@ -228,14 +274,15 @@ def check_tactic(file: str, source: str, t: ast.TacticDecl, sym: Symbols, aliase
                         to.target_span, "a timeout ends the tactic: lead it to a `failure state` (or `success "
                         "state`)")
         elif tt is not None and expect_type(DURATION, tt[0], to.after.span, "`timeout`", diags) and \
-                non_negative(DURATION, tt[1], to.after.span, "the time of `timeout`", diags):
+                non_negative(DURATION, tt[1], to.after.span, "the time of `timeout`", diags) and \
+                _positive_timeout(tt[1], to, diags):
             timeout = m.Timeout(after=tt[1], target=to.target, slot=timeout_slot,
                                 text=f"timeout {source_text(to.after, source)}", line=to.span.line)
     states: list[m.State] = []
     flows: dict[str, _Flow] = {}
     for st in t.states:
         state, flow = _check_state(file, source, st, names, base, params, sym, aliases, registry, mem,
-                                   tries_slots.get(st.name), diags)
+                                   tries_slots.get(st.name), diags, recursive=rec is not None)
         states.append(state)
         flows[st.name] = flow
     for term in t.terminals:
@@ -247,6 +294,27 @@ def check_tactic(file: str, source: str, t: ast.TacticDecl, sym: Symbols, aliase
                       timeout=timeout, file=file, line=t.span.line)
     graph_checks(tactic, t, diags, registry)
     return tactic
+
+
+def _positive_timeout(after: m.Expr, to: ast.TimeoutDecl, diags: Diagnostics) -> bool:
+    """A timeout of 0 s would end the tactic in the frame it starts (E063)."""
+    v = fold(after)
+    if isinstance(v, float) and not isinstance(v, bool) and v <= 0:
+        diags.error("E063", f"a timeout of 0 s ends the tactic as soon as it starts, in `{to.target}`",
+                    to.after.span, f"give the tactic the time it may take, like `timeout 10 s -> {to.target}`, "
+                    "or remove the timeout")
+        return False
+    return True
+
+
+def never_ends(t: ast.TacticDecl) -> bool:
+    """No success or failure state of ``t`` can be reached from its start (nor by its timeout): it never
+    ends, so `done` on a state that runs it never holds."""
+    if not t.starts:
+        return False
+    targets = {s.name: [b.target for c in s.clauses for b in c.branches] for s in t.states}
+    reach = reachable(t.starts[0].name, targets, tuple(x.target for x in t.timeouts))
+    return not any(x.name in reach for x in t.terminals)
 
 
 def read_before_set(mem: Memory, slot: int, span: Span, when: str, diags: Diagnostics) -> None:
@@ -312,7 +380,8 @@ def _check_memory_flow(start: str, states: list[m.State], flows: dict[str, _Flow
 
 def _check_state(file: str, source: str, st: ast.StateDecl, names: dict[str, Span], base: Scope,
                  params: list[m.ParamSpec], sym: Symbols, aliases: dict[str, SkillAlias], registry: Registry,
-                 mem: Memory, tries_slot: int | None, diags: Diagnostics) -> tuple[m.State, _Flow]:
+                 mem: Memory, tries_slot: int | None, diags: Diagnostics, recursive: bool = False
+                 ) -> tuple[m.State, _Flow]:
     flow = _Flow()
     lets: list[m.Let] = []
     if tries_slot is not None:  # `after N tries`: count the entries first
@@ -365,6 +434,12 @@ def _check_state(file: str, source: str, st: ast.StateDecl, names: dict[str, Spa
                 diags.warning("W104", f"`done` never holds here: `{sig.name}` never finishes"  # type: ignore[union-attr]
                               , d.span, "use a condition on the world (like `has_ball`), `after 2 s`, or "
                               "`stay` if the state should run the skill for good")
+        if isinstance(child, ast.TacticDecl) and c.condition is not None and not recursive and never_ends(child):
+            for d in done_nodes(c.condition):
+                diags.warning("W104", f"`done` never holds here: tactic `{child.name}` never ends (none of its "
+                              "success or failure states can be reached)", d.span, f"lead a clause of "
+                              f"`{child.name}` to a `success state`, or use a condition on the world; write "
+                              "`stay` if the state should run the tactic for good")
         if isinstance(child, ast.TacticDecl) and c.condition is not None:
             for word, kind in (("succeeded", "success"), ("failed", "failure")):
                 for n in name_nodes(c.condition, word):

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import field
+from pathlib import Path
 
 from .. import syntax as ast
 from ..diagnostics import Diagnostics, Span, did_you_mean
@@ -136,7 +138,48 @@ def not_visible_hint(table: dict[str, tuple[str, object]], name: str, file: str,
     seen = sym.visible.get(file, {file})
     if hits and not any(f in seen for f, _ in hits):
         return f'it is declared in {hits[0][0]}: add `use "{_rel(file, hits[0][0])}"` at the top of this file'
+    if not hits:
+        return library_hint(kind, name.split(".", 1)[-1], file)
     return None
+
+
+_DECLARATION = re.compile(r"^[ \t]*(skill|tactic|play|scene)[ \t]+([A-Za-z_][A-Za-z0-9_]*)", re.MULTILINE)
+_declared_in: dict[tuple[str, int, int], list[tuple[str, str]]] = {}  # (path, mtime_ns, size) -> (kind, name)
+
+
+def library_hint(kind: str, name: str, file: str) -> str | None:
+    """A name no loaded file declares, but a file of the project's library (the `tactics/` folder of the
+    project root) does: the `use` that brings it in. The files are only scanned for declaration lines (not
+    parsed), each read once while it is unchanged."""
+    import os
+
+    from ..loader import MAX_FILE_BYTES, project_root
+
+    if not file or file.startswith("<"):
+        return None
+    here = Path(os.path.realpath(file))
+    root = project_root(here)
+    folder = root / "tactics"
+    if not here.is_relative_to(root) or not folder.is_dir():  # a `use` may not leave the project (E004)
+        return None
+    found = []
+    for path in sorted(folder.rglob("*.tactic"))[:500]:
+        try:
+            st = path.stat()
+            key = (str(path), st.st_mtime_ns, st.st_size)
+            if key not in _declared_in:
+                if st.st_size > MAX_FILE_BYTES:
+                    continue
+                text = path.read_text(encoding="utf-8", errors="replace")
+                _declared_in[key] = [(m.group(1), m.group(2)) for m in _DECLARATION.finditer(text)]
+        except OSError:
+            continue
+        if (kind, name) in _declared_in[key] and os.path.realpath(path) != str(here):
+            found.append(path)
+    if not found:
+        return None
+    rel = os.path.relpath(found[0], here.parent)
+    return f'`{name}` is declared in the library file {rel}: add `use "{rel}"` at the top of this file'
 
 
 def _rel(frm: str, to: str) -> str:

@@ -144,7 +144,11 @@ def test_the_search_says_why_it_stopped_early():
                         "1 children refused by the defense_area rule for blue0")
     p = problem("deterministic")
     res = BGTPlanner().solve(p, Budget(iterations=5000), seed=0)
-    assert res.stop.startswith("no node can be extended: the tactics' outcomes are explored")
+    assert res.stop.startswith(  # the dead end explains itself and says how to give the planner a choice
+        "no node can be extended: the tactics made no random choice, so there was one way to play them out and it "
+        "was followed to its end (past the horizon, or refused). The planner searches over the tactics' random "
+        "choices: give one a sampled argument (`Kick(target ~ uniform(opponent_goal_mouth))`) or a probabilistic "
+        "branch (`when done: 0.7 -> shoot, 0.3 -> pass`)")
     res = BGTPlanner().solve(p, Budget(iterations=20), seed=0)
     assert res.stop == "iteration budget (20) spent"
 

@@ -183,6 +183,13 @@ def stop_reason(tree: Tree, goal_node: int | None, stuck: bool, term: Terminatio
         if start:
             msg += f" (the start state breaks {start})"
         return msg + (f": {why}" if why else "")
+    if not any(tree.stochastic):  # nothing drew a random number: one way to play the tactics out
+        msg = ("no node can be extended: the tactics made no random choice, so there was one way to play them "
+               "out and it was followed to its end (past the horizon, or refused). The planner searches over "
+               "the tactics' random choices: give one a sampled argument (`Kick(target ~ "
+               "uniform(opponent_goal_mouth))`) or a probabilistic branch (`when done: 0.7 -> shoot, 0.3 -> "
+               "pass`)")
+        return msg + (f"; {why}" if why else "")
     msg = ("no node can be extended: the tactics' outcomes are explored (every node is exhausted, past the "
            "horizon or refused)")
     return msg + (f"; {why}" if why else "")

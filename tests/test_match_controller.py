@@ -193,7 +193,8 @@ def test_a_team_can_be_a_playbook_of_the_standard_plays(tmp_path):
 
     root = Path(__file__).resolve().parents[1]
     for f in (root / "tactics").glob("*.tactic"):
-        shutil.copy(f, tmp_path / f.name)
+        if f.name != "playbook.tactic":  # the library's own `playbook standard`: this test writes its own
+            shutil.copy(f, tmp_path / f.name)
     (tmp_path / ".git").mkdir()  # the project root `use` may read from
     (tmp_path / "book.tactic").write_text(
         'use "standard_plays.tactic"\n\n'

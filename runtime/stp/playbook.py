@@ -22,7 +22,7 @@ director fires its clauses once a frame over its roles (every role needs a robot
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
@@ -245,6 +245,7 @@ class PlaybookAgent:
     slot: int = 0  # its index in ``director.robots``
     ours: bool = True
     mirrored: bool = False
+    obeys_rules: ClassVar[bool] = True  # the controller makes its actions keep the game's rules (obey_rules)
 
     def initial(self, ctx: Context, rng: np.random.Generator) -> PlaybookState:
         """Not chosen yet: the director chooses the entry for all the robots at once in its first step (before

@@ -140,6 +140,8 @@ class Controller:
                              _cell(), a.tactic.tick if isinstance(a, TacticAgent) else a.tick,
                              isinstance(a, TacticAgent), a.robot, a.ours, mir, self._ctx(None, a.robot))  # type: ignore[arg-type]
                             for a, mir in zip(self.agents, self._mirrored, strict=True))
+        # the agents whose robots keep the game's rules by obey_rules (tactics, plays, playbooks; not scripted paths)
+        self._obeys = tuple(isinstance(a, TacticAgent) or bool(getattr(a, "obeys_rules", False)) for a in self.agents)
         self._last_mirror: tuple[WorldState | None, WorldState | None] = (None, None)
         # the plays with states among the agents, each with the indices of its roles' agents (in role order)
         directors: dict[int, tuple[PlayDirector, list[int]]] = {}
@@ -189,7 +191,8 @@ class Controller:
         if self._directors:
             for director, idx in self._directors:
                 states = director.step(world, states, idx, rng, switches)
-        for (bt, cell, tick, tactic, rid, ours, mir, ctx), st in zip(self._slots, states, strict=True):
+        for (bt, cell, tick, tactic, rid, ours, mir, ctx), obeys, st in zip(self._slots, self._obeys, states,
+                                                                            strict=True):
             if rid not in robots:
                 new.append(st)
                 continue
@@ -213,7 +216,7 @@ class Controller:
                 busy = s[4]
             else:
                 a, s, busy, sw = tick(ctx, st, rng)  # type: ignore[misc]
-            if ruled and (bt is not None or tactic):  # in the tactic's own frame, before un-mirroring
+            if ruled and obeys:  # in the tactic's own frame, before un-mirroring
                 a = obey_rules(ctx, a)
             if mir and a[3] == "field":
                 vx, vy, w, fr, kick, chip, drib = a
@@ -251,7 +254,8 @@ def _unrolled_act(c: Controller) -> Any:
     for k, (bt, cell, tick, _tactic, rid, _ours, _mir, ctx) in enumerate(c._slots):
         ns.update({f"R{k}": rid, f"c{k}": ctx, f"b{k}": bt, f"cell{k}": cell, f"tick{k}": tick})
     shape = (c._any_mirrored, bool(c._directors),
-             tuple((bt is not None, tactic, ours, mir) for bt, _, _, tactic, _, ours, mir, _ in c._slots))
+             tuple((bt is not None, tactic, ours, mir, obeys)
+                   for (bt, _, _, tactic, _, ours, mir, _), obeys in zip(c._slots, c._obeys, strict=True)))
     code = _ACT_CODE.get(shape)
     if code is None:
         code = _ACT_CODE[shape] = _act_code(shape)
@@ -280,13 +284,13 @@ def _act_code(shape: tuple[Any, ...]) -> Any:
                   "        C._last_mirror = (world, mirrored)",
                   "    memo_m = {}"]
     lines.append("    memo = {}")
-    if any(bound or tactic for bound, tactic, _o, _m in slots):
+    if any(obeys for *_, obeys in slots):
         lines.append("    ruled = world.game is not RUNNING")
     if directors:
         lines += ["    for director, idx in DIRECTORS:",
                   "        states = director.step(world, states, idx, rng, switches)"]
     lines.append(f"    ({names}{',' if n == 1 else ''}) = states" if n else "    () = states")
-    for k, (bound, tactic, ours, mir) in enumerate(slots):
+    for k, (bound, tactic, ours, mir, obeys) in enumerate(slots):
         picture, memo = ("mirrored", "memo_m") if mir else ("world", "memo")
         lines += [f"    if R{k} in robots:",
                   f"        c{k}.world = c{k}.memo_world = {picture}",
@@ -304,7 +308,7 @@ def _act_code(shape: tuple[Any, ...]) -> Any:
         else:
             lines.append(f"        a, s{k}, busy, sw = tick{k}(c{k}, s{k}, rng)")
             busy = "busy"
-        if bound or tactic:  # the game's rules, in the tactic's own frame (before un-mirroring)
+        if obeys:  # the game's rules, in the tactic's own frame (before un-mirroring)
             lines += ["        if ruled:", f"            a = OBEY(c{k}, a)"]
         if mir:
             lines += ["        if a[3] == 'field':",

@@ -17,9 +17,10 @@ from tactic_dsl.registry import Registry
 from .game.script import ScriptedReferee, ScriptError, scene_calls
 from .stp.closures import EvaluationError, Fn, bind
 from .stp.context import Context
+from .stp.plays import assign_play
 from .stp.registry import default_registry
 from .stp.tactics import BoundTactic
-from .stp.team import Agent, Controller, DrivesAgent, PathAgent, TacticAgent, assign_play
+from .stp.team import Agent, Controller, DrivesAgent, PathAgent, TacticAgent
 from .world.delay import make_world
 from .world.field import Field
 from .world.physics import SimWorld

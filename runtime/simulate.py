@@ -25,7 +25,8 @@ from .pictures.canvas import field_doc
 from .rollout import DT, Rollout, rollout
 from .scene import OURS, THEIRS, SceneError, SceneRun
 from .stp.playbook import PlaybookAgent
-from .stp.team import DrivesAgent, PathAgent, RoleAgent, TacticAgent
+from .stp.plays import RoleAgent
+from .stp.team import DrivesAgent, PathAgent, TacticAgent
 from .world.types import RobotId, WorldState
 
 TRAJECTORY_FORMAT = "tactic-sim-trajectory"

@@ -159,7 +159,7 @@ class Logic(_M):
 
 @record(frozen=True, slots=True, kw_only=True)
 class RoleRef(_M):
-    """`role(NAME)` in a play: the robot the play's cost-based assignment gives role NAME (runtime/stp/team.py
+    """`role(NAME)` in a play: the robot the play's cost-based assignment gives role NAME (runtime/stp/plays.py
     replaces it by that robot once the roles are assigned; it never reaches a tactic unresolved)."""
 
     kind: Literal["role"] = "role"

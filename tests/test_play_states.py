@@ -1,4 +1,4 @@
-"""Role references and plays as state machines (runtime/stp/team.py): `role(NAME)` resolved after the cost-based
+"""Role references and plays as state machines (runtime/stp/plays.py): `role(NAME)` resolved after the cost-based
 assignment; a play's states switch the roles' tactics, in `tactic sim`, the planner and scene runs alike."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import numpy as np
 from runtime.rollout import rollout
 from runtime.scene import build_scene
 from runtime.simulate import same_run
-from runtime.stp.team import RoleAgent, RoleState
+from runtime.stp.plays import RoleAgent, RoleState
 from runtime.world.types import RobotId
 from tactic_dsl import compile_file, compile_source
 from tactic_dsl import model as m

@@ -170,7 +170,7 @@ def formation(team: Team, n: int, field_: Field, positive: bool, rng: np.random.
 def _agents(setup: TeamSetup, view: WorldState, reg: Registry, fld: Field,
             specs: dict[RobotId, Any]) -> list[Agent]:
     """The team's agents; ``view`` is the world in the team's own frame (it attacks +x there)."""
-    from runtime.stp.team import assign_play
+    from runtime.stp.plays import assign_play
 
     lib = setup.library
     ids = sorted(r for r in view.robots if r.team == setup.colour)

@@ -82,7 +82,7 @@ def _bind(e: m.Expr, params: dict[str, Any], reg: Registry) -> tuple[Fn, bool]:
     if isinstance(e, m.Outcome):
         outcome = e.outcome
         return (lambda ctx: ctx.outcome == outcome), False
-    if isinstance(e, m.RoleRef):  # runtime.stp.team.resolve_roles replaces these once a play's roles are assigned
+    if isinstance(e, m.RoleRef):  # runtime.stp.assignment.resolve_roles replaces these once a play's roles are assigned
         raise EvaluationError(f"`role({e.name})` is not resolved: role references are bound by a play")
     if isinstance(e, m.PointExpr):
         (fx, cx), (fy, cy) = _bind(e.x, params, reg), _bind(e.y, params, reg)

@@ -34,8 +34,9 @@ from ..world.types import STOP_ACTION, RobotAction, RobotId, WorldState
 from .assignment import choose_roles
 from .closures import EvaluationError, bind
 from .context import Context
+from .plays import PlayDirector, RoleAgent, bind_play
 from .tactics import Switch, bind_params
-from .team import PlayDirector, RoleAgent, TacticAgent, bind_play
+from .team import TacticAgent
 
 STICKINESS = 0.5  # m: a role's previous robot is charged this much less when the roles are assigned again
 

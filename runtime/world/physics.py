@@ -344,6 +344,7 @@ class SimWorld:
         self._ball_vz = 0.0
         self._airborne = False
         self._slide_ref = 0.0  # speed at which the ball last started sliding
+        self._fired = False  # a kicker fired in the step being run (once per step)
         self._held = [False] * n  # dribbler holds the ball
         self._cooldown = [0.0] * n  # kicker recharge time left
         self._last_contacts: list[Contact] = []
@@ -475,15 +476,45 @@ class SimWorld:
         the summed impulse magnitude (N s) over the substeps and the approach speed (m/s: the relative
         velocity of the two bodies' centres along the contact normal at the start of the step, 0 if they
         were separating).
+
+        The step's parts, in order: the robots' commands and servo forces (:meth:`_commands`), how many
+        substeps (:meth:`_substep_count`), the robots whose dribbler or kicker may reach the ball
+        (:meth:`_near_ball`), the canonical reset, the substeps (:meth:`_substeps`: dribbler and kicker, the
+        ball's own force, Chipmunk, the contacts touching), the last substep's position corrections folded in
+        (:meth:`_fold_corrections`), the kickers' recharge, and the contacts summed per pair of bodies
+        (:meth:`_contacts`).
         """
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"dt must be a positive finite number of seconds, got {dt!r}")
+        # the bodies at the start of the step: as state() read them when its picture is current
+        vals0 = self._state_vals if self._state_cache is not None else self._read()
+        active, max_kick = self._commands(actions, dt, vals0)
+        nsub, h = self._substep_count(vals0, max_kick, dt)
+        cand = self._near_ball(active, vals0, max_kick, dt)
+        self._canonical_reset()
+        runs, touched, run_imp, run_flts = self._substeps(vals0, cand, nsub, h)
+        conf = self._fold_corrections(touched, run_imp, run_flts, runs, h)
+        cooldown = self._cooldown
+        if self._n and max(cooldown) > 0.0:
+            for k in range(self._n):
+                if cooldown[k] > 0.0:
+                    cooldown[k] = max(0.0, cooldown[k] - dt)
+        self._t += dt
+        contacts = self._contacts(runs, conf, vals0)
+        self._last_contacts = contacts
+        self._state_cache = None
+        return contacts
+
+    def _commands(self, actions: Mapping[RobotId, RobotAction] | Sequence[RobotAction | None], dt: float,
+                  vals0: Sequence[float]) -> tuple[list[int], float]:
+        """Parse and clamp every robot's command, then the firmware servo toward it over the step (the same float
+        operations as :meth:`_servo`), its force and torque held over the substeps and written to the force buffer
+        in one slice. With ``servo_every_substep`` the substeps' ``_servo`` calls overwrite them from the parsed
+        commands (kept for every robot then; else only where the dribbler or kicker may act). Returns the robots
+        whose dribbler or kicker may act (their commands in ``_cmds``) and the fastest kick."""
         n = self._n
-        consts = self._consts
-        bs = self.ball_spec
         cooldown = self._cooldown
         held = self._held
-        # --- parse actions once per step -------------------------------------------------------------------
         acts: Iterable[RobotAction | None]
         if type(actions) is dict or isinstance(actions, Mapping):
             acts = map(actions.get, self._ids)
@@ -494,18 +525,10 @@ class SimWorld:
         cmds = self._cmds
         max_kick = 0.0
         per_sub = self.servo_every_substep
-        # the bodies at the start of the step: as state() read them when its picture is current
-        vals0 = self._state_vals if self._state_cache is not None else self._read()
-        vals: Sequence[float] = vals0
         active = []
         sqrt = math.sqrt
         isfinite = math.isfinite
         cos, sin = math.cos, math.sin
-        # One pass over the robots: parse and clamp the command, then the firmware servo toward it over the
-        # step (the same float operations as :meth:`_servo`), its force and torque held over the substeps and
-        # written to the buffer in one slice. With ``servo_every_substep`` the substeps' ``_servo`` calls
-        # overwrite them from the parsed commands (kept for every robot then; else only where the dribbler
-        # or kicker may act).
         horizon = dt
         per = self._step_cache.get(horizon)
         if per is None:
@@ -581,37 +604,54 @@ class SimWorld:
             push((fx, fy, tq))
             k += 1
         self._forces[3: 3 + 3 * k] = out
+        return active, max_kick
 
-        bx, by, bvx, bvy = vals[1], vals[2], vals[3], vals[4]
-        net_x, net_y = self._net
-        fast = max(sqrt(bvx * bvx + bvy * bvy), max_kick)
+    def _substep_count(self, vals0: Sequence[float], max_kick: float, dt: float) -> tuple[int, float]:
+        """The number of substeps and their length: ``substeps``, or more so that the ball (at its speed or the
+        fastest kick's) travels at most ``max_ball_travel`` per substep."""
+        bvx, bvy = vals0[3], vals0[4]
+        fast = max(math.sqrt(bvx * bvx + bvy * bvy), max_kick)
         nsub = self.substeps
         if fast * dt > nsub * self.max_ball_travel:
             nsub = math.ceil(fast * dt / self.max_ball_travel)
-        h = dt / nsub
-        # robots whose dribbler or kicker may act on the ball during this step
-        cand = []
+        return nsub, dt / nsub
+
+    def _near_ball(self, active: list[int], vals0: Sequence[float], max_kick: float, dt: float) -> list[int]:
+        """The robots whose dribbler or kicker may act on the ball during this step (of those that want to)."""
+        cand: list[int] = []
         if active:
+            consts = self._consts
+            held = self._held
+            bx, by, bvx, bvy = vals0[1], vals0[2], vals0[3], vals0[4]
             bspd = abs(bvx) + abs(bvy) + max_kick
             for k in active:
                 j = 6 + 6 * k
-                dx = bx - vals[j + 1]
-                dy = by - vals[j + 2]
-                reach = consts[k].reach + (abs(vals[j + 3]) + abs(vals[j + 4]) + bspd) * dt + 0.01
+                dx = bx - vals0[j + 1]
+                dy = by - vals0[j + 2]
+                reach = consts[k].reach + (abs(vals0[j + 3]) + abs(vals0[j + 4]) + bspd) * dt + 0.01
                 if held[k] or dx * dx + dy * dy < reach * reach:
                     cand.append(k)
+        return cand
 
-        self._canonical_reset()
-
+    def _substeps(self, vals0: Sequence[float], cand: list[int], nsub: int, h: float
+                  ) -> tuple[list[tuple[bytes, list[float], list[float]]], bytes, list[float], list[float]]:
+        """Run the ``nsub`` substeps of length ``h``: in each, the dribblers and kickers of ``cand``
+        (:meth:`_ball_contact`), the free ball's rolling and sliding (:meth:`_ball_drag`), damping and the goal
+        net, the forces into Chipmunk and its step, the ball's flight, and the pairs of bodies touching. Returns
+        the runs of substeps touching the same pairs (body ids, impulses summed over the run, the arbiter data of
+        its first substep), the last substep's pairs (b"" if none) and that open run's impulses and data."""
+        vals: Sequence[float] = vals0
+        bx, by, bvx, bvy = vals[1], vals[2], vals[3], vals[4]
+        net_x, net_y = self._net
+        per_sub = self.servo_every_substep
         sp = self._sp
         fnum = self._force_num
         forces = self._forces
         fdata = self._force_data
         ball_ptr = self._body_ptrs[0]
-        bm = bs.mass
+        bm = self.ball_spec.mass
         arb_i, arb_f, arb_data = self._arb_i, self._arb_f, self._arb_data
         arb_i_num, arb_f_num = self._arb_i_num, self._arb_f_num
-        fired = False
         runs: list[tuple[bytes, list[float], list[float]]] = []  # runs of substeps touching the same pairs
         touched = b""  # body ids (a, b, a, b...) of the pairs touching in the last substep, as bytes
         run_imp: list[float] = []  # their impulses summed over the run of substeps with the same pairs
@@ -619,10 +659,10 @@ class SimWorld:
         hypot = math.hypot
         buffer = ffi.buffer
         m_inv = self._ball_m_inv
-        switch_ratio, sliding_decel, rolling_decel = bs.switch_ratio, bs.sliding_decel, bs.rolling_decel
-        ball_damping = bs.damping
+        ball_damping = self.ball_spec.damping
         na = 0  # arbiters of the last substep
         ball_fx = ball_fy = 0.0  # the force on the ball in the last substep
+        self._fired = False
 
         for sub in range(nsub):
             if sub:
@@ -640,96 +680,16 @@ class SimWorld:
                         bvy = bvy + (0.0 + ball_fy * m_inv) * h
             if per_sub:
                 self._servo(vals, h)
-            airborne = self._airborne
-            ball_fx = 0.0
-            ball_fy = 0.0
-            ball_held = False
-            kicked = False
-            for k in cand:
-                rf, cx, cy, cw, kick, chip, drib = cmds[k]
-                c = consts[k]
-                j = 6 + 6 * k
-                px, py = vals[j + 1], vals[j + 2]
-                dx = bx - px
-                dy = by - py
-                if dx * dx + dy * dy >= c.reach2:
-                    if held[k]:
-                        held[k] = False
-                        self._slide_ref = math.hypot(bvx, bvy)
-                    continue
-                ang = vals[j]
-                ca = math.cos(ang)
-                sa = math.sin(ang)
-                lx = ca * dx + sa * dy
-                ly = -sa * dx + ca * dy
-                inbox = (not airborne) and c.box_x0 <= lx <= c.box_x1 and -c.box_y <= ly <= c.box_y
-                if kick and not fired and inbox:
-                    # the kicker fires: the ball leaves along the heading (a chip also goes up)
-                    fired = kicked = True
-                    cmds[k] = (rf, cx, cy, cw, 0.0, chip, drib)
-                    held[k] = False
-                    cooldown[k] = c.recharge + h * (nsub - sub)
-                    if chip:
-                        hs = kick * c.chip_cos
-                        self._ball_vz = kick * c.chip_sin
-                        self._ball_z = 0.0
-                        self._airborne = airborne = True
-                        self._ball_shape.filter = self._air_filter
-                    else:
-                        hs = kick
-                    bvx = ca * hs
-                    bvy = sa * hs
-                    _set_velocity(ball_ptr, (bvx, bvy))
-                    self._slide_ref = hs
-                    continue
-                if held[k]:
-                    inside = c.box_x0 <= lx <= c.rel_x1 and -c.rel_y <= ly <= c.rel_y
-                    if not drib or airborne or not inside:
-                        held[k] = False
-                        self._slide_ref = math.hypot(bvx, bvy)
-                elif drib and inbox:
-                    held[k] = True
-                if held[k]:
-                    # servo the ball to the dribbler point, moving with the robot; capped -> it slips away
-                    vx, vy, w = vals[j + 3], vals[j + 4], vals[j + 5]
-                    ox = ca * c.hold_x
-                    oy = sa * c.hold_x
-                    ax = (vx - w * oy - bvx) / h + c.hold_kp * (px + ox - bx)
-                    ay = (vy + w * ox - bvy) / h + c.hold_kp * (py + oy - by)
-                    a2 = ax * ax + ay * ay
-                    if a2 > c.hold_amax2:
-                        s = c.hold_amax / sqrt(a2)
-                        ax *= s
-                        ay *= s
-                    ball_fx += bm * ax
-                    ball_fy += bm * ay
-                    ball_held = True
-
+            if cand:
+                bvx, bvy, ball_fx, ball_fy, ball_held, kicked = self._ball_contact(cand, vals, bx, by, bvx, bvy, h,
+                                                                                   nsub - sub)
+            else:
+                ball_fx = ball_fy = 0.0
+                ball_held = kicked = False
             # ball: held -> dribbler force; airborne -> ballistic; else sliding/rolling deceleration
-            if not (ball_held or airborne or kicked):
+            if not (ball_held or self._airborne or kicked):
                 if bvx or bvy:
-                    spd = sqrt(bvx * bvx + bvy * bvy)
-                    if spd > self._slide_ref:
-                        self._slide_ref = spd
-                    thr = switch_ratio * self._slide_ref
-                    if spd > thr:
-                        dec = sliding_decel
-                        if dec * h > spd - thr:  # reaches the rolling speed inside this substep: slide, then roll
-                            dec = (spd - thr + rolling_decel * (h - (spd - thr) / dec)) / h
-                    else:
-                        dec = rolling_decel
-                    if spd <= dec * h:
-                        if spd < 1e-9:
-                            _set_velocity(ball_ptr, (0.0, 0.0))
-                            bvx = bvy = 0.0
-                            self._slide_ref = 0.0
-                        else:
-                            ball_fx = -bm * bvx / h
-                            ball_fy = -bm * bvy / h
-                    else:
-                        q = bm * dec / spd
-                        ball_fx = -q * bvx
-                        ball_fy = -q * bvy
+                    ball_fx, ball_fy, bvx, bvy = self._ball_drag(bvx, bvy, h, ball_fx, ball_fy)
                 else:
                     self._slide_ref = 0.0
             if ball_damping:
@@ -767,44 +727,159 @@ class SimWorld:
             elif touched:
                 runs.append((touched, run_imp, run_flts))
                 touched = b""
+        return runs, touched, run_imp, run_flts
 
-        conf = None
-        if touched:  # the pairs touching in the last substep
-            runs.append((touched, run_imp, run_flts))
-            conf = self._pairs.get(touched)
-            if conf is None:
-                conf = self._pair_layout(touched)
-            # fold the pending position correction of the bodies that touched in the last substep into their
-            # positions, so that nothing but positions and velocities carries over to the next step; with zero
-            # velocity, Chipmunk's position update moves a body by exactly its pending correction
-            fold = conf[1]
-            if len(fold) == 1:
-                p = fold[0]
-                v = lib.cpBodyGetVelocity(p)
-                w = lib.cpBodyGetAngularVelocity(p)
-                lib.cpBodySetVelocity(p, _ZERO)
-                lib.cpBodySetAngularVelocity(p, 0.0)
+    def _ball_contact(self, cand: list[int], vals: Sequence[float], bx: float, by: float, bvx: float, bvy: float,
+                      h: float, left: int) -> tuple[float, float, float, float, bool, bool]:
+        """One substep of the dribblers and kickers of the robots ``cand`` near the ball (``left`` substeps
+        to go, this one included): a kicker fires once per step (along the heading; a chip also goes up), a
+        dribbler takes or loses the ball, a held ball is servoed to the dribbler point. Returns the ball's
+        velocity, the dribblers' force on it, whether it is held and whether a kick fired in this substep."""
+        consts = self._consts
+        cmds = self._cmds
+        held = self._held
+        cooldown = self._cooldown
+        bm = self.ball_spec.mass
+        sqrt = math.sqrt
+        ball_fx = 0.0
+        ball_fy = 0.0
+        ball_held = False
+        kicked = False
+        airborne = self._airborne
+        for k in cand:
+            rf, cx, cy, cw, kick, chip, drib = cmds[k]
+            c = consts[k]
+            j = 6 + 6 * k
+            px, py = vals[j + 1], vals[j + 2]
+            dx = bx - px
+            dy = by - py
+            if dx * dx + dy * dy >= c.reach2:
+                if held[k]:
+                    held[k] = False
+                    self._slide_ref = math.hypot(bvx, bvy)
+                continue
+            ang = vals[j]
+            ca = math.cos(ang)
+            sa = math.sin(ang)
+            lx = ca * dx + sa * dy
+            ly = -sa * dx + ca * dy
+            inbox = (not airborne) and c.box_x0 <= lx <= c.box_x1 and -c.box_y <= ly <= c.box_y
+            if kick and not self._fired and inbox:
+                # the kicker fires: the ball leaves along the heading (a chip also goes up)
+                self._fired = kicked = True
+                cmds[k] = (rf, cx, cy, cw, 0.0, chip, drib)
+                held[k] = False
+                cooldown[k] = c.recharge + h * left
+                if chip:
+                    hs = kick * c.chip_cos
+                    self._ball_vz = kick * c.chip_sin
+                    self._ball_z = 0.0
+                    self._airborne = airborne = True
+                    self._ball_shape.filter = self._air_filter
+                else:
+                    hs = kick
+                bvx = ca * hs
+                bvy = sa * hs
+                _set_velocity(self._body_ptrs[0], (bvx, bvy))
+                self._slide_ref = hs
+                continue
+            if held[k]:
+                inside = c.box_x0 <= lx <= c.rel_x1 and -c.rel_y <= ly <= c.rel_y
+                if not drib or airborne or not inside:
+                    held[k] = False
+                    self._slide_ref = math.hypot(bvx, bvy)
+            elif drib and inbox:
+                held[k] = True
+            if held[k]:
+                # servo the ball to the dribbler point, moving with the robot; capped -> it slips away
+                vx, vy, w = vals[j + 3], vals[j + 4], vals[j + 5]
+                ox = ca * c.hold_x
+                oy = sa * c.hold_x
+                ax = (vx - w * oy - bvx) / h + c.hold_kp * (px + ox - bx)
+                ay = (vy + w * ox - bvy) / h + c.hold_kp * (py + oy - by)
+                a2 = ax * ax + ay * ay
+                if a2 > c.hold_amax2:
+                    s = c.hold_amax / sqrt(a2)
+                    ax *= s
+                    ay *= s
+                ball_fx += bm * ax
+                ball_fy += bm * ay
+                ball_held = True
+        return bvx, bvy, ball_fx, ball_fy, ball_held, kicked
+
+    def _ball_drag(self, bvx: float, bvy: float, h: float, ball_fx: float, ball_fy: float
+                   ) -> tuple[float, float, float, float]:
+        """The free rolling ball's deceleration over one substep (sliding until its speed falls to
+        ``switch_ratio`` of the fastest since the last push, then rolling; a ball stopping within the substep
+        is brought to rest exactly). Returns the force on the ball and its velocity (zeroed when it stops)."""
+        bs = self.ball_spec
+        spd = math.sqrt(bvx * bvx + bvy * bvy)
+        if spd > self._slide_ref:
+            self._slide_ref = spd
+        thr = bs.switch_ratio * self._slide_ref
+        if spd > thr:
+            dec = sliding_decel = bs.sliding_decel
+            if dec * h > spd - thr:  # reaches the rolling speed inside this substep: slide, then roll
+                dec = (spd - thr + bs.rolling_decel * (h - (spd - thr) / sliding_decel)) / h
+        else:
+            dec = bs.rolling_decel
+        bm = bs.mass
+        if spd <= dec * h:
+            if spd < 1e-9:
+                _set_velocity(self._body_ptrs[0], (0.0, 0.0))
+                bvx = bvy = 0.0
+                self._slide_ref = 0.0
+            else:
+                ball_fx = -bm * bvx / h
+                ball_fy = -bm * bvy / h
+        else:
+            q = bm * dec / spd
+            ball_fx = -q * bvx
+            ball_fy = -q * bvy
+        return ball_fx, ball_fy, bvx, bvy
+
+    def _fold_corrections(self, touched: bytes, run_imp: list[float], run_flts: list[float],
+                          runs: list[tuple[bytes, list[float], list[float]]], h: float) -> tuple[Any, ...] | None:
+        """Close the open run of touching pairs and fold the pending position correction of the bodies that
+        touched in the last substep into their positions, so that nothing but positions and velocities carries
+        over to the next step (with zero velocity, Chipmunk's position update moves a body by exactly its
+        pending correction). Returns the layout of the last substep's pairs (None when nothing touched)."""
+        if not touched:
+            return None
+        runs.append((touched, run_imp, run_flts))
+        conf = self._pairs.get(touched)
+        if conf is None:
+            conf = self._pair_layout(touched)
+        fold = conf[1]
+        if len(fold) == 1:
+            p = fold[0]
+            v = lib.cpBodyGetVelocity(p)
+            w = lib.cpBodyGetAngularVelocity(p)
+            lib.cpBodySetVelocity(p, _ZERO)
+            lib.cpBodySetAngularVelocity(p, 0.0)
+            lib.cpBodyUpdatePosition(p, h)
+            lib.cpBodySetVelocity(p, v)
+            lib.cpBodySetAngularVelocity(p, w)
+        elif fold:  # batched: save all velocities, zero them, update the folded bodies, put them back
+            sp = self._sp
+            va = self._vel_arr
+            va.num = 0
+            lib.cpSpaceEachBody(sp, _GET, self._vel_get)
+            za = self._zero_arr
+            za.num = 0
+            lib.cpSpaceEachBody(sp, _SET, self._vel_zero)
+            for p in fold:
                 lib.cpBodyUpdatePosition(p, h)
-                lib.cpBodySetVelocity(p, v)
-                lib.cpBodySetAngularVelocity(p, w)
-            elif fold:  # batched: save all velocities, zero them, update the folded bodies, put them back
-                va = self._vel_arr
-                va.num = 0
-                lib.cpSpaceEachBody(sp, _GET, self._vel_get)
-                za = self._zero_arr
-                za.num = 0
-                lib.cpSpaceEachBody(sp, _SET, self._vel_zero)
-                for p in fold:
-                    lib.cpBodyUpdatePosition(p, h)
-                va.num = 0
-                lib.cpSpaceEachBody(sp, _SET, self._vel_get)
+            va.num = 0
+            lib.cpSpaceEachBody(sp, _SET, self._vel_get)
+        return conf
 
-        if n and max(cooldown) > 0.0:
-            for k in range(n):
-                if cooldown[k] > 0.0:
-                    cooldown[k] = max(0.0, cooldown[k] - dt)
-        self._t += dt
+    def _contacts(self, runs: list[tuple[bytes, list[float], list[float]]], conf: tuple[Any, ...] | None,
+                  vals0: Sequence[float]) -> list[Contact]:
+        """The step's contacts, one per pair of bodies, sorted by body: impulses summed over the substeps, the
+        normal of the pair's first run, the approach speed from the bodies at the start of the step."""
         if len(runs) == 1 and conf is not None:  # one run of touching pairs, up to the last substep
+            run_imp, run_flts = runs[0][1], runs[0][2]
             contacts = []
             new = tuple.__new__
             for pos, more, flip, ja, jb, name_a, name_b in conf[0]:
@@ -821,40 +896,39 @@ class SimWorld:
                 # approach speed: relative velocity of the centres along the normal (a -> b), before the step
                 ap = (vals0[ja] - vals0[jb]) * nx + (vals0[ja + 1] - vals0[jb + 1]) * ny
                 contacts.append(new(Contact, (name_a, name_b, imp, ap if ap > 0.0 else 0.0)))
-        elif runs:  # several runs: per body pair, the normal of its first run, impulses added in arbiter order
-            pairs = self._pairs
-            acc: dict[tuple[int, int], list[Any]] = {}
-            for ids, imps, flts in runs:
-                lay = pairs.get(ids)
-                if lay is None:
-                    lay = self._pair_layout(ids)
-                for key, (pos, more, flip, ja, jb, name_a, name_b) in zip(lay[2], lay[0], strict=True):
-                    rec = acc.get(key)
-                    if rec is None:
-                        if more:
-                            imp, nx, ny = _canonical_pair(pos, flip, more, ja < jb, imps, flts)
-                        else:
-                            imp = imps[pos]
-                            q = 4 * pos
-                            nx = flts[q + 2]
-                            ny = flts[q + 3]
-                            if flip:
-                                nx = -nx
-                                ny = -ny
-                        acc[key] = [imp, nx, ny, ja, jb, name_a, name_b]
-                    elif more:
-                        rec[0] = _canonical_pair(pos, flip, more, ja < jb, imps, flts, rec[0])[0]
+            return contacts
+        if not runs:
+            return []
+        # several runs: per body pair, the normal of its first run, impulses added in arbiter order
+        pairs = self._pairs
+        acc: dict[tuple[int, int], list[Any]] = {}
+        for ids, imps, flts in runs:
+            lay = pairs.get(ids)
+            if lay is None:
+                lay = self._pair_layout(ids)
+            for key, (pos, more, flip, ja, jb, name_a, name_b) in zip(lay[2], lay[0], strict=True):
+                rec = acc.get(key)
+                if rec is None:
+                    if more:
+                        imp, nx, ny = _canonical_pair(pos, flip, more, ja < jb, imps, flts)
                     else:
-                        rec[0] += imps[pos]
-            contacts = []
-            new = tuple.__new__
-            for _, (imp, nx, ny, ja, jb, name_a, name_b) in sorted(acc.items()):
-                ap = (vals0[ja] - vals0[jb]) * nx + (vals0[ja + 1] - vals0[jb + 1]) * ny
-                contacts.append(new(Contact, (name_a, name_b, imp, ap if ap > 0.0 else 0.0)))
-        else:
-            contacts = []
-        self._last_contacts = contacts
-        self._state_cache = None
+                        imp = imps[pos]
+                        q = 4 * pos
+                        nx = flts[q + 2]
+                        ny = flts[q + 3]
+                        if flip:
+                            nx = -nx
+                            ny = -ny
+                    acc[key] = [imp, nx, ny, ja, jb, name_a, name_b]
+                elif more:
+                    rec[0] = _canonical_pair(pos, flip, more, ja < jb, imps, flts, rec[0])[0]
+                else:
+                    rec[0] += imps[pos]
+        contacts = []
+        new = tuple.__new__
+        for _, (imp, nx, ny, ja, jb, name_a, name_b) in sorted(acc.items()):
+            ap = (vals0[ja] - vals0[jb]) * nx + (vals0[ja + 1] - vals0[jb + 1]) * ny
+            contacts.append(new(Contact, (name_a, name_b, imp, ap if ap > 0.0 else 0.0)))
         return contacts
 
     def _servo(self, vals: Sequence[float], horizon: float) -> None:

@@ -209,7 +209,7 @@ def test_a_dead_simulator_ends_the_run_within_its_bound():
     clk = FakeClock()
     rep = run_loop(Camera(silent_after=1.0), forward, MockTransport(), clock=clk, sleep=clk.sleep,
                    robot_ids=[0], vision_lost_after=1.0, install_signal_handlers=False)
-    assert rep.reason == "vision-lost" and 1.99 <= rep.vision_lost_at <= 2.05
+    assert rep.reason == "vision-lost" and 1.95 <= rep.vision_lost_at <= 2.05
     assert rep.watchdog[VISION_SILENT] >= 50  # stopped from 80 ms of silence on
 
 

@@ -498,7 +498,7 @@ def test_paced_loop_still_stops_robots_when_the_simulator_goes_silent():
     last_packet = sim.last_update()
     assert last_packet is not None and 0.95 <= last_packet <= 1.0
     stops = [r for r in records if r.watchdog == VISION_SILENT]
-    assert stops and 0.08 <= stops[0].t - last_packet <= 0.1  # stopped within 100 ms of the silence
+    assert stops and 0.07 <= stops[0].t - last_packet <= 0.1  # stopped within 100 ms of the silence
     assert all(r.watchdog == VISION_SILENT for r in records if r.t > stops[0].t)
     assert all(r.watchdog is None for r in records if r.t < stops[0].t)
     assert all(all(c.is_stop for c in r.commands) for r in stops)

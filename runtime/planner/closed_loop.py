@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import gc
 import math
+import queue
 import statistics
 import sys
 import threading
@@ -138,7 +139,11 @@ def scene_problem_factory(scene: Any, library: Any, goal: Any, goal_text: str, *
         n_scene = len(agents)
         agents += [ObstacleAgent(rid, predict_frames) for rid in extras]
         ctl = Controller(field, agents, specs=dict(world.robot_specs))
-        reactive = Controller(field, list(agents), specs=dict(world.robot_specs))
+        # the loop's reactive fallback runs in the loop's thread, the search in its own: each has its own agents
+        # (tactic objects keep compiled code and per-robot caches), built from the scene a second time
+        mine = list(build_scene(scene, library, field=field).controller.agents)
+        mine += [ObstacleAgent(rid, predict_frames) for rid in extras]
+        reactive = Controller(field, mine, specs=dict(world.robot_specs))
         live_run = SceneRun(run.scene, world, ctl, run.me, run.registry)
         problem = Problem.from_scene(live_run, goal, goal_text)
         return LiveProblem(problem, reactive, n_scene, (field, tuple(sorted(robots))))
@@ -322,7 +327,8 @@ class LivePlanner:
         self._solved = False
         self._score: Any = None
         self._score_goal: Any = None
-        self._error: BaseException | None = None
+        # errors of the search thread, handed to the loop in order (a single slot lost one written over another)
+        self._errors: queue.SimpleQueue[BaseException] = queue.SimpleQueue()
         self._lock = threading.Lock()
         self._wake = threading.Condition(self._lock)
         self._obs: _Obs | None = None
@@ -361,8 +367,11 @@ class LivePlanner:
         return f
 
     def __call__(self, ws: WorldState) -> dict[RobotId, RobotAction]:
-        if self._error is not None:
-            err, self._error = self._error, None
+        try:
+            err = self._errors.get_nowait()
+        except queue.Empty:
+            pass
+        else:
             raise err
         if self._unposted is not None:  # the previous frame was never committed: what went out is unknown
             self._post(self._unposted)
@@ -553,12 +562,17 @@ class LivePlanner:
         return (f"trees {self.replans} ({self.solved_replans} reached the goal{resynced}), tree {n} nodes, "
                 f"followed {self.followed} reactive {self.reactive_frames}, planning {self.planning_time:.2f} s")
 
-    def close(self) -> None:
+    def close(self, timeout: float = 30.0) -> None:
+        """Stop the search thread and wait for it: ``_closed`` is the stop flag its cycle checks between its
+        steps (compiling a new world, searching, continuing the plan), so it ends within a step."""
         with self._wake:
             self._closed = True
             self._wake.notify()
         if self._thread is not None:
-            self._thread.join(5.0)
+            self._thread.join(timeout)
+            if self._thread.is_alive():
+                print(f"note: the planner's search thread was still running {timeout:g} s after close()",
+                      file=sys.stderr)
 
     # ---- search side -------------------------------------------------------------------------------
 
@@ -589,7 +603,7 @@ class LivePlanner:
             try:
                 searching = self._cycle(obs)
             except BaseException as e:  # handed to the loop, which counts it and stops the robots
-                self._error = e
+                self._errors.put(e)
                 self._tree = None
                 searching = False
 
@@ -602,12 +616,14 @@ class LivePlanner:
             field, _ = obs.key
             new = obs.live if obs.live is not None and obs.live.key == obs.key else \
                 self.make_problem(field, obs.ws, obs.extras)
-            if new is None:
+            if new is None or self._closed:
                 return False
             if new is not obs.live:
                 # compiled here, before the loop drives with it: a full team's tactics take ~0.3 s, which
                 # the loop's first frame with the new world would spend instead (a watchdog overrun)
-                new.problem.prepare(obs.ws, new.initial_ctrl(obs.ws, np.random.default_rng(0)))
+                states = new.initial_ctrl(obs.ws, np.random.default_rng(0))
+                new.problem.prepare(obs.ws, states)
+                new.reactive.act(obs.ws, states, np.random.default_rng(0))  # the loop's agents compiled too
             self.rebuilds += new is not obs.live
             live = new
         if live is not self._wlive:
@@ -748,6 +764,8 @@ class LivePlanner:
                         self.solved_replans += 1
             self._best, self._best_score = cur, self._score_of(p, tree, cur)
             self._made = ((obs.frame, self._tree_serial), anchor, cur)
+        if self._closed:
+            return False
         if not self._solved:
             res = self.planner.solve(p, self.budget, self.seed + self.cycles, tree=tree, root=cur,
                                      score_from=len(tree))
@@ -763,7 +781,7 @@ class LivePlanner:
         path = path[path.index(root):]
         # a plan shorter than ``min_plan`` frames is continued along the tactics (forced expansions, kept in
         # the tree), so the loop has the plan's own prediction to follow while the next search runs
-        while len(path) <= self.min_plan and not (self._solved and path[-1] == self._best):
+        while len(path) <= self.min_plan and not (self._solved and path[-1] == self._best) and not self._closed:
             nxt = tree.first_child[path[-1]]
             if nxt >= 0:  # extended before (by an earlier cycle or the search): go on along it, no duplicate
                 path.append(nxt)

@@ -76,8 +76,8 @@ def register_commands(sub: Any) -> None:
                    help="do not end the run when the goal is reached (run to --seconds or Ctrl-C)")
     p.add_argument("--wait-vision", type=_positive("--wait-vision"), default=5.0, metavar="S",
                    help="exit 3 when no vision frame arrived within S seconds (default 5)")
-    p.add_argument("--vision-timeout", type=_positive("--vision-timeout"), default=0.08, metavar="S",
-                   help="stop every robot when vision is silent for S seconds (default 0.08: stopped "
+    p.add_argument("--vision-timeout", type=_positive("--vision-timeout"), default=0.07, metavar="S",
+                   help="stop every robot when vision is silent for S seconds (default 0.07: stopped "
                    "within 100 ms)")
     p.add_argument("--vision-lost", type=_positive("--vision-lost", inf=True), default=1.0, metavar="S",
                    help="end the run (exit 3) when vision that had come is silent for S seconds: the simulator "
@@ -262,7 +262,19 @@ def cmd_run(args: argparse.Namespace) -> int:
     if report.last_error and code not in (0,):
         _say(f"  last error: {report.last_error}", sys.stderr)
     _say(f"{run.scene.name}: {why} (exit {code})", sys.stdout)
+    _exit_quickly()
     return code
+
+
+def _exit_quickly() -> None:
+    """In the `tactic` process itself (not when called in-process, e.g. by tests): the run is over and said, so
+    the interpreter's final garbage collection of the planner's objects is skipped (gc.freeze): it took 1 s of
+    the 2 s a run may take to end after its simulator died."""
+    import gc
+
+    argv0 = Path(sys.argv[0]) if sys.argv and sys.argv[0] else Path()
+    if argv0.name == "tactic" or (argv0.name == "__main__.py" and argv0.parent.name == "tactic_dsl"):
+        gc.freeze()
 
 
 def _say(text: str, stream: Any) -> None:

@@ -831,7 +831,7 @@ class _Loop:
                 and self.consecutive_errors >= self.max_consecutive_errors):
             report.reason = "controller-error"
             return True
-        self.wait_next(now, inp.cap0)
+        self.wait_next(now, inp.cap0, inp.last)
         return False
 
     def call_hook(self, rec: FrameRecord) -> None:
@@ -865,14 +865,20 @@ class _Loop:
             if not sent:
                 report.guarded += 1
 
-    def wait_next(self, now: float, cap0: float | None) -> None:
-        """Pace the next frame: on the sender's capture clock (``pace``) or on the wall clock at ``rate``."""
+    def wait_next(self, now: float, cap0: float | None, last: float | None = None) -> None:
+        """Pace the next frame: on the sender's capture clock (``pace``) or on the wall clock at ``rate``; either
+        way the loop wakes when vision turns silent (``last`` + ``vision_timeout``), so the stop goes out then
+        and not up to a period (or, following captures, a whole timeout) later."""
+        silent_at = last + self.vision_timeout + 0.001 if last is not None else math.inf
         if self.pace is not None and cap0 is not None:  # one frame per step of the sender's clock
-            _follow_capture(self.pace, cap0, now + max(self.period, self.vision_timeout), 0.75 * self.period,
-                            self.clock)
+            limit = now + max(self.period, self.vision_timeout)
+            limit = min(limit, silent_at) if silent_at > now else min(limit, now + self.period)
+            _follow_capture(self.pace, cap0, limit, 0.75 * self.period, self.clock)
             self.deadline = self.clock()
             return
         self.deadline += self.period
+        if now < silent_at < self.deadline:
+            self.deadline = silent_at
         delay = self.deadline - self.clock()
         if delay > 0:
             self.sleep(delay)
@@ -942,7 +948,7 @@ class _Loop:
 
 def run_loop(source: WorldSource, controller: Controller, transport: Transport, *, team: Team = "blue",
              referee: Any = None, guard: RefereeGuard | None = None, limits: CommandLimits | None = None,
-             rate: float = 60.0, budget: float | None = None, vision_timeout: float = 0.08,
+             rate: float = 60.0, budget: float | None = None, vision_timeout: float = 0.07,
              max_frames: int | None = None, duration: float | None = None,
              clock: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep,
              robot_ids: Iterable[int] = (), threaded: bool = False,
@@ -977,7 +983,7 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
     action). Normal frames command those present in the world (a known robot without an action gets a
     stop; one that left the world gets a single stop). Watchdog frames stop every known robot: the
     controller raised; it took longer than ``budget`` (default one period); the source's
-    ``last_update()`` is older than ``vision_timeout`` (default 80 ms, so robots stop within 100 ms of
+    ``last_update()`` is older than ``vision_timeout`` (default 70 ms, so robots stop within 100 ms of
     silence and no moving command comes from an older world); on exit for any reason, including
     KeyboardInterrupt and SIGTERM (``final_stop_repeats`` stop frames; further SIGTERMs are ignored while
     they go out).

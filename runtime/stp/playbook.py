@@ -141,9 +141,10 @@ class PlaybookDirector:
 
     # ---- once a frame
     def _enter(self, world: WorldState, entry: int, since: float, chosen: Chosen, old: list[PlaybookState] | None,
-               rng: np.random.Generator) -> list[PlaybookState]:
+               rng: np.random.Generator, switches: list[Switch] | None = None) -> list[PlaybookState]:
         """Every robot's value for ``entry`` with ``chosen`` (assigned here when empty): a robot that keeps its
-        role under the same entry keeps its state; the others start their role's tactic now."""
+        role under the same entry keeps its state; the others start their role's tactic now (each start a
+        timeline entry in ``switches``: the tactic, its start state, the play and role)."""
         if entry < 0:
             return [PlaybookState(-1, since, (), -1, None, False) for _ in self.robots]
         if not chosen:
@@ -159,8 +160,14 @@ class PlaybookDirector:
                     and self._role_name(prev) == self._role_name_of(entry, chosen, role):
                 out.append(PlaybookState(entry, since, chosen, role, prev.inner, prev.busy))
             elif rid in world.robots:
-                inner = b.agents[role].initial(self._context(world, rid), rng)
+                agent = b.agents[role]
+                inner = agent.initial(self._context(world, rid), rng)
                 out.append(PlaybookState(entry, since, chosen, role, inner, True))
+                if switches is not None:
+                    bound = agent.tactic
+                    why = f"play {self.plays[entry].name}, role {self._role_name_of(entry, chosen, role)}"
+                    switches.append(Switch(world.t, rid, bound.tactic.name, "(start)",
+                                           str(bound.states[inner.state].name), why, 1.0))
             else:
                 out.append(PlaybookState(entry, since, chosen, role, None, True))
         return out
@@ -183,10 +190,10 @@ class PlaybookDirector:
         entry = self.choose(world, first.entry, first.since)
         new = mine
         if entry != first.entry:
-            new = self._enter(world, entry, world.t, (), None, rng)
             switches.append(Switch(world.t, self.robots[0], f"playbook {self.playbook.name}",
                                    self._name(first.entry), self._name(entry),
                                    self.entries[entry].text if entry >= 0 else "no entry applies", 1.0))
+            new = self._enter(world, entry, world.t, (), None, rng, switches)
         elif entry >= 0:
             present = tuple(r for r in self.robots if r in world.robots)
             assigned = {r for _, r in first.chosen}
@@ -195,10 +202,10 @@ class PlaybookDirector:
                     len(assigned) < wanted and any(r not in assigned for r in present)):
                 chosen = self.assign(entry, world, first.chosen)
                 if chosen != first.chosen:
-                    new = self._enter(world, entry, first.since, chosen, mine, rng)
                     switches.append(Switch(world.t, self.robots[0], f"playbook {self.playbook.name}",
                                            self._name(entry), self._name(entry), "robots changed: roles "
                                            "assigned again", 1.0))
+                    new = self._enter(world, entry, first.since, chosen, mine, rng, switches)
         if entry >= 0 and new[0].chosen:
             b = self.binding(entry, new[0].chosen)
             if b.director is not None:

@@ -132,7 +132,8 @@ def test_a_scripted_referee_switches_the_plays_of_a_scene():
     ro = rollout(run, 0, 2.2)
     book = [(round(s.t, 2), s.target) for s in ro.switches if s.tactic == "playbook standard"]
     assert book == [(0.0, "attack"), (1.0, "stand [stopped]"), (2.0, "attack")]
-    starts = {(s.robot, s.tactic, s.why) for s in ro.switches if s.t == 0.0 and s.source == "(start)"}
+    starts = {(s.robot, s.tactic, s.why) for s in ro.switches
+              if s.t == 0.0 and s.source == "(start)" and not s.tactic.startswith("playbook")}
     assert starts == {(B2, "chase", "play attack, role striker"), (B1, "hold", "play attack, role back")}
 
 

@@ -15,6 +15,7 @@ from tactic_dsl import model as m
 from tactic_dsl.registry import Registry
 
 from .game.script import ScriptedReferee, ScriptError, scene_calls
+from .game.state import KEEPER_ROLES
 from .stp.closures import EvaluationError, Fn, bind
 from .stp.context import Context
 from .stp.plays import assign_play
@@ -140,15 +141,14 @@ def scripted_referee(scene: m.Scene, keeper: RobotId | None) -> ScriptedReferee 
         raise SceneError(f"scene `{scene.name}` ({scene.file}:{scene.line}): {e}") from None
 
 
-KEEPER_TACTIC = "goalkeeper"  # the library's goalkeeper (tactics/goalkeeper.tactic)
-KEEPER_ROLES = ("goalkeeper", "keeper")
-
-
 def keeper_of(scene: m.Scene, library: m.Library, agents: list[Agent]) -> RobotId | None:
     """Our goalkeeper, the one robot of ours the defense-area rule exempts (in a game: the shirt number the
-    team announces to the game controller): the robot a play's role named `goalkeeper` or `keeper` is on,
-    else the one of ours running the tactic named `goalkeeper`; under a playbook, the robot its plays pin such a
-    role on (`on robot N`, the same in every play); None when there is none or several."""
+    team announces to the game controller, which a live run takes from the referee's ``TeamInfo``): the scene's
+    `goalkeeper N`; else under a playbook, the robot its plays pin a `goalkeeper` or `keeper` role on (`on robot
+    N`, the same in every play); else the robot a play's role of that name is on; None when there is none or
+    several (a tactic's name does not make a keeper)."""
+    if scene.goalkeeper is not None:
+        return RobotId(OURS, scene.goalkeeper)
     book = library.playbooks.get(scene.playbook) if scene.playbook is not None else None
     if book is not None:  # a playbook: the robot its plays pin a keeper role on (the same in every play)
         pins = {r.robot for e in book.entries for r in library.plays[e.play].roles
@@ -161,5 +161,4 @@ def keeper_of(scene: m.Scene, library: m.Library, agents: list[Agent]) -> RobotI
         by_role = [a.robot for role, a in zip(play.roles, agents, strict=False) if role.name in KEEPER_ROLES]
         if by_role:
             return by_role[0] if len(by_role) == 1 else None
-    found = [a.robot for a in agents if isinstance(a, TacticAgent) and a.ours and a.tactic.tactic.name == KEEPER_TACTIC]
-    return found[0] if len(found) == 1 else None
+    return None

@@ -288,7 +288,8 @@ scene s {
 """, "field.spec": """[ball]
 sliding_decel = fast
 """}),
-"E051": ("A tactic run in the scene, an expectation or the goal names a robot (`robot(N)`) or opponent "
+"E051": ("A tactic run in the scene, an expectation, the goal or the scene's `goalkeeper N` names a robot "
+         "(`robot(N)`) or opponent "
          "(`opponent(N)`) by a shirt number the scene does not place: at run time the name would stand for no "
          "robot. Checked with the tactic's arguments as the scene (or play) gives them; an opponent's tactic sees "
          "the teams swapped.",

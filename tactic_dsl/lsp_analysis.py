@@ -856,7 +856,7 @@ _KEYWORDS_IN_TACTIC = ["state", "start", "success state", "failure state", "let"
 _KEYWORDS_IN_STATE = ["when", "after", "otherwise", "let", "stay"]
 _TOP = ["tactic", "play", "playbook", "scene", "use", "skill"]
 _SCENE = ["division", "ball at", "robot", "opponent", "play", "playbook", "seed", "duration", "goal", "spec",
-          "expect", "referee"]
+          "expect", "referee", "goalkeeper"]
 _UNIT_NAMES = list(UNITS)
 _UNIT_AFTER = re.compile(r"(?<![A-Za-z_0-9.])(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?[ \t]*[A-Za-z/^]*$")
 

@@ -484,6 +484,7 @@ class Scene(_M):
     playbook: str | None = None  # `playbook NAME`: our robots' plays chosen every frame by the game state
     referee: list[RefereeEvent] = field(default_factory=list)  # the scripted referee, in time order
     seed: int = 0
+    goalkeeper: int | None = None  # `goalkeeper N`: our keeper's shirt number (a live referee's TeamInfo wins)
     duration: float = 5.0
     goal: Expr | None = None
     goal_text: str | None = None

@@ -758,6 +758,9 @@ class _Builder(Transformer):
     def seed(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
         return ("seed", (self._int(c[0]), self._s(meta)), self._s(meta))
 
+    def scene_goalkeeper(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
+        return ("goalkeeper", (self._int(c[0]), self._s(meta)), self._s(meta))
+
     def duration(self, meta: Any, c: list[Any]) -> tuple[str, Any, Span]:
         return ("duration", c[0], self._s(meta))
 

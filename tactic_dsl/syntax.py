@@ -368,6 +368,7 @@ class SceneDecl:
     play: RunsNode | None = None
     playbook: tuple[str, Span] | None = None  # `playbook NAME`
     seed: tuple[int, Span] | None = None
+    goalkeeper: tuple[int, Span] | None = None  # `goalkeeper N`: our goalkeeper's shirt number
     duration: Expr | None = None
     goal: Expr | None = None
     spec: list[Arg] = field(default_factory=list)

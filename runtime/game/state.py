@@ -121,6 +121,7 @@ class GameSituation:
 
 
 RUNNING = GameSituation()
+KEEPER_ROLES = ("goalkeeper", "keeper")  # a play's role of these names is our goalkeeper's (our_goalkeeper)
 BALL_UNSEEN = GameSituation(ball_seen=False)  # open play, but vision has never seen the ball (a placeholder)
 
 
@@ -217,12 +218,14 @@ class GameStateTracker:
     referee's ``blue_team_on_positive_half`` (positive until it says). ``division``: the free kick's timeout.
     ``silence_stop`` / ``silence_halt``: seconds without a referee message (after the first call, or after
     the last message) before the situation is marked silent and treated as STOP, then HALT; None never (a
-    scripted referee or none at all). Call :meth:`referee` with each new message and :meth:`update` every
-    frame; times are world seconds on one clock.
+    scripted referee or none at all). ``goalkeeper``: our goalkeeper's shirt number whatever the referee's
+    ``TeamInfo`` says (``tactic run --goalkeeper N``). Call :meth:`referee` with each new message and
+    :meth:`update` every frame; times are world seconds on one clock.
     """
 
     def __init__(self, team: Team = "blue", *, attack_positive_x: bool | None = True, division: Division = "A",
-                 silence_stop: float | None = None, silence_halt: float | None = SILENCE_HALT) -> None:
+                 silence_stop: float | None = None, silence_halt: float | None = SILENCE_HALT,
+                 goalkeeper: int | None = None) -> None:
         if team not in ("blue", "yellow"):
             raise ValueError(f"team must be 'blue' or 'yellow', got {team!r}")
         if division not in ("A", "B"):
@@ -233,6 +236,7 @@ class GameStateTracker:
         self.division: Division = division
         self.silence_stop = silence_stop
         self.silence_halt = silence_halt
+        self.goalkeeper = goalkeeper
         self._ref: RefereeLike | None = None
         self._key: tuple[str | None, int, str] | None = None
         self._heard: float | None = None  # time of the last referee message
@@ -332,9 +336,10 @@ class GameStateTracker:
     def _situation(self, ref: RefereeLike | None, state: GameState, since: float, in_play: bool, silent: bool,
                    seen: bool) -> GameSituation:
         if ref is None:
-            if state is GameState.running and not silent:
+            if state is GameState.running and not silent and self.goalkeeper is None:
                 return RUNNING if seen else BALL_UNSEEN
-            return GameSituation(state=state, command="", since=since, ball_in_play=in_play,
+            return GameSituation(state=state, command="" if state is not GameState.running else RUNNING.command,
+                                 since=since, ball_in_play=in_play, our_goalkeeper=self.goalkeeper,
                                  referee_silent=silent, ball_seen=seen)
         s = 1.0 if self.attack_positive_x else -1.0
         dp = ref.designated_position
@@ -344,7 +349,8 @@ class GameStateTracker:
         return GameSituation(
             state=state, command=ref.command, stage=ref.stage, since=since, ball_in_play=in_play,
             placement_target=target, next_state=nxt,
-            our_goalkeeper=ours.goalkeeper if ours is not None else None,
+            our_goalkeeper=self.goalkeeper if self.goalkeeper is not None else
+            ours.goalkeeper if ours is not None else None,
             their_goalkeeper=theirs.goalkeeper if theirs is not None else None,
             our_yellow_cards=ours.yellow_cards if ours is not None else 0,
             our_red_cards=ours.red_cards if ours is not None else 0,

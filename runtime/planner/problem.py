@@ -60,10 +60,22 @@ class Validity:
         self._opp_da = reg["opponent_defense_area"]
         self._wx, self._wy = self.field.wall_x, self.field.wall_y
         self._checked = tuple(r for r in self.ours if r != self.goalkeeper)
+        self._by_keeper: dict[int, tuple[RobotId, ...]] = {}
         self.rejections: dict[str, int] = dict.fromkeys(RULES, 0)
         # the defense areas as boxes when they are rectangles (Rect.contains with no margin, inlined)
         self._own_box = _box(self._own_da)
         self._opp_box = _box(self._opp_da)
+
+    def _exempting(self, ws: WorldState) -> tuple[RobotId, ...]:
+        """Our robots the defense-area rule applies to: all but the goalkeeper, the referee's (``ws.game``) when
+        it names one, else the scene's."""
+        k = ws.game.our_goalkeeper
+        if k is None or (self.goalkeeper is not None and self.goalkeeper.id == k):
+            return self._checked
+        c = self._by_keeper.get(k)
+        if c is None:
+            c = self._by_keeper[k] = tuple(r for r in self.ours if r.id != k)
+        return c
 
     def __call__(self, ws: WorldState, contacts: list[Contact]) -> bool:
         """Whether the state is valid (counts refusals in ``rejections``; a game rule's name appears once one
@@ -80,7 +92,8 @@ class Validity:
         g = ws.game
         if g.state is _RUNNING or not self.ours:
             return set()
-        keeper = self.goalkeeper.id if self.goalkeeper is not None else None
+        keeper = g.our_goalkeeper if g.our_goalkeeper is not None else \
+            self.goalkeeper.id if self.goalkeeper is not None else None
         return {(v.rule, str(v.robot) if v.robot is not None else "team")
                 for v in game_rules.violations(g, ws, self.field, self.ours[0].team, keeper=keeper, grace=0.0)}
 
@@ -114,7 +127,7 @@ class Validity:
             if own is not None and opp is not None:  # both rectangles (as in the SSL fields): the boxes unpacked
                 ox0, oy0, ox1, oy1 = own
                 px0, py0, px1, py1 = opp
-                for rid in self._checked:
+                for rid in self._exempting(ws):
                     s = get(rid)
                     if s is None:
                         continue
@@ -124,7 +137,7 @@ class Validity:
                     if oda and px0 <= x <= px1 and py0 <= y <= py1:
                         return "opponent_defense_area", str(rid)
                 return None
-            for rid in self._checked:
+            for rid in self._exempting(ws):
                 s = get(rid)
                 if s is None:
                     continue
@@ -146,7 +159,7 @@ class Validity:
             if abs(ws.ball.x) > wx or abs(ws.ball.y) > wy:
                 out.add(("walls", "ball"))
             out.update(("walls", str(rid)) for rid, s in ws.robots.items() if abs(s.x) > wx or abs(s.y) > wy)
-        for rid in self._checked:
+        for rid in self._exempting(ws):
             s = ws.robots.get(rid)
             if s is None:
                 continue

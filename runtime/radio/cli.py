@@ -69,6 +69,9 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--place-timeout", type=_positive("--place-timeout"), default=4.0, metavar="S",
                    help="--place: exit 5 when vision has not shown the placement after S seconds (default 4)")
     p.add_argument("--referee", metavar="URL", help="game-controller referee, e.g. udp://224.5.23.1:10003")
+    p.add_argument("--goalkeeper", type=int, default=None, metavar="N",
+                   help="our goalkeeper's shirt number (the keeper role and the defense-area exemption), whatever "
+                   "the referee's TeamInfo says (default: the referee's, else the scene's `goalkeeper N`)")
     p.add_argument("--seconds", type=_positive("--seconds"), default=None,
                    help="run length (default: the scene's duration with --sim, until the goal or Ctrl-C "
                    "with --vision)")
@@ -294,6 +297,8 @@ def _check_options(args: argparse.Namespace) -> _Run:
 
     if args.iterations < 1:
         raise UsageError("--iterations must be at least 1")
+    if args.goalkeeper is not None and not 0 <= args.goalkeeper <= 15:
+        raise UsageError(f"--goalkeeper {args.goalkeeper}: a shirt number is 0 to 15")
     if args.seconds is not None and args.seconds <= 0:
         raise UsageError("--seconds must be positive")
     if args.wait_vision <= 0 or args.vision_timeout <= 0:
@@ -474,7 +479,7 @@ def _loop_options(run: _Run) -> dict[str, Any]:
     if run.has_goal:
         source = run.source
         until = (lambda ws: source.reached) if sim else run.planner.reached
-    return dict(team=run.team, referee=run.referee, duration=seconds,
+    return dict(team=run.team, referee=run.referee, duration=seconds, goalkeeper=args.goalkeeper,
                 robot_ids=[r.id for r in run.plan_problem.ours], status=True if args.status else None,
                 install_signal_handlers=True, until=until, vision_timeout=args.vision_timeout,
                 first_world_timeout=None if sim or player is not None else args.wait_vision,

@@ -430,11 +430,12 @@ class _Loop:
                  until: Callable[[WorldState], bool] | None, first_world_timeout: float | None,
                  kick_latch: KickLatch | None, timer: Callable[[], float] | None, stop_at_goal: bool,
                  pace: CapturePace | None, late_after: float | None, vision_lost_after: float | None,
-                 game: GameStateTracker | None = None, referee_silence: float = 1.0) -> None:
+                 game: GameStateTracker | None = None, referee_silence: float = 1.0,
+                 goalkeeper: int | None = None) -> None:
         self.source, self.controller, self.transport, self.team = source, controller, transport, team
         self.referee = referee
         self.game = game if game is not None else GameStateTracker(
-            team, silence_stop=referee_silence if referee is not None else None)
+            team, silence_stop=referee_silence if referee is not None else None, goalkeeper=goalkeeper)
         self.src_tracker = getattr(source, "tracker", None)  # a vision tracker: which way we attack
         self._heard: Any = None  # the referee's packet count (or state) last handed to the tracker
         self._ref_new: RefereeState | None = None
@@ -960,12 +961,13 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
              kick_latch: KickLatch | None = None, timer: Callable[[], float] | None = None,
              stop_at_goal: bool = True, pace: CapturePace | None = None, late_after: float | None = None,
              vision_lost_after: float | None = None, game: GameStateTracker | None = None,
-             referee_silence: float = 1.0) -> LoopReport:
+             referee_silence: float = 1.0, goalkeeper: int | None = None) -> LoopReport:
     """Run the control loop until ``max_frames``/``duration``/``stop_event``/``until``/interrupt; return a report.
 
     Each frame (``rate`` Hz): read the referee (``referee.poll()`` -> RefereeState or None) and the world
     (``source.poll(now)``); the ``game`` tracker (default a :class:`~runtime.game.state.GameStateTracker` for
-    ``team``, referee silence after ``referee_silence`` s when there is a referee) sets ``world.game``; call
+    ``team``, referee silence after ``referee_silence`` s when there is a referee; ``goalkeeper``: our keeper's
+    number whatever the referee says) sets ``world.game``; call
     ``controller(world)`` -> ``{RobotId: RobotAction}``; build robot
     commands for our ``team`` (field->robot frame, clamped to ``limits``), keep kicks armed
     (``kick_latch``, default a :class:`KickLatch`), let ``guard`` (default: a :class:`RefereeGuard` for
@@ -1023,7 +1025,8 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
                  status_stream=status_stream, status_every=status_every, final_stop_repeats=final_stop_repeats,
                  on_frame=on_frame, until=until, first_world_timeout=first_world_timeout, kick_latch=kick_latch,
                  timer=timer, stop_at_goal=stop_at_goal, pace=pace, late_after=late_after,
-                 vision_lost_after=vision_lost_after, game=game, referee_silence=referee_silence).run()
+                 vision_lost_after=vision_lost_after, game=game, referee_silence=referee_silence,
+                 goalkeeper=goalkeeper).run()
 
 
 def _takes_actions(commit: Any) -> bool:

@@ -24,6 +24,7 @@ import numpy as np
 from tactic_dsl import model as m
 from tactic_dsl.registry import Registry
 
+from ..game.state import KEEPER_ROLES
 from ..world.types import RobotId, WorldState
 from .closures import EvaluationError
 
@@ -219,20 +220,27 @@ def choose_roles(play: m.Play, params: dict[str, Any], robots: list[RobotId], wo
     ball; on a tie the earlier roles get the nearer robots). ``keep``: the previous robots of the roles (charged
     ``stickiness`` metres less). ``partial``: with fewer robots than roles, the later roles stay empty (a
     playbook's play after a robot left) instead of an error; a pinned role whose robot is missing stays empty
-    too."""
+    too. A role named `goalkeeper` or `keeper` goes to the referee's goalkeeper (``world.game.our_goalkeeper``)
+    when it names one, whatever robot the role is pinned on."""
     free = sorted(r for r in robots if r in world.robots)
     chosen: dict[str, RobotId] = {}
-    for role in play.roles:
-        if role.robot is not None:
-            rid = next((r for r in free if r.id == role.robot), None)
+    keeper = world.game.our_goalkeeper  # the referee's (or --goalkeeper): its robot takes the keeper role
+    if keeper is not None and all(r.id != keeper for r in free):
+        keeper = None  # not on the field: the play's own pins
+    keeper_role = next((r.name for r in play.roles if r.name in KEEPER_ROLES), None) if keeper is not None else None
+    pins = {r.name: (keeper if r.name == keeper_role else r.robot) for r in play.roles}
+    for role in sorted(play.roles, key=lambda r: r.name != keeper_role):  # the keeper's first
+        pin = pins[role.name]
+        if pin is not None:
+            rid = next((r for r in free if r.id == pin), None)
             if rid is None:
                 if partial:
                     continue
-                raise EvaluationError(f"play `{play.name}`: role `{role.name}` needs robot {role.robot}, which is "
+                raise EvaluationError(f"play `{play.name}`: role `{role.name}` needs robot {pin}, which is "
                                       "not on the field")
             chosen[role.name] = rid
             free.remove(rid)
-    open_roles = [r for r in play.roles if r.robot is None]
+    open_roles = [r for r in play.roles if pins[r.name] is None]
     if len(open_roles) > len(free):
         if not partial:
             raise EvaluationError(f"play `{play.name}`: no robot left for role `{open_roles[len(free)].name}`")

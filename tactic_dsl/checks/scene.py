@@ -90,6 +90,13 @@ def check_scene(file: str, source: str, s: ast.SceneDecl, sym: Symbols, registry
         _scene_playbook(file, s, sym, fields, diags)
     if s.seed is not None:
         fields["seed"] = s.seed[0]
+    if s.goalkeeper is not None:
+        keeper, kspan = s.goalkeeper
+        if keeper not in {r.id for r in s.robots if not r.opponent}:
+            diags.error("E051", f"the goalkeeper is robot {keeper}, which the scene does not place", kspan,
+                        f"add `robot {keeper} at (x, y)`, or name one of the scene's robots")
+        else:
+            fields["goalkeeper"] = keeper
     if s.duration is not None:
         d = constant(s.duration, DURATION, "the duration", registry, diags)
         if isinstance(d, float):

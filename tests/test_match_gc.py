@@ -128,3 +128,27 @@ def test_possible_goal_halts_the_game(rig):
         ref.close()
     # the league's controller halts for the human referee to approve a possible goal (auto-approve is off)
     assert seen[-1].command == "HALT"
+
+
+def test_a_match_refereed_by_the_league_controller_follows_our_auto_referee():
+    from runtime.match.match import Match, MatchConfig, load_team
+
+    cfg = MatchConfig(division="B", half_seconds=15.0, half_time_seconds=1.0, seed=3, referee="league")
+    mt = Match(cfg, load_team("blue", ["tactics"], None, 6), load_team("yellow", ["tactics"], None, 6))
+    try:
+        res = mt.run()
+    finally:
+        mt.close()
+    rep = res.report()
+    gc = mt.gc
+    history = gc.history  # type: ignore[attr-defined]
+    assert rep["completed"] and gc.stage == "POST_GAME", history
+    commands = [c for k, (_, c, _) in enumerate(history) if k == 0 or history[k - 1][1] != c]
+    assert commands[:3] == ["STOP", "PREPARE_KICKOFF_YELLOW", "NORMAL_START"]  # its first kickoff is yellow's
+    assert rep["restarts"][0]["command"] == "KICKOFF_YELLOW"
+    sent = [e for e in gc.events if e.kind.startswith("BALL_LEFT_FIELD")]
+    for ev in sent:  # each ball out: STOP once its proposal window (1 s) closed, the other team's free kick next
+        after = [(t, c, n) for t, c, n in history if t >= ev.t - 1e-9]
+        assert after and after[0][1] == "STOP" and after[0][0] - ev.t < 1.5, (ev, after[:2])
+        assert after[0][2] == f"DIRECT_FREE_{'YELLOW' if ev.team == 'blue' else 'BLUE'}"
+    assert gc.autoref_client.rejected == []  # type: ignore[attr-defined]

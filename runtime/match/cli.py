@@ -58,6 +58,9 @@ def register_commands(sub: Any) -> None:
     mode.add_argument("--sim", action="store_true", default=True,
                       help="the built-in world on a virtual clock, as fast as it goes (default)")
     mode.add_argument("--realtime", action="store_true", help="the built-in world paced to the wall clock")
+    p.add_argument("--gc", choices=["builtin", "auto"], default="builtin",
+                   help="the game controller: the built-in one (default), or `auto`: the league's ssl-game-controller "
+                   "started on loopback with its clock on the CI connection (it must be installed)")
     p.add_argument("--record", metavar="FILE", help="write vision and referee messages as an SSL log (.log, "
                    ".log.gz): replay with `tactic run --vision log://FILE`")
     p.add_argument("--animation", metavar="FILE", help="write an animation of the match (.html)")
@@ -106,7 +109,7 @@ def cmd_match(args: argparse.Namespace) -> int:
         yellow = load_team("yellow", args.yellow or [str(default)], args.yellow_play, robots,
                            playbook=args.yellow_playbook)
         mt = Match(MatchConfig(division=args.division, half_seconds=half, half_time_seconds=half_time,
-                               seed=args.seed), blue, yellow)
+                               seed=args.seed, referee="league" if args.gc == "auto" else "builtin"), blue, yellow)
     except CompileError as e:
         print(str(e), file=sys.stderr)
         return 1

@@ -14,6 +14,7 @@ import socket
 import subprocess
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -50,11 +51,14 @@ class GameControllerProcess:
     proc: subprocess.Popen[bytes] | None = None
     _tmp: tempfile.TemporaryDirectory[str] | None = None
 
-    def start(self, timeout: float = 10.0) -> GameControllerProcess:
+    def start(self, timeout: float = 10.0, setup: Callable[[str], None] | None = None) -> GameControllerProcess:
+        """Start it; ``setup(workdir)`` runs first (e.g. writes ``config/ssl-game-controller.yaml`` there)."""
         names = ("autoref", "team", "remote", "ci", "publish", "vision", "tracker")
         self.ports = {k: free_port() for k in names}
         self._tmp = tempfile.TemporaryDirectory(prefix="ssl-gc-")
         self.workdir = self._tmp.name  # the controller writes config/ and its state store here
+        if setup is not None:
+            setup(self.workdir)
         p = self.ports
         args = [self.binary, "-backendOnly",
                 "-autorefAddress", f"127.0.0.1:{p['autoref']}", "-teamAddress", f"127.0.0.1:{p['team']}",

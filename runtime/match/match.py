@@ -81,6 +81,7 @@ class MatchConfig:
     seed: int = 0
     dt: float = DT
     first_kickoff: Team = "blue"
+    referee: Literal["builtin", "league"] = "builtin"  # league: the league's ssl-game-controller (installed)
 
 
 @dataclass
@@ -246,11 +247,29 @@ class Match:
             formation("yellow", yellow.robots, self.fld, True, self.rng)
         self.world = SimWorld(self.fld, robots, BallState(0.0, 0.0))
         keepers: dict[Team, int] = {"blue": 0, "yellow": 0}
-        self.gc = BuiltinController(ControllerConfig(
+        gcfg = ControllerConfig(
             self.fld, config.division, half_seconds=config.half_seconds, half_time_seconds=config.half_time_seconds,
             first_kickoff=config.first_kickoff, keepers=keepers,
             can_place_ball={"blue": blue.can_place_ball, "yellow": yellow.can_place_ball},
-            names={"blue": blue.name or "blue", "yellow": yellow.name or "yellow"}), place_ball=self._place_ball)
+            names={"blue": blue.name or "blue", "yellow": yellow.name or "yellow"})
+        self.proc: Any = None
+        if config.referee == "league":
+            from .gcproc import GameControllerProcess, find_game_controller
+            from .league import LeagueController, write_gc_config
+
+            binary = find_game_controller()
+            if binary is None:
+                raise MatchError("the league's ssl-game-controller is not installed (.ci/install-game-controller "
+                                 "builds it; or set SSL_GAME_CONTROLLER to its path)")
+            self.proc = GameControllerProcess(binary, ci=True).start(
+                setup=lambda d: write_gc_config(d, config.division, config.half_seconds))
+            try:
+                self.gc: BuiltinController = LeagueController(gcfg, self.proc, place_ball=self._place_ball)
+            except Exception:
+                self.proc.stop()
+                raise
+        else:
+            self.gc = BuiltinController(gcfg, place_ball=self._place_ball)
         self.autoref = AutoReferee(AutoRefConfig(self.fld, config.division), keepers=keepers)
         self.trackers: dict[Team, GameStateTracker] = {
             c: GameStateTracker(c, attack_positive_x=None, division=config.division, silence_stop=None,
@@ -378,7 +397,17 @@ class Match:
             self.result.interrupted = True
         return self.finish()
 
+    def close(self) -> None:
+        """Stop the league's controller when one was started (the built-in one needs nothing)."""
+        if self.proc is not None:
+            close = getattr(self.gc, "close", None)
+            if close is not None:
+                close()
+            self.proc.stop()
+            self.proc = None
+
     def finish(self) -> MatchResult:
+        self.close()
         r = self.result
         r.frames = self.frames
         r.late_frames = self.late_frames

@@ -6,9 +6,9 @@ skill switches, write the trajectory (JSON) and a picture or animation of the fi
     tactic sim pass_and_shoot --scene examples/pass_and_shoot.scene -o run.json --picture run.svg
     tactic sim tactics/attacker.tactic --tactic attacker     # on an empty field with the ball, no scene
 
-WHAT is a file or folder to compile, or the name of a tactic or play. With a name, that tactic or play
+WHAT is a file or folder to compile, or the name of a tactic, play or playbook. With a name, that one
 replaces the scene's assignment (see runtime.simulate.override: a tactic goes on our robot ``--robot``,
-default the lowest-numbered; a play on all our robots). With a file, the scene's own assignment runs
+default the lowest-numbered; a play or a playbook on all our robots). With a file, the scene's own assignment runs
 when the file holds the scene; otherwise the one tactic or play the file declares is put on the scene.
 Exit codes: 0 ran, 1 errors in the user's files (diagnostics printed), 2 wrong usage.
 """
@@ -31,9 +31,10 @@ def register_commands(sub: Any) -> None:
         "profile. Prints the skill switches over time (who, when, from, to, why, probability), and writes the "
         "trajectory JSON and a picture. WHAT is a .tactic/.scene file or folder, or the name of a tactic or "
         "play to put on the scene's robots instead of its own assignment. Exit 0 when it ran, 1 on errors in "
-        "the files, 2 on usage errors.")
+        "the files, 2 on usage errors. A playbook's name runs the playbook on the scene's robots (plays chosen "
+        "every frame by the game state of the scene's referee lines).")
     p.add_argument("what", metavar="TACTIC_OR_PLAY_OR_FILE",
-                   help="a .scene/.tactic file or folder, or the name of a tactic or play")
+                   help="a .scene/.tactic file or folder, or the name of a tactic, play or playbook")
     p.add_argument("--scene", help="scene name, or a path to a .scene file (default: the only scene found)")
     p.add_argument("--lib", action="append", default=[], metavar="PATH",
                    help="more .tactic files or folders to look names up in (repeatable)")
@@ -101,9 +102,9 @@ def _pick_override(lib: Any, scene: Any, what: str, what_file: str | None) -> st
     from tactic_dsl.diagnostics import did_you_mean
 
     if what_file is None:
-        if what in lib.tactics or what in lib.plays:
+        if what in lib.tactics or what in lib.plays or what in lib.playbooks:
             return what
-        names = list(lib.tactics) + list(lib.plays)
+        names = list(lib.tactics) + list(lib.plays) + list(lib.playbooks)
         hint = did_you_mean(what, names) or (f"tactics: {', '.join(sorted(lib.tactics)) or 'none'}; plays: "
                                              f"{', '.join(sorted(lib.plays)) or 'none'}")
         raise UsageError(f"`{what}` is neither a file nor a tactic or play in the files given; {hint} "
@@ -111,7 +112,8 @@ def _pick_override(lib: Any, scene: Any, what: str, what_file: str | None) -> st
     if _inside(scene.file, what_file):
         return None
     declared = sorted([t.name for t in lib.tactics.values() if _inside(t.file, what_file)]
-                      + [p.name for p in lib.plays.values() if _inside(p.file, what_file)])
+                      + [p.name for p in lib.plays.values() if _inside(p.file, what_file)]
+                      + [b.name for b in lib.playbooks.values() if _inside(b.file, what_file)])
     if len(declared) == 1:
         return declared[0]
     if not declared:
@@ -256,7 +258,7 @@ def empty_field_scene(tactic: Any, robot: int | None = None) -> Any:
 
 def why_text(clause: str) -> str:
     """A clause's text as a reason: ``when has_ball``, ``after 3 s``, ``otherwise``."""
-    if clause == "otherwise" or clause.startswith(("after ", "play state ")):
+    if clause == "otherwise" or clause.startswith(("after ", "play ", "robots changed", "no entry applies")):
         return clause
     return f"when {clause}"
 

@@ -37,11 +37,13 @@ ACTION_COLUMNS = ("vx", "vy", "w", "frame", "kick_speed", "chip", "dribbler")
 
 
 def override(scene: m.Scene, library: m.Library, name: str, robot: int | None = None) -> m.Scene:
-    """The scene with tactic or play ``name`` put on our robot(s) instead of its own assignment."""
+    """The scene with tactic, play or playbook ``name`` put on our robot(s) instead of its own assignment."""
     ours = sorted(p.id for p in scene.robots if not p.opponent)
-    if name in library.plays:
+    if name in library.plays or name in library.playbooks:
         robots = [p.model_copy(update={"behaviour": None}) if not p.opponent else p for p in scene.robots]
-        return scene.model_copy(update={"robots": robots, "play": m.Runs(tactic=name)})
+        if name in library.plays:
+            return scene.model_copy(update={"robots": robots, "play": m.Runs(tactic=name), "playbook": None})
+        return scene.model_copy(update={"robots": robots, "play": None, "playbook": name})
     if name not in library.tactics:
         raise KeyError(name)
     who = ours[0] if robot is None else robot

@@ -156,3 +156,14 @@ def test_a_playbook_s_goalkeeper_is_the_robot_its_plays_pin_the_keeper_role_on()
     assert build_scene(lib.scenes["s"], lib).goalkeeper == B1
     lib = compile_source(src.replace("(-4 m, 0 m)) on robot 1\n  role b", "(-4 m, 0 m)) on robot 0\n  role b"))
     assert build_scene(lib.scenes["s"], lib).goalkeeper is None  # two plays, two keepers: none is sure
+
+
+def test_tactic_sim_puts_a_playbook_named_on_the_command_line_on_a_scene(tmp_path, capsys):
+    from runtime.cli import register_commands  # noqa: F401  (the command is `tactic sim NAME --scene FILE`)
+    from tactic_dsl.cli import main
+
+    f = tmp_path / "s.scene"
+    f.write_text(SOURCE.replace("  playbook standard\n", "  play stand()\n"), encoding="utf-8")
+    assert main(["sim", "standard", "--scene", str(f), "--seconds", "0.1"]) == 0
+    out = capsys.readouterr().out
+    assert "playbook standard (plays attack, stand)" in out and "playbook standard  (start)" in out

@@ -150,3 +150,26 @@ def _args(argv: list[str]):
     p = argparse.ArgumentParser()
     run_cli.register_commands(p.add_subparsers())
     return p.parse_args(["run", *argv])
+
+
+def test_run_reports_game_states_and_guard_corrections_as_json(capsys) -> None:
+    """`tactic run --format json`: one JSON object with the frames per game state, the commits and the guard's
+    corrections by rule (here under a steady STOP from the scripted game controller)."""
+    import json
+
+    from tactic_dsl.cli import main
+
+    port = free_port()
+    sender = RefereeSender(("127.0.0.1", port), parse_script("0 STOP A 1")).start()
+    time.sleep(0.15)
+    try:
+        code = main(["run", ATTACKER, "--sim", "--lockstep", "--iterations", "20", "--seconds", "1",
+                     "--referee", f"udp://127.0.0.1:{port}", "--format", "json"])
+    finally:
+        sender.stop()
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    rep = out["report"]
+    assert out["exit"] == code == 1 and out["scene"] == "attacker_vs_keeper"
+    assert rep["game_frames"]["stop"] == rep["committed"]["stop"] == rep["frames"]
+    assert isinstance(rep["guard"], dict) and isinstance(rep["guard_after_grace"], dict)
+    assert rep["referee_silences"] == 0 and "referee" in rep["referee_text"]

@@ -7,6 +7,7 @@ scene, with the opponents driven by the scene's own behaviours.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import sys
@@ -69,6 +70,9 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--place-timeout", type=_positive("--place-timeout"), default=4.0, metavar="S",
                    help="--place: exit 5 when vision has not shown the placement after S seconds (default 4)")
     p.add_argument("--referee", metavar="URL", help="game-controller referee, e.g. udp://224.5.23.1:10003")
+    p.add_argument("--format", choices=["text", "json"], default="text",
+                   help="the end report: text lines, or one JSON object on stdout (the loop's report with the game "
+                   "states, commits and the referee guard's corrections by rule; the planner's counters)")
     p.add_argument("--goalkeeper", type=int, default=None, metavar="N",
                    help="our goalkeeper's shirt number (the keeper role and the defense-area exemption), whatever "
                    "the referee's TeamInfo says (default: the referee's, else the scene's `goalkeeper N`)")
@@ -264,7 +268,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     code, why = _ending(run, report)
     if report.last_error and code not in (0,):
         _say(f"  last error: {report.last_error}", sys.stderr)
-    _say(f"{run.scene.name}: {why} (exit {code})", sys.stdout)
+    if args.format == "json":
+        _say(json.dumps(_json_report(run, report, code, why), sort_keys=True), sys.stdout)
+    else:
+        _say(f"{run.scene.name}: {why} (exit {code})", sys.stdout)
     _exit_quickly()
     return code
 
@@ -513,6 +520,16 @@ def _write_animation(run: _Run, report: Any) -> None:
         from ..pictures.animation import animation_html
 
         write_atomic(Path(run.args.animation), animation_html(run.capture.doc(report)))
+
+
+def _json_report(run: _Run, report: Any, code: int, why: str) -> dict[str, Any]:
+    """`--format json`: the ending, the loop's report and the planner's counters."""
+    pl = run.planner
+    planner = {k: getattr(pl, k) for k in ("replans", "solved_replans", "rebuilds", "followed", "reactive_frames",
+                                           "idle_frames", "committed", "guarded", "discarded", "misses")
+               if hasattr(pl, k)}
+    planner["planning_time"] = pl.planning_time
+    return {"scene": run.scene.name, "exit": code, "why": why, "report": report.to_dict(), "planner": planner}
 
 
 def _print_summaries(run: _Run, report: Any) -> None:

@@ -290,16 +290,27 @@ class LoopReport:
 
     def to_dict(self) -> dict[str, Any]:
         """The report as plain JSON values (for ``--format json``)."""
-        out: dict[str, Any] = {}
-        for k in self.__dataclass_fields__:
-            v = getattr(self, k)
-            if isinstance(v, set):
-                v = sorted(v)
-            elif isinstance(v, ClampStats):
-                v = {f: getattr(v, f) for f in v.__dataclass_fields__}
-            out[k] = v
+        out = _jsonable(self)
+        assert isinstance(out, dict)
         out["plan_time_mean"] = self.plan_time_mean
         return out
+
+
+def _jsonable(v: Any) -> Any:
+    """Dataclasses, sets, tuples and dicts as JSON values (non-finite floats as None)."""
+    if hasattr(v, "__dataclass_fields__"):
+        return {k: _jsonable(getattr(v, k)) for k in v.__dataclass_fields__}
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (set, frozenset)):
+        return sorted(_jsonable(x) for x in v)
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if v is None or isinstance(v, (bool, int, float, str)):
+        return v
+    return str(v)
 
 
 class StatusLine:

@@ -34,6 +34,7 @@ from runtime.radio.ssllog import (
     write_log,
 )
 from runtime.radio.vision import encode_detection
+from runtime.world.field import Field
 from runtime.world.types import RobotAction, RobotId
 from tactic_dsl.cli import main
 
@@ -256,8 +257,43 @@ def test_a_field_mismatch_is_said_only_when_it_matters():
     from dataclasses import replace
 
     from runtime.planner.closed_loop import field_differences
-    from runtime.world.field import Field
 
     a = Field.division("A")
     assert field_differences(replace(a, center_radius=0.495), a) == []
     assert field_differences(Field.division("B"), a)[0].startswith("length 9 m (scene 12 m)")
+
+
+def test_the_loop_and_the_search_share_no_tactic_objects():
+    """The reactive fallback (loop thread) and the search (its own thread) each have their own agents."""
+    from runtime.planner.cli import load_scene
+    from runtime.planner.closed_loop import scene_problem_factory
+    from runtime.scene import build_scene
+
+    scene, lib = load_scene(ATTACKER, None)
+    ws = build_scene(scene, lib).world.state()
+    live = scene_problem_factory(scene, lib, scene.goal, "goal")(Field(), ws, ())
+    assert live is not None
+    searched, reactive = live.problem.controller.agents, live.reactive.agents
+    assert len(searched) == len(reactive)
+    assert not {id(a) for a in searched} & {id(a) for a in reactive}
+    pairs = zip(searched, reactive, strict=True)
+    assert all(getattr(a, "tactic", None) is None or a.tactic is not b.tactic for a, b in pairs)
+
+
+def test_search_errors_reach_the_loop_in_order_and_close_stops_the_thread():
+    from runtime.planner import BGTPlanner, Budget
+    from runtime.planner.cli import load_scene
+    from runtime.planner.closed_loop import LivePlanner, scene_problem_factory
+
+    scene, lib = load_scene(ATTACKER, None)
+    planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(),
+                          Budget(iterations=20), seed=1, field=Field(), threaded=True)
+    planner._errors.put(ValueError("first"))
+    planner._errors.put(KeyError("second"))
+    with pytest.raises(ValueError, match="first"):
+        planner(None)  # type: ignore[arg-type]
+    with pytest.raises(KeyError, match="second"):
+        planner(None)  # type: ignore[arg-type]
+    planner._ensure_thread()
+    planner.close()
+    assert planner._thread is not None and not planner._thread.is_alive()

@@ -288,11 +288,17 @@ def _exit_quickly() -> None:
 
 
 def _say(text: str, stream: Any) -> None:
-    """Print a line; a closed pipe (``tactic run ... | head``) must not change the exit code."""
+    """Print a line; a closed pipe (``tactic run ... | head``) must not change the exit code or end the run:
+    the stream's descriptor then points at /dev/null (so neither this nor the interpreter's last flush fails)."""
     try:
         print(text, file=stream, flush=True)
     except (OSError, ValueError):
-        pass
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, stream.fileno())
+            os.close(devnull)
+        except (OSError, ValueError, AttributeError):
+            pass
 
 
 def _check_options(args: argparse.Namespace) -> _Run:
@@ -421,7 +427,7 @@ def _build_planner(run: _Run) -> None:
                               seed=seed, team=run.team, field=Field.division(scene.division),
                               field_source=field_source, threaded=not run.lockstep,
                               scene_ids=start.world.robot_ids,
-                              notify=lambda m: print(f"note: {m}", file=sys.stderr))
+                              notify=lambda m: _say(f"note: {m}", sys.stderr))
     run.controller = run.planner
     ws_spec = start.world_spec
     if ws_spec is not None and ws_spec.total_delay > 0 and not args.no_predict:  # issue 16: latency

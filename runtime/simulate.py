@@ -176,6 +176,7 @@ def trajectory(res: SimResult, *, include_contacts: bool = True) -> dict[str, An
                        "radius": sp.radius if sp else 0.09,
                        "center_to_dribbler": sp.center_to_dribbler if sp else 0.073})
     frames = []
+    refereed = run.referee is not None
     for i, ws in enumerate(ro.frames):
         fr: dict[str, Any] = {
             "t": ws.t,
@@ -183,6 +184,8 @@ def trajectory(res: SimResult, *, include_contacts: bool = True) -> dict[str, An
             "robots": {str(k): [r.x, r.y, r.theta, r.vx, r.vy, r.w, r.has_ball] for k, r in ws.robots.items()},
             "states": {str(k): v for k, v in (res.states[i] if i < len(res.states) else {}).items()},
         }
+        if refereed:  # the game state of the frame (the pictures' timeline row; only for a scripted referee)
+            fr["game"] = ws.game.state.value
         if i < len(ro.actions):
             fr["actions"] = {str(k): [a.vx, a.vy, a.w, a.frame, a.kick_speed, a.chip, a.dribbler]
                              for k, a in ro.actions[i].items()}
@@ -207,6 +210,9 @@ def trajectory(res: SimResult, *, include_contacts: bool = True) -> dict[str, An
         "finished": {str(k): {"state": v[0], "kind": v[1], "t": v[2]} for k, v in sorted(res.finished.items())},
         "expectations": res.expectations,
     }
+    if refereed:  # the scripted referee's commands (docs/runtime.md: the frames' `game` and this list)
+        doc["referee"] = [{"t": c.t, "command": c.command, "target": list(c.target) if c.target else None}
+                          for c in run.referee.calls]  # type: ignore[union-attr]
     if include_contacts:
         doc["contacts"] = [{"t": t, "a": c.a, "b": c.b, "impulse": _num(c.impulse),
                             "speed": _num(c.relative_speed)} for t, c in ro.contacts]

@@ -249,3 +249,28 @@ def test_place_ball_and_the_judge_of_placement_and_rules() -> None:
     elsewhere = _placing_run((2.0, -2.0))  # the referee wants it elsewhere: not placed there
     (bad,) = judge(elsewhere, rollout(elsewhere, 0, 12.0), exps[1:2])
     assert not bad.held and "not placed within 0.15 m of (2, -2)" in bad.reason
+
+
+def test_pictures_show_the_game_state_and_each_referee_command() -> None:
+    """A scene with a scripted referee: the trajectory has each frame's game state and the commands; the still
+    picture's timeline has a `game` row and a marker per command; the animation's clock shows the state."""
+    from runtime.pictures.animation import animation_html
+    from runtime.pictures.trajectory import trajectory_svg
+    from runtime.simulate import simulate, trajectory
+
+    reg = default_registry()
+    lib = compile_file(ROOT / "examples" / "restart_kickoff_us.scene", reg)
+    run = build_scene(lib.scenes["kickoff_us"], lib, reg)
+    doc = trajectory(simulate(run, 0, 4.0))
+    assert doc["referee"] == [{"t": 0.0, "command": "prepare_kickoff us", "target": None},
+                              {"t": 3.0, "command": "normal_start", "target": None}]
+    states = [fr["game"] for fr in doc["frames"]]
+    assert states[0] == "prepare_kickoff_us" and "kickoff_us" in states
+    svg = trajectory_svg(doc)
+    assert svg.count('class="referee"') == 2 and "game 0.00-3.00 s: prepare_kickoff_us" in svg
+    assert "referee normal_start at 3.00 s" in svg
+    page = animation_html(doc)
+    assert '"game":["prepare_kickoff_us"' in page
+    plain = trajectory(simulate(build_scene(compile_file(ROOT / "examples" / "attacker.scene", reg)
+                                            .scenes["attacker_vs_keeper"], lib, reg), 0, 0.5))
+    assert "referee" not in plain and "game" not in plain["frames"][0]  # without a referee: as before

@@ -52,6 +52,7 @@ def animation_html(doc: dict[str, Any]) -> str:
         "pose": [{k: [round(v[0], 4), round(v[1], 4), round(v[2], 4), int(bool(len(v) > 6 and v[6]))]
                   for k, v in fr["robots"].items()} for fr in frames],
         "states": [fr.get("states", {}) for fr in frames],
+        "game": [fr.get("game", "") for fr in frames] if frames and "game" in frames[0] else [],
         "events": [{k: e[k] for k in ("n", "t", "kind", "text", "robot")} for e in events],
         "colours": EVENT_COLOURS, "dur": dur, "stripLeft": 90.0, "stripRight": c.w - 10,
     }
@@ -91,7 +92,7 @@ body { font-family: monospace; margin: 8px; background: #f4f4f4; color: #000; }
        border-radius: 9px; border: 2px solid #fff; margin-right: 4px; }
 #controls { margin: 6px 0; display: flex; gap: 8px; align-items: center; }
 #slider { flex: 1; }
-#clock { min-width: 80px; }
+#clock { min-width: 80px; white-space: pre; }
 kbd { border: 1px solid #888; border-radius: 3px; padding: 0 3px; background: #fff; }
 </style></head><body>
 <div id="wrap">
@@ -183,7 +184,7 @@ function draw() {
   const goal = goals.find((e) => t >= e.t - 1e-9 && t - e.t < 2.0);
   banner.setAttribute("visibility", goal ? "visible" : "hidden");
   if (goal) bannerText.textContent = `${goal.n}. GOAL at ${goal.t.toFixed(2)} s`;
-  slider.value = k; clock.textContent = t.toFixed(2) + " s";
+  slider.value = k; clock.textContent = t.toFixed(2) + " s" + (D.game.length ? "  " + D.game[k] : "");
   const cx = D.stripLeft + (D.stripRight - D.stripLeft) * Math.min(1, t / D.dur);
   cursor.setAttribute("x1", cx); cursor.setAttribute("x2", cx);
   D.events.forEach((e, i) => {

@@ -146,11 +146,27 @@ def timeline_svg(doc: dict[str, Any], events: list[dict[str, Any]], width: float
     left, right = x0 + name_w, x0 + width - 10
     sx = (right - left) / dur
     out = [f'<g class="timeline"><rect x="{x0:.0f}" y="{y0:.0f}" width="{width:.0f}" '
-           f'height="{row_h * (len(rows) + 1) + 26:.0f}" fill="#ffffff"/>']
+           f'height="{row_h * (len(rows) + 1 + bool(_game_spans(doc))) + 26:.0f}" fill="#ffffff"/>']
     out.append(f'<text x="{x0 + 4:.0f}" y="{y0 + 15:.0f}" fill="#000000" font-size="12">timeline: tactic state '
                f'(skill) per robot; numbers: the events</text>')
     y = y0 + 22
     palette: dict[str, str] = {}
+    game = _game_spans(doc)
+    if game:  # the referee's game state, one span per state, and each referee command as a marker above it
+        out.append(f'<text x="{x0 + 4:.0f}" y="{y + 15:.0f}" fill="#000000" font-size="12">game</text>')
+        for t0, t1, st in game:
+            a, b = left + t0 * sx, left + max(t1, t0) * sx
+            out.append(f'<rect class="game-span" x="{a:.1f}" y="{y:.1f}" width="{max(1.0, b - a):.1f}" '
+                       f'height="{row_h - 3:.0f}" fill="{GAME_COLOURS.get(st, "#9e9e9e")}"><title>game {t0:.2f}-'
+                       f'{t1:.2f} s: {esc(st)}</title></rect>')
+            if b - a - 6 >= text_width(st, 10):
+                out.append(f'<text x="{a + 3:.1f}" y="{y + 13:.1f}" fill="#ffffff" font-size="10">{esc(st)}</text>')
+        for c in doc.get("referee") or []:
+            cx = left + float(c["t"]) * sx
+            out.append(f'<path class="referee" d="M{cx - 4:.1f},{y - 5:.1f} L{cx + 4:.1f},{y - 5:.1f} L{cx:.1f},'
+                       f'{y + 1:.1f} Z" fill="#000000"><title>referee {esc(c["command"])} at {float(c["t"]):.2f} s'
+                       '</title></path>')
+        y += row_h
     for name in sorted(rows):
         out.append(f'<text x="{x0 + 4:.0f}" y="{y + 15:.0f}" fill="#000000" font-size="12">{esc(name)}</text>')
         for t0, t1, st, skill in rows[name]:
@@ -184,6 +200,27 @@ def timeline_svg(doc: dict[str, Any], events: list[dict[str, Any]], width: float
         k += step
     out.append("</g>")
     return out, (y + 24) - y0
+
+
+GAME_COLOURS = {"halt": "#b71c1c", "stop": "#e65100", "running": "#2e7d32", "timeout_us": "#616161",
+                "timeout_them": "#616161", "break": "#616161", "post_game": "#616161"}  # the rest: by us / them
+for _st in ("prepare_kickoff", "kickoff", "prepare_penalty", "penalty", "direct_free", "ball_placement"):
+    GAME_COLOURS[f"{_st}_us"], GAME_COLOURS[f"{_st}_them"] = "#1565c0", "#6a1b9a"
+
+
+def _game_spans(doc: dict[str, Any]) -> list[tuple[float, float, str]]:
+    """The frames' game states (a run with a referee) as (t0, t1, state) spans; empty without one."""
+    frames = doc.get("frames") or []
+    if not frames or "game" not in frames[0]:
+        return []
+    out: list[tuple[float, float, str]] = []
+    t0, cur = frames[0]["t"], frames[0]["game"]
+    for fr in frames[1:]:
+        if fr.get("game") != cur:
+            out.append((t0, fr["t"], cur))
+            t0, cur = fr["t"], fr.get("game")
+    out.append((t0, frames[-1]["t"], cur))
+    return out
 
 
 def _title_lines(doc: dict[str, Any]) -> list[str]:

@@ -167,3 +167,19 @@ def test_tactic_sim_puts_a_playbook_named_on_the_command_line_on_a_scene(tmp_pat
     assert main(["sim", "standard", "--scene", str(f), "--seconds", "0.1"]) == 0
     out = capsys.readouterr().out
     assert "playbook standard (plays attack, stand)" in out and "playbook standard  (start)" in out
+
+
+def test_a_role_named_as_in_the_old_play_keeps_its_robot_for_a_small_gain():
+    src = SOURCE.replace("  role a = hold(spot = (-1 m, 0 m))\n  role b = hold(spot = (-1 m, 1 m))",
+                         "  role striker = hold(spot = (0.4 m, 0 m))\n  role back = hold(spot = (-1.5 m, -0.1 m))")
+    lib = compile_source(src)
+    ctl = build_scene(lib.scenes["s"], lib).controller
+    rng = np.random.default_rng(0)
+    states = ctl.initial(_world(0.0), rng)
+    _, states, _, _ = ctl.act(_world(0.0), states, rng)
+    assert _roles(ctl, states) == {B0: "-", B1: "back", B2: "striker"}  # attack: back at (-2, 0) nearest B1
+    # STOP: stand's back spot is 0.18 m nearer B0 (1.03 m) than B1 (1.21 m); B1 was the back: it stays
+    _, states, _, _ = ctl.act(_world(0.1, GameState.stop), states, rng)
+    assert _plays(states) == "stop" and _roles(ctl, states) == {B0: "-", B1: "back", B2: "striker"}
+    # without the old play, the nearer robot takes it
+    assert dict(ctl.agents[0].director.assign(1, _world(0.1, GameState.stop), None))["back"] == B0

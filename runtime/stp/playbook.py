@@ -10,7 +10,8 @@ play's state. Once a frame, before the robots act, the ``PlaybookDirector``:
    while it has run less than its ``hold`` time, unless the new one has a higher priority (hysteresis: HALT
    still takes effect at once when its entry has the highest priority);
 3. on a switch, assigns the new play's roles to the robots on the field (runtime/stp/assignment.py, the
-   Hungarian method) and starts every robot's tactic afresh; when a robot of ours leaves the field or comes back
+   Hungarian method; a role named as one of the old play's keeps that robot unless another is ``STICKINESS``
+   nearer) and starts every robot's tactic afresh; when a robot of ours leaves the field or comes back
    under the same entry, assigns the roles again, the roles' previous robots charged ``STICKINESS`` less (the
    robots that keep their role keep their tactic's state).
 
@@ -193,7 +194,10 @@ class PlaybookDirector:
             switches.append(Switch(world.t, self.robots[0], f"playbook {self.playbook.name}",
                                    self._name(first.entry), self._name(entry),
                                    self.entries[entry].text if entry >= 0 else "no entry applies", 1.0))
-            new = self._enter(world, entry, world.t, (), None, rng, switches)
+            # roles of the new play named as in the old one (`keeper`, `first`, ...) keep their robots where that
+            # costs little (hysteresis across plays: robots do not swap places for nothing)
+            chosen = self.assign(entry, world, first.chosen or None) if entry >= 0 else ()
+            new = self._enter(world, entry, world.t, chosen, None, rng, switches)
         elif entry >= 0:
             present = tuple(r for r in self.robots if r in world.robots)
             assigned = {r for _, r in first.chosen}

@@ -296,6 +296,8 @@ def main(argv: list[str] | None = None) -> int:
     shown = 0
     batch = 1000
     for start in range(0, args.n, batch):
+        if start and start % 10_000 == 0:  # progress on stderr, for long runs on a shared machine
+            print(f"  {start} inputs: {sum(crashes.values())} tracebacks so far", file=sys.stderr, flush=True)
         for text in inputs(min(batch, args.n - start), args.seed * 1_000_003 + start):
             try:
                 compiled += run_one(text)

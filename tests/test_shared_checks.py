@@ -58,10 +58,11 @@ def test_after_n_tries_in_a_plays_state_is_an_error_with_a_fix(tmp_path: Path) -
         "time (`after 5 s -> next`) or on a condition")]
 
 
-@pytest.mark.parametrize("command", [["check"], ["check", "--format", "json"], ["compile"], ["render"]])
+@pytest.mark.parametrize("command", [["check"], ["check", "--format", "json"], ["compile"], ["render"], ["sim"]])
 def test_every_command_reports_it_instead_of_a_traceback(command: list[str], tmp_path: Path) -> None:
     path = tmp_path / "crash.tactic"
-    path.write_text(TRIES_IN_PLAY, encoding="utf-8")
+    path.write_text(TRIES_IN_PLAY + "scene sc {\n  ball at (1 m, 1 m)\n  robot 0 at (0 m, 0 m)\n  play p()\n}\n",
+                    encoding="utf-8")
     code, out, err = run(*command, str(path))
     assert code == 1 and "Traceback" not in out + err and "E065" in out + err
     if "json" in command:

@@ -73,7 +73,7 @@ for (const file of libraryFiles()) {
       }
     }
     // keywords of the file's declarations
-    for (const kw of ["tactic", "scene", "play"]) {
+    for (const kw of ["tactic", "scene", "play", "playbook"]) {
       if (new RegExp(`^${kw} `, "m").test(text)) {
         assert.ok(scopesOf(tokens, kw).includes(`storage.type.${kw}.tactic`), `${kw} is a keyword`);
       }

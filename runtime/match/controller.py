@@ -473,7 +473,7 @@ class BuiltinController:
         """The game state in neutral words (the report's ``state_seconds`` keys)."""
         if self.stage == "POST_GAME":
             return "post_game"
-        if self.stage not in _HALVES and self.stage != "NORMAL_FIRST_HALF_PRE":
+        if self.stage not in _HALVES and not self.stage.endswith("_PRE"):
             return "break"
         c = self.command
         if c in ("HALT", "STOP"):

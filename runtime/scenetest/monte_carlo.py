@@ -321,7 +321,7 @@ class Evaluation:
                 o = r.outcomes[k]
                 if o.held and o.error is None:
                     t.successes += 1
-                    if o.time is not None and self.targets[ti].expectation.kind in ("eventually", "plan"):
+                    if o.time is not None and self.targets[ti].expectation.kind in ("eventually", "plan", "placed"):
                         t.times.append(o.time)
                 else:
                     t.failed.append(o.seed)

@@ -5,7 +5,9 @@ Prints the CPU time of one assignment of N robots to N roles (the goal: 11 to 11
 * "ball": every role anchored at the ball (the roles share out the robots nearest first);
 * "grid": robots and anchors on a 1 m grid (many exact ties, the tie rule's worst case);
 and, for N <= 8, the permutation search it replaced (``assignment.brute_force``) and the ratio. The same
-seeded draws every run (numpy Generator, seed 0).
+seeded draws every run (numpy Generator, seed 0). Then play selection (runtime/stp/playbook.py): the CPU time of
+one controller frame of 11 robots under a playbook of 10 entries (the director's choice plus the robots' ticks)
+against the same play run by a scene's `play`, and of a switch (the new play's roles assigned and bound).
 
 Usage: python benchmarks/assignment_bench.py [--robots N ...] [--repeat R]
 """
@@ -64,6 +66,74 @@ def main() -> None:
             print(line)
             if n == 11:
                 print(f"{'':>13} {t * 1e3:.3f} ms of CPU time is {t / 1e-3:.2f} of the 1 ms goal")
+    selection_bench(args.repeat)
+
+
+PLAYBOOK = """
+tactic hold(spot: point = (0 m, 0 m)) {
+  start go
+  state go = GoTo(target = spot) { stay }
+}
+play eleven() {
+ROLES
+}
+playbook book {
+  when halted -> eleven() priority 100
+  when stopped -> eleven() priority 10
+  when our_kickoff -> eleven()
+  when their_kickoff -> eleven()
+  when our_free_kick -> eleven()
+  when their_free_kick -> eleven()
+  when our_penalty or their_penalty -> eleven()
+  when our_ball_placement -> eleven()
+  when running -> eleven() hold 0.5 s
+  otherwise -> eleven()
+}
+scene with_play {
+ROBOTS
+  play eleven()
+}
+scene with_playbook {
+ROBOTS
+  playbook book
+}
+"""
+
+
+def selection_bench(repeat: int) -> None:
+    """A frame under a playbook against the same play bound once; a switch of plays."""
+    from runtime.game.state import GameSituation, GameState
+    from runtime.scene import build_scene
+    from runtime.world.types import WorldState
+    from tactic_dsl import compile_source
+
+    roles = "\n".join(f"  role r{i} = hold(spot = ({i * 0.3 - 1.5:.1f} m, {(-1) ** i * 0.5:.1f} m))" for i in range(11))
+    robots = "\n".join(f"  robot {i} at ({-4 + i * 0.5:.1f} m, {(-1) ** i * 1.5:.1f} m)" for i in range(11))
+    lib = compile_source(PLAYBOOK.replace("ROLES", roles).replace("ROBOTS", robots))
+    frames = 30 * repeat
+    per_frame = {}
+    for name in ("with_play", "with_playbook"):
+        run = build_scene(lib.scenes[name], lib)
+        ctl, rng, ws = run.controller, np.random.default_rng(0), run.world.state()
+        states = ctl.initial(ws, rng)
+        _, states, _, _ = ctl.act(ws, states, rng)
+        t0 = time.process_time()
+        for _ in range(frames):
+            _, states, _, _ = ctl.act(ws, states, rng)
+        per_frame[name] = (time.process_time() - t0) / frames
+    print(f"\nplay selection, 11 robots, a playbook of 10 entries: {per_frame['with_playbook'] * 1e3:.3f} ms a frame "
+          f"(the play alone: {per_frame['with_play'] * 1e3:.3f} ms; the playbook's share "
+          f"{(per_frame['with_playbook'] - per_frame['with_play']) * 1e3:.3f} ms)")
+    run = build_scene(lib.scenes["with_playbook"], lib)
+    ctl, rng, ws = run.controller, np.random.default_rng(0), run.world.state()
+    states = ctl.initial(ws, rng)
+    _, states, _, _ = ctl.act(ws, states, rng)
+    stop = WorldState(ws.t, ws.ball, ws.robots, GameSituation(state=GameState.stop))
+    t0 = time.process_time()
+    for k in range(repeat):
+        _, states, _, _ = ctl.act(stop if k % 2 == 0 else ws, states, rng)  # a switch of plays every frame
+    switch = (time.process_time() - t0) / repeat
+    print(f"a switch of plays (11 roles assigned by the Hungarian method, tactics restarted): {switch * 1e3:.3f} ms")
 
 
 if __name__ == "__main__":

@@ -200,6 +200,13 @@ def role_anchor(role: m.Role, play_params: dict[str, Any], world: WorldState, re
                 ) -> tuple[float, float]:
     """Where a role's robot should come from: the first constant point among the role's arguments (a
     receiver's spot), else the ball."""
+    fixed = constant_anchor(role, play_params, registry)
+    return fixed if fixed is not None else (world.ball.x, world.ball.y)
+
+
+def constant_anchor(role: m.Role, play_params: dict[str, Any], registry: Registry) -> tuple[float, float] | None:
+    """The first constant point among the role's arguments, or None (its anchor is then the ball): the same for
+    every frame, so a playbook works it out once per play."""
     from .closures import bind, is_constant
 
     for expr in role.args.values():
@@ -209,19 +216,21 @@ def role_anchor(role: m.Role, play_params: dict[str, Any], world: WorldState, re
             v = bind(expr, play_params, registry)(None)  # type: ignore[arg-type]
             if type(v) is tuple:
                 return v  # type: ignore[no-any-return]
-    return (world.ball.x, world.ball.y)
+    return None
 
 
 def choose_roles(play: m.Play, params: dict[str, Any], robots: list[RobotId], world: WorldState,
                  registry: Registry, *, keep: dict[str, RobotId] | None = None, stickiness: float = 0.0,
-                 partial: bool = False) -> dict[str, RobotId]:
+                 partial: bool = False, anchors: dict[str, tuple[float, float] | None] | None = None
+                 ) -> dict[str, RobotId]:
     """Role name -> robot: pinned roles by shirt number first; the other roles by cost (``assign``: the least
     total distance from the robots to their roles' anchors, a role's first constant point argument, else the
     ball; on a tie the earlier roles get the nearer robots). ``keep``: the previous robots of the roles (charged
     ``stickiness`` metres less). ``partial``: with fewer robots than roles, the later roles stay empty (a
     playbook's play after a robot left) instead of an error; a pinned role whose robot is missing stays empty
     too. A role named `goalkeeper` or `keeper` goes to the referee's goalkeeper (``world.game.our_goalkeeper``)
-    when it names one, whatever robot the role is pinned on."""
+    when it names one, whatever robot the role is pinned on. ``anchors``: each role's ``constant_anchor`` worked
+    out before (None: the ball)."""
     free = sorted(r for r in robots if r in world.robots)
     chosen: dict[str, RobotId] = {}
     keeper = world.game.our_goalkeeper  # the referee's (or --goalkeeper): its robot takes the keeper role
@@ -246,9 +255,11 @@ def choose_roles(play: m.Play, params: dict[str, Any], robots: list[RobotId], wo
             raise EvaluationError(f"play `{play.name}`: no robot left for role `{open_roles[len(free)].name}`")
         open_roles = open_roles[:len(free)]
     if open_roles:
-        anchors = [role_anchor(r, params, world, registry) for r in open_roles]
+        ball = (world.ball.x, world.ball.y)
+        points = [role_anchor(r, params, world, registry) if anchors is None or r.name not in anchors
+                  else (anchors[r.name] or ball) for r in open_roles]
         cost = [[math.hypot(world.robots[rid].x - ax, world.robots[rid].y - ay) for rid in free]
-                for (ax, ay) in anchors]
+                for (ax, ay) in points]
         previous = None
         if keep:
             index = {rid: k for k, rid in enumerate(free)}

@@ -32,7 +32,7 @@ from tactic_dsl.registry import Registry
 
 from ..world.field import Field
 from ..world.types import STOP_ACTION, RobotAction, RobotId, WorldState
-from .assignment import choose_roles
+from .assignment import choose_roles, constant_anchor
 from .closures import EvaluationError, bind
 from .context import Context
 from .plays import PlayDirector, RoleAgent, bind_play
@@ -94,10 +94,13 @@ class PlaybookDirector:
             self.plays.append(play)
             self.params.append(bind_params(play.params, e.args, {}, registry, f"play `{play.name}`"))
         self._bound: dict[tuple[int, Chosen], _Binding] = {}
+        self.regions = field.regions  # made once (a property that builds them)
+        self.anchors = [{r.name: constant_anchor(r, params, registry) for r in play.roles}
+                        for play, params in zip(self.plays, self.params, strict=True)]
 
     # ---- the choice
     def _context(self, world: WorldState, me: RobotId) -> Context:
-        return Context(world, self.field, self.field.regions, me, spec=self.specs.get(me))
+        return Context(world, self.field, self.regions, me, spec=self.specs.get(me))
 
     def applicable(self, world: WorldState) -> int:
         """The entry ranked first among those whose condition holds (-1: none). `self` is our robot with the
@@ -137,7 +140,8 @@ class PlaybookDirector:
         play = self.plays[entry]
         present = [r for r in self.robots if r in world.robots]
         chosen = choose_roles(play, self.params[entry], present, world, self.registry, partial=not play.states,
-                              keep=dict(keep) if keep else None, stickiness=STICKINESS if keep else 0.0)
+                              keep=dict(keep) if keep else None, stickiness=STICKINESS if keep else 0.0,
+                              anchors=self.anchors[entry])
         return tuple((r.name, chosen[r.name]) for r in play.roles if r.name in chosen)
 
     # ---- once a frame

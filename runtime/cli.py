@@ -258,7 +258,8 @@ def empty_field_scene(tactic: Any, robot: int | None = None) -> Any:
 
 def why_text(clause: str) -> str:
     """A clause's text as a reason: ``when has_ball``, ``after 3 s``, ``otherwise``."""
-    if clause == "otherwise" or clause.startswith(("after ", "play ", "robots changed", "no entry applies")):
+    if clause == "otherwise" or clause.startswith(("after ", "play ", "robots changed", "the referee's goalkeeper",
+                                                   "no entry applies")):
         return clause
     return f"when {clause}"
 

@@ -183,3 +183,18 @@ def test_a_role_named_as_in_the_old_play_keeps_its_robot_for_a_small_gain():
     assert _plays(states) == "stop" and _roles(ctl, states) == {B0: "-", B1: "back", B2: "striker"}
     # without the old play, the nearer robot takes it
     assert dict(ctl.agents[0].director.assign(1, _world(0.1, GameState.stop), None))["back"] == B0
+
+
+def test_the_referee_s_goalkeeper_takes_the_keeper_role_when_it_changes():
+    src = SOURCE.replace("  role back = hold(spot = (-2 m, 0 m))", "  role keeper = hold(spot = (-4 m, 0 m))")
+    lib = compile_source(src)
+    ctl = build_scene(lib.scenes["s"], lib).controller
+    rng = np.random.default_rng(0)
+    states = ctl.initial(_world(0.0), rng)
+    _, states, _, _ = ctl.act(_world(0.0), states, rng)
+    assert _roles(ctl, states)[B1] == "keeper"  # nearest (-4, 0)
+    w = _world(1 / 60)
+    w = WorldState(w.t, w.ball, w.robots, GameSituation(our_goalkeeper=0))
+    _, states, _, switches = ctl.act(w, states, rng)
+    assert _roles(ctl, states)[B0] == "keeper" and _plays(states) == "attack"
+    assert any("goalkeeper changed" in s.why for s in switches)

@@ -12,8 +12,8 @@ play's state. Once a frame, before the robots act, the ``PlaybookDirector``:
 3. on a switch, assigns the new play's roles to the robots on the field (runtime/stp/assignment.py, the
    Hungarian method; a role named as one of the old play's keeps that robot unless another is ``STICKINESS``
    nearer) and starts every robot's tactic afresh; when a robot of ours leaves the field or comes back
-   under the same entry, assigns the roles again, the roles' previous robots charged ``STICKINESS`` less (the
-   robots that keep their role keep their tactic's state).
+   under the same entry, or the referee names another goalkeeper, assigns the roles again, the roles' previous
+   robots charged ``STICKINESS`` less (the robots that keep their role keep their tactic's state).
 
 With no applicable entry our robots stand still (the checker warns about game states no entry covers, W120);
 a robot the play has no role for stands still too. A play with states runs as in a scene's `play`: its
@@ -30,6 +30,7 @@ import numpy as np
 from tactic_dsl import model as m
 from tactic_dsl.registry import Registry
 
+from ..game.state import KEEPER_ROLES
 from ..world.field import Field
 from ..world.types import STOP_ACTION, RobotAction, RobotId, WorldState
 from .assignment import choose_roles, constant_anchor
@@ -206,13 +207,17 @@ class PlaybookDirector:
             present = tuple(r for r in self.robots if r in world.robots)
             assigned = {r for _, r in first.chosen}
             wanted = len(self.plays[entry].roles)
-            if any(r not in world.robots for r in assigned) or (
+            keeper = world.game.our_goalkeeper  # the referee's goalkeeper takes the keeper role (assignment.py)
+            moved = keeper is not None and any(r.id == keeper for r in present) and any(
+                name in KEEPER_ROLES and r.id != keeper for name, r in first.chosen)
+            if moved or any(r not in world.robots for r in assigned) or (
                     len(assigned) < wanted and any(r not in assigned for r in present)):
                 chosen = self.assign(entry, world, first.chosen)
                 if chosen != first.chosen:
+                    why = "the referee's goalkeeper changed" if moved else "robots changed"
                     switches.append(Switch(world.t, self.robots[0], f"playbook {self.playbook.name}",
-                                           self._name(entry), self._name(entry), "robots changed: roles "
-                                           "assigned again", 1.0))
+                                           self._name(entry), self._name(entry), f"{why}: roles assigned again",
+                                           1.0))
                     new = self._enter(world, entry, first.since, chosen, mine, rng, switches)
         if entry >= 0 and new[0].chosen:
             b = self.binding(entry, new[0].chosen)

@@ -1,9 +1,10 @@
 """A scripted game controller for tests and by-hand runs: sends ``Referee`` packets (the game controller's wire
 format, runtime.radio.referee.encode_referee) to a UDP address at a steady rate, following a script.
 
-Script: steps separated by ``;``, each ``T COMMAND SOURCE COUNTER`` (T: seconds from the start; the command
-is sent from then on, repeated, with advancing packet timestamps, as the game controller does) or ``T -``
-(silence from T). Example, a controller restart with HALT then 2 s of silence::
+Script: steps separated by ``;``, each ``T COMMAND SOURCE COUNTER [X,Y]`` (T: seconds from the start; the
+command is sent from then on, repeated, with advancing packet timestamps, as the game controller does; X,Y: the
+designated position in metres, SSL-Vision coordinates, for a ball placement) or ``T -`` (silence from T).
+Example, a controller restart with HALT then 2 s of silence::
 
     python tests/referee_sender.py --to 127.0.0.1:10003 \\
         --script "0 STOP A 5; 3 FORCE_START A 6; 4 HALT B 0; 4.5 -; 6.5 STOP B 1" --seconds 8
@@ -30,6 +31,7 @@ class Step:
     command: str | None  # None: silence
     source: str = "A"
     counter: int = 0
+    target: tuple[float, float] | None = None
 
 
 def parse_script(text: str) -> list[Step]:
@@ -42,12 +44,17 @@ def parse_script(text: str) -> list[Step]:
         try:
             if len(words) == 2 and words[1] == "-":
                 steps.append(Step(float(words[0]), None))
-            elif len(words) == 4:
-                steps.append(Step(float(words[0]), words[1], words[2], int(words[3])))
+            elif len(words) in (4, 5):
+                target = None
+                if len(words) == 5:
+                    x, y = words[4].split(",")
+                    target = (float(x), float(y))
+                steps.append(Step(float(words[0]), words[1], words[2], int(words[3]), target))
             else:
                 raise ValueError
         except ValueError:
-            raise ValueError(f"bad script step `{part.strip()}`: want `T COMMAND SOURCE COUNTER` or `T -`") from None
+            raise ValueError(f"bad script step `{part.strip()}`: want `T COMMAND SOURCE COUNTER [X,Y]` or `T -`") \
+                from None
     return sorted(steps, key=lambda s: s.t)
 
 
@@ -76,7 +83,7 @@ class RefereeSender:
         info = TeamInfo(goalkeeper=self.goalkeeper)
         return encode_referee(step.command, command_counter=step.counter, packet_timestamp=int(now * 1e6),
                               command_timestamp=int((self.t0 + step.t) * 1e6), source=step.source,
-                              blue=info, yellow=TeamInfo())
+                              designated_position=step.target, blue=info, yellow=TeamInfo())
 
     def send_once(self, now: float | None = None) -> Step | None:
         now = time.time() if now is None else now

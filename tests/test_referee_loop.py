@@ -101,6 +101,7 @@ def test_stop_commits_every_frame_per_robot_and_counts_corrections():
             assert math.hypot(c.forward, c.left) <= 1.4 + 1e-9 and c.kick_speed == 0.0
     assert rep.guard["kick"] == 360 and rep.guard["stop_speed"] > 0 and rep.guard["ball_distance"] > 0
     assert abs(rep.guard_after_grace["kick"] - (360 - 2 * 120)) <= 2  # the first 2 s (120 frames): grace time
+    assert rep.guard_by_state["stop"] == rep.guard_after_grace
     assert "guard corrections" in rep.summary() and "stop 180/180" in rep.summary()
 
 

@@ -81,3 +81,22 @@ def test_halt_from_a_second_controller_while_the_first_goes_on() -> None:
     assert rx.feed(pkt("HALT", 0, 1_050, "B")).command == "HALT"
     assert rx.feed(pkt("FORCE_START", 3, 1_100, "A")) is None  # a repeat: still halted
     assert rx.feed(pkt("STOP", 4, 1_200, "A")).command == "STOP"  # a new command of the followed one
+
+
+def test_the_scripted_sender_speaks_the_wire_format() -> None:
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from referee_sender import RefereeSender, parse_script
+
+    steps = parse_script("0 STOP A 1; 2 BALL_PLACEMENT_BLUE A 2 1.5,-0.5; 3 -")
+    assert steps[1].target == (1.5, -0.5) and steps[2].command is None
+    sender = RefereeSender(("127.0.0.1", 9), steps)
+    rx = offline()
+    st = rx.feed(sender.packet(steps[1], 100.0))
+    assert st.command == "BALL_PLACEMENT_BLUE" and st.designated_position == (1.5, -0.5) and st.source == "A"
+    import pytest
+
+    with pytest.raises(ValueError, match="bad script step"):
+        parse_script("1 STOP")

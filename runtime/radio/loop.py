@@ -239,6 +239,7 @@ class LoopReport:
     referee_silent_max: float = 0.0  # the longest referee silence, s
     guard: dict[str, int] = field(default_factory=dict)  # guard corrections by rule
     guard_after_grace: dict[str, int] = field(default_factory=dict)  # the same, after a state's grace time
+    guard_by_state: dict[str, dict[str, int]] = field(default_factory=dict)  # state -> rule -> after the grace
     guard_text: str = ""
     referee_text: str = ""  # the referee receiver's counters at the end
 
@@ -943,6 +944,7 @@ class _Loop:
                 report.transport_error = ts.last_error
             gs = self.guard.stats
             report.guard, report.guard_after_grace = dict(gs.corrections), dict(gs.after_grace)
+            report.guard_by_state = {k: dict(v) for k, v in gs.by_state.items()}
             report.guard_text = gs.summary(self.guard.grace) if (gs.corrections or self.referee is not None) else ""
             rx = getattr(self.referee, "inner", self.referee)
             status = getattr(rx, "status", None)

@@ -262,11 +262,14 @@ class GuardStats:
     pushed_out: int = 0
     corrections: dict[str, int] = field(default_factory=dict)
     after_grace: dict[str, int] = field(default_factory=dict)
+    by_state: dict[str, dict[str, int]] = field(default_factory=dict)  # game state -> rule -> after the grace
 
-    def count(self, rule: str, settled: bool) -> None:
+    def count(self, rule: str, settled: bool, state: str = "") -> None:
         self.corrections[rule] = self.corrections.get(rule, 0) + 1
         if settled:
             self.after_grace[rule] = self.after_grace.get(rule, 0) + 1
+            per = self.by_state.setdefault(state, {})
+            per[rule] = per.get(rule, 0) + 1
 
     def summary(self, grace: float) -> str:
         n, late = sum(self.corrections.values()), sum(self.after_grace.values())
@@ -274,8 +277,10 @@ class GuardStats:
             return "guard corrections: none"
         by = ", ".join(f"{k} {v}" for k, v in sorted(self.corrections.items()))
         late_by = ", ".join(f"{k} {v}" for k, v in sorted(self.after_grace.items()))
+        per = "; ".join(f"{st}: " + ", ".join(f"{k} {v}" for k, v in sorted(d.items()))
+                        for st, d in sorted(self.by_state.items()))
         return (f"guard corrections: {n} ({by}), {late} after the {grace:g} s grace"
-                + (f" ({late_by})" if late else ""))
+                + (f" ({late_by}; by state {per})" if late else ""))
 
 
 # The states in which our robots keep 0.5 m from the ball (runtime.game.rules.zones' ball_distance zone) and
@@ -359,7 +364,7 @@ class RefereeGuard:
             for a, b in zip(commands, out, strict=True):
                 if a != b:
                     self.stats.commands_changed += 1
-                    self.stats.count("halt", settled)
+                    self.stats.count("halt", settled, "halt")
             return out
         if st in _SPEED_CAP_STATES:
             self.stats.stop_frames += 1
@@ -374,7 +379,7 @@ class RefereeGuard:
         if kick > 0 and not kicks:
             kick = 0.0
             self.stats.kicks_blocked += 1
-            self.stats.count("kick", settled)
+            self.stats.count("kick", settled, self.game.state.value)
         st = world.robots.get(RobotId(self.team, c.id)) if world is not None else None
         if distance and st is not None and world is not None:
             vx, vy = robot_to_field(fwd, left, st.theta)
@@ -394,14 +399,14 @@ class RefereeGuard:
                     self.stats.pushed_out += 1
                     changed = True
                 if changed:
-                    self.stats.count("ball_distance", settled)
+                    self.stats.count("ball_distance", settled, self.game.state.value)
                     fwd, left = field_to_robot(vx, vy, st.theta)
         if cap:
             sp = math.hypot(fwd, left)
             if sp > self.stop_speed:
                 k = self.stop_speed / sp
                 fwd, left = fwd * k, left * k
-                self.stats.count("stop_speed", settled)
+                self.stats.count("stop_speed", settled, self.game.state.value)
         out = replace(c, forward=fwd, left=left, kick_speed=kick)
         if out != c:
             self.stats.commands_changed += 1

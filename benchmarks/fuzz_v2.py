@@ -3,7 +3,8 @@
 Every input is a file of the whole language as it is now - tactics with parameters, `let` memory, named
 `condition`s, a `timeout`, states that run skills or sub-tactics, `stay`, `after N tries`, probabilistic
 branches, `succeeded`/`failed`; configured skills; plays with roles, pinned robots, `role(NAME)` and states
-(role assignments, clauses, `stay`); scenes with placements, `runs`, `play`, `goal` and expectations - drawn
+(role assignments, clauses, `stay`); playbooks (entries with `priority` and `hold`); scenes with placements,
+`runs`, `play`, `playbook`, `goal`, expectations, scripted `referee` commands and `goalkeeper` - drawn
 from small pools of names so that references mostly resolve, then, for half of them, broken by deleting,
 inserting, duplicating or swapping tokens (the grammar-mutation half). Each goes through ``compile_source``
 (the checks of `tactic check`, `compile`, `render`, `sim` and the language server); a library that compiles is
@@ -13,7 +14,7 @@ printed with the input that raised it.
 
 A lean version runs in the tests (tests/test_compiler_fuzz.py, a few hundred inputs of the same generator).
 
-Usage: nice python benchmarks/fuzz_v2.py [--n 100000] [--seed 0] [--show 3]
+Usage: nice python benchmarks/fuzz_v2.py [--n 100000] [--seed 0] [--show 3] [--shard K/N]
 """
 
 from __future__ import annotations
@@ -43,6 +44,10 @@ CONDITIONS = ["open", "near", "ready"]
 ROLES = ["r1", "r2", "keeper"]
 TYPES = ["number", "length", "duration", "angle", "speed", "point", "region", "robot", "bool", "lenght"]
 UNITS = ["m", "cm", "s", "ms", "deg", "rad", "m/s", "m/s^2", "rad/s"]
+GAME_STATES = ["stopped", "halted", "running", "our_kickoff", "their_kickoff", "our_free_kick", "their_penalty",
+               "ball_placement_us"]
+REFEREE = ["halt", "stop", "normal_start", "force_start", "prepare_kickoff", "prepare_penalty", "direct_free",
+           "timeout", "ball_placement", "goal", "bogus"]
 ARGS = ["target", "speed", "tolerance", "receiver", "duration", "position", "region", "who", "spot", "bogus"]
 
 
@@ -170,9 +175,25 @@ class Gen:
             return self.pick(["play pl()", "play pl", "division A", "seed 3", "duration 5 s", "spec max_speed = 2 m/s"])
         if k == 4:
             return f"goal {self.pick(['', 'never ', 'not '])}{self.expr()}"
+        if k == 5 and self.chance(0.5):
+            return self.pick([self.referee_line(), "playbook book", f"goalkeeper {int(self.rng.integers(0, 4))}",
+                              "expect placed within 0.15 m within 30 s"])
         return self.pick([f"expect eventually {self.expr()} within 3 s", f"expect never {self.expr()}",
                           f"expect always {self.expr()}", f"expect {self.expr()} at 2 s",
                           f"expect plan reaches {self.expr()} within 100 iterations"])
+
+    def playbook(self) -> str:
+        """`playbook NAME { when COND -> play(...) [priority N] [hold T] ... otherwise -> play() }`."""
+        entries = self.many(lambda: self.pick([f"when {self.pick(GAME_STATES)}", f"when {self.expr()}", "otherwise"])
+                            + f" -> {self.pick(['pl', 'q', 'nope'])}({self.args() if self.chance(0.2) else ''})"
+                            + (f" priority {self.pick(['1', '2', '-1', 'x'])}" if self.chance(0.3) else "")
+                            + (f" hold {self.pick(['1 s', '0 s', '2'])}" if self.chance(0.2) else ""), 0, 4)
+        return "playbook book {\n  " + "\n  ".join(entries) + "\n}"
+
+    def referee_line(self) -> str:
+        team = self.pick(["", " us", " them"])
+        target = f" {self.point()}" if self.chance(0.3) else ""
+        return f"referee {self.pick(REFEREE)}{team}{target} at {self.pick(['1 s', '0 s', '2 s', '99 s', 'x'])}"
 
     def scene(self) -> str:
         return "scene s {\n  " + "\n  ".join(self.many(self.scene_item, 1, 6)) + "\n}"
@@ -188,7 +209,8 @@ class Gen:
         lines = ["let shots = 0", "condition near = distance(self, ball) < 0.5 m", "condition open = true",
                  "start a"]
         if self.chance(0.5):
-            lines.append(self.pick(["timeout 5 s -> lost", "timeout 0 s -> lost"]))
+            lines.append(self.pick(["timeout 5 s -> lost", "timeout 5 s -> lost", "timeout 5 s -> lost",
+                                    "timeout 0 s -> lost"]))
         for s in ["a", "b", "c"]:
             body = "\n    ".join(self.pick(clauses) for _ in range(int(self.rng.integers(0, 3))))
             lines.append(f"state {s} = {self.pick(skills)} {{\n    {body}\n  }}")
@@ -209,23 +231,32 @@ class Gen:
         if self.chance(0.1):  # the crash of issue 27, and the like
             head = "play q() {\n  role r = t()\n  start a\n  state a {\n    "
             parts.append(head + self.pick(["after 3 tries -> a", "stay"]) + "\n  }\n}")
+        runs = ["robot 2 at (2 m, 0 m) runs t()"]
         if self.chance(0.6):
             parts.append(self.tame_play())
+            runs.append("play pl()")
+            if self.chance(0.5):
+                parts.append("playbook book {\n  when stopped -> pl()\n  when running -> pl() priority 1\n"
+                             "  otherwise -> pl()\n}")
+                runs.append("playbook book")
         if self.chance(0.4):
             parts.append("scene s {\n  ball at (1 m, 1 m)\n  robot 0 at (0 m, 0 m)\n  robot 1 at (-1 m, 0 m)\n  "
-                         + self.pick(["play pl()", "robot 2 at (2 m, 0 m) runs t()"]) + "\n  duration 2 s\n}")
+                         + self.pick(runs)
+                         + "\n  duration 2 s\n" + (f"  {self.referee_line()}\n" if self.chance(0.5) else "") + "}")
         return "\n\n".join(parts) + "\n"
 
     def file(self) -> str:
         if self.chance(0.5):
             return self.tame_file()
-        parts = self.many(lambda: self.pick(["t", "t", "p", "sc", "sk"]), 1, 4)
+        parts = self.many(lambda: self.pick(["t", "t", "p", "sc", "sk", "pb"]), 1, 4)
         out = []
         for p in parts:
             if p == "t":
                 out.append(self.tactic())
             elif p == "p":
                 out.append(self.play())
+            elif p == "pb":
+                out.append(self.playbook())
             elif p == "sc":
                 out.append(self.scene())
             else:
@@ -289,15 +320,28 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--n", type=int, default=100_000, help="how many inputs (default 100000)")
     ap.add_argument("--seed", type=int, default=0, help="the generator's seed (default 0)")
     ap.add_argument("--show", type=int, default=3, help="tracebacks to print in full (default 3)")
+    ap.add_argument("--shard", default="0/1", metavar="K/N",
+                    help="run only the K-th of N interleaved parts (batches of 1000) of the same N inputs, to run "
+                    "the parts in parallel processes (default 0/1: all)")
     args = ap.parse_args(argv)
+    try:
+        k, n_shards = (int(x) for x in args.shard.split("/"))
+        if not 0 <= k < n_shards:
+            raise ValueError
+    except ValueError:
+        ap.error(f"--shard wants K/N with 0 <= K < N, not {args.shard!r}")
     t0 = time.process_time()
     crashes: dict[str, int] = {}
     compiled = 0
     shown = 0
     batch = 1000
+    done = 0
     for start in range(0, args.n, batch):
-        if start and start % 10_000 == 0:  # progress on stderr, for long runs on a shared machine
-            print(f"  {start} inputs: {sum(crashes.values())} tracebacks so far", file=sys.stderr, flush=True)
+        if (start // batch) % n_shards != k:
+            continue
+        if done and done % 10_000 == 0:  # progress on stderr, for long runs on a shared machine
+            print(f"  {done} inputs: {sum(crashes.values())} tracebacks so far", file=sys.stderr, flush=True)
+        done += min(batch, args.n - start)
         for text in inputs(min(batch, args.n - start), args.seed * 1_000_003 + start):
             try:
                 compiled += run_one(text)
@@ -308,7 +352,8 @@ def main(argv: list[str] | None = None) -> int:
                     shown += 1
                     print("---- input:\n" + text + "\n---- raised:\n" + traceback.format_exc(), file=sys.stderr)
     n_crash = sum(crashes.values())
-    print(f"{args.n} inputs (seed {args.seed}): {compiled} compiled, {args.n - compiled - n_crash} rejected with "
+    part = "" if n_shards == 1 else f", part {k}/{n_shards} of {args.n}"
+    print(f"{done} inputs (seed {args.seed}{part}): {compiled} compiled, {done - compiled - n_crash} rejected with "
           f"diagnostics, {n_crash} tracebacks; {time.process_time() - t0:.0f} s CPU")
     for key, count in sorted(crashes.items(), key=lambda kv: -kv[1]):
         print(f"  {count:6d}  {key}")

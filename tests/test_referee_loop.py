@@ -166,3 +166,18 @@ def test_goalkeeper_and_cards_reach_the_controller():
     st = RefereeState("FORCE_START", 1, blue=TeamInfo(goalkeeper=4, yellow_cards=1, max_allowed_bots=5))
     run(spy, [(0.0, None, st)], frames=3)
     assert seen[-1].our_goalkeeper == 4 and seen[-1].our_yellow_cards == 1 and seen[-1].max_allowed_bots == 5
+
+
+def test_the_status_line_shows_the_game_state_and_the_silence():
+    import io
+
+    clk = FakeClock()
+    ref = Script(clk, [(0.0, 0.5, RefereeState("STOP", 1))])
+    stream = io.StringIO()
+    run_loop(Source(), Ctl(), MockTransport(), clock=clk, sleep=clk.sleep, max_frames=180, robot_ids=OURS,
+             referee=ref, install_signal_handlers=False, status=True, status_stream=stream, status_every=0.5)
+    import time
+
+    time.sleep(0.2)  # the status line may be written by its own thread
+    text = stream.getvalue()
+    assert "ref STOP [stop]" in text and "SILENT" in text

@@ -80,6 +80,17 @@ def describe_agents(run: SceneRun) -> dict[RobotId, str]:
     return out
 
 
+def agent_role(a: Any) -> str:
+    """The short name a picture labels a robot with: its play role, its playbook or its tactic ("" otherwise)."""
+    if isinstance(a, RoleAgent) and a.director is not None:
+        return str(a.director.play.roles[a.role].name)
+    if isinstance(a, PlaybookAgent):
+        return str(a.director.playbook.name)
+    if isinstance(a, TacticAgent):
+        return str(a.tactic.tactic.name)
+    return ""
+
+
 @dataclass
 class SimResult:
     """A forward run: the rollout plus what `tactic sim` reports about it."""

@@ -131,3 +131,61 @@ def test_fragment_opens_at_a_time_and_the_layout_fits_1400_px(browser, pages):
     assert page.evaluate("document.getElementById('banner').getAttribute('visibility')") == "visible"
     assert errors == []
     page.close()
+
+
+def test_trails_by_default_the_whole_run_on_a_toggle_and_zoom_and_pan(browser, pages):
+    """At t the page draws only the past: each path up to t (its last point where the robot or ball is now) and
+    the events that happened by t; W (or the checkbox) shows the whole run; the wheel, +/-/0 and dragging zoom
+    and pan the field."""
+    page, errors = _open(browser, pages["sim"], "#t=2")
+    got = page.evaluate("""(() => {
+        const k = window.anim.frame, t = window.anim.t;
+        const vis = (sel) => [...document.querySelectorAll(sel)].filter((m) => m.getAttribute('visibility') !==
+                                                                           'hidden');
+        const ball = document.querySelector('#trails polyline[data-robot="ball"]').getAttribute('points')
+                       .trim().split(' ');
+        const [lx, ly] = ball[ball.length - 1].split(',').map(Number);
+        const [bx, by] = [(D.ball[k][0] + D.wx) * D.scale, (D.wy - D.ball[k][1]) * D.scale];
+        return {t, whole: window.anim.whole,
+                wholeShown: document.getElementById('whole-paths').getAttribute('visibility'),
+                shown: vis('#markers g.event').map((m) => parseFloat(m.dataset.t)),
+                all: D.events.map((e) => e.t), last: [lx - bx, ly - by], ballPoints: ball.length,
+                trails: document.querySelectorAll('#trails polyline.trail').length};
+    })()""")
+    assert got["t"] == pytest.approx(2.0, abs=1 / 60 + 1e-6) and not got["whole"] and got["wholeShown"] == "hidden"
+    assert got["shown"] == pytest.approx([t for t in got["all"] if t <= got["t"] + 1e-3], abs=1e-3)  # the past
+    assert len(got["shown"]) < len(got["all"])  # the run has events after 2 s (the shot, the goal)
+    assert abs(got["last"][0]) < 0.2 and abs(got["last"][1]) < 0.2  # the ball's trail ends at the ball
+    assert got["trails"] >= 3 and got["ballPoints"] > 50
+
+    page.keyboard.press("w")
+    whole = page.evaluate("""({whole: window.anim.whole,
+        wholeShown: document.getElementById('whole-paths').getAttribute('visibility'),
+        trails: document.getElementById('trails').getAttribute('visibility'),
+        hidden: [...document.querySelectorAll('#markers g.event')].filter((m) =>
+                  m.getAttribute('visibility') === 'hidden').length,
+        box: document.getElementById('whole').checked})""")
+    assert whole == {"whole": True, "wholeShown": "visible", "trails": "hidden", "hidden": 0, "box": True}
+    page.locator("#whole").click()  # the checkbox turns it off again
+    assert page.evaluate("window.anim.whole") is False
+
+    full = page.evaluate("window.anim.view")
+    page.keyboard.press("+")
+    zoomed = page.evaluate("window.anim.view")
+    assert zoomed["w"] == pytest.approx(full["w"] / 1.5, rel=1e-3)
+    box = page.locator("#field").bounding_box()
+    page.mouse.move(box["x"] + box["width"] * 0.25, box["y"] + box["height"] * 0.5)
+    page.mouse.wheel(0, -100)  # zoom in around the cursor
+    wheeled = page.evaluate("window.anim.view")
+    assert wheeled["w"] < zoomed["w"]
+    page.mouse.down()
+    page.mouse.move(box["x"] + box["width"] * 0.45, box["y"] + box["height"] * 0.5, steps=4)
+    page.mouse.up()
+    panned = page.evaluate("window.anim.view")
+    assert panned["w"] == pytest.approx(wheeled["w"]) and panned["x"] < wheeled["x"]  # dragged right: view left
+    assert page.evaluate("document.getElementById('field').getAttribute('viewBox')").startswith(
+        f"{panned['x']:.1f} ")
+    page.keyboard.press("0")
+    assert page.evaluate("window.anim.view") == full
+    assert errors == []
+    page.close()

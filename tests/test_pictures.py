@@ -232,3 +232,65 @@ def test_a_runs_kick_speeds_are_the_worlds_whatever_the_loop_clocks_jitter() -> 
         cap(FrameRecord(k, 100.0 + k * dt + jitter[k % len(jitter)], ws, [], None, None))
     kicks = [e for e in find_events(cap.doc()) if e["kind"] == "kick"]
     assert [e["text"] for e in kicks] == ["blue0 kicks (5.0 m/s)"]
+
+
+def test_each_robot_has_its_own_colour_and_its_label_names_its_role(sim_pictures):
+    """pass_and_shoot: two robots of each team; all blue robots shared one colour and no role was named."""
+    from runtime.pictures.canvas import BALL_COLOUR, ROBOT_COLOURS, TEAM_COLOURS, robot_colours, role_of
+
+    root, page = sim_pictures
+    strokes = [e.get("stroke") for e in root.iter(SVG + "polyline")
+               if e.get("stroke") not in (BALL_COLOUR, "#000000")]
+    assert len(set(strokes)) == len(strokes) == 4  # one path each, four colours
+    starts = {"".join(t.itertext()) for g in root.iter(SVG + "g") if g.get("class") == "label"
+              for t in g.iter(SVG + "text")}
+    assert {"blue0 passer", "blue1 receiver", "yellow0 goalkeeper", "yellow1"} <= starts  # tactics; a driven robot
+    dots = [c.get("fill") for c in root.iter(SVG + "circle") if c.get("class") == "team-dot"]
+    assert sorted(dots) == sorted([TEAM_COLOURS["blue"]] * 2 + [TEAM_COLOURS["yellow"]] * 2)
+    data = json.loads(re.search(r"const D = (\{.*?\});\n", page).group(1))
+    assert {r["name"]: r["role"] for r in data["robots"]}["blue1"] == "receiver"
+    assert role_of({"behaviour": "play pass_and_shoot, role shooter (tactics receiver)"}) == "shooter"
+    assert role_of({"role": "keeper", "behaviour": "tactic goalkeeper"}) == "keeper"
+    assert len({r["colour"] for r in data["robots"]}) == 4
+    many = [{"name": f"{t}{i}", "team": t, "id": i} for t in ("blue", "yellow") for i in range(6)]
+    colours = list(robot_colours(many).values())
+    assert len(set(colours)) == 12 and BALL_COLOUR not in colours and FIELD_COLOUR not in colours
+    rgb = [tuple(int(c[i:i + 2], 16) for i in (1, 3, 5)) for c in colours]
+    for i, a in enumerate(rgb):  # far enough apart to tell apart, from the ball and the field (RGB distance; the
+        for b in [*rgb[:i], (255, 127, 0), (46, 125, 50)]:  # closest: the yellow team's own yellow to the ball, 58)
+            assert sum((x - y) ** 2 for x, y in zip(a, b, strict=True)) ** 0.5 > 55, (a, b)
+    assert all(colours[i] == ROBOT_COLOURS["blue"][i] for i in range(6))
+
+
+def test_no_marker_covers_a_robot_or_a_label_and_every_event_is_listed_in_full(sim_pictures):
+    root, _ = sim_pictures
+    discs = [next(c for c in m.findall(SVG + "circle") if c.get("r") == "9")
+             for m in root.iter(SVG + "g") if m.get("class") == "event"]
+    centres = [(float(c.get("cx")), float(c.get("cy"))) for c in discs]
+    boxes = []
+    for g in root.iter(SVG + "g"):
+        if g.get("class") in ("label", "tick-label"):
+            r = g.find(SVG + "rect")
+            x, y, w, h = (float(r.get(k)) for k in ("x", "y", "width", "height"))
+            boxes.append((x, y, x + w, y + h, "".join(g.find(SVG + "text").itertext())))
+        c = g.find(SVG + "circle")
+        if g.get("class") is None and c is not None and g.find(SVG + "text") is not None:  # an end pose
+            cx, cy, r_ = float(c.get("cx")), float(c.get("cy")), float(c.get("r"))
+            boxes.append((cx - r_, cy - r_, cx + r_, cy + r_, "".join(g.find(SVG + "text").itertext())))
+    assert len(boxes) >= 8
+    for x, y in centres:
+        for x0, y0, x1, y1, what in boxes:
+            nx, ny = min(max(x, x0), x1), min(max(y, y0), y1)  # the box's point nearest the disc's centre
+            assert (nx - x) ** 2 + (ny - y) ** 2 >= 9 ** 2, f"a marker at ({x:.0f}, {y:.0f}) covers {what!r}"
+    rows: list[str] = []
+    for t in root.iter(SVG + "text"):
+        if t.get("class") == "event-row":
+            rows.append("".join(t.itertext()))
+        elif t.get("class") == "event-row-more":
+            rows[-1] += " " + "".join(t.itertext()).strip()
+    assert not any("..." in r for r in rows)
+    events = [e for e in root.iter(SVG + "g") if e.get("class") == "event"]
+    titles = ["".join(e.find(SVG + "title").itertext()) for e in events]  # "n. t=... s TEXT"
+    for row, title in zip(rows, titles, strict=True):
+        text = title.split(" s ", 1)[1]
+        assert " ".join(row.split()).endswith(" ".join(text.split())), (row, text)

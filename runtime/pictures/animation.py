@@ -2,11 +2,13 @@
 
 Every command hands in a trajectory document (runtime.simulate.trajectory's shape; runtime.pictures.plan.plan_doc
 for a plan, runtime.radio.capture for a run). The page is one self-contained file (no network, no libraries):
-the field with the paths (arrows, 1 s ticks) and the numbered events, the robots and the ball moving over it
+the field with the paths drawn up to the current time (trails; a "whole run" toggle, key W, shows every path
+with its arrows and 1 s ticks) and the numbered events as they happen, the robots and the ball moving over it
 (name and tactic state on a badge kept inside the field; the ball with a white halo; a banner at a goal), the
 per-robot timeline strip with a cursor under the field, and beside it a legend of exactly what is drawn, the
 controls and the numbered event list (click to jump). Keys: Space play/pause, Left/Right one frame,
-Shift+Left/Right one second, Home/End; ``page.html#t=4.2`` opens at 4.2 s. Fits a 1400 px wide window.
+Shift+Left/Right one second, Home/End, W the whole run; zoom with the wheel, +/- or the buttons (0: fit) and
+pan by dragging; ``page.html#t=4.2`` opens at 4.2 s. Fits a 1400 px wide window.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from .canvas import BALL_COLOUR, EVENT_COLOURS, PANEL, TEAM_COLOURS, Canvas, esc, ink_on
+from .canvas import BALL_COLOUR, EVENT_COLOURS, PANEL, TEAM_COLOURS, Canvas, esc, ink_on, robot_colours, role_of
 from .events import find_events
 from .trajectory import _title_lines, draw_paths, event_markers, legend_lines, timeline_svg
 
@@ -25,9 +27,16 @@ def animation_html(doc: dict[str, Any]) -> str:
     c.field()
     frames = doc["frames"]
     events = find_events(doc)
-    if frames:
+    colours = robot_colours(doc["robots"])
+    if frames:  # the whole run's paths, shown by the "whole run" toggle; by default the page draws trails
+        c.add('<g id="whole-paths" visibility="hidden">')
         draw_paths(c, doc, width=2.0, opacity=0.45)
+        c.add('</g>')
+    c.add('<g id="trails"></g>')
+    c.add('<g id="markers">')
+    if frames:
         event_markers(c, events)
+    c.add('</g>')
     c.add('<g id="bodies"></g>')
     c.add(f'<g id="banner" visibility="hidden"><rect x="{c.w / 2 - 170:.0f}" y="{c.h / 2 - 34:.0f}" width="340" '
           f'height="52" rx="8" fill="#111111" fill-opacity="0.85" stroke="#ffd600" stroke-width="3"/>'
@@ -43,9 +52,9 @@ def animation_html(doc: dict[str, Any]) -> str:
                  'stroke-width="2"/></svg>')
     data = {
         "wx": c.wx, "wy": c.wy, "scale": 100.0, "ballR": doc["field"]["ball_radius"], "w": c.w, "h": c.h,
-        "robots": [{"name": r["name"], "team": r["team"], "radius": r["radius"],
-                    "colour": TEAM_COLOURS.get(r["team"], "#888888"),
-                    "ink": ink_on(TEAM_COLOURS.get(r["team"], "#888888"))} for r in doc["robots"]],
+        "robots": [{"name": r["name"], "team": r["team"], "radius": r["radius"], "role": role_of(r),
+                    "colour": colours[r["name"]], "ink": ink_on(colours[r["name"]]),
+                    "teamColour": TEAM_COLOURS.get(r["team"], "#888888")} for r in doc["robots"]],
         "t": [round(fr["t"], 4) for fr in frames],
         "ball": [[round(fr["ball"][0], 4), round(fr["ball"][1], 4), round(fr["ball"][4] if len(fr["ball"]) > 4
                                                                           else 0.0, 4)] for fr in frames],
@@ -77,7 +86,9 @@ body { font-family: monospace; margin: 8px; background: #f4f4f4; color: #000; }
 #wrap { display: flex; gap: 12px; align-items: flex-start; flex-wrap: nowrap; }
 #main { flex: 1 1 auto; min-width: 0; max-width: calc(100vw - %PANEL%px - 40px); }
 #field, #strip { display: block; width: 100%; height: auto; }
-#field { border: 1px solid #999; background: #2e7d32; }
+#field { border: 1px solid #999; background: #2e7d32; cursor: grab; touch-action: none; }
+#field.dragging { cursor: grabbing; }
+#events div.future { color: #999; }
 #side { flex: 0 0 %PANEL%px; width: %PANEL%px; font-size: 12px; }
 #side h4 { margin: 8px 0 4px 0; }
 #legend { list-style: none; padding: 0; margin: 0; }
@@ -102,6 +113,9 @@ kbd { border: 1px solid #888; border-radius: 3px; padding: 0 3px; background: #f
 <span id="clock">0.00 s</span>
 <select id="speed" aria-label="speed"><option value="0.25">0.25x</option><option value="0.5">0.5x</option>
 <option value="1" selected>1x</option><option value="2">2x</option><option value="4">4x</option></select>
+<label title="W"><input id="whole" type="checkbox"> whole run</label>
+<span class="zoom"><button id="zoom-in" type="button" title="+">+</button><button id="zoom-out" type="button"
+title="-">&minus;</button><button id="zoom-reset" type="button" title="0">fit</button></span>
 </div>
 %STRIP%
 </div>
@@ -109,6 +123,7 @@ kbd { border: 1px solid #888; border-radius: 3px; padding: 0 3px; background: #f
 <h4>legend</h4><ul id="legend">%LEGEND%</ul>
 <h4>keys</h4><div><kbd>Space</kbd> play/pause, <kbd>&larr;</kbd> <kbd>&rarr;</kbd> one frame,
 <kbd>Shift</kbd>+<kbd>&larr;</kbd> <kbd>&rarr;</kbd> one second, <kbd>Home</kbd>/<kbd>End</kbd>;
+<kbd>W</kbd> the whole run or trails; zoom: the wheel, <kbd>+</kbd>/<kbd>-</kbd>, <kbd>0</kbd> to fit; drag to pan;
 open at a time: <code>page.html#t=4.2</code>; click an event or the timeline to jump.</div>
 <h4>events</h4><div id="events"></div></div>
 </div>
@@ -128,10 +143,83 @@ for (const r of D.robots) {
   const grp = el("g", {"class": "robot"});
   const c = el("circle", {r: r.radius * D.scale, fill: r.colour, stroke: "black", "stroke-width": 2});
   const l = el("line", {stroke: r.ink, "stroke-width": 3});
+  const dot = el("circle", {"class": "team-dot", r: r.radius * D.scale * 0.22, fill: r.teamColour,
+                            stroke: "black", "stroke-width": 1});
   const bg = el("rect", {fill: "#0d1b0e", "fill-opacity": 0.8, rx: 3, height: 15});
   const t = el("text", {fill: "#ffffff", "font-size": 12});
-  grp.append(c, l, bg, t); g.append(grp); bodies[r.name] = {grp, c, l, bg, t, r};
+  grp.append(c, l, dot, bg, t); g.append(grp); bodies[r.name] = {grp, c, l, dot, bg, t, r};
 }
+// trails: each robot's and the ball's path up to the current frame (the whole run behind the toggle)
+const field = document.getElementById("field"), trails = document.getElementById("trails");
+const wholePaths = document.getElementById("whole-paths"), wholeBox = document.getElementById("whole");
+const markers = Array.from(document.querySelectorAll("#markers g.event"));
+const stride = Math.max(1, Math.ceil(D.t.length / 1500));
+const trailOf = {};
+for (const r of D.robots) {
+  const line = el("polyline", {"class": "trail", "data-robot": r.name, fill: "none", stroke: r.colour,
+                               "stroke-width": 2.5, "stroke-opacity": 0.9, "stroke-linejoin": "round"});
+  trails.append(line);
+  trailOf[r.name] = {line, pts: D.pose.map((p) => p[r.name] ? px(p[r.name][0], p[r.name][1]) : null)};
+}
+const ballUnder = el("polyline", {fill: "none", stroke: "#000000", "stroke-width": 5, "stroke-opacity": 0.5});
+const ballLine = el("polyline", {"class": "trail", "data-robot": "ball", fill: "none", stroke: "%BALL%",
+                                 "stroke-width": 2.5, "stroke-opacity": 0.95, "stroke-linejoin": "round"});
+trails.append(ballUnder, ballLine);
+const ballPts = D.ball.map((b) => px(b[0], b[1]));
+function upTo(pts, k) {
+  const s = [];
+  for (let i = 0; i <= k; i += stride) if (pts[i]) s.push(pts[i][0].toFixed(1) + "," + pts[i][1].toFixed(1));
+  if (k % stride && pts[k]) s.push(pts[k][0].toFixed(1) + "," + pts[k][1].toFixed(1));
+  return s.join(" ");
+}
+let whole = false;
+function setWhole(on) {
+  whole = !!on; wholeBox.checked = whole;
+  if (wholePaths) wholePaths.setAttribute("visibility", whole ? "visible" : "hidden");
+  trails.setAttribute("visibility", whole ? "hidden" : "visible");
+  document.body.dataset.whole = whole ? "1" : "0";
+  draw();
+}
+// zoom and pan: the field's viewBox (wheel, + / - / fit, drag)
+const full = {x: 0, y: 0, w: D.w, h: D.h};
+let view = {...full};
+function setView(v) {
+  const w = Math.min(full.w, Math.max(full.w / 20, v.w)), h = w * full.h / full.w;
+  const x = Math.min(full.w - w, Math.max(0, v.x)), y = Math.min(full.h - h, Math.max(0, v.y));
+  view = {x, y, w, h};
+  field.setAttribute("viewBox", `${x.toFixed(1)} ${y.toFixed(1)} ${w.toFixed(1)} ${h.toFixed(1)}`);
+  document.body.dataset.zoom = (full.w / w).toFixed(3);
+}
+function zoomAt(f, cx, cy) {  // f > 1 zooms in around the field point (cx, cy)
+  setView({x: cx - (cx - view.x) / f, y: cy - (cy - view.y) / f, w: view.w / f, h: view.h / f});
+}
+function fieldPoint(ev) {
+  const r = field.getBoundingClientRect();
+  return [view.x + (ev.clientX - r.left) / r.width * view.w, view.y + (ev.clientY - r.top) / r.height * view.h];
+}
+field.addEventListener("wheel", (ev) => {
+  ev.preventDefault();
+  const [cx, cy] = fieldPoint(ev);
+  zoomAt(Math.pow(1.2, -Math.sign(ev.deltaY)), cx, cy);
+}, {passive: false});
+let drag = null;
+field.addEventListener("pointerdown", (ev) => {
+  drag = {x: ev.clientX, y: ev.clientY, v: {...view}}; field.classList.add("dragging");
+  if (field.setPointerCapture) field.setPointerCapture(ev.pointerId);
+});
+field.addEventListener("pointermove", (ev) => {
+  if (!drag) return;
+  const r = field.getBoundingClientRect();
+  setView({x: drag.v.x - (ev.clientX - drag.x) / r.width * view.w,
+           y: drag.v.y - (ev.clientY - drag.y) / r.height * view.h, w: view.w, h: view.h});
+});
+const endDrag = () => { drag = null; field.classList.remove("dragging"); };
+field.addEventListener("pointerup", endDrag); field.addEventListener("pointercancel", endDrag);
+const centre = () => [view.x + view.w / 2, view.y + view.h / 2];
+document.getElementById("zoom-in").onclick = () => zoomAt(1.5, ...centre());
+document.getElementById("zoom-out").onclick = () => zoomAt(1 / 1.5, ...centre());
+document.getElementById("zoom-reset").onclick = () => setView(full);
+wholeBox.onchange = () => setWhole(wholeBox.checked);
 const halo = el("circle", {fill: "none", stroke: "#ffffff", "stroke-width": 2.5});
 const ball = el("circle", {fill: "%BALL%", stroke: "black", "stroke-width": 1.5});
 g.append(halo, ball);
@@ -168,8 +256,9 @@ function draw() {
     b.c.setAttribute("cx", x); b.c.setAttribute("cy", y);
     b.c.setAttribute("stroke", p[3] ? "#ff3030" : "black"); b.c.setAttribute("stroke-width", p[3] ? 4 : 2);
     b.l.setAttribute("x1", x); b.l.setAttribute("y1", y); b.l.setAttribute("x2", hx); b.l.setAttribute("y2", hy);
+    b.dot.setAttribute("cx", x); b.dot.setAttribute("cy", y - b.r.radius * D.scale * 0.55);
     const st = (D.states[k] || {})[name];
-    const text = name + (st ? ": " + st : "");
+    const text = name + (b.r.role ? " " + b.r.role : "") + (st ? ": " + st : "");
     if (b.t.textContent !== text) b.t.textContent = text;
     const w = b.t.getComputedTextLength ? b.t.getComputedTextLength() : text.length * 7.4;
     const tx = Math.min(Math.max(x - w / 2, 3), D.w - 3 - w);
@@ -188,8 +277,15 @@ function draw() {
   const cx = D.stripLeft + (D.stripRight - D.stripLeft) * Math.min(1, t / D.dur);
   cursor.setAttribute("x1", cx); cursor.setAttribute("x2", cx);
   D.events.forEach((e, i) => {
-    rows[i].className = Math.abs(e.t - t) < 0.05 ? "now" : (e.t < t ? "past" : "");
+    rows[i].className = Math.abs(e.t - t) < 0.05 ? "now" : (e.t < t ? "past" : (whole ? "" : "future"));
   });
+  for (const m of markers) {  // an event's marker appears when it happens (all of them with the whole run)
+    m.setAttribute("visibility", whole || parseFloat(m.dataset.t) <= t + 1e-3 ? "visible" : "hidden");
+  }
+  if (!whole) {
+    for (const tr of Object.values(trailOf)) tr.line.setAttribute("points", upTo(tr.pts, k));
+    const b = upTo(ballPts, k); ballUnder.setAttribute("points", b); ballLine.setAttribute("points", b);
+  }
   document.body.dataset.t = t.toFixed(4); document.body.dataset.frame = k;
   document.body.dataset.playing = playing ? "1" : "0";
 }
@@ -235,6 +331,10 @@ document.addEventListener("keydown", (ev) => {
     ev.preventDefault(); pause();
     seek(frameAt(D.t[k] + (ev.key === "ArrowRight" ? 1 : -1) - 1e-3)); return;
   }
+  if (ev.key === "w" || ev.key === "W") { setWhole(!whole); return; }
+  if (ev.key === "+" || ev.key === "=") { zoomAt(1.5, ...centre()); return; }
+  if (ev.key === "-") { zoomAt(1 / 1.5, ...centre()); return; }
+  if (ev.key === "0") { setView(full); return; }
   if (ev.key === "ArrowRight") step = 1;
   else if (ev.key === "ArrowLeft") step = -1;
   else if (ev.key === "Home") step = -D.t.length;
@@ -244,8 +344,9 @@ document.addEventListener("keydown", (ev) => {
 });
 window.addEventListener("hashchange", fromHash);
 window.anim = { get t() { return D.t.length ? D.t[k] : 0; }, get frame() { return k; },
-                get playing() { return playing; }, seek: (t) => seek(frameAt(t)), frames: D.t.length };
+                get playing() { return playing; }, seek: (t) => seek(frameAt(t)), frames: D.t.length,
+                get whole() { return whole; }, setWhole, get view() { return {...view}; }, setView, zoomAt };
 fromHash();
-draw(); requestAnimationFrame(tick);
+setView(full); setWhole(false); requestAnimationFrame(tick);
 </script></body></html>
 """

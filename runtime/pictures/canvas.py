@@ -16,6 +16,10 @@ from ..world.field import Field
 
 SCALE = 100.0
 TEAM_COLOURS = {"blue": "#1f5fd6", "yellow": "#e0b000"}
+# each robot its own colour, its team's first (the SSL teams' blue and yellow, then colours of the same family
+# that read on the field and differ from each other, the ball's orange and the event rings): robot_colours()
+ROBOT_COLOURS = {"blue": ("#1f5fd6", "#00bcd4", "#9c27b0", "#f06292", "#90caf9", "#3d2b99"),
+                 "yellow": ("#e0b000", "#f5f5f5", "#8d6e63", "#c0ca33", "#9e9e9e", "#ffcc80")}
 BALL_COLOUR = "#ff7f00"
 FIELD_COLOUR = "#2e7d32"
 LABEL_FG, LABEL_BG = "#ffffff", "#0d1b0e"
@@ -46,6 +50,7 @@ class Canvas:
         self.w = 2 * self.wx * SCALE
         self.h = 2 * self.wy * SCALE
         self.out: list[str] = []
+        self.boxes: list[tuple[float, float, float, float]] = []  # what a marker must not cover: x0, y0, x1, y1
 
     def px(self, x: float, y: float) -> tuple[float, float]:
         return ((x + self.wx) * SCALE, (self.wy - y) * SCALE)
@@ -96,6 +101,7 @@ class Canvas:
         x0 = x - w / 2 if anchor == "middle" else (x - w if anchor == "end" else x)
         x0 = min(max(x0, 3.0), self.w - 3.0 - w)
         y = min(max(y, size + 3.0), self.h - 4.0)
+        self.boxes.append((x0 - 2, y - size, x0 + w + 2, y + 4))
         (out if out is not None else self.out).append(
             f'<g class="{cls}"><rect x="{x0 - 2:.1f}" y="{y - size:.1f}" width="{w + 4:.1f}" height="{size + 4:.1f}" '
             f'rx="3" fill="{bg}" fill-opacity="0.8"/><text x="{x0:.1f}" y="{y:.1f}" fill="{fg}" '
@@ -107,6 +113,38 @@ class Canvas:
         head = (f'<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0f}" height="{h:.0f}" '
                 f'viewBox="0 0 {w:.0f} {h:.0f}" font-family="monospace" font-size="13"{attrs}>')
         return "\n".join([head, *self.out, *(body or []), "</svg>"]) + "\n"
+
+
+def robot_colours(robots: list[dict[str, Any]]) -> dict[str, str]:
+    """{robot name: colour}: each team's robots by shirt number take its palette in order (past six, again)."""
+    out: dict[str, str] = {}
+    by_team: dict[str, list[dict[str, Any]]] = {}
+    for r in robots:
+        by_team.setdefault(str(r.get("team", "")), []).append(r)
+    for team, rs in by_team.items():
+        palette = ROBOT_COLOURS.get(team, ("#888888",))
+        for i, r in enumerate(sorted(rs, key=lambda r: (r.get("id", 0), r["name"]))):
+            out[r["name"]] = palette[i % len(palette)]
+    return out
+
+
+def role_of(robot: dict[str, Any]) -> str:
+    """The short name of what drives a robot in a picture's label: its play role or tactic (``role`` of the
+    trajectory document's robot; else read from its ``behaviour`` text), "" when nothing does."""
+    if robot.get("role"):
+        return str(robot["role"])
+    b = str(robot.get("behaviour") or "")
+    if ", role " in b:
+        return b.split(", role ", 1)[1].split(" (", 1)[0]
+    for head in ("tactic ", "playbook "):
+        if b.startswith(head):
+            return b[len(head):].split(" (", 1)[0]
+    return ""
+
+
+def short_name(name: str) -> str:
+    """`blue0` -> `b0`, `yellow3` -> `y3` (inside a robot's disc)."""
+    return name.replace("blue", "b").replace("yellow", "y")
 
 
 def field_doc(f: Field, ball_radius: float = 0.0215) -> dict[str, Any]:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..world.field import Field
 from ..world.types import WorldState
-from .canvas import BALL_COLOUR, TEAM_COLOURS, Canvas, esc, field_doc, polyline
+from .canvas import BALL_COLOUR, Canvas, esc, field_doc, polyline, robot_colours, short_name
 from .events import find_events
 from .trajectory import event_markers, path_marks, robot_body
 
@@ -24,22 +24,24 @@ def rollout_svg(fld: Field, frames: Sequence[WorldState], mark: float | None = N
         at = frames[-1] if mark is None else min(frames, key=lambda f: abs(f.t - mark))
         cut = frames.index(at) + 1
         before, after = frames[:cut], frames[cut - 1:]
-        for rid in sorted({k for f in frames for k in f.robots}):
-            colour = TEAM_COLOURS.get(rid.team, "#888888")
+        ids = sorted({k for f in frames for k in f.robots})
+        colours = robot_colours([{"name": str(r), "team": r.team, "id": r.id} for r in ids])
+        for rid in ids:
+            colour = colours[str(rid)]
             for part, dash in ((before, ""), (after, "6,5")):
                 pts = [c.px(f.robots[rid].x, f.robots[rid].y) for f in part if rid in f.robots]
                 if len(pts) > 1:
                     c.add(polyline(pts, colour, 2, 0.75 if not dash else 0.45, dash))
             first = next((f.robots[rid] for f in frames if rid in f.robots), None)
             if first is not None:
-                c.add(robot_body(c, first.x, first.y, first.theta, robot_radius, colour, str(rid.id), hollow=True))
+                c.add(robot_body(c, first.x, first.y, first.theta, robot_radius, colour, str(rid), hollow=True))
         for part, dash in ((before, ""), (after, "6,5")):
             pts = [c.px(f.ball.x, f.ball.y) for f in part]
             if len(pts) > 1:
                 c.add(polyline(pts, BALL_COLOUR, 2, 0.9 if not dash else 0.5, dash))
         for rid in sorted({k for f in frames for k in f.robots}):
             samples = [(f.t, f.robots[rid].x, f.robots[rid].y) for f in frames if rid in f.robots]
-            path_marks(c, samples, TEAM_COLOURS.get(rid.team, "#888888"))
+            path_marks(c, samples, colours[str(rid)])
         path_marks(c, [(f.t, f.ball.x, f.ball.y) for f in frames], BALL_COLOUR, number=True)
         doc = {"field": field_doc(fld, ball_radius), "switches": [],
                "robots": [{"name": str(r), "team": r.team} for r in sorted({k for f in frames for k in f.robots})],
@@ -49,8 +51,8 @@ def rollout_svg(fld: Field, frames: Sequence[WorldState], mark: float | None = N
         events = find_events(doc)
         event_markers(c, events)
         for rid, r in sorted(at.robots.items()):
-            c.add(robot_body(c, r.x, r.y, r.theta, robot_radius, TEAM_COLOURS.get(rid.team, "#888888"),
-                             str(rid.id), has_ball=r.has_ball))
+            c.add(robot_body(c, r.x, r.y, r.theta, robot_radius, colours.get(str(rid), "#888888"),
+                             short_name(str(rid)), has_ball=r.has_ball, team=rid.team))
         bx, by = c.px(at.ball.x, at.ball.y)
         c.add(f'<circle cx="{bx:.1f}" cy="{by:.1f}" r="{max(4.0, ball_radius * 100):.1f}" fill="{BALL_COLOUR}" '
               'stroke="black" stroke-width="1"/>')

@@ -28,6 +28,9 @@ from .canvas import (
     esc,
     ink_on,
     polyline,
+    robot_colours,
+    role_of,
+    short_name,
     text_width,
     wrap,
 )
@@ -35,12 +38,14 @@ from .events import find_events, timelines
 
 
 def robot_body(c: Canvas, x: float, y: float, theta: float, radius: float, colour: str, label: str,
-               has_ball: bool = False, hollow: bool = False) -> str:
-    """A robot: dashed outline with its name on a badge above (start pose), or filled with the heading and a
-    short name inside in black or white, whichever reads on the team colour (end pose; red ring: has the ball)."""
+               has_ball: bool = False, hollow: bool = False, team: str = "") -> str:
+    """A robot in its own colour: dashed outline with its name and role on a badge above (start pose), or filled
+    with the heading, a dot of its team's colour and a short name inside in black or white, whichever reads
+    (end pose; red ring: has the ball)."""
     X, Y = c.px(x, y)
     hx, hy = c.px(x + radius * math.cos(theta), y + radius * math.sin(theta))
     r = radius * SCALE
+    c.boxes.append((X - r, Y - r, X + r, Y + r))
     if hollow:
         out: list[str] = []
         c.label(X, Y - r - 5, label, 11, out=out)
@@ -51,7 +56,9 @@ def robot_body(c: Canvas, x: float, y: float, theta: float, radius: float, colou
     return (f'<g><circle cx="{X:.1f}" cy="{Y:.1f}" r="{r:.1f}" fill="{colour}" '
             f'stroke="{"#ff3030" if has_ball else "black"}" stroke-width="2"/>'
             f'<line x1="{X:.1f}" y1="{Y:.1f}" x2="{hx:.1f}" y2="{hy:.1f}" stroke="{ink_on(colour)}" stroke-width="3"/>'
-            f'<text x="{X:.1f}" y="{Y + 4:.1f}" fill="{ink_on(colour)}" text-anchor="middle" font-size="10">'
+            + (f'<circle class="team-dot" cx="{X:.1f}" cy="{Y - r * 0.55:.1f}" r="{r * 0.22:.1f}" '
+               f'fill="{TEAM_COLOURS[team]}" stroke="black" stroke-width="1"/>' if team in TEAM_COLOURS else "")
+            + f'<text x="{X:.1f}" y="{Y + 4:.1f}" fill="{ink_on(colour)}" text-anchor="middle" font-size="10">'
             f'{esc(label)}</text></g>')
 
 
@@ -99,16 +106,22 @@ def _index(ts: list[float], t: float) -> int:
     return lo
 
 
+def _covers(mx: float, my: float, boxes: list[tuple[float, float, float, float]], r: float = 10.0) -> bool:
+    return any(x0 - r < mx < x1 + r and y0 - r < my < y1 + r for x0, y0, x1, y1 in boxes)
+
+
 def event_markers(c: Canvas, events: list[dict[str, Any]]) -> None:
     """Numbered markers (dark disc, white number, a ring in the event's colour); a marker that would cover
-    an earlier one moves aside, with a thin line to where the event happened."""
+    an earlier one, a robot or a label (``c.boxes``: draw them first) moves aside, with a thin line to where
+    the event happened."""
     placed: list[tuple[float, float]] = []
     for e in events:
         X, Y = c.px(e["x"], e["y"])
         X, Y = min(max(X, 12.0), c.w - 12), min(max(Y, 12.0), c.h - 12)
         mx, my = X, Y
         step = 0
-        while any(math.hypot(mx - px, my - py) < 19 for px, py in placed) and step < 60:
+        while (any(math.hypot(mx - px, my - py) < 19 for px, py in placed) or _covers(mx, my, c.boxes)) \
+                and step < 200:
             step += 1
             ang = step * 2.4
             rad = 14 + 3.5 * step
@@ -126,13 +139,14 @@ def event_markers(c: Canvas, events: list[dict[str, Any]]) -> None:
               f'font-weight="bold">{e["n"]}</text><title>{esc(tip)}</title></g>')
 
 
-def event_lines(events: list[dict[str, Any]], width: float, size: float = 12) -> list[str]:
-    """The numbered list as text lines fitting ``width`` px."""
-    chars = max(10, int(width / (CHAR_W * size)))
+def event_lines(events: list[dict[str, Any]], width: float, size: float = 12) -> list[list[str]]:
+    """The numbered list, each event's whole text in lines fitting ``width`` px (continued lines indented)."""
+    chars = max(20, int(width / (CHAR_W * size)))
     out = []
     for e in events:
-        line = f'{e["n"]:>2}. {e["t"]:6.2f} s  {e["text"]}'
-        out.append(line if len(line) <= chars else line[:chars - 3] + "...")
+        head = f'{e["n"]:>2}. {e["t"]:6.2f} s  '
+        lines = wrap(e["text"], chars - len(head))
+        out.append([head + lines[0], *(" " * len(head) + x for x in lines[1:])])
     return out
 
 
@@ -242,11 +256,19 @@ def _title_lines(doc: dict[str, Any]) -> list[str]:
 def legend_lines(doc: dict[str, Any], events: list[dict[str, Any]], animated: bool = False) -> list[tuple[str, str]]:
     """(colour, text) for what the picture draws, and only that."""
     teams = sorted({r["team"] for r in doc["robots"]})
-    out = [(TEAM_COLOURS.get(t, "#888888"), f"{t} robots and their paths") for t in teams]
+    colours = robot_colours(doc["robots"])
+    out = []
+    for team in teams:
+        for r in sorted((r for r in doc["robots"] if r["team"] == team), key=lambda r: r.get("id", 0)):
+            role = role_of(r)
+            out.append((colours[r["name"]], f"{r['name']}{' (' + role + ')' if role else ''} and its path"))
+    out.append(("#ffffff", "a dot in a robot: its team's colour (" + ", ".join(
+        f"{t} {TEAM_COLOURS[t]}" for t in teams if t in TEAM_COLOURS) + ")"))
     out.append((BALL_COLOUR, "the ball and its path (white halo; ticks numbered in seconds)" if animated
                 else "the ball and its path (ticks numbered in seconds)"))
     out.append(("#ffffff", "tick across a path: each full second; arrowhead: the way it moves"))
     if animated:
+        out.append(("#ffffff", "paths and events up to the current time (trails); \"whole run\" (W): all of them"))
         out.append(("#ff3030", "red ring around a robot: it has the ball"))
         out.append(("#ffffff", "robot label: name and tactic state"))
         if any(e["kind"] == "goal" for e in events):
@@ -262,9 +284,10 @@ def legend_lines(doc: dict[str, Any], events: list[dict[str, Any]], animated: bo
 
 def draw_paths(c: Canvas, doc: dict[str, Any], width: float = 2.5, opacity: float = 0.85) -> None:
     frames = doc["frames"]
+    colours = robot_colours(doc["robots"])
     for r in doc["robots"]:
         name = r["name"]
-        colour = TEAM_COLOURS.get(r["team"], "#888888")
+        colour = colours[name]
         samples = [(fr["t"], fr["robots"][name][0], fr["robots"][name][1]) for fr in frames if name in fr["robots"]]
         c.add(polyline([c.px(x, y) for _, x, y in samples], colour, width, opacity))
         path_marks(c, samples, colour)
@@ -288,20 +311,23 @@ def trajectory_svg(doc: dict[str, Any], underlay: list[str] | None = None) -> st
     radius = {r["name"]: r["radius"] for r in robots}
     team = {r["name"]: r["team"] for r in robots}
     names = [r["name"] for r in robots]
+    colours = robot_colours(robots)
+    roles = {r["name"]: role_of(r) for r in robots}
     events = find_events(doc)
     if frames:
         first, last = frames[0], frames[-1]
         for name in names:
             if name in first["robots"]:
                 x, y, th = first["robots"][name][:3]
-                c.add(robot_body(c, x, y, th, radius[name], TEAM_COLOURS.get(team[name], "#888"), name, hollow=True))
+                label = f"{name} {roles[name]}" if roles[name] else name
+                c.add(robot_body(c, x, y, th, radius[name], colours[name], label, hollow=True))
         draw_paths(c, doc)
         for name in names:
             if name in last["robots"]:
                 x, y, th, *_rest = last["robots"][name]
-                short = name.replace("blue", "b").replace("yellow", "y")
-                c.add(robot_body(c, x, y, th, radius[name], TEAM_COLOURS.get(team[name], "#888"), short,
-                                 has_ball=bool(len(last["robots"][name]) > 6 and last["robots"][name][6])))
+                c.add(robot_body(c, x, y, th, radius[name], colours[name], short_name(name),
+                                 has_ball=bool(len(last["robots"][name]) > 6 and last["robots"][name][6]),
+                                 team=team[name]))
         bx0, by0 = c.px(first["ball"][0], first["ball"][1])
         c.add(f'<circle cx="{bx0:.1f}" cy="{by0:.1f}" r="6" fill="none" stroke="{BALL_COLOUR}" stroke-width="2.5"/>')
         bx, by = c.px(last["ball"][0], last["ball"][1])
@@ -322,10 +348,13 @@ def trajectory_svg(doc: dict[str, Any], underlay: list[str] | None = None) -> st
             body.append(f'<text x="{px0 + 18:.0f}" y="{y:.0f}" fill="#000000" font-size="11">{esc(part)}</text>')
     y += 26
     body.append(f'<text x="{px0:.0f}" y="{y:.0f}" fill="#000000" font-weight="bold">events ({len(events)})</text>')
-    for e, line in zip(events, event_lines(events, PANEL - 20, 11), strict=True):
-        y += 15
-        body.append(f'<text class="event-row" x="{px0:.0f}" y="{y:.0f}" fill="#000000" font-size="11">'
-                    f'<tspan fill="{_dark(EVENT_COLOURS[e["kind"]])}">&#9679;</tspan> {esc(line)}</text>')
+    for e, lines in zip(events, event_lines(events, PANEL - 30, 11), strict=True):
+        for i, line in enumerate(lines):
+            y += 15 if i == 0 else 13
+            bullet = f'<tspan fill="{_dark(EVENT_COLOURS[e["kind"]])}">&#9679;</tspan> ' if i == 0 else "  "
+            cls = "event-row" if i == 0 else "event-row-more"  # the event's first line, its continuation
+            body.append(f'<text class="{cls}" x="{px0:.0f}" y="{y:.0f}" fill="#000000" font-size="11" '
+                        f'xml:space="preserve">{bullet}{esc(line)}</text>')
     list_h = y + 10
     strip, strip_h = timeline_svg(doc, events, c.w, 0.0, c.h + 6)
     body += strip

@@ -93,9 +93,13 @@ class RunCapture:
         agents = self.planner.our_agents()
         if agents:
             from ..pictures.trajectory import skills_of
+            from ..simulate import agent_role
 
             planner = self.planner
             skills = skills_of([a for a, _ in agents], lambda r: f"{planner.loop_robot(r).team}{r.id}")
+            roles = {f"{planner.loop_robot(a.robot).team}{a.robot.id}": agent_role(a) for a, _ in agents}
+            for r in robots:
+                r["role"] = roles.get(str(r["name"]), "")
         return {
             "kind": "run", "skills": skills,
             "scene": {"name": sc.name, "file": sc.file, "line": sc.line, "division": sc.division},

@@ -67,13 +67,13 @@ def _running(c: Clock) -> None:
 
 
 def test_goal_scores_and_gives_the_other_team_the_kickoff():
-    c = Clock()
+    c = Clock(can_place_ball={"blue": True, "yellow": True})
     _running(c)
     seen = c.run(5.0, [GameEvent("POSSIBLE_GOAL", c.t, "blue", 1, (4.5, 0.1), {"max_ball_height": 0.02})])
     assert c.gc.score == {"blue": 1, "yellow": 0}
-    # the ball is not on the centre spot: the referee puts it there (no team can place here: the config says so)
-    assert seen[0] == "STOP" and "PREPARE_KICKOFF_YELLOW" in seen
-    assert c.ball == (0.0, 0.0)
+    # the ball is in the net: the referee takes it to the centre spot (no team places it, though both could)
+    assert seen[0] == "STOP" and "PREPARE_KICKOFF_YELLOW" in seen and "BALL_PLACEMENT_BLUE" not in seen
+    assert c.ball == (0.0, 0.0) and c.gc.placements[-1].team is None
 
 
 def test_a_chipped_goal_over_the_height_limit_is_invalid():

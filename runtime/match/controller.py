@@ -4,7 +4,8 @@ It decides as the league's ssl-game-controller does, from the same game events (
 
 * stages: first half, half time, second half (teams change sides), post game; the stage clock runs except in
   HALT. The first kickoff is ``first_kickoff``'s, the second half's the other team's.
-* a goal: the scorer's score, STOP, ball to the centre spot, PREPARE_KICKOFF for the other team, NORMAL_START
+* a goal: the scorer's score, STOP, the referee takes the ball out of the net to the centre spot (no robot
+  fetches it from inside the goal), PREPARE_KICKOFF for the other team, NORMAL_START
   when the kickoff is ready (robots in their halves) or after the prepare time;
 * ball out, double touch, invalid goal: STOP, DIRECT_FREE for the other team at the rules' placement position
   (0.2 m inside the touch line where it crossed; a goal kick 1 m in front of the goal line, a corner kick at the
@@ -266,6 +267,7 @@ class BuiltinController:
                                    "kicking_team": ev.details.get("kicking_team")})
                 self.events.append(GameEvent("GOAL", t, ev.team, ev.bot, ev.location, dict(ev.details)))
                 self._stop_for(t, f"PREPARE_KICKOFF_{other(ev.team).upper()}", (0.0, 0.0))
+                self._placers_tried = {"blue", "yellow"}  # the ball is in the net: the referee takes it out
             else:
                 self.events.append(GameEvent("INVALID_GOAL", t, ev.team, ev.bot, ev.location, dict(ev.details)))
                 favoured = other(ev.team)

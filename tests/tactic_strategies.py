@@ -88,6 +88,13 @@ roles = st.builds(lambda n, t, a, r: f"role {n} = {t}({a})" + (f" on robot {r}" 
 plays = st.builds(lambda n, p, rs: f"play {n}({p}) {{\n  " + "\n  ".join(rs) + "\n}", st.sampled_from(["pl", "t"]),
                   params, st.lists(roles, max_size=3))
 points = st.builds(lambda x, y: f"({x}, {y})", st.one_of(quantities, numbers), st.one_of(quantities, numbers))
+entries = st.builds(lambda c, p, a, opts: (f"when {c}" if c else "otherwise") + f" -> {p}({a})" + opts,
+                    st.one_of(st.none(), exprs, st.sampled_from(["stopped", "halted or our_kickoff", "running"])),
+                    st.sampled_from(["pl", "t", "zz"]),
+                    st.one_of(st.just(""), st.builds(lambda v: f"spot = {v}", exprs)),
+                    st.sampled_from(["", " priority 10", " hold 0.5 s", " priority -1 hold 2 s", " hold 1 m"]))
+playbooks = st.builds(lambda n, es: f"playbook {n} {{\n  " + "\n  ".join(es) + "\n}", st.sampled_from(["pb", "t"]),
+                      st.lists(entries, max_size=4))
 behaviours = st.one_of(
     st.just(""),
     st.builds(lambda t, a: f"runs {t}({a})", st.sampled_from(["t", "u", "zz"]), st.just("")),
@@ -97,7 +104,11 @@ behaviours = st.one_of(
 )
 scene_items = st.one_of(
     st.sampled_from(["division A", "division B", "division C", "seed 3", "duration 5 s", "duration -1 s",
-                     "goal has_ball", "spec max_speed = 2 m/s", "spec bogus = 1", "play pl()", "play pl"]),
+                     "goal has_ball", "spec max_speed = 2 m/s", "spec bogus = 1", "play pl()", "play pl",
+                     "playbook pb", "referee stop at 1 s", "referee direct_free us at 2 s", "referee bogus at 1 s",
+                     "referee ball_placement them (1 m, 0 m) at 3 s", "referee normal_start us at 1 s",
+                     "expect no rule violations", "expect placed within 0.15 m within 3 s",
+                     "expect no rule violations with probability >= 0.9 over 5 seeds"]),
     points.map(lambda p: f"ball at {p}"),
     st.builds(lambda opp, i, p, f, b: f"{'opponent' if opp else 'robot'} {i} at {p}" + (f" facing {f}" if f else "")
               + f" {b}", st.booleans(), st.integers(0, 3), points, st.one_of(st.none(), quantities), behaviours),
@@ -110,12 +121,13 @@ scene_items = st.one_of(
 scenes = st.builds(lambda n, items: f"scene {n} {{\n  " + "\n  ".join(items) + "\n}", st.sampled_from(["s", "s2"]),
                    st.lists(scene_items, max_size=6))
 comments = st.sampled_from(["# a comment", "// another comment", ""])
-files = st.lists(st.one_of(tactics, tactics, skill_defs, plays, scenes, comments,
+files = st.lists(st.one_of(tactics, tactics, skill_defs, plays, playbooks, scenes, comments,
                            st.just('use "other.tactic"')), max_size=4).map("\n\n".join)
 
 TOKEN = re.compile(r"\w+|[^\w\s]+|\s+")
 NOISE = ["{", "}", "(", ")", "->", ":", ",", "~", "=", "==", "state", "tactic", "when", "after", "otherwise",
          "start", "success", "play", "role", "scene", "robot", "use", '"', "#", "//", "\n", "\t", "é", "\x00",
+         "playbook", "priority", "hold", "referee", "us",
          "\ufeff", "1e99999", "5 m/s", "not", "and", "-", "."]
 
 

@@ -198,3 +198,41 @@ def test_the_referee_s_goalkeeper_takes_the_keeper_role_when_it_changes():
     _, states, _, switches = ctl.act(w, states, rng)
     assert _roles(ctl, states)[B0] == "keeper" and _plays(states) == "attack"
     assert any("goalkeeper changed" in s.why for s in switches)
+
+
+STATES = """
+tactic hold(spot: point = (0 m, 0 m)) {
+  start go
+  state go = GoTo(target = spot) { stay }
+}
+play swap() {
+  role first = hold(spot = (1 m, 0 m))
+  role second = hold(spot = (-1 m, 0 m))
+  start one
+  state one {
+    after 0.05 s -> two
+  }
+  state two {
+    first = hold(spot = (-1 m, 0 m))
+    second = hold(spot = (1 m, 0 m))
+  }
+}
+playbook book {
+  otherwise -> swap()
+}
+scene s {
+  robot 0 at (1 m, 0.5 m)
+  robot 1 at (-1 m, 0.5 m)
+  playbook book
+}
+"""
+
+
+def test_a_play_with_states_runs_its_state_machine_under_a_playbook():
+    lib = compile_source(STATES)
+    run = build_scene(lib.scenes["s"], lib)
+    ro = rollout(run, 0, 0.2)
+    play = [(s.source, s.target) for s in ro.switches if s.tactic == "play swap"]
+    assert play == [("one", "two")]
+    restarted = {s.robot for s in ro.switches if s.why == "play state two"}
+    assert restarted == {B0, B1}

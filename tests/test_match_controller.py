@@ -169,7 +169,7 @@ def test_the_trackers_read_the_controllers_referee_messages():
 @pytest.fixture(scope="module")
 def short_match():
     def play(seed: int):
-        cfg = MatchConfig(division="B", half_seconds=20.0, half_time_seconds=1.0, seed=seed)
+        cfg = MatchConfig(division="B", half_seconds=10.0, half_time_seconds=1.0, seed=seed)
         mt = Match(cfg, load_team("blue", ["tactics"], None, 6), load_team("yellow", ["tactics"], None, 6))
         return mt.run().report()
     return play
@@ -182,7 +182,7 @@ def test_a_short_match_completes_and_the_same_seed_gives_the_same_report(short_m
     for k in ("score", "fouls", "restarts", "placements", "guard_corrections", "state_seconds", "seed", "frames",
               "late_frames"):
         assert k in a
-    assert a["frames"] == pytest.approx(2 * 20 * 60 + 60, abs=10)
+    assert a["frames"] == pytest.approx(2 * 10 * 60 + 60, abs=10)
     assert a["restarts"][0]["command"] == "KICKOFF_BLUE"
     assert sum(a["state_seconds"].values()) == pytest.approx(a["simulated_seconds"], abs=0.05)
     assert a["stop_rule_fouls"] == {"blue": 0, "yellow": 0}

@@ -111,6 +111,8 @@ class Analysis:
 
 
 _DECL_START = re.compile(r"[A-Za-z_]")
+# a module's lists of declarations (uses, skills, tactics, plays, scenes, playbooks, and any kind added later)
+_MODULE_LISTS = tuple(f.name for f in dataclasses.fields(ast.Module) if f.name != "file")
 _CACHE_LIMIT = 4000  # declarations kept per cache (a few thousand-line files' worth); the oldest go first
 
 
@@ -125,7 +127,7 @@ class ParseCache:
 
     def __init__(self) -> None:
         self.trees: dict[str, Any] = {}
-        self.built: dict[tuple[str, str, int, int], tuple[list[Any], list[Diagnostic]]] = {}
+        self.built: dict[tuple[str, str, int, int], tuple[list[tuple[str, list[Any]]], list[Diagnostic]]] = {}
         self.pieces_parsed = 0  # how many pieces went through lark (the tests and the benchmark read it)
 
     def parse(self, text: str, file: str, diags: Diagnostics) -> ast.Module | None:
@@ -134,10 +136,7 @@ class ParseCache:
         if "\x00" in text or (len(text) > MAX_PIECES and pieces(text) > MAX_PIECES) or too_deep(text) is not None:
             return parse(text, file, diags)
         module = ast.Module(file)
-        tables: dict[type, list[Any]] = {ast.Use: module.uses, ast.SkillDef: module.skills,
-                                         ast.TacticDecl: module.tactics, ast.PlayDecl: module.plays,
-                                         ast.SceneDecl: module.scenes, ast.PlaybookDecl: module.playbooks}
-        got: list[tuple[list[Any], list[Diagnostic]]] = []
+        got: list[tuple[list[tuple[str, list[Any]]], list[Diagnostic]]] = []
         for piece, line0, pos0 in split_declarations(text):
             key = (file, piece, line0, pos0)
             built = self.built.get(key)
@@ -154,13 +153,12 @@ class ParseCache:
                     _bounded_put(self.trees, piece, tree)
                 d = Diagnostics()
                 part = _ShiftedBuilder(file, d, line0, pos0).transform(tree)
-                built = ([*part.uses, *part.skills, *part.tactics, *part.plays, *part.scenes, *part.playbooks],
-                         list(d.items))
+                built = ([(k, list(getattr(part, k))) for k in _MODULE_LISTS], list(d.items))
                 _bounded_put(self.built, key, built)
             got.append(built)
-        for items, ds in got:
-            for it in items:
-                tables[type(it)].append(it)
+        for lists, ds in got:
+            for k, items in lists:
+                getattr(module, k).extend(items)
             diags.items.extend(ds)
         return module
 

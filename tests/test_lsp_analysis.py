@@ -157,3 +157,11 @@ def test_the_parse_cache_cuts_before_top_level_declarations_only() -> None:
     cuts = [(piece.split("\n")[0], line, pos) for piece, line, pos in ed.split_declarations(text)]
     assert cuts == [('use "a.tactic"', 0, 0), ("tactic t() {", 2, text.index("tactic t")),
                     ("scene s {", 7, text.index("scene s"))]
+
+
+def test_the_parse_cache_gives_what_the_parser_gives_on_every_library_and_example_file() -> None:
+    """Every kind of declaration the library has (tactics, plays, scenes, playbooks, ...), none dropped."""
+    for f in sorted([*(ROOT / "tactics").iterdir(), *(ROOT / "examples").rglob("*")]):
+        if f.suffix in (".tactic", ".scene"):
+            whole, pieces = _parsed_both_ways(f.read_text(encoding="utf-8"))
+            assert pieces == whole, f

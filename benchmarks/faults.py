@@ -279,10 +279,12 @@ def damaged_logs(folder: Path, rng: random.Random) -> list[tuple[str, Path]]:
     for i, size in enumerate((64 << 20, 2 << 20, -5)):
         put("size-claim", f"claim{i}.log", head + struct.pack(">qii", 2_000_000_000, MESSAGE_SSL_VISION_2014, size)
             + bytes(1000))
-    bomb = HEADER + struct.pack(">i", 1) + good[16:16 + 2000]
-    bomb += b"".join(_rec(3_000_000_000 + k, MESSAGE_SSL_VISION_2014, bytes(1 << 20) [: (1 << 20) - 64])
-                     for k in range(400))  # 400 MB of zeros: a small .gz
-    put("gzip-bomb", "bomb.log.gz", gzip.compress(bomb, compresslevel=9, mtime=0))
+    with gzip.open(folder / "bomb.log.gz", "wb", compresslevel=6) as f:  # 400 MB of zeros in a 0.4 MB .gz
+        f.write(_vision_log(20, sent=True))
+        zeros = _rec(3_000_000_000, MESSAGE_SSL_VISION_2014, bytes((1 << 20) - 64))
+        for _ in range(400):
+            f.write(zeros)
+    # (not damaged: valid records of 1 MiB of zeros each, replayed through; measured for its memory below)
     for i, payload in enumerate((b"{not json", b'{"team":"blue"}', b'{"team":"red","commands":[]}',
                                  b'{"team":"blue","commands":[{"id":"x"}]}', b'{"team":"blue","commands":[7]}')):
         put("sent-record", f"sent{i}.log", good[:16 + 3000] + _rec(5_000_000_000, MESSAGE_UNKNOWN, SENT_TAG + payload)
@@ -337,6 +339,17 @@ def case_logs(args: argparse.Namespace) -> dict[str, Any]:
         run_log = folder / "run.log.gz"
         tactic("run", ATTACKER, "--sim", "--lockstep", "--seconds", "5.7", "--keep-running", "--record", str(run_log))
         seconds = _span(run_log)
+        # the replay itself (log reading, framing, tracking, the loop) with a controller that costs nothing
+        from runtime.radio.ssllog import LogPlayer
+
+        player = LogPlayer(run_log, "blue", speed=None)
+        t0 = time.perf_counter()
+        rep = run_loop(player.source(), forward, MockTransport(), referee=player.referee(), clock=player.clock,
+                       sleep=player.sleep, stop_event=player.finished, robot_ids=[0], budget=math.inf,
+                       install_signal_handlers=False)
+        took = time.perf_counter() - t0
+        out["speed_max_replay_machinery"] = {"log_s": round(seconds, 2), "wall_s": round(took, 3),
+                                             "frames": rep.frames, "x_real_time": round(seconds / took, 1)}
         for iters in ("200", "30"):
             code, so, se, wall, _ = tactic("run", ATTACKER, "--vision", f"log://{run_log}", "--speed", "max",
                                            "--iterations", iters, "--radio", f"file://{folder / 'cmds.bin'}")

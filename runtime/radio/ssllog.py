@@ -169,8 +169,8 @@ def read_log(path: str | os.PathLike[str]) -> Iterator[LogRecord]:
             raise SslLogError(f"{p}: truncated or damaged compressed data in the first 16 bytes of the log ({e})") \
                 from None
         if len(head) < 16 or head[:12] != HEADER:
-            raise SslLogError(f"{p}: not an SSL log file (it must start with 'SSL_LOG_FILE' and a version; "
-                              f"got {head[:12]!r})")
+            raise SslLogError(f"{p}: not an SSL log file at byte 0 (it must start with 'SSL_LOG_FILE' and a "
+                              f"version; got {head[:12]!r})")
         (version,) = struct.unpack(">i", head[12:])
         if version != VERSION:
             raise SslLogError(f"{p}: SSL log version {version}, only version {VERSION} is supported")

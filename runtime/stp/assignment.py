@@ -118,9 +118,11 @@ def _share_groups(c: np.ndarray, robot_of: list[int]) -> None:
 def _refine(c: np.ndarray, robot_of: list[int]) -> list[int]:
     """The least tuple of distances (in role order) among the assignments of the least total, and of those the
     first in robot order: role by role, the smallest distance that still allows the least total with the roles
-    before it fixed (a smaller problem solved again to tell), branching only where robots are exactly as far."""
+    before it fixed (a smaller problem solved again to tell), branching only where robots are exactly as far.
+    Scalars are read from a list copy of ``c`` (the same floats; a numpy element read costs ten times more)."""
     n_roles, n_robots = c.shape
-    best = round(sum(float(c[i, robot_of[i]]) for i in range(n_roles)), _ROUND)
+    cl: list[list[float]] = c.tolist()
+    best = round(sum(cl[i][robot_of[i]] for i in range(n_roles)), _ROUND)
 
     def complete(prefix: list[int]) -> list[int] | None:
         """``prefix`` completed by the least-cost assignment of the remaining roles, if that keeps the least
@@ -131,40 +133,41 @@ def _refine(c: np.ndarray, robot_of: list[int]) -> list[int]:
         else:
             taken = set(prefix)
             cols = [k for k in range(n_robots) if k not in taken]
-            sub = c[i:][:, cols]
-            r, cc = linear_sum_assignment(sub)
+            r, cc = linear_sum_assignment(c[i:][:, cols])
             rest = [0] * (n_roles - i)
             for a, b in zip(r.tolist(), cc.tolist(), strict=True):
                 rest[a] = cols[b]
             full = prefix + rest
-        total = round(sum(float(c[k, full[k]]) for k in range(n_roles)), _ROUND)
+        total = round(sum(cl[k][full[k]] for k in range(n_roles)), _ROUND)
         return full if total <= best else None
 
     def key(a: list[int]) -> tuple[tuple[float, ...], tuple[int, ...]]:
-        return tuple(float(c[k, a[k]]) for k in range(n_roles)), tuple(a)
+        return tuple(cl[k][a[k]] for k in range(n_roles)), tuple(a)
 
     def search(i: int, current: list[int]) -> list[int]:
         if i == n_roles:
             return current
         prefix = current[:i]
         mine = current[i]
-        row = c[i]
-        d_mine = float(row[mine])
+        row = cl[i]
+        d_mine = row[mine]
         taken = set(prefix)
         free = [j for j in range(n_robots) if j not in taken]
-        cands = sorted((j for j in free if float(row[j]) <= d_mine), key=lambda j: (float(row[j]), j))
-        fixed = sum(float(c[k, prefix[k]]) for k in range(i))
-        floor = float(c[i + 1:][:, free].min(axis=1).sum()) if i + 1 < n_roles and len(cands) > 1 else 0.0
+        cands = sorted((j for j in free if row[j] <= d_mine), key=lambda j: (row[j], j))
+        fixed = sum(cl[k][prefix[k]] for k in range(i))
+        floor = 0.0
+        if i + 1 < n_roles and len(cands) > 1:  # each later role's cheapest free robot: a lower bound of the rest
+            floor = sum(min(cl[k][j] for j in free) for k in range(i + 1, n_roles))
         found: list[list[int]] = []
         dstar: float | None = None
         for j in cands:
-            d = float(row[j])
+            d = row[j]
             if dstar is not None and d > dstar:
                 break
             if j == mine:
                 full: list[int] | None = current
-            elif round(fixed + d + floor, _ROUND) > best:
-                continue  # even each later role's cheapest robot would cost more than the least total
+            elif fixed + d + floor > best + 1e-7:
+                continue  # clearly more than the least total, whatever the later roles get
             else:
                 full = complete(prefix + [j])
             if full is not None:

@@ -195,9 +195,12 @@ def stop_reason(tree: Tree, goal_node: int | None, stuck: bool, term: Terminatio
     return msg + (f"; {why}" if why else "")
 
 
-WIDENING_EXPONENT = 0.93
+WIDENING_EXPONENT = 0.5
 """Progressive widening at decision nodes: a decision with n frames explored below it (before the next
-decision) may have ``1 + (n / decision_frames) ** WIDENING_EXPONENT`` children (docs/planner.md)."""
+decision) may have ``1 + (n / decision_frames) ** WIDENING_EXPONENT`` children (docs/planner.md). With the
+exponent near 1 (0.93 until issue 25) each child keeps about ``decision_frames`` frames however much is
+explored, so no branch gets much deeper than that past a decision; at 0.5 a child's share grows as
+``sqrt(n * decision_frames)``: goals a long deterministic stretch after the decisions are reachable again."""
 
 
 class BGTPlanner(PlannerBase):
@@ -207,7 +210,8 @@ class BGTPlanner(PlannerBase):
 
     Inside that rule, **progressive widening at the decision nodes** (``decision_frames=K``, default 50;
     None: off, Zickler's plain rule): a decision (a node whose expansion drew) with n frames explored below
-    it before the next decision may have ``1 + (n / K) ** 0.93`` children; when the rule deepens a leaf
+    it before the next decision may have ``1 + (n / K) ** A`` children (``widening=A``, default 0.5: the
+    children's frames grow as ``sqrt(n K)``, so branches still reach far past a decision); when the rule deepens a leaf
     whose decision has fewer, that decision is widened instead, and a forced chain stops where its decision
     becomes due. The leaf to deepen is the better of two random free leaves by the goal's heuristic, and a
     child identical to one its decision already has (same world and tactic states: a deterministic branch

@@ -133,6 +133,7 @@ class MatchResult:
             "guard_corrections": {team: _guard_dict(g) for team, g in self.guards.items()},
             "state_seconds": {k: round(v, 3) for k, v in sorted(c.state_seconds.items())},
             "events": len(c.events),
+            "foul_events": [e.as_dict() for e in c.events if e.is_foul],
             "frames": self.frames, "late_frames": self.late_frames,
             "simulated_seconds": round(self.simulated_seconds, 3),
             "stage": c.stage, "completed": c.finished, "interrupted": self.interrupted,

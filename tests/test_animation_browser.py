@@ -75,7 +75,13 @@ def test_page_loads_plays_pauses_on_space_and_steps(browser, pages, kind):
     page.set_viewport_size({"width": 1400, "height": 500})  # the page scrolls now: Space must not scroll it
     assert page.evaluate("document.documentElement.scrollHeight") > 500
     s0 = _state(page)
-    assert s0["playing"] and s0["frames"] > 60
+    assert s0["frames"] > 60
+    # it plays on opening; on a loaded machine the 2 s run page may have played to its end (and paused) already
+    assert s0["playing"] or s0["frame"] == s0["frames"] - 1, s0
+    if not s0["playing"]:
+        page.keyboard.press("Space")  # from the end, play starts again at the beginning
+        s0 = _state(page)
+        assert s0["playing"] and s0["frame"] == 0
     page.wait_for_function(f"window.anim.t > {s0['t'] + 0.2}", timeout=10000)  # it plays
     page.keyboard.press("Space")
     s1 = _state(page)

@@ -3,7 +3,7 @@ console error, plays, pauses on Space (without scrolling), steps a frame and a s
 opens at `#t=4.2`, and its event list stays beside the field in a 1400 px window. For `tactic sim`, `tactic plan`
 and `tactic run` pages alike.
 
-Needs `chromium` (`apt-get install -y chromium`, as .ci/run does) and the `browser` extra (`playwright`)."""
+Needs `chromium` (`apt-get install -y chromium`) and the `browser` extra (`playwright`): scripts/setup installs both."""
 
 from __future__ import annotations
 
@@ -30,9 +30,9 @@ def browser(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Any]:
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
-        pytest.fail("the browser test needs Playwright: pip install -e '.[browser]' (as .ci/run does)")
+        pytest.fail("the browser test needs Playwright: pip install -e '.[browser]' (scripts/setup does)")
     if not Path(CHROMIUM).exists():
-        pytest.fail(f"no Chromium at {CHROMIUM}: apt-get install -y chromium (as .ci/run does)")
+        pytest.fail(f"no Chromium at {CHROMIUM}: apt-get install -y chromium (scripts/setup does)")
     profile = tmp_path_factory.mktemp("chromium-profile")
     with sync_playwright() as pw:
         ctx = pw.chromium.launch_persistent_context(str(profile), executable_path=CHROMIUM, headless=True,

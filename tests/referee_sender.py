@@ -19,6 +19,7 @@ import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
@@ -62,9 +63,10 @@ class RefereeSender:
     """Sends the script in a thread from :meth:`start`; ``sent`` lists (wall time, step) of every packet."""
 
     def __init__(self, address: tuple[str, int], steps: list[Step], *, rate: float = 20.0,
-                 goalkeeper: int = 0) -> None:
+                 goalkeeper: int = 0, clock: Any = None) -> None:
         self.address, self.steps, self.period = address, steps, 1.0 / rate
         self.goalkeeper = goalkeeper
+        self.clock = clock  # the script's clock (default the wall's): e.g. a simulator's, see VisionClock
         self.sent: list[tuple[float, Step]] = []
         self.t0 = 0.0
         self._stop = threading.Event()
@@ -87,7 +89,8 @@ class RefereeSender:
 
     def send_once(self, now: float | None = None) -> Step | None:
         now = time.time() if now is None else now
-        step = self.step_at(now - self.t0)
+        t = self.clock() if self.clock is not None else now - self.t0
+        step = self.step_at(t)
         if step is not None and step.command is not None:
             self._sock.sendto(self.packet(step, now), self.address)
             self.sent.append((now, step))
@@ -113,13 +116,31 @@ class RefereeSender:
         self._sock.close()
 
 
+class VisionClock:
+    """The script's time on a simulator's clock: seconds of SSL-Vision capture time since the first detection
+    frame heard on ``url`` (a grSim slower than the wall then gets each step its simulated seconds)."""
+
+    def __init__(self, url: str) -> None:
+        from runtime.radio.vision import VisionReceiver, VisionTracker
+
+        self.rx, self.tracker = VisionReceiver(url), VisionTracker("blue")
+
+    def __call__(self) -> float:
+        for d in self.rx.poll():
+            self.tracker.feed(d)
+        ws = self.tracker.world_state()
+        return ws.t if ws is not None else 0.0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--to", default="224.5.23.1:10003", help="HOST:PORT to send to (default the referee group)")
     ap.add_argument("--script", required=True, help="steps `T COMMAND SOURCE COUNTER` or `T -`, `;`-separated")
     ap.add_argument("--rate", type=float, default=20.0, help="packets per second (default 20)")
-    ap.add_argument("--seconds", type=float, default=10.0, help="how long to run (default 10)")
+    ap.add_argument("--seconds", type=float, default=10.0, help="how long to run, on the script's clock (default 10)")
     ap.add_argument("--goalkeeper", type=int, default=0, help="blue's goalkeeper in TeamInfo (default 0)")
+    ap.add_argument("--vision-clock", metavar="URL", help="run the script on the capture clock of the vision on "
+                    "URL (e.g. udp://224.5.23.2:10020, a simulator slower than real time) instead of the wall's")
     args = ap.parse_args(argv)
     host, _, port = args.to.rpartition(":")
     try:
@@ -127,12 +148,14 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    s = RefereeSender((host, int(port)), steps, rate=args.rate, goalkeeper=args.goalkeeper)
+    clock = VisionClock(args.vision_clock) if args.vision_clock else None
+    s = RefereeSender((host, int(port)), steps, rate=args.rate, goalkeeper=args.goalkeeper, clock=clock)
     if host.startswith("224."):
         s._sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 1)
     s.start()
     try:
-        time.sleep(args.seconds)
+        while (clock() if clock is not None else time.time() - s.t0) < args.seconds:
+            time.sleep(0.05)
     except KeyboardInterrupt:
         return 130
     finally:

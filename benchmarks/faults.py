@@ -196,7 +196,9 @@ def case_flood(args: argparse.Namespace) -> dict[str, Any]:
 
 def case_silence(args: argparse.Namespace) -> dict[str, Any]:
     busy = subprocess.Popen([sys.executable, "-c", "while True: pass"])
-    figures = []
+    figures: list[float] = []  # the first all-stop frame after the last packet, whatever its reason
+    silence_stop: list[float] = []  # the first frame stopped for vision silence
+    others: list[list[str]] = []  # other stop reasons after the last packet (a late loop, an overrun)
     try:
         for _ in range(args.trials):
             port = free_port()
@@ -220,19 +222,26 @@ def case_silence(args: argparse.Namespace) -> dict[str, Any]:
 
             cam = threading.Thread(target=camera, daemon=True)
             cam.start()
+            reasons: list[tuple[float, str | None]] = []
             run_loop(src, forward, tx, duration=1.0, robot_ids=[0], install_signal_handlers=False, pace=src,
-                     budget=4 / 60)
+                     budget=4 / 60, on_frame=lambda r, keep=reasons: keep.append((time.monotonic(), r.watchdog)))
             stop.set()
             cam.join()
             rx.close()
             after = [t for t, stopped in tx.times if t > last_sent[0] and stopped]
             figures.append((after[0] - last_sent[0]) * 1e3 if after else math.inf)
+            silent = [t for t, w in reasons if t > last_sent[0] and w == "vision-silent"]
+            silence_stop.append((silent[0] - last_sent[0]) * 1e3 if silent else math.inf)
+            others.append(sorted({w for t, w in reasons if t > last_sent[0] and w not in (None, "vision-silent")}))
     finally:
         busy.kill()
         busy.wait()
     return {"trials": len(figures), "within_100_ms": sum(1 for f in figures if f <= 100),
             "ms": [round(f, 1) for f in figures], "max_ms": round(max(figures), 1),
-            "median_ms": round(statistics.median(figures), 1)}
+            "median_ms": round(statistics.median(figures), 1),
+            "vision_silent_stop_ms": [round(f, 1) for f in silence_stop],
+            "vision_silent_within_100_ms": sum(1 for f in silence_stop if f <= 100),
+            "other_stop_reasons": sorted({w for ws in others for w in ws})}
 
 
 # ---- N3-N6, F3: logs -----------------------------------------------------------------------------------------

@@ -37,6 +37,8 @@ class VisionPublisher:
 
     def __init__(self, url: str) -> None:
         self.address: UdpAddress = parse_udp_url(url, VISION_DEFAULT_GROUP, VISION_DEFAULT_PORT)
+        if not 0 < self.address.port < 65536:
+            raise ValueError(f"bad vision URL {url!r}: the port must be 1-65535")
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM, socket.IPPROTO_UDP)
         if self.address.is_multicast:
             self._sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 1)

@@ -82,6 +82,8 @@ class Zone(NamedTuple):
     c: float = 0.0
     d: float = 0.0
     e: float = 0.0
+    vx: float = 0.0  # how fast the zone moves (the ball's zones move with the ball), m/s
+    vy: float = 0.0
 
     def exits(self, x: float, y: float, radius: float) -> list[tuple[float, float, float]]:
         """A box's ways out for a robot inside it, nearest first: (clearance, direction) per side; otherwise
@@ -172,8 +174,9 @@ def keeper_id(sit: GameSituation, keeper: int | None = None) -> int | None:
 
 
 def kicker_of(sit: GameSituation, world: WorldState, team: Team) -> RobotId | None:
-    """Our kicker at our restart: the robot of ours nearest to the ball (ties: lower shirt number), else None."""
-    if sit.state not in KICKER_STATES:
+    """Our kicker at our restart (our placer at our ball placement): the robot of ours nearest to the ball (ties:
+    lower shirt number), else None."""
+    if sit.state not in KICKER_STATES and sit.state is not GameState.ball_placement_us:
         return None
     b = world.ball
     best: tuple[float, int] | None = None
@@ -201,22 +204,24 @@ def zones(sit: GameSituation, world: WorldState, field: Field, me: RobotId, *, k
     hl = field.half_length
     keep = keeper_id(sit, keeper)
     is_keeper = keep is not None and me.id == keep
-    if st in KICKER_STATES and kicker is None:
+    if (st in KICKER_STATES or st is GameState.ball_placement_us) and kicker is None:
         kicker = kicker_of(sit, world, me.team)
     is_kicker = kicker == me
+    placer = is_kicker and st is GameState.ball_placement_us  # fetches the ball wherever it lies
     in_play = sit.ball_in_play
     own = field.regions["own_defense_area"]
     opp = field.regions["opponent_defense_area"]
-    if not is_keeper and st not in (GameState.timeout_us, GameState.timeout_them, GameState.break_,
-                                     GameState.post_game):
+    if not is_keeper and not placer and st not in (GameState.timeout_us, GameState.timeout_them, GameState.break_,
+                                                   GameState.post_game):
         out.append(_box_zone("defense_area", own, 0.0))
-    if st in (GameState.stop, GameState.ball_placement_us, GameState.ball_placement_them, GameState.direct_free_us):
+    if not placer and st in (GameState.stop, GameState.ball_placement_us, GameState.ball_placement_them,
+                             GameState.direct_free_us):
         out.append(_box_zone("opponent_defense_area", opp, DEFENSE_AREA_DISTANCE))
     if st in (GameState.stop, GameState.direct_free_them, GameState.ball_placement_them):
-        out.append(Zone("ball_distance", "disk", b.x, b.y, BALL_DISTANCE))
+        out.append(Zone("ball_distance", "disk", b.x, b.y, BALL_DISTANCE, vx=b.vx, vy=b.vy))
     if st is GameState.ball_placement_them and sit.placement_target is not None:
         tx, ty = sit.placement_target
-        out.append(Zone("placement_corridor", "capsule", b.x, b.y, tx, ty, PLACEMENT_CORRIDOR))
+        out.append(Zone("placement_corridor", "capsule", b.x, b.y, tx, ty, PLACEMENT_CORRIDOR, vx=b.vx, vy=b.vy))
     if st in (GameState.prepare_kickoff_us, GameState.prepare_kickoff_them, GameState.kickoff_them) or (
             st is GameState.kickoff_us and not is_kicker and not in_play):
         out.append(Zone("own_half", "x_max", -radius))
@@ -224,7 +229,7 @@ def zones(sit: GameSituation, world: WorldState, field: Field, me: RobotId, *, k
         out.append(Zone("centre_circle", "disk", 0.0, 0.0, field.center_radius))
     if st in (GameState.prepare_kickoff_us, GameState.prepare_penalty_us, GameState.prepare_penalty_them) or (
             st is GameState.penalty_them and not in_play):  # the ball is not ours to touch (yet)
-        out.append(Zone("ball_touched", "disk", b.x, b.y, BALL_RADIUS + TOUCH_MARGIN))
+        out.append(Zone("ball_touched", "disk", b.x, b.y, BALL_RADIUS + TOUCH_MARGIN, vx=b.vx, vy=b.vy))
     if st in (GameState.prepare_penalty_us, GameState.penalty_us) and not is_kicker and not in_play:
         out.append(Zone("penalty_behind", "x_max", b.x - PENALTY_BEHIND - radius))
     if st in (GameState.prepare_penalty_them, GameState.penalty_them) and not in_play:
@@ -284,6 +289,8 @@ def obey(sit: GameSituation, world: WorldState, field: Field, me: RobotId, actio
             least = -min(KP_ZONE * clear, math.sqrt(2.0 * ZONE_DECEL * clear))
             if least < -4.0:
                 continue  # far away: no bound worth checking
+        # a moving zone (a rolling ball): the bound holds for the velocity relative to it
+        least += z.vx * nx + z.vy * ny
         bounds.append((least, nx, ny))
     for i, ways in boxed:  # out of a box by the nearest side that does not lead into another zone near the robot
         least = bounds[i][0]
@@ -373,7 +380,7 @@ def violations(sit: GameSituation, world: WorldState, field: Field, team: Team, 
                                                      "allowed"))
     if not settled:
         return out
-    if st in KICKER_STATES and kicker is None:
+    if (st in KICKER_STATES or st is GameState.ball_placement_us) and kicker is None:
         kicker = kicker_of(sit, world, team)
     for rid, r in ours:
         speed = math.hypot(r.vx, r.vy)

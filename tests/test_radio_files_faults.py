@@ -297,3 +297,38 @@ def test_search_errors_reach_the_loop_in_order_and_close_stops_the_thread():
     planner._ensure_thread()
     planner.close()
     assert planner._thread is not None and not planner._thread.is_alive()
+
+
+def test_a_blocked_status_stream_and_a_failing_frame_hook_hold_nothing():
+    """A status pipe nobody reads blocks its writer thread, not the loop; an on_frame that raises is counted."""
+    import threading
+
+    class Blocked:
+        def __init__(self) -> None:
+            self.release = threading.Event()
+            self.done = 0
+
+        def write(self, text: str) -> int:
+            self.release.wait(10)
+            self.done += 1
+            return len(text)
+
+        def flush(self) -> None:
+            pass
+
+        def isatty(self) -> bool:
+            return False
+
+    def hook(rec):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    clk = FakeClock()
+    stream = Blocked()
+    tx = MockTransport()
+    rep = run_loop(Camera(), forward, tx, clock=clk, sleep=clk.sleep, max_frames=120, robot_ids=[0], status=True,
+                   status_stream=stream, status_every=0.1, on_frame=hook, install_signal_handlers=False)
+    written_meanwhile = stream.done
+    stream.release.set()
+    assert written_meanwhile == 0  # the loop ran its 120 frames while the first write was still blocked
+    assert rep.frames == 120 and rep.final_stops_sent == 3 and rep.hook_failures == 120
+    assert "frame-hook failures" in rep.summary()

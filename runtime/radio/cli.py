@@ -199,9 +199,10 @@ class _NullTransport:
         pass
 
 
-# the loop thread's work per frame (reading vision, the planner's per-frame step, sending): a frame that took
-# longer sends stops instead of what it computed, and a frame that starts later than this stops the robots
-LOOP_WORK_BOUND = 4 / 60
+# the planner's work per frame in the loop's thread (following the plan, the reactive tactics; its search runs
+# in its own thread): a frame whose step took longer than one period sends stops instead of what it computed
+# (it was 0.25 s), and a frame that starts more than four periods after the previous one stops the robots
+LOOP_WORK_BOUND = 1 / 60
 
 _EXIT = {"goal": 0, "duration": 1, "max-frames": 1, "stopped": 1, "no-vision": 3, "vision-lost": 3,
          "controller-error": 4,

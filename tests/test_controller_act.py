@@ -67,9 +67,10 @@ def test_a_robot_off_the_field_keeps_its_state_and_gets_no_action() -> None:
 
 
 def test_two_controllers_over_one_team_compile_each_tactic_once(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The live loop's planner and its reactive fallback are two controllers over the same agents (each with its
-    own, equal, regions). Ticking them in turn must not recompile the tactics: it did, every frame, and a full
-    team's loop ran at 5-9 Hz instead of 60 while a compile took ~85 ms."""
+    """The live loop's planner and its reactive fallback are two controllers, each over its own agents (the search
+    thread and the loop's share no tactic objects) with its own, equal, regions. Ticking them in turn must not
+    recompile the tactics: it did, every frame, and a full team's loop ran at 5-9 Hz instead of 60 while a compile
+    took ~85 ms."""
     from runtime.planner.closed_loop import scene_problem_factory
     from runtime.stp import codegen
     from tactic_dsl import compile_condition
@@ -93,5 +94,6 @@ def test_two_controllers_over_one_team_compile_each_tactic_once(monkeypatch: pyt
         got = (planner_side if k % 2 else reactive).act(ws, st, np.random.default_rng(k))
         assert repr(got) == repr(alone.act(ws, st, np.random.default_rng(k))), f"t = {ws.t}"
     assert len(frames) > 20
-    # one compile per bound tactic (12 robots) for the shared agents, and 12 for the deep copy's own
-    assert len(calls) == 2 * 12, sorted(calls)
+    # one compile per bound tactic (12 robots) for each controller's own agents, and 12 for the deep copy's
+    assert not {id(a) for a in planner_side.agents} & {id(a) for a in reactive.agents}
+    assert len(calls) == 3 * 12, sorted(calls)

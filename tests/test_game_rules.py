@@ -98,7 +98,7 @@ def test_obey_halts_caps_the_speed_removes_kicks_and_keeps_off_the_ball() -> Non
     assert obey(sit("halt"), w, F, B0, fast_in) == RobotAction(0.0, 0.0, 0.0, "field")
     a = obey(sit("stop"), w, F, B0, fast_in)
     assert a.kick_speed == 0.0 and math.hypot(a.vx, a.vy) <= rules.OBEY_SPEED + 1e-9
-    assert a.vx < 0.5  # braking toward the 0.5 m line (edge 0.61 m away, the margin 0.08 m)
+    assert a.vx < 0.5  # braking toward the 0.5 m line (edge 0.61 m away, the margin 0.1 m)
     at_line = world({B0: RobotState(-0.5 - 0.09 - 0.08, 0.0, 0.0)})
     assert obey(sit("stop"), at_line, F, B0, fast_in).vx <= 1e-9  # no speed toward the ball at all
     tangential = obey(sit("stop"), at_line, F, B0, RobotAction(0.0, 1.0, 0.0, "field"))

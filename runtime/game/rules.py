@@ -36,7 +36,7 @@ TOUCH_MARGIN = 0.005  # m: a robot whose body is this near the ball touches it
 TOLERANCE = 0.01  # m: how far over a line counts as a violation (measurement noise)
 ROBOT_RADIUS = 0.09
 BALL_RADIUS = 0.0215
-MARGIN = 0.08  # m: how far inside the legal side obey() keeps a robot's edge (the guard acts at 0.05)
+MARGIN = 0.1  # m: how far inside the legal side obey() keeps a robot's edge (the guard acts at 0.05: room for latency)
 PUSH_SPEED = 1.0  # m/s: how fast obey() moves a robot out of a zone it is in
 KP_ZONE = 3.0  # 1/s: inward speed allowed per metre of clearance left
 ZONE_DECEL = 1.5  # m/s^2: the braking obey() assumes toward a zone's edge
@@ -173,16 +173,17 @@ def keeper_id(sit: GameSituation, keeper: int | None = None) -> int | None:
     return keeper if keeper is not None else sit.our_goalkeeper
 
 
-def kicker_of(sit: GameSituation, world: WorldState, team: Team) -> RobotId | None:
+def kicker_of(sit: GameSituation, world: WorldState, team: Team, keeper: int | None = None) -> RobotId | None:
     """Our kicker at our restart (our placer at our ball placement): the robot of ours nearest to the ball (ties:
-    lower shirt number), else None."""
+    lower shirt number) other than our goalkeeper (``keeper``, default the referee's), else None."""
+    keep = keeper_id(sit, keeper)
     if sit.state not in KICKER_STATES and sit.state is not GameState.ball_placement_us:
         return None
     b = world.ball
     best: tuple[float, int] | None = None
     who = None
     for rid, r in world.robots.items():
-        if rid.team != team:
+        if rid.team != team or rid.id == keep:
             continue
         key = (math.hypot(r.x - b.x, r.y - b.y), rid.id)
         if best is None or key < best:
@@ -205,7 +206,7 @@ def zones(sit: GameSituation, world: WorldState, field: Field, me: RobotId, *, k
     keep = keeper_id(sit, keeper)
     is_keeper = keep is not None and me.id == keep
     if (st in KICKER_STATES or st is GameState.ball_placement_us) and kicker is None:
-        kicker = kicker_of(sit, world, me.team)
+        kicker = kicker_of(sit, world, me.team, keep)
     is_kicker = kicker == me
     placer = is_kicker and st is GameState.ball_placement_us  # fetches the ball wherever it lies
     in_play = sit.ball_in_play
@@ -321,6 +322,23 @@ def obey(sit: GameSituation, world: WorldState, field: Field, me: RobotId, actio
     return RobotAction(fx, fy, w, frame, kick, chip, drib)
 
 
+def keep_out(zone: Zone, x: float, y: float, vx: float, vy: float, radius: float = ROBOT_RADIUS,
+             margin: float = 0.0) -> tuple[float, float]:
+    """The field-frame velocity (vx, vy) of a robot at (x, y) bounded as obey() bounds it for one zone: braking
+    toward the zone's edge, out of it when inside. For skills that keep clear of a place no rule names."""
+    clear, nx, ny = zone.clearance(x, y, radius)
+    clear -= margin
+    if clear < 0.0:
+        least = min(PUSH_SPEED, 0.2 + KP_ZONE * -clear)
+    else:
+        least = -min(KP_ZONE * clear, math.sqrt(2.0 * ZONE_DECEL * clear))
+    least += zone.vx * nx + zone.vy * ny
+    vn = vx * nx + vy * ny
+    if vn < least:
+        vx, vy = vx + (least - vn) * nx, vy + (least - vn) * ny
+    return vx, vy
+
+
 def legal_point(sit: GameSituation, world: WorldState, field: Field, me: RobotId, point: tuple[float, float], *,
                 keeper: int | None = None, kicker: RobotId | None = None, radius: float = ROBOT_RADIUS,
                 margin: float = MARGIN) -> tuple[float, float]:
@@ -381,7 +399,7 @@ def violations(sit: GameSituation, world: WorldState, field: Field, team: Team, 
     if not settled:
         return out
     if (st in KICKER_STATES or st is GameState.ball_placement_us) and kicker is None:
-        kicker = kicker_of(sit, world, team)
+        kicker = kicker_of(sit, world, team, keeper)
     for rid, r in ours:
         speed = math.hypot(r.vx, r.vy)
         if st is GameState.halt and speed > 0.1:

@@ -1151,6 +1151,7 @@ _STOP_FIELD = RobotAction(0.0, 0.0, 0.0, "field")
 
 # ---- the standard plays' skills: Formation, PlaceBall ------------------------------------------------------
 
+FORMATION_CLEAR = 0.3  # m: a robot taking its formation place keeps its edge this far from the ball
 _KICKOFF_SPOTS = ((-0.9, 1.2), (-0.9, -1.2), (-1.8, 0.0), (-1.8, 1.6), (-1.8, -1.6), (-2.7, 0.8), (-2.7, -0.8),
                   (-0.9, 2.2), (-0.9, -2.2), (-2.7, 2.0))  # own half, outside the centre circle (team frame, m)
 _SPREAD = (0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5, 2.0, -2.0, 2.5)  # the places side by side, m or (around the ball) rad
@@ -1191,7 +1192,8 @@ class Formation:
     line 1.4 m behind the ball; otherwise (STOP, a free kick, ball placement) an arc ``distance`` from the ball
     toward our goal, slot 0 on the ball-goal line and the others alternately beside it. The place is then made
     legal for the game state (runtime.game.rules: the ball's 0.5 m, the placement corridor, the defense areas,
-    the halves), so the robot keeps the rules by itself.
+    the halves), so the robot keeps the rules by itself; on the way it keeps 0.3 m from the ball (at our own
+    placement or free kick no rule would stop it from pushing the ball).
     """
 
     def enter(self, ctx: Context, args: dict[str, Any]) -> PI:
@@ -1207,7 +1209,11 @@ class Formation:
         tx, ty = legal_target(ctx, tx, ty)
         b = w.ball
         heading = _heading_to(tx, ty, b.x, b.y, r.theta)
-        vx, vy, wr, pi = pose_core(w.t, r, _spec(ctx), tx, ty, heading, float(speed), TURN_RATE, v)
+        sp = _spec(ctx)
+        vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, float(speed), TURN_RATE, v)
+        if _hypot(r.x - b.x, r.y - b.y) < FORMATION_CLEAR + 1.0:  # never through the ball on the way to its place
+            vx, vy = rules.keep_out(rules.Zone("formation", "disk", b.x, b.y, FORMATION_CLEAR, vx=b.vx, vy=b.vy),
+                                    r.x, r.y, vx, vy, sp.radius)
         return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, False)), pi, True
 
 

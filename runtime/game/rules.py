@@ -33,7 +33,9 @@ PLACEMENT_TIME = 30.0  # s the placing team has
 PLACEMENT_CORRIDOR = 0.5  # m from the line between ball and target at the other team's placement
 GRACE = 2.0  # s after a state began before its positional rules and speed limit count
 TOUCH_MARGIN = 0.005  # m: a robot whose body is this near the ball touches it
-TOLERANCE = 0.01  # m: how far over a line counts as a violation (measurement noise)
+TOLERANCE = 0.01  # m: how far over a fixed line counts as a violation (measurement noise)
+BALL_TOLERANCE = 0.05  # m: the same for the ball's distances (a rolling ball; runtime/match/autoref.py's leeway)
+SPEED_TOLERANCE = 0.05  # m/s over the STOP speed (as the auto-referee's)
 ROBOT_RADIUS = 0.09
 BALL_RADIUS = 0.0215
 MARGIN = 0.1  # m: how far inside the legal side obey() keeps a robot's edge (the guard acts at 0.05: room for latency)
@@ -369,6 +371,9 @@ def legal_point(sit: GameSituation, world: WorldState, field: Field, me: RobotId
 # ---- judging ---------------------------------------------------------------------------------------------------
 
 
+_BALL_RULES = frozenset({"ball_distance", "placement_corridor"})
+
+
 def touching(world: WorldState, rid: RobotId, radius: float = ROBOT_RADIUS) -> bool:
     """Whether robot ``rid`` touches the ball (its dribbler holds it, or its body is within a few mm)."""
     r = world.robots.get(rid)
@@ -404,13 +409,13 @@ def violations(sit: GameSituation, world: WorldState, field: Field, team: Team, 
         speed = math.hypot(r.vx, r.vy)
         if st is GameState.halt and speed > 0.1:
             out.append(Violation(t, "halt", rid, f"moving at {speed:.2f} m/s under HALT"))
-        if st is GameState.stop and speed > STOP_SPEED:
+        if st is GameState.stop and speed > STOP_SPEED + SPEED_TOLERANCE:
             out.append(Violation(t, "stop_speed", rid, f"{speed:.2f} m/s under STOP (at most {STOP_SPEED:g})"))
         for z in zones(sit, world, field, rid, keeper=keeper, kicker=kicker, radius=radius):
             if z.rule == "ball_touched":
                 continue  # touching is judged over time (RuleMonitor)
             clear, _, _ = z.clearance(r.x, r.y, radius)
-            if clear < -TOLERANCE:
+            if clear < -(BALL_TOLERANCE if z.rule in _BALL_RULES else TOLERANCE):
                 out.append(Violation(t, z.rule, rid, f"{-clear:.2f} m over the line"))
     return out
 

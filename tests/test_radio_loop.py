@@ -21,7 +21,7 @@ from runtime.radio import (
     VisionTracker,
     run_loop,
 )
-from runtime.radio.loop import CONTROLLER_ERROR, NO_WORLD, OVERRUN, VISION_SILENT
+from runtime.radio.loop import CONTROLLER_ERROR, LATE, NO_WORLD, OVERRUN, VISION_SILENT
 from runtime.radio.transport import read_jsonl
 from runtime.radio.vision import encode_detection
 from runtime.world.types import BallState, RobotAction, RobotId, RobotState, WorldState
@@ -502,3 +502,32 @@ def test_paced_loop_still_stops_robots_when_the_simulator_goes_silent():
     assert all(r.watchdog == VISION_SILENT for r in records if r.t > stops[0].t)
     assert all(r.watchdog is None for r in records if r.t < stops[0].t)
     assert all(all(c.is_stop for c in r.commands) for r in stops)
+
+
+def test_a_paced_loop_measures_lateness_on_the_simulators_clock():
+    """grSim on a loaded machine takes 68 ms a step: the paced loop waits for each step (up to 70 ms), so on
+    the wall clock every frame started more than four periods after the previous one and was stopped as
+    `loop-late` (grSim's robots then hardly moved). On the simulator's clock each frame is one step late."""
+    clk = FakeClock()
+    sim = SlowSimulator(clk, wall_step=0.068)
+    tx = MockTransport()
+    rep = run_loop(sim, lambda w: {RobotId("blue", 0): RobotAction(vx=0.5)}, tx, clock=clk, sleep=clk.sleep,
+                   duration=2.0, robot_ids=[0], pace=sim)
+    assert rep.longest_gap > 4 / 60  # late on the wall clock
+    assert rep.late_stops == 0 and rep.stop_frames == 0
+
+
+def test_a_paced_loop_held_up_while_the_simulator_runs_still_stops_the_robots():
+    clk = FakeClock()
+    sim = SlowSimulator(clk)
+    records = []
+
+    def slow_once(world):
+        if len(records) == 20:
+            clk.t += 0.2  # our thread held up 200 ms while the simulator stepped on (6 steps, 0.1 s of its clock)
+        return {RobotId("blue", 0): RobotAction(vx=0.5)}
+
+    rep = run_loop(sim, slow_once, MockTransport(), clock=clk, sleep=clk.sleep, duration=2.0, robot_ids=[0],
+                   pace=sim, on_frame=records.append, budget=1.0, install_signal_handlers=False)
+    late = [r for r in records if r.watchdog == LATE]
+    assert len(late) == 1 and all(c.is_stop for c in late[0].commands) and rep.late_stops == 1

@@ -474,6 +474,7 @@ class _Loop:
         self.late_after = late_after
         self.vision_lost_after = vision_lost_after
         self.last_frame: float | None = None
+        self.last_cap_before: float | None = None  # the sender's capture time at the previous frame (pace)
         self.hook_errors: set[str] = set()
         self.report = LoopReport()
         self.fixed = frozenset(int(i) for i in robot_ids)
@@ -817,7 +818,7 @@ class _Loop:
         self.last_frame = now
         report.longest_gap = max(report.longest_gap, gap)
         inp = self.read_inputs(now)
-        d = self.decide(inp, gap)
+        d = self.decide(inp, self.late_gap(inp, gap))
         if d.done:
             return True
         reason = d.reason
@@ -846,6 +847,18 @@ class _Loop:
             return True
         self.wait_next(now, inp.cap0, inp.last)
         return False
+
+    def late_gap(self, inp: _Inputs, gap: float) -> float:
+        """How long the robots ran on the previous frame's commands: the wall-clock ``gap``, or, following a
+        sender's clock (``pace``), how far its capture time advanced. A simulator slower than real time is
+        waited for up to ``max(period, vision_timeout)`` (70 ms) per step, longer than four periods: on the wall
+        clock each of its slow steps looked late and stopped the robots (grSim at load 15: 31-45 % of frames
+        stopped, and grSim's robots, braked between commands, hardly moved)."""
+        cap, prev = inp.cap0, self.last_cap_before
+        self.last_cap_before = cap
+        if self.pace is None or cap is None or prev is None:
+            return gap
+        return max(0.0, cap - prev)  # back in time: the sender restarted
 
     def call_hook(self, rec: FrameRecord) -> None:
         """``on_frame`` (recording, animation capture) is optional: its errors are counted and logged once."""

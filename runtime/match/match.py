@@ -347,7 +347,7 @@ class Match:
             sit = tr.update(t, (s * ball.x, s * ball.y))
             if c == front:
                 self.world.set_game(sit)
-            self.guards[c].update(ref)
+            self.guards[c].update(sit)  # the team's own situation: its restarts, ball in play, the grace clock
         ws = self.world.state()
         guarded: dict[RobotId, RobotAction] = {}
         for c in TEAMS:

@@ -205,6 +205,8 @@ def test_cli_records_a_sim_run_and_replays_it(tmp_path, capsys):
                      "--record", str(again), "--animation", str(tmp_path / "replay.html")])
         out = capsys.readouterr()
         assert "Traceback" not in out.err and "log ended" in out.out.splitlines()[-1] or "goal" in out.out
+        # the recording has no referee messages: no referee was heard, none fell silent (no STOP rules)
+        assert "referee silent" not in out.err.lower() + out.out.lower()
         outs.append([r.sent for r in read_log(again) if r.sent is not None])
     assert len(outs[0]) > 100 and outs[0] == outs[1]
     page = (tmp_path / "replay.html").read_text()  # the replay's animation: who did what, when

@@ -501,7 +501,10 @@ def _loop_options(run: _Run) -> dict[str, Any]:
                 stop_at_goal=not args.keep_running, on_frame=run.capture, stop_event=_stop_event(run),
                 vision_lost_after=None if sim or player is not None or args.vision_lost == math.inf
                 else args.vision_lost,
-                pace=run.source if not sim and player is None else None, **run.timing)
+                pace=run.source if not sim and player is None else None,
+                # a replay follows the log's referee as recorded: a log without referee messages (a --sim
+                # recording, the league recorder's vision log) is no silent referee to be treated as STOP
+                referee_silence=None if player is not None else 1.0, **run.timing)
 
 
 class _AnyEvent:

@@ -442,7 +442,7 @@ class _Loop:
                  until: Callable[[WorldState], bool] | None, first_world_timeout: float | None,
                  kick_latch: KickLatch | None, timer: Callable[[], float] | None, stop_at_goal: bool,
                  pace: CapturePace | None, late_after: float | None, vision_lost_after: float | None,
-                 game: GameStateTracker | None = None, referee_silence: float = 1.0,
+                 game: GameStateTracker | None = None, referee_silence: float | None = 1.0,
                  goalkeeper: int | None = None) -> None:
         self.source, self.controller, self.transport, self.team = source, controller, transport, team
         self.referee = referee
@@ -987,13 +987,13 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
              kick_latch: KickLatch | None = None, timer: Callable[[], float] | None = None,
              stop_at_goal: bool = True, pace: CapturePace | None = None, late_after: float | None = None,
              vision_lost_after: float | None = None, game: GameStateTracker | None = None,
-             referee_silence: float = 1.0, goalkeeper: int | None = None) -> LoopReport:
+             referee_silence: float | None = 1.0, goalkeeper: int | None = None) -> LoopReport:
     """Run the control loop until ``max_frames``/``duration``/``stop_event``/``until``/interrupt; return a report.
 
     Each frame (``rate`` Hz): read the referee (``referee.poll()`` -> RefereeState or None) and the world
     (``source.poll(now)``); the ``game`` tracker (default a :class:`~runtime.game.state.GameStateTracker` for
-    ``team``, referee silence after ``referee_silence`` s when there is a referee; ``goalkeeper``: our keeper's
-    number whatever the referee says) sets ``world.game``; call
+    ``team``, referee silence after ``referee_silence`` s when there is a referee (None: never silent);
+    ``goalkeeper``: our keeper's number whatever the referee says) sets ``world.game``; call
     ``controller(world)`` -> ``{RobotId: RobotAction}``; build robot
     commands for our ``team`` (field->robot frame, clamped to ``limits``), keep kicks armed
     (``kick_latch``, default a :class:`KickLatch`), let ``guard`` (default: a :class:`RefereeGuard` for

@@ -186,6 +186,30 @@ def test_a_short_match_completes_and_the_same_seed_gives_the_same_report(short_m
     assert a["restarts"][0]["command"] == "KICKOFF_BLUE"
     assert sum(a["state_seconds"].values()) == pytest.approx(a["simulated_seconds"], abs=0.05)
     assert a["stop_rule_fouls"] == {"blue": 0, "yellow": 0}
+    for g in a["guard_corrections"].values():
+        assert set(g["after_grace"]) == set(g["by_rule"]) and g["grace_seconds"] == 2.0
+        assert all(g["after_grace"][k] <= n for k, n in g["by_rule"].items())
+
+
+def test_the_report_gives_the_guard_corrections_after_the_grace_per_team_and_rule(short_match):
+    from runtime.match.cli import render_report
+    from runtime.match.match import _guard_dict
+    from runtime.radio.referee import RefereeGuard
+
+    g = RefereeGuard("yellow")
+    for rule, settled, state in (("ball_distance", False, "stop"), ("ball_distance", True, "stop"),
+                                 ("kick", False, "kickoff_them"), ("ball_distance", True, "direct_free_them")):
+        g.stats.count(rule, settled, state)
+    d = _guard_dict(g)
+    assert d["by_rule"] == {"ball_distance": 3, "kick": 1} and d["after_grace"] == {"ball_distance": 2, "kick": 0}
+    assert d["after_grace_by_state"] == {"direct_free_them": {"ball_distance": 1}, "stop": {"ball_distance": 1}}
+    rep = short_match(4)
+    rep["guard_corrections"]["yellow"] = d
+    text = render_report(rep)
+    assert "guard      yellow corrections ball_distance 3 (2 after), kick 1 (0 after), 2 after the 2 s grace" in text
+    assert "after grace in stop: ball_distance 1" in text
+    blue = rep["guard_corrections"]["blue"]  # seed 4: blue's guard keeps it off the ball, all within the grace
+    assert blue["by_rule"]["ball_distance"] > 0 and blue["after_grace"]["ball_distance"] == 0
 
 
 def test_a_team_can_be_a_playbook_of_the_standard_plays(tmp_path):

@@ -192,7 +192,12 @@ def render_report(r: dict[str, Any]) -> str:
     lines.append(f"placements {tp['ok']} of {tp['of']} by the teams succeeded; {by_ref} by the referee")
     for team in ("blue", "yellow"):
         g = r["guard_corrections"][team]
-        lines.append(f"guard      {team:<6} " + ", ".join(f"{k} {v}" for k, v in g.items()))
+        late = g["after_grace"]
+        rules = ", ".join(f"{k} {n} ({late[k]} after)" for k, n in g["by_rule"].items()) or "none"
+        lines.append(f"guard      {team:<6} corrections {rules}, {sum(late.values())} after the "
+                     f"{g['grace_seconds']:g} s grace; frames: halt {g['halt']}, stop {g['stop_frames']}")
+        for st, d in g["after_grace_by_state"].items():
+            lines.append(f"  after grace in {st}: " + ", ".join(f"{k} {n}" for k, n in d.items()))
     lines.append("states     " + ", ".join(f"{k} {v:.0f} s" for k, v in r["state_seconds"].items() if v >= 0.5))
     speed = f", x{r['speed']:.1f} real time" if r.get("speed") else ""
     lines.append(f"frames     {r['frames']} ({r['simulated_seconds']:.0f} s simulated, {r['late_frames']} late"

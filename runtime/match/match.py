@@ -141,10 +141,16 @@ class MatchResult:
         }
 
 
-def _guard_dict(g: RefereeGuard) -> dict[str, int]:
+def _guard_dict(g: RefereeGuard) -> dict[str, Any]:
+    """The team's guard corrections: frame counters, and per rule the total and those after each command's grace
+    time (the ones a rule-abiding team should not need; the names of `tactic run --format json`'s ``guard`` and
+    ``guard_after_grace``)."""
     s = g.stats
     return {"halt": s.halt_frames, "stop_frames": s.stop_frames, "commands_changed": s.commands_changed,
-            "kicks_blocked": s.kicks_blocked, "pushed_out": s.pushed_out}
+            "kicks_blocked": s.kicks_blocked, "pushed_out": s.pushed_out, "grace_seconds": g.grace,
+            "by_rule": dict(sorted(s.corrections.items())),
+            "after_grace": {rule: s.after_grace.get(rule, 0) for rule in sorted(s.corrections)},
+            "after_grace_by_state": {st: dict(sorted(d.items())) for st, d in sorted(s.by_state.items())}}
 
 
 # -- the teams ------------------------------------------------------------------------------------------------

@@ -73,3 +73,33 @@ def test_ctrl_c_ends_with_the_report_so_far(tmp_path):
     assert p.returncode == 130, err
     rep = json.loads(out)
     assert rep["interrupted"] and not rep["completed"] and rep["frames"] > 0
+
+
+def test_the_summary_picture_shows_the_goals_shots_possession_and_halves(tmp_path):
+    import xml.etree.ElementTree as ET
+
+    pic, out = tmp_path / "m.svg", tmp_path / "r.json"
+    # seed 3, 2 x 30 s: yellow scores at 28.0 s (the shortest seeded match with a goal we found)
+    r = tactic("match", "--half", "30s", "--half-time", "1s", "--seed", "3", "--format", "json", "-o", str(out),
+               "--summary", str(pic), "-q")
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(out.read_text())
+    assert rep["goals"], "the seeded match has no goal any more: pick a seed that scores"
+    svg = ET.parse(pic).getroot()
+    assert svg.tag == "{http://www.w3.org/2000/svg}svg"
+    by_class: dict[str, list] = {}
+    for e in svg.iter():
+        by_class.setdefault(e.get("class") or "", []).append(e)
+    goals = [(e.get("data-team"), float(e.get("data-t"))) for e in by_class["goal"]]
+    assert goals == [(g["team"], g["t"]) for g in rep["goals"]]
+    score = f"{rep['score']['blue']}:{rep['score']['yellow']}"
+    assert score in by_class["goal"][-1].find("{http://www.w3.org/2000/svg}title").text
+    shots = {e.get("data-team") for e in by_class["shot"]}
+    assert {g["team"] for g in rep["goals"]} <= shots  # the scoring kick was a shot
+    stages = [e.get("data-stage") for e in by_class["stage"]]
+    assert stages == ["NORMAL_FIRST_HALF", "NORMAL_HALF_TIME", "NORMAL_SECOND_HALF", "POST_GAME"]
+    shares = [(float(e.get("data-blue")), float(e.get("data-yellow"))) for e in by_class["possession"]]
+    assert all(b + y <= 1.0 + 1e-9 for b, y in shares) and any(b > 0 for b, _ in shares) \
+        and any(y > 0 for _, y in shares)
+    r = tactic("match", "--summary", str(tmp_path / "m.png"))
+    assert r.returncode == 2 and "--summary" in r.stderr and ".svg" in r.stderr

@@ -64,6 +64,8 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--record", metavar="FILE", help="write vision and referee messages as an SSL log (.log, "
                    ".log.gz): replay with `tactic run --vision log://FILE`")
     p.add_argument("--animation", metavar="FILE", help="write an animation of the match (.html)")
+    p.add_argument("--summary", metavar="FILE", help="write the match summary picture (.svg): per team over time "
+                   "its goals with the score, shots and possession, the halves marked")
     p.add_argument("--format", choices=["text", "json"], default="text", help="the report as text or JSON")
     p.add_argument("-o", "--output", metavar="FILE", help="write the report here (JSON with --format json)")
     p.add_argument("-q", "--quiet", action="store_true", help="no live status line")
@@ -95,7 +97,8 @@ def cmd_match(args: argparse.Namespace) -> int:
         half_time = parse_duration(args.half_time) if args.half_time not in ("0", "0s") else 0.0
     except ValueError as e:
         return _fail(str(e))
-    for opt, suffixes in (("record", (".log", ".log.gz", ".gz")), ("animation", (".html", ".htm"))):
+    for opt, suffixes in (("record", (".log", ".log.gz", ".gz")), ("animation", (".html", ".htm")),
+                          ("summary", (".svg",))):
         v = getattr(args, opt)
         if v is not None and not v.endswith(suffixes):
             return _fail(f"--{opt} `{v}`: the file must end in {' or '.join(suffixes)}")
@@ -116,6 +119,11 @@ def cmd_match(args: argparse.Namespace) -> int:
     except MatchError as e:
         return _fail(str(e), 1 if "files" in str(e) else 2)
     recorder = _Recorder(args.record, mt) if args.record else None
+    summary = None
+    if args.summary:
+        from .summary import SummaryRecorder
+
+        summary = SummaryRecorder()
     mt.keep_frames = bool(args.animation)
     live = not args.quiet and sys.stderr.isatty()
     start = time.perf_counter()
@@ -130,6 +138,8 @@ def cmd_match(args: argparse.Namespace) -> int:
         while mt.step():
             if recorder is not None:
                 recorder.frame()
+            if summary is not None:
+                summary.frame(mt)
             if args.realtime:
                 ahead = mt.world.state().t - (time.perf_counter() - start)
                 if ahead > 0:
@@ -140,6 +150,8 @@ def cmd_match(args: argparse.Namespace) -> int:
                 progress(mt)
     except KeyboardInterrupt:
         interrupted = True
+    if summary is not None:
+        summary.frame(mt)  # the last frame (the loop ends on it): POST_GAME, or where Ctrl-C stopped the match
     res = mt.finish()
     res.interrupted = interrupted
     if live:
@@ -157,6 +169,10 @@ def cmd_match(args: argparse.Namespace) -> int:
         from .picture import match_doc
 
         write_atomic(Path(args.animation), animation_html(match_doc(mt)))
+    if summary is not None:
+        from .summary import summary_svg
+
+        write_atomic(Path(args.summary), summary_svg(mt, summary))
     text = json.dumps(report, indent=2) if args.format == "json" else render_report(report)
     if args.output:
         write_atomic(Path(args.output), text + "\n")

@@ -170,6 +170,10 @@ def test_run_reports_game_states_and_guard_corrections_as_json(capsys) -> None:
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     rep = out["report"]
     assert out["exit"] == code == 1 and out["scene"] == "attacker_vs_keeper"
-    assert rep["game_frames"]["stop"] == rep["committed"]["stop"] == rep["frames"]
+    # the referee's socket opens with the run and the sender sends every 50 ms: the frames before its first
+    # packet is heard (at most 3 at 60 Hz) are open play; every frame from then on is STOP, and each commits
+    before = rep["frames"] - rep["game_frames"]["stop"]
+    assert 0 <= before <= 3 and rep["game_frames"].get("running", 0) == before, rep["game_frames"]
+    assert rep["game_frames"]["stop"] == rep["committed"]["stop"] >= rep["frames"] - 3
     assert isinstance(rep["guard"], dict) and isinstance(rep["guard_after_grace"], dict)
     assert rep["referee_silences"] == 0 and "referee" in rep["referee_text"]

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+from fake_clock import FakeClock
 
 from runtime.radio import MockTransport, RefereeReceiver, VisionSource, VisionTracker, run_loop
 from runtime.radio.loop import VISION_SILENT, KickLatch
@@ -21,17 +22,6 @@ from runtime.world.types import BallState, RobotAction, RobotId, RobotState, Wor
 
 ROOT = Path(__file__).resolve().parent.parent
 ATTACKER = str(ROOT / "examples" / "attacker.scene")
-
-
-class FakeClock:
-    def __init__(self) -> None:
-        self.t = 0.0
-
-    def __call__(self) -> float:
-        return self.t
-
-    def sleep(self, dt: float) -> None:
-        self.t += max(0.0, dt)
 
 
 def forward(world):

@@ -13,6 +13,7 @@ import struct
 from pathlib import Path
 
 import pytest
+from fake_clock import FakeClock
 
 from runtime.radio import MockTransport, VisionSource, VisionTracker, run_loop
 from runtime.radio.commands import RobotCommand
@@ -40,17 +41,6 @@ from tactic_dsl.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 ATTACKER = str(ROOT / "examples" / "attacker.scene")
-
-
-class FakeClock:
-    def __init__(self) -> None:
-        self.t = 0.0
-
-    def __call__(self) -> float:
-        return self.t
-
-    def sleep(self, dt: float) -> None:
-        self.t += max(0.0, dt)
 
 
 def forward(world):

@@ -10,6 +10,7 @@ import threading
 import time
 
 import pytest
+from fake_clock import FakeClock
 
 from runtime.radio import (
     CommandLimits,
@@ -27,18 +28,6 @@ from runtime.radio.vision import encode_detection
 from runtime.world.types import BallState, RobotAction, RobotId, RobotState, WorldState
 
 OURS = (0, 1, 2)
-
-
-class FakeClock:
-    def __init__(self) -> None:
-        self.t = 0.0
-
-    def __call__(self) -> float:
-        return self.t
-
-    def sleep(self, dt: float) -> None:
-        assert dt >= 0
-        self.t += dt
 
 
 def make_world(t: float = 0.0) -> WorldState:

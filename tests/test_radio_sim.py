@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from fake_clock import FakeClock
 
 from runtime.radio import MockTransport, RefereeState, SimWorldSource, run_loop
 from runtime.world.field import Field
@@ -11,17 +12,6 @@ from runtime.world.types import RobotAction, RobotId
 physics = pytest.importorskip("runtime.world.physics")
 
 B0, B1 = RobotId("blue", 0), RobotId("blue", 1)
-
-
-class FakeClock:
-    def __init__(self) -> None:
-        self.t = 0.0
-
-    def __call__(self) -> float:
-        return self.t
-
-    def sleep(self, dt: float) -> None:
-        self.t += dt
 
 
 def make_world():

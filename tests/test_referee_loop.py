@@ -6,23 +6,14 @@ from __future__ import annotations
 
 import math
 
+from fake_clock import FakeClock
+
 from runtime.radio import MockTransport, RefereeGuard, RobotCommand, run_loop
 from runtime.radio.loop import NO_BALL
 from runtime.radio.referee import RefereeState, TeamInfo
 from runtime.world.types import BallState, RobotAction, RobotId, RobotState, WorldState
 
 OURS = (0, 1)
-
-
-class FakeClock:
-    def __init__(self) -> None:
-        self.t = 0.0
-
-    def __call__(self) -> float:
-        return self.t
-
-    def sleep(self, dt: float) -> None:
-        self.t += dt
 
 
 class Source:

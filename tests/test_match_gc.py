@@ -19,7 +19,10 @@ from runtime.world.field import Field
 from runtime.world.types import BallState, RobotId, RobotState, WorldState
 
 GC = find_game_controller()
-pytestmark = pytest.mark.skipif(GC is None, reason="ssl-game-controller is not installed (.ci/run installs it)")
+pytestmark = pytest.mark.skipif(GC is None, reason=(
+    "ssl-game-controller is not installed: .ci/install-game-controller builds it where the Go module proxy serves "
+    "github.com/RoboCup-SSL/ssl-game-controller (it refused it with 403 on the project's machines in 2026-12); "
+    "or set $SSL_GAME_CONTROLLER to a binary built from its source (docs/match.md)"))
 
 T0 = 1_700_000_000_000_000_000  # ns: the controller's clock starts here
 

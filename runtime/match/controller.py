@@ -291,13 +291,18 @@ class BuiltinController:
             self._stop_for(t, "FORCE_START", self._valid(*loc))
 
     # -- the clock ----------------------------------------------------------------------------------------------
-    def step(self, ws: WorldState, events: Iterable[GameEvent] = ()) -> None:
-        """Advance to the frame ``ws`` (its time ``ws.t``) after deciding on ``events``."""
-        t = ws.t
+    def _clock_to(self, t: float) -> float:
+        """Move the clock to ``t``: the seconds since the last frame (0 on the first), counted to the state in force."""
         dt = 0.0 if self._last_t is None else max(0.0, t - self._last_t)
         self._last_t = t
         name = self.state_name()
         self.state_seconds[name] = self.state_seconds.get(name, 0.0) + dt
+        return dt
+
+    def step(self, ws: WorldState, events: Iterable[GameEvent] = ()) -> None:
+        """Advance to the frame ``ws`` (its time ``ws.t``) after deciding on ``events``."""
+        t = ws.t
+        dt = self._clock_to(t)
         if self.finished:
             return
         for ev in events:

@@ -71,10 +71,7 @@ class LeagueController(BuiltinController):
 
     def step(self, ws: WorldState, events: Iterable[GameEvent] = ()) -> None:
         t = ws.t
-        dt = 0.0 if self._last_t is None else max(0.0, t - self._last_t)
-        self._last_t = t
-        name = self.state_name()
-        self.state_seconds[name] = self.state_seconds.get(name, 0.0) + dt
+        dt = self._clock_to(t)
         if self.finished:
             return
         for ev in events:

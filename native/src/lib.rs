@@ -1,0 +1,33 @@
+//! The native core of tactic-dsl (issue 25): the hot path of one planner expansion in Rust, called from the
+//! Python runtime as `runtime._native`. Python stays the reference implementation and the fallback
+//! (`--core python|native`, runtime/core.py); every native part must give bit-identical results to it.
+//!
+//! Modules follow the expansion's pipeline: `picture` (the world as flat data the tactics read), `rng`
+//! (numpy's PCG64 stream, so both cores draw the same numbers), and the parts added by later work.
+
+use pyo3::prelude::*;
+
+pub mod picture;
+pub mod rng;
+
+/// The crate's version, so Python can tell an out-of-date build from the source it runs with.
+#[pyfunction]
+fn version() -> &'static str {
+    env!("CARGO_PKG_VERSION")
+}
+
+/// ABI tag of the native data layout: bumped whenever a struct shared with Python changes shape.
+pub const LAYOUT: u32 = 1;
+
+#[pyfunction]
+fn layout() -> u32 {
+    LAYOUT
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(version, m)?)?;
+    m.add_function(wrap_pyfunction!(layout, m)?)?;
+    rng::register(m)?;
+    Ok(())
+}

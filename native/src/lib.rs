@@ -8,6 +8,7 @@
 use pyo3::prelude::*;
 
 pub mod picture;
+pub mod pymath;
 pub mod rng;
 
 /// The crate's version, so Python can tell an out-of-date build from the source it runs with.
@@ -24,10 +25,23 @@ fn layout() -> u32 {
     LAYOUT
 }
 
+/// `math.hypot` and Python's float `%` as the native core computes them (for the bit-identity tests).
+#[pyfunction]
+fn py_hypot(x: f64, y: f64) -> f64 {
+    pymath::hypot(x, y)
+}
+
+#[pyfunction]
+fn py_mod(a: f64, b: f64) -> f64 {
+    pymath::py_mod(a, b)
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(version, m)?)?;
     m.add_function(wrap_pyfunction!(layout, m)?)?;
+    m.add_function(wrap_pyfunction!(py_hypot, m)?)?;
+    m.add_function(wrap_pyfunction!(py_mod, m)?)?;
     rng::register(m)?;
     Ok(())
 }

@@ -1,0 +1,59 @@
+"""The native core's building blocks give Python's numbers bit for bit: numpy's PCG64 stream and
+``Generator.random()``, ``math.hypot`` and float ``%`` (native/src/rng.rs, pymath.rs); and the core choice."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from runtime import core
+
+native = core.native_module()
+needs_native = pytest.mark.skipif(native is None, reason="the native core is not built (pip install -e .)")
+floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
+
+
+@needs_native
+@given(st.integers(0, 2**63), st.integers(0, 50))
+@settings(max_examples=200, deadline=None)
+def test_pcg64_stream_is_numpys(seed: int, n: int) -> None:
+    g = np.random.Generator(np.random.PCG64(seed))
+    s = g.bit_generator.state["state"]
+    got, after = native.pcg64_random(s["state"], s["inc"], n)
+    assert got == [float(v) for v in g.random(n)]
+    assert after == g.bit_generator.state["state"]["state"]
+
+
+@needs_native
+@given(floats, floats)
+@settings(max_examples=2000, deadline=None)
+def test_hypot_is_pythons(x: float, y: float) -> None:
+    want = math.hypot(x, y)
+    got = native.py_hypot(x, y)
+    assert (math.isnan(want) and math.isnan(got)) or got.hex() == want.hex()
+
+
+@needs_native
+@given(floats, floats.filter(lambda b: b != 0.0))
+@settings(max_examples=2000, deadline=None)
+def test_float_mod_is_pythons(a: float, b: float) -> None:
+    want = a % b
+    got = native.py_mod(a, b)
+    assert (math.isnan(want) and math.isnan(got)) or got.hex() == want.hex()
+
+
+def test_resolve_python_and_bad_names() -> None:
+    assert core.resolve("python") == "python"
+    with pytest.raises(core.CoreError, match="unknown core 'rust'"):
+        core.resolve("rust")
+
+
+@needs_native
+def test_resolve_auto_takes_native_when_built(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv(core.ENV, "auto")
+    assert core.resolve() == "native"
+    assert core.resolve("native") == "native"

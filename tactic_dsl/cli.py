@@ -133,6 +133,7 @@ def build_parser(stubs: bool = False) -> argparse.ArgumentParser:
     p.add_argument("--plugin", action="append", default=[], metavar="MODULE",
                    help="import a Python module that registers extra skills or predicates (repeatable)")
     p.add_argument("--root", metavar="DIR", help=ROOT_HELP)
+    p.add_argument("--core", choices=CORE_CHOICES, help=CORE_HELP)
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     c = sub.add_parser("check", help="check tactic files and folders",
@@ -161,7 +162,13 @@ def build_parser(stubs: bool = False) -> argparse.ArgumentParser:
     for name, cmd in sub.choices.items():  # every command reads tactic files: each takes --root too
         if name not in _NO_ROOT:
             cmd.add_argument("--root", default=argparse.SUPPRESS, metavar="DIR", help=ROOT_HELP)
+            cmd.add_argument("--core", default=argparse.SUPPRESS, choices=CORE_CHOICES, help=CORE_HELP)
     return p
+
+
+CORE_CHOICES = ("auto", "python", "native")
+CORE_HELP = ("the core that runs worlds, tactics and the planner: native (the Rust extension), python (the "
+             "reference) or auto (native when built; default, or $TACTIC_CORE); both give the same results")
 
 
 ROOT_HELP = ("the project root: `use` reads only .tactic/.scene files inside it (default: the nearest folder above "
@@ -241,6 +248,15 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_USAGE
     from .settings import ROOT_OVERRIDE
 
+    core = getattr(args, "core", None)
+    if core is not None:  # every part that has two cores reads $TACTIC_CORE (runtime/core.py), workers too
+        from runtime.core import CoreError, resolve
+
+        try:
+            os.environ["TACTIC_CORE"] = resolve(core)
+        except CoreError as e:
+            print(f"tactic: error: {e}", file=sys.stderr)
+            return EXIT_USAGE
     token = ROOT_OVERRIDE.set(Path(root) if root is not None else None)
     try:
         for mod in args.plugin:

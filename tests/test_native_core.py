@@ -57,3 +57,23 @@ def test_resolve_auto_takes_native_when_built(monkeypatch: pytest.MonkeyPatch) -
     monkeypatch.setenv(core.ENV, "auto")
     assert core.resolve() == "native"
     assert core.resolve("native") == "native"
+
+
+def test_cli_core_option_sets_the_environment(monkeypatch: pytest.MonkeyPatch) -> None:
+    from tactic_dsl.cli import main
+
+    monkeypatch.delenv(core.ENV, raising=False)
+    assert main(["check", "--core", "python", "tactics"]) == 0
+    import os
+
+    assert os.environ[core.ENV] == "python"
+
+
+def test_cli_native_core_missing_is_a_usage_error(monkeypatch: pytest.MonkeyPatch,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    from tactic_dsl.cli import main
+
+    monkeypatch.setattr(core, "native_module", lambda: None)
+    monkeypatch.delenv(core.ENV, raising=False)
+    assert main(["--core", "native", "check", "tactics"]) == 2
+    assert "the native core is not built" in capsys.readouterr().err

@@ -7,9 +7,11 @@
 
 use pyo3::prelude::*;
 
+pub mod game;
 pub mod picture;
 pub mod pymath;
 pub mod rng;
+pub mod rules;
 
 /// The crate's version, so Python can tell an out-of-date build from the source it runs with.
 #[pyfunction]
@@ -43,5 +45,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_hypot, m)?)?;
     m.add_function(wrap_pyfunction!(py_mod, m)?)?;
     rng::register(m)?;
+    game::register(m)?;
     Ok(())
 }

@@ -1,4 +1,4 @@
-"""Each built-in skill in a small scene of the simulated world (runtime/stp/skills.py)."""
+"""Each built-in skill in a small scene of the simulated world (runtime/stp/skills/)."""
 
 from __future__ import annotations
 

@@ -7,6 +7,7 @@
 
 use pyo3::prelude::*;
 
+pub mod field;
 pub mod game;
 pub mod picture;
 pub mod pymath;
@@ -46,5 +47,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_mod, m)?)?;
     rng::register(m)?;
     game::register(m)?;
+    field::register(m)?;
     Ok(())
 }

@@ -128,7 +128,7 @@ class _SceneSimSource:
     """The built-in world as a vision source, seen with our robots in ``team``'s colour.
 
     Our robots execute the commands the loop sends (``actuate``); the opponents run the scene's own
-    behaviours (the exec scene's controller), as in :func:`runtime.planner.closed_loop.run_closed_loop`.
+    behaviours (the exec scene's controller).
     """
 
     def __init__(self, problem: Any, team: str, ours_internal: str, seed: int, dt: float = 1 / 60) -> None:
@@ -239,7 +239,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     """`tactic run`: check the options, open the radio and vision, build the planner, run the loop, report."""
     from tactic_dsl.cli import UserFileError
 
-    from ..planner.closed_loop import live_interpreter
+    from ..planner.live import live_interpreter
     from ..stp.closures import EvaluationError
     from . import run_loop
 
@@ -386,7 +386,8 @@ def _build_planner(run: _Run) -> None:
 
     from ..planner import Budget, Problem
     from ..planner.cli import goal_option, load_scene
-    from ..planner.closed_loop import LivePlanner, scene_problem_factory
+    from ..planner.live import LivePlanner
+    from ..planner.live_problem import scene_problem_factory
     from ..planner.planners import BGTPlanner
     from ..scene import OURS, SceneError, build_scene
     from ..stp.closures import EvaluationError

@@ -1023,7 +1023,7 @@ def run_loop(source: WorldSource, controller: Controller, transport: Transport, 
 
     ``threaded=True`` runs the controller in a worker thread so that even a controller that hangs
     cannot hold the loop: the loop keeps sending stops at ``rate`` until it returns (its late result
-    is discarded). A controller that plans beside the loop itself (runtime.planner.closed_loop.LivePlanner)
+    is discarded). A controller that plans beside the loop itself (runtime.planner.live.LivePlanner)
     needs no thread here. The caller owns ``transport``/``source`` (not closed here).
 
     ``timer``: what measures the controller's time (default ``clock``; a virtual clock needs a real timer).

@@ -199,7 +199,7 @@ class McapSink:
             self.write_frame(ns, snap)
 
     def _plan_json(self, plan: Any) -> dict[str, Any]:
-        """The live planner's plan (runtime.planner.closed_loop.Plan: predicted states from the matched node)
+        """The live planner's plan (runtime.planner.live.Plan: predicted states from the matched node)
         as paths in the loop's colours."""
         planner = self.planner
         assert planner is not None

@@ -521,16 +521,60 @@ class LivePlanner:
                 searching = False
 
     def _cycle(self, obs: _Obs) -> bool:
-        """One search cycle on the newest observation; False when there is nothing to search."""
+        """One search cycle on the newest observation; False when there is nothing to search.
+
+        The steps: the planner's world for the observation (:meth:`_planning_world`); the tree, dropped when the
+        game changed (:meth:`_tree_for_game`); where the search starts - more search for the same observation,
+        on in the kept tree below the node the robots are in (:meth:`_follow_on`, :meth:`_search_root`), or a new
+        tree (:meth:`_new_tree`); the search itself (:meth:`_search`); the plan's path (:meth:`_plan_path`) and
+        its publication (:meth:`_publish`); the cycle's time (:meth:`_time_cycle`)."""
         t0 = time.perf_counter()
         self.cycles += 1
+        live = self._planning_world(obs)
+        if live is None:
+            return False
+        if obs.live is None:
+            # the loop is not driving with this world yet (idle frames stop our robots): a plan from here would
+            # assume its steps went out from the next frame on, and the loop would join it later, off by the
+            # frames it idled (0.4-3 cm at start-up)
+            return False
+        p = live.problem
+        tree = self._tree_for_game(obs.ws)
+        # The search plans from the node the robots will be in when its plan arrives: the frame's sent step
+        # leads to ``obs.node`` (next frame), and the loop goes on along the plan it follows meanwhile.
+        started = self._made
+        if tree is not None and started is not None and started[0] == (obs.frame, self._tree_serial):
+            # more search for the observation this tree was started from
+            anchor, cur = started[1], started[2]
+            frame0 = obs.frame if anchor is None else obs.frame + 1
+        else:
+            anchor, diverged, hint = self._follow_on(obs, tree, p) if tree is not None else (None, False, None)
+            if anchor is not None:
+                assert tree is not None
+                frame0 = obs.frame + 1
+                cur = self._search_root(p, tree, anchor, frame0)
+            else:
+                tree, cur, anchor, frame0 = self._new_tree(obs, live, tree, hint, diverged)
+        if self._closed:
+            return False
+        if not self._solved:
+            self._search(p, tree, cur)
+        root = cur if anchor is None else anchor
+        path = self._plan_path(tree, cur, root)
+        self._publish(tree, path, frame0, root)
+        self._time_cycle(t0, p)
+        return True
+
+    def _planning_world(self, obs: _Obs) -> LiveProblem | None:
+        """The planner's world for ``obs``: the worker's, the loop's, or a new one built for its field and robots
+        (compiled here); a new world drops the tree. None when none can be built (or the planner is closing)."""
         live = self._wlive if self._wlive is not None else obs.live
         if live is None or live.key != obs.key:
             field, _ = obs.key
             new = obs.live if obs.live is not None and obs.live.key == obs.key else \
                 self.make_problem(field, obs.ws, obs.extras)
             if new is None or self._closed:
-                return False
+                return None
             if new is not obs.live:
                 # compiled here, before the loop drives with it: a full team's tactics take ~0.3 s, which
                 # the loop's first frame with the new world would spend instead (a watchdog overrun)
@@ -544,150 +588,162 @@ class LivePlanner:
             self._tree = None
             with self._lock:
                 self._wlive = live
-        if obs.live is None:
-            # the loop is not driving with this world yet (idle frames stop our robots): a plan from here would
-            # assume its steps went out from the next frame on, and the loop would join it later, off by the
-            # frames it idled (0.4-3 cm at start-up)
-            return False
-        p = live.problem
-        ws = obs.ws
+        return live
+
+    def _tree_for_game(self, ws: WorldState) -> Tree | None:
+        """The kept tree, or None when the referee changed the game (or the ball came into play) since it was
+        started: its tactics ran under another state's rules, so a new tree from the observation."""
         tree = self._tree
         if tree is not None and len(tree) and tree.ws[0].game != ws.game:
-            # the referee changed the game (or the ball came into play): the tree's tactics ran under another
-            # state's rules, so a new tree from the observation
             self._release(tree)
             tree = self._tree = None
-        # The search plans from the node the robots will be in when its plan arrives: the frame's sent step
-        # leads to ``obs.node`` (next frame), and the loop goes on along the plan it follows meanwhile.
-        anchor: int | None = None  # the node for the next frame
+        return tree
+
+    def _follow_on(self, obs: _Obs, tree: Tree, p: Problem) -> tuple[int | None, bool, int | None]:
+        """Where the kept tree goes on from after the step ``obs`` sent: (the node for the next frame or None: a
+        new tree; whether the world left an exact prediction, so that the new tree re-simulates the followed plan;
+        the node the world should be in when near, None: far - a new tree keeps that node's hidden state)."""
+        anchor: int | None = None
         strict = self._exact()
-        diverged = False  # the world left an exact prediction: the new tree re-simulates the followed plan
-        hint: int | None = None  # the node the world should be in, when near: a new tree keeps its hidden state
-        started = self._made
-        reuse = tree is not None and started is not None and started[0] == (obs.frame, self._tree_serial)
-        if reuse:  # more search for the observation this tree was started from
-            assert started is not None
-            anchor, cur = started[1], started[2]
-        elif tree is not None:
-            if obs.tree == self._tree_serial and obs.node is not None and obs.start is not None:
-                err = _state_error(ws, tree.ws[obs.start], p.ours)
-                self._note_error(err)
-                if self._agrees(err, strict):
-                    anchor = obs.node
-                else:
-                    diverged = strict
-                if err[0] <= self.tolerance:
-                    hint = obs.start
-            else:  # the step came from elsewhere (an older tree's plan, the tactics) while this tree's plan
-                # was on its way: go on if the world is where that plan expects it, along the plan when the step
-                # that went out is the plan's own, else along that step grafted where the world is
-                last = self._plan
-                if last is not None and last.tree == self._tree_serial:
-                    n0, n1 = last.node_at(obs.frame), last.node_at(obs.frame + 1)
-                    if n0 is not None and n1 is not None:
-                        err = _state_error(ws, tree.ws[n0], p.ours)
-                        sent, after = obs.sent, obs.after
-                        if self._agrees(err, strict):
-                            if self._same_step(tree, n1, sent, p):
-                                anchor = n1
-                            elif sent is not None and after is not None and len(after) == len(p.controller.agents):
-                                # the plan's next node is not where the robots go (e.g. the tactics drove until
-                                # the first plan arrived): taking it anyway put predictions up to 3 cm off
-                                g = tree.graft_sent(n0, sent, after)
-                                if g is not None:
-                                    anchor = g
-                                else:
-                                    diverged = strict
-                            elif not strict:
-                                anchor = n1
-                            else:
-                                diverged = True
-                        else:
-                            diverged = strict
-                        if err[0] <= self.tolerance:
-                            hint = n0
-            if len(tree) >= self.max_nodes:  # a new tree, from where this one says the robots are
-                anchor = None
-        frame0 = obs.frame
-        if reuse:
-            assert tree is not None
-            if anchor is not None:
-                frame0 = obs.frame + 1
-        elif anchor is not None:
-            assert tree is not None
-            cur, frame0 = anchor, obs.frame + 1
-            if self.lead:  # search below where the robots will be when the plan arrives; the plan starts at anchor
-                for plan in (self._plan, self._following):  # the newest, or the one the loop is on
-                    if plan is not None and plan.tree == self._tree_serial and plan.node_at(frame0) == anchor:
-                        ahead = plan.node_at(frame0 + self.lead)
-                        if ahead is not None:
-                            cur = ahead
-                        break
-            if not tree.descends(self._best, cur):  # the robots left the branch of the best node
-                self._best, self._best_score = cur, self._score_of(p, tree, cur)
-                self._solved = p.reached(tree.ws[cur])
-        else:
-            observe = getattr(p.world, "observe", None)
-            if tree is not None and hint is not None and observe is not None:
-                # the observed bodies, and what no observation shows (dribbler holds, kick recharge, the ball's
-                # rolling phase) from the prediction: a fresh hold or recharge would be another world
-                p.world.restore(tree.snap[hint])
-                observe(ws)
-                p.set_start()
+        diverged = False
+        hint: int | None = None
+        ws = obs.ws
+        if obs.tree == self._tree_serial and obs.node is not None and obs.start is not None:
+            err = _state_error(ws, tree.ws[obs.start], p.ours)
+            self._note_error(err)
+            if self._agrees(err, strict):
+                anchor = obs.node
             else:
-                p.set_start(ws)
-            self._release(tree)
-            ctrl = obs.ctrl
-            if ctrl is None or len(ctrl) != len(p.controller.agents) or any(
-                    s is None and a.robot in ws.robots for a, s in zip(p.controller.agents, ctrl, strict=True)):
-                ctrl = live.initial_ctrl(ws, np.random.default_rng(self.seed + self.replans), ctrl)
-            tree = self._tree = Tree(p, np.random.default_rng(self.seed + self.replans), root_ctrl=ctrl)
-            self._tree_serial += 1
-            self.replans += 1
-            cur = 0
-            self._solved = tree.root_goal
-            sent, after = obs.sent, obs.after
-            if sent is not None and after is not None and len(after) == len(ctrl) and not self._solved:
-                g = tree.graft_sent(0, sent, after)  # the step that went out from the observed state
-                if g is not None:
-                    cur, anchor, frame0 = g, g, obs.frame + 1
-                    # and the steps the robots will take along the plan they follow until this tree's plan
-                    # arrives, so that the loop can join it where the robots really are
-                    fp = obs.plan
-                    k = frame0 - fp.frame0 if fp is not None else 0
-                    steps = fp.steps[k:] if fp is not None and k >= 0 else ()
-                    if not diverged:
-                        steps = steps[:self.lead]
-                    else:  # the whole rest of the plan from where the robots really are: the loop goes on
-                        # sending its actions, so their outcome is known exactly again (and whether it scores)
-                        self.resyncs += 1
-                    tip = cur
-                    for n, st in enumerate(steps):
-                        if len(st.ctrl) != len(ctrl) or p.reached(tree.ws[tip]):
-                            break
-                        h = tree.graft_sent(tip, st.action, st.ctrl)
-                        if h is None:
-                            break
-                        tip = h
-                        if n < self.lead:
-                            cur = h  # the search goes on below where the robots will be when its plan arrives
-                    self._solved = p.reached(tree.ws[tip])
-                    if self._solved:
-                        cur = tip
-                        self.solved_replans += 1
+                diverged = strict
+            if err[0] <= self.tolerance:
+                hint = obs.start
+        else:  # the step came from elsewhere (an older tree's plan, the tactics) while this tree's plan
+            # was on its way: go on if the world is where that plan expects it, along the plan when the step
+            # that went out is the plan's own, else along that step grafted where the world is
+            last = self._plan
+            if last is not None and last.tree == self._tree_serial:
+                n0, n1 = last.node_at(obs.frame), last.node_at(obs.frame + 1)
+                if n0 is not None and n1 is not None:
+                    err = _state_error(ws, tree.ws[n0], p.ours)
+                    sent, after = obs.sent, obs.after
+                    if self._agrees(err, strict):
+                        if self._same_step(tree, n1, sent, p):
+                            anchor = n1
+                        elif sent is not None and after is not None and len(after) == len(p.controller.agents):
+                            # the plan's next node is not where the robots go (e.g. the tactics drove until
+                            # the first plan arrived): taking it anyway put predictions up to 3 cm off
+                            g = tree.graft_sent(n0, sent, after)
+                            if g is not None:
+                                anchor = g
+                            else:
+                                diverged = strict
+                        elif not strict:
+                            anchor = n1
+                        else:
+                            diverged = True
+                    else:
+                        diverged = strict
+                    if err[0] <= self.tolerance:
+                        hint = n0
+        if len(tree) >= self.max_nodes:  # a new tree, from where this one says the robots are
+            anchor = None
+        return anchor, diverged, hint
+
+    def _search_root(self, p: Problem, tree: Tree, anchor: int, frame0: int) -> int:
+        """The node the search goes on below in the kept tree: ``anchor`` (the next frame's), or ``lead`` frames
+        further along the plan the loop follows (where the robots will be when the plan arrives); the best node
+        is reset when the robots left its branch. ``frame0``: the frame the plan starts at (``anchor``'s)."""
+        cur = anchor
+        if self.lead:  # search below where the robots will be when the plan arrives; the plan starts at anchor
+            for plan in (self._plan, self._following):  # the newest, or the one the loop is on
+                if plan is not None and plan.tree == self._tree_serial and plan.node_at(frame0) == anchor:
+                    ahead = plan.node_at(frame0 + self.lead)
+                    if ahead is not None:
+                        cur = ahead
+                    break
+        if not tree.descends(self._best, cur):  # the robots left the branch of the best node
             self._best, self._best_score = cur, self._score_of(p, tree, cur)
-            self._made = ((obs.frame, self._tree_serial), anchor, cur)
-        if self._closed:
-            return False
-        if not self._solved:
-            res = self.planner.solve(p, self.budget, self.seed + self.cycles, tree=tree, root=cur,
-                                     score_from=len(tree))
-            if res.solved:
-                self._best, self._solved = res.best_node, True
-                self.solved_replans += 1
-            elif res.best_score > self._best_score:
-                self._best, self._best_score = res.best_node, res.best_score
-        root = cur if anchor is None else anchor
+            self._solved = p.reached(tree.ws[cur])
+        return cur
+
+    def _new_tree(self, obs: _Obs, live: LiveProblem, tree: Tree | None, hint: int | None, diverged: bool
+                  ) -> tuple[Tree, int, int | None, int]:
+        """A new tree from the observed state (with ``hint``'s hidden state from the old ``tree``), the sent step
+        and the followed plan's next steps grafted on (all of its rest when the world ``diverged`` from an exact
+        prediction); -> (the tree, the search root, the node for the next frame or None, the plan's first frame)."""
+        p = live.problem
+        ws = obs.ws
+        anchor: int | None = None
+        frame0 = obs.frame
+        observe = getattr(p.world, "observe", None)
+        if tree is not None and hint is not None and observe is not None:
+            # the observed bodies, and what no observation shows (dribbler holds, kick recharge, the ball's
+            # rolling phase) from the prediction: a fresh hold or recharge would be another world
+            p.world.restore(tree.snap[hint])
+            observe(ws)
+            p.set_start()
+        else:
+            p.set_start(ws)
+        self._release(tree)
+        ctrl = obs.ctrl
+        if ctrl is None or len(ctrl) != len(p.controller.agents) or any(
+                s is None and a.robot in ws.robots for a, s in zip(p.controller.agents, ctrl, strict=True)):
+            ctrl = live.initial_ctrl(ws, np.random.default_rng(self.seed + self.replans), ctrl)
+        tree = self._tree = Tree(p, np.random.default_rng(self.seed + self.replans), root_ctrl=ctrl)
+        self._tree_serial += 1
+        self.replans += 1
+        cur = 0
+        self._solved = tree.root_goal
+        sent, after = obs.sent, obs.after
+        if sent is not None and after is not None and len(after) == len(ctrl) and not self._solved:
+            g = tree.graft_sent(0, sent, after)  # the step that went out from the observed state
+            if g is not None:
+                cur, anchor, frame0 = g, g, obs.frame + 1
+                cur = self._graft_followed(p, tree, obs.plan, frame0, cur, len(ctrl), diverged)
+        self._best, self._best_score = cur, self._score_of(p, tree, cur)
+        self._made = ((obs.frame, self._tree_serial), anchor, cur)
+        return tree, cur, anchor, frame0
+
+    def _graft_followed(self, p: Problem, tree: Tree, fp: Plan | None, frame0: int, cur: int, agents: int,
+                        diverged: bool) -> int:
+        """Graft onto ``cur`` the steps the robots will take along the plan they follow (``fp``) until this tree's
+        plan arrives, so that the loop can join it where the robots really are; -> the search root."""
+        k = frame0 - fp.frame0 if fp is not None else 0
+        steps = fp.steps[k:] if fp is not None and k >= 0 else ()
+        if not diverged:
+            steps = steps[:self.lead]
+        else:  # the whole rest of the plan from where the robots really are: the loop goes on
+            # sending its actions, so their outcome is known exactly again (and whether it scores)
+            self.resyncs += 1
+        tip = cur
+        for n, st in enumerate(steps):
+            if len(st.ctrl) != agents or p.reached(tree.ws[tip]):
+                break
+            h = tree.graft_sent(tip, st.action, st.ctrl)
+            if h is None:
+                break
+            tip = h
+            if n < self.lead:
+                cur = h  # the search goes on below where the robots will be when its plan arrives
+        self._solved = p.reached(tree.ws[tip])
+        if self._solved:
+            cur = tip
+            self.solved_replans += 1
+        return cur
+
+    def _search(self, p: Problem, tree: Tree, cur: int) -> None:
+        """One budget of BK-BGT search below ``cur``; keeps the best node (a goal node: solved)."""
+        res = self.planner.solve(p, self.budget, self.seed + self.cycles, tree=tree, root=cur,
+                                 score_from=len(tree))
+        if res.solved:
+            self._best, self._solved = res.best_node, True
+            self.solved_replans += 1
+        elif res.best_score > self._best_score:
+            self._best, self._best_score = res.best_node, res.best_score
+
+    def _plan_path(self, tree: Tree, cur: int, root: int) -> list[int]:
+        """The plan's nodes from ``root``: toward the best node (else through ``cur``), continued along the tactics
+        to at least ``min_plan`` frames; the search below the plan goes on from its end."""
         path = tree.path(self._best)
         if root not in path:  # no better node below the search root yet: the plan runs through it
             path = tree.path(cur)
@@ -705,6 +761,10 @@ class LivePlanner:
             path.append(ex.node)
         if len(path) > 1 and not self._solved:
             tree.resume(path[-1])  # the search below the plan goes on from its end
+        return path
+
+    def _publish(self, tree: Tree, path: list[int], frame0: int, root: int) -> None:
+        """The path as the newest :class:`Plan` the loop follows (step i for frame ``frame0 + i``)."""
         # a node's step (its action, tactic states and the state it starts from, its parent's) never changes:
         # each is built once per tree, not on every cycle's plan (decoding the states of a path of a few
         # hundred nodes took more of a cycle than its search)
@@ -721,12 +781,15 @@ class LivePlanner:
         plan = Plan(self._tree_serial, frame0, steps, self._solved, root)
         with self._lock:
             self._plan = plan
+
+    def _time_cycle(self, t0: float, p: Problem) -> None:
+        """Count the cycle's time; threaded, how many frames ahead the next search should start (``lead``): what
+        a cycle takes."""
         took = time.perf_counter() - t0
         self.planning_time += took
-        if self.threaded:  # how many frames ahead the next search should start: what a cycle takes
+        if self.threaded:
             self._cycle_avg = took if self._cycle_avg == 0.0 else 0.8 * self._cycle_avg + 0.2 * took
             self.lead = max(1, min(5, math.ceil(self._cycle_avg / p.dt)))
-        return True
 
     def _score_of(self, p: Problem, tree: Tree, j: int) -> float:
         if self._score is None or self._score_goal is not p.goal:

@@ -7,6 +7,7 @@
 
 use pyo3::prelude::*;
 
+pub mod expr;
 pub mod field;
 pub mod game;
 pub mod picture;
@@ -48,5 +49,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     rng::register(m)?;
     game::register(m)?;
     field::register(m)?;
+    expr::register(m)?;
     Ok(())
 }

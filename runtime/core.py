@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import os
 import sys
+import zlib
+from pathlib import Path
 from types import ModuleType
 from typing import Literal
 
@@ -29,8 +31,22 @@ class CoreError(RuntimeError):
     """``native`` was asked for but the extension is missing or out of date (a usage problem: exit 2)."""
 
 
+def source_crc(src: Path) -> str | None:
+    """CRC-32 of the native core's source as native/build.rs stamps it (Cargo.toml, src/**/*.rs by sorted path),
+    or None when ``src`` (the crate folder) is not there (an installed wheel has no source)."""
+    if not (src / "Cargo.toml").is_file():
+        return None
+    files = [src / "Cargo.toml", *(src / "src").rglob("*.rs")]
+    crc = 0
+    for name, path in sorted((p.relative_to(src).as_posix(), p) for p in files):
+        crc = zlib.crc32(name.encode() + b"\0", crc)
+        crc = zlib.crc32(path.read_bytes() + b"\0", crc)
+    return f"{crc:08x}"
+
+
 def native_module() -> ModuleType | None:
-    """The extension module, or None when it cannot be imported (the reason is kept for the notice)."""
+    """The extension module, or None when it cannot be imported or was built from older source than the
+    checkout's native/ (an editable install is not rebuilt by ``git pull``); the reason is kept for the notice."""
     global _native, _tried, _why
     if not _tried:
         _tried = True
@@ -39,7 +55,12 @@ def native_module() -> ModuleType | None:
         except ImportError as e:
             _why = f"{e}"
         else:
-            _native = mod
+            built = getattr(mod, "source_crc", lambda: None)()
+            here = source_crc(Path(__file__).resolve().parent.parent / "native")
+            if here is not None and built != here:
+                _why = "it was built from older source than native/ holds: rebuild it"
+            else:
+                _native = mod
     return _native
 
 
@@ -55,10 +76,10 @@ def resolve(choice: str | None = None) -> Core:
     if native_module() is not None:
         return "native"
     if choice == "native":
-        raise CoreError(f"the native core is not built ({_why}); build it with `pip install -e .` "
+        raise CoreError(f"the native core is not usable ({_why}); build it with `pip install -e .` "
                         "(or scripts/build-native in a work tree), or use --core python")
     if not _noticed:
         _noticed = True
-        print("tactic: the native core is not built, using the Python core (pip install -e . builds it)",
+        print(f"tactic: the native core is not usable ({_why}); using the Python core (`pip install -e .` builds it)",
               file=sys.stderr)
     return "python"

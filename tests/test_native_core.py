@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -76,4 +77,23 @@ def test_cli_native_core_missing_is_a_usage_error(monkeypatch: pytest.MonkeyPatc
     monkeypatch.setattr(core, "native_module", lambda: None)
     monkeypatch.delenv(core.ENV, raising=False)
     assert main(["--core", "native", "check", "tactics"]) == 2
-    assert "the native core is not built" in capsys.readouterr().err
+    assert "the native core is not usable" in capsys.readouterr().err
+
+
+def test_stale_extension_is_refused(tmp_path: Path) -> None:
+    """An extension built from other source than the checkout's native/ must not run (editable installs are
+    not rebuilt by `git pull`): its stamp differs from the source's CRC as soon as one file changes."""
+    crate = tmp_path / "native"
+    (crate / "src" / "sub").mkdir(parents=True)
+    (crate / "Cargo.toml").write_text("[package]\n")
+    (crate / "src" / "lib.rs").write_text("fn a() {}\n")
+    (crate / "src" / "sub" / "b.rs").write_text("fn b() {}\n")
+    before = core.source_crc(crate)
+    (crate / "src" / "sub" / "b.rs").write_text("fn b() { }\n")
+    assert before is not None and core.source_crc(crate) not in (None, before)
+    assert core.source_crc(tmp_path / "nothing") is None
+
+
+@needs_native
+def test_built_extension_matches_its_source() -> None:
+    assert native.source_crc() == core.source_crc(Path(core.__file__).resolve().parent.parent / "native")

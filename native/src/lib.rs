@@ -29,6 +29,12 @@ fn layout() -> u32 {
     LAYOUT
 }
 
+/// CRC-32 of the source this extension was built from (build.rs), compared with the checkout by runtime/core.py.
+#[pyfunction]
+fn source_crc() -> &'static str {
+    env!("TACTIC_NATIVE_SOURCE_CRC")
+}
+
 /// `math.hypot` and Python's float `%` as the native core computes them (for the bit-identity tests).
 #[pyfunction]
 fn py_hypot(x: f64, y: f64) -> f64 {
@@ -44,6 +50,7 @@ fn py_mod(a: f64, b: f64) -> f64 {
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(version, m)?)?;
     m.add_function(wrap_pyfunction!(layout, m)?)?;
+    m.add_function(wrap_pyfunction!(source_crc, m)?)?;
     m.add_function(wrap_pyfunction!(py_hypot, m)?)?;
     m.add_function(wrap_pyfunction!(py_mod, m)?)?;
     rng::register(m)?;

@@ -14,6 +14,7 @@ pub mod picture;
 pub mod pymath;
 pub mod rng;
 pub mod rules;
+pub mod tactic;
 
 /// The crate's version, so Python can tell an out-of-date build from the source it runs with.
 #[pyfunction]
@@ -57,5 +58,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     game::register(m)?;
     field::register(m)?;
     expr::register(m)?;
+    tactic::register(m)?;
     Ok(())
 }

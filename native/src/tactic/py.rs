@@ -1,0 +1,507 @@
+//! The tactic automaton's border with Python: values and tactic states both ways (exactly the tuples Python
+//! makes, so trees, digests and the live planner hold either), the generator's state both ways, calls back into
+//! Python for what is not native (a closure of runtime/stp/closures.py, a plugin skill, a sampler), and
+//! `NativeTactic`, a tactic built from the description runtime/native/tactics.py makes of a `BoundTactic`.
+
+use std::sync::Arc;
+
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::sync::GILOnceCell;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use pyo3::IntoPyObjectExt;
+
+use super::automaton::{Arg, Body, Clause, Kind, Let, LetValue, Sampler, SkillOp, State, SwitchRec, Tactic, E};
+use super::draw::GenState;
+use super::value::{Const, Env, Expr, Outcome, PyEnv, PyObj, TErr, TState, Value, Vars};
+use crate::picture::{Action, Ball, Picture, Robot};
+
+/// Python's classes and names the border uses, imported once.
+pub struct Names {
+    pub robot_id: PyObject,
+    pub tactic_state: PyObject,
+    pub robot_action: PyObject,
+    pub switch: PyObject,
+    pub eval_error: PyObject,
+    pub tuple_new: PyObject,
+    pub field: Py<PyString>,
+    pub robot: Py<PyString>,
+    pub blue: Py<PyString>,
+    pub yellow: Py<PyString>,
+}
+
+static NAMES: GILOnceCell<Names> = GILOnceCell::new();
+
+pub fn names(py: Python<'_>) -> PyResult<&Names> {
+    NAMES.get_or_try_init(py, || {
+        let types = py.import("runtime.world.types")?;
+        let tactics = py.import("runtime.stp.tactics")?;
+        let closures = py.import("runtime.stp.closures")?;
+        let builtins = py.import("builtins")?;
+        Ok(Names {
+            robot_id: types.getattr("RobotId")?.unbind(),
+            robot_action: types.getattr("RobotAction")?.unbind(),
+            tactic_state: tactics.getattr("TacticState")?.unbind(),
+            switch: tactics.getattr("Switch")?.unbind(),
+            eval_error: closures.getattr("EvaluationError")?.unbind(),
+            tuple_new: builtins.getattr("tuple")?.getattr("__new__")?.unbind(),
+            field: PyString::intern(py, "field").unbind(),
+            robot: PyString::intern(py, "robot").unbind(),
+            blue: PyString::intern(py, "blue").unbind(),
+            yellow: PyString::intern(py, "yellow").unbind(),
+        })
+    })
+}
+
+/// A tick's error as Python's exception (`EvaluationError` for the automaton's own messages).
+pub fn to_pyerr(py: Python<'_>, e: TErr) -> PyErr {
+    match e {
+        TErr::Py(e) => e,
+        TErr::Msg(m) => match names(py) {
+            Ok(n) => match n.eval_error.bind(py).call1((m,)) {
+                Ok(exc) => PyErr::from_value(exc),
+                Err(e) => e,
+            },
+            Err(e) => e,
+        },
+    }
+}
+
+pub fn team_of(s: &str) -> PyResult<u8> {
+    match s {
+        "blue" => Ok(0),
+        "yellow" => Ok(1),
+        _ => Err(PyValueError::new_err(format!("unknown team {s:?}: blue or yellow"))),
+    }
+}
+
+// ---- values
+
+pub fn value_from_py(o: &Bound<'_, PyAny>) -> PyResult<Value> {
+    let py = o.py();
+    if o.is_none() {
+        return Ok(Value::None);
+    }
+    if let Ok(b) = o.downcast_exact::<PyBool>() {
+        return Ok(Value::Bool(b.is_true()));
+    }
+    if let Ok(f) = o.downcast_exact::<PyFloat>() {
+        return Ok(Value::Num(f.value()));
+    }
+    if o.is_exact_instance_of::<PyInt>() {
+        if let Ok(i) = o.extract::<i64>() {
+            return Ok(Value::Int(i));
+        }
+    }
+    if let Ok(t) = o.downcast_exact::<PyTuple>() {
+        if t.len() == 2 {
+            let (a, b) = (t.get_item(0)?, t.get_item(1)?);
+            if let (Ok(x), Ok(y)) = (a.downcast_exact::<PyFloat>(), b.downcast_exact::<PyFloat>()) {
+                return Ok(Value::Point(x.value(), y.value()));
+            }
+        }
+    } else if o.get_type().is(names(py)?.robot_id.bind(py)) {
+        let team: String = o.get_item(0)?.extract()?;
+        let id = o.get_item(1)?;
+        if id.is_exact_instance_of::<PyInt>() {
+            return Ok(Value::Robot(team_of(&team)?, id.extract()?));
+        }
+    }
+    Ok(Value::Obj(Arc::new(PyObj(o.clone().unbind()))))
+}
+
+pub fn value_to_py(py: Python<'_>, v: &Value) -> PyResult<PyObject> {
+    Ok(match v {
+        Value::None => py.None(),
+        Value::Bool(b) => b.into_py_any(py)?,
+        Value::Num(x) => x.into_py_any(py)?,
+        Value::Int(i) => i.into_py_any(py)?,
+        Value::Point(x, y) => (*x, *y).into_py_any(py)?,
+        Value::Robot(t, i) => robot_to_py(py, *t, *i)?,
+        Value::Obj(o) => o.0.clone_ref(py),
+    })
+}
+
+pub fn robot_to_py(py: Python<'_>, team: u8, id: i64) -> PyResult<PyObject> {
+    let n = names(py)?;
+    let team = if team == 0 { n.blue.clone_ref(py) } else { n.yellow.clone_ref(py) };
+    let args = PyTuple::new(py, [team.into_any(), id.into_py_any(py)?])?;
+    Ok(n.tuple_new.bind(py).call1((n.robot_id.bind(py), args))?.unbind())
+}
+
+fn values_to_py(py: Python<'_>, vs: &[Value]) -> PyResult<PyObject> {
+    let items = vs.iter().map(|v| value_to_py(py, v)).collect::<PyResult<Vec<_>>>()?;
+    Ok(PyTuple::new(py, items)?.into_any().unbind())
+}
+
+fn values_from_py(o: &Bound<'_, PyAny>) -> PyResult<Vec<Value>> {
+    o.downcast::<PyTuple>()?.iter().map(|x| value_from_py(&x)).collect()
+}
+
+// ---- actions and pictures
+
+pub fn action_to_py(py: Python<'_>, a: &Action) -> PyResult<PyObject> {
+    let n = names(py)?;
+    let frame = if a.robot_frame { n.robot.clone_ref(py) } else { n.field.clone_ref(py) };
+    let t = PyTuple::new(py, [a.vx.into_py_any(py)?, a.vy.into_py_any(py)?, a.w.into_py_any(py)?, frame.into_any(),
+                              a.kick_speed.into_py_any(py)?, a.chip.into_py_any(py)?, a.dribbler.into_py_any(py)?])?;
+    Ok(n.tuple_new.bind(py).call1((n.robot_action.bind(py), t))?.unbind())
+}
+
+pub fn action_from_py(o: &Bound<'_, PyAny>) -> PyResult<Action> {
+    let (vx, vy, w, frame, kick_speed, chip, dribbler): (f64, f64, f64, String, f64, bool, bool) = o.extract()?;
+    Ok(Action { vx, vy, w, robot_frame: frame == "robot", kick_speed, chip, dribbler })
+}
+
+/// A `WorldState` as a native picture (robots in the world's order).
+pub fn picture_from_world(world: &Bound<'_, PyAny>) -> PyResult<Picture> {
+    let t: f64 = world.getattr("t")?.extract()?;
+    let (x, y, vx, vy, z): (f64, f64, f64, f64, f64) = world.getattr("ball")?.extract()?;
+    let robots_obj = world.getattr("robots")?;
+    let mut robots = Vec::new();
+    for item in robots_obj.call_method0("items")?.try_iter()? {
+        let (k, r) = item?.extract::<(Bound<'_, PyAny>, Bound<'_, PyAny>)>()?;
+        let (team, id): (String, u8) = k.extract()?;
+        let (x, y, theta, vx, vy, w, has_ball): (f64, f64, f64, f64, f64, f64, bool) = r.extract()?;
+        robots.push(Robot { team: team_of(&team)?, id, x, y, theta, vx, vy, w, has_ball });
+    }
+    Ok(Picture { t, ball: Ball { x, y, vx, vy, z }, robots })
+}
+
+// ---- the generator
+
+pub fn gen_from_py(rng: &Bound<'_, PyAny>) -> PyResult<GenState> {
+    let st = rng.getattr("bit_generator")?.getattr("state")?;
+    let name: String = st.get_item("bit_generator")?.extract()?;
+    if name != "PCG64" {
+        return Err(PyValueError::new_err(format!(
+            "the native core draws from numpy's PCG64, not {name}: make the generator with numpy.random.default_rng")));
+    }
+    let inner = st.get_item("state")?;
+    Ok(GenState::new(inner.get_item("state")?.extract()?, inner.get_item("inc")?.extract()?,
+                     st.get_item("has_uint32")?.extract::<i64>()? != 0, st.get_item("uinteger")?.extract::<u64>()? as u32))
+}
+
+pub fn gen_to_py(rng: &Bound<'_, PyAny>, g: &GenState) -> PyResult<()> {
+    let py = rng.py();
+    let inner = PyDict::new(py);
+    inner.set_item("state", g.pcg.state)?;
+    inner.set_item("inc", g.pcg.inc)?;
+    let st = PyDict::new(py);
+    st.set_item("bit_generator", "PCG64")?;
+    st.set_item("state", inner)?;
+    st.set_item("has_uint32", g.has_uint32 as i64)?;
+    st.set_item("uinteger", g.uinteger as u64)?;
+    rng.getattr("bit_generator")?.setattr("state", st)
+}
+
+// ---- calls back into Python
+
+fn pyenv<'a, 'py>(env: &'a Env<'_, 'py>) -> Result<&'a PyEnv<'py>, TErr> {
+    env.py.as_ref().ok_or_else(|| TErr::Msg("this part of the tactic runs in Python, and the native run has no \
+                                              Python context (use the Python core for this tactic)".into()))
+}
+
+/// Python's `Context` as the automaton has it now (entry time, busy, memory, outcome).
+fn sync_ctx(env: &Env<'_, '_>) -> Result<(), TErr> {
+    let p = pyenv(env)?;
+    let py = p.ctx.py();
+    p.ctx.setattr("entered_at", env.entered_at)?;
+    p.ctx.setattr("busy", env.busy)?;
+    p.ctx.setattr("memory", values_to_py(py, &env.memory)?)?;
+    let outcome = match env.outcome {
+        Outcome::None => py.None(),
+        Outcome::Success => "success".into_py_any(py)?,
+        Outcome::Failure => "failure".into_py_any(py)?,
+    };
+    p.ctx.setattr("outcome", outcome)?;
+    Ok(())
+}
+
+/// Run `f` with the native generator's state handed to numpy's generator, and take it back after.
+fn with_numpy<T>(env: &mut Env<'_, '_>, f: impl FnOnce(&PyEnv<'_>) -> PyResult<T>) -> Result<T, TErr> {
+    let p = pyenv(env)?;
+    gen_to_py(&p.rng, &env.rng)?;
+    let out = f(p)?;
+    let g = gen_from_py(&p.rng)?;
+    env.rng = g;
+    Ok(out)
+}
+
+pub fn standard_normal(env: &mut Env<'_, '_>, n: usize) -> Result<Vec<f64>, TErr> {
+    with_numpy(env, |p| {
+        if n == 1 {
+            Ok(vec![p.rng.call_method0("standard_normal")?.extract::<f64>()?])
+        } else {
+            p.rng.call_method1("standard_normal", (n,))?.call_method0("tolist")?.extract::<Vec<f64>>()
+        }
+    })
+}
+
+pub fn call_sampler(f: &Py<PyAny>, env: &mut Env<'_, '_>) -> Result<Value, TErr> {
+    sync_ctx(env)?;
+    with_numpy(env, |p| value_from_py(&f.bind(p.ctx.py()).call1((&p.ctx, &p.rng))?))
+}
+
+pub fn call_enter(f: &Py<PyAny>, env: &mut Env<'_, '_>, samples: &[Value]) -> Result<Vars, TErr> {
+    sync_ctx(env)?;
+    let p = pyenv(env)?;
+    let py = p.ctx.py();
+    let v = f.bind(py).call1((&p.ctx, values_to_py(py, samples)?))?;
+    Ok(if v.is_none() { Vars::None } else { Vars::Obj(Arc::new(PyObj(v.unbind()))) })
+}
+
+pub fn call_tick(f: &Py<PyAny>, env: &mut Env<'_, '_>, samples: &[Value], vars: &Vars
+) -> Result<(Action, Vars, bool), TErr> {
+    sync_ctx(env)?;
+    let p = pyenv(env)?;
+    let py = p.ctx.py();
+    let v = match vars {
+        Vars::Obj(o) => o.0.clone_ref(py),
+        _ => py.None(),
+    };
+    let out = f.bind(py).call1((&p.ctx, values_to_py(py, samples)?, v))?;
+    let (a, v, busy): (Bound<'_, PyAny>, Bound<'_, PyAny>, bool) = out.extract()?;
+    let vars = if v.is_none() { Vars::None } else { Vars::Obj(Arc::new(PyObj(v.unbind()))) };
+    Ok((action_from_py(&a)?, vars, busy))
+}
+
+/// An expression that calls Python's closure `fn(ctx)` (runtime/stp/closures.py) with the context synced.
+pub struct PyExpr(pub Py<PyAny>);
+
+impl Expr for PyExpr {
+    fn eval(&self, env: &mut Env<'_, '_>) -> Result<Value, TErr> {
+        sync_ctx(env)?;
+        let p = pyenv(env)?;
+        Ok(value_from_py(&self.0.bind(p.ctx.py()).call1((&p.ctx,))?)?)
+    }
+
+    fn needs_python(&self) -> bool {
+        true
+    }
+}
+
+// ---- tactic states
+
+pub fn ts_to_py(py: Python<'_>, t: &Tactic, ts: &TState) -> PyResult<PyObject> {
+    let st = &t.states[ts.state as usize];
+    let vars = match (&st.body, &ts.vars) {
+        (Body::Child(c), Vars::Child(cts)) => ts_to_py(py, c, cts)?,
+        (Body::Skill(SkillOp::Native { skill, .. }), v) => skill.vars_to_py(py, v)?,
+        (_, Vars::Obj(o)) => o.0.clone_ref(py),
+        (_, Vars::None) => py.None(),
+        (_, _) => return Err(PyValueError::new_err(format!("tactic `{}`: state `{}` holds another state's variables",
+                                                           t.name, st.name))),
+    };
+    let n = names(py)?;
+    let args = PyTuple::new(py, [(ts.state as i64).into_py_any(py)?, ts.entered_at.into_py_any(py)?,
+                                 values_to_py(py, &ts.samples)?, vars, ts.busy.into_py_any(py)?,
+                                 values_to_py(py, &ts.memory)?])?;
+    Ok(n.tuple_new.bind(py).call1((n.tactic_state.bind(py), args))?.unbind())
+}
+
+pub fn ts_from_py(t: &Tactic, o: &Bound<'_, PyAny>) -> PyResult<TState> {
+    let (state, entered_at, samples, vars, busy, memory): (usize, f64, Bound<'_, PyAny>, Bound<'_, PyAny>, bool,
+                                                           Bound<'_, PyAny>) = o.extract()?;
+    let Some(st) = t.states.get(state) else {
+        return Err(PyValueError::new_err(format!("tactic `{}` has no state {state}", t.name)));
+    };
+    let vars = match &st.body {
+        Body::Child(c) => Vars::Child(Box::new(ts_from_py(c, &vars)?)),
+        Body::Skill(SkillOp::Native { skill, .. }) => skill.vars_from_py(&vars)?,
+        _ if vars.is_none() => Vars::None,
+        _ => Vars::Obj(Arc::new(PyObj(vars.unbind()))),
+    };
+    Ok(TState { state: state as u32, entered_at, samples: Arc::new(values_from_py(&samples)?), vars, busy,
+                memory: Arc::new(values_from_py(&memory)?) })
+}
+
+pub fn switch_to_py(py: Python<'_>, robot: &PyObject, s: &SwitchRec) -> PyResult<PyObject> {
+    let n = names(py)?;
+    Ok(n.switch.bind(py).call1((s.t, robot.clone_ref(py), &*s.tactic, &*s.source, &*s.target, &*s.why,
+                                s.probability))?.unbind())
+}
+
+// ---- building a tactic from its description
+
+fn expr_from(o: &Bound<'_, PyAny>) -> PyResult<E> {
+    let (tag, x): (String, Bound<'_, PyAny>) = o.extract()?;
+    Ok(match tag.as_str() {
+        "const" => Arc::new(Const(value_from_py(&x)?)),
+        "py" => Arc::new(PyExpr(x.unbind())),
+        "native" => super::lower::native_expr(&x)?,
+        _ => return Err(PyValueError::new_err(format!("unknown expression kind {tag:?}"))),
+    })
+}
+
+fn sampler_from(o: &Bound<'_, PyAny>) -> PyResult<Sampler> {
+    let t = o.downcast::<PyTuple>()?;
+    let tag: String = t.get_item(0)?.extract()?;
+    Ok(match tag.as_str() {
+        "uniform" => Sampler::Uniform(expr_from(&t.get_item(1)?)?, expr_from(&t.get_item(2)?)?),
+        "normal" => Sampler::Normal(expr_from(&t.get_item(1)?)?, expr_from(&t.get_item(2)?)?),
+        "choice" => Sampler::Choice(t.get_item(1)?.downcast::<PyList>()?.iter().map(|e| expr_from(&e))
+            .collect::<PyResult<_>>()?),
+        "py" => Sampler::Py(t.get_item(1)?.unbind()),
+        _ => return Err(PyValueError::new_err(format!("unknown sampler {tag:?}"))),
+    })
+}
+
+fn lets_from(o: &Bound<'_, PyAny>) -> PyResult<Vec<Let>> {
+    let mut out = Vec::new();
+    for l in o.try_iter()? {
+        let (slot, name, tag, x): (usize, String, String, Bound<'_, PyAny>) = l?.extract()?;
+        let value = if tag == "sample" { LetValue::Sample(sampler_from(&x)?) } else { LetValue::Expr(expr_from(&x)?) };
+        out.push(Let { slot, name, value });
+    }
+    Ok(out)
+}
+
+pub fn tactic_from(d: &Bound<'_, PyAny>) -> PyResult<Tactic> {
+    let mut states = Vec::new();
+    for s in d.get_item("states")?.try_iter()? {
+        let s = s?;
+        let kind = match s.get_item("kind")?.extract::<String>()?.as_str() {
+            "skill" => Kind::Skill,
+            "tactic" => Kind::Tactic,
+            "success" => Kind::Success,
+            "failure" => Kind::Failure,
+            k => return Err(PyValueError::new_err(format!("unknown state kind {k:?}"))),
+        };
+        let mut clauses = Vec::new();
+        for c in s.get_item("clauses")?.try_iter()? {
+            let (cond, branches, text): (Bound<'_, PyAny>, Bound<'_, PyAny>, String) = c?.extract()?;
+            let mut bs = Vec::new();
+            for b in branches.try_iter()? {
+                let (p, target): (Bound<'_, PyAny>, usize) = b?.extract()?;
+                bs.push((expr_from(&p)?, target));
+            }
+            clauses.push(Clause { cond: expr_from(&cond)?, branches: bs, text: text.into() });
+        }
+        let samplers = s.get_item("samplers")?.try_iter()?.map(|x| sampler_from(&x?)).collect::<PyResult<_>>()?;
+        let sampled: Vec<(String, usize)> = s.get_item("sampled")?.extract()?;
+        let body_t = s.get_item("body")?;
+        let body_t = body_t.downcast::<PyTuple>()?;
+        let tag: String = body_t.get_item(0)?.extract()?;
+        let body = match tag.as_str() {
+            "stop" => Body::Stop,
+            "child" => Body::Child(Arc::new(tactic_from(&body_t.get_item(1)?)?)),
+            "pyskill" => Body::Skill(SkillOp::Py { enter: body_t.get_item(1)?.unbind(), tick: body_t.get_item(2)?.unbind() }),
+            "skill" => {
+                let skill = super::lower::native_skill(&body_t.get_item(1)?)?;
+                let mut args = Vec::new();
+                for a in body_t.get_item(2)?.try_iter()? {
+                    let a = a?;
+                    let a = a.downcast::<PyTuple>()?;
+                    let tag: String = a.get_item(0)?.extract()?;
+                    args.push(match tag.as_str() {
+                        "fixed" => Arg::Fixed(value_from_py(&a.get_item(1)?)?),
+                        "live" => Arg::Live { name: a.get_item(1)?.extract()?, expr: expr_from(&a.get_item(2)?)?,
+                                              point: a.get_item(3)?.extract()? },
+                        "sampled" => Arg::Sampled { k: a.get_item(1)?.extract()?, point: a.get_item(2)?.extract()? },
+                        _ => return Err(PyValueError::new_err(format!("unknown argument kind {tag:?}"))),
+                    });
+                }
+                Body::Skill(SkillOp::Native { skill, args })
+            }
+            _ => return Err(PyValueError::new_err(format!("unknown state body {tag:?}"))),
+        };
+        states.push(State { name: s.get_item("name")?.extract::<String>()?.into(), kind,
+                            skill_name: s.get_item("skill_name")?.extract()?, clauses,
+                            lets: lets_from(&s.get_item("lets")?)?, samplers, sampled, body });
+    }
+    let n = states.len();
+    let t = Tactic { name: d.get_item("name")?.extract::<String>()?.into(), robot: d.get_item("robot_str")?.extract()?,
+                     states, start: d.get_item("start")?.extract()?, lets: lets_from(&d.get_item("lets")?)?,
+                     n_memory: d.get_item("n_memory")?.extract()? };
+    let bad = |i: usize| i >= n;
+    if bad(t.start) || t.states.iter().any(|s| s.clauses.iter().any(|c| c.branches.iter().any(|b| bad(b.1)))) {
+        return Err(PyValueError::new_err(format!("tactic `{}`: a state index out of range", t.name)));
+    }
+    Ok(t)
+}
+
+/// A tactic put on one robot, natively: built from `runtime.native.tactics.describe(bound_tactic)`.
+#[pyclass(frozen, module = "runtime._native")]
+pub struct NativeTactic {
+    pub tactic: Arc<Tactic>,
+    pub robot: PyObject,
+    pub me: (u8, i64),
+}
+
+impl NativeTactic {
+    pub fn env<'a, 'py>(&self, pic: &'a Picture, g: GenState, py: Option<PyEnv<'py>>) -> Env<'a, 'py> {
+        Env { pic, me: self.me, me_index: pic.find(self.me.0, self.me.1 as u8), entered_at: 0.0, busy: true,
+              memory: Arc::new(Vec::new()), outcome: Outcome::None, rng: g, py }
+    }
+}
+
+#[pymethods]
+impl NativeTactic {
+    #[new]
+    fn new(desc: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let robot = desc.get_item("robot")?;
+        let (team, id): (String, i64) = robot.extract()?;
+        Ok(NativeTactic { tactic: Arc::new(tactic_from(desc)?), robot: robot.unbind(), me: (team_of(&team)?, id) })
+    }
+
+    /// None when every part of the tactic runs natively, else what runs in Python (the reason for the Python
+    /// path).
+    fn python_part(&self) -> Option<String> {
+        self.tactic.python_part()
+    }
+
+    /// `BoundTactic.initial(ctx, rng)`: the start state entered; `rng`'s state is advanced as Python's would be.
+    fn initial(&self, py: Python<'_>, ctx: &Bound<'_, PyAny>, rng: &Bound<'_, PyAny>) -> PyResult<PyObject> {
+        let pic = picture_from_world(&ctx.getattr("world")?)?;
+        let g = gen_from_py(rng)?;
+        let mut env = self.env(&pic, g, Some(PyEnv { ctx: ctx.clone(), rng: rng.clone() }));
+        let ts = self.tactic.initial(&mut env).map_err(|e| to_pyerr(py, e));
+        gen_to_py(rng, &env.rng)?;
+        ts_to_py(py, &self.tactic, &ts?)
+    }
+
+    /// `BoundTactic.tick(ctx, ts, rng, clauses)` -> (RobotAction, TacticState, Switch or None).
+    #[pyo3(signature = (ctx, ts, rng, clauses = true))]
+    fn tick(&self, py: Python<'_>, ctx: &Bound<'_, PyAny>, ts: &Bound<'_, PyAny>, rng: &Bound<'_, PyAny>,
+            clauses: bool) -> PyResult<(PyObject, PyObject, PyObject)> {
+        let pic = picture_from_world(&ctx.getattr("world")?)?;
+        let nts = ts_from_py(&self.tactic, ts)?;
+        let g = gen_from_py(rng)?;
+        let mut env = self.env(&pic, g, Some(PyEnv { ctx: ctx.clone(), rng: rng.clone() }));
+        let out = self.tactic.tick(&mut env, &nts, clauses).map_err(|e| to_pyerr(py, e));
+        gen_to_py(rng, &env.rng)?;
+        let (a, nts, sw) = out?;
+        let sw = match sw {
+            Some(s) => switch_to_py(py, &self.robot, &s)?,
+            None => py.None(),
+        };
+        Ok((action_to_py(py, &a)?, ts_to_py(py, &self.tactic, &nts)?, sw))
+    }
+
+    /// The tactic state through the native form and back (the conversion must give the same tuple).
+    fn roundtrip(&self, py: Python<'_>, ts: &Bound<'_, PyAny>) -> PyResult<PyObject> {
+        ts_to_py(py, &self.tactic, &ts_from_py(&self.tactic, ts)?)
+    }
+}
+
+/// numpy's `Generator.integers(n)` natively over a generator's state: (values, the state after) - for tests.
+#[pyfunction]
+pub fn gen_integers(rng: &Bound<'_, PyAny>, n: u64, count: usize) -> PyResult<Vec<u64>> {
+    if n == 0 || n > 1u64 << 32 {
+        return Err(PyValueError::new_err(format!("integers({n}): n must be in 1..=2**32")));
+    }
+    let mut g = gen_from_py(rng)?;
+    let v = (0..count).map(|_| g.integers(n)).collect();
+    gen_to_py(rng, &g)?;
+    Ok(v)
+}
+
+/// numpy's `Generator.uniform(low, high)` natively (advancing `rng` like numpy) - for tests.
+#[pyfunction]
+pub fn gen_uniform(rng: &Bound<'_, PyAny>, low: f64, high: f64, count: usize) -> PyResult<Vec<f64>> {
+    let mut g = gen_from_py(rng)?;
+    let v = (0..count).map(|_| g.uniform(low, high)).collect();
+    gen_to_py(rng, &g)?;
+    Ok(v)
+}

@@ -1,0 +1,213 @@
+//! The values a tactic computes with (numbers, truth values, points, robots; anything else stays a Python
+//! object), the tactic state (Python's `TacticState`: sigma, entry time, samples, skill variables V, busy b,
+//! memory) and the context a guard, a draw or a skill sees (`Env`, Python's `Context`).
+
+use std::sync::Arc;
+
+use pyo3::prelude::*;
+
+use super::draw::GenState;
+use crate::picture::{Action, Picture};
+
+/// A Python object held by the native core (a region, a plugin skill's variables): shared, never looked into.
+#[derive(Debug)]
+pub struct PyObj(pub Py<PyAny>);
+
+/// One value of the tactic language at run time. `Int` keeps a Python int an int (its repr is in digests).
+#[derive(Clone, Debug)]
+pub enum Value {
+    None,
+    Bool(bool),
+    Num(f64),
+    Int(i64),
+    Point(f64, f64),
+    /// (team: 0 blue, 1 yellow; shirt number)
+    Robot(u8, i64),
+    Obj(Arc<PyObj>),
+}
+
+impl Value {
+    /// Python's truth value (`if x:`); a Python object's truth is asked of Python.
+    pub fn truthy(&self) -> bool {
+        match self {
+            Value::None => false,
+            Value::Bool(b) => *b,
+            Value::Num(x) => *x != 0.0,
+            Value::Int(i) => *i != 0,
+            Value::Point(..) | Value::Robot(..) => true,
+            Value::Obj(o) => Python::with_gil(|py| o.0.bind(py).is_truthy().unwrap_or(true)),
+        }
+    }
+
+    /// `float(v)` of a number or truth value (a probability).
+    pub fn as_f64(&self) -> Result<f64, TErr> {
+        match self {
+            Value::Num(x) => Ok(*x),
+            Value::Int(i) => Ok(*i as f64),
+            Value::Bool(b) => Ok(if *b { 1.0 } else { 0.0 }),
+            other => Err(TErr::Msg(format!("expected a number, got {}", other.repr()))),
+        }
+    }
+
+    pub fn is_number(&self) -> bool {
+        matches!(self, Value::Num(_) | Value::Int(_) | Value::Bool(_))
+    }
+
+    /// `codegen.finite`: no infinite or NaN number in it.
+    pub fn finite(&self) -> bool {
+        match self {
+            Value::Num(x) => x.is_finite(),
+            Value::Point(x, y) => x.is_finite() && y.is_finite(),
+            _ => true,
+        }
+    }
+
+    /// Close to Python's repr, for messages.
+    pub fn repr(&self) -> String {
+        match self {
+            Value::None => "None".into(),
+            Value::Bool(b) => (if *b { "True" } else { "False" }).into(),
+            Value::Num(x) => py_float_repr(*x),
+            Value::Int(i) => i.to_string(),
+            Value::Point(x, y) => format!("({}, {})", py_float_repr(*x), py_float_repr(*y)),
+            Value::Robot(t, i) => format!("RobotId(team={}, id={i})", if *t == 0 { "'blue'" } else { "'yellow'" }),
+            Value::Obj(o) => Python::with_gil(|py| {
+                o.0.bind(py).repr().map(|s| s.to_string()).unwrap_or_else(|_| "<object>".into())
+            }),
+        }
+    }
+}
+
+pub fn py_float_repr(x: f64) -> String {
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        (if x > 0.0 { "inf" } else { "-inf" }).into()
+    } else {
+        format!("{x:?}")
+    }
+}
+
+/// A sub-tactic's end, as `BoundTactic.finished` says it (None while it runs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Outcome {
+    None,
+    Success,
+    Failure,
+}
+
+/// A native skill's variables V, as the skill lays them out (up to eight numbers; truth values and stages as
+/// 0/1/2...). The skill converts them to and from its Python named tuple.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SkillVars {
+    pub kind: u16,
+    pub f: [f64; 8],
+}
+
+/// The V of a tactic state: nothing (terminal and skill-less states), a native skill's variables, a sub-tactic's
+/// whole state, or a Python skill's object.
+#[derive(Clone, Debug)]
+pub enum Vars {
+    None,
+    Skill(SkillVars),
+    Child(Box<TState>),
+    Obj(Arc<PyObj>),
+}
+
+/// Python's `TacticState` natively: (state, entered_at, samples, vars, busy, memory).
+#[derive(Clone, Debug)]
+pub struct TState {
+    pub state: u32,
+    pub entered_at: f64,
+    pub samples: Arc<Vec<Value>>,
+    pub vars: Vars,
+    pub busy: bool,
+    pub memory: Arc<Vec<Value>>,
+}
+
+/// An error of a tick: a message for `EvaluationError` (what, where, why), or a Python exception raised by a
+/// call back into Python.
+#[derive(Debug)]
+pub enum TErr {
+    Msg(String),
+    Py(PyErr),
+}
+
+impl From<PyErr> for TErr {
+    fn from(e: PyErr) -> Self {
+        TErr::Py(e)
+    }
+}
+
+/// What Python's side of a call back needs: the agent's `Context` and the run's numpy `Generator`.
+pub struct PyEnv<'py> {
+    pub ctx: Bound<'py, PyAny>,
+    pub rng: Bound<'py, PyAny>,
+}
+
+/// What a guard, a draw or a skill sees: Python's `Context` fields the automaton sets (entry time, busy,
+/// memory, outcome) over a picture, and the run's generator (native while the tick runs).
+pub struct Env<'a, 'py> {
+    pub pic: &'a Picture,
+    /// the robot the tactic runs on (team, shirt number) and its index in the picture
+    pub me: (u8, i64),
+    pub me_index: Option<usize>,
+    pub entered_at: f64,
+    pub busy: bool,
+    pub memory: Arc<Vec<Value>>,
+    pub outcome: Outcome,
+    pub rng: GenState,
+    pub py: Option<PyEnv<'py>>,
+}
+
+impl Env<'_, '_> {
+    /// `to_point`: a point, a robot's centre, a region's anchor.
+    pub fn to_point(&self, v: &Value) -> Result<(f64, f64), TErr> {
+        match v {
+            Value::Point(x, y) => Ok((*x, *y)),
+            Value::Robot(t, i) => {
+                let k = self.pic.find(*t, *i as u8).filter(|_| (0..256).contains(i));
+                match k {
+                    Some(k) => Ok((self.pic.robots[k].x, self.pic.robots[k].y)),
+                    None => Err(TErr::Msg(format!("robot {}{} is not on the field",
+                                                  if *t == 0 { "blue" } else { "yellow" }, i))),
+                }
+            }
+            Value::Obj(o) => Python::with_gil(|py| {
+                let a = o.0.bind(py).getattr("anchor")?;
+                Ok(a.extract::<(f64, f64)>()?)
+            }),
+            other => Err(TErr::Msg(format!("{} is not a point", other.repr()))),
+        }
+    }
+}
+
+/// An expression of the tactic (a guard, a probability, an argument): n2's native programs, constants, or a call
+/// back into Python's closure.
+pub trait Expr: Send + Sync {
+    fn eval(&self, env: &mut Env<'_, '_>) -> Result<Value, TErr>;
+    /// Whether it calls back into Python (then the agent cannot run without Python's objects).
+    fn needs_python(&self) -> bool {
+        false
+    }
+}
+
+/// A skill's operator f natively (n3's skills): `enter` makes V, `tick` gives (action, V', busy). Arguments come
+/// in the skill's signature order, points already points, left-out optionals `Value::None`.
+pub trait Skill: Send + Sync {
+    fn enter(&self, env: &mut Env<'_, '_>, args: &[Value]) -> Result<Vars, TErr>;
+    fn tick(&self, env: &mut Env<'_, '_>, args: &[Value], vars: &Vars) -> Result<(Action, Vars, bool), TErr>;
+    /// V as Python's skill has it (its named tuple).
+    fn vars_to_py(&self, py: Python<'_>, vars: &Vars) -> PyResult<PyObject>;
+    /// V from Python's named tuple.
+    fn vars_from_py(&self, obj: &Bound<'_, PyAny>) -> PyResult<Vars>;
+}
+
+/// A constant value.
+pub struct Const(pub Value);
+
+impl Expr for Const {
+    fn eval(&self, _env: &mut Env<'_, '_>) -> Result<Value, TErr> {
+        Ok(self.0.clone())
+    }
+}

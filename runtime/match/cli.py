@@ -48,19 +48,33 @@ def register_commands(sub: Any) -> None:
     p.add_argument("--blue-playbook", metavar="NAME", help="a playbook of the blue team's files (default: the "
                    "playbook `standard` when its files have one and no --blue-play is given)")
     p.add_argument("--yellow-playbook", metavar="NAME", help="a playbook of the yellow team's files")
-    p.add_argument("--division", choices=["A", "B"], default="B", help="field and rules (default: B)")
+    p.add_argument("--division", choices=["A", "B"], default=None,
+                   help="field and rules (default: B; with --vision: A when vision's field is 10 m long or more)")
     p.add_argument("--robots", type=int, default=None, metavar="N",
                    help="robots per team (default: 6 in division B, 11 in A)")
     p.add_argument("--half", default="5min", metavar="DURATION", help="length of a half (default: 5min)")
+    p.add_argument("--halves", type=int, choices=[1, 2], default=2,
+                   help="with --vision: 1 ends the match at half time (default: 2 halves)")
     p.add_argument("--half-time", default="5s", metavar="DURATION", help="the break between halves (default: 5s)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--sim", action="store_true", default=True,
                       help="the built-in world on a virtual clock, as fast as it goes (default)")
     mode.add_argument("--realtime", action="store_true", help="the built-in world paced to the wall clock")
-    p.add_argument("--gc", choices=["builtin", "auto"], default="builtin",
-                   help="the game controller: the built-in one (default), or `auto`: the league's ssl-game-controller "
-                   "started on loopback with its clock on the CI connection (it must be installed)")
+    p.add_argument("--gc", default=None, metavar="builtin|auto|HOST:PORT",
+                   help="the game controller: `builtin` (the project's; the default in the built-in world), `auto` "
+                   "(the league's ssl-game-controller started on loopback with its clock on the CI connection; it "
+                   "must be installed; the default with --vision), or HOST:PORT: the auto-referee port of a league "
+                   "controller already running (with --vision; its messages are read from --referee)")
+    p.add_argument("--vision", metavar="URL", help="play in a real simulator: its vision, e.g. "
+                   "udp://224.5.23.2:10020 (grSim); both teams and the auto-referee read it (docs/match.md, "
+                   "\"Against a simulator\")")
+    p.add_argument("--radio", metavar="URL", help="with --vision: the simulator's command port, e.g. "
+                   "grsim://127.0.0.1:20011 or sslsim://127.0.0.1 (each team sends as its colour)")
+    p.add_argument("--referee", metavar="URL", help="with --vision: where the game controller's Referee messages "
+                   "go (--gc auto, builtin) or come from (--gc HOST:PORT); default udp://224.5.23.1:10003")
+    p.add_argument("--wait-vision", type=float, default=5.0, metavar="S",
+                   help="with --vision: exit 3 when no vision with the field's geometry came within S s (default 5)")
     p.add_argument("--record", metavar="FILE", help="write vision and referee messages as an SSL log (.log, "
                    ".log.gz): replay with `tactic run --vision log://FILE`")
     p.add_argument("--animation", metavar="FILE", help="write an animation of the match (.html)")
@@ -87,10 +101,19 @@ def _fail(msg: str, code: int = 2) -> int:
 
 
 def cmd_match(args: argparse.Namespace) -> int:
+    if args.vision is not None or args.radio is not None or args.referee is not None:
+        return cmd_match_real(args)
+    if args.gc not in (None, "builtin", "auto"):
+        return _fail(f"--gc {args.gc}: a game controller already running referees a real simulator: give --vision "
+                     "and --radio too (in the built-in world: --gc builtin or --gc auto)")
     from tactic_dsl.cli import write_atomic
     from tactic_dsl.compiler import CompileError
 
     from .match import Match, MatchConfig, MatchError, load_team
+
+    args.division = args.division or "B"
+    if args.halves != 2:
+        return _fail("--halves 1 is for matches in a real simulator (--vision); the built-in world plays two halves")
 
     try:
         half = parse_duration(args.half)
@@ -181,6 +204,119 @@ def cmd_match(args: argparse.Namespace) -> int:
     return 130 if interrupted else 0
 
 
+def cmd_match_real(args: argparse.Namespace) -> int:
+    """`tactic match --vision URL --radio URL`: both teams in a real simulator, refereed by a game controller
+    (runtime/match/real.py). Exit 3 when the simulator or the game controller cannot be reached."""
+    from runtime.radio.cli import _open_radio
+    from runtime.radio.udp import UdpUrlError
+    from runtime.radio.url import RadioUrlError
+    from tactic_dsl.cli import write_atomic
+    from tactic_dsl.compiler import CompileError
+
+    from .match import MatchError, load_team
+    from .rcon import RconError
+    from .real import RealConfig, RealMatch, RealMatchError, SslLogRecorder, parse_host_port
+
+    if args.vision is None or args.radio is None:
+        return _fail("a match in a real simulator needs both --vision URL (e.g. udp://224.5.23.2:10020) and "
+                     "--radio URL (e.g. grsim://127.0.0.1:20011)")
+    if args.realtime:
+        return _fail("--realtime paces the built-in world; a real simulator keeps its own time: leave it out")
+    for opt in ("animation", "summary"):
+        if getattr(args, opt):
+            return _fail(f"--{opt} draws the built-in world's match; against a simulator use --record FILE.log.gz "
+                         "(and `tactic run --vision log://FILE` to replay it)")
+    if args.record is not None and not args.record.endswith((".log", ".log.gz", ".gz")):
+        return _fail(f"--record `{args.record}`: the file must end in .log or .log.gz")
+    gc = args.gc or "auto"
+    try:
+        if gc not in ("auto", "builtin"):
+            parse_host_port(gc, 10007)
+        half = parse_duration(args.half)
+        half_time = parse_duration(args.half_time) if args.half_time not in ("0", "0s") else 0.0
+        if not args.wait_vision > 0:
+            raise ValueError("--wait-vision takes a positive number of seconds")
+    except ValueError as e:
+        return _fail(str(e))
+    limit = 11 if args.division == "A" else 6
+    robots = args.robots if args.robots is not None else 11  # at most the division's, once vision shows the field
+    default = _default_library()
+    if (not args.blue or not args.yellow) and default is None:
+        return _fail("no tactics/ folder here (nor beside the installed package): give the teams' files with "
+                     "--blue PATH and --yellow PATH")
+    division = args.division
+    if division is not None:
+        robots = min(robots, limit)
+    try:
+        blue = load_team("blue", args.blue or [str(default)], args.blue_play, robots, playbook=args.blue_playbook)
+        yellow = load_team("yellow", args.yellow or [str(default)], args.yellow_play, robots,
+                           playbook=args.yellow_playbook)
+    except CompileError as e:
+        print(str(e), file=sys.stderr)
+        return 1
+    except MatchError as e:
+        return _fail(str(e), 1)
+    cfg = RealConfig(vision=args.vision, radio=args.radio, gc=gc, referee=args.referee, division=division,
+                     half_seconds=half, half_time_seconds=half_time, seed=args.seed, wait_vision=args.wait_vision,
+                     halves=args.halves)
+    rm = RealMatch(cfg, blue, yellow)
+    try:
+        rm.open(_open_radio)
+    except (RadioUrlError, UdpUrlError, ValueError) as e:
+        rm.close()
+        return _fail(str(e))
+    except (RealMatchError, RconError, OSError) as e:
+        rm.close()
+        return _fail(str(e), 3)
+    except MatchError as e:
+        rm.close()
+        return _fail(str(e), 1)
+    recorder = None
+    if args.record:
+        recorder = SslLogRecorder(args.record)
+        rm.recorder = recorder
+        assert rm.fanout is not None
+        rm.fanout.tap(recorder.vision)
+    tty = sys.stderr.isatty()
+    live = not args.quiet
+    every = 0.5 if tty else 5.0  # on a terminal rewritten in place, else one line every 5 s (a log)
+    start, cpu0 = time.perf_counter(), time.process_time()
+    interrupted = False
+    failure: str | None = None
+    last_status = 0.0
+    try:
+        while rm.step():
+            now = time.perf_counter()
+            if live and now - last_status >= every:
+                print(("\r" if tty else "") + rm.status_line(), end="" if tty else "\n", file=sys.stderr,
+                      flush=True)
+                last_status = now
+    except KeyboardInterrupt:
+        interrupted = True
+    except (RealMatchError, RconError) as e:
+        failure = str(e)
+    if live and tty:
+        print(file=sys.stderr)
+    res = rm.finish(interrupted)
+    if recorder is not None:
+        recorder.close()
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu0
+    report = rm.report(res)
+    report["wall_seconds"] = round(wall, 2)
+    report["cpu_seconds"] = round(cpu, 2)
+    report["speed"] = round(res.simulated_seconds / wall, 2) if wall > 0 else None
+    report["failure"] = failure
+    text = json.dumps(report, indent=2) if args.format == "json" else render_report(report)
+    if args.output:
+        write_atomic(Path(args.output), text + "\n")
+    else:
+        print(text)
+    if failure is not None:
+        print(f"tactic match: the match stopped: {failure}", file=sys.stderr)
+        return 3
+    return 130 if interrupted else 0
+
+
 def render_report(r: dict[str, Any]) -> str:
     """The report as text: score, goals, fouls, restarts, placements, guard, time per state."""
     lines = [f"match {r['teams']['blue']} (blue) vs {r['teams']['yellow']} (yellow), division {r['division']}, "
@@ -218,6 +354,18 @@ def render_report(r: dict[str, Any]) -> str:
     speed = f", x{r['speed']:.1f} real time" if r.get("speed") else ""
     lines.append(f"frames     {r['frames']} ({r['simulated_seconds']:.0f} s simulated, {r['late_frames']} late"
                  f"{speed}), digest {r['digest']}")
+    if "ball_events" in r:  # a real simulator: what our auto-referee saw, the teams' loops
+        sim = r["simulator"]
+        outs = [e for e in r["ball_events"] if e["kind"] != "POSSIBLE_GOAL"]
+        goals = [e for e in r["ball_events"] if e["kind"] == "POSSIBLE_GOAL"]
+        lines.append(f"simulator  vision {sim['vision']}, radio {sim['radio']}, game controller {sim['gc']}, "
+                     f"field {sim['field'][0]:g} x {sim['field'][1]:g} m")
+        lines.append(f"ball       {len(goals)} possible goals, {len(outs)} ball-outs reported by our auto-referee"
+                     + (f"; {len(r['events_rejected'])} events rejected" if r.get("events_rejected") else ""))
+        for team, lp in r["team_loops"].items():
+            wd = ", ".join(f"{k} {n}" for k, n in sorted(lp["watchdog"].items())) or "none"
+            lines.append(f"loop       {team:<6} {lp['frames']} frames, {lp['late_frames']} late, watchdog stops "
+                         f"{wd}; tactics {lp['plan_time_mean_ms']:.1f} ms mean, {lp['plan_time_max_ms']:.0f} ms max")
     return "\n".join(lines)
 
 

@@ -46,6 +46,7 @@ class GameControllerProcess:
 
     binary: str
     ci: bool = True
+    publish: str | None = None  # HOST:PORT its Referee messages go to (default: a loopback port of its own)
     ports: dict[str, int] = field(default_factory=dict)
     workdir: str = ""
     proc: subprocess.Popen[bytes] | None = None
@@ -63,7 +64,8 @@ class GameControllerProcess:
         args = [self.binary, "-backendOnly",
                 "-autorefAddress", f"127.0.0.1:{p['autoref']}", "-teamAddress", f"127.0.0.1:{p['team']}",
                 "-remoteControlAddress", f"127.0.0.1:{p['remote']}", "-ciAddress", f"127.0.0.1:{p['ci']}",
-                "-publishAddress", f"127.0.0.1:{p['publish']}", "-visionAddress", f"127.0.0.1:{p['vision']}",
+                "-publishAddress", self.publish or f"127.0.0.1:{p['publish']}",
+                "-visionAddress", f"127.0.0.1:{p['vision']}",
                 "-trackerAddress", f"127.0.0.1:{p['tracker']}"]
         if self.ci:
             args += ["-timeAcquisitionMode", "ci"]

@@ -74,14 +74,7 @@ class LeagueController(BuiltinController):
         dt = self._clock_to(t)
         if self.finished:
             return
-        for ev in events:
-            self.events.append(ev)
-            if ev.kind in FOULS:
-                for team in (("blue", "yellow") if ev.kind == "BOT_CRASH_DRAWN" else
-                             ((ev.team,) if ev.team is not None else ())):
-                    d = self.fouls[team]
-                    d[ev.kind] = d.get(ev.kind, 0) + 1
-            self.autoref_client.send(ev)
+        self._note_events(events)
         if self.stage in ("NORMAL_FIRST_HALF", "NORMAL_SECOND_HALF") and self.command != "HALT":
             self.stage_elapsed += dt
         inputs, self._pending = self._pending, []
@@ -99,6 +92,17 @@ class LeagueController(BuiltinController):
         ref = decode_referee(self._bytes)
         self._follow(ref, ws, t)
         self._watch_restart(ws, t)
+
+    def _note_events(self, events: Iterable[GameEvent]) -> None:
+        """Count the events' fouls and send each to the controller's auto-referee connection."""
+        for ev in events:
+            self.events.append(ev)
+            if ev.kind in FOULS:
+                for team in (("blue", "yellow") if ev.kind == "BOT_CRASH_DRAWN" else
+                             ((ev.team,) if ev.team is not None else ())):
+                    d = self.fouls[team]
+                    d[ev.kind] = d.get(ev.kind, 0) + 1
+            self.autoref_client.send(ev)
 
     def _follow(self, ref: RefereeState, ws: WorldState, t: float) -> None:
         old = self.ref

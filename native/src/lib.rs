@@ -7,6 +7,7 @@
 
 use pyo3::prelude::*;
 
+pub mod chipmunk;
 pub mod expr;
 pub mod field;
 pub mod game;
@@ -15,6 +16,7 @@ pub mod pymath;
 pub mod rng;
 pub mod rules;
 pub mod tactic;
+pub mod world;
 
 /// The crate's version, so Python can tell an out-of-date build from the source it runs with.
 #[pyfunction]
@@ -59,5 +61,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     field::register(m)?;
     expr::register(m)?;
     tactic::register(m)?;
+    world::py::register(m)?;
     Ok(())
 }

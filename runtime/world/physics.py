@@ -49,6 +49,7 @@ Hot path (the planner): restore + step + snapshot. It talks to Chipmunk through 
 from __future__ import annotations
 
 import math
+import os
 import struct
 from collections.abc import Iterable, Mapping, Sequence
 from itertools import repeat
@@ -164,11 +165,27 @@ class SimWorld:
     applies to every robot unless ``robot_specs`` overrides it per robot. Each :meth:`step` is split into at
     least ``substeps`` physics steps (more when the ball is fast: ``max_ball_travel`` per substep).
 
+    ``core`` (``python``, ``native``, ``auto``; None: ``$TACTIC_CORE``, see :mod:`runtime.core`) picks who steps
+    it: this class's Python code, or the native core over the same pymunk space, bit-identical (same snapshots,
+    contacts and states).
+
     Both teams are the same kind of body; which robots the planner controls is the caller's business.
     Main methods: :meth:`step`, :meth:`state`, :meth:`snapshot`, :meth:`restore` (the ``PhysicsWorld``
     protocol); :meth:`set_robot`, :meth:`set_ball`, :meth:`set_state` (teleports with velocities);
     :meth:`has_ball`, :meth:`holds_ball`, :meth:`kicker_ready`, :meth:`robot_state`, :meth:`ball_state`.
     """
+
+    core = "python"
+    """Which core steps this world: ``python`` (this class's code, the reference) or ``native``
+    (runtime._native's NativeWorld over the same pymunk space, bit-identical)."""
+
+    def __new__(cls, *args: Any, core: str | None = None, **kwargs: Any) -> SimWorld:
+        if cls is SimWorld or cls is _NativeSimWorld:
+            cls = _NativeSimWorld if _pick_core(core) == "native" else SimWorld
+        return object.__new__(cls)
+
+    def _attach_core(self) -> None:
+        """Hook of the native core (the Python core keeps its state in this object)."""
 
     def __init__(
         self,
@@ -185,6 +202,7 @@ class SimWorld:
         iterations: int = 10,
         servo_every_substep: bool = False,
         t: float = 0.0,
+        core: str | None = None,
     ) -> None:
         if not (isinstance(substeps, int) and substeps >= 1):
             raise ValueError(f"substeps must be an integer >= 1, got {substeps!r}")
@@ -210,7 +228,6 @@ class SimWorld:
         self._ids: tuple[RobotId, ...] = ids
         self._index = {rid: k for k, rid in enumerate(ids)}
         self.robot_specs: dict[RobotId, RobotSpec] = {rid: overrides.get(rid, base) for rid in ids}
-        self._t = float(t)
         self.game: GameSituation = RUNNING  # the referee's game state the world's states carry (set_game)
         n = len(ids)
         self._n = n
@@ -285,6 +302,7 @@ class SimWorld:
         self._names = ["ball", *(str(r) for r in ids), "wall", "goal"]
         self._index_of_body_id = {b.id: k for k, b in enumerate(self._bodies)}
         self._check_iteration_order()
+        self._attach_core()  # the native core takes over the step and the mutable state from here
 
         # --- preallocated batch buffers ---------------------------------------------------------------------
         nb = self._nbodies
@@ -340,6 +358,7 @@ class SimWorld:
         self._vel_zero.intArray = self._get_int
 
         # --- our own mutable state (saved in snapshots) -----------------------------------------------------
+        self._t = float(t)
         self._ball_z = 0.0
         self._ball_vz = 0.0
         self._airborne = False
@@ -1321,3 +1340,223 @@ class _RobotConsts:
         self.hold_kp = 1000.0
         self.hold_amax = sp.dribbler_max_accel
         self.hold_amax2 = sp.dribbler_max_accel**2
+
+
+_CHIPMUNK_FUNCTIONS = (
+    "cpSpaceStep", "cpSpaceEachBody", "cpSpaceEachCachedArbiter", "cpBodyGetVelocity", "cpBodySetVelocity",
+    "cpBodyGetAngularVelocity", "cpBodySetAngularVelocity", "cpBodyUpdatePosition", "cpSpaceRemoveShape",
+    "cpSpaceAddShape", "cpSpaceSetShapeIDCounter", "cpShapeSetFilter", "pmFloatArrayNew", "pmFloatArrayFree",
+    "pmIntArrayNew", "pmIntArrayFree", "pmSpaceBodyGetIteratorFuncBatched", "pmSpaceBodySetIteratorFuncBatched",
+    "pmSpaceArbiterIteratorFuncBatched",
+)
+_BATCH_FLAGS = ("ANGLE", "POSITION", "VELOCITY", "ANGULAR_VELOCITY", "FORCE", "TORQUE", "BODY_A_ID", "BODY_B_ID",
+                "TOTAL_IMPULSE", "NORMAL")
+
+
+def _address(cdata: Any) -> int:
+    return int(ffi.cast("uintptr_t", cdata))
+
+
+def _chipmunk_addresses() -> dict[str, int]:
+    """The addresses of the Chipmunk / pymunk functions the native world calls (pymunk's own cffi library)."""
+    return {name: _address(ffi.addressof(lib, name)) for name in _CHIPMUNK_FUNCTIONS}
+
+
+def _pick_core(core: str | None) -> str:
+    """``python`` or ``native`` for a world: :func:`runtime.core.resolve`, and Python when the built extension
+    predates the native world (``auto``) or an error saying to rebuild it (``native`` asked for)."""
+    from ..core import CoreError, native_module, resolve
+
+    kind = resolve(core)
+    if kind == "native" and not hasattr(native_module(), "NativeWorld"):
+        asked = core if core is not None else os.environ.get("TACTIC_CORE", "auto")
+        if asked == "native":
+            raise CoreError("the native core is out of date (no NativeWorld): rebuild it with `pip install -e .` "
+                            "(or scripts/build-native in a work tree), or use --core python")
+        kind = "python"
+    return kind
+
+
+class _NativeSeq:
+    """A list-like view of one of the native world's per-robot arrays (dribbler holds, kicker recharge times), so
+    the Python methods that index or slice-assign them work unchanged on the native core."""
+
+    __slots__ = ("_get", "_set", "_n")
+
+    def __init__(self, get: Any, set_: Any, n: int) -> None:
+        self._get, self._set, self._n = get, set_, n
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __iter__(self) -> Any:
+        return map(self._get, range(self._n))
+
+    def __getitem__(self, k: Any) -> Any:
+        if isinstance(k, slice):
+            return [self._get(i) for i in range(self._n)[k]]
+        return self._get(range(self._n)[k])
+
+    def __setitem__(self, k: Any, v: Any) -> None:
+        if isinstance(k, slice):
+            idx = range(self._n)[k]
+            vals = list(v)
+            if len(vals) != len(idx):
+                raise ValueError(f"per-robot array of {self._n}: cannot assign {len(vals)} values to {len(idx)}")
+            for i, x in zip(idx, vals, strict=True):
+                self._set(i, x)
+        else:
+            self._set(range(self._n)[k], v)
+
+    def __repr__(self) -> str:
+        return repr(list(self))
+
+
+class _NativeSimWorld(SimWorld):
+    """:class:`SimWorld` on the native core: ``runtime._native.NativeWorld`` steps, snapshots, restores and reads
+    the same pymunk space and owns the mutable state (time, ball flight and rolling phase, holds, recharge
+    times); the Python methods around it (teleports, queries) reach that state through the properties below."""
+
+    core = "native"
+    _nw: Any
+
+    def _attach_core(self) -> None:
+        from ..core import native_module
+
+        bs = self.ball_spec
+        config = {
+            "functions": _chipmunk_addresses(),
+            "flags": {name: int(getattr(lib, name)) for name in _BATCH_FLAGS},
+            "space": _address(self._sp),
+            "bodies": [_address(p) for p in self._body_ptrs],
+            "dyn_shapes": [_address(p) for p in self._dyn_shape_ptrs],
+            "body_ids": [b.id for b in self._bodies],
+            "id_base": self._id_base,
+            "consts": [[float(getattr(c, k)) for k in _RobotConsts.__slots__] for c in self._consts],
+            "ball": [bs.mass, bs.radius, bs.damping, bs.switch_ratio, bs.sliding_decel, bs.rolling_decel, bs.gravity,
+                     bs.bounce_restitution, bs.min_bounce_speed, self._ball_m_inv],
+            "net": self._net,
+            "substeps": self.substeps,
+            "max_ball_travel": self.max_ball_travel,
+            "servo_every_substep": self.servo_every_substep,
+            "reach_box": self._reach_box,
+            "ground_filter": tuple(self._ground_filter),
+            "air_filter": tuple(self._air_filter),
+            "teams": [(0 if rid.team == "blue" else 1, rid.id) for rid in self._ids],
+            "ids": list(self._ids),
+            "names": list(self._names),
+            "types": (RobotState, BallState, Contact),
+            "keep": (self._space, self._bodies, self._dyn_shapes, self._static_shapes),
+        }
+        nw = self._nw = native_module().NativeWorld(config)  # type: ignore[union-attr]
+        self._ws: WorldState | None = None
+        self._held_view = _NativeSeq(nw.get_held, nw.set_held, self._n)
+        self._cooldown_view = _NativeSeq(nw.get_cooldown, nw.set_cooldown, self._n)
+
+    # the mutable state, held natively
+    @property  # type: ignore[override]
+    def _t(self) -> float:
+        return self._nw.t  # type: ignore[no-any-return]
+
+    @_t.setter
+    def _t(self, v: float) -> None:
+        self._nw.t = v
+
+    @property  # type: ignore[override]
+    def _ball_z(self) -> float:
+        return self._nw.ball_z  # type: ignore[no-any-return]
+
+    @_ball_z.setter
+    def _ball_z(self, v: float) -> None:
+        self._nw.ball_z = v
+
+    @property  # type: ignore[override]
+    def _ball_vz(self) -> float:
+        return self._nw.ball_vz  # type: ignore[no-any-return]
+
+    @_ball_vz.setter
+    def _ball_vz(self, v: float) -> None:
+        self._nw.ball_vz = v
+
+    @property  # type: ignore[override]
+    def _airborne(self) -> bool:
+        return self._nw.airborne  # type: ignore[no-any-return]
+
+    @_airborne.setter
+    def _airborne(self, v: bool) -> None:
+        self._nw.airborne = v
+
+    @property  # type: ignore[override]
+    def _slide_ref(self) -> float:
+        return self._nw.slide_ref  # type: ignore[no-any-return]
+
+    @_slide_ref.setter
+    def _slide_ref(self, v: float) -> None:
+        self._nw.slide_ref = v
+
+    @property  # type: ignore[override]
+    def _held(self) -> Any:
+        return self._held_view
+
+    @_held.setter
+    def _held(self, v: Any) -> None:
+        self._held_view[:] = v
+
+    @property  # type: ignore[override]
+    def _cooldown(self) -> Any:
+        return self._cooldown_view
+
+    @_cooldown.setter
+    def _cooldown(self, v: Any) -> None:
+        self._cooldown_view[:] = v
+
+    @property  # type: ignore[override]
+    def _state_cache(self) -> WorldState | None:
+        return self._ws
+
+    @_state_cache.setter
+    def _state_cache(self, v: WorldState | None) -> None:
+        self._ws = v
+        if v is None:  # a teleport (set_robot, set_ball...): the native read buffer is stale
+            self._nw.invalidate()
+
+    # the hot path, natively
+    def _read(self) -> list[float]:
+        return self._nw.read()  # type: ignore[no-any-return]
+
+    def _look(self) -> Sequence[float]:
+        return self._nw.read()  # type: ignore[no-any-return]
+
+    def bare_step(self, dt: float) -> None:
+        self._nw.bare_step(dt)
+        self._ws = None
+
+    def step(
+        self, actions: Mapping[RobotId, RobotAction] | Sequence[RobotAction | None], dt: float
+    ) -> list[Contact]:
+        if not (dt > 0 and math.isfinite(dt)):
+            raise ValueError(f"dt must be a positive finite number of seconds, got {dt!r}")
+        if type(actions) is not dict and type(actions) is not list and isinstance(actions, Mapping):
+            actions = [actions.get(rid) for rid in self._ids]
+        self._ws = None
+        contacts: list[Contact] = self._nw.step(actions, dt)
+        self._last_contacts = contacts
+        return contacts
+
+    def snapshot(self) -> Snapshot:
+        return self._nw.snapshot()
+
+    def restore(self, snap: Snapshot) -> None:
+        self._nw.restore(snap)
+        self._ws = None
+
+    def state(self) -> WorldState:
+        ws = self._ws
+        if ws is not None:
+            return ws
+        ball, robots = self._nw.state_parts()
+        ws = self._ws = world_state(self._nw.t, ball, MappingProxyType(robots), self.game)
+        return ws
+
+    def holds(self, ws: WorldState) -> bool:
+        return self._ws is ws

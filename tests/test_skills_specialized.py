@@ -12,15 +12,21 @@ from runtime.stp.context import Context
 from runtime.stp.skills import (
     PI,
     PI0,
+    TURN_RATE,
     Block,
     _dt,
+    _heading_to,
+    block_point,
     orientation_control,
+    pose_control,
     pose_core,
+    pose_law,
+    pose_limits,
     position_control,
 )
 from runtime.world.field import Field
 from runtime.world.spec import RobotSpec
-from runtime.world.types import BallState, RobotId, RobotState, WorldState
+from runtime.world.types import BallState, RobotAction, RobotId, RobotState, WorldState
 
 ME = RobotId("blue", 3)
 FIELD = Field.division("B")
@@ -64,9 +70,23 @@ def test_block_specialized_matches_run() -> None:
         speed = float(rng.choice([0.0, 1.0, 3.0, 10.0]))
         v = _pi(rng, t)
         want = block.run(ctx, v, threat, guard, distance, speed)
+        assert repr(want) == repr(_block_reference(ctx, v, threat, guard, distance, speed)), case
         got = block.specialized_run(sp, {"distance": distance, "speed": speed, "guard": guard})
         assert got is not None and got[1] == ("threat", "guard")
         assert repr(got[0](ctx, v, threat, guard)) == repr(want), case
+
+
+def _block_reference(ctx: Context, v: PI, threat: tuple[float, float], guard: tuple[float, float], distance: float,
+                     speed: float) -> tuple[RobotAction, PI, bool]:
+    """Block as its parts say it: ``block_point``, facing the threat, ``pose_control`` (held to Algorithm 2's
+    controllers below)."""
+    r = ctx.robot
+    sp = ctx.spec
+    assert isinstance(sp, RobotSpec)
+    tx, ty = block_point(threat, guard, distance, sp.radius)
+    heading = _heading_to(r.x, r.y, threat[0], threat[1], r.theta)
+    vx, vy, w, pi = pose_control(ctx, tx, ty, heading, speed, TURN_RATE, v)
+    return RobotAction(vx, vy, w, "field"), pi, True
 
 
 def test_block_is_not_specialized_without_constant_distance_and_speed() -> None:
@@ -92,6 +112,79 @@ def test_pose_core_matches_the_position_and_orientation_controllers() -> None:
         w, ia = orientation_control(ctx, heading, wmax, pi, dt)
         got = pose_core(t, r, sp, tx, ty, heading, vmax, wmax, pi)
         assert repr(got) == repr((vx, vy, w, PI(t, ix, iy, ia))), case
+
+
+def test_pose_core_is_pose_law_with_its_limits() -> None:
+    """The pose controller has one definition (``pose_law``): ``pose_core`` is it and ``pose_limits`` written in
+    (runtime.stp.skills.inline), the same values, bit for bit, as calling the two."""
+    rng = np.random.default_rng(5)
+    for case in range(2000):
+        sp = SPECS[case % len(SPECS)]
+        t = float(rng.uniform(0, 10))
+        r = _world(rng, t).robots[ME]
+        tx, ty = _near(rng, r.x, r.y)
+        heading = float(rng.uniform(-4, 4))
+        vmax, wmax = float(rng.choice([0.0, 0.5, 2.0, 9.0])), float(rng.choice([3.0, 8.0, 20.0]))
+        pi = _pi(rng, t)
+        want = pose_law(t, r.x, r.y, r.theta, tx, ty, heading, *pose_limits(sp, vmax, wmax), pi)
+        assert repr(pose_core(t, r, sp, tx, ty, heading, vmax, wmax, pi)) == repr(want), case
+    text = getattr(pose_core, "__tactic_source__")  # noqa: B009
+    assert "def pose_core(" in text and "pose_law(" not in text
+
+
+def _loops(x):  # type: ignore[no-untyped-def]
+    for _ in (1,):
+        x += 1
+    return x
+
+
+def _returns_early(x):  # type: ignore[no-untyped-def]
+    if x:
+        return 1
+    return 2
+
+
+def _assigns_its_parameter(x):  # type: ignore[no-untyped-def]
+    x = x + 1
+    return x
+
+
+def _twice(x):  # type: ignore[no-untyped-def]
+    y = x + x
+    return y
+
+
+def _calls_twice_with_an_expression(a):  # type: ignore[no-untyped-def]
+    b = _twice(a + 1)
+    return b
+
+
+def _calls_twice(a, k):  # type: ignore[no-untyped-def]
+    y = 3.0
+    b = _twice(a)
+    return b * k + y
+
+
+def test_only_simple_helpers_are_written_in() -> None:
+    """A helper is written into its callers only in the form whose operations stay the same (one straight body
+    ending in its return, parameters never assigned, called with names or constants); anything else is refused
+    when the module is imported, naming the function."""
+    import pytest
+
+    from runtime.stp.skills.inline import InlineError, inlinable, specialized, written_out
+
+    for bad in (_loops, _returns_early, _assigns_its_parameter):
+        with pytest.raises(InlineError, match=bad.__name__):
+            inlinable(bad)
+    inlinable(_twice)
+    with pytest.raises(InlineError, match="one name or constant per parameter"):
+        written_out(_calls_twice_with_an_expression)
+    fn = written_out(_calls_twice)
+    assert "= _twice(" not in getattr(fn, "__tactic_source__") and fn(1.5, 2.0) == _calls_twice(1.5, 2.0)  # noqa: B009
+    k2 = specialized(_calls_twice, {"k": -0.0}, "run")
+    assert "-0.0" in k2.__tactic_source__ and repr(k2(1.5)) == repr(_calls_twice(1.5, -0.0))
+    with pytest.raises(InlineError, match="finite"):
+        specialized(_calls_twice, {"k": math.inf}, "run")
 
 
 def _detour_as_written(robots, me, rx, ry, tx, ty, bx, by, radius):  # type: ignore[no-untyped-def]

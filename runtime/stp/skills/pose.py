@@ -34,6 +34,7 @@ from .common import (
     _sqrt,
     wrap,
 )
+from .inline import inlinable, written_out
 
 
 class PI(NamedTuple):
@@ -98,22 +99,40 @@ def pose_control(ctx: Context, tx: float, ty: float, heading: float, vmax: float
     return pose_core(w.t, w.robots[ctx.me], sp, tx, ty, heading, vmax, wmax, pi)
 
 
-def pose_core(t: float, r: Any, sp: RobotSpec, tx: float, ty: float, heading: float, vmax: float, wmax: float,
-              pi: PI) -> tuple[float, float, float, PI]:
-    """``pose_control`` for robot state ``r`` at world time ``t``: the float operations of
-    ``position_control`` and ``orientation_control`` in their order (``min`` and the clamps written out,
-    constant quotients computed once)."""
-    d_t = t - pi[0]
-    dt = d_t if 0.0 < d_t <= 0.25 else DT
-    # position
-    ex = tx - r[0]
-    ey = ty - r[1]
-    d = _hypot(ex, ey)
+PoseLimits = tuple[float, float, float, float]
+_I_POS_CAP = I_POS_MAX / KI_POS  # the integral clamps of pose_law, as position_control computes them
+_I_ANG_LIM = I_ANG_MAX / KI_ANG
+
+
+@inlinable
+def pose_limits(sp: RobotSpec, vmax: float, wmax: float) -> PoseLimits:
+    """What the pose controller (``pose_law``) takes from the robot's spec and the speed caps, computed once
+    for a skill whose caps are constant: (top speed, ``2 a`` of the braking profile, top turning speed, ``2 alpha``);
+    ``min`` written out, products in the order ``position_control`` and ``orientation_control`` compute them."""
     top = sp.max_speed
     if vmax < top:
         top = vmax
+    wtop = sp.max_angular_speed
+    if wmax < wtop:
+        wtop = wmax
+    return (top, 2.0 * BRAKE_FRACTION * sp.max_decel, wtop, 2.0 * ANG_BRAKE_FRACTION * sp.max_angular_accel)
+
+
+@inlinable
+def pose_law(t: float, rx: float, ry: float, rtheta: float, tx: float, ty: float, heading: float, top: float,
+             brake: float, wtop: float, ang_brake: float, pi: PI) -> tuple[float, float, float, PI]:
+    """The pose controller, the one definition of it: the float operations of ``position_control`` and
+    ``orientation_control`` in their order (``min`` and the clamps written out, constant quotients computed once)
+    for a robot at (rx, ry, rtheta) at world time ``t``, with the limits of ``pose_limits``; -> (vx, vy, w, PI').
+    Written into ``pose_core`` and Block's run (``inline.written_out``), and from there into compiled tactics."""
+    d_t = t - pi[0]
+    dt = d_t if 0.0 < d_t <= 0.25 else DT
+    # position
+    ex = tx - rx
+    ey = ty - ry
+    d = _hypot(ex, ey)
     v = top
-    q = _sqrt(2.0 * BRAKE_FRACTION * sp.max_decel * d)
+    q = _sqrt(brake * d)
     if q < v:
         v = q
     q = KP_POS * d
@@ -144,13 +163,10 @@ def pose_core(t: float, r: Any, sp: RobotSpec, tx: float, ty: float, heading: fl
     else:
         vx, vy = x, y
     # orientation
-    e = (heading - r[2] + _PI) % _TAU - _PI
+    e = (heading - rtheta + _PI) % _TAU - _PI
     a = abs(e)
-    wtop = sp.max_angular_speed
-    if wmax < wtop:
-        wtop = wmax
     m = wtop
-    q = _sqrt(2.0 * ANG_BRAKE_FRACTION * sp.max_angular_accel * a)
+    q = _sqrt(ang_brake * a)
     if q < m:
         m = q
     q = KP_ANG * a
@@ -167,24 +183,14 @@ def pose_core(t: float, r: Any, sp: RobotSpec, tx: float, ty: float, heading: fl
     return vx, vy, w, _new(PI, (t, ix, iy, ia))
 
 
-PoseLimits = tuple[float, float, float, float]
-
-
-def pose_limits(sp: RobotSpec, vmax: float, wmax: float) -> PoseLimits:
-    """What the pose controller (``pose_core``) takes from the robot's spec and the speed caps, computed once
-    for a skill whose caps are constant: (top speed, ``2 a`` of the braking profile, top turning speed, ``2 alpha``);
-    ``min`` written out, products in the order ``position_control`` and ``orientation_control`` compute them."""
-    top = sp.max_speed
-    if vmax < top:
-        top = vmax
-    wtop = sp.max_angular_speed
-    if wmax < wtop:
-        wtop = wmax
-    return (top, 2.0 * BRAKE_FRACTION * sp.max_decel, wtop, 2.0 * ANG_BRAKE_FRACTION * sp.max_angular_accel)
-
-
-_I_POS_CAP = I_POS_MAX / KI_POS  # the integral clamps of pose_core, as position_control computes them
-_I_ANG_LIM = I_ANG_MAX / KI_ANG
+@written_out
+def pose_core(t: float, r: Any, sp: RobotSpec, tx: float, ty: float, heading: float, vmax: float, wmax: float,
+              pi: PI) -> tuple[float, float, float, PI]:
+    """``pose_control`` for robot state ``r`` at world time ``t``: ``pose_law`` with ``pose_limits`` (both
+    written in: one call)."""
+    top, brake, wtop, ang_brake = pose_limits(sp, vmax, wmax)
+    rx, ry, rtheta = r[0], r[1], r[2]
+    return pose_law(t, rx, ry, rtheta, tx, ty, heading, top, brake, wtop, ang_brake, pi)
 
 
 def positioned(ctx: Context, tx: float, ty: float, heading: float, tol: float, atol: float) -> bool:

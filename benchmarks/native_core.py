@@ -1,0 +1,141 @@
+"""The native core against the Python core (issue 25), in one process: per world step, in microseconds.
+
+    python benchmarks/native_core.py [--scene full_6v6] [--frames 300] [--repeat 3]
+
+For each scene of benchmarks/scenes.tactic (default full_6v6 and full_11v11) it records a trace of the scene's
+own play (its controller's actions, frame after frame, on the Python core) and times, over the trace's
+snapshots:
+
+* ``chipmunk``: ``substeps`` bare ``cpSpaceStep`` calls (Chipmunk's own C code, the floor of a step);
+* ``bare``: ``SimWorld.bare_step`` (the canonical reset, the forces and the Chipmunk steps);
+* ``step+state``: ``step(actions, dt)`` then ``state()``, the world's part of one planner expansion,
+  on each core, and snapshot / restore;
+
+and prints the ratios against the Python core measured in the same run, and Chipmunk's share of the native
+step. A script, not a test (n4/n5 add the tactics' and the tree's rows).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import numpy as np  # noqa: E402
+
+from runtime.scene import build_scene  # noqa: E402
+from runtime.world.physics import SimWorld  # noqa: E402
+from tactic_dsl import compile_paths  # noqa: E402
+
+DT = 1 / 60
+
+
+def scene_world(lib: Any, scene: str, core: str) -> tuple[SimWorld, Any]:
+    """The scene's world on ``core`` (build_scene takes the core from $TACTIC_CORE) and its run."""
+    old = os.environ.get("TACTIC_CORE")
+    os.environ["TACTIC_CORE"] = core
+    try:
+        run = build_scene(lib.scenes[scene], lib)
+    finally:
+        if old is None:
+            del os.environ["TACTIC_CORE"]
+        else:
+            os.environ["TACTIC_CORE"] = old
+    assert run.world.core == core, f"asked for the {core} core, got {run.world.core}"
+    return run.world, run
+
+
+def trace(run: Any, frames: int) -> list[tuple[bytes, Any]]:
+    """(snapshot, actions) per frame of the scene's play: what a planner expansion restores and steps."""
+    w = run.world
+    ctrl = run.controller
+    rng = np.random.default_rng(1)
+    cstate = ctrl.initial(w.state(), rng)
+    out = []
+    for _ in range(frames):
+        ws = w.state()
+        snap = w.snapshot()
+        actions, cstate = ctrl.act(ws, cstate, rng)[:2]
+        out.append((snap, [actions.get(rid) for rid in w.robot_ids]))  # in robot_ids order, as the planner's
+        w.step(actions, DT)
+    return out
+
+
+def per_call(fn: Callable[[bytes, Any], None], world: SimWorld, tr: list[tuple[bytes, Any]], repeat: int) -> float:
+    """Microseconds per call of ``fn`` over the trace (the restore before it untimed): each frame's fastest of
+    ``repeat`` runs, averaged (the machine is shared: the minimum drops the runs another process interrupted)."""
+    pc = time.perf_counter
+    best = [float("inf")] * len(tr)
+    for _ in range(repeat):
+        for i, (snap, acts) in enumerate(tr):
+            world.restore(snap)
+            t0 = pc()
+            fn(snap, acts)
+            t = pc() - t0
+            if t < best[i]:
+                best[i] = t
+    return sum(best) / len(tr) * 1e6
+
+
+def bench(lib: Any, scene: str, frames: int, repeat: int) -> None:
+    py, run = scene_world(lib, scene, "python")
+    nat, _ = scene_world(lib, scene, "native")
+    tr = trace(run, frames)
+    # the recorded snapshots restore into both cores; sanity: the same step on both
+    for snap, acts in tr[:: max(1, len(tr) // 20)]:
+        py.restore(snap)
+        nat.restore(snap)
+        assert py.step(acts, DT) == nat.step(acts, DT) and py.snapshot() == nat.snapshot(), "cores differ"
+    rows: dict[str, tuple[float, float]] = {}
+
+    def both(name: str, make: Callable[[SimWorld], Callable[[bytes, Any], None]]) -> None:
+        rows[name] = (per_call(make(py), py, tr, repeat), per_call(make(nat), nat, tr, repeat))
+
+    def step_state(w: SimWorld) -> Callable[[bytes, Any], None]:
+        def f(_s: bytes, acts: Any) -> None:
+            w.step(acts, DT)
+            w.state()
+        return f
+
+    both("step+state", step_state)
+    both("step", lambda w: lambda _s, a: (w.step(a, DT), None)[1])
+    both("snapshot", lambda w: lambda _s, _a: (w.snapshot(), None)[1])
+    both("restore", lambda w: lambda s, _a: w.restore(s))
+    both("bare_step", lambda w: lambda _s, _a: w.bare_step(DT))
+    chip = per_call(lambda _s, _a: nat._nw.chipmunk_steps(DT), nat, tr, repeat)  # type: ignore[attr-defined]
+    n = len(py.robot_ids)
+    print(f"{scene}: {n} robots, {py.substeps} substeps, {len(tr)} recorded frames "
+          f"(us per call, fastest of {repeat} per frame)")
+    print(f"  {'':12s} {'python':>9s} {'native':>9s} {'speed-up':>9s}")
+    for name, (a, b) in rows.items():
+        print(f"  {name:12s} {a:9.2f} {b:9.2f} {a / b:8.1f}x")
+    ss = rows["step+state"][1]
+    print(f"  {'chipmunk':12s} {'':9s} {chip:9.2f}   (cpSpaceStep x {py.substeps}: the floor)")
+    bare = rows["bare_step"][1]
+    print(f"  Chipmunk + pymunk C (bare_step: reset, forces, steps) share of the native step+state: "
+          f"{100 * bare / ss:.0f}%")
+    print(f"  Chipmunk's share of the step+state: python {100 * chip / rows['step+state'][0]:.0f}%, "
+          f"native {100 * chip / ss:.0f}%")
+    print(f"  step+state+snapshot+restore: python {sum(rows[k][0] for k in ('step+state', 'snapshot', 'restore')):.1f}"
+          f" us, native {sum(rows[k][1] for k in ('step+state', 'snapshot', 'restore')):.1f} us")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scene", action="append", help="scene(s) of benchmarks/scenes.tactic (default: 6v6, 11v11)")
+    ap.add_argument("--frames", type=int, default=300)
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args()
+    lib = compile_paths([Path(__file__).parent / "scenes.tactic"]).library
+    for scene in args.scene or ["full_6v6", "full_11v11"]:
+        bench(lib, scene, args.frames, args.repeat)
+
+
+if __name__ == "__main__":
+    main()

@@ -155,3 +155,37 @@ def test_a_match_refereed_by_the_league_controller_follows_our_auto_referee():
         assert after and after[0][1] == "STOP" and after[0][0] - ev.t < 1.5, (ev, after[:2])
         assert after[0][2] == f"DIRECT_FREE_{'YELLOW' if ev.team == 'blue' else 'BLUE'}"
     assert gc.autoref_client.rejected == []  # type: ignore[attr-defined]
+
+
+def test_a_match_in_a_simulator_refereed_by_the_league_controller(tmp_path):
+    """`tactic match --vision --radio --gc auto` against the loopback fake of grSim's default setup: the league's
+    controller (its clock on the CI connection, following the simulator's capture time) starts with yellow's
+    kickoff, both teams follow its commands from their own sides, yellow takes the kickoff, and every ball-out
+    our auto-referee reports is followed by STOP and the other team's free kick."""
+    import json
+
+    from test_radio_fakesim import FakeProcess, free_port
+
+    from tactic_dsl.cli import main
+
+    sim = FakeProcess(free_port())
+    out = tmp_path / "report.json"
+    try:
+        code = main(["match", "--vision", f"udp://127.0.0.1:{sim.vision_port}",
+                     "--radio", f"grsim://127.0.0.1:{sim.port('cmd')}", "--gc", "auto", "--half", "20s",
+                     "--halves", "1", "--format", "json", "-o", str(out), "-q"])
+    finally:
+        sim.result()
+    rep = json.loads(out.read_text())
+    assert code == 0, rep.get("failure")
+    assert rep["completed"] and rep["events_rejected"] == []
+    commands = [c["command"] for c in rep["commands"]]
+    assert commands[:3] == ["STOP", "PREPARE_KICKOFF_YELLOW", "NORMAL_START"], commands
+    assert rep["restarts"][0]["command"] == "KICKOFF_YELLOW" and rep["restarts"][0]["taken"]
+    loops = rep["team_loops"]
+    assert loops["yellow"]["game_frames"].get("prepare_kickoff_us", 0) > 0
+    assert loops["blue"]["game_frames"].get("prepare_kickoff_them", 0) > 0
+    for ev in (e for e in rep["ball_events"] if e["kind"].startswith("BALL_LEFT_FIELD")):
+        after = [c for c in rep["commands"] if c["t"] >= ev["t"] - 1e-9]
+        assert after and after[0]["command"] == "STOP" and after[0]["t"] - ev["t"] < 1.5, (ev, after[:2])
+        assert after[0]["next"] == f"DIRECT_FREE_{'YELLOW' if ev['team'] == 'blue' else 'BLUE'}"

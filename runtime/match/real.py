@@ -539,8 +539,10 @@ class RealMatch:
             events = self.autoref.observe(ws, ref)  # type: ignore[arg-type]
         for ev in events:
             if ev.kind in ("POSSIBLE_GOAL", "BALL_LEFT_FIELD_TOUCH_LINE", "BALL_LEFT_FIELD_GOAL_LINE"):
+                t0 = getattr(self.ref_source.tracker, "_t0", None)  # the capture time vision's t counts from
                 self.ball_events.append({"t": round(ev.t, 3), "kind": ev.kind, "team": ev.team,
-                                         "location": [round(v, 3) for v in ev.location] if ev.location else None})
+                                         "location": [round(v, 3) for v in ev.location] if ev.location else None,
+                                         "capture": round(ws.t + t0, 3) if t0 is not None else None})
         gc.step(ws, events)
         if self.cfg.halves == 1 and gc.stage == "NORMAL_HALF_TIME":
             gc.finished = True  # one half asked for: it is played
@@ -607,7 +609,8 @@ class RealMatch:
                         "watchdog": dict(lr.watchdog), "controller_errors": lr.controller_errors,
                         "plan_time_mean_ms": round(lr.plan_time_mean * 1e3, 3),
                         "plan_time_max_ms": round(lr.plan_time_max * 1e3, 3), "last_error": lr.last_error,
-                        "robots": sorted(lr.robots)}
+                        "robots": sorted(lr.robots), "game_frames": dict(sorted(lr.game_frames.items())),
+                        "committed": dict(sorted(lr.committed.items()))}
         rep["team_loops"] = loops
         rep["late_frames"] = self.late_frames + sum(v["late_frames"] for v in loops.values())
         hist = getattr(self.gc, "history", None)

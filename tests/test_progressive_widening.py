@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from runtime.core import native_module
 from runtime.planner import BGTPlanner, Budget, Problem
 from runtime.planner.planners import WIDENING_EXPONENT
 from runtime.scene import build_scene
@@ -70,16 +71,27 @@ def test_decisions_that_come_often_keep_deep_rollouts():
     assert b.stats.iterations <= 2 * a.stats.iterations
 
 
-def test_the_tree_index_follows_a_tree_grown_across_solves():
+@pytest.mark.parametrize("core", ["python", "native"])
+def test_the_tree_index_follows_a_tree_grown_across_solves(core):
     """The anytime loop solves again on the same tree: the per-decision frame counts cover every node."""
+    if core == "native" and native_module() is None:
+        pytest.skip("the native core is not built")
     p = problem("score_vs_keeper")
-    planner = BGTPlanner()
+    planner = BGTPlanner(core=core)
     first = planner.solve(p, Budget(iterations=120), seed=5)
     again = planner.solve(p, Budget(iterations=120), seed=6, tree=first.tree)
     tree = again.tree
-    assert len(planner._zone) == len(tree)
     d = first_decision(tree)
-    assert planner._below[d] == frames_below(tree, d)
+    if core == "python":
+        assert len(planner._zone) == len(tree)
+        assert planner._below[d] == frames_below(tree, d)
+    else:  # the native tree keeps the index (its decision per node, frames below each decision)
+        assert tree.core.widening_of(d)[1] == frames_below(tree, d)
+        for j in range(1, len(tree)):  # each node's decision: its nearest ancestor whose expansion drew
+            k = tree.parent[j]
+            while k >= 0 and not tree.stochastic[k]:
+                k = tree.parent[k]
+            assert tree.core.widening_of(j)[0] == k
 
 
 def test_a_deterministic_branch_drawn_again_is_dropped():

@@ -17,6 +17,7 @@ pub mod rng;
 pub mod rules;
 pub mod tactic;
 pub mod world;
+pub mod tree;
 
 /// The crate's version, so Python can tell an out-of-date build from the source it runs with.
 #[pyfunction]
@@ -62,5 +63,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     expr::register(m)?;
     tactic::register(m)?;
     world::py::register(m)?;
+    tree::register(m)?;
     Ok(())
 }

@@ -12,6 +12,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ..core import resolve
 from .problem import Budget, Problem, Termination
 from .tree import Expansion, Tree
 
@@ -69,6 +70,7 @@ class PlannerBase(abc.ABC):
 
     name = "base"
     continuation = "busy"  # forced continuation: "busy" (Zickler: while b_AND) or "decision" (see BGTPlanner)
+    core = "python"  # where the search loop runs: "python" or "native" (BGTPlanner/RRTPlanner take ``core=``)
 
     @abc.abstractmethod
     def select(self, tree: Tree) -> int:
@@ -90,6 +92,29 @@ class PlannerBase(abc.ABC):
         """One expansion of node i (default: ``Tree.expand``)."""
         return tree.expand(i)
 
+    def new_tree(self, problem: Problem, rng: np.random.Generator, root_ctrl: tuple[Any, ...] | None = None) -> Tree:
+        """A tree for this planner's searches: stored natively when its core is native."""
+        if self.core == "native":
+            from .native_tree import NativeTree
+
+            return NativeTree(problem, rng, root_ctrl=root_ctrl)
+        return Tree(problem, rng, root_ctrl=root_ctrl)
+
+    def setup_native(self, tree: Tree) -> None:
+        """``setup`` for the native loop (which keeps its own bookkeeping in the tree's storage)."""
+        self.setup(tree)
+
+    def native_spec(self, problem: Problem) -> tuple[Any, ...] | None:
+        """This planner as the native loop knows it, or None: its loop runs in Python (a planner of its own,
+        or a subclass that overrides select, expand or continues)."""
+        return None
+
+    def _overrides(self, base: type) -> bool:
+        """Whether this planner's class changes the search steps of ``base`` (then the loop stays Python)."""
+        cls = type(self)
+        return any(getattr(cls, m) is not getattr(base, m)
+                   for m in ("select", "expand", "continues", "setup", "setup_native"))
+
     def solve(self, problem: Problem, budget: Budget, seed: int,
               progress: Callable[[int, int], None] | None = None, tree: Tree | None = None,
               clock: Callable[[], float] | None = None, root: int = 0, score_from: int = 0) -> Result:
@@ -99,6 +124,17 @@ class PlannerBase(abc.ABC):
         branch being executed; nodes elsewhere are dropped as they come up) and the best node is looked
         for among the nodes from index ``score_from`` on (and ``root``). ``Result.stop`` says why it ended.
         """
+        if self.core == "native":
+            from .native_tree import NativeTree, solve_native
+
+            if tree is None or isinstance(tree, NativeTree):
+                return solve_native(self, problem, budget, seed, progress, tree, clock, root, score_from)
+        return self.solve_python(problem, budget, seed, progress, tree, clock, root, score_from)
+
+    def solve_python(self, problem: Problem, budget: Budget, seed: int,
+                     progress: Callable[[int, int], None] | None = None, tree: Tree | None = None,
+                     clock: Callable[[], float] | None = None, root: int = 0, score_from: int = 0) -> Result:
+        """``solve`` with the loop in Python (the reference; any tree, any planner)."""
         rng = np.random.default_rng(seed)
         if tree is None:
             tree = Tree(problem, rng)
@@ -229,7 +265,9 @@ class BGTPlanner(PlannerBase):
     name = "bgt"
 
     def __init__(self, mu: float = 100.0, continuation: str = "decision", decision_frames: float | None = 50.0,
-                 widening: float = WIDENING_EXPONENT):
+                 widening: float = WIDENING_EXPONENT, core: str | None = None):
+        """``core``: where the search loop and the tree live, ``python``, ``native`` or ``auto`` (None:
+        ``$TACTIC_CORE``, runtime/core.py); both give the same plans."""
         if not mu > 0:
             raise ValueError("mu must be positive")
         if continuation not in ("busy", "decision"):
@@ -238,6 +276,7 @@ class BGTPlanner(PlannerBase):
             raise ValueError("decision_frames must be positive")
         if not widening > 0:
             raise ValueError("widening must be positive")
+        self.core = resolve(core)
         self.mu = mu
         self.widening = widening
         self.continuation = continuation
@@ -249,6 +288,15 @@ class BGTPlanner(PlannerBase):
         self._zone = array("i")  # per node: its nearest decision ancestor (-1: none)
         self._below: dict[int, int] = {}  # per decision: frames explored below it before the next decision
         self._kids: dict[int, list[int]] = {}  # per decision: its children
+
+    def setup_native(self, tree: Tree) -> None:
+        self.widen = self.deepen = self.duplicates = 0  # the widening bookkeeping is the native tree's
+
+    def native_spec(self, problem: Problem) -> tuple[Any, ...] | None:
+        if self._overrides(BGTPlanner):
+            return None
+        return ("bgt", float(self.mu), None if self.decision_frames is None else float(self.decision_frames),
+                float(self.widening))
 
     def setup(self, tree: Tree) -> None:
         self.widen = self.deepen = self.duplicates = 0
@@ -335,8 +383,45 @@ class RRTPlanner(PlannerBase):
 
     name = "rrt"
 
-    def __init__(self, ball_weight: float = 2.0):
+    def __init__(self, ball_weight: float = 2.0, core: str | None = None):
+        """``core``: as BGTPlanner's."""
         self.ball_weight = ball_weight
+        self.core = resolve(core)
+
+    def _box(self, p: Problem) -> tuple[list[float], list[float], list[float]]:
+        """The metric's weights and the sample box: the ball's and our robots' positions on the field."""
+        n = len(p.ours)
+        f = p.world.field
+        lo = [-f.half_length, -f.half_width] * (1 + n)
+        return [self.ball_weight] * 2 + [1.0] * (2 * n), lo, [-x for x in lo]
+
+    def native_spec(self, problem: Problem) -> tuple[Any, ...] | None:
+        if self._overrides(RRTPlanner):
+            return None
+        w, lo, hi = self._box(problem)
+        return ("rrt", w, lo, hi)
+
+    def setup_native(self, tree: Tree) -> None:
+        if getattr(self, "_tree", None) is tree:
+            return
+        self._tree = tree
+        core, ours = tree.core, tree.problem.ours  # type: ignore[attr-defined]
+        core.set_dim(2 + 2 * len(ours))
+
+        def note(j: int) -> None:
+            core.set_feature(j, self._row(tree.ws[j], ours))
+
+        for i in range(len(tree)):
+            note(i)
+        tree.listeners.append(note)
+
+    @staticmethod
+    def _row(ws: Any, ours: Any) -> list[float]:
+        row = [ws.ball.x, ws.ball.y]
+        for rid in ours:
+            r = ws.robots.get(rid)
+            row += [r.x, r.y] if r is not None else [0.0, 0.0]
+        return row
 
     def setup(self, tree: Tree) -> None:
         if getattr(self, "_tree", None) is tree:  # solving again on the same tree: the index is up to date

@@ -144,19 +144,9 @@ class Tree:
         world.restore(problem.start if start is None else start)
         ws = world.state()
         ctrl = root_ctrl if root_ctrl is not None else problem.controller.initial(ws, rng)
-        self.parent = array("i", [-1])
-        self.depth = array("i", [0])
-        self.snap: list[Snapshot] = [world.snapshot()]
-        self._busy = bytearray(1)
-        self.chain = array("i", [0])
-        self.decisions = array("i", [0])  # stochastic nodes above a node: its decision depth
-        self.children = array("i", [0])
-        self.first_child = array("i", [-1])  # each node's first child (-1: a leaf): its plan goes on there
-        self.stochastic = bytearray(1)
-        self.exhausted = bytearray(1)
-        self.score = array("d", [problem.score(ws)])  # the goal's robustness margin (heuristic.py)
-        self._goal_ctx = problem.goal_context(ws)  # the tree's own, pointed at each new node (one search thread)
         self.keep_all = keep_all
+        self._init_store(world.snapshot(), problem.score(ws))
+        self._goal_ctx = problem.goal_context(ws)  # the tree's own, pointed at each new node (one search thread)
         self.through = False  # continuation mode "decision": chains run on whether or not the tactics are busy
         self._ctrl: dict[int, tuple[Any, ...]] = {0: ctrl}  # kept tactic states
         self._act: dict[int, dict[RobotId, RobotAction]] = {}  # kept actions (edges that drew)
@@ -179,16 +169,6 @@ class Tree:
         self.refused: dict[tuple[str, str], int] = {}  # ... by (rule, body)
         self.root_violations = problem.validity.violations(ws)  # state rules the start already breaks
         self.root_goal = problem.reached(ws)
-        # BK-BGT bookkeeping, counted in decisions: decision depth summed over leaves; children summed over
-        # internal stochastic nodes (a deterministic node has one child by construction and would pull the
-        # average branching factor to 1).
-        self.leaf_depth_sum = 0
-        self.n_leaves = 1
-        self.n_internal = 0
-        self.internal_children = 0
-        self.free_leaves = IndexedSet()
-        self.free_internal = IndexedSet()
-        self.free_leaves.add(0)
         self.listeners: list[Any] = []
         self._watch = DrawWatch(rng)
         self._ours = frozenset(problem.ours)
@@ -197,6 +177,30 @@ class Tree:
 
     def __len__(self) -> int:
         return len(self.parent)
+
+    def _init_store(self, snap: Snapshot, score: float) -> None:
+        """The node columns with the root in them (native_tree.NativeTree keeps them natively)."""
+        self.parent = array("i", [-1])
+        self.depth = array("i", [0])
+        self.snap: Any = [snap]
+        self._busy: Any = bytearray(1)
+        self.chain = array("i", [0])
+        self.decisions = array("i", [0])  # stochastic nodes above a node: its decision depth
+        self.children = array("i", [0])
+        self.first_child = array("i", [-1])  # each node's first child (-1: a leaf): its plan goes on there
+        self.stochastic: Any = bytearray(1)
+        self.exhausted: Any = bytearray(1)
+        self.score = array("d", [score])  # the goal's robustness margin (heuristic.py)
+        # BK-BGT bookkeeping, counted in decisions: decision depth summed over leaves; children summed over
+        # internal stochastic nodes (a deterministic node has one child by construction and would pull the
+        # average branching factor to 1).
+        self.leaf_depth_sum = 0
+        self.n_leaves = 1
+        self.n_internal = 0
+        self.internal_children = 0
+        self.free_leaves: Any = IndexedSet()
+        self.free_internal: Any = IndexedSet()
+        self.free_leaves.add(0)
 
     def release(self) -> None:
         """Break the tree's reference cycles (its per-node views and its listeners hold it), so that a dropped

@@ -170,14 +170,17 @@ def test_columns_and_sets_behave_like_the_python_trees() -> None:
 
 def test_tactic_plan_core_option(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    """`tactic plan --core python|native` (the global option, $TACTIC_CORE): the same plan and summary."""
     from tactic_dsl.cli import main
 
+    monkeypatch.setenv(core.ENV, "auto")  # main sets it from --core; restored after the test
     scene = str(EXAMPLES / "attacker.scene")
     plans = []
     for c in ("python", "native"):
         out = tmp_path / f"{c}.json"
         assert main(["plan", scene, "-q", "--iterations", "300", "--core", c, "--no-replay", "--format", "json",
                      "-o", str(out)]) in (0, 1)
+        assert BGTPlanner().core == c
         summary = json.loads(capsys.readouterr().out)
         plan = json.loads(out.read_text())
         for d in (summary, plan, plan.get("stats", {})):
@@ -190,4 +193,6 @@ def test_tactic_plan_core_option(tmp_path: Path, capsys: pytest.CaptureFixture[s
     monkeypatch.setattr(core, "_why", "no module named runtime._native")
     assert main(["plan", scene, "-q", "--iterations", "10", "--core", "native"]) == 2
     err = capsys.readouterr().err
-    assert "--core: the native core is not built" in err and "--core python" in err
+    assert "the native core is not usable" in err and "--core python" in err
+    with pytest.raises(core.CoreError, match="not usable"):
+        BGTPlanner(core="native")

@@ -50,9 +50,6 @@ def register_commands(sub: Any) -> None:
                    "the robot running the `goalkeeper` tactic or a play's `goalkeeper` role); -1: none")
     p.add_argument("--no-replay", action="store_true",
                    help="skip the open-loop replay check (a solved plan then exits 0, never 3)")
-    p.add_argument("--core", choices=["auto", "python", "native"], default=None,
-                   help="where the search runs: python, native (the Rust core) or auto (native when built; "
-                        "default: $TACTIC_CORE, else auto); both give the same plan")
     p.add_argument("-o", "--output", help="write the plan JSON here")
     p.add_argument("--picture", help="write an SVG picture of the tree and plan here")
     p.add_argument("--animation", metavar="FILE", help="write an animation of the plan (.html)")
@@ -118,7 +115,6 @@ def goal_option(text: str | None) -> tuple[Any, str | None]:
 def cmd_plan(args: argparse.Namespace) -> int:
     from tactic_dsl.cli import ProgressBar, UsageError, UserFileError, write_atomic
 
-    from ..core import CoreError, resolve
     from ..pictures.plan import plan_svg
     from ..scene import SceneError, build_scene
     from ..stp.closures import EvaluationError
@@ -128,10 +124,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
     if args.iterations < 1:
         raise UsageError("--iterations must be at least 1")
-    try:
-        core = resolve(args.core)
-    except CoreError as e:
-        raise UsageError(f"--core: {e}") from None
     if args.time is not None and args.time <= 0:
         raise UsageError("--time must be positive")
     if not args.widening > 0:
@@ -160,8 +152,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     accepts = inspect.signature(PLANNERS[args.planner]).parameters
     frames = args.decision_frames if args.decision_frames > 0 else None
     options: dict[str, Any] = {k: v for k, v in (("mu", args.mu), ("continuation", args.continuation),
-                                                 ("decision_frames", frames), ("widening", args.widening),
-                                                 ("core", core))
+                                                 ("decision_frames", frames), ("widening", args.widening))
                                   if k in accepts}
     planner = make_planner(args.planner, **options)
     seed = scene.seed if args.seed is None else args.seed

@@ -260,9 +260,26 @@ pub mod op {
         ("game_state_time", GAME_STATE_TIME, 0),
     ];
 
+    /// Child nodes by opcode (255: no such opcode), made from `TABLE` at compile time.
+    const ARITY: [u8; 256] = {
+        let mut a = [255u8; 256];
+        let mut i = 0;
+        while i < TABLE.len() {
+            a[TABLE[i].1 as usize] = TABLE[i].2;
+            i += 1;
+        }
+        a
+    };
+
     /// The number of child nodes of an opcode, None for an unknown one.
+    #[inline]
     pub fn arity(code: u8) -> Option<u8> {
-        TABLE.iter().find(|(_, c, _)| *c == code).map(|(_, _, n)| *n)
+        let n = ARITY[code as usize];
+        if n == 255 {
+            None
+        } else {
+            Some(n)
+        }
     }
 }
 
@@ -498,4 +515,79 @@ impl Program {
 
 pub fn register(m: &pyo3::Bound<'_, pyo3::types::PyModule>) -> pyo3::PyResult<()> {
     py::register(m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::picture::{Ball, Robot};
+
+    fn n(op: u8, a: u32, b: u32) -> Node {
+        Node { op, a, b, c: 0 }
+    }
+
+    fn picture() -> Picture {
+        let r = |team, id, x, y| Robot { team, id, x, y, ..Robot::default() };
+        Picture {
+            t: 5.0,
+            ball: Ball { x: 1.0, y: 0.5, vx: -2.0, vy: 0.0, z: 0.0 },
+            robots: vec![r(0, 0, 0.0, 0.0), r(0, 1, 3.0, 4.0), r(1, 0, 1.0, 0.0)],
+        }
+    }
+
+    fn env<'a>(p: &'a Picture, g: &'a GameSituation, mem: &'a [Value]) -> Env<'a> {
+        Env { picture: p, game: g, me: RobotRef { team: 0, id: 0 }, entered_at: 4.0, busy: true, memory: mem,
+              outcome: Outcome::Running }
+    }
+
+    #[test]
+    fn divide_is_closures_divide() {
+        assert_eq!(divide(1.0, 0.0), f64::INFINITY);
+        assert_eq!(divide(-1.0, 0.0), f64::NEG_INFINITY);
+        assert_eq!(divide(-0.0, 0.0).to_bits(), 0.0f64.to_bits());
+        assert_eq!(divide(3.0, -0.0), f64::INFINITY); // by -0.0 as by 0 (in Python -0.0 != 0 is False)
+        assert_eq!(divide(1.0, 4.0), 0.25);
+    }
+
+    #[test]
+    fn operators_points_and_truth() {
+        // nums: 0 -> 2.0, 1 -> 0.5 s; (ball - self) * 2, elapsed > 0.5, distance(ball, nearest_teammate)
+        let nodes = vec![
+            n(op::BALL, 0, 0),             // 0
+            n(op::SELF, 0, 0),             // 1
+            n(op::SUB, 0, 1),              // 2: ball - self (self stands for its point)
+            n(op::NUM, 0, 0),              // 3: 2
+            n(op::MUL, 2, 3),              // 4
+            n(op::ELAPSED, 0, 0),          // 5
+            n(op::NUM, 1, 0),              // 6: 0.5
+            n(op::GT, 5, 6),               // 7
+            n(op::NEAREST_TEAMMATE, 0, 0), // 8
+            n(op::TO_POINT, 8, 0),         // 9
+            n(op::DISTANCE, 0, 9),         // 10
+            n(op::DONE, 0, 0),             // 11
+            n(op::OR, 11, 7),              // 12
+            n(op::ROBOT, 0, 0),            // 13: blue 2 (its number is nums[0]), not on the field
+            n(op::TO_POINT, 13, 0),        // 14
+        ];
+        let nums = vec![2.0, 0.5];
+        let prog = Program::new(nodes, nums, vec![]).unwrap();
+        let (p, g) = (picture(), GameSituation::default());
+        let e = env(&p, &g, &[]);
+        assert_eq!(prog.eval(4, &e), Ok(Value::Point(2.0, 1.0)));
+        assert_eq!(prog.eval(7, &e), Ok(Value::Bool(true)));
+        assert_eq!(prog.eval(10, &e), Ok(Value::Num(crate::pymath::hypot(1.0 - 3.0, 0.5 - 4.0))));
+        assert!(prog.truth(12, &e).unwrap());
+        // robot(2.0 -> id 2) is not on the field: Python's message
+        let err = prog.eval(14, &e).unwrap_err();
+        assert_eq!(err.message(), "robot blue2 is not on the field");
+    }
+
+    #[test]
+    fn malformed_programs_are_refused() {
+        assert!(Program::new(vec![n(op::NOT, 0, 0)], vec![], vec![]).is_err());
+        assert!(Program::new(vec![n(op::NUM, 1, 0)], vec![1.0], vec![]).is_err());
+        assert!(Program::new(vec![n(99, 0, 0)], vec![], vec![]).is_err());
+        assert_eq!(op::arity(op::CLEAR_PATH), Some(3));
+        assert_eq!(op::arity(9), None);
+    }
 }

@@ -53,7 +53,7 @@ pub fn picture_from_world(ws: &Bound<'_, PyAny>) -> PyResult<Picture> {
 
 /// A value from its tagged Python form: ("num", x), ("bool", b), ("point", x, y), ("robot", team, id),
 /// ("region", index), ("none",).
-fn value_from_py(v: &Bound<'_, PyAny>) -> PyResult<Value> {
+pub fn value_from_py(v: &Bound<'_, PyAny>) -> PyResult<Value> {
     let t = v.downcast::<PyTuple>()?;
     let tag: String = t.get_item(0)?.extract()?;
     Ok(match tag.as_str() {
@@ -69,7 +69,7 @@ fn value_from_py(v: &Bound<'_, PyAny>) -> PyResult<Value> {
 }
 
 /// A value in its tagged Python form (see `value_from_py`).
-fn value_to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyTuple>> {
+pub fn value_to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyTuple>> {
     Ok(match *v {
         Value::Num(x) => PyTuple::new(py, [("num").into_pyobject(py)?.into_any(), x.into_pyobject(py)?.into_any()])?,
         Value::Bool(b) => {
@@ -202,27 +202,25 @@ impl PyProgram {
         Ok(out)
     }
 
-    /// Seconds per evaluation of all of `roots` once (a guard's truth each), measured natively over `reps`
-    /// repetitions on one world picture (the picture's conversion not counted): the micro-benchmark.
+    /// Evaluate all of `roots` `reps` times on one world picture (converted once) and return how many values
+    /// were true: the micro-benchmark times this call with the process's CPU clock, less a call with reps 0.
     #[pyo3(signature = (roots, world, me, reps, entered_at = 0.0, busy = true, memory = None, outcome = None))]
     #[allow(clippy::too_many_arguments)]
-    fn time_eval<'py>(&self, py: Python<'py>, roots: Vec<u32>, world: &Bound<'py, PyAny>, me: (String, i64),
-                      reps: usize, entered_at: f64, busy: bool, memory: Option<&Bound<'py, PyAny>>,
-                      outcome: Option<&str>) -> PyResult<f64> {
+    fn repeat_eval<'py>(&self, py: Python<'py>, roots: Vec<u32>, world: &Bound<'py, PyAny>, me: (String, i64),
+                        reps: usize, entered_at: f64, busy: bool, memory: Option<&Bound<'py, PyAny>>,
+                        outcome: Option<&str>) -> PyResult<usize> {
         let empty = PyTuple::empty(py).into_any();
         let c = call_of(world, me, memory.unwrap_or(&empty), outcome)?;
         let env = c.env(entered_at, busy);
-        let start = std::time::Instant::now();
         let mut hits = 0usize;
         for _ in 0..reps {
             for r in &roots {
-                if let Ok(v) = self.program.eval(*r, &env) {
+                if let Ok(v) = self.program.eval(std::hint::black_box(*r), &env) {
                     hits += std::hint::black_box(v).truth() as usize;
                 }
             }
         }
-        std::hint::black_box(hits);
-        Ok(start.elapsed().as_secs_f64() / reps.max(1) as f64)
+        Ok(hits)
     }
 
     #[getter]

@@ -222,3 +222,27 @@ def test_native_core_asked_for_by_name_and_environment(monkeypatch: pytest.Monke
     monkeypatch.setenv("TACTIC_CORE", "native")
     assert SimWorld(FIELD, {}).core == "native"
     assert SimWorld.from_state(FIELD, w.state(), core="python").core == "python"
+
+
+@settings(max_examples=30)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 6))
+def test_delayed_world_runs_on_either_core(seed: int, n: int) -> None:
+    """DelayedWorld (command delay) only overrides the public methods: its native variant steps alike."""
+    from runtime.world.delay import DelayedWorld
+
+    spec = RobotSpec(command_delay=0.073)
+    worlds = []
+    for core in ("python", "native"):
+        rng = np.random.default_rng(seed)
+        init = {RobotId("blue", k): (float(rng.uniform(-2, 2)), float(rng.uniform(-2, 2)), 0.0) for k in range(n)}
+        worlds.append(DelayedWorld(FIELD, init, BallState(0.0, 0.0, 1.0, 0.5), robot_spec=spec, core=core))
+    py, nat = worlds
+    assert isinstance(nat, DelayedWorld) and (py.core, nat.core) == ("python", "native")
+    rng = np.random.default_rng(seed + 1)
+    for _ in range(10):
+        acts = random_actions(rng, py.robot_ids, False)
+        assert py.step(acts, 1 / 60) == nat.step(acts, 1 / 60)
+        assert py.snapshot() == nat.snapshot() and py.state() == nat.state()
+    snap = nat.snapshot()
+    py.restore(snap)
+    assert py.snapshot() == snap

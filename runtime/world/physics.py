@@ -180,9 +180,7 @@ class SimWorld:
     (runtime._native's NativeWorld over the same pymunk space, bit-identical)."""
 
     def __new__(cls, *args: Any, core: str | None = None, **kwargs: Any) -> SimWorld:
-        if cls is SimWorld or cls is _NativeSimWorld:
-            cls = _NativeSimWorld if _pick_core(core) == "native" else SimWorld
-        return object.__new__(cls)
+        return object.__new__(_core_class(cls, core))
 
     def _attach_core(self) -> None:
         """Hook of the native core (the Python core keeps its state in this object)."""
@@ -1375,6 +1373,37 @@ def _pick_core(core: str | None) -> str:
                             "(or scripts/build-native in a work tree), or use --core python")
         kind = "python"
     return kind
+
+
+# the Python core's internals: a subclass overriding one of them keeps the Python core (the native step would
+# bypass it); one overriding only the public methods (DelayedWorld: step, snapshot...) runs on either core
+_PYTHON_INTERNALS = frozenset({
+    "_commands", "_substep_count", "_near_ball", "_substeps", "_ball_contact", "_ball_drag", "_fold_corrections",
+    "_contacts", "_servo", "_servo_consts", "_step_consts", "_pair_layout", "_fly", "_land", "_canonical_reset",
+    "_make_state", "_read", "_look"})
+_native_classes: dict[type, type] = {}
+
+
+def _core_class(cls: type, core: str | None) -> type:
+    """The class a ``SimWorld`` (or subclass) constructor makes for ``core``: the class itself on the Python core,
+    its native variant (the class with :class:`_NativeSimWorld` under it) on the native one."""
+    native = issubclass(cls, _NativeSimWorld)
+    if native:  # already a native variant: its Python class
+        cls = cls.__mro__[1] if cls is not _NativeSimWorld else SimWorld
+    if _pick_core(core) != "native":
+        return cls
+    if cls is SimWorld:
+        return _NativeSimWorld
+    made = _native_classes.get(cls)
+    if made is None:
+        own = {name for k in cls.__mro__[: cls.__mro__.index(SimWorld)] for name in vars(k)}
+        if own & _PYTHON_INTERNALS:
+            made = cls
+        else:
+            made = type(f"_Native{cls.__name__}", (cls, _NativeSimWorld),
+                        {"core": "native", "__module__": cls.__module__})
+        _native_classes[cls] = made
+    return made
 
 
 class _NativeSeq:

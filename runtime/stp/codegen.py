@@ -18,13 +18,13 @@ skill positionally (``run(ctx, V, *arguments)``) when it has that entry - or to 
 ``specialized_run(spec, constant arguments)`` gives for the robot, with the other arguments only (when that
 function carries its text, ``__tactic_source__``, in the simple form ``_inline`` accepts, the text is written into
 the state's function instead of called); a plugin skill gets its argument dict. A world query whose arguments are
-constants may have a specializer (``predicates.specializes``): its function of ``ctx`` alone is called instead.
+constants may have a specializer (``tags.specializes``): its function of ``ctx`` alone is called instead.
 
 Values are bit-identical to the reference: constants are folded by the reference evaluator itself, and every
 operation is the same Python float operation in the same order. A non-finite argument or action (e.g. a
 division by zero over the world) raises an ``EvaluationError`` naming the tactic, state and argument.
 
-Dependency tags on built-in functions (``depends(kind)`` in runtime.stp.predicates): ``pure`` (arguments only),
+Dependency tags on built-in functions (``depends(kind)`` in runtime.stp.tags): ``pure`` (arguments only),
 ``me`` (the robot the tactic runs on), ``field`` (the field and its regions), ``world`` (the world picture and
 the arguments, shared per frame); untagged functions (plugins) are called every time with generic conversions.
 """
@@ -44,13 +44,12 @@ from tactic_dsl.registry import Registry
 
 from ..world.types import BallState, RobotAction, RobotId, RobotState
 from .closures import EvaluationError, _bind, binary, divide, negate, to_point
-from .context import Context
+from .context import Context, robot_spec
+from .tags import SPECIALIZE_ATTR, depends_of, written_out_as
 
 if TYPE_CHECKING:
     from .tactics import BoundTactic
 
-DEPENDS_ATTR = "__tactic_depends__"
-SPECIALIZE_ATTR = "__tactic_specialize__"  # a world query's specializer for constant arguments (predicates.specializes)
 INF = math.inf
 
 # Python 3.11's conversions between ast objects and the compiler's own tree keep one recursion count per process:
@@ -61,10 +60,6 @@ AST_LOCK = threading.Lock()
 
 # one slot number per shared world query (function, constant arguments), across all tactics
 _SLOTS: dict[tuple[Any, ...], int] = {}
-
-
-def depends_of(impl: Any) -> str | None:
-    return getattr(impl, DEPENDS_ATTR, None)
 
 
 def _kind_of_value(v: Any) -> str:
@@ -267,7 +262,7 @@ class Generator:
         if dep in ("pure", "me", "field") and all(a.const for a in args):
             v = impl(self.ctx, **{p.name: a.value for p, a in zip(ps, args, strict=True)})
             return _E(None, _kind_of_value(v) if kind == "any" else kind, v, True)
-        inline = _inlines().get(impl)
+        inline = _INLINES.get(written_out_as(impl))
         if inline is not None:  # a few one-line built-ins, written out: the same operations
             return _E(inline(self, args), kind)
         names = [p.name for p in ps]
@@ -407,17 +402,10 @@ def _inline_has_ball(gen: Generator, args: list[_E]) -> ast.expr:
     return _call("bool", ast.BoolOp(ast.And(), [got, _item(_name(tmp), RHAS_BALL)]))
 
 
-_INLINES: dict[Any, Callable[[Generator, list[_E]], ast.expr]] = {}
-
-
-def _inlines() -> dict[Any, Callable[[Generator, list[_E]], ast.expr]]:
-    """Built-in implementations (by object: a registry with its own ``ball`` is called) written out."""
-    if not _INLINES:
-        from . import predicates as p
-
-        _INLINES.update({p.ball: _inline_ball, p.ball_speed: _inline_ball_speed, p.elapsed: _inline_elapsed,
-                         p.distance: _inline_distance, p.has_ball: _inline_has_ball})
-    return _INLINES
+# the writers of the built-ins tagged ``written_out(name)`` (runtime.stp.tags; a registry's own ``ball`` is called)
+_INLINES: dict[str | None, Callable[[Generator, list[_E]], ast.expr]] = {
+    "ball": _inline_ball, "ball_speed": _inline_ball_speed, "elapsed": _inline_elapsed, "distance": _inline_distance,
+    "has_ball": _inline_has_ball}
 
 
 class _Unset:
@@ -586,7 +574,7 @@ def _skill_body(gen: Generator, bt: BoundTactic, k: int, st: Any, ms: m.State) -
     fast = getattr(skill, "run", None)
     ts_vars = _ts(3)
     special = getattr(skill, "specialized_run", None)
-    specialized = special(_robot_spec(gen.ctx), fixed) if special is not None else None
+    specialized = special(robot_spec(gen.ctx), fixed) if special is not None else None
     inlined = None
     if specialized is not None:  # the skill's own function for this robot and these constant arguments
         fn, names = specialized
@@ -751,13 +739,6 @@ def _action_fields(gen: Generator, result: ast.expr) -> list[ast.expr] | None:
     # (not the names the result is unpacked into)
     ok = all(isinstance(x, ast.Constant) or (isinstance(x, ast.Name) and x.id not in ("a", "v", "b")) for x in elts)
     return elts if ok else None
-
-
-def _robot_spec(ctx: Context) -> Any:
-    """The spec the built-in skills use for the context's robot (as ``skills._spec``)."""
-    from . import skills
-
-    return skills._spec(ctx)
 
 
 def _nonfinite_test(var: str, kind: str) -> ast.expr | None:

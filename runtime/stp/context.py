@@ -8,6 +8,7 @@ from dataclasses import field as dc_field
 from typing import Any
 
 from ..world.field import Field, Region
+from ..world.spec import RobotSpec
 from ..world.types import RobotId, RobotState, WorldState
 
 
@@ -58,3 +59,13 @@ class Context:
             if d < best_d:
                 best, best_d = k, d
         return best
+
+
+DEFAULT_SPEC = RobotSpec()  # the limits of a robot without a spec of its own
+
+
+def robot_spec(ctx: Context) -> RobotSpec:
+    """The spec the skills use for the context's robot (its own, else ``DEFAULT_SPEC``); the tactic compiler
+    specializes skills for it."""
+    sp = ctx.spec
+    return sp if isinstance(sp, RobotSpec) else DEFAULT_SPEC

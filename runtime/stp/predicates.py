@@ -24,40 +24,19 @@ from tactic_dsl.registry import Param, function, predicate
 from ..world.field import REGION_NAMES, Circle, Rect, Region, Segment
 from ..world.types import RobotId
 from .closures import EvaluationError
-from .codegen import DEPENDS_ATTR, SPECIALIZE_ATTR
 from .context import Context
+from .tags import depends, specializes, written_out
 
 Point = tuple[float, float]
 F = TypeVar("F", bound=Callable[..., Any])
 
-
-def depends(kind: str) -> Callable[[F], F]:
-    """Tag a built-in with what it reads besides its arguments: pure, me, field, world or live (see above)."""
-    assert kind in ("pure", "me", "field", "world", "live")
-
-    def deco(f: F) -> F:
-        setattr(f, DEPENDS_ATTR, kind)
-        return f
-
-    return deco
-
-
-def specializes(general: Any) -> Callable[[F], F]:
-    """Register ``f`` as ``general``'s specializer: ``f(**constant arguments)`` -> a function of ``ctx`` alone that
-    gives what ``general(ctx, **those arguments)`` gives, bit for bit, or None (the compiled tactics then call
-    ``general``). For world queries whose arguments are constants (the region and its bounds read once)."""
-
-    def deco(f: F) -> F:
-        setattr(general, SPECIALIZE_ATTR, f)
-        return f
-
-    return deco
 
 # ---- entities ------------------------------------------------------------------------------
 
 
 @function("ball", returns="point", doc="The ball's position.")
 @depends("live")
+@written_out("ball")
 def ball(ctx: Context) -> Point:
     return (ctx.world.ball.x, ctx.world.ball.y)
 
@@ -129,6 +108,7 @@ for _name in REGION_NAMES:
 @predicate("has_ball", params=[Param("who", "robot", default="self")],
            doc="The robot holds the ball at its dribbler (break-beam).")
 @depends("live")
+@written_out("has_ball")
 def has_ball(ctx: Context, who: RobotId) -> bool:
     r = ctx.world.robots.get(who)
     return bool(r and r.has_ball)
@@ -309,12 +289,14 @@ def _ray_hits_box(px: float, py: float, dx: float, dy: float, x0: float, y0: flo
 @function("distance", returns="length", params=[Param("a", "point"), Param("b", "point")],
           doc="Distance between two points (robots count as their centre).")
 @depends("pure")
+@written_out("distance")
 def distance(ctx: Context, a: Point, b: Point) -> float:
     return math.hypot(a[0] - b[0], a[1] - b[1])
 
 
 @function("ball_speed", returns="speed", doc="The ball's speed.")
 @depends("live")
+@written_out("ball_speed")
 def ball_speed(ctx: Context) -> float:
     b = ctx.world.ball
     return math.hypot(b.vx, b.vy)
@@ -343,6 +325,7 @@ def heading_error(ctx: Context, target: Point, who: RobotId) -> float:
 
 @function("elapsed", returns="duration", doc="Time spent in the active state.")
 @depends("live")
+@written_out("elapsed")
 def elapsed(ctx: Context) -> float:
     return ctx.elapsed
 

@@ -10,14 +10,15 @@ from tactic_dsl.registry import Param
 
 from ...world.spec import RobotSpec
 from ...world.types import RobotAction
-from ..context import Context
+from ..context import DEFAULT_SPEC, Context, robot_spec
 
 Point = tuple[float, float]
 _new = tuple.__new__  # NamedTuple values (actions, skill variables) without the keyword-parsing constructor
 _hypot, _sqrt, _atan2, _copysign = math.hypot, math.sqrt, math.atan2, math.copysign
 
 _SPEED = Param("speed", "speed", default="2 m/s", doc="top speed while driving")
-_DEFAULT_SPEC = RobotSpec()
+_DEFAULT_SPEC = DEFAULT_SPEC  # (runtime.stp.context: what the tactic compiler specializes skills for)
+_spec = robot_spec
 BALL_RADIUS = 0.0215  # SSL ball; the skills aim the dribbler point at the ball's centre
 DT = 1.0 / 60.0  # control period assumed on the first tick of a state (later: measured from world time)
 
@@ -53,11 +54,6 @@ _DEG25, _DEG10 = math.radians(25), math.radians(10)  # GetBall's heading hystere
 def wrap(a: float) -> float:
     """An angle wrapped to [-pi, pi)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def _spec(ctx: Context) -> RobotSpec:
-    sp = ctx.spec
-    return sp if isinstance(sp, RobotSpec) else _DEFAULT_SPEC
 
 
 def hold_distance(sp: RobotSpec) -> float:

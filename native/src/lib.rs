@@ -8,6 +8,7 @@
 use pyo3::prelude::*;
 
 pub mod chipmunk;
+pub mod controller;
 pub mod expr;
 pub mod field;
 pub mod game;
@@ -64,5 +65,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     tactic::register(m)?;
     world::py::register(m)?;
     tree::register(m)?;
+    controller::register(m)?;
     Ok(())
 }

@@ -52,6 +52,8 @@ def _sampler(s: m.Sample, fn: Any, bt: BoundTactic) -> tuple[Any, ...]:
             return ("choice", parts)
         if len(parts) == 2:
             return (s.dist, parts[0], parts[1])
+    if s.dist == "uniform_in" and len(s.args) == 1:
+        return ("uniform_in", _expr(s.args[0], bind(s.args[0], params, reg), bt), fn)
     return ("py", fn)
 
 

@@ -20,6 +20,9 @@ pub enum Sampler {
     Normal(E, E),
     /// `choice(a, b, ...)`: `integers(n)`, then the chosen expression alone is evaluated.
     Choice(Vec<E>),
+    /// `uniform_in(region)`: the region's `sample` natively when the expression gives a native region, else
+    /// Python's sampler (the second field) for a region object.
+    UniformIn(E, pyo3::Py<pyo3::PyAny>),
     /// Python's sampler `fn(ctx, rng)` (a region's `uniform_in`, anything not native): the generator's state is
     /// handed to numpy and taken back.
     Py(pyo3::Py<pyo3::PyAny>),
@@ -122,6 +125,7 @@ impl Tactic {
         let sampler_py = |s: &Sampler| match s {
             Sampler::Uniform(a, b) => expr_py(a) || expr_py(b),
             Sampler::Normal(..) | Sampler::Py(_) => true,
+            Sampler::UniformIn(e, _) => expr_py(e),
             Sampler::Choice(v) => v.iter().any(expr_py),
         };
         let let_py = |l: &Let| match &l.value {
@@ -398,6 +402,18 @@ impl Tactic {
             Sampler::Choice(fs) => {
                 let i = env.rng.integers(fs.len() as u64) as usize;
                 fs[i].eval(env)
+            }
+            Sampler::UniformIn(f, fallback) => {
+                if f.needs_python() {
+                    return super::py::call_sampler(fallback, env);
+                }
+                match f.eval(env)? {
+                    Value::Region(r) => {
+                        let (x, y) = r.sample(&mut env.rng.pcg);
+                        Ok(Value::Point(x, y))
+                    }
+                    other => Err(TErr::Msg(format!("uniform_in of {}, not a region", other.repr()))),
+                }
             }
             Sampler::Py(f) => super::py::call_sampler(f, env),
         }

@@ -2,17 +2,82 @@
 //! skills (native/src/skills/), each handed over from Python as the object its module makes. Until a part has
 //! its native form, runtime/native/tactics.py describes it as a call back into Python instead.
 
+use std::sync::Arc;
+
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 
 use super::automaton::E;
-use super::value::Skill;
-use std::sync::Arc;
+use super::value::{Env, Expr, Outcome, Skill, TErr, Value};
+use crate::expr::py::PyProgram;
+use crate::expr::{self, Program, RobotRef};
 
-/// A native expression from its Python handle.
+/// One root of n2's program: the expression natively.
+pub struct ProgExpr {
+    pub prog: Arc<Program>,
+    pub root: u32,
+}
+
+/// An automaton value as n2's (regions and Python objects have no form there: an error names them).
+fn to_x(v: &Value) -> Result<expr::Value, TErr> {
+    Ok(match v {
+        Value::None => expr::Value::None,
+        Value::Bool(b) => expr::Value::Bool(*b),
+        Value::Num(x) => expr::Value::Num(*x),
+        Value::Int(i) => expr::Value::Num(*i as f64),
+        Value::Point(x, y) => expr::Value::Point(*x, *y),
+        Value::Robot(t, i) => expr::Value::Robot(RobotRef { team: *t, id: *i }),
+        other => return Err(TErr::Msg(format!("the memory value {} has no native form", other.repr()))),
+    })
+}
+
+impl Expr for ProgExpr {
+    fn eval(&self, env: &mut Env<'_, '_>) -> Result<Value, TErr> {
+        let stale = match &env.xmem_of {
+            Some(m) => !Arc::ptr_eq(m, &env.memory),
+            None => true,
+        };
+        if stale {
+            env.xmem.clear();
+            for v in env.memory.iter() {
+                let x = to_x(v)?;
+                env.xmem.push(x);
+            }
+            env.xmem_of = Some(env.memory.clone());
+        }
+        let outcome = match env.outcome {
+            Outcome::None => expr::Outcome::Running,
+            Outcome::Success => expr::Outcome::Success,
+            Outcome::Failure => expr::Outcome::Failure,
+        };
+        let x = expr::Env { picture: env.pic, game: env.game, me: RobotRef { team: env.me.0, id: env.me.1 },
+                            entered_at: env.entered_at, busy: env.busy, memory: &env.xmem, outcome };
+        let v = self.prog.eval(self.root, &x).map_err(|e| TErr::Py(expr::py::to_py_err(&e)))?;
+        Ok(match v {
+            expr::Value::Num(x) => Value::Num(x),
+            expr::Value::Bool(b) => Value::Bool(b),
+            expr::Value::Point(x, y) => Value::Point(x, y),
+            expr::Value::Robot(r) => Value::Robot(r.team, r.id),
+            expr::Value::None => Value::None,
+            expr::Value::Region(i) => {
+                let r = self.prog.region(i).map_err(|e| TErr::Py(expr::py::to_py_err(&e)))?;
+                Value::Region(*r)
+            }
+        })
+    }
+}
+
+/// A native expression from its Python handle: (NativeProgram, root).
 pub fn native_expr(o: &Bound<'_, PyAny>) -> PyResult<E> {
-    Err(PyTypeError::new_err(format!("no native expression for {}: this build has no native expressions yet",
-                                     o.get_type().name()?)))
+    let (prog, root): (Bound<'_, PyAny>, u32) = o.extract()?;
+    let p = prog.downcast::<PyProgram>().map_err(|_| {
+        PyTypeError::new_err("a native expression is (NativeProgram, root) as runtime/native/lower.py makes it")
+    })?;
+    let program = &p.get().program;
+    if root as usize >= program.nodes.len() {
+        return Err(PyTypeError::new_err(format!("root {root} outside the program's {} nodes", program.nodes.len())));
+    }
+    Ok(Arc::new(ProgExpr { prog: Arc::new(program.clone()), root }))
 }
 
 /// A native skill from its Python handle.

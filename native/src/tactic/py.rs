@@ -14,6 +14,7 @@ use pyo3::IntoPyObjectExt;
 use super::automaton::{Arg, Body, Clause, Kind, Let, LetValue, Sampler, SkillOp, State, SwitchRec, Tactic, E};
 use super::draw::GenState;
 use super::value::{Const, Env, Expr, Outcome, PyEnv, PyObj, TErr, TState, Value, Vars};
+use crate::game::GameSituation;
 use crate::picture::{Action, Ball, Picture, Robot};
 
 /// Python's classes and names the border uses, imported once.
@@ -118,6 +119,7 @@ pub fn value_to_py(py: Python<'_>, v: &Value) -> PyResult<PyObject> {
         Value::Int(i) => i.into_py_any(py)?,
         Value::Point(x, y) => (*x, *y).into_py_any(py)?,
         Value::Robot(t, i) => robot_to_py(py, *t, *i)?,
+        Value::Region(r) => return Err(PyValueError::new_err(format!("the native region {r:?} has no Python form"))),
         Value::Obj(o) => o.0.clone_ref(py),
     })
 }
@@ -342,6 +344,16 @@ fn sampler_from(o: &Bound<'_, PyAny>) -> PyResult<Sampler> {
         "normal" => Sampler::Normal(expr_from(&t.get_item(1)?)?, expr_from(&t.get_item(2)?)?),
         "choice" => Sampler::Choice(t.get_item(1)?.downcast::<PyList>()?.iter().map(|e| expr_from(&e))
             .collect::<PyResult<_>>()?),
+        "uniform_in" => {
+            // a constant region natively (its draws are n2's `Region::sample`, numpy's uniform)
+            let e = t.get_item(1)?;
+            let (tag, x): (String, Bound<'_, PyAny>) = e.extract()?;
+            let f: E = match (tag.as_str(), crate::field::Region::from_py(&x)) {
+                ("const", Ok(r)) => Arc::new(Const(Value::Region(r))),
+                _ => expr_from(&e)?,
+            };
+            Sampler::UniformIn(f, t.get_item(2)?.unbind())
+        }
         "py" => Sampler::Py(t.get_item(1)?.unbind()),
         _ => return Err(PyValueError::new_err(format!("unknown sampler {tag:?}"))),
     })
@@ -421,6 +433,13 @@ pub fn tactic_from(d: &Bound<'_, PyAny>) -> PyResult<Tactic> {
     Ok(t)
 }
 
+/// A context for robot `me` over a picture (Python's fresh `Context`: busy, entered at 0, no memory).
+pub fn new_env<'a, 'py>(pic: &'a Picture, game: &'a GameSituation, me: (u8, i64), g: GenState,
+                        py: Option<PyEnv<'py>>) -> Env<'a, 'py> {
+    Env { pic, game, me, me_index: pic.find(me.0, me.1 as u8), entered_at: 0.0, busy: true,
+          memory: Arc::new(Vec::new()), outcome: Outcome::None, rng: g, py, xmem: Vec::new(), xmem_of: None }
+}
+
 /// A tactic put on one robot, natively: built from `runtime.native.tactics.describe(bound_tactic)`.
 #[pyclass(frozen, module = "runtime._native")]
 pub struct NativeTactic {
@@ -430,9 +449,9 @@ pub struct NativeTactic {
 }
 
 impl NativeTactic {
-    pub fn env<'a, 'py>(&self, pic: &'a Picture, g: GenState, py: Option<PyEnv<'py>>) -> Env<'a, 'py> {
-        Env { pic, me: self.me, me_index: pic.find(self.me.0, self.me.1 as u8), entered_at: 0.0, busy: true,
-              memory: Arc::new(Vec::new()), outcome: Outcome::None, rng: g, py }
+    pub fn env<'a, 'py>(&self, pic: &'a Picture, game: &'a GameSituation, g: GenState, py: Option<PyEnv<'py>>
+    ) -> Env<'a, 'py> {
+        new_env(pic, game, self.me, g, py)
     }
 }
 
@@ -453,9 +472,11 @@ impl NativeTactic {
 
     /// `BoundTactic.initial(ctx, rng)`: the start state entered; `rng`'s state is advanced as Python's would be.
     fn initial(&self, py: Python<'_>, ctx: &Bound<'_, PyAny>, rng: &Bound<'_, PyAny>) -> PyResult<PyObject> {
-        let pic = picture_from_world(&ctx.getattr("world")?)?;
+        let world = ctx.getattr("world")?;
+        let pic = picture_from_world(&world)?;
+        let game = GameSituation::from_py(&world.getattr("game")?)?;
         let g = gen_from_py(rng)?;
-        let mut env = self.env(&pic, g, Some(PyEnv { ctx: ctx.clone(), rng: rng.clone() }));
+        let mut env = self.env(&pic, &game, g, Some(PyEnv { ctx: ctx.clone(), rng: rng.clone() }));
         let ts = self.tactic.initial(&mut env).map_err(|e| to_pyerr(py, e));
         gen_to_py(rng, &env.rng)?;
         ts_to_py(py, &self.tactic, &ts?)
@@ -465,10 +486,12 @@ impl NativeTactic {
     #[pyo3(signature = (ctx, ts, rng, clauses = true))]
     fn tick(&self, py: Python<'_>, ctx: &Bound<'_, PyAny>, ts: &Bound<'_, PyAny>, rng: &Bound<'_, PyAny>,
             clauses: bool) -> PyResult<(PyObject, PyObject, PyObject)> {
-        let pic = picture_from_world(&ctx.getattr("world")?)?;
+        let world = ctx.getattr("world")?;
+        let pic = picture_from_world(&world)?;
+        let game = GameSituation::from_py(&world.getattr("game")?)?;
         let nts = ts_from_py(&self.tactic, ts)?;
         let g = gen_from_py(rng)?;
-        let mut env = self.env(&pic, g, Some(PyEnv { ctx: ctx.clone(), rng: rng.clone() }));
+        let mut env = self.env(&pic, &game, g, Some(PyEnv { ctx: ctx.clone(), rng: rng.clone() }));
         let out = self.tactic.tick(&mut env, &nts, clauses).map_err(|e| to_pyerr(py, e));
         gen_to_py(rng, &env.rng)?;
         let (a, nts, sw) = out?;

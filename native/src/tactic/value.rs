@@ -7,6 +7,7 @@ use std::sync::Arc;
 use pyo3::prelude::*;
 
 use super::draw::GenState;
+use crate::game::GameSituation;
 use crate::picture::{Action, Picture};
 
 /// A Python object held by the native core (a region, a plugin skill's variables): shared, never looked into.
@@ -23,6 +24,8 @@ pub enum Value {
     Point(f64, f64),
     /// (team: 0 blue, 1 yellow; shirt number)
     Robot(u8, i64),
+    /// a region natively (n2's `field::Region`)
+    Region(crate::field::Region),
     Obj(Arc<PyObj>),
 }
 
@@ -34,7 +37,7 @@ impl Value {
             Value::Bool(b) => *b,
             Value::Num(x) => *x != 0.0,
             Value::Int(i) => *i != 0,
-            Value::Point(..) | Value::Robot(..) => true,
+            Value::Point(..) | Value::Robot(..) | Value::Region(_) => true,
             Value::Obj(o) => Python::with_gil(|py| o.0.bind(py).is_truthy().unwrap_or(true)),
         }
     }
@@ -71,6 +74,7 @@ impl Value {
             Value::Int(i) => i.to_string(),
             Value::Point(x, y) => format!("({}, {})", py_float_repr(*x), py_float_repr(*y)),
             Value::Robot(t, i) => format!("RobotId(team={}, id={i})", if *t == 0 { "'blue'" } else { "'yellow'" }),
+            Value::Region(r) => format!("{r:?}"),
             Value::Obj(o) => Python::with_gil(|py| {
                 o.0.bind(py).repr().map(|s| s.to_string()).unwrap_or_else(|_| "<object>".into())
             }),
@@ -149,6 +153,7 @@ pub struct PyEnv<'py> {
 /// memory, outcome) over a picture, and the run's generator (native while the tick runs).
 pub struct Env<'a, 'py> {
     pub pic: &'a Picture,
+    pub game: &'a GameSituation,
     /// the robot the tactic runs on (team, shirt number) and its index in the picture
     pub me: (u8, i64),
     pub me_index: Option<usize>,
@@ -158,6 +163,9 @@ pub struct Env<'a, 'py> {
     pub outcome: Outcome,
     pub rng: GenState,
     pub py: Option<PyEnv<'py>>,
+    /// the memory as n2's expression values, made from `memory` when it changes (`xmem_of` keeps that alive)
+    pub xmem: Vec<crate::expr::Value>,
+    pub xmem_of: Option<Arc<Vec<Value>>>,
 }
 
 impl Env<'_, '_> {
@@ -173,6 +181,7 @@ impl Env<'_, '_> {
                                                   if *t == 0 { "blue" } else { "yellow" }, i))),
                 }
             }
+            Value::Region(r) => Ok(r.anchor()),
             Value::Obj(o) => Python::with_gil(|py| {
                 let a = o.0.bind(py).getattr("anchor")?;
                 Ok(a.extract::<(f64, f64)>()?)

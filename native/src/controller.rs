@@ -1,0 +1,219 @@
+//! `Controller.act` natively (runtime/stp/team.py's `act_loop`): every agent of a controller in one call - the
+//! directors (plays, playbooks) first, then per robot in order the tactic's tick (natively, or the Python path
+//! for an agent that is not native: a plugin part, a scripted path, a velocity profile), the game's rules outside
+//! open play, the mirrored agents' actions turned back into the field frame, b_AND over our robots, the
+//! switches. The generator is the run's numpy `Generator`: drawn natively, handed to numpy around each call back
+//! into Python, so both cores consume the same stream.
+
+use std::sync::Arc;
+
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple};
+
+use crate::game::GameSituation;
+use crate::picture::{Action, Ball, Picture, Robot};
+use crate::pymath::py_mod;
+use crate::tactic::automaton::Tactic;
+use crate::tactic::py::{action_from_py, action_to_py, gen_from_py, gen_to_py, new_env, picture_from_world,
+                        switch_to_py, to_pyerr, ts_from_py, ts_to_py, NativeTactic};
+use crate::tactic::value::PyEnv;
+
+/// The world seen from the other side (`team.mirror_world`): rotated by 180 degrees about the centre spot.
+pub fn mirror(p: &Picture) -> Picture {
+    let pi = std::f64::consts::PI;
+    let tau = 2.0 * pi;
+    let robots = p.robots.iter().map(|r| Robot {
+        x: -r.x, y: -r.y, theta: py_mod(r.theta + pi + pi, tau) - pi, vx: -r.vx, vy: -r.vy, ..*r
+    }).collect();
+    let b = p.ball;
+    Picture { t: p.t, ball: Ball { x: -b.x, y: -b.y, vx: -b.vx, vy: -b.vy, z: b.z }, robots }
+}
+
+struct Slot {
+    robot: PyObject,
+    me: (u8, i64),
+    ours: bool,
+    mirrored: bool,
+    obeys: bool,
+    /// the agent's Python context (the controller's own for this slot)
+    ctx: PyObject,
+    /// the native automaton, and whether parts of it call back into Python
+    native: Option<(Arc<Tactic>, bool)>,
+    /// the Python path: the agent's tick, and whether it returns (action, state, busy, switch)
+    tick: PyObject,
+    four: bool,
+    why: Option<String>,
+}
+
+/// A controller's agents natively: built by runtime/native/controller.py from a Python `Controller`.
+#[pyclass(frozen, module = "runtime._native")]
+pub struct NativeController {
+    slots: Vec<Slot>,
+    directors: Option<PyObject>,
+    obey: PyObject,
+    mirror_world: PyObject,
+    running: PyObject,
+}
+
+#[pymethods]
+impl NativeController {
+    /// `slots`: per agent a dict (robot, ours, mirrored, obeys, ctx, native: NativeTactic or None, tick,
+    /// four, why); `directors(world, states, rng, switches) -> states` or None; `obey(ctx, action)`,
+    /// `mirror_world(world)`, `running` (the open-play situation).
+    #[new]
+    #[pyo3(signature = (slots, directors, obey, mirror_world, running, callbacks = false))]
+    fn new(slots: &Bound<'_, PyAny>, directors: &Bound<'_, PyAny>, obey: &Bound<'_, PyAny>,
+           mirror_world: &Bound<'_, PyAny>, running: &Bound<'_, PyAny>, callbacks: bool) -> PyResult<Self> {
+        let mut out = Vec::new();
+        for s in slots.try_iter()? {
+            let s = s?;
+            let robot = s.get_item("robot")?;
+            let (team, id): (String, i64) = robot.extract()?;
+            let nt = s.get_item("native")?;
+            let mut why: Option<String> = s.get_item("why")?.extract()?;
+            let native = if nt.is_none() {
+                None
+            } else {
+                let nt = nt.downcast::<NativeTactic>()?.get();
+                let part = nt.tactic.python_part();
+                match part {
+                    Some(p) if !callbacks => {
+                        why = Some(p);
+                        None
+                    }
+                    p => Some((nt.tactic.clone(), p.is_some())),
+                }
+            };
+            out.push(Slot {
+                robot: robot.unbind(), me: (crate::tactic::py::team_of(&team)?, id), ours: s.get_item("ours")?.extract()?,
+                mirrored: s.get_item("mirrored")?.extract()?, obeys: s.get_item("obeys")?.extract()?,
+                ctx: s.get_item("ctx")?.unbind(), native, tick: s.get_item("tick")?.unbind(),
+                four: s.get_item("four")?.extract()?, why,
+            });
+        }
+        Ok(NativeController {
+            slots: out,
+            directors: if directors.is_none() { None } else { Some(directors.clone().unbind()) },
+            obey: obey.clone().unbind(), mirror_world: mirror_world.clone().unbind(), running: running.clone().unbind(),
+        })
+    }
+
+    /// Per agent: None when it runs natively, else why it takes the Python path.
+    fn python_reasons(&self) -> Vec<Option<String>> {
+        self.slots.iter().map(|s| if s.native.is_some() { None } else {
+            Some(s.why.clone().unwrap_or_else(|| "not a tactic agent".into()))
+        }).collect()
+    }
+
+    /// `Controller.act(world, states, rng)` -> (actions by robot, next states, b_AND, switches).
+    fn act(&self, py: Python<'_>, world: &Bound<'_, PyAny>, states: &Bound<'_, PyAny>, rng: &Bound<'_, PyAny>
+    ) -> PyResult<(PyObject, PyObject, bool, PyObject)> {
+        let switches = PyList::empty(py);
+        let mut states = states.clone();
+        if let Some(d) = &self.directors {
+            states = d.bind(py).call1((world, &states, rng, &switches))?;
+        }
+        let states = states.downcast::<PyTuple>()?.clone();
+        if states.len() != self.slots.len() {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "{} states for {} agents", states.len(), self.slots.len())));
+        }
+        let pic = picture_from_world(world)?;
+        let wgame = world.getattr("game")?;
+        let ruled = !wgame.is(self.running.bind(py));
+        let game = GameSituation::from_py(&wgame)?;
+        let any_mirrored = self.slots.iter().any(|s| s.mirrored);
+        let (mpic, mgame, mworld) = if any_mirrored {
+            let mw = self.mirror_world.bind(py).call1((world,))?;
+            (mirror(&pic), GameSituation::from_py(&mw.getattr("game")?)?, Some(mw))
+        } else {
+            (Picture::default(), GameSituation::default(), None)
+        };
+        let memo = PyDict::new(py);
+        let memo_m = PyDict::new(py);
+        let actions = PyDict::new(py);
+        let mut new: Vec<PyObject> = Vec::with_capacity(self.slots.len());
+        let mut busy_all = true;
+        let mut g = gen_from_py(rng)?;
+        let result = (|| -> PyResult<()> {
+            for (k, s) in self.slots.iter().enumerate() {
+                let st = states.get_item(k)?;
+                if pic.find(s.me.0, s.me.1 as u8).is_none() || !(0..256).contains(&s.me.1) {
+                    new.push(st.unbind());
+                    continue;
+                }
+                let (p, gm) = if s.mirrored { (&mpic, &mgame) } else { (&pic, &game) };
+                let w = if s.mirrored { mworld.as_ref().expect("mirrored world") } else { world };
+                let ctx = s.ctx.bind(py);
+                let python_ctx = s.native.as_ref().map_or(true, |n| n.1) || (ruled && s.obeys);
+                if python_ctx {
+                    ctx.setattr("world", w)?;
+                    ctx.setattr("memo_world", w)?;
+                    ctx.setattr("memo", if s.mirrored { &memo_m } else { &memo })?;
+                }
+                let (mut a, orig, s_py, busy, sw): (Action, Option<PyObject>, PyObject, bool, Option<PyObject>) = match &s.native {
+                    Some((t, callbacks)) => {
+                        let ts = ts_from_py(t, &st)?;
+                        let pyenv = if *callbacks { Some(PyEnv { ctx: ctx.clone(), rng: rng.clone() }) } else { None };
+                        let mut env = new_env(p, gm, s.me, g, pyenv);
+                        let out = t.tick(&mut env, &ts, true);
+                        g = env.rng;
+                        let (a, nts, sw) = out.map_err(|e| to_pyerr(py, e))?;
+                        let sw = match sw {
+                            Some(x) => Some(switch_to_py(py, &s.robot, &x)?),
+                            None => None,
+                        };
+                        (a, None, ts_to_py(py, t, &nts)?, nts.busy, sw)
+                    }
+                    None => {
+                        gen_to_py(rng, &g)?;
+                        let out = s.tick.bind(py).call1((ctx, &st, rng));
+                        g = gen_from_py(rng)?;
+                        let out = out?;
+                        let out = out.downcast::<PyTuple>()?;
+                        let a_obj = out.get_item(0)?;
+                        let a = action_from_py(&a_obj)?;
+                        let s_new = out.get_item(1)?;
+                        let (busy, sw) = if s.four {
+                            (out.get_item(2)?.extract::<bool>()?, out.get_item(3)?)
+                        } else {
+                            (s_new.get_item(4)?.extract::<bool>()?, out.get_item(2)?)
+                        };
+                        (a, Some(a_obj.unbind()), s_new.unbind(), busy, if sw.is_none() { None } else { Some(sw.unbind()) })
+                    }
+                };
+                let mut a_py = match orig {
+                    Some(o) => o,
+                    None => action_to_py(py, &a)?,
+                };
+                if ruled && s.obeys {
+                    a_py = self.obey.bind(py).call1((ctx, a_py))?.unbind();
+                    a = action_from_py(a_py.bind(py))?;
+                }
+                if s.mirrored && !a.robot_frame {
+                    a.vx = -a.vx;
+                    a.vy = -a.vy;
+                    a_py = action_to_py(py, &a)?;
+                }
+                actions.set_item(s.robot.bind(py), a_py)?;
+                new.push(s_py);
+                if s.ours && !busy {
+                    busy_all = false;
+                }
+                if let Some(sw) = sw {
+                    switches.append(sw)?;
+                }
+            }
+            Ok(())
+        })();
+        gen_to_py(rng, &g)?;
+        result?;
+        Ok((actions.into_any().unbind(), PyTuple::new(py, new)?.into_any().unbind(), busy_all,
+            switches.into_any().unbind()))
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<NativeController>()?;
+    Ok(())
+}

@@ -1,0 +1,95 @@
+"""``Controller.act`` on the native core (native/src/controller.rs, runtime/native/controller.py) against the
+Python ``act``: every scene of examples/ and tactics/ run frame by frame on one world, both controllers from the
+same start and seed - the same actions (values, types, robots in order), next states, b_AND, switches and
+generator state every frame, with the referee's scripted restarts (rules, mirrored opponents, directors)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from runtime import core
+from runtime.game.state import RUNNING
+from runtime.scene import build_scene
+from runtime.stp.closures import EvaluationError
+from tactic_dsl import compile_paths
+
+native: Any = core.native_module()
+pytestmark = pytest.mark.skipif(native is None, reason="the native core is not built (pip install -e .)")
+
+ROOT = Path(__file__).resolve().parent.parent
+LIB = compile_paths([ROOT / "examples", ROOT / "tactics"]).library
+SCENES = sorted(LIB.scenes)
+
+
+def _act(c: Any, ws: Any, states: Any, rng: np.random.Generator) -> Any:
+    try:
+        return c.act(ws, states, rng)
+    except (EvaluationError, ZeroDivisionError, KeyError) as e:
+        return e
+
+
+def run_both(name: str, seed: int, frames: int, callbacks: bool) -> tuple[int, int, list[str | None]]:
+    """Run the scene under its Python controller, the native one beside it on the same pictures; -> (frames
+    compared, switches seen, the native controller's reasons for the Python path)."""
+    from runtime.native.controller import native_controller
+
+    run_p = build_scene(LIB.scenes[name], LIB)
+    run_n = build_scene(LIB.scenes[name], LIB)
+    nat = native_controller(run_n.controller, callbacks=callbacks)
+    world = run_p.world
+    script = run_p.referee
+    if script is not None:
+        script.reset()
+        world.set_game(script.of(world.state()))
+    else:
+        world.set_game(RUNNING)
+    ws = world.state()
+    g_p, g_n = np.random.default_rng(seed), np.random.default_rng(seed)
+    s_p = run_p.controller.initial(ws, g_p)
+    s_n = run_n.controller.initial(ws, g_n)
+    assert repr(s_n) == repr(s_p)
+    switches = 0
+    for i in range(frames):
+        out_p = _act(run_p.controller, ws, s_p, g_p)
+        out_n = _act(nat, ws, s_p, g_n)
+        if isinstance(out_p, Exception):
+            assert type(out_n) is type(out_p) and str(out_n) == str(out_p), (name, i, out_p, out_n)
+            return i, switches, nat.python_reasons()
+        assert not isinstance(out_n, Exception), (name, i, out_n)
+        a_p, n_p, b_p, sw_p = out_p
+        a_n, n_n, b_n, sw_n = out_n
+        assert list(a_n) == list(a_p), (name, i)
+        for rid in a_p:
+            assert tuple(a_n[rid]) == tuple(a_p[rid]), (name, i, rid, a_p[rid], a_n[rid])
+            assert [type(x) for x in a_n[rid]] == [type(x) for x in a_p[rid]], (name, i, rid)
+        assert repr(n_n) == repr(n_p), (name, i)
+        assert b_n == b_p and sw_n == sw_p, (name, i)
+        assert g_n.bit_generator.state == g_p.bit_generator.state, (name, i)
+        switches += len(sw_p)
+        s_p = n_p
+        world.step(a_p, 1 / 60)
+        ws = world.state()
+        if script is not None:
+            game = script.of(ws)
+            if game != ws.game:
+                world.set_game(game)
+                ws = world.state()
+    return frames, switches, nat.python_reasons()
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_scenes_act_natively_as_in_python(name: str) -> None:
+    frames, _, reasons = run_both(name, 3, 240, callbacks=True)
+    assert frames > 30, name
+    assert any(r is None for r in reasons), reasons  # the native automaton ran some of the robots
+
+
+@pytest.mark.parametrize("name", SCENES[:6])
+def test_agents_not_native_take_the_python_path_and_say_why(name: str) -> None:
+    frames, _, reasons = run_both(name, 5, 60, callbacks=False)
+    assert frames > 30
+    assert all(r is None or "Python" in r or "not a" in r for r in reasons), reasons

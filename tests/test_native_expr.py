@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from runtime import core
 from runtime.game.state import GameSituation, GameState
-from runtime.native.lower import LowerError, lower_tactic
+from runtime.native.lower import LowerError, lower_expr, lower_tactic
 from runtime.stp import codegen
 from runtime.stp.closures import EvaluationError, bind, to_point
 from runtime.stp.context import Context
@@ -370,3 +370,20 @@ def test_robot_not_on_the_field_is_pythons_error() -> None:
     guard = next(r for _, what, r, *_ in c.exprs if "speed(who)" in what)
     with pytest.raises(EvaluationError, match="robot blue1 is not on the field"):
         c.program.evaluate([guard], ctx)
+
+
+def test_lower_expr_one_expression() -> None:
+    """``lower_expr``: one expression's own program, the value Python gives; None without a context or for a plugin."""
+    t = TACTICS["defender"]
+    bt = BoundTactic(t, MES[0], {}, REG)
+    cond = bt.states[0].model_clauses[0].condition
+    ctx0 = Context(None, FIELD, FIELD.regions, MES[0])  # type: ignore[arg-type]
+    got = lower_expr(cond, bt.params, REG, ctx0)
+    assert got is not None and lower_expr(cond, bt.params, REG) is None
+    prog, root = got
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        ws, _ = _numpy_world(rng, 0)
+        ctx = Context(ws, FIELD, FIELD.regions, MES[0])
+        (v,) = prog.eval([root], ws, ("blue", 0))
+        assert v == ("bool", bind(cond, bt.params, REG)(ctx))

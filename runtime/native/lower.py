@@ -32,7 +32,7 @@ from tactic_dsl import model as m
 from tactic_dsl.game_states import STATE_PREDICATES
 from tactic_dsl.registry import REGISTRY, Registry
 
-__all__ = ["LowerError", "LoweredTactic", "Lowering", "Program", "lower_tactic"]
+__all__ = ["LowerError", "LoweredTactic", "Lowering", "Program", "lower_expr", "lower_tactic"]
 
 
 class LowerError(ValueError):
@@ -417,3 +417,18 @@ def lower_tactic(bt: BoundTactic, ctx: Context) -> LoweredTactic:
 
     share(out)
     return out
+
+
+def lower_expr(e: m.Expr, params: dict[str, Any], registry: Registry, ctx: Context | None = None,
+               is_point: bool = False) -> tuple[Any, int] | None:
+    """One expression as ``(NativeProgram, root)`` for the robot of ``ctx`` (its robot and field fold the calls
+    of ``self``, ``robot(n)`` and the regions, as codegen folds them), a point argument as a point when
+    ``is_point``; None when it has no native form (a plugin function) or no context is given."""
+    if ctx is None:
+        return None
+    lw = Lowering(registry, ctx)
+    try:
+        root = lw.root(e, params, is_point)
+    except LowerError:
+        return None
+    return lw.program().native, root

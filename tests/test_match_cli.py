@@ -64,10 +64,17 @@ def test_usage_errors_exit_2():
 
 
 def test_ctrl_c_ends_with_the_report_so_far(tmp_path):
-    p = subprocess.Popen([sys.executable, "-m", "tactic_dsl", "match", "--format", "json", "-q"], cwd=ROOT,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    log = tmp_path / "m.log"
+    p = subprocess.Popen([sys.executable, "-m", "tactic_dsl", "match", "--format", "json", "-q", "--record",
+                          str(log)], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          env=os.environ | {"PYTHONUNBUFFERED": "1"})
-    time.sleep(6.0)  # started and playing (the match is 10 minutes of simulated time)
+    # the log is opened once the teams are compiled and the match is set up (on loaded cores that took more
+    # than the 6 s this test once slept): then it plays (the match is 10 minutes of simulated time)
+    for _ in range(600):
+        if log.exists() or p.poll() is not None:
+            break
+        time.sleep(0.2)
+    time.sleep(1.0)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=60)
     assert p.returncode == 130, err

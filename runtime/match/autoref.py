@@ -23,7 +23,8 @@ Detected (each once per occurrence, named as the league's ``GameEvent.Type``):
   had moved 0.05 m and the kicker had let go.
 * ``BOT_CRASH_UNIQUE`` / ``BOT_CRASH_DRAWN``: robots of both teams met at more than 1.5 m/s along the line of
   their centres; unique when one was at least 0.3 m/s faster (it is the violator), else drawn.
-* ``TOO_MANY_ROBOTS``: more robots of a team on the field than it may have.
+* ``TOO_MANY_ROBOTS``: more robots of a team on the field than it may have (the referee's ``max_allowed_bots``,
+  its cards counted), 10 s after a card lowered it.
 * ``PLACEMENT_SUCCEEDED``: the ball lies within 0.15 m of the target, slower than 0.1 m/s, the placing
   team's robots at least 0.05 m from it.
 """
@@ -88,7 +89,8 @@ class AutoRefConfig:
     free_kick_timeout: float | None = None  # default 5 s (A) / 10 s (B)
     placement_tolerance: float = 0.15
     placement_clearance: float = 0.05
-    max_robots: int | None = None  # default 11 (A) / 6 (B)
+    max_robots: int | None = None  # default 11 (A) / 6 (B); the referee's max_allowed_bots when it gives one
+    robot_removal_time: float = 10.0  # s a team has to take a robot off after a card (the league's controller's)
 
     def __post_init__(self) -> None:
         if self.division not in ("A", "B"):
@@ -146,6 +148,7 @@ class AutoReferee:
         self._progress_t = 0.0
         self._contacts: set[tuple[RobotId, RobotId]] = set()
         self._too_many: set[Team] = set()
+        self._allowed: dict[Team, tuple[int, float]] = {}  # per team: robots allowed, since when (a card lowers it)
         self.frames = 0
 
     # -- geometry ---------------------------------------------------------------------------------------------
@@ -189,7 +192,7 @@ class AutoReferee:
         cmd = ph.command
         if cmd != "HALT":
             self._crashes(ws, out)
-            self._robot_count(ws, out)
+            self._robot_count(ws, out, referee)
         if cmd == "STOP" and t - ph.since >= self.cfg.grace:
             self._stop_rules(ph, ws, out)
         elif not ph.in_play and ph.kicking is not None and t - ph.since >= self.cfg.grace:
@@ -459,13 +462,26 @@ class AutoReferee:
                                                "speed_diff": float(abs(diff))}))
         self._contacts = now
 
-    def _robot_count(self, ws: WorldState, out: list[GameEvent]) -> None:
+    def _robot_count(self, ws: WorldState, out: list[GameEvent], referee: RefereeView | None = None) -> None:
+        """More robots of a team inside the walls than it may have: the referee's ``max_allowed_bots`` (its cards
+        counted) when it says, else the division's; a lowered allowance is judged ``robot_removal_time`` later."""
         f = self.cfg.field
         for team in ("blue", "yellow"):
             n = sum(1 for rid, r in ws.robots.items() if rid.team == team
                     and abs(r.x) <= f.half_length + f.margin_goal and abs(r.y) <= f.half_width + f.margin_touch)
             allowed = self.cfg.max_robots
             assert allowed is not None
+            info = getattr(referee, team, None)
+            given = getattr(info, "max_allowed_bots", None)
+            if given is not None:
+                allowed = int(given)
+            prev = self._allowed.get(team)
+            if prev is None or allowed != prev[0]:
+                # a card lowered the allowance: the team has its removal time (a raise counts at once)
+                since = ws.t if prev is not None and allowed < prev[0] else -math.inf
+                prev = self._allowed[team] = (allowed, since)
+            if ws.t - prev[1] < self.cfg.robot_removal_time:
+                continue  # still taking a robot off
             if n > allowed:
                 if team not in self._too_many:
                     self._too_many.add(team)

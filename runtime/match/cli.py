@@ -57,6 +57,11 @@ def register_commands(sub: Any) -> None:
                    help="with --vision: 1 ends the match at half time (default: 2 halves)")
     p.add_argument("--half-time", default="5s", metavar="DURATION", help="the break between halves (default: 5s)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    p.add_argument("--plan", type=int, default=0, metavar="EXPANSIONS",
+                   help="plan each team with BK-BGT: this many expansions per team per frame, on the virtual clock "
+                   "(deterministic: the same --seed, the same match); 0: the tactics without search (default: 0)")
+    p.add_argument("--plan-team", choices=["both", "blue", "yellow"], default="both",
+                   help="which team plans with --plan (the other plays its tactics without search; default: both)")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--sim", action="store_true", default=True,
                       help="the built-in world on a virtual clock, as fast as it goes (default)")
@@ -135,7 +140,9 @@ def cmd_match(args: argparse.Namespace) -> int:
         yellow = load_team("yellow", args.yellow or [str(default)], args.yellow_play, robots,
                            playbook=args.yellow_playbook)
         mt = Match(MatchConfig(division=args.division, half_seconds=half, half_time_seconds=half_time,
-                               seed=args.seed, referee="league" if args.gc == "auto" else "builtin"), blue, yellow)
+                               seed=args.seed, referee="league" if args.gc == "auto" else "builtin",
+                               plan=args.plan, plan_teams=("blue", "yellow") if args.plan_team == "both"
+                               else (args.plan_team,)), blue, yellow)
     except CompileError as e:
         print(str(e), file=sys.stderr)
         return 1
@@ -351,6 +358,14 @@ def render_report(r: dict[str, Any]) -> str:
         for st, d in g["after_grace_by_state"].items():
             lines.append(f"  after grace in {st}: " + ", ".join(f"{k} {n}" for k, n in d.items()))
     lines.append("states     " + ", ".join(f"{k} {v:.0f} s" for k, v in r["state_seconds"].items() if v >= 0.5))
+    pl = r.get("planner") or {}
+    if pl.get("expansions"):
+        for team in ("blue", "yellow"):
+            s = pl.get(team)
+            if s is not None:
+                lines.append(f"planner    {team:<6} {pl['expansions']} expansions a frame: followed a plan "
+                             f"{s['followed']} frames, tactics {s['reactive']}; {s['trees']} trees "
+                             f"({s['trees_reaching_goal']} reached the goal)")
     speed = f", x{r['speed']:.1f} real time" if r.get("speed") else ""
     lines.append(f"frames     {r['frames']} ({r['simulated_seconds']:.0f} s simulated, {r['late_frames']} late"
                  f"{speed}), digest {r['digest']}")

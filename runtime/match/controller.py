@@ -15,7 +15,12 @@ It decides as the league's ssl-game-controller does, from the same game events (
   next command (the other team when it cannot place, the referee itself when neither can: the ball is put
   there, as a human referee would); 30 s, then PLACEMENT_FAILED and the referee puts it there; success is the
   auto-referee's PLACEMENT_SUCCEEDED;
-* every third foul of a team is a yellow card (counted; no robot is sent off).
+* cards as the league's controller gives them: every third foul of a team that counts toward cards
+  (``events.FOUL_COUNTER``) is MULTIPLE_FOULS, a yellow card of ``yellow_card_seconds`` (120 s; its clock runs
+  only while the game runs); a yellow card while the team already has ``multiple_card_step`` (3) running is
+  MULTIPLE_CARDS, a red card instead, for the rest of the match. ``max_allowed_bots`` in the team's TeamInfo is
+  the division's robots less its running yellow cards and its red cards: the team takes robots off (the match
+  does it for the team, runtime/match/match.py), the auto-referee reports TOO_MANY_ROBOTS otherwise.
 
 Each frame :meth:`BuiltinController.step` takes the frame's events and the world, and :meth:`referee` gives
 the ``Referee`` protobuf datagram in force (``encode_referee``), which each team's ``GameStateTracker`` reads
@@ -36,7 +41,7 @@ from runtime.radio.referee import RefereeState, TeamInfo, decode_referee, encode
 from runtime.world.field import Field
 from runtime.world.types import Team, WorldState
 
-from .events import FOULS, NON_STOPPING, GameEvent, other
+from .events import FOUL_COUNTER, FOULS, NON_STOPPING, GameEvent, other
 
 Division = Literal["A", "B"]
 EPOCH_US = 1_767_225_600_000_000  # the virtual clock's zero: 2026-01-01T00:00:00Z, in microseconds
@@ -70,6 +75,9 @@ class ControllerConfig:
     max_robots: int | None = None
     goal_max_ball_height: float = 0.15  # a goal after the ball flew higher since the last touch is invalid
     penalty_distance: float | None = None  # mark to goal: 8 m (A) / 6 m (B)
+    yellow_card_seconds: float = 120.0  # a yellow card's time (running game time only)
+    multiple_foul_step: int = 3  # every this many fouls (FOUL_COUNTER) a yellow card
+    multiple_card_step: int = 3  # a yellow card with this many running gives a red card instead
 
     def __post_init__(self) -> None:
         if self.division not in ("A", "B"):
@@ -141,7 +149,11 @@ class BuiltinController:
         self.blue_on_positive_half = config.blue_on_positive_half
         self.score: dict[Team, int] = {"blue": 0, "yellow": 0}
         self.fouls: dict[Team, dict[str, int]] = {"blue": {}, "yellow": {}}
-        self.yellow_cards: dict[Team, int] = {"blue": 0, "yellow": 0}
+        self.yellow_cards: dict[Team, int] = {"blue": 0, "yellow": 0}  # given in the match
+        self.red_cards: dict[Team, int] = {"blue": 0, "yellow": 0}
+        self.card_times: dict[Team, list[float]] = {"blue": [], "yellow": []}  # seconds left of running yellows
+        self.foul_counter: dict[Team, int] = {"blue": 0, "yellow": 0}
+        self.cards: list[dict[str, Any]] = []  # each card: team, colour, t, cause
         self.placement_failures: dict[Team, int] = {"blue": 0, "yellow": 0}
         self.events: list[GameEvent] = []
         self.restarts: list[Restart] = []
@@ -166,10 +178,49 @@ class BuiltinController:
         self.command_t = t
         self._ball_in_play = command == "FORCE_START"
 
+    def max_allowed_bots(self, team: Team) -> int:
+        """The robots ``team`` may have on the field: the division's less its running yellow cards and red cards."""
+        assert self.cfg.max_robots is not None
+        return max(0, self.cfg.max_robots - len(self.card_times[team]) - self.red_cards[team])
+
     def team_info(self, team: Team) -> TeamInfo:
         return TeamInfo(name=self.cfg.names[team], score=self.score[team], yellow_cards=self.yellow_cards[team],
+                        red_cards=self.red_cards[team],
+                        yellow_card_times=tuple(int(round(s * 1e6)) for s in self.card_times[team]),
                         goalkeeper=self.cfg.keepers.get(team, 0), can_place_ball=self.cfg.can_place_ball[team],
-                        max_allowed_bots=self.cfg.max_robots, timeouts=4, timeout_time=300_000_000)
+                        max_allowed_bots=self.max_allowed_bots(team), timeouts=4, timeout_time=300_000_000)
+
+    # -- cards --------------------------------------------------------------------------------------------------
+    def _foul(self, team: Team, ev: GameEvent, t: float) -> None:
+        """Count a foul of ``team``; every ``multiple_foul_step``-th that counts toward cards is a yellow card."""
+        d = self.fouls[team]
+        d[ev.kind] = d.get(ev.kind, 0) + 1
+        if ev.kind not in FOUL_COUNTER:
+            return
+        self.foul_counter[team] += 1
+        if self.foul_counter[team] % self.cfg.multiple_foul_step == 0:
+            self.events.append(GameEvent("MULTIPLE_FOULS", t, team, None, None,
+                                         {"fouls": self.foul_counter[team]}))
+            self._yellow_card(team, t, "MULTIPLE_FOULS")
+
+    def _yellow_card(self, team: Team, t: float, cause: str) -> None:
+        """A yellow card (MULTIPLE_CARDS, a red card, when the team already has enough running)."""
+        if len(self.card_times[team]) >= self.cfg.multiple_card_step:
+            self.events.append(GameEvent("MULTIPLE_CARDS", t, team, None, None, {}))
+            self.red_cards[team] += 1
+            self.cards.append({"team": team, "card": "red", "t": round(t, 3), "cause": "MULTIPLE_CARDS"})
+            return
+        self.yellow_cards[team] += 1
+        self.card_times[team].append(self.cfg.yellow_card_seconds)
+        self.cards.append({"team": team, "card": "yellow", "t": round(t, 3), "cause": cause})
+
+    def _card_clocks(self, dt: float) -> None:
+        """The yellow cards' clocks run while the game runs (the league's controller counts them so too)."""
+        if dt <= 0 or not self._running() or self.stage not in _HALVES:
+            return
+        for team in ("blue", "yellow"):
+            left = [s - dt for s in self.card_times[team]]
+            self.card_times[team] = [s for s in left if s > 1e-9]
 
     def referee(self, t: float) -> bytes:
         """The ``Referee`` datagram at world time ``t`` (what the league's controller would multicast)."""
@@ -238,10 +289,7 @@ class BuiltinController:
             teams: Iterable[Team] = ("blue", "yellow") if ev.kind == "BOT_CRASH_DRAWN" else \
                 ((ev.team,) if ev.team is not None else ())
             for team in teams:
-                d = self.fouls[team]
-                d[ev.kind] = d.get(ev.kind, 0) + 1
-                if sum(d.values()) % 3 == 0:
-                    self.yellow_cards[team] += 1
+                self._foul(team, ev, t)
         if ev.kind in NON_STOPPING or self.stage not in _HALVES:
             return
         k = ev.kind
@@ -309,6 +357,7 @@ class BuiltinController:
             self.handle(ev, t)
         if self.stage in _HALVES and self.command != "HALT":
             self.stage_elapsed += dt
+        self._card_clocks(dt)
         if not self._started:
             self._started = True
             self._begin_half(t, "NORMAL_FIRST_HALF", self.cfg.first_kickoff)

@@ -43,6 +43,7 @@ _FIELD: dict[str, str] = {
     "PENALTY_KICK_FAILED": "penalty_kick_failed",
     "BOT_KICKED_BALL_TOO_FAST": "bot_kicked_ball_too_fast",
     "MULTIPLE_FOULS": "multiple_fouls",
+    "MULTIPLE_CARDS": "multiple_cards",
 }
 # fields of the messages that hold the event's robot and its place (the rest go through ``details``)
 _BOT_FIELD = {"BOT_CRASH_UNIQUE": "violator", "POSSIBLE_GOAL": "kicking_bot", "GOAL": "kicking_bot",
@@ -56,6 +57,14 @@ NON_STOPPING = frozenset({"BOT_CRASH_UNIQUE", "BOT_CRASH_DRAWN", "ATTACKER_TOUCH
 # Events that are fouls (the report counts them per team and kind)
 FOULS = NON_STOPPING | frozenset({"DEFENDER_IN_DEFENSE_AREA", "ATTACKER_DOUBLE_TOUCHED_BALL",
                                   "ATTACKER_TOO_CLOSE_TO_DEFENSE_AREA", "TOO_MANY_ROBOTS"})
+# Fouls that count toward a team's cards, as the league's controller counts them (its ``incrementsFoulCounter``):
+# every third is MULTIPLE_FOULS, a yellow card. A defender's touch in its defense area (a penalty), a double touch
+# (a free kick) and too many robots are punished otherwise; BOT_CRASH_DRAWN counts for both teams.
+FOUL_COUNTER = frozenset({"ATTACKER_TOUCHED_BALL_IN_DEFENSE_AREA", "BOT_KICKED_BALL_TOO_FAST",
+                          "ATTACKER_TOO_CLOSE_TO_DEFENSE_AREA", "BOT_INTERFERED_PLACEMENT", "BOT_CRASH_DRAWN",
+                          "BOT_CRASH_UNIQUE", "BOT_TOO_FAST_IN_STOP", "DEFENDER_TOO_CLOSE_TO_KICK_POINT",
+                          "AIMLESS_KICK", "KEEPER_HELD_BALL", "BOT_DRIBBLED_BALL_TOO_FAR", "BOT_PUSHED_BOT",
+                          "BOT_HELD_BALL_DELIBERATELY", "BOT_TIPPED_OVER", "BOUNDARY_CROSSING"})
 STOP_RULES = frozenset({"BOT_TOO_FAST_IN_STOP", "DEFENDER_TOO_CLOSE_TO_KICK_POINT"})
 
 _TEAM_PB = {"yellow": ssl_gc_common_pb2.YELLOW, "blue": ssl_gc_common_pb2.BLUE}

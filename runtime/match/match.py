@@ -82,6 +82,8 @@ class MatchConfig:
     dt: float = DT
     first_kickoff: Team = "blue"
     referee: Literal["builtin", "league"] = "builtin"  # league: the league's ssl-game-controller (installed)
+    plan: int = 0  # BK-BGT expansions per team per frame (0: the reactive tactics alone, no search)
+    plan_teams: tuple[Team, ...] = ("blue", "yellow")  # the teams that plan (the others play reactively)
 
 
 @dataclass
@@ -109,6 +111,15 @@ class MatchResult:
     digest: str = ""
     teams: dict[Team, str] = field(default_factory=dict)
     frames_kept: list[Frame] = field(default_factory=list)
+    possession_frames: dict[Team, int] = field(default_factory=lambda: {"blue": 0, "yellow": 0})
+    substitutions: list[dict[str, Any]] = field(default_factory=list)  # robots taken off for cards and back
+    planner: dict[str, Any] = field(default_factory=lambda: {"expansions": 0})  # --plan: budget, per-team counts
+
+    def possession_share(self) -> dict[str, float]:
+        """Each team's share of the halves' frames in which it had touched the ball last (the auto-referee's
+        last touch; frames before the first touch of the match count for neither)."""
+        n = sum(self.possession_frames.values())
+        return {t: round(v / n, 4) if n else 0.0 for t, v in self.possession_frames.items()}
 
     def report(self) -> dict[str, Any]:
         c = self.controller
@@ -126,10 +137,14 @@ class MatchResult:
             "fouls": {team: dict(sorted(c.fouls[team].items())) for team in ("blue", "yellow")},
             "stop_rule_fouls": stop_fouls,
             "yellow_cards": dict(c.yellow_cards),
+            "red_cards": dict(c.red_cards),
+            "cards": list(c.cards),
+            "substitutions": list(self.substitutions),
             "restarts": restarts,
             "restarts_taken": {"taken": sum(1 for r in judged if r.taken), "of": len(judged)},
             "placements": [p.as_dict() for p in c.placements],
             "team_placements": {"ok": sum(1 for p in ours if p.ok), "of": len(ours)},
+            "possession": self.possession_share(),
             "guard_corrections": {team: _guard_dict(g) for team, g in self.guards.items()},
             "state_seconds": {k: round(v, 3) for k, v in sorted(c.state_seconds.items())},
             "events": len(c.events),
@@ -138,6 +153,7 @@ class MatchResult:
             "simulated_seconds": round(self.simulated_seconds, 3),
             "stage": c.stage, "completed": c.finished, "interrupted": self.interrupted,
             "digest": self.digest,
+            "planner": self.planner,
         }
 
 
@@ -246,6 +262,11 @@ class Match:
         self.reg = registry or default_registry()
         self.teams: dict[Team, TeamSetup] = {"blue": blue, "yellow": yellow}
         self.rng = np.random.default_rng(config.seed)
+        if not (isinstance(config.plan, int) and config.plan >= 0):
+            raise MatchError(f"a planner budget of {config.plan!r} expansions per frame: give a whole number >= 0 "
+                             "(0: the tactics without search)")
+        if not set(config.plan_teams) <= set(TEAMS):
+            raise MatchError(f"plan_teams {config.plan_teams!r}: the teams are blue and yellow")
         limit = 11 if config.division == "A" else 6
         for t in (blue, yellow):
             if not 1 <= t.robots <= limit:
@@ -285,8 +306,15 @@ class Match:
         self.limits = CommandLimits()
         self._sides: bool | None = None
         self.controllers: dict[Team, Controller] = {}
+        self.planners: dict[Team, Any] = {}  # LivePlanner per team with --plan N (runtime/match/planning.py)
         self.states: dict[Team, tuple[Any, ...]] = {}
         self.touching: list[RobotId] = []
+        self.possession: dict[Team, int] = {"blue": 0, "yellow": 0}  # frames of the halves each team touched last
+        # cards: robots a team is taking off (driving to the touch line) and robots off the field (parked
+        # beside it, outside the walls, seen by nobody), by shirt number; every change as a record for the report
+        self.leaving: dict[Team, set[int]] = {"blue": set(), "yellow": set()}
+        self.off: dict[Team, set[int]] = {"blue": set(), "yellow": set()}
+        self.substitutions: list[dict[str, Any]] = []
         self.frames = 0
         self.late_frames = 0  # frames behind the wall clock (--realtime only; the virtual clock is never late)
         self._hash = hashlib.sha256()
@@ -308,15 +336,109 @@ class Match:
             for rid, rs in robots.items():
                 self.world.set_robot(rid, rs)
             self.world.set_ball(BallState(0.0, 0.0))
+            for c in TEAMS:  # in the break a robot still being taken off is carried off; those off stay off
+                for i in sorted(self.leaving[c]):
+                    self.substitutions.append({"team": c, "robot": i, "t": round(self.world.state().t, 3),
+                                               "change": "off"})
+                self.off[c] |= self.leaving[c]
+                self.leaving[c] = set()
+                for i in self.off[c]:
+                    self._park(RobotId(c, i))
         self._sides = blue_positive
         self.autoref.cfg.blue_on_positive_half = blue_positive
-        ws = self.world.state()
+        ws = self._on_field(self.world.state())
         specs = dict(self.world.robot_specs)
         for c in TEAMS:
-            view = self._view(ws, c)
-            self.controllers[c] = Controller(self.fld, _agents(self.teams[c], view, self.reg, self.fld, specs),
-                                             specs=specs)
-            self.states[c] = self.controllers[c].initial(view, self.rng)
+            self._build_team(c, ws)
+            if self.cfg.plan > 0 and c in self.cfg.plan_teams and c not in self.planners:
+                from .planning import seed_for, team_planner
+
+                self.planners[c] = team_planner(self.teams[c], self.fld, self.reg, specs, self.cfg.plan,
+                                                seed_for(self.cfg.seed, c), _agents)
+
+    def _build_team(self, c: Team, ws: WorldState) -> None:
+        """Team ``c``'s agents for the robots it has on the field now (new sides, a robot taken off or back)."""
+        specs = dict(self.world.robot_specs)
+        view = self._view(ws, c)
+        self.controllers[c] = Controller(self.fld, _agents(self.teams[c], view, self.reg, self.fld, specs),
+                                         specs=specs)
+        self.states[c] = self.controllers[c].initial(view, self.rng)
+
+    # -- cards: robots off the field and back --------------------------------------------------------------------
+    def _park(self, rid: RobotId) -> None:
+        """Put a robot taken off beside the field, beyond the walls (blue's side -y, yellow's +y), at rest."""
+        f = self.fld
+        side = -1.0 if rid.team == "blue" else 1.0
+        self.world.set_robot(rid, RobotState(-f.half_length + 0.4 * (rid.id + 1), side * (f.wall_y + 3.0), 0.0))
+
+    def _on_field(self, ws: WorldState) -> WorldState:
+        """The world without the robots off the field (what the referees, the guards and the teams see)."""
+        if not (self.off["blue"] or self.off["yellow"]):
+            return ws
+        robots = {rid: r for rid, r in ws.robots.items() if rid.id not in self.off[rid.team]}
+        return world_state(ws.t, ws.ball, robots, ws.game)
+
+    def _entry(self, c: Team, ws: WorldState) -> RobotState:
+        """Where a robot of ``c`` comes back: on its touch line in its own half near the halfway line, clear of
+        the ball (0.7 m) and of every robot (0.3 m)."""
+        f = self.fld
+        own = 1.0 if self.gc._defends_positive(c) else -1.0
+        side = -1.0 if c == "blue" else 1.0
+        y = side * (f.half_width - 0.1)
+        x = own * 0.3
+        for k in range(20):
+            x = own * (0.3 + 0.3 * k)
+            if math.hypot(x - ws.ball.x, y - ws.ball.y) >= 0.7 and all(
+                    math.hypot(x - r.x, y - r.y) >= 0.3 for r in ws.robots.values()):
+                break
+        return RobotState(x, y, -side * math.pi / 2)
+
+    def _substitute(self, ws: WorldState) -> None:
+        """Follow each team's ``max_allowed_bots`` (its tracker's, from the referee's TeamInfo): a robot too many
+        starts for the nearest touch line (the field player nearest to one; the goalkeeper stays) and is carried
+        off once its centre crosses it; when the allowance is back up, a robot off comes back on at the next
+        STOP, on the touch line near the halfway line (as a team's robot handler does)."""
+        t = ws.t
+        for c in TEAMS:
+            allowed = self.trackers[c].situation.max_allowed_bots
+            if allowed is None:
+                continue
+            keeper = self.gc.cfg.keepers.get(c, 0)
+            before = (frozenset(self.leaving[c]), frozenset(self.off[c]))
+            staying = [rid for rid in sorted(ws.robots) if rid.team == c and rid.id not in self.leaving[c]]
+            while len(staying) > max(allowed, 1):
+                field_players = [r for r in staying if r.id != keeper] or staying
+                pick = min(field_players, key=lambda r: (self.fld.half_width - abs(ws.robots[r].y), r.id))
+                staying.remove(pick)
+                self.leaving[c].add(pick.id)
+                self.substitutions.append({"team": c, "robot": pick.id, "t": round(t, 3), "change": "leaving"})
+            while len(staying) < allowed and self.leaving[c]:  # the allowance rose again before it was off
+                i = min(self.leaving[c])
+                self.leaving[c].discard(i)
+                staying.append(RobotId(c, i))
+                self.substitutions.append({"team": c, "robot": i, "t": round(t, 3), "change": "stays"})
+            for i in sorted(self.leaving[c]):
+                if abs(ws.robots[RobotId(c, i)].y) >= self.fld.half_width:
+                    self.leaving[c].discard(i)
+                    self.off[c].add(i)
+                    self._park(RobotId(c, i))
+                    self.substitutions.append({"team": c, "robot": i, "t": round(t, 3), "change": "off"})
+            if self.off[c] and len(staying) < allowed and self.gc.command == "STOP":
+                i = min(self.off[c])
+                self.off[c].discard(i)
+                self.world.set_robot(RobotId(c, i), self._entry(c, ws))
+                self.substitutions.append({"team": c, "robot": i, "t": round(t, 3), "change": "back"})
+            if (frozenset(self.leaving[c]), frozenset(self.off[c])) != before:
+                self._build_team(c, self._on_field(self.world.state()))
+
+    def _leave_actions(self, c: Team, ws: WorldState) -> dict[RobotId, RobotAction]:
+        """The robots of ``c`` being taken off drive straight for their nearest touch line at 1.2 m/s."""
+        out = {}
+        for i in sorted(self.leaving[c]):
+            rid = RobotId(c, i)
+            r = ws.robots[rid]
+            out[rid] = RobotAction(vx=0.0, vy=1.2 if r.y >= 0 else -1.2, w=0.0, frame="field")
+        return out
 
     def _mirrored(self, team: Team) -> bool:
         """Whether ``team`` attacks -x now (it sees the field rotated by 180 degrees)."""
@@ -325,6 +447,10 @@ class Match:
     def _view(self, ws: WorldState, team: Team) -> WorldState:
         """The world in ``team``'s frame with ``team``'s own game situation (from its tracker)."""
         sit = self.trackers[team].situation
+        if self.leaving[team]:  # a robot being taken off is no longer the team's to play with
+            gone = self.leaving[team]
+            ws = world_state(ws.t, ws.ball, {rid: r for rid, r in ws.robots.items()
+                                             if rid.team != team or rid.id not in gone}, ws.game)
         if self._mirrored(team):
             w = _mirror(ws)
             return world_state(w.t, w.ball, w.robots, sit)
@@ -335,10 +461,13 @@ class Match:
         gc = self.gc
         if gc.finished:
             return False
-        ws = self.world.state()
+        ws = self._on_field(self.world.state())
         t = ws.t
         ref = decode_referee(self.ref_bytes) if self.ref_bytes else gc.referee_state(t)
         events = self.autoref.observe(ws, ref, touches=self.touching)
+        last = self.autoref.last_touch
+        if last is not None and gc.stage in ("NORMAL_FIRST_HALF", "NORMAL_SECOND_HALF"):
+            self.possession[last.team] += 1
         gc.step(ws, events)
         if gc.blue_on_positive_half != self._sides:
             self._setup_sides(gc.blue_on_positive_half)
@@ -354,20 +483,35 @@ class Match:
             if c == front:
                 self.world.set_game(sit)
             self.guards[c].update(sit)  # the team's own situation: its restarts, ball in play, the grace clock
-        ws = self.world.state()
+        self._substitute(self._on_field(self.world.state()))
+        ws = self._on_field(self.world.state())
         guarded: dict[RobotId, RobotAction] = {}
         for c in TEAMS:
             view = self._view(ws, c)
-            actions, self.states[c], _busy, _sw = self.controllers[c].act(view, self.states[c], self.rng)
+            planner = self.planners.get(c)
+            if planner is not None:  # the plan's step when the world is where it expects, else the tactics
+                actions = planner(view)
+            else:
+                actions, self.states[c], _busy, _sw = self.controllers[c].act(view, self.states[c], self.rng)
             if self._mirrored(c):
                 actions = {rid: (a._replace(vx=-a.vx, vy=-a.vy) if a.frame == "field" else a)
                            for rid, a in actions.items()}
-            cmds = build_commands(actions, ws, c, self.limits)
-            for cmd in self.guards[c].apply(cmds, ws):
+            if self.leaving[c]:
+                actions = {**actions, **self._leave_actions(c, ws)}
+            planned = build_commands(actions, ws, c, self.limits)
+            cmds = self.guards[c].apply(planned, ws)
+            for cmd in cmds:
                 guarded[RobotId(c, cmd.id)] = cmd.to_action()
+            if planner is not None:  # what went out: the search goes on from the step really sent
+                changed = {RobotId(c, g.id): g.to_action() for g, p in zip(cmds, planned, strict=True)
+                           if g != p and g.id not in self.leaving[c]}
+                if changed:
+                    planner.commit(False, actions=changed)
+                else:
+                    planner.commit(True)
         contacts = self.world.step(guarded, self.cfg.dt)
         touching = {c.b if c.a == "ball" else c.a for c in contacts if "ball" in (c.a, c.b)}
-        after = self.world.state()
+        after = self._on_field(self.world.state())
         self.touching = sorted({rid for rid in after.robots if str(rid) in touching or after.robots[rid].has_ball})
         self.frames += 1
         self._digest(after)
@@ -418,8 +562,16 @@ class Match:
         r = self.result
         r.frames = self.frames
         r.late_frames = self.late_frames
+        r.possession_frames = dict(self.possession)
+        r.substitutions = self.substitutions
         r.simulated_seconds = self.world.state().t
         r.digest = self._hash.hexdigest()[:16]
+        if self.cfg.plan > 0:
+            from .planning import planner_stats
+
+            r.planner = {"expansions": self.cfg.plan, "goal": "ball_in(opponent_goal)",
+                         "teams": sorted(self.planners),
+                         **{c: planner_stats(p) for c, p in sorted(self.planners.items())}}
         return r
 
     def status_line(self) -> str:

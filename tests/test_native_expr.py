@@ -84,9 +84,31 @@ tactic corpus(k: number = 2, reach: length = 0.4 m, target: point = (1 m, -0.5 m
   }
   success state u
 }
+tactic inner(spot: point = (0 m, 0 m), fast: speed = 1 m/s) {
+  timeout 3 s -> missed
+  start a
+  state a = GoTo(target = spot, speed = fast) {
+    when distance(self, spot) < 0.1 m -> ok
+    after 2 tries -> missed
+  }
+  success state ok
+  failure state missed
+}
+tactic outer() {
+  let tries = 0
+  start run
+  state run = inner(spot = ball + (0.5 m, 0 m), fast = ball_speed + 1 m/s) {
+    let tries = tries + 1
+    when succeeded -> park
+    when failed and tries < 3 -> run
+    when failed -> park
+  }
+  state park = Block(distance = 0.5 m) { stay }
+}
 """
 TACTICS = dict(compile_source(CORPUS, registry=REG).tactics)
-TACTICS.update(compile_paths([ROOT / "tactics", ROOT / "examples", ROOT / "benchmarks" / "scenes.tactic"],
+TACTICS.update(compile_paths([ROOT / "tactics", ROOT / "examples", ROOT / "benchmarks" / "scenes.tactic",
+                              ROOT / "tests" / "corpus" / "clean_structure.tactic"],
                              registry=REG).library.tactics)
 MES = (RobotId("blue", 0), RobotId("yellow", 1))
 
@@ -299,6 +321,17 @@ def test_corpus_covers_every_builtin() -> None:
     walk(TACTICS["corpus"])
     assert called >= set(REG.functions), sorted(set(REG.functions) - called)
     assert len(case("corpus", MES[0]).exprs) > 40
+
+
+def test_sub_tactic_outcomes_and_bound_arguments_are_pythons() -> None:
+    """A state running a sub-tactic: its outcome guards, and the child's arguments bound to world expressions."""
+    c = case("outer", MES[0])
+    whats = [w for _, w, *_ in c.exprs]
+    assert any("inner.a arg target" in w for w in whats) and any("`succeeded`" in w for w in whats)
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        ws, _ = _numpy_world(rng, 0)
+        assert check(c, ws, rng) == len(c.exprs)
 
 
 @pytest.mark.parametrize("name", sorted(n for n in TACTICS if n != "corpus"))

@@ -22,24 +22,23 @@ from types import FrameType
 from typing import IO, Any, Protocol
 
 from runtime.game.state import GameState, GameStateTracker
-from runtime.world.types import RobotAction, RobotId, Team, WorldState, world_state
+from runtime.world.types import RobotAction, RobotId, Team, WorldState
 
 from .commands import ClampStats, CommandLimits, RobotCommand, build_commands, stop_all
-from .referee import RefereeGuard, RefereeState
+from .loop_referee import RefereeSteps
+from .referee import RefereeGuard
 from .transport import Transport
+from .watchdog import CONTROLLER_ERROR, LATE, NO_BALL, NO_WORLD, OVERRUN, VISION_SILENT, Watchdog
+
+__all__ = ["CONTROLLER_ERROR", "LATE", "NO_BALL", "NO_WORLD", "OVERRUN", "VISION_SILENT", "CapturePace", "Controller",
+           "FrameRecord", "KickLatch", "LoopReport", "SimWorldSource", "StatusLine", "Steppable", "WorldSource",
+           "run_loop"]
 
 log = logging.getLogger(__name__)
 
 Controller = Callable[[WorldState], Mapping[RobotId, RobotAction]]
 _Plan = concurrent.futures.Future[Mapping[RobotId, RobotAction]]
 
-# watchdog reasons
-CONTROLLER_ERROR = "controller-error"
-OVERRUN = "overrun"
-VISION_SILENT = "vision-silent"
-NO_WORLD = "no-world"
-LATE = "loop-late"  # the frame started too long after the previous one: its world is old, its timing unknown
-NO_BALL = "no-ball"  # vision has never seen the ball: nothing may chase its placeholder
 
 
 class WorldSource(Protocol):
@@ -445,19 +444,12 @@ class _Loop:
                  game: GameStateTracker | None = None, referee_silence: float | None = 1.0,
                  goalkeeper: int | None = None) -> None:
         self.source, self.controller, self.transport, self.team = source, controller, transport, team
-        self.referee = referee
-        self.game = game if game is not None else GameStateTracker(
-            team, silence_stop=referee_silence if referee is not None else None, goalkeeper=goalkeeper)
-        self.src_tracker = getattr(source, "tracker", None)  # a vision tracker: which way we attack
-        self._heard: Any = None  # the referee's packet count (or state) last handed to the tracker
-        self._ref_new: RefereeState | None = None
-        self._silent = False
-        self.paused = 0.0  # s of HALT so far: the controller's clock is the world's less this
-        self.halt_since: float | None = None
+        self.report = LoopReport()
+        self.ref = RefereeSteps(team, referee, guard, game, referee_silence, goalkeeper, source, self.report)
+        self.guard = self.ref.guard
         self.period = 1.0 / rate
         self.budget = self.period if budget is None else budget
         self.limits = limits if limits is not None else CommandLimits()
-        self.guard = guard if guard is not None else RefereeGuard(team)
         self.latch = kick_latch if kick_latch is not None else KickLatch()
         self.clock, self.sleep = clock, sleep
         self.timer = timer if timer is not None else clock
@@ -467,16 +459,12 @@ class _Loop:
         self.install_signal_handlers = install_signal_handlers
         self.final_stop_repeats = final_stop_repeats
         self.on_frame, self.until, self.stop_at_goal = on_frame, until, stop_at_goal
-        self.first_world_timeout = first_world_timeout
         self.pace = pace
-        if late_after is None:  # no frame budget (lockstep, tests timing nothing): no lateness either
-            late_after = 4.0 * self.period if math.isfinite(self.budget) else math.inf
-        self.late_after = late_after
-        self.vision_lost_after = vision_lost_after
+        self.dog = Watchdog(period=self.period, budget=self.budget, vision_timeout=vision_timeout,
+                            vision_lost_after=vision_lost_after, late_after=late_after,
+                            first_world_timeout=first_world_timeout, paced=pace is not None)
         self.last_frame: float | None = None
-        self.last_cap_before: float | None = None  # the sender's capture time at the previous frame (pace)
         self.hook_errors: set[str] = set()
-        self.report = LoopReport()
         self.fixed = frozenset(int(i) for i in robot_ids)
         self.report.robots.update(self.fixed)
         stream = status_stream if status_stream is not None else sys.stderr
@@ -490,7 +478,6 @@ class _Loop:
         self.consecutive_errors = 0
         self.seen_errors: set[str] = set()
         self.actuate = getattr(source, "actuate", None)
-        self.on_referee = getattr(source, "on_referee", None)
         self.on_feedback = getattr(source, "on_feedback", None)
         self.src_status = getattr(source, "status", None)
         self.ctl_status = getattr(controller, "status", None)
@@ -503,7 +490,6 @@ class _Loop:
         self.stopping = False
         self.start = 0.0
         self.deadline = 0.0
-        self._last_t = 0.0
 
     # -- sending ------------------------------------------------------------------------------------------
     def send(self, cmds: list[RobotCommand]) -> None:
@@ -525,11 +511,8 @@ class _Loop:
 
     def watchdog(self, reason: str) -> list[RobotCommand]:
         """Stop every known robot for ``reason`` (counted in the report)."""
-        report = self.report
-        report.stop_frames += 1
-        report.watchdog[reason] = report.watchdog.get(reason, 0) + 1
+        cmds = self.dog.stop(reason, self.report)
         self.latch.clear()
-        cmds = stop_all(report.robots)
         self.send(cmds)
         return cmds
 
@@ -561,10 +544,7 @@ class _Loop:
                 extra = f" | plan status failed: {e!r}"
         src = self.source_text()
         src = f" | {src}" if src else ""
-        g = self.guard.game
-        ref = f"{g.command or '-'} [{g.state.value}]" if self.referee is not None else "-"
-        if g.referee_silent:
-            ref += f" SILENT {self.game.silent_for(self._last_t):.1f} s"
+        ref = self.ref.status_text()
         ts = self.transport.stats
         report = self.report
         fails = report.referee_failures + report.feedback_failures + report.send_failures
@@ -616,18 +596,7 @@ class _Loop:
     def read_inputs(self, now: float) -> _Inputs:
         """Referee (into the guard), radio feedback (kicks seen), then the world and the capture clock."""
         report, team = self.report, self.team
-        if self.referee is not None:
-            ref: RefereeState | None = None
-            try:
-                ref = self.referee.poll()
-            except Exception as e:
-                report.referee_failures += 1
-                report.last_error = f"referee poll failed: {e!r}"
-            heard = getattr(self.referee, "heard", ref)  # a receiver counts packets; else a new state object
-            if ref is not None and heard is not self._heard and heard != self._heard:
-                self._heard, self._ref_new = heard, ref
-            if ref is not None and self.on_referee is not None:
-                self.on_referee(ref.blue_team_on_positive_half)
+        self.ref.poll()
         kicked: set[int] = set()
         try:
             fb = self.transport.poll_feedback()
@@ -639,44 +608,11 @@ class _Loop:
             report.last_error = f"feedback failed: {e!r}"
         world = self.source.poll(now)
         if world is not None:
-            world = self.situate(world)
+            world = self.ref.situate(world)
         last = self.source.last_update()
         cap0 = self.pace.capture_time(now) if self.pace is not None else None
         present = {r.id for r in world.robots if r.team == team} if world is not None else set()
         return _Inputs(now, world, last, kicked, cap0, present)
-
-    def situate(self, world: WorldState) -> WorldState:
-        """The world with the game situation in force (GameStateTracker: referee, ball); guard and report."""
-        tr, report = self.game, self.report
-        if self.src_tracker is not None:
-            tr.attack_positive_x = bool(getattr(self.src_tracker, "attack_positive_x", True))
-        t = self._last_t = world.t
-        if self._ref_new is not None:
-            tr.referee(self._ref_new, t)
-            self._ref_new = None
-        g = tr.update(t, (world.ball.x, world.ball.y), ball_seen=world.game.ball_seen)
-        self.guard.update(g)
-        key = g.state.value
-        report.game_frames[key] = report.game_frames.get(key, 0) + 1
-        if g.referee_silent:
-            report.referee_silent_max = max(report.referee_silent_max, tr.silent_for(t))
-            if not self._silent:
-                report.referee_silences += 1
-                log.warning("referee silent for more than %.1f s: treated as STOP (HALT after %.0f s)",
-                            tr.silence_stop or 0.0, tr.silence_halt or 0.0)
-        self._silent = g.referee_silent
-        if g is world.game:
-            return world
-        return world_state(world.t, world.ball, world.robots, g)
-
-    def controller_world(self, world: WorldState) -> WorldState:
-        """The world as the controller sees it: its clock (and the game's) without the time spent halted, so
-        that no `after T` or timeout fires because of a HALT."""
-        p = self.paused
-        if not p:
-            return world
-        g = world.game
-        return world_state(world.t - p, world.ball, world.robots, replace(g, since=g.since - p))
 
     def account_plan(self, plan_time: float) -> None:
         report = self.report
@@ -734,43 +670,27 @@ class _Loop:
         """The watchdog's checks (no world, silent or lost vision, a late frame), the goal, else the
         controller's actions."""
         report, now, world = self.report, inp.now, inp.world
-        if world is None or inp.last is None:
-            self.state = "waiting for the world (no vision yet)"
-            if self.first_world_timeout is not None and now - self.start >= self.first_world_timeout:
-                report.reason = "no-vision"
-                self.watchdog(NO_WORLD)
-                return _Decision(reason=NO_WORLD, done=True)
-            return _Decision(reason=NO_WORLD)
-        if self.vision_lost_after is not None and now - inp.last > self.vision_lost_after:
-            report.reason, report.vision_lost_at = "vision-lost", now - self.start
-            self.watchdog(VISION_SILENT)
-            return _Decision(reason=VISION_SILENT, done=True)
-        if now - inp.last > self.vision_timeout:
-            self.state = f"STOPPED: vision silent for {now - inp.last:.2f} s"
-            return _Decision(reason=VISION_SILENT)
-        if gap > self.late_after:
-            report.late_stops += 1
-            self.state = f"STOPPED: the loop ran late ({gap * 1e3:.0f} ms since the previous frame)"
-            return _Decision(reason=LATE)
+        v = self.dog.check(now, self.start, world is not None, inp.last, gap, report)
+        if v is not None:
+            if v.state is not None:
+                self.state = v.state
+            if v.done:
+                self.watchdog(v.reason)
+            return _Decision(reason=v.reason, done=v.done)
+        assert world is not None
         if self.until is not None and report.goal_at is None and self.until(world):
             report.goal_at = now - self.start
             if self.stop_at_goal:
                 report.reason = "goal"
                 return _Decision(done=True)
         g = world.game
-        if g.state is GameState.halt:  # every robot stops at once; the tactics wait (their clocks paused)
-            if self.halt_since is None:
-                self.halt_since = world.t
+        if self.ref.halted(world):  # every robot stops at once; the tactics wait (their clocks paused)
             self.state = "HALT" + (" (referee silent)" if g.referee_silent else "")
             return _Decision(halted=True)
-        if self.halt_since is not None:
-            self.paused += world.t - self.halt_since
-            report.halted_time = self.paused
-            self.halt_since = None
         if not g.ball_seen:
             self.state = "waiting for the ball (vision has never seen it)"
             return _Decision(reason=NO_BALL)
-        cw = self.controller_world(world)
+        cw = self.ref.controller_world(world)
         return self.plan_inline(cw) if self.executor is None else self.plan_threaded(cw)
 
     def send_planned(self, inp: _Inputs, actions: Mapping[RobotId, RobotAction]
@@ -818,7 +738,7 @@ class _Loop:
         self.last_frame = now
         report.longest_gap = max(report.longest_gap, gap)
         inp = self.read_inputs(now)
-        d = self.decide(inp, self.late_gap(inp, gap))
+        d = self.decide(inp, self.dog.late_gap(inp.cap0, gap))
         if d.done:
             return True
         reason = d.reason
@@ -847,18 +767,6 @@ class _Loop:
             return True
         self.wait_next(now, inp.cap0, inp.last)
         return False
-
-    def late_gap(self, inp: _Inputs, gap: float) -> float:
-        """How long the robots ran on the previous frame's commands: the wall-clock ``gap``, or, following a
-        sender's clock (``pace``), how far its capture time advanced. A simulator slower than real time is
-        waited for up to ``max(period, vision_timeout)`` (70 ms) per step, longer than four periods: on the wall
-        clock each of its slow steps looked late and stopped the robots (grSim at load 15: 31-45 % of frames
-        stopped, and grSim's robots, braked between commands, hardly moved)."""
-        cap, prev = inp.cap0, self.last_cap_before
-        self.last_cap_before = cap
-        if self.pace is None or cap is None or prev is None:
-            return gap
-        return max(0.0, cap - prev)  # back in time: the sender restarted
 
     def call_hook(self, rec: FrameRecord) -> None:
         """``on_frame`` (recording, animation capture) is optional: its errors are counted and logged once."""
@@ -955,19 +863,7 @@ class _Loop:
             if ts is not None:
                 report.transport_errors = int(ts.send_errors + ts.sim_errors)
                 report.transport_error = ts.last_error
-            gs = self.guard.stats
-            report.guard, report.guard_after_grace = dict(gs.corrections), dict(gs.after_grace)
-            report.guard_by_state = {k: dict(v) for k, v in gs.by_state.items()}
-            report.guard_text = gs.summary(self.guard.grace) if (gs.corrections or self.referee is not None) else ""
-            rx = getattr(self.referee, "inner", self.referee)
-            status = getattr(rx, "status", None)
-            if callable(status):
-                try:
-                    report.referee_text = str(status())
-                except Exception as e:  # cosmetic
-                    report.referee_text = f"referee status failed: {e!r}"
-            if self.halt_since is not None and self._last_t is not None:
-                report.halted_time = self.paused + self._last_t - self.halt_since
+            self.ref.finish()
         if not report.reason:
             report.reason = "error"
         return report

@@ -37,10 +37,13 @@ IDS = [ME, RobotId("blue", 1), RobotId("blue", 2), RobotId("yellow", 0), RobotId
 LIBRARY = compile_paths([ROOT / "tactics", ROOT / "benchmarks" / "scenes.tactic"]).library
 
 
-def _native(bt: BoundTactic) -> Any:
+def _native(bt: BoundTactic, lowered: bool = True) -> Any:
+    """The native automaton of ``bt``: its expressions natively (n2's lowering) or, ``lowered=False``, called
+    back into the closures."""
     from runtime.native.tactics import native_tactic
 
-    return native_tactic(bt)
+    return native_tactic(bt, Context(None, FIELD, FIELD.regions, bt.robot, spec=RobotSpec()) if lowered  # type: ignore[arg-type]
+                         else None)
 
 
 # ---- numpy's draws natively
@@ -125,11 +128,12 @@ def _same(out_p: Any, out_n: Any, g_p: np.random.Generator, g_n: np.random.Gener
     assert g_n.bit_generator.state == g_p.bit_generator.state, what
 
 
-def compare_ticks(tactic: Any, rng: np.random.Generator, worlds: int, mirrored: bool = False) -> int:
+def compare_ticks(tactic: Any, rng: np.random.Generator, worlds: int, mirrored: bool = False,
+                  lowered: bool = True) -> int:
     """Tick the Python (compiled) and the native automaton from the same random states; -> cases compared."""
     py_t = BoundTactic(tactic, ME, {}, REG)
     nat_b = BoundTactic(tactic, ME, {}, REG)
-    nat = _native(nat_b)
+    nat = _native(nat_b, lowered)
     spec = RobotSpec()
     n = 0
     for _ in range(worlds):
@@ -167,6 +171,12 @@ def test_library_tactics_tick_natively_as_in_python(name: str) -> None:
     t = LIBRARY.tactics[name]
     assert compare_ticks(t, rng, 300) > 150
     assert compare_ticks(t, rng, 100, mirrored=True) > 50
+
+
+@pytest.mark.parametrize("name", ["attacker", "passer", "sampled_attacker"])
+def test_called_back_expressions_tick_as_in_python(name: str) -> None:
+    rng = np.random.default_rng(sum(map(ord, name)) + 26)
+    assert compare_ticks(LIBRARY.tactics[name], rng, 200, lowered=False) > 100
 
 
 def run_frames(tactic: Any, seed: int, frames: int) -> tuple[int, int]:

@@ -51,7 +51,7 @@ def native_controller(c: Controller, callbacks: bool = False) -> Any:
                 why = "the tactic ticks with the reference closures"
             else:
                 try:
-                    nt = native_tactic(bt)
+                    nt = native_tactic(bt, ctx)
                 except Exception as e:  # a part the description cannot take: the Python path, and why
                     why = f"tactic `{bt.tactic.name}`: {e}"
         elif tactic:

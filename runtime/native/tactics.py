@@ -21,51 +21,57 @@ from ..stp.tactics import BoundTactic, _BoundState
 __all__ = ["describe", "native_tactic"]
 
 
-def _expr(e: m.Expr, fn: Any, bt: BoundTactic, params: dict[str, Any] | None = None) -> tuple[str, Any]:
-    """An expression: ("const", value) when the reference folds it, else n2's program, else Python's closure."""
-    params = bt.params if params is None else params
-    if is_constant(e, params, bt.registry):
-        return ("const", bind(e, params, bt.registry)(None))  # type: ignore[arg-type]
-    native = _lowered(e, params, bt)
-    if native is not None:
-        return ("native", native)
+def _expr(e: m.Expr, fn: Any, bt: BoundTactic, root: int | None = None, prog: Any = None) -> tuple[str, Any]:
+    """An expression: ("const", value) when the reference folds it, else n2's program root (``root`` of the
+    tactic's lowered program ``prog``), else Python's closure ``fn``."""
+    if is_constant(e, bt.params, bt.registry):
+        return ("const", bind(e, bt.params, bt.registry)(None))  # type: ignore[arg-type]
+    if root is not None and prog is not None:
+        return ("native", (prog, root))
     return ("py", fn)
 
 
-def _lowered(e: m.Expr, params: dict[str, Any], bt: BoundTactic) -> Any:
-    """n2's native program for the expression, or None where there is none (yet)."""
-    try:
-        from . import lower  # type: ignore[attr-defined]
-    except ImportError:
+def _lowered(bt: BoundTactic, ctx: Context | None) -> Any:
+    """n2's lowering of the whole tactic for the robot of ``ctx`` (one program), or None where it has none (a
+    plugin function: the closures are called back instead)."""
+    if ctx is None:
         return None
-    f = getattr(lower, "lower_expr", None)
-    return None if f is None else f(e, params, bt.registry)
+    from .lower import LowerError, lower_tactic
+
+    try:
+        return lower_tactic(bt, ctx)
+    except LowerError:
+        return None
 
 
-def _sampler(s: m.Sample, fn: Any, bt: BoundTactic) -> tuple[Any, ...]:
+def _sampler(s: m.Sample, fn: Any, bt: BoundTactic, low: Any = None, prog: Any = None) -> tuple[Any, ...]:
     """A distribution: uniform, normal and choice over native or constant expressions (their draws natively,
-    normal's by numpy); a region's uniform (and anything else) by Python's sampler ``fn(ctx, rng)``."""
+    normal's by numpy), a region's uniform natively over a native region; else Python's sampler ``fn(ctx, rng)``.
+    ``low``: n2's LoweredSample of it."""
     reg, params = bt.registry, bt.params
-    if s.dist in ("uniform", "normal", "choice"):
-        parts = [_expr(a, bind(a, params, reg), bt) for a in s.args]
-        if s.dist == "choice":
-            return ("choice", parts)
-        if len(parts) == 2:
-            return (s.dist, parts[0], parts[1])
-    if s.dist == "uniform_in" and len(s.args) == 1:
-        return ("uniform_in", _expr(s.args[0], bind(s.args[0], params, reg), bt), fn)
+    roots = low.args if low is not None else [None] * len(s.args)
+    parts = [_expr(a, bind(a, params, reg), bt, r, prog) for a, r in zip(s.args, roots, strict=True)]
+    if s.dist == "choice":
+        return ("choice", parts)
+    if s.dist in ("uniform", "normal") and len(parts) == 2:
+        return (s.dist, parts[0], parts[1])
+    if s.dist == "uniform_in" and len(parts) == 1:
+        return ("uniform_in", parts[0], fn)
     return ("py", fn)
 
 
-def _lets(lets: list[m.Let], bound: tuple[Any, ...], bt: BoundTactic) -> list[tuple[Any, ...]]:
+def _lets(lets: list[m.Let], bound: tuple[Any, ...], bt: BoundTactic, low: Any = None, prog: Any = None
+          ) -> list[tuple[Any, ...]]:
     out = []
-    for model, (slot, name, fn, sampled) in zip(lets, bound, strict=True):
+    lows = low if low is not None else [None] * len(lets)
+    for model, (slot, name, fn, sampled), lw in zip(lets, bound, lows, strict=True):
+        r = lw[2] if lw is not None else None
         if sampled:
             assert isinstance(model.value, m.Sample)
-            out.append((slot, name, "sample", _sampler(model.value, fn, bt)))
+            out.append((slot, name, "sample", _sampler(model.value, fn, bt, r, prog)))
         else:
             assert isinstance(model.value, m.Value)
-            out.append((slot, name, "expr", _expr(model.value.expr, fn, bt)))
+            out.append((slot, name, "expr", _expr(model.value.expr, fn, bt, r, prog)))
     return out
 
 
@@ -90,7 +96,8 @@ def _py_skill(st: _BoundState, bt: BoundTactic, k: int) -> tuple[Any, ...]:
     return ("pyskill", enter, tick)
 
 
-def _skill(st: _BoundState, ms: m.State, bt: BoundTactic, k: int) -> tuple[Any, ...]:
+def _skill(st: _BoundState, ms: m.State, bt: BoundTactic, k: int, low: Any = None, prog: Any = None
+           ) -> tuple[Any, ...]:
     """n3's native skill with its arguments in signature order, else the call back."""
     try:
         from . import skills  # type: ignore[attr-defined]
@@ -112,48 +119,59 @@ def _skill(st: _BoundState, ms: m.State, bt: BoundTactic, k: int) -> tuple[Any, 
             fn, point = live[p.name]
             a = ms.call.args[p.name]  # type: ignore[union-attr]
             assert isinstance(a, m.Value)
-            args.append(("live", p.name, _expr(a.expr, fn, bt), point))
+            r = low.args.get(p.name) if low is not None else None
+            args.append(("live", p.name, _expr(a.expr, fn, bt, r, prog), point))
         else:
             args.append(("fixed", st.fixed.get(p.name)))
     return ("skill", native, args)
 
 
-def describe(bt: BoundTactic) -> dict[str, Any]:
-    """The native automaton's description of a bound tactic (and of its sub-tactics, recursively)."""
+def describe(bt: BoundTactic, ctx: Context | None = None, lowered: Any = None) -> dict[str, Any]:
+    """The native automaton's description of a bound tactic (and of its sub-tactics, recursively) for the robot
+    of ``ctx``: its expressions natively where n2's lowering takes the tactic, else called back."""
     t = bt.tactic
+    low = lowered if lowered is not None else _lowered(bt, ctx)
+    prog = low.program.native if low is not None else None
     states = []
     for k, (st, ms) in enumerate(zip(bt.states, t.states, strict=True)):
+        ls = low.states[k] if low is not None else None
         clauses = []
-        for mc, (cond, branches, text) in zip(st.model_clauses, st.clauses, strict=True):
-            bs = [(_expr(mb.probability, f, bt), target)
-                  for mb, (f, target) in zip(mc.branches, branches, strict=True)]
-            clauses.append((_expr(mc.condition, cond, bt), bs, text))
+        for ci, (mc, (cond, branches, text)) in enumerate(zip(st.model_clauses, st.clauses, strict=True)):
+            groot = ls.guards[ci] if ls is not None else None
+            proots = ls.probabilities[ci] if ls is not None else [None] * len(branches)
+            bs = [(_expr(mb.probability, f, bt, r, prog), target)
+                  for mb, (f, target), r in zip(mc.branches, branches, proots, strict=True)]
+            clauses.append((_expr(mc.condition, cond, bt, groot, prog), bs, text))
         samplers = []
         if ms.call is not None:
             for name, j, _ in st.sampled:
                 a = ms.call.args[name]
                 assert isinstance(a, m.Sample)
-                samplers.append((j, _sampler(a, st.samplers[j], bt)))
+                samplers.append((j, _sampler(a, st.samplers[j], bt, ls.samples.get(name) if ls else None, prog)))
         samplers.sort(key=lambda x: x[0])
         if st.child is not None:
-            body: tuple[Any, ...] = ("child", describe(st.child))
+            child_low = ls.child if ls is not None else None
+            body: tuple[Any, ...] = ("child", describe(st.child, ctx, child_low) if child_low is not None
+                                     else describe(st.child, None))
         elif st.skill is not None:
-            body = _skill(st, ms, bt, k)
+            body = _skill(st, ms, bt, k, ls, prog)
         else:
             body = ("stop",)
         states.append({"name": st.name, "kind": st.kind, "skill_name": st.skill_name, "clauses": clauses,
-                       "lets": _lets(ms.lets, st.lets, bt), "samplers": [s for _, s in samplers],
+                       "lets": _lets(ms.lets, st.lets, bt, ls.lets if ls else None, prog),
+                       "samplers": [s for _, s in samplers],
                        "sampled": [(name, j) for name, j, _ in st.sampled], "body": body})
     return {"name": t.name, "robot": bt.robot, "robot_str": str(bt.robot), "start": bt.start,
-            "n_memory": len(t.memory), "lets": _lets(t.lets, bt.lets, bt), "states": states}
+            "n_memory": len(t.memory), "lets": _lets(t.lets, bt.lets, bt, low.lets if low else None, prog),
+            "states": states}
 
 
-def native_tactic(bt: BoundTactic) -> Any:
-    """The native automaton of a bound tactic (runtime._native.NativeTactic); raises ImportError when the
-    extension is not built."""
+def native_tactic(bt: BoundTactic, ctx: Context | None = None) -> Any:
+    """The native automaton of a bound tactic for the robot of ``ctx`` (runtime._native.NativeTactic; without a
+    context its expressions are called back); raises ImportError when the extension is not built."""
     from .. import core
 
     mod = core.native_module()
     if mod is None:
         raise ImportError("the native core is not built (pip install -e ., or scripts/build-native)")
-    return mod.NativeTactic(describe(bt))
+    return mod.NativeTactic(describe(bt, ctx))

@@ -2,6 +2,7 @@
 //! skills (native/src/skills/), each handed over from Python as the object its module makes. Until a part has
 //! its native form, runtime/native/tactics.py describes it as a call back into Python instead.
 
+use std::cell::RefCell;
 use std::sync::Arc;
 
 use pyo3::exceptions::PyTypeError;
@@ -67,17 +68,35 @@ impl Expr for ProgExpr {
     }
 }
 
+thread_local! {
+    /// The programs of the tactic being built, by their Python object (one shared copy per program).
+    static PROGRAMS: RefCell<Vec<(Py<PyAny>, Arc<Program>)>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Forget the programs of the last build (call before and after building a tactic).
+pub fn clear_programs() {
+    PROGRAMS.with(|p| p.borrow_mut().clear());
+}
+
 /// A native expression from its Python handle: (NativeProgram, root).
 pub fn native_expr(o: &Bound<'_, PyAny>) -> PyResult<E> {
     let (prog, root): (Bound<'_, PyAny>, u32) = o.extract()?;
     let p = prog.downcast::<PyProgram>().map_err(|_| {
         PyTypeError::new_err("a native expression is (NativeProgram, root) as runtime/native/lower.py makes it")
     })?;
-    let program = &p.get().program;
-    if root as usize >= program.nodes.len() {
-        return Err(PyTypeError::new_err(format!("root {root} outside the program's {} nodes", program.nodes.len())));
+    let shared = PROGRAMS.with(|ps| {
+        let mut ps = ps.borrow_mut();
+        if let Some((_, a)) = ps.iter().find(|(o, _)| o.bind(prog.py()).is(&prog)) {
+            return a.clone();
+        }
+        let a = Arc::new(p.get().program.clone());
+        ps.push((prog.clone().unbind(), a.clone()));
+        a
+    });
+    if root as usize >= shared.nodes.len() {
+        return Err(PyTypeError::new_err(format!("root {root} outside the program's {} nodes", shared.nodes.len())));
     }
-    Ok(Arc::new(ProgExpr { prog: Arc::new(program.clone()), root }))
+    Ok(Arc::new(ProgExpr { prog: shared, root }))
 }
 
 /// A native skill from its Python handle.

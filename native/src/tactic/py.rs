@@ -461,7 +461,10 @@ impl NativeTactic {
     fn new(desc: &Bound<'_, PyAny>) -> PyResult<Self> {
         let robot = desc.get_item("robot")?;
         let (team, id): (String, i64) = robot.extract()?;
-        Ok(NativeTactic { tactic: Arc::new(tactic_from(desc)?), robot: robot.unbind(), me: (team_of(&team)?, id) })
+        super::lower::clear_programs();
+        let t = tactic_from(desc);
+        super::lower::clear_programs();
+        Ok(NativeTactic { tactic: Arc::new(t?), robot: robot.unbind(), me: (team_of(&team)?, id) })
     }
 
     /// None when every part of the tactic runs natively, else what runs in Python (the reason for the Python

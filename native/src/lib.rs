@@ -19,6 +19,7 @@ pub mod rules;
 pub mod tactic;
 pub mod world;
 pub mod tree;
+pub mod skills;
 
 /// The crate's version, so Python can tell an out-of-date build from the source it runs with.
 #[pyfunction]
@@ -60,6 +61,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_mod, m)?)?;
     rng::register(m)?;
     game::register(m)?;
+    skills::py::register(m)?;
     field::register(m)?;
     expr::register(m)?;
     tactic::register(m)?;

@@ -45,6 +45,15 @@ fn main() {
         crc = crc32(crc, b"\0");
     }
     println!("cargo:rustc-env=TACTIC_NATIVE_SOURCE_CRC={crc:08x}");
-    println!("cargo:rerun-if-changed=src");
-    println!("cargo:rerun-if-changed=Cargo.toml");
+    // every file and folder by name: a folder alone did not rerun this script after files came in by git
+    for (name, _) in &rel {
+        println!("cargo:rerun-if-changed={name}");
+    }
+    let mut dirs = vec![root.join("src")];
+    while let Some(d) = dirs.pop() {
+        println!("cargo:rerun-if-changed={}", d.strip_prefix(&root).unwrap().to_string_lossy());
+        if let Ok(rd) = fs::read_dir(&d) {
+            dirs.extend(rd.flatten().map(|e| e.path()).filter(|p| p.is_dir()));
+        }
+    }
 }

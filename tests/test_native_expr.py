@@ -22,8 +22,9 @@ from runtime.native.lower import LowerError, lower_expr, lower_tactic
 from runtime.stp import codegen
 from runtime.stp.closures import EvaluationError, bind, to_point
 from runtime.stp.context import Context
+from runtime.stp.plays import RoleTactics, bind_play
 from runtime.stp.registry import default_registry
-from runtime.stp.tactics import BoundTactic, TacticState
+from runtime.stp.tactics import BoundTactic, TacticState, bind_params
 from runtime.world.field import Field
 from runtime.world.types import BallState, RobotId, RobotState, WorldState
 from tactic_dsl import compile_paths, compile_source
@@ -107,9 +108,9 @@ tactic outer() {
 }
 """
 TACTICS = dict(compile_source(CORPUS, registry=REG).tactics)
-TACTICS.update(compile_paths([ROOT / "tactics", ROOT / "examples", ROOT / "benchmarks" / "scenes.tactic",
-                              ROOT / "tests" / "corpus" / "clean_structure.tactic"],
-                             registry=REG).library.tactics)
+LIBRARY = compile_paths([ROOT / "tactics", ROOT / "examples", ROOT / "benchmarks" / "scenes.tactic",
+                         ROOT / "tests" / "corpus" / "clean_structure.tactic"], registry=REG).library
+TACTICS.update(LIBRARY.tactics)
 MES = (RobotId("blue", 0), RobotId("yellow", 1))
 
 
@@ -139,8 +140,8 @@ def _codegen_fn(bt: BoundTactic, ctx: Context, e: m.Expr, params: dict[str, Any]
 class Case:
     """Every expression of one tactic bound to one robot: Python (codegen and the closures) and native roots."""
 
-    def __init__(self, tactic: m.Tactic, me: RobotId):
-        self.bt = BoundTactic(tactic, me, {}, REG)
+    def __init__(self, tactic: m.Tactic | BoundTactic, me: RobotId):
+        self.bt = tactic if isinstance(tactic, BoundTactic) else BoundTactic(tactic, me, {}, REG)
         self.ctx = Context(None, FIELD, FIELD.regions, me)  # type: ignore[arg-type]
         self.lowered = lower_tactic(self.bt, self.ctx)
         self.program = self.lowered.program
@@ -332,6 +333,26 @@ def test_sub_tactic_outcomes_and_bound_arguments_are_pythons() -> None:
     for _ in range(300):
         ws, _ = _numpy_world(rng, 0)
         assert check(c, ws, rng) == len(c.exprs)
+
+
+@pytest.mark.parametrize("name", sorted(LIBRARY.plays))
+def test_play_bound_tactics_are_pythons(name: str) -> None:
+    """The tactics a play puts on its robots (arguments bound to the play's parameters and to `role(NAME)`)."""
+    play = LIBRARY.plays[name]
+    chosen = {r.name: RobotId("blue", i) for i, r in enumerate(play.roles)}
+    params = bind_params(play.params, {}, {}, REG, f"play `{name}`")
+    bound: list[BoundTactic] = []
+    for agent in bind_play(play, params, chosen, LIBRARY, REG):
+        t = agent.tactic
+        bound.extend(t.bound if isinstance(t, RoleTactics) else [t])
+    rng = np.random.default_rng(sum(map(ord, name)))
+    n = 0
+    for bt in bound:
+        c = Case(bt, bt.robot)
+        for _ in range(60):
+            ws, _ = _numpy_world(rng, 0)
+            n += check(c, ws, rng)
+    assert bound and n == 60 * sum(len(Case(bt, bt.robot).exprs) for bt in bound)
 
 
 @pytest.mark.parametrize("name", sorted(n for n in TACTICS if n != "corpus"))

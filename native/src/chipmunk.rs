@@ -187,15 +187,16 @@ impl Batch {
         }
     }
 
-    pub fn data_ptr(&mut self) -> *mut c_void {
-        &mut *self.data as *mut BatchedData as *mut c_void
+    /// The descriptor for a batched iterator (which only reads it; the arrays it fills are C memory).
+    pub fn data_ptr(&self) -> *mut c_void {
+        &*self.data as *const BatchedData as *mut c_void
     }
 
-    pub fn set_float_num(&mut self, v: i32) {
+    pub fn set_float_num(&self, v: i32) {
         unsafe { (*self.floats).num = v }
     }
 
-    pub fn set_int_num(&mut self, v: i32) {
+    pub fn set_int_num(&self, v: i32) {
         unsafe { (*self.ints).num = v }
     }
 

@@ -8,6 +8,7 @@
 
 pub mod py;
 
+use std::cell::Cell;
 use std::collections::{BTreeMap, HashMap};
 use std::ffi::c_void;
 use std::sync::Arc as Rc;
@@ -215,7 +216,7 @@ pub struct World {
     fired: bool,
     cmds: Vec<Cmd>,
     /// the read buffer holds the bodies as they are (no step, restore or teleport since the last read)
-    read_valid: bool,
+    read_valid: Cell<bool>,
     // --- pymunk batch buffers ---
     get: Batch,
     set: Batch,
@@ -275,7 +276,7 @@ impl World {
             cooldown: vec![0.0; n],
             fired: false,
             cmds: vec![Cmd { rf: false, ..Cmd::default() }; n],
-            read_valid: false,
+            read_valid: Cell::new(false),
             get,
             set,
             force,
@@ -301,20 +302,20 @@ impl World {
 
     /// The bodies change outside the world (a teleport through pymunk): the read buffer is stale.
     pub fn invalidate(&mut self) {
-        self.read_valid = false;
+        self.read_valid.set(false);
     }
 
     /// Read every body's (angle, x, y, vx, vy, w) into the read buffer (physics.py `_look`).
-    fn look(&mut self) {
+    fn look(&self) {
         self.get.set_float_num(0);
         let d = self.get.data_ptr();
         unsafe { (self.cp.space_each_body)(self.h.space, self.cp.body_get_batched, d) };
-        self.read_valid = true;
+        self.read_valid.set(true);
     }
 
     /// The bodies as they are: (angle, x, y, vx, vy, w) per body, in body order (statics last).
-    pub fn bodies(&mut self) -> &[f64] {
-        if !self.read_valid {
+    pub fn bodies(&self) -> &[f64] {
+        if !self.read_valid.get() {
             self.look();
         }
         self.get.floats(6 * self.nb)
@@ -358,7 +359,7 @@ impl World {
             self.push_forces();
             unsafe { (self.cp.space_step)(self.h.space, h) };
         }
-        self.read_valid = false;
+        self.read_valid.set(false);
     }
 
     /// The bare Chipmunk part alone: `substeps` calls of `cpSpaceStep` (no reset, no forces), for benchmarks.
@@ -367,7 +368,7 @@ impl World {
         for _ in 0..self.cfg.substeps {
             unsafe { (self.cp.space_step)(self.h.space, h) };
         }
-        self.read_valid = false;
+        self.read_valid.set(false);
     }
 
     /// Advance by `dt` seconds under one action per robot (body order); returns the contacts, one per pair
@@ -384,7 +385,7 @@ impl World {
                 return Err(StepError::NonFinite(k));
             }
         }
-        if !self.read_valid {
+        if !self.read_valid.get() {
             self.look();
         }
         let ns = 6 * self.nb;
@@ -409,7 +410,7 @@ impl World {
         let contacts = self.contacts(&runs, &vals0);
         self.last_contacts = contacts;
         self.vals0 = vals0;
-        self.read_valid = false;
+        self.read_valid.set(false);
         Ok(&self.last_contacts)
     }
 
@@ -948,9 +949,9 @@ impl World {
     }
 
     /// The whole mutable state as bytes, in the format of Python's `SimWorld.snapshot` (`_floats` + `_extras`).
-    pub fn snapshot_into(&mut self, out: &mut Vec<u8>) {
+    pub fn snapshot_into(&self, out: &mut Vec<u8>) {
         let n = self.n;
-        if !self.read_valid {
+        if !self.read_valid.get() {
             self.look();
         }
         out.clear();
@@ -970,7 +971,7 @@ impl World {
         }
     }
 
-    pub fn snapshot(&mut self) -> Vec<u8> {
+    pub fn snapshot(&self) -> Vec<u8> {
         let mut v = Vec::new();
         self.snapshot_into(&mut v);
         v
@@ -1009,7 +1010,7 @@ impl World {
         for k in 0..n {
             self.held[k] = snap[b + 1 + k] != 0;
         }
-        self.read_valid = false;
+        self.read_valid.set(false);
         Ok(())
     }
 
@@ -1045,8 +1046,8 @@ impl World {
 
     /// The current state as `state()` gives it, into `pic` (robots in body order: sorted by team, then id;
     /// angles wrapped to [-pi, pi], `has_ball` from the break-beam box).
-    pub fn picture(&mut self, pic: &mut Picture) {
-        if !self.read_valid {
+    pub fn picture(&self, pic: &mut Picture) {
+        if !self.read_valid.get() {
             self.look();
         }
         let vals = self.get.floats(6 * self.nb);

@@ -27,6 +27,8 @@ pub struct NativeWorld {
     keep: PyObject,
     acts: Vec<Action>,
     snap: Vec<u8>,
+    robot_str: Py<PyString>,
+    field_str: Py<PyString>,
 }
 
 fn get<'py, T: FromPyObject<'py>>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<T> {
@@ -72,7 +74,7 @@ impl NativeWorld {
             )));
         }
         let num = |i: usize| -> PyResult<f64> {
-            t.get_item(i)?.extract::<f64>().map_err(|_| {
+            t.get_borrowed_item(i)?.extract::<f64>().map_err(|_| {
                 PyTypeError::new_err(format!(
                     "action for {}: field {i} must be a number, got {}",
                     self.name(py, k),
@@ -84,10 +86,15 @@ impl NativeWorld {
         if !(tx + ty + cw + ks).is_finite() {
             return Err(PyValueError::new_err(format!("non-finite action for {}: {}", self.name(py, k), a.repr()?)));
         }
-        let frame = t.get_item(3)?;
-        let rf = if frame.eq("robot")? {
+        let frame = t.get_borrowed_item(3)?;
+        // the literals are interned: identity first, then equality (a frame string built at run time)
+        let rf = if frame.is(&self.robot_str) {
             true
-        } else if frame.eq("field")? {
+        } else if frame.is(&self.field_str) {
+            false
+        } else if frame.eq(self.robot_str.bind(py))? {
+            true
+        } else if frame.eq(self.field_str.bind(py))? {
             false
         } else {
             return Err(PyValueError::new_err(format!(
@@ -102,8 +109,8 @@ impl NativeWorld {
             w: cw,
             robot_frame: rf,
             kick_speed: ks,
-            chip: t.get_item(5)?.is_truthy()?,
-            dribbler: t.get_item(6)?.is_truthy()?,
+            chip: t.get_borrowed_item(5)?.is_truthy()?,
+            dribbler: t.get_borrowed_item(6)?.is_truthy()?,
         })
     }
 
@@ -220,6 +227,8 @@ impl NativeWorld {
             keep: get(config, "keep")?,
             acts: Vec::new(),
             snap: Vec::new(),
+            robot_str: PyString::intern(py, "robot").unbind(),
+            field_str: PyString::intern(py, "field").unbind(),
         })
     }
 

@@ -17,6 +17,7 @@ from ..stp import codegen
 from ..stp.closures import bind, is_constant
 from ..stp.context import Context
 from ..stp.tactics import BoundTactic, _BoundState
+from ..world.spec import RobotSpec
 
 __all__ = ["describe", "native_tactic"]
 
@@ -96,15 +97,23 @@ def _py_skill(st: _BoundState, bt: BoundTactic, k: int) -> tuple[Any, ...]:
     return ("pyskill", enter, tick)
 
 
-def _skill(st: _BoundState, ms: m.State, bt: BoundTactic, k: int, low: Any = None, prog: Any = None
-           ) -> tuple[Any, ...]:
+def _builtin(st: _BoundState, ms: m.State, ctx: Context | None) -> tuple[Any, ...] | None:
+    """n3's native twin of the state's skill for the robot of ``ctx``: (name, spec, field, opponent goal's
+    anchor), or None for a skill written in Python (a plugin, or a built-in's name taken by one)."""
+    from .skills import NATIVE_SKILLS
+
+    if ctx is None or ms.call is None or ms.call.skill not in NATIVE_SKILLS or st.skill is None:
+        return None
+    if not type(st.skill).__module__.startswith("runtime.stp.skills"):
+        return None
+    spec = ctx.spec if isinstance(ctx.spec, RobotSpec) else None
+    return (ms.call.skill, spec, ctx.field, ctx.regions["opponent_goal"].anchor)
+
+
+def _skill(st: _BoundState, ms: m.State, bt: BoundTactic, k: int, ctx: Context | None, low: Any = None,
+           prog: Any = None) -> tuple[Any, ...]:
     """n3's native skill with its arguments in signature order, else the call back."""
-    try:
-        from . import skills  # type: ignore[attr-defined]
-    except ImportError:
-        return _py_skill(st, bt, k)
-    f = getattr(skills, "native_skill", None)
-    native = None if f is None or ms.call is None else f(ms.call.skill, bt.registry)
+    native = _builtin(st, ms, ctx)
     if native is None:
         return _py_skill(st, bt, k)
     sig = bt.registry.skills[ms.call.skill]  # type: ignore[union-attr]
@@ -122,7 +131,10 @@ def _skill(st: _BoundState, ms: m.State, bt: BoundTactic, k: int, low: Any = Non
             r = low.args.get(p.name) if low is not None else None
             args.append(("live", p.name, _expr(a.expr, fn, bt, r, prog), point))
         else:
-            args.append(("fixed", st.fixed.get(p.name)))
+            v = st.fixed.get(p.name)
+            if v is not None:
+                bt.check_finite(k, p.name, v)
+            args.append(("fixed", v))
     return ("skill", native, args)
 
 
@@ -154,7 +166,7 @@ def describe(bt: BoundTactic, ctx: Context | None = None, lowered: Any = None) -
             body: tuple[Any, ...] = ("child", describe(st.child, ctx, child_low) if child_low is not None
                                      else describe(st.child, None))
         elif st.skill is not None:
-            body = _skill(st, ms, bt, k, ls, prog)
+            body = _skill(st, ms, bt, k, ctx, ls, prog)
         else:
             body = ("stop",)
         states.append({"name": st.name, "kind": st.kind, "skill_name": st.skill_name, "clauses": clauses,

@@ -9,7 +9,10 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 
 use super::automaton::E;
-use super::value::{Env, Expr, Outcome, Skill, TErr, Value};
+use super::value::{Env, Expr, Outcome, Skill, TErr, Value, Vars};
+use crate::field::Field;
+use crate::picture::Action;
+use crate::skills::{self, SkillEnv, SkillKind, Spec};
 use crate::expr::py::PyProgram;
 use crate::expr::{self, Program, RobotRef};
 
@@ -99,8 +102,80 @@ pub fn native_expr(o: &Bound<'_, PyAny>) -> PyResult<E> {
     Ok(Arc::new(ProgExpr { prog: shared, root }))
 }
 
-/// A native skill from its Python handle.
+/// A built-in skill natively (n3's native/src/skills/) for one robot: its spec, the field, the opponent goal's
+/// anchor (what its `SkillEnv` reads besides the picture).
+pub struct BuiltinSkill {
+    pub kind: SkillKind,
+    pub spec: Spec,
+    pub field: Field,
+    pub opp_goal: (f64, f64),
+}
+
+fn skill_value(v: &Value) -> Result<skills::Value, TErr> {
+    Ok(match v {
+        Value::None => skills::Value::None,
+        Value::Num(x) => skills::Value::Num(*x),
+        Value::Int(i) => skills::Value::Num(*i as f64),
+        Value::Bool(b) => skills::Value::Num(if *b { 1.0 } else { 0.0 }),
+        Value::Point(x, y) => skills::Value::Point(*x, *y),
+        Value::Robot(t, i) if (0..256).contains(i) => skills::Value::Robot(*t, *i as u8),
+        other => return Err(TErr::Msg(format!("a skill argument {} has no native form", other.repr()))),
+    })
+}
+
+impl BuiltinSkill {
+    fn call<T>(&self, env: &Env<'_, '_>, args: &[Value],
+               f: impl FnOnce(&SkillEnv, &[skills::Value]) -> Result<T, skills::SkillError>) -> Result<T, TErr> {
+        let Some(me) = env.me_index else {
+            return Err(TErr::Msg(format!("robot {}{} is not on the field", if env.me.0 == 0 { "blue" } else { "yellow" },
+                                         env.me.1)));
+        };
+        let mut a = [skills::Value::None; 8];
+        let n = args.len();
+        if n > a.len() {
+            return Err(TErr::Msg(format!("{}: {n} arguments", self.kind.name())));
+        }
+        for (slot, v) in a.iter_mut().zip(args) {
+            *slot = skill_value(v)?;
+        }
+        let senv = SkillEnv { pic: env.pic, game: env.game, field: &self.field, me, spec: &self.spec,
+                              entered_at: env.entered_at, opp_goal: self.opp_goal };
+        f(&senv, &a[..n]).map_err(|e| TErr::Msg(e.0))
+    }
+}
+
+impl Skill for BuiltinSkill {
+    fn enter(&self, env: &mut Env<'_, '_>, args: &[Value]) -> Result<Vars, TErr> {
+        self.call(env, args, |e, a| skills::enter(self.kind, e, a)).map(Vars::Native)
+    }
+
+    fn tick(&self, env: &mut Env<'_, '_>, args: &[Value], vars: &Vars) -> Result<(Action, Vars, bool), TErr> {
+        let Vars::Native(v) = vars else {
+            return Err(TErr::Msg(format!("{}: the tactic state holds no variables of this skill", self.kind.name())));
+        };
+        self.call(env, args, |e, a| skills::tick(self.kind, e, a, v)).map(|(a, v, b)| (a, Vars::Native(v), b))
+    }
+
+    fn vars_to_py(&self, py: Python<'_>, vars: &Vars) -> PyResult<PyObject> {
+        match vars {
+            Vars::Native(v) => Ok(skills::py::vars_to_py(py, v)?.unbind()),
+            Vars::Obj(o) => Ok(o.0.clone_ref(py)),
+            _ => Ok(py.None()),
+        }
+    }
+
+    fn vars_from_py(&self, obj: &Bound<'_, PyAny>) -> PyResult<Vars> {
+        if obj.is_none() {
+            return Ok(Vars::None);
+        }
+        Ok(Vars::Native(skills::py::vars_from_py(self.kind, obj)?))
+    }
+}
+
+/// A built-in skill from its description: (name, spec or None, field, opponent goal's anchor).
 pub fn native_skill(o: &Bound<'_, PyAny>) -> PyResult<Arc<dyn Skill>> {
-    Err(PyTypeError::new_err(format!("no native skill for {}: this build has no native skills yet",
-                                     o.get_type().name()?)))
+    let (name, spec, field, opp_goal): (String, Bound<'_, PyAny>, Bound<'_, PyAny>, (f64, f64)) = o.extract()?;
+    let kind = SkillKind::from_name(&name)
+        .ok_or_else(|| PyTypeError::new_err(format!("no native skill {name:?}: a skill written in Python")))?;
+    Ok(Arc::new(BuiltinSkill { kind, spec: Spec::from_py(&spec)?, field: Field::from_py(&field)?, opp_goal }))
 }

@@ -100,20 +100,12 @@ pub enum Outcome {
     Failure,
 }
 
-/// A native skill's variables V, as the skill lays them out (up to eight numbers; truth values and stages as
-/// 0/1/2...). The skill converts them to and from its Python named tuple.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SkillVars {
-    pub kind: u16,
-    pub f: [f64; 8],
-}
-
-/// The V of a tactic state: nothing (terminal and skill-less states), a native skill's variables, a sub-tactic's
-/// whole state, or a Python skill's object.
+/// The V of a tactic state: nothing (terminal and skill-less states), a native skill's variables (n3's), a
+/// sub-tactic's whole state, or a Python skill's object.
 #[derive(Clone, Debug)]
 pub enum Vars {
     None,
-    Skill(SkillVars),
+    Native(crate::skills::Vars),
     Child(Box<TState>),
     Obj(Arc<PyObj>),
 }

@@ -35,7 +35,6 @@ import ast
 import copy
 import inspect
 import math
-import threading
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -43,6 +42,7 @@ from tactic_dsl import model as m
 from tactic_dsl.registry import Registry
 
 from ..world.types import BallState, RobotAction, RobotId, RobotState
+from .ast_lock import AST_LOCK  # every ast.parse and compile(tree) here runs under it
 from .closures import EvaluationError, _bind, binary, divide, negate, to_point
 from .context import Context, robot_spec
 from .tags import SPECIALIZE_ATTR, depends_of, written_out_as
@@ -52,11 +52,6 @@ if TYPE_CHECKING:
 
 INF = math.inf
 
-# Python 3.11's conversions between ast objects and the compiler's own tree keep one recursion count per process:
-# two threads converting at once (a threaded live planner compiling its tactics while the main thread compiles its
-# own) can fail with "SystemError: AST constructor recursion depth mismatch". This module's ast.parse and
-# compile(tree) run one at a time.
-AST_LOCK = threading.Lock()
 
 # one slot number per shared world query (function, constant arguments), across all tactics
 _SLOTS: dict[tuple[Any, ...], int] = {}

@@ -21,6 +21,8 @@ import textwrap
 from collections.abc import Callable, Mapping
 from typing import Any, TypeVar
 
+from ..ast_lock import AST_LOCK
+
 F = TypeVar("F", bound=Callable[..., Any])
 
 _INLINABLE: dict[Any, ast.FunctionDef] = {}  # helper -> its parsed definition (checked)
@@ -38,7 +40,8 @@ def _definition(fn: Any) -> ast.FunctionDef:
     src = getattr(fn, "__tactic_source__", None)
     if not isinstance(src, str):
         src = textwrap.dedent(inspect.getsource(fn))
-    tree = ast.parse(src)
+    with AST_LOCK:  # (Python 3.11: one thread at a time, runtime.stp.ast_lock)
+        tree = ast.parse(src)
     fdef = tree.body[0] if len(tree.body) == 1 else None
     if not isinstance(fdef, ast.FunctionDef):
         raise InlineError(f"{fn.__qualname__}: not one function definition")

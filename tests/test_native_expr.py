@@ -78,6 +78,10 @@ tactic corpus(k: number = 2, reach: length = 0.4 m, target: point = (1 m, -0.5 m
     when done and not (ball_speed == 0 m/s) or ball_speed != ball_speed -> t
     when distance(spot, ball) > 0.1 m or tally > 3 s -> t
     when nearest_teammate == self or nearest_opponent != opponent(0) -> t
+    when has_ball(robot(x(ball) / 1 m)) or speed(opponent(y(ball) * 2 / 1 m)) > 1 m/s -> t
+    when ball_toward(center_circle, 0 m, 0 m/s) -> t
+    when has_ball(robot((1 m + x(ball)) / distance(ball, ball))) -> t
+    when has_ball(opponent((time - time) / 1 s * ((1 m + x(ball)) / distance(ball, ball)))) -> t
   }
   state t = GetBall(speed = 1 m/s, face = target - ball) {
     when done -> s
@@ -213,7 +217,7 @@ def _same(a: Any, b: Any) -> bool:
 def _python(f: Any, *args: Any) -> Any:
     try:
         return f(*args)
-    except (EvaluationError, KeyError, TypeError, ValueError, OverflowError) as e:
+    except (EvaluationError, KeyError, TypeError, ValueError, OverflowError, ZeroDivisionError) as e:
         msg = repr(e.args[0]) if isinstance(e, KeyError) else str(e)
         return ("error", type(e).__name__, msg)
 

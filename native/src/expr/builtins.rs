@@ -129,22 +129,26 @@ fn clear_path(p: &Picture, (x0, y0): (f64, f64), (x1, y1): (f64, f64), margin: f
 }
 
 /// `ball_toward(region, margin, min_speed)`.
-fn ball_toward(p: &Picture, region: &Region, margin: f64, min_speed: f64) -> bool {
+fn ball_toward(p: &Picture, region: &Region, margin: f64, min_speed: f64) -> Result<bool, EvalError> {
     let b = &p.ball;
     let speed = hypot(b.vx, b.vy);
     if speed < min_speed {
-        return false;
+        return Ok(false);
     }
     match *region {
         Region::Rect { x0, y0, x1, y1, .. } | Region::Segment { x0, y0, x1, y1 } => {
             let (x0, x1) = sorted2(x0, x1);
             let (y0, y1) = sorted2(y0, y1);
-            ray_hits_box(b.x, b.y, b.vx, b.vy, x0 - margin, y0 - margin, x1 + margin, y1 + margin)
+            Ok(ray_hits_box(b.x, b.y, b.vx, b.vy, x0 - margin, y0 - margin, x1 + margin, y1 + margin))
         }
         Region::Circle { r, .. } => {
             let (ax, ay) = region.anchor();
-            let t = ((ax - b.x) * b.vx + (ay - b.y) * b.vy) / (speed * speed);
-            t > 0.0 && hypot(b.x + t * b.vx - ax, b.y + t * b.vy - ay) <= margin + r
+            let den = speed * speed;
+            if den == 0.0 {
+                return Err(EvalError::ZeroDivision); // a still ball and min_speed <= 0: Python divides by zero
+            }
+            let t = ((ax - b.x) * b.vx + (ay - b.y) * b.vy) / den;
+            Ok(t > 0.0 && hypot(b.x + t * b.vx - ax, b.y + t * b.vy - ay) <= margin + r)
         }
     }
 }
@@ -212,7 +216,7 @@ pub fn call(prog: &Program, n: &Node, env: &Env, p: &Picture) -> Result<Value, E
             Value::Bool(heading_error(robot(p, &args[2])?, tx, ty).abs() <= tol)
         }
         op::CLEAR_PATH => Value::Bool(clear_path(p, point(&args[0])?, point(&args[1])?, num(&args[2])?)),
-        op::BALL_TOWARD => Value::Bool(ball_toward(p, region(prog, &args[0])?, num(&args[1])?, num(&args[2])?)),
+        op::BALL_TOWARD => Value::Bool(ball_toward(p, region(prog, &args[0])?, num(&args[1])?, num(&args[2])?)?),
         op::BALL_CROSSING => {
             let (x, y) = ball_crossing(p, region(prog, &args[0])?);
             Value::Point(x, y)

@@ -104,8 +104,10 @@ pub enum EvalError {
     MeMissing(RobotRef),
     /// A value of the wrong kind for an operation (Python: `TypeError` / `AttributeError`).
     Type(String),
-    /// `int()` of a NaN or an infinite number (Python: `ValueError` / `OverflowError`).
+    /// `int()` of a NaN (Python: `ValueError`) or an infinite number (`OverflowError`).
     NotWhole(f64),
+    /// A float division by zero in a built-in (Python: `ZeroDivisionError`).
+    ZeroDivision,
     /// A malformed program (a node that refers to a later node, an unknown opcode...): a bug of the lowering.
     Program(String),
 }
@@ -118,7 +120,10 @@ impl EvalError {
             EvalError::MeMissing(r) => format!("RobotId(team='{}', id={})",
                                                 if r.team == 0 { "blue" } else { "yellow" }, r.id),
             EvalError::Type(s) => s.clone(),
-            EvalError::NotWhole(x) => format!("cannot convert float {x} to integer"),
+            EvalError::NotWhole(x) => {
+                format!("cannot convert float {} to integer", if x.is_nan() { "NaN" } else { "infinity" })
+            }
+            EvalError::ZeroDivision => "float division by zero".to_string(),
             EvalError::Program(s) => format!("malformed native expression program: {s}"),
         }
     }

@@ -19,7 +19,9 @@ pub fn to_py_err(e: &EvalError) -> PyErr {
     match e {
         EvalError::MeMissing(_) => PyKeyError::new_err(e.message()),
         EvalError::Type(_) => pyo3::exceptions::PyTypeError::new_err(e.message()),
-        EvalError::NotWhole(_) => PyValueError::new_err(e.message()),
+        EvalError::NotWhole(x) if x.is_nan() => PyValueError::new_err(e.message()),
+        EvalError::NotWhole(_) => pyo3::exceptions::PyOverflowError::new_err(e.message()),
+        EvalError::ZeroDivision => pyo3::exceptions::PyZeroDivisionError::new_err(e.message()),
         _ => EvaluationError::new_err(e.message()),
     }
 }

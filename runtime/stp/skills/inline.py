@@ -16,6 +16,7 @@ import ast
 import builtins
 import copy
 import inspect
+import linecache
 import math
 import textwrap
 from collections.abc import Callable, Mapping
@@ -251,7 +252,9 @@ def source_function(text: str, name: str, namespace: Mapping[str, Any] | None = 
     key = (text, name, tuple(sorted((k, id(v)) for k, v in ns.items() if k != "__builtins__")))
     fn = _SOURCE_FUNCTIONS.get(key)
     if fn is None:
-        exec(compile(text, f"<skills {name}>", "exec"), ns)
+        filename = f"<skills {name} {len(_SOURCE_FUNCTIONS)}>"
+        linecache.cache[filename] = (len(text), None, text.splitlines(True), filename)  # tracebacks show the text
+        exec(compile(text, filename, "exec"), ns)
         fn = _SOURCE_FUNCTIONS[key] = ns[name]
         fn.__tactic_source__ = text
     return fn

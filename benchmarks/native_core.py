@@ -13,6 +13,13 @@ snapshots:
 
 and prints the ratios against the Python core measured in the same run, and Chipmunk's share of the native
 step. A script, not a test (n4/n5 add the tactics' and the tree's rows).
+
+The planner rows (``--planner-iterations``, default 2000): a BK-BGT search with an unreachable goal on each
+planner core (the world and tactics on $TACTIC_CORE's), the search loop (selection, continuation, budget)
+and the node insertion (``add``: the heuristic ``score`` and the bookkeeping, ``add-score``) in CPU us per
+expansion, the fastest of ``--repeat``; and ``--memory-nodes N`` grows one N-node tree per core and reports
+its bytes per node (the native tree's storage plus what tracemalloc sees of the Python side; the Python tree:
+tracemalloc alone).
 """
 
 from __future__ import annotations
@@ -29,9 +36,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import numpy as np  # noqa: E402
 
+from runtime.planner import BGTPlanner, Budget, Problem  # noqa: E402
+from runtime.planner.native_tree import NativeTree  # noqa: E402
+from runtime.planner.tree import Tree  # noqa: E402
 from runtime.scene import build_scene  # noqa: E402
 from runtime.world.physics import SimWorld  # noqa: E402
-from tactic_dsl import compile_paths  # noqa: E402
+from tactic_dsl import compile_condition, compile_paths  # noqa: E402
 
 DT = 1 / 60
 
@@ -126,15 +136,99 @@ def bench(lib: Any, scene: str, frames: int, repeat: int) -> None:
           f" us, native {sum(rows[k][1] for k in ('step+state', 'snapshot', 'restore')):.1f} us")
 
 
+def planner_problem(lib: Any, scene: str) -> Problem:
+    """The scene with a goal no node reaches and no horizon: every expansion of the budget is made."""
+    return Problem.from_scene(build_scene(lib.scenes[scene], lib), compile_condition("false"), "false", horizon=None)
+
+
+def planner_rows(lib: Any, scene: str, iterations: int, repeat: int) -> None:
+    """The search loop's and the node insertion's us per expansion on both planner cores (same tree), in CPU
+    time (the machine is shared: wall time counts the other processes)."""
+    pc = time.process_time
+    acc = {"expand": 0.0, "add": 0.0, "score": 0.0}
+    expand, add_py, add_nat, score_at = Tree.expand, Tree._add, NativeTree._add, Problem.score_at
+
+    def timed(fn: Callable[..., Any], key: str) -> Callable[..., Any]:
+        def f(*a: Any) -> Any:
+            t0 = pc()
+            r = fn(*a)
+            acc[key] += pc() - t0
+            return r
+        return f
+
+    rows: dict[str, dict[str, float]] = {}
+    nodes = {}
+    Tree.expand, Tree._add, NativeTree._add, Problem.score_at = (  # type: ignore[method-assign]
+        timed(expand, "expand"), timed(add_py, "add"), timed(add_nat, "add"), timed(score_at, "score"))
+    try:
+        for core in ("python", "native"):
+            best: dict[str, float] = {}
+            for _ in range(repeat):
+                p = planner_problem(lib, scene)
+                acc["expand"] = acc["add"] = acc["score"] = 0.0
+                res = BGTPlanner(core=core).solve(p, Budget(iterations=iterations), seed=1, clock=pc)
+                total = res.stats.elapsed  # from the loop's start (the tactics compiled, the root made)
+                n = res.stats.iterations
+                got = {"loop": (total - acc["expand"]) / n * 1e6, "add": acc["add"] / n * 1e6,
+                       "score": acc["score"] / n * 1e6, "expansion": total / n * 1e6}
+                got["add-score"] = got["add"] - got["score"]
+                got["loop+add"] = got["loop"] + got["add"]
+                for k, v in got.items():
+                    best[k] = min(best.get(k, v), v)
+                nodes[core] = (len(res.tree), [res.tree.snap[j] for j in range(0, len(res.tree), 97)],
+                               res.best_node)
+            rows[core] = best
+    finally:
+        Tree.expand, Tree._add, NativeTree._add, Problem.score_at = (  # type: ignore[method-assign]
+            expand, add_py, add_nat, score_at)
+    assert nodes["python"] == nodes["native"], "the planner cores grew different trees"
+    print(f"  planner (BK-BGT, {iterations} expansions, us per expansion, fastest of {repeat}):")
+    print(f"  {'':12s} {'python':>9s} {'native':>9s} {'speed-up':>9s}")
+    for k in ("loop", "add", "score", "add-score", "loop+add", "expansion"):
+        a, b = rows["python"][k], rows["native"][k]
+        print(f"  {k:12s} {a:9.2f} {b:9.2f} {a / b:8.1f}x")
+
+
+def memory_rows(lib: Any, scene: str, n_nodes: int) -> None:
+    """Bytes per node of an ``n_nodes`` tree on each planner core."""
+    import tracemalloc
+
+    for core in ("python", "native"):
+        p = planner_problem(lib, scene)
+        planner = BGTPlanner(core=core)
+        tracemalloc.start()
+        base = tracemalloc.get_traced_memory()[0]
+        res = planner.solve(p, Budget(iterations=10 * n_nodes, nodes=n_nodes), seed=1)
+        py_side = tracemalloc.get_traced_memory()[0] - base
+        tracemalloc.stop()
+        tree = res.tree
+        native = tree.nbytes() if isinstance(tree, NativeTree) else 0
+        n = len(tree)
+        total = py_side + native
+        print(f"  memory {core:6s}: {n} nodes, {total / 2**20:6.1f} MiB, {total / n:6.0f} B/node "
+              f"(native storage {native / n:.0f} B/node, Python side {py_side / n:.0f} B/node)")
+        del res, tree
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", action="append", help="scene(s) of benchmarks/scenes.tactic (default: 6v6, 11v11)")
     ap.add_argument("--frames", type=int, default=300)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--planner-iterations", type=int, default=2000, help="expansions of the planner rows (0: none)")
+    ap.add_argument("--memory-nodes", type=int, default=0, help="bytes per node of a tree this big (0: not run)")
+    ap.add_argument("--no-world", action="store_true", help="only the planner rows")
     args = ap.parse_args()
     lib = compile_paths([Path(__file__).parent / "scenes.tactic"]).library
     for scene in args.scene or ["full_6v6", "full_11v11"]:
-        bench(lib, scene, args.frames, args.repeat)
+        if not args.no_world:
+            bench(lib, scene, args.frames, args.repeat)
+        else:
+            print(f"{scene}:")
+        if args.planner_iterations > 0:
+            planner_rows(lib, scene, args.planner_iterations, args.repeat)
+        if args.memory_nodes > 0:
+            memory_rows(lib, scene, args.memory_nodes)
 
 
 if __name__ == "__main__":

@@ -19,11 +19,21 @@ pub struct Arena {
     loc: Vec<u64>,
     /// the latest snapshots read or added, whole (the parent of the next node is nearly always one)
     cache: Mutex<[(i32, Vec<u8>); 2]>,
+    /// scratch for encoding: the parent's snapshot, the record
+    base: Vec<u8>,
+    rec: Vec<u8>,
 }
 
 impl Clone for Arena {
     fn clone(&self) -> Self {
-        Arena { len: self.len, chunks: self.chunks.clone(), loc: self.loc.clone(), cache: Mutex::new(self.cache.lock().expect("the cache").clone()) }
+        Arena {
+            len: self.len,
+            chunks: self.chunks.clone(),
+            loc: self.loc.clone(),
+            cache: Mutex::new(self.cache.lock().expect("the cache").clone()),
+            base: Vec::new(),
+            rec: Vec::new(),
+        }
     }
 }
 
@@ -34,6 +44,8 @@ impl Arena {
             chunks: Vec::new(),
             loc: Vec::new(),
             cache: Mutex::new([(-1, Vec::new()), (-1, Vec::new())]),
+            base: Vec::new(),
+            rec: Vec::new(),
         };
         let at = a.put(root);
         a.loc.push(at | KEY);
@@ -136,20 +148,15 @@ impl Arena {
         let whole = depth % KEY_EVERY == 0;
         let mut at = None;
         if !whole {
-            let mut base = Vec::with_capacity(self.len);
+            let mut base = std::mem::take(&mut self.base);
+            let mut rec = std::mem::take(&mut self.rec);
             self.read(p, parent, &mut base);
-            let m = self.mask_len();
-            let mut rec = vec![0u8; m];
-            for (i, (a, b)) in snap.iter().zip(base.iter()).enumerate() {
-                let x = a ^ b;
-                if x != 0 {
-                    rec[i / 8] |= 1 << (i % 8);
-                    rec.push(x);
-                }
-            }
+            encode(snap, &base, &mut rec);
             if rec.len() < self.len {
                 at = Some(self.put(&rec));
             }
+            self.base = base;
+            self.rec = rec;
         }
         let at = match at {
             Some(a) => a,
@@ -166,6 +173,32 @@ impl Arena {
             + 8 * self.loc.capacity()
             + c.iter().map(|(_, v)| v.capacity()).sum::<usize>()
     }
+}
+
+/// `rec` = the bit mask of the bytes where `snap` and `base` differ (bit t of byte k: byte 8k+t), then the
+/// XOR of each of those bytes in order. Branch-free per byte (about half the bytes of a moving body differ:
+/// a branch per byte would be mispredicted half the time).
+fn encode(snap: &[u8], base: &[u8], rec: &mut Vec<u8>) {
+    let n = snap.len();
+    let m = n.div_ceil(8);
+    rec.clear();
+    rec.resize(m + n, 0);
+    let (mask, out) = rec.split_at_mut(m);
+    let mut pos = 0usize;
+    for (k, bits) in mask.iter_mut().enumerate() {
+        let lo = 8 * k;
+        let hi = (lo + 8).min(n);
+        let mut b = 0u8;
+        for (t, (a, c)) in snap[lo..hi].iter().zip(&base[lo..hi]).enumerate() {
+            let x = a ^ c;
+            let nz = (x != 0) as u8;
+            out[pos] = x;
+            pos += nz as usize;
+            b |= nz << t;
+        }
+        *bits = b;
+    }
+    rec.truncate(m + pos);
 }
 
 #[cfg(test)]

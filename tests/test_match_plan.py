@@ -53,3 +53,21 @@ def test_a_bad_budget_is_refused_with_what_to_give():
     r = subprocess.run([sys.executable, "-m", "tactic_dsl.cli", "match", "--plan", "-3", "--half", "1s"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "--plan" not in r.stdout and "whole number >= 0" in r.stderr
+
+
+def test_a_planned_team_sent_a_robot_off_plays_on_with_a_new_planner_for_its_robots():
+    blue = load_team("blue", ["tactics"], None, 3)
+    yellow = load_team("yellow", ["tactics"], None, 3)
+    mt = Match(MatchConfig(half_seconds=5.0, half_time_seconds=0.5, seed=4, plan=1, plan_teams=("blue",)),
+               blue, yellow)
+    mt.gc.cfg.max_robots = mt.autoref.cfg.max_robots = 3
+    first = None
+    while mt.step():
+        if first is None and mt.gc.command in ("NORMAL_START", "FORCE_START"):
+            mt.gc._yellow_card("blue", mt.world.state().t, "test")
+            first = mt.planners["blue"]
+    r = mt.finish().report()
+    assert first is not None and mt.planners["blue"] is not first  # a new planner for the robots it has
+    assert [s["change"] for s in r["substitutions"]][:2] == ["leaving", "off"]
+    assert r["planner"]["blue"]["cycles"] == r["frames"]  # the replaced planner's frames are counted too
+    assert r["completed"]

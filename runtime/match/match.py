@@ -307,6 +307,7 @@ class Match:
         self._sides: bool | None = None
         self.controllers: dict[Team, Controller] = {}
         self.planners: dict[Team, Any] = {}  # LivePlanner per team with --plan N (runtime/match/planning.py)
+        self._retired: list[Any] = []  # planners replaced when their team's robots changed (their counts add up)
         self.states: dict[Team, tuple[Any, ...]] = {}
         self.touching: list[RobotId] = []
         self.possession: dict[Team, int] = {"blue": 0, "yellow": 0}  # frames of the halves each team touched last
@@ -347,22 +348,26 @@ class Match:
         self._sides = blue_positive
         self.autoref.cfg.blue_on_positive_half = blue_positive
         ws = self._on_field(self.world.state())
-        specs = dict(self.world.robot_specs)
         for c in TEAMS:
-            self._build_team(c, ws)
-            if self.cfg.plan > 0 and c in self.cfg.plan_teams and c not in self.planners:
-                from .planning import seed_for, team_planner
+            self._build_team(c, ws, planner=c not in self.planners)
 
-                self.planners[c] = team_planner(self.teams[c], self.fld, self.reg, specs, self.cfg.plan,
-                                                seed_for(self.cfg.seed, c), _agents)
-
-    def _build_team(self, c: Team, ws: WorldState) -> None:
-        """Team ``c``'s agents for the robots it has on the field now (new sides, a robot taken off or back)."""
+    def _build_team(self, c: Team, ws: WorldState, planner: bool = True) -> None:
+        """Team ``c``'s agents for the robots it has on the field now (new sides, a robot taken off or back), and
+        with ``--plan`` its planner (``planner``; a new one when its robots change: the old tree's tactic states
+        belong to other robots' agents)."""
         specs = dict(self.world.robot_specs)
         view = self._view(ws, c)
         self.controllers[c] = Controller(self.fld, _agents(self.teams[c], view, self.reg, self.fld, specs),
                                          specs=specs)
         self.states[c] = self.controllers[c].initial(view, self.rng)
+        if planner and self.cfg.plan > 0 and c in self.cfg.plan_teams:
+            from .planning import seed_for, team_planner
+
+            old = self.planners.get(c)
+            self.planners[c] = team_planner(self.teams[c], self.fld, self.reg, specs, self.cfg.plan,
+                                            seed_for(self.cfg.seed, c) + len(self.substitutions), _agents)
+            if old is not None:
+                self._retired.append(old)
 
     # -- cards: robots off the field and back --------------------------------------------------------------------
     def _park(self, rid: RobotId) -> None:
@@ -571,7 +576,8 @@ class Match:
 
             r.planner = {"expansions": self.cfg.plan, "goal": "ball_in(opponent_goal)",
                          "teams": sorted(self.planners),
-                         **{c: planner_stats(p) for c, p in sorted(self.planners.items())}}
+                         **{c: planner_stats([p, *(q for q in self._retired if q.swap == p.swap)])
+                            for c, p in sorted(self.planners.items())}}
         return r
 
     def status_line(self) -> str:

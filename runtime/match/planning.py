@@ -78,11 +78,18 @@ def team_planner(setup: Any, fld: Field, reg: Registry, specs: dict[RobotId, Any
                        threaded=False, scene_ids=ids, max_obstacles=max_obstacles, min_plan=min_plan)
 
 
-def planner_stats(p: LivePlanner) -> dict[str, Any]:
-    """What the report says of a team's planner: frames that followed a plan, fell back to the tactics, why."""
-    return {"followed": p.followed, "reactive": p.reactive_frames, "idle": p.idle_frames, "trees": p.replans,
-            "trees_reaching_goal": p.solved_replans, "cycles": p.cycles, "rebuilds": p.rebuilds,
-            "guarded": p.guarded, "misses": dict(sorted(p.misses.items()))}
+def planner_stats(planners: list[LivePlanner]) -> dict[str, Any]:
+    """What the report says of a team's planners (the one playing and those it replaced): frames that followed a
+    plan, frames that fell back to the tactics and why, trees, cycles."""
+    misses: dict[str, int] = {}
+    for p in planners:
+        for k, n in p.misses.items():
+            misses[k] = misses.get(k, 0) + n
+    return {"followed": sum(p.followed for p in planners), "reactive": sum(p.reactive_frames for p in planners),
+            "idle": sum(p.idle_frames for p in planners), "trees": sum(p.replans for p in planners),
+            "trees_reaching_goal": sum(p.solved_replans for p in planners),
+            "cycles": sum(p.cycles for p in planners), "rebuilds": sum(p.rebuilds for p in planners),
+            "guarded": sum(p.guarded for p in planners), "misses": dict(sorted(misses.items()))}
 
 
 def seed_for(match_seed: int, team: Team) -> int:

@@ -144,9 +144,10 @@ def _codegen_fn(bt: BoundTactic, ctx: Context, e: m.Expr, params: dict[str, Any]
 class Case:
     """Every expression of one tactic bound to one robot: Python (codegen and the closures) and native roots."""
 
-    def __init__(self, tactic: m.Tactic | BoundTactic, me: RobotId):
+    def __init__(self, tactic: m.Tactic | BoundTactic, me: RobotId, field: Field = FIELD):
         self.bt = tactic if isinstance(tactic, BoundTactic) else BoundTactic(tactic, me, {}, REG)
-        self.ctx = Context(None, FIELD, FIELD.regions, me)  # type: ignore[arg-type]
+        self.field = field
+        self.ctx = Context(None, field, field.regions, me)  # type: ignore[arg-type]
         self.lowered = lower_tactic(self.bt, self.ctx)
         self.program = self.lowered.program
         # (tactic the expression belongs to, what, root, codegen fn, closure, is point)
@@ -238,7 +239,7 @@ def check(c: Case, ws: WorldState, rng: np.random.Generator) -> int:
         mem = memories.get(id(bt))
         if mem is None:
             mem = memories[id(bt)] = tuple(_memory_value(s.type, rng) for s in bt.tactic.memory)
-        ctx = Context(ws, FIELD, FIELD.regions, c.bt.robot, entered_at=entered_at, busy=busy, memory=mem,
+        ctx = Context(ws, c.field, c.ctx.regions, c.bt.robot, entered_at=entered_at, busy=busy, memory=mem,
                       outcome=outcome)
         ts = TacticState(0, entered_at, (), None, busy, mem)
         want = _python(fn, ctx, ts)
@@ -303,6 +304,18 @@ def worlds(draw: st.DrawFn) -> tuple[WorldState, int]:
 def test_corpus_every_builtin_is_pythons(w: tuple[WorldState, int]) -> None:
     ws, me = w
     c = case("corpus", MES[me])
+    assert check(c, ws, np.random.default_rng(int(ws.t * 1e6))) == len(c.exprs)
+
+
+@given(worlds())
+@settings(max_examples=150, deadline=None)
+def test_corpus_on_division_a_is_pythons(w: tuple[WorldState, int]) -> None:
+    """The regions folded into the program are the field's: Division A's (a larger field, wider goals)."""
+    ws, me = w
+    key = ("corpus A", MES[me])
+    if key not in _CASES:
+        _CASES[key] = Case(TACTICS["corpus"], MES[me], Field.division("A"))
+    c = _CASES[key]
     assert check(c, ws, np.random.default_rng(int(ws.t * 1e6))) == len(c.exprs)
 
 

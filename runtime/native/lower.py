@@ -23,9 +23,10 @@ from runtime import core
 from runtime.game.state import GameState
 from runtime.stp import predicates as p
 from runtime.stp.closures import _bind
-from runtime.stp.codegen import _constant, depends_of
+from runtime.stp.codegen import _constant
 from runtime.stp.context import Context
 from runtime.stp.tactics import BoundTactic
+from runtime.stp.tags import depends_of
 from runtime.world.field import Circle, Rect, Segment
 from runtime.world.types import RobotId
 from tactic_dsl import model as m

@@ -337,6 +337,10 @@ def render_report(r: dict[str, Any]) -> str:
         f = r["fouls"][team]
         body = ", ".join(f"{k.lower()} {n}" for k, n in f.items()) or "none"
         lines.append(f"fouls      {team:<6} {body}")
+    if r.get("cards"):
+        offs = sum(1 for x in r.get("substitutions", []) if x["change"] == "off")
+        lines.append("cards      " + ", ".join(f"{team} {r['yellow_cards'][team]} yellow {r['red_cards'][team]} red"
+                                              for team in ("blue", "yellow")) + f"; {offs} robots sent off")
     rt = r["restarts_taken"]
     kinds: dict[str, list[int]] = {}
     for x in r["restarts"]:

@@ -93,7 +93,7 @@ def test_scene_loads_its_spec_file(tmp_path: Path) -> None:
     assert (ours.max_decel, ours.max_speed, ours.command_delay) == (4.2, 2.0, 0.07)  # inline spec on top
     assert (theirs.max_decel, theirs.max_speed) == (4.2, 3.0)
     plain = build_scene(res.library.scenes["s"], res.library, command_delay=False)
-    assert type(plain.world) is SimWorld and plain.world.robot_specs[B0].command_delay == 0
+    assert not isinstance(plain.world, DelayedWorld) and plain.world.robot_specs[B0].command_delay == 0
     other = build_scene(res.library.scenes["s"], res.library, world_spec=WorldSpec())  # --spec wins
     assert other.world.ball_spec.sliding_decel == BallSpec().sliding_decel
 
@@ -119,7 +119,7 @@ def test_command_delay_holds_actions_back_exactly() -> None:
     f = Field()
     plain = SimWorld(f, {B0: (0.0, 0.0, 0.0)})
     zero = make_world(f, {B0: (0.0, 0.0, 0.0)}, robot_spec=RobotSpec())
-    assert type(zero) is SimWorld
+    assert isinstance(zero, SimWorld) and not isinstance(zero, DelayedWorld)
     delayed = make_world(f, {B0: (0.0, 0.0, 0.0)}, robot_spec=RobotSpec(command_delay=0.05))
     assert isinstance(delayed, DelayedWorld)
     v0 = _drive(plain, 20, RobotAction(1.0))

@@ -1177,6 +1177,27 @@ mod tests {
     }
 
     #[test]
+    fn canonical_pair_compares_like_python_tuples() {
+        // (-0.0, 1.0) and (0.0, 0.5): the first elements are equal for ==, so the second decides
+        let flts = [0.0, 0.0, -0.0, 1.0, 0.0, 0.0, 0.0, 0.5];
+        let (_, nx, ny) = canonical_pair(0, false, &[(1, false)], true, &[1.0, 1.0], &flts, 0.0);
+        assert_eq!((nx.to_bits(), ny), (0.0f64.to_bits(), 0.5));
+        // a flipped arbiter's normal is negated before comparing
+        let (_, nx, ny) = canonical_pair(0, false, &[(1, true)], true, &[1.0, 1.0], &flts, 0.0);
+        assert_eq!((nx, ny), (-0.0, -0.5));
+    }
+
+    #[test]
+    fn robot_consts_need_all_28_slots() {
+        assert!(RobotConsts::from_slice(&[0.0; 27]).unwrap_err().contains("expected 28 values"));
+        let mut v = [0.0; ROBOT_CONSTS];
+        v[10] = 1.0;
+        v[27] = 0.9;
+        let c = RobotConsts::from_slice(&v).unwrap();
+        assert!(c.damped && c.kick_gain == 0.9);
+    }
+
+    #[test]
     fn servo_caps_and_brakes() {
         // at rest, asked for 10 m/s: capped at amax_h; moving +x asked to stop: braking cap dmax_h
         let (fx, fy, _) = servo_force(10.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 2.0, 3.0, 1.0, -1.0, 1.0, 1.0, false, 0.0,
@@ -1185,6 +1206,10 @@ mod tests {
         let (fx, _, _) = servo_force(0.0, 0.0, 0.0, 5.0, 0.0, 0.0, 1.0, 2.0, 3.0, 1.0, -1.0, 1.0, 1.0, false, 0.0,
                                      0.0);
         assert_eq!(fx, -6.0);
+        // damping subtracts m * ldamp * v and I * adamp * w after the cap
+        let (fx, _, tq) = servo_force(5.0, 0.0, 0.0, 5.0, 0.0, 2.0, 1.0, 2.0, 3.0, 1.0, -1.0, 1.0, 1.0, true, 0.5,
+                                      0.25);
+        assert_eq!((fx, tq), (-2.5, -1.0 - 0.5));
     }
 
     #[test]

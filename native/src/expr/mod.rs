@@ -356,6 +356,17 @@ impl Program {
         Ok(self.eval(root, env)?.truth())
     }
 
+    /// The index of the first of `guards` (roots, in clause order) that holds, None when none does: a state's
+    /// clauses as the tactic tries them (an error stops the search, as in Python).
+    pub fn first_true(&self, guards: &[u32], env: &Env) -> Result<Option<usize>, EvalError> {
+        for (i, g) in guards.iter().enumerate() {
+            if self.truth(*g, env)? {
+                return Ok(Some(i));
+            }
+        }
+        Ok(None)
+    }
+
     /// The value of node `root` in the environment.
     pub fn eval(&self, root: u32, env: &Env) -> Result<Value, EvalError> {
         let n = match self.nodes.get(root as usize) {
@@ -582,6 +593,9 @@ mod tests {
         assert_eq!(prog.eval(7, &e), Ok(Value::Bool(true)));
         assert_eq!(prog.eval(10, &e), Ok(Value::Num(crate::pymath::hypot(1.0 - 3.0, 0.5 - 4.0))));
         assert!(prog.truth(12, &e).unwrap());
+        assert_eq!(prog.first_true(&[11, 7, 12], &e), Ok(Some(1))); // done is false (busy), elapsed > 0.5 holds
+        assert_eq!(prog.first_true(&[11], &e), Ok(None));
+        assert!(prog.first_true(&[11, 14, 7], &e).is_err()); // robot blue2 is not there: an error, as in Python
         // robot(2.0 -> id 2) is not on the field: Python's message
         let err = prog.eval(14, &e).unwrap_err();
         assert_eq!(err.message(), "robot blue2 is not on the field");

@@ -187,6 +187,16 @@ pub struct Handles {
     pub id_base: usize,
 }
 
+/// What a body index of [`Contact`] names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Body {
+    Ball,
+    /// (team 0 blue / 1 yellow, shirt number)
+    Robot(u8, u8),
+    Wall,
+    Goal,
+}
+
 /// Why a step did not run.
 #[derive(Clone, Debug, PartialEq)]
 pub enum StepError {
@@ -293,6 +303,24 @@ impl World {
     /// Number of robots.
     pub fn robots(&self) -> usize {
         self.n
+    }
+
+    /// The body a [`Contact`] index names (0 ball, 1..=n the robots in body order, then wall and goal).
+    pub fn body(&self, i: usize) -> Body {
+        match i {
+            0 => Body::Ball,
+            i if i <= self.n => {
+                let (team, id) = self.cfg.teams[i - 1];
+                Body::Robot(team, id)
+            }
+            i if i == self.n + 1 => Body::Wall,
+            _ => Body::Goal,
+        }
+    }
+
+    /// The minimum number of substeps per step (more when the ball is fast).
+    pub fn min_substeps(&self) -> usize {
+        self.cfg.substeps
     }
 
     /// Bytes of a snapshot: 6 doubles per body, then t, z, vz, slide, the cooldowns, the flight flag and holds.

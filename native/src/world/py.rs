@@ -367,6 +367,20 @@ impl NativeWorld {
     }
 }
 
+/// Run `f` on the native world of `obj`: a `SimWorld` on the native core (its `_nw`) or a `NativeWorld` (for the
+/// native tactics and tree, which take the Python world they are given).
+pub fn with_world<R>(obj: &Bound<'_, PyAny>, f: impl FnOnce(&mut World) -> R) -> PyResult<R> {
+    let nw = match obj.downcast::<NativeWorld>() {
+        Ok(nw) => nw.clone(),
+        Err(_) => obj
+            .getattr("_nw")
+            .map_err(|_| PyTypeError::new_err("not a world on the native core (SimWorld(..., core=\"native\"))"))?
+            .downcast_into::<NativeWorld>()?,
+    };
+    let mut guard = nw.try_borrow_mut()?;
+    Ok(f(&mut guard.world))
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeWorld>()?;
     Ok(())

@@ -196,3 +196,46 @@ def test_tactic_plan_core_option(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert "the native core is not usable" in err and "--core python" in err
     with pytest.raises(core.CoreError, match="not usable"):
         BGTPlanner(core="native")
+
+
+def test_replays_on_the_native_tree_equal_the_kept_records() -> None:
+    """The native tree keeps tactic states and actions where the Python tree does: replaying the others gives
+    what a tree that keeps everything holds, and what the Python tree gives."""
+    from runtime.planner.native_tree import NativeTree
+
+    trees = []
+    for cls, keep in ((NativeTree, False), (NativeTree, True), (Tree, False)):
+        p = problem(BENCH / "scenes.tactic", "pass_vs_defenders", goal="false", horizon=8.0)
+        tree = cls(p, np.random.default_rng(2), keep_all=keep)
+        BGTPlanner(core="native" if cls is NativeTree else "python").solve(p, Budget(iterations=1600), 2, tree=tree)
+        trees.append(tree)
+    lean, full, py = trees
+    assert len(lean) == len(full) == len(py) > 1200 and len(lean._ctrl) == len(py._ctrl) < len(lean) / 4
+    for j in range(len(full)):
+        assert lean.ws[j] == full.ws[j] == py.ws[j]
+        assert lean.ctrl[j] == full.ctrl[j] == py.ctrl[j], j
+        assert lean.action[j] == full.action[j] == py.action[j], j
+    assert lean.replayed == py.replayed > 100 and full.replayed == 0
+
+
+def test_the_python_loop_over_a_native_tree_and_grafted_steps() -> None:
+    """A native tree behaves as the Python one under the Python loop (its columns and sets are views), and a
+    sent step grafts the same child (the live loop's first node)."""
+    from runtime.planner.native_tree import NativeTree
+
+    sigs = []
+    for cls in (Tree, NativeTree):
+        p = problem(EXAMPLES / "attacker.scene")
+        tree = cls(p, np.random.default_rng(1))
+        ctrl = tree.tactic_states(0)
+        acts = p.controller.act(tree.ws[0], ctrl, np.random.default_rng(2))[0]
+        g = tree.graft_sent(0, {rid: a for rid, a in acts.items() if rid in p.ours}, ctrl)
+        assert g == 1 and tree.selectable(g)
+        res = BGTPlanner(core="python").solve(p, Budget(iterations=300), 3, tree=tree, root=g, score_from=2)
+        sigs.append(signature(res))
+    assert sigs[0] == sigs[1]
+    planner = BGTPlanner(core="native")
+    p = problem(EXAMPLES / "attacker.scene")
+    tree = planner.new_tree(p, np.random.default_rng(1))
+    assert isinstance(tree, NativeTree) and isinstance(BGTPlanner(core="python").new_tree(p, np.random.default_rng(1)),
+                                                       Tree)

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..core import CoreError, native_module
+from ..core import CoreError, native_module, resolve
 from ..world.physics import Snapshot
 from ..world.types import RobotAction, RobotId, WorldState
 from .problem import Budget, Problem, Termination
@@ -28,9 +28,12 @@ _COLUMNS = ("parent", "depth", "chain", "decisions", "children", "first_child", 
 
 
 def _native() -> Any:
+    """The extension (CoreError, saying why and how to build it, when it is missing or out of date)."""
     mod = native_module()
+    if mod is None:
+        resolve("native")  # raises the reason
     if mod is None or not hasattr(mod, "TreeCore"):
-        raise CoreError("the native core has no planner tree (build it: scripts/build-native or pip install -e .)")
+        raise CoreError("the native core has no planner tree: rebuild it (scripts/build-native or pip install -e .)")
     return mod
 
 

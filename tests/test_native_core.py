@@ -39,6 +39,15 @@ def test_hypot_is_pythons(x: float, y: float) -> None:
 
 
 @needs_native
+def test_hypot_of_subnormals_is_pythons() -> None:
+    """Below 2^-1023 CPython 3.11 divides by the largest coordinate (3.12 rescales instead): 20,000 pairs."""
+    rng = np.random.default_rng(3)
+    for scale in (1e-310, 1e-320, 3e-308):
+        for x, y in (rng.standard_normal((5000, 2)) * scale).tolist():
+            assert native.py_hypot(x, y).hex() == math.hypot(x, y).hex(), (x, y)
+
+
+@needs_native
 @given(floats, floats.filter(lambda b: b != 0.0))
 @settings(max_examples=2000, deadline=None)
 def test_float_mod_is_pythons(a: float, b: float) -> None:

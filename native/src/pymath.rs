@@ -3,33 +3,64 @@
 //! Python's `%` on floats takes the sign of the divisor. `math.sin`, `cos`, `atan2`, `sqrt` are the C
 //! library's (Rust's `f64` methods call the same glibc functions at run time).
 
-/// `math.hypot(x, y)` as CPython 3.11 computes it (Modules/mathmodule.c, `vector_norm` for two coordinates).
+/// `math.hypot(x, y)` as CPython 3.11 computes it (Modules/mathmodule.c, `vector_norm` for two coordinates,
+/// written out for two: the same operations in the same order, without the loop and the slice).
+#[inline]
 pub fn hypot(x: f64, y: f64) -> f64 {
     let ax = x.abs();
     let ay = y.abs();
-    let found_nan = ax.is_nan() || ay.is_nan();
-    let max = if ax.is_nan() || ay.is_nan() { f64::NAN } else { ax.max(ay) };
-    // math_hypot: max is the largest |coordinate|; an infinity wins over a NaN
+    // math_hypot: an infinity wins over a NaN
     if ax.is_infinite() || ay.is_infinite() {
         return f64::INFINITY;
     }
-    if found_nan {
+    if ax.is_nan() || ay.is_nan() {
         return f64::NAN;
     }
-    vector_norm(&mut [ax, ay], max)
+    let max = ax.max(ay);
+    if max == 0.0 {
+        return max;
+    }
+    let max_e = frexp_exp(max);
+    if max_e < -1023 {
+        return vector_norm(&mut [ax, ay], max);
+    }
+    let scale = ldexp1(-max_e);
+    let (hi1, lo1) = dl_mul(ax * scale, ax * scale);
+    let (csum1, s1) = dl_fast_sum(1.0, hi1);
+    let frac1 = 0.0 + lo1;
+    let frac2 = 0.0 + s1;
+    let (hi2, lo2) = dl_mul(ay * scale, ay * scale);
+    let (csum2, s2) = dl_fast_sum(csum1, hi2);
+    let frac1 = frac1 + lo2;
+    let frac2 = frac2 + s2;
+    let mut h = (csum2 - 1.0 + (frac1 + frac2)).sqrt();
+    let (hi3, lo3) = dl_mul(-h, h);
+    let (csum3, s3) = dl_fast_sum(csum2, hi3);
+    let frac1 = frac1 + lo3;
+    let frac2 = frac2 + s3;
+    let r = csum3 - 1.0 + (frac1 + frac2);
+    h += r / (2.0 * h);
+    h / scale
 }
 
+/// The general `vector_norm` (n coordinates; a subnormal largest one divides by it), as CPython 3.11 has it.
 fn vector_norm(vec: &mut [f64], max: f64) -> f64 {
-    const DBL_MIN: f64 = f64::MIN_POSITIVE;
     if max == 0.0 || vec.len() <= 1 {
         return max;
     }
     let max_e = frexp_exp(max);
     if max_e < -1023 {
-        for v in vec.iter_mut() {
-            *v /= DBL_MIN;
+        // 3.11: ldexp(1.0, -max_e) would overflow, so divide by max instead (Neumaier summation)
+        let mut csum = 1.0f64;
+        let mut frac = 0.0f64;
+        for &v in vec.iter() {
+            let mut x = v / max;
+            x = x * x;
+            let old = csum;
+            csum += x;
+            frac += (old - csum) + x;
         }
-        return DBL_MIN * vector_norm(vec, max / DBL_MIN);
+        return max * (csum - 1.0 + frac).sqrt();
     }
     let scale = ldexp1(-max_e);
     let mut csum = 1.0f64;

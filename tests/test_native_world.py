@@ -246,3 +246,23 @@ def test_delayed_world_runs_on_either_core(seed: int, n: int) -> None:
     snap = nat.snapshot()
     py.restore(snap)
     assert py.snapshot() == snap
+
+
+def test_bare_step_applies_the_force_buffer_alike() -> None:
+    """``bare_step`` (the benchmarks' floor) applies the force buffer as it stands on both cores: the last step's
+    forces, or the ones a benchmark writes into ``_forces``."""
+    for seed in range(8):
+        worlds = [random_world(np.random.default_rng(seed), c, 3, 4) for c in ("python", "native")]
+        rng = np.random.default_rng(seed)
+        acts = random_actions(rng, worlds[0].robot_ids, False)
+        for w in worlds:
+            w.step(acts, 1 / 60)
+            w.bare_step(1 / 60)
+        assert worlds[0].snapshot() == worlds[1].snapshot()
+        for w in worlds:
+            forces = w._forces
+            for k in range(3, 3 * (len(w.robot_ids) + 1)):
+                forces[k] = 0.5 if k % 3 != 2 else 0.01
+            w.bare_step(1 / 60)
+        assert worlds[0].snapshot() == worlds[1].snapshot()
+        assert worlds[0].state().robots != {} and worlds[0].state() == worlds[1].state()

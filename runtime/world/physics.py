@@ -1481,6 +1481,7 @@ class _NativeSimWorld(SimWorld):
         self._ws: WorldState | None = None
         self._held_view = _NativeSeq(nw.get_held, nw.set_held, self._n)
         self._cooldown_view = _NativeSeq(nw.get_cooldown, nw.set_cooldown, self._n)
+        self._forces_view = _NativeSeq(nw.get_force, nw.set_force, 3 * len(self._bodies))
 
     # the mutable state, held natively
     @property  # type: ignore[override]
@@ -1538,6 +1539,15 @@ class _NativeSimWorld(SimWorld):
     @_cooldown.setter
     def _cooldown(self, v: Any) -> None:
         self._cooldown_view[:] = v
+
+    @property
+    def _forces(self) -> Any:
+        """The native force buffer (fx, fy, torque per body): what ``bare_step`` applies (benchmarks set it)."""
+        return self._forces_view
+
+    @_forces.setter
+    def _forces(self, v: Any) -> None:
+        pass  # the Python core's buffer, assigned while building: the native core keeps its own
 
     @property  # type: ignore[override]
     def _state_cache(self) -> WorldState | None:

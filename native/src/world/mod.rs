@@ -318,6 +318,12 @@ impl World {
         }
     }
 
+    /// The force buffer (fx, fy, torque per body, in body order): the last step's servo forces, which
+    /// `bare_step` applies as they stand (benchmarks write their own).
+    pub fn forces_mut(&mut self) -> &mut [f64] {
+        self.force.floats_mut(3 * self.nb)
+    }
+
     /// The minimum number of substeps per step (more when the ball is fast).
     pub fn min_substeps(&self) -> usize {
         self.cfg.substeps

@@ -357,6 +357,15 @@ impl NativeWorld {
         *s = v;
         Ok(())
     }
+    /// Entry `k` of the force buffer (fx, fy, torque per body) and its length, for `SimWorld._forces`.
+    fn get_force(&mut self, k: usize) -> PyResult<f64> {
+        self.world.forces_mut().get(k).copied().ok_or_else(|| PyValueError::new_err(format!("no force entry {k}")))
+    }
+    fn set_force(&mut self, k: usize, v: f64) -> PyResult<()> {
+        let s = self.world.forces_mut().get_mut(k).ok_or_else(|| PyValueError::new_err(format!("no force entry {k}")))?;
+        *s = v;
+        Ok(())
+    }
     fn get_cooldown(&self, k: usize) -> PyResult<f64> {
         self.world.cooldown.get(k).copied().ok_or_else(|| PyValueError::new_err(format!("no robot index {k}")))
     }

@@ -132,6 +132,37 @@ def test_pose_core_is_pose_law_with_its_limits() -> None:
     assert "def pose_core(" in text and "pose_law(" not in text
 
 
+def test_the_approach_to_the_ball_is_its_definition_with_its_helpers_written_in() -> None:
+    """``approach_ball`` (GetBall, Kick, Receive, PlaceBall) and ``predict_ball`` have the ball's roll, the wrap
+    and the segment distance written in from their definitions: the same values, bit for bit, as the definitions
+    calling them - over balls against walls, rolling or still, robots at and around the ball, all stages."""
+    from runtime.stp.skills import approach_ball, predict_ball
+
+    approach_def, predict_def = getattr(approach_ball, "__wrapped__"), getattr(predict_ball, "__wrapped__")  # noqa: B009
+    rng = np.random.default_rng(3)
+    for case in range(3000):
+        fld = Field.division("B" if case % 2 else "A")
+        bx, by = float(rng.uniform(-fld.wall_x, fld.wall_x)), float(rng.uniform(-fld.wall_y, fld.wall_y))
+        if rng.random() < 0.1:
+            bx = math.copysign(fld.wall_x - 0.03, bx)
+        speed, a = float(rng.choice([0.0, 1e-7, 0.3, 2.0, 6.0])), float(rng.uniform(-math.pi, math.pi))
+        d, b = float(rng.choice([0.0, 0.05, 0.1, 0.13, 0.2, 0.5, 2.0])), float(rng.uniform(-math.pi, math.pi))
+        robots = {ME: RobotState(bx + d * math.cos(b), by + d * math.sin(b), float(rng.uniform(-4, 4)),
+                                 float(rng.normal()), float(rng.normal()), float(rng.normal()))}
+        for k in range(int(rng.integers(0, 6))):
+            dd, c = float(rng.choice([0.1, 0.2, 0.3, 1.0])), float(rng.uniform(-math.pi, math.pi))
+            robots[RobotId("yellow" if k % 2 else "blue", k)] = RobotState(bx + dd * math.cos(c),
+                                                                           by + dd * math.sin(c), 0.0)
+        world = WorldState(float(rng.uniform(0, 5)), BallState(bx, by, speed * math.cos(a), speed * math.sin(a)),
+                           robots)
+        ctx = Context(world, fld, fld.regions, ME, spec=SPECS[case % len(SPECS)])
+        face = None if rng.random() < 0.2 else (float(rng.uniform(-6, 6)), float(rng.uniform(-4, 4)))
+        args = (ctx, face, float(rng.choice([0.0, 0.5, 1.5, 3.0])), int(rng.integers(0, 3)), _pi(rng, world.t))
+        assert repr(approach_ball(*args)) == repr(approach_def(*args)), case
+        horizon = float(rng.choice([0.0, -1.0, 0.3, 1.0, 10.0]))
+        assert repr(predict_ball(ctx, horizon)) == repr(predict_def(ctx, horizon)), case
+
+
 def _loops(x):  # type: ignore[no-untyped-def]
     for _ in (1,):
         x += 1

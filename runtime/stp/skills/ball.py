@@ -26,128 +26,54 @@ from .common import (
     _hypot,
     _new,
     _sqrt,
+    wrap,
 )
+from .inline import inlinable, written_out
 from .pose import PI, pose_core
 
 
+@inlinable
 def _segment_distance(px: float, py: float, x0: float, y0: float, x1: float, y1: float) -> float:
-    """Distance from a point to a segment."""
+    """Distance from a point to a segment (the clamp of the foot's parameter to [0, 1] written out as the
+    comparisons ``max(0.0, min(1.0, u))`` makes)."""
     dx, dy = x1 - x0, y1 - y0
-    n2 = dx * dx + dy * dy
-    u = 0.0 if n2 == 0.0 else max(0.0, min(1.0, ((px - x0) * dx + (py - y0) * dy) / n2))
-    return math.hypot(px - (x0 + u * dx), py - (y0 + u * dy))
-
-
-def predict_ball(ctx: Context, horizon: float) -> Point:
-    """Where the ball will be after ``horizon`` seconds, rolling straight and slowing down."""
-    b = ctx.world.ball
-    s = math.hypot(b.vx, b.vy)
-    if s < 1e-6 or horizon <= 0.0:
-        return (b.x, b.y)
-    dec = 0.5
-    t = min(horizon, s / dec)
-    travel = s * t - 0.5 * dec * t * t
-    return (b.x + b.vx / s * travel, b.y + b.vy / s * travel)
-
-
-_AROUND, _BEHIND, _FINAL = 0, 1, 2
-
-
-def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi: PI
-                  ) -> tuple[RobotAction, int, PI]:
-    """Drive to the ball so as to end with the dribbler on it facing ``face`` (None: as the robot comes).
-
-    Stages: go around the ball when on the wrong side, then to a point 12 cm behind it on the line from
-    ``face`` through the ball, then a slow final approach with the dribbler on (following a moving ball).
-    When that point is beyond a wall (the ball lies against it) the robot comes straight at the wall.
-    (``predict_ball``, ``wrap`` and ``_segment_distance`` are written out here, operation for operation.)
-    """
-    sp = ctx.spec if isinstance(ctx.spec, RobotSpec) else _DEFAULT_SPEC
-    w = ctx.world
-    r = w.robots[ctx.me]
-    rx, ry, rtheta = r[0], r[1], r[2]
-    ball_x, ball_y, ball_vx, ball_vy, _ = w.ball  # the ball's fields, unpacked once
-    hold = sp.center_to_dribbler + BALL_RADIUS
-    d_ball = _hypot(ball_x - rx, ball_y - ry)
-    # predict_ball(ctx, min(1.0, d_ball / max(speed, 0.5)))
-    q = 0.5 if 0.5 > speed else speed
-    q = d_ball / q
-    horizon = q if q < 1.0 else 1.0
-    bs = _hypot(ball_vx, ball_vy)
-    if bs < 1e-6 or horizon <= 0.0:
-        bx, by = ball_x, ball_y
-    else:
-        t = bs / 0.5
-        if not t < horizon:
-            t = horizon
-        travel = bs * t - 0.5 * 0.5 * t * t
-        bx, by = ball_x + ball_vx / bs * travel, ball_y + ball_vy / bs * travel
-    if face is None:
-        ux, uy = bx - rx, by - ry
-    else:
-        ux, uy = face[0] - bx, face[1] - by
-    n = _hypot(ux, uy)
-    if n < 1e-6:
-        ux, uy, n = math.cos(rtheta), math.sin(rtheta), 1.0
-    ux, uy = ux / n, uy / n
-    back = hold + 0.12
-    # the point behind the ball must be reachable: near a wall, come straight at the wall instead
-    fld = ctx.field
-    lim_x, lim_y = _LIMITS[2] if fld is _LIMITS[0] and sp is _LIMITS[1] else _wall_limits(fld, sp)
-    out_x, out_y = abs(bx - ux * back) > lim_x, abs(by - uy * back) > lim_y
-    if out_x or out_y:
-        ux = _copysign(1.0, bx) if out_x else 0.0
-        uy = _copysign(1.0, by) if out_y else 0.0
-        n = _hypot(ux, uy)
-        ux, uy = ux / n, uy / n
-    ux, uy = _clear_of_holders(w.robots, ctx.me, bx, by, ux, uy, hold, sp.radius)
-    heading = _atan2(uy, ux)
-    relx, rely = rx - bx, ry - by
-    along = relx * ux + rely * uy  # < 0: behind the ball
-    lat = -relx * uy + rely * ux
-    herr = abs((heading - rtheta + _PI) % _TAU - _PI)
-    sx, sy = bx - ux * back, by - uy * back  # the point behind the ball
-    # clear = _segment_distance(bx, by, rx, ry, sx, sy) - (radius + ball radius)
-    dx, dy = sx - rx, sy - ry
     n2 = dx * dx + dy * dy
     if n2 == 0.0:
         u = 0.0
     else:
-        u = ((bx - rx) * dx + (by - ry) * dy) / n2
+        u = ((px - x0) * dx + (py - y0) * dy) / n2
         if not u < 1.0:
             u = 1.0
         if not u > 0.0:
             u = 0.0
-    clear = _hypot(bx - (rx + u * dx), by - (ry + u * dy)) - (sp.radius + BALL_RADIUS)
-    # stage changes, with hysteresis
-    if stage == _FINAL:
-        if abs(lat) > 0.06 or herr > _DEG25 or along > -hold + 0.04 or along < -(hold + 0.35):
-            stage = _BEHIND
-    if stage != _FINAL:
-        if stage == _AROUND:
-            stage = _BEHIND if clear > 0.06 else _AROUND
-        elif clear < 0.03 and along > -(hold + 0.03):
-            stage = _AROUND
-        else:
-            stage = _BEHIND
-        if stage == _BEHIND and abs(lat) < 0.025 and herr < _DEG10 and along > -(hold + 0.25):
-            stage = _FINAL
-    dribbler = d_ball < DRIBBLER_RANGE
-    if stage == _AROUND:
-        side = 1.0 if lat >= 0.0 else -1.0
-        c = hold + 0.2
-        tx, ty = bx - ux * back - uy * side * c, by - uy * back + ux * side * c
+    return _hypot(px - (x0 + u * dx), py - (y0 + u * dy))
+
+
+@inlinable
+def _rolled(x: float, y: float, vx: float, vy: float, horizon: float) -> Point:
+    """Where a ball at (x, y) rolling at (vx, vy) is after ``horizon`` seconds, straight and slowing down at
+    0.5 m/s^2 (``min(horizon, s / 0.5)`` written out)."""
+    s = _hypot(vx, vy)
+    if s < 1e-6 or horizon <= 0.0:
+        px, py = x, y
     else:
-        tx, ty = sx, sy
-    if stage != _FINAL:
-        tx, ty = _detour(w.robots, ctx.me, rx, ry, tx, ty, bx, by, sp.radius)
-        vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, speed, TURN_RATE, pi)
-        return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, dribbler)), stage, pi
-    # final approach: aim the dribbler a few millimetres into the ball, slowly, moving with the ball
-    tx, ty = ball_x - ux * (hold - 0.01), ball_y - uy * (hold - 0.01)
-    vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, min(speed, FINAL_APPROACH), TURN_RATE, pi)
-    vx, vy = _clamp_norm(vx + ball_vx, vy + ball_vy, sp.max_speed)
-    return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, True)), stage, pi
+        t = s / 0.5
+        if not t < horizon:
+            t = horizon
+        travel = s * t - 0.5 * 0.5 * t * t
+        px, py = x + vx / s * travel, y + vy / s * travel
+    return px, py
+
+
+@written_out
+def predict_ball(ctx: Context, horizon: float) -> Point:
+    """Where the ball will be after ``horizon`` seconds, rolling straight and slowing down."""
+    b = ctx.world.ball
+    x, y, vx, vy = b.x, b.y, b.vx, b.vy
+    return _rolled(x, y, vx, vy, horizon)
+
+
+_AROUND, _BEHIND, _FINAL = 0, 1, 2
 
 
 def _clear_of_holders(robots: Any, me: RobotId, bx: float, by: float, ux: float, uy: float, hold: float,
@@ -231,3 +157,85 @@ def _wall_limits(fld: Any, sp: RobotSpec) -> tuple[float, float]:
     if fld is not _LIMITS[0] or sp is not _LIMITS[1]:
         _LIMITS[:] = [fld, sp, (fld.wall_x - sp.radius - 0.015, fld.wall_y - sp.radius - 0.015)]
     return _LIMITS[2]  # type: ignore[no-any-return]
+
+
+@written_out
+def approach_ball(ctx: Context, face: Point | None, speed: float, stage: int, pi: PI
+                  ) -> tuple[RobotAction, int, PI]:
+    """Drive to the ball so as to end with the dribbler on it facing ``face`` (None: as the robot comes).
+
+    Stages: go around the ball when on the wrong side, then to a point 12 cm behind it on the line from
+    ``face`` through the ball, then a slow final approach with the dribbler on (following a moving ball).
+    When that point is beyond a wall (the ball lies against it) the robot comes straight at the wall.
+    (``_rolled``, ``wrap`` and ``_segment_distance`` are written in from their definitions: inline.written_out.)
+    """
+    sp = ctx.spec if isinstance(ctx.spec, RobotSpec) else _DEFAULT_SPEC
+    w = ctx.world
+    r = w.robots[ctx.me]
+    rx, ry, rtheta = r[0], r[1], r[2]
+    ball_x, ball_y, ball_vx, ball_vy, _ = w.ball  # the ball's fields, unpacked once
+    hold = sp.center_to_dribbler + BALL_RADIUS
+    d_ball = _hypot(ball_x - rx, ball_y - ry)
+    # predict_ball(ctx, min(1.0, d_ball / max(speed, 0.5)))
+    q = 0.5 if 0.5 > speed else speed
+    q = d_ball / q
+    horizon = q if q < 1.0 else 1.0
+    bx, by = _rolled(ball_x, ball_y, ball_vx, ball_vy, horizon)
+    if face is None:
+        ux, uy = bx - rx, by - ry
+    else:
+        ux, uy = face[0] - bx, face[1] - by
+    n = _hypot(ux, uy)
+    if n < 1e-6:
+        ux, uy, n = math.cos(rtheta), math.sin(rtheta), 1.0
+    ux, uy = ux / n, uy / n
+    back = hold + 0.12
+    # the point behind the ball must be reachable: near a wall, come straight at the wall instead
+    fld = ctx.field
+    lim_x, lim_y = _LIMITS[2] if fld is _LIMITS[0] and sp is _LIMITS[1] else _wall_limits(fld, sp)
+    out_x, out_y = abs(bx - ux * back) > lim_x, abs(by - uy * back) > lim_y
+    if out_x or out_y:
+        ux = _copysign(1.0, bx) if out_x else 0.0
+        uy = _copysign(1.0, by) if out_y else 0.0
+        n = _hypot(ux, uy)
+        ux, uy = ux / n, uy / n
+    ux, uy = _clear_of_holders(w.robots, ctx.me, bx, by, ux, uy, hold, sp.radius)
+    heading = _atan2(uy, ux)
+    relx, rely = rx - bx, ry - by
+    along = relx * ux + rely * uy  # < 0: behind the ball
+    lat = -relx * uy + rely * ux
+    turn = heading - rtheta
+    herr = wrap(turn)
+    herr = abs(herr)
+    sx, sy = bx - ux * back, by - uy * back  # the point behind the ball
+    clear = _segment_distance(bx, by, rx, ry, sx, sy)
+    clear = clear - (sp.radius + BALL_RADIUS)
+    # stage changes, with hysteresis
+    if stage == _FINAL:
+        if abs(lat) > 0.06 or herr > _DEG25 or along > -hold + 0.04 or along < -(hold + 0.35):
+            stage = _BEHIND
+    if stage != _FINAL:
+        if stage == _AROUND:
+            stage = _BEHIND if clear > 0.06 else _AROUND
+        elif clear < 0.03 and along > -(hold + 0.03):
+            stage = _AROUND
+        else:
+            stage = _BEHIND
+        if stage == _BEHIND and abs(lat) < 0.025 and herr < _DEG10 and along > -(hold + 0.25):
+            stage = _FINAL
+    dribbler = d_ball < DRIBBLER_RANGE
+    if stage == _AROUND:
+        side = 1.0 if lat >= 0.0 else -1.0
+        c = hold + 0.2
+        tx, ty = bx - ux * back - uy * side * c, by - uy * back + ux * side * c
+    else:
+        tx, ty = sx, sy
+    if stage != _FINAL:
+        tx, ty = _detour(w.robots, ctx.me, rx, ry, tx, ty, bx, by, sp.radius)
+        vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, speed, TURN_RATE, pi)
+        return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, dribbler)), stage, pi
+    # final approach: aim the dribbler a few millimetres into the ball, slowly, moving with the ball
+    tx, ty = ball_x - ux * (hold - 0.01), ball_y - uy * (hold - 0.01)
+    vx, vy, wr, pi = pose_core(w.t, r, sp, tx, ty, heading, min(speed, FINAL_APPROACH), TURN_RATE, pi)
+    vx, vy = _clamp_norm(vx + ball_vx, vy + ball_vy, sp.max_speed)
+    return _new(RobotAction, (vx, vy, wr, "field", 0.0, False, True)), stage, pi

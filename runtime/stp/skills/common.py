@@ -11,6 +11,7 @@ from tactic_dsl.registry import Param
 from ...world.spec import RobotSpec
 from ...world.types import RobotAction
 from ..context import DEFAULT_SPEC, Context, robot_spec
+from .inline import inlinable
 
 Point = tuple[float, float]
 _new = tuple.__new__  # NamedTuple values (actions, skill variables) without the keyword-parsing constructor
@@ -51,9 +52,10 @@ _DEG25, _DEG10 = math.radians(25), math.radians(10)  # GetBall's heading hystere
 
 
 
+@inlinable
 def wrap(a: float) -> float:
     """An angle wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+    return (a + _PI) % _TAU - _PI
 
 
 def hold_distance(sp: RobotSpec) -> float:

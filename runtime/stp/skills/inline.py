@@ -242,6 +242,7 @@ def _write_out(fn: Any, constants: Mapping[str, Any], name: str | None) -> Any:
     if name is None:
         out.__qualname__ = fn.__qualname__
         out.__doc__ = fn.__doc__
+        out.__wrapped__ = fn  # the definition, calling its helpers (tests hold the two to each other)
     return out
 
 

@@ -61,10 +61,14 @@ class BallLineWatcher:
     goal_width: float = 1.8
     rearm: float = 0.1
     crossings: list[Crossing] = field(default_factory=list)
+    frames: int = 0  # ball positions fed
+    packets: int = 0  # vision packets received
+    referee_packets: int = 0
     _armed: bool = False
     _last: tuple[float, float] | None = None
 
     def feed(self, t: float, x: float, y: float, command: str | None = None) -> Crossing | None:
+        self.frames += 1
         hl, hw = self.half_length, self.half_width
         out_x, out_y = abs(x) > hl + BALL_RADIUS, abs(y) > hw + BALL_RADIUS
         last, self._last = self._last, (x, y)
@@ -134,6 +138,7 @@ def listen(vision: str, referee: str | None, until_file: str | None, seconds: fl
                         data = rs.recv(65536)
                     except BlockingIOError:
                         break
+                    w.referee_packets += 1
                     ref = ssl_gc_referee_message_pb2.Referee()
                     try:
                         ref.ParseFromString(data)
@@ -146,6 +151,7 @@ def listen(vision: str, referee: str | None, until_file: str | None, seconds: fl
                         data = vs.recv(65536)
                     except BlockingIOError:
                         break
+                    w.packets += 1
                     pkt = ssl_vision_wrapper_pb2.SSL_WrapperPacket()
                     try:
                         pkt.ParseFromString(data)
@@ -206,7 +212,8 @@ def main() -> int:
     for c in w.crossings:
         if c.in_play:
             counts[c.kind] = counts.get(c.kind, 0) + 1
-    print(f"listener: {len(w.crossings)} crossings, in play: {json.dumps(counts, sort_keys=True)}")
+    print(f"listener: {w.packets} vision packets ({w.frames} ball positions), {w.referee_packets} referee packets; "
+          f"{len(w.crossings)} crossings, in play: {json.dumps(counts, sort_keys=True)}")
     for r in rows:
         print(f"  {r['t']:10.3f}  {r['kind']:<28} ({r['x']:+.2f}, {r['y']:+.2f})  {r['command']}")
     if not a.compare:
@@ -217,8 +224,9 @@ def main() -> int:
     rc: dict[str, int] = {}
     for e in report.get("ball_events", []):
         rc[e["kind"]] = rc.get(e["kind"], 0) + 1
+    causes = [g.get("cause") for g in report.get("goals", [])]
     print(f"report:   {len(report.get('ball_events', []))} ball events: {json.dumps(rc, sort_keys=True)}; score "
-          f"{report['score']}")
+          f"{report['score']}, goals {causes.count('ball')} from the ball, {causes.count('awarded')} awarded")
     missing, extra = compare(w.crossings, report, a.tolerance)
     for c in missing:
         print(f"  only the listener saw: {c.kind} at {c.t:.3f} ({c.x:+.2f}, {c.y:+.2f}) under {c.command}")

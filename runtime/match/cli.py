@@ -78,6 +78,9 @@ def register_commands(sub: Any) -> None:
                    "grsim://127.0.0.1:20011 or sslsim://127.0.0.1 (each team sends as its colour)")
     p.add_argument("--referee", metavar="URL", help="with --vision: where the game controller's Referee messages "
                    "go (--gc auto, builtin) or come from (--gc HOST:PORT); default udp://224.5.23.1:10003")
+    p.add_argument("--vision-timeout", type=float, default=0.07, metavar="S",
+                   help="with --vision: a team's robots stop when its vision is S s old (default 0.07, as tactic run; "
+                   "a simulator slower than real time sends frames farther apart)")
     p.add_argument("--wait-vision", type=float, default=5.0, metavar="S",
                    help="with --vision: exit 3 when no vision with the field's geometry came within S s (default 5)")
     p.add_argument("--record", metavar="FILE", help="write vision and referee messages as an SSL log (.log, "
@@ -241,8 +244,8 @@ def cmd_match_real(args: argparse.Namespace) -> int:
             parse_host_port(gc, 10007)
         half = parse_duration(args.half)
         half_time = parse_duration(args.half_time) if args.half_time not in ("0", "0s") else 0.0
-        if not args.wait_vision > 0:
-            raise ValueError("--wait-vision takes a positive number of seconds")
+        if not (args.wait_vision > 0 and args.vision_timeout > 0):
+            raise ValueError("--wait-vision and --vision-timeout take a positive number of seconds")
     except ValueError as e:
         return _fail(str(e))
     limit = 11 if args.division == "A" else 6
@@ -265,7 +268,7 @@ def cmd_match_real(args: argparse.Namespace) -> int:
         return _fail(str(e), 1)
     cfg = RealConfig(vision=args.vision, radio=args.radio, gc=gc, referee=args.referee, division=division,
                      half_seconds=half, half_time_seconds=half_time, seed=args.seed, wait_vision=args.wait_vision,
-                     halves=args.halves)
+                     halves=args.halves, vision_timeout=args.vision_timeout)
     rm = RealMatch(cfg, blue, yellow)
     try:
         rm.open(_open_radio)

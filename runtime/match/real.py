@@ -241,6 +241,7 @@ class TeamRun:
     guard: RefereeGuard
     game: GameStateTracker
     stop: threading.Event
+    vision_timeout: float = 0.07
     report: LoopReport | None = None
     error: BaseException | None = None
     thread: threading.Thread | None = None
@@ -255,7 +256,7 @@ class TeamRun:
                                    referee=self.referee, guard=self.guard, game=self.game,
                                    budget=TEAM_FRAME_BUDGET, install_signal_handlers=False, stop_event=self.stop,
                                    status=False, pace=self.source, vision_lost_after=None,
-                                   max_consecutive_errors=None)
+                                   max_consecutive_errors=None, vision_timeout=self.vision_timeout)
         except BaseException as e:  # the referee thread ends the match and says it
             self.error = e
 
@@ -304,6 +305,7 @@ class ExternalController(BuiltinController):
         self._rx = RefereeReceiver(_ref_url_address(referee_url), sock=self._sock)
         self._bytes = b""
         self.ref = RefereeState("HALT")
+        self.counter = -1  # none followed yet: the controller's first HALT (counter 0) is no new command
         self.history: list[tuple[float, str, str | None]] = []
         self._placed_at: int | None = None
         self._stage_started = 0.0
@@ -373,6 +375,7 @@ class RealConfig:
     wait_vision: float = 5.0
     referee_placement_time: float = 3.0
     halves: int = 2  # 1: the match ends at half time
+    vision_timeout: float = 0.07  # a team's robots stop when its vision is older (tactic run's --vision-timeout)
 
 
 class RealMatch:
@@ -447,7 +450,7 @@ class RealMatch:
                 ctl = TeamController(setup, _field_of(tr), cfg.seed * 2 + (c == "yellow"), limit)
                 self.runs[c] = TeamRun(c, src, ctl, transport, self.hub.subscriber(), RefereeGuard(c),
                                        GameStateTracker(c, attack_positive_x=None, division=div,  # type: ignore[arg-type]
-                                                        silence_stop=1.0), self.stop)
+                                                        silence_stop=1.0), self.stop, cfg.vision_timeout)
         except BaseException:
             self.close()
             raise
@@ -600,6 +603,9 @@ class RealMatch:
         rep["simulator"] = {"vision": self.cfg.vision, "radio": self.cfg.radio, "gc": self.cfg.gc,
                             "field": [round(self.fld.length, 3), round(self.fld.width, 3)]}
         rep["ball_events"] = list(self.ball_events)
+        shots = [e for e in self.ball_events if e["kind"] == "POSSIBLE_GOAL"]
+        for g in rep["goals"]:  # from the ball over the goal line, or awarded (a defender's foul in a penalty)
+            g["cause"] = "ball" if any(0.0 <= g["t"] - e["t"] <= 3.0 for e in shots) else "awarded"
         loops: dict[str, Any] = {}
         for c, r in self.runs.items():
             lr = r.report

@@ -22,7 +22,7 @@ from runtime.world.field import Field
 from runtime.world.spec import RobotSpec
 from runtime.world.types import BallState, RobotAction, RobotId, RobotState, WorldState
 
-native = core.native_module()
+native: Any = core.native_module()
 pytestmark = pytest.mark.skipif(native is None, reason="the native core is not built (scripts/build-native)")
 
 SKILLS = {name: getattr(S, name)() for name in native_skills.NATIVE_SKILLS}
@@ -42,148 +42,239 @@ def hexed(x: Any) -> Any:
     return (type(x).__name__, x)
 
 
-def small(lo: float, hi: float) -> st.SearchStrategy[float]:
-    return st.one_of(st.just(0.0), st.floats(lo, hi), st.sampled_from([1e-7, -1e-7, 1e-10]))
+U = st.floats(0.0, 1.0)  # strategies made once (building them per draw is most of hypothesis' cost)
+SIGNED = st.floats(-1.0, 1.0)
+ANGLE = st.floats(-math.pi, math.pi)
+IDX = st.integers(0, 1 << 16)
+BOOL = st.booleans()
+OPT = st.integers(0, 3)
+BALL_KIND = st.sampled_from(["still", "still", "rolling", "fast", "tiny"])
+WHERE = st.sampled_from(["far", "near", "at", "behind", "behind"])
+SPECIAL = st.sampled_from([0.0, 0.0, 1e-7, -1e-7, 1e-10])
+STATES = st.sampled_from(list(GameState))
+IDS = st.lists(st.integers(0, 11), max_size=6, unique=True)
+
+
+def pick(draw: Any, items: list[Any]) -> Any:
+    return items[draw(IDX) % len(items)]
+
+
+def between(draw: Any, lo: float, hi: float) -> float:
+    return lo + (hi - lo) * draw(U)
+
+
+def small(draw: Any, top: float) -> float:
+    return draw(SPECIAL) if draw(OPT) == 0 else top * draw(SIGNED)
 
 
 @st.composite
-def worlds(draw: st.DrawFn) -> tuple[WorldState, Field, RobotId]:
-    field = draw(st.sampled_from(FIELDS))
+def worlds(draw: Any) -> tuple[WorldState, Field, RobotId]:
+    """A world in the team frame: the ball anywhere (against a wall too) still, rolling or fast; robots of both
+    teams far, near the ball, at it (dribbler distance) or behind it toward +x (GetBall's and Kick's last stage)."""
+    field = pick(draw, list(FIELDS))
     wx, wy = field.wall_x - 0.02, field.wall_y - 0.02
-    bx = draw(st.one_of(st.floats(-wx, wx), st.sampled_from([wx - 0.05, -wx + 0.05, 0.0])))
-    by = draw(st.one_of(st.floats(-wy, wy), st.sampled_from([wy - 0.05, -wy + 0.05, 0.0])))
-    kind = draw(st.sampled_from(["still", "rolling", "fast", "tiny"]))
+    bx = pick(draw, [wx - 0.05, -wx + 0.05, 0.0]) if draw(OPT) == 0 else wx * draw(SIGNED)
+    by = pick(draw, [wy - 0.05, -wy + 0.05, 0.0]) if draw(OPT) == 0 else wy * draw(SIGNED)
+    kind = draw(BALL_KIND)
     if kind == "still":
         bvx = bvy = 0.0
     elif kind == "tiny":
-        bvx, bvy = draw(st.floats(-1e-6, 1e-6)), draw(st.floats(-1e-6, 1e-6))
+        bvx, bvy = 1e-6 * draw(SIGNED), 1e-6 * draw(SIGNED)
     else:
         top = 1.0 if kind == "rolling" else 6.5
-        bvx, bvy = draw(st.floats(-top, top)), draw(st.floats(-top, top))
-    ball = BallState(bx, by, bvx, bvy, draw(st.sampled_from([0.0, 0.1])))
-    me_team = draw(st.sampled_from(["blue", "yellow"]))
+        bvx, bvy = top * draw(SIGNED), top * draw(SIGNED)
+    ball = BallState(bx, by, bvx, bvy, pick(draw, [0.0, 0.0, 0.1]))
+    me_team = pick(draw, ["blue", "yellow"])
     robots: dict[RobotId, RobotState] = {}
     for team in ("blue", "yellow"):
-        ids = draw(st.lists(st.integers(0, 11), min_size=1 if team == me_team else 0, max_size=6, unique=True))
+        ids = draw(IDS)
+        if team == me_team and not ids:
+            ids = [draw(IDX) % 12]
         for i in sorted(ids):
-            where = draw(st.sampled_from(["far", "near", "at"]))
+            where = draw(WHERE)
             if where == "far":
-                x, y = draw(st.floats(-wx, wx)), draw(st.floats(-wy, wy))
+                x, y = wx * draw(SIGNED), wy * draw(SIGNED)
             elif where == "near":
-                x, y = bx + draw(st.floats(-0.6, 0.6)), by + draw(st.floats(-0.6, 0.6))
-            else:  # at the dribbler distance, facing the ball or not
-                a = draw(st.floats(-math.pi, math.pi))
-                d = draw(st.floats(0.08, 0.12))
+                x, y = bx + 0.6 * draw(SIGNED), by + 0.6 * draw(SIGNED)
+            elif where == "at":
+                a, d = draw(ANGLE), between(draw, 0.08, 0.12)
                 x, y = bx - d * math.cos(a), by - d * math.sin(a)
-            theta = draw(st.one_of(st.floats(-math.pi, math.pi), st.just(math.atan2(by - y, bx - x))))
-            robots[RobotId(team, i)] = RobotState(x, y, theta, draw(small(-3, 3)), draw(small(-3, 3)),
-                                                  draw(small(-8, 8)), draw(st.booleans()))
-    me = draw(st.sampled_from([rid for rid in robots if rid.team == me_team]))
-    state = draw(st.sampled_from(list(GameState)))
-    target = draw(st.none() | st.tuples(st.floats(-4, 4), st.floats(-3, 3)))
-    t = draw(st.floats(0.0, 300.0))
-    game = GameSituation(state=state, since=t - draw(st.floats(0.0, 5.0)), ball_in_play=draw(st.booleans()),
-                         placement_target=target, our_goalkeeper=draw(st.none() | st.integers(0, 11)))
-    if draw(st.integers(0, 3)) == 0:
-        game = GameSituation()  # open play, the default world's
+            else:
+                x, y = bx - between(draw, 0.09, 0.45), by + 0.03 * draw(SIGNED)
+            theta = draw(ANGLE) if draw(OPT) == 0 else math.atan2(by - y, bx - x) + small(draw, 0.3)
+            robots[RobotId(team, i)] = RobotState(x, y, theta, small(draw, 3.0), small(draw, 3.0), small(draw, 8.0),
+                                                  draw(BOOL))
+    me = pick(draw, [rid for rid in robots if rid.team == me_team])
+    t = 300.0 * draw(U)
+    if draw(OPT) == 0:
+        return WorldState(t, ball, robots), field, me  # open play, the default world's situation
+    target = (4.0 * draw(SIGNED), 3.0 * draw(SIGNED)) if draw(BOOL) else None
+    game = GameSituation(state=draw(STATES), since=t - 5.0 * draw(U), ball_in_play=draw(BOOL),
+                         placement_target=target, our_goalkeeper=pick(draw, [None, 0, 1, 2, 5, 11]))
     return WorldState(t, ball, robots, game), field, me
 
 
-def points(world: WorldState) -> st.SearchStrategy[tuple[float, float]]:
+def point(draw: Any, world: WorldState, me: RobotId) -> tuple[float, float]:
+    """Anywhere, near the ball, the ball, a robot, our dribbler point, or straight ahead of the ball (+x)."""
     b = world.ball
-    return st.one_of(st.tuples(st.floats(-5, 5), st.floats(-3.5, 3.5)),
-                     st.tuples(st.floats(b.x - 0.5, b.x + 0.5), st.floats(b.y - 0.5, b.y + 0.5)),
-                     st.sampled_from([(b.x, b.y)] + [(r.x, r.y) for r in world.robots.values()]))
+    r = world.robots[me]
+    k = draw(IDX) % 6
+    if k == 0:
+        return (5.0 * draw(SIGNED), 3.5 * draw(SIGNED))
+    if k == 1:
+        return (b.x + 0.5 * draw(SIGNED), b.y + 0.5 * draw(SIGNED))
+    if k == 2:
+        return pick(draw, [(b.x, b.y)] + [(q.x, q.y) for q in world.robots.values()])
+    if k == 3:
+        h = 0.0945 + 0.01 * draw(SIGNED)
+        return (r.x + h * math.cos(r.theta), r.y + h * math.sin(r.theta))
+    if k == 4:
+        return (b.x + between(draw, 0.5, 3.0), b.y)
+    return (r.x + 2.0 * math.cos(r.theta), r.y + 2.0 * math.sin(r.theta))  # straight ahead: aimed
 
 
-def args_for(draw: st.DrawFn, skill: str, world: WorldState, me: RobotId) -> tuple[Any, ...]:
-    pt = points(world)
-    speed = st.floats(0.05, 4.0)
+def args_for(draw: Any, skill: str, world: WorldState, me: RobotId) -> tuple[Any, ...]:
+    def pt() -> tuple[float, float]:
+        return point(draw, world, me)
+
+    def opt_pt() -> tuple[float, float] | None:
+        return None if draw(BOOL) else pt()
+
+    speed = between(draw, 0.05, 4.0)
     if skill == "GoTo":
-        return (draw(pt), draw(st.none() | st.floats(-4, 4)), draw(speed), draw(st.floats(0, 0.3)),
-                draw(st.floats(0, 0.5)), draw(st.none() | pt))
+        return (pt(), None if draw(BOOL) else 4.0 * draw(SIGNED), speed, between(draw, 0, 0.3),
+                between(draw, 0, 0.5), opt_pt())
     if skill == "GetBall":
-        return (draw(speed), draw(pt))
+        return (speed, pt())
     if skill == "Dribble":
-        return (draw(pt), draw(speed), draw(st.floats(0, 0.3)))
+        return (pt(), speed, between(draw, 0, 0.3))
     if skill == "TurnWithBall":
-        return (draw(pt), draw(st.floats(0, 0.3)), draw(st.floats(0.1, 6)))
+        return (pt(), between(draw, 0, 0.3), between(draw, 0.1, 6))
     if skill in ("Kick", "Chip"):
-        return (draw(pt), draw(st.floats(0.5, 8)), draw(st.floats(0.001, 0.3)))
+        return (pt(), between(draw, 0.5, 8), between(draw, 0.001, 0.3))
     if skill == "Pass":
-        who = st.one_of(st.sampled_from(list(world.robots)), st.just(RobotId(me.team, 99)), pt)
-        return (draw(who), draw(st.floats(0.5, 8)), draw(st.floats(0.001, 0.3)))
+        k = draw(OPT)
+        who = pt() if k == 0 else RobotId(me.team, 99) if k == 1 else pick(draw, list(world.robots))
+        return (who, between(draw, 0.5, 8), between(draw, 0.001, 0.3))
     if skill == "Receive":
-        return (draw(st.none() | pt), draw(speed))
+        return (opt_pt(), speed)
     if skill == "Wait":
-        return (draw(st.floats(0, 3)),)
+        return (between(draw, 0, 3),)
     if skill == "Block":
-        return (draw(pt), draw(pt), draw(st.floats(0, 2)), draw(speed))
+        return (pt(), pt(), between(draw, 0, 2), speed)
     if skill == "Stop":
         return ()
     if skill == "Formation":
-        return (draw(st.one_of(st.integers(-3, 25), st.floats(-3, 25))), draw(st.floats(0.2, 2)), draw(speed))
+        slot = draw(IDX) % 29 - 3 if draw(BOOL) else between(draw, -3, 25)
+        return (slot, between(draw, 0.2, 2), speed)
     if skill == "PlaceBall":
-        return (draw(pt), draw(st.floats(0.01, 0.3)), draw(speed), draw(st.floats(0, 0.5)))
+        return (pt(), between(draw, 0.01, 0.3), speed, between(draw, 0, 0.5))
     raise AssertionError(skill)
 
 
-def pis(draw: st.DrawFn, t: float) -> S.PI:
-    if draw(st.booleans()):
+def pis(draw: Any, t: float) -> S.PI:
+    if draw(BOOL):
         return S.PI0
-    return S.PI(t - draw(st.sampled_from([1 / 60, 0.01, 0.3, 0.0])), draw(st.floats(-0.03, 0.03)),
-                draw(st.floats(-0.03, 0.03)), draw(st.floats(-0.1, 0.1)))
+    return S.PI(t - pick(draw, [1 / 60, 0.01, 0.3, 0.0]), 0.03 * draw(SIGNED), 0.03 * draw(SIGNED), 0.1 * draw(SIGNED))
 
 
-def random_vars(draw: st.DrawFn, skill: str, t: float, v: Any) -> Any:
+STAGE3 = st.integers(0, 2)
+STAGE4 = st.integers(0, 3)
+
+
+def random_vars(draw: Any, skill: str, t: float, v: Any) -> Any:
     """The entered variables, or ones a tactic might hold in the middle of the skill."""
-    if draw(st.booleans()):
+    if draw(BOOL):
         return v
     pi = pis(draw, t)
     if skill == "GoTo":
         return S.GoToVars(v.heading, pi)
     if skill == "GetBall":
-        return S.GetBallVars(draw(st.integers(0, 2)), pi)
+        return S.GetBallVars(draw(STAGE3), pi)
     if skill in ("Kick", "Chip", "Pass"):
-        return S.KickVars(draw(st.booleans()), draw(st.integers(0, 2)), pi)
+        return S.KickVars(draw(BOOL), draw(STAGE3), pi)
     if skill in ("Receive", "Wait"):
         return type(v)(v.home, pi)
     if skill in ("Block", "Formation"):
         return pi
     if skill == "PlaceBall":
-        return S.PlaceVars(draw(st.integers(0, 3)), draw(st.integers(0, 2)), t - draw(st.floats(0, 1)), pi)
+        return S.PlaceVars(draw(STAGE4), draw(STAGE3), t - draw(U), pi)
     return v
 
 
-def advance(draw: st.DrawFn, world: WorldState, me: RobotId, a: RobotAction) -> WorldState:
+def advance(draw: Any, world: WorldState, me: RobotId, a: RobotAction) -> WorldState:
     """The next frame: time on, our robot moved as commanded (roughly), the ball rolled, possession maybe changed."""
-    dt = draw(st.sampled_from([1 / 60, 1 / 60, 0.01, 0.3]))
+    dt = pick(draw, [1 / 60, 1 / 60, 0.01, 0.3])
     r = world.robots[me]
     vx, vy = (a.vx, a.vy) if a.frame == "field" else (0.0, 0.0)
     robots = dict(world.robots)
     robots[me] = RobotState(r.x + vx * dt, r.y + vy * dt, r.theta + a.w * dt, vx, vy, a.w,
-                            draw(st.booleans()) if draw(st.integers(0, 4)) == 0 else r.has_ball)
+                            draw(BOOL) if draw(OPT) == 0 else r.has_ball)
     b = world.ball
     ball = BallState(b.x + b.vx * dt, b.y + b.vy * dt, b.vx * 0.99, b.vy * 0.99, b.z)
     return WorldState(world.t + dt, ball, robots, world.game)
 
 
+def staged(draw: Any, skill: str, world: WorldState, me: RobotId, args: tuple[Any, ...]) -> WorldState:
+    """The world arranged for the skill's last stage: our robot just behind a still or slow ball on the line from
+    its aim point (GetBall's, Kick's final approach and kick, PlaceBall's carry and release), or at its GoTo
+    target; robots near the ball removed (they would turn the approach), our robot stopped or not."""
+    b = world.ball
+    aims: dict[str, Any] = {}
+    if skill == "GetBall":
+        aims[skill] = args[1]
+    elif skill in ("Kick", "Chip", "PlaceBall") or (skill == "Pass" and not isinstance(args[0], RobotId)):
+        aims[skill] = args[0]
+    r = world.robots[me]
+    stopped = draw(BOOL)
+    v = (0.0, 0.0, 0.0) if stopped else (small(draw, 0.5), small(draw, 0.5), small(draw, 2.0))
+    if skill == "GoTo":
+        tx, ty = args[0]
+        x, y, theta = tx + 0.04 * draw(SIGNED), ty + 0.04 * draw(SIGNED), r.theta
+    elif skill in aims:
+        fx, fy = aims[skill]
+        n = math.hypot(fx - b.x, fy - b.y)
+        ux, uy = ((fx - b.x) / n, (fy - b.y) / n) if n > 1e-6 else (1.0, 0.0)
+        d = 0.0945 + between(draw, -0.01, 0.3)
+        lat = 0.03 * draw(SIGNED)
+        x, y = b.x - ux * d - uy * lat, b.y - uy * d + ux * lat
+        theta = math.atan2(uy, ux) + 0.15 * draw(SIGNED)
+        slow = 0.3 * draw(SIGNED) if draw(OPT) == 0 else 0.0
+        b = BallState(b.x, b.y, slow, slow * draw(SIGNED), 0.0)
+    else:
+        return world
+    robots = {rid: q for rid, q in world.robots.items() if rid == me or math.hypot(q.x - b.x, q.y - b.y) > 0.7}
+    robots[me] = RobotState(x, y, theta, *v, draw(BOOL) if draw(OPT) == 0 else False)
+    return WorldState(world.t, b, robots, world.game)
+
+
+TICKS = st.integers(1, 8)
+SPEC_I = st.integers(0, len(SPECS) - 1)
+
+
 @pytest.mark.parametrize("skill", native_skills.NATIVE_SKILLS)
 @given(data=st.data())
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=150, deadline=None)
 def test_skill_is_bit_identical(skill: str, data: st.DataObject) -> None:
     draw: Any = data.draw
     world, field, me = draw(worlds())
     args = args_for(draw, skill, world, me)
-    spec = draw(st.sampled_from(SPECS))
-    entered = world.t - draw(st.floats(0, 4))
+    if draw(BOOL):
+        world = staged(draw, skill, world, me, args)
+    spec = SPECS[draw(SPEC_I)]
+    entered = world.t - 4.0 * draw(U)
     impl = SKILLS[skill]
     ctx = Context(world, field, field.regions, me, entered_at=entered, spec=spec)
     v = impl.enter(ctx, dict(zip(PARAMS[skill], args, strict=True)))
     assert hexed(native_skills.enter(ctx, skill, args)) == hexed(v)
     v = random_vars(draw, skill, world.t, v)
-    for _ in range(draw(st.integers(1, 6))):
-        want = impl.run(ctx, v, *args)
+    for _ in range(draw(TICKS)):
+        try:
+            want = impl.run(ctx, v, *args)
+        except ZeroDivisionError:  # Dribble toward its own dribbler point while moving: the same error natively
+            with pytest.raises(ZeroDivisionError):
+                native_skills.tick(ctx, skill, args, v)
+            return
         got = native_skills.tick(ctx, skill, args, v)
         assert hexed(got) == hexed(want), (skill, ctx.world, args, v)
         a, v, _busy = want

@@ -3,6 +3,8 @@ team-relative flags and the rules' questions (may we kick, the speed limit), for
 
 from __future__ import annotations
 
+from typing import Any
+
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -11,7 +13,7 @@ from runtime import core
 from runtime.game import rules
 from runtime.game.state import GameSituation, GameState
 
-native = core.native_module()
+native: Any = core.native_module()
 needs_native = pytest.mark.skipif(native is None, reason="the native core is not built (scripts/build-native)")
 opt_int = st.none() | st.integers(0, 15)
 situations = st.builds(

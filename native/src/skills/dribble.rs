@@ -1,17 +1,18 @@
 //! Dribble (runtime/stp/skills/dribble.py): move with the ball held by the dribbler to a point.
 
 use super::common::*;
-use super::{SkillEnv, SkillError, Value};
+use super::{SkillEnv, SkillError, Value, ZERO_DIVISION};
 use crate::picture::Action;
 use crate::pymath::hypot;
 
 const TURN: f64 = 2.0;
 
-/// `Dribble.run` on plain values; -> (action, busy). Args: target, speed, tolerance.
-pub fn run(env: &SkillEnv, target: (f64, f64), speed: f64, tolerance: f64) -> (Action, bool) {
+/// `Dribble.run` on plain values; -> (action, busy). Args: target, speed, tolerance. A target exactly at the
+/// dribbler point of a moving robot divides by zero in Python (`ZeroDivisionError`): the same error here.
+pub fn run(env: &SkillEnv, target: (f64, f64), speed: f64, tolerance: f64) -> Result<(Action, bool), SkillError> {
     let r = env.robot();
     if !r.has_ball {
-        return (brake(env, BALL_ACCEL, true), true);
+        return Ok((brake(env, BALL_ACCEL, true), true));
     }
     let (tx, ty) = target;
     let (px, py) = dribbler_point(env);
@@ -19,7 +20,7 @@ pub fn run(env: &SkillEnv, target: (f64, f64), speed: f64, tolerance: f64) -> (A
     let d = hypot(ex, ey);
     let tol = tolerance;
     if d <= tol && hypot(r.vx, r.vy) <= STOPPED_SPEED {
-        return (with_ball_command(env, 0.0, 0.0, 0.0, BALL_ACCEL, BALL_ANG_ACCEL), false);
+        return Ok((with_ball_command(env, 0.0, 0.0, 0.0, BALL_ACCEL, BALL_ANG_ACCEL), false));
     }
     let err = if d > 0.1 {
         wrap(heading_to(r.x, r.y, tx, ty, r.theta) - r.theta)
@@ -34,15 +35,13 @@ pub fn run(env: &SkillEnv, target: (f64, f64), speed: f64, tolerance: f64) -> (A
     } else {
         0.0
     };
+    if d == 0.0 {
+        return Err(SkillError(ZERO_DIVISION.to_string()));
+    }
     let a = with_ball_command(env, vmag * ex / d, vmag * ey / d, w, BALL_ACCEL, BALL_ANG_ACCEL);
-    (a, true)
+    Ok((a, true))
 }
 
 pub fn tick(env: &SkillEnv, args: &[Value]) -> Result<(Action, bool), SkillError> {
-    Ok(run(
-        env,
-        args[0].point("target")?,
-        args[1].num("speed")?,
-        args[2].num("tolerance")?,
-    ))
+    run(env, args[0].point("target")?, args[1].num("speed")?, args[2].num("tolerance")?)
 }

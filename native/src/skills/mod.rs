@@ -107,6 +107,9 @@ pub enum Value {
 #[derive(Clone, Debug, PartialEq)]
 pub struct SkillError(pub String);
 
+/// The message of a `SkillError` where Python raises `ZeroDivisionError` (the same input, the same error).
+pub const ZERO_DIVISION: &str = "float division by zero";
+
 impl Value {
     pub fn is_none(&self) -> bool {
         matches!(self, Value::None)

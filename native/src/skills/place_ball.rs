@@ -78,7 +78,7 @@ pub fn tick(
         pi: v_pi,
     };
     if stage == CARRY {
-        let (a, busy) = dribble::run(env, (tx, ty), speed, py_min(tol, 0.04));
+        let (a, busy) = dribble::run(env, (tx, ty), speed, py_min(tol, 0.04))?;
         if !busy {
             return Ok((
                 brake(env, BALL_ACCEL, false),

@@ -2,11 +2,11 @@
 //! own NamedTuples, actions `RobotAction`s), and the test API (`skill_enter`, `skill_tick`, `rules_obey`,
 //! `rules_legal_point`, `rules_zones`, `skill_bench`).
 
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyValueError, PyZeroDivisionError};
 use pyo3::prelude::*;
 use pyo3::types::{PyString, PyTuple};
 
-use super::{enter, tick, Pi, SkillEnv, SkillKind, Spec, Value, Vars};
+use super::{enter, tick, Pi, SkillEnv, SkillError, SkillKind, Spec, Value, Vars, ZERO_DIVISION};
 use crate::field::Field;
 use crate::game::GameSituation;
 use crate::picture::{Action, Ball, Picture, Robot};
@@ -197,6 +197,15 @@ pub fn action_from_py(obj: &Bound<'_, PyAny>) -> PyResult<Action> {
     })
 }
 
+/// A skill error as the Python exception the Python skill raises.
+pub fn py_err(e: SkillError) -> PyErr {
+    if e.0 == ZERO_DIVISION {
+        PyZeroDivisionError::new_err(e.0)
+    } else {
+        PyValueError::new_err(e.0)
+    }
+}
+
 fn kind_of(name: &str) -> PyResult<SkillKind> {
     SkillKind::from_name(name).ok_or_else(|| {
         PyValueError::new_err(format!(
@@ -279,7 +288,7 @@ fn skill_enter<'py>(
     opp_goal: Option<(f64, f64)>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let inp = inputs(kind, world, field, me, spec, args, opp_goal)?;
-    let v = enter(inp.kind, &inp.env(entered_at), &inp.args).map_err(|e| PyValueError::new_err(e.0))?;
+    let v = enter(inp.kind, &inp.env(entered_at), &inp.args).map_err(py_err)?;
     vars_to_py(py, &v)
 }
 
@@ -301,7 +310,7 @@ fn skill_tick<'py>(
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, bool)> {
     let inp = inputs(kind, world, field, me, spec, args, opp_goal)?;
     let v = vars_from_py(inp.kind, vars)?;
-    let (a, v, busy) = tick(inp.kind, &inp.env(entered_at), &inp.args, &v).map_err(|e| PyValueError::new_err(e.0))?;
+    let (a, v, busy) = tick(inp.kind, &inp.env(entered_at), &inp.args, &v).map_err(py_err)?;
     Ok((action_to_py(py, &a)?, vars_to_py(py, &v)?, busy))
 }
 
@@ -328,8 +337,7 @@ fn skill_bench(
     let start = std::time::Instant::now();
     let mut sink = 0.0;
     for _ in 0..n {
-        let (a, _, _) =
-            tick(inp.kind, &env, &inp.args, std::hint::black_box(&v0)).map_err(|e| PyValueError::new_err(e.0))?;
+        let (a, _, _) = tick(inp.kind, &env, &inp.args, std::hint::black_box(&v0)).map_err(py_err)?;
         sink += a.vx;
     }
     std::hint::black_box(sink);

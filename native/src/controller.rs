@@ -43,6 +43,9 @@ struct Slot {
     tick: PyObject,
     four: bool,
     why: Option<String>,
+    /// the field and the robot's radius, for the game's rules natively (n3's rules::obey)
+    field: crate::field::Field,
+    radius: f64,
 }
 
 /// A controller's agents natively: built by runtime/native/controller.py from a Python `Controller`.
@@ -89,6 +92,7 @@ impl NativeController {
                 mirrored: s.get_item("mirrored")?.extract()?, obeys: s.get_item("obeys")?.extract()?,
                 ctx: s.get_item("ctx")?.unbind(), native, tick: s.get_item("tick")?.unbind(),
                 four: s.get_item("four")?.extract()?, why,
+                field: crate::field::Field::from_py(&s.get_item("field")?)?, radius: s.get_item("radius")?.extract()?,
             });
         }
         Ok(NativeController {
@@ -145,7 +149,7 @@ impl NativeController {
                 let (p, gm) = if s.mirrored { (&mpic, &mgame) } else { (&pic, &game) };
                 let w = if s.mirrored { mworld.as_ref().expect("mirrored world") } else { world };
                 let ctx = s.ctx.bind(py);
-                let python_ctx = s.native.as_ref().map_or(true, |n| n.1) || (ruled && s.obeys);
+                let python_ctx = s.native.as_ref().map_or(true, |n| n.1);
                 if python_ctx {
                     ctx.setattr("world", w)?;
                     ctx.setattr("memo_world", w)?;
@@ -187,8 +191,18 @@ impl NativeController {
                     None => action_to_py(py, &a)?,
                 };
                 if ruled && s.obeys {
-                    a_py = self.obey.bind(py).call1((ctx, a_py))?.unbind();
-                    a = action_from_py(a_py.bind(py))?;
+                    if s.native.is_some() {
+                        // `obey_rules(ctx, a)`: rules.obey with no keeper or kicker named, the spec's radius
+                        let me = p.find(s.me.0, s.me.1 as u8).expect("the robot is in the picture");
+                        let b = crate::rules::obey(gm, p, &s.field, me, a, None, None, s.radius, crate::rules::MARGIN);
+                        if b != a {
+                            a = b;
+                            a_py = action_to_py(py, &a)?;
+                        }
+                    } else {
+                        a_py = self.obey.bind(py).call1((ctx, a_py))?.unbind();
+                        a = action_from_py(a_py.bind(py))?;
+                    }
                 }
                 if s.mirrored && !a.robot_frame {
                     a.vx = -a.vx;

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..game.state import RUNNING
+from ..stp.context import robot_spec
 from ..stp.skills import obey_rules
 from ..stp.tactics import BoundTactic, Switch
 from ..stp.team import Controller, mirror_world
@@ -59,7 +60,8 @@ def native_controller(c: Controller, callbacks: bool = False) -> Any:
         else:
             why = f"a {type(c.agents[len(slots)]).__name__}, not a tactic"
         slots.append({"robot": rid, "ours": ours, "mirrored": mir, "obeys": obeys, "ctx": ctx, "native": nt,
-                      "tick": tick, "four": not tactic, "why": why})
+                      "tick": tick, "four": not tactic, "why": why, "field": ctx.field,
+                      "radius": robot_spec(ctx).radius})
     return mod.NativeController(slots, _directors(c), obey_rules, mirror_world, RUNNING, callbacks)
 
 

@@ -16,7 +16,7 @@ use crate::pymath::py_mod;
 use crate::tactic::automaton::Tactic;
 use crate::tactic::py::{action_from_py, action_to_py, gen_from_py, gen_to_py, new_env, picture_from_world,
                         switch_to_py, to_pyerr, ts_from_py, ts_to_py, NativeTactic};
-use crate::tactic::value::PyEnv;
+use crate::tactic::value::{PyEnv, TState};
 
 /// The world seen from the other side (`team.mirror_world`): rotated by 180 degrees about the centre spot.
 pub fn mirror(p: &Picture) -> Picture {
@@ -46,6 +46,8 @@ struct Slot {
     /// the field and the robot's radius, for the game's rules natively (n3's rules::obey)
     field: crate::field::Field,
     radius: f64,
+    /// the state this slot gave out last, and its native form: a run hands it back the next frame
+    last: std::sync::Mutex<Option<(PyObject, TState)>>,
 }
 
 /// A controller's agents natively: built by runtime/native/controller.py from a Python `Controller`.
@@ -56,6 +58,25 @@ pub struct NativeController {
     obey: PyObject,
     mirror_world: PyObject,
     running: PyObject,
+    /// the last game situation object seen and its native form (plain, mirrored)
+    games: std::sync::Mutex<[Option<(PyObject, GameSituation)>; 2]>,
+}
+
+impl NativeController {
+    /// The game situation of the picture (or its mirrored one), read once per situation object: a world keeps
+    /// its situation object frame after frame.
+    fn game_of(&self, g: &Bound<'_, PyAny>, mirrored: bool) -> PyResult<GameSituation> {
+        let mut cache = self.games.lock().expect("the situation cache");
+        let k = mirrored as usize;
+        if let Some((o, sit)) = &cache[k] {
+            if o.bind(g.py()).is(g) {
+                return Ok(sit.clone());
+            }
+        }
+        let sit = if mirrored { GameSituation::from_py(&g.call_method0("mirrored")?)? } else { GameSituation::from_py(g)? };
+        cache[k] = Some((g.clone().unbind(), sit.clone()));
+        Ok(sit)
+    }
 }
 
 #[pymethods]
@@ -93,12 +114,14 @@ impl NativeController {
                 ctx: s.get_item("ctx")?.unbind(), native, tick: s.get_item("tick")?.unbind(),
                 four: s.get_item("four")?.extract()?, why,
                 field: crate::field::Field::from_py(&s.get_item("field")?)?, radius: s.get_item("radius")?.extract()?,
+                last: std::sync::Mutex::new(None),
             });
         }
         Ok(NativeController {
             slots: out,
             directors: if directors.is_none() { None } else { Some(directors.clone().unbind()) },
             obey: obey.clone().unbind(), mirror_world: mirror_world.clone().unbind(), running: running.clone().unbind(),
+            games: std::sync::Mutex::new([None, None]),
         })
     }
 
@@ -125,13 +148,15 @@ impl NativeController {
         let pic = picture_from_world(world)?;
         let wgame = world.getattr("game")?;
         let ruled = !wgame.is(self.running.bind(py));
-        let game = GameSituation::from_py(&wgame)?;
+        let game = self.game_of(&wgame, false)?;
         let any_mirrored = self.slots.iter().any(|s| s.mirrored);
-        let (mpic, mgame, mworld) = if any_mirrored {
-            let mw = self.mirror_world.bind(py).call1((world,))?;
-            (mirror(&pic), GameSituation::from_py(&mw.getattr("game")?)?, Some(mw))
+        // the mirrored picture natively; Python's mirrored world only for agents with Python parts
+        let py_mirrored = self.slots.iter().any(|s| s.mirrored && s.native.as_ref().map_or(true, |n| n.1));
+        let mworld = if py_mirrored { Some(self.mirror_world.bind(py).call1((world,))?) } else { None };
+        let (mpic, mgame) = if any_mirrored {
+            (mirror(&pic), self.game_of(&wgame, true)?)
         } else {
-            (Picture::default(), GameSituation::default(), None)
+            (Picture::default(), GameSituation::default())
         };
         let memo = PyDict::new(py);
         let memo_m = PyDict::new(py);
@@ -147,17 +172,21 @@ impl NativeController {
                     continue;
                 }
                 let (p, gm) = if s.mirrored { (&mpic, &mgame) } else { (&pic, &game) };
-                let w = if s.mirrored { mworld.as_ref().expect("mirrored world") } else { world };
                 let ctx = s.ctx.bind(py);
                 let python_ctx = s.native.as_ref().map_or(true, |n| n.1);
                 if python_ctx {
+                    let w = if s.mirrored { mworld.as_ref().expect("mirrored world") } else { world };
                     ctx.setattr("world", w)?;
                     ctx.setattr("memo_world", w)?;
                     ctx.setattr("memo", if s.mirrored { &memo_m } else { &memo })?;
                 }
                 let (mut a, orig, s_py, busy, sw): (Action, Option<PyObject>, PyObject, bool, Option<PyObject>) = match &s.native {
                     Some((t, callbacks)) => {
-                        let ts = ts_from_py(t, &st)?;
+                        let mut last = s.last.lock().expect("the slot's last state");
+                        let ts = match last.as_ref() {
+                            Some((o, ts)) if o.bind(py).is(&st) => ts.clone(),
+                            _ => ts_from_py(t, &st)?,
+                        };
                         let pyenv = if *callbacks { Some(PyEnv { ctx: ctx.clone(), rng: rng.clone() }) } else { None };
                         let mut env = new_env(p, gm, s.me, g, pyenv);
                         let out = t.tick(&mut env, &ts, true);
@@ -167,7 +196,10 @@ impl NativeController {
                             Some(x) => Some(switch_to_py(py, &s.robot, &x)?),
                             None => None,
                         };
-                        (a, None, ts_to_py(py, t, &nts)?, nts.busy, sw)
+                        let out = ts_to_py(py, t, &nts)?;
+                        let busy = nts.busy;
+                        *last = Some((out.clone_ref(py), nts));
+                        (a, None, out, busy, sw)
                     }
                     None => {
                         gen_to_py(rng, &g)?;

@@ -172,7 +172,8 @@ pub fn picture_from_world(world: &Bound<'_, PyAny>) -> PyResult<Picture> {
 
 // ---- the generator
 
-pub fn gen_from_py(rng: &Bound<'_, PyAny>) -> PyResult<GenState> {
+/// The generator's state through numpy's `bit_generator.state` dicts (the documented way; slow).
+fn gen_from_dict(rng: &Bound<'_, PyAny>) -> PyResult<GenState> {
     let st = rng.getattr("bit_generator")?.getattr("state")?;
     let name: String = st.get_item("bit_generator")?.extract()?;
     if name != "PCG64" {
@@ -184,7 +185,7 @@ pub fn gen_from_py(rng: &Bound<'_, PyAny>) -> PyResult<GenState> {
                      st.get_item("has_uint32")?.extract::<i64>()? != 0, st.get_item("uinteger")?.extract::<u64>()? as u32))
 }
 
-pub fn gen_to_py(rng: &Bound<'_, PyAny>, g: &GenState) -> PyResult<()> {
+fn gen_to_dict(rng: &Bound<'_, PyAny>, g: &GenState) -> PyResult<()> {
     let py = rng.py();
     let inner = PyDict::new(py);
     inner.set_item("state", g.pcg.state)?;
@@ -195,6 +196,101 @@ pub fn gen_to_py(rng: &Bound<'_, PyAny>, g: &GenState) -> PyResult<()> {
     st.set_item("has_uint32", g.has_uint32 as i64)?;
     st.set_item("uinteger", g.uinteger as u64)?;
     rng.getattr("bit_generator")?.setattr("state", st)
+}
+
+/// numpy's `pcg64_state` in memory (`bit_generator.ctypes.state_address`): a pointer to the 128-bit state and
+/// increment, the buffered flag and half-word. `emulated`: numpy built with its two-u64 128-bit numbers.
+#[derive(Clone, Copy)]
+struct RawGen {
+    addr: usize,
+    emulated: bool,
+}
+
+impl RawGen {
+    fn u128_at(p: *const u8, emulated: bool) -> u128 {
+        // SAFETY: `p` points into numpy's live pcg64_random_t (checked against the state dict when first seen)
+        let b = unsafe { std::slice::from_raw_parts(p, 16) };
+        let (lo, hi) = (u64::from_le_bytes(b[..8].try_into().unwrap()), u64::from_le_bytes(b[8..].try_into().unwrap()));
+        if emulated { ((lo as u128) << 64) | hi as u128 } else { ((hi as u128) << 64) | lo as u128 }
+    }
+
+    fn read(&self) -> GenState {
+        // SAFETY: as above; the layout is numpy's pcg64_state {pcg64_random_t *pcg_state; int has_uint32;
+        // uint32_t uinteger}
+        unsafe {
+            let base = self.addr as *const u8;
+            let pcg = *(base as *const *const u8);
+            let has = *(base.add(8) as *const i32);
+            let uint = *(base.add(12) as *const u32);
+            GenState::new(Self::u128_at(pcg, self.emulated), Self::u128_at(pcg.add(16), self.emulated), has != 0, uint)
+        }
+    }
+
+    fn write(&self, g: &GenState) {
+        let put = |p: *mut u8, v: u128| {
+            let (hi, lo) = ((v >> 64) as u64, v as u64);
+            let (first, second) = if self.emulated { (hi, lo) } else { (lo, hi) };
+            // SAFETY: as in read
+            unsafe {
+                std::ptr::copy_nonoverlapping(first.to_le_bytes().as_ptr(), p, 8);
+                std::ptr::copy_nonoverlapping(second.to_le_bytes().as_ptr(), p.add(8), 8);
+            }
+        };
+        // SAFETY: as in read
+        unsafe {
+            let base = self.addr as *mut u8;
+            let pcg = *(base as *const *mut u8);
+            put(pcg, g.pcg.state);
+            put(pcg.add(16), g.pcg.inc);
+            *(base.add(8) as *mut i32) = g.has_uint32 as i32;
+            *(base.add(12) as *mut u32) = g.uinteger;
+        }
+    }
+}
+
+/// The last bit generator seen, its raw state (None: read through the dicts) - a run draws from one generator.
+static RAW: std::sync::Mutex<Option<(usize, Py<PyAny>, Option<RawGen>)>> = std::sync::Mutex::new(None);
+
+fn raw_of(rng: &Bound<'_, PyAny>) -> PyResult<Option<RawGen>> {
+    let bg = rng.getattr("bit_generator")?;
+    let key = bg.as_ptr() as usize;
+    let mut cache = RAW.lock().expect("the generator cache");
+    if let Some((k, obj, raw)) = cache.as_ref() {
+        if *k == key && obj.bind(rng.py()).is(&bg) {
+            return Ok(*raw);
+        }
+    }
+    // first sight: find numpy's layout by reading the state both ways
+    let want = gen_from_dict(rng)?;
+    let mut raw = None;
+    if let Ok(addr) = bg.getattr("ctypes").and_then(|c| c.getattr("state_address")).and_then(|a| a.extract::<usize>()) {
+        for emulated in [false, true] {
+            let r = RawGen { addr, emulated };
+            if addr != 0 && r.read() == want {
+                raw = Some(r);
+                break;
+            }
+        }
+    }
+    *cache = Some((key, bg.unbind(), raw));
+    Ok(raw)
+}
+
+pub fn gen_from_py(rng: &Bound<'_, PyAny>) -> PyResult<GenState> {
+    match raw_of(rng)? {
+        Some(r) => Ok(r.read()),
+        None => gen_from_dict(rng),
+    }
+}
+
+pub fn gen_to_py(rng: &Bound<'_, PyAny>, g: &GenState) -> PyResult<()> {
+    match raw_of(rng)? {
+        Some(r) => {
+            r.write(g);
+            Ok(())
+        }
+        None => gen_to_dict(rng, g),
+    }
 }
 
 // ---- calls back into Python

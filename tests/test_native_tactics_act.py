@@ -1,7 +1,8 @@
 """``Controller.act`` on the native core (native/src/controller.rs, runtime/native/controller.py) against the
 Python ``act``: every scene of examples/ and tactics/ run frame by frame on one world, both controllers from the
 same start and seed - the same actions (values, types, robots in order), next states, b_AND, switches and
-generator state every frame, with the referee's scripted restarts (rules, mirrored opponents, directors)."""
+generator state every frame, with the referee's scripted restarts (rules, mirrored opponents, directors); and the
+generator is touched in the same frames only (the planner's DrawWatch)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import pytest
 
 from runtime import core
 from runtime.game.state import RUNNING
+from runtime.planner.tree import DrawWatch
 from runtime.scene import build_scene
 from runtime.stp.closures import EvaluationError
 from tactic_dsl import compile_paths
@@ -25,7 +27,7 @@ LIB = compile_paths([ROOT / "examples", ROOT / "tactics"]).library
 SCENES = sorted(LIB.scenes)
 
 
-def _act(c: Any, ws: Any, states: Any, rng: np.random.Generator) -> Any:
+def _act(c: Any, ws: Any, states: Any, rng: Any) -> Any:
     try:
         return c.act(ws, states, rng)
     except (EvaluationError, ZeroDivisionError, KeyError) as e:
@@ -54,8 +56,12 @@ def run_both(name: str, seed: int, frames: int, callbacks: bool) -> tuple[int, i
     assert repr(s_n) == repr(s_p)
     switches = 0
     for i in range(frames):
-        out_p = _act(run_p.controller, ws, s_p, g_p)
-        out_n = _act(nat, ws, s_p, g_n)
+        # the planner's watch: any use of the generator counts as a draw (a frame that drew nothing is replayed
+        # with a generator that refuses every use), so the native core may touch it only to draw
+        w_p, w_n = DrawWatch(g_p), DrawWatch(g_n)
+        out_p = _act(run_p.controller, ws, s_p, w_p)
+        out_n = _act(nat, ws, s_p, w_n)
+        assert w_n.used == w_p.used, (name, i, w_p.used)
         if isinstance(out_p, Exception):
             assert type(out_n) is type(out_p) and str(out_n) == str(out_p), (name, i, out_p, out_n)
             return i, switches, nat.python_reasons()

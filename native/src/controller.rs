@@ -14,9 +14,9 @@ use crate::game::GameSituation;
 use crate::picture::{Action, Ball, Picture, Robot};
 use crate::pymath::py_mod;
 use crate::tactic::automaton::Tactic;
-use crate::tactic::py::{action_from_py, action_to_py, gen_from_py, gen_to_py, new_env, picture_from_world,
+use crate::tactic::py::{action_from_py, action_to_py, new_env, picture_from_world,
                         switch_to_py, to_pyerr, ts_from_py, ts_to_py, NativeTactic};
-use crate::tactic::value::{PyEnv, TState};
+use crate::tactic::value::{PyEnv, Rng, TState};
 
 /// The world seen from the other side (`team.mirror_world`): rotated by 180 degrees about the centre spot.
 pub fn mirror(p: &Picture) -> Picture {
@@ -66,7 +66,9 @@ impl NativeController {
     /// The game situation of the picture (or its mirrored one), read once per situation object: a world keeps
     /// its situation object frame after frame.
     fn game_of(&self, g: &Bound<'_, PyAny>, mirrored: bool) -> PyResult<GameSituation> {
-        let mut cache = self.games.lock().expect("the situation cache");
+        let Ok(mut cache) = self.games.try_lock() else {
+            return if mirrored { GameSituation::from_py(&g.call_method0("mirrored")?) } else { GameSituation::from_py(g) };
+        };
         let k = mirrored as usize;
         if let Some((o, sit)) = &cache[k] {
             if o.bind(g.py()).is(g) {
@@ -163,7 +165,7 @@ impl NativeController {
         let actions = PyDict::new(py);
         let mut new: Vec<PyObject> = Vec::with_capacity(self.slots.len());
         let mut busy_all = true;
-        let mut g = gen_from_py(rng)?;
+        let mut g = Rng::of(rng);
         let result = (|| -> PyResult<()> {
             for (k, s) in self.slots.iter().enumerate() {
                 let st = states.get_item(k)?;
@@ -182,13 +184,14 @@ impl NativeController {
                 }
                 let (mut a, orig, s_py, busy, sw): (Action, Option<PyObject>, PyObject, bool, Option<PyObject>) = match &s.native {
                     Some((t, callbacks)) => {
-                        let mut last = s.last.lock().expect("the slot's last state");
-                        let ts = match last.as_ref() {
-                            Some((o, ts)) if o.bind(py).is(&st) => ts.clone(),
+                        // (try_lock: another thread inside this slot - never wait for it while holding the GIL)
+                        let mut last = s.last.try_lock().ok();
+                        let ts = match last.as_deref() {
+                            Some(Some((o, ts))) if o.bind(py).is(&st) => ts.clone(),
                             _ => ts_from_py(t, &st)?,
                         };
-                        let pyenv = if *callbacks { Some(PyEnv { ctx: ctx.clone(), rng: rng.clone() }) } else { None };
-                        let mut env = new_env(p, gm, s.me, g, pyenv);
+                        let pyenv = if *callbacks { Some(PyEnv { ctx: ctx.clone() }) } else { None };
+                        let mut env = new_env(p, gm, s.me, std::mem::replace(&mut g, Rng { state: None, src: None }), pyenv);
                         let out = t.tick(&mut env, &ts, true);
                         g = env.rng;
                         let (a, nts, sw) = out.map_err(|e| to_pyerr(py, e))?;
@@ -198,14 +201,14 @@ impl NativeController {
                         };
                         let out = ts_to_py(py, t, &nts)?;
                         let busy = nts.busy;
-                        *last = Some((out.clone_ref(py), nts));
+                        if let Some(l) = last.as_deref_mut() {
+                            *l = Some((out.clone_ref(py), nts));
+                        }
                         (a, None, out, busy, sw)
                     }
                     None => {
-                        gen_to_py(rng, &g)?;
-                        let out = s.tick.bind(py).call1((ctx, &st, rng));
-                        g = gen_from_py(rng)?;
-                        let out = out?;
+                        g.python().map_err(|e| to_pyerr(py, e))?; // numpy's generator up to date for Python's tick
+                        let out = s.tick.bind(py).call1((ctx, &st, rng))?;
                         let out = out.downcast::<PyTuple>()?;
                         let a_obj = out.get_item(0)?;
                         let a = action_from_py(&a_obj)?;
@@ -252,7 +255,7 @@ impl NativeController {
             }
             Ok(())
         })();
-        gen_to_py(rng, &g)?;
+        g.finish()?;
         result?;
         Ok((actions.into_any().unbind(), PyTuple::new(py, new)?.into_any().unbind(), busy_all,
             switches.into_any().unbind()))

@@ -18,6 +18,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ..core import resolve as resolve_core
 from ..game.state import RUNNING
 from ..world.field import Field
 from ..world.types import BallState, RobotAction, RobotId, RobotState, WorldState
@@ -121,6 +122,10 @@ class Controller:
     field: Field
     agents: list[Agent]
     specs: dict[RobotId, Any] = dc_field(default_factory=dict)
+    # which core runs ``act``: "python", "native", "auto" or None ($TACTIC_CORE, else auto; runtime/core.py). On
+    # the native core each tactic agent whose tactic is native runs in runtime._native (bit-identical); the others
+    # keep the Python path, and ``native_reasons`` says why per agent after the first ``act``
+    core: str | None = None
 
     def __post_init__(self) -> None:
         self.regions = self.field.regions
@@ -143,10 +148,20 @@ class Controller:
             if d is not None:
                 directors.setdefault(id(d), (d, []))[1].append(k)
         self._directors = tuple((d, tuple(idx)) for d, idx in directors.values())
-        self._act: Any = self._first_act  # the written-out act, made on the first call
+        self._act: Any = self._first_act  # the written-out act (or the native one), made on the first call
+        self.native_reasons: list[str | None] | None = None  # per agent on the native core: None = native
 
     def _first_act(self, world: WorldState, states: tuple[Any, ...], rng: np.random.Generator) -> Any:
-        self._act = _unrolled_act(self)
+        self._act = None
+        if resolve_core(self.core) == "native":
+            from ..native.controller import native_controller  # (imports this module)
+
+            nat = native_controller(self)
+            self.native_reasons = nat.python_reasons()
+            if any(r is None for r in self.native_reasons):  # else the written-out Python act is the faster
+                self._act = nat.act
+        if self._act is None:
+            self._act = _unrolled_act(self)
         return self._act(world, states, rng)
 
     def _ctx(self, world: WorldState, robot: RobotId) -> Context:

@@ -360,7 +360,7 @@ impl Tactic {
         if branches.len() == 1 {
             return Ok((branches[0].1, 1.0));
         }
-        let u = env.rng.random();
+        let u = env.rng.get()?.random();
         let mut acc = 0.0;
         for (f, target) in branches {
             let p = f.eval(env)?.as_f64()?;
@@ -379,7 +379,7 @@ impl Tactic {
             Sampler::Uniform(fa, fb) => {
                 let a = fa.eval(env)?;
                 let b = fb.eval(env)?;
-                let u = env.rng.random();
+                let u = env.rng.get()?.random();
                 if a.is_number() && b.is_number() {
                     let (x, y) = (a.as_f64()?, b.as_f64()?);
                     return Ok(Value::Num(x + u * (y - x)));
@@ -400,7 +400,7 @@ impl Tactic {
                 Ok(Value::Point(p.0 + sd * z[0], p.1 + sd * z[1]))
             }
             Sampler::Choice(fs) => {
-                let i = env.rng.integers(fs.len() as u64) as usize;
+                let i = env.rng.get()?.integers(fs.len() as u64) as usize;
                 fs[i].eval(env)
             }
             Sampler::UniformIn(f, fallback) => {
@@ -409,7 +409,7 @@ impl Tactic {
                 }
                 match f.eval(env)? {
                     Value::Region(r) => {
-                        let (x, y) = r.sample(&mut env.rng.pcg);
+                        let (x, y) = r.sample(&mut env.rng.get()?.pcg);
                         Ok(Value::Point(x, y))
                     }
                     other => Err(TErr::Msg(format!("uniform_in of {}, not a region", other.repr()))),

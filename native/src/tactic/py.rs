@@ -13,7 +13,7 @@ use pyo3::IntoPyObjectExt;
 
 use super::automaton::{Arg, Body, Clause, Kind, Let, LetValue, Sampler, SkillOp, State, SwitchRec, Tactic, E};
 use super::draw::GenState;
-use super::value::{Const, Env, Expr, Outcome, PyEnv, PyObj, TErr, TState, Value, Vars};
+use super::value::{Const, Env, Expr, Outcome, PyEnv, PyObj, Rng, TErr, TState, Value, Vars};
 use crate::game::GameSituation;
 use crate::picture::{Action, Ball, Picture, Robot};
 
@@ -254,7 +254,9 @@ static RAW: std::sync::Mutex<Option<(usize, Py<PyAny>, Option<RawGen>)>> = std::
 fn raw_of(rng: &Bound<'_, PyAny>) -> PyResult<Option<RawGen>> {
     let bg = rng.getattr("bit_generator")?;
     let key = bg.as_ptr() as usize;
-    let mut cache = RAW.lock().expect("the generator cache");
+    let Ok(mut cache) = RAW.try_lock() else {
+        return Ok(None); // another thread is in here: the dicts, without waiting while holding the GIL
+    };
     if let Some((k, obj, raw)) = cache.as_ref() {
         if *k == key && obj.bind(rng.py()).is(&bg) {
             return Ok(*raw);
@@ -316,29 +318,20 @@ fn sync_ctx(env: &Env<'_, '_>) -> Result<(), TErr> {
     Ok(())
 }
 
-/// Run `f` with the native generator's state handed to numpy's generator, and take it back after.
-fn with_numpy<T>(env: &mut Env<'_, '_>, f: impl FnOnce(&PyEnv<'_>) -> PyResult<T>) -> Result<T, TErr> {
-    let p = pyenv(env)?;
-    gen_to_py(&p.rng, &env.rng)?;
-    let out = f(p)?;
-    let g = gen_from_py(&p.rng)?;
-    env.rng = g;
-    Ok(out)
-}
-
 pub fn standard_normal(env: &mut Env<'_, '_>, n: usize) -> Result<Vec<f64>, TErr> {
-    with_numpy(env, |p| {
-        if n == 1 {
-            Ok(vec![p.rng.call_method0("standard_normal")?.extract::<f64>()?])
-        } else {
-            p.rng.call_method1("standard_normal", (n,))?.call_method0("tolist")?.extract::<Vec<f64>>()
-        }
+    let rng = env.rng.python()?;
+    Ok(if n == 1 {
+        vec![rng.call_method0("standard_normal")?.extract::<f64>()?]
+    } else {
+        rng.call_method1("standard_normal", (n,))?.call_method0("tolist")?.extract::<Vec<f64>>()?
     })
 }
 
 pub fn call_sampler(f: &Py<PyAny>, env: &mut Env<'_, '_>) -> Result<Value, TErr> {
     sync_ctx(env)?;
-    with_numpy(env, |p| value_from_py(&f.bind(p.ctx.py()).call1((&p.ctx, &p.rng))?))
+    let rng = env.rng.python()?.clone();
+    let p = pyenv(env)?;
+    Ok(value_from_py(&f.bind(p.ctx.py()).call1((&p.ctx, rng))?)?)
 }
 
 pub fn call_enter(f: &Py<PyAny>, env: &mut Env<'_, '_>, samples: &[Value]) -> Result<Vars, TErr> {
@@ -530,7 +523,7 @@ pub fn tactic_from(d: &Bound<'_, PyAny>) -> PyResult<Tactic> {
 }
 
 /// A context for robot `me` over a picture (Python's fresh `Context`: busy, entered at 0, no memory).
-pub fn new_env<'a, 'py>(pic: &'a Picture, game: &'a GameSituation, me: (u8, i64), g: GenState,
+pub fn new_env<'a, 'py>(pic: &'a Picture, game: &'a GameSituation, me: (u8, i64), g: Rng<'py>,
                         py: Option<PyEnv<'py>>) -> Env<'a, 'py> {
     Env { pic, game, me, me_index: pic.find(me.0, me.1 as u8), entered_at: 0.0, busy: true,
           memory: Arc::new(Vec::new()), outcome: Outcome::None, rng: g, py, xmem: Vec::new(), xmem_of: None }
@@ -545,7 +538,7 @@ pub struct NativeTactic {
 }
 
 impl NativeTactic {
-    pub fn env<'a, 'py>(&self, pic: &'a Picture, game: &'a GameSituation, g: GenState, py: Option<PyEnv<'py>>
+    pub fn env<'a, 'py>(&self, pic: &'a Picture, game: &'a GameSituation, g: Rng<'py>, py: Option<PyEnv<'py>>
     ) -> Env<'a, 'py> {
         new_env(pic, game, self.me, g, py)
     }
@@ -574,10 +567,9 @@ impl NativeTactic {
         let world = ctx.getattr("world")?;
         let pic = picture_from_world(&world)?;
         let game = GameSituation::from_py(&world.getattr("game")?)?;
-        let g = gen_from_py(rng)?;
-        let mut env = self.env(&pic, &game, g, Some(PyEnv { ctx: ctx.clone(), rng: rng.clone() }));
+        let mut env = self.env(&pic, &game, Rng::of(rng), Some(PyEnv { ctx: ctx.clone() }));
         let ts = self.tactic.initial(&mut env).map_err(|e| to_pyerr(py, e));
-        gen_to_py(rng, &env.rng)?;
+        env.rng.finish()?;
         ts_to_py(py, &self.tactic, &ts?)
     }
 
@@ -589,10 +581,9 @@ impl NativeTactic {
         let pic = picture_from_world(&world)?;
         let game = GameSituation::from_py(&world.getattr("game")?)?;
         let nts = ts_from_py(&self.tactic, ts)?;
-        let g = gen_from_py(rng)?;
-        let mut env = self.env(&pic, &game, g, Some(PyEnv { ctx: ctx.clone(), rng: rng.clone() }));
+        let mut env = self.env(&pic, &game, Rng::of(rng), Some(PyEnv { ctx: ctx.clone() }));
         let out = self.tactic.tick(&mut env, &nts, clauses).map_err(|e| to_pyerr(py, e));
-        gen_to_py(rng, &env.rng)?;
+        env.rng.finish()?;
         let (a, nts, sw) = out?;
         let sw = match sw {
             Some(s) => switch_to_py(py, &self.robot, &s)?,

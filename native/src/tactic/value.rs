@@ -135,10 +135,54 @@ impl From<PyErr> for TErr {
     }
 }
 
-/// What Python's side of a call back needs: the agent's `Context` and the run's numpy `Generator`.
+/// The run's generator as a tick draws from it: natively once loaded (`state`), from Python's generator `src`
+/// (a numpy Generator, or anything that forwards to one) only when something draws - a planner watches whether
+/// an expansion touched its generator at all. Natively only (no `src`): always loaded.
+pub struct Rng<'py> {
+    pub state: Option<GenState>,
+    pub src: Option<Bound<'py, PyAny>>,
+}
+
+impl<'py> Rng<'py> {
+    pub fn native(g: GenState) -> Self {
+        Rng { state: Some(g), src: None }
+    }
+
+    pub fn of(src: &Bound<'py, PyAny>) -> Self {
+        Rng { state: None, src: Some(src.clone()) }
+    }
+
+    /// The state to draw from, read from Python's generator on the first draw.
+    pub fn get(&mut self) -> Result<&mut GenState, TErr> {
+        if self.state.is_none() {
+            let src = self.src.as_ref().ok_or_else(|| TErr::Msg("no generator to draw from".into()))?;
+            self.state = Some(super::py::gen_from_py(src)?);
+        }
+        Ok(self.state.as_mut().expect("loaded"))
+    }
+
+    /// Python's generator, brought up to date (for a draw made by numpy or a call back into Python).
+    pub fn python(&mut self) -> Result<&Bound<'py, PyAny>, TErr> {
+        let src = self.src.as_ref().ok_or_else(|| TErr::Msg(
+            "this part of the tactic draws through numpy, and the native run has no Python generator".into()))?;
+        if let Some(g) = self.state.take() {
+            super::py::gen_to_py(src, &g)?;
+        }
+        Ok(src)
+    }
+
+    /// Write what was drawn natively back into Python's generator.
+    pub fn finish(&mut self) -> PyResult<()> {
+        if let (Some(g), Some(src)) = (self.state.take(), self.src.as_ref()) {
+            super::py::gen_to_py(src, &g)?;
+        }
+        Ok(())
+    }
+}
+
+/// What Python's side of a call back needs: the agent's `Context`.
 pub struct PyEnv<'py> {
     pub ctx: Bound<'py, PyAny>,
-    pub rng: Bound<'py, PyAny>,
 }
 
 /// What a guard, a draw or a skill sees: Python's `Context` fields the automaton sets (entry time, busy,
@@ -153,7 +197,7 @@ pub struct Env<'a, 'py> {
     pub busy: bool,
     pub memory: Arc<Vec<Value>>,
     pub outcome: Outcome,
-    pub rng: GenState,
+    pub rng: Rng<'py>,
     pub py: Option<PyEnv<'py>>,
     /// the memory as n2's expression values, made from `memory` when it changes (`xmem_of` keeps that alive)
     pub xmem: Vec<crate::expr::Value>,

@@ -327,6 +327,11 @@ def test_the_search_thread_compiles_a_new_world_before_the_loop_drives_with_it(m
     compile_tactic = codegen.compile_tactic
     monkeypatch.setattr(codegen, "compile_tactic", lambda bt, ctx: where.append(threading.current_thread().name)
                         or compile_tactic(bt, ctx))
+    from runtime.native import controller as native_ctl  # the native core builds its automata instead
+
+    build = native_ctl.native_controller
+    monkeypatch.setattr(native_ctl, "native_controller", lambda c, **kw: where.append(threading.current_thread().name)
+                        or build(c, **kw))
     ws = run.world.state()
     try:
         assert planner(ws) == {}  # the world is being built

@@ -36,6 +36,11 @@ def _goal(ctx: Context) -> tuple[float, float]:
     return ctx.regions["opponent_goal"].anchor
 
 
+def params() -> dict[str, list[str]]:
+    """Each native skill's parameter names in signature order (the order of ``args`` below)."""
+    return dict(_native().native_skills())
+
+
 def enter(ctx: Context, skill: str, args: tuple[Any, ...]) -> Any:
     """The native ``enter`` of built-in ``skill`` for ``ctx``'s robot: its variables V (the skill's NamedTuple)."""
     return _native().skill_enter(skill, ctx.world, ctx.field, ctx.me, _spec(ctx), args, ctx.entered_at, _goal(ctx))

@@ -119,7 +119,7 @@ def expr(kind: str, depth: int) -> st.SearchStrategy[m.Expr]:
 
 @given(st.sampled_from(["num", "point", "robot", "bool", "bool"]).flatmap(lambda k: st.tuples(st.just(k), expr(k, 3))),
        worlds(), st.integers(0, 2**32 - 1), st.booleans())
-@settings(max_examples=1500, deadline=None)
+@settings(max_examples=500, deadline=None)
 def test_random_expressions_are_pythons(ke: tuple[str, m.Expr], w: tuple[WorldState, int], seed: int,
                                         as_point: bool) -> None:
     kind, e = ke

@@ -99,3 +99,55 @@ def test_agents_not_native_take_the_python_path_and_say_why(name: str) -> None:
     frames, _, reasons = run_both(name, 5, 60, callbacks=False)
     assert frames > 30
     assert all(r is None or "Python" in r or "not a" in r for r in reasons), reasons
+
+
+EXPAND_SCENES = ["full_6v6", "full_11v11", "score_vs_keeper", "pass_vs_defenders"]
+BENCH = compile_paths([ROOT / "benchmarks" / "scenes.tactic"]).library
+
+
+@pytest.mark.parametrize("name", EXPAND_SCENES)
+def test_one_native_expansion_is_restore_act_step_as_in_python(name: str) -> None:
+    """``NativeController.expand``: restore a snapshot, act over the world's picture, step - in one call, the
+    tactic states native between calls; against Python's restore, state, act and step on the same snapshots."""
+    from runtime.native.controller import native_controller
+
+    run_p = build_scene(BENCH.scenes[name], BENCH)
+    run_n = build_scene(BENCH.scenes[name], BENCH)
+    run_p.controller.core = "python"
+    assert run_n.world.core == "native"
+    nat = native_controller(run_n.controller)
+    assert nat.expand_refusal() is None, nat.expand_refusal()
+    wp, wn = run_p.world, run_n.world
+    rng = np.random.default_rng(7)
+    states = run_p.controller.initial(wp.state(), rng)
+    frames = []
+    for _ in range(90):  # the scene's own play: snapshots and tactic states to expand from
+        frames.append((wp.snapshot(), states, rng.bit_generator.state))
+        a, states = run_p.controller.act(wp.state(), states, rng)[:2]
+        wp.step(a, 1 / 60)
+    draws = 0
+    for snap, st, gs in frames[::3]:
+        g_p, g_n = np.random.default_rng(), np.random.default_rng()
+        g_p.bit_generator.state = g_n.bit_generator.state = gs
+        wp.restore(snap)
+        w_p, w_n = DrawWatch(g_p), DrawWatch(g_n)
+        a, s_p, b_p, sw_p = run_p.controller.act(wp.state(), st, w_p)
+        wp.step(a, 1 / 60)
+        s_n, b_n, sw_n, _ = nat.expand(wn._nw, snap, nat.states_in(st), wn.game, 1 / 60, w_n)
+        wn._ws = None  # (the native world moved under the SimWorld)
+        assert wn.snapshot() == wp.snapshot(), name
+        assert repr(nat.states_out(s_n)) == repr(s_p) and b_n == b_p and sw_n == sw_p, name
+        assert g_n.bit_generator.state == g_p.bit_generator.state and w_n.used == w_p.used, name
+        draws += w_p.used
+    assert len(frames[::3]) == 30
+
+
+def test_an_expansion_with_an_agent_not_native_is_refused_and_says_why() -> None:
+    from runtime.native.controller import native_controller
+
+    run = build_scene(BENCH.scenes["navigate"], BENCH)  # its opponents follow scripted paths
+    nat = native_controller(run.controller)
+    assert nat.expand_refusal() == "a PathAgent, not a tactic"
+    st = run.controller.initial(run.world.state(), np.random.default_rng(0))
+    with pytest.raises(ValueError, match="an agent is not native"):
+        nat.states_in(st)

@@ -16,6 +16,7 @@ use crate::pymath::py_mod;
 use crate::tactic::automaton::Tactic;
 use crate::tactic::py::{action_from_py, action_to_py, new_env, picture_from_world,
                         switch_to_py, to_pyerr, ts_from_py, ts_to_py, NativeTactic};
+use crate::tactic::automaton::SwitchRec;
 use crate::tactic::value::{PyEnv, Rng, TState};
 
 /// The world seen from the other side (`team.mirror_world`): rotated by 180 degrees about the centre spot.
@@ -260,9 +261,147 @@ impl NativeController {
         Ok((actions.into_any().unbind(), PyTuple::new(py, new)?.into_any().unbind(), busy_all,
             switches.into_any().unbind()))
     }
+
+    /// The tactic states natively (every agent native).
+    fn states_in(&self, states: &Bound<'_, PyTuple>) -> PyResult<NativeStates> {
+        let mut out = Vec::with_capacity(self.slots.len());
+        for (s, st) in self.slots.iter().zip(states.iter()) {
+            let Some((t, _)) = &s.native else {
+                return Err(pyo3::exceptions::PyValueError::new_err("an agent is not native"));
+            };
+            out.push(ts_from_py(t, &st)?);
+        }
+        Ok(NativeStates { states: out })
+    }
+
+    /// The tactic states as Python's tuple.
+    fn states_out(&self, py: Python<'_>, states: &NativeStates) -> PyResult<PyObject> {
+        let mut out = Vec::with_capacity(states.states.len());
+        for (s, ts) in self.slots.iter().zip(&states.states) {
+            let Some((t, _)) = &s.native else {
+                return Err(pyo3::exceptions::PyValueError::new_err("an agent is not native"));
+            };
+            out.push(ts_to_py(py, t, ts)?);
+        }
+        Ok(PyTuple::new(py, out)?.into_any().unbind())
+    }
+
+    /// Why `expand` cannot run (None: it can).
+    fn expand_refusal(&self) -> Option<String> {
+        if self.directors.is_some() {
+            return Some("a director (play or playbook) chooses the tactics in Python".into());
+        }
+        self.python_agent()
+    }
+
+    /// One planner expansion in one call: restore `snap` into the native world `world`, act over its picture
+    /// with `states` under the situation `game` (the world's; `running`: whether it is open play's object),
+    /// step by `dt`; the generator `rng` drawn natively (touched only when something draws). -> (next states,
+    /// b_AND, switches as Python's Switch list, the world's contacts this step).
+    #[pyo3(signature = (world, snap, states, game, dt, rng))]
+    fn expand(&self, py: Python<'_>, world: &Bound<'_, crate::world::py::NativeWorld>, snap: &[u8],
+              states: &NativeStates, game: &Bound<'_, PyAny>, dt: f64, rng: &Bound<'_, PyAny>
+    ) -> PyResult<(NativeStates, bool, PyObject, usize)> {
+        if let Some(why) = self.expand_refusal() {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!("no native expansion: {why}")));
+        }
+        let ruled = !game.is(self.running.bind(py));
+        let g = self.game_of(game, false)?;
+        let mg = if self.slots.iter().any(|s| s.mirrored) { self.game_of(game, true)? } else { GameSituation::default() };
+        let rules = Rules { game: &g, mirrored: &mg, ruled };
+        let mut w = world.borrow_mut();
+        w.world.restore(snap).map_err(pyo3::exceptions::PyValueError::new_err)?;
+        let mut pic = Picture::default();
+        w.world.picture(&mut pic);
+        let mut lazy = Rng::of(rng);
+        let mut acts = Vec::new();
+        let mut out = Vec::new();
+        let mut sws = Vec::new();
+        // the generator is read only if a tick draws (Rng loads it on the first draw)
+        let r = self.act_native(&pic, &rules, &states.states, &mut lazy, &mut acts, &mut out, &mut sws);
+        let busy = r.map_err(|e| to_pyerr(py, e))?;
+        lazy.finish()?;
+        let n = w.world.step(&acts, dt).map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("{e:?}")))?.len();
+        let switches = PyList::empty(py);
+        for (k, sw) in &sws {
+            switches.append(switch_to_py(py, &self.slots[*k].robot, sw)?)?;
+        }
+        Ok((NativeStates { states: out }, busy, switches.into_any().unbind(), n))
+    }
 }
 
+/// Every agent's tactic state natively, between expansions (no Python object per robot).
+#[pyclass(module = "runtime._native")]
+pub struct NativeStates {
+    pub states: Vec<TState>,
+}
+
+/// The situation pair an expansion acts under: (plain, mirrored), and whether the game's rules apply.
+pub struct Rules<'a> {
+    pub game: &'a GameSituation,
+    pub mirrored: &'a GameSituation,
+    pub ruled: bool,
+}
+
+impl NativeController {
+    /// Why the controller cannot act without Python (an agent on the Python path or with Python parts).
+    pub fn python_agent(&self) -> Option<String> {
+        self.slots.iter().find_map(|s| match &s.native {
+            Some((_, false)) => None,
+            Some((t, true)) => Some(t.python_part().unwrap_or_else(|| "a part runs in Python".into())),
+            None => Some(s.why.clone().unwrap_or_else(|| "not a tactic agent".into())),
+        })
+    }
+
+    /// `act` natively over a picture: the next states into `out`, the actions in the picture's robot order into
+    /// `acts` (STOP for a robot no agent drives), the switches (agent index, switch); -> b_AND. Every agent must
+    /// be native (`python_agent()` is None). Directors are not run here (a controller with directors has none
+    /// native... it is refused by `native_expander`).
+    pub fn act_native(&self, pic: &Picture, rules: &Rules<'_>, states: &[TState], rng: &mut Rng<'_>,
+                      acts: &mut Vec<Action>, out: &mut Vec<TState>, switches: &mut Vec<(usize, SwitchRec)>
+    ) -> Result<bool, crate::tactic::value::TErr> {
+        acts.clear();
+        acts.resize(pic.robots.len(), Action::STOP);
+        out.clear();
+        let mpic = if self.slots.iter().any(|s| s.mirrored) { Some(mirror(pic)) } else { None };
+        let mut busy_all = true;
+        for (k, s) in self.slots.iter().enumerate() {
+            let ts = &states[k];
+            let Some(idx) = pic.find(s.me.0, s.me.1 as u8).filter(|_| (0..256).contains(&s.me.1)) else {
+                out.push(ts.clone());
+                continue;
+            };
+            let Some((t, false)) = &s.native else {
+                return Err(crate::tactic::value::TErr::Msg("an agent is not native".into()));
+            };
+            let (p, gm) = if s.mirrored { (mpic.as_ref().expect("mirrored"), rules.mirrored) } else { (pic, rules.game) };
+            let mut env = new_env(p, gm, s.me, std::mem::replace(rng, Rng { state: None, src: None }), None);
+            let r = t.tick(&mut env, ts, true);
+            *rng = env.rng;
+            let (mut a, nts, sw) = r?;
+            if rules.ruled && s.obeys {
+                a = crate::rules::obey(gm, p, &s.field, idx, a, None, None, s.radius, crate::rules::MARGIN);
+            }
+            if s.mirrored && !a.robot_frame {
+                a.vx = -a.vx;
+                a.vy = -a.vy;
+            }
+            acts[idx] = a;
+            if s.ours && !nts.busy {
+                busy_all = false;
+            }
+            out.push(nts);
+            if let Some(sw) = sw {
+                switches.push((k, sw));
+            }
+        }
+        Ok(busy_all)
+    }
+}
+
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<NativeStates>()?;
     m.add_class::<NativeController>()?;
     Ok(())
 }

@@ -118,6 +118,7 @@ def test_one_native_expansion_is_restore_act_step_as_in_python(name: str) -> Non
     nat = native_controller(run_n.controller)
     assert nat.expand_refusal() is None, nat.expand_refusal()
     wp, wn = run_p.world, run_n.world
+    nw: Any = wn
     rng = np.random.default_rng(7)
     states = run_p.controller.initial(wp.state(), rng)
     frames = []
@@ -131,10 +132,10 @@ def test_one_native_expansion_is_restore_act_step_as_in_python(name: str) -> Non
         g_p.bit_generator.state = g_n.bit_generator.state = gs
         wp.restore(snap)
         w_p, w_n = DrawWatch(g_p), DrawWatch(g_n)
-        a, s_p, b_p, sw_p = run_p.controller.act(wp.state(), st, w_p)
+        a, s_p, b_p, sw_p = run_p.controller.act(wp.state(), st, w_p)  # type: ignore[arg-type]
         wp.step(a, 1 / 60)
-        s_n, b_n, sw_n, _ = nat.expand(wn._nw, snap, nat.states_in(st), wn.game, 1 / 60, w_n)
-        wn._ws = None  # (the native world moved under the SimWorld)
+        s_n, b_n, sw_n, _ = nat.expand(nw._nw, snap, nat.states_in(st), wn.game, 1 / 60, w_n)
+        nw._ws = None  # (the native world moved under the SimWorld)
         assert wn.snapshot() == wp.snapshot(), name
         assert repr(nat.states_out(s_n)) == repr(s_p) and b_n == b_p and sw_n == sw_p, name
         assert g_n.bit_generator.state == g_p.bit_generator.state and w_n.used == w_p.used, name

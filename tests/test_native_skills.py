@@ -305,3 +305,22 @@ def test_bad_input_is_a_clear_error() -> None:
         native_skills.tick(ctx, "Block", ((1.0, 0.0), (0.0, 0.0), 0.5, None), S.PI0)
     with pytest.raises(ValueError, match="not in the world"):
         native_skills.enter(Context(w, f, f.regions, RobotId("yellow", 3)), "Stop", ())
+
+
+@given(data=st.data())
+@settings(max_examples=150, deadline=None)
+def test_block_matches_its_specialized_run(data: st.DataObject) -> None:
+    """Compiled tactics call Block's ``specialized_run`` (distance and speed constant) instead of ``run``: the native
+    Block gives its values too."""
+    draw: Any = data.draw
+    world, field, me = draw(worlds())
+    threat, guard = point(draw, world, me), point(draw, world, me)
+    distance, speed = between(draw, 0, 2), between(draw, 0.05, 4.0)
+    spec = SPECS[draw(SPEC_I)] or RobotSpec()
+    special = S.Block().specialized_run(spec, {"distance": distance, "speed": speed})
+    assert special is not None and special[1] == ("threat", "guard")
+    fn = special[0]
+    ctx = Context(world, field, field.regions, me, spec=spec)
+    v = random_vars(draw, "Block", world.t, S.PI0)
+    got = native_skills.tick(ctx, "Block", (threat, guard, distance, speed), v)
+    assert hexed(got) == hexed(fn(ctx, v, threat, guard))

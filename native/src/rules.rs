@@ -622,3 +622,69 @@ pub fn legal_point(
     }
     (x, y)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_sides_sort_as_python_tuples() {
+        // x - x0 == y1 - y: equal depths, then the direction decides ((0.5, -1.0, 0.0) < (0.5, 0.0, 1.0))
+        let s = box_sides(0.5, 0.5, 0.0, -1.0, 2.0, 1.0);
+        assert_eq!(s[0], (0.5, -1.0, 0.0));
+        assert_eq!(s[1], (0.5, 0.0, 1.0));
+        assert_eq!(s[2], (1.5, 0.0, -1.0));
+        assert_eq!(s[3], (1.5, 1.0, 0.0));
+    }
+
+    #[test]
+    fn zones_are_empty_in_open_play_and_halt() {
+        let pic = Picture {
+            t: 0.0,
+            ball: Default::default(),
+            robots: vec![Default::default()],
+        };
+        let field = Field::division_b();
+        for st in [GameState::Running, GameState::Halt] {
+            let sit = GameSituation {
+                state: st,
+                ..Default::default()
+            };
+            assert_eq!(zones(&sit, &pic, &field, 0, None, None, ROBOT_RADIUS).n, 0);
+        }
+        let stop = GameSituation {
+            state: GameState::Stop,
+            ..Default::default()
+        };
+        let z = zones(&stop, &pic, &field, 0, None, None, ROBOT_RADIUS);
+        let rules: Vec<&str> = z.as_slice().iter().map(|z| z.rule.name()).collect();
+        assert_eq!(rules, ["defense_area", "opponent_defense_area", "ball_distance"]);
+    }
+
+    #[test]
+    fn halt_stops_in_the_field_frame() {
+        let pic = Picture {
+            t: 0.0,
+            ball: Default::default(),
+            robots: vec![Default::default()],
+        };
+        let sit = GameSituation {
+            state: GameState::Halt,
+            ..Default::default()
+        };
+        let a = Action {
+            vx: 1.0,
+            vy: 2.0,
+            w: 3.0,
+            robot_frame: true,
+            kick_speed: 4.0,
+            chip: true,
+            dribbler: true,
+        };
+        let b = obey(&sit, &pic, &Field::division_b(), 0, a, None, None, ROBOT_RADIUS, MARGIN);
+        assert_eq!(
+            (b.vx, b.vy, b.w, b.robot_frame, b.kick_speed, b.dribbler),
+            (0.0, 0.0, 0.0, false, 0.0, false)
+        );
+    }
+}

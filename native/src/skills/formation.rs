@@ -94,3 +94,17 @@ pub fn tick(env: &SkillEnv, args: &[Value], pi: Pi) -> Result<(Action, Vars, boo
     }
     Ok((field_action(vx, vy, wr, false), Vars::Pi(pi), true))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::slot_index;
+
+    #[test]
+    fn slots_wrap_as_python_int_mod() {
+        // Python: int(-1.5) % 10 == 9, int(12.9) % 10 == 2, int(-10.0) % 10 == 0
+        assert_eq!(slot_index(-1.5), 9);
+        assert_eq!(slot_index(12.9), 2);
+        assert_eq!(slot_index(-10.0), 0);
+        assert_eq!(slot_index(-0.5), 0);
+    }
+}

@@ -12,7 +12,8 @@ snapshots:
   on each core, and snapshot / restore;
 
 and prints the ratios against the Python core measured in the same run, and Chipmunk's share of the native
-step. A script, not a test (n4/n5 add the tactics' and the tree's rows).
+step; then the tactics' rows: ``Controller.act`` on each core, per robot, and one expansion (restore, act,
+step) against ``NativeController.expand``. A script, not a test (n5 adds the tree's rows).
 
 The planner rows (``--planner-iterations``, default 2000): a BK-BGT search with an unreachable goal on each
 planner core (the world and tactics on $TACTIC_CORE's), the search loop (selection, continuation, budget)
@@ -210,6 +211,73 @@ def memory_rows(lib: Any, scene: str, n_nodes: int) -> None:
         del res, tree
 
 
+def _scene_run(lib: Any, scene: str, core: str) -> Any:
+    """The scene's run with its world and its controller on ``core``."""
+    _, run = scene_world(lib, scene, core)
+    run.controller.core = core
+    return run
+
+
+def tactics_bench(lib: Any, scene: str, frames: int, repeat: int) -> None:
+    """The tactics' rows (n4): ``Controller.act`` on each core over the scene's own play, per call and per robot;
+    and one planner expansion - restore a snapshot, act, step (the tree's own bookkeeping aside) - with Python's
+    act and step against ``NativeController.expand`` (one call, the tactic states native between calls)."""
+    from runtime.native.controller import native_controller
+
+    run_p, run_n = _scene_run(lib, scene, "python"), _scene_run(lib, scene, "native")
+    nat = native_controller(run_n.controller)
+    w = run_p.world
+    rng = np.random.default_rng(1)
+    states = run_p.controller.initial(w.state(), rng)
+    tr = []
+    for _ in range(frames):
+        tr.append((w.snapshot(), w.state(), states, rng.bit_generator.state))
+        a, states = run_p.controller.act(w.state(), states, rng)[:2]
+        w.step(a, DT)
+    pc = time.perf_counter
+    n = len(run_p.controller.agents)
+
+    def timed(fn: Callable[[Any], None]) -> float:
+        best = [float("inf")] * len(tr)
+        g = np.random.default_rng()
+        for _ in range(repeat):
+            for i, fr in enumerate(tr):
+                g.bit_generator.state = fr[3]
+                t0 = pc()
+                fn((fr, g))
+                t = pc() - t0
+                if t < best[i]:
+                    best[i] = t
+        return sum(best) / len(tr) * 1e6
+
+    act_p = timed(lambda x: run_p.controller.act(x[0][1], x[0][2], x[1]))
+    act_n = timed(lambda x: nat.act(x[0][1], x[0][2], x[1]))
+    wp, wn = run_p.world, run_n.world
+    nw: Any = wn
+
+    def py_expand(x: Any) -> None:
+        (snap, _, st, _), g = x
+        wp.restore(snap)
+        a = run_p.controller.act(wp.state(), st, g)[0]
+        wp.step(a, DT)
+
+    native_states = [nat.states_in(fr[2]) for fr in tr]
+    index = {id(fr): k for k, fr in enumerate(tr)}
+
+    def nat_expand(x: Any) -> None:
+        fr, g = x
+        nat.expand(nw._nw, fr[0], native_states[index[id(fr)]], wn.game, DT, g)
+
+    exp_p = timed(py_expand)
+    exp_n = timed(nat_expand) if nat.expand_refusal() is None else float("nan")
+    print(f"{scene} tactics: {n} agents, {len(tr)} frames (us, fastest of {repeat} per frame)")
+    print(f"  {'':22s} {'python':>9s} {'native':>9s} {'speed-up':>9s}")
+    print(f"  {'act':22s} {act_p:9.2f} {act_n:9.2f} {act_p / act_n:8.1f}x")
+    print(f"  {'act per robot':22s} {act_p / n:9.2f} {act_n / n:9.2f}")
+    print(f"  {'restore+act+step':22s} {exp_p:9.2f} {exp_n:9.2f} {exp_p / exp_n:8.1f}x")
+    print(f"  expansions per second (restore+act+step alone): python {1e6 / exp_p:,.0f}, native {1e6 / exp_n:,.0f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", action="append", help="scene(s) of benchmarks/scenes.tactic (default: 6v6, 11v11)")
@@ -218,6 +286,7 @@ def main() -> None:
     ap.add_argument("--planner-iterations", type=int, default=2000, help="expansions of the planner rows (0: none)")
     ap.add_argument("--memory-nodes", type=int, default=0, help="bytes per node of a tree this big (0: not run)")
     ap.add_argument("--no-world", action="store_true", help="only the planner rows")
+    ap.add_argument("--no-tactics", action="store_true", help="without the tactics' rows (act, expand)")
     args = ap.parse_args()
     lib = compile_paths([Path(__file__).parent / "scenes.tactic"]).library
     for scene in args.scene or ["full_6v6", "full_11v11"]:
@@ -227,6 +296,8 @@ def main() -> None:
             print(f"{scene}:")
         if args.planner_iterations > 0:
             planner_rows(lib, scene, args.planner_iterations, args.repeat)
+        if not args.no_tactics:
+            tactics_bench(lib, scene, min(args.frames, 200), args.repeat)
         if args.memory_nodes > 0:
             memory_rows(lib, scene, args.memory_nodes)
 

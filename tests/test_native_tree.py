@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from runtime import core
 from runtime.planner import BGTPlanner, Budget, Problem, RRTPlanner
@@ -74,6 +76,15 @@ def test_both_cores_grow_the_same_tree(file: Path, scene: str | None, planner: s
     for seed in (0, 7):
         a, b = both(lambda: problem(file, scene), Budget(iterations=150), seed, rrt=planner == "rrt")
         assert signature(a) == signature(b), f"seed {seed}"
+
+
+@given(st.integers(0, 2**32 - 1), st.sampled_from(["navigate", "score_vs_keeper", "pass_vs_defenders"]),
+       st.sampled_from(["bgt", "rrt"]), st.integers(1, 120))
+@settings(max_examples=12, deadline=None)
+def test_any_seed_and_budget_grow_the_same_tree(seed: int, scene: str, planner: str, iterations: int) -> None:
+    a, b = both(lambda: problem(BENCH / "scenes.tactic", scene), Budget(iterations=iterations), seed,
+                rrt=planner == "rrt")
+    assert signature(a) == signature(b)
 
 
 @pytest.mark.parametrize("options", [dict(continuation="busy", decision_frames=None), dict(mu=0.5),

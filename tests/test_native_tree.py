@@ -250,3 +250,30 @@ def test_the_python_loop_over_a_native_tree_and_grafted_steps() -> None:
     tree = planner.new_tree(p, np.random.default_rng(1))
     assert isinstance(tree, NativeTree) and isinstance(BGTPlanner(core="python").new_tree(p, np.random.default_rng(1)),
                                                        Tree)
+
+
+def test_an_error_in_an_expansion_comes_out_of_the_native_loop_as_raised() -> None:
+    """A tactic's error inside the native loop reaches the caller as the Python exception it was (tactic plan
+    turns an EvaluationError into a diagnostic), and the tree stays usable."""
+    from runtime.planner.native_tree import NativeTree
+    from runtime.stp.closures import EvaluationError
+
+    p = problem(BENCH / "scenes.tactic", "navigate")
+    tree = NativeTree(p, np.random.default_rng(0))
+    calls = []
+    expand = tree.expand
+
+    def failing(i: int) -> Any:
+        calls.append(i)
+        if len(calls) == 5:
+            raise EvaluationError("distance(me, nobody): no robot `nobody`")
+        return expand(i)
+
+    tree.expand = failing  # type: ignore[method-assign]
+    with pytest.raises(EvaluationError, match="no robot `nobody`"):
+        BGTPlanner(core="native").solve(p, Budget(iterations=100), 0, tree=tree)
+    assert len(tree) == 5 and tree.path(4) == [0, 1, 2, 3, 4]
+    tree.expand = expand  # type: ignore[method-assign]
+    tree.resume(4)  # the chain the error cut short (as after a budget's end)
+    res = BGTPlanner(core="native").solve(p, Budget(iterations=10), 1, tree=tree)
+    assert res.stats.iterations == 10 and len(tree) == 15

@@ -101,7 +101,7 @@ def test_agents_not_native_take_the_python_path_and_say_why(name: str) -> None:
     assert all(r is None or "Python" in r or "not a" in r for r in reasons), reasons
 
 
-EXPAND_SCENES = ["full_6v6", "full_11v11", "score_vs_keeper", "pass_vs_defenders"]
+EXPAND_SCENES = ["full_6v6", "full_11v11", "score_vs_keeper", "pass_vs_defenders", "navigate"]
 BENCH = compile_paths([ROOT / "benchmarks" / "scenes.tactic"]).library
 
 
@@ -143,12 +143,12 @@ def test_one_native_expansion_is_restore_act_step_as_in_python(name: str) -> Non
     assert len(frames[::3]) == 30
 
 
-def test_an_expansion_with_an_agent_not_native_is_refused_and_says_why() -> None:
+def test_an_expansion_with_a_director_is_refused_and_says_why() -> None:
     from runtime.native.controller import native_controller
 
-    run = build_scene(BENCH.scenes["navigate"], BENCH)  # its opponents follow scripted paths
+    run = build_scene(LIB.scenes["referee_walks_the_team_through_a_game"], LIB)  # a playbook chooses the plays
     nat = native_controller(run.controller)
-    assert nat.expand_refusal() == "a PathAgent, not a tactic"
+    assert nat.expand_refusal() == "a director (play or playbook) chooses the tactics in Python"
     st = run.controller.initial(run.world.state(), np.random.default_rng(0))
     with pytest.raises(ValueError, match="an agent is not native"):
         nat.states_in(st)

@@ -12,12 +12,12 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 
 use crate::game::GameSituation;
 use crate::picture::{Action, Ball, Picture, Robot};
-use crate::pymath::py_mod;
+use crate::pymath::{hypot, py_mod};
 use crate::tactic::automaton::Tactic;
 use crate::tactic::py::{action_from_py, action_to_py, new_env, picture_from_world,
                         switch_to_py, to_pyerr, ts_from_py, ts_to_py, NativeTactic};
 use crate::tactic::automaton::SwitchRec;
-use crate::tactic::value::{PyEnv, Rng, TState};
+use crate::tactic::value::{PyEnv, Rng, TErr, TState};
 
 /// The world seen from the other side (`team.mirror_world`): rotated by 180 degrees about the centre spot.
 pub fn mirror(p: &Picture) -> Picture {
@@ -30,6 +30,62 @@ pub fn mirror(p: &Picture) -> Picture {
     Picture { t: p.t, ball: Ball { x: -b.x, y: -b.y, vx: -b.vx, vy: -b.vy, z: b.z }, robots }
 }
 
+/// A scripted agent natively: `PathAgent` (waypoints at a speed, optionally looping) or `DrivesAgent` (a constant
+/// field-frame velocity), as runtime/stp/team.py runs them.
+pub enum Script {
+    Path { points: Vec<(f64, f64)>, speed: f64, looped: bool, tolerance: f64 },
+    Drive { vx: f64, vy: f64 },
+}
+
+const FIELD_STOP: Action =
+    Action { vx: 0.0, vy: 0.0, w: 0.0, robot_frame: false, kick_speed: 0.0, chip: false, dribbler: false };
+
+impl Script {
+    /// The agent's tick for its robot `r` from state `i` (the waypoint index) -> (action, state, busy).
+    pub fn tick(&self, r: &Robot, state: i64) -> Result<(Action, i64, bool), TErr> {
+        match self {
+            Script::Drive { vx, vy } => Ok((Action { vx: *vx, vy: *vy, ..FIELD_STOP }, state, true)),
+            Script::Path { points, speed, looped, tolerance } => {
+                let n = points.len() as i64;
+                if state < 0 {
+                    return Err(TErr::Msg(format!("a path's state is a waypoint index, not {state}")));
+                }
+                let mut i = state;
+                while i < n {
+                    let (tx, ty) = points[i as usize];
+                    if hypot(tx - r.x, ty - r.y) > *tolerance {
+                        break;
+                    }
+                    i += 1;
+                    if i == n && *looped {
+                        i = 0;
+                        break;
+                    }
+                }
+                if i >= n {
+                    return Ok((FIELD_STOP, i, false));
+                }
+                let (tx, ty) = points[i as usize];
+                let (dx, dy) = (tx - r.x, ty - r.y);
+                let d = hypot(dx, dy);
+                let v = crate::field::py_min(*speed, 2.0 * d);
+                if d == 0.0 {
+                    return Err(TErr::Py(pyo3::exceptions::PyZeroDivisionError::new_err("float division by zero")));
+                }
+                Ok((Action { vx: v * dx / d, vy: v * dy / d, ..FIELD_STOP }, i, true))
+            }
+        }
+    }
+}
+
+/// An agent's state natively: a tactic's, or a scripted agent's waypoint index (a velocity profile's: 0, None in
+/// Python).
+#[derive(Clone, Debug)]
+pub enum AgentState {
+    Tactic(TState),
+    Script(i64),
+}
+
 struct Slot {
     robot: PyObject,
     me: (u8, i64),
@@ -40,6 +96,8 @@ struct Slot {
     ctx: PyObject,
     /// the native automaton, and whether parts of it call back into Python
     native: Option<(Arc<Tactic>, bool)>,
+    /// a scripted agent natively
+    script: Option<Script>,
     /// the Python path: the agent's tick, and whether it returns (action, state, busy, switch)
     tick: PyObject,
     four: bool,
@@ -49,6 +107,20 @@ struct Slot {
     radius: f64,
     /// the state this slot gave out last, and its native form: a run hands it back the next frame
     last: std::sync::Mutex<Option<(PyObject, TState)>>,
+}
+
+fn script_of(o: &Bound<'_, PyAny>) -> PyResult<Option<Script>> {
+    if o.is_none() {
+        return Ok(None);
+    }
+    let t = o.downcast::<PyTuple>()?;
+    let tag: String = t.get_item(0)?.extract()?;
+    Ok(Some(match tag.as_str() {
+        "path" => Script::Path { points: t.get_item(1)?.extract()?, speed: t.get_item(2)?.extract()?,
+                                 looped: t.get_item(3)?.extract()?, tolerance: t.get_item(4)?.extract()? },
+        "drive" => Script::Drive { vx: t.get_item(1)?.extract()?, vy: t.get_item(2)?.extract()? },
+        _ => return Err(pyo3::exceptions::PyValueError::new_err(format!("unknown script {tag:?}"))),
+    }))
 }
 
 /// A controller's agents natively: built by runtime/native/controller.py from a Python `Controller`.
@@ -114,7 +186,8 @@ impl NativeController {
             out.push(Slot {
                 robot: robot.unbind(), me: (crate::tactic::py::team_of(&team)?, id), ours: s.get_item("ours")?.extract()?,
                 mirrored: s.get_item("mirrored")?.extract()?, obeys: s.get_item("obeys")?.extract()?,
-                ctx: s.get_item("ctx")?.unbind(), native, tick: s.get_item("tick")?.unbind(),
+                ctx: s.get_item("ctx")?.unbind(), native, script: script_of(&s.get_item("script")?)?,
+                tick: s.get_item("tick")?.unbind(),
                 four: s.get_item("four")?.extract()?, why,
                 field: crate::field::Field::from_py(&s.get_item("field")?)?, radius: s.get_item("radius")?.extract()?,
                 last: std::sync::Mutex::new(None),
@@ -130,7 +203,7 @@ impl NativeController {
 
     /// Per agent: None when it runs natively, else why it takes the Python path.
     fn python_reasons(&self) -> Vec<Option<String>> {
-        self.slots.iter().map(|s| if s.native.is_some() { None } else {
+        self.slots.iter().map(|s| if s.native.is_some() || s.script.is_some() { None } else {
             Some(s.why.clone().unwrap_or_else(|| "not a tactic agent".into()))
         }).collect()
     }
@@ -154,7 +227,8 @@ impl NativeController {
         let game = self.game_of(&wgame, false)?;
         let any_mirrored = self.slots.iter().any(|s| s.mirrored);
         // the mirrored picture natively; Python's mirrored world only for agents with Python parts
-        let py_mirrored = self.slots.iter().any(|s| s.mirrored && s.native.as_ref().map_or(true, |n| n.1));
+        let py_mirrored = self.slots.iter().any(|s| s.mirrored && s.script.is_none()
+                                                 && s.native.as_ref().map_or(true, |n| n.1));
         let mworld = if py_mirrored { Some(self.mirror_world.bind(py).call1((world,))?) } else { None };
         let (mpic, mgame) = if any_mirrored {
             (mirror(&pic), self.game_of(&wgame, true)?)
@@ -176,14 +250,24 @@ impl NativeController {
                 }
                 let (p, gm) = if s.mirrored { (&mpic, &mgame) } else { (&pic, &game) };
                 let ctx = s.ctx.bind(py);
-                let python_ctx = s.native.as_ref().map_or(true, |n| n.1);
+                let python_ctx = s.script.is_none() && s.native.as_ref().map_or(true, |n| n.1);
                 if python_ctx {
                     let w = if s.mirrored { mworld.as_ref().expect("mirrored world") } else { world };
                     ctx.setattr("world", w)?;
                     ctx.setattr("memo_world", w)?;
                     ctx.setattr("memo", if s.mirrored { &memo_m } else { &memo })?;
                 }
-                let (mut a, orig, s_py, busy, sw): (Action, Option<PyObject>, PyObject, bool, Option<PyObject>) = match &s.native {
+                let scripted = match &s.script {
+                    Some(sc) => {
+                        let i = if st.is_none() { 0 } else { st.extract::<i64>()? };
+                        let idx = p.find(s.me.0, s.me.1 as u8).expect("the robot is in the picture");
+                        let (a, i, busy) = sc.tick(&p.robots[idx], i).map_err(|e| to_pyerr(py, e))?;
+                        let s_py = if matches!(sc, Script::Drive { .. }) { py.None() } else { i.into_pyobject(py)?.into_any().unbind() };
+                        Some((a, None, s_py, busy, None))
+                    }
+                    None => None,
+                };
+                let (mut a, orig, s_py, busy, sw): (Action, Option<PyObject>, PyObject, bool, Option<PyObject>) = if let Some(x) = scripted { x } else { match &s.native {
                     Some((t, callbacks)) => {
                         // (try_lock: another thread inside this slot - never wait for it while holding the GIL)
                         let mut last = s.last.try_lock().ok();
@@ -221,7 +305,7 @@ impl NativeController {
                         };
                         (a, Some(a_obj.unbind()), s_new.unbind(), busy, if sw.is_none() { None } else { Some(sw.unbind()) })
                     }
-                };
+                } };
                 let mut a_py = match orig {
                     Some(o) => o,
                     None => action_to_py(py, &a)?,
@@ -266,10 +350,14 @@ impl NativeController {
     fn states_in(&self, states: &Bound<'_, PyTuple>) -> PyResult<NativeStates> {
         let mut out = Vec::with_capacity(self.slots.len());
         for (s, st) in self.slots.iter().zip(states.iter()) {
+            if s.script.is_some() {
+                out.push(AgentState::Script(if st.is_none() { 0 } else { st.extract()? }));
+                continue;
+            }
             let Some((t, _)) = &s.native else {
                 return Err(pyo3::exceptions::PyValueError::new_err("an agent is not native"));
             };
-            out.push(ts_from_py(t, &st)?);
+            out.push(AgentState::Tactic(ts_from_py(t, &st)?));
         }
         Ok(NativeStates { states: out })
     }
@@ -278,10 +366,12 @@ impl NativeController {
     fn states_out(&self, py: Python<'_>, states: &NativeStates) -> PyResult<PyObject> {
         let mut out = Vec::with_capacity(states.states.len());
         for (s, ts) in self.slots.iter().zip(&states.states) {
-            let Some((t, _)) = &s.native else {
-                return Err(pyo3::exceptions::PyValueError::new_err("an agent is not native"));
-            };
-            out.push(ts_to_py(py, t, ts)?);
+            out.push(match (&s.script, &s.native, ts) {
+                (Some(Script::Drive { .. }), _, _) => py.None(),
+                (Some(_), _, AgentState::Script(i)) => i.into_pyobject(py)?.into_any().unbind(),
+                (None, Some((t, _)), AgentState::Tactic(ts)) => ts_to_py(py, t, ts)?,
+                _ => return Err(pyo3::exceptions::PyValueError::new_err("an agent's state is not its kind's")),
+            });
         }
         Ok(PyTuple::new(py, out)?.into_any().unbind())
     }
@@ -333,7 +423,7 @@ impl NativeController {
 /// Every agent's tactic state natively, between expansions (no Python object per robot).
 #[pyclass(module = "runtime._native")]
 pub struct NativeStates {
-    pub states: Vec<TState>,
+    pub states: Vec<AgentState>,
 }
 
 /// The situation pair an expansion acts under: (plain, mirrored), and whether the game's rules apply.
@@ -347,6 +437,7 @@ impl NativeController {
     /// Why the controller cannot act without Python (an agent on the Python path or with Python parts).
     pub fn python_agent(&self) -> Option<String> {
         self.slots.iter().find_map(|s| match &s.native {
+            _ if s.script.is_some() => None,
             Some((_, false)) => None,
             Some((t, true)) => Some(t.python_part().unwrap_or_else(|| "a part runs in Python".into())),
             None => Some(s.why.clone().unwrap_or_else(|| "not a tactic agent".into())),
@@ -357,9 +448,12 @@ impl NativeController {
     /// `acts` (STOP for a robot no agent drives), the switches (agent index, switch); -> b_AND. Every agent must
     /// be native (`python_agent()` is None). Directors are not run here (a controller with directors has none
     /// native... it is refused by `native_expander`).
-    pub fn act_native(&self, pic: &Picture, rules: &Rules<'_>, states: &[TState], rng: &mut Rng<'_>,
-                      acts: &mut Vec<Action>, out: &mut Vec<TState>, switches: &mut Vec<(usize, SwitchRec)>
+    pub fn act_native(&self, pic: &Picture, rules: &Rules<'_>, states: &[AgentState], rng: &mut Rng<'_>,
+                      acts: &mut Vec<Action>, out: &mut Vec<AgentState>, switches: &mut Vec<(usize, SwitchRec)>
     ) -> Result<bool, crate::tactic::value::TErr> {
+        if states.len() != self.slots.len() {
+            return Err(TErr::Msg(format!("{} states for {} agents", states.len(), self.slots.len())));
+        }
         acts.clear();
         acts.resize(pic.robots.len(), Action::STOP);
         out.clear();
@@ -371,7 +465,16 @@ impl NativeController {
                 out.push(ts.clone());
                 continue;
             };
-            let Some((t, false)) = &s.native else {
+            if let (Some(sc), AgentState::Script(i)) = (&s.script, ts) {
+                let (a, i, busy) = sc.tick(&pic.robots[idx], *i)?;
+                acts[idx] = a;
+                if s.ours && !busy {
+                    busy_all = false;
+                }
+                out.push(AgentState::Script(i));
+                continue;
+            }
+            let (Some((t, false)), AgentState::Tactic(ts)) = (&s.native, ts) else {
                 return Err(crate::tactic::value::TErr::Msg("an agent is not native".into()));
             };
             let (p, gm) = if s.mirrored { (mpic.as_ref().expect("mirrored"), rules.mirrored) } else { (pic, rules.game) };
@@ -390,7 +493,7 @@ impl NativeController {
             if s.ours && !nts.busy {
                 busy_all = false;
             }
-            out.push(nts);
+            out.push(AgentState::Tactic(nts));
             if let Some(sw) = sw {
                 switches.push((k, sw));
             }

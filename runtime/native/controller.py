@@ -1,9 +1,9 @@
 """``Controller.act`` on the native core: runtime._native's ``NativeController`` made from a Python ``Controller``
 (runtime/stp/team.py). A tactic agent runs on the native automaton (runtime/native/tactics.py) when every part of
-its tactic is native - or, with ``callbacks=True``, also when parts call back into Python; any other agent (a
-scripted path, a velocity profile, a tactic that is not a ``BoundTactic``, a part that is not native) keeps the
-Python path, and ``python_reasons()`` says why per agent. Directors (plays, playbooks) and the game's rules run
-in Python in the same order as ``act_loop``.
+its tactic is native - or, with ``callbacks=True``, also when parts call back into Python; scripted paths and
+velocity profiles run natively too; any other agent (a play's role, a tactic that is not a ``BoundTactic``, a
+part that is not native) keeps the Python path, and ``python_reasons()`` says why per agent. Directors (plays,
+playbooks) run in Python first, as in ``act_loop``; the game's rules natively for native agents.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from ..game.state import RUNNING
 from ..stp.context import robot_spec
 from ..stp.skills import obey_rules
 from ..stp.tactics import BoundTactic, Switch
-from ..stp.team import Controller, mirror_world
+from ..stp.team import Controller, DrivesAgent, PathAgent, mirror_world
 from ..world.types import WorldState
 from .tactics import native_tactic
 
@@ -37,6 +37,10 @@ def _directors(c: Controller) -> Any:
     return run
 
 
+def _floats(*xs: Any) -> bool:
+    return all(type(x) is float for x in xs)
+
+
 def native_controller(c: Controller, callbacks: bool = False) -> Any:
     """The native controller of ``c``'s agents (their contexts are ``c``'s own, so both paths see one state)."""
     from .. import core
@@ -47,7 +51,13 @@ def native_controller(c: Controller, callbacks: bool = False) -> Any:
     slots: list[dict[str, Any]] = []
     for (bt, _cell, tick, tactic, rid, ours, mir, ctx), obeys in zip(c._slots, c._obeys, strict=True):
         nt, why = None, None
-        if bt is not None and type(bt) is BoundTactic:
+        script: tuple[Any, ...] | None = None
+        agent = c.agents[len(slots)]
+        if type(agent) is PathAgent and _floats(agent.speed, agent.tolerance, *(v for p in agent.points for v in p)):
+            script = ("path", list(agent.points), agent.speed, bool(agent.loop), agent.tolerance)
+        elif type(agent) is DrivesAgent and _floats(agent.vx, agent.vy):  # (an int would stay an int in Python)
+            script = ("drive", agent.vx, agent.vy)
+        elif bt is not None and type(bt) is BoundTactic:
             if bt.reference:
                 why = "the tactic ticks with the reference closures"
             else:
@@ -58,9 +68,9 @@ def native_controller(c: Controller, callbacks: bool = False) -> Any:
         elif tactic:
             why = "the tactic is not a BoundTactic"
         else:
-            why = f"a {type(c.agents[len(slots)]).__name__}, not a tactic"
+            why = f"a {type(agent).__name__}, not a tactic"
         slots.append({"robot": rid, "ours": ours, "mirrored": mir, "obeys": obeys, "ctx": ctx, "native": nt,
-                      "tick": tick, "four": not tactic, "why": why, "field": ctx.field,
+                      "tick": tick, "four": not tactic, "why": why, "script": script, "field": ctx.field,
                       "radius": robot_spec(ctx).radius})
     return mod.NativeController(slots, _directors(c), obey_rules, mirror_world, RUNNING, callbacks)
 

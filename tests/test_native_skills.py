@@ -324,3 +324,35 @@ def test_block_matches_its_specialized_run(data: st.DataObject) -> None:
     v = random_vars(draw, "Block", world.t, S.PI0)
     got = native_skills.tick(ctx, "Block", (threat, guard, distance, speed), v)
     assert hexed(got) == hexed(fn(ctx, v, threat, guard))
+
+
+ODD = st.sampled_from([math.nan, math.inf, -math.inf, 1e300, -1e300, -0.0, 5e-324])
+
+
+@given(data=st.data())
+@settings(max_examples=300, deadline=None)
+def test_odd_numbers_as_python(data: st.DataObject) -> None:
+    """An argument NaN, infinite, huge or subnormal: the same values as Python (a NaN from math.atan2 is CPython's
+    positive one; Formation's int(1e300) % 10 exact), or the same exception when Python raises."""
+    draw: Any = data.draw
+    skill = draw(st.sampled_from(native_skills.NATIVE_SKILLS))
+    world, field, me = draw(worlds())
+    args = list(args_for(draw, skill, world, me))
+    if args:
+        i = draw(st.integers(0, len(args) - 1))
+        if isinstance(args[i], float | int) and not isinstance(args[i], bool):
+            args[i] = draw(ODD)
+        elif isinstance(args[i], tuple) and not isinstance(args[i], RobotId):
+            args[i] = (draw(ODD), args[i][1]) if draw(BOOL) else (args[i][0], draw(ODD))
+    ctx = Context(world, field, field.regions, me, spec=None)
+    impl = SKILLS[skill]
+    try:
+        v = impl.enter(ctx, dict(zip(PARAMS[skill], args, strict=True)))
+        want = impl.run(ctx, v, *args)
+    except (ValueError, ZeroDivisionError, OverflowError) as e:
+        with pytest.raises((ValueError, ZeroDivisionError)):
+            native_skills.tick(ctx, skill, tuple(args), native_skills.enter(ctx, skill, tuple(args)))
+        assert not isinstance(e, ZeroDivisionError) or skill in ("Dribble", "PlaceBall")
+        return
+    assert hexed(native_skills.enter(ctx, skill, tuple(args))) == hexed(v)
+    assert hexed(native_skills.tick(ctx, skill, tuple(args), v)) == hexed(want), (skill, args)

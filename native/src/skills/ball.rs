@@ -59,7 +59,7 @@ pub fn approach_ball(env: &SkillEnv, face: Option<(f64, f64)>, speed: f64, stage
         uy /= n;
     }
     let (ux, uy) = clear_of_holders(&pic.robots, env.me, bx, by, ux, uy, hold, sp.radius);
-    let heading = uy.atan2(ux);
+    let heading = py_atan2(uy, ux);
     let (relx, rely) = (rx - bx, ry - by);
     let along = relx * ux + rely * uy;
     let lat = -relx * uy + rely * ux;
@@ -161,8 +161,8 @@ pub fn clear_of_holders(
         } else if a * theta.cos() > hold {
             theta = (hold / a).acos();
         }
-        let alpha = oy.atan2(ox);
-        let beta = (-uy).atan2(-ux);
+        let alpha = py_atan2(oy, ox);
+        let beta = py_atan2(-uy, -ux);
         let off = py_mod(beta - alpha + PI, TAU) - PI;
         if off.abs() >= theta {
             continue;

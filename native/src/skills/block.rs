@@ -30,7 +30,7 @@ pub fn tick(env: &SkillEnv, args: &[Value], pi: Pi) -> Result<(Action, Vars, boo
     let heading = if hx * hx + hy * hy < 1e-8 {
         r.theta
     } else {
-        hy.atan2(hx)
+        py_atan2(hy, hx)
     };
     let (vx, vy, wr, pi) = pose_core(env.pic.t, r, sp, tx, ty, heading, args[3].num("speed")?, TURN_RATE, pi);
     Ok((field_action(vx, vy, wr, false), Vars::Pi(pi), true))

@@ -38,6 +38,16 @@ pub const TAU: f64 = 2.0 * PI_;
 pub const I_POS_CAP: f64 = I_POS_MAX / KI_POS;
 pub const I_ANG_LIM: f64 = I_ANG_MAX / KI_ANG;
 
+/// `math.atan2(y, x)` as CPython computes it: a NaN argument gives the positive NaN (`Py_NAN`) where the C
+/// library's atan2 passes the argument's NaN (and its sign, which `copysign` then sees) through.
+#[inline]
+pub fn py_atan2(y: f64, x: f64) -> f64 {
+    if x.is_nan() || y.is_nan() {
+        return f64::NAN;
+    }
+    y.atan2(x)
+}
+
 /// `wrap`: an angle wrapped to [-pi, pi).
 #[inline]
 pub fn wrap(a: f64) -> f64 {
@@ -91,7 +101,7 @@ pub fn heading_to(x: f64, y: f64, tx: f64, ty: f64, fallback: f64) -> f64 {
     if dx * dx + dy * dy < 1e-8 {
         return fallback;
     }
-    dy.atan2(dx)
+    py_atan2(dy, dx)
 }
 
 /// `pose_core`: both PI controllers of Algorithm 2 for robot `r` at time `t`; -> (vx, vy, w, PI').
@@ -259,7 +269,7 @@ pub fn aim_with_ball(env: &SkillEnv, target: (f64, f64), tol: f64, rate: f64) ->
     let err = if hypot(tx - r.x, ty - r.y) < 0.1 {
         0.0
     } else {
-        wrap((ty - r.y).atan2(tx - r.x) - r.theta)
+        wrap(py_atan2(ty - r.y, tx - r.x) - r.theta)
     };
     let w = turn_rate_with_ball(err, rate);
     let a = with_ball_command(env, 0.0, 0.0, w, BALL_ACCEL, BALL_ANG_ACCEL);

@@ -43,5 +43,10 @@ pub fn run(env: &SkillEnv, target: (f64, f64), speed: f64, tolerance: f64) -> Re
 }
 
 pub fn tick(env: &SkillEnv, args: &[Value]) -> Result<(Action, bool), SkillError> {
-    run(env, args[0].point("target")?, args[1].num("speed")?, args[2].num("tolerance")?)
+    run(
+        env,
+        args[0].point("target")?,
+        args[1].num("speed")?,
+        args[2].num("tolerance")?,
+    )
 }

@@ -23,9 +23,15 @@ const KICKOFF_SPOTS: [(f64, f64); 10] = [
 ];
 const SPREAD: [f64; 10] = [0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5, 2.0, -2.0, 2.5];
 
-/// Python's `int(x) % 10` for a float slot (int() truncates toward zero; % takes the divisor's sign).
+/// Python's `int(x) % 10` for a finite float slot, exactly for every size (int() truncates toward zero, % takes
+/// the divisor's sign; the float remainder of an integral float is exact).
 fn slot_index(slot: f64) -> usize {
-    (slot.trunc() as i64).rem_euclid(SPREAD.len() as i64) as usize
+    let n = SPREAD.len() as f64;
+    let mut m = slot.trunc() % n;
+    if m < 0.0 {
+        m += n;
+    }
+    m as usize
 }
 
 /// `formation_spot`: place `slot` of the standard formation before the rules make it legal.
@@ -45,7 +51,7 @@ pub fn formation_spot(env: &SkillEnv, slot: f64, distance: f64) -> (f64, f64) {
     if matches!(st, PreparePenaltyThem | PenaltyThem) {
         return (b.x + rules::PENALTY_BEHIND + 0.4, b.y + SPREAD[k]);
     }
-    let a = (-b.y).atan2(-hl - b.x) + SPREAD[k];
+    let a = py_atan2(-b.y, -hl - b.x) + SPREAD[k];
     let (lx, ly) = (hl - 0.15, env.field.half_width() - 0.15);
     let (x, y) = (b.x + distance * a.cos(), b.y + distance * a.sin());
     (py_max(-lx, py_min(lx, x)), py_max(-ly, py_min(ly, y)))
@@ -106,5 +112,7 @@ mod tests {
         assert_eq!(slot_index(12.9), 2);
         assert_eq!(slot_index(-10.0), 0);
         assert_eq!(slot_index(-0.5), 0);
+        assert_eq!(slot_index(1e300), 0); // int(1e300) % 10 == 0
+        assert_eq!(slot_index(-2f64.powi(60)), 4); // -(2**60) % 10 == 4
     }
 }

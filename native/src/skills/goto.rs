@@ -26,7 +26,7 @@ pub fn enter(env: &SkillEnv, args: &[Value]) -> Result<Vars, SkillError> {
         });
     }
     Ok(Vars::GoTo {
-        heading: Some((ty - r.y).atan2(tx - r.x)),
+        heading: Some(py_atan2(ty - r.y, tx - r.x)),
         pi: PI0,
     })
 }

@@ -108,7 +108,7 @@ pub fn tick(
     };
     let want = hold + back_off;
     let (bx, by) = (b.x + ux * want, b.y + uy * want);
-    let heading = (-uy).atan2(-ux);
+    let heading = py_atan2(-uy, -ux);
     let (vx, vy, wr, pi) = pose_core(t, r, sp, bx, by, heading, 0.5, TURN_RATE, v_pi);
     let done = n >= want - 0.02 && off <= tol;
     Ok((

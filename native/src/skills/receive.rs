@@ -43,7 +43,7 @@ pub fn tick(env: &SkillEnv, args: &[Value], home0: (f64, f64), pi: Pi) -> Result
         let (qx, qy) = (b.x + ux * s, b.y + uy * s);
         let off = hypot(qx - hx, qy - hy);
         if s > 0.0 && off < 1.0 {
-            let heading = (-uy).atan2(-ux);
+            let heading = py_atan2(-uy, -ux);
             let (tx, ty) = (qx + ux * hold, qy + uy * hold);
             let (mut vx, mut vy, w, pi) = pose_core(t, r, sp, tx, ty, heading, speed, TURN_RATE, pi);
             let gap = (r.x - b.x) * ux + (r.y - b.y) * uy - hold;

@@ -219,7 +219,7 @@ def _register_extras(only: str | None = None) -> None:
 
 def _command_of(argv: list[str]) -> str | None:
     """The sub-command named in ``argv`` (skipping the top-level options and their values), or None."""
-    takes_value = {"--plugin", "--root"}
+    takes_value = {"--plugin", "--root", "--core"}
     i = 0
     while i < len(argv):
         a = argv[i]

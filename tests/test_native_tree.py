@@ -187,10 +187,11 @@ def test_tactic_plan_core_option(tmp_path: Path, capsys: pytest.CaptureFixture[s
     monkeypatch.setenv(core.ENV, "auto")  # main sets it from --core; restored after the test
     scene = str(EXAMPLES / "attacker.scene")
     plans = []
-    for c in ("python", "native"):
+    for c, before in (("python", False), ("native", True)):  # --core after the command, and before it
         out = tmp_path / f"{c}.json"
-        assert main(["plan", scene, "-q", "--iterations", "300", "--core", c, "--no-replay", "--format", "json",
-                     "-o", str(out)]) in (0, 1)
+        rest = [scene, "-q", "--iterations", "300", "--no-replay", "--format", "json", "-o", str(out)]
+        argv = ["--core", c, "plan", *rest] if before else ["plan", *rest, "--core", c]
+        assert main(argv) in (0, 1)
         assert BGTPlanner().core == c
         summary = json.loads(capsys.readouterr().out)
         plan = json.loads(out.read_text())
@@ -277,3 +278,19 @@ def test_an_error_in_an_expansion_comes_out_of_the_native_loop_as_raised() -> No
     tree.resume(4)  # the chain the error cut short (as after a budget's end)
     res = BGTPlanner(core="native").solve(p, Budget(iterations=10), 1, tree=tree)
     assert res.stats.iterations == 10 and len(tree) == 15
+
+
+def test_core_before_the_command_in_a_fresh_process(tmp_path: Path) -> None:
+    """`tactic --core native plan ...`: the option's value is not taken for the command's name (the command's
+    module is imported only when named)."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    r = subprocess.run([sys.executable, "-m", "tactic_dsl", "--core", "native", "plan",
+                        str(EXAMPLES / "attacker.scene"), "-q", "--iterations", "20", "--no-replay",
+                        "-o", str(tmp_path / "p.json")],
+                       capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert r.returncode in (0, 1), r.stderr
+    assert json.loads((tmp_path / "p.json").read_text())["stats"]["iterations"] == 20

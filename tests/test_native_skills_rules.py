@@ -83,3 +83,20 @@ def test_halt_stops_and_stop_caps_the_speed() -> None:
         w = WorldState(3.0, BallState(3.0, 2.0), {me: RobotState(-2.0, -1.0, 0.0)}, GameSituation(state=state))
         a = native.rules_obey(w, f, me, RobotAction(3.0, 0.0, 1.0, "field", 5.0))
         assert math.hypot(a.vx, a.vy) == pytest.approx(speed) and a.kick_speed == 0.0
+
+
+ODD = st.sampled_from([math.nan, math.inf, -math.inf, 1e300, -0.0, 5e-324])
+
+
+@given(data=st.data())
+@settings(max_examples=300, deadline=None)
+def test_obey_odd_commands_as_python(data: st.DataObject) -> None:
+    """A command with a NaN, infinite or huge component (a skill fed odd arguments): obey gives Python's values."""
+    draw: Any = data.draw
+    world, field, me = draw(worlds())
+    sp = st.floats(-4, 4)
+    parts = [draw(sp), draw(sp), draw(st.floats(-10, 10)), draw(st.sampled_from([0.0, 3.0]))]
+    parts[draw(st.integers(0, 3))] = draw(ODD)
+    action = RobotAction(parts[0], parts[1], parts[2], draw(st.sampled_from(["field", "robot"])), parts[3])
+    want = rules.obey(world.game, world, field, me, action)
+    assert hexed(native.rules_obey(world, field, me, action)) == hexed(want), (world, me, action)

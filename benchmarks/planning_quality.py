@@ -21,6 +21,11 @@ succeeds when the search finds a node in the goal set. Configurations are named 
 is no worse on any scene beyond the intervals - the candidate is worse on a scene and budget when its interval
 lies wholly below the base's (the two 95% intervals do not overlap). Exit 1 when it is worse anywhere.
 
+``--core python|native|both`` runs every configuration on that core (the scene's world and controller and the
+planner's loop and tree, through $TACTIC_CORE) and names it ``NAME@CORE``: ``--core both --compare bgt@python
+bgt@native`` asks whether the native core is worse anywhere (at a CPU budget it should be better: more
+expansions per second). Without it the core is $TACTIC_CORE's (auto: native when built) and names stay bare.
+
 ``--save FILE`` writes the results (JSON); ``--load FILE`` (repeatable) reads saved results instead of running
 them, so configurations may run in separate processes and be compared afterwards.
 
@@ -32,12 +37,14 @@ Usage (2 shared cores: run it niced, modest seed counts):
 from __future__ import annotations
 
 import argparse
+import contextlib
+import functools
 import json
 import os
 import statistics
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -46,6 +53,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from runtime import core as core_mod  # noqa: E402
 from runtime.planner import Budget, Problem, make_planner  # noqa: E402
 from runtime.planner.planners import PlannerBase  # noqa: E402
 from runtime.scene import build_scene  # noqa: E402
@@ -103,6 +111,21 @@ class Cell:
         return f"{self.solved:>2}/{self.runs:<2} {100 * self.solved / max(1, self.runs):3.0f}% [{lo:.2f},{hi:.2f}]"
 
 
+@contextlib.contextmanager
+def on_core(core: str | None) -> Iterator[None]:
+    """$TACTIC_CORE set to ``core`` inside (None: left as it is): scenes and planners made there use it."""
+    old = os.environ.get(core_mod.ENV)
+    if core is not None:
+        os.environ[core_mod.ENV] = core
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(core_mod.ENV, None)
+        else:
+            os.environ[core_mod.ENV] = old
+
+
 def budget_name(b: float) -> str:
     return "1/60 s" if abs(b - 1 / 60) < 1e-9 else f"{b:g} s"
 
@@ -140,6 +163,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--save", metavar="FILE", help="write the results as JSON")
     ap.add_argument("--load", action="append", default=[], metavar="FILE", help="read saved results (repeatable)")
     ap.add_argument("--quick", action="store_true", help="3 seeds, 1/60 s and 0.1 s, four scenes")
+    ap.add_argument("--core", choices=["python", "native", "both"],
+                    help="run every configuration on this core (both: on each), named NAME@CORE")
     args = ap.parse_args(argv)
     seeds = 3 if args.quick else args.seeds
     budgets = tuple(args.budget) or ((1 / 60, 0.1) if args.quick else BUDGETS)
@@ -150,6 +175,15 @@ def main(argv: list[str] | None = None) -> int:
         known = ", ".join(s[1] for s in SCENES)
         raise SystemExit(f"unknown scene in {args.scene}: the scenes are {known}")
     configs = [parse_config(c) for c in (args.config or ([] if args.load else ["bgt", "bgt-plain", "rrt"]))]
+    cores: list[str | None] = [None] if args.core is None else ["python", "native"] if args.core == "both" \
+        else [args.core]
+    for c in cores:
+        try:
+            core_mod.resolve(c)
+        except core_mod.CoreError as e:
+            raise SystemExit(f"planning_quality: {e}") from None
+    runs = [(name if c is None else f"{name}@{c}", planner, options, c) for name, planner, options in configs
+            for c in cores]
 
     results: dict[str, dict[str, dict[str, Cell]]] = {}  # config -> scene -> budget -> cell
     meta: dict[str, dict[str, Any]] = {}
@@ -162,9 +196,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"# {seeds} seeds per cell, CPU budgets {', '.join(budget_name(b) for b in budgets)} "
               f"(time.process_time), pid {os.getpid()}, load {os.getloadavg()[0]:.1f}", flush=True)
     libs: dict[Path, Any] = {}
-    for name, planner, options in configs:
-        meta[name] = {"planner": planner, "options": options}
-        make_planner(planner, **options)  # bad options fail here, before any run
+    for name, planner, options, c in runs:
+        with on_core(c):
+            meta[name] = {"planner": planner, "options": options, "core": core_mod.resolve(None)}
+            make_planner(planner, **options)  # bad options fail here, before any run
         for path, scene in scenes:
             if path not in libs:
                 res = compile_paths([path])
@@ -172,10 +207,11 @@ def main(argv: list[str] | None = None) -> int:
                     raise SystemExit(f"{path} has errors")
                 libs[path] = res.library
             for b in budgets:
-                cell = run_cell(libs[path], scene, lambda p=planner, o=options: make_planner(p, **o), b, seeds)
+                with on_core(c):
+                    cell = run_cell(libs[path], scene, functools.partial(make_planner, planner, **options), b, seeds)
                 results.setdefault(name, {}).setdefault(scene, {})[budget_name(b)] = cell
                 med = statistics.median(cell.iterations) if cell.iterations else 0
-                print(f"  {name:<12} {scene:<18} {budget_name(b):>7}  {cell.text()}  median {med:.0f} expansions"
+                print(f"  {name:<16} {scene:<18} {budget_name(b):>7}  {cell.text()}  median {med:.0f} expansions"
                       + (f"  ({len(cell.errors)} errors: {cell.errors[0]})" if cell.errors else ""), flush=True)
     if args.save:
         out = {"seeds": seeds, "configs": meta,

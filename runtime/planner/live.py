@@ -689,7 +689,10 @@ class LivePlanner:
         if ctrl is None or len(ctrl) != len(p.controller.agents) or any(
                 s is None and a.robot in ws.robots for a, s in zip(p.controller.agents, ctrl, strict=True)):
             ctrl = live.initial_ctrl(ws, np.random.default_rng(self.seed + self.replans), ctrl)
-        tree = self._tree = Tree(p, np.random.default_rng(self.seed + self.replans), root_ctrl=ctrl)
+        # the planner's own tree type: stored natively (and searched by the native loop) on the native core
+        new_tree = getattr(self.planner, "new_tree", None)
+        rng = np.random.default_rng(self.seed + self.replans)
+        tree = self._tree = new_tree(p, rng, root_ctrl=ctrl) if new_tree is not None else Tree(p, rng, root_ctrl=ctrl)
         self._tree_serial += 1
         self.replans += 1
         cur = 0

@@ -19,16 +19,80 @@ pub struct NativeWorld {
     pub world: World,
     ids: Vec<PyObject>,
     names: Vec<Py<PyString>>,
-    robot_state: PyObject,
-    ball_state: PyObject,
-    contact: PyObject,
-    tuple_new: PyObject,
+    robot_state: TupleMaker,
+    ball_state: TupleMaker,
+    contact: TupleMaker,
     #[allow(dead_code)]
     keep: PyObject,
     acts: Vec<Action>,
     snap: Vec<u8>,
     robot_str: Py<PyString>,
     field_str: Py<PyString>,
+}
+
+/// Builds instances of a tuple subclass (the named tuples `RobotState`, `BallState`, `Contact`) the way
+/// `tuple.__new__(cls, items)` does (CPython's `tuple_subtype_new`: the type's `tp_alloc`, then the items set),
+/// without the argument tuples of a call.
+struct TupleMaker {
+    cls: PyObject,
+    alloc: pyo3::ffi::allocfunc,
+}
+
+impl TupleMaker {
+    fn new(cls: PyObject, py: Python<'_>) -> PyResult<TupleMaker> {
+        let b = cls.bind(py);
+        let ty = b.downcast::<pyo3::types::PyType>()?;
+        if !ty.is_subclass_of::<PyTuple>()? {
+            return Err(PyTypeError::new_err(format!("{} is not a tuple subclass", ty.name()?)));
+        }
+        // SAFETY: a type object's tp_alloc slot (PyType_GetSlot is in the stable ABI for heap types, and for
+        // static ones since 3.10); named tuples are heap types whose tp_alloc is PyType_GenericAlloc.
+        let slot = unsafe { pyo3::ffi::PyType_GetSlot(ty.as_type_ptr(), pyo3::ffi::Py_tp_alloc) };
+        if slot.is_null() {
+            return Err(PyTypeError::new_err("tuple subclass without tp_alloc"));
+        }
+        let alloc = unsafe { std::mem::transmute::<*mut c_void, pyo3::ffi::allocfunc>(slot) };
+        Ok(TupleMaker { cls, alloc })
+    }
+
+    /// An instance holding `items` (references stolen).
+    fn make<'py>(&self, py: Python<'py>, items: &[*mut pyo3::ffi::PyObject]) -> PyResult<Bound<'py, PyAny>> {
+        unsafe {
+            if items.iter().any(|p| p.is_null()) {
+                for &it in items.iter().filter(|p| !p.is_null()) {
+                    pyo3::ffi::Py_DECREF(it);
+                }
+                return Err(PyErr::fetch(py));
+            }
+            let ty = self.cls.as_ptr() as *mut pyo3::ffi::PyTypeObject;
+            let obj = (self.alloc)(ty, items.len() as pyo3::ffi::Py_ssize_t);
+            if obj.is_null() {
+                for &it in items {
+                    pyo3::ffi::Py_DECREF(it);
+                }
+                return Err(PyErr::fetch(py));
+            }
+            for (i, &it) in items.iter().enumerate() {
+                // a fresh tuple (refcount 1): PyTuple_SetItem stores the stolen reference
+                if pyo3::ffi::PyTuple_SetItem(obj, i as pyo3::ffi::Py_ssize_t, it) != 0 {
+                    for &rest in &items[i + 1..] {
+                        pyo3::ffi::Py_DECREF(rest);
+                    }
+                    pyo3::ffi::Py_DECREF(obj);
+                    return Err(PyErr::fetch(py));
+                }
+            }
+            Ok(Bound::from_owned_ptr(py, obj))
+        }
+    }
+}
+
+fn float(v: f64) -> *mut pyo3::ffi::PyObject {
+    unsafe { pyo3::ffi::PyFloat_FromDouble(v) }
+}
+
+fn boolean(v: bool) -> *mut pyo3::ffi::PyObject {
+    unsafe { pyo3::ffi::PyBool_FromLong(v as std::os::raw::c_long) }
 }
 
 fn get<'py, T: FromPyObject<'py>>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<T> {
@@ -153,11 +217,14 @@ impl NativeWorld {
 
     fn contacts_list<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let out = PyList::empty(py);
-        let cls = self.contact.bind(py);
-        let new = self.tuple_new.bind(py);
         for c in &self.world.last_contacts {
-            let fields = (self.names[c.a].clone_ref(py), self.names[c.b].clone_ref(py), c.impulse, c.relative_speed);
-            out.append(new.call1((cls, fields))?)?;
+            let items = [
+                self.names[c.a].clone_ref(py).into_ptr(),
+                self.names[c.b].clone_ref(py).into_ptr(),
+                float(c.impulse),
+                float(c.relative_speed),
+            ];
+            out.append(self.contact.make(py, &items)?)?;
         }
         Ok(out)
     }
@@ -215,15 +282,13 @@ impl NativeWorld {
         let world = unsafe { World::new(cp, h, cfg) }.map_err(PyValueError::new_err)?;
         let names: Vec<String> = get(config, "names")?;
         let types: (PyObject, PyObject, PyObject) = get(config, "types")?;
-        let tuple_new = py.get_type::<PyTuple>().getattr("__new__")?.unbind();
         Ok(NativeWorld {
             world,
             ids: get(config, "ids")?,
             names: names.iter().map(|s| PyString::new(py, s).unbind()).collect(),
-            robot_state: types.0,
-            ball_state: types.1,
-            contact: types.2,
-            tuple_new,
+            robot_state: TupleMaker::new(types.0, py)?,
+            ball_state: TupleMaker::new(types.1, py)?,
+            contact: TupleMaker::new(types.2, py)?,
             keep: get(config, "keep")?,
             acts: Vec::new(),
             snap: Vec::new(),
@@ -291,14 +356,12 @@ impl NativeWorld {
     fn state_parts<'py>(&mut self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
         let mut pic = crate::picture::Picture::default();
         self.world.picture(&mut pic);
-        let new = self.tuple_new.bind(py);
         let b = pic.ball;
-        let ball = new.call1((self.ball_state.bind(py), (b.x, b.y, b.vx, b.vy, b.z)))?;
+        let ball = self.ball_state.make(py, &[float(b.x), float(b.y), float(b.vx), float(b.vy), float(b.z)])?;
         let robots = PyDict::new(py);
-        let rs = self.robot_state.bind(py);
         for (k, r) in pic.robots.iter().enumerate() {
-            let v = new.call1((rs, (r.x, r.y, r.theta, r.vx, r.vy, r.w, r.has_ball)))?;
-            robots.set_item(self.ids[k].bind(py), v)?;
+            let items = [float(r.x), float(r.y), float(r.theta), float(r.vx), float(r.vy), float(r.w), boolean(r.has_ball)];
+            robots.set_item(self.ids[k].bind(py), self.robot_state.make(py, &items)?)?;
         }
         Ok((ball, robots))
     }

@@ -1,13 +1,15 @@
 """The 60 Hz loop of `tactic run --sim` with a full team: a script, not a test.
 
-    python benchmarks/team_loop.py [--seconds 8] [--scene full_6v6 ...] [--format json]
+    python benchmarks/team_loop.py [--seconds 8] [--scene full_6v6 ...] [--core python native] [--iterations 200]
+                                   [--format json]
 
 Runs the closed loop as `tactic run --sim` builds it (LivePlanner in its own thread, the built-in world as
 the vision source, real time) on ``examples/attacker.scene`` (1 v 1: the baseline) and on the full-team scenes
 of benchmarks/scenes.tactic (3 v 3, 6 v 6, 11 v 11: every robot runs a tactic), each for ``--seconds`` of wall
 time with an unreachable goal, so every run lasts as long. Per scene: loop frames per second (and as a ratio
 to the 1 v 1 run's, measured moments apart in this process), the p99 and largest gap between frame starts,
-frames later than 1.5 periods, watchdog stop frames, and how often tactics were compiled on each thread (a
+frames later than 1.5 periods, watchdog stop frames, the planner's expansions (per second of wall time and per
+second of search) and the radio's commands per second, and how often tactics were compiled on each thread (a
 compile costs ~85 ms for 12 robots: the loop thread must not pay it while it drives). Wall times move with the
 machine's load; compare runs made moments apart.
 
@@ -23,6 +25,7 @@ import argparse
 import collections
 import gc
 import json
+import os
 import statistics
 import sys
 import threading
@@ -50,12 +53,25 @@ SCENES = [("attacker_vs_keeper", ROOT / "examples" / "attacker.scene"),
           ("full_11v11", ROOT / "benchmarks" / "scenes.tactic")]
 
 
-def run(name: str, path: Path, seconds: float) -> dict[str, Any]:
+def run(name: str, path: Path, seconds: float, core: str = "auto", iterations: int = 200) -> dict[str, Any]:
+    """One scene's loop on ``core`` (world, controller, planner tree and loop: $TACTIC_CORE) for ``seconds``."""
+    old = os.environ.get("TACTIC_CORE")
+    os.environ["TACTIC_CORE"] = core
+    try:
+        return _run(name, path, seconds, iterations) | {"core": core}
+    finally:
+        if old is None:
+            os.environ.pop("TACTIC_CORE", None)
+        else:
+            os.environ["TACTIC_CORE"] = old
+
+
+def _run(name: str, path: Path, seconds: float, iterations: int) -> dict[str, Any]:
     scene, lib = load_scene(str(path), name)
     goal = compile_condition("false", where="benchmark")
     start = build_scene(scene, lib)
     planner = LivePlanner(scene_problem_factory(scene, lib, goal, "none"), BGTPlanner(),
-                          Budget(iterations=200, seconds=PERIOD), seed=scene.seed,
+                          Budget(iterations=iterations, seconds=PERIOD), seed=scene.seed,
                           field=Field.division(scene.division), threaded=True, scene_ids=start.world.robot_ids)
     problem = Problem.from_scene(build_scene(scene, lib), goal, "none")
     src = _SceneSimSource(problem, "blue", "blue", scene.seed)
@@ -63,6 +79,7 @@ def run(name: str, path: Path, seconds: float) -> dict[str, Any]:
     starts: list[float] = []
     compiles: collections.Counter[str] = collections.Counter()
     compile_tactic = codegen.compile_tactic
+    radio = MockTransport()
 
     def counted(bt: Any, ctx: Any) -> Any:
         compiles[threading.current_thread().name] += 1
@@ -72,7 +89,7 @@ def run(name: str, path: Path, seconds: float) -> dict[str, Any]:
     codegen.compile_tactic = counted  # type: ignore[assignment]
     try:
         with live_interpreter():  # as tactic run
-            rep = run_loop(src, planner, MockTransport(), duration=seconds, robot_ids=ours, budget=PERIOD,
+            rep = run_loop(src, planner, radio, duration=seconds, robot_ids=ours, budget=PERIOD,
                            on_frame=lambda rec: starts.append(rec.t))
     finally:
         codegen.compile_tactic = compile_tactic  # type: ignore[assignment]
@@ -85,6 +102,9 @@ def run(name: str, path: Path, seconds: float) -> dict[str, Any]:
             "gap_max_ms": max(gaps) * 1e3 if gaps else 0.0,
             "late_frames": sum(g > 1.5 * PERIOD for g in gaps), "stop_frames": rep.stop_frames,
             "trees": planner.replans, "reactive_frames": planner.reactive_frames,
+            "expansions": planner.expansions, "expansions_per_s": planner.expansions / seconds,
+            "expansions_per_search_s": planner.expansions / planner.search_time if planner.search_time else 0.0,
+            "commands_per_s": radio.stats.commands / seconds,
             "compiles_loop_thread": compiles.get("MainThread", 0),
             "compiles_search_thread": compiles.get("planner", 0)}
 
@@ -94,23 +114,28 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seconds", type=float, default=8.0)
     ap.add_argument("--scene", action="append", help="full-team scene(s) of benchmarks/scenes.tactic "
                                                      "(default: full_3v3, full_6v6, full_11v11)")
+    ap.add_argument("--core", nargs="+", choices=["auto", "python", "native"], default=["auto"],
+                    help="the core(s) to run each scene on, one after the other (default auto)")
+    ap.add_argument("--iterations", type=int, default=200, help="expansions per search cycle at most (as tactic run)")
     ap.add_argument("--format", choices=["text", "json"], default="text")
     args = ap.parse_args(argv)
     todo = SCENES[:1] + ([(s, SCENES[1][1]) for s in args.scene] if args.scene else SCENES[1:])
-    rows = [run(name, path, args.seconds) for name, path in todo]
-    base = rows[0]["rate_hz"] or 1.0
+    rows = [run(name, path, args.seconds, c, args.iterations) for c in args.core for name, path in todo]
     for r in rows:
+        base = next(b for b in rows if b["core"] == r["core"])["rate_hz"] or 1.0
         r["rate_ratio_to_1v1"] = r["rate_hz"] / base
     if args.format == "json":
         print(json.dumps(rows, indent=2))
         return 0
     print(f"`tactic run --sim` loop, {args.seconds:g} s of wall time per scene (period {PERIOD * 1e3:.1f} ms)")
-    print(f"{'scene':<20}{'robots':>7}{'frames':>7}{'Hz':>7}{'/1v1':>6}{'p99 gap':>10}{'max gap':>10}{'late':>6}"
-          f"{'stops':>6}{'trees':>6}{'compiles loop/search':>22}")
+    print(f"{'scene':<20}{'core':>7}{'robots':>7}{'frames':>7}{'Hz':>7}{'/1v1':>6}{'p99 gap':>10}{'max gap':>10}"
+          f"{'late':>6}{'stops':>6}{'trees':>6}{'exp/s':>8}{'exp/search-s':>13}{'cmd/s':>7}"
+          f"{'compiles loop/search':>22}")
     for r in rows:
-        print(f"{r['scene']:<20}{r['robots']:>7}{r['frames']:>7}{r['rate_hz']:>7.1f}{r['rate_ratio_to_1v1']:>6.2f}"
+        print(f"{r['scene']:<20}{r['core']:>7}{r['robots']:>7}{r['frames']:>7}{r['rate_hz']:>7.1f}{r['rate_ratio_to_1v1']:>6.2f}"
               f"{r['gap_p99_ms']:>8.1f}ms{r['gap_max_ms']:>8.1f}ms{r['late_frames']:>6}{r['stop_frames']:>6}"
-              f"{r['trees']:>6}{r['compiles_loop_thread']:>12} / {r['compiles_search_thread']}")
+              f"{r['trees']:>6}{r['expansions_per_s']:>8.0f}{r['expansions_per_search_s']:>13.0f}"
+              f"{r['commands_per_s']:>7.0f}{r['compiles_loop_thread']:>12} / {r['compiles_search_thread']}")
     return 0
 
 

@@ -75,3 +75,14 @@ def test_lockstep_sends_the_same_commands_on_both_cores(monkeypatch, path, name,
     assert (pl_nat.cycles, pl_nat.replans, pl_nat.solved_replans) == (pl_py.cycles, pl_py.replans,
                                                                       pl_py.solved_replans)
     assert list(pl_nat.prediction_error) == list(pl_py.prediction_error)
+
+
+def test_run_on_an_unusable_core_is_a_usage_error(monkeypatch, capsys):
+    """$TACTIC_CORE naming a core this install cannot run (an unknown name; the same path as a missing or stale
+    extension) ends `tactic run` with the reason and the fix, exit 2 - it was a traceback from deep in the world."""
+    from tactic_dsl.cli import main
+
+    monkeypatch.setenv("TACTIC_CORE", "rust")
+    assert main(["run", ATTACKER, "--sim", "--lockstep", "--seconds", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "tactic: error: unknown core 'rust'" in err and "Traceback" not in err

@@ -198,6 +198,8 @@ class LivePlanner:
         self.frames = 0
         self.replans = 0  # trees started
         self.solved_replans = 0  # trees in which a goal node was found
+        self.expansions = 0  # search expansions over the run (both cores count the same: bit-identical loops)
+        self.search_time = 0.0  # seconds the searches took (their own clock: CPU or wall, as the budget counts)
         self.cycles = 0  # search cycles
         self.planning_time = 0.0
         self.rebuilds = 0  # planner worlds built (field or robot set changed)
@@ -738,6 +740,8 @@ class LivePlanner:
         """One budget of BK-BGT search below ``cur``; keeps the best node (a goal node: solved)."""
         res = self.planner.solve(p, self.budget, self.seed + self.cycles, tree=tree, root=cur,
                                  score_from=len(tree))
+        self.expansions += res.stats.iterations
+        self.search_time += res.stats.elapsed
         if res.solved:
             self._best, self._solved = res.best_node, True
             self.solved_replans += 1

@@ -306,9 +306,14 @@ def _check_options(args: argparse.Namespace) -> _Run:
     """Usage errors (exit 2) before anything is opened: ranges, combinations, the log path and --speed."""
     from tactic_dsl.cli import UsageError
 
+    from ..core import CoreError, resolve
     from .recording import check_record_paths, log_path, parse_speed
     from .url import parse_radio_url
 
+    try:  # $TACTIC_CORE (or --core) naming a core this install cannot run: say so, before anything is built
+        resolve(None)
+    except CoreError as e:
+        raise UsageError(str(e)) from None
     if args.iterations < 1:
         raise UsageError("--iterations must be at least 1")
     if args.goalkeeper is not None and not 0 <= args.goalkeeper <= 15:
@@ -537,7 +542,8 @@ def _json_report(run: _Run, report: Any, code: int, why: str) -> dict[str, Any]:
     """`--format json`: the ending, the loop's report and the planner's counters."""
     pl = run.planner
     planner = {k: getattr(pl, k) for k in ("replans", "solved_replans", "rebuilds", "followed", "reactive_frames",
-                                           "idle_frames", "committed", "guarded", "discarded", "misses")
+                                           "idle_frames", "committed", "guarded", "discarded", "misses",
+                                           "expansions")
                if hasattr(pl, k)}
     planner["planning_time"] = pl.planning_time
     return {"scene": run.scene.name, "exit": code, "why": why, "report": report.to_dict(), "planner": planner}

@@ -119,6 +119,10 @@ def planner_cost(lib: Any, name: str, iterations: int, repeats: int, core: str) 
             gc.collect()
             res = BGTPlanner(core=core).solve(p, Budget(iterations=iterations), seed=r, clock=CPU)
             best = min(best, res.stats.elapsed / res.stats.iterations)
+    assert res is not None
+    world_core = res.tree.problem.world.core
+    if world_core != core:
+        raise SystemExit(f"realtime_budget: {name} ran its world on the {world_core} core, not on {core}")
     return best * 1e6, res
 
 
@@ -333,10 +337,15 @@ def measure_core(lib: Any, core: str, quick: bool, seeds: int, modes: bool) -> t
         if name == "full_6v6":
             res6 = res
     assert res6 is not None
+    reasons = res6.tree.problem.controller.native_reasons or []
+    python_path = sorted({r for r in reasons if r is not None})
     bare = bare_cost(res6, 1.0 if quick else 3.0)
     solved, n, med_its = one_frame(lib, seeds, core)
     out: dict[str, Any] = {
         "bare_expansion_us": bare,
+        "tree_type": type(res6.tree).__name__,
+        "agents_on_python_path_6v6": (sum(r is not None for r in reasons) if core == "native" else None),
+        "python_path_reasons_6v6": python_path,
         "cost_us": {k: {"robots_with_tactics": r, "us": u} for k, (r, u) in cost.items()},
         "expansions_per_cpu_second_6v6": 1e6 / cost["6v6"][1],
         "expansions_per_cpu_second_11v11": 1e6 / cost["11v11 Div A"][1],
@@ -478,6 +487,10 @@ def report(out: dict[str, Any], cores: tuple[str, ...]) -> None:
         print(f"{c}: us per expansion {per} (robots with tactics {rob}); 6v6 ratio to its bare expansion "
               f"{bare / f['cost_us']['6v6']['us']:.3f}")
         o = f["one_frame"]
+        if c == "native":
+            why = "; ".join(f["python_path_reasons_6v6"])
+            print(f"  6v6: {f['agents_on_python_path_6v6']} agents on the Python path{': ' + why if why else ''}; "
+                  f"tree {f['tree_type']}")
         print(f"  one frame: median {o['median_expansions']:.0f} expansions fit in 1/60 s of CPU (BK-BGT default)")
         for label, r in f.get("one_frame_other_modes", {}).items():
             lo_, hi_ = r["wilson95"]

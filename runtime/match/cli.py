@@ -272,6 +272,9 @@ def cmd_match_real(args: argparse.Namespace) -> int:
     rm = RealMatch(cfg, blue, yellow)
     try:
         rm.open(_open_radio)
+    except KeyboardInterrupt:
+        rm.close()
+        return _fail("interrupted before the match began", 130)
     except (RadioUrlError, UdpUrlError, ValueError) as e:
         rm.close()
         return _fail(str(e))
@@ -294,6 +297,7 @@ def cmd_match_real(args: argparse.Namespace) -> int:
     interrupted = False
     failure: str | None = None
     last_status = 0.0
+    signals = _EndOnSignals()
     try:
         while rm.step():
             now = time.perf_counter()
@@ -305,6 +309,8 @@ def cmd_match_real(args: argparse.Namespace) -> int:
         interrupted = True
     except (RealMatchError, RconError) as e:
         failure = str(e)
+    finally:
+        signals.restore()
     if live and tty:
         print(file=sys.stderr)
     res = rm.finish(interrupted)
@@ -324,7 +330,36 @@ def cmd_match_real(args: argparse.Namespace) -> int:
     if failure is not None:
         print(f"tactic match: the match stopped: {failure}", file=sys.stderr)
         return 3
-    return 130 if interrupted else 0
+    return (143 if signals.terminated else 130) if interrupted else 0
+
+
+class _EndOnSignals:
+    """Ctrl-C (SIGINT, even when a shell started us with it ignored) and SIGTERM end the match with its report
+    so far: both raise KeyboardInterrupt in the main thread; ``terminated``: SIGTERM came. :meth:`restore` puts
+    the old handlers back (tests run the command in-process)."""
+
+    def __init__(self) -> None:
+        import signal
+        import threading
+
+        self.terminated = False
+        self._old: tuple[Any, Any] | None = None
+        if threading.current_thread() is threading.main_thread():
+            self._old = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+            signal.signal(signal.SIGTERM, self._term)
+
+    def _term(self, signum: int, frame: Any) -> None:
+        self.terminated = True
+        raise KeyboardInterrupt
+
+    def restore(self) -> None:
+        import signal
+
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old[0])
+            signal.signal(signal.SIGTERM, self._old[1])
+            self._old = None
 
 
 def render_report(r: dict[str, Any]) -> str:

@@ -46,8 +46,9 @@ from runtime.world.field import Field
 from runtime.world.types import RobotAction, RobotId, Team, WorldState, world_state
 
 from .autoref import AutoRefConfig, AutoReferee, Command
-from .controller import BuiltinController, ControllerConfig
+from .controller import BuiltinController, ControllerConfig, _team_of
 from .events import GameEvent
+from .league import LeagueController
 from .match import MatchConfig, MatchError, MatchResult, TeamSetup, _agents
 
 TEAMS: tuple[Team, Team] = ("blue", "yellow")
@@ -288,7 +289,6 @@ class ExternalController(BuiltinController):
     the game and the halves; the match ends when it reaches POST_GAME (or on Ctrl-C)."""
 
     def __init__(self, config: ControllerConfig, host: str, port: int, referee_url: str | None) -> None:
-        from .league import LeagueController
         from .rcon import AutoRefClient
 
         super().__init__(config)
@@ -315,8 +315,6 @@ class ExternalController(BuiltinController):
         return self._bytes
 
     def step(self, ws: WorldState, events: Any = ()) -> None:
-        from .league import LeagueController
-
         dt = self._clock_to(ws.t)
         LeagueController._note_events(self, events)  # type: ignore[arg-type]
         if self.stage in ("NORMAL_FIRST_HALF", "NORMAL_SECOND_HALF") and self.command != "HALT":
@@ -339,26 +337,27 @@ class ExternalController(BuiltinController):
         self._sock.close()
 
 
-def _referee_placement_sim(self: Any, ws: WorldState, t: float) -> None:
-    """The league's controller against a simulator: the referee's own placement only for a team that cannot
-    place, or in a STOP whose next restart needs the ball elsewhere (a penalty, a placement that failed): after
-    ``referee_placement_time`` the ball is teleported there (LeagueController places after 2 s for any team)."""
-    from .controller import _team_of
+class SimLeagueController(LeagueController):
+    """The league's controller against a simulator (``--gc auto`` with ``--vision``)."""
 
-    pos = self.designated
-    if pos is None or self._placed_at is not None or self.place_ball is None:
-        return
-    if self.command.startswith("BALL_PLACEMENT"):
-        team = _team_of(self.command)
-        if team is not None and self.cfg.can_place_ball.get(team, False):
-            return  # the team places it (the controller judges it, and gives up after its own time)
-    elif not (self.command == "STOP" and self.next_command):
-        return
-    if t - self.command_t >= self.cfg.referee_placement_time:
-        b = ws.ball
-        if math.hypot(b.x - pos[0], b.y - pos[1]) > 0.1:
-            self.place_ball(pos[0], pos[1])
-        self._placed_at = self.counter
+    def _referee_placement(self, ws: WorldState, t: float) -> None:
+        """The referee's own placement only for a team that cannot place, or in a STOP whose next restart needs
+        the ball elsewhere (a penalty, a placement that failed): after ``referee_placement_time`` the ball is
+        teleported there (in the built-in world LeagueController places it after 2 s for any team)."""
+        pos = self.designated
+        if pos is None or self._placed_at is not None or self.place_ball is None:
+            return
+        if self.command.startswith("BALL_PLACEMENT"):
+            team = _team_of(self.command)
+            if team is not None and self.cfg.can_place_ball.get(team, False):
+                return  # the team places it (the controller judges it, and gives up after its own time)
+        elif not (self.command == "STOP" and self.next_command):
+            return
+        if t - self.command_t >= self.cfg.referee_placement_time:
+            b = ws.ball
+            if math.hypot(b.x - pos[0], b.y - pos[1]) > 0.1:
+                self.place_ball(pos[0], pos[1])
+            self._placed_at = self.counter
 
 
 # -- the match ------------------------------------------------------------------------------------------------
@@ -376,6 +375,7 @@ class RealConfig:
     referee_placement_time: float = 3.0
     halves: int = 2  # 1: the match ends at half time
     vision_timeout: float = 0.07  # a team's robots stop when its vision is older (tactic run's --vision-timeout)
+    vision_lost: float = 10.0  # s without a new vision frame: the simulator died, the match ends (exit 3)
 
 
 class RealMatch:
@@ -396,6 +396,7 @@ class RealMatch:
         self.late_frames = 0
         self.ref_bytes = b""
         self._last_t: float | None = None
+        self._last_frame_at = math.inf  # the clock at the referee's last new vision frame (set by open)
         self._hash = hashlib.sha256()
         self._publisher: socket.socket | None = None
         self._pub_addr: tuple[str, int] | None = None
@@ -461,6 +462,7 @@ class RealMatch:
                                   teams={c: self.teams_setup[c].name or c for c in TEAMS})
         for r in self.runs.values():
             r.start()
+        self._last_frame_at = self.clock()
 
     def _open_gc(self, gcfg: ControllerConfig) -> BuiltinController:
         cfg = self.cfg
@@ -472,7 +474,7 @@ class RealMatch:
             return BuiltinController(gcfg, place_ball=self._place_ball)
         if cfg.gc == "auto":
             from .gcproc import GameControllerProcess, find_game_controller
-            from .league import LeagueController, write_gc_config
+            from .league import write_gc_config
 
             binary = find_game_controller()
             if binary is None:
@@ -483,13 +485,11 @@ class RealMatch:
             self.proc = GameControllerProcess(binary, ci=True, publish=f"{addr.host}:{addr.port}").start(
                 setup=lambda d: write_gc_config(d, self.division, cfg.half_seconds))
             try:
-                gc = LeagueController(gcfg, self.proc, place_ball=self._place_ball)
+                return SimLeagueController(gcfg, self.proc, place_ball=self._place_ball)
             except BaseException:
                 self.proc.stop()
                 self.proc = None
                 raise
-            gc._referee_placement = _referee_placement_sim.__get__(gc)  # type: ignore[method-assign]
-            return gc
         host, port = parse_host_port(cfg.gc, 10007)
         return ExternalController(gcfg, host, port, cfg.referee)
 
@@ -529,9 +529,14 @@ class RealMatch:
         if err is not None:
             raise RealMatchError(err)
         self.ref_source.wait(0.1)
-        ws = self.ref_source.poll(self.clock())
+        now = self.clock()
+        ws = self.ref_source.poll(now)
         if ws is None or (self._last_t is not None and ws.t <= self._last_t):
+            if now - self._last_frame_at > self.cfg.vision_lost:
+                raise RealMatchError(f"vision stopped: no new frame on {self.cfg.vision} for "
+                                     f"{self.cfg.vision_lost:g} s (did the simulator die?)")
             return True
+        self._last_frame_at = now
         if self._last_t is not None and ws.t - self._last_t > 0.1:
             self.late_frames += 1  # the referee missed more than a few simulator frames
         self._last_t = ws.t

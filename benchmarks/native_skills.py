@@ -1,7 +1,8 @@
 """Per-skill tick cost, Python ``run`` against the native tick (native/src/skills/, issue 25's <= 2 us per robot
 per tick): one 6-v-6 world (ball rolling), each built-in skill's typical arguments, its variables after a few
 ticks; open play and STOP (the rules' legal targets). The native figure is the tick alone (inputs converted once:
-what the native tactic automaton pays), the Python one ``run`` as compiled tactics call it.
+what the native tactic automaton pays), the Python one ``run`` as compiled tactics call it; ``+obey``: with the
+controller's ``obey`` of the action (outside open play only).
 
     PYTHONPATH=$PWD python benchmarks/native_skills.py [--n 20000]
 """
@@ -17,6 +18,7 @@ from runtime.game.state import GameSituation, GameState
 from runtime.native import skills as native_skills
 from runtime.stp import skills as S
 from runtime.stp.context import Context
+from runtime.stp.skills import obey_rules
 from runtime.world.field import Field
 from runtime.world.spec import RobotSpec
 from runtime.world.types import BallState, RobotId, RobotState, Team, WorldState
@@ -63,6 +65,19 @@ def per_tick_python(impl: Any, ctx: Context, v: Any, args: tuple[Any, ...], n: i
     return best
 
 
+def per_tick_obey(ctx: Context, a: Any, n: int) -> float:
+    """Python's ``obey_rules`` of one action, least of 5 (0 in open play: the controller does not call it)."""
+    if ctx.world.game.state is GameState.running:
+        return 0.0
+    best = math.inf
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(n // 5):
+            obey_rules(ctx, a)
+        best = min(best, (time.perf_counter() - t0) / (n // 5))
+    return best
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=20000, help="ticks timed per skill and game state")
@@ -70,7 +85,8 @@ def main() -> None:
     field = Field()
     params = native_skills.params()
     spec = RobotSpec()
-    print(f"{'skill':<13} {'state':<8} {'python us':>10} {'native us':>10} {'ratio':>7}")
+    print(f"{'skill':<13} {'state':<8} {'python us':>10} {'native us':>10} {'ratio':>7} {'+obey py':>9} "
+          f"{'+obey nat':>9}")
     for state in (GameSituation(), GameSituation(state=GameState.stop, since=10.0, ball_in_play=False)):
         label = state.state.value
         for name in native_skills.NATIVE_SKILLS:
@@ -82,7 +98,12 @@ def main() -> None:
                 _, v, _ = impl.run(ctx, v, *args)
             py = per_tick_python(impl, ctx, v, args, n)
             nat = min(native_skills.bench(ctx, name, args, v, n // 5) for _ in range(5))
-            print(f"{name:<13} {label:<8} {py * 1e6:>10.2f} {nat * 1e6:>10.3f} {py / nat:>7.0f}")
+            # with the controller's obey of the action (obey_rules outside open play; nothing in open play)
+            a = impl.run(ctx, v, *args)[0]
+            ob = per_tick_obey(ctx, a, n) + py
+            nat_ob = min(native_skills.bench(ctx, name, args, v, n // 5, with_obey=True) for _ in range(5))
+            print(f"{name:<13} {label:<8} {py * 1e6:>10.2f} {nat * 1e6:>10.3f} {py / nat:>7.0f} {ob * 1e6:>9.2f} "
+                  f"{nat_ob * 1e6:>9.3f}")
 
 
 if __name__ == "__main__":

@@ -52,10 +52,11 @@ def tick(ctx: Context, skill: str, args: tuple[Any, ...], v: Any) -> tuple[Robot
                                 _goal(ctx))  # type: ignore[no-any-return]
 
 
-def bench(ctx: Context, skill: str, args: tuple[Any, ...], v: Any, n: int = 10000) -> float:
-    """Seconds per native tick of ``skill`` on ``ctx`` (inputs converted once): the native side alone."""
+def bench(ctx: Context, skill: str, args: tuple[Any, ...], v: Any, n: int = 10000, with_obey: bool = False) -> float:
+    """Seconds per native tick of ``skill`` on ``ctx`` (inputs converted once): the native side alone; ``with_obey``:
+    and the controller's ``obey`` of its action (outside open play)."""
     return float(_native().skill_bench(skill, ctx.world, ctx.field, ctx.me, _spec(ctx), args, v, n, ctx.entered_at,
-                                       _goal(ctx)))
+                                       _goal(ctx), with_obey))
 
 
 def obey(ctx: Context, action: RobotAction) -> RobotAction:

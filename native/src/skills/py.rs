@@ -317,7 +317,7 @@ fn skill_tick<'py>(
 /// Seconds per native tick of `kind` on these inputs, over `n` ticks (the inputs converted once, the variables fed
 /// back as a tactic would): the micro-benchmark of the native side alone.
 #[pyfunction]
-#[pyo3(signature = (kind, world, field, me, spec, args, vars, n, entered_at=0.0, opp_goal=None))]
+#[pyo3(signature = (kind, world, field, me, spec, args, vars, n, entered_at=0.0, opp_goal=None, with_obey=false))]
 #[allow(clippy::too_many_arguments)]
 fn skill_bench(
     kind: &str,
@@ -330,6 +330,7 @@ fn skill_bench(
     n: usize,
     entered_at: f64,
     opp_goal: Option<(f64, f64)>,
+    with_obey: bool,
 ) -> PyResult<f64> {
     let inp = inputs(kind, world, field, me, spec, args, opp_goal)?;
     let v0 = vars_from_py(inp.kind, vars)?;
@@ -337,7 +338,21 @@ fn skill_bench(
     let start = std::time::Instant::now();
     let mut sink = 0.0;
     for _ in 0..n {
-        let (a, _, _) = tick(inp.kind, &env, &inp.args, std::hint::black_box(&v0)).map_err(py_err)?;
+        let (mut a, _, _) = tick(inp.kind, &env, &inp.args, std::hint::black_box(&v0)).map_err(py_err)?;
+        if with_obey {
+            // the controller's rules::obey outside open play, as obey_rules calls it
+            a = rules::obey(
+                &inp.game,
+                &inp.pic,
+                &inp.field,
+                inp.me,
+                a,
+                None,
+                None,
+                inp.spec.radius,
+                rules::MARGIN,
+            );
+        }
         sink += a.vx;
     }
     std::hint::black_box(sink);

@@ -303,7 +303,7 @@ impl Tactic {
         }
         if clauses {
             for (ci, c) in st.clauses.iter().enumerate() {
-                if c.cond.eval(env)?.truthy() {
+                if c.cond.eval(env)?.truthy()? {
                     return self.switch(env, ts, k, ci);
                 }
             }

@@ -265,7 +265,14 @@ fn raw_of(rng: &Bound<'_, PyAny>) -> PyResult<Option<RawGen>> {
     // first sight: find numpy's layout by reading the state both ways
     let want = gen_from_dict(rng)?;
     let mut raw = None;
-    if let Ok(addr) = bg.getattr("ctypes").and_then(|c| c.getattr("state_address")).and_then(|a| a.extract::<usize>()) {
+    let addr = match bg.getattr("ctypes").and_then(|c| c.getattr("state_address")).and_then(|a| a.extract::<usize>()) {
+        Ok(a) => Some(a),
+        // a bit generator without numpy's ctypes interface: the dicts; any other error (an interrupt) goes on
+        Err(e) if e.is_instance_of::<pyo3::exceptions::PyAttributeError>(rng.py())
+            || e.is_instance_of::<pyo3::exceptions::PyTypeError>(rng.py()) => None,
+        Err(e) => return Err(e),
+    };
+    if let Some(addr) = addr {
         for emulated in [false, true] {
             let r = RawGen { addr, emulated };
             if addr != 0 && r.read() == want {

@@ -30,16 +30,16 @@ pub enum Value {
 }
 
 impl Value {
-    /// Python's truth value (`if x:`); a Python object's truth is asked of Python.
-    pub fn truthy(&self) -> bool {
-        match self {
+    /// Python's truth value (`if x:`); a Python object's truth is asked of Python (its error passed on).
+    pub fn truthy(&self) -> Result<bool, TErr> {
+        Ok(match self {
             Value::None => false,
             Value::Bool(b) => *b,
             Value::Num(x) => *x != 0.0,
             Value::Int(i) => *i != 0,
             Value::Point(..) | Value::Robot(..) | Value::Region(_) => true,
-            Value::Obj(o) => Python::with_gil(|py| o.0.bind(py).is_truthy().unwrap_or(true)),
-        }
+            Value::Obj(o) => Python::with_gil(|py| o.0.bind(py).is_truthy())?,
+        })
     }
 
     /// `float(v)` of a number or truth value (a probability).

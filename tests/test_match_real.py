@@ -249,3 +249,30 @@ def test_the_listener_matches_crossings_with_the_report_by_kind_and_time():
     missing, extra = compare(crossings, report, 0.5)
     assert [c.t for c in missing] == [120.0]
     assert [e["capture"] for e in extra] == [140.0]
+
+
+def test_ctrl_c_ends_the_match_with_the_report_so_far(sim, tmp_path):
+    """SIGINT (Ctrl-C) during the match: the teams' loops stop their robots, the report so far is written (marked
+    interrupted) and the exit code is 130."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = str(Path(__file__).resolve().parent.parent)
+    out = tmp_path / "report.json"
+    proc = subprocess.Popen([sys.executable, "-m", "tactic_dsl", "match", "--vision",
+                             f"udp://127.0.0.1:{sim.vision_port}", "--radio", f"grsim://127.0.0.1:{sim.port('cmd')}",
+                             "--gc", "builtin", "--half", "5min", "--format", "json", "-o", str(out)],
+                            cwd=root, env={**os.environ, "PYTHONPATH": root}, stderr=subprocess.PIPE, text=True)
+    assert proc.stderr is not None
+    line = proc.stderr.readline()  # the first status line: the match is under way
+    assert line.startswith("1st"), line
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=600)  # a guard against a hang only
+    sim.result()
+    assert proc.returncode == 130, err
+    rep = json.loads(out.read_text())
+    assert rep["interrupted"] and not rep["completed"] and rep["frames"] > 0
+    assert "Traceback" not in err

@@ -356,3 +356,20 @@ def test_odd_numbers_as_python(data: st.DataObject) -> None:
         return
     assert hexed(native_skills.enter(ctx, skill, tuple(args))) == hexed(v)
     assert hexed(native_skills.tick(ctx, skill, tuple(args), v)) == hexed(want), (skill, args)
+
+
+def test_dribble_onto_its_own_target_while_moving_brakes_on_both_cores() -> None:
+    """The ball held exactly on the target by a robot still moving: Dribble brakes with it (it divided by zero
+    before, which stopped the robot's tactic and the run)."""
+    me = RobotId("blue", 0)
+    field = Field.division("B")
+    robot = RobotState(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, True)
+    probe = Context(WorldState(0.0, BallState(0.0, 0.0), {me: robot}), field, field.regions, me, spec=None)
+    target = S.dribbler_point(probe)
+    world = WorldState(0.0, BallState(*target), {me: robot})
+    ctx = Context(world, field, field.regions, me, spec=None)
+    args = (target, 1.0, 0.05)
+    v = S.Dribble().enter(ctx, dict(zip(PARAMS["Dribble"], args, strict=True)))
+    a, _v, busy = S.Dribble().run(ctx, v, *args)
+    assert busy and a.dribbler and (a.vx, a.vy) != (1.0, 0.0)
+    assert hexed(native_skills.tick(ctx, "Dribble", args, v)) == hexed((a, _v, busy))

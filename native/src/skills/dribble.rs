@@ -1,14 +1,14 @@
 //! Dribble (runtime/stp/skills/dribble.py): move with the ball held by the dribbler to a point.
 
 use super::common::*;
-use super::{SkillEnv, SkillError, Value, ZERO_DIVISION};
+use super::{SkillEnv, SkillError, Value};
 use crate::picture::Action;
 use crate::pymath::hypot;
 
 const TURN: f64 = 2.0;
 
 /// `Dribble.run` on plain values; -> (action, busy). Args: target, speed, tolerance. A target exactly at the
-/// dribbler point of a moving robot divides by zero in Python (`ZeroDivisionError`): the same error here.
+/// dribbler point of a moving robot brakes with the ball (no direction to go), as in Python.
 pub fn run(env: &SkillEnv, target: (f64, f64), speed: f64, tolerance: f64) -> Result<(Action, bool), SkillError> {
     let r = env.robot();
     if !r.has_ball {
@@ -36,7 +36,8 @@ pub fn run(env: &SkillEnv, target: (f64, f64), speed: f64, tolerance: f64) -> Re
         0.0
     };
     if d == 0.0 {
-        return Err(SkillError(ZERO_DIVISION.to_string()));
+        // the ball is on the target while the robot still moves: brake with it (as dribble.py)
+        return Ok((with_ball_command(env, 0.0, 0.0, w, BALL_ACCEL, BALL_ANG_ACCEL), true));
     }
     let a = with_ball_command(env, vmag * ex / d, vmag * ey / d, w, BALL_ACCEL, BALL_ANG_ACCEL);
     Ok((a, true))

@@ -66,5 +66,7 @@ class Dribble:
         top = min(float(speed), _spec(ctx).max_speed)
         vmag = min(top, math.sqrt(2.0 * 0.8 * BALL_ACCEL * d), KP_POS * 0.5 * d)
         vmag *= max(0.0, math.cos(err)) ** 4 if abs(err) < math.pi / 2 else 0.0
+        if d == 0.0:  # the ball is on the target while the robot still moves: brake with it (no direction to go)
+            return with_ball_command(ctx, 0.0, 0.0, w, BALL_ACCEL, BALL_ANG_ACCEL), v, True
         a = with_ball_command(ctx, vmag * ex / d, vmag * ey / d, w, BALL_ACCEL, BALL_ANG_ACCEL)
         return a, v, True

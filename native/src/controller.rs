@@ -434,6 +434,11 @@ pub struct Rules<'a> {
 }
 
 impl NativeController {
+    /// Agent k's state switch as Python's Switch (for the native propagator's records).
+    pub fn switch_py(&self, py: Python<'_>, k: usize, sw: &SwitchRec) -> PyResult<PyObject> {
+        switch_to_py(py, &self.slots[k].robot, sw)
+    }
+
     /// Why the controller cannot act without Python (an agent on the Python path or with Python parts).
     pub fn python_agent(&self) -> Option<String> {
         self.slots.iter().find_map(|s| match &s.native {

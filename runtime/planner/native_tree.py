@@ -157,13 +157,206 @@ def solve_native(planner: PlannerBase, problem: Problem, budget: Budget, seed: i
     root_goal = tree.root_goal if root == 0 else problem.reached(tree.ws[root])
     refused0 = dict(tree.refused)
     ctrl = tree.ctrl
-    goal_node, stuck, it, best, best_score, widen, deepen, dups = _native().solve_tree(
-        tree.core, spec, tree.expand, lambda a, b: ctrl[a] == ctrl[b], rng.random, budget.iterations,
-        budget.nodes, term.done if budget.seconds is not None else None, root, score_from, root_goal, progress)
+    prop, why = native_propagator(problem, tree, spec)
+    timed = term.done if budget.seconds is not None else None
+    if prop is None:
+        goal_node, stuck, it, best, best_score, widen, deepen, dups = _native().solve_tree(
+            tree.core, spec, tree.expand, lambda a, b: ctrl[a] == ctrl[b], rng.random, budget.iterations,
+            budget.nodes, timed, root, score_from, root_goal, progress)
+    else:
+        goal_node, stuck, it, best, best_score, widen, deepen, dups = _solve_propagated(
+            tree, prop, spec, rng, budget, timed, root, score_from, root_goal, progress)
     if hasattr(planner, "widen"):
         planner.widen, planner.deepen, planner.duplicates = widen, deepen, dups  # type: ignore[attr-defined]
     stats = Stats(iterations=it, nodes=len(tree), rejected=tree.rejected, elapsed=term.elapsed(),
-                  widen=getattr(planner, "widen", 0), deepen=getattr(planner, "deepen", 0))
+                  widen=getattr(planner, "widen", 0), deepen=getattr(planner, "deepen", 0),
+                  propagator="native" if prop is not None else f"python: {why}")
     stop = stop_reason(tree, goal_node, stuck, term, it, refused0, root)
     return Result(goal_node is not None, goal_node, best, best_score, tree, stats, planner.name, seed,
                   dict(tree.rejections), stop)
+
+
+_NATIVE_KEY = "_native_propagator"
+_RRT_NOTE = "RRTPlanner.setup_native.<locals>.note"  # BK-RRT's features of each new node: kept natively
+
+
+def native_propagator(problem: Problem, tree: NativeTree, spec: tuple[Any, ...]) -> tuple[Any, str | None]:
+    """The native propagator of ``problem`` (``runtime._native.NativeProblem``: one expansion entirely in Rust),
+    or None and why the tree's Python expand runs instead (a tree listener needs each new node in Python; BK-RRT's
+    own, the features of each node, is kept natively)."""
+    from ..game.state import RUNNING
+    from ..world.field import Rect
+
+    world = problem.world
+    if getattr(world, "_nw", None) is None:
+        return None, "the planner's world is not the native one"
+    if any(getattr(f, "__qualname__", "") != _RRT_NOTE for f in tree.listeners):
+        return None, "the tree has listeners (a Python callback per new node)"
+    if world.game.state is not RUNNING.state:
+        return None, f"game state {world.game.state.value}: its rules are checked in Python"
+    cached: Any = problem.extra.get(_NATIVE_KEY)
+    if cached is None:
+        cached = problem.extra[_NATIVE_KEY] = _build_problem(problem, tree)
+    nat, native, why = cached
+    if native is None:
+        return None, why
+    rules = problem.validity.rules
+    if (rules.defense_area or rules.opponent_defense_area) and not (
+            type(problem.validity._own_da) is Rect and type(problem.validity._opp_da) is Rect):
+        return None, "a defense area is not a rectangle"
+    return cached, None
+
+
+def _build_problem(problem: Problem, tree: NativeTree) -> tuple[Any, Any, str | None]:
+    """(native controller, NativeProblem, None) or (None, None, why not)."""
+    from ..native.controller import native_controller
+    from ..native.lower import LowerError, Lowering
+    from ..stp.registry import default_registry
+    from ..world.field import Rect
+
+    try:
+        nat = native_controller(problem.controller)
+    except Exception as e:  # an agent the native controller cannot take: Python expands
+        return None, None, f"the controller: {e}"
+    why = nat.expand_refusal()
+    if why is not None:
+        return None, None, why
+    reg = problem.registry or default_registry()
+    lw = Lowering(reg, problem.goal_context(tree.ws[0]))  # type: ignore[arg-type]
+    score: list[tuple[str, int, int, list[int]]] = []
+    try:
+        goal = lw.root(problem.goal, {}, False)
+        _score_nodes(problem.goal, lw, score)
+    except LowerError as e:
+        return None, None, f"the goal: {e}"
+    v = problem.validity
+    r = v.rules
+
+    def box(region: Any) -> tuple[float, float, float, float]:
+        return (region.x0, region.y0, region.x1, region.y1) if type(region) is Rect else (0.0, 0.0, -1.0, -1.0)
+
+    keeper = v.goalkeeper.id if v.goalkeeper is not None else None
+    native = _native().NativeProblem(
+        nat, lw.program().native, [(rid.team, rid.id) for rid in v.ours], keeper, r.max_collision_speed,
+        r.inside_walls, r.defense_area, r.opponent_defense_area, (v._wx, v._wy), box(v._own_da), box(v._opp_da),
+        goal, score, (problem.me.team, problem.me.id), problem.dt)
+    return nat, native, None
+
+
+def _score_nodes(e: Any, lw: Any, out: list[tuple[str, int, int, list[int]]]) -> int:
+    """heuristic.py's ``robustness`` of ``e`` as native nodes appended to ``out`` (children first): its index."""
+    from tactic_dsl import model as m
+
+    if isinstance(e, m.Logic):
+        parts = [_score_nodes(o, lw, out) for o in e.operands]
+        out.append(("min" if e.op == "and" else "max", 0, 0, parts))
+    elif isinstance(e, m.Unary) and e.op == "not":
+        out.append(("neg", _score_nodes(e.operand, lw, out), 0, []))
+    elif isinstance(e, m.Compare) and e.op in ("<", "<=", ">", ">="):
+        left, right = lw.root(e.left, {}, False), lw.root(e.right, {}, False)
+        out.append(("sub", right, left, []) if e.op in ("<", "<=") else ("sub", left, right, []))
+    elif isinstance(e, m.Call) and e.func == "ball_in":
+        out.append(("ball_in", lw.root(e.args["region"], {}, False), 0, []))
+    elif isinstance(e, m.Call) and e.func == "inside":
+        out.append(("inside", lw.root(e.args["region"], {}, False), lw.root(e.args["what"], {}, False), []))
+    elif isinstance(e, m.Call) and e.func == "has_ball":
+        out.append(("has_ball", lw.root(e.args["who"], {}, False), 0, []))
+    else:
+        out.append(("truth", lw.root(e, {}, False), 0, []))
+    return len(out) - 1
+
+
+def _solve_propagated(tree: NativeTree, prop: tuple[Any, Any, str | None], spec: tuple[Any, ...],
+                      rng: np.random.Generator, budget: Budget, timed: Any, root: int, score_from: int,
+                      root_goal: bool, progress: Callable[[int, int], None] | None) -> tuple[Any, ...]:
+    """The native loop with the native propagator; then the Python tree's records of the new nodes (kept
+    tactic states, the actions of edges that drew, switches, refusals) as its own expand would have left them."""
+    from ..game.state import RUNNING
+
+    nat, native, _ = prop
+    problem = tree.problem
+    world = problem.world
+
+    def fetch(j: int) -> Any:
+        return nat.states_in(tree.tactic_states(j))
+
+    def same(a: int, b: int, sa: Any, sb: Any) -> bool:
+        ta = nat.states_out(sa) if sa is not None else tree.tactic_states(a)
+        tb = nat.states_out(sb) if sb is not None else tree.tactic_states(b)
+        return bool(ta == tb)
+
+    n0 = len(tree)
+    nw = world._nw  # type: ignore[attr-defined]
+    outcome, (kept, dropped, acts, switches, refused, expansions, rejected, recent) = _native().solve_propagate(
+        tree.core, spec, native, nw, world.game, RUNNING, rng, fetch, same, tree.keep_all,
+        tree._t_end, spec[0] == "rrt",
+        budget.iterations, budget.nodes, timed, root, score_from, root_goal, progress)
+    world.restore(world.snapshot())  # the Python world's cached state is stale: read it again when asked
+    for i in dropped:
+        tree._ctrl.pop(i, None)
+    for j, ns in kept:
+        tree._ctrl[j] = nat.states_out(ns)
+    ids = sorted(world.state().robots)  # the picture's order: sorted (team, id)
+    ours = tree._ours
+    for j, row in acts:
+        tree._act[j] = {ids[k]: a for k, a in row if ids[k] in ours}
+    for j, sws in switches:
+        tree._switch[j] = tuple(sws)
+    for (rule, body), c in refused:
+        tree.rejections[rule] = tree.rejections.get(rule, 0) + c
+        tree.refused[(rule, body)] = tree.refused.get((rule, body), 0) + c
+    rec = tree._recent
+    if type(rec) is not _LazyRecent:
+        rec = tree._recent = _LazyRecent(tree, nat, rec)
+    order = tree._order
+    for j, ns, row in recent:  # the newest nodes' records, made when first read (as Tree._add keeps them)
+        order.append(j)
+        rec[j] = _Pending(ns, row)
+        if len(rec) > RECENT:
+            del rec[order.popleft()]
+    tree.rejected += rejected
+    tree.expansions += expansions
+    if len(tree) > n0:
+        tree._tip = len(tree) - 1
+    return tuple(outcome)
+
+
+
+class _Pending:
+    """A node's record the native propagator made: its tactic states natively and our robots' actions by
+    picture index; the Python record (world state, states, actions) is made when first read."""
+
+    __slots__ = ("states", "row")
+
+    def __init__(self, states: Any, row: list[tuple[int, Any]]):
+        self.states, self.row = states, row
+
+
+class _LazyRecent(dict):  # type: ignore[type-arg]
+    """``Tree._recent`` whose entries from the native propagator become records when read."""
+
+    def __init__(self, tree: NativeTree, nat: Any, items: dict[int, Any]):
+        super().__init__(items)
+        self._tree, self._nat = tree, nat
+        self._ids: list[RobotId] | None = None
+
+    def _made(self, j: int, v: Any) -> Any:
+        if type(v) is not _Pending:
+            return v
+        t = self._tree
+        ids = self._ids
+        if ids is None:
+            ids = self._ids = sorted(t.problem.world.state().robots)
+        rec = (t.problem.world.state_of(t.snap[j]), self._nat.states_out(v.states), {ids[k]: a for k, a in v.row})
+        dict.__setitem__(self, j, rec)
+        return rec
+
+    def get(self, j: Any, default: Any = None) -> Any:
+        v = dict.get(self, j, _MISSING)
+        return default if v is _MISSING else self._made(j, v)
+
+    def __getitem__(self, j: Any) -> Any:
+        return self._made(j, dict.__getitem__(self, j))
+
+
+_MISSING = object()

@@ -25,6 +25,9 @@ class Stats:
     elapsed: float = 0.0
     widen: int = 0
     deepen: int = 0
+    # what ran each expansion on the native core: "native" (runtime/planner/native_tree.py's native propagator),
+    # else why the tree's Python expand did ("" on the Python core); not part of a result's identity
+    propagator: str = field(default="", compare=False)
 
     @property
     def expansions_per_second(self) -> float:

@@ -3,6 +3,7 @@
 //! are views of it with the interface of the Python tree's `array` columns and `IndexedSet`s.
 
 pub mod arena;
+pub mod propagate;
 pub mod search;
 pub mod store;
 
@@ -366,6 +367,20 @@ fn solve_tree(
     root_goal: bool,
     progress: Option<Bound<'_, PyAny>>,
 ) -> PyResult<(Option<i32>, bool, i64, i32, f64, i64, i64, i64)> {
+    let kind = kind_of(&core, &planner)?;
+    let n = core.borrow().s.len();
+    let root = index(root, n)? as i32;
+    let score_from = score_from.max(0) as i32;
+    let budget = Budget { iterations, nodes, timed };
+    let mut prop = PyPropagator { expand, same };
+    let mut draw = PyDraw { random };
+    let o = search::search(&core, &kind, &mut prop, &mut draw, &budget, root, score_from, root_goal, progress.as_ref())?;
+    Ok((o.goal_node, o.stuck, o.iterations, o.best, o.best_score, o.widen, o.deepen, o.duplicates))
+}
+
+/// The planner of `solve_tree` as the loop knows it: ("bgt", mu, decision_frames or None, widening) or
+/// ("rrt", weights, lo, hi).
+pub fn kind_of(core: &Bound<'_, TreeCore>, planner: &Bound<'_, PyAny>) -> PyResult<Kind> {
     let name: String = planner.get_item(0)?.extract()?;
     let kind = match name.as_str() {
         "bgt" => {
@@ -387,14 +402,7 @@ fn solve_tree(
         }
         _ => return Err(PyValueError::new_err(format!("unknown planner {name:?}: bgt or rrt"))),
     };
-    let n = core.borrow().s.len();
-    let root = index(root, n)? as i32;
-    let score_from = score_from.max(0) as i32;
-    let budget = Budget { iterations, nodes, timed };
-    let mut prop = PyPropagator { expand, same };
-    let mut draw = PyDraw { random };
-    let o = search::search(&core, &kind, &mut prop, &mut draw, &budget, root, score_from, root_goal, progress.as_ref())?;
-    Ok((o.goal_node, o.stuck, o.iterations, o.best, o.best_score, o.widen, o.deepen, o.duplicates))
+    Ok(kind)
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -402,5 +410,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Column>()?;
     m.add_class::<FreeSet>()?;
     m.add_function(wrap_pyfunction!(solve_tree, m)?)?;
+    propagate::register(m)?;
     Ok(())
 }

@@ -1,0 +1,623 @@
+//! The native propagator (issue 25): one planner expansion entirely in Rust - restore the parent's snapshot
+//! into n1's `World`, n4's `act_native` over its picture with the node's native tactic states, step, the
+//! problem's validity (runtime/planner/problem.py `Validity.allows`, open play), the heuristic score
+//! (runtime/planner/heuristic.py `robustness`) and the goal condition (n2's lowered program) - so that n5's
+//! search loop runs a whole solve without Python per expansion. The draws of the loop and of the tactics come
+//! from one native PCG64 stream, read from the numpy Generator before the solve and written back after it.
+//! runtime/planner/native_tree.py decides when it applies (`native_propagator`) and falls back otherwise.
+
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::rc::Rc;
+
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyList, PyTuple};
+
+use super::search::{self, Budget, Draw, Propagator, Step};
+use super::store::STOCHASTIC;
+use super::TreeCore;
+
+/// The Python tree's `RECENT` (runtime/planner/tree.py): records of the newest nodes it keeps.
+const RECENT: usize = 1024;
+use crate::controller::{AgentState, NativeController, NativeStates, Rules};
+use crate::expr::py::{to_py_err, PyProgram};
+use crate::expr::{Env, Outcome as ExprOutcome, RobotRef, Value};
+use crate::game::{GameSituation, GameState};
+use crate::picture::{Action, Picture};
+use crate::pymath::hypot;
+use crate::tactic::automaton::SwitchRec;
+use crate::tactic::draw::GenState;
+use crate::tactic::py::{action_to_py, gen_from_py, gen_to_py, to_pyerr};
+use crate::tactic::value::Rng;
+use crate::world::py::NativeWorld;
+use crate::world::{Body, World};
+
+/// One node of the heuristic's tree (heuristic.py `robustness`), children before parents.
+#[derive(Clone, Debug)]
+enum Score {
+    /// `and`: Python's min over the parts
+    Min(Vec<usize>),
+    /// `or`: Python's max
+    Max(Vec<usize>),
+    /// `not`
+    Neg(usize),
+    /// a comparison's margin: value(a) - value(b) (roots of the lowered program)
+    Sub(u32, u32),
+    /// `ball_in(region)`: region root
+    BallIn(u32),
+    /// `inside(what, region)`: region root, what root
+    Inside(u32, u32),
+    /// `has_ball(who)`: who root
+    HasBall(u32),
+    /// any other condition: 0 when it holds, else -1
+    Truth(u32),
+}
+
+/// A planning problem natively: the controller, the validity rules, the goal and its heuristic.
+#[pyclass(module = "runtime._native", frozen)]
+pub struct NativeProblem {
+    controller: Py<NativeController>,
+    program: Py<PyProgram>,
+    /// our robots (team 0 blue / 1 yellow, id), in the problem's order
+    ours: Vec<(u8, i64)>,
+    opp_team: u8,
+    keeper: Option<i64>,
+    max_speed: Option<f64>,
+    walls: bool,
+    da: bool,
+    oda: bool,
+    wx: f64,
+    wy: f64,
+    own: (f64, f64, f64, f64),
+    opp: (f64, f64, f64, f64),
+    goal: u32,
+    score: Vec<Score>,
+    me: RobotRef,
+    dt: f64,
+}
+
+fn team_of(name: &str) -> PyResult<u8> {
+    match name {
+        "blue" => Ok(0),
+        "yellow" => Ok(1),
+        _ => Err(PyValueError::new_err(format!("team {name:?}: blue or yellow"))),
+    }
+}
+
+#[pymethods]
+impl NativeProblem {
+    /// `ours`/`me`: (team, id); `boxes`: the own and opponent defense areas (x0, y0, x1, y1); `score`: the
+    /// heuristic's nodes (kind, a, b, parts), children first, the last one the root.
+    #[new]
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (controller, program, ours, keeper, max_speed, walls, da, oda, wall, own, opp, goal, score,
+                        me, dt))]
+    fn new(controller: Py<NativeController>, program: Py<PyProgram>, ours: Vec<(String, i64)>, keeper: Option<i64>,
+           max_speed: Option<f64>, walls: bool, da: bool, oda: bool, wall: (f64, f64), own: (f64, f64, f64, f64),
+           opp: (f64, f64, f64, f64), goal: u32, score: Vec<(String, u32, u32, Vec<usize>)>, me: (String, i64),
+           dt: f64) -> PyResult<Self> {
+        let ours = ours.iter().map(|(t, i)| Ok((team_of(t)?, *i))).collect::<PyResult<Vec<_>>>()?;
+        let opp_team = if ours.first().is_some_and(|r| r.0 == 0) { 1 } else { 0 };
+        let mut nodes = Vec::with_capacity(score.len());
+        for (k, (kind, a, b, parts)) in score.into_iter().enumerate() {
+            if parts.iter().any(|&p| p >= k) || (kind == "neg" && a as usize >= k) {
+                return Err(PyValueError::new_err(format!("heuristic node {k} refers to a later node")));
+            }
+            nodes.push(match kind.as_str() {
+                "min" => Score::Min(parts),
+                "max" => Score::Max(parts),
+                "neg" => Score::Neg(a as usize),
+                "sub" => Score::Sub(a, b),
+                "ball_in" => Score::BallIn(a),
+                "inside" => Score::Inside(a, b),
+                "has_ball" => Score::HasBall(a),
+                "truth" => Score::Truth(a),
+                _ => return Err(PyValueError::new_err(format!("unknown heuristic node {kind:?}"))),
+            });
+        }
+        if nodes.is_empty() {
+            return Err(PyValueError::new_err("a heuristic of no nodes"));
+        }
+        Ok(NativeProblem {
+            controller, program, ours, opp_team, keeper, max_speed, walls, da, oda, wx: wall.0, wy: wall.1, own, opp,
+            goal, score: nodes, me: RobotRef { team: team_of(&me.0)?, id: me.1 }, dt,
+        })
+    }
+}
+
+fn body_name(b: Body) -> String {
+    match b {
+        Body::Robot(t, id) => format!("{}{}", if t == 0 { "blue" } else { "yellow" }, id),
+        Body::Ball => "ball".into(),
+        _ => String::new(),
+    }
+}
+
+fn robot_name(team: u8, id: i64) -> String {
+    format!("{}{}", if team == 0 { "blue" } else { "yellow" }, id)
+}
+
+#[inline]
+fn in_box(b: &(f64, f64, f64, f64), x: f64, y: f64) -> bool {
+    b.0 <= x && x <= b.2 && b.1 <= y && y <= b.3
+}
+
+impl NativeProblem {
+    /// `Validity._exempting`: our robots the defense-area rule applies to.
+    fn exempting(&self, game: &GameSituation) -> Vec<(u8, i64)> {
+        match game.our_goalkeeper {
+            Some(k) if self.keeper != Some(k) => self.ours.iter().copied().filter(|r| r.1 != k).collect(),
+            _ => self.ours.iter().copied().filter(|r| Some(r.1) != self.keeper).collect(),
+        }
+    }
+
+    /// `Validity.check` in open play: the first rule broken, as (rule, body).
+    fn check(&self, world: &World, pic: &Picture, contacts: &[(usize, usize, f64)], exempt: &[(u8, i64)]
+    ) -> Option<(&'static str, String)> {
+        if let Some(lim) = self.max_speed {
+            let ours = |b: Body| matches!(b, Body::Robot(t, id) if self.ours.contains(&(t, id as i64)));
+            let opp = |b: Body| matches!(b, Body::Robot(t, _) if t == self.opp_team);
+            for &(a, b, v) in contacts {
+                let (ba, bb) = (world.body(a), world.body(b));
+                if v > lim && ((ours(ba) && opp(bb)) || (ours(bb) && opp(ba))) {
+                    return Some(("collision", body_name(if ours(ba) { ba } else { bb })));
+                }
+            }
+        }
+        if self.walls {
+            if pic.ball.x.abs() > self.wx || pic.ball.y.abs() > self.wy {
+                return Some(("walls", "ball".into()));
+            }
+            for r in &pic.robots {
+                if r.x.abs() > self.wx || r.y.abs() > self.wy {
+                    return Some(("walls", robot_name(r.team, r.id as i64)));
+                }
+            }
+        }
+        if self.da || self.oda {
+            for &(t, id) in exempt {
+                let Some(k) = find(pic, t, id) else { continue };
+                let (x, y) = (pic.robots[k].x, pic.robots[k].y);
+                if self.da && in_box(&self.own, x, y) {
+                    return Some(("defense_area", robot_name(t, id)));
+                }
+                if self.oda && in_box(&self.opp, x, y) {
+                    return Some(("opponent_defense_area", robot_name(t, id)));
+                }
+            }
+        }
+        None
+    }
+
+    /// `Validity.violations` in open play: every state rule broken, sorted.
+    fn violations(&self, pic: &Picture, exempt: &[(u8, i64)]) -> Vec<(&'static str, String)> {
+        let mut out = Vec::new();
+        if self.walls {
+            if pic.ball.x.abs() > self.wx || pic.ball.y.abs() > self.wy {
+                out.push(("walls", "ball".to_string()));
+            }
+            for r in &pic.robots {
+                if r.x.abs() > self.wx || r.y.abs() > self.wy {
+                    out.push(("walls", robot_name(r.team, r.id as i64)));
+                }
+            }
+        }
+        for &(t, id) in exempt {
+            let Some(k) = find(pic, t, id) else { continue };
+            let (x, y) = (pic.robots[k].x, pic.robots[k].y);
+            if self.da && in_box(&self.own, x, y) {
+                out.push(("defense_area", robot_name(t, id)));
+            }
+            if self.oda && in_box(&self.opp, x, y) {
+                out.push(("opponent_defense_area", robot_name(t, id)));
+            }
+        }
+        out.sort();
+        out.dedup();
+        out
+    }
+
+    /// `Validity.allows`: None when the child may enter the tree below the parent.
+    fn allows(&self, world: &World, parent: &Picture, pic: &Picture, contacts: &[(usize, usize, f64)],
+              exempt: &[(u8, i64)]) -> Option<(&'static str, String)> {
+        let bad = self.check(world, pic, contacts, exempt)?;
+        if bad.0 == "collision" {
+            return Some(bad);
+        }
+        let inherited = self.violations(parent, exempt);
+        if inherited.is_empty() {
+            return Some(bad);
+        }
+        self.violations(pic, exempt).into_iter().find(|v| !inherited.contains(v))
+    }
+
+    fn env<'a>(&self, pic: &'a Picture, game: &'a GameSituation) -> Env<'a> {
+        Env { picture: pic, game, me: self.me, entered_at: 0.0, busy: true, memory: &[], outcome: ExprOutcome::Running }
+    }
+
+    /// heuristic.py's robustness of the state.
+    fn score(&self, prog: &crate::expr::Program, env: &Env) -> PyResult<f64> {
+        let mut v = vec![0.0f64; self.score.len()];
+        let num = |root: u32| -> PyResult<f64> {
+            match prog.eval(root, env).map_err(|e| to_py_err(&e))? {
+                Value::Num(x) => Ok(x),
+                Value::Bool(b) => Ok(b as i64 as f64),
+                other => Err(PyValueError::new_err(format!("the goal's heuristic compares a non-number ({other:?})"))),
+            }
+        };
+        for (k, n) in self.score.iter().enumerate() {
+            v[k] = match n {
+                Score::Min(parts) => {
+                    let mut m = v[parts[0]];
+                    for &p in &parts[1..] {
+                        if v[p] < m {
+                            m = v[p];
+                        }
+                    }
+                    m
+                }
+                Score::Max(parts) => {
+                    let mut m = v[parts[0]];
+                    for &p in &parts[1..] {
+                        if v[p] > m {
+                            m = v[p];
+                        }
+                    }
+                    m
+                }
+                Score::Neg(a) => -v[*a],
+                Score::Sub(a, b) => num(*a)? - num(*b)?,
+                Score::BallIn(r) | Score::Inside(r, _) => {
+                    let Value::Region(ri) = prog.eval(*r, env).map_err(|e| to_py_err(&e))? else {
+                        return Err(PyValueError::new_err("the goal's region is not a region"));
+                    };
+                    let p = match n {
+                        Score::Inside(_, w) => {
+                            let wv = prog.eval(*w, env).map_err(|e| to_py_err(&e))?;
+                            prog.to_point(&wv, env).map_err(|e| to_py_err(&e))?
+                        }
+                        _ => (env.picture.ball.x, env.picture.ball.y),
+                    };
+                    let reg = prog.region(ri).map_err(|e| to_py_err(&e))?;
+                    if reg.contains(p.0, p.1, 0.0) {
+                        0.0
+                    } else {
+                        let a = reg.anchor();
+                        -hypot(p.0 - a.0, p.1 - a.1)
+                    }
+                }
+                Score::HasBall(w) => match prog.eval(*w, env).map_err(|e| to_py_err(&e))? {
+                    Value::Robot(r) => match r.find(env.picture) {
+                        None => -100.0,
+                        Some(i) => {
+                            let rb = &env.picture.robots[i];
+                            if rb.has_ball {
+                                0.0
+                            } else {
+                                let b = &env.picture.ball;
+                                -hypot(b.x - rb.x, b.y - rb.y)
+                            }
+                        }
+                    },
+                    _ => -100.0,
+                },
+                Score::Truth(a) => {
+                    if prog.truth(*a, env).map_err(|e| to_py_err(&e))? {
+                        0.0
+                    } else {
+                        -1.0
+                    }
+                }
+            };
+        }
+        Ok(v[v.len() - 1])
+    }
+}
+
+fn find(pic: &Picture, team: u8, id: i64) -> Option<usize> {
+    pic.robots.iter().position(|r| r.team == team && r.id as i64 == id)
+}
+
+/// The search's generator, shared by the loop's draws and the tactics'.
+struct SharedDraw(Rc<RefCell<GenState>>);
+
+impl Draw for SharedDraw {
+    #[inline]
+    fn random(&mut self) -> PyResult<f64> {
+        Ok(self.0.borrow_mut().random())
+    }
+}
+
+/// What a native solve leaves for the Python tree's records.
+#[derive(Default)]
+struct Records {
+    /// tactic states natively, every node this solve reached (and the ones handed in)
+    states: HashMap<i32, Vec<AgentState>>,
+    /// nodes whose states the Python tree keeps (`Tree._ctrl`)
+    kept: Vec<i32>,
+    dropped: std::collections::HashSet<i32>,
+    /// every robot's actions on edges that drew (or all with keep_all)
+    acts: Vec<(i32, Vec<(usize, Action)>)>,
+    /// the newest nodes (up to RECENT of them are handed back: the Python tree's `_recent`) with our actions
+    recent: Vec<(i32, Vec<(usize, Action)>)>,
+    switches: Vec<(i32, Vec<(usize, SwitchRec)>)>,
+    refused: Vec<((&'static str, String), i64)>,
+    expansions: i64,
+    rejected: i64,
+}
+
+struct NativeProp<'a, 'py> {
+    py: Python<'py>,
+    p: &'a NativeProblem,
+    ctrl: &'a NativeController,
+    prog: &'a crate::expr::Program,
+    world: PyRefMut<'py, NativeWorld>,
+    game: GameSituation,
+    mirrored: GameSituation,
+    ruled: bool,
+    exempt: Vec<(u8, i64)>,
+    gen: Rc<RefCell<GenState>>,
+    keep_all: bool,
+    /// the tree's horizon (`Tree._t_end`) and whether to keep BK-RRT's features (ball, our robots) per node
+    t_end: f64,
+    features: bool,
+    /// `tree.tactic_states(j)` for nodes this solve did not make (natively: NativeStates)
+    fetch: Bound<'py, PyAny>,
+    same: Bound<'py, PyAny>,
+    rec: Records,
+    in_world: Option<i32>,
+    parent: Picture,
+    child: Picture,
+    snap: Vec<u8>,
+    acts: Vec<Action>,
+    out: Vec<AgentState>,
+    sws: Vec<(usize, SwitchRec)>,
+    contacts: Vec<(usize, usize, f64)>,
+}
+
+impl NativeProp<'_, '_> {
+    fn refuse(&mut self, bad: (&'static str, String)) {
+        self.rec.rejected += 1;
+        match self.rec.refused.iter_mut().find(|(k, _)| *k == bad) {
+            Some((_, n)) => *n += 1,
+            None => self.rec.refused.push((bad, 1)),
+        }
+    }
+
+    fn states_of(&mut self, i: i32) -> PyResult<()> {
+        if self.rec.states.contains_key(&i) {
+            return Ok(());
+        }
+        let ns = self.fetch.call1((i,))?;
+        let ns = ns.downcast::<NativeStates>()?.borrow();
+        self.rec.states.insert(i, ns.states.clone());
+        self.in_world = None; // a replay may have moved the world
+        Ok(())
+    }
+}
+
+impl Propagator for NativeProp<'_, '_> {
+    fn expand(&mut self, core: &Bound<'_, TreeCore>, i: i32) -> PyResult<Step> {
+        self.rec.expansions += 1;
+        self.states_of(i)?;
+        if self.in_world != Some(i) {
+            core.borrow().s.snap_into(i as usize, &mut self.snap);
+            self.world.world.restore(&self.snap).map_err(PyValueError::new_err)?;
+            self.world.world.picture(&mut self.parent);
+        } else {
+            std::mem::swap(&mut self.parent, &mut self.child);
+        }
+        self.in_world = None;
+        let before = *self.gen.borrow();
+        let mut rng = Rng::native(before);
+        let rules = Rules { game: &self.game, mirrored: &self.mirrored, ruled: self.ruled };
+        let states = &self.rec.states[&i];
+        self.sws.clear();
+        let r = self.ctrl.act_native(&self.parent, &rules, states, &mut rng, &mut self.acts, &mut self.out,
+                                     &mut self.sws);
+        let after = rng.state.expect("a native generator stays");
+        *self.gen.borrow_mut() = after;
+        let busy = r.map_err(|e| to_pyerr(self.py, e))?;
+        let drew = after != before;
+        {
+            let cs = self.world.world.step(&self.acts, self.p.dt).map_err(|e| PyValueError::new_err(format!("{e:?}")))?;
+            self.contacts.clear();
+            self.contacts.extend(cs.iter().map(|c| (c.a, c.b, c.relative_speed)));
+        }
+        self.world.world.picture(&mut self.child);
+        if let Some(bad) = self.p.allows(&self.world.world, &self.parent, &self.child, &self.contacts, &self.exempt) {
+            self.refuse(bad);
+            let mut t = core.borrow_mut();
+            if t.s.children[i as usize] == 0 && !t.s.has(i as usize, STOCHASTIC) && t.s.first_expansion(i, drew) {
+                self.rec.dropped.insert(i);
+            }
+            return Ok(Step { node: None, goal: false, busy: false });
+        }
+        let env = self.p.env(&self.child, &self.game);
+        let score = self.p.score(self.prog, &env)?;
+        let goal = self.prog.truth(self.p.goal, &env).map_err(|e| to_py_err(&e))?;
+        self.world.world.snapshot_into(&mut self.snap);
+        let past = self.child.t >= self.t_end;
+        let a = core.borrow_mut().s.add(i, &self.snap, busy, drew, past, score);
+        let j = a.node;
+        if self.features {
+            let mut t = core.borrow_mut();
+            let dim = t.s.dim;
+            let mut row = vec![self.child.ball.x, self.child.ball.y];
+            for &(tm, id) in &self.p.ours {
+                match find(&self.child, tm, id) {
+                    Some(k) => row.extend([self.child.robots[k].x, self.child.robots[k].y]),
+                    None => row.extend([0.0, 0.0]),
+                }
+            }
+            t.s.feat[j as usize * dim..(j as usize + 1) * dim].copy_from_slice(&row[..dim]);
+        }
+        if a.drop_parent_ctrl {
+            self.rec.dropped.insert(i);
+        }
+        if a.keep_ctrl {
+            self.rec.kept.push(j);
+        }
+        let mine: Vec<(usize, Action)> = self.parent.robots.iter().enumerate()
+            .filter(|(_, r)| self.p.ours.contains(&(r.team, r.id as i64)))
+            .map(|(k, _)| (k, self.acts[k])).collect();
+        if drew || self.keep_all {
+            self.rec.acts.push((j, mine.clone()));
+        }
+        self.rec.recent.push((j, mine));
+        if self.rec.recent.len() > 2 * RECENT {
+            self.rec.recent.drain(..RECENT);
+        }
+        if !self.sws.is_empty() {
+            self.rec.switches.push((j, std::mem::take(&mut self.sws)));
+        }
+        self.rec.states.insert(j, std::mem::take(&mut self.out));
+        self.in_world = Some(j);
+        Ok(Step { node: Some(j), goal, busy })
+    }
+
+    fn same_tactics(&mut self, _core: &Bound<'_, TreeCore>, a: i32, b: i32) -> PyResult<bool> {
+        // Python's tuple equality (identity first, then ==) on the states as Python has them
+        let conv = |k: i32| -> PyResult<PyObject> {
+            match self.rec.states.get(&k) {
+                Some(s) => Ok(Py::new(self.py, NativeStates { states: s.clone() })?.into_any()),
+                None => Ok(self.py.None()),
+            }
+        };
+        self.same.call1((a, b, conv(a)?, conv(b)?))?.is_truthy()
+    }
+}
+
+/// A whole solve natively (see search.rs `search`) with the native propagator. `planner` as `solve_tree`'s;
+/// `fetch(j) -> NativeStates` gives a node's tactic states when this solve did not make the node; `same(a, b,
+/// sa, sb)` compares two nodes' tactic states as Python does. -> (the loop's outcome as `solve_tree`'s, records:
+/// (kept [(node, NativeStates)], dropped [node], actions [(node, [(robot index, RobotAction)])], switches
+/// [(node, [Switch])], refused [((rule, body), count)], expansions, rejected)).
+#[pyfunction]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+#[pyo3(signature = (core, planner, problem, world, game, running, rng, fetch, same, keep_all, t_end, features,
+                    iterations, nodes, timed, root, score_from, root_goal, progress))]
+pub fn solve_propagate<'py>(
+    py: Python<'py>,
+    core: Bound<'py, TreeCore>,
+    planner: Bound<'py, PyAny>,
+    problem: Bound<'py, NativeProblem>,
+    world: Bound<'py, NativeWorld>,
+    game: Bound<'py, PyAny>,
+    running: Bound<'py, PyAny>,
+    rng: Bound<'py, PyAny>,
+    fetch: Bound<'py, PyAny>,
+    same: Bound<'py, PyAny>,
+    keep_all: bool,
+    t_end: f64,
+    features: bool,
+    iterations: i64,
+    nodes: Option<i64>,
+    timed: Option<Bound<'py, PyAny>>,
+    root: i32,
+    score_from: i32,
+    root_goal: bool,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
+    let kind = super::kind_of(&core, &planner)?;
+    let p = problem.get();
+    let ctrl_obj = p.controller.bind(py).clone();
+    let ctrl = ctrl_obj.get();
+    let prog_obj = p.program.bind(py).clone();
+    let prog = &prog_obj.get().program;
+    let g = GameSituation::from_py(&game)?;
+    if g.state != GameState::Running {
+        return Err(PyValueError::new_err("the native propagator checks open play's rules only"));
+    }
+    let mg = GameSituation::from_py(&game.call_method0("mirrored")?)?;
+    let ruled = !game.is(&running);
+    let exempt = p.exempting(&g);
+    let gen = Rc::new(RefCell::new(gen_from_py(&rng)?));
+    let mut prop = NativeProp {
+        py, p, ctrl, prog, world: world.borrow_mut(), game: g, mirrored: mg, ruled, exempt, gen: gen.clone(),
+        keep_all, t_end, features, fetch, same, rec: Records::default(), in_world: None, parent: Picture::default(),
+        child: Picture::default(), snap: Vec::new(), acts: Vec::new(), out: Vec::new(), sws: Vec::new(),
+        contacts: Vec::new(),
+    };
+    let mut draw = SharedDraw(gen.clone());
+    let budget = Budget { iterations, nodes, timed };
+    let n = core.borrow().s.len() as i32;
+    if root < 0 || root >= n {
+        return Err(PyValueError::new_err(format!("root {root} not in a tree of {n} nodes")));
+    }
+    let r = search::search(&core, &kind, &mut prop, &mut draw, &budget, root, score_from.max(0), root_goal,
+                           progress.as_ref());
+    let state = *gen.borrow();
+    gen_to_py(&rng, &state)?;
+    let o = r?;
+    let NativeProp { rec, world: w, .. } = prop;
+    drop(w);
+    let kept = PyList::empty(py);
+    for j in &rec.kept {
+        if rec.dropped.contains(j) {
+            continue;
+        }
+        if let Some(s) = rec.states.get(j) {
+            kept.append((*j, Py::new(py, NativeStates { states: s.clone() })?))?;
+        }
+    }
+    let dropped: Vec<i32> = rec.dropped.iter().copied().collect();
+    let acts = PyList::empty(py);
+    for (j, a) in &rec.acts {
+        let mine = PyList::empty(py);
+        for (k, act) in a {
+            mine.append((*k, action_to_py(py, act)?))?;
+        }
+        acts.append((*j, mine))?;
+    }
+    let sws = PyList::empty(py);
+    for (j, s) in &rec.switches {
+        let l = PyList::empty(py);
+        for (k, sw) in s {
+            l.append(ctrl.switch_py(py, *k, sw)?)?;
+        }
+        sws.append((*j, l))?;
+    }
+    let recent = PyList::empty(py);
+    let from = rec.recent.len().saturating_sub(RECENT);
+    for (j, a) in &rec.recent[from..] {
+        let mine = PyList::empty(py);
+        for (k, act) in a {
+            mine.append((*k, action_to_py(py, act)?))?;
+        }
+        let st = rec.states.get(j).cloned().unwrap_or_default();
+        recent.append((*j, Py::new(py, NativeStates { states: st })?, mine))?;
+    }
+    let refused = PyList::empty(py);
+    for ((rule, body), c) in &rec.refused {
+        refused.append(((*rule, body.as_str()), *c))?;
+    }
+    let outcome = PyTuple::new(py, [
+        o.goal_node.into_pyobject(py)?.into_any().unbind(),
+        pyo3::types::PyBool::new(py, o.stuck).to_owned().into_any().unbind(),
+        o.iterations.into_pyobject(py)?.into_any().unbind(),
+        o.best.into_pyobject(py)?.into_any().unbind(),
+        o.best_score.into_pyobject(py)?.into_any().unbind(),
+        o.widen.into_pyobject(py)?.into_any().unbind(),
+        o.deepen.into_pyobject(py)?.into_any().unbind(),
+        o.duplicates.into_pyobject(py)?.into_any().unbind(),
+    ])?;
+    let records = PyTuple::new(py, [
+        kept.into_any().unbind(),
+        PyList::new(py, dropped)?.into_any().unbind(),
+        acts.into_any().unbind(),
+        sws.into_any().unbind(),
+        refused.into_any().unbind(),
+        rec.expansions.into_pyobject(py)?.into_any().unbind(),
+        rec.rejected.into_pyobject(py)?.into_any().unbind(),
+        recent.into_any().unbind(),
+    ])?;
+    Ok((outcome, records))
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<NativeProblem>()?;
+    m.add_function(wrap_pyfunction!(solve_propagate, m)?)?;
+    Ok(())
+}

@@ -344,6 +344,7 @@ def measure_core(lib: Any, core: str, quick: bool, seeds: int, modes: bool) -> t
     out: dict[str, Any] = {
         "bare_expansion_us": bare,
         "tree_type": type(res6.tree).__name__,
+        "propagator_6v6": getattr(res6.stats, "propagator", None),  # the native loop's expansion: native or why not
         "agents_on_python_path_6v6": (sum(r is not None for r in reasons) if core == "native" else None),
         "python_path_reasons_6v6": python_path,
         "cost_us": {k: {"robots_with_tactics": r, "us": u} for k, (r, u) in cost.items()},
@@ -490,7 +491,7 @@ def report(out: dict[str, Any], cores: tuple[str, ...]) -> None:
         if c == "native":
             why = "; ".join(f["python_path_reasons_6v6"])
             print(f"  6v6: {f['agents_on_python_path_6v6']} agents on the Python path{': ' + why if why else ''}; "
-                  f"tree {f['tree_type']}")
+                  f"tree {f['tree_type']}; expansion: {f.get('propagator_6v6') or 'Python per node'}")
         print(f"  one frame: median {o['median_expansions']:.0f} expansions fit in 1/60 s of CPU (BK-BGT default)")
         for label, r in f.get("one_frame_other_modes", {}).items():
             lo_, hi_ = r["wilson95"]

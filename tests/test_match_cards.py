@@ -140,3 +140,9 @@ def test_a_carded_team_takes_a_robot_off_and_brings_it_back_at_a_stop_after_the_
     assert r["cards"][0]["card"] == "yellow" and r["yellow_cards"] == {"blue": 1, "yellow": 0}
     assert "TOO_MANY_ROBOTS" not in r["fouls"]["blue"]
     assert r["completed"]
+    from runtime.match.picture import match_doc
+
+    doc = match_doc(mt)  # the animation: the robot's leaving and return on its row, the cards in the notes
+    carded = [w for w in doc["switches"] if w["why"] == "card"]
+    assert [w["to"] for w in carded][:2] == ["leaves the field", "off the field"]
+    assert "cards blue: 1 yellow, 0 red" in doc["notes"]

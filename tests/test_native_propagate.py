@@ -95,3 +95,4 @@ def test_python_expansions_and_why_when_not_all_native() -> None:
     tree.listeners.append(seen.append)
     res = pl.solve(p, Budget(iterations=50), 0, tree=tree)
     assert res.stats.propagator.startswith("python: the tree has listeners") and len(seen) == len(tree) - 1
+

@@ -151,6 +151,8 @@ def solve_native(planner: PlannerBase, problem: Problem, budget: Budget, seed: i
     else:
         tree.rng = rng
     problem.prepare(tree.ws[0], tree.ctrl[0])
+    if _NATIVE_KEY not in problem.extra and getattr(problem.world, "_nw", None) is not None:
+        problem.extra[_NATIVE_KEY] = _build_problem(problem, tree)  # one-time: before the clock, as prepare
     term = Termination(budget, clock) if clock is not None else Termination(budget)
     tree.through = planner.continuation == "decision"
     planner.setup_native(tree)
@@ -188,6 +190,8 @@ def native_propagator(problem: Problem, tree: NativeTree, spec: tuple[Any, ...])
     from ..world.field import Rect
 
     world = problem.world
+    if "expand" in vars(tree) or type(tree).expand is not Tree.expand:
+        return None, "the tree's expand is replaced"
     if getattr(world, "_nw", None) is None:
         return None, "the planner's world is not the native one"
     if any(getattr(f, "__qualname__", "") != _RRT_NOTE for f in tree.listeners):
@@ -287,7 +291,7 @@ def _solve_propagated(tree: NativeTree, prop: tuple[Any, Any, str | None], spec:
 
     n0 = len(tree)
     nw = world._nw  # type: ignore[attr-defined]
-    outcome, (kept, dropped, acts, switches, refused, expansions, rejected, recent) = _native().solve_propagate(
+    outcome, (kept, dropped, acts, switches, refused, expansions, rejected, recent), err = _native().solve_propagate(
         tree.core, spec, native, nw, world.game, RUNNING, rng, fetch, same, tree.keep_all,
         tree._t_end, spec[0] == "rrt",
         budget.iterations, budget.nodes, timed, root, score_from, root_goal, progress)
@@ -318,6 +322,8 @@ def _solve_propagated(tree: NativeTree, prop: tuple[Any, Any, str | None], spec:
     tree.expansions += expansions
     if len(tree) > n0:
         tree._tip = len(tree) - 1
+    if err is not None:  # the nodes made before it are the tree's, with their records
+        raise err
     return tuple(outcome)
 
 

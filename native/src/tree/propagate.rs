@@ -493,7 +493,8 @@ impl Propagator for NativeProp<'_, '_> {
 /// `fetch(j) -> NativeStates` gives a node's tactic states when this solve did not make the node; `same(a, b,
 /// sa, sb)` compares two nodes' tactic states as Python does. -> (the loop's outcome as `solve_tree`'s, records:
 /// (kept [(node, NativeStates)], dropped [node], actions [(node, [(robot index, RobotAction)])], switches
-/// [(node, [Switch])], refused [((rule, body), count)], expansions, rejected)).
+/// [(node, [Switch])], refused [((rule, body), count)], expansions, rejected, recent [(node, NativeStates,
+/// [(robot index, RobotAction)])]), the error that stopped the search or None (then the outcome is None)).
 #[pyfunction]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 #[pyo3(signature = (core, planner, problem, world, game, running, rng, fetch, same, keep_all, t_end, features,
@@ -519,7 +520,7 @@ pub fn solve_propagate<'py>(
     score_from: i32,
     root_goal: bool,
     progress: Option<Bound<'py, PyAny>>,
-) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>, Bound<'py, PyAny>)> {
     let kind = super::kind_of(&core, &planner)?;
     let p = problem.get();
     let ctrl_obj = p.controller.bind(py).clone();
@@ -550,7 +551,6 @@ pub fn solve_propagate<'py>(
                            progress.as_ref());
     let state = *gen.borrow();
     gen_to_py(&rng, &state)?;
-    let o = r?;
     let NativeProp { rec, world: w, .. } = prop;
     drop(w);
     let kept = PyList::empty(py);
@@ -593,16 +593,6 @@ pub fn solve_propagate<'py>(
     for ((rule, body), c) in &rec.refused {
         refused.append(((*rule, body.as_str()), *c))?;
     }
-    let outcome = PyTuple::new(py, [
-        o.goal_node.into_pyobject(py)?.into_any().unbind(),
-        pyo3::types::PyBool::new(py, o.stuck).to_owned().into_any().unbind(),
-        o.iterations.into_pyobject(py)?.into_any().unbind(),
-        o.best.into_pyobject(py)?.into_any().unbind(),
-        o.best_score.into_pyobject(py)?.into_any().unbind(),
-        o.widen.into_pyobject(py)?.into_any().unbind(),
-        o.deepen.into_pyobject(py)?.into_any().unbind(),
-        o.duplicates.into_pyobject(py)?.into_any().unbind(),
-    ])?;
     let records = PyTuple::new(py, [
         kept.into_any().unbind(),
         PyList::new(py, dropped)?.into_any().unbind(),
@@ -613,7 +603,22 @@ pub fn solve_propagate<'py>(
         rec.rejected.into_pyobject(py)?.into_any().unbind(),
         recent.into_any().unbind(),
     ])?;
-    Ok((outcome, records))
+    // an error (a tactic's, the goal's) comes out after the records of the nodes made before it are handed back
+    let o = match r {
+        Ok(o) => o,
+        Err(e) => return Ok((py.None().into_bound(py), records, e.into_value(py).into_any().into_bound(py))),
+    };
+    let outcome = PyTuple::new(py, [
+        o.goal_node.into_pyobject(py)?.into_any().unbind(),
+        pyo3::types::PyBool::new(py, o.stuck).to_owned().into_any().unbind(),
+        o.iterations.into_pyobject(py)?.into_any().unbind(),
+        o.best.into_pyobject(py)?.into_any().unbind(),
+        o.best_score.into_pyobject(py)?.into_any().unbind(),
+        o.widen.into_pyobject(py)?.into_any().unbind(),
+        o.deepen.into_pyobject(py)?.into_any().unbind(),
+        o.duplicates.into_pyobject(py)?.into_any().unbind(),
+    ])?;
+    Ok((outcome.into_any(), records, py.None().into_bound(py)))
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -182,6 +182,72 @@ def test_a_controller_already_running_gets_our_events_and_its_commands_drive_the
         assert frames.get("stop", 0) > 0 and frames.get("running", 0) > 0, frames
 
 
+class FakeCardController(FakeLeagueController):
+    """A league controller that shows yellow a card: STOP, then yellow's ``max_allowed_bots`` drops to 10 (as
+    after a yellow card). Like the league's controller it goes on (FORCE_START) only once the team has taken the
+    robot off, 12 s after the card (the 10 s removal time and 2 s), and never after our auto-referee reported
+    TOO_MANY_ROBOTS; 1 s into the play: STOP with the card over (11 again), 4 s later HALT in POST_GAME. The
+    match ends at the latest 60 s after the start."""
+
+    def _referee(self) -> None:
+        out = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        t0: float | None = None
+        allowed = 11
+        mark = 0.0
+        while not self._stop.is_set():
+            if t0 is None and self.identifier is not None:
+                t0 = time.monotonic()
+            t = time.monotonic() - t0 if t0 is not None else -1.0
+            too_many = any(e.kind == "TOO_MANY_ROBOTS" for e in self.events)
+            if self.command == "HALT" and not self.sent and t > 0.5:
+                self._set("STOP")
+            elif self.command == "STOP" and len(self.sent) == 1 and allowed == 11 and t > 1.0:
+                allowed, mark = 10, t  # the card
+            elif self.command == "STOP" and len(self.sent) == 1 and t - mark > 12.0 and not too_many:
+                self._set("FORCE_START")
+                mark = t
+            elif self.command == "FORCE_START" and t - mark > 1.0:
+                self._set("STOP")
+                allowed, mark = 11, t  # the card is over
+            elif self.command == "STOP" and len(self.sent) == 3 and t - mark > 4.0:
+                self._set("HALT", "POST_GAME")
+            elif self.command != "HALT" and t > 60.0:
+                self._set("HALT", "POST_GAME")
+            blue = TeamInfo(name="b", goalkeeper=0)
+            yellow = TeamInfo(name="y", goalkeeper=0, yellow_cards=int(allowed < 11), max_allowed_bots=allowed)
+            out.sendto(encode_referee(self.command, command_counter=self.counter, stage=self.stage,
+                                      packet_timestamp=int(time.time() * 1e6), source="fake-gc",
+                                      blue_team_on_positive_half=False, yellow=yellow, blue=blue),
+                       ("127.0.0.1", self.ref_port))
+            time.sleep(0.05)
+        out.close()
+
+
+def test_a_card_takes_a_robot_off_in_the_simulator_and_it_comes_back(sim, tmp_path):
+    """Yellow's max_allowed_bots drops to 10 in a STOP: yellow drives the field player nearest a touch line into
+    the field margin near the halfway line, the robot handler (a grSim replacement) takes it out, no
+    TOO_MANY_ROBOTS is reported and the game goes on; when the card is over, at the next STOP it comes back and
+    plays. The report lists the substitutions as the built-in match's does."""
+    gc = FakeCardController(sim.port("cmd")).start()
+    try:
+        code, rep = _match(sim, tmp_path, "--gc", f"127.0.0.1:{gc.port}",
+                           "--referee", f"udp://127.0.0.1:{gc.ref_port}", "--half", "5min")
+    finally:
+        gc.close()
+    res = sim.result()
+    assert code == 0, rep.get("failure")
+    assert not [e for e in gc.events if e.kind == "TOO_MANY_ROBOTS"], gc.events
+    assert [c["command"] for c in rep["commands"]] == ["STOP", "FORCE_START", "STOP", "HALT"]  # the STOP ended
+    subs = rep["substitutions"]
+    assert {s["team"] for s in subs} == {"yellow"}, subs
+    assert [s["change"] for s in subs] == ["leaving", "off", "back"], subs
+    assert len({s["robot"] for s in subs}) == 1 and subs[0]["robot"] != 0  # one field player, not the keeper
+    assert subs[1]["t"] - subs[0]["t"] < 10.0  # off within the removal time
+    assert res["replacements"] >= 2  # the handler's: out, and in again
+    frames = rep["team_loops"]["yellow"]["game_frames"]
+    assert frames.get("running", 0) > 0, frames
+
+
 def test_usage_errors_say_what_to_give(capsys):
     assert main(["match", "--vision", "udp://127.0.0.1:1"]) == 2
     assert "--radio URL" in capsys.readouterr().err

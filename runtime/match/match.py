@@ -20,7 +20,7 @@ from __future__ import annotations
 import hashlib
 import math
 import struct
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -189,6 +189,15 @@ def formation(team: Team, n: int, field_: Field, positive: bool, rng: np.random.
             out[RobotId(team, k)] = RobotState(x + jx, y + jy, face)
             k += 1
     return out
+
+
+def robot_to_take_off(staying: list[RobotId], robots: Mapping[RobotId, RobotState], keeper: int | None,
+                      half_width: float) -> RobotId:
+    """The robot a team takes off when a card lowers its ``max_allowed_bots``: the field player nearest a touch
+    line (the shortest way off; the goalkeeper stays unless it is the only one), the lower number on a tie. The
+    built-in match and the real-simulator match (runtime/match/real.py) both choose with this."""
+    field_players = [r for r in staying if r.id != keeper] or staying
+    return min(field_players, key=lambda r: (half_width - abs(robots[r].y), r.id))
 
 
 def _agents(setup: TeamSetup, view: WorldState, reg: Registry, fld: Field,
@@ -412,8 +421,7 @@ class Match:
             before = (frozenset(self.leaving[c]), frozenset(self.off[c]))
             staying = [rid for rid in sorted(ws.robots) if rid.team == c and rid.id not in self.leaving[c]]
             while len(staying) > max(allowed, 1):
-                field_players = [r for r in staying if r.id != keeper] or staying
-                pick = min(field_players, key=lambda r: (self.fld.half_width - abs(ws.robots[r].y), r.id))
+                pick = robot_to_take_off(staying, ws.robots, keeper, self.fld.half_width)
                 staying.remove(pick)
                 self.leaving[c].add(pick.id)
                 self.substitutions.append({"team": c, "robot": pick.id, "t": round(t, 3), "change": "leaving"})

@@ -43,13 +43,13 @@ from runtime.radio.vision import VISION_DEFAULT_GROUP, VISION_DEFAULT_PORT, Visi
 from runtime.stp.registry import default_registry
 from runtime.stp.team import Controller
 from runtime.world.field import Field
-from runtime.world.types import RobotAction, RobotId, Team, WorldState, world_state
+from runtime.world.types import RobotAction, RobotId, RobotState, Team, WorldState, world_state
 
 from .autoref import AutoRefConfig, AutoReferee, Command
 from .controller import BuiltinController, ControllerConfig, _team_of
 from .events import GameEvent
 from .league import LeagueController
-from .match import MatchConfig, MatchError, MatchResult, TeamSetup, _agents
+from .match import MatchConfig, MatchError, MatchResult, TeamSetup, _agents, robot_to_take_off
 
 TEAMS: tuple[Team, Team] = ("blue", "yellow")
 REFEREE_GROUP, REFEREE_PORT = "224.5.23.1", 10003
@@ -192,9 +192,22 @@ class TeamController:
     """The loop's controller for one team: its tactics' actions in the team's own frame (it attacks +x).
 
     The agents are made on the first world (the team's robots vision shows then, at most the division's
-    number); a robot vision lost for a while keeps its last state, so that its tactic goes on."""
+    number); a robot vision lost for a while keeps its last state, so that its tactic goes on.
 
-    def __init__(self, setup: TeamSetup, field_of: Callable[[], Field], seed: int, max_robots: int) -> None:
+    Cards: the team keeps at most its ``max_allowed_bots`` (the referee's TeamInfo, in its game situation) on
+    the field. A robot too many (chosen as the built-in match does: :func:`runtime.match.match.robot_to_take_off`)
+    leaves its tactics and drives over the nearest touch line into the field margin within 1 m of the halfway
+    line, where the rules let the robot handler take it out: ``handler(rid, None)`` (the simulator turns it off);
+    when the allowance rises again, at the next STOP the handler puts it in on the team's touch line near the
+    halfway line (``handler(rid, (x, y, theta))``, team frame) and it rejoins the tactics. Without a handler (a
+    radio that is no simulator) the robot waits in the margin, stopped. Every change is a record in
+    :attr:`substitutions` (the built-in match's ``substitutions``)."""
+
+    LEAVE_SPEED = 1.2  # m/s, within STOP's 1.5 m/s
+    SUBSTITUTION_X = 1.0  # m: the substitution area reaches this far from the halfway line (the rules)
+
+    def __init__(self, setup: TeamSetup, field_of: Callable[[], Field], seed: int, max_robots: int,
+                 handler: Callable[[RobotId, tuple[float, float, float] | None], bool] | None = None) -> None:
         self.setup = setup
         self.field_of = field_of
         self.rng = np.random.default_rng(seed)
@@ -205,29 +218,129 @@ class TeamController:
         self.ids: list[RobotId] = []
         self._last: dict[RobotId, Any] = {}
         self.frames = 0
+        self.leaving: set[int] = set()  # shirt numbers driving off the field
+        self.off: set[int] = set()  # shirt numbers parked beyond the touch line
+        self.substitutions: list[dict[str, Any]] = []
+        self.handler = handler
 
-    def __call__(self, world: WorldState) -> Mapping[RobotId, RobotAction]:
+    def _playing(self) -> list[RobotId]:
+        return [r for r in self.ids if r.id not in self.leaving and r.id not in self.off]
+
+    def _view(self, world: WorldState) -> WorldState:
+        """The world with the opponents and the robots playing for the team (a lost one at its last state)."""
         colour = self.setup.colour
-        ours = sorted(r for r in world.robots if r.team == colour)
-        if self.ctl is None:
-            if not ours:
-                return {}
-            self.ids = ours[:min(self.max_robots, self.setup.robots)]
-            fld = self.field_of()
-            view = world_state(world.t, world.ball, {r: s for r, s in world.robots.items()
-                                                     if r.team != colour or r in self.ids}, world.game)
-            self.ctl = Controller(fld, _agents(self.setup, view, self.reg, fld, {}), specs={})
-            self.state = self.ctl.initial(view, self.rng)
-        robots = {r: s for r, s in world.robots.items() if r.team != colour or r in self.ids}
-        for rid in self.ids:
+        playing = self._playing()
+        robots = {r: s for r, s in world.robots.items() if r.team != colour or r in playing}
+        for rid in playing:
             if rid in robots:
                 self._last[rid] = robots[rid]
             elif rid in self._last:
                 robots[rid] = self._last[rid]
-        view = world_state(world.t, world.ball, robots, world.game)
+        return world_state(world.t, world.ball, robots, world.game)
+
+    def _build(self, world: WorldState) -> None:
+        """The team's agents for the robots playing now (the first world, a robot taken off or back)."""
+        fld = self.field_of()
+        view = self._view(world)
+        self.ctl = Controller(fld, _agents(self.setup, view, self.reg, fld, {}), specs={})
+        self.state = self.ctl.initial(view, self.rng)
+
+    def _note(self, rid: RobotId, t: float, change: str) -> None:
+        self.substitutions.append({"team": self.setup.colour, "robot": rid.id, "t": round(t, 3), "change": change})
+
+    def _substitute(self, world: WorldState) -> bool:
+        """Follow ``max_allowed_bots``; True when the robots playing changed (the agents must be rebuilt)."""
+        allowed = world.game.max_allowed_bots
+        if allowed is None:
+            return False
+        fld = self.field_of()
+        before = (frozenset(self.leaving), frozenset(self.off))
+        staying = self._playing()
+        positions = {r: world.robots.get(r, self._last.get(r)) for r in self.ids}
+        seen = [r for r in staying if positions[r] is not None]
+        while len(staying) > max(allowed, 1) and seen:
+            keeper = world.game.our_goalkeeper if world.game.our_goalkeeper is not None else 0
+            pick = robot_to_take_off(seen, positions, keeper, fld.half_width)  # type: ignore[arg-type]
+            staying.remove(pick)
+            seen.remove(pick)
+            self.leaving.add(pick.id)
+            self._note(pick, world.t, "leaving")
+        while len(staying) < allowed and self.leaving:  # the allowance rose again before it was off
+            rid = RobotId(self.setup.colour, min(self.leaving))
+            self.leaving.discard(rid.id)
+            staying.append(rid)
+            self._note(rid, world.t, "stays")
+        for i in sorted(self.leaving):  # in the substitution area: the robot handler takes it out
+            rid = RobotId(self.setup.colour, i)
+            r = world.robots.get(rid)
+            if r is not None and abs(r.y) >= fld.half_width + 0.05 and abs(r.x) <= self.SUBSTITUTION_X \
+                    and self.handler is not None and self.handler(rid, None):
+                self.leaving.discard(i)
+                self.off.add(i)
+                self._note(rid, world.t, "off")
+        if self.off and len(staying) < allowed and world.game.command == "STOP" and self.handler is not None:
+            rid = RobotId(self.setup.colour, min(self.off))
+            pose = self._entry(world)
+            if self.handler(rid, pose):
+                self.off.discard(rid.id)
+                self._last[rid] = RobotState(*pose)  # until vision shows it
+                self._note(rid, world.t, "back")
+        return (frozenset(self.leaving), frozenset(self.off)) != before
+
+    def _entry(self, world: WorldState) -> tuple[float, float, float]:
+        """Where a robot comes back (team frame): on the -y touch line in the team's own half near the halfway
+        line, clear of the ball (0.7 m) and of every robot (0.3 m), facing the field (as the built-in match)."""
+        fld = self.field_of()
+        y = -(fld.half_width - 0.1)
+        x = -0.3
+        for k in range(4):
+            x = -(0.3 + 0.2 * k)
+            if math.hypot(x - world.ball.x, y - world.ball.y) >= 0.7 and all(
+                    math.hypot(x - r.x, y - r.y) >= 0.3 for r in world.robots.values()):
+                break
+        return (x, y, math.pi / 2)
+
+    def _off_actions(self, world: WorldState) -> dict[RobotId, RobotAction]:
+        """A robot being taken off drives for the nearest touch line within 0.5 m of the halfway line, into the
+        middle of the field margin, and waits there stopped for the robot handler."""
+        fld = self.field_of()
+        out: dict[RobotId, RobotAction] = {}
+        for i in sorted(self.off):  # turned off in the simulator; stopped should vision still show it
+            rid = RobotId(self.setup.colour, i)
+            if rid in world.robots:
+                out[rid] = RobotAction(0.0, 0.0, 0.0)
+        for i in sorted(self.leaving):
+            rid = RobotId(self.setup.colour, i)
+            r = world.robots.get(rid)
+            if r is None:
+                continue
+            side = 1.0 if r.y >= 0 else -1.0
+            tx = max(-0.5, min(0.5, r.x))
+            ty = side * (fld.half_width + 0.5 * fld.margin_touch)
+            dx, dy = tx - r.x, ty - r.y
+            d = math.hypot(dx, dy)
+            v = min(self.LEAVE_SPEED, 2.0 * d) / d if d > 1e-9 else 0.0
+            out[rid] = RobotAction(vx=v * dx, vy=v * dy, w=0.0, frame="field")
+        return out
+
+    def __call__(self, world: WorldState) -> Mapping[RobotId, RobotAction]:
+        colour = self.setup.colour
+        if self.ctl is None:
+            ours = sorted(r for r in world.robots if r.team == colour)
+            if not ours:
+                return {}
+            self.ids = ours[:min(self.max_robots, self.setup.robots)]
+            self._substitute(world)
+            self._build(world)
+        elif self._substitute(world):
+            self._build(world)
+        assert self.ctl is not None
+        view = self._view(world)
         actions, self.state, _busy, _sw = self.ctl.act(view, self.state, self.rng)
         self.frames += 1
-        return {rid: a for rid, a in actions.items() if rid in world.robots}
+        out = {rid: a for rid, a in actions.items() if rid in world.robots}
+        out.update(self._off_actions(world))
+        return out
 
 
 @dataclass
@@ -448,7 +561,8 @@ class RealMatch:
                 transport = open_transport(cfg.radio, c)
                 self.transports.append(transport)
                 setup = self.teams_setup[c]
-                ctl = TeamController(setup, _field_of(tr), cfg.seed * 2 + (c == "yellow"), limit)
+                ctl = TeamController(setup, _field_of(tr), cfg.seed * 2 + (c == "yellow"), limit,
+                                     handler=self._robot_handler(tr))
                 self.runs[c] = TeamRun(c, src, ctl, transport, self.hub.subscriber(), RefereeGuard(c),
                                        GameStateTracker(c, attack_positive_x=None, division=div,  # type: ignore[arg-type]
                                                         silence_stop=1.0), self.stop, cfg.vision_timeout)
@@ -508,6 +622,43 @@ class RealMatch:
                 self._place_sock.sendto(data, (self._radio_host, self._radio_port))
             except OSError:
                 pass
+
+    def _robot_handler(self, tracker: VisionTracker) -> Callable[[RobotId, tuple[float, float, float] | None], bool]:
+        """The robot handler of a team (its frame: ``tracker``'s): takes a robot out of the simulator (grSim
+        ``turnon: false`` / SSL simulation ``present: false``, parked far outside) or puts it in at a pose;
+        False when the radio is no simulator (nobody can take it out)."""
+        from runtime.radio.place import off_field_spot
+        from runtime.radio.proto import grSim_Packet_pb2, ssl_gc_common_pb2, ssl_simulation_control_pb2
+
+        def handle(rid: RobotId, pose: tuple[float, float, float] | None) -> bool:
+            if self._radio_kind is None:
+                return False
+            if pose is None:
+                (x, y), th, on = off_field_spot(rid), 0.0, False
+            else:
+                s = 1.0 if tracker.attack_positive_x else -1.0  # team frame -> SSL-Vision's
+                x, y, th, on = s * pose[0], s * pose[1], pose[2] + (0.0 if s > 0 else math.pi), True
+            if self._radio_kind == "grsim":
+                pkt = grSim_Packet_pb2.grSim_Packet()
+                pkt.replacement.robots.add(x=x, y=y, dir=math.degrees(th), id=rid.id,
+                                           yellowteam=rid.team == "yellow", turnon=on)
+                data = pkt.SerializeToString()
+            else:
+                cmd = ssl_simulation_control_pb2.SimulatorCommand()
+                t = cmd.control.teleport_robot.add(x=x, y=y, orientation=th, v_x=0.0, v_y=0.0, v_angular=0.0,
+                                                   present=on)
+                t.id.id = rid.id
+                t.id.team = ssl_gc_common_pb2.Team.Value("YELLOW" if rid.team == "yellow" else "BLUE")
+                data = cmd.SerializeToString()
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+                for _ in range(3):  # UDP: said three times
+                    try:
+                        sock.sendto(data, (self._radio_host, self._radio_port))
+                    except OSError:
+                        pass
+            return True
+
+        return handle
 
     # -- running ------------------------------------------------------------------------------------------
     def team_error(self) -> str | None:
@@ -598,6 +749,8 @@ class RealMatch:
         res.late_frames = self.late_frames
         res.simulated_seconds = self.world.t if self.world is not None else 0.0
         res.digest = self._hash.hexdigest()[:16]
+        res.substitutions = sorted((s for r in self.runs.values() for s in r.controller.substitutions),
+                                   key=lambda s: (s["t"], s["team"], s["robot"]))
         self.close()
         return res
 

@@ -243,6 +243,7 @@ def test_a_card_takes_a_robot_off_in_the_simulator_and_it_comes_back(sim, tmp_pa
     assert [s["change"] for s in subs] == ["leaving", "off", "back"], subs
     assert len({s["robot"] for s in subs}) == 1 and subs[0]["robot"] != 0  # one field player, not the keeper
     assert subs[1]["t"] - subs[0]["t"] < 10.0  # off within the removal time
+    assert subs[2]["t"] >= rep["commands"][2]["t"] - 0.1  # back in the STOP after the card (the report's clock)
     assert res["replacements"] >= 2  # the handler's: out, and in again
     frames = rep["team_loops"]["yellow"]["game_frames"]
     assert frames.get("running", 0) > 0, frames

@@ -207,7 +207,8 @@ class TeamController:
     SUBSTITUTION_X = 1.0  # m: the substitution area reaches this far from the halfway line (the rules)
 
     def __init__(self, setup: TeamSetup, field_of: Callable[[], Field], seed: int, max_robots: int,
-                 handler: Callable[[RobotId, tuple[float, float, float] | None], bool] | None = None) -> None:
+                 handler: Callable[[RobotId, tuple[float, float, float] | None], bool] | None = None,
+                 clock: Callable[[], float | None] | None = None) -> None:
         self.setup = setup
         self.field_of = field_of
         self.rng = np.random.default_rng(seed)
@@ -222,6 +223,7 @@ class TeamController:
         self.off: set[int] = set()  # shirt numbers parked beyond the touch line
         self.substitutions: list[dict[str, Any]] = []
         self.handler = handler
+        self.clock = clock  # the report's time (the referee's vision seconds); None: the world's t
 
     def _playing(self) -> list[RobotId]:
         return [r for r in self.ids if r.id not in self.leaving and r.id not in self.off]
@@ -246,6 +248,8 @@ class TeamController:
         self.state = self.ctl.initial(view, self.rng)
 
     def _note(self, rid: RobotId, t: float, change: str) -> None:
+        now = self.clock() if self.clock is not None else None
+        t = t if now is None else now  # the team's world t is paused in HALT and counts from its own first frame
         self.substitutions.append({"team": self.setup.colour, "robot": rid.id, "t": round(t, 3), "change": change})
 
     def _substitute(self, world: WorldState) -> bool:
@@ -562,7 +566,7 @@ class RealMatch:
                 self.transports.append(transport)
                 setup = self.teams_setup[c]
                 ctl = TeamController(setup, _field_of(tr), cfg.seed * 2 + (c == "yellow"), limit,
-                                     handler=self._robot_handler(tr))
+                                     handler=self._robot_handler(tr), clock=self._vision_clock(tr))
                 self.runs[c] = TeamRun(c, src, ctl, transport, self.hub.subscriber(), RefereeGuard(c),
                                        GameStateTracker(c, attack_positive_x=None, division=div,  # type: ignore[arg-type]
                                                         silence_stop=1.0), self.stop, cfg.vision_timeout)
@@ -622,6 +626,16 @@ class RealMatch:
                 self._place_sock.sendto(data, (self._radio_host, self._radio_port))
             except OSError:
                 pass
+
+    def _vision_clock(self, tracker: VisionTracker) -> Callable[[], float | None]:
+        """The newest capture ``tracker`` used, in the referee's vision seconds (the report's ``t``)."""
+        ref = self.ref_source.tracker
+
+        def now() -> float | None:
+            last, t0 = getattr(tracker, "_t_last", None), getattr(ref, "_t0", None)
+            return None if last is None or t0 is None else last - t0
+
+        return now
 
     def _robot_handler(self, tracker: VisionTracker) -> Callable[[RobotId, tuple[float, float, float] | None], bool]:
         """The robot handler of a team (its frame: ``tracker``'s): takes a robot out of the simulator (grSim

@@ -96,3 +96,26 @@ def test_python_expansions_and_why_when_not_all_native() -> None:
     res = pl.solve(p, Budget(iterations=50), 0, tree=tree)
     assert res.stats.propagator.startswith("python: the tree has listeners") and len(seen) == len(tree) - 1
 
+
+
+@pytest.mark.parametrize("state", ["stop", "halt", "direct_free_them", "ball_placement_them", "prepare_kickoff_them",
+                                   "kickoff_us", "penalty_them"])
+def test_the_game_states_rules_refuse_the_same_children(state: str) -> None:
+    """Outside open play the validity checks the game's rules (rules.py ``violations``) natively: the same
+    refusals (ball distance under the opponent's free kick and placement), trees and plans."""
+    from runtime.game.state import GameSituation, GameState
+
+    def make() -> Any:
+        p = problem(BENCH / "scenes.tactic", "full_6v6")
+        p.world.set_game(GameSituation(state=GameState(state), placement_target=(0.5, 0.5)))
+        p.set_start()
+        return p
+
+    refused = 0
+    for seed in (0, 3):
+        a, b = both(make, Budget(iterations=200), seed)
+        assert b.stats.propagator == "native" and signature(a) == signature(b), seed
+        assert a.tree.refused == b.tree.refused
+        refused += a.stats.rejected
+    if state in ("direct_free_them", "ball_placement_them"):
+        assert refused > 0  # the ball-distance rule really refused children here

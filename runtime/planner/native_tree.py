@@ -186,7 +186,6 @@ def native_propagator(problem: Problem, tree: NativeTree, spec: tuple[Any, ...])
     """The native propagator of ``problem`` (``runtime._native.NativeProblem``: one expansion entirely in Rust),
     or None and why the tree's Python expand runs instead (a tree listener needs each new node in Python; BK-RRT's
     own, the features of each node, is kept natively)."""
-    from ..game.state import RUNNING
     from ..world.field import Rect
 
     world = problem.world
@@ -196,8 +195,6 @@ def native_propagator(problem: Problem, tree: NativeTree, spec: tuple[Any, ...])
         return None, "the planner's world is not the native one"
     if any(getattr(f, "__qualname__", "") != _RRT_NOTE for f in tree.listeners):
         return None, "the tree has listeners (a Python callback per new node)"
-    if world.game.state is not RUNNING.state:
-        return None, f"game state {world.game.state.value}: its rules are checked in Python"
     cached: Any = problem.extra.get(_NATIVE_KEY)
     if cached is None:
         cached = problem.extra[_NATIVE_KEY] = _build_problem(problem, tree)
@@ -243,7 +240,7 @@ def _build_problem(problem: Problem, tree: NativeTree) -> tuple[Any, Any, str | 
     native = _native().NativeProblem(
         nat, lw.program().native, [(rid.team, rid.id) for rid in v.ours], keeper, r.max_collision_speed,
         r.inside_walls, r.defense_area, r.opponent_defense_area, (v._wx, v._wy), box(v._own_da), box(v._opp_da),
-        goal, score, (problem.me.team, problem.me.id), problem.dt)
+        goal, score, (problem.me.team, problem.me.id), problem.dt, v.field)
     return nat, native, None
 
 

@@ -75,6 +75,8 @@ pub struct NativeProblem {
     score: Vec<Score>,
     me: RobotRef,
     dt: f64,
+    /// the field (the game's rules outside open play: rules.py `violations`, n3's zones)
+    field: crate::field::Field,
 }
 
 fn team_of(name: &str) -> PyResult<u8> {
@@ -92,11 +94,11 @@ impl NativeProblem {
     #[new]
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (controller, program, ours, keeper, max_speed, walls, da, oda, wall, own, opp, goal, score,
-                        me, dt))]
+                        me, dt, field))]
     fn new(controller: Py<NativeController>, program: Py<PyProgram>, ours: Vec<(String, i64)>, keeper: Option<i64>,
            max_speed: Option<f64>, walls: bool, da: bool, oda: bool, wall: (f64, f64), own: (f64, f64, f64, f64),
            opp: (f64, f64, f64, f64), goal: u32, score: Vec<(String, u32, u32, Vec<usize>)>, me: (String, i64),
-           dt: f64) -> PyResult<Self> {
+           dt: f64, field: &Bound<'_, PyAny>) -> PyResult<Self> {
         let ours = ours.iter().map(|(t, i)| Ok((team_of(t)?, *i))).collect::<PyResult<Vec<_>>>()?;
         let opp_team = if ours.first().is_some_and(|r| r.0 == 0) { 1 } else { 0 };
         let mut nodes = Vec::with_capacity(score.len());
@@ -122,6 +124,7 @@ impl NativeProblem {
         Ok(NativeProblem {
             controller, program, ours, opp_team, keeper, max_speed, walls, da, oda, wx: wall.0, wy: wall.1, own, opp,
             goal, score: nodes, me: RobotRef { team: team_of(&me.0)?, id: me.1 }, dt,
+            field: crate::field::Field::from_py(field)?,
         })
     }
 }
@@ -152,9 +155,68 @@ impl NativeProblem {
         }
     }
 
-    /// `Validity.check` in open play: the first rule broken, as (rule, body).
-    fn check(&self, world: &World, pic: &Picture, contacts: &[(usize, usize, f64)], exempt: &[(u8, i64)]
-    ) -> Option<(&'static str, String)> {
+    /// `Validity.game_violations`: rules.py `violations(game, ws, field, team, keeper, grace=0)` as sorted
+    /// (rule, body) pairs ("team" for the robot count); none in open play.
+    fn game_violations(&self, game: &GameSituation, pic: &Picture) -> Vec<(&'static str, String)> {
+        let mut out = Vec::new();
+        let st = game.state;
+        if st == GameState::Running || self.ours.is_empty() {
+            return out;
+        }
+        let team = self.ours[0].0;
+        let keeper = game.our_goalkeeper.or(self.keeper);
+        let mut settled = pic.t - game.since >= 0.0;
+        if st.prepare() {
+            settled = false;
+        } else if st.set_piece() {
+            settled = true;
+        }
+        let n = pic.robots.iter().filter(|r| r.team == team).count() as i64;
+        let most = game.max_allowed_bots.unwrap_or(6 - game.our_red_cards);
+        if n > most {
+            out.push(("robot_count", "team".to_string()));
+        }
+        if !settled {
+            out.sort();
+            return out;
+        }
+        let kicker = if st.kicker() || st == GameState::BallPlacementUs {
+            crate::rules::kicker_of(game, pic, team, keeper)
+        } else {
+            None
+        };
+        for (k, r) in pic.robots.iter().enumerate() {
+            if r.team != team {
+                continue;
+            }
+            let speed = hypot(r.vx, r.vy);
+            if st == GameState::Halt && speed > 0.1 {
+                out.push(("halt", robot_name(r.team, r.id as i64)));
+            }
+            if st == GameState::Stop && speed > crate::rules::STOP_SPEED + 0.05 {
+                out.push(("stop_speed", robot_name(r.team, r.id as i64)));
+            }
+            let zs = crate::rules::zones(game, pic, &self.field, k, keeper, kicker, crate::rules::ROBOT_RADIUS);
+            for z in zs.as_slice() {
+                let name = z.rule.name();
+                if name == "ball_touched" {
+                    continue;
+                }
+                let (clear, _, _) = z.clearance(r.x, r.y, crate::rules::ROBOT_RADIUS);
+                let tol = if name == "ball_distance" || name == "placement_corridor" { 0.05 } else { 0.01 };
+                if clear < -tol {
+                    out.push((name, robot_name(r.team, r.id as i64)));
+                }
+            }
+        }
+        out.sort();
+        out.dedup();
+        out
+    }
+
+    /// `Validity.check`: the first rule broken, as (rule, body).
+    fn check(&self, world: &World, game: &GameSituation, pic: &Picture, contacts: &[(usize, usize, f64)],
+             exempt: &[(u8, i64)]) -> Option<(&'static str, String)> {
         if let Some(lim) = self.max_speed {
             let ours = |b: Body| matches!(b, Body::Robot(t, id) if self.ours.contains(&(t, id as i64)));
             let opp = |b: Body| matches!(b, Body::Robot(t, _) if t == self.opp_team);
@@ -175,6 +237,11 @@ impl NativeProblem {
                 }
             }
         }
+        if game.state != GameState::Running {
+            if let Some(v) = self.game_violations(game, pic).into_iter().next() {
+                return Some(v);
+            }
+        }
         if self.da || self.oda {
             for &(t, id) in exempt {
                 let Some(k) = find(pic, t, id) else { continue };
@@ -191,8 +258,8 @@ impl NativeProblem {
     }
 
     /// `Validity.violations` in open play: every state rule broken, sorted.
-    fn violations(&self, pic: &Picture, exempt: &[(u8, i64)]) -> Vec<(&'static str, String)> {
-        let mut out = Vec::new();
+    fn violations(&self, game: &GameSituation, pic: &Picture, exempt: &[(u8, i64)]) -> Vec<(&'static str, String)> {
+        let mut out = self.game_violations(game, pic);
         if self.walls {
             if pic.ball.x.abs() > self.wx || pic.ball.y.abs() > self.wy {
                 out.push(("walls", "ball".to_string()));
@@ -219,17 +286,18 @@ impl NativeProblem {
     }
 
     /// `Validity.allows`: None when the child may enter the tree below the parent.
-    fn allows(&self, world: &World, parent: &Picture, pic: &Picture, contacts: &[(usize, usize, f64)],
-              exempt: &[(u8, i64)]) -> Option<(&'static str, String)> {
-        let bad = self.check(world, pic, contacts, exempt)?;
+    #[allow(clippy::too_many_arguments)]
+    fn allows(&self, world: &World, game: &GameSituation, parent: &Picture, pic: &Picture,
+              contacts: &[(usize, usize, f64)], exempt: &[(u8, i64)]) -> Option<(&'static str, String)> {
+        let bad = self.check(world, game, pic, contacts, exempt)?;
         if bad.0 == "collision" {
             return Some(bad);
         }
-        let inherited = self.violations(parent, exempt);
+        let inherited = self.violations(game, parent, exempt);
         if inherited.is_empty() {
             return Some(bad);
         }
-        self.violations(pic, exempt).into_iter().find(|v| !inherited.contains(v))
+        self.violations(game, pic, exempt).into_iter().find(|v| !inherited.contains(v))
     }
 
     fn env<'a>(&self, pic: &'a Picture, game: &'a GameSituation) -> Env<'a> {
@@ -426,7 +494,7 @@ impl Propagator for NativeProp<'_, '_> {
             self.contacts.extend(cs.iter().map(|c| (c.a, c.b, c.relative_speed)));
         }
         self.world.world.picture(&mut self.child);
-        if let Some(bad) = self.p.allows(&self.world.world, &self.parent, &self.child, &self.contacts, &self.exempt) {
+        if let Some(bad) = self.p.allows(&self.world.world, &self.game, &self.parent, &self.child, &self.contacts, &self.exempt) {
             self.refuse(bad);
             let mut t = core.borrow_mut();
             if t.s.children[i as usize] == 0 && !t.s.has(i as usize, STOCHASTIC) && t.s.first_expansion(i, drew) {
@@ -528,9 +596,6 @@ pub fn solve_propagate<'py>(
     let prog_obj = p.program.bind(py).clone();
     let prog = &prog_obj.get().program;
     let g = GameSituation::from_py(&game)?;
-    if g.state != GameState::Running {
-        return Err(PyValueError::new_err("the native propagator checks open play's rules only"));
-    }
     let mg = GameSituation::from_py(&game.call_method0("mirrored")?)?;
     let ruled = !game.is(&running);
     let exempt = p.exempting(&g);

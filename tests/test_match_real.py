@@ -249,6 +249,54 @@ def test_a_card_takes_a_robot_off_in_the_simulator_and_it_comes_back(sim, tmp_pa
     assert frames.get("running", 0) > 0, frames
 
 
+def _team_world(t: float, robots: dict, allowed: int | None, command: str = "STOP", ball=(3.0, 0.0)):
+    from runtime.game.state import GameSituation, GameState
+    from runtime.world.types import BallState, RobotId, RobotState, world_state
+
+    game = GameSituation(state=GameState.stop if command == "STOP" else GameState.running, command=command,
+                         our_goalkeeper=0, max_allowed_bots=allowed)
+    return world_state(t, BallState(*ball), {RobotId(*k): RobotState(*v) for k, v in robots.items()}, game)
+
+
+def test_a_team_takes_the_robot_nearest_a_touch_line_off_and_puts_it_back_at_a_stop():
+    """The team's side of a card, without a simulator: allowance 3 of 4 -> the field player nearest a touch line
+    (not the keeper, though it is nearer) leaves the tactics and drives for the margin near the halfway line; the
+    robot handler takes it out there only with the ball 0.5 m away; back to 4 in play: it stays off until a STOP,
+    where the handler puts it in on the team's touch line in its own half and it plays again."""
+    from runtime.match.cli import _default_library
+    from runtime.match.match import load_team
+    from runtime.match.real import TeamController
+    from runtime.world.field import Field
+    from runtime.world.types import RobotId
+
+    calls: list = []
+    setup = load_team("yellow", [str(_default_library())], None, 4)
+    ctl = TeamController(setup, lambda: Field.division("B"), 0, 6, handler=lambda rid, pose: calls.append(
+        (rid, pose)) is None)
+    robots = {("yellow", 0): (-4.0, 2.9, 0.0), ("yellow", 1): (0.0, 0.0, 0.0), ("yellow", 2): (-1.5, 2.2, 0.0),
+              ("yellow", 3): (-2.0, -1.0, 0.0), ("blue", 0): (2.0, 0.0, 0.0)}
+    acts = ctl(_team_world(0.0, robots, 4))
+    assert set(acts) == {RobotId("yellow", i) for i in range(4)} and not ctl.substitutions
+    acts = ctl(_team_world(0.1, robots, 3))
+    assert ctl.leaving == {2} and [s["change"] for s in ctl.substitutions] == ["leaving"]
+    a = acts[RobotId("yellow", 2)]
+    assert a.frame == "field" and a.vx > 0 and a.vy > 0  # toward (-0.5, 3.15): the halfway line, the +y margin
+    assert len(ctl.ctl.agents) == 3  # type: ignore[union-attr]
+    robots[("yellow", 2)] = (-0.4, 3.15, 0.0)
+    ctl(_team_world(2.0, robots, 3, ball=(-0.4, 2.8)))  # in the area, but the ball within 0.5 m: it waits
+    assert ctl.leaving == {2} and not calls
+    ctl(_team_world(2.1, robots, 3))
+    assert ctl.off == {2} and calls == [(RobotId("yellow", 2), None)]
+    del robots[("yellow", 2)]  # out of the simulator
+    ctl(_team_world(5.0, robots, 4, command="FORCE_START"))
+    assert ctl.off == {2} and len(calls) == 1  # a robot comes back in a STOP only
+    acts = ctl(_team_world(6.0, robots, 4))
+    assert ctl.off == set() and [s["change"] for s in ctl.substitutions] == ["leaving", "off", "back"]
+    rid, (x, y, _th) = calls[1]
+    assert rid == RobotId("yellow", 2) and -1.0 <= x < 0.0 and abs(y + 2.9) < 1e-9  # own half, -y touch line
+    assert len(ctl.ctl.agents) == 4  # type: ignore[union-attr]
+
+
 def test_usage_errors_say_what_to_give(capsys):
     assert main(["match", "--vision", "udp://127.0.0.1:1"]) == 2
     assert "--radio URL" in capsys.readouterr().err

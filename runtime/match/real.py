@@ -197,11 +197,11 @@ class TeamController:
     Cards: the team keeps at most its ``max_allowed_bots`` (the referee's TeamInfo, in its game situation) on
     the field. A robot too many (chosen as the built-in match does: :func:`runtime.match.match.robot_to_take_off`)
     leaves its tactics and drives over the nearest touch line into the field margin within 1 m of the halfway
-    line, where the rules let the robot handler take it out: ``handler(rid, None)`` (the simulator turns it off);
-    when the allowance rises again, at the next STOP the handler puts it in on the team's touch line near the
-    halfway line (``handler(rid, (x, y, theta))``, team frame) and it rejoins the tactics. Without a handler (a
-    radio that is no simulator) the robot waits in the margin, stopped. Every change is a record in
-    :attr:`substitutions` (the built-in match's ``substitutions``)."""
+    line, where the rules let the robot handler take it out (the ball 0.5 m away or more): ``handler(rid,
+    None)`` (the simulator turns it off); when the allowance rises again, at the next STOP the handler puts it in
+    on the team's touch line near the halfway line (``handler(rid, (x, y, theta))``, team frame) and it rejoins
+    the tactics. Without a handler (a radio that is no simulator) the robot waits in the margin, stopped. Every
+    change is a record in :attr:`substitutions` (the built-in match's ``substitutions``)."""
 
     LEAVE_SPEED = 1.2  # m/s, within STOP's 1.5 m/s
     SUBSTITUTION_X = 1.0  # m: the substitution area reaches this far from the halfway line (the rules)
@@ -278,6 +278,7 @@ class TeamController:
             rid = RobotId(self.setup.colour, i)
             r = world.robots.get(rid)
             if r is not None and abs(r.y) >= fld.half_width + 0.05 and abs(r.x) <= self.SUBSTITUTION_X \
+                    and math.hypot(r.x - world.ball.x, r.y - world.ball.y) >= 0.5 \
                     and self.handler is not None and self.handler(rid, None):
                 self.leaving.discard(i)
                 self.off.add(i)

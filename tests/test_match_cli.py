@@ -69,9 +69,10 @@ def test_ctrl_c_ends_with_the_report_so_far(tmp_path):
                           str(log)], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          env=os.environ | {"PYTHONUNBUFFERED": "1"})
     # the log is opened once the teams are compiled and the match is set up (on loaded cores that took more
-    # than the 6 s this test once slept): then it plays (the match is 10 minutes of simulated time)
+    # than the 6 s this test once slept): then it plays (the match is 10 minutes of simulated time). The log is
+    # written to a hidden .part file and appears under its name only at the end: wait for the .part file
     for _ in range(600):
-        if log.exists() or p.poll() is not None:
+        if any(tmp_path.glob(".m.log.*.part")) or log.exists() or p.poll() is not None:
             break
         time.sleep(0.2)
     time.sleep(1.0)

@@ -468,6 +468,11 @@ impl NativeProp<'_, '_> {
 impl Propagator for NativeProp<'_, '_> {
     fn expand(&mut self, core: &Bound<'_, TreeCore>, i: i32) -> PyResult<Step> {
         self.rec.expansions += 1;
+        if self.rec.expansions & 31 == 0 {
+            // let other Python threads run (the live loop's radio, a watchdog), as the interpreter's switch
+            // interval would between Python expansions: a waiting thread takes the GIL here
+            self.py.allow_threads(|| ());
+        }
         self.states_of(i)?;
         if self.in_world != Some(i) {
             core.borrow().s.snap_into(i as usize, &mut self.snap);

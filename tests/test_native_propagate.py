@@ -119,3 +119,16 @@ def test_the_game_states_rules_refuse_the_same_children(state: str) -> None:
         refused += a.stats.rejected
     if state in ("direct_free_them", "ball_placement_them"):
         assert refused > 0  # the ball-distance rule really refused children here
+
+
+@pytest.mark.parametrize("options", [dict(widening=0.93, decision_frames=10.0), {}], ids=["dense-widening", "default"])
+def test_long_solves_past_the_recent_records(options: dict[str, Any]) -> None:
+    """3,000 expansions (past the Python tree's 1,024 recent records, with duplicate checks of old siblings and
+    nodes whose states were freed natively): the same tree, plan, actions and tactic states. Only the count of
+    Python replays differs: the Python core replays old nodes during the search, the native one keeps their
+    states natively and replays none there."""
+    for seed in (1, 2):
+        a, b = both(lambda: problem(EXAMPLES / "attacker.scene", goal="false", horizon=None),
+                    Budget(iterations=3000), seed, **options)
+        assert b.stats.propagator == "native" and len(b.tree) > 2000
+        assert signature(a)[:-1] == signature(b)[:-1], seed

@@ -430,6 +430,8 @@ struct NativeProp<'a, 'py> {
     /// the tree's horizon (`Tree._t_end`) and whether to keep BK-RRT's features (ball, our robots) per node
     t_end: f64,
     features: bool,
+    /// the tree's size before the solve
+    n0: i32,
     /// `tree.tactic_states(j)` for nodes this solve did not make (natively: NativeStates)
     fetch: Bound<'py, PyAny>,
     same: Bound<'py, PyAny>,
@@ -546,6 +548,17 @@ impl Propagator for NativeProp<'_, '_> {
             self.rec.switches.push((j, std::mem::take(&mut self.sws)));
         }
         self.rec.states.insert(j, std::mem::take(&mut self.out));
+        // the states of a node this solve made that is never expanded again, once it is past the newest RECENT
+        // (whose records are handed back), and no decision's child (never compared as a duplicate): freed, as
+        // the Python tree keeps none for it
+        let k = j - RECENT as i32;
+        if k >= self.n0 && self.rec.dropped.contains(&k) {
+            let t = core.borrow();
+            let pk = t.s.parent[k as usize];
+            if pk >= 0 && !t.s.has(pk as usize, STOCHASTIC) {
+                self.rec.states.remove(&k);
+            }
+        }
         self.in_world = Some(j);
         Ok(Step { node: Some(j), goal, busy })
     }
@@ -607,7 +620,7 @@ pub fn solve_propagate<'py>(
     let gen = Rc::new(RefCell::new(gen_from_py(&rng)?));
     let mut prop = NativeProp {
         py, p, ctrl, prog, world: world.borrow_mut(), game: g, mirrored: mg, ruled, exempt, gen: gen.clone(),
-        keep_all, t_end, features, fetch, same, rec: Records::default(), in_world: None, parent: Picture::default(),
+        keep_all, t_end, features, n0: core.borrow().s.len() as i32, fetch, same, rec: Records::default(), in_world: None, parent: Picture::default(),
         child: Picture::default(), snap: Vec::new(), acts: Vec::new(), out: Vec::new(), sws: Vec::new(),
         contacts: Vec::new(),
     };

@@ -99,16 +99,3 @@ def test_balls_without_a_finite_value_give_the_same_answer() -> None:
                 ctx = Context(WorldState(0.0, ball, {}), field, field.regions, ME)
                 assert toward(ctx) is p.ball_toward(ctx, region, 0.1, 0.5), ball
                 assert inside(ctx) is p.ball_in(ctx, region), ball
-
-
-def test_field_regions_are_made_once_per_field_and_bounded() -> None:
-    """Field.regions is asked every frame: one dict per field, the same each time; fields made in a loop
-    don't pile up in the cache."""
-    from runtime.world import field as field_module
-    from runtime.world.field import Field
-
-    f = Field.division("A")
-    assert f.regions is f.regions and f.regions["own_goal"].anchor == (-6.0, 0.0)
-    for _ in range(500):
-        assert Field.division("B").regions["center_circle"].r == 0.5
-    assert len(field_module._REGIONS) <= 64

@@ -138,16 +138,6 @@ class Field:
 
     @property
     def regions(self) -> dict[str, Region]:
-        """The named regions of this field, made once per field and shared by every caller (don't modify it):
-        skills, predicates and the match's planner ask for it every frame."""
-        made = _REGIONS.get(id(self))  # by identity (hashing the ten dimensions cost more than the lookup saves)
-        if made is None:
-            if len(_REGIONS) >= 64:  # fields made over and over (Field.division in a loop) must not pile up
-                _REGIONS.clear()
-            made = _REGIONS[id(self)] = (self, self._make_regions())  # the field kept: its id stays its own
-        return made[1]
-
-    def _make_regions(self) -> dict[str, Region]:
         hl, hw, gw, gd = self.half_length, self.half_width, self.goal_width / 2, self.goal_depth
         dd, dw = self.defense_depth, self.defense_width / 2
         return {
@@ -164,5 +154,4 @@ class Field:
         }
 
 
-_REGIONS: dict[int, tuple[Field, dict[str, Region]]] = {}
 REGION_NAMES = tuple(Field().regions)

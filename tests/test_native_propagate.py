@@ -19,6 +19,15 @@ native = core.native_module()
 pytestmark = pytest.mark.skipif(native is None or not hasattr(native, "solve_propagate"),
                                 reason="the native core is not built (scripts/build-native)")
 
+
+
+@pytest.fixture(autouse=True)
+def _native_worlds(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The scenes' worlds and controllers on the native core (the comparisons name the planner's core), also in
+    the suite's run with TACTIC_CORE=python."""
+    monkeypatch.setenv(core.ENV, "native")
+
+
 SCENES = [(BENCH / "scenes.tactic", s) for s in ("navigate", "score_vs_keeper", "pass_vs_defenders", "full_3v3",
                                                  "full_6v6")]
 SCENES += [(EXAMPLES / "attacker.scene", None), (EXAMPLES / "pass_and_shoot.scene", None)]

@@ -106,10 +106,12 @@ BENCH = compile_paths([ROOT / "benchmarks" / "scenes.tactic"]).library
 
 
 @pytest.mark.parametrize("name", EXPAND_SCENES)
-def test_one_native_expansion_is_restore_act_step_as_in_python(name: str) -> None:
+def test_one_native_expansion_is_restore_act_step_as_in_python(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
     """``NativeController.expand``: restore a snapshot, act over the world's picture, step - in one call, the
     tactic states native between calls; against Python's restore, state, act and step on the same snapshots."""
     from runtime.native.controller import native_controller
+
+    monkeypatch.setenv(core.ENV, "native")  # the scenes' worlds on the native core also in the suite's python run
 
     run_p = build_scene(BENCH.scenes[name], BENCH)
     run_n = build_scene(BENCH.scenes[name], BENCH)

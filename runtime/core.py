@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import sys
+import threading
 import zlib
 from pathlib import Path
 from types import ModuleType
@@ -22,6 +23,7 @@ CORES = ("auto", "python", "native")
 ENV = "TACTIC_CORE"
 
 _native: ModuleType | None = None
+_LOCK = threading.Lock()
 _tried = False
 _noticed = False
 _why = ""
@@ -47,21 +49,29 @@ def source_crc(src: Path) -> str | None:
 def native_module() -> ModuleType | None:
     """The extension module, or None when it cannot be imported or was built from older source than the
     checkout's native/ (an editable install is not rebuilt by ``git pull``); the reason is kept for the notice."""
-    global _native, _tried, _why
-    if not _tried:
-        _tried = True
-        try:
-            from . import _native as mod  # type: ignore[attr-defined]
-        except ImportError as e:
-            _why = f"{e}"
-        else:
-            built = getattr(mod, "source_crc", lambda: None)()
-            here = source_crc(Path(__file__).resolve().parent.parent / "native")
-            if here is not None and built != here:
-                _why = "it was built from older source than native/ holds: rebuild it"
-            else:
-                _native = mod
+    global _tried
+    if _tried:
+        return _native
+    with _LOCK:  # two threads' first calls at once (a match's team loops): the second waits for the first's answer
+        if not _tried:
+            _load()
+            _tried = True
     return _native
+
+
+def _load() -> None:
+    global _native, _why
+    try:
+        from . import _native as mod  # type: ignore[attr-defined]
+    except ImportError as e:
+        _why = f"{e}"
+        return
+    built = getattr(mod, "source_crc", lambda: None)()
+    here = source_crc(Path(__file__).resolve().parent.parent / "native")
+    if here is not None and built != here:
+        _why = "it was built from older source than native/ holds: rebuild it"
+    else:
+        _native = mod
 
 
 def resolve(choice: str | None = None) -> Core:

@@ -106,3 +106,28 @@ def test_stale_extension_is_refused(tmp_path: Path) -> None:
 @needs_native
 def test_built_extension_matches_its_source() -> None:
     assert native.source_crc() == core.source_crc(Path(core.__file__).resolve().parent.parent / "native")
+
+
+@needs_native
+def test_first_calls_from_many_threads_all_see_the_extension(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A match's team loops ask for the core at once: none may see 'not built' while another is still loading
+    it (the second thread got None and raised CoreError mid-match)."""
+    import threading
+    import time
+
+    monkeypatch.setattr(core, "_tried", False)
+    monkeypatch.setattr(core, "_native", None)
+    real = core.source_crc
+
+    def slow(src: Path) -> str | None:
+        time.sleep(0.05)
+        return real(src)
+
+    monkeypatch.setattr(core, "source_crc", slow)
+    seen: list[object] = []
+    threads = [threading.Thread(target=lambda: seen.append(core.native_module())) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert seen == [native] * 4

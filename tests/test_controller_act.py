@@ -75,6 +75,8 @@ def test_two_controllers_over_one_team_compile_each_tactic_once(monkeypatch: pyt
     from runtime.stp import codegen
     from tactic_dsl import compile_condition
 
+    monkeypatch.setenv("TACTIC_CORE", "python")  # the Python core's compiled code (the native one compiles none)
+
     lib = compile_paths([FILES[0]]).library
     scene = lib.scenes["full_6v6"]
     run = build_scene(scene, lib)

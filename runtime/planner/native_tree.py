@@ -50,6 +50,14 @@ class NativeTree(Tree):
         self.free_leaves = core.free(False)
         self.free_internal = core.free(True)
 
+    def release(self) -> None:
+        """``Tree.release``, and the lazy record window's reference back to the tree (a cycle that left every
+        dropped native tree to the cyclic collector)."""
+        super().release()
+        rec = self._recent
+        if isinstance(rec, _LazyRecent):
+            rec._tree = rec._nat = None
+
     @property  # type: ignore[override]
     def through(self) -> bool:
         return bool(self.core.through)
@@ -340,13 +348,15 @@ class _LazyRecent(dict):  # type: ignore[type-arg]
 
     def __init__(self, tree: NativeTree, nat: Any, items: dict[int, Any]):
         super().__init__(items)
-        self._tree, self._nat = tree, nat
+        self._tree: NativeTree | None = tree
+        self._nat = nat
         self._ids: list[RobotId] | None = None
 
     def _made(self, j: int, v: Any) -> Any:
         if type(v) is not _Pending:
             return v
         t = self._tree
+        assert t is not None, "a released tree's record was read"
         ids = self._ids
         if ids is None:
             ids = self._ids = sorted(t.problem.world.state().robots)

@@ -171,9 +171,10 @@ def test_run_reports_game_states_and_guard_corrections_as_json(capsys) -> None:
     rep = out["report"]
     assert out["exit"] == code == 1 and out["scene"] == "attacker_vs_keeper"
     # the referee's socket opens with the run and the sender sends every 50 ms: the frames before its first
-    # packet is heard (at most 3 at 60 Hz) are open play; every frame from then on is STOP, and each commits
+    # packet is heard are open play (--lockstep runs frames as fast as it can: 3 in those 50 ms on the Python
+    # core, 14 on the native one); every frame from then on is STOP, and each commits
     before = rep["frames"] - rep["game_frames"]["stop"]
-    assert 0 <= before <= 3 and rep["game_frames"].get("running", 0) == before, rep["game_frames"]
-    assert rep["game_frames"]["stop"] == rep["committed"]["stop"] >= rep["frames"] - 3
+    assert 0 <= before <= rep["frames"] // 3 and rep["game_frames"].get("running", 0) == before, rep["game_frames"]
+    assert rep["game_frames"]["stop"] == rep["committed"]["stop"] == rep["frames"] - before
     assert isinstance(rep["guard"], dict) and isinstance(rep["guard_after_grace"], dict)
     assert rep["referee_silences"] == 0 and "referee" in rep["referee_text"]

@@ -208,6 +208,15 @@ impl NativeController {
         }).collect()
     }
 
+    /// Per agent: the first part of its native tactic called back into Python (a plugin skill, an expression
+    /// calling a plugin function, a normal draw), None when nothing is (or the agent is not native).
+    fn python_callbacks(&self) -> Vec<Option<String>> {
+        self.slots.iter().map(|s| match &s.native {
+            Some((t, true)) => Some(t.python_part().unwrap_or_else(|| "a part runs in Python".into())),
+            _ => None,
+        }).collect()
+    }
+
     /// `Controller.act(world, states, rng)` -> (actions by robot, next states, b_AND, switches).
     fn act(&self, py: Python<'_>, world: &Bound<'_, PyAny>, states: &Bound<'_, PyAny>, rng: &Bound<'_, PyAny>
     ) -> PyResult<(PyObject, PyObject, bool, PyObject)> {
@@ -376,7 +385,8 @@ impl NativeController {
         Ok(PyTuple::new(py, out)?.into_any().unbind())
     }
 
-    /// Why `expand` cannot run (None: it can).
+    /// Why `expand` (and the native propagator) cannot run (None: it can; parts called back into Python are
+    /// called back there too).
     fn expand_refusal(&self) -> Option<String> {
         if self.directors.is_some() {
             return Some("a director (play or playbook) chooses the tactics in Python".into());
@@ -403,12 +413,20 @@ impl NativeController {
         w.world.restore(snap).map_err(pyo3::exceptions::PyValueError::new_err)?;
         let mut pic = Picture::default();
         w.world.picture(&mut pic);
+        // the world as Python's `SimWorld.state()` has it, for the parts called back into Python
+        let pyw = if self.callback_part().is_some() {
+            let (ball, robots) = w.state_parts(py)?;
+            Some(python_world(py, w.world.t, &ball, &robots, game)?)
+        } else {
+            None
+        };
         let mut lazy = Rng::of(rng);
         let mut acts = Vec::new();
         let mut out = Vec::new();
         let mut sws = Vec::new();
         // the generator is read only if a tick draws (Rng loads it on the first draw)
-        let r = self.act_native(&pic, &rules, &states.states, &mut lazy, &mut acts, &mut out, &mut sws);
+        let r = self.act_native(&pic, &rules, &states.states, &mut lazy, pyw.as_ref(), &mut acts, &mut out,
+                                &mut sws);
         let busy = r.map_err(|e| to_pyerr(py, e))?;
         lazy.finish()?;
         let n = w.world.step(&acts, dt).map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("{e:?}")))?.len();
@@ -439,22 +457,36 @@ impl NativeController {
         switch_to_py(py, &self.slots[k].robot, sw)
     }
 
-    /// Why the controller cannot act without Python (an agent on the Python path or with Python parts).
+    /// Why the controller cannot act natively (an agent on the Python path: its whole tick is Python's).
     pub fn python_agent(&self) -> Option<String> {
         self.slots.iter().find_map(|s| match &s.native {
             _ if s.script.is_some() => None,
-            Some((_, false)) => None,
-            Some((t, true)) => Some(t.python_part().unwrap_or_else(|| "a part runs in Python".into())),
+            Some(_) => None,
             None => Some(s.why.clone().unwrap_or_else(|| "not a tactic agent".into())),
+        })
+    }
+
+    /// The first part of a native agent's tactic called back into Python (None: the controller acts without
+    /// Python).
+    pub fn callback_part(&self) -> Option<String> {
+        self.slots.iter().find_map(|s| match &s.native {
+            Some((t, true)) if s.script.is_none() => {
+                Some(t.python_part().unwrap_or_else(|| "a part runs in Python".into()))
+            }
+            _ => None,
         })
     }
 
     /// `act` natively over a picture: the next states into `out`, the actions in the picture's robot order into
     /// `acts` (STOP for a robot no agent drives), the switches (agent index, switch); -> b_AND. Every agent must
-    /// be native (`python_agent()` is None). Directors are not run here (a controller with directors has none
-    /// native... it is refused by `native_expander`).
-    pub fn act_native(&self, pic: &Picture, rules: &Rules<'_>, states: &[AgentState], rng: &mut Rng<'_>,
-                      acts: &mut Vec<Action>, out: &mut Vec<AgentState>, switches: &mut Vec<(usize, SwitchRec)>
+    /// be native (`python_agent()` is None); the parts called back into Python see `py_world`, Python's
+    /// `WorldState` of `pic` (required when `callback_part()` is some), in their agent's context, as `act_loop`
+    /// sets it, and draw from `rng`'s Python generator. Directors are not run here (a controller with
+    /// directors is refused by `expand_refusal`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn act_native<'py>(&self, pic: &Picture, rules: &Rules<'_>, states: &[AgentState], rng: &mut Rng<'py>,
+                           py_world: Option<&Bound<'py, PyAny>>, acts: &mut Vec<Action>, out: &mut Vec<AgentState>,
+                           switches: &mut Vec<(usize, SwitchRec)>
     ) -> Result<bool, crate::tactic::value::TErr> {
         if states.len() != self.slots.len() {
             return Err(TErr::Msg(format!("{} states for {} agents", states.len(), self.slots.len())));
@@ -463,6 +495,10 @@ impl NativeController {
         acts.resize(pic.robots.len(), Action::STOP);
         out.clear();
         let mpic = if self.slots.iter().any(|s| s.mirrored) { Some(mirror(pic)) } else { None };
+        // Python's side for the parts called back, made on first need: the memo dicts of act_loop (one per
+        // picture, shared by the robots that see it) and the mirrored world
+        let mut memo: [Option<Bound<'py, PyDict>>; 2] = [None, None];
+        let mut mworld: Option<Bound<'py, PyAny>> = None;
         let mut busy_all = true;
         for (k, s) in self.slots.iter().enumerate() {
             let ts = &states[k];
@@ -479,11 +515,40 @@ impl NativeController {
                 out.push(AgentState::Script(i));
                 continue;
             }
-            let (Some((t, false)), AgentState::Tactic(ts)) = (&s.native, ts) else {
+            let (Some((t, callbacks)), AgentState::Tactic(ts)) = (&s.native, ts) else {
                 return Err(crate::tactic::value::TErr::Msg("an agent is not native".into()));
             };
-            let (p, gm) = if s.mirrored { (mpic.as_ref().expect("mirrored"), rules.mirrored) } else { (pic, rules.game) };
-            let mut env = new_env(p, gm, s.me, std::mem::replace(rng, Rng { state: None, src: None }), None);
+            let Some(p) = (if s.mirrored { mpic.as_ref() } else { Some(pic) }) else {
+                return Err(TErr::Msg("no mirrored picture".into()));
+            };
+            let gm = if s.mirrored { rules.mirrored } else { rules.game };
+            let pyenv = if *callbacks {
+                let Some(w) = py_world else {
+                    return Err(TErr::Msg(format!("{}: called back into Python, and this native run has no Python \
+                                                  world (use the Python core)", t.python_part().unwrap_or_default())));
+                };
+                let py = w.py();
+                let w = if s.mirrored {
+                    if mworld.is_none() {
+                        mworld = Some(self.mirror_world.bind(py).call1((w,))?);
+                    }
+                    mworld.as_ref().unwrap_or(w)
+                } else {
+                    w
+                };
+                let m = &mut memo[s.mirrored as usize];
+                if m.is_none() {
+                    *m = Some(PyDict::new(py));
+                }
+                let ctx = s.ctx.bind(py);
+                ctx.setattr("world", w)?;
+                ctx.setattr("memo_world", w)?;
+                ctx.setattr("memo", m.as_ref())?;
+                Some(PyEnv { ctx: ctx.clone() })
+            } else {
+                None
+            };
+            let mut env = new_env(p, gm, s.me, std::mem::replace(rng, Rng { state: None, src: None }), pyenv);
             let r = t.tick(&mut env, ts, true);
             *rng = env.rng;
             let (mut a, nts, sw) = r?;
@@ -507,6 +572,18 @@ impl NativeController {
     }
 }
 
+
+/// Python's `WorldState` as `SimWorld.state()` makes it: `world_state(t, ball, MappingProxyType(robots), game)`
+/// (runtime/world/types.py), from the native world's `state_parts`.
+pub fn python_world<'py>(py: Python<'py>, t: f64, ball: &Bound<'py, PyAny>, robots: &Bound<'py, PyDict>,
+                         game: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    static MAKE: pyo3::sync::GILOnceCell<(PyObject, PyObject)> = pyo3::sync::GILOnceCell::new();
+    let (make, proxy) = MAKE.get_or_try_init(py, || -> PyResult<_> {
+        Ok((py.import("runtime.world.types")?.getattr("world_state")?.unbind(),
+            py.import("types")?.getattr("MappingProxyType")?.unbind()))
+    })?;
+    make.bind(py).call1((t, ball, proxy.bind(py).call1((robots,))?, game))
+}
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeStates>()?;

@@ -1,9 +1,11 @@
 """``Controller.act`` on the native core: runtime._native's ``NativeController`` made from a Python ``Controller``
-(runtime/stp/team.py). A tactic agent runs on the native automaton (runtime/native/tactics.py) when every part of
-its tactic is native - or, with ``callbacks=True``, also when parts call back into Python; scripted paths and
-velocity profiles run natively too; any other agent (a play's role, a tactic that is not a ``BoundTactic``, a
-part that is not native) keeps the Python path, and ``python_reasons()`` says why per agent. Directors (plays,
-playbooks) run in Python first, as in ``act_loop``; the game's rules natively for native agents.
+(runtime/stp/team.py). A tactic agent runs on the native automaton (runtime/native/tactics.py), its parts that are
+not native (a plugin skill's enter/tick, an expression calling a plugin function, a normal draw) called back into
+Python one by one (``python_callbacks()`` names the first per agent) - or, with ``callbacks=False``, only when
+every part is native; scripted paths and velocity profiles run natively too; any other agent (a play's role, a
+tactic that is not a ``BoundTactic``, one bound with the reference closures) keeps the Python path, and
+``python_reasons()`` says why per agent. Directors (plays, playbooks) run in Python first, as in ``act_loop``; the
+game's rules natively for native agents.
 """
 
 from __future__ import annotations
@@ -41,8 +43,10 @@ def _floats(*xs: Any) -> bool:
     return all(type(x) is float for x in xs)
 
 
-def native_controller(c: Controller, callbacks: bool = False) -> Any:
-    """The native controller of ``c``'s agents (their contexts are ``c``'s own, so both paths see one state)."""
+def native_controller(c: Controller, callbacks: bool = True) -> Any:
+    """The native controller of ``c``'s agents (their contexts are ``c``'s own, so both paths see one state).
+    ``callbacks=False``: an agent whose tactic has a part in Python takes the Python path for its whole tactic
+    (the behaviour before the call backs; for comparisons)."""
     from .. import core
 
     mod = core.native_module()

@@ -10,8 +10,9 @@ built-ins that depend only on their arguments, the robot or the field folded by 
 robot's context, point arguments converted as ``to_point`` does. So a native value is the Python value, bit for bit.
 
 Plugin world functions (registered by users in Python, or a built-in's name given another implementation) are
-not native: the lowering raises ``LowerError`` naming the function, and the caller runs that tactic in Python
-(no call back into Python from the native evaluator: a tactic is either wholly native or wholly Python).
+not native: the lowering raises ``LowerError`` naming the function. ``lower_tactic(bt, ctx, partial=True)``
+lowers every other expression and leaves None for each one that has none: the native automaton calls only those
+back into Python (runtime/native/tactics.py), the native evaluator itself never calls Python.
 """
 
 from __future__ import annotations
@@ -342,7 +343,7 @@ class LoweredSample:
     """A distribution's draw (``uniform``, ``normal``, ``choice``, ``uniform_in``) and its arguments' roots."""
 
     dist: str
-    args: list[int]
+    args: list[int | None]  # None: no native form (lowered with ``partial``)
 
 
 @dataclass
@@ -350,11 +351,12 @@ class LoweredState:
     """One state's roots: guards and branch probabilities by clause, skill arguments and lets."""
 
     name: str
-    guards: list[int] = field(default_factory=list)  # by clause, as the tactic runs them (the timeout first)
-    probabilities: list[list[int]] = field(default_factory=list)  # by clause, by branch
+    # the roots; None for an expression with no native form (only when lowered with ``partial``)
+    guards: list[int | None] = field(default_factory=list)  # by clause, as the tactic runs them (the timeout first)
+    probabilities: list[list[int | None]] = field(default_factory=list)  # by clause, by branch
     args: dict[str, int] = field(default_factory=dict)  # skill arguments evaluated each tick (points as points)
     samples: dict[str, LoweredSample] = field(default_factory=dict)  # skill arguments drawn on entry
-    lets: list[tuple[int, str, int | LoweredSample]] = field(default_factory=list)  # (slot, name, root or draw)
+    lets: list[tuple[int, str, int | LoweredSample | None]] = field(default_factory=list)  # (slot, name, root/draw)
     child: LoweredTactic | None = None  # a state that runs a sub-tactic
 
 
@@ -364,50 +366,62 @@ class LoweredTactic:
 
     name: str
     program: Program
-    lets: list[tuple[int, str, int | LoweredSample]]
+    lets: list[tuple[int, str, int | LoweredSample | None]]
     states: list[LoweredState]
 
 
-def _lower_value(lw: Lowering, a: m.Value | m.Sample, params: dict[str, Any], is_point: bool = False
-                 ) -> int | LoweredSample:
+def _root(lw: Lowering, e: m.Expr, params: dict[str, Any], is_point: bool, partial: bool) -> int | None:
+    """``lw.root``; with ``partial`` None instead of ``LowerError`` (the nodes made before the error stay in the
+    program, unreachable from any root)."""
+    if not partial:
+        return lw.root(e, params, is_point)
+    try:
+        return lw.root(e, params, is_point)
+    except LowerError:
+        return None
+
+
+def _lower_value(lw: Lowering, a: m.Value | m.Sample, params: dict[str, Any], is_point: bool = False,
+                 partial: bool = False) -> int | LoweredSample | None:
     if isinstance(a, m.Value):
-        return lw.root(a.expr, params, is_point)
-    return LoweredSample(a.dist, [lw.root(x, params) for x in a.args])
+        return _root(lw, a.expr, params, is_point, partial)
+    return LoweredSample(a.dist, [_root(lw, x, params, False, partial) for x in a.args])
 
 
-def _lower_into(lw: Lowering, bt: BoundTactic) -> LoweredTactic:
+def _lower_into(lw: Lowering, bt: BoundTactic, partial: bool = False) -> LoweredTactic:
     params = bt.params
     t = bt.tactic
-    lets = [(x.slot, x.name, _lower_value(lw, x.value, params)) for x in t.lets]
+    lets = [(x.slot, x.name, _lower_value(lw, x.value, params, False, partial)) for x in t.lets]
     states = []
     for st, ms in zip(bt.states, t.states, strict=True):
         out = LoweredState(st.name)
         for c in st.model_clauses:
-            out.guards.append(lw.root(c.condition, params))
-            out.probabilities.append([lw.root(b.probability, params) for b in c.branches])
-        out.lets = [(x.slot, x.name, _lower_value(lw, x.value, params)) for x in ms.lets]
+            out.guards.append(_root(lw, c.condition, params, False, partial))
+            out.probabilities.append([_root(lw, b.probability, params, False, partial) for b in c.branches])
+        out.lets = [(x.slot, x.name, _lower_value(lw, x.value, params, False, partial)) for x in ms.lets]
         if ms.call is not None:
             sig = bt.registry.skills[ms.call.skill]
             for q in sig.params:
                 a = ms.call.args.get(q.name)
                 if a is None:
                     continue
-                v = _lower_value(lw, a, params, q.type == "point")
+                v = _lower_value(lw, a, params, q.type == "point", partial)
                 if isinstance(v, LoweredSample):
                     out.samples[q.name] = v
-                else:
+                elif v is not None:
                     out.args[q.name] = v
         if st.child is not None:
-            out.child = _lower_into(lw, st.child)
+            out.child = _lower_into(lw, st.child, partial)
         states.append(out)
     return LoweredTactic(t.name, Program([], [], []), lets, states)
 
 
-def lower_tactic(bt: BoundTactic, ctx: Context) -> LoweredTactic:
+def lower_tactic(bt: BoundTactic, ctx: Context, partial: bool = False) -> LoweredTactic:
     """Every expression of ``bt`` (and its sub-tactics) for the robot of ``ctx``, as one native program;
-    raises ``LowerError`` when one has no native form (a plugin function): the tactic then runs in Python."""
+    raises ``LowerError`` when one has no native form (a plugin function) - or, with ``partial``, gives None as
+    the root of each such expression (called back into Python by the native automaton)."""
     lw = Lowering(bt.registry, ctx)
-    out = _lower_into(lw, bt)
+    out = _lower_into(lw, bt, partial)
     prog = lw.program()
 
     def share(x: LoweredTactic) -> None:

@@ -3,8 +3,9 @@
 runtime/native/lower.py, where it exists) or a call back into the reference closure of runtime/stp/closures.py,
 each skill natively (n3's, runtime/native/skills.py) or as a call back into the Python skill (a plugin).
 
-``native_tactic(bt)`` gives the native tactic; its ``python_part()`` says which part, if any, still runs in
-Python (then the controller keeps the agent on the Python path: ``why_python``).
+``native_tactic(bt)`` gives the native tactic; its ``python_part()`` says which part, if any, is called back
+into Python (a plugin skill's enter/tick, an expression calling a plugin function, a normal draw): the agent stays
+native and only those parts run in Python (runtime/native/controller.py).
 """
 
 from __future__ import annotations
@@ -33,15 +34,15 @@ def _expr(e: m.Expr, fn: Any, bt: BoundTactic, root: int | None = None, prog: An
 
 
 def _lowered(bt: BoundTactic, ctx: Context | None) -> Any:
-    """n2's lowering of the whole tactic for the robot of ``ctx`` (one program), or None where it has none (a
-    plugin function: the closures are called back instead)."""
+    """n2's lowering of the whole tactic for the robot of ``ctx`` (one program), each expression without a native
+    form (one calling a plugin function) left out: only its closure is called back; None without a context."""
     if ctx is None:
         return None
     from .lower import LowerError, lower_tactic
 
     try:
-        return lower_tactic(bt, ctx)
-    except LowerError:
+        return lower_tactic(bt, ctx, partial=True)
+    except LowerError:  # (not an expression's: e.g. the native core not built) every expression called back
         return None
 
 

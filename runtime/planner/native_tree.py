@@ -178,9 +178,12 @@ def solve_native(planner: PlannerBase, problem: Problem, budget: Budget, seed: i
             tree, prop, spec, rng, budget, timed, root, score_from, root_goal, progress)
     if hasattr(planner, "widen"):
         planner.widen, planner.deepen, planner.duplicates = widen, deepen, dups  # type: ignore[attr-defined]
+    # the native propagator may call parts of the tactics back into Python (plugins): named after "native, "
+    called = next((c for c in prop[0].python_callbacks() if c), None) if prop is not None else None
     stats = Stats(iterations=it, nodes=len(tree), rejected=tree.rejected, elapsed=term.elapsed(),
                   widen=getattr(planner, "widen", 0), deepen=getattr(planner, "deepen", 0),
-                  propagator="native" if prop is not None else f"python: {why}")
+                  propagator=f"python: {why}" if prop is None else
+                  "native" if called is None else f"native, calling back into Python: {called}")
     stop = stop_reason(tree, goal_node, stuck, term, it, refused0, root)
     return Result(goal_node is not None, goal_node, best, best_score, tree, stats, planner.name, seed,
                   dict(tree.rejections), stop)

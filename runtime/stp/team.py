@@ -123,8 +123,9 @@ class Controller:
     agents: list[Agent]
     specs: dict[RobotId, Any] = dc_field(default_factory=dict)
     # which core runs ``act``: "python", "native", "auto" or None ($TACTIC_CORE, else auto; runtime/core.py). On
-    # the native core each tactic agent whose tactic is native runs in runtime._native (bit-identical); the others
-    # keep the Python path, and ``native_reasons`` says why per agent after the first ``act``
+    # the native core each tactic agent runs in runtime._native (bit-identical), the parts of its tactic written in
+    # Python (plugins) called back one by one (``native_callbacks`` names them per agent); agents that are not
+    # tactics keep the Python path, and ``native_reasons`` says why per agent after the first ``act``
     core: str | None = None
 
     def __post_init__(self) -> None:
@@ -150,6 +151,7 @@ class Controller:
         self._directors = tuple((d, tuple(idx)) for d, idx in directors.values())
         self._act: Any = self._first_act  # the written-out act (or the native one), made on the first call
         self.native_reasons: list[str | None] | None = None  # per agent on the native core: None = native
+        self.native_callbacks: list[str | None] | None = None  # per native agent: a part called back into Python
 
     def _first_act(self, world: WorldState, states: tuple[Any, ...], rng: np.random.Generator) -> Any:
         self._act = None
@@ -158,6 +160,7 @@ class Controller:
 
             nat = native_controller(self)
             self.native_reasons = nat.python_reasons()
+            self.native_callbacks = nat.python_callbacks()
             if any(r is None for r in self.native_reasons):  # else the written-out Python act is the faster
                 self._act = nat.act
         if self._act is None:

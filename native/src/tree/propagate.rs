@@ -432,6 +432,9 @@ struct NativeProp<'a, 'py> {
     features: bool,
     /// the tree's size before the solve
     n0: i32,
+    /// the parts of the tactics called back into Python (plugins): the world's situation object, the numpy
+    /// Generator they draw from (the native stream handed over around such a draw); None: no call backs
+    callbacks: Option<(Bound<'py, PyAny>, Bound<'py, PyAny>)>,
     /// `tree.tactic_states(j)` for nodes this solve did not make (natively: NativeStates)
     fetch: Bound<'py, PyAny>,
     same: Bound<'py, PyAny>,
@@ -472,7 +475,8 @@ impl Propagator for NativeProp<'_, '_> {
         self.rec.expansions += 1;
         if self.rec.expansions & 31 == 0 {
             // let other Python threads run (the live loop's radio, a watchdog), as the interpreter's switch
-            // interval would between Python expansions: a waiting thread takes the GIL here
+            // interval would between Python expansions: a waiting thread takes the GIL here. Only here: the
+            // rest of the solve, the parts called back into Python included, runs with the GIL held
             self.py.allow_threads(|| ());
         }
         self.states_of(i)?;
@@ -486,12 +490,26 @@ impl Propagator for NativeProp<'_, '_> {
         self.in_world = None;
         let before = *self.gen.borrow();
         let mut rng = Rng::native(before);
+        // the parts called back into Python see the world as `SimWorld.state()` gives it (the parent's), and
+        // draw from the numpy Generator the native stream is written into first (and read back after)
+        let pyw = match &self.callbacks {
+            Some((game, gen)) => {
+                rng.src = Some(gen.clone());
+                let (ball, robots) = self.world.state_parts(self.py)?;
+                Some(crate::controller::python_world(self.py, self.world.world.t, &ball, &robots, game)?)
+            }
+            None => None,
+        };
         let rules = Rules { game: &self.game, mirrored: &self.mirrored, ruled: self.ruled };
         let states = &self.rec.states[&i];
         self.sws.clear();
-        let r = self.ctrl.act_native(&self.parent, &rules, states, &mut rng, &mut self.acts, &mut self.out,
-                                     &mut self.sws);
-        let after = rng.state.expect("a native generator stays");
+        let r = self.ctrl.act_native(&self.parent, &rules, states, &mut rng, pyw.as_ref(), &mut self.acts,
+                                     &mut self.out, &mut self.sws);
+        let after = match (rng.state.take(), &rng.src) {
+            (Some(g), _) => g,
+            (None, Some(src)) => gen_from_py(src)?, // the last draw was numpy's
+            (None, None) => return Err(PyValueError::new_err("the native generator was lost")),
+        };
         *self.gen.borrow_mut() = after;
         let busy = r.map_err(|e| to_pyerr(self.py, e))?;
         let drew = after != before;
@@ -618,9 +636,10 @@ pub fn solve_propagate<'py>(
     let ruled = !game.is(&running);
     let exempt = p.exempting(&g);
     let gen = Rc::new(RefCell::new(gen_from_py(&rng)?));
+    let callbacks = if ctrl.callback_part().is_some() { Some((game.clone(), rng.clone())) } else { None };
     let mut prop = NativeProp {
         py, p, ctrl, prog, world: world.borrow_mut(), game: g, mirrored: mg, ruled, exempt, gen: gen.clone(),
-        keep_all, t_end, features, n0: core.borrow().s.len() as i32, fetch, same, rec: Records::default(), in_world: None, parent: Picture::default(),
+        keep_all, t_end, features, n0: core.borrow().s.len() as i32, callbacks, fetch, same, rec: Records::default(), in_world: None, parent: Picture::default(),
         child: Picture::default(), snap: Vec::new(), acts: Vec::new(), out: Vec::new(), sws: Vec::new(),
         contacts: Vec::new(),
     };

@@ -353,7 +353,7 @@ impl NativeWorld {
     }
 
     /// The state's ball and robots: `(BallState, {rid: RobotState})` as `SimWorld._make_state` builds them.
-    fn state_parts<'py>(&mut self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
+    pub fn state_parts<'py>(&mut self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
         let mut pic = crate::picture::Picture::default();
         self.world.picture(&mut pic);
         let b = pic.ball;

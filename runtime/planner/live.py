@@ -56,6 +56,8 @@ def _possession_differs(ws: WorldState, expect: WorldState, robots: tuple[RobotI
 # ------------------------------------------------------------------------------------------------------
 
 
+_STUCK = "no node can be extended"  # how planners.stop_reason begins when the search found nothing to extend
+
 _COLOUR_SWAP: dict[str, Team] = {"blue": "yellow", "yellow": "blue"}
 
 
@@ -201,11 +203,13 @@ class LivePlanner:
         self.expansions = 0  # search expansions over the run (both cores count the same: bit-identical loops)
         self.search_time = 0.0  # seconds the searches took (their own clock: CPU or wall, as the budget counts)
         self.cycles = 0  # search cycles
+        self.idle_cycles = 0  # cycles whose search found no node to extend below the robots' (then it waits)
         self.planning_time = 0.0
         self.rebuilds = 0  # planner worlds built (field or robot set changed)
         self.followed = 0  # frames that followed a plan step
         self.reactive_frames = 0  # frames that ran the tactics on the observed world
         self.idle_frames = 0  # frames with nothing to command (no problem yet)
+        self.drove_at: float | None = None  # the world time (ws.t) of the first frame our robots were driven
         self.committed = 0
         self.guarded = 0  # committed with some robots' commands changed by the referee guard
         self.discarded = 0
@@ -323,6 +327,8 @@ class LivePlanner:
             return {}
         if self._ctrl is None or len(self._ctrl) != len(live.reactive.agents):
             self._ctrl = live.initial_ctrl(ws, self._rng, self._ctrl)
+        if self.drove_at is None:
+            self.drove_at = ws.t
         self._unposted = _Obs(wkey, f, self._ctrl, key, extras, live)
         mine = live.key[1]
         wsp = wkey if mine == ids else WorldState(ws.t, ws.ball, {r: s for r, s in ws.robots.items() if r in mine},
@@ -559,12 +565,20 @@ class LivePlanner:
                 tree, cur, anchor, frame0 = self._new_tree(obs, live, tree, hint, diverged)
         if self._closed:
             return False
+        stuck = False
         if not self._solved:
-            self._search(p, tree, cur)
+            stuck = self._search(p, tree, cur)
         root = cur if anchor is None else anchor
         path = self._plan_path(tree, cur, root)
         self._publish(tree, path, frame0, root)
         self._time_cycle(t0, p)
+        if stuck and not tree.selectable(path[-1]):
+            # nothing below the robots' node can be extended and the plan's end cannot either: another cycle on
+            # this observation would find nothing again (it spun, tens of thousands of empty cycles a run,
+            # holding the interpreter and a core from the loop, the other team and the simulator); wait for
+            # the next frame
+            self.idle_cycles += 1
+            return False
         return True
 
     def _planning_world(self, obs: _Obs) -> LiveProblem | None:
@@ -736,8 +750,10 @@ class LivePlanner:
             self.solved_replans += 1
         return cur
 
-    def _search(self, p: Problem, tree: Tree, cur: int) -> None:
-        """One budget of BK-BGT search below ``cur``; keeps the best node (a goal node: solved)."""
+    def _search(self, p: Problem, tree: Tree, cur: int) -> bool:
+        """One budget of BK-BGT search below ``cur``; keeps the best node (a goal node: solved). -> whether it
+        ended because no node below ``cur`` can be extended (every one there is exhausted, past the horizon or
+        refused)."""
         res = self.planner.solve(p, self.budget, self.seed + self.cycles, tree=tree, root=cur,
                                  score_from=len(tree))
         self.expansions += res.stats.iterations
@@ -747,6 +763,7 @@ class LivePlanner:
             self.solved_replans += 1
         elif res.best_score > self._best_score:
             self._best, self._best_score = res.best_node, res.best_score
+        return not res.solved and res.stop.startswith(_STUCK)
 
     def _plan_path(self, tree: Tree, cur: int, root: int) -> list[int]:
         """The plan's nodes from ``root``: toward the best node (else through ``cur``), continued along the tactics

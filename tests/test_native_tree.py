@@ -161,6 +161,54 @@ def test_native_storage_per_node() -> None:
         assert p.world.snapshot() == tree.snap[j] and p.world.state() == tree.ws[j]
 
 
+def _deep_bytes(objs: Any) -> int:
+    """Bytes of the objects and of everything they hold, each object once (sys.getsizeof: a NativeStates
+    reports its native states too)."""
+    import sys
+
+    seen: set[int] = set()
+    stack, total = list(objs), 0
+    while stack:
+        o = stack.pop()
+        if id(o) in seen or o is None or isinstance(o, (bool, type)):
+            continue
+        seen.add(id(o))
+        total += sys.getsizeof(o)
+        if isinstance(o, dict):
+            stack.extend(o.values())
+        elif isinstance(o, (list, tuple)):
+            stack.extend(o)
+        elif hasattr(o, "__dict__"):
+            stack.append(o.__dict__)
+        elif hasattr(o, "__slots__"):
+            stack.extend(getattr(o, s) for s in o.__slots__ if hasattr(o, s))
+    return total
+
+
+def test_kept_tactic_states_stay_native_until_read(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A native solve hands the tactic states the tree keeps (draws, selectable nodes, checkpoints) back
+    natively and the tree makes them Python's only when read: on 6 v 6 under half the bytes of the Python
+    objects per kept node (issue 25's 50,000-node memory row), the same values when read."""
+    runs = []
+    for c in ("native", "python"):
+        monkeypatch.setenv(core.ENV, c)  # each core's world (the suite's run may be on either)
+        p = problem(BENCH / "scenes.tactic", "full_6v6", horizon=None)
+        res = BGTPlanner(core=c).solve(p, Budget(iterations=3000), 0)
+        assert c == "python" or res.stats.propagator == "native"
+        runs.append(res.tree)
+    nat, py = runs
+    kept = sorted(j for j in nat._ctrl if j)
+    assert kept == sorted(j for j in py._ctrl if j) and len(kept) > 20
+    raw = [dict.__getitem__(nat._ctrl, j) for j in kept]
+    assert {type(v).__name__ for v in raw} == {"NativeStates"}
+    native_bytes = _deep_bytes(raw) / len(kept)
+    python_bytes = _deep_bytes([py._ctrl[j] for j in kept]) / len(kept)
+    assert native_bytes < python_bytes / 2, (native_bytes, python_bytes)
+    assert [nat.ctrl[j] for j in kept] == [py.ctrl[j] for j in kept]
+    old = [j for j in kept if j not in nat._recent]  # (the newest nodes' states are read from their records)
+    assert old and all(type(dict.__getitem__(nat._ctrl, j)) is tuple for j in old)  # read: Python's from then on
+
+
 def test_columns_and_sets_behave_like_the_python_trees() -> None:
     from runtime.planner.native_tree import NativeTree
 

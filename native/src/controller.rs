@@ -444,6 +444,26 @@ pub struct NativeStates {
     pub states: Vec<AgentState>,
 }
 
+#[pymethods]
+impl NativeStates {
+    /// Bytes held (the object, its agents' states and their nested tactics' states; shared samples and
+    /// memories not counted), for `sys.getsizeof` (mem's memory accounting, issue 25).
+    fn __sizeof__(&self) -> usize {
+        use crate::tactic::value::Vars;
+        fn nested(ts: &TState) -> usize {
+            match &ts.vars {
+                Vars::Child(c) => std::mem::size_of::<TState>() + nested(c),
+                _ => 0,
+            }
+        }
+        let inner: usize = self.states.iter().map(|s| match s {
+            AgentState::Tactic(ts) => nested(ts),
+            AgentState::Script(_) => 0,
+        }).sum();
+        std::mem::size_of::<Self>() + 16 + self.states.capacity() * std::mem::size_of::<AgentState>() + inner
+    }
+}
+
 /// The situation pair an expansion acts under: (plain, mirrored), and whether the game's rules apply.
 pub struct Rules<'a> {
     pub game: &'a GameSituation,

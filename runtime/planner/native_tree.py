@@ -115,6 +115,15 @@ class NativeTree(Tree):
     def path(self, j: int) -> list[int]:
         return list(self.core.path(j))
 
+    def native_states(self, j: int) -> Any:
+        """Node j's tactic states as the native propagator handed them back (NativeStates), or None when they
+        are only at hand as Python's (then ``tactic_states``); the same values either way."""
+        rec = dict.get(self._recent, j)
+        if rec is not None:
+            return rec.states if type(rec) is _Pending else None
+        kc = self._ctrl
+        return kc.native(j) if type(kc) is _LazyCtrl else None
+
     def _first_expansion(self, i: int, drew: bool) -> None:
         if self.core.first_expansion(i, drew):
             self._ctrl.pop(i, None)  # never expanded again: replayable from its parent
@@ -290,7 +299,8 @@ def _solve_propagated(tree: NativeTree, prop: tuple[Any, Any, str | None], spec:
     world = problem.world
 
     def fetch(j: int) -> Any:
-        return nat.states_in(tree.tactic_states(j))
+        ns = tree.native_states(j)
+        return ns if ns is not None else nat.states_in(tree.tactic_states(j))
 
     def same(a: int, b: int, sa: Any, sb: Any) -> bool:
         ta = nat.states_out(sa) if sa is not None else tree.tactic_states(a)
@@ -304,10 +314,13 @@ def _solve_propagated(tree: NativeTree, prop: tuple[Any, Any, str | None], spec:
         tree._t_end, spec[0] == "rrt",
         budget.iterations, budget.nodes, timed, root, score_from, root_goal, progress)
     world.restore(world.snapshot())  # the Python world's cached state is stale: read it again when asked
+    kc = tree._ctrl
+    if type(kc) is not _LazyCtrl:
+        kc = tree._ctrl = _LazyCtrl(nat, kc)
     for i in dropped:
-        tree._ctrl.pop(i, None)
-    for j, ns in kept:
-        tree._ctrl[j] = nat.states_out(ns)
+        kc.pop(i, None)
+    for j, ns in kept:  # kept natively: the Python tuple is made when first read
+        dict.__setitem__(kc, j, ns)
     ids = sorted(world.state().robots)  # the picture's order: sorted (team, id)
     ours = tree._ours
     for j, row in acts:
@@ -334,6 +347,43 @@ def _solve_propagated(tree: NativeTree, prop: tuple[Any, Any, str | None], spec:
         raise err
     return tuple(outcome)
 
+
+
+class _LazyCtrl(dict):  # type: ignore[type-arg]
+    """``Tree._ctrl`` whose entries from the native propagator are its ``NativeStates`` (a few hundred bytes
+    natively instead of kilobytes of Python objects per node), made Python tuples when first read."""
+
+    def __init__(self, nat: Any, items: dict[int, Any]):
+        super().__init__(items)
+        self._nat = nat
+        self._kind = _native().NativeStates
+
+    def _made(self, j: Any, v: Any) -> Any:
+        if type(v) is not self._kind:
+            return v
+        out = self._nat.states_out(v)
+        dict.__setitem__(self, j, out)
+        return out
+
+    def native(self, j: int) -> Any:
+        """Node j's kept states natively (NativeStates), or None when they are kept as Python's or not at all."""
+        v = dict.get(self, j)
+        return v if type(v) is self._kind else None
+
+    def get(self, j: Any, default: Any = None) -> Any:
+        v = dict.get(self, j, _MISSING)
+        return default if v is _MISSING else self._made(j, v)
+
+    def __getitem__(self, j: Any) -> Any:
+        return self._made(j, dict.__getitem__(self, j))
+
+    def pop(self, j: Any, *default: Any) -> Any:
+        v = dict.pop(self, j, _MISSING)
+        if v is _MISSING:
+            if default:
+                return default[0]
+            raise KeyError(j)
+        return self._nat.states_out(v) if type(v) is self._kind else v
 
 
 class _Pending:

@@ -565,7 +565,9 @@ impl Propagator for NativeProp<'_, '_> {
         if !self.sws.is_empty() {
             self.rec.switches.push((j, std::mem::take(&mut self.sws)));
         }
-        self.rec.states.insert(j, std::mem::take(&mut self.out));
+        // exactly as many slots as agents (a taken Vec regrown by pushes would hold 16 for 12: a third more)
+        let n = self.out.len();
+        self.rec.states.insert(j, std::mem::replace(&mut self.out, Vec::with_capacity(n)));
         // the states of a node this solve made that is never expanded again, once it is past the newest RECENT
         // (whose records are handed back), and no decision's child (never compared as a duplicate): freed, as
         // the Python tree keeps none for it
@@ -655,18 +657,39 @@ pub fn solve_propagate<'py>(
     gen_to_py(&rng, &state)?;
     let NativeProp { rec, world: w, .. } = prop;
     drop(w);
+    let Records { mut states, kept: kept_nodes, dropped, acts: rec_acts, recent: rec_recent, switches: rec_sws,
+                  refused: rec_refused, expansions, rejected } = rec;
+    // the states handed back are moved, not copied, into one object per node (a node both kept and among the
+    // newest shares it): no second copy of each, and no heap of freed copies left behind by the solve
+    let from = rec_recent.len().saturating_sub(RECENT);
+    let mut handed: HashMap<i32, Py<NativeStates>> = HashMap::new();
     let kept = PyList::empty(py);
-    for j in &rec.kept {
-        if rec.dropped.contains(j) {
+    for j in &kept_nodes {
+        if dropped.contains(j) {
             continue;
         }
-        if let Some(s) = rec.states.get(j) {
-            kept.append((*j, Py::new(py, NativeStates { states: s.clone() })?))?;
+        if let Some(s) = states.remove(j) {
+            let ns = Py::new(py, NativeStates { states: s })?;
+            kept.append((*j, ns.clone_ref(py)))?;
+            handed.insert(*j, ns);
         }
     }
-    let dropped: Vec<i32> = rec.dropped.iter().copied().collect();
+    let recent = PyList::empty(py);
+    for (j, a) in &rec_recent[from..] {
+        let mine = PyList::empty(py);
+        for (k, act) in a {
+            mine.append((*k, action_to_py(py, act)?))?;
+        }
+        let ns = match handed.get(j) {
+            Some(ns) => ns.clone_ref(py),
+            None => Py::new(py, NativeStates { states: states.remove(j).unwrap_or_default() })?,
+        };
+        recent.append((*j, ns, mine))?;
+    }
+    drop(states);
+    let dropped: Vec<i32> = dropped.into_iter().collect();
     let acts = PyList::empty(py);
-    for (j, a) in &rec.acts {
+    for (j, a) in &rec_acts {
         let mine = PyList::empty(py);
         for (k, act) in a {
             mine.append((*k, action_to_py(py, act)?))?;
@@ -674,25 +697,15 @@ pub fn solve_propagate<'py>(
         acts.append((*j, mine))?;
     }
     let sws = PyList::empty(py);
-    for (j, s) in &rec.switches {
+    for (j, s) in &rec_sws {
         let l = PyList::empty(py);
         for (k, sw) in s {
             l.append(ctrl.switch_py(py, *k, sw)?)?;
         }
         sws.append((*j, l))?;
     }
-    let recent = PyList::empty(py);
-    let from = rec.recent.len().saturating_sub(RECENT);
-    for (j, a) in &rec.recent[from..] {
-        let mine = PyList::empty(py);
-        for (k, act) in a {
-            mine.append((*k, action_to_py(py, act)?))?;
-        }
-        let st = rec.states.get(j).cloned().unwrap_or_default();
-        recent.append((*j, Py::new(py, NativeStates { states: st })?, mine))?;
-    }
     let refused = PyList::empty(py);
-    for ((rule, body), c) in &rec.refused {
+    for ((rule, body), c) in &rec_refused {
         refused.append(((*rule, body.as_str()), *c))?;
     }
     let records = PyTuple::new(py, [
@@ -701,8 +714,8 @@ pub fn solve_propagate<'py>(
         acts.into_any().unbind(),
         sws.into_any().unbind(),
         refused.into_any().unbind(),
-        rec.expansions.into_pyobject(py)?.into_any().unbind(),
-        rec.rejected.into_pyobject(py)?.into_any().unbind(),
+        expansions.into_pyobject(py)?.into_any().unbind(),
+        rejected.into_pyobject(py)?.into_any().unbind(),
         recent.into_any().unbind(),
     ])?;
     // an error (a tactic's, the goal's) comes out after the records of the nodes made before it are handed back

@@ -96,7 +96,9 @@ def scene_problem_factory(scene: Any, library: Any, goal: Any, goal_text: str, *
         mine = list(build_scene(scene, library, field=field).controller.agents)
         mine += [ObstacleAgent(rid, predict_frames) for rid in extras]
         reactive = Controller(field, mine, specs=dict(world.robot_specs))
-        live_run = SceneRun(run.scene, world, ctl, run.me, run.registry)
+        # the scene's goalkeeper stays exempt from the defense-area rule (it was dropped here: the live planner
+        # refused every plan of the keeper re-entering its own area, and its trees died where it moved inside)
+        live_run = SceneRun(run.scene, world, ctl, run.me, run.registry, goalkeeper=run.goalkeeper)
         problem = Problem.from_scene(live_run, goal, goal_text)
         return LiveProblem(problem, reactive, n_scene, (field, tuple(sorted(robots))))
 

@@ -75,6 +75,10 @@ def test_lockstep_sends_the_same_commands_on_both_cores(monkeypatch, path, name,
     assert (pl_nat.cycles, pl_nat.replans, pl_nat.solved_replans) == (pl_py.cycles, pl_py.replans,
                                                                       pl_py.solved_replans)
     assert list(pl_nat.prediction_error) == list(pl_py.prediction_error)
+    assert pl_nat.idle_cycles == pl_py.idle_cycles
+    # every live search expanded natively (the native propagator), not through the tree's Python expand
+    searches = sum(pl_py.propagators.values())
+    assert searches > 0 and pl_py.propagators == {"python": searches} and pl_nat.propagators == {"native": searches}
 
 
 def test_run_on_an_unusable_core_is_a_usage_error(monkeypatch, capsys):

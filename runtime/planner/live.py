@@ -204,6 +204,8 @@ class LivePlanner:
         self.search_time = 0.0  # seconds the searches took (their own clock: CPU or wall, as the budget counts)
         self.cycles = 0  # search cycles
         self.idle_cycles = 0  # cycles whose search found no node to extend below the robots' (then it waits)
+        # searches by what ran their expansions (Stats.propagator: "native", or "python: why"; "python" on that core)
+        self.propagators: dict[str, int] = {}
         self.planning_time = 0.0
         self.rebuilds = 0  # planner worlds built (field or robot set changed)
         self.followed = 0  # frames that followed a plan step
@@ -758,6 +760,8 @@ class LivePlanner:
                                  score_from=len(tree))
         self.expansions += res.stats.iterations
         self.search_time += res.stats.elapsed
+        how = res.stats.propagator or "python"
+        self.propagators[how] = self.propagators.get(how, 0) + 1
         if res.solved:
             self._best, self._solved = res.best_node, True
             self.solved_replans += 1

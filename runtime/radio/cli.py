@@ -543,7 +543,8 @@ def _json_report(run: _Run, report: Any, code: int, why: str) -> dict[str, Any]:
     pl = run.planner
     planner = {k: getattr(pl, k) for k in ("replans", "solved_replans", "rebuilds", "followed", "reactive_frames",
                                            "idle_frames", "committed", "guarded", "discarded", "misses",
-                                           "expansions", "cycles", "idle_cycles", "search_time", "drove_at")
+                                           "expansions", "cycles", "idle_cycles", "search_time", "drove_at",
+                                           "propagators")
                if hasattr(pl, k)}
     planner["planning_time"] = pl.planning_time
     return {"scene": run.scene.name, "exit": code, "why": why, "report": report.to_dict(), "planner": planner}

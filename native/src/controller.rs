@@ -31,10 +31,21 @@ pub fn mirror(p: &Picture) -> Picture {
 }
 
 /// A scripted agent natively: `PathAgent` (waypoints at a speed, optionally looping) or `DrivesAgent` (a constant
-/// field-frame velocity), as runtime/stp/team.py runs them.
+/// field-frame velocity), as runtime/stp/team.py runs them, or the live planner's `ObstacleAgent` (crate::obstacle).
 pub enum Script {
     Path { points: Vec<(f64, f64)>, speed: f64, looped: bool, tolerance: f64 },
     Drive { vx: f64, vy: f64 },
+    Obstacle,
+}
+
+impl Script {
+    /// A Python state as the native one (None: a velocity profile's 0, an obstacle's `obstacle::NO_STATE`).
+    fn state_in(&self, st: &Bound<'_, PyAny>) -> PyResult<i64> {
+        if st.is_none() {
+            return Ok(if matches!(self, Script::Obstacle) { crate::obstacle::NO_STATE } else { 0 });
+        }
+        st.extract()
+    }
 }
 
 const FIELD_STOP: Action =
@@ -44,6 +55,7 @@ impl Script {
     /// The agent's tick for its robot `r` from state `i` (the waypoint index) -> (action, state, busy).
     pub fn tick(&self, r: &Robot, state: i64) -> Result<(Action, i64, bool), TErr> {
         match self {
+            Script::Obstacle => crate::obstacle::tick(r, state),
             Script::Drive { vx, vy } => Ok((Action { vx: *vx, vy: *vy, ..FIELD_STOP }, state, true)),
             Script::Path { points, speed, looped, tolerance } => {
                 let n = points.len() as i64;
@@ -119,6 +131,7 @@ fn script_of(o: &Bound<'_, PyAny>) -> PyResult<Option<Script>> {
         "path" => Script::Path { points: t.get_item(1)?.extract()?, speed: t.get_item(2)?.extract()?,
                                  looped: t.get_item(3)?.extract()?, tolerance: t.get_item(4)?.extract()? },
         "drive" => Script::Drive { vx: t.get_item(1)?.extract()?, vy: t.get_item(2)?.extract()? },
+        "obstacle" => Script::Obstacle,
         _ => return Err(pyo3::exceptions::PyValueError::new_err(format!("unknown script {tag:?}"))),
     }))
 }
@@ -268,7 +281,7 @@ impl NativeController {
                 }
                 let scripted = match &s.script {
                     Some(sc) => {
-                        let i = if st.is_none() { 0 } else { st.extract::<i64>()? };
+                        let i = sc.state_in(&st)?;
                         let idx = p.find(s.me.0, s.me.1 as u8).expect("the robot is in the picture");
                         let (a, i, busy) = sc.tick(&p.robots[idx], i).map_err(|e| to_pyerr(py, e))?;
                         let s_py = if matches!(sc, Script::Drive { .. }) { py.None() } else { i.into_pyobject(py)?.into_any().unbind() };
@@ -359,8 +372,8 @@ impl NativeController {
     fn states_in(&self, states: &Bound<'_, PyTuple>) -> PyResult<NativeStates> {
         let mut out = Vec::with_capacity(self.slots.len());
         for (s, st) in self.slots.iter().zip(states.iter()) {
-            if s.script.is_some() {
-                out.push(AgentState::Script(if st.is_none() { 0 } else { st.extract()? }));
+            if let Some(sc) = &s.script {
+                out.push(AgentState::Script(sc.state_in(&st)?));
                 continue;
             }
             let Some((t, _)) = &s.native else {
@@ -377,6 +390,7 @@ impl NativeController {
         for (s, ts) in self.slots.iter().zip(&states.states) {
             out.push(match (&s.script, &s.native, ts) {
                 (Some(Script::Drive { .. }), _, _) => py.None(),
+                (Some(Script::Obstacle), _, AgentState::Script(crate::obstacle::NO_STATE)) => py.None(),
                 (Some(_), _, AgentState::Script(i)) => i.into_pyobject(py)?.into_any().unbind(),
                 (None, Some((t, _)), AgentState::Tactic(ts)) => ts_to_py(py, t, ts)?,
                 _ => return Err(pyo3::exceptions::PyValueError::new_err("an agent's state is not its kind's")),

@@ -11,6 +11,7 @@ pub mod chipmunk;
 pub mod controller;
 pub mod expr;
 pub mod field;
+pub mod obstacle;
 pub mod game;
 pub mod picture;
 pub mod pymath;

@@ -48,6 +48,7 @@ def native_controller(c: Controller, callbacks: bool = True) -> Any:
     ``callbacks=False``: an agent whose tactic has a part in Python takes the Python path for its whole tactic
     (the behaviour before the call backs; for comparisons)."""
     from .. import core
+    from ..planner.live_problem import ObstacleAgent  # (here: the planner package imports this module's users)
 
     mod = core.native_module()
     if mod is None:
@@ -61,6 +62,8 @@ def native_controller(c: Controller, callbacks: bool = True) -> Any:
             script = ("path", list(agent.points), agent.speed, bool(agent.loop), agent.tolerance)
         elif type(agent) is DrivesAgent and _floats(agent.vx, agent.vy):  # (an int would stay an int in Python)
             script = ("drive", agent.vx, agent.vy)
+        elif type(agent) is ObstacleAgent and type(agent.frames) is int and abs(agent.frames) < 2**62:
+            script = ("obstacle",)  # the live planner's robots the scene lacks (native/src/obstacle.rs)
         elif bt is not None and type(bt) is BoundTactic:
             if bt.reference:
                 why = "the tactic ticks with the reference closures"

@@ -5,6 +5,7 @@
 //! switches. The generator is the run's numpy `Generator`: drawn natively, handed to numpy around each call back
 //! into Python, so both cores consume the same stream.
 
+use std::rc::Rc;
 use std::sync::Arc;
 
 use pyo3::prelude::*;
@@ -14,7 +15,7 @@ use crate::game::GameSituation;
 use crate::picture::{Action, Ball, Picture, Robot};
 use crate::pymath::{hypot, py_mod};
 use crate::tactic::automaton::Tactic;
-use crate::tactic::py::{action_from_py, action_to_py, new_env, picture_from_world,
+use crate::tactic::py::{action_from_py, action_to_py, new_env, picture_from_world, PyFrame,
                         switch_to_py, to_pyerr, ts_from_py, ts_to_py, NativeTactic};
 use crate::tactic::automaton::SwitchRec;
 use crate::tactic::value::{PyEnv, Rng, TErr, TState};
@@ -297,7 +298,7 @@ impl NativeController {
                             Some(Some((o, ts))) if o.bind(py).is(&st) => ts.clone(),
                             _ => ts_from_py(t, &st)?,
                         };
-                        let pyenv = if *callbacks { Some(PyEnv { ctx: ctx.clone() }) } else { None };
+                        let pyenv = if *callbacks { Some(PyEnv::of(ctx.clone())) } else { None };
                         let mut env = new_env(p, gm, s.me, std::mem::replace(&mut g, Rng { state: None, src: None }), pyenv);
                         let out = t.tick(&mut env, &ts, true);
                         g = env.rng;
@@ -428,9 +429,10 @@ impl NativeController {
         let mut pic = Picture::default();
         w.world.picture(&mut pic);
         // the world as Python's `SimWorld.state()` has it, for the parts called back into Python
-        let pyw = if self.callback_part().is_some() {
+        let frame = if self.callback_part().is_some() {
             let (ball, robots) = w.state_parts(py)?;
-            Some(python_world(py, w.world.t, &ball, &robots, game)?)
+            let pw = python_world(py, w.world.t, &ball, &robots, game)?;
+            Some(std::rc::Rc::new(PyFrame::of_world(&pw, self.mirror_world.bind(py))))
         } else {
             None
         };
@@ -439,7 +441,7 @@ impl NativeController {
         let mut out = Vec::new();
         let mut sws = Vec::new();
         // the generator is read only if a tick draws (Rng loads it on the first draw)
-        let r = self.act_native(&pic, &rules, &states.states, &mut lazy, pyw.as_ref(), &mut acts, &mut out,
+        let r = self.act_native(&pic, &rules, &states.states, &mut lazy, frame.as_ref(), &mut acts, &mut out,
                                 &mut sws);
         let busy = r.map_err(|e| to_pyerr(py, e))?;
         lazy.finish()?;
@@ -500,6 +502,13 @@ impl NativeController {
         })
     }
 
+    /// The frame the parts called back into Python see: Python's world made from `pic` at `t` (`ids`: the
+    /// world's robot ids in the picture's order) under the situation object `game`, on the first call back.
+    pub fn frame_of<'py>(&self, py: Python<'py>, t: f64, pic: &Picture, ids: &Rc<Vec<PyObject>>,
+                         game: &Bound<'py, PyAny>) -> PyFrame<'py> {
+        PyFrame::of_picture(py, t, pic, ids.clone(), game, self.mirror_world.bind(py))
+    }
+
     /// The first part of a native agent's tactic called back into Python (None: the controller acts without
     /// Python).
     pub fn callback_part(&self) -> Option<String> {
@@ -513,13 +522,13 @@ impl NativeController {
 
     /// `act` natively over a picture: the next states into `out`, the actions in the picture's robot order into
     /// `acts` (STOP for a robot no agent drives), the switches (agent index, switch); -> b_AND. Every agent must
-    /// be native (`python_agent()` is None); the parts called back into Python see `py_world`, Python's
-    /// `WorldState` of `pic` (required when `callback_part()` is some), in their agent's context, as `act_loop`
-    /// sets it, and draw from `rng`'s Python generator. Directors are not run here (a controller with
-    /// directors is refused by `expand_refusal`).
+    /// be native (`python_agent()` is None); the parts called back into Python see `frame`'s world of `pic`
+    /// (required when `callback_part()` is some; made on the first call back) in their agent's context, as
+    /// `act_loop` sets it, and draw from `rng`'s Python generator. Directors are not run here (a controller
+    /// with directors is refused by `expand_refusal`).
     #[allow(clippy::too_many_arguments)]
     pub fn act_native<'py>(&self, pic: &Picture, rules: &Rules<'_>, states: &[AgentState], rng: &mut Rng<'py>,
-                           py_world: Option<&Bound<'py, PyAny>>, acts: &mut Vec<Action>, out: &mut Vec<AgentState>,
+                           frame: Option<&Rc<PyFrame<'py>>>, acts: &mut Vec<Action>, out: &mut Vec<AgentState>,
                            switches: &mut Vec<(usize, SwitchRec)>
     ) -> Result<bool, crate::tactic::value::TErr> {
         if states.len() != self.slots.len() {
@@ -529,10 +538,6 @@ impl NativeController {
         acts.resize(pic.robots.len(), Action::STOP);
         out.clear();
         let mpic = if self.slots.iter().any(|s| s.mirrored) { Some(mirror(pic)) } else { None };
-        // Python's side for the parts called back, made on first need: the memo dicts of act_loop (one per
-        // picture, shared by the robots that see it) and the mirrored world
-        let mut memo: [Option<Bound<'py, PyDict>>; 2] = [None, None];
-        let mut mworld: Option<Bound<'py, PyAny>> = None;
         let mut busy_all = true;
         for (k, s) in self.slots.iter().enumerate() {
             let ts = &states[k];
@@ -557,28 +562,13 @@ impl NativeController {
             };
             let gm = if s.mirrored { rules.mirrored } else { rules.game };
             let pyenv = if *callbacks {
-                let Some(w) = py_world else {
+                let Some(f) = frame else {
                     return Err(TErr::Msg(format!("{}: called back into Python, and this native run has no Python \
                                                   world (use the Python core)", t.python_part().unwrap_or_default())));
                 };
-                let py = w.py();
-                let w = if s.mirrored {
-                    if mworld.is_none() {
-                        mworld = Some(self.mirror_world.bind(py).call1((w,))?);
-                    }
-                    mworld.as_ref().unwrap_or(w)
-                } else {
-                    w
-                };
-                let m = &mut memo[s.mirrored as usize];
-                if m.is_none() {
-                    *m = Some(PyDict::new(py));
-                }
-                let ctx = s.ctx.bind(py);
-                ctx.setattr("world", w)?;
-                ctx.setattr("memo_world", w)?;
-                ctx.setattr("memo", m.as_ref())?;
-                Some(PyEnv { ctx: ctx.clone() })
+                // the context's world is set on its first call back (Python's world made then, once per frame)
+                Some(PyEnv { ctx: s.ctx.bind(f.py()).clone(), frame: Some((f.clone(), s.mirrored)),
+                             synced: std::cell::Cell::new(false) })
             } else {
                 None
             };

@@ -309,9 +309,120 @@ fn pyenv<'a, 'py>(env: &'a Env<'_, 'py>) -> Result<&'a PyEnv<'py>, TErr> {
                                               Python context (use the Python core for this tactic)".into()))
 }
 
-/// Python's `Context` as the automaton has it now (entry time, busy, memory, outcome).
+/// Python's side of one frame for the parts called back into Python, made on their first call back (a frame
+/// with none makes nothing): the world as `SimWorld.state()` gives it, from the native picture (or given), its
+/// mirror by `team.mirror_world` for the mirrored agents, and `act_loop`'s memo dicts (one per picture, shared by
+/// the robots that see it).
+pub struct PyFrame<'py> {
+    py: Python<'py>,
+    /// the world given, or what to make it from
+    given: Option<Bound<'py, PyAny>>,
+    source: Option<FrameSource<'py>>,
+    mirror_world: Bound<'py, PyAny>,
+    worlds: std::cell::RefCell<[Option<Bound<'py, PyAny>>; 2]>,
+    memos: std::cell::RefCell<[Option<Bound<'py, PyDict>>; 2]>,
+}
+
+/// What a frame's world is made from: the time, the picture, the robot ids in the picture's order, the game
+/// situation object.
+struct FrameSource<'py> {
+    t: f64,
+    pic: Picture,
+    ids: std::rc::Rc<Vec<PyObject>>,
+    game: Bound<'py, PyAny>,
+}
+
+struct FrameNames {
+    robot_state: PyObject,
+    ball_state: PyObject,
+    world_state: PyObject,
+    proxy: PyObject,
+}
+
+static FRAME_NAMES: GILOnceCell<FrameNames> = GILOnceCell::new();
+
+impl<'py> PyFrame<'py> {
+    /// A frame over a native picture at time `t` (`ids`: the world's robot ids in the picture's order).
+    pub fn of_picture(py: Python<'py>, t: f64, pic: &Picture, ids: std::rc::Rc<Vec<PyObject>>,
+                      game: &Bound<'py, PyAny>, mirror_world: &Bound<'py, PyAny>) -> Self {
+        PyFrame { py, given: None, source: Some(FrameSource { t, pic: pic.clone(), ids, game: game.clone() }), mirror_world: mirror_world.clone(),
+                  worlds: Default::default(), memos: Default::default() }
+    }
+
+    /// A frame over Python's world `world`.
+    pub fn of_world(world: &Bound<'py, PyAny>, mirror_world: &Bound<'py, PyAny>) -> Self {
+        PyFrame { py: world.py(), given: Some(world.clone()), source: None, mirror_world: mirror_world.clone(),
+                  worlds: Default::default(), memos: Default::default() }
+    }
+
+    pub fn py(&self) -> Python<'py> {
+        self.py
+    }
+
+    fn make(&self) -> PyResult<Bound<'py, PyAny>> {
+        if let Some(w) = &self.given {
+            return Ok(w.clone());
+        }
+        let Some(FrameSource { t, pic, ids, game }) = &self.source else {
+            return Err(PyValueError::new_err("a frame with no world"));
+        };
+        let py = self.py;
+        let n = FRAME_NAMES.get_or_try_init(py, || -> PyResult<_> {
+            let types = py.import("runtime.world.types")?;
+            Ok(FrameNames { robot_state: types.getattr("RobotState")?.unbind(),
+                            ball_state: types.getattr("BallState")?.unbind(),
+                            world_state: types.getattr("world_state")?.unbind(),
+                            proxy: py.import("types")?.getattr("MappingProxyType")?.unbind() })
+        })?;
+        let new = &names(py)?.tuple_new;
+        if ids.len() != pic.robots.len() {
+            return Err(PyValueError::new_err(format!("{} robot ids for {} robots", ids.len(), pic.robots.len())));
+        }
+        let b = pic.ball;
+        let ball = new.bind(py).call1((n.ball_state.bind(py), (b.x, b.y, b.vx, b.vy, b.z)))?;
+        let robots = PyDict::new(py);
+        for (r, id) in pic.robots.iter().zip(ids.iter()) {
+            let st = new.bind(py).call1((n.robot_state.bind(py), (r.x, r.y, r.theta, r.vx, r.vy, r.w, r.has_ball)))?;
+            robots.set_item(id.bind(py), st)?;
+        }
+        n.world_state.bind(py).call1((*t, ball, n.proxy.bind(py).call1((robots,))?, game))
+    }
+
+    /// The world (mirrored or not), made on first need.
+    pub fn world(&self, mirrored: bool) -> PyResult<Bound<'py, PyAny>> {
+        let k = mirrored as usize;
+        if let Some(w) = &self.worlds.borrow()[k] {
+            return Ok(w.clone());
+        }
+        let w = if mirrored { self.mirror_world.call1((self.world(false)?,))? } else { self.make()? };
+        self.worlds.borrow_mut()[k] = Some(w.clone());
+        Ok(w)
+    }
+
+    /// `act_loop`'s per-frame setting of an agent's context: its world, memo world and memo.
+    pub fn put(&self, ctx: &Bound<'py, PyAny>, mirrored: bool) -> PyResult<()> {
+        let w = self.world(mirrored)?;
+        let k = mirrored as usize;
+        let memo = {
+            let mut m = self.memos.borrow_mut();
+            m[k].get_or_insert_with(|| PyDict::new(self.py)).clone()
+        };
+        ctx.setattr("world", &w)?;
+        ctx.setattr("memo_world", &w)?;
+        ctx.setattr("memo", memo)
+    }
+}
+
+/// Python's `Context` as the automaton has it now (entry time, busy, memory, outcome; its world set on the
+/// frame's first call back).
 fn sync_ctx(env: &Env<'_, '_>) -> Result<(), TErr> {
     let p = pyenv(env)?;
+    if !p.synced.get() {
+        if let Some((f, mirrored)) = &p.frame {
+            f.put(&p.ctx, *mirrored)?;
+        }
+        p.synced.set(true);
+    }
     let py = p.ctx.py();
     p.ctx.setattr("entered_at", env.entered_at)?;
     p.ctx.setattr("busy", env.busy)?;
@@ -574,7 +685,7 @@ impl NativeTactic {
         let world = ctx.getattr("world")?;
         let pic = picture_from_world(&world)?;
         let game = GameSituation::from_py(&world.getattr("game")?)?;
-        let mut env = self.env(&pic, &game, Rng::of(rng), Some(PyEnv { ctx: ctx.clone() }));
+        let mut env = self.env(&pic, &game, Rng::of(rng), Some(PyEnv::of(ctx.clone())));
         let ts = self.tactic.initial(&mut env).map_err(|e| to_pyerr(py, e));
         env.rng.finish()?;
         ts_to_py(py, &self.tactic, &ts?)
@@ -588,7 +699,7 @@ impl NativeTactic {
         let pic = picture_from_world(&world)?;
         let game = GameSituation::from_py(&world.getattr("game")?)?;
         let nts = ts_from_py(&self.tactic, ts)?;
-        let mut env = self.env(&pic, &game, Rng::of(rng), Some(PyEnv { ctx: ctx.clone() }));
+        let mut env = self.env(&pic, &game, Rng::of(rng), Some(PyEnv::of(ctx.clone())));
         let out = self.tactic.tick(&mut env, &nts, clauses).map_err(|e| to_pyerr(py, e));
         env.rng.finish()?;
         let (a, nts, sw) = out?;

@@ -180,9 +180,19 @@ impl<'py> Rng<'py> {
     }
 }
 
-/// What Python's side of a call back needs: the agent's `Context`.
+/// What Python's side of a call back needs: the agent's `Context` - and, when its world is not set yet, the
+/// frame that sets it before the first call back (`frame`, mirrored or not; `synced` once set).
 pub struct PyEnv<'py> {
     pub ctx: Bound<'py, PyAny>,
+    pub frame: Option<(std::rc::Rc<super::py::PyFrame<'py>>, bool)>,
+    pub synced: std::cell::Cell<bool>,
+}
+
+impl<'py> PyEnv<'py> {
+    /// A context whose world is already set (the Python-facing calls).
+    pub fn of(ctx: Bound<'py, PyAny>) -> Self {
+        PyEnv { ctx, frame: None, synced: std::cell::Cell::new(true) }
+    }
 }
 
 /// What a guard, a draw or a skill sees: Python's `Context` fields the automaton sets (entry time, busy,

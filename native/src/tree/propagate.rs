@@ -415,6 +415,14 @@ struct Records {
     rejected: i64,
 }
 
+/// What the parts called back into Python need: the world's situation object, the numpy Generator they draw
+/// from (the native stream handed over around such a draw), the world's robot ids in its picture's order.
+struct Callbacks<'py> {
+    game: Bound<'py, PyAny>,
+    gen: Bound<'py, PyAny>,
+    ids: Rc<Vec<PyObject>>,
+}
+
 struct NativeProp<'a, 'py> {
     py: Python<'py>,
     p: &'a NativeProblem,
@@ -432,9 +440,8 @@ struct NativeProp<'a, 'py> {
     features: bool,
     /// the tree's size before the solve
     n0: i32,
-    /// the parts of the tactics called back into Python (plugins): the world's situation object, the numpy
-    /// Generator they draw from (the native stream handed over around such a draw); None: no call backs
-    callbacks: Option<(Bound<'py, PyAny>, Bound<'py, PyAny>)>,
+    /// the parts of the tactics called back into Python (plugins); None: no call backs
+    callbacks: Option<Callbacks<'py>>,
     /// `tree.tactic_states(j)` for nodes this solve did not make (natively: NativeStates)
     fetch: Bound<'py, PyAny>,
     same: Bound<'py, PyAny>,
@@ -492,18 +499,17 @@ impl Propagator for NativeProp<'_, '_> {
         let mut rng = Rng::native(before);
         // the parts called back into Python see the world as `SimWorld.state()` gives it (the parent's), and
         // draw from the numpy Generator the native stream is written into first (and read back after)
-        let pyw = match &self.callbacks {
-            Some((game, gen)) => {
+        let frame = match &self.callbacks {
+            Some(Callbacks { game, gen, ids }) => {
                 rng.src = Some(gen.clone());
-                let (ball, robots) = self.world.state_parts(self.py)?;
-                Some(crate::controller::python_world(self.py, self.world.world.t, &ball, &robots, game)?)
+                Some(Rc::new(self.ctrl.frame_of(self.py, self.world.world.t, &self.parent, ids, game)))
             }
             None => None,
         };
         let rules = Rules { game: &self.game, mirrored: &self.mirrored, ruled: self.ruled };
         let states = &self.rec.states[&i];
         self.sws.clear();
-        let r = self.ctrl.act_native(&self.parent, &rules, states, &mut rng, pyw.as_ref(), &mut self.acts,
+        let r = self.ctrl.act_native(&self.parent, &rules, states, &mut rng, frame.as_ref(), &mut self.acts,
                                      &mut self.out, &mut self.sws);
         let after = match (rng.state.take(), &rng.src) {
             (Some(g), _) => g,
@@ -638,7 +644,13 @@ pub fn solve_propagate<'py>(
     let ruled = !game.is(&running);
     let exempt = p.exempting(&g);
     let gen = Rc::new(RefCell::new(gen_from_py(&rng)?));
-    let callbacks = if ctrl.callback_part().is_some() { Some((game.clone(), rng.clone())) } else { None };
+    let callbacks = if ctrl.callback_part().is_some() {
+        let (_, robots) = world.borrow_mut().state_parts(py)?;
+        let ids: Vec<PyObject> = robots.keys().iter().map(|k| k.unbind()).collect();
+        Some(Callbacks { game: game.clone(), gen: rng.clone(), ids: Rc::new(ids) })
+    } else {
+        None
+    };
     let mut prop = NativeProp {
         py, p, ctrl, prog, world: world.borrow_mut(), game: g, mirrored: mg, ruled, exempt, gen: gen.clone(),
         keep_all, t_end, features, n0: core.borrow().s.len() as i32, callbacks, fetch, same, rec: Records::default(), in_world: None, parent: Picture::default(),

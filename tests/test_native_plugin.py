@@ -47,6 +47,11 @@ tactic wobble() {
   state run = Flaky(after = 0.3 s) { when done -> run }
 }
 
+tactic wary() {
+  start go
+  state go = GoTo(target = (1 m, 0 m)) { when elapsed > 0.2 s and shaky() -> go }
+}
+
 scene near_ball {
   ball at (1.5 m, 0.5 m)
   robot 0 at (0 m, 0 m) runs fetch()
@@ -57,6 +62,12 @@ scene near_ball {
 scene flaky {
   ball at (1 m, 0 m)
   robot 0 at (0 m, 0 m) runs wobble()
+  duration 4 s
+}
+
+scene shaky {
+  ball at (1 m, 0 m)
+  robot 0 at (0 m, 0 m) runs wary()
   duration 4 s
 }
 """
@@ -78,6 +89,10 @@ def _plugins(reg: Registry) -> None:
     def beside_ball(ctx: Any, by: float) -> tuple[float, float]:
         b = ctx.world.ball
         return (b.x - by, b.y + 0.25 * ctx.world.t)
+
+    @reg.predicate("shaky")
+    def shaky(ctx: Any) -> bool:
+        return 1 / int(ctx.world.ball.x - 1.0) > 0  # (a plugin's own bug: the ball is at x = 1 m)
 
     @reg.skill("Flaky", params=[Param("after", "duration", default="1 s")])
     class Flaky:
@@ -184,14 +199,20 @@ def test_a_normal_draw_is_handed_to_numpy_and_back(tmp_path: Path) -> None:
             "no mini kick (its normal draw) in the tree"
 
 
-def test_a_plugins_error_is_the_same_exception_on_both_cores(registry: Registry, tmp_path: Path) -> None:
+@pytest.mark.parametrize("scene,error", [("flaky", PluginError), ("shaky", ZeroDivisionError)])
+def test_a_plugins_error_is_the_same_exception_on_both_cores(registry: Registry, tmp_path: Path, scene: str,
+                                                             error: type) -> None:
+    """A plugin skill's tick and a plugin predicate that raise: the solve raises the plugin's own exception on
+    both cores, the same message (no Rust panic, nothing wrapped)."""
     lib = _library(registry, FETCH, tmp_path)
     errors = []
     for c in ("python", "native"):
-        with pytest.raises(PluginError) as e:
-            BGTPlanner(core=c).solve(_problem(lib, "flaky", registry), Budget(iterations=500), 0)
+        with pytest.raises(error) as e:
+            BGTPlanner(core=c).solve(_problem(lib, scene, registry), Budget(iterations=500), 0)
+        assert type(e.value) is error
         errors.append(str(e.value))
-    assert errors[0] == errors[1] and errors[0].startswith("Flaky gave up at tick")
+    assert errors[0] == errors[1]
+    assert errors[0].startswith("Flaky gave up at tick") if scene == "flaky" else errors[0] == "division by zero"
 
 
 def test_the_controller_keeps_a_plugin_tactic_native(registry: Registry, tmp_path: Path) -> None:

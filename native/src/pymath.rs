@@ -4,9 +4,32 @@
 //! library's (Rust's `f64` methods call the same glibc functions at run time).
 
 /// `math.hypot(x, y)` as CPython 3.11 computes it (Modules/mathmodule.c, `vector_norm` for two coordinates,
-/// written out for two: the same operations in the same order, without the loop and the slice).
+/// written out for two: the same operations in the same order, without the loop and the slice). The fused
+/// multiply-adds of its exact products run as the CPU's instruction where it has one (checked once at run
+/// time): an FMA is exactly rounded either way, so the result is the same bit for bit, at a fraction of the
+/// cost of the out-of-line software call `f64::mul_add` is without the target feature (the planner's hottest
+/// Rust function before: ~75 calls per 6 v 6 expansion).
 #[inline]
 pub fn hypot(x: f64, y: f64) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has the FMA instructions (checked just above)
+            return unsafe { hypot_fma(x, y) };
+        }
+    }
+    hypot_body(x, y)
+}
+
+/// [`hypot`] compiled with the FMA instructions enabled.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+unsafe fn hypot_fma(x: f64, y: f64) -> f64 {
+    hypot_body(x, y)
+}
+
+#[inline(always)]
+fn hypot_body(x: f64, y: f64) -> f64 {
     let ax = x.abs();
     let ay = y.abs();
     // math_hypot: an infinity wins over a NaN
@@ -40,7 +63,13 @@ pub fn hypot(x: f64, y: f64) -> f64 {
     let frac2 = frac2 + s3;
     let r = csum3 - 1.0 + (frac1 + frac2);
     h += r / (2.0 * h);
-    h / scale
+    // h / 2^-max_e, as a product by 2^max_e where that is a normal double: both are the exact scaling
+    // rounded once, so the same bits, and a product is several times quicker than a division
+    if max_e <= 1023 {
+        h * ldexp1(max_e)
+    } else {
+        h / scale
+    }
 }
 
 /// The general `vector_norm` (n coordinates; a subnormal largest one divides by it), as CPython 3.11 has it.
@@ -85,31 +114,32 @@ fn vector_norm(vec: &mut [f64], max: f64) -> f64 {
     h / scale
 }
 
-#[inline]
+#[inline(always)]
 fn dl_fast_sum(a: f64, b: f64) -> (f64, f64) {
     let x = a + b;
     (x, (a - x) + b)
 }
 
-#[inline]
+#[inline(always)]
 fn dl_mul(x: f64, y: f64) -> (f64, f64) {
     let z = x * y;
     (z, x.mul_add(y, -z))
 }
 
 /// The exponent `frexp` gives (x = m * 2^e, 0.5 <= m < 1), for finite non-zero x.
+#[inline(always)]
 fn frexp_exp(x: f64) -> i32 {
-    let bits = x.to_bits();
-    let e = ((bits >> 52) & 0x7ff) as i32;
+    let e = ((x.to_bits() >> 52) & 0x7ff) as i32;
     if e == 0 {
-        // subnormal: normalise first
-        let y = x * f64::from_bits(0x4350000000000000); // 2^54
-        return frexp_exp(y) - 54;
+        // subnormal: normalise first (x * 2^54 is exact and normal)
+        let y = x * f64::from_bits(0x4350000000000000);
+        return ((y.to_bits() >> 52) & 0x7ff) as i32 - 1022 - 54;
     }
     e - 1022
 }
 
 /// 2^e exactly, as `ldexp(1.0, e)` (subnormal below 2^-1022: vector_norm's scale for the largest floats).
+#[inline(always)]
 fn ldexp1(e: i32) -> f64 {
     if (-1022..=1023).contains(&e) {
         f64::from_bits(((e + 1023) as u64) << 52)
@@ -146,6 +176,31 @@ mod tests {
         assert_eq!(hypot(-0.0, 2.0), 2.0);
         assert!(hypot(f64::NAN, 1.0).is_nan());
         assert_eq!(hypot(f64::NAN, f64::INFINITY), f64::INFINITY);
+    }
+
+    #[test]
+    fn hypot_with_fma_instructions_matches_the_portable_path() {
+        // the run-time FMA path against the body compiled without the target feature (software fma), bit
+        // for bit, over seeded random pairs across magnitudes, signs, subnormals and near-equal coordinates
+        let mut s = 0x9e3779b97f4a7c15u64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        let mut pairs = vec![(3.0, 4.0), (1e-310, 3e-310), (5e-324, 0.0), (1e300, 1e300), (f64::MAX, 1.0),
+                             (0.1, 0.2), (-0.0, 1e-320), (1.0, 1.0 + f64::EPSILON)];
+        for _ in 0..200_000 {
+            let (a, b) = (next(), next());
+            let x = f64::from_bits(a & 0x3ff0_ffff_ffff_ffff | (a >> 63) << 63) * 2f64.powi((b % 64) as i32 - 32);
+            let y = x * (1.0 + (b >> 11) as f64 / (1u64 << 53) as f64) - if b & 1 == 0 { 0.0 } else { x * 0.5 };
+            pairs.push((x, y));
+            pairs.push((f64::from_bits(a >> 1), f64::from_bits(b >> 1)));
+        }
+        for (x, y) in pairs {
+            assert_eq!(hypot(x, y).to_bits(), hypot_body(x, y).to_bits(), "hypot({x:e}, {y:e})");
+        }
     }
 
     #[test]

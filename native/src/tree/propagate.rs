@@ -415,6 +415,12 @@ struct Records {
     rejected: i64,
 }
 
+/// The interpreter's thread switch interval (`sys.getswitchinterval()`, 5 ms by default; `tactic run` sets 1 ms).
+fn switch_interval(py: Python<'_>) -> PyResult<std::time::Duration> {
+    let s: f64 = py.import("sys")?.getattr("getswitchinterval")?.call0()?.extract()?;
+    Ok(std::time::Duration::from_secs_f64(if s.is_finite() && s > 0.0 { s.min(1.0) } else { 0.005 }))
+}
+
 /// What the parts called back into Python need: the world's situation object, the numpy Generator they draw
 /// from (the native stream handed over around such a draw), the world's robot ids in its picture's order.
 struct Callbacks<'py> {
@@ -453,6 +459,9 @@ struct NativeProp<'a, 'py> {
     acts: Vec<Action>,
     out: Vec<AgentState>,
     sws: Vec<(usize, SwitchRec)>,
+    /// when the GIL was last let go, and how often it is (the interpreter's switch interval, on the wall clock)
+    yielded: std::time::Instant,
+    yield_every: std::time::Duration,
     contacts: Vec<(usize, usize, f64)>,
 }
 
@@ -480,11 +489,15 @@ impl NativeProp<'_, '_> {
 impl Propagator for NativeProp<'_, '_> {
     fn expand(&mut self, core: &Bound<'_, TreeCore>, i: i32) -> PyResult<Step> {
         self.rec.expansions += 1;
-        if self.rec.expansions & 31 == 0 {
-            // let other Python threads run (the live loop's radio, a watchdog), as the interpreter's switch
-            // interval would between Python expansions: a waiting thread takes the GIL here. Only here: the
-            // rest of the solve, the parts called back into Python included, runs with the GIL held
+        if self.yielded.elapsed() >= self.yield_every {
+            // let other Python threads run (the live loop's radio, a watchdog) once per switch interval of wall
+            // time, as the interpreter would between Python expansions: a waiting thread takes the GIL here. Only
+            // here: the rest of the solve, the parts called back into Python included, runs with the GIL held.
+            // (Every 32 expansions, as before, was 1.4 ms of CPU on 11 v 11 but several ms of wall time on a
+            // loaded machine: at load 8 a 1 ms heartbeat thread beat every 4.2-4.5 ms beside a native search,
+            // 1.4-2.1 ms beside a Python one)
             self.py.allow_threads(|| ());
+            self.yielded = std::time::Instant::now();
         }
         self.states_of(i)?;
         if self.in_world != Some(i) {
@@ -655,7 +668,7 @@ pub fn solve_propagate<'py>(
         py, p, ctrl, prog, world: world.borrow_mut(), game: g, mirrored: mg, ruled, exempt, gen: gen.clone(),
         keep_all, t_end, features, n0: core.borrow().s.len() as i32, callbacks, fetch, same, rec: Records::default(), in_world: None, parent: Picture::default(),
         child: Picture::default(), snap: Vec::new(), acts: Vec::new(), out: Vec::new(), sws: Vec::new(),
-        contacts: Vec::new(),
+        contacts: Vec::new(), yielded: std::time::Instant::now(), yield_every: switch_interval(py)?,
     };
     let mut draw = SharedDraw(gen.clone());
     let budget = Budget { iterations, nodes, timed };

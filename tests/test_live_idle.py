@@ -32,14 +32,17 @@ scene still {
 """
 
 
-def _planner(tmp_path: Path, threaded: bool) -> tuple[LivePlanner, object, list[_Obs]]:
-    """The still scene's live planner (20 expansions a cycle), its start, and the observations it was handed."""
+def _planner(tmp_path: Path, threaded: bool, scene_path: str | None = None, continuous: bool = True
+             ) -> tuple[LivePlanner, object, list[_Obs]]:
+    """The still scene's (or ``scene_path``'s) live planner (20 expansions a cycle), its start, and the
+    observations it was handed."""
     path = tmp_path / "still.tactic"
     path.write_text(STILL)
-    scene, lib = load_scene(str(path), None)
+    scene, lib = load_scene(scene_path or str(path), None)
     start = build_scene(scene, lib)
     planner = LivePlanner(scene_problem_factory(scene, lib, scene.goal, "goal"), BGTPlanner(), Budget(iterations=20),
-                          seed=7, field=Field.division("B"), threaded=threaded, scene_ids=start.world.robot_ids)
+                          seed=7, field=Field.division("B"), threaded=threaded, scene_ids=start.world.robot_ids,
+                          continuous=continuous)
     seen: list[_Obs] = []
     post = planner._post
 
@@ -95,5 +98,38 @@ def test_the_search_thread_waits_for_a_frame_when_nothing_is_left(tmp_path):
                 break
             time.sleep(0.005)
         assert planner.cycles > cycles
+    finally:
+        planner.close()
+
+
+def test_per_frame_search_runs_one_cycle_per_frame(tmp_path):
+    """`tactic run --search per-frame`: the attacker scene has plenty left to search, yet after a frame's cycle the
+    search thread waits for the next frame (continuous, it runs on cycle after cycle)."""
+    attacker = str(Path(__file__).resolve().parent.parent / "examples" / "attacker.scene")
+    planner, start, _ = _planner(tmp_path, threaded=True, scene_path=attacker, continuous=False)
+    ws = start.world.state()
+    try:
+        for _ in range(2000):  # the search thread builds the planner's world; the loop idles meanwhile
+            if planner(ws):
+                break
+            planner.commit(True)
+            time.sleep(0.005)
+        planner.commit(True)  # a frame the loop drove
+        for _ in range(2000):
+            if planner._plan is not None:
+                break
+            time.sleep(0.005)
+        assert planner._plan is not None and not planner._plan.solved
+        cycles = planner.cycles
+        time.sleep(0.2)
+        assert planner.cycles == cycles and planner.idle_cycles == 0
+        planner(ws)
+        planner.commit(True)
+        for _ in range(2000):
+            if planner.cycles > cycles:
+                break
+            time.sleep(0.005)
+        time.sleep(0.2)
+        assert planner.cycles == cycles + 1
     finally:
         planner.close()

@@ -169,7 +169,9 @@ class LivePlanner:
     The planner's world is rebuilt (``make_problem``) whenever the field (from vision geometry) or the set
     of robots the planner keeps changes: the scene's robots that vision shows plus up to
     ``max_obstacles`` other robots inside the walls (nearest first), as short constant-velocity obstacles.
-    ``team``: our colour in the loop's world (the planner's robots are blue).
+    ``team``: our colour in the loop's world (the planner's robots are blue). ``continuous``: threaded, the search
+    goes on with more cycles on the newest frame while no goal node is known (False: one cycle per frame, which
+    leaves the CPU to others - a simulator on the same cores - between frames).
     """
 
     def __init__(self, make_problem: ProblemFactory, planner: _Base, budget: Budget, *, seed: int = 0,
@@ -177,7 +179,8 @@ class LivePlanner:
                  tolerance: float = 0.03, follow_tolerance: float = 0.1, max_nodes: int = 40000,
                  max_obstacles: int = 22, threaded: bool = True, scene_ids: tuple[RobotId, ...] = (),
                  notify: Callable[[str], None] | None = None, free_chunk: int = 1000, min_plan: int = 30,
-                 exact: float = 1e-6, resync: tuple[float, float, float] = (1e-4, 1e-3, 1e-3)) -> None:
+                 exact: float = 1e-6, resync: tuple[float, float, float] = (1e-4, 1e-3, 1e-3),
+                 continuous: bool = True) -> None:
         self.make_problem = make_problem
         self.planner = planner
         self.budget = budget
@@ -196,6 +199,7 @@ class LivePlanner:
         self.exact = exact
         self.resync = resync
         self.threaded = threaded
+        self.continuous = continuous
         # counters (status line, summary)
         self.frames = 0
         self.replans = 0  # trees started
@@ -515,8 +519,8 @@ class LivePlanner:
         while True:
             with self._wake:
                 # a new frame, or more search for the newest one while no goal node is known
-                while not self._closed and (self._obs is None or (self._obs.frame == seen and
-                                                                  (self._solved or not searching))):
+                while not self._closed and (self._obs is None or (self._obs.frame == seen and (
+                        self._solved or not searching or not self.continuous))):
                     self._wake.wait(0.5)
                 if self._closed:
                     return

@@ -93,7 +93,11 @@ def register_commands(sub: Any) -> None:
                    help="end the run (exit 6) when a --record file cannot be written; by default recording "
                    "stops with one line and the run goes on")
     p.add_argument("--iterations", type=int, default=200,
-                   help="BK-BGT expansions per search cycle (one cycle per frame at most; default 200)")
+                   help="BK-BGT expansions per search cycle (a cycle takes at most one frame of time; default 200)")
+    p.add_argument("--search", choices=("continuous", "per-frame"), default="continuous",
+                   help="threaded search: `continuous` (default) runs cycle after cycle on the newest frame while no "
+                   "goal node is known; `per-frame` runs one cycle per frame and leaves the CPU to others between "
+                   "frames (a simulator on the same cores)")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: the scene's seed)")
     p.add_argument("--goal", help="goal condition (default: the scene's goal)")
     p.add_argument("--lockstep", action="store_true",
@@ -434,7 +438,8 @@ def _build_planner(run: _Run) -> None:
                               seed=seed, team=run.team, field=Field.division(scene.division),
                               field_source=field_source, threaded=not run.lockstep,
                               scene_ids=start.world.robot_ids,
-                              notify=lambda m: _say(f"note: {m}", sys.stderr))
+                              notify=lambda m: _say(f"note: {m}", sys.stderr),
+                              continuous=getattr(args, "search", "continuous") == "continuous")
     run.controller = run.planner
     ws_spec = start.world_spec
     if ws_spec is not None and ws_spec.total_delay > 0 and not args.no_predict:  # issue 16: latency

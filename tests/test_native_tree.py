@@ -147,14 +147,15 @@ def test_a_subclass_that_changes_selection_runs_the_python_loop() -> None:
 
 
 def test_native_storage_per_node() -> None:
-    """The native tree stores a 6 v 6 node in ~700 bytes, less than its 861-byte snapshot (differences to the
-    parent's snapshot, arena.rs), so 50,000 nodes fit the 40 MiB of issue 25; every snapshot reads back."""
+    """The native tree stores a 6 v 6 node in ~600 bytes, less than its 861-byte snapshot (differences to the
+    extrapolation of the parent's snapshot, arena.rs), so 50,000 nodes fit the 40 MiB of issue 25; every
+    snapshot reads back."""
     p = problem(BENCH / "scenes.tactic", "full_6v6", horizon=None)
     res = BGTPlanner(core="native").solve(p, Budget(iterations=1500), 0)
     tree: Any = res.tree
     n, snap = len(tree), tree.core.snap_len
     per_node = (tree.nbytes() - tree.core.chunk_bytes) / n  # the arena's last chunk is allocated whole
-    assert n == 1501 and snap == 861 and per_node < 0.9 * snap
+    assert n == 1501 and snap == 861 and per_node < 0.8 * snap
     assert 50_000 * per_node + tree.core.chunk_bytes < 40 * 2**20
     for j in range(0, n, 37):  # against the world's own snapshot of the state it reads back to
         p.world.restore(tree.snap[j])

@@ -151,6 +151,17 @@ impl TreeCore {
         self.s.nbytes()
     }
 
+    /// Bytes the storage holds by part: {name: bytes} (store.rs `nbytes_parts`), and "whole_snapshots": how
+    /// many nodes' snapshots are stored whole (a count, not bytes).
+    fn nbytes_parts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (k, v) in self.s.nbytes_parts() {
+            d.set_item(k, v)?;
+        }
+        d.set_item("whole_snapshots", self.s.snaps.parts().3)?;
+        Ok(d)
+    }
+
     /// Bytes per chunk of the snapshot arena (it grows a chunk at a time).
     #[getter]
     fn chunk_bytes(&self) -> usize {

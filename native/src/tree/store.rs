@@ -347,6 +347,30 @@ impl NodeStore {
         out
     }
 
+    /// Bytes held by part: [(name, bytes)] (the columns' capacity, the snapshot records, the arena's room not
+    /// yet used and its per-node locations, the free sets, the decisions' children lists, BK-RRT's features).
+    pub fn nbytes_parts(&self) -> Vec<(&'static str, usize)> {
+        let i32s = self.parent.capacity()
+            + self.depth.capacity()
+            + self.chain.capacity()
+            + self.decisions.capacity()
+            + self.children.capacity()
+            + self.first_child.capacity()
+            + self.zone.capacity()
+            + self.below.capacity();
+        let kids: usize = self.kids.values().map(|v| 4 * v.capacity() + 48).sum::<usize>() + 16 * self.kids.capacity();
+        let (used, room, loc, _) = self.snaps.parts();
+        vec![
+            ("columns", 4 * i32s + 8 * self.score.capacity() + self.flags.capacity()),
+            ("snapshots", used),
+            ("snapshot_room", room),
+            ("snapshot_index", loc),
+            ("free_sets", self.free_leaves.nbytes() + self.free_internal.nbytes()),
+            ("widening", kids),
+            ("features", 8 * self.feat.capacity()),
+        ]
+    }
+
     /// Bytes held (the columns' capacity, the arena, the free sets and the decisions' children lists).
     pub fn nbytes(&self) -> usize {
         let i32s = self.parent.capacity()

@@ -19,6 +19,7 @@ from test_native_tree import signature
 from runtime import core
 from runtime.planner import BGTPlanner, Budget, Problem, RRTPlanner
 from runtime.scene import build_scene
+from runtime.stp.closures import EvaluationError
 from runtime.stp.registry import default_registry
 from runtime.world.types import RobotAction
 from tactic_dsl import Param, compile_condition, compile_paths
@@ -59,6 +60,36 @@ scene near_ball {
   duration 4 s
 }
 
+tactic numeric() {
+  start turn
+  state turn = NpTurn() { when done -> go }
+  state go = GoTo(target = np_spot(), speed = np_speed()) { when np_near(within = 0.3 m) -> turn }
+}
+
+scene numpy_floor {
+  ball at (1.2 m, 0.4 m)
+  robot 0 at (0 m, 0 m) runs numeric()
+  opponent 0 at (-1.5 m, 0.5 m) runs numeric()
+  duration 4 s
+}
+
+tactic sloppy(how: number = 1) {
+  start run
+  state run = Sloppy(how = how) { when done -> run }
+}
+
+scene short_tick {
+  ball at (1 m, 0 m)
+  robot 0 at (0 m, 0 m) runs sloppy(how = 1)
+  duration 4 s
+}
+
+scene word_busy {
+  ball at (1 m, 0 m)
+  robot 0 at (0 m, 0 m) runs sloppy(how = 2)
+  duration 4 s
+}
+
 scene flaky {
   ball at (1 m, 0 m)
   robot 0 at (0 m, 0 m) runs wobble()
@@ -89,6 +120,43 @@ def _plugins(reg: Registry) -> None:
     def beside_ball(ctx: Any, by: float) -> tuple[float, float]:
         b = ctx.world.ball
         return (b.x - by, b.y + 0.25 * ctx.world.t)
+
+    # a plugin written with numpy: its numbers are numpy's float64 and bool_ (subclass / look-alike of Python's)
+    @reg.function("np_spot", returns="point")
+    def np_spot(ctx: Any) -> tuple[Any, Any]:
+        b = ctx.world.ball
+        return (np.float64(b.x) - 0.3, np.float64(b.y) * 0.5)
+
+    @reg.function("np_speed", returns="speed")
+    def np_speed(ctx: Any) -> Any:
+        return np.float64(1.0) + np.hypot(ctx.robot.vx, ctx.robot.vy)
+
+    @reg.predicate("np_near", params=[Param("within", "length", default="0.3 m")])
+    def np_near(ctx: Any, within: float) -> Any:
+        return np.hypot(ctx.world.ball.x - ctx.robot.x, ctx.world.ball.y - ctx.robot.y) < within
+
+    @reg.skill("NpTurn", params=[])
+    class NpTurn:
+        """Turns for a while, in numpy's numbers."""
+
+        def enter(self, ctx: Any, args: dict[str, Any]) -> float:
+            return 0.0
+
+        def tick(self, ctx: Any, args: dict[str, Any], turned: float) -> tuple[RobotAction, float, Any]:
+            w = np.float64(3.0) * np.cos(turned)
+            return RobotAction(w=w), float(turned + 0.05), np.bool_(turned < 1.0)
+
+    @reg.skill("Sloppy", params=[Param("how", "number", default="1")])
+    class Sloppy:
+        """Gives a malformed result after a few ticks: two values (how = 1), or a word for busy (how = 2)."""
+
+        def enter(self, ctx: Any, args: dict[str, Any]) -> int:
+            return 0
+
+        def tick(self, ctx: Any, args: dict[str, Any], n: int) -> Any:
+            if n < 10:
+                return RobotAction(vx=0.3), n + 1, True
+            return (RobotAction(), n) if int(args["how"]) == 1 else (RobotAction(), n, "yes")
 
     @reg.predicate("shaky")
     def shaky(ctx: Any) -> bool:
@@ -150,10 +218,21 @@ def _problem(lib: Any, scene: str, registry: Registry, goal: str = "false") -> P
     return Problem.from_scene(run, compile_condition(goal), goal, horizon=None)
 
 
+def _on(core: str, p: Problem) -> Problem:
+    """``p`` with its controller on ``core`` (the world stays native: the snapshots compare byte for byte)."""
+    p.controller.core = core
+    return p
+
+
 def _both(make: Any, budget: Budget, seed: int, rrt: bool = False) -> tuple[Any, Any]:
+    """The Python loop, tree and act (the written-out Python tactics) against the native loop, propagator and
+    act with the plugin parts called back."""
     out = []
     for c in ("python", "native"):
-        out.append((RRTPlanner if rrt else BGTPlanner)(core=c).solve(make(), budget, seed))
+        res = (RRTPlanner if rrt else BGTPlanner)(core=c).solve(_on(c, make()), budget, seed)
+        ctrl = res.tree.problem.controller
+        assert ctrl.native_reasons is None if c == "python" else ctrl.native_reasons == [None] * len(ctrl.agents)
+        out.append(res)
     return out[0], out[1]
 
 
@@ -183,6 +262,19 @@ def test_plugin_predicates_and_functions_with_a_mirrored_opponent(registry: Regi
         assert signature(a) == signature(b), seed
 
 
+@pytest.mark.parametrize("planner", ["bgt", "rrt"])
+def test_a_plugin_computing_with_numpy(registry: Registry, planner: str, tmp_path: Path) -> None:
+    """numpy's float64 (a float subclass) as a skill argument and a point's coordinates, its bool_ from a
+    predicate and as a skill's busy flag: taken as the numbers they are in Python."""
+    lib = _library(registry, FETCH, tmp_path)
+    for seed in (2, 6):
+        a, b = _both(lambda: _problem(lib, "numpy_floor", registry), Budget(iterations=300), seed, planner == "rrt")
+        assert b.stats.propagator.startswith("native, calling back into Python: tactic `numeric`"), \
+            b.stats.propagator
+        assert signature(a) == signature(b), seed
+        assert {b.tree.ctrl[j][0].state for j in range(0, len(b.tree), 5)} == {0, 1}
+
+
 def test_a_normal_draw_is_handed_to_numpy_and_back(tmp_path: Path) -> None:
     """sampled_attacker's mini kick draws its speed from numpy's normal: the native stream goes to the numpy
     Generator for that draw and comes back, the tree the Python core's."""
@@ -199,7 +291,8 @@ def test_a_normal_draw_is_handed_to_numpy_and_back(tmp_path: Path) -> None:
             "no mini kick (its normal draw) in the tree"
 
 
-@pytest.mark.parametrize("scene,error", [("flaky", PluginError), ("shaky", ZeroDivisionError)])
+@pytest.mark.parametrize("scene,error", [("flaky", PluginError), ("shaky", ZeroDivisionError),
+                                         ("short_tick", ValueError)])
 def test_a_plugins_error_is_the_same_exception_on_both_cores(registry: Registry, tmp_path: Path, scene: str,
                                                              error: type) -> None:
     """A plugin skill's tick and a plugin predicate that raise: the solve raises the plugin's own exception on
@@ -208,11 +301,24 @@ def test_a_plugins_error_is_the_same_exception_on_both_cores(registry: Registry,
     errors = []
     for c in ("python", "native"):
         with pytest.raises(error) as e:
-            BGTPlanner(core=c).solve(_problem(lib, scene, registry), Budget(iterations=500), 0)
+            BGTPlanner(core=c).solve(_on(c, _problem(lib, scene, registry)), Budget(iterations=500), 0)
         assert type(e.value) is error
         errors.append(str(e.value))
     assert errors[0] == errors[1]
-    assert errors[0].startswith("Flaky gave up at tick") if scene == "flaky" else errors[0] == "division by zero"
+    want = {"flaky": "Flaky gave up at tick ", "shaky": "division by zero",
+            "short_tick": "not enough values to unpack (expected 3, got 2)"}
+    assert errors[0].startswith(want[scene]) and (scene == "flaky" or errors[0] == want[scene])
+
+
+def test_a_busy_flag_that_is_no_truth_value_is_a_clear_error_natively(registry: Registry, tmp_path: Path) -> None:
+    """The native tactic state keeps busy as a truth value: a plugin tick giving anything else is refused, named
+    (the Python core keeps the object in its state)."""
+    lib = _library(registry, FETCH, tmp_path)
+    with pytest.raises(EvaluationError) as e:
+        BGTPlanner(core="native").solve(_on("native", _problem(lib, "word_busy", registry)), Budget(iterations=300),
+                                        0)
+    assert str(e.value) == ("tactic `sloppy` on blue0, state `run`: Sloppy gave busy 'yes' (str), not True or False: "
+                            "a skill's tick returns (RobotAction, V, busy) with busy a bool")
 
 
 def test_the_controller_keeps_a_plugin_tactic_native(registry: Registry, tmp_path: Path) -> None:

@@ -12,10 +12,12 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from tactic_dsl import model as m
 
 from ..stp import codegen
-from ..stp.closures import bind, is_constant
+from ..stp.closures import EvaluationError, bind, is_constant
 from ..stp.context import Context
 from ..stp.tactics import BoundTactic, _BoundState
 from ..world.spec import RobotSpec
@@ -79,7 +81,10 @@ def _lets(lets: list[m.Let], bound: tuple[Any, ...], bt: BoundTactic, low: Any =
 
 def _py_skill(st: _BoundState, bt: BoundTactic, k: int) -> tuple[Any, ...]:
     """A skill called back in Python: ``enter(ctx, samples)``, ``tick(ctx, samples, V)`` with the argument dict
-    made as ``BoundTactic._args`` makes it, live arguments checked finite as the compiled state checks them."""
+    made as ``BoundTactic._args`` makes it, live arguments checked finite as the compiled state checks them, and
+    what the tick gives taken apart and checked as the compiled state does it (so a malformed result raises the
+    Python core's error); a busy flag that is not a truth value is refused with a clear error (the protocol's
+    ``bool``: the native state keeps a truth value, not an object)."""
     skill = st.skill
     assert skill is not None
     args_of = BoundTactic._args
@@ -93,7 +98,14 @@ def _py_skill(st: _BoundState, bt: BoundTactic, k: int) -> tuple[Any, ...]:
         for name in live:
             if not codegen.finite(args[name]):
                 bt.bad_argument(k, name, args[name])
-        return skill.tick(ctx, args, v)
+        a, v, b = skill.tick(ctx, args, v)
+        if (a[0] - a[0]) + (a[1] - a[1]) + (a[2] - a[2]) + (a[4] - a[4]) != 0.0:
+            bt.bad_action(k, a)
+        if type(b) is not bool and type(b) is not np.bool_:  # (numpy's truth value converts exactly)
+            raise EvaluationError(f"tactic `{bt.tactic.name}` on {bt.robot}, state `{st.name}`: {st.skill_name} "
+                                  f"gave busy {b!r} ({type(b).__name__}), not True or False: a skill's tick "
+                                  "returns (RobotAction, V, busy) with busy a bool")
+        return a, v, b
 
     return ("pyskill", enter, tick)
 

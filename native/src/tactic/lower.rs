@@ -119,8 +119,23 @@ fn skill_value(v: &Value) -> Result<skills::Value, TErr> {
         Value::Bool(b) => skills::Value::Num(if *b { 1.0 } else { 0.0 }),
         Value::Point(x, y) => skills::Value::Point(*x, *y),
         Value::Robot(t, i) if (0..256).contains(i) => skills::Value::Robot(*t, *i as u8),
+        // a float subclass (numpy's float64, from a plugin function) computes as the float it is in Python
+        Value::Obj(o) => match Python::with_gil(|py| float_like(o.0.bind(py))) {
+            Some(v) => v,
+            None => return Err(TErr::Msg(format!("a skill argument {} has no native form", v.repr()))),
+        },
         other => return Err(TErr::Msg(format!("a skill argument {} has no native form", other.repr()))),
     })
+}
+
+/// A Python float of a float subclass as a number, a pair of them as a point (None: neither).
+fn float_like(o: &Bound<'_, PyAny>) -> Option<skills::Value> {
+    let num = |x: &Bound<'_, PyAny>| x.downcast::<pyo3::types::PyFloat>().ok().map(|f| f.value());
+    if let Some(x) = num(o) {
+        return Some(skills::Value::Num(x));
+    }
+    let t = o.downcast_exact::<pyo3::types::PyTuple>().ok().filter(|t| t.len() == 2)?;
+    Some(skills::Value::Point(num(&t.get_item(0).ok()?)?, num(&t.get_item(1).ok()?)?))
 }
 
 impl BuiltinSkill {

@@ -229,7 +229,15 @@ impl Env<'_, '_> {
             }
             Value::Region(r) => Ok(r.anchor()),
             Value::Obj(o) => Python::with_gil(|py| {
-                let a = o.0.bind(py).getattr("anchor")?;
+                let v = o.0.bind(py);
+                // `to_point` keeps a tuple as it is: a pair of float subclasses (numpy's float64 from a plugin
+                // function) is the point it is in Python
+                if let Ok(t) = v.downcast_exact::<pyo3::types::PyTuple>() {
+                    if let Ok((x, y)) = t.extract::<(Bound<'_, pyo3::types::PyFloat>, Bound<'_, pyo3::types::PyFloat>)>() {
+                        return Ok((x.value(), y.value()));
+                    }
+                }
+                let a = v.getattr("anchor")?;
                 Ok(a.extract::<(f64, f64)>()?)
             }),
             other => Err(TErr::Msg(format!("{} is not a point", other.repr()))),

@@ -90,6 +90,35 @@ scene word_busy {
   duration 4 s
 }
 
+tactic twirl() {
+  start spin
+  state spin = Spin(turns = 1) {
+    when done and ball_near(within = 3 m) -> twirled
+    after 2 s -> lost
+  }
+  success state twirled
+  failure state lost
+}
+
+tactic nested() {
+  let spot = beside_ball(by = 0.5 m)
+  start dance
+  state dance = twirl() {
+    when succeeded -> walk
+    when failed -> dance
+  }
+  state walk = GoTo(target = spot, speed = 1 m/s) {
+    when done or elapsed > 0.4 s: p_back(near = ball_near(within = 1 m)) -> dance, 0.5 -> walk
+  }
+}
+
+scene nested_floor {
+  ball at (1.5 m, 0.6 m)
+  robot 0 at (0 m, 0 m) runs nested()
+  opponent 0 at (-1 m, -1 m) runs nested()
+  duration 4 s
+}
+
 scene flaky {
   ball at (1 m, 0 m)
   robot 0 at (0 m, 0 m) runs wobble()
@@ -157,6 +186,10 @@ def _plugins(reg: Registry) -> None:
             if n < 10:
                 return RobotAction(vx=0.3), n + 1, True
             return (RobotAction(), n) if int(args["how"]) == 1 else (RobotAction(), n, "yes")
+
+    @reg.function("p_back", returns="number", params=[Param("near", "bool")])
+    def p_back(ctx: Any, near: bool) -> float:
+        return 0.25 if near else 0.5
 
     @reg.predicate("shaky")
     def shaky(ctx: Any) -> bool:
@@ -270,6 +303,20 @@ def test_a_plugin_computing_with_numpy(registry: Registry, planner: str, tmp_pat
     for seed in (2, 6):
         a, b = _both(lambda: _problem(lib, "numpy_floor", registry), Budget(iterations=300), seed, planner == "rrt")
         assert b.stats.propagator.startswith("native, calling back into Python: tactic `numeric`"), \
+            b.stats.propagator
+        assert signature(a) == signature(b), seed
+        assert {b.tree.ctrl[j][0].state for j in range(0, len(b.tree), 5)} == {0, 1}
+
+
+@pytest.mark.parametrize("planner", ["bgt", "rrt"])
+def test_plugins_in_a_sub_tactic_a_let_and_a_branch_probability(registry: Registry, planner: str,
+                                                                 tmp_path: Path) -> None:
+    """The plugin skill Spin in a sub-tactic (its clause's plugin predicate, its outcome), a plugin point kept in
+    the tactic's memory by a `let`, a plugin number as a branch probability; a mirrored opponent."""
+    lib = _library(registry, FETCH, tmp_path)
+    for seed in (0, 4):
+        a, b = _both(lambda: _problem(lib, "nested_floor", registry), Budget(iterations=400), seed, planner == "rrt")
+        assert b.stats.propagator.startswith("native, calling back into Python: tactic `nested`"), \
             b.stats.propagator
         assert signature(a) == signature(b), seed
         assert {b.tree.ctrl[j][0].state for j in range(0, len(b.tree), 5)} == {0, 1}

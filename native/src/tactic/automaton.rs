@@ -109,6 +109,47 @@ pub struct SwitchRec {
 
 pub type Tick = (Action, TState, Option<SwitchRec>);
 
+/// Arguments a skill call takes inline (more go to the heap).
+const ARGS: usize = 8;
+
+/// A skill call's argument values, in order: inline up to [`ARGS`], so that a tick makes no heap allocation.
+pub struct ArgBuf {
+    inline: [Value; ARGS],
+    n: usize,
+    more: Vec<Value>,
+}
+
+impl ArgBuf {
+    fn new() -> Self {
+        ArgBuf { inline: [const { Value::None }; ARGS], n: 0, more: Vec::new() }
+    }
+
+    fn push(&mut self, v: Value) {
+        if self.n < ARGS {
+            self.inline[self.n] = v;
+            self.n += 1;
+        } else {
+            if self.more.is_empty() {
+                self.more.extend(self.inline.iter().cloned());
+            }
+            self.more.push(v);
+        }
+    }
+
+    fn as_slice(&self) -> &[Value] {
+        if self.more.is_empty() { &self.inline[..self.n] } else { &self.more }
+    }
+}
+
+impl TState {
+    /// This state with new skill variables and busy flag (state, entry time, samples, memory kept; the old
+    /// variables are not copied only to be replaced).
+    fn with(&self, vars: Vars, busy: bool) -> TState {
+        TState { state: self.state, entered_at: self.entered_at, samples: self.samples.clone(), vars, busy,
+                 memory: self.memory.clone() }
+    }
+}
+
 impl Tactic {
     /// `BoundTactic.finished`.
     pub fn finished(&self, ts: &TState) -> Outcome {
@@ -230,8 +271,9 @@ impl Tactic {
             Body::Skill(op) => {
                 let vars = match op {
                     SkillOp::Native { skill, args } => {
-                        let a = self.args(idx, args, &samples, env, false)?;
-                        skill.enter(env, &a)?
+                        let mut a = ArgBuf::new();
+                        self.args(idx, args, &samples, env, false, &mut a)?;
+                        skill.enter(env, a.as_slice())?
                     }
                     SkillOp::Py { enter, .. } => super::py::call_enter(enter, env, &samples)?,
                 };
@@ -241,9 +283,9 @@ impl Tactic {
     }
 
     /// The skill's arguments: live ones evaluated (and, on a tick, checked finite), samples taken from the state.
-    fn args(&self, k: usize, args: &[Arg], samples: &[Value], env: &mut Env<'_, '_>, check: bool
-    ) -> Result<Vec<Value>, TErr> {
-        let mut out = Vec::with_capacity(args.len());
+    /// Into `out` (on the stack for up to `ARGS` of them: a tick allocates nothing for its arguments).
+    fn args(&self, k: usize, args: &[Arg], samples: &[Value], env: &mut Env<'_, '_>, check: bool, out: &mut ArgBuf
+    ) -> Result<(), TErr> {
         for a in args {
             out.push(match a {
                 Arg::Fixed(v) => v.clone(),
@@ -269,7 +311,7 @@ impl Tactic {
                 }
             });
         }
-        Ok(out)
+        Ok(())
     }
 
     pub fn bad_argument(&self, k: usize, name: &str, v: &Value) -> TErr {
@@ -315,21 +357,22 @@ impl Tactic {
                 };
                 let (a, child, sw) = c.tick(env, cts, clauses)?;
                 let busy = c.finished(&child) == Outcome::None;
-                Ok((a, TState { vars: Vars::Child(Box::new(child)), busy, ..ts.clone() }, sw))
+                Ok((a, ts.with(Vars::Child(Box::new(child)), busy), sw))
             }
             Body::Stop => Ok((Action::STOP, ts.clone(), None)),
             Body::Skill(op) => {
                 let (a, vars, busy) = match op {
                     SkillOp::Native { skill, args } => {
-                        let values = self.args(k, args, &ts.samples, env, true)?;
-                        skill.tick(env, &values, &ts.vars)?
+                        let mut values = ArgBuf::new();
+                        self.args(k, args, &ts.samples, env, true, &mut values)?;
+                        skill.tick(env, values.as_slice(), &ts.vars)?
                     }
                     SkillOp::Py { tick, .. } => super::py::call_tick(tick, env, &ts.samples, &ts.vars)?,
                 };
                 if (a.vx - a.vx) + (a.vy - a.vy) + (a.w - a.w) + (a.kick_speed - a.kick_speed) != 0.0 {
                     return Err(self.bad_action(k, &a));
                 }
-                Ok((a, TState { vars, busy, ..ts.clone() }, None))
+                Ok((a, ts.with(vars, busy), None))
             }
         }
     }

@@ -640,11 +640,16 @@ pub fn tactic_from(d: &Bound<'_, PyAny>) -> PyResult<Tactic> {
     Ok(t)
 }
 
+thread_local! {
+    /// The empty memory a fresh context starts with, shared (a tick then allocates no memory of its own).
+    static NO_MEMORY: Arc<Vec<Value>> = Arc::new(Vec::new());
+}
+
 /// A context for robot `me` over a picture (Python's fresh `Context`: busy, entered at 0, no memory).
 pub fn new_env<'a, 'py>(pic: &'a Picture, game: &'a GameSituation, me: (u8, i64), g: Rng<'py>,
                         py: Option<PyEnv<'py>>) -> Env<'a, 'py> {
     Env { pic, game, me, me_index: pic.find(me.0, me.1 as u8), entered_at: 0.0, busy: true,
-          memory: Arc::new(Vec::new()), outcome: Outcome::None, rng: g, py, xmem: Vec::new(), xmem_of: None }
+          memory: NO_MEMORY.with(Arc::clone), outcome: Outcome::None, rng: g, py, xmem: Vec::new(), xmem_of: None }
 }
 
 /// A tactic put on one robot, natively: built from `runtime.native.tactics.describe(bound_tactic)`.

@@ -61,6 +61,10 @@ pub struct Chipmunk {
     pub body_get_angular_velocity: unsafe extern "C" fn(*mut c_void) -> f64,
     pub body_set_angular_velocity: unsafe extern "C" fn(*mut c_void, f64),
     pub body_update_position: unsafe extern "C" fn(*mut c_void, f64),
+    pub body_get_angle: unsafe extern "C" fn(*mut c_void) -> f64,
+    pub body_get_position: unsafe extern "C" fn(*mut c_void) -> Vect,
+    pub body_set_force: unsafe extern "C" fn(*mut c_void, Vect),
+    pub body_set_torque: unsafe extern "C" fn(*mut c_void, f64),
     pub space_remove_shape: unsafe extern "C" fn(*mut c_void, *mut c_void),
     pub space_add_shape: unsafe extern "C" fn(*mut c_void, *mut c_void) -> *mut c_void,
     pub space_set_shape_id_counter: unsafe extern "C" fn(*mut c_void, usize),
@@ -83,7 +87,7 @@ pub struct Chipmunk {
 }
 
 /// The function names `Chipmunk::from_addresses` needs (Python passes `{name: address}` for these).
-pub const FUNCTIONS: [&str; 19] = [
+pub const FUNCTIONS: [&str; 23] = [
     "cpSpaceStep",
     "cpSpaceEachBody",
     "cpSpaceEachCachedArbiter",
@@ -92,6 +96,10 @@ pub const FUNCTIONS: [&str; 19] = [
     "cpBodyGetAngularVelocity",
     "cpBodySetAngularVelocity",
     "cpBodyUpdatePosition",
+    "cpBodyGetAngle",
+    "cpBodyGetPosition",
+    "cpBodySetForce",
+    "cpBodySetTorque",
     "cpSpaceRemoveShape",
     "cpSpaceAddShape",
     "cpSpaceSetShapeIDCounter",
@@ -146,6 +154,10 @@ impl Chipmunk {
             body_get_angular_velocity: fp!("cpBodyGetAngularVelocity"),
             body_set_angular_velocity: fp!("cpBodySetAngularVelocity"),
             body_update_position: fp!("cpBodyUpdatePosition"),
+            body_get_angle: fp!("cpBodyGetAngle"),
+            body_get_position: fp!("cpBodyGetPosition"),
+            body_set_force: fp!("cpBodySetForce"),
+            body_set_torque: fp!("cpBodySetTorque"),
             space_remove_shape: fp!("cpSpaceRemoveShape"),
             space_add_shape: fp!("cpSpaceAddShape"),
             space_set_shape_id_counter: fp!("cpSpaceSetShapeIDCounter"),

@@ -1342,7 +1342,8 @@ class _RobotConsts:
 
 _CHIPMUNK_FUNCTIONS = (
     "cpSpaceStep", "cpSpaceEachBody", "cpSpaceEachCachedArbiter", "cpBodyGetVelocity", "cpBodySetVelocity",
-    "cpBodyGetAngularVelocity", "cpBodySetAngularVelocity", "cpBodyUpdatePosition", "cpSpaceRemoveShape",
+    "cpBodyGetAngularVelocity", "cpBodySetAngularVelocity", "cpBodyUpdatePosition", "cpBodyGetAngle",
+    "cpBodyGetPosition", "cpBodySetForce", "cpBodySetTorque", "cpSpaceRemoveShape",
     "cpSpaceAddShape", "cpSpaceSetShapeIDCounter", "cpShapeSetFilter", "pmFloatArrayNew", "pmFloatArrayFree",
     "pmIntArrayNew", "pmIntArrayFree", "pmSpaceBodyGetIteratorFuncBatched", "pmSpaceBodySetIteratorFuncBatched",
     "pmSpaceArbiterIteratorFuncBatched",

@@ -271,7 +271,7 @@ impl World {
         let arb = Batch::new(cp, 64, 32, cp.f_arbiter);
         let vel_get = Batch::new(cp, 3 * nb, 4, cp.f_velocity);
         let vel_zero = Batch::new(cp, 3 * nb, 4, cp.f_velocity);
-        Ok(World {
+        let w = World {
             cp,
             h,
             cfg,
@@ -297,7 +297,15 @@ impl World {
             vals0: vec![0.0; ns],
             cur: vec![0.0; ns],
             last_contacts: Vec::new(),
-        })
+        };
+        // the direct reads and writes (look, push_forces) take `h.bodies` as the space's iteration order
+        let batched = w.look_batched();
+        w.look();
+        w.read_valid.set(false);
+        if w.get.floats(ns).iter().zip(&batched).any(|(a, b)| a.to_bits() != b.to_bits()) {
+            return Err("native world: the bodies are not in the space's iteration order".into());
+        }
+        Ok(w)
     }
 
     /// Number of robots.
@@ -339,12 +347,40 @@ impl World {
         self.read_valid.set(false);
     }
 
-    /// Read every body's (angle, x, y, vx, vy, w) into the read buffer (physics.py `_look`).
+    /// Read every body's (angle, x, y, vx, vy, w) into the read buffer (physics.py `_look`): Chipmunk's own
+    /// getters per body, in the space's iteration order (`h.bodies`, checked against pymunk's batched reader
+    /// when the world is made) - the very fields pymunk's batched iterator copies, without its per-value
+    /// cursor and growth checks.
     fn look(&self) {
+        let nb = self.nb;
+        let cp = self.cp;
+        // SAFETY: the buffer holds 6 * nb floats (and headroom); nothing else uses it during the read
+        let out = unsafe { std::slice::from_raw_parts_mut((*self.get.floats).arr, 6 * nb) };
+        for (k, &b) in self.h.bodies.iter().enumerate() {
+            // SAFETY: live bodies of the space (World::new's contract)
+            let (a, p, v, w) = unsafe {
+                ((cp.body_get_angle)(b), (cp.body_get_position)(b), (cp.body_get_velocity)(b),
+                 (cp.body_get_angular_velocity)(b))
+            };
+            let o = &mut out[6 * k..6 * k + 6];
+            o[0] = a;
+            o[1] = p.x;
+            o[2] = p.y;
+            o[3] = v.x;
+            o[4] = v.y;
+            o[5] = w;
+        }
+        self.get.set_float_num(6 * nb as i32);
+        self.read_valid.set(true);
+    }
+
+    /// pymunk's batched reader of the same (angle, x, y, vx, vy, w): what `look` must equal.
+    fn look_batched(&self) -> Vec<f64> {
         self.get.set_float_num(0);
         let d = self.get.data_ptr();
         unsafe { (self.cp.space_each_body)(self.h.space, self.cp.body_get_batched, d) };
-        self.read_valid.set(true);
+        self.read_valid.set(false);
+        self.get.floats(6 * self.nb).to_vec()
     }
 
     /// The bodies as they are: (angle, x, y, vx, vy, w) per body, in body order (statics last).
@@ -378,10 +414,18 @@ impl World {
         }
     }
 
+    /// The force buffer onto the bodies: `cpBodySetForce` then `cpBodySetTorque` per body in iteration order,
+    /// the calls pymunk's batched setter makes for FORCE | TORQUE, without the iterator around them.
     fn push_forces(&mut self) {
-        self.force.set_float_num(0);
-        let d = self.force.data_ptr();
-        unsafe { (self.cp.space_each_body)(self.h.space, self.cp.body_set_batched, d) };
+        let cp = self.cp;
+        let f = self.force.floats(3 * self.nb);
+        for (k, &b) in self.h.bodies.iter().enumerate() {
+            // SAFETY: live bodies of the space (World::new's contract)
+            unsafe {
+                (cp.body_set_force)(b, Vect { x: f[3 * k], y: f[3 * k + 1] });
+                (cp.body_set_torque)(b, f[3 * k + 2]);
+            }
+        }
     }
 
     /// The floor of a step, for benchmarks (physics.py `bare_step`): the canonical reset, the force buffer as it

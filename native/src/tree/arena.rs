@@ -162,6 +162,11 @@ impl Arena {
         ((k as u64) << 32) | off as u64
     }
 
+    /// Room for `extra` more nodes' locations.
+    pub fn reserve(&mut self, extra: usize) {
+        self.loc.reserve_exact(extra);
+    }
+
     #[inline]
     fn is_key(&self, j: usize) -> bool {
         self.loc[j] & KEY != 0

@@ -617,7 +617,7 @@ impl Propagator for NativeProp<'_, '_> {
 /// A whole solve natively (see search.rs `search`) with the native propagator. `planner` as `solve_tree`'s;
 /// `fetch(j) -> NativeStates` gives a node's tactic states when this solve did not make the node; `same(a, b,
 /// sa, sb)` compares two nodes' tactic states as Python does. -> (the loop's outcome as `solve_tree`'s, records:
-/// (kept [(node, NativeStates)], dropped [node], actions [(node, [(robot index, RobotAction)])], switches
+/// (kept [(node, NativeStates)], dropped [node made before this solve], actions [(node, [(robot index, RobotAction)])], switches
 /// [(node, [Switch])], refused [((rule, body), count)], expansions, rejected, recent [(node, NativeStates,
 /// [(robot index, RobotAction)])]), the error that stopped the search or None (then the outcome is None)).
 #[pyfunction]
@@ -680,7 +680,7 @@ pub fn solve_propagate<'py>(
                            progress.as_ref());
     let state = *gen.borrow();
     gen_to_py(&rng, &state)?;
-    let NativeProp { rec, world: w, .. } = prop;
+    let NativeProp { rec, world: w, n0, .. } = prop;
     drop(w);
     let Records { mut states, kept: kept_nodes, dropped, acts: rec_acts, recent: rec_recent, switches: rec_sws,
                   refused: rec_refused, expansions, rejected } = rec;
@@ -712,7 +712,10 @@ pub fn solve_propagate<'py>(
         recent.append((*j, ns, mine))?;
     }
     drop(states);
-    let dropped: Vec<i32> = dropped.into_iter().collect();
+    // the Python tree holds no states of a node this solve made but the kept ones handed back above: only
+    // older nodes' may need dropping (a list of every dropped node, ~95 % of them, was 1.5 MB of Python ints
+    // for 50,000 nodes, left scattered among the records made with it)
+    let dropped: Vec<i32> = dropped.into_iter().filter(|&i| i < n0).collect();
     let acts = PyList::empty(py);
     for (j, a) in &rec_acts {
         let mine = PyList::empty(py);

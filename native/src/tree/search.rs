@@ -79,6 +79,9 @@ pub enum Kind {
 
 /// When to stop: iterations and nodes natively; a time budget through the Python `Termination.done`,
 /// asked every 16 iterations as Python does.
+/// The most nodes a search reserves room for at once (a larger budget grows the columns as it goes).
+const RESERVE_MOST: i64 = 1 << 22;
+
 pub struct Budget<'py> {
     pub iterations: i64,
     pub nodes: Option<i64>,
@@ -254,6 +257,15 @@ pub fn search<P: Propagator, D: Draw>(
     root_goal: bool,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Outcome> {
+    {
+        // a known node budget: every column reserved once, to its size (most searches fill their budget)
+        let mut t = core.borrow_mut();
+        let n = t.s.len() as i64;
+        let most = budget.nodes.unwrap_or(i64::MAX).min(n.saturating_add(budget.iterations.max(0))) + 1;
+        if most > n && most - n <= RESERVE_MOST {
+            t.s.reserve(most as usize);
+        }
+    }
     let mut se = Search { kind, widen: 0, deepen: 0, duplicates: 0, sample: Vec::new() };
     let dedup = matches!(kind, Kind::Bgt { decision_frames: Some(_), .. });
     let mut goal_node = if root_goal { Some(root) } else { None };

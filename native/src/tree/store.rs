@@ -32,7 +32,8 @@ impl IndexSet {
     pub fn add(&mut self, x: i32) {
         let u = x as usize;
         if u >= self.pos.len() {
-            self.pos.resize((u + 1).max(self.pos.len() * 2).max(16), -1);
+            // to the node itself: the Vec's own growth amortizes, and room it reserved stays untouched
+            self.pos.resize(u + 1, -1);
         }
         if self.pos[u] < 0 {
             self.pos[u] = self.items.len() as i32;
@@ -72,6 +73,11 @@ impl IndexSet {
 
     pub fn nbytes(&self) -> usize {
         4 * (self.items.capacity() + self.pos.capacity())
+    }
+
+    /// Room for nodes up to index `n - 1` (`NodeStore::reserve`).
+    fn reserve(&mut self, n: usize) {
+        self.pos.reserve_exact(n.saturating_sub(self.pos.len()));
     }
 }
 
@@ -155,6 +161,29 @@ impl NodeStore {
     #[inline]
     pub fn len(&self) -> usize {
         self.parent.len()
+    }
+
+    /// Room for a tree of `n` nodes in every per-node column, reserved once (a search that knows its node
+    /// budget): no doubling, whose copies leave the old columns' memory behind and up to half of the last
+    /// one unused.
+    pub fn reserve(&mut self, n: usize) {
+        let extra = n.saturating_sub(self.len());
+        if extra == 0 {
+            return;
+        }
+        for c in [&mut self.parent, &mut self.depth, &mut self.chain, &mut self.decisions, &mut self.children,
+                  &mut self.first_child, &mut self.zone] {
+            c.reserve_exact(extra);
+        }
+        self.below.reserve_exact(extra);
+        self.score.reserve_exact(extra);
+        self.flags.reserve_exact(extra);
+        self.snaps.reserve(extra);
+        self.free_leaves.reserve(n);
+        self.free_internal.reserve(n);
+        if self.dim > 0 {
+            self.feat.reserve_exact(extra * self.dim);
+        }
     }
 
     #[inline]
@@ -427,6 +456,21 @@ mod tests {
         assert!(t.has(0, EXHAUSTED) && !t.free_leaves.contains(0));
         assert_eq!(t.snap(2), vec![2u8; 4]);
         assert!(t.descends(4, 1) && !t.descends(1, 4));
+    }
+
+    #[test]
+    fn a_reserved_tree_grows_to_its_budget_without_moving_a_column() {
+        let mut t = NodeStore::new(&[0u8; 16], 0.0, 60, 32, false);
+        t.reserve(500);
+        let before = (t.parent.as_ptr(), t.score.as_ptr(), t.flags.as_ptr(), t.below.as_ptr(), t.free_leaves.pos.as_ptr());
+        let caps = (t.parent.capacity(), t.score.capacity(), t.free_leaves.pos.capacity());
+        let mut i = 0;
+        for k in 1..500 {
+            i = t.add(if k % 7 == 0 { 0 } else { i }, &[k as u8; 16], false, k % 3 == 0, false, 0.0).node;
+        }
+        assert_eq!(t.len(), 500);
+        assert_eq!(caps, (500, 500, 500));
+        assert_eq!(before, (t.parent.as_ptr(), t.score.as_ptr(), t.flags.as_ptr(), t.below.as_ptr(), t.free_leaves.pos.as_ptr()));
     }
 
     #[test]

@@ -148,3 +148,23 @@ def test_random_expressions_are_pythons(ke: tuple[str, m.Expr], w: tuple[WorldSt
         assert got[:2] == want[:2] and (got[1] == "TypeError" or got[2] == want[2]), (e, want, got)
     else:
         assert _same(got, want), (e, ws, want, got)
+
+
+@pytest.mark.parametrize("e", [
+    call("opponent", m.Binary(op="/", left=m.ParamRef(name="k"), right=m.Num(value=1.8e-151))),  # folded: huge
+    call("robot", m.Binary(op="/", left=m.MemRef(name="n", slot=0), right=m.Num(value=1.8e-151))),  # at run time
+    call("opponent", m.Binary(op="/", left=m.ParamRef(name="k"), right=m.Num(value=0.0))),  # k / 0 when folded
+])
+def test_a_number_no_robot_has_raises_the_same_error_on_both_cores(e: m.Expr) -> None:
+    """Shirt numbers beyond 64 bits (found by the random test): one EvaluationError everywhere, raised when the
+    expression is evaluated (a constant that cannot be folded is not folded, on codegen and the lowering alike)."""
+    ws = WorldState(t=1.0, ball=(0.0, 0.0, 0.0, 0.0, 0.0), robots={})  # type: ignore[arg-type]
+    ctx0 = Context(None, FIELD, FIELD.regions, MES[0])  # type: ignore[arg-type]
+    lw = Lowering(REG, ctx0)
+    root = lw.root(e, PARAMS, False)
+    memory = (1.0, (0.0, 0.0), False, MES[1])
+    ctx = Context(ws, FIELD, FIELD.regions, MES[0], memory=memory)
+    want = _python(_codegen_fn(BT, ctx0, e, PARAMS, False), ctx, TacticState(0, 0.0, (), None, False, memory))
+    ref = _python(lambda c: bind(e, PARAMS, REG)(c), ctx)
+    (got,) = lw.program().evaluate_each([root], ctx)
+    assert want[:1] == ("error",) and want == ref and got == want, (want, ref, got)

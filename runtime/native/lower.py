@@ -24,7 +24,7 @@ from runtime import core
 from runtime.game.state import GameState
 from runtime.stp import predicates as p
 from runtime.stp.closures import _bind
-from runtime.stp.codegen import _constant
+from runtime.stp.codegen import FOLD_ERRORS, _constant
 from runtime.stp.context import Context
 from runtime.stp.tactics import BoundTactic
 from runtime.stp.tags import depends_of
@@ -232,8 +232,12 @@ class Lowering:
 
     def expr(self, e: m.Expr, params: dict[str, Any]) -> _L:
         if _constant(e, params):  # folded by the reference evaluator itself: the same value
-            v = _bind(e, params, self.reg)[0](None)  # type: ignore[arg-type]
-            return _L(None, v, _kind(v))
+            try:
+                v = _bind(e, params, self.reg)[0](None)  # type: ignore[arg-type]
+            except FOLD_ERRORS:
+                pass  # not folded, as codegen: it raises when evaluated
+            else:
+                return _L(None, v, _kind(v))
         if isinstance(e, m.ParamRef):
             pv = params[e.name]
             inner = getattr(pv, "expr", None)
@@ -304,8 +308,12 @@ class Lowering:
                 a = self.point(a)
             args.append(a)
         if dep in ("pure", "me", "field") and all(a.const for a in args):
-            v = impl(self.ctx, **{q.name: a.value for q, a in zip(ps, args, strict=True)})
-            return _L(None, v, _kind(v))
+            try:
+                v = impl(self.ctx, **{q.name: a.value for q, a in zip(ps, args, strict=True)})
+            except FOLD_ERRORS:
+                pass  # not folded, as codegen
+            else:
+                return _L(None, v, _kind(v))
         mask = _STATE_MASKS.get(impl)
         if mask is not None:
             return _L(self.emit("state_in", mask), kind="bool")

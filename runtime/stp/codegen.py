@@ -47,6 +47,10 @@ from .closures import EvaluationError, _bind, binary, divide, negate, to_point
 from .context import Context, robot_spec
 from .tags import SPECIALIZE_ATTR, depends_of, written_out_as
 
+# What folding a constant may raise (a constant robot number beyond 64 bits, 1/0, int(inf)...): then the
+# expression is not folded and raises when it is evaluated, in the world, as the reference closures do.
+FOLD_ERRORS = (EvaluationError, ArithmeticError, ValueError, TypeError)
+
 if TYPE_CHECKING:
     from .tactics import BoundTactic
 
@@ -170,8 +174,12 @@ class Generator:
 
     def expr(self, e: m.Expr, params: dict[str, Any]) -> _E:
         if _constant(e, params):  # folded by the reference evaluator itself: the same value
-            v = _bind(e, params, self.reg)[0](None)  # type: ignore[arg-type]
-            return _E(None, _kind_of_value(v), v, True)
+            try:
+                v = _bind(e, params, self.reg)[0](None)  # type: ignore[arg-type]
+            except FOLD_ERRORS:
+                pass  # e.g. opponent(1e300): not folded, so it raises when evaluated, as the closures do
+            else:
+                return _E(None, _kind_of_value(v), v, True)
         if isinstance(e, m.ParamRef):
             pv = params[e.name]
             inner = getattr(pv, "expr", None)
@@ -255,8 +263,12 @@ class Generator:
             args.append(a)
         kind = _RETURN_KIND.get(sig.rtype.kind, "any") if dep is not None else "any"
         if dep in ("pure", "me", "field") and all(a.const for a in args):
-            v = impl(self.ctx, **{p.name: a.value for p, a in zip(ps, args, strict=True)})
-            return _E(None, _kind_of_value(v) if kind == "any" else kind, v, True)
+            try:
+                v = impl(self.ctx, **{p.name: a.value for p, a in zip(ps, args, strict=True)})
+            except FOLD_ERRORS:
+                pass  # raises when evaluated instead
+            else:
+                return _E(None, _kind_of_value(v) if kind == "any" else kind, v, True)
         inline = _INLINES.get(written_out_as(impl))
         if inline is not None:  # a few one-line built-ins, written out: the same operations
             return _E(inline(self, args), kind)

@@ -74,7 +74,7 @@ def opponent_nearest_ball(ctx: Context) -> RobotId:
           doc="Our robot with the given shirt number.")
 @depends("me")
 def robot(ctx: Context, id: float) -> RobotId:
-    return RobotId(ctx.me.team, int(id))
+    return RobotId(ctx.me.team, _shirt(id))
 
 
 @function("opponent", returns="robot", params=[Param("id", "number", doc="shirt number of the opponent",
@@ -82,7 +82,15 @@ def robot(ctx: Context, id: float) -> RobotId:
           doc="The opponent robot with the given shirt number.")
 @depends("me")
 def opponent(ctx: Context, id: float) -> RobotId:
-    return RobotId("yellow" if ctx.me.team == "blue" else "blue", int(id))
+    return RobotId("yellow" if ctx.me.team == "blue" else "blue", _shirt(id))
+
+
+def _shirt(id: float) -> int:
+    """The shirt number ``int(id)``; one beyond 64 bits names no robot (and the native core's ids are 64-bit)."""
+    n = int(id)
+    if not -2**63 <= n < 2**63:
+        raise EvaluationError("a robot's shirt number must be smaller than 2**63 in size")
+    return n
 
 
 def _region_function(name: str) -> None:

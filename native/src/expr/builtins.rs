@@ -78,6 +78,15 @@ fn whole(x: f64) -> Result<i64, EvalError> {
     Ok(x.trunc() as i64)
 }
 
+/// `predicates._shirt`: `whole`, and no robot's number beyond 64 bits (2**63 is exact as a float).
+fn shirt(x: f64) -> Result<i64, EvalError> {
+    let n = whole(x)?;
+    if x.trunc() >= 9_223_372_036_854_775_808.0 || x.trunc() < -9_223_372_036_854_775_808.0 {
+        return Err(EvalError::NoShirt);
+    }
+    Ok(n)
+}
+
 /// `predicates._ray_hits_box`: does the ray p + t d (t >= 0) meet the box?
 #[allow(clippy::too_many_arguments)]
 fn ray_hits_box(px: f64, py: f64, dx: f64, dy: f64, x0: f64, y0: f64, x1: f64, y1: f64) -> bool {
@@ -201,8 +210,8 @@ pub fn call(prog: &Program, n: &Node, env: &Env, p: &Picture) -> Result<Value, E
             let opp = p.robots.iter().filter(|k| k.team != me.team);
             Value::Robot(nearest(opp, p.ball.x, p.ball.y).map(robot_ref).unwrap_or(me))
         }
-        op::ROBOT_OF => Value::Robot(RobotRef { team: me.team, id: whole(num(&args[0])?)? }),
-        op::OPPONENT_OF => Value::Robot(RobotRef { team: 1 - me.team.min(1), id: whole(num(&args[0])?)? }),
+        op::ROBOT_OF => Value::Robot(RobotRef { team: me.team, id: shirt(num(&args[0])?)? }),
+        op::OPPONENT_OF => Value::Robot(RobotRef { team: 1 - me.team.min(1), id: shirt(num(&args[0])?)? }),
         op::SELF => Value::Robot(me),
         op::HAS_BALL => Value::Bool(lookup(p, &args[0]).is_some_and(|r| r.has_ball)),
         op::BALL_IN => Value::Bool(region(prog, &args[0])?.contains(p.ball.x, p.ball.y, 0.0)),

@@ -95,6 +95,9 @@ impl Value {
     }
 }
 
+/// `predicates._shirt`'s message: a robot's number must fit 64 bits (Python's ints would not stop, ours do).
+pub const SHIRT_MESSAGE: &str = "a robot's shirt number must be smaller than 2**63 in size";
+
 /// Why an expression has no value in this world (Python raises there).
 #[derive(Clone, Debug, PartialEq)]
 pub enum EvalError {
@@ -106,6 +109,8 @@ pub enum EvalError {
     Type(String),
     /// `int()` of a NaN (Python: `ValueError`) or an infinite number (`OverflowError`).
     NotWhole(f64),
+    /// `robot(id)` / `opponent(id)` of a number beyond a 64-bit shirt number (Python: `EvaluationError`).
+    NoShirt,
     /// A float division by zero in a built-in (Python: `ZeroDivisionError`).
     ZeroDivision,
     /// A malformed program (a node that refers to a later node, an unknown opcode...): a bug of the lowering.
@@ -123,6 +128,7 @@ impl EvalError {
             EvalError::NotWhole(x) => {
                 format!("cannot convert float {} to integer", if x.is_nan() { "NaN" } else { "infinity" })
             }
+            EvalError::NoShirt => SHIRT_MESSAGE.to_string(),
             EvalError::ZeroDivision => "float division by zero".to_string(),
             EvalError::Program(s) => format!("malformed native expression program: {s}"),
         }

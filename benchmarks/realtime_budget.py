@@ -264,12 +264,17 @@ def _deep(obj: Any, seen: set[int]) -> int:
 def node_parts(tree: Any) -> dict[str, float]:
     """Bytes per node by attribute of the tree (each object counted once, in the order of the attributes;
     the problem, the generator and the per-node views are not the nodes' memory; a native tree's storage
-    as ``native``)."""
+    as ``native PART``: its columns, snapshot records, the arena's unused room and index, free sets...)."""
     n = len(tree)
     seen: set[int] = {id(tree.problem), id(tree.rng)}
     skip = ("problem", "rng", "listeners", "_watch", "core")
     parts: dict[str, float] = {}
-    if hasattr(tree, "nbytes"):
+    core: Any = getattr(tree, "core", None)
+    if hasattr(core, "nbytes_parts"):  # the native storage by part (store.rs nbytes_parts)
+        for k, v in core.nbytes_parts().items():
+            if k != "whole_snapshots":
+                parts[f"native {k}"] = v / n
+    elif hasattr(tree, "nbytes"):
         parts["native"] = tree.nbytes() / n
     for k, v in vars(tree).items():
         if k in skip or type(v).__name__ == "_Column":

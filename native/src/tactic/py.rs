@@ -142,12 +142,36 @@ fn values_from_py(o: &Bound<'_, PyAny>) -> PyResult<Vec<Value>> {
 
 // ---- actions and pictures
 
+/// A `RobotAction` (a named tuple): made as `tuple.__new__(RobotAction, items)` makes it - the type's own
+/// `tp_alloc` for 7 items, then the items - without the temporary tuple and the call through `tuple.__new__`
+/// (a solve hands back thousands of these; the call was ~3,600 instructions of each).
 pub fn action_to_py(py: Python<'_>, a: &Action) -> PyResult<PyObject> {
     let n = names(py)?;
     let frame = if a.robot_frame { n.robot.clone_ref(py) } else { n.field.clone_ref(py) };
-    let t = PyTuple::new(py, [a.vx.into_py_any(py)?, a.vy.into_py_any(py)?, a.w.into_py_any(py)?, frame.into_any(),
-                              a.kick_speed.into_py_any(py)?, a.chip.into_py_any(py)?, a.dribbler.into_py_any(py)?])?;
-    Ok(n.tuple_new.bind(py).call1((n.robot_action.bind(py), t))?.unbind())
+    let items = [a.vx.into_py_any(py)?, a.vy.into_py_any(py)?, a.w.into_py_any(py)?, frame.into_any(),
+                 a.kick_speed.into_py_any(py)?, a.chip.into_py_any(py)?, a.dribbler.into_py_any(py)?];
+    let tp = n.robot_action.bind(py).as_ptr() as *mut pyo3::ffi::PyTypeObject;
+    // SAFETY: RobotAction is a type (a tuple subclass: its tp_alloc makes a GC-tracked tuple of n NULL items,
+    // which PyTuple_SetItem fills, each item's reference moved in), under the GIL
+    unsafe {
+        let slot = pyo3::ffi::PyType_GetSlot(tp, pyo3::ffi::Py_tp_alloc);
+        if slot.is_null() || pyo3::ffi::PyType_IsSubtype(tp, std::ptr::addr_of_mut!(pyo3::ffi::PyTuple_Type)) == 0 {
+            let t = PyTuple::new(py, items)?;
+            return Ok(n.tuple_new.bind(py).call1((n.robot_action.bind(py), t))?.unbind());
+        }
+        let alloc: pyo3::ffi::allocfunc = std::mem::transmute(slot);
+        let obj = alloc(tp, items.len() as pyo3::ffi::Py_ssize_t);
+        if obj.is_null() {
+            return Err(PyErr::fetch(py));
+        }
+        let obj = PyObject::from_owned_ptr(py, obj);
+        for (i, it) in items.into_iter().enumerate() {
+            if pyo3::ffi::PyTuple_SetItem(obj.as_ptr(), i as pyo3::ffi::Py_ssize_t, it.into_ptr()) != 0 {
+                return Err(PyErr::fetch(py));
+            }
+        }
+        Ok(obj)
+    }
 }
 
 pub fn action_from_py(o: &Bound<'_, PyAny>) -> PyResult<Action> {

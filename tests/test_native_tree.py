@@ -186,10 +186,10 @@ def _deep_bytes(objs: Any) -> int:
     return total
 
 
-def test_kept_tactic_states_stay_native_until_read(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A native solve hands the tactic states the tree keeps (draws, selectable nodes, checkpoints) back
-    natively and the tree makes them Python's only when read: on 6 v 6 under half the bytes of the Python
-    objects per kept node (issue 25's 50,000-node memory row), the same values when read."""
+def test_kept_records_stay_native_until_read(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A native solve hands the tactic states the tree keeps (draws, selectable nodes, checkpoints) and the
+    actions of edges that drew back natively, and the tree makes them Python's only when read: on 6 v 6 under
+    half the bytes of the Python objects (issue 25's 50,000-node memory row), the same values when read."""
     runs = []
     for c in ("native", "python"):
         monkeypatch.setenv(core.ENV, c)  # each core's world (the suite's run may be on either)
@@ -208,6 +208,11 @@ def test_kept_tactic_states_stay_native_until_read(monkeypatch: pytest.MonkeyPat
     assert [nat.ctrl[j] for j in kept] == [py.ctrl[j] for j in kept]
     old = [j for j in kept if j not in nat._recent]  # (the newest nodes' states are read from their records)
     assert old and all(type(dict.__getitem__(nat._ctrl, j)) is tuple for j in old)  # read: Python's from then on
+    drew = sorted(nat._act)  # the actions of the edges that drew: natively too, the same when read
+    assert drew == sorted(py._act) and drew
+    assert {type(dict.__getitem__(nat._act, j)).__name__ for j in drew} == {"ActionRow"}
+    assert _deep_bytes([dict.__getitem__(nat._act, j) for j in drew]) < _deep_bytes([py._act[j] for j in drew]) / 2
+    assert [nat.action[j] for j in drew] == [py.action[j] for j in drew]
 
 
 def test_columns_and_sets_behave_like_the_python_trees() -> None:

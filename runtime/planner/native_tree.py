@@ -122,7 +122,7 @@ class NativeTree(Tree):
         if rec is not None:
             return rec.states if type(rec) is _Pending else None
         kc = self._ctrl
-        return kc.native(j) if type(kc) is _LazyCtrl else None
+        return kc.native(j) if type(kc) is _Lazy else None
 
     def _first_expansion(self, i: int, drew: bool) -> None:
         if self.core.first_expansion(i, drew):
@@ -314,17 +314,19 @@ def _solve_propagated(tree: NativeTree, prop: tuple[Any, Any, str | None], spec:
         tree._t_end, spec[0] == "rrt",
         budget.iterations, budget.nodes, timed, root, score_from, root_goal, progress)
     world.restore(world.snapshot())  # the Python world's cached state is stale: read it again when asked
+    mod = _native()
     kc = tree._ctrl
-    if type(kc) is not _LazyCtrl:
-        kc = tree._ctrl = _LazyCtrl(nat, kc)
+    if type(kc) is not _Lazy:
+        kc = tree._ctrl = _Lazy(mod.NativeStates, nat.states_out, kc)
     for i in dropped:
         kc.pop(i, None)
     for j, ns in kept:  # kept natively: the Python tuple is made when first read
         dict.__setitem__(kc, j, ns)
-    ids = sorted(world.state().robots)  # the picture's order: sorted (team, id)
-    ours = tree._ours
-    for j, row in acts:
-        tree._act[j] = {ids[k]: a for k, a in row if ids[k] in ours}
+    ka = tree._act
+    if type(ka) is not _Lazy:  # the picture's order: sorted (team, id)
+        ka = tree._act = _Lazy(mod.ActionRow, _our_actions(sorted(world.state().robots), tree._ours), ka)
+    for j, row in acts:  # kept natively: the Python dict is made when first read
+        dict.__setitem__(ka, j, row)
     for j, sws in switches:
         tree._switch[j] = tuple(sws)
     for (rule, body), c in refused:
@@ -349,24 +351,25 @@ def _solve_propagated(tree: NativeTree, prop: tuple[Any, Any, str | None], spec:
 
 
 
-class _LazyCtrl(dict):  # type: ignore[type-arg]
-    """``Tree._ctrl`` whose entries from the native propagator are its ``NativeStates`` (a few hundred bytes
-    natively instead of kilobytes of Python objects per node), made Python tuples when first read."""
+class _Lazy(dict):  # type: ignore[type-arg]
+    """A dict of the Python tree's records (``Tree._ctrl``, ``Tree._act``) whose entries from the native
+    propagator are native objects of type ``kind`` (a few hundred bytes instead of kilobytes of Python objects
+    per node), made Python's by ``convert`` when first read."""
 
-    def __init__(self, nat: Any, items: dict[int, Any]):
+    def __init__(self, kind: type, convert: Callable[[Any], Any], items: dict[int, Any]):
         super().__init__(items)
-        self._nat = nat
-        self._kind = _native().NativeStates
+        self._kind = kind
+        self._convert = convert
 
     def _made(self, j: Any, v: Any) -> Any:
         if type(v) is not self._kind:
             return v
-        out = self._nat.states_out(v)
+        out = self._convert(v)
         dict.__setitem__(self, j, out)
         return out
 
     def native(self, j: int) -> Any:
-        """Node j's kept states natively (NativeStates), or None when they are kept as Python's or not at all."""
+        """Node j's entry natively, or None when it is kept as Python's or not at all."""
         v = dict.get(self, j)
         return v if type(v) is self._kind else None
 
@@ -383,7 +386,16 @@ class _LazyCtrl(dict):  # type: ignore[type-arg]
             if default:
                 return default[0]
             raise KeyError(j)
-        return self._nat.states_out(v) if type(v) is self._kind else v
+        return self._convert(v) if type(v) is self._kind else v
+
+
+def _our_actions(ids: list[RobotId], ours: frozenset[RobotId]) -> Callable[[Any], dict[RobotId, RobotAction]]:
+    """An ``ActionRow`` (picture index, action) as the Python tree keeps an edge's actions: ours by robot."""
+
+    def convert(row: Any) -> dict[RobotId, RobotAction]:
+        return {ids[k]: a for k, a in row.items() if ids[k] in ours}
+
+    return convert
 
 
 class _Pending:
@@ -392,8 +404,8 @@ class _Pending:
 
     __slots__ = ("states", "row")
 
-    def __init__(self, states: Any, row: list[tuple[int, Any]]):
-        self.states, self.row = states, row
+    def __init__(self, states: Any, row: Any):
+        self.states, self.row = states, row  # NativeStates, ActionRow
 
 
 class _LazyRecent(dict):  # type: ignore[type-arg]
@@ -413,7 +425,8 @@ class _LazyRecent(dict):  # type: ignore[type-arg]
         ids = self._ids
         if ids is None:
             ids = self._ids = sorted(t.problem.world.state().robots)
-        rec = (t.problem.world.state_of(t.snap[j]), self._nat.states_out(v.states), {ids[k]: a for k, a in v.row})
+        acts = {ids[k]: a for k, a in v.row.items()}
+        rec = (t.problem.world.state_of(t.snap[j]), self._nat.states_out(v.states), acts)
         dict.__setitem__(self, j, rec)
         return rec
 

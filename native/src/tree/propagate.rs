@@ -614,12 +614,46 @@ impl Propagator for NativeProp<'_, '_> {
     }
 }
 
+/// Our robots' actions on one edge natively, (picture index, action) each (~50 bytes a robot instead of ~250
+/// of Python objects): the Python tree makes them `RobotAction`s when it reads them.
+#[pyclass(module = "runtime._native", frozen)]
+pub struct ActionRow {
+    acts: Box<[(u32, Action)]>,
+}
+
+impl ActionRow {
+    fn of(acts: &[(usize, Action)]) -> Self {
+        ActionRow { acts: acts.iter().map(|(k, a)| (*k as u32, *a)).collect() }
+    }
+}
+
+#[pymethods]
+impl ActionRow {
+    /// [(picture index, RobotAction)], in the picture's order.
+    fn items<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let out = PyList::empty(py);
+        for (k, a) in self.acts.iter() {
+            out.append((*k, action_to_py(py, a)?))?;
+        }
+        Ok(out)
+    }
+
+    fn __len__(&self) -> usize {
+        self.acts.len()
+    }
+
+    /// Bytes held (the object and its actions), for `sys.getsizeof`.
+    fn __sizeof__(&self) -> usize {
+        std::mem::size_of::<Self>() + 16 + self.acts.len() * std::mem::size_of::<(u32, Action)>()
+    }
+}
+
 /// A whole solve natively (see search.rs `search`) with the native propagator. `planner` as `solve_tree`'s;
 /// `fetch(j) -> NativeStates` gives a node's tactic states when this solve did not make the node; `same(a, b,
 /// sa, sb)` compares two nodes' tactic states as Python does. -> (the loop's outcome as `solve_tree`'s, records:
-/// (kept [(node, NativeStates)], dropped [node made before this solve], actions [(node, [(robot index, RobotAction)])], switches
+/// (kept [(node, NativeStates)], dropped [node made before this solve], actions [(node, ActionRow)], switches
 /// [(node, [Switch])], refused [((rule, body), count)], expansions, rejected, recent [(node, NativeStates,
-/// [(robot index, RobotAction)])]), the error that stopped the search or None (then the outcome is None)).
+/// ActionRow)]), the error that stopped the search or None (then the outcome is None)).
 #[pyfunction]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 #[pyo3(signature = (core, planner, problem, world, game, running, rng, fetch, same, keep_all, t_end, features,
@@ -701,15 +735,11 @@ pub fn solve_propagate<'py>(
     }
     let recent = PyList::empty(py);
     for (j, a) in &rec_recent[from..] {
-        let mine = PyList::empty(py);
-        for (k, act) in a {
-            mine.append((*k, action_to_py(py, act)?))?;
-        }
         let ns = match handed.get(j) {
             Some(ns) => ns.clone_ref(py),
             None => Py::new(py, NativeStates { states: states.remove(j).unwrap_or_default() })?,
         };
-        recent.append((*j, ns, mine))?;
+        recent.append((*j, ns, Py::new(py, ActionRow::of(a))?))?;
     }
     drop(states);
     // the Python tree holds no states of a node this solve made but the kept ones handed back above: only
@@ -718,11 +748,7 @@ pub fn solve_propagate<'py>(
     let dropped: Vec<i32> = dropped.into_iter().filter(|&i| i < n0).collect();
     let acts = PyList::empty(py);
     for (j, a) in &rec_acts {
-        let mine = PyList::empty(py);
-        for (k, act) in a {
-            mine.append((*k, action_to_py(py, act)?))?;
-        }
-        acts.append((*j, mine))?;
+        acts.append((*j, Py::new(py, ActionRow::of(a))?))?;
     }
     let sws = PyList::empty(py);
     for (j, s) in &rec_sws {
@@ -766,6 +792,7 @@ pub fn solve_propagate<'py>(
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeProblem>()?;
+    m.add_class::<ActionRow>()?;
     m.add_function(wrap_pyfunction!(solve_propagate, m)?)?;
     Ok(())
 }

@@ -187,9 +187,10 @@ def _deep_bytes(objs: Any) -> int:
 
 
 def test_kept_records_stay_native_until_read(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A native solve hands the tactic states the tree keeps (draws, selectable nodes, checkpoints) and the
-    actions of edges that drew back natively, and the tree makes them Python's only when read: on 6 v 6 under
-    half the bytes of the Python objects (issue 25's 50,000-node memory row), the same values when read."""
+    """A native solve hands the tactic states the tree keeps (draws, selectable nodes, checkpoints), the
+    actions of edges that drew and the edges' state switches back natively, and the tree makes them Python's
+    only when read: on 6 v 6 under half the bytes of the Python objects (issue 25's 50,000-node memory row),
+    the same values when read."""
     runs = []
     for c in ("native", "python"):
         monkeypatch.setenv(core.ENV, c)  # each core's world (the suite's run may be on either)
@@ -213,6 +214,10 @@ def test_kept_records_stay_native_until_read(monkeypatch: pytest.MonkeyPatch) ->
     assert {type(dict.__getitem__(nat._act, j)).__name__ for j in drew} == {"ActionRow"}
     assert _deep_bytes([dict.__getitem__(nat._act, j) for j in drew]) < _deep_bytes([py._act[j] for j in drew]) / 2
     assert [nat.action[j] for j in drew] == [py.action[j] for j in drew]
+    switched = sorted(nat._switch)  # the edges' state switches: natively, the same Switches when read
+    assert switched == sorted(py._switch) and switched
+    assert {type(dict.__getitem__(nat._switch, j)).__name__ for j in switched} == {"SwitchRow"}
+    assert [nat.switches[j] for j in range(len(nat))] == [py.switches[j] for j in range(len(py))]
 
 
 def test_columns_and_sets_behave_like_the_python_trees() -> None:

@@ -327,8 +327,11 @@ def _solve_propagated(tree: NativeTree, prop: tuple[Any, Any, str | None], spec:
         ka = tree._act = _Lazy(mod.ActionRow, _our_actions(sorted(world.state().robots), tree._ours), ka)
     for j, row in acts:  # kept natively: the Python dict is made when first read
         dict.__setitem__(ka, j, row)
-    for j, sws in switches:
-        tree._switch[j] = tuple(sws)
+    ks = tree._switch
+    if type(ks) is not _Lazy:
+        ks = tree._switch = _Lazy(mod.SwitchRow, mod.SwitchRow.out, ks)
+    for j, sws in switches:  # natively: the tuple of Switch is made when first read
+        dict.__setitem__(ks, j, sws)
     for (rule, body), c in refused:
         tree.rejections[rule] = tree.rejections.get(rule, 0) + c
         tree.refused[(rule, body)] = tree.refused.get((rule, body), 0) + c

@@ -648,11 +648,38 @@ impl ActionRow {
     }
 }
 
+/// The state switches on one edge natively, (agent index, switch) each (their names shared with the tactic):
+/// the Python tree makes them `Switch`es when it reads them.
+#[pyclass(module = "runtime._native", frozen)]
+pub struct SwitchRow {
+    ctrl: Py<NativeController>,
+    items: Box<[(u32, SwitchRec)]>,
+}
+
+#[pymethods]
+impl SwitchRow {
+    /// The switches as Python's `Switch`es, in order.
+    fn out<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let c = self.ctrl.get();
+        let out = self.items.iter().map(|(k, sw)| c.switch_py(py, *k as usize, sw)).collect::<PyResult<Vec<_>>>()?;
+        PyTuple::new(py, out)
+    }
+
+    fn __len__(&self) -> usize {
+        self.items.len()
+    }
+
+    /// Bytes held (the object and its switches; the shared names not counted), for `sys.getsizeof`.
+    fn __sizeof__(&self) -> usize {
+        std::mem::size_of::<Self>() + 16 + self.items.len() * std::mem::size_of::<(u32, SwitchRec)>()
+    }
+}
+
 /// A whole solve natively (see search.rs `search`) with the native propagator. `planner` as `solve_tree`'s;
 /// `fetch(j) -> NativeStates` gives a node's tactic states when this solve did not make the node; `same(a, b,
 /// sa, sb)` compares two nodes' tactic states as Python does. -> (the loop's outcome as `solve_tree`'s, records:
 /// (kept [(node, NativeStates)], dropped [node made before this solve], actions [(node, ActionRow)], switches
-/// [(node, [Switch])], refused [((rule, body), count)], expansions, rejected, recent [(node, NativeStates,
+/// [(node, SwitchRow)], refused [((rule, body), count)], expansions, rejected, recent [(node, NativeStates,
 /// ActionRow)]), the error that stopped the search or None (then the outcome is None)).
 #[pyfunction]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
@@ -751,12 +778,10 @@ pub fn solve_propagate<'py>(
         acts.append((*j, Py::new(py, ActionRow::of(a))?))?;
     }
     let sws = PyList::empty(py);
-    for (j, s) in &rec_sws {
-        let l = PyList::empty(py);
-        for (k, sw) in s {
-            l.append(ctrl.switch_py(py, *k, sw)?)?;
-        }
-        sws.append((*j, l))?;
+    let ctrl_ref: Py<NativeController> = ctrl_obj.clone().unbind();
+    for (j, s) in rec_sws {
+        let items = s.into_iter().map(|(k, sw)| (k as u32, sw)).collect();
+        sws.append((j, Py::new(py, SwitchRow { ctrl: ctrl_ref.clone_ref(py), items })?))?;
     }
     let refused = PyList::empty(py);
     for ((rule, body), c) in &rec_refused {
@@ -793,6 +818,7 @@ pub fn solve_propagate<'py>(
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeProblem>()?;
     m.add_class::<ActionRow>()?;
+    m.add_class::<SwitchRow>()?;
     m.add_function(wrap_pyfunction!(solve_propagate, m)?)?;
     Ok(())
 }

@@ -105,6 +105,26 @@ pub fn heading_to(x: f64, y: f64, tx: f64, ty: f64, fallback: f64) -> f64 {
 }
 
 /// `pose_core`: both PI controllers of Algorithm 2 for robot `r` at time `t`; -> (vx, vy, w, PI').
+/// Whether `hypot(x, y) <= lim` is certain from `x*x + y*y` alone: the sum of squares (a few roundings off)
+/// clearly below `lim^2` puts the true norm, and so CPython's hypot (within an ulp of it), below `lim` - a
+/// clamp that would not bite skips the hypot, with the same outcome as asking it. False when unsure (near
+/// the limit, a non-finite or non-positive limit, NaN).
+#[inline]
+fn surely_within(x: f64, y: f64, lim: f64) -> bool {
+    lim > 0.0 && lim.is_finite() && x * x + y * y < lim * lim * (1.0 - 1e-9)
+}
+
+/// `Some(hypot(x, y))` when `hypot(x, y) > lim && lim > 0` (the clamp bites), else None - the hypot only
+/// when [`surely_within`] cannot tell.
+#[inline]
+fn clamp_norm_over(x: f64, y: f64, lim: f64) -> Option<f64> {
+    if surely_within(x, y, lim) {
+        return None;
+    }
+    let n = hypot(x, y);
+    (n > lim && lim > 0.0).then_some(n)
+}
+
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn pose_core(
@@ -141,8 +161,7 @@ pub fn pose_core(
     if d < I_POS_ZONE {
         let x = pi.ix + ex * dt;
         let y = pi.iy + ey * dt;
-        let n = hypot(x, y);
-        if n > I_POS_CAP && I_POS_CAP > 0.0 {
+        if let Some(n) = clamp_norm_over(x, y, I_POS_CAP) {
             ix = x * I_POS_CAP / n;
             iy = y * I_POS_CAP / n;
         } else {
@@ -155,8 +174,7 @@ pub fn pose_core(
     }
     let x = vx + KI_POS * ix;
     let y = vy + KI_POS * iy;
-    let n = hypot(x, y);
-    if n > top && top > 0.0 {
+    if let Some(n) = clamp_norm_over(x, y, top) {
         vx = x * top / n;
         vy = y * top / n;
     } else {
@@ -274,4 +292,39 @@ pub fn aim_with_ball(env: &SkillEnv, target: (f64, f64), tol: f64, rate: f64) ->
     let w = turn_rate_with_ball(err, rate);
     let a = with_ball_command(env, 0.0, 0.0, w, BALL_ACCEL, BALL_ANG_ACCEL);
     (a, err.abs() <= tol && r.w.abs() < 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_clamp_early_out_decides_as_the_hypot_does() {
+        // seeded pairs around and far from the limit (the ratio of the norm to it from 0 to 2, densest at 1):
+        // skipping the hypot must never change whether the clamp bites, nor its norm
+        let mut s = 0x2545f4914f6cdd1du64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for lim in [3.0, 0.7, 1e-3, I_POS_CAP, 0.0, -1.0, f64::INFINITY, f64::NAN] {
+            for k in 0..100_000 {
+                let a = next() * std::f64::consts::TAU;
+                let r = match k % 3 {
+                    0 => 2.0 * next(),
+                    1 => 1.0 + (next() - 0.5) * 1e-8,
+                    _ => 1.0 + (next() - 0.5) * 1e-14,
+                };
+                let m = if lim.is_finite() && lim > 0.0 { lim * r } else { 5.0 * r };
+                let (x, y) = (m * a.cos(), m * a.sin());
+                let n = hypot(x, y);
+                let want = if n > lim && lim > 0.0 { Some(n.to_bits()) } else { None };
+                assert_eq!(clamp_norm_over(x, y, lim).map(f64::to_bits), want, "({x:e}, {y:e}) against {lim}");
+            }
+        }
+        assert_eq!(clamp_norm_over(f64::NAN, 0.0, 1.0), None);
+        assert_eq!(clamp_norm_over(f64::INFINITY, 0.0, 1.0), Some(f64::INFINITY));
+    }
 }

@@ -163,14 +163,16 @@ impl NodeStore {
         self.parent.len()
     }
 
-    /// Room for a tree of `n` nodes in every per-node column, reserved once (a search that knows its node
-    /// budget): no doubling, whose copies leave the old columns' memory behind and up to half of the last
-    /// one unused.
+    /// Room for a tree of `n` nodes in every per-node column (a search that knows its node budget): a fresh
+    /// tree's columns get exactly that, once, instead of doubling up to it (whose copies leave the old
+    /// columns' memory behind); a tree that outgrows its room by many small searches (the live planner's)
+    /// still grows geometrically (at least twice its room), not by a copy per search.
     pub fn reserve(&mut self, n: usize) {
-        let extra = n.saturating_sub(self.len());
-        if extra == 0 {
+        if n <= self.parent.capacity() {
             return;
         }
+        let n = n.max(2 * self.parent.capacity());
+        let extra = n - self.len();
         for c in [&mut self.parent, &mut self.depth, &mut self.chain, &mut self.decisions, &mut self.children,
                   &mut self.first_child, &mut self.zone] {
             c.reserve_exact(extra);
@@ -471,6 +473,18 @@ mod tests {
         assert_eq!(t.len(), 500);
         assert_eq!(caps, (500, 500, 500));
         assert_eq!(before, (t.parent.as_ptr(), t.score.as_ptr(), t.flags.as_ptr(), t.below.as_ptr(), t.free_leaves.pos.as_ptr()));
+        // many small searches on a grown tree: room at least doubles, not one copy per search
+        let mut grows = 0;
+        for k in 0..100 {
+            let cap = t.parent.capacity();
+            t.reserve(t.len() + 10);
+            grows += (t.parent.capacity() != cap) as i32;
+            for _ in 0..10 {
+                i = t.add(i, &[k as u8; 16], false, false, false, 0.0).node;
+            }
+        }
+        assert_eq!(t.len(), 1500);
+        assert!(grows <= 2, "{grows} reallocations");
     }
 
     #[test]

@@ -38,17 +38,21 @@ def test_a_thread_runs_while_a_native_solve_does(monkeypatch):
     interval = sys.getswitchinterval()
     sys.setswitchinterval(0.001)
     t = threading.Thread(target=beat)
+    windows: list[tuple[float, float]] = []
     try:
         t.start()
         while not beats:
             time.sleep(0.001)
-        t0 = time.perf_counter()
-        res = planner.solve(p, Budget(iterations=2000), 1)
-        t1 = time.perf_counter()
+        seed = 1
+        while sum(b - a for a, b in windows) < 0.25:  # solves covering 1/4 s of wall time (the machine may be busy)
+            t0 = time.perf_counter()
+            res = planner.solve(p, Budget(iterations=2000), seed)
+            windows.append((t0, time.perf_counter()))
+            assert res.stats.propagator == "native" and res.stats.iterations == 2000
+            seed += 1
     finally:
         stop.set()
         t.join()
         sys.setswitchinterval(interval)
-    assert res.stats.propagator == "native" and res.stats.iterations == 2000
-    during = [b for b in beats if t0 < b < t1]
-    assert len(during) >= 2, f"{len(during)} beats in a {t1 - t0:.3f} s solve"
+    during = [b for b in beats if any(t0 < b < t1 for t0, t1 in windows)]
+    assert len(during) >= 2, f"{len(during)} beats in {len(windows)} solves of {sum(b - a for a, b in windows):.3f} s"

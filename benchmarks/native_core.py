@@ -187,7 +187,8 @@ def planner_rows(lib: Any, scene: str, iterations: int, repeat: int) -> None:
     print(f"  {'':12s} {'python':>9s} {'native':>9s} {'speed-up':>9s}")
     for k in ("loop", "add", "score", "add-score", "loop+add", "expansion"):
         a, b = rows["python"][k], rows["native"][k]
-        print(f"  {k:12s} {a:9.2f} {b:9.2f} {a / b:8.1f}x")
+        ratio = f"{a / b:8.1f}x" if b > 0 else "       -"  # 0: inside the native propagator, not timed apart
+        print(f"  {k:12s} {a:9.2f} {b:9.2f} {ratio}")
 
 
 def memory_rows(lib: Any, scene: str, n_nodes: int) -> None:

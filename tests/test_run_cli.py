@@ -40,8 +40,16 @@ class Listener:
             self.packets.append(data)
 
     def close(self) -> None:
+        """Stop the thread, then take what is still queued: a lockstep run on the native core can send all its
+        datagrams within the thread's first wake-up, and those left in the socket were lost (5 of 24 seen)."""
         self._stop.set()
         self._t.join(2)
+        self.sock.setblocking(False)
+        while True:
+            try:
+                self.packets.append(self.sock.recvfrom(65536)[0])
+            except OSError:  # BlockingIOError: nothing left
+                break
         self.sock.close()
 
 

@@ -282,40 +282,15 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:
         return EXIT_OK
     except Exception as e:
-        lines = _plugin_error(e)
+        from .registry import plugin_error_lines
+
+        lines = plugin_error_lines(e)
         if lines is None:  # the tool's own bug: its traceback is the report
             raise
-        print("\n".join(lines), file=sys.stderr)
+        print("tactic: error: " + "\n".join(lines), file=sys.stderr)
         return EXIT_PROBLEMS
     finally:
         ROOT_OVERRIDE.reset(token)
-
-
-def _plugin_error(e: BaseException) -> list[str] | None:
-    """The lines that report an exception raised in a plugin's own code (a skill, predicate or function of a
-    ``--plugin`` module or an entry point), with the plugin's frames and the tactic it ran in; None when no
-    plugin frame is on its traceback."""
-    import inspect
-    import traceback
-
-    from .registry import REGISTRY
-
-    files = set()
-    impls = [s.impl for s in REGISTRY.skills.values()] + [f.impl for f in REGISTRY.functions.values()]
-    for impl in impls:
-        mod = inspect.getmodule(impl) if impl is not None else None
-        if mod is not None and mod.__name__.split(".")[0] not in ("runtime", "tactic_dsl"):
-            files.add(getattr(mod, "__file__", None))
-    frames = traceback.extract_tb(e.__traceback__)
-    own = [f for f in frames if f.filename in files]
-    if not own:
-        return None
-    tactic = next((f.filename[1:-1] for f in reversed(frames) if f.filename.startswith("<tactic ")), None)
-    head = f"tactic: error: plugin code raised {type(e).__name__}: {e}"
-    lines = [head + (f" (running {tactic})" if tactic else "")]
-    lines += [f"  {f.filename}:{f.lineno}, in {f.name}: {(f.line or '').strip()}" for f in own]
-    lines.append("  fix the plugin (the tool's own frames are left out of this report)")
-    return lines
 
 
 if __name__ == "__main__":  # `python -m tactic_dsl.cli`: use the package's module, not this __main__ copy

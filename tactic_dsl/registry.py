@@ -14,6 +14,8 @@ add their own with, and the runtime hands its registry over (``runtime.stp.regis
 from __future__ import annotations
 
 import importlib
+import inspect
+import traceback
 from collections.abc import Callable, Iterable
 from dataclasses import field
 from typing import Any, TypeVar
@@ -280,3 +282,25 @@ def signature_table(registry: Registry) -> str:
             lines.append(f"    {f.name!r}: ({params(f.params)!r}, {f.returns!r}, {f.doc!r}),")
     lines += ["}", ""]
     return "\n".join(lines)
+
+
+def plugin_error_lines(e: BaseException) -> list[str] | None:
+    """The lines that report an exception raised in a plugin's own code (a skill, predicate or function of a
+    ``--plugin`` module or an entry point), with the plugin's frames and the tactic it ran in; None when no
+    plugin frame is on its traceback."""
+    files = set()
+    impls = [s.impl for s in REGISTRY.skills.values()] + [f.impl for f in REGISTRY.functions.values()]
+    for impl in impls:
+        mod = inspect.getmodule(impl) if impl is not None else None
+        if mod is not None and mod.__name__.split(".")[0] not in ("runtime", "tactic_dsl"):
+            files.add(getattr(mod, "__file__", None))
+    frames = traceback.extract_tb(e.__traceback__)
+    own = [f for f in frames if f.filename in files]
+    if not own:
+        return None
+    tactic = next((f.filename[1:-1] for f in reversed(frames) if f.filename.startswith("<tactic ")), None)
+    head = f"plugin code raised {type(e).__name__}: {e}"
+    lines = [head + (f" (running {tactic})" if tactic else "")]
+    lines += [f"  {f.filename}:{f.lineno}, in {f.name}: {(f.line or '').strip()}" for f in own]
+    lines.append("  fix the plugin (the tool's own frames are left out of this report)")
+    return lines

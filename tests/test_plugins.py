@@ -71,7 +71,7 @@ scene sc {
 
 @pytest.mark.parametrize("core", ["python", pytest.param("native", marks=pytest.mark.skipif(
     native_module() is None, reason="the native core is not built"))])
-@pytest.mark.parametrize("command", [["sim"], ["plan", "--goal", "has_ball"]])
+@pytest.mark.parametrize("command", [["sim"], ["plan", "--goal", "has_ball"], ["run", "--sim", "--seconds", "1"]])
 def test_an_error_in_a_plugin_is_reported_with_its_own_lines_not_a_traceback(tmp_path, core, command):
     """A plugin's bug is the user's: exit 1 and the plugin's file:line, not the tool's traceback (both cores)."""
     (tmp_path / "bad_plugin.py").write_text(BAD_PLUGIN)

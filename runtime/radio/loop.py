@@ -524,7 +524,13 @@ class _Loop:
         key = f"{type(e).__name__}: {e}"
         if key not in self.seen_errors:  # full traceback once per distinct error
             self.seen_errors.add(key)
-            log.error("controller raised; robots stopped", exc_info=e)
+            from tactic_dsl.registry import plugin_error_lines
+
+            lines = plugin_error_lines(e)
+            if lines is not None:  # the user's plugin: its own lines, not the tool's traceback
+                log.error("controller raised; robots stopped: %s", "\n".join(lines))
+            else:
+                log.error("controller raised; robots stopped", exc_info=e)
 
     # -- status -------------------------------------------------------------------------------------------
     def source_text(self) -> str:

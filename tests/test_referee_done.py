@@ -160,7 +160,7 @@ def test_run_reports_game_states_and_guard_corrections_as_json(capsys) -> None:
     from tactic_dsl.cli import main
 
     port = free_port()
-    sender = RefereeSender(("127.0.0.1", port), parse_script("0 STOP A 1")).start()
+    sender = RefereeSender(("127.0.0.1", port), parse_script("0 STOP A 1"), rate=200.0).start()
     time.sleep(0.15)
     try:
         code = main(["run", ATTACKER, "--sim", "--lockstep", "--iterations", "20", "--seconds", "1",
@@ -170,9 +170,9 @@ def test_run_reports_game_states_and_guard_corrections_as_json(capsys) -> None:
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     rep = out["report"]
     assert out["exit"] == code == 1 and out["scene"] == "attacker_vs_keeper"
-    # the referee's socket opens with the run and the sender sends every 50 ms: the frames before its first
-    # packet is heard are open play (--lockstep runs frames as fast as it can: 3 in those 50 ms on the Python
-    # core, 14 on the native one); every frame from then on is STOP, and each commits
+    # the referee's socket opens with the run and the sender sends every 5 ms: the frames before its first
+    # packet is heard are open play (--lockstep runs frames as fast as it can: at 50 ms, 3 frames on the Python
+    # core and 14, later all 60, on the native one came first); every frame from then on is STOP, and each commits
     before = rep["frames"] - rep["game_frames"]["stop"]
     assert 0 <= before <= rep["frames"] // 3 and rep["game_frames"].get("running", 0) == before, rep["game_frames"]
     assert rep["game_frames"]["stop"] == rep["committed"]["stop"] == rep["frames"] - before

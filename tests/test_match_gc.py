@@ -189,3 +189,25 @@ def test_a_match_in_a_simulator_refereed_by_the_league_controller(tmp_path):
         after = [c for c in rep["commands"] if c["t"] >= ev["t"] - 1e-9]
         assert after and after[0]["command"] == "STOP" and after[0]["t"] - ev["t"] < 1.5, (ev, after[:2])
         assert after[0]["next"] == f"DIRECT_FREE_{'YELLOW' if ev['team'] == 'blue' else 'BLUE'}"
+
+
+def test_the_league_controllers_red_card_reaches_the_match_report():
+    """A red card the league's controller gives is counted as the controller's TeamInfo says (the report's
+    ``red_cards``; only the yellow cards were followed)."""
+    from runtime.match.controller import ControllerConfig
+    from runtime.match.league import LeagueController
+    from runtime.radio.proto import ssl_gc_api_pb2, ssl_gc_change_pb2, ssl_gc_common_pb2
+
+    assert GC is not None
+    with GameControllerProcess(GC, ci=True) as proc:
+        c = LeagueController(ControllerConfig(field=Field.division("B")), proc)
+        try:
+            red = ssl_gc_change_pb2.Change()
+            red.add_red_card_change.for_team = ssl_gc_common_pb2.YELLOW
+            c._pending.append(ssl_gc_api_pb2.Input(change=red))
+            for k in range(1, 4):
+                c.step(WorldState(0.05 * k, BallState(0.0, 0.0), {}))
+        finally:
+            c.close()
+    assert c.ref.yellow is not None and c.ref.yellow.red_cards == 1
+    assert c.red_cards == {"blue": 0, "yellow": 1}

@@ -120,6 +120,7 @@ class LeagueController(BuiltinController):
                     self.goals.append({"team": team, "t": round(t, 3), "bot": None, "kicking_team": None})
                 self.score[team] = info.score  # type: ignore[index]
                 self.yellow_cards[team] = info.yellow_cards  # type: ignore[index]
+                self.red_cards[team] = info.red_cards  # type: ignore[index]
         self.next_command = ref.next_command
         self.designated = ref.designated_position
         if (ref.command, ref.command_counter) == (old.command, old.command_counter) and self.counter:

@@ -37,14 +37,13 @@ Usage (2 shared cores: run it niced, modest seed counts):
 from __future__ import annotations
 
 import argparse
-import contextlib
 import functools
 import json
 import os
 import statistics
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -111,19 +110,7 @@ class Cell:
         return f"{self.solved:>2}/{self.runs:<2} {100 * self.solved / max(1, self.runs):3.0f}% [{lo:.2f},{hi:.2f}]"
 
 
-@contextlib.contextmanager
-def on_core(core: str | None) -> Iterator[None]:
-    """$TACTIC_CORE set to ``core`` inside (None: left as it is): scenes and planners made there use it."""
-    old = os.environ.get(core_mod.ENV)
-    if core is not None:
-        os.environ[core_mod.ENV] = core
-    try:
-        yield
-    finally:
-        if old is None:
-            os.environ.pop(core_mod.ENV, None)
-        else:
-            os.environ[core_mod.ENV] = old
+on_core = core_mod.using  # $TACTIC_CORE set inside (runtime/core.py)
 
 
 def budget_name(b: float) -> str:

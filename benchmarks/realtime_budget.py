@@ -33,7 +33,6 @@ less. benchmarks/native_core.py breaks one step, act and expansion down further 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import gc
 import json
 import math
@@ -44,7 +43,6 @@ import statistics
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -73,18 +71,7 @@ MODES = (("BK-BGT Zickler's plain rule (mu=100, continuation=busy, no widening a
          ("BK-RRT", {"rrt": True}))
 
 
-@contextlib.contextmanager
-def on_core(core: str) -> Iterator[None]:
-    """$TACTIC_CORE set to ``core`` inside: scenes built here get their world and controller on it."""
-    old = os.environ.get(core_mod.ENV)
-    os.environ[core_mod.ENV] = core
-    try:
-        yield
-    finally:
-        if old is None:
-            os.environ.pop(core_mod.ENV, None)
-        else:
-            os.environ[core_mod.ENV] = old
+on_core = core_mod.using  # $TACTIC_CORE set inside (runtime/core.py)
 
 
 def load() -> Any:

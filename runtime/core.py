@@ -8,10 +8,12 @@ The choice comes from ``--core`` where a command has it, else the environment va
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 import threading
 import zlib
+from collections.abc import Iterator
 from pathlib import Path
 from types import ModuleType
 from typing import Literal
@@ -93,3 +95,19 @@ def resolve(choice: str | None = None) -> Core:
         print(f"tactic: the native core is not usable ({_why}); using the Python core (`pip install -e .` builds it)",
               file=sys.stderr)
     return "python"
+
+
+@contextlib.contextmanager
+def using(core: str | None) -> Iterator[None]:
+    """$TACTIC_CORE set to ``core`` inside (None: left as it is), restored after: worlds, controllers and
+    planners made inside resolve to it (benchmarks comparing the cores in one process)."""
+    old = os.environ.get(ENV)
+    if core is not None:
+        os.environ[ENV] = core
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(ENV, None)
+        else:
+            os.environ[ENV] = old
